@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.15)
+project(trical VERSION 0.1.0 LANGUAGES C)
+
+# ---- options -----------------------------------------------------------------
+set(TRICAL_REAL "double" CACHE STRING "Scalar type of the C core: double or float")
+set_property(CACHE TRICAL_REAL PROPERTY STRINGS double float)
+if(NOT TRICAL_REAL STREQUAL "double" AND NOT TRICAL_REAL STREQUAL "float")
+  message(FATAL_ERROR "TRICAL_REAL must be 'double' or 'float', not '${TRICAL_REAL}'")
+endif()
+option(TRICAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TRICAL_BUILD_TESTS "Build the C tests" ON)
+option(TRICAL_BUILD_PYTHON "Build the Python extension (set by pip / scikit-build-core)" OFF)
+
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+# Results are deterministic bit for bit on one build: no fused multiply-add contraction.
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  set(TRICAL_WARNINGS -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion -ffp-contract=off)
+endif()
+if(TRICAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---- the library ---------------------------------------------------------------
+file(GLOB TRICAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
+add_library(trical STATIC ${TRICAL_SOURCES})
+target_include_directories(trical PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(trical PRIVATE ${TRICAL_WARNINGS})
+set_target_properties(trical PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(TRICAL_REAL STREQUAL "float")
+  target_compile_definitions(trical PUBLIC TRICAL_REAL=float TRICAL_USE_FLOAT=1)
+endif()
+find_library(TRICAL_LIBM m)
+if(TRICAL_LIBM)
+  target_link_libraries(trical PUBLIC ${TRICAL_LIBM})
+endif()
+
+# ---- C tests -------------------------------------------------------------------
+if(TRICAL_BUILD_TESTS AND NOT TRICAL_BUILD_PYTHON)
+  enable_testing()
+  add_subdirectory(tests/c)
+endif()
+
+# ---- Python extension (pip install .) --------------------------------------------
+if(TRICAL_BUILD_PYTHON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  Python_add_library(_trical MODULE WITH_SOABI python/trical/_trical.c)
+  target_link_libraries(_trical PRIVATE trical)
+  target_include_directories(_trical PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_compile_options(_trical PRIVATE ${TRICAL_WARNINGS})
+  install(TARGETS _trical DESTINATION trical)
+endif()

@@ -1,0 +1,199 @@
+/**
+ * @file trical.h
+ * @brief trical: calibration of 3-axis accelerometers and magnetometers.
+ *
+ * Model (Papafotis & Sotiriadis 2019, eq. 5):  y = T n + h + e,  |n| = 1.
+ * trical estimates the correction that undoes it (eq. 9):
+ *
+ *     n_hat = M (y - b),   M = H = T^-1,   b = h,
+ *
+ * and a calibrated reading is field * M (y - b). b is in the input's units and
+ * M maps input units to units of the field (|n_hat| = 1 on the sphere).
+ *
+ * C99, no heap, no global state, no I/O. Every buffer belongs to the caller:
+ * ask trical_workspace_size() how many bytes a calibration needs, then pass a
+ * buffer that big (aligned for trical_real) to trical_calibrate().
+ *
+ * The scalar type trical_real is chosen at build time with TRICAL_REAL
+ * (double by default, float for microcontrollers). Define it identically when
+ * building the library and when including this header.
+ */
+#ifndef TRICAL_H
+#define TRICAL_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef TRICAL_REAL
+#define TRICAL_REAL double
+#endif
+
+/** The scalar type of every computation and every buffer. */
+typedef TRICAL_REAL trical_real;
+
+/** Library version. */
+#define TRICAL_VERSION_MAJOR 0
+#define TRICAL_VERSION_MINOR 1
+#define TRICAL_VERSION_PATCH 0
+
+/** Fewest readings any method accepts (9 parameters are estimated). */
+#define TRICAL_MIN_SAMPLES 10
+
+/** Status returned by every function that can fail. */
+typedef enum {
+    TRICAL_OK = 0,
+    TRICAL_ERROR_NULL_ARGUMENT,       /**< a required pointer was NULL */
+    TRICAL_ERROR_INVALID_SETTINGS,    /**< a setting is out of its documented range */
+    TRICAL_ERROR_TOO_FEW_SAMPLES,     /**< fewer than TRICAL_MIN_SAMPLES readings */
+    TRICAL_ERROR_NONFINITE_INPUT,     /**< a reading is NaN or infinite */
+    TRICAL_ERROR_WORKSPACE_TOO_SMALL, /**< workspace smaller than trical_workspace_size() */
+    TRICAL_ERROR_WORKSPACE_MISALIGNED, /**< workspace not aligned for trical_real */
+    TRICAL_ERROR_DEGENERATE_INPUT,    /**< readings lie in a plane or come from one direction */
+    TRICAL_ERROR_NOT_ELLIPSOID,       /**< the algebraic fit is not an ellipsoid (not positive definite) */
+    TRICAL_ERROR_COLLAPSED,           /**< the solution collapsed toward the degenerate minimum H = 0 */
+    TRICAL_ERROR_SINGULAR,            /**< a matrix the solver must invert became singular */
+    TRICAL_ERROR_NUMERICAL            /**< the solver produced a non-finite value */
+} trical_status;
+
+/** Which sensor the readings come from: selects the initial estimate. */
+typedef enum {
+    TRICAL_SENSOR_ACCEL = 0, /**< H = I, v = 0 on the scaled data (paper sec. III) */
+    TRICAL_SENSOR_MAG = 1    /**< algebraic ellipsoid fit (paper sec. III, refs [4], [9]) */
+} trical_sensor;
+
+/** The solver. Method names (trical_method_name()) are part of the contract. */
+typedef enum {
+    TRICAL_METHOD_PAPER = 0,     /**< "paper": Algorithm 1, gradient descent on J, eq. 11 */
+    TRICAL_METHOD_QUARTIC = 1,   /**< "quartic": the same descent on the baseline J0, eq. 7 */
+    TRICAL_METHOD_ELLIPSOID = 2, /**< "ellipsoid": the closed-form algebraic ellipsoid fit */
+    TRICAL_METHOD_GN = 3,        /**< "gn": Levenberg-Marquardt on sum (|H y - v| - 1)^2 */
+    TRICAL_METHOD_ML = 4         /**< "ml": maximum likelihood for eq. 6, LM with Schur complement */
+} trical_method;
+
+/** Number of methods (for iterating over them). */
+#define TRICAL_METHOD_COUNT 5
+
+/** Which of the equally good matrices R M (R a rotation) is returned. */
+typedef enum {
+    TRICAL_CANONICAL_SYMMETRIC = 0,       /**< symmetric positive definite (polar factor) */
+    TRICAL_CANONICAL_UPPER_TRIANGULAR = 1 /**< upper triangular, positive diagonal */
+} trical_canonical;
+
+/** Why an iterative solver stopped. */
+typedef enum {
+    TRICAL_STOP_CLOSED_FORM = 0,       /**< not iterative (ellipsoid fit) */
+    TRICAL_STOP_RELATIVE_DECREASE = 1, /**< (J_prev - J) <= relative_tolerance * J_prev */
+    TRICAL_STOP_GRADIENT = 2,          /**< |grad J| <= gradient_tolerance * sqrt(N) */
+    TRICAL_STOP_MAX_ITERATIONS = 3,    /**< max_iterations reached (not converged) */
+    TRICAL_STOP_STALLED = 4            /**< no step decreases J at working precision */
+} trical_stop_reason;
+
+/** Which initial estimate the iterative solver started from. */
+typedef enum {
+    TRICAL_INIT_IDENTITY = 0,  /**< H = I, v = 0 on the scaled data */
+    TRICAL_INIT_ELLIPSOID = 1, /**< the algebraic ellipsoid fit */
+    TRICAL_INIT_SPHERE = 2     /**< ellipsoid fit was not an ellipsoid: H = I, v = 0 about the sphere-fit center */
+} trical_init;
+
+/**
+ * Settings of a calibration. Start from trical_settings_default() and change
+ * what you need. All quantities refer to the data after scaling to unit field
+ * magnitude, so they mean the same for counts, g or uT.
+ */
+typedef struct {
+    trical_sensor sensor;
+    trical_method method;
+    trical_canonical canonical;
+    trical_real lambda;             /**< penalty weight lambda of eqs. 7 and 11 (dimensionless, > 0) */
+    trical_real initial_step;       /**< t of Algorithm 1, step 3: first trial step (dimensionless, > 0) */
+    trical_real armijo_alpha;       /**< a of Algorithm 1, step 5, in (0, 0.5) */
+    trical_real backtrack_beta;     /**< b of Algorithm 1, step 5, in (0, 1) */
+    int max_iterations;             /**< iteration cap (>= 1) */
+    int max_backtracks;             /**< line-search halvings before declaring a stall (>= 1) */
+    trical_real relative_tolerance; /**< stop when the cost decreases by less than this fraction (>= 0) */
+    trical_real gradient_tolerance; /**< stop when |grad| <= this * sqrt(N) (>= 0) */
+    trical_real collapse_ratio;     /**< fail when sigma_min(H) falls below this times its initial value, in [0, 1) */
+    trical_real min_spread;         /**< refuse data whose mean unit direction is longer than 1 - min_spread, in [0, 1) */
+} trical_settings;
+
+/**
+ * Optional per-iteration record, for convergence plots (paper Figs. 1-3).
+ * Entry 0 is the initial point, entry k the point after iteration k.
+ */
+typedef struct {
+    trical_real *cost;       /**< the solver's own cost (J for paper, J0 for quartic), or NULL */
+    trical_real *cost_other; /**< the other penalty (J0 for paper, J for quartic) at the same iterate, or NULL */
+    size_t capacity;         /**< entries available in each non-NULL array */
+    size_t length;           /**< set by the solver: entries written */
+} trical_trace;
+
+/** The calibration and what a user needs to judge it. */
+typedef struct {
+    trical_real matrix[3][3];       /**< M, row-major: calibrated = field * M (y - b); (field units)/(input units) per field */
+    trical_real offset[3];          /**< b, in input units */
+    trical_method method;
+    trical_canonical canonical;
+    trical_init initial_estimate;
+    trical_stop_reason stop_reason;
+    int converged;                  /**< 1 when a tolerance (not the cap) stopped the solver */
+    int iterations;                 /**< iterations taken (0 for the closed form) */
+    trical_real final_cost;         /**< the solver's cost at the solution, on scaled data (dimensionless) */
+    trical_real scale;              /**< input units per unit field used for scaling */
+    trical_real center[3];          /**< rough offset removed before scaling, input units */
+    size_t samples;                 /**< N */
+    trical_real magnitude_rms_before; /**< RMS of |y| / mean|y| - 1 (dimensionless) */
+    trical_real magnitude_rms_after;  /**< RMS of |M (y - b)| - 1 (dimensionless) */
+    trical_real condition_number;     /**< sigma_max(M) / sigma_min(M) */
+    trical_real singular_ratio;       /**< sigma_min(H) at the solution over sigma_min(H) at the start */
+    trical_real direction_spread;     /**< 1 - |mean of unit calibrated directions|: 0 = one direction, 1 = balanced */
+} trical_result;
+
+/** Defaults: canonical symmetric, lambda 1, t 1, a 0.3, b 0.5, and tolerances for trical_real. */
+trical_settings trical_settings_default(trical_sensor sensor, trical_method method);
+
+/**
+ * Bytes of workspace trical_calibrate() needs for n readings with this method
+ * (0 when none is needed). Returns 0 also for n == 0.
+ */
+size_t trical_workspace_size(size_t n, trical_method method);
+
+/**
+ * Calibrate from n raw readings.
+ *
+ * @param samples   n readings, row-major (x0 y0 z0 x1 y1 z1 ...), input units
+ * @param n         number of readings (>= TRICAL_MIN_SAMPLES)
+ * @param settings  settings; NULL means trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN)
+ * @param workspace at least trical_workspace_size(n, method) bytes, aligned for trical_real (NULL if 0)
+ * @param workspace_bytes size of workspace
+ * @param trace     optional per-iteration costs (NULL for none)
+ * @param result    receives the calibration; on failure its metrics describe the start point
+ * @return TRICAL_OK or the reason it failed
+ */
+trical_status trical_calibrate(const trical_real *samples, size_t n, const trical_settings *settings,
+                               void *workspace, size_t workspace_bytes, trical_trace *trace,
+                               trical_result *result);
+
+/** out = field * M (raw - b), for one reading (out may alias raw). */
+void trical_apply(const trical_result *calibration, trical_real field, const trical_real raw[3],
+                  trical_real out[3]);
+
+/** A one-line English description of a status. Never NULL. */
+const char *trical_status_str(trical_status status);
+
+/** The contract name of a method ("paper", ...), or NULL when out of range. */
+const char *trical_method_name(trical_method method);
+
+/** Parse a method name; returns TRICAL_OK or TRICAL_ERROR_INVALID_SETTINGS. */
+trical_status trical_method_from_name(const char *name, trical_method *method);
+
+/** The name of a stop reason ("relative_decrease", ...). Never NULL. */
+const char *trical_stop_reason_name(trical_stop_reason reason);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TRICAL_H */

@@ -1,0 +1,215 @@
+/**
+ * @file linalg.c
+ * @brief The small dense linear algebra the solvers need: 3x3 products,
+ *        inverse, symmetric eigen-decomposition, polar and triangular factors,
+ *        and a Cholesky solve for the normal equations (m <= 12).
+ */
+#include "trical_internal.h"
+
+void trical_mat3_identity(trical_real a[3][3]) {
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) a[i][j] = (trical_real)(i == j);
+}
+
+void trical_mat3_mul(const trical_real a[3][3], const trical_real b[3][3], trical_real out[3][3]) {
+    trical_real t[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) t[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) out[i][j] = t[i][j];
+}
+
+void trical_mat3_vec(const trical_real a[3][3], const trical_real x[3], trical_real out[3]) {
+    trical_real t[3];
+    for (int i = 0; i < 3; i++) t[i] = a[i][0] * x[0] + a[i][1] * x[1] + a[i][2] * x[2];
+    out[0] = t[0];
+    out[1] = t[1];
+    out[2] = t[2];
+}
+
+void trical_mat3_transpose(const trical_real a[3][3], trical_real out[3][3]) {
+    trical_real t[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) t[i][j] = a[j][i];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) out[i][j] = t[i][j];
+}
+
+trical_real trical_mat3_det(const trical_real a[3][3]) {
+    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+}
+
+trical_status trical_mat3_inverse(const trical_real a[3][3], trical_real out[3][3]) {
+    trical_real c[3][3];
+    c[0][0] = a[1][1] * a[2][2] - a[1][2] * a[2][1];
+    c[0][1] = a[0][2] * a[2][1] - a[0][1] * a[2][2];
+    c[0][2] = a[0][1] * a[1][2] - a[0][2] * a[1][1];
+    c[1][0] = a[1][2] * a[2][0] - a[1][0] * a[2][2];
+    c[1][1] = a[0][0] * a[2][2] - a[0][2] * a[2][0];
+    c[1][2] = a[0][2] * a[1][0] - a[0][0] * a[1][2];
+    c[2][0] = a[1][0] * a[2][1] - a[1][1] * a[2][0];
+    c[2][1] = a[0][1] * a[2][0] - a[0][0] * a[2][1];
+    c[2][2] = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+    trical_real det = a[0][0] * c[0][0] + a[0][1] * c[1][0] + a[0][2] * c[2][0];
+    trical_real norm = 0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) norm = TRICAL_FABS(a[i][j]) > norm ? TRICAL_FABS(a[i][j]) : norm;
+    /* |det| against the scale of the entries cubed: a relative singularity test. */
+    if (!(TRICAL_FABS(det) > 64 * TRICAL_EPS * norm * norm * norm)) return TRICAL_ERROR_SINGULAR;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) out[i][j] = c[i][j] / det;
+    return TRICAL_OK;
+}
+
+void trical_sym3_eigen(const trical_real a_in[3][3], trical_real w[3], trical_real V[3][3]) {
+    trical_real a[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) a[i][j] = (trical_real)0.5 * (a_in[i][j] + a_in[j][i]);
+    trical_mat3_identity(V);
+    for (int sweep = 0; sweep < 50; sweep++) {
+        trical_real off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+        trical_real diag = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
+        if (off <= TRICAL_EPS * TRICAL_EPS * diag || off == 0) break;
+        for (int p = 0; p < 2; p++) {
+            for (int q = p + 1; q < 3; q++) {
+                if (a[p][q] == 0) continue;
+                /* Rotation that zeroes a[p][q] (Golub & Van Loan, sym. Schur 2x2). */
+                trical_real theta = (a[q][q] - a[p][p]) / (2 * a[p][q]);
+                trical_real t = (theta >= 0 ? 1 : -1) / (TRICAL_FABS(theta) + TRICAL_SQRT(theta * theta + 1));
+                trical_real c = 1 / TRICAL_SQRT(t * t + 1);
+                trical_real s = t * c;
+                for (int k = 0; k < 3; k++) {
+                    trical_real akp = a[k][p], akq = a[k][q];
+                    a[k][p] = c * akp - s * akq;
+                    a[k][q] = s * akp + c * akq;
+                }
+                for (int k = 0; k < 3; k++) {
+                    trical_real apk = a[p][k], aqk = a[q][k];
+                    a[p][k] = c * apk - s * aqk;
+                    a[q][k] = s * apk + c * aqk;
+                }
+                for (int k = 0; k < 3; k++) {
+                    trical_real vkp = V[k][p], vkq = V[k][q];
+                    V[k][p] = c * vkp - s * vkq;
+                    V[k][q] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    for (int i = 0; i < 3; i++) w[i] = a[i][i];
+    /* Sort ascending, moving eigenvector columns along. */
+    for (int i = 0; i < 2; i++) {
+        int m = i;
+        for (int j = i + 1; j < 3; j++)
+            if (w[j] < w[m]) m = j;
+        if (m != i) {
+            trical_real t = w[i];
+            w[i] = w[m];
+            w[m] = t;
+            for (int k = 0; k < 3; k++) {
+                t = V[k][i];
+                V[k][i] = V[k][m];
+                V[k][m] = t;
+            }
+        }
+    }
+}
+
+/* a^T a. */
+static void gram(const trical_real a[3][3], trical_real g[3][3]) {
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) g[i][j] = a[0][i] * a[0][j] + a[1][i] * a[1][j] + a[2][i] * a[2][j];
+}
+
+void trical_mat3_singular_values(const trical_real a[3][3], trical_real s[3]) {
+    trical_real g[3][3], V[3][3];
+    gram(a, g);
+    trical_sym3_eigen(g, s, V);
+    for (int i = 0; i < 3; i++) s[i] = s[i] > 0 ? TRICAL_SQRT(s[i]) : 0;
+}
+
+/* V diag(f) V^T. */
+static void sym_from_eigen(const trical_real V[3][3], const trical_real f[3], trical_real out[3][3]) {
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) out[i][j] = V[i][0] * f[0] * V[j][0] + V[i][1] * f[1] * V[j][1] + V[i][2] * f[2] * V[j][2];
+}
+
+trical_status trical_sym3_sqrt(const trical_real a[3][3], trical_real out[3][3]) {
+    trical_real w[3], V[3][3];
+    trical_sym3_eigen(a, w, V);
+    /* Positive definite, and not so elongated that the smallest axis is lost in rounding. */
+    if (!(w[0] > 16 * TRICAL_EPS * w[2])) return TRICAL_ERROR_NOT_ELLIPSOID;
+    for (int i = 0; i < 3; i++) w[i] = TRICAL_SQRT(w[i]);
+    sym_from_eigen(V, w, out);
+    return TRICAL_OK;
+}
+
+void trical_mat3_polar(const trical_real a[3][3], trical_real P[3][3]) {
+    /* P = (a^T a)^(1/2), computed through a's Gram matrix; a is well conditioned here (a calibration). */
+    trical_real g[3][3], w[3], V[3][3];
+    gram(a, g);
+    trical_sym3_eigen(g, w, V);
+    for (int i = 0; i < 3; i++) w[i] = w[i] > 0 ? TRICAL_SQRT(w[i]) : 0;
+    sym_from_eigen(V, w, P);
+}
+
+void trical_mat3_upper(const trical_real a[3][3], trical_real R[3][3]) {
+    /* Modified Gram-Schmidt on the columns of a: a = Q R, R = Q^T a. */
+    trical_real q[3][3]; /* q[j] = column j of Q */
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) R[i][j] = 0;
+    for (int j = 0; j < 3; j++) {
+        trical_real col[3] = {a[0][j], a[1][j], a[2][j]};
+        for (int i = 0; i < j; i++) {
+            trical_real d = q[i][0] * col[0] + q[i][1] * col[1] + q[i][2] * col[2];
+            R[i][j] = d;
+            for (int k = 0; k < 3; k++) col[k] -= d * q[i][k];
+        }
+        /* Re-orthogonalise once ("twice is enough") for accuracy in float. */
+        for (int i = 0; i < j; i++) {
+            trical_real d = q[i][0] * col[0] + q[i][1] * col[1] + q[i][2] * col[2];
+            R[i][j] += d;
+            for (int k = 0; k < 3; k++) col[k] -= d * q[i][k];
+        }
+        trical_real norm = TRICAL_SQRT(col[0] * col[0] + col[1] * col[1] + col[2] * col[2]);
+        R[j][j] = norm;
+        for (int k = 0; k < 3; k++) q[j][k] = norm > 0 ? col[k] / norm : 0;
+    }
+}
+
+trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b, trical_real *x) {
+    trical_real maxdiag = 0;
+    for (int i = 0; i < m; i++) maxdiag = A[i * m + i] > maxdiag ? A[i * m + i] : maxdiag;
+    if (!(maxdiag > 0)) return TRICAL_ERROR_SINGULAR;
+    for (int j = 0; j < m; j++) {
+        trical_real d = A[j * m + j];
+        for (int k = 0; k < j; k++) d -= A[j * m + k] * A[j * m + k];
+        if (!(d > 16 * TRICAL_EPS * maxdiag)) return TRICAL_ERROR_SINGULAR;
+        d = TRICAL_SQRT(d);
+        A[j * m + j] = d;
+        for (int i = j + 1; i < m; i++) {
+            trical_real s = A[i * m + j];
+            for (int k = 0; k < j; k++) s -= A[i * m + k] * A[j * m + k];
+            A[i * m + j] = s / d;
+        }
+    }
+    trical_real y[12];
+    for (int i = 0; i < m; i++) {
+        trical_real s = b[i];
+        for (int k = 0; k < i; k++) s -= A[i * m + k] * y[k];
+        y[i] = s / A[i * m + i];
+    }
+    for (int i = m - 1; i >= 0; i--) {
+        trical_real s = y[i];
+        for (int k = i + 1; k < m; k++) s -= A[k * m + i] * x[k];
+        x[i] = s / A[i * m + i];
+    }
+    return TRICAL_OK;
+}
+
+int trical_all_finite(const trical_real *x, size_t n) {
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(x[i])) return 0;
+    return 1;
+}

@@ -1,0 +1,168 @@
+/**
+ * @file solver_gn.c
+ * @brief Method `gn`: the paper's quadratic formulation (10) with the unit-norm
+ *        constraint kept exact. For fixed (H, v) the best n_k is
+ *        (H z_k - v) / |H z_k - v|, which leaves
+ *
+ *            min over (H, v) of  F = sum_k (|H z_k - v| - 1)^2,
+ *
+ *        solved by Levenberg-Marquardt over a symmetric H (6 parameters, the
+ *        gauge that fixes the unobservable rotation: every H is R P with P
+ *        symmetric) and v (3). One pass over the data per iteration builds the
+ *        9x9 normal equations at the trial point; no memory beyond the readings.
+ *
+ * Parameters q = [H11 H22 H33 H12 H13 H23 v1 v2 v3]. With w = H z - v and
+ * u = w / |w|: dr/dHii = u_i z_i, dr/dHij = u_i z_j + u_j z_i, dr/dv = -u.
+ */
+#include "trical_internal.h"
+
+#include <string.h>
+
+#define GN_P 9
+#define GN_MU_START ((trical_real)1e-3)
+#define GN_MU_MAX ((trical_real)1e12)
+
+static void gn_to_estimate(const trical_real q[GN_P], trical_estimate *e) {
+    e->H[0][0] = q[0];
+    e->H[1][1] = q[1];
+    e->H[2][2] = q[2];
+    e->H[0][1] = e->H[1][0] = q[3];
+    e->H[0][2] = e->H[2][0] = q[4];
+    e->H[1][2] = e->H[2][1] = q[5];
+    e->v[0] = q[6];
+    e->v[1] = q[7];
+    e->v[2] = q[8];
+}
+
+/* F(q), and when JtJ is not NULL the normal equations JtJ (9x9) and Jtr (9). */
+static trical_real gn_pass(const trical_problem *p, const trical_real q[GN_P], trical_real *JtJ, trical_real *Jtr) {
+    trical_estimate e;
+    gn_to_estimate(q, &e);
+    trical_real cost = 0;
+    if (JtJ) {
+        memset(JtJ, 0, GN_P * GN_P * sizeof *JtJ);
+        memset(Jtr, 0, GN_P * sizeof *Jtr);
+    }
+    for (size_t k = 0; k < p->n; k++) {
+        trical_real z[3], w[3];
+        trical_problem_scaled(p, k, z);
+        trical_mat3_vec(e.H, z, w);
+        for (int i = 0; i < 3; i++) w[i] -= e.v[i];
+        trical_real norm = TRICAL_SQRT(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+        trical_real r = norm - 1;
+        cost += r * r;
+        if (!JtJ || norm == 0) continue;
+        trical_real u[3] = {w[0] / norm, w[1] / norm, w[2] / norm};
+        trical_real d[GN_P] = {u[0] * z[0],
+                               u[1] * z[1],
+                               u[2] * z[2],
+                               u[0] * z[1] + u[1] * z[0],
+                               u[0] * z[2] + u[2] * z[0],
+                               u[1] * z[2] + u[2] * z[1],
+                               -u[0],
+                               -u[1],
+                               -u[2]};
+        for (int i = 0; i < GN_P; i++) {
+            Jtr[i] += d[i] * r;
+            for (int j = i; j < GN_P; j++) JtJ[GN_P * i + j] += d[i] * d[j];
+        }
+    }
+    if (JtJ)
+        for (int i = 0; i < GN_P; i++)
+            for (int j = 0; j < i; j++) JtJ[GN_P * i + j] = JtJ[GN_P * j + i];
+    return cost;
+}
+
+/* The symmetric gauge of any initial estimate: H = R P gives n' = R^T n = P z - R^T v. */
+static trical_status gn_from_estimate(const trical_estimate *e, trical_real q[GN_P]) {
+    trical_real P[3][3], Hinv[3][3], PHinv[3][3], v[3];
+    trical_mat3_polar(e->H, P);
+    trical_status st = trical_mat3_inverse(e->H, Hinv);
+    if (st != TRICAL_OK) return st;
+    trical_mat3_mul(P, Hinv, PHinv); /* R^T = P H^-1 */
+    trical_mat3_vec(PHinv, e->v, v);
+    const trical_real init[GN_P] = {P[0][0], P[1][1], P[2][2], P[0][1], P[0][2], P[1][2], v[0], v[1], v[2]};
+    memcpy(q, init, sizeof init);
+    return TRICAL_OK;
+}
+
+static size_t gn_workspace(size_t n) {
+    (void)n;
+    return 0;
+}
+
+static trical_status gn_solve(const trical_problem *p, const trical_settings *s, trical_estimate *estimate,
+                              void *work, size_t work_bytes, trical_trace *trace, trical_solver_report *report) {
+    (void)work;
+    (void)work_bytes;
+    trical_real q[GN_P], JtJ[GN_P * GN_P], Jtr[GN_P];
+    trical_status st = gn_from_estimate(estimate, q);
+    if (st != TRICAL_OK) return st;
+    const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
+    trical_real F = gn_pass(p, q, JtJ, Jtr);
+    trical_real mu = GN_MU_START;
+    if (trace) {
+        trace->length = 0;
+        if (trace->capacity > 0) {
+            if (trace->cost) trace->cost[0] = F;
+            if (trace->cost_other) trace->cost_other[0] = (trical_real)NAN;
+            trace->length = 1;
+        }
+    }
+    report->iterations = 0;
+    report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
+    for (int it = 1; it <= s->max_iterations; it++) {
+        trical_real g2 = 0;
+        for (int i = 0; i < GN_P; i++) g2 += 4 * Jtr[i] * Jtr[i]; /* grad F = 2 J^T r */
+        if (TRICAL_SQRT(g2) <= gradient_limit) {
+            report->stop_reason = TRICAL_STOP_GRADIENT;
+            break;
+        }
+        /* Damp until a step decreases F (Marquardt's scaling by diag(J^T J)). */
+        int accepted = 0;
+        trical_real q_trial[GN_P], JtJ_trial[GN_P * GN_P], Jtr_trial[GN_P], F_trial = F;
+        while (mu <= GN_MU_MAX) {
+            trical_real A[GN_P * GN_P], delta[GN_P], rhs[GN_P];
+            memcpy(A, JtJ, sizeof A);
+            for (int i = 0; i < GN_P; i++) {
+                A[GN_P * i + i] += mu * JtJ[GN_P * i + i];
+                rhs[i] = -Jtr[i];
+            }
+            if (trical_cholesky_solve(A, GN_P, rhs, delta) == TRICAL_OK) {
+                for (int i = 0; i < GN_P; i++) q_trial[i] = q[i] + delta[i];
+                F_trial = gn_pass(p, q_trial, JtJ_trial, Jtr_trial);
+                if (F_trial <= F) {
+                    accepted = 1;
+                    break;
+                }
+            }
+            mu *= 10;
+        }
+        if (!accepted) {
+            report->stop_reason = TRICAL_STOP_STALLED;
+            break;
+        }
+        mu = mu / 10 > GN_MU_START * (trical_real)1e-6 ? mu / 10 : GN_MU_START * (trical_real)1e-6;
+        trical_real F_prev = F;
+        memcpy(q, q_trial, sizeof q);
+        memcpy(JtJ, JtJ_trial, sizeof JtJ);
+        memcpy(Jtr, Jtr_trial, sizeof Jtr);
+        F = F_trial;
+        report->iterations = it;
+        if (trace && trace->length < trace->capacity) {
+            if (trace->cost) trace->cost[trace->length] = F;
+            if (trace->cost_other) trace->cost_other[trace->length] = (trical_real)NAN;
+            trace->length++;
+        }
+        if (F_prev - F <= s->relative_tolerance * F_prev) {
+            report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
+            break;
+        }
+    }
+    report->final_cost = F;
+    report->converged = report->stop_reason != TRICAL_STOP_MAX_ITERATIONS;
+    gn_to_estimate(q, estimate);
+    return TRICAL_OK;
+}
+
+const trical_solver trical_solver_gn = {TRICAL_METHOD_GN, "gn", gn_workspace, gn_solve};

@@ -1,0 +1,55 @@
+/**
+ * @file status.c
+ * @brief Names and messages: status codes, method names, stop reasons.
+ */
+#include "trical_internal.h"
+
+#include <string.h>
+
+const char *trical_status_str(trical_status status) {
+    switch (status) {
+    case TRICAL_OK: return "success";
+    case TRICAL_ERROR_NULL_ARGUMENT: return "a required pointer argument is NULL";
+    case TRICAL_ERROR_INVALID_SETTINGS: return "a setting is out of its documented range";
+    case TRICAL_ERROR_TOO_FEW_SAMPLES: return "too few readings (at least 10 are needed)";
+    case TRICAL_ERROR_NONFINITE_INPUT: return "a reading is NaN or infinite";
+    case TRICAL_ERROR_WORKSPACE_TOO_SMALL: return "the workspace is smaller than trical_workspace_size()";
+    case TRICAL_ERROR_WORKSPACE_MISALIGNED: return "the workspace is not aligned for trical_real";
+    case TRICAL_ERROR_DEGENERATE_INPUT:
+        return "the readings do not cover enough orientations (they lie in a plane or point one way)";
+    case TRICAL_ERROR_NOT_ELLIPSOID: return "the fitted quadric is not an ellipsoid (poor orientation coverage?)";
+    case TRICAL_ERROR_COLLAPSED:
+        return "the solution collapsed toward the degenerate minimum (poor orientation coverage)";
+    case TRICAL_ERROR_SINGULAR: return "a matrix became singular during the solve";
+    case TRICAL_ERROR_NUMERICAL: return "the solver produced a non-finite value";
+    }
+    return "unknown status";
+}
+
+static const char *const method_names[TRICAL_METHOD_COUNT] = {"paper", "quartic", "ellipsoid", "gn", "ml"};
+
+const char *trical_method_name(trical_method method) {
+    if ((int)method < 0 || (int)method >= TRICAL_METHOD_COUNT) return NULL;
+    return method_names[method];
+}
+
+trical_status trical_method_from_name(const char *name, trical_method *method) {
+    if (!name || !method) return TRICAL_ERROR_NULL_ARGUMENT;
+    for (int i = 0; i < TRICAL_METHOD_COUNT; i++)
+        if (strcmp(name, method_names[i]) == 0) {
+            *method = (trical_method)i;
+            return TRICAL_OK;
+        }
+    return TRICAL_ERROR_INVALID_SETTINGS;
+}
+
+const char *trical_stop_reason_name(trical_stop_reason reason) {
+    switch (reason) {
+    case TRICAL_STOP_CLOSED_FORM: return "closed_form";
+    case TRICAL_STOP_RELATIVE_DECREASE: return "relative_decrease";
+    case TRICAL_STOP_GRADIENT: return "gradient";
+    case TRICAL_STOP_MAX_ITERATIONS: return "max_iterations";
+    case TRICAL_STOP_STALLED: return "stalled";
+    }
+    return "unknown";
+}

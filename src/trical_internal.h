@@ -1,0 +1,174 @@
+/**
+ * @file trical_internal.h
+ * @brief Shared pieces of the C core: the scaled problem, small linear algebra,
+ *        the solver interface. Not installed; the C tests include it.
+ */
+#ifndef TRICAL_INTERNAL_H
+#define TRICAL_INTERNAL_H
+
+#include "trical.h"
+
+#include <float.h>
+#include <math.h>
+
+#if defined(TRICAL_USE_FLOAT)
+#define TRICAL_EPS FLT_EPSILON
+#define TRICAL_SQRT sqrtf
+#define TRICAL_FABS fabsf
+#else
+#define TRICAL_EPS DBL_EPSILON
+#define TRICAL_SQRT sqrt
+#define TRICAL_FABS fabs
+#endif
+
+/* ---------------------------------------------------------------- problem */
+
+/**
+ * Readings and the affine map to unit scale: z_k = (y_k - center) / scale.
+ * The solvers see only z; nothing is copied.
+ */
+typedef struct {
+    const trical_real *samples; /**< raw, row-major, n x 3 */
+    size_t n;
+    trical_real center[3]; /**< rough offset, input units */
+    trical_real scale;     /**< input units per unit field */
+    trical_real inv_scale;
+} trical_problem;
+
+/** z = (y_k - center) / scale. */
+static inline void trical_problem_scaled(const trical_problem *p, size_t k, trical_real z[3]) {
+    const trical_real *y = p->samples + 3 * k;
+    z[0] = (y[0] - p->center[0]) * p->inv_scale;
+    z[1] = (y[1] - p->center[1]) * p->inv_scale;
+    z[2] = (y[2] - p->center[2]) * p->inv_scale;
+}
+
+/**
+ * Rough offset and scale. Magnetometer: the linear least-squares sphere fit
+ * |y - c|^2 = r^2 (center c, scale r). Accelerometer: c = 0 and r = RMS |y|,
+ * the paper's assumption of a bias small against 1 g, under which H = I, v = 0
+ * is the initial estimate. Fails with TRICAL_ERROR_DEGENERATE_INPUT when the
+ * readings do not span three dimensions (a plane, a line, one point).
+ */
+trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n, trical_sensor sensor);
+
+/* ------------------------------------------------------------- estimates */
+
+/** A calibration on the scaled data: n_hat = H z - v (paper eq. 9). */
+typedef struct {
+    trical_real H[3][3];
+    trical_real v[3];
+} trical_estimate;
+
+/** H = I, v = 0. */
+void trical_estimate_identity(trical_estimate *e);
+
+/** The algebraic ellipsoid fit (9 parameters, unconstrained; sec. III, refs [4], [9]). */
+trical_status trical_ellipsoid_fit(const trical_problem *p, trical_estimate *e);
+
+/* --------------------------------------------------------------- solvers */
+
+/** What an iterative solver reports besides its estimate. */
+typedef struct {
+    int iterations;
+    int converged;
+    trical_stop_reason stop_reason;
+    trical_real final_cost;
+} trical_solver_report;
+
+/**
+ * One solver: improves *estimate in place (it holds the initial estimate on
+ * entry). work has at least workspace_size(n) bytes, aligned for trical_real.
+ */
+typedef struct {
+    trical_method method;
+    const char *name;
+    size_t (*workspace_size)(size_t n);
+    trical_status (*solve)(const trical_problem *p, const trical_settings *s, trical_estimate *estimate,
+                           void *work, size_t work_bytes, trical_trace *trace, trical_solver_report *report);
+} trical_solver;
+
+/** The solver of a method, or NULL. */
+const trical_solver *trical_solver_find(trical_method method);
+
+extern const trical_solver trical_solver_paper;
+extern const trical_solver trical_solver_quartic;
+extern const trical_solver trical_solver_ellipsoid;
+extern const trical_solver trical_solver_gn;
+extern const trical_solver trical_solver_ml;
+
+/* ------------------------------------------------- penalty functions (7, 11) */
+
+/**
+ * x layout for both penalty functions: 9 matrix entries (row-major), 3 vector
+ * entries, then n_1..n_N (3 each). For J (eq. 11) the matrix is H and the
+ * vector v; for J0 (eq. 7) they are T and h.
+ */
+#define TRICAL_X_SIZE(n) (12 + 3 * (n))
+
+/**
+ * A penalty function of x = [params (12), n_1..n_N] with the params and the
+ * directions passed apart, so that the other formulation can be evaluated at
+ * the same n_k. grad (if not NULL) receives the TRICAL_X_SIZE(n) derivatives.
+ */
+typedef trical_real (*trical_cost_fn)(const trical_problem *p, trical_real lambda, const trical_real params[12],
+                                       const trical_real *n_dirs, trical_real *grad);
+
+/** J of eq. 11, params = [vec(H) row-major, v]; gradient with NOTES.md errata 1 and 3. */
+trical_real trical_cost_j(const trical_problem *p, trical_real lambda, const trical_real params[12],
+                          const trical_real *n_dirs, trical_real *grad);
+
+/** J0 of eq. 7, params = [vec(T) row-major, h]; gradient with NOTES.md erratum 2. */
+trical_real trical_cost_j0(const trical_problem *p, trical_real lambda, const trical_real params[12],
+                           const trical_real *n_dirs, trical_real *grad);
+
+/**
+ * (H, v) <-> (T, h): out matrix = in matrix^-1, out vector = in matrix^-1 in vector.
+ * The same map takes eq. 9's parameters to eq. 5's and back.
+ */
+trical_status trical_params_invert(const trical_real in[12], trical_real out[12]);
+
+/** Reals of work memory trical_descent() needs. */
+#define TRICAL_DESCENT_WORK(n) (3 * TRICAL_X_SIZE(n))
+
+/**
+ * Gradient descent with backtracking (Armijo) line search: Algorithm 1 with
+ * NOTES.md errata 4 and 5, on cost over x (TRICAL_X_SIZE(n) entries, updated
+ * in place). Each line search starts from min(t0, t_last / beta). When other
+ * is not NULL, it is evaluated at every iterate (after trical_params_invert)
+ * into trace->cost_other. work holds TRICAL_DESCENT_WORK(n) reals.
+ */
+void trical_descent(const trical_problem *p, const trical_settings *s, trical_cost_fn cost, trical_cost_fn other,
+                    trical_real *x, trical_real *work, trical_trace *trace, trical_solver_report *report);
+
+/* ---------------------------------------------------------- linear algebra */
+
+void trical_mat3_identity(trical_real a[3][3]);
+void trical_mat3_mul(const trical_real a[3][3], const trical_real b[3][3], trical_real out[3][3]);
+void trical_mat3_vec(const trical_real a[3][3], const trical_real x[3], trical_real out[3]);
+void trical_mat3_transpose(const trical_real a[3][3], trical_real out[3][3]);
+trical_real trical_mat3_det(const trical_real a[3][3]);
+/** Inverse; returns TRICAL_ERROR_SINGULAR when |det| is negligible against the entries. */
+trical_status trical_mat3_inverse(const trical_real a[3][3], trical_real out[3][3]);
+/** Eigen-decomposition of a symmetric matrix (cyclic Jacobi): a = V diag(w) V^T, w ascending, V columns. */
+void trical_sym3_eigen(const trical_real a[3][3], trical_real w[3], trical_real V[3][3]);
+/** Singular values of a, ascending. */
+void trical_mat3_singular_values(const trical_real a[3][3], trical_real s[3]);
+/** Symmetric positive definite polar factor P = sqrt(a^T a), so that a = R P. */
+void trical_mat3_polar(const trical_real a[3][3], trical_real P[3][3]);
+/** Upper-triangular R with positive diagonal, R = Q^T a (Householder-free Gram-Schmidt on a's columns). */
+void trical_mat3_upper(const trical_real a[3][3], trical_real R[3][3]);
+/** Symmetric square root of a symmetric positive definite matrix; TRICAL_ERROR_NOT_ELLIPSOID if not PD. */
+trical_status trical_sym3_sqrt(const trical_real a[3][3], trical_real out[3][3]);
+
+/**
+ * Solve the m x m symmetric positive definite system A x = b (A row-major,
+ * destroyed: it receives its Cholesky factor), m <= 12. x may alias b.
+ * TRICAL_ERROR_SINGULAR when A is not positive definite at working precision.
+ */
+trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b, trical_real *x);
+
+/** 1 when every entry of the n-vector is finite. */
+int trical_all_finite(const trical_real *x, size_t n);
+
+#endif /* TRICAL_INTERNAL_H */
