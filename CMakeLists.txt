@@ -57,3 +57,16 @@ if(TRICAL_BUILD_PYTHON)
   target_compile_options(_trical PRIVATE ${TRICAL_WARNINGS})
   install(TARGETS _trical DESTINATION trical)
 endif()
+
+# ---- the C example (built with the tests, run by them on a bundled recording) -------
+if(TRICAL_BUILD_TESTS AND NOT TRICAL_BUILD_PYTHON)
+  add_executable(calibrate_stdin examples/c/calibrate_stdin.c)
+  target_link_libraries(calibrate_stdin PRIVATE trical)
+  target_compile_options(calibrate_stdin PRIVATE ${TRICAL_WARNINGS})
+endif()
+if(TRICAL_BUILD_TESTS AND NOT TRICAL_BUILD_PYTHON AND TRICAL_REAL STREQUAL "double")
+  add_test(NAME example_calibrate_stdin
+           COMMAND sh -c "$<TARGET_FILE:calibrate_stdin> mag < '${CMAKE_CURRENT_SOURCE_DIR}/examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv'")
+  set_tests_properties(example_calibrate_stdin PROPERTIES
+                       PASS_REGULAR_EXPRESSION "22745 readings, [0-9]+ iterations, converged")
+endif()

@@ -151,7 +151,10 @@ typedef struct {
     trical_real direction_spread;     /**< 1 - |mean of unit calibrated directions|: 0 = one direction, 1 = balanced */
 } trical_result;
 
-/** Defaults: canonical symmetric, lambda 1, t 1, a 0.3, b 0.5, and tolerances for trical_real. */
+/**
+ * Defaults: canonical symmetric, lambda 1, t 1, a 0.3, b 0.5, tolerances for trical_real,
+ * and an iteration cap of 100000 for paper/quartic, 200 for gn/ml.
+ */
 trical_settings trical_settings_default(trical_sensor sensor, trical_method method);
 
 /**
@@ -165,7 +168,7 @@ size_t trical_workspace_size(size_t n, trical_method method);
  *
  * @param samples   n readings, row-major (x0 y0 z0 x1 y1 z1 ...), input units
  * @param n         number of readings (>= TRICAL_MIN_SAMPLES)
- * @param settings  settings; NULL means trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN)
+ * @param settings  settings; NULL means trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML)
  * @param workspace at least trical_workspace_size(n, method) bytes, aligned for trical_real (NULL if 0)
  * @param workspace_bytes size of workspace
  * @param trace     optional per-iteration costs (NULL for none)

@@ -10,6 +10,7 @@
 
 static const trical_solver *const solvers[] = {
     &trical_solver_paper, &trical_solver_quartic, &trical_solver_ellipsoid, &trical_solver_gn,
+    &trical_solver_ml,
 };
 
 const trical_solver *trical_solver_find(trical_method method) {
@@ -27,7 +28,9 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.initial_step = 1;
     s.armijo_alpha = (trical_real)0.3;
     s.backtrack_beta = (trical_real)0.5;
-    s.max_iterations = 100000;
+    /* Gradient descent needs ~N iterations (NOTES.md); the second-order solvers converge in
+     * a handful, so many more means a valley the data do not determine. */
+    s.max_iterations = (method == TRICAL_METHOD_PAPER || method == TRICAL_METHOD_QUARTIC) ? 100000 : 200;
     s.max_backtracks = 60;
     /* A decrease below ~100 ulps of J is rounding, not progress. */
     s.relative_tolerance = 100 * TRICAL_EPS;
@@ -126,7 +129,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     if (!result || !samples) return TRICAL_ERROR_NULL_ARGUMENT;
     memset(result, 0, sizeof *result);
     if (trace) trace->length = 0;
-    trical_settings s = settings ? *settings : trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    trical_settings s = settings ? *settings : trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
     trical_status st = check_settings(&s);
     if (st != TRICAL_OK) return st;
     const trical_solver *solver = trical_solver_find(s.method);

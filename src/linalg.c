@@ -129,10 +129,11 @@ void trical_mat3_singular_values(const trical_real a[3][3], trical_real s[3]) {
     for (int i = 0; i < 3; i++) s[i] = s[i] > 0 ? TRICAL_SQRT(s[i]) : 0;
 }
 
-/* V diag(f) V^T. */
+/* V diag(f) V^T, exactly symmetric: one triangle computed, mirrored. */
 static void sym_from_eigen(const trical_real V[3][3], const trical_real f[3], trical_real out[3][3]) {
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) out[i][j] = V[i][0] * f[0] * V[j][0] + V[i][1] * f[1] * V[j][1] + V[i][2] * f[2] * V[j][2];
+        for (int j = i; j < 3; j++)
+            out[i][j] = out[j][i] = V[i][0] * f[0] * V[j][0] + V[i][1] * f[1] * V[j][1] + V[i][2] * f[2] * V[j][2];
 }
 
 trical_status trical_sym3_sqrt(const trical_real a[3][3], trical_real out[3][3]) {
@@ -154,9 +155,11 @@ void trical_mat3_polar(const trical_real a[3][3], trical_real P[3][3]) {
     sym_from_eigen(V, w, P);
 }
 
-void trical_mat3_upper(const trical_real a[3][3], trical_real R[3][3]) {
-    /* Modified Gram-Schmidt on the columns of a: a = Q R, R = Q^T a. */
-    trical_real q[3][3]; /* q[j] = column j of Q */
+void trical_mat3_upper(const trical_real a_in[3][3], trical_real R[3][3]) {
+    /* Modified Gram-Schmidt on the columns of a: a = Q R, R = Q^T a. R may alias a_in. */
+    trical_real a[3][3], q[3][3]; /* q[j] = column j of Q */
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) a[i][j] = a_in[i][j];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) R[i][j] = 0;
     for (int j = 0; j < 3; j++) {

@@ -6,6 +6,8 @@
  */
 #include "trical_internal.h"
 
+#include <string.h>
+
 /* Readings whose spread about their mean is flatter than this (smallest over largest
  * eigenvalue of the covariance) lie in a plane: a sphere fit is undetermined. */
 #define TRICAL_PLANAR_RATIO ((trical_real)1e-3)
@@ -67,4 +69,15 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
 void trical_estimate_identity(trical_estimate *e) {
     trical_mat3_identity(e->H);
     e->v[0] = e->v[1] = e->v[2] = 0;
+}
+
+trical_status trical_estimate_symmetrize(trical_estimate *e) {
+    trical_real P[3][3], Hinv[3][3], Rt[3][3];
+    trical_status st = trical_mat3_inverse(e->H, Hinv);
+    if (st != TRICAL_OK) return st;
+    trical_mat3_polar(e->H, P);
+    trical_mat3_mul(P, Hinv, Rt); /* H = R P, so R^T = P H^-1 */
+    trical_mat3_vec(Rt, e->v, e->v);
+    memcpy(e->H, P, sizeof P);
+    return TRICAL_OK;
 }

@@ -34,54 +34,70 @@ static void gn_to_estimate(const trical_real q[GN_P], trical_estimate *e) {
     e->v[2] = q[8];
 }
 
-/* F(q), and when JtJ is not NULL the normal equations JtJ (9x9) and Jtr (9). */
+/* One sample at e: the residual r = |H z - v| - 1 and, when d is not NULL, dr/dq
+ * into d. Returns 0 (d untouched) when H z - v = 0, where r is not differentiable. */
+static int gn_residual(const trical_estimate *e, const trical_real z[3], trical_real *r, trical_real d[GN_P]) {
+    trical_real w[3];
+    trical_mat3_vec(e->H, z, w);
+    for (int i = 0; i < 3; i++) w[i] -= e->v[i];
+    trical_real norm = TRICAL_SQRT(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    *r = norm - 1;
+    if (!d || norm == 0) return 0;
+    const trical_real inv = 1 / norm;
+    trical_real u[3] = {w[0] * inv, w[1] * inv, w[2] * inv};
+    d[0] = u[0] * z[0];
+    d[1] = u[1] * z[1];
+    d[2] = u[2] * z[2];
+    d[3] = u[0] * z[1] + u[1] * z[0];
+    d[4] = u[0] * z[2] + u[2] * z[0];
+    d[5] = u[1] * z[2] + u[2] * z[1];
+    d[6] = -u[0];
+    d[7] = -u[1];
+    d[8] = -u[2];
+    return 1;
+}
+
+trical_real trical_gn_residual(const trical_real q[9], const trical_real z[3], trical_real dr_dq[9]) {
+    trical_estimate e;
+    trical_real r;
+    gn_to_estimate(q, &e);
+    if (!gn_residual(&e, z, &r, dr_dq) && dr_dq) memset(dr_dq, 0, GN_P * sizeof *dr_dq);
+    return r;
+}
+
+/* F(q), and when JtJ is not NULL the normal equations JtJ (9x9) and Jtr (9). The sums
+ * run in locals, which the compiler can keep in registers (the outputs could alias). */
 static trical_real gn_pass(const trical_problem *p, const trical_real q[GN_P], trical_real *JtJ, trical_real *Jtr) {
     trical_estimate e;
     gn_to_estimate(q, &e);
-    trical_real cost = 0;
-    if (JtJ) {
-        memset(JtJ, 0, GN_P * GN_P * sizeof *JtJ);
-        memset(Jtr, 0, GN_P * sizeof *Jtr);
-    }
+    trical_real cost = 0, A[GN_P * GN_P] = {0}, g[GN_P] = {0};
     for (size_t k = 0; k < p->n; k++) {
-        trical_real z[3], w[3];
+        trical_real z[3], r, d[GN_P];
         trical_problem_scaled(p, k, z);
-        trical_mat3_vec(e.H, z, w);
-        for (int i = 0; i < 3; i++) w[i] -= e.v[i];
-        trical_real norm = TRICAL_SQRT(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-        trical_real r = norm - 1;
+        int differentiable = gn_residual(&e, z, &r, JtJ ? d : NULL);
         cost += r * r;
-        if (!JtJ || norm == 0) continue;
-        trical_real u[3] = {w[0] / norm, w[1] / norm, w[2] / norm};
-        trical_real d[GN_P] = {u[0] * z[0],
-                               u[1] * z[1],
-                               u[2] * z[2],
-                               u[0] * z[1] + u[1] * z[0],
-                               u[0] * z[2] + u[2] * z[0],
-                               u[1] * z[2] + u[2] * z[1],
-                               -u[0],
-                               -u[1],
-                               -u[2]};
+        if (!differentiable) continue;
         for (int i = 0; i < GN_P; i++) {
-            Jtr[i] += d[i] * r;
-            for (int j = i; j < GN_P; j++) JtJ[GN_P * i + j] += d[i] * d[j];
+            g[i] += d[i] * r;
+            for (int j = i; j < GN_P; j++) A[GN_P * i + j] += d[i] * d[j];
         }
     }
-    if (JtJ)
-        for (int i = 0; i < GN_P; i++)
-            for (int j = 0; j < i; j++) JtJ[GN_P * i + j] = JtJ[GN_P * j + i];
+    if (JtJ) {
+        for (int i = 0; i < GN_P; i++) {
+            Jtr[i] = g[i];
+            for (int j = 0; j < GN_P; j++) JtJ[GN_P * i + j] = j >= i ? A[GN_P * i + j] : A[GN_P * j + i];
+        }
+    }
     return cost;
 }
 
-/* The symmetric gauge of any initial estimate: H = R P gives n' = R^T n = P z - R^T v. */
-static trical_status gn_from_estimate(const trical_estimate *e, trical_real q[GN_P]) {
-    trical_real P[3][3], Hinv[3][3], PHinv[3][3], v[3];
-    trical_mat3_polar(e->H, P);
-    trical_status st = trical_mat3_inverse(e->H, Hinv);
+/* q of the symmetric gauge of any initial estimate. */
+static trical_status gn_from_estimate(const trical_estimate *e_in, trical_real q[GN_P]) {
+    trical_estimate e = *e_in;
+    trical_status st = trical_estimate_symmetrize(&e);
     if (st != TRICAL_OK) return st;
-    trical_mat3_mul(P, Hinv, PHinv); /* R^T = P H^-1 */
-    trical_mat3_vec(PHinv, e->v, v);
-    const trical_real init[GN_P] = {P[0][0], P[1][1], P[2][2], P[0][1], P[0][2], P[1][2], v[0], v[1], v[2]};
+    const trical_real init[GN_P] = {e.H[0][0], e.H[1][1], e.H[2][2], e.H[0][1], e.H[0][2],
+                                    e.H[1][2], e.v[0],    e.v[1],    e.v[2]};
     memcpy(q, init, sizeof init);
     return TRICAL_OK;
 }

@@ -63,6 +63,12 @@ typedef struct {
 /** H = I, v = 0. */
 void trical_estimate_identity(trical_estimate *e);
 
+/**
+ * The same calibration with a symmetric H (the gauge of `gn` and `ml`):
+ * H = R P gives R^T n = P z - R^T v, so H <- P, v <- R^T v.
+ */
+trical_status trical_estimate_symmetrize(trical_estimate *e);
+
 /** The algebraic ellipsoid fit (9 parameters, unconstrained; sec. III, refs [4], [9]). */
 trical_status trical_ellipsoid_fit(const trical_problem *p, trical_estimate *e);
 
@@ -96,6 +102,27 @@ extern const trical_solver trical_solver_quartic;
 extern const trical_solver trical_solver_ellipsoid;
 extern const trical_solver trical_solver_gn;
 extern const trical_solver trical_solver_ml;
+
+/* ------------------------------------------ residuals of gn and ml (tests) */
+
+/**
+ * gn's residual for one scaled reading z, q = [H11 H22 H33 H12 H13 H23 v1 v2 v3]
+ * (symmetric H): returns r = |H z - v| - 1 and, when dr_dq is not NULL, its 9
+ * derivatives (zeros where H z - v = 0). The code gn's normal equations use.
+ */
+trical_real trical_gn_residual(const trical_real q[9], const trical_real z[3], trical_real dr_dq[9]);
+
+/** ml's move on the sphere: out = normalize(n + d[0] e1 + d[1] e2), [e1 e2] its tangent basis at the unit n. */
+void trical_ml_retract(const trical_real n[3], const trical_real d[2], trical_real out[3]);
+
+/**
+ * ml's residual for one scaled reading z at the unit direction n,
+ * q = [T11 T22 T33 T12 T13 T23 h1 h2 h3] (symmetric T): r = z - T n - h, its
+ * Jacobian Jq = dr/dq and Jd = dr/dd at d = 0 for the direction moved by
+ * trical_ml_retract(n, d). The code ml's passes use.
+ */
+void trical_ml_residual_jacobian(const trical_real q[9], const trical_real z[3], const trical_real n[3],
+                                 trical_real r[3], trical_real Jq[3][9], trical_real Jd[3][2]);
 
 /* ------------------------------------------------- penalty functions (7, 11) */
 

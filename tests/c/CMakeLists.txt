@@ -7,3 +7,13 @@ foreach(src ${TRICAL_TEST_SOURCES})
   target_compile_options(${name} PRIVATE ${TRICAL_WARNINGS})
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
+
+# Shared test vectors (tests/vectors/*.json): make_vectors writes them, vectors_match checks that
+# the library still produces them (the Python tests compare the binding against the same files).
+# Regenerate after an intended change: make_vectors write <source>/tests/vectors
+if(TRICAL_REAL STREQUAL "double")
+  add_executable(make_vectors ${CMAKE_CURRENT_SOURCE_DIR}/make_vectors.c)
+  target_link_libraries(make_vectors PRIVATE trical)
+  target_compile_options(make_vectors PRIVATE ${TRICAL_WARNINGS})
+  add_test(NAME vectors_match COMMAND make_vectors check ${CMAKE_SOURCE_DIR}/tests/vectors)
+endif()

@@ -1,0 +1,286 @@
+/**
+ * @file test_invariance.c
+ * @brief What the calibration must not depend on.
+ *
+ *  1. Units. The same readings in g, in counts of 16384 LSB/g, in counts of 1000 per field
+ *     and multiplied by 1e4 give the same calibration up to the unit change c: M scales by
+ *     1/c, b by c (noisy data, every method). For c a power of two every operation of the
+ *     pipeline scales exactly (the scaling divides by a scale that is itself c times larger,
+ *     sqrt of c^2 is exact), so the results must be bit-identical after the unit change:
+ *     tolerance 0. For other c the scaled data z = (y - center) / scale differ by a few ulps
+ *     (c y is rounded), and every solver maps that perturbation to its result with a gain
+ *     of about cond(problem): tolerance UNIT_TOL below.
+ *  2. The canonical form. Symmetric: M = M^T exactly (one triangle is computed and mirrored),
+ *     and positive definite. Upper-triangular: exact zeros below the diagonal, positive
+ *     diagonal, and M_upper^T M_upper = M_sym^T M_sym (the same calibration up to a rotation),
+ *     to c eps kappa^2 |M|^2 (both factors are computed through a Gram matrix); on noise-free
+ *     data M_upper recovers the upper factor of T^-1 to the recovery tolerance.
+ *  3. The rotation the data cannot see. y = T R n + h for a random rotation R is the sensor
+ *     T R, whose readings lie on the same ellipsoid as those of T: the returned M must be the
+ *     same (noise-free data, to the recovery tolerance of test_recovery.c), although the
+ *     estimate the descent reaches differs by a rotation (checked on the solver directly).
+ */
+#include "testkit.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define N_SAMPLES 60
+#define EPS ((double)TRICAL_EPS)
+
+static trical_real base[3 * N_SAMPLES], scaled[3 * N_SAMPLES];
+static trical_real workspace[4 * TRICAL_X_SIZE(N_SAMPLES)];
+
+static const trical_method methods[4] = {TRICAL_METHOD_ELLIPSOID, TRICAL_METHOD_GN, TRICAL_METHOD_PAPER,
+                                         TRICAL_METHOD_QUARTIC};
+
+static trical_status calibrate(const trical_real *y, trical_sensor sensor, trical_method method,
+                               trical_canonical canonical, trical_result *res) {
+    trical_settings st = trical_settings_default(sensor, method);
+    st.canonical = canonical;
+    return trical_calibrate(y, N_SAMPLES, &st, workspace, sizeof workspace, NULL, res);
+}
+
+/* Largest |a - b| over the largest |b|. */
+static double mat_diff(const double a[3][3], const double b[3][3]) {
+    double d = 0, m = 0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            d = fabs(a[i][j] - b[i][j]) > d ? fabs(a[i][j] - b[i][j]) : d;
+            m = fabs(b[i][j]) > m ? fabs(b[i][j]) : m;
+        }
+    return d / m;
+}
+
+/* Recovery tolerance of test_recovery.c: where the iterative solvers stop. */
+static double recovery_tol(trical_method m) {
+#if TK_DOUBLE_BUILD
+    return m == TRICAL_METHOD_ELLIPSOID ? 1e-9 : 1e-6;
+#else
+    (void)m;
+    return 1e-4;
+#endif
+}
+
+/*
+ * UNIT_TOL, for a unit change c that is not a power of two. The readings c y are rounded
+ * (relative eps / 2), so the scaled problem is perturbed by ~eps.
+ *  - ellipsoid: a linear least-squares solve, result perturbed by ~cond * eps with cond ~ 10
+ *    here (measured ~12 eps in both builds): tolerance 256 eps.
+ *  - gn, paper, quartic stop when the cost falls by less than 100 eps (relative) in one
+ *    iteration. Near a minimum the cost is flat, J(x* + d) - J* = O(|d|^2) (relative to the
+ *    solution's scale), so that rule resolves the stopping point only to ~sqrt(100 eps):
+ *    two runs on data that differ by rounding may stop anywhere within it, and may take a
+ *    few iterations more or less. Tolerance sqrt(100 eps) = 1.5e-7 (double), 3.4e-3 (float).
+ *    (Measured at N = 60, double: gn <= 1e-10, paper/quartic <= 3e-9; float: ~1e-6 and <= 6e-5.)
+ * The exact power-of-two case (tolerance 0) is the sharp test of the unit handling.
+ */
+static double unit_tol(trical_method m) {
+    return m == TRICAL_METHOD_ELLIPSOID ? 256 * EPS : sqrt(100 * EPS);
+}
+
+static void test_units(void) {
+    /* c: the unit change from the base readings (in field units: g, or fields for the magnetometer). */
+    const double units[3] = {16384.0, 1000.0, 1e4};
+    for (int sensor = 0; sensor < 2; sensor++) {
+        const trical_sensor which = sensor ? TRICAL_SENSOR_MAG : TRICAL_SENSOR_ACCEL;
+        tk_rng r;
+        tk_sensor s;
+        tk_rng_seed(&r, 515 + (uint64_t)sensor);
+        if (sensor)
+            tk_sensor_mag(&r, 1.0, 3.0, &s);
+        else
+            tk_sensor_accel(&r, 1.0, &s);
+        tk_readings(&r, &s, &tk_full_sphere, 0.01, N_SAMPLES, NULL, base, NULL);
+        for (int m = 0; m < 4; m++) {
+            trical_result ref, res;
+            TK_CHECK_STATUS(calibrate(base, which, methods[m], TRICAL_CANONICAL_SYMMETRIC, &ref), TRICAL_OK);
+            for (int u = 0; u < 3; u++) {
+                const double c = units[u];
+                for (size_t k = 0; k < 3 * N_SAMPLES; k++) scaled[k] = (trical_real)((double)base[k] * c);
+                TK_CHECK_STATUS(calibrate(scaled, which, methods[m], TRICAL_CANONICAL_SYMMETRIC, &res), TRICAL_OK);
+                /* Undo the unit change: c M and b / c must equal the reference. */
+                double Mc[3][3], dm = 0, db = 0, bn = 0;
+                for (int i = 0; i < 3; i++) {
+                    for (int j = 0; j < 3; j++) Mc[i][j] = (double)res.matrix[i][j] * c;
+                    db = fabs((double)res.offset[i] / c - (double)ref.offset[i]) > db
+                             ? fabs((double)res.offset[i] / c - (double)ref.offset[i])
+                             : db;
+                    bn += (double)ref.offset[i] * (double)ref.offset[i];
+                }
+                double Mref[3][3];
+                for (int i = 0; i < 3; i++)
+                    for (int j = 0; j < 3; j++) Mref[i][j] = (double)ref.matrix[i][j];
+                dm = mat_diff(Mc, Mref);
+                /* The offset relative to the field (1 in base units) or |b| when larger. */
+                db /= sqrt(bn) > 1 ? sqrt(bn) : 1;
+                const int exact = c == 16384.0;
+                const double tol = exact ? 0 : unit_tol(methods[m]);
+                printf("  %-13s %-9s x %-6g: max |c M - M_ref| / |M| = %.2e, |b/c - b_ref| = %.2e (tol %.0e), "
+                       "iterations %d vs %d\n",
+                       sensor ? "magnetometer" : "accelerometer", trical_method_name(methods[m]), c, dm, db, tol,
+                       res.iterations, ref.iterations);
+                TK_CHECK_LE(dm, tol);
+                TK_CHECK_LE(db, tol);
+                if (exact) {
+                    TK_CHECK_INT(res.iterations, ref.iterations);
+                    TK_CHECK(res.final_cost == ref.final_cost);
+                }
+                /* The dimensionless metrics do not depend on the units either. */
+                TK_CHECK_CLOSE(res.magnitude_rms_after, ref.magnitude_rms_after,
+                               exact ? 0 : 10 * tol + 16 * EPS);
+                TK_CHECK_CLOSE(res.condition_number, ref.condition_number,
+                               (exact ? 0 : 10 * tol + 16 * EPS) * (double)ref.condition_number);
+            }
+        }
+    }
+}
+
+/* Positive definite by Cholesky in double (all leading minors > 0). */
+static int positive_definite(const trical_real a[3][3]) {
+    double L[3][3] = {{0}};
+    for (int j = 0; j < 3; j++) {
+        double d = (double)a[j][j];
+        for (int k = 0; k < j; k++) d -= L[j][k] * L[j][k];
+        if (!(d > 0)) return 0;
+        L[j][j] = sqrt(d);
+        for (int i = j + 1; i < 3; i++) {
+            double s = (double)a[i][j];
+            for (int k = 0; k < j; k++) s -= L[i][k] * L[j][k];
+            L[i][j] = s / L[j][j];
+        }
+    }
+    return 1;
+}
+
+static void test_canonical(void) {
+    for (int sensor = 0; sensor < 2; sensor++) {
+        const trical_sensor which = sensor ? TRICAL_SENSOR_MAG : TRICAL_SENSOR_ACCEL;
+        for (int noisy = 0; noisy < 2; noisy++) {
+            tk_rng r;
+            tk_sensor s;
+            tk_rng_seed(&r, 616 + 2 * (uint64_t)sensor + (uint64_t)noisy);
+            if (sensor)
+                tk_sensor_mag(&r, 1000.0, 3.0, &s);
+            else
+                tk_sensor_accel(&r, 16384.0, &s);
+            tk_readings(&r, &s, &tk_full_sphere, noisy ? 0.01 : 0, N_SAMPLES, NULL, base, NULL);
+            double Mu_true[3][3], b_true[3];
+            tk_sensor_truth(&s, TRICAL_CANONICAL_UPPER_TRIANGULAR, Mu_true, b_true);
+            for (int m = 0; m < 4; m++) {
+                trical_result sym, up;
+                TK_CHECK_STATUS(calibrate(base, which, methods[m], TRICAL_CANONICAL_SYMMETRIC, &sym), TRICAL_OK);
+                TK_CHECK_STATUS(calibrate(base, which, methods[m], TRICAL_CANONICAL_UPPER_TRIANGULAR, &up), TRICAL_OK);
+                TK_CHECK_INT(sym.canonical, TRICAL_CANONICAL_SYMMETRIC);
+                TK_CHECK_INT(up.canonical, TRICAL_CANONICAL_UPPER_TRIANGULAR);
+                double mmax = 0;
+                for (int i = 0; i < 3; i++)
+                    for (int j = 0; j < 3; j++)
+                        mmax = fabs((double)sym.matrix[i][j]) > mmax ? fabs((double)sym.matrix[i][j]) : mmax;
+                /* Symmetric positive definite. */
+                for (int i = 0; i < 3; i++)
+                    for (int j = 0; j < i; j++) TK_CHECK(sym.matrix[i][j] == sym.matrix[j][i]);
+                TK_CHECK(positive_definite(sym.matrix));
+                /* Upper triangular, positive diagonal. */
+                for (int i = 0; i < 3; i++) {
+                    TK_CHECK_MSG(up.matrix[i][i] > 0, "%s: upper M[%d][%d] = %g is not positive", trical_method_name(methods[m]),
+                                 i, i, (double)up.matrix[i][i]);
+                    for (int j = 0; j < i; j++) TK_CHECK(up.matrix[i][j] == 0);
+                }
+                /* The same offset, and the same calibration up to a rotation: Mu^T Mu = Ms^T Ms. */
+                for (int i = 0; i < 3; i++) TK_CHECK(up.offset[i] == sym.offset[i]);
+                const double kappa = (double)sym.condition_number;
+                for (int i = 0; i < 3; i++)
+                    for (int j = 0; j < 3; j++) {
+                        double gu = 0, gs = 0;
+                        for (int k = 0; k < 3; k++) {
+                            gu += (double)up.matrix[k][i] * (double)up.matrix[k][j];
+                            gs += (double)sym.matrix[k][i] * (double)sym.matrix[k][j];
+                        }
+                        TK_CHECK_CLOSE(gu, gs, 64 * EPS * kappa * kappa * mmax * mmax);
+                    }
+                /* Noise-free: the upper factor of the truth. */
+                if (!noisy) {
+                    double e = tk_mat_rel_err(up.matrix, Mu_true);
+                    TK_CHECK_MSG(e <= recovery_tol(methods[m]), "%s %s upper: |M - M_true| / |M_true| = %.3g > %.0e",
+                                 sensor ? "magnetometer" : "accelerometer", trical_method_name(methods[m]), e,
+                                 recovery_tol(methods[m]));
+                }
+            }
+        }
+    }
+}
+
+static void test_rotation(void) {
+    static double dirs[3 * N_SAMPLES];
+    for (int sensor = 0; sensor < 2; sensor++) {
+        const trical_sensor which = sensor ? TRICAL_SENSOR_MAG : TRICAL_SENSOR_ACCEL;
+        tk_rng r, r2;
+        tk_sensor s;
+        double R[3][3];
+        tk_rng_seed(&r, 717 + (uint64_t)sensor);
+        if (sensor)
+            tk_sensor_mag(&r, 1000.0, 3.0, &s);
+        else
+            tk_sensor_accel(&r, 1.0, &s);
+        tk_rotation(&r, R);
+        r2 = r; /* the same directions (and noise draws) for both sets */
+        tk_readings(&r, &s, &tk_full_sphere, 0, N_SAMPLES, NULL, base, dirs);
+        tk_readings(&r2, &s, &tk_full_sphere, 0, N_SAMPLES, (const double(*)[3])R, scaled, NULL);
+        double Mt[3][3], bt[3];
+        tk_sensor_truth(&s, TRICAL_CANONICAL_SYMMETRIC, Mt, bt);
+        for (int m = 0; m < 4; m++) {
+            trical_result a, b;
+            TK_CHECK_STATUS(calibrate(base, which, methods[m], TRICAL_CANONICAL_SYMMETRIC, &a), TRICAL_OK);
+            TK_CHECK_STATUS(calibrate(scaled, which, methods[m], TRICAL_CANONICAL_SYMMETRIC, &b), TRICAL_OK);
+            double Ma[3][3];
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) Ma[i][j] = (double)a.matrix[i][j];
+            double d = tk_mat_rel_err(b.matrix, Ma), tol = recovery_tol(methods[m]);
+            printf("  %-13s %-9s M(T R) vs M(T): %.2e (tol %.0e)\n", sensor ? "magnetometer" : "accelerometer",
+                   trical_method_name(methods[m]), d, 2 * tol);
+            TK_CHECK_LE(d, 2 * tol);
+            TK_CHECK_LE(tk_mat_rel_err(b.matrix, Mt), tol);
+        }
+        /* Without the canonical form the two would differ: the descent's own estimate
+         * (H / scale, before trical_calibrate takes its polar factor) depends on the data's
+         * orientation, and differs between the two sets by far more than the tolerance. */
+        {
+            trical_settings st = trical_settings_default(which, TRICAL_METHOD_PAPER);
+            trical_problem pa, pb;
+            trical_estimate ea, eb;
+            trical_solver_report rep;
+            TK_CHECK_STATUS(trical_problem_init(&pa, base, N_SAMPLES, which), TRICAL_OK);
+            TK_CHECK_STATUS(trical_problem_init(&pb, scaled, N_SAMPLES, which), TRICAL_OK);
+            if (sensor) {
+                TK_CHECK_STATUS(trical_ellipsoid_fit(&pa, &ea), TRICAL_OK);
+                TK_CHECK_STATUS(trical_ellipsoid_fit(&pb, &eb), TRICAL_OK);
+            } else {
+                trical_estimate_identity(&ea);
+                trical_estimate_identity(&eb);
+            }
+            TK_CHECK_STATUS(trical_solver_paper.solve(&pa, &st, &ea, workspace, sizeof workspace, NULL, &rep), TRICAL_OK);
+            TK_CHECK_STATUS(trical_solver_paper.solve(&pb, &st, &eb, workspace, sizeof workspace, NULL, &rep), TRICAL_OK);
+            trical_real Ha[3][3];
+            double Hb[3][3];
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) {
+                    Ha[i][j] = (trical_real)((double)ea.H[i][j] / (double)pa.scale);
+                    Hb[i][j] = (double)eb.H[i][j] / (double)pb.scale;
+                }
+            double raw = tk_mat_rel_err(Ha, Hb);
+            printf("  %-13s paper, before the canonical form: |H_a - H_b| / |H_b| = %.2e\n",
+                   sensor ? "magnetometer" : "accelerometer", raw);
+            TK_CHECK_MSG(raw > 10 * 2 * recovery_tol(TRICAL_METHOD_PAPER), /* ten times the tolerance above */
+                         "the rotation test is vacuous: the raw estimates agree to %.3g", raw);
+        }
+    }
+}
+
+int main(void) {
+    test_units();
+    test_canonical();
+    test_rotation();
+    return tk_finish("test_invariance");
+}
