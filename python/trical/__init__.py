@@ -1,0 +1,50 @@
+"""trical: calibration of 3-axis accelerometers and magnetometers.
+
+    import trical
+    cal = trical.calibrate(samples, sensor="mag")   # samples: (N, 3) raw readings
+    cal.matrix, cal.offset, cal.field, cal.converged, cal.iterations, cal.metrics
+    calibrated = cal.apply(raw)                     # field * (raw - offset) @ matrix.T
+    cal.save("params.json"); cal = trical.Calibration.load("params.json")
+    cal.save_c_header("params.h", prefix="trical_mag")
+
+The numbers come from the C99 core (include/trical.h) through the thin binding trical._trical.
+"""
+
+from . import _trical
+from .calibration import (
+    CANONICAL_FORMS,
+    DEFAULT_INPUT_UNIT,
+    DEFAULT_METHOD,
+    DEFAULT_METHODS,
+    DEFAULT_OUTPUT_UNIT,
+    FORMAT,
+    FORMAT_VERSION,
+    METHODS,
+    SENSORS,
+    SETTINGS,
+    Calibration,
+    CalibrationError,
+    InputError,
+    calibrate,
+)
+
+#: The version of the package and of the C core it was built with (CMakeLists.txt, trical.h).
+__version__ = _trical.VERSION
+
+__all__ = [
+    "CANONICAL_FORMS",
+    "Calibration",
+    "CalibrationError",
+    "DEFAULT_INPUT_UNIT",
+    "DEFAULT_METHOD",
+    "DEFAULT_METHODS",
+    "DEFAULT_OUTPUT_UNIT",
+    "FORMAT",
+    "FORMAT_VERSION",
+    "InputError",
+    "METHODS",
+    "SENSORS",
+    "SETTINGS",
+    "__version__",
+    "calibrate",
+]

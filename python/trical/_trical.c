@@ -1,0 +1,564 @@
+/**
+ * @file _trical.c
+ * @brief trical._trical: the thin CPython binding of the C core (include/trical.h).
+ *
+ * Plain C, no numpy headers: readings come in through the buffer protocol as a
+ * C-contiguous (N, 3) buffer of doubles; settings are a dict keyed by the
+ * trical_settings field names; the result is a dict keyed by the trical_result
+ * field names. No algorithm lives here: this file converts, calls
+ * trical_calibrate() with the GIL released, and converts back.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include <string.h>
+
+#include "trical.h"
+
+#if defined(TRICAL_USE_FLOAT)
+#error "the Python extension needs the double build of the C core (TRICAL_REAL=double)"
+#endif
+
+/* The buffer protocol hands us doubles; the core must compute in doubles. */
+typedef char trical_real_is_double[(sizeof(trical_real) == sizeof(double)) ? 1 : -1];
+
+static PyObject *TricalError; /* trical._trical.Error(status_code, message) */
+
+/* ------------------------------------------------------------ settings */
+
+typedef enum { FIELD_ENUM, FIELD_INT, FIELD_REAL } field_kind;
+
+typedef struct {
+    const char *name;
+    field_kind kind;
+    size_t offset;
+} settings_field;
+
+#define SETTING(name, kind) {#name, kind, offsetof(trical_settings, name)}
+
+static const settings_field settings_fields[] = {
+    SETTING(sensor, FIELD_ENUM),
+    SETTING(method, FIELD_ENUM),
+    SETTING(canonical, FIELD_ENUM),
+    SETTING(lambda, FIELD_REAL),
+    SETTING(initial_step, FIELD_REAL),
+    SETTING(armijo_alpha, FIELD_REAL),
+    SETTING(backtrack_beta, FIELD_REAL),
+    SETTING(max_iterations, FIELD_INT),
+    SETTING(max_backtracks, FIELD_INT),
+    SETTING(relative_tolerance, FIELD_REAL),
+    SETTING(gradient_tolerance, FIELD_REAL),
+    SETTING(collapse_ratio, FIELD_REAL),
+    SETTING(min_spread, FIELD_REAL),
+};
+
+#define SETTINGS_COUNT (sizeof settings_fields / sizeof settings_fields[0])
+
+static const settings_field *find_setting(const char *name) {
+    for (size_t i = 0; i < SETTINGS_COUNT; i++)
+        if (strcmp(settings_fields[i].name, name) == 0) return &settings_fields[i];
+    return NULL;
+}
+
+/* "sensor, method, ..." for error messages. */
+static PyObject *settings_names(void) {
+    PyObject *names = PyList_New((Py_ssize_t)SETTINGS_COUNT);
+    if (!names) return NULL;
+    for (size_t i = 0; i < SETTINGS_COUNT; i++) {
+        PyObject *s = PyUnicode_FromString(settings_fields[i].name);
+        if (!s) {
+            Py_DECREF(names);
+            return NULL;
+        }
+        PyList_SET_ITEM(names, (Py_ssize_t)i, s);
+    }
+    PyObject *sep = PyUnicode_FromString(", ");
+    PyObject *joined = sep ? PyUnicode_Join(sep, names) : NULL;
+    Py_XDECREF(sep);
+    Py_DECREF(names);
+    return joined;
+}
+
+/* An int from a Python integer (bool refused: True is not a count). -1 with an exception on failure. */
+static int int_from_object(PyObject *value, const char *name, long lo, long hi, long *out) {
+    if (PyBool_Check(value) || !PyIndex_Check(value)) {
+        PyErr_Format(PyExc_TypeError, "setting '%s' must be an integer, not %.100s", name, Py_TYPE(value)->tp_name);
+        return -1;
+    }
+    int overflow = 0;
+    PyObject *index = PyNumber_Index(value);
+    if (!index) return -1;
+    long v = PyLong_AsLongAndOverflow(index, &overflow);
+    Py_DECREF(index);
+    if (v == -1 && PyErr_Occurred()) return -1;
+    if (overflow || v < lo || v > hi) {
+        PyErr_Format(PyExc_ValueError, "setting '%s' must be an integer in [%ld, %ld], got %R", name, lo, hi, value);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int set_field(trical_settings *s, const settings_field *f, PyObject *value) {
+    char *base = (char *)s + f->offset;
+    if (f->kind == FIELD_REAL) {
+        double d = -1.0;
+        if (!PyBool_Check(value) && !PyUnicode_Check(value) && !PyBytes_Check(value)) d = PyFloat_AsDouble(value);
+        if (d == -1.0 && (PyErr_Occurred() || PyBool_Check(value) || PyUnicode_Check(value) || PyBytes_Check(value))) {
+            if (PyErr_Occurred() && !PyErr_ExceptionMatches(PyExc_TypeError)) return -1;
+            PyErr_Clear();
+            PyErr_Format(PyExc_TypeError, "setting '%s' must be a real number, not %.100s", f->name,
+                         Py_TYPE(value)->tp_name);
+            return -1;
+        }
+        *(trical_real *)(void *)base = (trical_real)d;
+        return 0;
+    }
+    long lo = 0, hi = 0, v = 0;
+    if (f->kind == FIELD_INT) {
+        lo = 1;
+        hi = 2147483647L;
+    } else if (strcmp(f->name, "sensor") == 0) {
+        lo = TRICAL_SENSOR_ACCEL;
+        hi = TRICAL_SENSOR_MAG;
+    } else if (strcmp(f->name, "method") == 0) {
+        lo = 0;
+        hi = TRICAL_METHOD_COUNT - 1;
+    } else {
+        lo = TRICAL_CANONICAL_SYMMETRIC;
+        hi = TRICAL_CANONICAL_UPPER_TRIANGULAR;
+    }
+    if (int_from_object(value, f->name, lo, hi, &v) < 0) return -1;
+    if (f->kind == FIELD_INT)
+        *(int *)(void *)base = (int)v;
+    else if (strcmp(f->name, "sensor") == 0)
+        s->sensor = (trical_sensor)v;
+    else if (strcmp(f->name, "method") == 0)
+        s->method = (trical_method)v;
+    else
+        s->canonical = (trical_canonical)v;
+    return 0;
+}
+
+/*
+ * Settings from a dict: the defaults of its sensor and method (MAG and GN
+ * when absent), then every other key on top. Unknown keys are a TypeError,
+ * like an unexpected keyword argument.
+ */
+static int settings_from_dict(PyObject *dict, trical_settings *s) {
+    if (!PyDict_Check(dict)) {
+        PyErr_Format(PyExc_TypeError, "settings must be a dict, not %.100s", Py_TYPE(dict)->tp_name);
+        return -1;
+    }
+    PyObject *key, *value;
+    Py_ssize_t pos = 0;
+    while (PyDict_Next(dict, &pos, &key, &value)) {
+        if (!PyUnicode_Check(key)) {
+            PyErr_Format(PyExc_TypeError, "settings keys must be str, not %.100s", Py_TYPE(key)->tp_name);
+            return -1;
+        }
+        const char *name = PyUnicode_AsUTF8(key);
+        if (!name) return -1;
+        if (!find_setting(name)) {
+            PyObject *known = settings_names();
+            if (known) {
+                PyErr_Format(PyExc_TypeError, "unknown setting %R; the settings are: %U", key, known);
+                Py_DECREF(known);
+            }
+            return -1;
+        }
+    }
+    trical_settings probe;
+    memset(&probe, 0, sizeof probe);
+    probe.sensor = TRICAL_SENSOR_MAG;
+    probe.method = TRICAL_METHOD_GN;
+    const char *first[2] = {"sensor", "method"};
+    for (int i = 0; i < 2; i++) {
+        PyObject *v = PyDict_GetItemString(dict, first[i]); /* borrowed */
+        if (v && set_field(&probe, find_setting(first[i]), v) < 0) return -1;
+    }
+    *s = trical_settings_default(probe.sensor, probe.method);
+    pos = 0;
+    while (PyDict_Next(dict, &pos, &key, &value)) {
+        const settings_field *f = find_setting(PyUnicode_AsUTF8(key));
+        if (set_field(s, f, value) < 0) return -1;
+    }
+    return 0;
+}
+
+static PyObject *settings_to_dict(const trical_settings *s) {
+    PyObject *d = PyDict_New();
+    if (!d) return NULL;
+    for (size_t i = 0; i < SETTINGS_COUNT; i++) {
+        const settings_field *f = &settings_fields[i];
+        const char *base = (const char *)s + f->offset;
+        PyObject *v;
+        if (f->kind == FIELD_REAL)
+            v = PyFloat_FromDouble((double)*(const trical_real *)(const void *)base);
+        else if (f->kind == FIELD_INT)
+            v = PyLong_FromLong(*(const int *)(const void *)base);
+        else if (strcmp(f->name, "sensor") == 0)
+            v = PyLong_FromLong((long)s->sensor);
+        else if (strcmp(f->name, "method") == 0)
+            v = PyLong_FromLong((long)s->method);
+        else
+            v = PyLong_FromLong((long)s->canonical);
+        if (!v || PyDict_SetItemString(d, f->name, v) < 0) {
+            Py_XDECREF(v);
+            Py_DECREF(d);
+            return NULL;
+        }
+        Py_DECREF(v);
+    }
+    return d;
+}
+
+/* -------------------------------------------------------------- result */
+
+static PyObject *tuple_of_reals(const trical_real *x, Py_ssize_t n) {
+    PyObject *t = PyTuple_New(n);
+    if (!t) return NULL;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *f = PyFloat_FromDouble((double)x[i]);
+        if (!f) {
+            Py_DECREF(t);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(t, i, f);
+    }
+    return t;
+}
+
+/* Steals the reference to value (NULL means an error is set). */
+static int put(PyObject *d, const char *key, PyObject *value) {
+    if (!value) return -1;
+    int rc = PyDict_SetItemString(d, key, value);
+    Py_DECREF(value);
+    return rc;
+}
+
+static PyObject *result_to_dict(const trical_result *r, trical_status status, const trical_settings *s,
+                                const trical_trace *trace) {
+    PyObject *d = PyDict_New();
+    if (!d) return NULL;
+    PyObject *rows = PyTuple_New(3);
+    if (!rows) goto fail;
+    for (Py_ssize_t i = 0; i < 3; i++) {
+        PyObject *row = tuple_of_reals(r->matrix[i], 3);
+        if (!row) {
+            Py_DECREF(rows);
+            goto fail;
+        }
+        PyTuple_SET_ITEM(rows, i, row);
+    }
+    if (put(d, "matrix", rows) < 0 || put(d, "offset", tuple_of_reals(r->offset, 3)) < 0 ||
+        put(d, "method", PyLong_FromLong((long)r->method)) < 0 ||
+        put(d, "canonical", PyLong_FromLong((long)r->canonical)) < 0 ||
+        put(d, "initial_estimate", PyLong_FromLong((long)r->initial_estimate)) < 0 ||
+        put(d, "stop_reason", PyLong_FromLong((long)r->stop_reason)) < 0 ||
+        put(d, "converged", PyBool_FromLong(r->converged)) < 0 ||
+        put(d, "iterations", PyLong_FromLong(r->iterations)) < 0 ||
+        put(d, "final_cost", PyFloat_FromDouble((double)r->final_cost)) < 0 ||
+        put(d, "scale", PyFloat_FromDouble((double)r->scale)) < 0 ||
+        put(d, "center", tuple_of_reals(r->center, 3)) < 0 ||
+        put(d, "samples", PyLong_FromSize_t(r->samples)) < 0 ||
+        put(d, "magnitude_rms_before", PyFloat_FromDouble((double)r->magnitude_rms_before)) < 0 ||
+        put(d, "magnitude_rms_after", PyFloat_FromDouble((double)r->magnitude_rms_after)) < 0 ||
+        put(d, "condition_number", PyFloat_FromDouble((double)r->condition_number)) < 0 ||
+        put(d, "singular_ratio", PyFloat_FromDouble((double)r->singular_ratio)) < 0 ||
+        put(d, "direction_spread", PyFloat_FromDouble((double)r->direction_spread)) < 0 ||
+        put(d, "status", PyLong_FromLong((long)status)) < 0 || put(d, "settings", settings_to_dict(s)) < 0)
+        goto fail;
+    size_t length = trace ? trace->length : 0;
+    if (trace && length > trace->capacity) length = trace->capacity;
+    Py_ssize_t bytes = (Py_ssize_t)(length * sizeof(double));
+    if (put(d, "trace_length", PyLong_FromSize_t(length)) < 0 ||
+        put(d, "trace_cost", PyBytes_FromStringAndSize(trace ? (const char *)trace->cost : "", bytes)) < 0 ||
+        put(d, "trace_cost_other", PyBytes_FromStringAndSize(trace ? (const char *)trace->cost_other : "", bytes)) <
+            0)
+        goto fail;
+    return d;
+fail:
+    Py_DECREF(d);
+    return NULL;
+}
+
+/* ------------------------------------------------------------ functions */
+
+static int native_double_format(const char *format) {
+    return format && (strcmp(format, "d") == 0 || strcmp(format, "@d") == 0 || strcmp(format, "=d") == 0);
+}
+
+PyDoc_STRVAR(calibrate_doc,
+             "calibrate(samples, settings, trace_capacity) -> dict\n"
+             "\n"
+             "Run trical_calibrate() on samples, a C-contiguous (N, 3) buffer of doubles\n"
+             "(format 'd'), with settings a dict keyed by trical_settings field names\n"
+             "(missing keys take trical_settings_default(sensor, method); sensor and method\n"
+             "default to SENSOR_MAG and METHOD_GN). trace_capacity (>= 0) is the number of\n"
+             "per-iteration costs to record.\n"
+             "\n"
+             "Returns a dict keyed by the trical_result field names, plus 'status',\n"
+             "'settings' (the settings used, as default_settings() returns them),\n"
+             "'trace_length', and 'trace_cost' / 'trace_cost_other' (bytes holding\n"
+             "trace_length native doubles each). Raises Error(status, message) when the\n"
+             "status is not STATUS_OK; the partial result dict is its 'result' attribute.");
+
+static PyObject *py_calibrate(PyObject *self, PyObject *args, PyObject *kwargs) {
+    (void)self;
+    static char *keywords[] = {"samples", "settings", "trace_capacity", NULL};
+    PyObject *samples_obj, *settings_obj;
+    Py_ssize_t trace_capacity = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|n:calibrate", keywords, &samples_obj, &settings_obj,
+                                     &trace_capacity))
+        return NULL;
+    if (trace_capacity < 0) {
+        PyErr_Format(PyExc_ValueError, "trace_capacity must be >= 0, got %zd", trace_capacity);
+        return NULL;
+    }
+    if ((size_t)trace_capacity > (size_t)PY_SSIZE_T_MAX / sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "trace_capacity %zd is too large", trace_capacity);
+        return NULL;
+    }
+    trical_settings settings;
+    if (settings_from_dict(settings_obj, &settings) < 0) return NULL;
+
+    Py_buffer view;
+    if (PyObject_GetBuffer(samples_obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError,
+                     "samples must be a C-contiguous buffer of doubles of shape (N, 3) "
+                     "(for example numpy.ascontiguousarray(x, dtype=numpy.float64)), not %.100s",
+                     Py_TYPE(samples_obj)->tp_name);
+        return NULL;
+    }
+    if (!native_double_format(view.format) || view.itemsize != (Py_ssize_t)sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "samples must hold doubles (buffer format 'd'), got format '%s'",
+                     view.format ? view.format : "B");
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    if (view.ndim != 2 || view.shape[1] != 3) {
+        if (view.ndim == 2)
+            PyErr_Format(PyExc_ValueError, "samples must have shape (N, 3), got (%zd, %zd)", view.shape[0],
+                         view.shape[1]);
+        else
+            PyErr_Format(PyExc_ValueError, "samples must have shape (N, 3), got %d dimension(s)", view.ndim);
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    const size_t n = (size_t)view.shape[0];
+    static const double empty[3] = {0, 0, 0};
+    const trical_real *samples = view.buf ? (const trical_real *)view.buf : empty;
+
+    const size_t workspace_bytes = trical_workspace_size(n, settings.method);
+    void *workspace = NULL;
+    trical_real *cost = NULL, *cost_other = NULL;
+    if (workspace_bytes > 0 && !(workspace = PyMem_Malloc(workspace_bytes))) goto nomem;
+    if (trace_capacity > 0) {
+        cost = PyMem_Malloc((size_t)trace_capacity * sizeof(double));
+        cost_other = PyMem_Malloc((size_t)trace_capacity * sizeof(double));
+        if (!cost || !cost_other) goto nomem;
+    }
+    trical_trace trace = {cost, cost_other, (size_t)trace_capacity, 0};
+    trical_result result;
+    memset(&result, 0, sizeof result);
+    trical_status status;
+    Py_BEGIN_ALLOW_THREADS
+    status = trical_calibrate(samples, n, &settings, workspace, workspace_bytes,
+                              trace_capacity > 0 ? &trace : NULL, &result);
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&view);
+    PyMem_Free(workspace);
+
+    PyObject *out = result_to_dict(&result, status, &settings, trace_capacity > 0 ? &trace : NULL);
+    PyMem_Free(cost);
+    PyMem_Free(cost_other);
+    if (!out) return NULL;
+    if (status == TRICAL_OK) return out;
+
+    PyObject *exc = PyObject_CallFunction(TricalError, "is", (int)status, trical_status_str(status));
+    if (exc) {
+        PyObject *code = PyLong_FromLong((long)status);
+        if (!code || PyObject_SetAttrString(exc, "status", code) < 0 || PyObject_SetAttrString(exc, "result", out) < 0)
+            Py_CLEAR(exc);
+        Py_XDECREF(code);
+    }
+    Py_DECREF(out);
+    if (exc) {
+        PyErr_SetObject(TricalError, exc);
+        Py_DECREF(exc);
+    }
+    return NULL;
+
+nomem:
+    PyBuffer_Release(&view);
+    PyMem_Free(workspace);
+    PyMem_Free(cost);
+    PyMem_Free(cost_other);
+    return PyErr_NoMemory();
+}
+
+PyDoc_STRVAR(default_settings_doc, "default_settings(sensor, method) -> dict\n"
+                                   "\n"
+                                   "trical_settings_default(sensor, method) as a dict keyed by the\n"
+                                   "trical_settings field names.");
+
+static PyObject *py_default_settings(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *sensor_obj, *method_obj;
+    if (!PyArg_ParseTuple(args, "OO:default_settings", &sensor_obj, &method_obj)) return NULL;
+    trical_settings probe;
+    memset(&probe, 0, sizeof probe);
+    if (set_field(&probe, find_setting("sensor"), sensor_obj) < 0 ||
+        set_field(&probe, find_setting("method"), method_obj) < 0)
+        return NULL;
+    trical_settings s = trical_settings_default(probe.sensor, probe.method);
+    return settings_to_dict(&s);
+}
+
+PyDoc_STRVAR(workspace_size_doc, "workspace_size(n, method) -> int: trical_workspace_size(n, method) in bytes.");
+
+static PyObject *py_workspace_size(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_ssize_t n;
+    int method;
+    if (!PyArg_ParseTuple(args, "ni:workspace_size", &n, &method)) return NULL;
+    if (n < 0) {
+        PyErr_SetString(PyExc_ValueError, "n must be >= 0");
+        return NULL;
+    }
+    return PyLong_FromSize_t(trical_workspace_size((size_t)n, (trical_method)method));
+}
+
+PyDoc_STRVAR(method_name_doc, "method_name(method) -> str or None: the contract name of a method code.");
+
+static PyObject *py_method_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const char *name = (v < 0 || v >= TRICAL_METHOD_COUNT) ? NULL : trical_method_name((trical_method)v);
+    if (!name) Py_RETURN_NONE;
+    return PyUnicode_FromString(name);
+}
+
+PyDoc_STRVAR(method_from_name_doc, "method_from_name(name) -> int: the method code of a contract name "
+                                   "(ValueError when unknown).");
+
+static PyObject *py_method_from_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    const char *name = PyUnicode_Check(arg) ? PyUnicode_AsUTF8(arg) : NULL;
+    if (!name) {
+        if (!PyErr_Occurred())
+            PyErr_Format(PyExc_TypeError, "method name must be str, not %.100s", Py_TYPE(arg)->tp_name);
+        return NULL;
+    }
+    trical_method m;
+    if (trical_method_from_name(name, &m) != TRICAL_OK) {
+        PyErr_Format(PyExc_ValueError, "unknown method %R", arg);
+        return NULL;
+    }
+    return PyLong_FromLong((long)m);
+}
+
+PyDoc_STRVAR(stop_reason_name_doc, "stop_reason_name(reason) -> str: trical_stop_reason_name(reason).");
+
+static PyObject *py_stop_reason_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    if (v < -2147483647L || v > 2147483647L) return PyUnicode_FromString("unknown");
+    return PyUnicode_FromString(trical_stop_reason_name((trical_stop_reason)v));
+}
+
+PyDoc_STRVAR(status_str_doc, "status_str(status) -> str: trical_status_str(status).");
+
+static PyObject *py_status_str(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    if (v < -2147483647L || v > 2147483647L) return PyUnicode_FromString("unknown status");
+    return PyUnicode_FromString(trical_status_str((trical_status)v));
+}
+
+static PyMethodDef methods[] = {
+    {"calibrate", (PyCFunction)(void (*)(void))py_calibrate, METH_VARARGS | METH_KEYWORDS, calibrate_doc},
+    {"default_settings", py_default_settings, METH_VARARGS, default_settings_doc},
+    {"workspace_size", py_workspace_size, METH_VARARGS, workspace_size_doc},
+    {"method_name", py_method_name, METH_O, method_name_doc},
+    {"method_from_name", py_method_from_name, METH_O, method_from_name_doc},
+    {"stop_reason_name", py_stop_reason_name, METH_O, stop_reason_name_doc},
+    {"status_str", py_status_str, METH_O, status_str_doc},
+    {NULL, NULL, 0, NULL},
+};
+
+PyDoc_STRVAR(module_doc, "trical._trical: the thin binding of the trical C core. Use the trical package instead.");
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_trical", module_doc, -1, methods, NULL, NULL, NULL, NULL,
+};
+
+#define CONSTANT(name, value)                                                                                      \
+    if (PyModule_AddIntConstant(m, name, (long)(value)) < 0) goto fail
+
+PyMODINIT_FUNC PyInit__trical(void) {
+    PyObject *m = PyModule_Create(&module);
+    if (!m) return NULL;
+    TricalError = PyErr_NewExceptionWithDoc("trical._trical.Error",
+                                            "A trical_calibrate() status other than TRICAL_OK: "
+                                            "args are (status_code, message).",
+                                            NULL, NULL);
+    if (!TricalError) goto fail;
+    Py_INCREF(TricalError);
+    if (PyModule_AddObject(m, "Error", TricalError) < 0) {
+        Py_DECREF(TricalError);
+        goto fail;
+    }
+    CONSTANT("STATUS_OK", TRICAL_OK);
+    CONSTANT("STATUS_ERROR_NULL_ARGUMENT", TRICAL_ERROR_NULL_ARGUMENT);
+    CONSTANT("STATUS_ERROR_INVALID_SETTINGS", TRICAL_ERROR_INVALID_SETTINGS);
+    CONSTANT("STATUS_ERROR_TOO_FEW_SAMPLES", TRICAL_ERROR_TOO_FEW_SAMPLES);
+    CONSTANT("STATUS_ERROR_NONFINITE_INPUT", TRICAL_ERROR_NONFINITE_INPUT);
+    CONSTANT("STATUS_ERROR_WORKSPACE_TOO_SMALL", TRICAL_ERROR_WORKSPACE_TOO_SMALL);
+    CONSTANT("STATUS_ERROR_WORKSPACE_MISALIGNED", TRICAL_ERROR_WORKSPACE_MISALIGNED);
+    CONSTANT("STATUS_ERROR_DEGENERATE_INPUT", TRICAL_ERROR_DEGENERATE_INPUT);
+    CONSTANT("STATUS_ERROR_NOT_ELLIPSOID", TRICAL_ERROR_NOT_ELLIPSOID);
+    CONSTANT("STATUS_ERROR_COLLAPSED", TRICAL_ERROR_COLLAPSED);
+    CONSTANT("STATUS_ERROR_SINGULAR", TRICAL_ERROR_SINGULAR);
+    CONSTANT("STATUS_ERROR_NUMERICAL", TRICAL_ERROR_NUMERICAL);
+    CONSTANT("SENSOR_ACCEL", TRICAL_SENSOR_ACCEL);
+    CONSTANT("SENSOR_MAG", TRICAL_SENSOR_MAG);
+    CONSTANT("METHOD_PAPER", TRICAL_METHOD_PAPER);
+    CONSTANT("METHOD_QUARTIC", TRICAL_METHOD_QUARTIC);
+    CONSTANT("METHOD_ELLIPSOID", TRICAL_METHOD_ELLIPSOID);
+    CONSTANT("METHOD_GN", TRICAL_METHOD_GN);
+    CONSTANT("METHOD_ML", TRICAL_METHOD_ML);
+    CONSTANT("METHOD_COUNT", TRICAL_METHOD_COUNT);
+    CONSTANT("CANONICAL_SYMMETRIC", TRICAL_CANONICAL_SYMMETRIC);
+    CONSTANT("CANONICAL_UPPER_TRIANGULAR", TRICAL_CANONICAL_UPPER_TRIANGULAR);
+    CONSTANT("STOP_CLOSED_FORM", TRICAL_STOP_CLOSED_FORM);
+    CONSTANT("STOP_RELATIVE_DECREASE", TRICAL_STOP_RELATIVE_DECREASE);
+    CONSTANT("STOP_GRADIENT", TRICAL_STOP_GRADIENT);
+    CONSTANT("STOP_MAX_ITERATIONS", TRICAL_STOP_MAX_ITERATIONS);
+    CONSTANT("STOP_STALLED", TRICAL_STOP_STALLED);
+    CONSTANT("INIT_IDENTITY", TRICAL_INIT_IDENTITY);
+    CONSTANT("INIT_ELLIPSOID", TRICAL_INIT_ELLIPSOID);
+    CONSTANT("INIT_SPHERE", TRICAL_INIT_SPHERE);
+    CONSTANT("MIN_SAMPLES", TRICAL_MIN_SAMPLES);
+    CONSTANT("VERSION_MAJOR", TRICAL_VERSION_MAJOR);
+    CONSTANT("VERSION_MINOR", TRICAL_VERSION_MINOR);
+    CONSTANT("VERSION_PATCH", TRICAL_VERSION_PATCH);
+    if (PyModule_AddStringConstant(m, "REAL", "double") < 0) goto fail;
+    {
+        PyObject *version = PyUnicode_FromFormat("%d.%d.%d", TRICAL_VERSION_MAJOR, TRICAL_VERSION_MINOR,
+                                                 TRICAL_VERSION_PATCH);
+        if (!version || PyModule_AddObject(m, "VERSION", version) < 0) {
+            Py_XDECREF(version);
+            goto fail;
+        }
+    }
+    return m;
+fail:
+    Py_DECREF(m);
+    return NULL;
+}

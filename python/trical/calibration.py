@@ -1,0 +1,751 @@
+"""The Python API of trical: :func:`calibrate` and the :class:`Calibration` it returns.
+
+Every number is computed by the C core (``include/trical.h``) through the thin binding
+``trical._trical``; this module only checks arguments, converts them, turns C status codes
+into exceptions with a message that says what was wrong and what to do, and stores,
+loads and applies the result.
+
+The model (DESIGN.md)::
+
+    calibrated = field * matrix @ (raw - offset)
+
+``offset`` is in the input's units (``input_unit``); ``matrix @ (raw - offset)`` has unit
+magnitude on the calibration sphere, so ``matrix`` is in 1/``input_unit``; ``field`` is the
+magnitude the output should have, in ``output_unit`` (1 "field" by default; 9.80665 for
+m/s^2, the local field strength for uT, ...).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import numbers
+import os
+import time
+import types
+from dataclasses import dataclass
+from typing import Any, Dict, Mapping, Optional, Tuple, Union
+
+import numpy as np
+
+from . import _trical
+
+__all__ = [
+    "CANONICAL_FORMS",
+    "Calibration",
+    "CalibrationError",
+    "DEFAULT_INPUT_UNIT",
+    "DEFAULT_METHOD",
+    "DEFAULT_METHODS",
+    "DEFAULT_OUTPUT_UNIT",
+    "FORMAT",
+    "FORMAT_VERSION",
+    "InputError",
+    "METHODS",
+    "SENSORS",
+    "SETTINGS",
+    "calibrate",
+]
+
+#: The ``format`` value of a parameters file, and the only version this trical reads and writes.
+FORMAT = "trical-calibration"
+FORMAT_VERSION = 1
+
+#: The contract method names, in the C core's order (``trical_method_name``).
+METHODS: Tuple[str, ...] = tuple(_trical.method_name(i) for i in range(_trical.METHOD_COUNT))
+
+#: The method :func:`calibrate` uses when none is given, per sensor (README, BENCHMARKS.md):
+#: maximum likelihood for magnetometers (continuous rotation, often partial coverage, where it
+#: is the most accurate), Levenberg-Marquardt on the exact-constraint cost for accelerometers
+#: (a few static poses, where the ML estimate is poorly determined and drifts).
+DEFAULT_METHODS: Dict[str, str] = {"accel": "gn", "mag": "ml"}
+
+#: The default method of the default sensor ("mag").
+DEFAULT_METHOD = DEFAULT_METHODS["mag"]
+
+#: Sensor names and the C codes they stand for.
+SENSORS: Tuple[str, ...] = ("accel", "mag")
+_SENSOR_CODES = {"accel": _trical.SENSOR_ACCEL, "mag": _trical.SENSOR_MAG}
+
+#: Canonical forms of the matrix (the data cannot see a rotation R M; DESIGN.md).
+CANONICAL_FORMS: Tuple[str, ...] = ("symmetric", "upper_triangular")
+_CANONICAL_CODES = {
+    "symmetric": _trical.CANONICAL_SYMMETRIC,
+    "upper_triangular": _trical.CANONICAL_UPPER_TRIANGULAR,
+}
+
+_INITIAL_ESTIMATES = {
+    _trical.INIT_IDENTITY: "identity",
+    _trical.INIT_ELLIPSOID: "ellipsoid",
+    _trical.INIT_SPHERE: "sphere",
+}
+
+#: Unit names used when none is given: raw readings are in "input units"; with the
+#: default field of 1 the calibrated output is in multiples of the field ("field").
+DEFAULT_INPUT_UNIT = "input units"
+DEFAULT_OUTPUT_UNIT = "field"
+_OTHER_OUTPUT_UNIT = "output units"  # field != 1 and no output_unit given
+
+#: Solver settings that :func:`calibrate` takes as keyword arguments: the trical_settings
+#: field names, with C's ``lambda`` spelled ``lambda_``.
+_C_SETTING_OF = {
+    ("lambda_" if name == "lambda" else name): name
+    for name in _trical.default_settings(_trical.SENSOR_MAG, _trical.METHOD_GN)
+    if name not in ("sensor", "method", "canonical")
+}
+SETTINGS: Tuple[str, ...] = tuple(_C_SETTING_OF)
+
+# What each setting accepts (trical.h); quoted when the C core refuses a setting.
+_SETTING_RANGES = (
+    "lambda_ > 0, initial_step > 0, armijo_alpha in (0, 0.5), backtrack_beta in (0, 1), "
+    "max_iterations >= 1, max_backtracks >= 1, relative_tolerance >= 0, gradient_tolerance >= 0, "
+    "collapse_ratio in [0, 1), min_spread in [0, 1)"
+)
+
+# The longest cost trace trace=True records (entries of 8 bytes, two arrays).
+_MAX_TRACE = 10_000_001
+
+_METRIC_KEYS = (
+    "samples",
+    "magnitude_rms_before",
+    "magnitude_rms_after",
+    "condition_number",
+    "singular_ratio",
+    "direction_spread",
+)
+
+
+# --------------------------------------------------------------------------- errors
+
+
+class InputError(ValueError):
+    """The readings (or settings) cannot be calibrated as given: too few readings, NaN or
+    infinite values, readings that do not cover enough orientations, a setting out of range.
+
+    ``status`` is the C status code (``trical._trical.STATUS_*``) or None when the problem was
+    found before the C core was called.
+    """
+
+    def __init__(self, message: str, status: Optional[int] = None):
+        super().__init__(message)
+        self.status = status
+
+
+class CalibrationError(RuntimeError):
+    """The solver failed on these readings: the fit is not an ellipsoid, the solution
+    collapsed, a matrix became singular, or a value became non-finite.
+
+    ``status`` is the C status code (``trical._trical.STATUS_*``).
+    """
+
+    def __init__(self, message: str, status: Optional[int] = None):
+        super().__init__(message)
+        self.status = status
+
+
+_ROTATE = "rotate the sensor slowly through as many different directions as you can (ideally the whole sphere) and record again"
+
+
+def _error_for_status(status: int, c_message: str, n: int, method: str, overrides: Mapping[str, Any]) -> Exception:
+    """The Python exception for a C status other than TRICAL_OK."""
+    t = _trical
+    if status == t.STATUS_ERROR_TOO_FEW_SAMPLES:
+        return InputError(
+            f"only {n} reading(s) were given; at least {t.MIN_SAMPLES} are needed: "
+            "record more readings while rotating the sensor through different directions",
+            status,
+        )
+    if status == t.STATUS_ERROR_NONFINITE_INPUT:
+        return InputError("a reading is NaN or infinite: remove or repair such readings and try again", status)
+    if status == t.STATUS_ERROR_DEGENERATE_INPUT:
+        return InputError(
+            "the readings do not cover enough orientations (they lie in a plane or point one way): " + _ROTATE,
+            status,
+        )
+    if status == t.STATUS_ERROR_INVALID_SETTINGS:
+        if not overrides:
+            return InputError(
+                f"method {method!r} is not available in this build of the C core: "
+                f"use another method (for example {DEFAULT_METHOD!r})",
+                status,
+            )
+        given = ", ".join(f"{k}={v!r}" for k, v in overrides.items())
+        return InputError(f"a setting is out of its range ({given}); the ranges are: {_SETTING_RANGES}", status)
+    if status == t.STATUS_ERROR_NOT_ELLIPSOID:
+        return CalibrationError(
+            "the algebraic fit of these readings is not an ellipsoid (too little orientation coverage, "
+            f"or outliers): {_ROTATE}, or use method 'gn', which does not need the fit to be an ellipsoid",
+            status,
+        )
+    if status == t.STATUS_ERROR_COLLAPSED:
+        return CalibrationError(
+            "the solution collapsed toward the degenerate minimum (every reading mapped to one point), "
+            "which happens when the readings cover too few orientations: " + _ROTATE,
+            status,
+        )
+    if status == t.STATUS_ERROR_SINGULAR:
+        return CalibrationError(
+            "a matrix became singular during the solve (the readings determine the calibration poorly): "
+            f"{_ROTATE}, or try another method",
+            status,
+        )
+    if status == t.STATUS_ERROR_NUMERICAL:
+        return CalibrationError(
+            "the solver produced a non-finite value: check the readings for extreme values "
+            "(a wrong column, a unit mix-up) or try another method",
+            status,
+        )
+    return CalibrationError(
+        f"internal error in the C core ({c_message}, status {status}): please report this as a bug", status
+    )
+
+
+# ------------------------------------------------------------------ argument checks
+
+
+def _as_readings(data: Any, what: str, allow_single: bool = False) -> np.ndarray:
+    """data as a C-contiguous float64 (N, 3) array (or (3,) when allow_single), or a ValueError."""
+    if isinstance(data, (str, bytes)):
+        raise ValueError(f"{what} must be an (N, 3) array of numbers, got {type(data).__name__}")
+    try:
+        arr = np.asarray(data)
+    except (ValueError, TypeError) as e:
+        raise ValueError(f"{what} must be an (N, 3) array of numbers (rows of equal length): {e}") from None
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(
+            f"{what} must hold real numbers (integers or floats), got dtype {arr.dtype}"
+            + (" (rows of unequal length?)" if arr.dtype.kind == "O" else "")
+        )
+    wanted = "(N, 3) or (3,)" if allow_single else "(N, 3)"
+    if not (arr.ndim == 2 and arr.shape[1] == 3) and not (allow_single and arr.shape == (3,)):
+        hint = ""
+        if arr.ndim == 2 and arr.shape[0] == 3 and arr.shape[1] != 3:
+            hint = f"; to pass {arr.shape[1]} readings stored as columns, transpose it (x.T)"
+        raise ValueError(
+            f"{what} must have shape {wanted} (one row per reading, columns x, y, z), "
+            f"got shape {tuple(arr.shape)}{hint}"
+        )
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    finite = np.isfinite(arr)
+    if not finite.all():
+        rows = np.flatnonzero(~finite.reshape(-1, 3).all(axis=1))
+        raise InputError(
+            f"{what}: {rows.size} reading(s) hold NaN or infinite values (first at row {rows[0]}, 0-based): "
+            "remove or repair them first"
+        )
+    return arr
+
+
+def _check_choice(value: Any, name: str, choices: Tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}; got {value!r}")
+    return value
+
+
+def _check_field(field: Any) -> float:
+    if isinstance(field, bool) or not isinstance(field, numbers.Real):
+        raise ValueError(f"field must be a positive number, got {field!r}")
+    f = float(field)
+    if not (math.isfinite(f) and f > 0):
+        raise ValueError(f"field must be a positive finite number (the output magnitude), got {field!r}")
+    return f
+
+
+def _check_unit(unit: Any, name: str, default: str) -> str:
+    if unit is None:
+        return default
+    if not isinstance(unit, str) or not unit.strip():
+        raise ValueError(f"{name} must be a non-empty string or None, got {unit!r}")
+    return unit
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+# ------------------------------------------------------------------------ calibrate
+
+
+def calibrate(
+    samples: Any,
+    sensor: str = "mag",
+    method: Optional[str] = None,
+    field: float = 1.0,
+    canonical: str = "symmetric",
+    input_unit: Optional[str] = None,
+    output_unit: Optional[str] = None,
+    trace: Union[bool, int] = False,
+    **settings: Any,
+) -> "Calibration":
+    """Calibrate a 3-axis accelerometer or magnetometer from raw readings.
+
+    Parameters
+    ----------
+    samples : array-like, shape (N, 3)
+        Raw readings, one per row (x, y, z), in any unit (counts, g, m/s^2, uT, ...).
+        N >= 10; readings should cover many orientations.
+    sensor : "mag" or "accel"
+        Selects the initial estimate (algebraic ellipsoid fit for "mag", identity for "accel").
+    method : one of :data:`METHODS`
+        The solver ("paper", "quartic", "ellipsoid", "gn", "ml"); default (None) the sensor's
+        :data:`DEFAULT_METHODS` entry: "ml" for "mag", "gn" for "accel".
+    field : float > 0
+        The magnitude the calibrated output should have (1 by default; 9.80665 for m/s^2,
+        the local field strength for uT).
+    canonical : "symmetric" or "upper_triangular"
+        Which of the equally good matrices R M is returned.
+    input_unit, output_unit : str, optional
+        Names of the raw readings' unit and of the output's unit, recorded in the result, its
+        JSON and C header. Defaults: "input units", and "field" when field == 1 (the output is
+        in multiples of the field), else "output units".
+    trace : bool or int
+        Record the cost per iteration (``cost_trace``, ``cost_other_trace``): True records up
+        to max_iterations + 1 entries (at most 10,000,001), an int that many.
+    **settings
+        Solver settings by their C names (:data:`SETTINGS`): lambda_, initial_step,
+        armijo_alpha, backtrack_beta, max_iterations, max_backtracks, relative_tolerance,
+        gradient_tolerance, collapse_ratio, min_spread. Unset ones take the C defaults.
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    ValueError
+        an argument has the wrong shape, type or value.
+    InputError (a ValueError)
+        the readings cannot be calibrated as given (too few, NaN, too few orientations) or a
+        setting is out of range.
+    CalibrationError (a RuntimeError)
+        the solver failed on these readings.
+    """
+    sensor = _check_choice(sensor, "sensor", SENSORS)
+    method = _check_choice(DEFAULT_METHODS[sensor] if method is None else method, "method", METHODS)
+    canonical = _check_choice(canonical, "canonical", CANONICAL_FORMS)
+    field = _check_field(field)
+    input_unit = _check_unit(input_unit, "input_unit", DEFAULT_INPUT_UNIT)
+    output_unit = _check_unit(output_unit, "output_unit", DEFAULT_OUTPUT_UNIT if field == 1.0 else _OTHER_OUTPUT_UNIT)
+    for name in settings:
+        if name not in _C_SETTING_OF:
+            hint = " (spell it lambda_)" if name == "lambda" else ""
+            raise TypeError(
+                f"calibrate() got an unexpected keyword argument {name!r}{hint}; "
+                f"the solver settings are: {', '.join(SETTINGS)}"
+            )
+    if isinstance(trace, bool):
+        capacity = -1 if trace else 0
+    elif isinstance(trace, numbers.Integral) and trace >= 0:
+        capacity = int(trace)
+    else:
+        raise ValueError(f"trace must be True, False or a number of entries >= 0, got {trace!r}")
+    data = _as_readings(samples, "samples")
+
+    method_code = METHODS.index(method)
+    c_settings: Dict[str, Any] = {
+        "sensor": _SENSOR_CODES[sensor],
+        "method": method_code,
+        "canonical": _CANONICAL_CODES[canonical],
+    }
+    for name, value in settings.items():
+        c_settings[_C_SETTING_OF[name]] = value
+    try:
+        effective = _trical.default_settings(c_settings["sensor"], method_code)
+        effective.update(c_settings)
+        if capacity < 0:
+            max_iterations = effective["max_iterations"]
+            if not isinstance(max_iterations, numbers.Integral) or isinstance(max_iterations, bool):
+                max_iterations = 0  # the binding reports the type error below
+            capacity = int(min(max(int(max_iterations), 0) + 1, _MAX_TRACE))
+        start = time.perf_counter()
+        r = _trical.calibrate(data, c_settings, capacity)
+        elapsed = time.perf_counter() - start
+    except _trical.Error as e:
+        raise _error_for_status(e.status, e.args[1], data.shape[0], method, settings) from None
+    except (TypeError, ValueError) as e:
+        # A setting of the wrong type or out of the int range: name it as the caller spelled it.
+        raise type(e)(str(e).replace("setting 'lambda'", "setting 'lambda_'")) from None
+
+    cost_trace = cost_other_trace = None
+    if capacity > 0:
+        cost_trace = _read_only(np.frombuffer(r["trace_cost"], dtype=np.float64).copy())
+        other = np.frombuffer(r["trace_cost_other"], dtype=np.float64).copy()
+        # Solvers without a second cost (gn, ml) fill it with NaN: say so with None.
+        cost_other_trace = None if other.size and np.isnan(other).all() else _read_only(other)
+    used = {k: v for k, v in r["settings"].items() if k not in ("sensor", "method", "canonical")}
+    return Calibration(
+        sensor=sensor,
+        method=_trical.method_name(r["method"]),
+        canonical=canonical,
+        matrix=r["matrix"],
+        offset=r["offset"],
+        field=field,
+        input_unit=input_unit,
+        output_unit=output_unit,
+        converged=r["converged"],
+        iterations=r["iterations"],
+        stop_reason=_trical.stop_reason_name(r["stop_reason"]),
+        final_cost=r["final_cost"],
+        initial_estimate=_INITIAL_ESTIMATES.get(r["initial_estimate"], "unknown"),
+        metrics={k: r[k] for k in _METRIC_KEYS},
+        scale=r["scale"],
+        center=r["center"],
+        settings=used,
+        cost_trace=cost_trace,
+        cost_other_trace=cost_other_trace,
+        elapsed_s=elapsed,
+        trical_version=_trical.VERSION,
+    )
+
+
+# ---------------------------------------------------------------------- the result
+
+
+def _finite_array(value: Any, shape: Tuple[int, ...], name: str) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=np.float64)
+    except (ValueError, TypeError):
+        raise ValueError(f"{name} must be numbers of shape {shape}, got {value!r}") from None
+    if a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return _read_only(a)
+
+
+def _optional_trace(value: Any, name: str) -> Optional[np.ndarray]:
+    if value is None:
+        return None
+    a = np.array(value, dtype=np.float64)
+    if a.ndim != 1:
+        raise ValueError(f"{name} must be one-dimensional, got shape {a.shape}")
+    return _read_only(a)
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class Calibration:
+    """A calibration: ``calibrated = field * matrix @ (raw - offset)``, and how it was found.
+
+    Made by :func:`calibrate` or read by :meth:`load` / :meth:`from_dict`; immutable (its
+    arrays are read-only). Attributes:
+
+    sensor, method, canonical
+        "mag"/"accel", the solver's name, "symmetric"/"upper_triangular".
+    matrix : ndarray (3, 3)
+        M, row-major, in 1/``input_unit``: ``matrix @ (raw - offset)`` has unit magnitude.
+    offset : ndarray (3,)
+        b, in ``input_unit``.
+    field : float
+        The output magnitude, in ``output_unit``.
+    input_unit, output_unit : str
+        Unit names (defaults: "input units"; "field" when field == 1, else "output units").
+    converged, iterations, stop_reason, final_cost, initial_estimate
+        What the solver reports (stop_reason is a name such as "relative_decrease";
+        final_cost is on the scaled data; initial_estimate is "identity", "ellipsoid" or
+        "sphere").
+    metrics : mapping
+        samples, magnitude_rms_before, magnitude_rms_after (RMS of |calibrated| / field - 1),
+        condition_number, singular_ratio, direction_spread.
+    scale, center
+        The scaling the C core used (input units per unit field; rough offset).
+    settings : mapping or None
+        The solver settings used, by their C names.
+    cost_trace, cost_other_trace : ndarray or None
+        The cost per iteration (entry 0: the start) when calibrate(trace=True); the other
+        formulation's cost for paper/quartic (None for solvers without one).
+    elapsed_s : float or None
+        Wall time of the C call in seconds (None for a loaded calibration).
+    trical_version : str or None
+        The trical that computed it.
+    """
+
+    sensor: str
+    method: str
+    canonical: str
+    matrix: np.ndarray
+    offset: np.ndarray
+    field: float = 1.0
+    input_unit: str = DEFAULT_INPUT_UNIT
+    output_unit: str = DEFAULT_OUTPUT_UNIT
+    converged: bool = True
+    iterations: int = 0
+    stop_reason: Optional[str] = None
+    final_cost: Optional[float] = None
+    initial_estimate: Optional[str] = None
+    metrics: Optional[Mapping[str, Any]] = None
+    scale: Optional[float] = None
+    center: Optional[np.ndarray] = None
+    settings: Optional[Mapping[str, Any]] = None
+    cost_trace: Optional[np.ndarray] = None
+    cost_other_trace: Optional[np.ndarray] = None
+    elapsed_s: Optional[float] = None
+    trical_version: Optional[str] = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        _check_choice(self.sensor, "sensor", SENSORS)
+        if not isinstance(self.method, str) or not self.method:
+            raise ValueError(f"method must be a non-empty string, got {self.method!r}")
+        _check_choice(self.canonical, "canonical", CANONICAL_FORMS)
+        set_(self, "matrix", _finite_array(self.matrix, (3, 3), "matrix"))
+        set_(self, "offset", _finite_array(self.offset, (3,), "offset"))
+        set_(self, "field", _check_field(self.field))
+        set_(self, "input_unit", _check_unit(self.input_unit, "input_unit", DEFAULT_INPUT_UNIT))
+        set_(self, "output_unit", _check_unit(self.output_unit, "output_unit", DEFAULT_OUTPUT_UNIT))
+        if not isinstance(self.converged, (bool, np.bool_)):
+            raise ValueError(f"converged must be true or false, got {self.converged!r}")
+        set_(self, "converged", bool(self.converged))
+        if isinstance(self.iterations, bool) or not isinstance(self.iterations, numbers.Integral) or self.iterations < 0:
+            raise ValueError(f"iterations must be an integer >= 0, got {self.iterations!r}")
+        set_(self, "iterations", int(self.iterations))
+        for name in ("stop_reason", "initial_estimate", "trical_version"):
+            v = getattr(self, name)
+            if v is not None and not isinstance(v, str):
+                raise ValueError(f"{name} must be a string or None, got {v!r}")
+        for name in ("final_cost", "scale", "elapsed_s"):
+            v = getattr(self, name)
+            if v is not None:
+                if isinstance(v, bool) or not isinstance(v, numbers.Real):
+                    raise ValueError(f"{name} must be a number or None, got {v!r}")
+                set_(self, name, float(v))
+        if self.center is not None:
+            set_(self, "center", _finite_array(self.center, (3,), "center"))
+        if self.metrics is None:
+            set_(self, "metrics", {})
+        if not isinstance(self.metrics, Mapping):
+            raise ValueError(f"metrics must be a mapping, got {self.metrics!r}")
+        metrics: Dict[str, Any] = {}
+        for k, v in self.metrics.items():
+            if k == "samples":
+                if v is not None:
+                    if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 0:
+                        raise ValueError(f"metrics.samples must be an integer >= 0 or null, got {v!r}")
+                    v = int(v)
+            elif k in _METRIC_KEYS:
+                if v is None:
+                    v = math.nan
+                if isinstance(v, bool) or not isinstance(v, numbers.Real):
+                    raise ValueError(f"metrics.{k} must be a number, got {v!r}")
+                v = float(v)
+            metrics[k] = v
+        set_(self, "metrics", types.MappingProxyType(metrics))
+        if self.settings is not None:
+            if not isinstance(self.settings, Mapping):
+                raise ValueError(f"settings must be a mapping or None, got {self.settings!r}")
+            set_(self, "settings", types.MappingProxyType(dict(self.settings)))
+        set_(self, "cost_trace", _optional_trace(self.cost_trace, "cost_trace"))
+        set_(self, "cost_other_trace", _optional_trace(self.cost_other_trace, "cost_other_trace"))
+
+    def __repr__(self) -> str:
+        m = self.metrics
+        rms = ""
+        if "magnitude_rms_before" in m and "magnitude_rms_after" in m:
+            rms = f", magnitude_rms {m['magnitude_rms_before']:.3g} -> {m['magnitude_rms_after']:.3g}"
+        return (
+            f"Calibration(sensor={self.sensor!r}, method={self.method!r}, converged={self.converged}, "
+            f"iterations={self.iterations}{rms})"
+        )
+
+    # ------------------------------------------------------------------ applying
+
+    def apply(self, raw: Any) -> np.ndarray:
+        """Calibrated readings ``field * (raw - offset) @ matrix.T``.
+
+        raw: (N, 3) readings in ``input_unit`` (or one reading of shape (3,)); returns a new
+        float64 array of the same shape, in ``output_unit``. Refuses other shapes, non-numbers
+        and NaN/infinite values with a ValueError.
+        """
+        y = _as_readings(raw, "raw", allow_single=True)
+        if y.ndim == 1:
+            return self.apply(y[np.newaxis, :])[0]
+        # Element by element in trical_apply()'s order (no BLAS): every reading gets the same
+        # bits whatever the batch it comes in, and the same bits as the C core.
+        d = y - self.offset
+        m = self.matrix
+        out = np.empty_like(d)
+        for i in range(3):
+            out[:, i] = m[i, 0] * d[:, 0] + m[i, 1] * d[:, 1] + m[i, 2] * d[:, 2]
+        out *= self.field
+        return out
+
+    # ---------------------------------------------------------------- JSON, v1
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The parameters file's content (DESIGN.md, format version 1) as plain Python values.
+
+        Keys: format, version, sensor, method, canonical, matrix (row-major), offset, field,
+        converged, iterations, metrics; and extras whose meaning never changes: input_unit,
+        output_unit, stop_reason, final_cost, initial_estimate, scale, center, settings,
+        trical_version (those that are known). Non-finite metrics are written as null.
+        """
+
+        def num(x: float) -> Optional[float]:
+            x = float(x)
+            return x if math.isfinite(x) else None
+
+        # The three metrics DESIGN.md lists are always written (null when unknown).
+        metrics: Dict[str, Any] = {"samples": None, "magnitude_rms_before": None, "magnitude_rms_after": None}
+        for k, v in self.metrics.items():
+            metrics[k] = num(v) if isinstance(v, float) else v
+        d: Dict[str, Any] = {
+            "format": FORMAT,
+            "version": FORMAT_VERSION,
+            "sensor": self.sensor,
+            "method": self.method,
+            "canonical": self.canonical,
+            "matrix": [[float(x) for x in row] for row in self.matrix],
+            "offset": [float(x) for x in self.offset],
+            "field": float(self.field),
+            "converged": bool(self.converged),
+            "iterations": int(self.iterations),
+            "metrics": metrics,
+            "input_unit": self.input_unit,
+            "output_unit": self.output_unit,
+        }
+        if self.stop_reason is not None:
+            d["stop_reason"] = self.stop_reason
+        if self.final_cost is not None:
+            d["final_cost"] = num(self.final_cost)
+        if self.initial_estimate is not None:
+            d["initial_estimate"] = self.initial_estimate
+        if self.scale is not None:
+            d["scale"] = num(self.scale)
+        if self.center is not None:
+            d["center"] = [float(x) for x in self.center]
+        if self.settings is not None:
+            d["settings"] = dict(self.settings)
+        if self.trical_version is not None:
+            d["trical_version"] = self.trical_version
+        return d
+
+    def to_json(self) -> str:
+        """The parameters file as text: one key per line, matrix one row per line."""
+        d = self.to_dict()
+        lines = []
+        for key, value in d.items():
+            if key == "matrix":
+                rows = ",\n".join("    " + json.dumps(row, allow_nan=False) for row in value)
+                lines.append(f'  "matrix": [\n{rows}\n  ]')
+            else:
+                lines.append(f"  {json.dumps(key)}: {json.dumps(value, allow_nan=False)}")
+        return "{\n" + ",\n".join(lines) + "\n}\n"
+
+    def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Write the parameters file (JSON, format version 1) to path."""
+        text = self.to_json()
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+
+    @classmethod
+    def from_dict(cls, d: Any) -> "Calibration":
+        """A Calibration from a parameters file's content (see :meth:`to_dict`).
+
+        Refuses, with a ValueError that says why: a value that is not a JSON object, another
+        ``format``, a ``version`` other than 1, a missing key, a value of the wrong type or shape.
+        Unknown extra keys are ignored.
+        """
+        if not isinstance(d, Mapping):
+            raise ValueError(f"not a trical parameters file: expected a JSON object, got {type(d).__name__}")
+        fmt = d.get("format")
+        if fmt != FORMAT:
+            raise ValueError(f"not a trical parameters file: 'format' is {fmt!r}, expected {FORMAT!r}")
+        version = d.get("version")
+        if isinstance(version, bool) or not isinstance(version, int):
+            raise ValueError(f"parameters file has no valid 'version' (got {version!r}); expected {FORMAT_VERSION}")
+        if version != FORMAT_VERSION:
+            raise ValueError(
+                f"parameters file version {version} is not supported: this trical ({_trical.VERSION}) reads "
+                f"version {FORMAT_VERSION} only; use the trical that wrote the file, or a newer one"
+            )
+        required = ("sensor", "method", "canonical", "matrix", "offset", "field", "converged", "iterations", "metrics")
+        missing = [k for k in required if k not in d]
+        if missing:
+            raise ValueError(f"parameters file lacks required key(s): {', '.join(missing)}")
+        metrics = d["metrics"]
+        if not isinstance(metrics, Mapping):
+            raise ValueError(f"parameters file: 'metrics' must be an object, got {metrics!r}")
+        lacking = [k for k in ("samples", "magnitude_rms_before", "magnitude_rms_after") if k not in metrics]
+        if lacking:
+            raise ValueError(f"parameters file: 'metrics' lacks {', '.join(lacking)}")
+        _check_json_matrix(d["matrix"])
+        _check_json_vector(d["offset"], "offset")
+        if "center" in d and d["center"] is not None:
+            _check_json_vector(d["center"], "center")
+        try:
+            return cls(
+                sensor=d["sensor"],
+                method=d["method"],
+                canonical=d["canonical"],
+                matrix=d["matrix"],
+                offset=d["offset"],
+                field=d["field"],
+                input_unit=d.get("input_unit", DEFAULT_INPUT_UNIT),
+                output_unit=d.get("output_unit", DEFAULT_OUTPUT_UNIT),
+                converged=d["converged"],
+                iterations=d["iterations"],
+                stop_reason=d.get("stop_reason"),
+                final_cost=_nan_if_none(d.get("final_cost")),
+                initial_estimate=d.get("initial_estimate"),
+                metrics=metrics,
+                scale=_nan_if_none(d.get("scale")),
+                center=d.get("center"),
+                settings=d.get("settings"),
+                trical_version=d.get("trical_version"),
+            )
+        except ValueError as e:
+            raise ValueError(f"parameters file: {e}") from None
+
+    @classmethod
+    def load(cls, path: Union[str, "os.PathLike[str]"]) -> "Calibration":
+        """Read a parameters file written by :meth:`save` (format version 1).
+
+        Raises OSError when the file cannot be read, ValueError (naming the file) when it is
+        not valid JSON, not a trical parameters file, or of another version.
+        """
+        with open(path, "r", encoding="utf-8") as f:
+            text = f.read()
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{os.fspath(path)}: not a trical parameters file (invalid JSON: {e})") from None
+        try:
+            return cls.from_dict(d)
+        except ValueError as e:
+            raise ValueError(f"{os.fspath(path)}: {e}") from None
+
+    # ---------------------------------------------------------------- C header
+
+    def to_c_header(self, prefix: str = "trical_mag") -> str:
+        """A C header with ``static const float PREFIX_matrix[3][3]``, ``PREFIX_offset[3]`` and
+        ``PREFIX_field``, ready to paste into firmware (see :mod:`trical.export`)."""
+        from .export import c_header
+
+        return c_header(self, prefix)
+
+    def save_c_header(self, path: Union[str, "os.PathLike[str]"], prefix: str = "trical_mag") -> None:
+        """Write :meth:`to_c_header` to path."""
+        text = self.to_c_header(prefix)
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+
+
+def _nan_if_none(x: Any) -> Any:
+    return math.nan if x is None else x
+
+
+def _is_json_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _check_json_vector(v: Any, name: str) -> None:
+    if not (isinstance(v, list) and len(v) == 3 and all(_is_json_number(x) for x in v)):
+        raise ValueError(f"parameters file: {name!r} must be a list of 3 numbers, got {v!r}")
+
+
+def _check_json_matrix(m: Any) -> None:
+    ok = isinstance(m, list) and len(m) == 3 and all(
+        isinstance(row, list) and len(row) == 3 and all(_is_json_number(x) for x in row) for row in m
+    )
+    if not ok:
+        raise ValueError(f"parameters file: 'matrix' must be 3 rows of 3 numbers (row-major), got {m!r}")

@@ -1,0 +1,582 @@
+"""The ``trical`` command: calibrate, apply, report.
+
+Exit status (DESIGN.md): 0 success; 2 bad usage or unreadable/invalid input (one line on
+stderr, no traceback); 3 the calibration failed or was refused (the reason on stderr).
+Output files are written only on success, each through a temporary file renamed into place.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import sys
+import tempfile
+from typing import Dict, List, Optional, Sequence, Tuple, Union
+
+import click
+import numpy as np
+
+from .io import InputFileError, Samples, read_samples
+
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_INPUT = 2
+EXIT_CALIBRATION = 3
+
+SENSOR_NAMES = {"accel": "accelerometer", "mag": "magnetometer"}
+
+#: column names that are sample counters or clocks, not sensor axes
+_COUNTER_NAMES = {"sample", "samples", "index", "idx", "i", "n", "count", "counter", "t", "time",
+                  "timestamp", "ts", "ms", "us", "millis", "micros", "seconds", "sec", "s",
+                  "time_s", "time_ms", "time_us", "t_s", "t_ms", "frame", "seq", "id"}
+
+
+class CLIError(Exception):
+    """An error with its exit status and a one-line message."""
+
+    def __init__(self, code: int, message: str):
+        super().__init__(message)
+        self.code = code
+        self.message = message
+
+
+def _trical():
+    """The trical package (its API: calibrate, Calibration, the exceptions)."""
+    import trical
+
+    return trical
+
+
+def _one_line(text: object) -> str:
+    return " ".join(str(text).split())
+
+
+def _methods() -> Sequence[str]:
+    return tuple(_trical().METHODS)
+
+
+def _min_samples() -> int:
+    trical = _trical()
+    value = getattr(trical, "MIN_SAMPLES", None)
+    if value is None:
+        value = getattr(getattr(trical, "_trical", None), "MIN_SAMPLES", 10)
+    return int(value)
+
+
+# ---------------------------------------------------------------------------- files
+
+def write_atomic(path: str, data: Union[str, bytes]) -> None:
+    """Write one file through a temporary file in the same folder and os.replace()."""
+    write_all_atomic({path: data})
+
+
+def write_all_atomic(files: Dict[str, Union[str, bytes]]) -> None:
+    """Write several files so that none is half-written: each goes to a temporary file in
+    its folder first, and only when all of them are written are they renamed into place."""
+    staged: List[Tuple[str, str]] = []
+    try:
+        for path, data in files.items():
+            folder = os.path.dirname(os.path.abspath(path))
+            if not os.path.isdir(folder):
+                raise CLIError(EXIT_INPUT, f"{path}: the folder {folder} does not exist")
+            raw = data.encode("utf-8") if isinstance(data, str) else data
+            try:
+                fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".",
+                                           suffix=".tmp", dir=folder)
+            except OSError as exc:
+                raise CLIError(EXIT_INPUT, f"{path}: cannot write ({exc.strerror or exc})") from None
+            staged.append((tmp, path))
+            try:
+                with os.fdopen(fd, "wb") as fh:
+                    fh.write(raw)
+                os.chmod(tmp, 0o666 & ~_umask())
+            except OSError as exc:
+                raise CLIError(EXIT_INPUT, f"{path}: cannot write ({exc.strerror or exc})") from None
+        for tmp, path in staged:
+            try:
+                os.replace(tmp, path)
+            except OSError as exc:
+                raise CLIError(EXIT_INPUT, f"{path}: cannot write ({exc.strerror or exc})") from None
+    finally:
+        for tmp, _ in staged:
+            if os.path.exists(tmp):
+                try:
+                    os.unlink(tmp)
+                except OSError:  # pragma: no cover
+                    pass
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _check_writable(path: Optional[str], what: str) -> None:
+    """Fail before the (possibly long) calibration when an output cannot be written."""
+    if path is None or path == "-":
+        return
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise CLIError(EXIT_INPUT, f"{what} {path}: the folder {folder} does not exist")
+    if os.path.isdir(path):
+        raise CLIError(EXIT_INPUT, f"{what} {path}: is a directory")
+    if not os.access(folder, os.W_OK):
+        raise CLIError(EXIT_INPUT, f"{what} {path}: the folder {folder} is not writable")
+
+
+def load_samples(path: str, columns: Optional[str], *, warn: bool = True) -> Samples:
+    try:
+        samples = read_samples(path, columns)
+    except InputFileError as exc:
+        raise CLIError(EXIT_INPUT, str(exc)) from None
+    if warn and columns is None:
+        _warn_counter_columns(samples)
+    return samples
+
+
+def _warn_counter_columns(samples: Samples) -> None:
+    """The default (first three numeric columns) may pick a counter: say so."""
+    table = samples.table
+    for name, col in zip(samples.names, range(3)):
+        values = samples.data[:, col]
+        named = table.names is not None and name.strip().casefold() in _COUNTER_NAMES
+        counter = (len(values) > 10 and np.all(np.diff(values) > 0))
+        if named or counter:
+            available = ", ".join(table.column_label(j) for j in table.numeric)
+            click.echo(
+                f"trical: warning: column {name} looks like a sample counter or time stamp, "
+                f"not a sensor axis; choose the axes with --columns (numeric columns: {available})",
+                err=True)
+            return
+
+
+def _check_enough(samples: Samples) -> None:
+    need = _min_samples()
+    n = samples.data.shape[0]
+    if n < need:
+        raise CLIError(
+            EXIT_INPUT,
+            f"{samples.source}: {n} reading{'s' if n != 1 else ''}; at least {need} are needed "
+            f"(9 calibration parameters), ideally hundreds from many orientations")
+
+
+# ---------------------------------------------------------------------------- calibration
+
+def run_calibration(samples: Samples, sensor: str, method: str, **kwargs):
+    """trical.calibrate with its exceptions turned into CLIError (exit 3)."""
+    trical = _trical()
+    _check_enough(samples)
+    try:
+        return trical.calibrate(samples.data, sensor=sensor, method=method, **kwargs)
+    except trical.InputError as exc:
+        raise CLIError(EXIT_CALIBRATION, f"calibration refused: {_one_line(exc)}") from None
+    except trical.CalibrationError as exc:
+        raise CLIError(EXIT_CALIBRATION, f"calibration failed: {_one_line(exc)}") from None
+
+
+def unit_labels(cal) -> Tuple[str, str]:
+    """(input unit, output unit) as shown to people."""
+    unit_in = getattr(cal, "input_unit", None) or "input units"
+    unit_out = getattr(cal, "output_unit", None)
+    if not unit_out:
+        unit_out = "field" if float(cal.field) == 1.0 else "output units"
+    return unit_in, unit_out
+
+
+def field_text(cal) -> str:
+    """'field = 9.80665 m/s^2', or for the default unit 'field = 1 (output in units of the field)'."""
+    _, unit_out = unit_labels(cal)
+    if unit_out == "field":
+        return f"field = {float(cal.field):g} (output in units of the field)"
+    return f"field = {float(cal.field):g} {unit_out}"
+
+
+def _fmt_matrix_rows(rows: np.ndarray, indent: str) -> List[str]:
+    rows = np.atleast_2d(rows)
+    texts = [[f"{v:.6g}" for v in row] for row in rows]
+    width = max(len(t) for row in texts for t in row)
+    return [indent + "  ".join(t.rjust(width) for t in row) for row in texts]
+
+
+def format_summary(cal, samples: Optional[Samples] = None) -> str:
+    """The short human summary that ``trical calibrate`` prints."""
+    unit_in_many, unit_out = unit_labels(cal)
+    unit_in_one = "input unit" if unit_in_many == "input units" else unit_in_many
+    fld = float(cal.field)
+    sensor = SENSOR_NAMES.get(cal.sensor, cal.sensor)
+    m = cal.metrics
+    n = int(m.get("samples", samples.data.shape[0] if samples is not None else 0))
+    lines = [f"trical: {sensor} ({cal.sensor}) calibration, method {cal.method}, {n} readings"]
+    if samples is not None:
+        lines.append(f"  input:  {samples.source}, columns {samples.describe_columns()}")
+    lines.append(f"  model:  calibrated = field * M @ (raw - b), {field_text(cal)}")
+    lines.append(f"  offset b [{unit_in_many}]:")
+    lines += _fmt_matrix_rows(np.asarray(cal.offset, dtype=float)[None, :], "    ")
+    matrix = np.asarray(cal.matrix, dtype=float)
+    if fld == 1.0:
+        lines.append(f"  matrix M [{unit_out} per {unit_in_one}], {cal.canonical}:")
+        lines += _fmt_matrix_rows(matrix, "    ")
+    else:
+        lines.append(f"  field * M [{unit_out} per {unit_in_one}], {cal.canonical} "
+                     f"(the JSON's matrix is M, without the field):")
+        lines += _fmt_matrix_rows(fld * matrix, "    ")
+    before = 100.0 * float(m.get("magnitude_rms_before", float("nan")))
+    after = 100.0 * float(m.get("magnitude_rms_after", float("nan")))
+    if after > 0 and before / after >= 1.05:
+        ratio = f", {before / after:.3g}x smaller"
+    elif after > 0 and before / after > 0.95:
+        ratio = ", about the same"
+    elif after > 0:
+        ratio = f", WORSE: {after / before:.3g}x larger"
+    else:
+        ratio = ""
+    lines.append(f"  magnitude error, RMS of |calibrated|/field - 1: before {before:.3g} %, "
+                 f"after {after:.3g} %{ratio}")
+    converged = "converged" if cal.converged else "NOT converged"
+    lines.append(f"  solver: {converged} after {cal.iterations} iteration"
+                 f"{'s' if cal.iterations != 1 else ''} (stop: {cal.stop_reason}); "
+                 f"condition number of M {float(m.get('condition_number', float('nan'))):.4g}")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- click plumbing
+
+def _parse_field(ctx, param, value):
+    if value is None:
+        return value
+    if not (math.isfinite(value) and value > 0):
+        raise click.BadParameter(f"must be a positive finite number, got {value:g}")
+    return value
+
+
+_METHOD_HELP = {
+    "paper": "Algorithm 1 of the paper, gradient descent on J (eq. 11); thousands of iterations",
+    "quartic": "the same descent on J0 (eq. 7), the paper's baseline",
+    "ellipsoid": "the closed-form algebraic ellipsoid fit alone",
+    "gn": "Levenberg-Marquardt on sum (|M (y - b)| - 1)^2, a handful of iterations",
+    "ml": "maximum likelihood for eq. 6",
+}
+
+
+def _method_option(help_extra: str = ""):
+    methods = _methods()
+    described = "; ".join(f"{m} ({_METHOD_HELP[m]})" if m in _METHOD_HELP else m for m in methods)
+    return click.option(
+        "--method", type=click.Choice(methods), default=None,
+        help=f"Solver: {described}. Default: " +
+             ", ".join(f"{m} for {s}" for s, m in sorted(_trical().DEFAULT_METHODS.items())) + ". " +
+             help_extra + "Example: --method paper")
+
+
+_columns_option = click.option(
+    "--columns", metavar="X,Y,Z", default=None,
+    help="The three columns holding x, y, z: names from the header row or 0-based indices, "
+         "comma-separated. Default: the first three numeric columns. "
+         "Example: --columns mx,my,mz  or  --columns 3,4,5")
+_sensor_option = click.option(
+    "--sensor", type=click.Choice(["accel", "mag"]), required=True,
+    help="accel (accelerometer: starts from M = I) or mag (magnetometer: starts from the "
+         "algebraic ellipsoid fit). Example: --sensor mag")
+_field_option = click.option(
+    "--field", type=float, default=1.0, show_default=True, callback=_parse_field, metavar="F",
+    help="Magnitude the calibrated output should have: 1 for unit vectors, 9.80665 for m/s^2, "
+         "the local field strength in uT. Example: --field 9.80665")
+_input_unit_option = click.option(
+    "--input-unit", metavar="U", default=None,
+    help="Unit of the raw readings, recorded in the JSON and the summary (the offset b is in "
+         "this unit). Example: --input-unit counts")
+_output_unit_option = click.option(
+    "--output-unit", metavar="U", default=None,
+    help="Unit of the calibrated output (the unit of --field). Example: --output-unit m/s^2")
+#: --canonical spellings -> trical.calibrate(canonical=...)
+CANONICAL = {"symmetric": "symmetric", "upper": "upper_triangular",
+             "upper_triangular": "upper_triangular"}
+
+_canonical_option = click.option(
+    "--canonical", type=click.Choice(list(CANONICAL)), default="symmetric", show_default=True,
+    callback=lambda ctx, param, value: CANONICAL[value],
+    help="Which of the equally good matrices R*M to return: symmetric (the polar factor, rotates "
+         "the axes least) or upper (upper triangular, also spelled upper_triangular: axes tied to "
+         "the sensor's x axis and xy plane, usual for accelerometers). Example: --canonical upper")
+
+CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
+
+
+@click.group(context_settings=CONTEXT, invoke_without_command=False, no_args_is_help=True)
+@click.version_option(package_name="trical", prog_name="trical", message="%(prog)s %(version)s")
+def cli():
+    """Calibrate 3-axis accelerometers and magnetometers from raw readings
+    (Papafotis & Sotiriadis 2019): calibrated = field * M @ (raw - b).
+
+    \b
+    Examples:
+      trical calibrate noisy_raw_data.csv --sensor mag --output params.json
+      trical apply params.json noisy_raw_data.csv --output calibrated.csv
+      trical report noisy_raw_data.csv --sensor mag --output-dir report/
+
+    Exit status: 0 success, 2 bad usage or unreadable input, 3 the calibration failed or was
+    refused.
+    """
+
+
+@cli.command(context_settings=CONTEXT)
+@click.argument("input", metavar="INPUT")
+@_sensor_option
+@_method_option()
+@_columns_option
+@_field_option
+@_canonical_option
+@_input_unit_option
+@_output_unit_option
+@click.option("--output", "-o", metavar="PARAMS.json", default=None,
+              help="Write the calibration (JSON, format version 1) here; written only when the "
+                   "calibration succeeds. '-' writes it to standard output (and the summary to "
+                   "standard error). Example: --output params.json")
+@click.option("--header", metavar="PARAMS.h", default=None,
+              help="Also write a C header with the calibration as static const float arrays, "
+                   "for firmware. Example: --header mag_cal.h")
+@click.option("--prefix", metavar="NAME", default=None,
+              help="Prefix of the names in the C header (default: trical_<sensor>). "
+                   "Example: --prefix mag_cal")
+def calibrate(input, sensor, method, columns, field, canonical, input_unit, output_unit, output,
+              header, prefix):
+    """Calibrate from the raw readings in INPUT and print a summary.
+
+    INPUT is a CSV or whitespace-separated text file ('-' reads standard input). Lines starting
+    with '#' and text preamble lines (such as 'Fs,50.00') are skipped; a header row names the
+    columns; extra columns (gyro, time stamps, labels) are ignored.
+
+    \b
+    Examples:
+      trical calibrate noisy_raw_data.csv --sensor mag
+      trical calibrate session.csv --sensor accel --columns acc_x,acc_y,acc_z \\
+          --field 9.80665 --output-unit m/s^2 --input-unit counts --output acc.json
+      cat log.txt | trical calibrate - --sensor mag --columns 3,4,5 --header mag_cal.h
+    """
+    _check_writable(output, "--output")
+    if header == "-":
+        raise click.BadParameter("give a file name (only --output can be '-')",
+                                 param_hint="'--header'")
+    _check_writable(header, "--header")
+    prefix = prefix or f"trical_{sensor}"
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", prefix):
+        raise click.BadParameter("must be a C identifier (letters, digits and _, not starting "
+                                 f"with a digit), got {prefix!r}", param_hint="'--prefix'")
+    samples = load_samples(input, columns)
+    cal = run_calibration(samples, sensor, method, field=field, canonical=canonical,
+                          input_unit=input_unit, output_unit=output_unit)
+    files: Dict[str, Union[str, bytes]] = {}
+    if output is not None and output != "-":
+        files[output] = calibration_json(cal)
+    if header is not None:
+        files[header] = cal.to_c_header(prefix)
+    write_all_atomic(files)
+    to_stdout = output == "-"  # the JSON on stdout, the summary on stderr
+    click.echo(format_summary(cal, samples), err=to_stdout)
+    for path in files:
+        click.echo(f"  wrote {path}", err=to_stdout)
+    if to_stdout:
+        click.echo(calibration_json(cal), nl=False)
+
+
+def calibration_json(cal) -> str:
+    """The JSON text cal.save() writes (obtained through a temporary file)."""
+    for name in ("to_json", "dumps"):
+        fn = getattr(cal, name, None)
+        if callable(fn):
+            return fn()
+    with tempfile.TemporaryDirectory(prefix="trical-") as tmp:
+        path = os.path.join(tmp, "params.json")
+        cal.save(path)
+        with open(path, "r", encoding="utf-8") as fh:
+            return fh.read()
+
+
+def load_calibration(path: str):
+    trical = _trical()
+    if path == "-":
+        raise CLIError(EXIT_INPUT, "PARAMS.json must be a file (INPUT may be '-')")
+    if not os.path.exists(path):
+        raise CLIError(EXIT_INPUT, f"{path}: no such file")
+    try:
+        return trical.Calibration.load(path)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise CLIError(EXIT_INPUT, f"{path}: not a trical calibration file ({_one_line(exc)})") from None
+
+
+@cli.command(context_settings=CONTEXT)
+@click.argument("params", metavar="PARAMS.json")
+@click.argument("input", metavar="INPUT")
+@_columns_option
+@click.option("--output", "-o", metavar="OUT.csv", default=None,
+              help="Write the calibrated readings here (CSV) instead of standard output; written "
+                   "only when everything succeeds. Example: --output calibrated.csv")
+def apply(params, input, columns, output):
+    """Apply the calibration in PARAMS.json to the raw readings in INPUT.
+
+    Writes CSV: a '#' comment line saying what was done, a header row naming the calibrated
+    columns and their unit, then one row per reading: field * M @ (raw - b). Values are
+    written with full precision (they read back bit for bit).
+
+    \b
+    Examples:
+      trical apply params.json noisy_raw_data.csv > calibrated.csv
+      trical apply acc.json session.csv --columns acc_x,acc_y,acc_z --output acc_ms2.csv
+    """
+    cal = load_calibration(params)
+    _check_writable(output, "--output")
+    samples = load_samples(input, columns)
+    out = np.asarray(cal.apply(samples.data), dtype=np.float64)
+    text = calibrated_csv(cal, samples, out, params)
+    if output is None or output == "-":
+        try:
+            sys.stdout.write(text)
+            sys.stdout.flush()
+        except BrokenPipeError:  # e.g. | head
+            _silence_stdout()
+    else:
+        write_atomic(output, text)
+
+
+def calibrated_csv(cal, samples: Samples, out: np.ndarray, params: str = "") -> str:
+    _, unit_out = unit_labels(cal)
+    names = [f"{n}_cal [{unit_out}]" for n in samples.names]
+    head = (f"# trical apply: calibrated = field * M @ (raw - b), {field_text(cal)}, "
+            f"sensor {cal.sensor}, method {cal.method}"
+            + (f", from {params}" if params else "") + f"; input {samples.source}")
+    parts = [head, ",".join(names)]
+    r = float.__repr__
+    parts.extend(f"{r(float(a))},{r(float(b))},{r(float(c))}" for a, b, c in out)
+    return "\n".join(parts) + "\n"
+
+
+def _silence_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except OSError:  # pragma: no cover
+        pass
+
+
+@cli.command(context_settings=CONTEXT)
+@click.argument("input", metavar="INPUT")
+@_sensor_option
+@_columns_option
+@click.option("--output-dir", "-d", metavar="DIR", default="trical-report", show_default=True,
+              help="Folder for the figures (PNG), params.json and summary.txt; created when "
+                   "missing. Example: --output-dir docs/figures")
+@_method_option("Used for params.json and the magnitude and point-cloud figures; the "
+                "convergence figures always run paper and quartic. ")
+@_field_option
+@_canonical_option
+@_input_unit_option
+@_output_unit_option
+@click.option("--descent-samples", metavar="N", type=click.IntRange(min=10), default=1000,
+              show_default=True,
+              help="The paper and quartic gradient descents (convergence figures) use at most N "
+                   "readings, evenly spaced through the file, because each takes thousands of "
+                   "iterations over all readings. Example: --descent-samples 500")
+@click.option("--dpi", type=click.IntRange(min=30, max=600), default=100, show_default=True,
+              help="Resolution of the PNG files. Example: --dpi 150")
+def report(input, sensor, columns, output_dir, method, field, canonical, input_unit, output_unit,
+           descent_samples, dpi):
+    """Reproduce the figures of the paper's section IV for the readings in INPUT.
+
+    \b
+    Writes into DIR:
+      convergence.png  cost J per iteration of Algorithm 1 (method paper), log scale (Figs. 1, 2)
+      comparison.png   paper vs quartic, each evaluated with J and J0, against iteration
+                       and against time (Fig. 3)
+      magnitude.png    |raw|/mean|raw| before and |calibrated|/field after, per reading
+                       (Figs. 4, 5)
+      projections.png  the point cloud before and after, xy, xz and yz, with the unit circle
+      params.json      the calibration (--method), as 'trical calibrate --output' writes it
+      summary.txt      the calibration summary and what each figure shows
+
+    \b
+    Examples:
+      trical report noisy_raw_data.csv --sensor mag --output-dir report
+      trical report session.csv --sensor accel --columns acc_x,acc_y,acc_z -d report
+    """
+    from . import report as report_mod
+
+    if os.path.exists(output_dir) and not os.path.isdir(output_dir):
+        raise CLIError(EXIT_INPUT, f"--output-dir {output_dir}: exists and is not a folder")
+    samples = load_samples(input, columns)
+    cal = run_calibration(samples, sensor, method, field=field, canonical=canonical,
+                          input_unit=input_unit, output_unit=output_unit)
+    try:
+        rep = report_mod.build_report(samples, cal, sensor=sensor, canonical=canonical,
+                                      descent_samples=descent_samples,
+                                      summary=format_summary(cal, samples))
+        files = rep.render(dpi=dpi)
+    finally:
+        report_mod.close_all()
+    files["params.json"] = calibration_json(cal)
+    try:
+        os.makedirs(output_dir, exist_ok=True)
+    except OSError as exc:
+        raise CLIError(EXIT_INPUT, f"--output-dir {output_dir}: cannot create ({exc.strerror})") from None
+    write_all_atomic({os.path.join(output_dir, name): data for name, data in files.items()})
+    click.echo(rep.summary_text)
+    for w in rep.warnings:
+        click.echo(f"trical: warning: {w}", err=True)
+    click.echo(f"  wrote {', '.join(sorted(files))} in {output_dir}")
+
+
+# ---------------------------------------------------------------------------- entry point
+
+def _usage_message(exc: click.exceptions.UsageError) -> str:
+    ctx = exc.ctx
+    cmd = ctx.command_path if ctx is not None else "trical"
+    return f"{cmd}: error: {_one_line(exc.format_message())} (see '{cmd} --help')"
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Console-script entry point; returns (and exits with) the exit status."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    code = EXIT_OK
+    try:
+        rv = cli.main(args=args, prog_name="trical", standalone_mode=False)
+        if isinstance(rv, int):
+            code = rv
+    except click.exceptions.UsageError as exc:
+        no_args = getattr(click.exceptions, "NoArgsIsHelpError", None)
+        if no_args is not None and isinstance(exc, no_args) and exc.ctx is not None:
+            click.echo(exc.ctx.get_help())  # bare "trical": the help is what was asked for
+            code = EXIT_OK
+        else:
+            click.echo(_usage_message(exc), err=True)
+            code = EXIT_INPUT
+    except click.exceptions.Abort:
+        click.echo("trical: aborted", err=True)
+        code = EXIT_INPUT
+    except click.exceptions.Exit as exc:  # pragma: no cover (standalone_mode=False returns it)
+        code = exc.exit_code
+    except click.ClickException as exc:
+        click.echo(f"trical: error: {_one_line(exc.format_message())}", err=True)
+        code = EXIT_INPUT
+    except CLIError as exc:
+        click.echo(f"trical: error: {_one_line(exc.message)}", err=True)
+        code = exc.code
+    except BrokenPipeError:
+        _silence_stdout()
+        code = EXIT_OK
+    except KeyboardInterrupt:
+        click.echo("trical: interrupted", err=True)
+        code = 130
+    except Exception as exc:  # a bug in trical: still no traceback unless asked for
+        if os.environ.get("TRICAL_DEBUG"):
+            raise
+        click.echo(f"trical: internal error: {type(exc).__name__}: {_one_line(exc)} "
+                   f"(set TRICAL_DEBUG=1 to see the traceback, and please report it)", err=True)
+        code = EXIT_INTERNAL
+    if argv is None:
+        sys.exit(code)
+    return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
