@@ -1,0 +1,78 @@
+"""Synthetic sensors with known truth, shared by the benchmark scripts.
+
+A sensor is the model of DESIGN.md / paper eq. 5, y = T n + h + e, with the
+noise e isotropic on the raw readings (the model eq. 6 is the likelihood of),
+sigma given as a fraction of the field. T is normalised so that det T = 1,
+i.e. the raw field has geometric-mean magnitude 1.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+COVERAGES = {"full": 180.0, "cap120": 120.0, "cap90": 90.0}
+
+
+@dataclasses.dataclass(frozen=True)
+class Sensor:
+    kind: str  # "accel" or "mag"
+    T: np.ndarray  # 3x3, raw units per unit field
+    h: np.ndarray  # 3, raw units
+
+    @property
+    def M_true(self) -> np.ndarray:
+        return np.linalg.inv(self.T)
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    q, r = np.linalg.qr(rng.standard_normal((3, 3)))
+    q = q * np.sign(np.diag(r))
+    if np.linalg.det(q) < 0:
+        q[:, 0] = -q[:, 0]
+    return q
+
+
+def make_sensor(kind: str, rng: np.random.Generator) -> Sensor:
+    if kind == "accel":
+        # Scale-factor errors of a few percent, cross-coupling of about 1 %, bias of a few % of 1 g.
+        T = np.eye(3) + np.diag(rng.uniform(-0.05, 0.05, 3)) + rng.uniform(-0.01, 0.01, (3, 3))
+        h = rng.uniform(-0.05, 0.05, 3)
+    elif kind == "mag":
+        # Strong soft iron (axis ratio up to 2) in a random orientation; hard iron up to 3x the field.
+        R = random_rotation(rng)
+        T = R @ np.diag(rng.uniform(0.7, 1.4, 3)) @ R.T + rng.uniform(-0.05, 0.05, (3, 3))
+        h = rng.uniform(-3.0, 3.0, 3)
+    else:
+        raise ValueError(kind)
+    T = T / np.cbrt(np.linalg.det(T))
+    return Sensor(kind, T, h)
+
+
+def directions(n: int, rng: np.random.Generator, cap_deg: float = 180.0) -> np.ndarray:
+    """n unit vectors uniform on the cap of half-angle cap_deg about +z (180: the sphere)."""
+    zmin = np.cos(np.radians(cap_deg))
+    z = rng.uniform(zmin, 1.0, n)
+    phi = rng.uniform(0, 2 * np.pi, n)
+    s = np.sqrt(1 - z * z)
+    return np.column_stack([s * np.cos(phi), s * np.sin(phi), z])
+
+
+def readings(sensor: Sensor, n_dirs: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
+    return n_dirs @ sensor.T.T + sensor.h + sigma * rng.standard_normal(n_dirs.shape)
+
+
+def calibration_error(M: np.ndarray, b: np.ndarray, sensor: Sensor) -> tuple[float, float]:
+    """Rotation-invariant errors: max |sv(M T) - 1| and |b - h| (both per unit field)."""
+    sv = np.linalg.svd(M @ sensor.T, compute_uv=False)
+    return float(np.max(np.abs(sv - 1))), float(np.linalg.norm(b - sensor.h))
+
+
+def noise_floor(sensor: Sensor, n_dirs: np.ndarray, sigma: float) -> float:
+    """RMS of |calibrated| - 1 that the true calibration leaves on these directions.
+
+    Raw noise e maps to M e after calibration; its radial part n^T M e has
+    variance sigma^2 |M^T n|^2, so the floor is sigma * sqrt(mean |M^T n|^2).
+    """
+    m = n_dirs @ sensor.M_true  # rows: (M^T n)^T
+    return float(sigma * np.sqrt(np.mean(np.sum(m * m, axis=1))))

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# The whole test suite: the C core in its three builds (double, float, and
+# double under AddressSanitizer + UndefinedBehaviorSanitizer), then the Python
+# package (installed with its test extras) under pytest.
+#
+#   bash tests/run.sh            everything
+#   TRICAL_SKIP_PYTHON=1 ...     C only
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${TRICAL_BUILD_DIR:-"$root/build/test"}
+jobs=$(nproc 2>/dev/null || echo 2)
+generator=()
+command -v ninja >/dev/null 2>&1 && generator=(-G Ninja)
+
+run_c() {
+    local name=$1
+    shift
+    echo "== C core: $name"
+    cmake -S "$root" -B "$build/$name" "${generator[@]}" "$@" >/dev/null
+    cmake --build "$build/$name" -j "$jobs"
+    ctest --test-dir "$build/$name" --output-on-failure -j "$jobs"
+}
+
+run_c double -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=double
+run_c float -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=float
+ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    run_c sanitize -DCMAKE_BUILD_TYPE=Debug -DTRICAL_SANITIZE=ON
+
+echo "== C core: no heap, no printf in the library object"
+if nm "$build/double/libtrical.a" | grep -E ' U (malloc|calloc|realloc|free|printf|fprintf|puts|putchar)$'; then
+    echo "libtrical.a references allocation or printing" >&2
+    exit 1
+fi
+echo "ok: libtrical.a references none of malloc/calloc/realloc/free/printf"
+
+[ "${TRICAL_SKIP_PYTHON:-0}" = 1 ] && exit 0
+echo "== Python package"
+python3 -m pip install --quiet "$root[test]"
+(cd "$root" && python3 -m pytest -q tests/python)
