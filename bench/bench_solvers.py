@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import json
 import os
 import platform
 import sys
@@ -23,7 +24,7 @@ from reference import reference_fit  # noqa: E402
 from synthetic import (COVERAGES, calibration_error, directions, make_sensor, noise_floor,  # noqa: E402
                        readings)
 
-SOLVERS = ("paper", "quartic", "ellipsoid", "gn", "ml", "scipy")
+SOLVERS = ("paper", "quartic", "ellipsoid", "gn", "ml", "scipy", "scipy-fd")
 FAST = ("ellipsoid", "gn", "ml")
 FRESH = 20000  # fresh readings for the RMS on new data
 
@@ -36,12 +37,13 @@ def run_solver(name: str, y: np.ndarray, sensor: str, descent_cap: int) -> dict:
     for _ in range(5):
         t0 = time.perf_counter()
         try:
-            if name == "scipy":
-                fit = reference_fit(y, sensor)
+            if name.startswith("scipy"):
+                fit = reference_fit(y, sensor, analytic_jacobian=(name == "scipy"))
                 out = {"matrix": fit["matrix"], "offset": fit["offset"], "iterations": fit["iterations"],
                        "converged": True}
             else:
-                cal = trical.calibrate(y, sensor=sensor, method=name, max_iterations=descent_cap)
+                caps = {"max_iterations": descent_cap} if name in ("paper", "quartic") else {}
+                cal = trical.calibrate(y, sensor=sensor, method=name, **caps)
                 out = {"matrix": cal.matrix, "offset": cal.offset, "iterations": cal.iterations,
                        "converged": cal.converged}
         except (trical.InputError, trical.CalibrationError) as err:
@@ -158,12 +160,14 @@ def slopes(rows):
     out = []
     for kind in ("accel", "mag"):
         for s in SOLVERS:
+            # N >= 300: below that, fixed per-call costs (Python, setup) hide the growth.
             pts = [(r["n"], r["time_ms"]) for r in rows if r["sensor"] == kind and r["solver"] == s
-                   and r["coverage"] == "full" and r["sigma"] == 0.01 and np.isfinite(r["time_ms"])]
-            if len(pts) >= 3:
-                n, t = np.log10(np.array(pts)).T
-                slope = np.polyfit(n, t, 1)[0]
-                out.append(f"| {kind} | {s} | {int(10 ** n.min())}..{int(10 ** n.max())} | {slope:.2f} |")
+                   and r["coverage"] == "full" and r["sigma"] == 0.01 and r["n"] >= 300
+                   and np.isfinite(r["time_ms"])]
+            if len(pts) >= 2:
+                n, t = np.array(pts).T
+                slope = np.polyfit(np.log10(n), np.log10(t), 1)[0]
+                out.append(f"| {kind} | {s} | {int(n.min())}..{int(n.max())} | {slope:.2f} |")
     return "| sensor | solver | N range | slope of log time vs log N |\n|---|---|---|---|\n" + "\n".join(out)
 
 
@@ -191,6 +195,8 @@ def main(argv=None):
     if output:
         with open(output, "w") as f:
             f.write(render(rows, fig3, slope_table, sizes, seeds, caps, time.perf_counter() - started))
+        with open(os.path.splitext(output)[0] + ".json", "w") as f:
+            json.dump(rows, f, indent=0)
         print(f"wrote {output}")
 
 
@@ -217,8 +223,10 @@ Columns: *matrix error* = max |sigma_i(M T) - 1| (0 for a perfect calibration, w
 unobservable rotation); *offset error* = |b - h| in units of the field; *fresh RMS / floor* = RMS of
 |calibrated| - 1 on {FRESH} fresh readings of the same sensor, over the RMS the true calibration leaves
 (sigma sqrt(mean |M^T n|^2)); 1.00 is perfect, sqrt(1 + 9/N) is what a fitted 9-parameter calibration
-is expected to reach. *scipy* is `scipy.optimize.least_squares` (LM) on the `gn` cost, written
-independently in `bench/reference.py`; its iterations are function evaluations.
+is expected to reach. *scipy* is `scipy.optimize.least_squares` (MINPACK LM, analytic Jacobian in
+vectorised numpy) on the `gn` cost, written independently in `bench/reference.py`; *scipy-fd* is
+the same with least_squares' defaults (trust region, finite-difference Jacobian), scipy as most
+people call it. Their iterations are function evaluations.
 
 ## Every solver
 

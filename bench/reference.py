@@ -30,8 +30,12 @@ def _scaling(y: np.ndarray, sensor: str) -> tuple[np.ndarray, float]:
     return c, float(np.sqrt(sol[3] + c @ c))
 
 
-def reference_fit(y: np.ndarray, sensor: str) -> dict:
-    """Returns {"matrix", "offset", "iterations"} with calibrated = matrix @ (y - offset)."""
+def reference_fit(y: np.ndarray, sensor: str, analytic_jacobian: bool = True) -> dict:
+    """Returns {"matrix", "offset", "iterations"} with calibrated = matrix @ (y - offset).
+
+    analytic_jacobian=False is scipy as most people call it: least_squares' default
+    trust-region method with a finite-difference Jacobian.
+    """
     c, s = _scaling(y, sensor)
     z = (y - c) / s
 
@@ -47,6 +51,9 @@ def reference_fit(y: np.ndarray, sensor: str) -> dict:
         return np.column_stack(cols + [-u[:, 0], -u[:, 1], -u[:, 2]])
 
     q0 = np.array([1, 1, 1, 0, 0, 0, 0, 0, 0], dtype=float)
-    sol = least_squares(residuals, q0, jac=jacobian, method="lm", xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    if analytic_jacobian:
+        sol = least_squares(residuals, q0, jac=jacobian, method="lm", xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    else:
+        sol = least_squares(residuals, q0, xtol=1e-12, ftol=1e-12, gtol=1e-12)
     H, v = _unpack(sol.x)
     return {"matrix": H / s, "offset": c + s * np.linalg.solve(H, v), "iterations": int(sol.nfev)}
