@@ -379,19 +379,15 @@ def calibrate(input, sensor, method, columns, field, canonical, input_unit, outp
         click.echo(f"  wrote {path}", err=to_stdout)
     if to_stdout:
         click.echo(calibration_json(cal), nl=False)
+    if not cal.converged:
+        click.echo(f"trical: warning: the solver stopped at its iteration cap ({cal.iterations}) before "
+                   "converging; the result may be poor (try --method ml or gn, or record more orientations)",
+                   err=True)
 
 
 def calibration_json(cal) -> str:
-    """The JSON text cal.save() writes (obtained through a temporary file)."""
-    for name in ("to_json", "dumps"):
-        fn = getattr(cal, name, None)
-        if callable(fn):
-            return fn()
-    with tempfile.TemporaryDirectory(prefix="trical-") as tmp:
-        path = os.path.join(tmp, "params.json")
-        cal.save(path)
-        with open(path, "r", encoding="utf-8") as fh:
-            return fh.read()
+    """The JSON text cal.save() writes."""
+    return cal.to_json()
 
 
 def load_calibration(path: str):

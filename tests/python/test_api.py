@@ -126,8 +126,11 @@ def test_result_fields(mag_data):
 
 def test_default_method_is_used(mag_data):
     y, _, _ = mag_data
-    assert trical.calibrate(y).method == trical.DEFAULT_METHOD
+    assert trical.calibrate(y).method == trical.DEFAULT_METHOD == "ml"
     assert trical.calibrate(y).sensor == "mag"
+    accel, _, _ = synthetic(n=300, sensor="accel", sigma=0.01, seed=3)
+    assert trical.calibrate(accel, sensor="accel").method == trical.DEFAULT_METHODS["accel"] == "gn"
+    assert trical.calibrate(accel, sensor="accel", method=None).method == "gn"
 
 
 def test_settings_pass_through(mag_data):
