@@ -19,17 +19,14 @@ static trical_real dot(const trical_real *a, const trical_real *b, size_t m) {
     return s;
 }
 
+/* Trace entry: the cost, and the other formulation at the same iterate (eq. 9 <-> eq. 5). */
 static void record(const trical_problem *p, const trical_settings *s, trical_cost_fn other, const trical_real *x,
                    trical_real cost, trical_trace *trace) {
     if (!trace || trace->length >= trace->capacity) return;
-    size_t i = trace->length++;
-    if (trace->cost) trace->cost[i] = cost;
-    if (trace->cost_other) {
-        trical_real q[12];
-        trace->cost_other[i] = (other && trical_params_invert(x, q) == TRICAL_OK)
-                                   ? other(p, s->lambda, q, x + 12, NULL)
-                                   : (trical_real)NAN;
-    }
+    trical_real q[12], value = (trical_real)NAN;
+    if (trace->cost_other && other && trical_params_invert(x, q) == TRICAL_OK)
+        value = other(p, s->lambda, q, x + 12, NULL);
+    trical_trace_push(trace, cost, value);
 }
 
 void trical_descent(const trical_problem *p, const trical_settings *s, trical_cost_fn cost, trical_cost_fn other,

@@ -117,14 +117,8 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
     const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
     trical_real F = gn_pass(p, q, JtJ, Jtr);
     trical_real mu = GN_MU_START;
-    if (trace) {
-        trace->length = 0;
-        if (trace->capacity > 0) {
-            if (trace->cost) trace->cost[0] = F;
-            if (trace->cost_other) trace->cost_other[0] = (trical_real)NAN;
-            trace->length = 1;
-        }
-    }
+    if (trace) trace->length = 0;
+    trical_trace_push(trace, F, (trical_real)NAN);
     report->iterations = 0;
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
     for (int it = 1; it <= s->max_iterations; it++) {
@@ -165,11 +159,7 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
         memcpy(Jtr, Jtr_trial, sizeof Jtr);
         F = F_trial;
         report->iterations = it;
-        if (trace && trace->length < trace->capacity) {
-            if (trace->cost) trace->cost[trace->length] = F;
-            if (trace->cost_other) trace->cost_other[trace->length] = (trical_real)NAN;
-            trace->length++;
-        }
+        trical_trace_push(trace, F, (trical_real)NAN);
         if (F_prev - F <= s->relative_tolerance * F_prev) {
             report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
             break;

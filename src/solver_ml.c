@@ -327,12 +327,6 @@ static size_t ml_workspace(size_t n) {
     return own > gn ? own : gn;
 }
 
-static void ml_record(trical_trace *trace, trical_real cost) {
-    if (!trace || trace->length >= trace->capacity) return;
-    if (trace->cost) trace->cost[trace->length] = cost;
-    if (trace->cost_other) trace->cost_other[trace->length] = (trical_real)NAN;
-    trace->length++;
-}
 
 static trical_status ml_solve(const trical_problem *p, const trical_settings *s, trical_estimate *estimate,
                               void *work, size_t work_bytes, trical_trace *trace, trical_solver_report *report) {
@@ -374,7 +368,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     trical_real C = ml_cost(p, q, dirs);
     if (trace && trace->length == (size_t)gn_iterations + 1) {
         trace->length--; /* entry g: C at the ml start instead of gn's F there */
-        ml_record(trace, C);
+        trical_trace_push(trace, C, (trical_real)NAN);
     }
 
     const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
@@ -418,7 +412,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
         trial = swap;
         C = C_trial;
         report->iterations = it;
-        ml_record(trace, C);
+        trical_trace_push(trace, C, (trical_real)NAN);
         if (C_prev - C <= s->relative_tolerance * C_prev) {
             report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
             break;

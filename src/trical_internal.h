@@ -94,6 +94,14 @@ typedef struct {
                            void *work, size_t work_bytes, trical_trace *trace, trical_solver_report *report);
 } trical_solver;
 
+/** Append one entry (cost, and other for cost_other) to an optional trace; no-op when full or NULL. */
+static inline void trical_trace_push(trical_trace *trace, trical_real cost, trical_real other) {
+    if (!trace || trace->length >= trace->capacity) return;
+    if (trace->cost) trace->cost[trace->length] = cost;
+    if (trace->cost_other) trace->cost_other[trace->length] = other;
+    trace->length++;
+}
+
 /** The solver of a method, or NULL. */
 const trical_solver *trical_solver_find(trical_method method);
 
