@@ -145,11 +145,14 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
                     accepted = 1;
                     break;
                 }
+                /* F rose by rounding only: it is at its minimum to working precision, and
+                 * more damping would only spend passes to confirm it. */
+                if (F_trial - F <= s->relative_tolerance * F) break;
             }
             mu *= 10;
         }
         if (!accepted) {
-            report->stop_reason = TRICAL_STOP_STALLED;
+            report->stop_reason = mu <= GN_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
             break;
         }
         mu = mu / 10 > GN_MU_START * (trical_real)1e-6 ? mu / 10 : GN_MU_START * (trical_real)1e-6;

@@ -395,6 +395,8 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
                     accepted = 1;
                     break;
                 }
+                /* C rose by rounding only: at its minimum to working precision (as in gn). */
+                if (C_trial - C <= s->relative_tolerance * C) break;
             }
             mu *= 10;
             if (mu > ML_MU_MAX) break;
@@ -402,7 +404,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
             if (st != TRICAL_OK) return st;
         }
         if (!accepted) {
-            report->stop_reason = TRICAL_STOP_STALLED;
+            report->stop_reason = mu <= ML_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
             break;
         }
         mu = mu / 10 > ML_MU_MIN ? mu / 10 : ML_MU_MIN;
