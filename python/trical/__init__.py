@@ -11,40 +11,10 @@ The numbers come from the C99 core (include/trical.h) through the thin binding t
 """
 
 from . import _trical
-from .calibration import (
-    CANONICAL_FORMS,
-    DEFAULT_INPUT_UNIT,
-    DEFAULT_METHOD,
-    DEFAULT_METHODS,
-    DEFAULT_OUTPUT_UNIT,
-    FORMAT,
-    FORMAT_VERSION,
-    METHODS,
-    SENSORS,
-    SETTINGS,
-    Calibration,
-    CalibrationError,
-    InputError,
-    calibrate,
-)
+from .calibration import *  # noqa: F401,F403 (the API; its names are calibration.__all__)
+from .calibration import __all__ as _api
 
 #: The version of the package and of the C core it was built with (CMakeLists.txt, trical.h).
 __version__ = _trical.VERSION
 
-__all__ = [
-    "CANONICAL_FORMS",
-    "Calibration",
-    "CalibrationError",
-    "DEFAULT_INPUT_UNIT",
-    "DEFAULT_METHOD",
-    "DEFAULT_METHODS",
-    "DEFAULT_OUTPUT_UNIT",
-    "FORMAT",
-    "FORMAT_VERSION",
-    "InputError",
-    "METHODS",
-    "SENSORS",
-    "SETTINGS",
-    "__version__",
-    "calibrate",
-]
+__all__ = [*_api, "__version__"]

@@ -53,16 +53,6 @@ static double mat_diff(const double a[3][3], const double b[3][3]) {
     return d / m;
 }
 
-/* Recovery tolerance of test_recovery.c: where the iterative solvers stop. */
-static double recovery_tol(trical_method m) {
-#if TK_DOUBLE_BUILD
-    return m == TRICAL_METHOD_ELLIPSOID ? 1e-9 : 1e-6;
-#else
-    (void)m;
-    return 1e-4;
-#endif
-}
-
 /*
  * UNIT_TOL, for a unit change c that is not a power of two. The readings c y are rounded
  * (relative eps / 2), so the scaled problem is perturbed by ~eps.
@@ -203,9 +193,9 @@ static void test_canonical(void) {
                 /* Noise-free: the upper factor of the truth. */
                 if (!noisy) {
                     double e = tk_mat_rel_err(up.matrix, Mu_true);
-                    TK_CHECK_MSG(e <= recovery_tol(methods[m]), "%s %s upper: |M - M_true| / |M_true| = %.3g > %.0e",
+                    TK_CHECK_MSG(e <= tk_recovery_tolerance(methods[m]), "%s %s upper: |M - M_true| / |M_true| = %.3g > %.0e",
                                  sensor ? "magnetometer" : "accelerometer", trical_method_name(methods[m]), e,
-                                 recovery_tol(methods[m]));
+                                 tk_recovery_tolerance(methods[m]));
                 }
             }
         }
@@ -237,7 +227,7 @@ static void test_rotation(void) {
             double Ma[3][3];
             for (int i = 0; i < 3; i++)
                 for (int j = 0; j < 3; j++) Ma[i][j] = (double)a.matrix[i][j];
-            double d = tk_mat_rel_err(b.matrix, Ma), tol = recovery_tol(methods[m]);
+            double d = tk_mat_rel_err(b.matrix, Ma), tol = tk_recovery_tolerance(methods[m]);
             printf("  %-13s %-9s M(T R) vs M(T): %.2e (tol %.0e)\n", sensor ? "magnetometer" : "accelerometer",
                    trical_method_name(methods[m]), d, 2 * tol);
             TK_CHECK_LE(d, 2 * tol);
@@ -272,7 +262,7 @@ static void test_rotation(void) {
             double raw = tk_mat_rel_err(Ha, Hb);
             printf("  %-13s paper, before the canonical form: |H_a - H_b| / |H_b| = %.2e\n",
                    sensor ? "magnetometer" : "accelerometer", raw);
-            TK_CHECK_MSG(raw > 10 * 2 * recovery_tol(TRICAL_METHOD_PAPER), /* ten times the tolerance above */
+            TK_CHECK_MSG(raw > 10 * 2 * tk_recovery_tolerance(TRICAL_METHOD_PAPER), /* ten times the tolerance above */
                          "the rotation test is vacuous: the raw estimates agree to %.3g", raw);
         }
     }

@@ -33,15 +33,6 @@ static trical_real samples[3 * N_SAMPLES];
 /* paper and quartic need 4 x-vectors (the iterate, the gradient, the trial point and its gradient). */
 static trical_real workspace[4 * TRICAL_X_SIZE(N_SAMPLES)];
 
-static double tolerance(trical_method m) {
-#if TK_DOUBLE_BUILD
-    return m == TRICAL_METHOD_ELLIPSOID ? 1e-9 : 1e-6;
-#else
-    (void)m;
-    return 1e-4;
-#endif
-}
-
 static void recover(const char *what, trical_sensor sensor, const tk_sensor *s, trical_method method) {
     trical_settings st = trical_settings_default(sensor, method);
     size_t need = trical_workspace_size(N_SAMPLES, method);
@@ -55,7 +46,7 @@ static void recover(const char *what, trical_sensor sensor, const tk_sensor *s, 
     double db[3] = {(double)res.offset[0] - b[0], (double)res.offset[1] - b[1], (double)res.offset[2] - b[2]};
     double bscale = tk_norm3(b) > s->units ? tk_norm3(b) : s->units;
     double em = tk_mat_rel_err(res.matrix, M), eb = tk_norm3(db) / bscale;
-    double tol = tolerance(method);
+    double tol = tk_recovery_tolerance(method);
     printf("  %-13s %-9s %s: |dM|/|M| = %.2e, |db|/max(|b|, field) = %.2e (tol %.0e), %d iterations, stop %s\n", what,
            trical_method_name(method), trical_status_str(rc), em, eb, tol, res.iterations,
            trical_stop_reason_name(res.stop_reason));

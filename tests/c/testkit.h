@@ -174,4 +174,16 @@ int tk_finish(const char *name);
 #define TK_DOUBLE_BUILD 1
 #endif
 
+/* Noise-free recovery tolerance of the issue (relative to |M_true|): the ellipsoid fit to
+ * 1e-9, the iterative solvers to 1e-6 in double builds (where their stop rules leave them);
+ * everything to 1e-4 in float. */
+static inline double tk_recovery_tolerance(trical_method m) {
+#if TK_DOUBLE_BUILD
+    return m == TRICAL_METHOD_ELLIPSOID ? 1e-9 : 1e-6;
+#else
+    (void)m;
+    return 1e-4;
+#endif
+}
+
 #endif /* TRICAL_TESTKIT_H */
