@@ -68,7 +68,7 @@ trical_real trical_gn_residual(const trical_real q[9], const trical_real z[3], t
 /* Readings are summed in TRICAL_GN_LANES interleaved lanes (reading k into lane k mod L),
  * the lanes added at the end: a fixed order, so still deterministic, and a layout compilers
  * map to vector instructions (about 1.7x faster than one lane at L = 8 on x86-64 SSE2).
- * The accumulators take 54 L reals of stack; define it to 1 on a small-stack MCU. */
+ * The accumulators take 65 L reals of stack; define it to 1 on a small-stack MCU. */
 #ifndef TRICAL_GN_LANES
 #define TRICAL_GN_LANES 8
 #endif
