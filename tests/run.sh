@@ -22,7 +22,8 @@ run_c() {
 }
 
 run_c double -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=double
-run_c float -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=float
+# The float build also takes gn's one-lane summation (the small-stack MCU setting).
+run_c float -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=float -DCMAKE_C_FLAGS=-DTRICAL_GN_LANES=1
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     run_c sanitize -DCMAKE_BUILD_TYPE=Debug -DTRICAL_SANITIZE=ON
 
