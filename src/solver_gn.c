@@ -45,12 +45,7 @@ static int gn_residual(const trical_estimate *e, const trical_real z[3], trical_
     if (!d || norm == 0) return 0;
     const trical_real inv = 1 / norm;
     trical_real u[3] = {w[0] * inv, w[1] * inv, w[2] * inv};
-    d[0] = u[0] * z[0];
-    d[1] = u[1] * z[1];
-    d[2] = u[2] * z[2];
-    d[3] = u[0] * z[1] + u[1] * z[0];
-    d[4] = u[0] * z[2] + u[2] * z[0];
-    d[5] = u[1] * z[2] + u[2] * z[1];
+    trical_sym_gradient(u, z, d); /* dr/dH: r depends on H through u^T H z */
     d[6] = -u[0];
     d[7] = -u[1];
     d[8] = -u[2];

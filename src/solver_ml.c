@@ -157,16 +157,9 @@ static inline void ml_eval(const trical_real T[3][3], const trical_real h[3], co
     mv3(T, s->e2, s->g2);
 }
 
-/* N_a . x for the 6 matrix columns N_a = -dr/dT_a at direction n (gn's pattern):
- * N_ii = n_i e_i, N_ij = n_j e_i + n_i e_j. */
-static void ml_nt(const trical_real n[3], const trical_real x[3], trical_real out[6]) {
-    out[0] = n[0] * x[0];
-    out[1] = n[1] * x[1];
-    out[2] = n[2] * x[2];
-    out[3] = n[1] * x[0] + n[0] * x[1];
-    out[4] = n[2] * x[0] + n[0] * x[2];
-    out[5] = n[2] * x[1] + n[1] * x[2];
-}
+/* N_a . x for the 6 matrix columns N_a = -dr/dT_a at direction n (N_ii = n_i e_i,
+ * N_ij = n_j e_i + n_i e_j) is the derivative of x^T T n in the symmetric gauge:
+ * trical_sym_gradient(n, x, .), the same as gn's. */
 
 void trical_ml_residual_jacobian(const trical_real q[9], const trical_real z[3], const trical_real n[3],
                                  trical_real r[3], trical_real Jq[3][9], trical_real Jd[3][2]) {
@@ -176,10 +169,10 @@ void trical_ml_residual_jacobian(const trical_real q[9], const trical_real z[3],
     ml_eval(T, q + 6, z, n, &s);
     memcpy(r, s.r, sizeof s.r);
     for (int i = 0; i < 3; i++) {
-        /* Row i of J_q = -[N | I]: N_a . e_i through the same ml_nt() the passes use. */
+        /* Row i of J_q = -[N | I]: N_a . e_i through the same trical_sym_gradient() the passes use. */
         trical_real ei[3] = {0, 0, 0}, t[6];
         ei[i] = 1;
-        ml_nt(n, ei, t);
+        trical_sym_gradient(n, ei, t);
         for (int a = 0; a < 6; a++) Jq[i][a] = -t[a];
         for (int j = 0; j < 3; j++) Jq[i][6 + j] = -(trical_real)(i == j);
         Jd[i][0] = -s.g1[i];
@@ -208,7 +201,7 @@ static int ml_block_inverse(const ml_sample *s, trical_real mu, trical_real inv[
  * With J_q = -[N | I] (N the 3x6 matrix of columns N_a), the contribution
  * J_q^T W J_q is [[N^T W N, N^T W], [W N, W]] and -J_q^T W r = [N^T W r; W r];
  * N's columns have one or two non-zeros, which the products below exploit
- * (trical_ml_residual_jacobian() builds J_q from the same ml_nt()).
+ * (trical_ml_residual_jacobian() builds J_q from the same trical_sym_gradient()).
  * diag(A) = diag(J_q^T J_q) needs only the sums of n_i^2. */
 static trical_status ml_normal(const trical_problem *p, const trical_real q[ML_P], const trical_real *dirs,
                                trical_real mu, trical_real S[ML_P * ML_P], trical_real rhs[ML_P],
@@ -237,23 +230,23 @@ static trical_status ml_normal(const trical_problem *p, const trical_real q[ML_P
             }
         /* W N: (W N_b)_i = N_b . W[i] (W symmetric: W[i] is row and column i). */
         for (int i = 0; i < 3; i++) {
-            ml_nt(n, W[i], t);
+            trical_sym_gradient(n, W[i], t);
             for (int b = 0; b < 6; b++) WN[b][i] = t[b];
         }
         for (int b = 0; b < 6; b++) {
-            ml_nt(n, WN[b], t); /* t[a] = N_a . W N_b */
+            trical_sym_gradient(n, WN[b], t); /* t[a] = N_a . W N_b */
             for (int a = 0; a <= b; a++) S[ML_P * a + b] += t[a];
             for (int i = 0; i < 3; i++) S[ML_P * b + 6 + i] += WN[b][i];
         }
         for (int i = 0; i < 3; i++)
             for (int j = i; j < 3; j++) S[ML_P * (6 + i) + 6 + j] += W[i][j];
         mv3(W, s.r, wr);
-        ml_nt(n, wr, t);
+        trical_sym_gradient(n, wr, t);
         for (int a = 0; a < 6; a++) rhs[a] += t[a];
         for (int i = 0; i < 3; i++) rhs[6 + i] += wr[i];
         for (int i = 0; i < 3; i++) nn[i] += n[i] * n[i];
         if (grad2) {
-            ml_nt(n, s.r, t);
+            trical_sym_gradient(n, s.r, t);
             for (int a = 0; a < 6; a++) gq[a] += t[a];
             for (int i = 0; i < 3; i++) gq[6 + i] += s.r[i];
         }

@@ -94,6 +94,19 @@ typedef struct {
                            void *work, size_t work_bytes, trical_trace *trace, trical_solver_report *report);
 } trical_solver;
 
+/**
+ * d(a^T S b)/dS for a symmetric S in the gauge of `gn` and `ml`, parameters
+ * [S11 S22 S33 S12 S13 S23]: a_i b_i on the diagonal, a_i b_j + a_j b_i off it.
+ */
+static inline void trical_sym_gradient(const trical_real a[3], const trical_real b[3], trical_real out[6]) {
+    out[0] = a[0] * b[0];
+    out[1] = a[1] * b[1];
+    out[2] = a[2] * b[2];
+    out[3] = a[0] * b[1] + a[1] * b[0];
+    out[4] = a[0] * b[2] + a[2] * b[0];
+    out[5] = a[1] * b[2] + a[2] * b[1];
+}
+
 /** Append one entry (cost, and other for cost_other) to an optional trace; no-op when full or NULL. */
 static inline void trical_trace_push(trical_trace *trace, trical_real cost, trical_real other) {
     if (!trace || trace->length >= trace->capacity) return;
