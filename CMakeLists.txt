@@ -20,6 +20,7 @@ endif()
 option(TRICAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TRICAL_BUILD_TESTS "Build the C tests" ON)
 option(TRICAL_BUILD_PYTHON "Build the Python extension (set by pip / scikit-build-core)" OFF)
+option(TRICAL_DISPATCH "Compile the passes over the readings for AVX2 and AVX-512 too, picked at load time (where the compiler supports target_clones)" ON)
 
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -28,9 +29,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 
-# Results are deterministic bit for bit on one build: no fused multiply-add contraction.
+# No fused multiply-add contraction: trical_apply then gives the same bits as numpy's
+# element-wise arithmetic. The core reads neither errno nor the floating-point exception
+# flags, so sqrt need not set errno and a select may divide in the lane it discards: that
+# lets the passes over the readings vectorise. Neither changes a result (IEEE rounding stays).
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-  set(TRICAL_WARNINGS -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion -ffp-contract=off)
+  set(TRICAL_WARNINGS -Wall -Wextra -Werror -Wshadow -Wconversion -Wno-sign-conversion -ffp-contract=off
+                      -fno-math-errno -fno-trapping-math)
 endif()
 if(TRICAL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -46,6 +51,19 @@ target_compile_options(trical PRIVATE ${TRICAL_WARNINGS})
 set_target_properties(trical PROPERTIES POSITION_INDEPENDENT_CODE ON)
 if(TRICAL_REAL STREQUAL "float")
   target_compile_definitions(trical PUBLIC TRICAL_REAL=float TRICAL_USE_FLOAT=1)
+endif()
+# The passes over the readings in three instruction sets, chosen when the library loads
+# (GCC/Clang target_clones, via ifunc: x86-64 Linux). The lanes are explicit and nothing is
+# contracted, so every variant returns the same bits; tests/run.sh compares them.
+if(TRICAL_DISPATCH)
+  include(CheckCSourceCompiles)
+  check_c_source_compiles([=[
+    __attribute__((target_clones("avx512f", "avx2", "default"))) static int twice(int x) { return 2 * x; }
+    int main(void) { return twice(0); }
+  ]=] TRICAL_HAVE_TARGET_CLONES)
+  if(TRICAL_HAVE_TARGET_CLONES)
+    target_compile_definitions(trical PRIVATE TRICAL_HAVE_TARGET_CLONES=1)
+  endif()
 endif()
 find_library(TRICAL_LIBM m)
 if(TRICAL_LIBM)

@@ -34,6 +34,17 @@ extern "C" {
 /** The scalar type of every computation and every buffer. */
 typedef TRICAL_REAL trical_real;
 
+/**
+ * Sums over the readings run in TRICAL_LANES interleaved lanes (reading k in lane
+ * k mod TRICAL_LANES), the lanes added in order at the end: a fixed order, so results
+ * are deterministic, and one compilers turn into vector instructions. The value changes
+ * results only by rounding. The 9x9 normal equations then take about 70 TRICAL_LANES
+ * reals of stack: define it to 1 for a small-stack microcontroller.
+ */
+#ifndef TRICAL_LANES
+#define TRICAL_LANES 8
+#endif
+
 /** Library version. */
 #define TRICAL_VERSION_MAJOR 0
 #define TRICAL_VERSION_MINOR 1

@@ -60,54 +60,15 @@ static trical_status check_settings(const trical_settings *s) {
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }
 
-/* 1 - |mean of (H z_k - v) / |H z_k - v||: 0 when every reading points one way. */
-static trical_real direction_spread(const trical_problem *p, const trical_estimate *e) {
-    trical_real sum[3] = {0, 0, 0};
-    for (size_t k = 0; k < p->n; k++) {
-        trical_real z[3], m[3];
-        trical_problem_scaled(p, k, z);
-        trical_mat3_vec(e->H, z, m);
-        for (int i = 0; i < 3; i++) m[i] -= e->v[i];
-        trical_real norm = TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
-        if (norm > 0)
-            for (int i = 0; i < 3; i++) sum[i] += m[i] / norm;
-    }
-    trical_real len = TRICAL_SQRT(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]) / (trical_real)p->n;
-    return 1 - len;
+/* The spread of the estimate e on the scaled problem. */
+static trical_real estimate_spread(const trical_problem *p, const trical_estimate *e) {
+    return trical_spread(p->samples, p->n, e->H, p->center, p->inv_scale, e->v, NULL);
 }
 
 static trical_real smallest_singular_value(const trical_real H[3][3]) {
     trical_real sv[3];
     trical_mat3_singular_values(H, sv);
     return sv[0];
-}
-
-/* RMS of |y| / mean |y| - 1 over the raw readings (paper Figs. 4, 5, "before"). */
-static trical_real raw_magnitude_rms(const trical_real *samples, size_t n) {
-    trical_real mean = 0, sum = 0;
-    for (size_t k = 0; k < n; k++) {
-        const trical_real *y = samples + 3 * k;
-        mean += TRICAL_SQRT(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
-    }
-    mean /= (trical_real)n;
-    if (!(mean > 0)) return 0;
-    for (size_t k = 0; k < n; k++) {
-        const trical_real *y = samples + 3 * k;
-        trical_real d = TRICAL_SQRT(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]) / mean - 1;
-        sum += d * d;
-    }
-    return TRICAL_SQRT(sum / (trical_real)n);
-}
-
-static trical_real calibrated_magnitude_rms(const trical_result *r, const trical_real *samples, size_t n) {
-    trical_real sum = 0;
-    for (size_t k = 0; k < n; k++) {
-        trical_real out[3];
-        trical_apply(r, 1, samples + 3 * k, out);
-        trical_real d = TRICAL_SQRT(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]) - 1;
-        sum += d * d;
-    }
-    return TRICAL_SQRT(sum / (trical_real)n);
 }
 
 /* n = H (y - c) / s - v = M (y - b) with M = H / s, b = c + s H^-1 v. */
@@ -137,18 +98,16 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     result->canonical = s.canonical;
     result->samples = n;
     if (n < TRICAL_MIN_SAMPLES) return TRICAL_ERROR_TOO_FEW_SAMPLES;
-    if (!trical_all_finite(samples, 3 * n)) return TRICAL_ERROR_NONFINITE_INPUT;
     size_t need = solver->workspace_size(n);
     if (need > 0) {
         if (!workspace) return TRICAL_ERROR_NULL_ARGUMENT;
         if (workspace_bytes < need) return TRICAL_ERROR_WORKSPACE_TOO_SMALL;
         if ((uintptr_t)workspace % sizeof(trical_real) != 0) return TRICAL_ERROR_WORKSPACE_MISALIGNED;
     }
-    result->magnitude_rms_before = raw_magnitude_rms(samples, n);
-
     trical_problem p;
     st = trical_problem_init(&p, samples, n, s.sensor);
     if (st != TRICAL_OK) return st;
+    result->magnitude_rms_before = p.raw_magnitude_rms;
     result->scale = p.scale;
     memcpy(result->center, p.center, sizeof p.center);
 
@@ -166,7 +125,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
         }
     }
     /* Coverage: readings from (nearly) one direction determine no calibration. */
-    if (direction_spread(&p, &e) < s.min_spread) return TRICAL_ERROR_DEGENERATE_INPUT;
+    if (estimate_spread(&p, &e) < s.min_spread) return TRICAL_ERROR_DEGENERATE_INPUT;
     const trical_real sigma_start = smallest_singular_value(e.H);
 
     trical_solver_report report = {0, 0, TRICAL_STOP_CLOSED_FORM, 0};
@@ -182,7 +141,6 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     result->singular_ratio = smallest_singular_value(e.H) / sigma_start;
     if (s.method != TRICAL_METHOD_ELLIPSOID && !(result->singular_ratio >= s.collapse_ratio))
         return TRICAL_ERROR_COLLAPSED;
-    result->direction_spread = direction_spread(&p, &e);
 
     st = unscale(&p, &e, result);
     if (st != TRICAL_OK) return st;
@@ -195,7 +153,11 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     trical_real sv[3];
     trical_mat3_singular_values(result->matrix, sv);
     result->condition_number = sv[2] / sv[0];
-    result->magnitude_rms_after = calibrated_magnitude_rms(result, samples, n);
+    /* calibrated = M (y - b): the final spread and the "after" metric in one pass. */
+    static const trical_real no_shift[3] = {0, 0, 0};
+    trical_real sq;
+    result->direction_spread = trical_spread(samples, n, result->matrix, result->offset, 1, no_shift, &sq);
+    result->magnitude_rms_after = TRICAL_SQRT(sq / (trical_real)n);
     return TRICAL_OK;
 }
 

@@ -13,20 +13,27 @@
  */
 #include "trical_internal.h"
 
-trical_status trical_ellipsoid_fit(const trical_problem *p, trical_estimate *e) {
-    trical_real N[81] = {0}, rhs[9] = {0}, q[9];
-    for (size_t k = 0; k < p->n; k++) {
-        trical_real z[3];
-        trical_problem_scaled(p, k, z);
-        trical_real d[9] = {z[0] * z[0], z[1] * z[1], z[2] * z[2], 2 * z[0] * z[1], 2 * z[0] * z[2],
-                            2 * z[1] * z[2], 2 * z[0], 2 * z[1], 2 * z[2]};
-        for (int i = 0; i < 9; i++) {
-            rhs[i] += d[i];
-            for (int j = i; j < 9; j++) N[9 * i + j] += d[i] * d[j];
+TRICAL_PASS trical_status trical_ellipsoid_fit(const trical_problem *p, trical_estimate *e) {
+    enum { L = TRICAL_LANES };
+    trical_normal ne = {{{0}}, {{0}}};
+    for (size_t k0 = 0; k0 < p->n; k0 += L) {
+        trical_real z[3][L], valid[L], d[TRICAL_NORMAL_P][L];
+        trical_problem_block(p, k0, z, valid);
+        for (int l = 0; l < L; l++) {
+            d[0][l] = z[0][l] * z[0][l];
+            d[1][l] = z[1][l] * z[1][l];
+            d[2][l] = z[2][l] * z[2][l];
+            d[3][l] = 2 * z[0][l] * z[1][l];
+            d[4][l] = 2 * z[0][l] * z[2][l];
+            d[5][l] = 2 * z[1][l] * z[2][l];
+            d[6][l] = 2 * z[0][l];
+            d[7][l] = 2 * z[1][l];
+            d[8][l] = 2 * z[2][l];
         }
+        trical_normal_add(&ne, d, valid); /* right-hand side 1 per reading */
     }
-    for (int i = 0; i < 9; i++)
-        for (int j = 0; j < i; j++) N[9 * i + j] = N[9 * j + i];
+    trical_real N[TRICAL_NORMAL_P * TRICAL_NORMAL_P], rhs[TRICAL_NORMAL_P], q[TRICAL_NORMAL_P];
+    trical_normal_sum(&ne, N, rhs);
     if (trical_cholesky_solve(N, 9, rhs, q) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
 
     trical_real A[3][3] = {{q[0], q[3], q[4]}, {q[3], q[1], q[5]}, {q[4], q[5], q[2]}};
@@ -69,15 +76,8 @@ static trical_status ellipsoid_solve(const trical_problem *p, const trical_setti
     trical_status st = trical_ellipsoid_fit(p, estimate);
     if (st != TRICAL_OK) return st;
     /* Report the fit's cost as sum (|H z - v| - 1)^2, comparable with `gn`. */
-    trical_real cost = 0;
-    for (size_t k = 0; k < p->n; k++) {
-        trical_real z[3], m[3];
-        trical_problem_scaled(p, k, z);
-        trical_mat3_vec(estimate->H, z, m);
-        for (int i = 0; i < 3; i++) m[i] -= estimate->v[i];
-        trical_real d = TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) - 1;
-        cost += d * d;
-    }
+    trical_real cost;
+    trical_spread(p->samples, p->n, estimate->H, p->center, p->inv_scale, estimate->v, &cost);
     report->final_cost = cost;
     return TRICAL_OK;
 }

@@ -19,14 +19,6 @@ void trical_mat3_mul(const trical_real a[3][3], const trical_real b[3][3], trica
         for (int j = 0; j < 3; j++) out[i][j] = t[i][j];
 }
 
-void trical_mat3_vec(const trical_real a[3][3], const trical_real x[3], trical_real out[3]) {
-    trical_real t[3];
-    for (int i = 0; i < 3; i++) t[i] = a[i][0] * x[0] + a[i][1] * x[1] + a[i][2] * x[2];
-    out[0] = t[0];
-    out[1] = t[1];
-    out[2] = t[2];
-}
-
 void trical_mat3_transpose(const trical_real a[3][3], trical_real out[3][3]) {
     trical_real t[3][3];
     for (int i = 0; i < 3; i++)
@@ -215,4 +207,13 @@ int trical_all_finite(const trical_real *x, size_t n) {
     for (size_t i = 0; i < n; i++)
         if (!isfinite(x[i])) return 0;
     return 1;
+}
+
+void trical_normal_sum(const trical_normal *ne, trical_real A[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
+                       trical_real b[TRICAL_NORMAL_P]) {
+    for (int i = 0, t = 0; i < TRICAL_NORMAL_P; i++) {
+        b[i] = trical_lanes_sum(ne->dr[i]);
+        for (int j = i; j < TRICAL_NORMAL_P; j++, t++)
+            A[TRICAL_NORMAL_P * i + j] = A[TRICAL_NORMAL_P * j + i] = trical_lanes_sum(ne->dd[t]);
+    }
 }

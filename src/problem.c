@@ -2,7 +2,8 @@
  * @file problem.c
  * @brief Scaling the readings to unit field magnitude (NOTES.md, "Scale"):
  *        a rough offset and a scale, so that lambda and the step sizes of the
- *        solvers mean the same whatever the input units.
+ *        solvers mean the same whatever the input units. Two passes over the
+ *        readings give the scaling, the planarity check and the "before" metric.
  */
 #include "trical_internal.h"
 
@@ -12,58 +13,127 @@
  * eigenvalue of the covariance) lie in a plane: a sphere fit is undetermined. */
 #define TRICAL_PLANAR_RATIO ((trical_real)1e-3)
 
+/* First pass: sum y, sum |y|, sum |y|^2. */
+TRICAL_PASS static void raw_sums(const trical_real *samples, size_t n, trical_real sum[3], trical_real *norm,
+                     trical_real *norm2) {
+    enum { L = TRICAL_LANES };
+    static const trical_real origin[3] = {0, 0, 0};
+    trical_real s[3][L] = {{0}}, s1[L] = {0}, s2[L] = {0};
+    for (size_t k0 = 0; k0 < n; k0 += L) {
+        trical_real y[3][L], valid[L];
+        trical_block(samples, n, k0, origin, 1, y, valid);
+        for (int l = 0; l < L; l++) {
+            const trical_real q = y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l];
+            for (int i = 0; i < 3; i++) s[i][l] += y[i][l];
+            s1[l] += TRICAL_SQRT(q);
+            s2[l] += q;
+        }
+    }
+    for (int i = 0; i < 3; i++) sum[i] = trical_lanes_sum(s[i]);
+    *norm = trical_lanes_sum(s1);
+    *norm2 = trical_lanes_sum(s2);
+}
+
+/* Second pass, about the mean (the one-pass forms lose digits on raw counts): the scatter
+ * C = sum d d^T, the third moments m3 = sum d |d|^2 (d = y - mean), and sum (|y| / mean_norm - 1)^2. */
+TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const trical_real mean[3], trical_real mean_norm,
+                         trical_real C[3][3], trical_real m3[3], trical_real *deviation2) {
+    enum { L = TRICAL_LANES };
+    static const trical_real origin[3] = {0, 0, 0};
+    const trical_real inv_mean_norm = 1 / mean_norm;
+    trical_real c[6][L] = {{0}}, t[3][L] = {{0}}, dev[L] = {0};
+    for (size_t k0 = 0; k0 < n; k0 += L) {
+        trical_real d[3][L], y[3][L], valid[L];
+        trical_block(samples, n, k0, mean, 1, d, valid);
+        trical_block(samples, n, k0, origin, 1, y, valid);
+        for (int l = 0; l < L; l++) {
+            const trical_real d2 = d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l];
+            const trical_real r = TRICAL_SQRT(y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l]);
+            const trical_real e = (r * inv_mean_norm - 1) * valid[l];
+            c[0][l] += d[0][l] * d[0][l];
+            c[1][l] += d[1][l] * d[1][l];
+            c[2][l] += d[2][l] * d[2][l];
+            c[3][l] += d[0][l] * d[1][l];
+            c[4][l] += d[0][l] * d[2][l];
+            c[5][l] += d[1][l] * d[2][l];
+            for (int i = 0; i < 3; i++) t[i][l] += d[i][l] * d2;
+            dev[l] += e * e;
+        }
+    }
+    C[0][0] = trical_lanes_sum(c[0]);
+    C[1][1] = trical_lanes_sum(c[1]);
+    C[2][2] = trical_lanes_sum(c[2]);
+    C[0][1] = C[1][0] = trical_lanes_sum(c[3]);
+    C[0][2] = C[2][0] = trical_lanes_sum(c[4]);
+    C[1][2] = C[2][1] = trical_lanes_sum(c[5]);
+    for (int i = 0; i < 3; i++) m3[i] = trical_lanes_sum(t[i]);
+    *deviation2 = trical_lanes_sum(dev);
+}
+
 trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n, trical_sensor sensor) {
     p->samples = samples;
     p->n = n;
-    /* Mean and covariance (two passes: the one-pass form loses digits on raw counts). */
-    trical_real mean[3] = {0, 0, 0};
-    for (size_t k = 0; k < n; k++)
-        for (int i = 0; i < 3; i++) mean[i] += samples[3 * k + i];
-    for (int i = 0; i < 3; i++) mean[i] /= (trical_real)n;
-    trical_real cov[3][3] = {{0}};
-    for (size_t k = 0; k < n; k++) {
-        trical_real d[3] = {samples[3 * k] - mean[0], samples[3 * k + 1] - mean[1], samples[3 * k + 2] - mean[2]};
-        for (int i = 0; i < 3; i++)
-            for (int j = 0; j < 3; j++) cov[i][j] += d[i] * d[j];
-    }
+    trical_real sum[3], norm, norm2;
+    raw_sums(samples, n, sum, &norm, &norm2);
+    /* A NaN or infinity in any reading reaches the sums; a finite overflow there is told
+     * apart by the exact check, which runs only then. */
+    if (!(isfinite(sum[0]) && isfinite(sum[1]) && isfinite(sum[2]) && isfinite(norm) && isfinite(norm2)) &&
+        !trical_all_finite(samples, 3 * n))
+        return TRICAL_ERROR_NONFINITE_INPUT;
+    const trical_real inv_n = 1 / (trical_real)n;
+    const trical_real mean[3] = {sum[0] * inv_n, sum[1] * inv_n, sum[2] * inv_n};
+    const trical_real mean_norm = norm * inv_n;
+
+    trical_real C[3][3], m3[3], deviation2 = 0;
+    central_sums(samples, n, mean, mean_norm > 0 ? mean_norm : 1, C, m3, &deviation2);
+    p->raw_magnitude_rms = mean_norm > 0 ? TRICAL_SQRT(deviation2 * inv_n) : 0;
     trical_real w[3], V[3][3];
-    trical_sym3_eigen(cov, w, V);
+    trical_sym3_eigen(C, w, V);
     if (!(w[0] > TRICAL_PLANAR_RATIO * w[2])) return TRICAL_ERROR_DEGENERATE_INPUT;
 
     if (sensor == TRICAL_SENSOR_ACCEL) {
-        trical_real sum = 0;
-        for (size_t k = 0; k < n; k++) {
-            const trical_real *y = samples + 3 * k;
-            sum += y[0] * y[0] + y[1] * y[1] + y[2] * y[2];
-        }
         p->center[0] = p->center[1] = p->center[2] = 0;
-        p->scale = TRICAL_SQRT(sum / (trical_real)n);
+        p->scale = TRICAL_SQRT(norm2 * inv_n);
     } else {
-        /* Sphere fit in coordinates u = (y - mean) / spread: |u|^2 = 2 c.u + k, linear in (c, k). */
-        trical_real spread = TRICAL_SQRT((cov[0][0] + cov[1][1] + cov[2][2]) / (trical_real)n);
-        trical_real inv = 1 / spread;
-        trical_real A[16] = {0}, rhs[4] = {0}, sol[4];
-        for (size_t k = 0; k < n; k++) {
-            trical_real u[4] = {(samples[3 * k] - mean[0]) * inv, (samples[3 * k + 1] - mean[1]) * inv,
-                                (samples[3 * k + 2] - mean[2]) * inv, 1};
-            trical_real t = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-            u[0] *= 2;
-            u[1] *= 2;
-            u[2] *= 2;
-            for (int i = 0; i < 4; i++) {
-                rhs[i] += u[i] * t;
-                for (int j = 0; j < 4; j++) A[4 * i + j] += u[i] * u[j];
-            }
-        }
-        if (trical_cholesky_solve(A, 4, rhs, sol) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
-        trical_real r2 = sol[3] + sol[0] * sol[0] + sol[1] * sol[1] + sol[2] * sol[2];
+        /* Sphere fit |d|^2 = 2 a.d + k in d = y - mean, linear in (a, k). About the mean
+         * sum d = 0, so its normal equations split: C a = m3 / 2, and k = trace(C) / n. */
+        trical_real A[9] = {C[0][0], C[0][1], C[0][2], C[1][0], C[1][1], C[1][2], C[2][0], C[2][1], C[2][2]};
+        const trical_real rhs[3] = {m3[0] / 2, m3[1] / 2, m3[2] / 2};
+        trical_real a[3];
+        if (trical_cholesky_solve(A, 3, rhs, a) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
+        const trical_real r2 = (C[0][0] + C[1][1] + C[2][2]) * inv_n + a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
         if (!(r2 > 0)) return TRICAL_ERROR_DEGENERATE_INPUT;
-        for (int i = 0; i < 3; i++) p->center[i] = mean[i] + spread * sol[i];
-        p->scale = spread * TRICAL_SQRT(r2);
+        for (int i = 0; i < 3; i++) p->center[i] = mean[i] + a[i];
+        p->scale = TRICAL_SQRT(r2);
     }
     if (!(p->scale > 0) || !isfinite(p->scale)) return TRICAL_ERROR_DEGENERATE_INPUT;
     p->inv_scale = 1 / p->scale;
     return TRICAL_OK;
+}
+
+TRICAL_PASS trical_real trical_spread(const trical_real *samples, size_t n, const trical_real A[3][3],
+                                    const trical_real c[3], trical_real inv_scale, const trical_real v[3],
+                                    trical_real *sq) {
+    enum { L = TRICAL_LANES };
+    trical_real sum[3][L] = {{0}}, dev[L] = {0};
+    for (size_t k0 = 0; k0 < n; k0 += L) {
+        trical_real z[3][L], valid[L];
+        trical_block(samples, n, k0, c, inv_scale, z, valid);
+        for (int l = 0; l < L; l++) {
+            const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
+            trical_real m[3];
+            trical_mat3_vec(A, zl, m);
+            for (int i = 0; i < 3; i++) m[i] -= v[i];
+            const trical_real norm = TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+            const trical_real inv = (norm > 0 ? valid[l] : 0) / (norm > 0 ? norm : 1);
+            const trical_real e = (norm - 1) * valid[l];
+            for (int i = 0; i < 3; i++) sum[i][l] += m[i] * inv;
+            dev[l] += e * e;
+        }
+    }
+    const trical_real s0 = trical_lanes_sum(sum[0]), s1 = trical_lanes_sum(sum[1]), s2 = trical_lanes_sum(sum[2]);
+    if (sq) *sq = trical_lanes_sum(dev);
+    return 1 - TRICAL_SQRT(s0 * s0 + s1 * s1 + s2 * s2) / (trical_real)n;
 }
 
 void trical_estimate_identity(trical_estimate *e) {

@@ -18,7 +18,7 @@
 
 #include <string.h>
 
-#define GN_P 9
+#define GN_P TRICAL_NORMAL_P
 #define GN_MU_START ((trical_real)1e-3)
 #define GN_MU_MAX ((trical_real)1e12)
 
@@ -34,81 +34,67 @@ static void gn_to_estimate(const trical_real q[GN_P], trical_estimate *e) {
     e->v[2] = q[8];
 }
 
-/* One sample at e: the residual r = |H z - v| - 1 and, when d is not NULL, dr/dq
- * into d. Returns 0 (d untouched) when H z - v = 0, where r is not differentiable. */
-static int gn_residual(const trical_estimate *e, const trical_real z[3], trical_real *r, trical_real d[GN_P]) {
+/* One sample at e: returns r = |H z - v| - 1 and puts dr/dq into d (zeros where H z = v,
+ * where r is not differentiable). weight scales both (0 for the unused lanes of a block).
+ * Branch-free, so that a block of them vectorises. */
+static inline trical_real gn_residual(const trical_estimate *e, const trical_real z[3], trical_real weight,
+                                      trical_real d[GN_P]) {
     trical_real w[3];
     trical_mat3_vec(e->H, z, w);
     for (int i = 0; i < 3; i++) w[i] -= e->v[i];
     trical_real norm = TRICAL_SQRT(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-    *r = norm - 1;
-    if (!d || norm == 0) return 0;
-    const trical_real inv = 1 / norm;
+    const trical_real inv = norm > 0 ? weight / norm : 0;
     trical_real u[3] = {w[0] * inv, w[1] * inv, w[2] * inv};
     trical_sym_gradient(u, z, d); /* dr/dH: r depends on H through u^T H z */
     d[6] = -u[0];
     d[7] = -u[1];
     d[8] = -u[2];
-    return 1;
+    return (norm - 1) * weight;
 }
 
 trical_real trical_gn_residual(const trical_real q[9], const trical_real z[3], trical_real dr_dq[9]) {
     trical_estimate e;
-    trical_real r;
+    trical_real d[GN_P];
     gn_to_estimate(q, &e);
-    if (!gn_residual(&e, z, &r, dr_dq) && dr_dq) memset(dr_dq, 0, GN_P * sizeof *dr_dq);
+    trical_real r = gn_residual(&e, z, 1, d);
+    if (dr_dq) memcpy(dr_dq, d, sizeof d);
     return r;
 }
 
-/* Readings are summed in TRICAL_GN_LANES interleaved lanes (reading k into lane k mod L),
- * the lanes added at the end: a fixed order, so still deterministic, and a layout compilers
- * map to vector instructions (about 1.7x faster than one lane at L = 8 on x86-64 SSE2).
- * The accumulators take 65 L reals of stack; define it to 1 on a small-stack MCU. */
-#ifndef TRICAL_GN_LANES
-#define TRICAL_GN_LANES 8
-#endif
-#define GN_TRI (GN_P * (GN_P + 1) / 2) /* upper triangle of J^T J, row by row */
-
-/* F(q), and when JtJ is not NULL the normal equations JtJ (9x9) and Jtr (9). */
-static trical_real gn_pass(const trical_problem *p, const trical_real q[GN_P], trical_real *JtJ, trical_real *Jtr) {
-    enum { L = TRICAL_GN_LANES };
+/* F(q) and the normal equations JtJ (9x9) and Jtr (9) at q. */
+TRICAL_PASS static trical_real gn_pass(const trical_problem *p, const trical_real q[GN_P], trical_real JtJ[GN_P * GN_P],
+                           trical_real Jtr[GN_P]) {
+    enum { L = TRICAL_LANES };
     trical_estimate e;
     gn_to_estimate(q, &e);
-    trical_real cost[L] = {0}, A[GN_TRI][L] = {{0}}, g[GN_P][L] = {{0}};
+    trical_normal ne = {{{0}}, {{0}}};
+    trical_real cost[L] = {0};
     for (size_t k0 = 0; k0 < p->n; k0 += L) {
-        trical_real d[GN_P][L] = {{0}}, r[L] = {0};
-        for (int l = 0; l < L && k0 + (size_t)l < p->n; l++) {
-            trical_real z[3], dl[GN_P];
-            trical_problem_scaled(p, k0 + (size_t)l, z);
-            int differentiable = gn_residual(&e, z, &r[l], JtJ ? dl : NULL);
+        trical_real z[3][L], valid[L], d[GN_P][L], r[L];
+        trical_problem_block(p, k0, z, valid);
+        for (int l = 0; l < L; l++) {
+            const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
+            trical_real dl[GN_P];
+            r[l] = gn_residual(&e, zl, valid[l], dl);
             cost[l] += r[l] * r[l];
-            if (!differentiable) {
-                r[l] = 0; /* a reading at H z = v contributes to F only */
-                continue;
-            }
             for (int i = 0; i < GN_P; i++) d[i][l] = dl[i];
         }
-        if (!JtJ) continue;
-        for (int i = 0, t = 0; i < GN_P; i++) {
-            for (int l = 0; l < L; l++) g[i][l] += d[i][l] * r[l];
-            for (int j = i; j < GN_P; j++, t++)
-                for (int l = 0; l < L; l++) A[t][l] += d[i][l] * d[j][l];
-        }
+        trical_normal_add(&ne, d, r);
     }
-    trical_real F = 0;
-    for (int l = 0; l < L; l++) F += cost[l];
-    if (JtJ) {
-        for (int i = 0, t = 0; i < GN_P; i++) {
-            Jtr[i] = 0;
-            for (int l = 0; l < L; l++) Jtr[i] += g[i][l];
-            for (int j = i; j < GN_P; j++, t++) {
-                trical_real sum = 0;
-                for (int l = 0; l < L; l++) sum += A[t][l];
-                JtJ[GN_P * i + j] = JtJ[GN_P * j + i] = sum;
-            }
-        }
+    trical_normal_sum(&ne, JtJ, Jtr);
+    return trical_lanes_sum(cost);
+}
+
+/* F(q) - |r + J delta|^2 = -(2 delta^T J^T r + delta^T J^T J delta). */
+static trical_real gn_model_decrease(const trical_real JtJ[GN_P * GN_P], const trical_real Jtr[GN_P],
+                                     const trical_real delta[GN_P]) {
+    trical_real sum = 0;
+    for (int i = 0; i < GN_P; i++) {
+        trical_real row = 0;
+        for (int j = 0; j < GN_P; j++) row += JtJ[GN_P * i + j] * delta[j];
+        sum += delta[i] * (2 * Jtr[i] + row);
     }
-    return F;
+    return -sum;
 }
 
 /* q of the symmetric gauge of any initial estimate. */
@@ -149,9 +135,9 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
             break;
         }
         /* Damp until a step decreases F (Marquardt's scaling by diag(J^T J)). */
-        int accepted = 0;
+        int accepted = 0, settled = 0;
         trical_real q_trial[GN_P], JtJ_trial[GN_P * GN_P], Jtr_trial[GN_P], F_trial = F;
-        while (mu <= GN_MU_MAX) {
+        for (int attempt = 0; mu <= GN_MU_MAX; attempt++) {
             trical_real A[GN_P * GN_P], delta[GN_P], rhs[GN_P];
             memcpy(A, JtJ, sizeof A);
             for (int i = 0; i < GN_P; i++) {
@@ -159,6 +145,13 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
                 rhs[i] = -Jtr[i];
             }
             if (trical_cholesky_solve(A, GN_P, rhs, delta) == TRICAL_OK) {
+                /* The model's decrease |r|^2 - |r + J delta|^2: when even the least damped
+                 * try of an iteration promises only rounding, q is the minimum to working
+                 * precision (a Newton-decrement stop), and the pass to confirm it is saved. */
+                if (attempt == 0 && gn_model_decrease(JtJ, Jtr, delta) <= s->relative_tolerance * F) {
+                    settled = 1;
+                    break;
+                }
                 for (int i = 0; i < GN_P; i++) q_trial[i] = q[i] + delta[i];
                 F_trial = gn_pass(p, q_trial, JtJ_trial, Jtr_trial);
                 if (F_trial <= F) {
@@ -172,7 +165,7 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
             mu *= 10;
         }
         if (!accepted) {
-            report->stop_reason = mu <= GN_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
+            report->stop_reason = settled || mu <= GN_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
             break;
         }
         mu = mu / 10 > GN_MU_START * (trical_real)1e-6 ? mu / 10 : GN_MU_START * (trical_real)1e-6;

@@ -30,9 +30,10 @@
 typedef struct {
     const trical_real *samples; /**< raw, row-major, n x 3 */
     size_t n;
-    trical_real center[3]; /**< rough offset, input units */
-    trical_real scale;     /**< input units per unit field */
+    trical_real center[3];           /**< rough offset, input units */
+    trical_real scale;               /**< input units per unit field */
     trical_real inv_scale;
+    trical_real raw_magnitude_rms;   /**< RMS of |y| / mean|y| - 1, from the same passes */
 } trical_problem;
 
 /** z = (y_k - center) / scale. */
@@ -44,13 +45,96 @@ static inline void trical_problem_scaled(const trical_problem *p, size_t k, tric
 }
 
 /**
- * Rough offset and scale. Magnetometer: the linear least-squares sphere fit
- * |y - c|^2 = r^2 (center c, scale r). Accelerometer: c = 0 and r = RMS |y|,
- * the paper's assumption of a bias small against 1 g, under which H = I, v = 0
- * is the initial estimate. Fails with TRICAL_ERROR_DEGENERATE_INPUT when the
- * readings do not span three dimensions (a plane, a line, one point).
+ * Rough offset and scale, in two passes over the readings. Magnetometer: the
+ * linear least-squares sphere fit |y - c|^2 = r^2 (center c, scale r).
+ * Accelerometer: c = 0 and r = RMS |y|, the paper's assumption of a bias small
+ * against 1 g, under which H = I, v = 0 is the initial estimate. Fails with
+ * TRICAL_ERROR_NONFINITE_INPUT for a NaN or infinite reading, and with
+ * TRICAL_ERROR_DEGENERATE_INPUT when the readings do not span three dimensions
+ * (a plane, a line, one point).
  */
 trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n, trical_sensor sensor);
+
+/* Passes over the readings go in blocks of TRICAL_LANES (trical.h), reading k0 + l in lane l. */
+#if TRICAL_LANES < 1
+#error "TRICAL_LANES must be at least 1"
+#endif
+
+/* A pass over the readings: also compiled for AVX2 and AVX-512, the variant picked when the
+ * library loads, where CMake found target_clones (TRICAL_DISPATCH). Same bits in every variant. */
+#if defined(TRICAL_HAVE_TARGET_CLONES)
+#define TRICAL_PASS __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define TRICAL_PASS
+#endif
+
+/**
+ * Readings k0 .. k0 + TRICAL_LANES - 1 of samples (n rows) as z[axis][lane] =
+ * (y - center) * inv_scale; lanes past n get z = 0 and valid = 0, the others valid = 1.
+ */
+static inline void trical_block(const trical_real *samples, size_t n, size_t k0, const trical_real center[3],
+                                trical_real inv_scale, trical_real z[3][TRICAL_LANES],
+                                trical_real valid[TRICAL_LANES]) {
+    const trical_real *y = samples + 3 * k0;
+    if (k0 + TRICAL_LANES <= n) { /* a full block: no test per lane */
+        for (int l = 0; l < TRICAL_LANES; l++) {
+            for (int i = 0; i < 3; i++) z[i][l] = (y[3 * l + i] - center[i]) * inv_scale;
+            valid[l] = 1;
+        }
+        return;
+    }
+    for (int l = 0; l < TRICAL_LANES; l++) {
+        const int in = k0 + (size_t)l < n;
+        for (int i = 0; i < 3; i++) z[i][l] = in ? (y[3 * l + i] - center[i]) * inv_scale : 0;
+        valid[l] = in ? 1 : 0;
+    }
+}
+
+/** The scaled readings of a block (trical_block with the problem's scaling). */
+static inline void trical_problem_block(const trical_problem *p, size_t k0, trical_real z[3][TRICAL_LANES],
+                                        trical_real valid[TRICAL_LANES]) {
+    trical_block(p->samples, p->n, k0, p->center, p->inv_scale, z, valid);
+}
+
+/* ------------------------------------------------------ normal equations */
+
+#define TRICAL_NORMAL_P 9 /* parameters of gn and of the ellipsoid fit */
+#define TRICAL_NORMAL_TRI (TRICAL_NORMAL_P * (TRICAL_NORMAL_P + 1) / 2)
+
+/** Sums of d d^T (upper triangle, row by row) and of d r, lane by lane. */
+typedef struct {
+    trical_real dd[TRICAL_NORMAL_TRI][TRICAL_LANES];
+    trical_real dr[TRICAL_NORMAL_P][TRICAL_LANES];
+} trical_normal;
+
+/** Adds one block: rows d[.][l] with right-hand sides r[l] (zeros in unused lanes). */
+static inline void trical_normal_add(trical_normal *ne, const trical_real d[TRICAL_NORMAL_P][TRICAL_LANES],
+                                     const trical_real r[TRICAL_LANES]) {
+    for (int i = 0, t = 0; i < TRICAL_NORMAL_P; i++) {
+        for (int l = 0; l < TRICAL_LANES; l++) ne->dr[i][l] += d[i][l] * r[l];
+        for (int j = i; j < TRICAL_NORMAL_P; j++, t++)
+            for (int l = 0; l < TRICAL_LANES; l++) ne->dd[t][l] += d[i][l] * d[j][l];
+    }
+}
+
+/** The lanes added: A = sum d d^T (9x9, row-major, both triangles) and b = sum d r. */
+void trical_normal_sum(const trical_normal *ne, trical_real A[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
+                       trical_real b[TRICAL_NORMAL_P]);
+
+/** Sum of the lanes of x. */
+static inline trical_real trical_lanes_sum(const trical_real x[TRICAL_LANES]) {
+    trical_real s = 0;
+    for (int l = 0; l < TRICAL_LANES; l++) s += x[l];
+    return s;
+}
+
+/**
+ * One pass over samples (n rows) with m_k = A (y_k - c) * inv_scale - v: returns the
+ * direction spread 1 - |mean of m_k / |m_k|| (0 when every reading points one way) and,
+ * when sq is not NULL, puts sum (|m_k| - 1)^2 there.
+ */
+trical_real trical_spread(const trical_real *samples, size_t n, const trical_real A[3][3], const trical_real c[3],
+                          trical_real inv_scale, const trical_real v[3], trical_real *sq);
 
 /* ------------------------------------------------------------- estimates */
 
@@ -193,7 +277,15 @@ void trical_descent(const trical_problem *p, const trical_settings *s, trical_co
 
 void trical_mat3_identity(trical_real a[3][3]);
 void trical_mat3_mul(const trical_real a[3][3], const trical_real b[3][3], trical_real out[3][3]);
-void trical_mat3_vec(const trical_real a[3][3], const trical_real x[3], trical_real out[3]);
+/** out = a x (out may alias x). Inline: the passes over the readings call it per reading. */
+static inline void trical_mat3_vec(const trical_real a[3][3], const trical_real x[3], trical_real out[3]) {
+    trical_real t0 = a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2];
+    trical_real t1 = a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2];
+    trical_real t2 = a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2];
+    out[0] = t0;
+    out[1] = t1;
+    out[2] = t2;
+}
 void trical_mat3_transpose(const trical_real a[3][3], trical_real out[3][3]);
 trical_real trical_mat3_det(const trical_real a[3][3]);
 /** Inverse; returns TRICAL_ERROR_SINGULAR when |det| is negligible against the entries. */

@@ -22,10 +22,19 @@ run_c() {
 }
 
 run_c double -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=double
-# The float build also takes gn's one-lane summation (the small-stack MCU setting).
-run_c float -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=float -DCMAKE_C_FLAGS=-DTRICAL_GN_LANES=1
+# The float build also takes the one-lane summation (the small-stack MCU setting).
+run_c float -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=float -DCMAKE_C_FLAGS=-DTRICAL_LANES=1
+# The sanitizer build also takes the plain code path (no AVX variants, -O0).
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    run_c sanitize -DCMAKE_BUILD_TYPE=Debug -DTRICAL_SANITIZE=ON
+    run_c sanitize -DCMAKE_BUILD_TYPE=Debug -DTRICAL_SANITIZE=ON -DTRICAL_DISPATCH=OFF
+
+echo "== C core: the same bits from the optimised, vector-dispatched build and the plain -O0 one"
+for name in double sanitize; do
+    mkdir -p "$build/vectors-$name"
+    "$build/$name/tests/c/make_vectors" write "$build/vectors-$name" >/dev/null
+done
+diff -r "$build/vectors-double" "$build/vectors-sanitize"
+echo "ok: every vector file is identical"
 
 echo "== C core: no heap, no printf in the library object"
 if nm "$build/double/libtrical.a" | grep -E ' U (malloc|calloc|realloc|free|printf|fprintf|puts|putchar)$'; then

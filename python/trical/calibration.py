@@ -23,6 +23,7 @@ import numbers
 import os
 import time
 import types
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Dict, Mapping, Optional, Tuple, Union
 
@@ -203,8 +204,11 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, override
 # ------------------------------------------------------------------ argument checks
 
 
-def _as_readings(data: Any, what: str, allow_single: bool = False) -> np.ndarray:
-    """data as a C-contiguous float64 (N, 3) array (or (3,) when allow_single), or a ValueError."""
+def _as_readings(data: Any, what: str, allow_single: bool = False, check_finite: bool = True) -> np.ndarray:
+    """data as a C-contiguous float64 (N, 3) array (or (3,) when allow_single), or a ValueError.
+
+    check_finite=False leaves the NaN/infinity check to the C core (calibrate: one pass fewer).
+    """
     if isinstance(data, (str, bytes)):
         raise ValueError(f"{what} must be an (N, 3) array of numbers, got {type(data).__name__}")
     try:
@@ -226,6 +230,13 @@ def _as_readings(data: Any, what: str, allow_single: bool = False) -> np.ndarray
             f"got shape {tuple(arr.shape)}{hint}"
         )
     arr = np.ascontiguousarray(arr, dtype=np.float64)
+    if check_finite:
+        _check_finite(arr, what)
+    return arr
+
+
+def _check_finite(arr: np.ndarray, what: str) -> None:
+    """An InputError naming the rows when arr holds NaN or infinite values."""
     finite = np.isfinite(arr)
     if not finite.all():
         rows = np.flatnonzero(~finite.reshape(-1, 3).all(axis=1))
@@ -233,7 +244,6 @@ def _as_readings(data: Any, what: str, allow_single: bool = False) -> np.ndarray
             f"{what}: {rows.size} reading(s) hold NaN or infinite values (first at row {rows[0]}, 0-based): "
             "remove or repair them first"
         )
-    return arr
 
 
 def _check_choice(value: Any, name: str, choices: Tuple[str, ...]) -> str:
@@ -340,7 +350,7 @@ def calibrate(
         capacity = int(trace)
     else:
         raise ValueError(f"trace must be True, False or a number of entries >= 0, got {trace!r}")
-    data = _as_readings(samples, "samples")
+    data = _as_readings(samples, "samples", check_finite=False)
 
     method_code = METHODS.index(method)
     c_settings: Dict[str, Any] = {
@@ -362,6 +372,8 @@ def calibrate(
         r = _trical.calibrate(data, c_settings, capacity)
         elapsed = time.perf_counter() - start
     except _trical.Error as e:
+        if e.status == _trical.STATUS_ERROR_NONFINITE_INPUT:
+            _check_finite(data, "samples")  # names the rows
         raise _error_for_status(e.status, e.args[1], data.shape[0], method, settings) from None
     except (TypeError, ValueError) as e:
         # A setting of the wrong type or out of the int range: name it as the caller spelled it.
@@ -374,24 +386,24 @@ def calibrate(
         # Solvers without a second cost (gn, ml) fill it with NaN: say so with None.
         cost_other_trace = None if other.size and np.isnan(other).all() else _read_only(other)
     used = {k: v for k, v in r["settings"].items() if k not in ("sensor", "method", "canonical")}
-    return Calibration(
+    return Calibration._from_core(
         sensor=sensor,
         method=_trical.method_name(r["method"]),
         canonical=canonical,
-        matrix=r["matrix"],
-        offset=r["offset"],
+        matrix=_read_only(np.array(r["matrix"], dtype=np.float64)),
+        offset=_read_only(np.array(r["offset"], dtype=np.float64)),
         field=field,
         input_unit=input_unit,
         output_unit=output_unit,
-        converged=r["converged"],
-        iterations=r["iterations"],
+        converged=bool(r["converged"]),
+        iterations=int(r["iterations"]),
         stop_reason=_trical.stop_reason_name(r["stop_reason"]),
-        final_cost=r["final_cost"],
+        final_cost=float(r["final_cost"]),
         initial_estimate=_INITIAL_ESTIMATES.get(r["initial_estimate"], "unknown"),
-        metrics={k: r[k] for k in _METRIC_KEYS},
-        scale=r["scale"],
-        center=r["center"],
-        settings=used,
+        metrics=types.MappingProxyType({k: r[k] for k in _METRIC_KEYS}),
+        scale=float(r["scale"]),
+        center=_read_only(np.array(r["center"], dtype=np.float64)),
+        settings=types.MappingProxyType(used),
         cost_trace=cost_trace,
         cost_other_trace=cost_other_trace,
         elapsed_s=elapsed,
@@ -536,6 +548,18 @@ class Calibration:
             set_(self, "settings", types.MappingProxyType(dict(self.settings)))
         set_(self, "cost_trace", _optional_trace(self.cost_trace, "cost_trace"))
         set_(self, "cost_other_trace", _optional_trace(self.cost_other_trace, "cost_other_trace"))
+
+    @classmethod
+    def _from_core(cls, **values: Any) -> "Calibration":
+        """calibrate()'s result, from values already in the form __post_init__ gives them
+        (read-only float64 arrays, mapping proxies, plain numbers): its checks cost more than
+        the C call on a few hundred readings. test_api checks that both ways agree."""
+        self = object.__new__(cls)
+        for f in dataclasses.fields(cls):
+            object.__setattr__(self, f.name, values.pop(f.name) if f.name in values else f.default)
+        if values:
+            raise TypeError(f"unknown Calibration fields: {', '.join(values)}")
+        return self
 
     def __repr__(self) -> str:
         m = self.metrics

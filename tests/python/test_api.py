@@ -3,6 +3,7 @@
 import dataclasses
 import importlib.metadata
 import threading
+import types
 
 import numpy as np
 import pytest
@@ -122,6 +123,26 @@ def test_result_fields(mag_data):
     assert cal.settings["lambda"] == 1.0 and cal.settings["max_iterations"] >= 1
     assert cal.cost_trace is None and cal.cost_other_trace is None
     assert "method='gn'" in repr(cal)
+
+
+@pytest.mark.parametrize("trace", [False, True])
+def test_result_equals_the_checked_construction(mag_data, trace):
+    """calibrate() builds its result without __post_init__'s checks: the checked constructor,
+    given the same fields, must give the same values of the same types."""
+    y, _, _ = mag_data
+    for method in ("paper", "gn"):
+        cal = trical.calibrate(y, method=method, trace=trace, max_iterations=50)
+        checked = trical.Calibration(**{f.name: getattr(cal, f.name) for f in dataclasses.fields(cal)})
+        for f in dataclasses.fields(cal):
+            a, b = getattr(cal, f.name), getattr(checked, f.name)
+            assert type(a) is type(b), f.name
+            if isinstance(a, np.ndarray):
+                assert a.dtype == b.dtype and a.flags.writeable is b.flags.writeable is False, f.name
+                assert np.array_equal(a, b, equal_nan=True), f.name
+            elif isinstance(a, types.MappingProxyType):
+                assert dict(a) == dict(b) and all(type(a[k]) is type(b[k]) for k in a), f.name
+            else:
+                assert a == b, f.name
 
 
 def test_default_method_is_used(mag_data):

@@ -81,8 +81,8 @@ def test_python_equals_c(path, method):
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
 def test_apply_matches_c_apply(path):
     """Calibration.apply computes what trical_apply() computes, to the bit: the C core's
-    magnitude_rms_after (RMS of |trical_apply(y)| - 1, summed in order) comes out identical
-    when recomputed from Calibration.apply the same way."""
+    magnitude_rms_after (RMS of |trical_apply(y)| - 1, summed in _trical.LANES interleaved
+    lanes) comes out identical when recomputed from Calibration.apply the same way."""
     d = load(path)
     samples = np.array(d["samples"], dtype=np.float64)
     for method, want in d["results"].items():
@@ -92,9 +92,12 @@ def test_apply_matches_c_apply(path):
                                **settings_of(d))
         out = cal.apply(samples)
         norms = np.sqrt(out[:, 0] * out[:, 0] + out[:, 1] * out[:, 1] + out[:, 2] * out[:, 2]) - 1
+        lanes = [0.0] * _trical.LANES
+        for k, r in enumerate(norms.tolist()):
+            lanes[k % _trical.LANES] += r * r
         total = 0.0
-        for r in norms.tolist():
-            total += r * r
+        for s in lanes:
+            total += s
         assert math.sqrt(total / len(samples)) == cal.metrics["magnitude_rms_after"], method
 
 
