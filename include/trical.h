@@ -96,7 +96,7 @@ typedef enum {
 /** Why an iterative solver stopped. */
 typedef enum {
     TRICAL_STOP_CLOSED_FORM = 0,       /**< not iterative (ellipsoid fit) */
-    TRICAL_STOP_RELATIVE_DECREASE = 1, /**< (J_prev - J) <= relative_tolerance * J_prev */
+    TRICAL_STOP_RELATIVE_DECREASE = 1, /**< (J_prev - J) <= relative_tolerance * J_prev; for gn also the model's decrease for the next step */
     TRICAL_STOP_GRADIENT = 2,          /**< |grad J| <= gradient_tolerance * sqrt(N) */
     TRICAL_STOP_MAX_ITERATIONS = 3,    /**< max_iterations reached (not converged) */
     TRICAL_STOP_STALLED = 4            /**< no step decreases J at working precision */
@@ -124,7 +124,7 @@ typedef struct {
     trical_real backtrack_beta;     /**< b of Algorithm 1, step 5, in (0, 1) */
     int max_iterations;             /**< iteration cap (>= 1) */
     int max_backtracks;             /**< line-search halvings before declaring a stall (>= 1) */
-    trical_real relative_tolerance; /**< stop when the cost decreases by less than this fraction (>= 0) */
+    trical_real relative_tolerance; /**< stop when the cost decreases (gn: would decrease, by its model) by less than this fraction (>= 0) */
     trical_real gradient_tolerance; /**< stop when |grad| <= this * sqrt(N) (>= 0) */
     trical_real collapse_ratio;     /**< fail when sigma_min(H) falls below this times its initial value, in [0, 1) */
     trical_real min_spread;         /**< refuse data whose mean unit direction is longer than 1 - min_spread, in [0, 1) */

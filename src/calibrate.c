@@ -138,7 +138,10 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     if (!trical_all_finite(&e.H[0][0], 9) || !trical_all_finite(e.v, 3)) return TRICAL_ERROR_NUMERICAL;
 
     /* The degenerate minimum H = 0 (NOTES.md): the matrix shrinks while J falls. */
-    result->singular_ratio = smallest_singular_value(e.H) / sigma_start;
+    trical_real sv[3];
+    trical_mat3_singular_values(e.H, sv); /* M = R H / s has the same condition number */
+    result->singular_ratio = sv[0] / sigma_start;
+    result->condition_number = sv[2] / sv[0];
     if (s.method != TRICAL_METHOD_ELLIPSOID && !(result->singular_ratio >= s.collapse_ratio))
         return TRICAL_ERROR_COLLAPSED;
 
@@ -150,9 +153,6 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     else
         trical_mat3_upper(result->matrix, result->matrix);
 
-    trical_real sv[3];
-    trical_mat3_singular_values(result->matrix, sv);
-    result->condition_number = sv[2] / sv[0];
     /* calibrated = M (y - b): the final spread and the "after" metric in one pass. */
     static const trical_real no_shift[3] = {0, 0, 0};
     trical_real sq;

@@ -20,15 +20,10 @@ TRICAL_PASS trical_status trical_ellipsoid_fit(const trical_problem *p, trical_e
         trical_real z[3][L], valid[L], d[TRICAL_NORMAL_P][L];
         trical_problem_block(p, k0, z, valid);
         for (int l = 0; l < L; l++) {
-            d[0][l] = z[0][l] * z[0][l];
-            d[1][l] = z[1][l] * z[1][l];
-            d[2][l] = z[2][l] * z[2][l];
-            d[3][l] = 2 * z[0][l] * z[1][l];
-            d[4][l] = 2 * z[0][l] * z[2][l];
-            d[5][l] = 2 * z[1][l] * z[2][l];
-            d[6][l] = 2 * z[0][l];
-            d[7][l] = 2 * z[1][l];
-            d[8][l] = 2 * z[2][l];
+            const trical_real x = z[0][l], y = z[1][l], w = z[2][l];
+            const trical_real dl[TRICAL_NORMAL_P] = {x * x, y * y, w * w, 2 * x * y, 2 * x * w, 2 * y * w,
+                                                     2 * x, 2 * y, 2 * w};
+            for (int i = 0; i < TRICAL_NORMAL_P; i++) d[i][l] = dl[i];
         }
         trical_normal_add(&ne, d, valid); /* right-hand side 1 per reading */
     }

@@ -183,10 +183,11 @@ trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b,
         if (!(d > 16 * TRICAL_EPS * maxdiag)) return TRICAL_ERROR_SINGULAR;
         d = TRICAL_SQRT(d);
         A[j * m + j] = d;
+        const trical_real inv_d = 1 / d; /* one division per column: the factorisation is latency-bound */
         for (int i = j + 1; i < m; i++) {
             trical_real s = A[i * m + j];
             for (int k = 0; k < j; k++) s -= A[i * m + k] * A[j * m + k];
-            A[i * m + j] = s / d;
+            A[i * m + j] = s * inv_d;
         }
     }
     trical_real y[12];

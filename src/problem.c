@@ -125,7 +125,7 @@ TRICAL_PASS trical_real trical_spread(const trical_real *samples, size_t n, cons
             trical_mat3_vec(A, zl, m);
             for (int i = 0; i < 3; i++) m[i] -= v[i];
             const trical_real norm = TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
-            const trical_real inv = (norm > 0 ? valid[l] : 0) / (norm > 0 ? norm : 1);
+            const trical_real inv = norm > 0 ? valid[l] / norm : 0;
             const trical_real e = (norm - 1) * valid[l];
             for (int i = 0; i < 3; i++) sum[i][l] += m[i] * inv;
             dev[l] += e * e;

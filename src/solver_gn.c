@@ -10,6 +10,9 @@
  *        gauge that fixes the unobservable rotation: every H is R P with P
  *        symmetric) and v (3). One pass over the data per iteration builds the
  *        9x9 normal equations at the trial point; no memory beyond the readings.
+ *        It stops when a step decreases F by at most relative_tolerance F, or
+ *        when the model |r + J delta|^2 promises no more than that for the next
+ *        step (then the pass that would confirm it is saved).
  *
  * Parameters q = [H11 H22 H33 H12 H13 H23 v1 v2 v3]. With w = H z - v and
  * u = w / |w|: dr/dHii = u_i z_i, dr/dHij = u_i z_j + u_j z_i, dr/dv = -u.
@@ -19,7 +22,10 @@
 #include <string.h>
 
 #define GN_P TRICAL_NORMAL_P
-#define GN_MU_START ((trical_real)1e-3)
+/* Nearly undamped at first (Nielsen's tau = 1e-6 for a good start): the initial estimates are
+ * close, and a step damped by mu leaves about mu times the initial error behind, which at 1e-3
+ * cost large data sets one more pass. */
+#define GN_MU_START ((trical_real)1e-6)
 #define GN_MU_MAX ((trical_real)1e12)
 
 static void gn_to_estimate(const trical_real q[GN_P], trical_estimate *e) {

@@ -38,7 +38,7 @@
  * retracts n_k into the trial buffer and sums the trial cost. Per-sample
  * quantities are recomputed in each pass, never stored. A rejected trial
  * (cost increased, or S not positive definite) multiplies mu by 10 and repeats
- * both passes; an accepted one divides it by 10 (floor 1e-9), as in `gn`.
+ * both passes; an accepted one divides it by 10 (floor 1e-9).
  *
  * Start. `gn` runs first on the same problem, settings and initial estimate
  * (trical_solver_gn.solve); then T = H^-1, h = H^-1 v, n_k = normalize(H z_k - v).

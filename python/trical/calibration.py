@@ -361,9 +361,9 @@ def calibrate(
     for name, value in settings.items():
         c_settings[_C_SETTING_OF[name]] = value
     try:
-        effective = _trical.default_settings(c_settings["sensor"], method_code)
-        effective.update(c_settings)
         if capacity < 0:
+            effective = _trical.default_settings(c_settings["sensor"], method_code)
+            effective.update(c_settings)
             max_iterations = effective["max_iterations"]
             if not isinstance(max_iterations, numbers.Integral) or isinstance(max_iterations, bool):
                 max_iterations = 0  # the binding reports the type error below
@@ -554,11 +554,13 @@ class Calibration:
         """calibrate()'s result, from values already in the form __post_init__ gives them
         (read-only float64 arrays, mapping proxies, plain numbers): its checks cost more than
         the C call on a few hundred readings. test_api checks that both ways agree."""
+        unknown = values.keys() - _CALIBRATION_DEFAULTS.keys()
+        if unknown:
+            raise TypeError(f"unknown Calibration fields: {', '.join(sorted(unknown))}")
         self = object.__new__(cls)
-        for f in dataclasses.fields(cls):
-            object.__setattr__(self, f.name, values.pop(f.name) if f.name in values else f.default)
-        if values:
-            raise TypeError(f"unknown Calibration fields: {', '.join(values)}")
+        fields = self.__dict__  # a frozen dataclass refuses setattr, not its __dict__
+        fields.update(_CALIBRATION_DEFAULTS)
+        fields.update(values)
         return self
 
     def __repr__(self) -> str:
@@ -752,6 +754,9 @@ class Calibration:
         text = self.to_c_header(prefix)
         with open(path, "w", encoding="utf-8") as f:
             f.write(text)
+
+
+_CALIBRATION_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Calibration)}
 
 
 def _nan_if_none(x: Any) -> Any:
