@@ -124,8 +124,11 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
             result->initial_estimate = TRICAL_INIT_SPHERE;
         }
     }
-    /* Coverage: readings from (nearly) one direction determine no calibration. */
-    if (estimate_spread(&p, &e) < s.min_spread) return TRICAL_ERROR_DEGENERATE_INPUT;
+    /* Coverage: readings from (nearly) one direction determine no calibration. For H = I and
+     * c = 0 (the accelerometer's start) the first pass over the readings has the spread already. */
+    const trical_real spread =
+        result->initial_estimate == TRICAL_INIT_IDENTITY ? p.raw_direction_spread : estimate_spread(&p, &e);
+    if (spread < s.min_spread) return TRICAL_ERROR_DEGENERATE_INPUT;
     const trical_real sigma_start = smallest_singular_value(e.H);
 
     trical_solver_report report = {0, 0, TRICAL_STOP_CLOSED_FORM, 0};

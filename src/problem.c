@@ -13,23 +13,31 @@
  * eigenvalue of the covariance) lie in a plane: a sphere fit is undetermined. */
 #define TRICAL_PLANAR_RATIO ((trical_real)1e-3)
 
-/* First pass: sum y, sum |y|, sum |y|^2. */
-TRICAL_PASS static void raw_sums(const trical_real *samples, size_t n, trical_real sum[3], trical_real *norm,
-                     trical_real *norm2) {
+/* First pass: sum y, sum y / |y|, sum |y|, sum |y|^2. */
+TRICAL_PASS static void raw_sums(const trical_real *samples, size_t n, trical_real sum[3], trical_real unit[3],
+                                 trical_real *norm, trical_real *norm2) {
     enum { L = TRICAL_LANES };
     static const trical_real origin[3] = {0, 0, 0};
-    trical_real s[3][L] = {{0}}, s1[L] = {0}, s2[L] = {0};
+    trical_real s[3][L] = {{0}}, u[3][L] = {{0}}, s1[L] = {0}, s2[L] = {0};
     for (size_t k0 = 0; k0 < n; k0 += L) {
         trical_real y[3][L], valid[L];
         trical_block(samples, n, k0, origin, 1, y, valid);
         for (int l = 0; l < L; l++) {
             const trical_real q = y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l];
-            for (int i = 0; i < 3; i++) s[i][l] += y[i][l];
-            s1[l] += TRICAL_SQRT(q);
+            const trical_real r = TRICAL_SQRT(q);
+            const trical_real inv = r > 0 ? 1 / r : 0;
+            for (int i = 0; i < 3; i++) {
+                s[i][l] += y[i][l];
+                u[i][l] += y[i][l] * inv;
+            }
+            s1[l] += r;
             s2[l] += q;
         }
     }
-    for (int i = 0; i < 3; i++) sum[i] = trical_lanes_sum(s[i]);
+    for (int i = 0; i < 3; i++) {
+        sum[i] = trical_lanes_sum(s[i]);
+        unit[i] = trical_lanes_sum(u[i]);
+    }
     *norm = trical_lanes_sum(s1);
     *norm2 = trical_lanes_sum(s2);
 }
@@ -73,14 +81,16 @@ TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const
 trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n, trical_sensor sensor) {
     p->samples = samples;
     p->n = n;
-    trical_real sum[3], norm, norm2;
-    raw_sums(samples, n, sum, &norm, &norm2);
+    trical_real sum[3], unit[3], norm, norm2;
+    raw_sums(samples, n, sum, unit, &norm, &norm2);
     /* A NaN or infinity in any reading reaches the sums; a finite overflow there is told
      * apart by the exact check, which runs only then. */
     if (!(isfinite(sum[0]) && isfinite(sum[1]) && isfinite(sum[2]) && isfinite(norm) && isfinite(norm2)) &&
         !trical_all_finite(samples, 3 * n))
         return TRICAL_ERROR_NONFINITE_INPUT;
     const trical_real inv_n = 1 / (trical_real)n;
+    p->raw_direction_spread =
+        1 - TRICAL_SQRT(unit[0] * unit[0] + unit[1] * unit[1] + unit[2] * unit[2]) * inv_n;
     const trical_real mean[3] = {sum[0] * inv_n, sum[1] * inv_n, sum[2] * inv_n};
     const trical_real mean_norm = norm * inv_n;
 

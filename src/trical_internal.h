@@ -34,6 +34,7 @@ typedef struct {
     trical_real scale;               /**< input units per unit field */
     trical_real inv_scale;
     trical_real raw_magnitude_rms;   /**< RMS of |y| / mean|y| - 1, from the same passes */
+    trical_real raw_direction_spread; /**< 1 - |mean of y / |y||: trical_spread of H = I, c = 0 */
 } trical_problem;
 
 /** z = (y_k - center) / scale. */

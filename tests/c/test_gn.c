@@ -171,9 +171,46 @@ static void test_noisy(void) {
     free(y);
 }
 
+/* The default stops (the last step, or the model for the next, gained at most
+ * relative_tolerance F) end where iterating to the end ends: relative_tolerance =
+ * gradient_tolerance = 0 runs until no step lowers F at all. What is left is at most
+ * tol rho / (1 - rho) for a convergence rate rho, which is far below 1/2 here: bound 2 tol.
+ * Both sensors, N from a few blocks to many. */
+static void test_settled_stop_is_not_early(void) {
+    static const size_t sizes[3] = {37, 1000, 20000};
+    tk_rng r;
+    tk_rng_seed(&r, 91);
+    trical_real *y = malloc(3 * sizes[2] * sizeof *y);
+    double worst = 0;
+    for (int which = 0; which < 2; which++)
+        for (int i = 0; i < 3; i++) {
+            tk_sensor s;
+            const trical_sensor sensor = which ? TRICAL_SENSOR_MAG : TRICAL_SENSOR_ACCEL;
+            if (which)
+                tk_sensor_mag(&r, 48.0, 2.0, &s);
+            else
+                tk_sensor_accel(&r, 16384.0, &s);
+            tk_readings(&r, &s, &tk_full_sphere, 0.01, sizes[i], NULL, y, NULL);
+            trical_settings st = trical_settings_default(sensor, TRICAL_METHOD_GN);
+            const double bound = 2 * (double)st.relative_tolerance;
+            trical_result def, full;
+            TK_CHECK_STATUS(trical_calibrate(y, sizes[i], &st, NULL, 0, NULL, &def), TRICAL_OK);
+            st.relative_tolerance = 0;
+            st.gradient_tolerance = 0;
+            TK_CHECK_STATUS(trical_calibrate(y, sizes[i], &st, NULL, 0, NULL, &full), TRICAL_OK);
+            const double excess = ((double)def.final_cost - (double)full.final_cost) / (double)full.final_cost;
+            worst = fmax(worst, excess);
+            TK_CHECK_MSG(excess <= bound, "%s N %zu: default stop at F %.17g, iterating on reaches %.17g",
+                         which ? "mag" : "accel", sizes[i], (double)def.final_cost, (double)full.final_cost);
+        }
+    printf("  gn default stop vs iterating to the end: F higher by at most %.3g relative\n", worst);
+    free(y);
+}
+
 int main(void) {
     test_jacobian();
     test_noise_free();
     test_noisy();
+    test_settled_stop_is_not_early();
     return tk_finish("test_gn");
 }
