@@ -90,13 +90,6 @@ static trical_real dot3(const trical_real a[3], const trical_real b[3]) {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-/* out = a x (out must not alias x); local so that the per-sample loops inline it. */
-static void mv3(const trical_real a[3][3], const trical_real x[3], trical_real out[3]) {
-    out[0] = a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2];
-    out[1] = a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2];
-    out[2] = a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2];
-}
-
 /* The tangent basis at the unit vector n: e1 from the axis of smallest |n_i|
  * (lowest index on ties) made orthogonal to n, e2 = n x e1. |e_i - n_i n|^2 =
  * 1 - n_i^2 >= 2/3, so it never degenerates. */
@@ -150,11 +143,11 @@ typedef struct {
 static inline void ml_eval(const trical_real T[3][3], const trical_real h[3], const trical_real z[3],
                            const trical_real n[3], ml_sample *s) {
     trical_real Tn[3];
-    mv3(T, n, Tn);
+    trical_mat3_vec(T, n, Tn);
     for (int i = 0; i < 3; i++) s->r[i] = z[i] - Tn[i] - h[i];
     ml_tangent(n, s->e1, s->e2);
-    mv3(T, s->e1, s->g1);
-    mv3(T, s->e2, s->g2);
+    trical_mat3_vec(T, s->e1, s->g1);
+    trical_mat3_vec(T, s->e2, s->g2);
 }
 
 /* N_a . x for the 6 matrix columns N_a = -dr/dT_a at direction n (N_ii = n_i e_i,
@@ -240,7 +233,7 @@ static trical_status ml_normal(const trical_problem *p, const trical_real q[ML_P
         }
         for (int i = 0; i < 3; i++)
             for (int j = i; j < 3; j++) S[ML_P * (6 + i) + 6 + j] += W[i][j];
-        mv3(W, s.r, wr);
+        trical_mat3_vec(W, s.r, wr);
         trical_sym_gradient(n, wr, t);
         for (int a = 0; a < 6; a++) rhs[a] += t[a];
         for (int i = 0; i < 3; i++) rhs[6 + i] += wr[i];
@@ -283,14 +276,14 @@ static trical_real ml_trial(const trical_problem *p, const trical_real q[ML_P], 
         ml_eval(T, q + 6, z, n, &s);
         if (!ml_block_inverse(&s, mu, inv)) return (trical_real)NAN; /* pass 1 would have failed */
         /* x = r + J_q dq = r - dT n - dh;  d = -D^-1 J_d^T x = D^-1 G^T x. */
-        mv3(dT, n, dTn);
+        trical_mat3_vec(dT, n, dTn);
         for (int i = 0; i < 3; i++) x[i] = s.r[i] - dTn[i] - dq[6 + i];
         trical_real t1 = dot3(s.g1, x), t2 = dot3(s.g2, x);
         trical_real d1 = inv[0] * t1 + inv[1] * t2, d2 = inv[1] * t1 + inv[2] * t2;
         for (int i = 0; i < 3; i++) nt[i] = n[i] + d1 * s.e1[i] + d2 * s.e2[i];
         ml_normalize(nt);
         memcpy(dirs_out + 3 * k, nt, sizeof nt);
-        mv3(Tt, nt, Tnt);
+        trical_mat3_vec(Tt, nt, Tnt);
         for (int i = 0; i < 3; i++) {
             trical_real e = z[i] - Tnt[i] - qt[6 + i];
             cost += e * e;
@@ -305,7 +298,7 @@ static trical_real ml_cost(const trical_problem *p, const trical_real q[ML_P], c
     for (size_t k = 0; k < p->n; k++) {
         trical_real z[3], Tn[3];
         trical_problem_scaled(p, k, z);
-        mv3(T, dirs + 3 * k, Tn);
+        trical_mat3_vec(T, dirs + 3 * k, Tn);
         for (int i = 0; i < 3; i++) {
             trical_real e = z[i] - Tn[i] - q[6 + i];
             cost += e * e;
