@@ -30,11 +30,12 @@ FRESH = 20000  # fresh readings for the RMS on new data
 
 
 def run_solver(name: str, y: np.ndarray, sensor: str, descent_cap: int) -> dict:
-    """One fit; time is the best of a few repeats for quick fits (less scheduler noise)."""
+    """One fit; time is the best of as many repeats as fit in 0.2 s, at most 50 (on a shared
+    machine the minimum is the least disturbed run; every solver gets the same budget)."""
     best = np.inf
     out = None
     deadline = time.perf_counter() + 0.2
-    for _ in range(5):
+    for _ in range(50):
         t0 = time.perf_counter()
         try:
             if name.startswith("scipy"):
@@ -60,8 +61,23 @@ def median(values):
     return float(np.median(values)) if values else float("nan")
 
 
+# Time ratios a / b, each from one data set on which both ran (side by side in this run).
+RATIOS = (("scipy", "gn"), ("scipy-fd", "gn"), ("gn", "ellipsoid"), ("paper", "gn"), ("ml", "gn"))
+
+
+def time_ratios(cell, per_solver):
+    """cell plus, for each pair of RATIOS, the median over data sets of time(a) / time(b)."""
+    out = dict(cell)
+    for a, b in RATIOS:
+        if a in per_solver and b in per_solver:
+            out[f"{a}/{b}"] = median([ra["time_s"] / rb["time_s"] for ra, rb in zip(per_solver[a], per_solver[b])
+                                      if "failed" not in ra and "failed" not in rb])
+    return out
+
+
 def accuracy_grid(sizes, seeds, descent_caps, noises=(0.001, 0.01), coverages=tuple(COVERAGES)):
-    rows = []
+    """Rows (one per cell and solver, medians over seeds) and time-ratio rows (one per cell)."""
+    rows, ratio_rows = [], []
     for kind in ("accel", "mag"):
         for cov in coverages:
             for sigma in noises:
@@ -98,7 +114,9 @@ def accuracy_grid(sizes, seeds, descent_caps, noises=(0.001, 0.01), coverages=tu
                             "rms_over_floor": median([r["rms_over_floor"] for r in ok]),
                         })
                         print(_row(rows[-1]), flush=True)
-    return rows
+                    ratio_rows.append(time_ratios({"sensor": kind, "coverage": cov, "sigma": sigma, "n": n},
+                                                  per_solver))
+    return rows, ratio_rows
 
 
 def _row(r):
@@ -141,19 +159,31 @@ def fig3_claim(n=300, datasets=5, sigma=0.01):
 
 
 def large_n(n=1_000_000, sigma=0.01):
-    rows = []
+    rows, ratio_rows = [], []
     for kind in ("accel", "mag"):
         rng = np.random.default_rng([n, int(kind == "mag")])
         sensor = make_sensor(kind, rng)
         y = readings(sensor, directions(n, rng), sigma, rng)
+        per_solver = {}
         for s in FAST:
             r = run_solver(s, y, kind, 100000)
+            per_solver[s] = [r]
             e_m, e_b = calibration_error(r["matrix"], r["offset"], sensor)
             rows.append({"sensor": kind, "coverage": "full", "sigma": sigma, "n": n, "solver": s, "runs": 1,
                          "failed": 0, "not_converged": int(not r["converged"]), "iterations": r["iterations"],
                          "time_ms": 1e3 * r["time_s"], "err_m": e_m, "err_b": e_b, "rms_over_floor": float("nan")})
             print(_row(rows[-1]), flush=True)
-    return rows
+        ratio_rows.append(time_ratios({"sensor": kind, "coverage": "full", "sigma": sigma, "n": n}, per_solver))
+    return rows, ratio_rows
+
+
+def _ratio_row(r):
+    cells = " | ".join("" if f"{a}/{b}" not in r else f"{r[f'{a}/{b}']:.3g}" for a, b in RATIOS)
+    return f"| {r['sensor']} | {r['coverage']} | {100 * r['sigma']:g} % | {r['n']} | {cells} |"
+
+
+RATIO_HEADER = ("| sensor | coverage | noise | N | " + " | ".join(f"{a} / {b}" for a, b in RATIOS) + " |\n|"
+                + "---|" * (4 + len(RATIOS)))
 
 
 def slopes(rows):
@@ -185,29 +215,33 @@ def main(argv=None):
         seeds = {30: 5, 300: 5, 3000: 3, 30000: 1}
         caps = {30000: 20000}  # gradient descent needs ~N iterations; capped here to keep the run under an hour
     print(HEADER)
-    rows = accuracy_grid(sizes, seeds, caps)
+    rows, ratio_rows = accuracy_grid(sizes, seeds, caps)
     if not args.quick:
-        rows += large_n()
+        more, more_ratios = large_n()
+        rows += more
+        ratio_rows += more_ratios
+    ratio_table = RATIO_HEADER + "\n" + "\n".join(_ratio_row(r) for r in ratio_rows)
+    print(ratio_table)
     fig3 = fig3_claim(datasets=2 if args.quick else 5)
     slope_table = slopes(rows)
     print(slope_table)
     output = args.output or (None if args.quick else os.path.join(os.path.dirname(__file__), "..", "BENCHMARKS.md"))
     if output:
         with open(output, "w") as f:
-            f.write(render(rows, fig3, slope_table, sizes, seeds, caps, time.perf_counter() - started))
+            f.write(render(rows, ratio_table, fig3, slope_table, sizes, seeds, caps, time.perf_counter() - started))
         with open(os.path.splitext(output)[0] + ".json", "w") as f:
-            json.dump(rows, f, indent=0)
+            json.dump({"rows": rows, "time_ratios": ratio_rows}, f, indent=0)
         print(f"wrote {output}")
 
 
-def render(rows, fig3, slope_table, sizes, seeds, caps, elapsed):
+def render(rows, ratio_table, fig3, slope_table, sizes, seeds, caps, elapsed):
     uname = platform.uname()
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?") \
         if os.path.exists("/proc/cpuinfo") else platform.processor()
     grid = "\n".join(_row(r) for r in rows)
     return f"""# Benchmarks
 
-Produced by `python bench/bench_solvers.py` on {datetime.date.today()} ({elapsed / 60:.0f} min), on
+Produced by `python bench/bench_solvers.py` (raw rows: `BENCHMARKS.json`) on {datetime.date.today()} ({elapsed / 60:.0f} min), on
 {uname.system} {uname.machine}, {cpu}, {os.cpu_count()} cores, Python {platform.python_version()},
 numpy {np.__version__}, trical {trical.__version__} (double build). Shared machine: read times as ratios
 within this run.
@@ -232,6 +266,15 @@ people call it. Their iterations are function evaluations.
 
 {HEADER}
 {grid}
+
+## Time ratios, side by side
+
+Each ratio is time(a) / time(b) on the same data set in this run, the median over the data sets
+of the cell (failed runs left out). scipy / gn = how many times faster `gn` is than the
+reference; gn / ellipsoid = what `gn` costs over the closed form; paper / gn = `gn`'s speed-up
+over the paper's descent (whose runs at N = 30000 stop at the cap).
+
+{ratio_table}
 
 ## The paper's Fig. 3 claim: `paper` (J, eq. 11) vs `quartic` (J0, eq. 7)
 

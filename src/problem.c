@@ -152,6 +152,16 @@ void trical_estimate_identity(trical_estimate *e) {
 }
 
 trical_status trical_estimate_symmetrize(trical_estimate *e) {
+    /* A symmetric positive definite H is its own polar factor, as the initial estimates are
+     * (the identity, and the ellipsoid fit's (A / r)^(1/2)): nothing to do. */
+    trical_real(*H)[3] = e->H;
+    if (H[0][1] == H[1][0] && H[0][2] == H[2][0] && H[1][2] == H[2][1]) {
+        trical_real A[9];
+        memcpy(A, H, sizeof A);
+        const trical_real zero[3] = {0, 0, 0};
+        trical_real x[3];
+        if (trical_cholesky_solve(A, 3, zero, x) == TRICAL_OK) return TRICAL_OK;
+    }
     trical_real P[3][3], Hinv[3][3], Rt[3][3];
     trical_status st = trical_mat3_inverse(e->H, Hinv);
     if (st != TRICAL_OK) return st;
