@@ -31,7 +31,9 @@ def _scaling(y: np.ndarray, sensor: str) -> tuple[np.ndarray, float]:
 
 
 def reference_fit(y: np.ndarray, sensor: str, analytic_jacobian: bool = True) -> dict:
-    """Returns {"matrix", "offset", "iterations"} with calibrated = matrix @ (y - offset).
+    """Returns {"matrix", "offset", "iterations"} with calibrated = matrix @ (y - offset), and
+    the solution on the scaled data: "q" (H11 H22 H33 H12 H13 H23 v1 v2 v3), "jacobian" there,
+    "cost" (the sum of squared residuals), "center" and "scale" (z = (y - center) / scale).
 
     analytic_jacobian=False is scipy as most people call it: least_squares' default
     trust-region method with a finite-difference Jacobian.
@@ -56,4 +58,5 @@ def reference_fit(y: np.ndarray, sensor: str, analytic_jacobian: bool = True) ->
     else:
         sol = least_squares(residuals, q0, xtol=1e-12, ftol=1e-12, gtol=1e-12)
     H, v = _unpack(sol.x)
-    return {"matrix": H / s, "offset": c + s * np.linalg.solve(H, v), "iterations": int(sol.nfev)}
+    return {"matrix": H / s, "offset": c + s * np.linalg.solve(H, v), "iterations": int(sol.nfev),
+            "q": sol.x, "jacobian": sol.jac, "cost": 2 * float(sol.cost), "center": c, "scale": s}

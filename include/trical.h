@@ -99,7 +99,8 @@ typedef enum {
     TRICAL_STOP_RELATIVE_DECREASE = 1, /**< (J_prev - J) <= relative_tolerance * J_prev; for gn also the model's decrease for the next step */
     TRICAL_STOP_GRADIENT = 2,          /**< |grad J| <= gradient_tolerance * sqrt(N) */
     TRICAL_STOP_MAX_ITERATIONS = 3,    /**< max_iterations reached (not converged) */
-    TRICAL_STOP_STALLED = 4            /**< no step decreases J at working precision */
+    TRICAL_STOP_STALLED = 4,           /**< no step decreases J at working precision */
+    TRICAL_STOP_SETTLED = 5            /**< gn: the next step would move the parameters by less than step_tolerance standard errors */
 } trical_stop_reason;
 
 /** Which initial estimate the iterative solver started from. */
@@ -126,6 +127,7 @@ typedef struct {
     int max_backtracks;             /**< line-search halvings before declaring a stall (>= 1) */
     trical_real relative_tolerance; /**< stop when the cost decreases (gn: would decrease, by its model) by less than this fraction (>= 0) */
     trical_real gradient_tolerance; /**< stop when |grad| <= this * sqrt(N) (>= 0) */
+    trical_real step_tolerance;     /**< gn: stop when the next step would move the parameters by less than this many standard errors (>= 0; 0: off) */
     trical_real collapse_ratio;     /**< fail when sigma_min(H) falls below this times its initial value, in [0, 1) */
     trical_real min_spread;         /**< refuse data whose mean unit direction is longer than 1 - min_spread, in [0, 1) */
 } trical_settings;

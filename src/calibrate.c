@@ -36,6 +36,8 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.relative_tolerance = 100 * TRICAL_EPS;
     /* |grad| per sqrt(sample) at which the parameters are settled to ~1e-9 (double) / ~1e-4 (float). */
     s.gradient_tolerance = (trical_real)(TRICAL_EPS > 1e-10 ? 1e-5 : 1e-10);
+    /* A thousandth of a standard error: nothing the data can tell apart (1e-6 of the variance). */
+    s.step_tolerance = (trical_real)1e-3;
     s.collapse_ratio = (trical_real)0.25;
     s.min_spread = (trical_real)0.05;
     return s;
@@ -55,8 +57,8 @@ static trical_status check_settings(const trical_settings *s) {
              s->armijo_alpha > 0 && s->armijo_alpha < (trical_real)0.5 && s->backtrack_beta > 0 &&
              s->backtrack_beta < 1 && s->max_iterations >= 1 && s->max_backtracks >= 1 &&
              s->relative_tolerance >= 0 && isfinite(s->relative_tolerance) && s->gradient_tolerance >= 0 &&
-             isfinite(s->gradient_tolerance) && s->collapse_ratio >= 0 && s->collapse_ratio < 1 &&
-             s->min_spread >= 0 && s->min_spread < 1;
+             isfinite(s->gradient_tolerance) && s->step_tolerance >= 0 && isfinite(s->step_tolerance) &&
+             s->collapse_ratio >= 0 && s->collapse_ratio < 1 && s->min_spread >= 0 && s->min_spread < 1;
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }
 

@@ -44,8 +44,9 @@ TRICAL_PASS static void raw_sums(const trical_real *samples, size_t n, trical_re
 
 /* Second pass, about the mean (the one-pass forms lose digits on raw counts): the scatter
  * C = sum d d^T, the third moments m3 = sum d |d|^2 (d = y - mean), and sum (|y| / mean_norm - 1)^2. */
-TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const trical_real mean[3], trical_real mean_norm,
-                         trical_real C[3][3], trical_real m3[3], trical_real *deviation2) {
+TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const trical_real mean[3],
+                                     trical_real mean_norm, trical_real C[3][3], trical_real m3[3],
+                                     trical_real *deviation2) {
     enum { L = TRICAL_LANES };
     static const trical_real origin[3] = {0, 0, 0};
     const trical_real inv_mean_norm = 1 / mean_norm;

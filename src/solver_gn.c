@@ -12,7 +12,8 @@
  *        9x9 normal equations at the trial point; no memory beyond the readings.
  *        It stops when a step decreases F by at most relative_tolerance F, or
  *        when the model |r + J delta|^2 promises no more than that for the next
- *        step (then the pass that would confirm it is saved).
+ *        step, or ("settled") when that step would move q by less than
+ *        step_tolerance of its standard errors: the pass to take it is saved.
  *
  * Parameters q = [H11 H22 H33 H12 H13 H23 v1 v2 v3]. With w = H z - v and
  * u = w / |w|: dr/dHii = u_i z_i, dr/dHij = u_i z_j + u_j z_i, dr/dv = -u.
@@ -127,6 +128,11 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
     trical_status st = gn_from_estimate(estimate, q);
     if (st != TRICAL_OK) return st;
     const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
+    /* The length of a Gauss-Newton step delta in standard errors: with Cov(q) = sigma^2 (J^T J)^-1
+     * and sigma^2 estimated by F / (N - 9), (delta^T J^T J delta / sigma^2)^(1/2), where
+     * delta^T J^T J delta is the step's model decrease. Noise-free data (sigma -> 0) still run
+     * to working precision. */
+    const trical_real settled_limit = s->step_tolerance * s->step_tolerance / (trical_real)(p->n - GN_P); /* x F */
     trical_real F = gn_pass(p, q, JtJ, Jtr);
     trical_real mu = GN_MU_START;
     if (trace) trace->length = 0;
@@ -151,12 +157,19 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
                 rhs[i] = -Jtr[i];
             }
             if (trical_cholesky_solve(A, GN_P, rhs, delta) == TRICAL_OK) {
-                /* The model's decrease |r|^2 - |r + J delta|^2: when even the least damped
-                 * try of an iteration promises only rounding, q is the minimum to working
-                 * precision (a Newton-decrement stop), and the pass to confirm it is saved. */
-                if (attempt == 0 && gn_model_decrease(JtJ, Jtr, delta) <= s->relative_tolerance * F) {
-                    settled = 1;
-                    break;
+                /* The model's decrease |r|^2 - |r + J delta|^2 of the least damped try of an
+                 * iteration (a Newton-decrement stop): when it is only rounding, or the step
+                 * is a small fraction of q's standard error, q stays and the pass is saved. */
+                if (attempt == 0) {
+                    const trical_real decrease = gn_model_decrease(JtJ, Jtr, delta);
+                    if (decrease <= s->relative_tolerance * F) {
+                        settled = TRICAL_STOP_RELATIVE_DECREASE;
+                        break;
+                    }
+                    if (decrease <= settled_limit * F) {
+                        settled = TRICAL_STOP_SETTLED;
+                        break;
+                    }
                 }
                 for (int i = 0; i < GN_P; i++) q_trial[i] = q[i] + delta[i];
                 F_trial = gn_pass(p, q_trial, JtJ_trial, Jtr_trial);
@@ -171,7 +184,9 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
             mu *= 10;
         }
         if (!accepted) {
-            report->stop_reason = settled || mu <= GN_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
+            report->stop_reason = settled          ? (trical_stop_reason)settled
+                                  : mu <= GN_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE
+                                                    : TRICAL_STOP_STALLED;
             break;
         }
         mu = mu / 10 > GN_MU_START * (trical_real)1e-6 ? mu / 10 : GN_MU_START * (trical_real)1e-6;

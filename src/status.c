@@ -50,6 +50,7 @@ const char *trical_stop_reason_name(trical_stop_reason reason) {
     case TRICAL_STOP_GRADIENT: return "gradient";
     case TRICAL_STOP_MAX_ITERATIONS: return "max_iterations";
     case TRICAL_STOP_STALLED: return "stalled";
+    case TRICAL_STOP_SETTLED: return "settled";
     }
     return "unknown";
 }

@@ -100,7 +100,7 @@ SETTINGS: Tuple[str, ...] = tuple(_C_SETTING_OF)
 _SETTING_RANGES = (
     "lambda_ > 0, initial_step > 0, armijo_alpha in (0, 0.5), backtrack_beta in (0, 1), "
     "max_iterations >= 1, max_backtracks >= 1, relative_tolerance >= 0, gradient_tolerance >= 0, "
-    "collapse_ratio in [0, 1), min_spread in [0, 1)"
+    "step_tolerance >= 0, collapse_ratio in [0, 1), min_spread in [0, 1)"
 )
 
 # The longest cost trace trace=True records (entries of 8 bytes, two arrays).
@@ -315,7 +315,8 @@ def calibrate(
     **settings
         Solver settings by their C names (:data:`SETTINGS`): lambda_, initial_step,
         armijo_alpha, backtrack_beta, max_iterations, max_backtracks, relative_tolerance,
-        gradient_tolerance, collapse_ratio, min_spread. Unset ones take the C defaults.
+        gradient_tolerance, step_tolerance, collapse_ratio, min_spread. Unset ones take the C
+        defaults.
 
     Returns
     -------

@@ -152,6 +152,9 @@ static void test_settings(void) {
         BAD(gradient_tolerance, -1);
         BAD(gradient_tolerance, nan);
         BAD(gradient_tolerance, inf);
+        BAD(step_tolerance, -1);
+        BAD(step_tolerance, nan);
+        BAD(step_tolerance, inf);
         BAD(collapse_ratio, -(trical_real)0.1);
         BAD(collapse_ratio, 1);
         BAD(collapse_ratio, nan);
@@ -175,6 +178,7 @@ static void test_settings(void) {
     } while (0)
         GOOD50(relative_tolerance, 0);
         GOOD50(gradient_tolerance, 0);
+        GOOD50(step_tolerance, 0);
         GOOD50(collapse_ratio, 0);
         GOOD50(min_spread, 0);
         GOOD50(max_iterations, 1);
@@ -367,8 +371,8 @@ static void test_names(void) {
     TK_CHECK_STATUS(trical_method_from_name(NULL, &mm), TRICAL_ERROR_NULL_ARGUMENT);
     TK_CHECK_STATUS(trical_method_from_name("paper", NULL), TRICAL_ERROR_NULL_ARGUMENT);
 
-    const char *stops[5];
-    for (int s = TRICAL_STOP_CLOSED_FORM; s <= TRICAL_STOP_STALLED; s++) {
+    const char *stops[6];
+    for (int s = TRICAL_STOP_CLOSED_FORM; s <= TRICAL_STOP_SETTLED; s++) {
         stops[s] = trical_stop_reason_name((trical_stop_reason)s);
         TK_CHECK(stops[s] != NULL && stops[s][0] != 0);
         for (int o = 0; o < s; o++) TK_CHECK(stops[o] && stops[s] && strcmp(stops[o], stops[s]) != 0);

@@ -153,35 +153,44 @@ static void test_noisy(void) {
     trical_real q[9] = {res.matrix[0][0], res.matrix[1][1], res.matrix[2][2], res.matrix[0][1],
                         res.matrix[0][2], res.matrix[1][2], 0, 0, 0};
     trical_mat3_vec(res.matrix, res.offset, q + 6);
-    double g[9] = {0}, gabs[9] = {0}, F = 0;
+    double g[9] = {0}, A[9] = {0}, F = 0;
     for (size_t k = 0; k < n; k++) {
         trical_real d[9], rk = trical_gn_residual(q, y + 3 * k, d);
         F += (double)rk * rk;
         for (int a = 0; a < 9; a++) {
             g[a] += (double)d[a] * rk;
-            gabs[a] += fabs((double)d[a] * rk);
+            A[a] += (double)d[a] * d[a];
         }
     }
+    /* Each gradient component in units of its statistical scale: |g_a| <= sqrt(A_aa) |delta|_A
+     * (Cauchy-Schwarz), and gn stops once |delta|_A is below 1e-3 standard errors
+     * (sigma = sqrt(F / (N - 9))) or once the model gains less than relative_tolerance F, i.e.
+     * |delta|_A / sigma below sqrt(relative_tolerance (N - 9)): the looser of the two in float. */
+    const double sigma = sqrt(F / (double)(n - 9));
     double worst = 0;
-    for (int a = 0; a < 9; a++) worst = fmax(worst, fabs(g[a]) / gabs[a]);
-    printf("  gn noisy mag (N %zu, 1%%): F %.6g (final_cost %.6g), %d iterations, |sum d r| / sum |d r| <= %.3g\n", n,
-           F, (double)res.final_cost, res.iterations, worst);
-    TK_CHECK_LE(worst, TK_DOUBLE_BUILD ? 1e-7 : 1e-2);
+    for (int a = 0; a < 9; a++) worst = fmax(worst, fabs(g[a]) / (sqrt(A[a]) * sigma));
+    const double bound = 1.1 * fmax(1e-3, sqrt((double)st.relative_tolerance * (double)(n - 9)));
+    printf("  gn noisy mag (N %zu, 1%%): F %.6g (final_cost %.6g), %d iterations, stop %s, gradient <= %.3g of its "
+           "scale (bound %.3g)\n",
+           n, F, (double)res.final_cost, res.iterations, trical_stop_reason_name(res.stop_reason), worst, bound);
+    TK_CHECK_LE(worst, bound);
     TK_CHECK_CLOSE(F, res.final_cost, (TK_DOUBLE_BUILD ? 1e-9 : 1e-3) * F);
     free(y);
 }
 
-/* The default stops (the last step, or the model for the next, gained at most
- * relative_tolerance F) end where iterating to the end ends: relative_tolerance =
- * gradient_tolerance = 0 runs until no step lowers F at all. What is left is at most
- * tol rho / (1 - rho) for a convergence rate rho, which is far below 1/2 here: bound 2 tol.
- * Both sensors, N from a few blocks to many. */
+/* The default stops end where iterating to the end ends (relative_tolerance =
+ * gradient_tolerance = 0 runs until no step lowers F at all). They stop when the last step,
+ * or the model for the next, gains at most relative_tolerance F, or when the next step is
+ * below 1e-3 standard errors, i.e. gains at most 1e-6 F / (N - 9). What is left is then at
+ * most that times 1 / (1 - rho) for a convergence rate rho far below 1/2: bound twice the
+ * larger. Both sensors, N from a few blocks to many. */
 static void test_settled_stop_is_not_early(void) {
     static const size_t sizes[3] = {37, 1000, 20000};
     tk_rng r;
     tk_rng_seed(&r, 91);
     trical_real *y = malloc(3 * sizes[2] * sizeof *y);
     double worst = 0;
+    int settled = 0;
     for (int which = 0; which < 2; which++)
         for (int i = 0; i < 3; i++) {
             tk_sensor s;
@@ -192,18 +201,21 @@ static void test_settled_stop_is_not_early(void) {
                 tk_sensor_accel(&r, 16384.0, &s);
             tk_readings(&r, &s, &tk_full_sphere, 0.01, sizes[i], NULL, y, NULL);
             trical_settings st = trical_settings_default(sensor, TRICAL_METHOD_GN);
-            const double bound = 2 * (double)st.relative_tolerance;
+            const double bound = 2 * fmax((double)st.relative_tolerance, 1e-6 / (double)(sizes[i] - 9));
             trical_result def, full;
             TK_CHECK_STATUS(trical_calibrate(y, sizes[i], &st, NULL, 0, NULL, &def), TRICAL_OK);
             st.relative_tolerance = 0;
             st.gradient_tolerance = 0;
+            st.step_tolerance = 0;
             TK_CHECK_STATUS(trical_calibrate(y, sizes[i], &st, NULL, 0, NULL, &full), TRICAL_OK);
             const double excess = ((double)def.final_cost - (double)full.final_cost) / (double)full.final_cost;
+            settled += def.stop_reason == TRICAL_STOP_SETTLED;
             worst = fmax(worst, excess);
             TK_CHECK_MSG(excess <= bound, "%s N %zu: default stop at F %.17g, iterating on reaches %.17g",
                          which ? "mag" : "accel", sizes[i], (double)def.final_cost, (double)full.final_cost);
         }
-    printf("  gn default stop vs iterating to the end: F higher by at most %.3g relative\n", worst);
+    printf("  gn default stop vs iterating to the end: F higher by at most %.3g relative (%d settled)\n", worst,
+           settled);
     free(y);
 }
 

@@ -60,14 +60,35 @@ def test_within_five_percent_of_scipy_reference(kind, cap_deg, method):
 
 
 def test_gn_equals_reference_minimum():
-    """`gn` and the reference minimize the same cost: the same calibration, up to the
-    reference's tolerances (1e-12) times the conditioning, far below the noise (1e-2)."""
+    """`gn` and the reference minimize the same cost: run to working precision (no
+    standard-error stop), the same calibration, up to the reference's tolerances (1e-12)
+    times the conditioning, far below the noise (1e-2)."""
     for seed in SEEDS:
         sensor, y, _, _ = scenario("mag", 180.0, seed)
-        cal = trical.calibrate(y, sensor="mag", method="gn")
+        cal = trical.calibrate(y, sensor="mag", method="gn", step_tolerance=0)
         fit = reference_fit(y, "mag")
         np.testing.assert_allclose(cal.matrix, fit["matrix"], rtol=0, atol=1e-7 * np.abs(fit["matrix"]).max())
         np.testing.assert_allclose(cal.offset, fit["offset"], rtol=0, atol=1e-7 * np.abs(fit["offset"]).max())
+
+
+@pytest.mark.parametrize("kind", ["accel", "mag"])
+def test_gn_default_stop_is_within_a_thousandth_of_a_standard_error(kind):
+    """By default `gn` stops once its next step would move the parameters by less than
+    1e-3 standard errors (step_tolerance). Measured with the reference's Jacobian at the
+    reference's minimum, in the reference's parametrization (the same symmetric gauge):
+    sqrt(dq^T J^T J dq / sigma^2), sigma^2 = cost / (N - 9). The distance left is about the
+    step not taken, at most step / (1 - rho) for a convergence rate rho < 1/2: below 2e-3."""
+    distances = []
+    for seed in SEEDS:
+        sensor, y, _, _ = scenario(kind, 180.0, seed)
+        cal = trical.calibrate(y, sensor=kind, method="gn")
+        fit = reference_fit(y, kind)
+        H = cal.matrix * fit["scale"]
+        v = H @ (cal.offset - fit["center"]) / fit["scale"]
+        q = np.array([H[0, 0], H[1, 1], H[2, 2], H[0, 1], H[0, 2], H[1, 2], *v])
+        dq, J = q - fit["q"], fit["jacobian"]
+        distances.append(float(np.sqrt(dq @ (J.T @ J) @ dq / (fit["cost"] / (len(y) - 9)))))
+    assert max(distances) <= 2e-3, distances
 
 
 def test_ml_beats_gn_on_a_90_degree_cap():

@@ -49,7 +49,7 @@ def test_module_surface():
     assert trical.FORMAT == "trical-calibration" and trical.FORMAT_VERSION == 1
     assert set(trical.SETTINGS) == {
         "lambda_", "initial_step", "armijo_alpha", "backtrack_beta", "max_iterations", "max_backtracks",
-        "relative_tolerance", "gradient_tolerance", "collapse_ratio", "min_spread",
+        "relative_tolerance", "gradient_tolerance", "step_tolerance", "collapse_ratio", "min_spread",
     }
 
 
@@ -108,7 +108,7 @@ def test_result_fields(mag_data):
     y, _, _ = mag_data
     cal = trical.calibrate(y, sensor="mag", method="gn")
     assert cal.method == "gn" and isinstance(cal.converged, bool) and isinstance(cal.iterations, int)
-    assert cal.stop_reason in ("relative_decrease", "gradient")
+    assert cal.stop_reason in ("relative_decrease", "gradient", "settled")
     assert cal.initial_estimate == "ellipsoid"
     assert trical.calibrate(y, sensor="accel").initial_estimate == "identity"
     assert set(cal.metrics) == {
@@ -417,8 +417,8 @@ def test_binding_default_settings():
     s = _trical.default_settings(_trical.SENSOR_MAG, _trical.METHOD_PAPER)
     assert list(s) == [
         "sensor", "method", "canonical", "lambda", "initial_step", "armijo_alpha", "backtrack_beta",
-        "max_iterations", "max_backtracks", "relative_tolerance", "gradient_tolerance", "collapse_ratio",
-        "min_spread",
+        "max_iterations", "max_backtracks", "relative_tolerance", "gradient_tolerance", "step_tolerance",
+        "collapse_ratio", "min_spread",
     ]
     assert (s["sensor"], s["method"], s["canonical"]) == (1, 0, 0)
     assert (s["lambda"], s["initial_step"], s["armijo_alpha"], s["backtrack_beta"]) == (1.0, 1.0, 0.3, 0.5)
