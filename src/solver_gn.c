@@ -69,8 +69,8 @@ trical_real trical_gn_residual(const trical_real q[9], const trical_real z[3], t
 }
 
 /* F(q) and the normal equations JtJ (9x9) and Jtr (9) at q. */
-TRICAL_PASS static trical_real gn_pass(const trical_problem *p, const trical_real q[GN_P], trical_real JtJ[GN_P * GN_P],
-                           trical_real Jtr[GN_P]) {
+TRICAL_PASS static trical_real gn_pass(const trical_problem *p, const trical_real q[GN_P],
+                                       trical_real JtJ[GN_P * GN_P], trical_real Jtr[GN_P]) {
     enum { L = TRICAL_LANES };
     trical_estimate e;
     gn_to_estimate(q, &e);
@@ -147,7 +147,8 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
             break;
         }
         /* Damp until a step decreases F (Marquardt's scaling by diag(J^T J)). */
-        int accepted = 0, settled = 0;
+        int accepted = 0;
+        trical_stop_reason settled = TRICAL_STOP_MAX_ITERATIONS; /* not settled */
         trical_real q_trial[GN_P], JtJ_trial[GN_P * GN_P], Jtr_trial[GN_P], F_trial = F;
         for (int attempt = 0; mu <= GN_MU_MAX; attempt++) {
             trical_real A[GN_P * GN_P], delta[GN_P], rhs[GN_P];
@@ -184,9 +185,10 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
             mu *= 10;
         }
         if (!accepted) {
-            report->stop_reason = settled          ? (trical_stop_reason)settled
-                                  : mu <= GN_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE
-                                                    : TRICAL_STOP_STALLED;
+            if (settled != TRICAL_STOP_MAX_ITERATIONS)
+                report->stop_reason = settled;
+            else
+                report->stop_reason = mu <= GN_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
             break;
         }
         mu = mu / 10 > GN_MU_START * (trical_real)1e-6 ? mu / 10 : GN_MU_START * (trical_real)1e-6;
