@@ -187,6 +187,36 @@ static int settings_from_dict(PyObject *dict, trical_settings *s) {
     return 0;
 }
 
+/* A dict key by the address of its string literal, made and interned once (a new reference).
+ * Making a str per key and call costs as much as calibrating a few hundred readings. The
+ * GIL is held wherever this runs. */
+static PyObject *key_object(const char *name) {
+    enum { CACHED = 64 };
+    static const char *names[CACHED];
+    static PyObject *keys[CACHED];
+    for (int i = 0; i < CACHED; i++) {
+        if (!names[i]) {
+            if (!(keys[i] = PyUnicode_InternFromString(name))) return NULL;
+            names[i] = name;
+        }
+        if (names[i] == name) {
+            Py_INCREF(keys[i]);
+            return keys[i];
+        }
+    }
+    return PyUnicode_InternFromString(name);
+}
+
+/* d[name] = value; steals the reference to value (NULL means an error is set). */
+static int put(PyObject *d, const char *name, PyObject *value) {
+    if (!value) return -1;
+    PyObject *key = key_object(name);
+    int rc = key ? PyDict_SetItem(d, key, value) : -1;
+    Py_XDECREF(key);
+    Py_DECREF(value);
+    return rc;
+}
+
 static PyObject *settings_to_dict(const trical_settings *s) {
     PyObject *d = PyDict_New();
     if (!d) return NULL;
@@ -204,12 +234,10 @@ static PyObject *settings_to_dict(const trical_settings *s) {
             v = PyLong_FromLong((long)s->method);
         else
             v = PyLong_FromLong((long)s->canonical);
-        if (!v || PyDict_SetItemString(d, f->name, v) < 0) {
-            Py_XDECREF(v);
+        if (put(d, f->name, v) < 0) {
             Py_DECREF(d);
             return NULL;
         }
-        Py_DECREF(v);
     }
     return d;
 }
@@ -230,13 +258,6 @@ static PyObject *tuple_of_reals(const trical_real *x, Py_ssize_t n) {
     return t;
 }
 
-/* Steals the reference to value (NULL means an error is set). */
-static int put(PyObject *d, const char *key, PyObject *value) {
-    if (!value) return -1;
-    int rc = PyDict_SetItemString(d, key, value);
-    Py_DECREF(value);
-    return rc;
-}
 
 static PyObject *result_to_dict(const trical_result *r, trical_status status, const trical_settings *s,
                                 const trical_trace *trace) {

@@ -386,30 +386,33 @@ def calibrate(
         other = np.frombuffer(r["trace_cost_other"], dtype=np.float64).copy()
         # Solvers without a second cost (gn, ml) fill it with NaN: say so with None.
         cost_other_trace = None if other.size and np.isnan(other).all() else _read_only(other)
-    used = {k: v for k, v in r["settings"].items() if k not in ("sensor", "method", "canonical")}
-    return Calibration._from_core(
-        sensor=sensor,
-        method=_trical.method_name(r["method"]),
-        canonical=canonical,
-        matrix=_read_only(np.array(r["matrix"], dtype=np.float64)),
-        offset=_read_only(np.array(r["offset"], dtype=np.float64)),
-        field=field,
-        input_unit=input_unit,
-        output_unit=output_unit,
-        converged=bool(r["converged"]),
-        iterations=int(r["iterations"]),
-        stop_reason=_trical.stop_reason_name(r["stop_reason"]),
-        final_cost=float(r["final_cost"]),
-        initial_estimate=_INITIAL_ESTIMATES.get(r["initial_estimate"], "unknown"),
-        metrics=types.MappingProxyType({k: r[k] for k in _METRIC_KEYS}),
-        scale=float(r["scale"]),
-        center=_read_only(np.array(r["center"], dtype=np.float64)),
-        settings=types.MappingProxyType(used),
-        cost_trace=cost_trace,
-        cost_other_trace=cost_other_trace,
-        elapsed_s=elapsed,
-        trical_version=_trical.VERSION,
-    )
+    used = r["settings"]
+    for name in ("sensor", "method", "canonical"):
+        del used[name]
+    rows = _read_only(np.array(r["matrix"] + (r["offset"], r["center"]), dtype=np.float64))  # (5, 3), one copy
+    return Calibration._from_core({
+        "sensor": sensor,
+        "method": _trical.method_name(r["method"]),
+        "canonical": canonical,
+        "matrix": rows[:3],
+        "offset": rows[3],
+        "field": field,
+        "input_unit": input_unit,
+        "output_unit": output_unit,
+        "converged": bool(r["converged"]),
+        "iterations": int(r["iterations"]),
+        "stop_reason": _trical.stop_reason_name(r["stop_reason"]),
+        "final_cost": float(r["final_cost"]),
+        "initial_estimate": _INITIAL_ESTIMATES.get(r["initial_estimate"], "unknown"),
+        "metrics": types.MappingProxyType({k: r[k] for k in _METRIC_KEYS}),
+        "scale": float(r["scale"]),
+        "center": rows[4],
+        "settings": types.MappingProxyType(used),
+        "cost_trace": cost_trace,
+        "cost_other_trace": cost_other_trace,
+        "elapsed_s": elapsed,
+        "trical_version": _trical.VERSION,
+    })
 
 
 # ---------------------------------------------------------------------- the result
@@ -551,7 +554,7 @@ class Calibration:
         set_(self, "cost_other_trace", _optional_trace(self.cost_other_trace, "cost_other_trace"))
 
     @classmethod
-    def _from_core(cls, **values: Any) -> "Calibration":
+    def _from_core(cls, values: Dict[str, Any]) -> "Calibration":
         """calibrate()'s result, from values already in the form __post_init__ gives them
         (read-only float64 arrays, mapping proxies, plain numbers): its checks cost more than
         the C call on a few hundred readings. test_api checks that both ways agree."""
