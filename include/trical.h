@@ -38,7 +38,7 @@ typedef TRICAL_REAL trical_real;
  * Sums over the readings run in TRICAL_LANES interleaved lanes (reading k in lane
  * k mod TRICAL_LANES), the lanes added in order at the end: a fixed order, so results
  * are deterministic, and one compilers turn into vector instructions. The value changes
- * results only by rounding. The 9x9 normal equations then take about 70 TRICAL_LANES
+ * results only by rounding. The 9x9 normal equations then take about 72 TRICAL_LANES + 20
  * reals of stack: define it to 1 for a small-stack microcontroller.
  */
 #ifndef TRICAL_LANES
