@@ -66,7 +66,9 @@ typedef enum {
     TRICAL_ERROR_NOT_ELLIPSOID,       /**< the algebraic fit is not an ellipsoid (not positive definite) */
     TRICAL_ERROR_COLLAPSED,           /**< the solution collapsed toward the degenerate minimum H = 0 */
     TRICAL_ERROR_SINGULAR,            /**< a matrix the solver must invert became singular */
-    TRICAL_ERROR_NUMERICAL            /**< the solver produced a non-finite value */
+    TRICAL_ERROR_NUMERICAL,           /**< the solver produced a non-finite value */
+    TRICAL_ERROR_REFUSED              /**< a calibration was computed, but the data do not support it: the
+                                           result is filled in, verdict TRICAL_VERDICT_REFUSED, reasons say why */
 } trical_status;
 
 /** Which sensor the readings come from: selects the initial estimate. */
@@ -86,6 +88,50 @@ typedef enum {
 
 /** Number of methods (for iterating over them). */
 #define TRICAL_METHOD_COUNT 5
+
+/**
+ * Which parameters are estimated. The data of six static poses, or of a device turned about
+ * few axes, determine fewer than the nine of the full model (DESIGN.md, "Judging a calibration").
+ */
+typedef enum {
+    TRICAL_MODEL_FULL = 0,     /**< M symmetric (scale, cross-coupling, soft iron) and b: 9 parameters */
+    TRICAL_MODEL_DIAGONAL = 1, /**< M diagonal (a scale per axis) and b: 6 parameters */
+    TRICAL_MODEL_OFFSET = 2,   /**< M = I / r (one radius r) and b: 4 parameters */
+    TRICAL_MODEL_AUTO = 3      /**< the largest of full, diagonal, offset that the data determine */
+} trical_model;
+
+/** Number of models, AUTO included. */
+#define TRICAL_MODEL_COUNT 4
+
+/** What the data say of a calibration (DESIGN.md, "Judging a calibration"). */
+typedef enum {
+    TRICAL_VERDICT_GOOD = 0,   /**< no reason applies */
+    TRICAL_VERDICT_USABLE = 1, /**< only reasons that do not refuse apply: use it, and read them */
+    TRICAL_VERDICT_REFUSED = 2 /**< a refusing reason applies: the data do not support this calibration */
+} trical_verdict;
+
+/**
+ * Reasons, as bits of trical_result.reasons (trical_reason_name() gives the stable code).
+ * The thresholds are settings; the README gives the evidence for their defaults.
+ */
+typedef enum {
+    TRICAL_REASON_COVERAGE = 1 << 0,         /**< a large part of the sphere has no calibrated direction */
+    TRICAL_REASON_PLANAR = 1 << 1,           /**< the directions lie near one plane (a device turned about one axis) */
+    TRICAL_REASON_UNDETERMINED = 1 << 2,     /**< a parameter's standard error is too large */
+    TRICAL_REASON_WORSE_THAN_RAW = 1 << 3,   /**< the magnitude error after is larger than before */
+    TRICAL_REASON_NOT_CONVERGED = 1 << 4,    /**< no tolerance stopped the solver (cap reached, or stalled) */
+    TRICAL_REASON_COLLAPSED = 1 << 5,        /**< M shrank or grew far from its start (a degenerate minimum) */
+    TRICAL_REASON_FIELD_IMPLAUSIBLE = 1 << 6, /**< field_magnitude is outside [field_min, field_max] */
+    TRICAL_REASON_OUTLIERS = 1 << 7,         /**< the residuals are heavy-tailed (kurtosis above outlier_kurtosis) */
+    TRICAL_REASON_CLIPPING = 1 << 8,         /**< readings pile up at an axis' extreme value (ADC rails) */
+    TRICAL_REASON_MOTION = 1 << 9            /**< an accelerometer log that moved: use static-pose detection */
+} trical_reason;
+
+/** Number of reasons (bits 0 .. TRICAL_REASON_COUNT - 1). */
+#define TRICAL_REASON_COUNT 10
+
+/** Cells of the equal-area partition of the sphere that coverage is measured on. */
+#define TRICAL_COVERAGE_CELLS 106
 
 /** Which of the equally good matrices R M (R a rotation) is returned. */
 typedef enum {
@@ -119,6 +165,7 @@ typedef struct {
     trical_sensor sensor;
     trical_method method;
     trical_canonical canonical;
+    trical_model model;             /**< which parameters are estimated (default TRICAL_MODEL_AUTO) */
     trical_real lambda;             /**< penalty weight lambda of eqs. 7 and 11 (dimensionless, > 0) */
     trical_real initial_step;       /**< t of Algorithm 1, step 3: first trial step (dimensionless, > 0) */
     trical_real armijo_alpha;       /**< a of Algorithm 1, step 5, in (0, 0.5) */
@@ -128,8 +175,22 @@ typedef struct {
     trical_real relative_tolerance; /**< stop when the cost decreases (gn: would decrease, by its model) by less than this fraction (>= 0) */
     trical_real gradient_tolerance; /**< stop when |grad| <= this * sqrt(N) (>= 0) */
     trical_real step_tolerance;     /**< gn: stop when the next step would move the parameters by less than this many standard errors (>= 0; 0: off) */
-    trical_real collapse_ratio;     /**< fail when sigma_min(H) falls below this times its initial value, in [0, 1) */
-    trical_real min_spread;         /**< refuse data whose mean unit direction is longer than 1 - min_spread, in [0, 1) */
+    trical_real collapse_ratio;     /**< reason collapsed (refuses) when sigma_min(M) falls below this times its start,
+                                         or sigma_max(M) rises above its start over this, in [0, 1) */
+    trical_real min_spread;         /**< reason coverage (refuses) when the calibrated unit directions' mean is longer
+                                         than 1 - min_spread (they point one way), in [0, 1) */
+    /* Judging the calibration (verdict.c); the README gives the evidence for each default. */
+    trical_real coverage_gap_deg;   /**< reason coverage when the largest empty cap of directions has a radius above
+                                         this (degrees, in (0, 180]) */
+    trical_real planar_ratio;       /**< reason planar (refuses) when the smallest over the largest eigenvalue of the
+                                         calibrated directions' scatter is below this, in [0, 1) */
+    trical_real max_relative_se;    /**< reason undetermined (refuses) when a standard error of M (per |M|) or of b
+                                         (per field_magnitude) is above this (dimensionless, > 0) */
+    trical_real max_reading_se;     /**< reason undetermined (refuses) when that largest standard error times sqrt(N)
+                                         (what one reading determines; pure noise gives about 1) is above this (> 0) */
+    trical_real outlier_kurtosis;   /**< reason outliers when the residuals' kurtosis is above this (normal: 3; > 3) */
+    trical_real field_min;          /**< reason field_implausible when field_magnitude < field_min (input units; 0: off) */
+    trical_real field_max;          /**< reason field_implausible when field_magnitude > field_max (input units; 0: off) */
 } trical_settings;
 
 /**
@@ -151,7 +212,7 @@ typedef struct {
     trical_canonical canonical;
     trical_init initial_estimate;
     trical_stop_reason stop_reason;
-    int converged;                  /**< 1 when a tolerance (not the cap) stopped the solver */
+    int converged;                  /**< 1 when a tolerance stopped the solver (not the cap, not a stall) */
     int iterations;                 /**< iterations taken (0 for the closed form) */
     trical_real final_cost;         /**< the solver's cost at the solution, on scaled data (dimensionless) */
     trical_real scale;              /**< input units per unit field used for scaling */
@@ -161,7 +222,29 @@ typedef struct {
     trical_real magnitude_rms_after;  /**< RMS of |M (y - b)| - 1 (dimensionless) */
     trical_real condition_number;     /**< sigma_max(M) / sigma_min(M) */
     trical_real singular_ratio;       /**< sigma_min(H) at the solution over sigma_min(H) at the start */
+    trical_real growth_ratio;         /**< sigma_max(H) at the solution over sigma_max(H) at the start */
     trical_real direction_spread;     /**< 1 - |mean of unit calibrated directions|: 0 = one direction, 1 = balanced */
+
+    /* Judging it (DESIGN.md "Judging a calibration"): computed from the final calibration. */
+    trical_model model;               /**< the model estimated (never AUTO: what AUTO chose) */
+    trical_verdict verdict;
+    unsigned reasons;                 /**< trical_reason bits that apply */
+    unsigned refusing;                /**< the subset of reasons that refuse (verdict REFUSED when not 0) */
+    trical_real field_magnitude;      /**< the fitted field: mean semi-axis of the ellipsoid M^-1 (input units) */
+    trical_real uncertainty_matrix[3][3]; /**< one standard error of each entry of matrix (its units) */
+    trical_real uncertainty_offset[3];    /**< one standard error of each entry of offset (input units) */
+    trical_real relative_se;          /**< the largest of |se(M)|/|M| (Frobenius) and se(b_i)/field_magnitude */
+    trical_real reading_se;           /**< relative_se * sqrt(N): what one reading determines (pure noise: ~1) */
+    trical_real residual_rms;         /**< RMS of |M (y - b)| - 1 (= magnitude_rms_after) */
+    trical_real residual_kurtosis;    /**< mean r^4 / (mean r^2)^2 of those residuals (normal: 3) */
+    int coverage_cells_hit;           /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit */
+    trical_real coverage_fraction;    /**< coverage_cells_hit / TRICAL_COVERAGE_CELLS */
+    trical_real coverage_gap_deg;     /**< angular radius of the largest empty cap of calibrated directions (degrees) */
+    trical_real coverage_gap_direction[3]; /**< its centre, a unit vector in the calibrated frame */
+    trical_real planar_ratio;         /**< smallest over largest eigenvalue of the unit directions' scatter */
+    trical_real planar_normal[3];     /**< the eigenvector of the smallest: the axis the device was not turned about */
+    size_t clipped;                   /**< readings at an axis' extreme value where they pile up (0: none) */
+    size_t rejected;                  /**< readings given zero weight (0: every reading was used) */
 } trical_result;
 
 /**
@@ -204,6 +287,18 @@ const char *trical_method_name(trical_method method);
 
 /** Parse a method name; returns TRICAL_OK or TRICAL_ERROR_INVALID_SETTINGS. */
 trical_status trical_method_from_name(const char *name, trical_method *method);
+
+/** The contract name of a model ("full", "diagonal", "offset", "auto"), or NULL when out of range. */
+const char *trical_model_name(trical_model model);
+
+/** Parse a model name; returns TRICAL_OK or TRICAL_ERROR_INVALID_SETTINGS. */
+trical_status trical_model_from_name(const char *name, trical_model *model);
+
+/** The contract code of one reason bit ("coverage", ...), or NULL when not exactly one known bit. */
+const char *trical_reason_name(trical_reason reason);
+
+/** The name of a verdict ("good", "usable", "refused"), or NULL when out of range. */
+const char *trical_verdict_name(trical_verdict verdict);
 
 /** The name of a stop reason ("relative_decrease", ...). Never NULL. */
 const char *trical_stop_reason_name(trical_stop_reason reason);

@@ -1,7 +1,8 @@
 /**
  * @file calibrate.c
- * @brief The calibration pipeline: validate, scale, initial estimate, solve,
- *        check for collapse, unscale, canonical form, metrics.
+ * @brief The calibration pipeline: validate, scale, and per model (AUTO: full, then
+ *        smaller ones while the data do not determine it) initial estimate, solve,
+ *        unscale to the canonical form, coverage, uncertainty, verdict.
  */
 #include "trical_internal.h"
 
@@ -24,6 +25,7 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.sensor = sensor;
     s.method = method;
     s.canonical = TRICAL_CANONICAL_SYMMETRIC;
+    s.model = TRICAL_MODEL_AUTO;
     s.lambda = 1;
     s.initial_step = 1;
     s.armijo_alpha = (trical_real)0.3;
@@ -40,6 +42,14 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.step_tolerance = (trical_real)1e-3;
     s.collapse_ratio = (trical_real)0.25;
     s.min_spread = (trical_real)0.05;
+    /* The judgment's thresholds: README, "Verdicts and reasons", has the evidence. */
+    s.coverage_gap_deg = 70;
+    s.planar_ratio = (trical_real)0.05;
+    s.max_relative_se = (trical_real)0.05;
+    s.max_reading_se = (trical_real)0.7;
+    s.outlier_kurtosis = 10;
+    s.field_min = 0;
+    s.field_max = 0;
     return s;
 }
 
@@ -49,41 +59,97 @@ size_t trical_workspace_size(size_t n, trical_method method) {
     return solver->workspace_size(n);
 }
 
+/* The tolerances have upper bounds: a stop rule that loose would call any point converged. */
 static trical_status check_settings(const trical_settings *s) {
     int ok = (s->sensor == TRICAL_SENSOR_ACCEL || s->sensor == TRICAL_SENSOR_MAG) &&
              trical_solver_find(s->method) != NULL &&
              (s->canonical == TRICAL_CANONICAL_SYMMETRIC || s->canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR) &&
+             (s->model == TRICAL_MODEL_FULL || s->model == TRICAL_MODEL_DIAGONAL || s->model == TRICAL_MODEL_OFFSET ||
+              s->model == TRICAL_MODEL_AUTO) &&
              s->lambda > 0 && isfinite(s->lambda) && s->initial_step > 0 && isfinite(s->initial_step) &&
              s->armijo_alpha > 0 && s->armijo_alpha < (trical_real)0.5 && s->backtrack_beta > 0 &&
-             s->backtrack_beta < 1 && s->max_iterations >= 1 && s->max_backtracks >= 1 &&
-             s->relative_tolerance >= 0 && isfinite(s->relative_tolerance) && s->gradient_tolerance >= 0 &&
-             isfinite(s->gradient_tolerance) && s->step_tolerance >= 0 && isfinite(s->step_tolerance) &&
-             s->collapse_ratio >= 0 && s->collapse_ratio < 1 && s->min_spread >= 0 && s->min_spread < 1;
+             s->backtrack_beta < 1 && s->max_iterations >= 1 && s->max_iterations < 0x7fffffff &&
+             s->max_backtracks >= 1 && s->relative_tolerance >= 0 && s->relative_tolerance <= (trical_real)1e-2 &&
+             s->gradient_tolerance >= 0 && s->gradient_tolerance <= (trical_real)1e-2 && s->step_tolerance >= 0 &&
+             s->step_tolerance <= 1 && s->collapse_ratio >= 0 && s->collapse_ratio < 1 && s->min_spread >= 0 &&
+             s->min_spread < 1 && s->coverage_gap_deg > 0 && s->coverage_gap_deg <= 180 && s->planar_ratio >= 0 &&
+             s->planar_ratio < 1 && s->max_relative_se > 0 && isfinite(s->max_relative_se) &&
+             s->max_reading_se > 0 && isfinite(s->max_reading_se) && s->outlier_kurtosis > 3 &&
+             isfinite(s->outlier_kurtosis) && s->field_min >= 0 && isfinite(s->field_min) && s->field_max >= 0 &&
+             isfinite(s->field_max) && (s->field_max == 0 || s->field_max >= s->field_min);
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }
 
-/* The spread of the estimate e on the scaled problem. */
-static trical_real estimate_spread(const trical_problem *p, const trical_estimate *e) {
-    return trical_spread(p->samples, p->n, e->H, p->center, p->inv_scale, e->v, NULL);
-}
-
-static trical_real smallest_singular_value(const trical_real H[3][3]) {
-    trical_real sv[3];
-    trical_mat3_singular_values(H, sv);
-    return sv[0];
-}
-
-/* n = H (y - c) / s - v = M (y - b) with M = H / s, b = c + s H^-1 v. */
-static trical_status unscale(const trical_problem *p, const trical_estimate *e, trical_result *r) {
-    trical_real Hinv[3][3], w[3];
-    trical_status st = trical_mat3_inverse(e->H, Hinv);
-    if (st != TRICAL_OK) return st;
-    trical_mat3_vec(Hinv, e->v, w);
-    for (int i = 0; i < 3; i++) {
-        r->offset[i] = p->center[i] + p->scale * w[i];
-        for (int j = 0; j < 3; j++) r->matrix[i][j] = e->H[i][j] * p->inv_scale;
+/* One model: start, solve, unscale, judge. TRICAL_ERROR_REFUSED when a refusing reason applies. */
+static trical_status calibrate_model(const trical_problem *p, const trical_settings *settings, trical_model model,
+                                     void *workspace, size_t workspace_bytes, trical_trace *trace,
+                                     trical_result *r) {
+    trical_settings s = *settings;
+    s.model = model;
+    r->model = model;
+    /* Initial estimate (paper sec. III), in the model's subspace (model.c). */
+    trical_estimate e;
+    trical_estimate_identity(&e);
+    r->initial_estimate = TRICAL_INIT_IDENTITY;
+    if (s.sensor == TRICAL_SENSOR_MAG) {
+        trical_estimate fit;
+        const int ok = trical_ellipsoid_fit(p, model, &fit) == TRICAL_OK;
+        if (ok) e = fit;
+        r->initial_estimate = ok ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_SPHERE;
     }
-    return TRICAL_OK;
+    trical_status st = trical_model_estimate(model, &e);
+    if (st != TRICAL_OK) return st;
+    trical_real sv_start[3], sv[3];
+    trical_mat3_singular_values(e.H, sv_start);
+
+    trical_solver_report report = {0, 0, TRICAL_STOP_CLOSED_FORM, 0};
+    st = trical_solver_find(s.method)->solve(p, &s, &e, workspace, workspace_bytes, trace, &report);
+    r->iterations = report.iterations;
+    r->converged = report.converged;
+    r->stop_reason = report.stop_reason;
+    r->final_cost = report.final_cost;
+    if (st != TRICAL_OK) return st;
+    if (!trical_all_finite(&e.H[0][0], 9) || !trical_all_finite(e.v, 3)) return TRICAL_ERROR_NUMERICAL;
+    st = trical_estimate_symmetrize(&e); /* the gauge the uncertainty is measured in */
+    if (st != TRICAL_OK) return st;
+
+    /* The degenerate minima (NOTES.md): H shrinks toward 0 (J, F), or grows (ml). */
+    trical_mat3_singular_values(e.H, sv); /* M = R H / s has the same condition number */
+    r->singular_ratio = sv[0] / sv_start[0];
+    r->growth_ratio = sv[2] / sv_start[2];
+    r->condition_number = sv[2] / sv[0];
+    r->field_magnitude = p->scale * (1 / sv[0] + 1 / sv[1] + 1 / sv[2]) / 3;
+
+    st = trical_problem_unscale(p, &e, s.canonical, r->matrix, r->offset);
+    if (st != TRICAL_OK) return st;
+    trical_coverage c;
+    trical_coverage_measure(p->samples, p->n, r->matrix, r->offset, &c);
+    r->direction_spread = c.direction_spread;
+    r->magnitude_rms_after = r->residual_rms = c.residual_rms;
+    r->residual_kurtosis = c.residual_kurtosis;
+    r->coverage_cells_hit = c.cells_hit;
+    r->coverage_fraction = (trical_real)c.cells_hit / TRICAL_COVERAGE_CELLS;
+    r->coverage_gap_deg = c.gap_deg;
+    memcpy(r->coverage_gap_direction, c.gap_direction, sizeof c.gap_direction);
+    r->planar_ratio = c.planar_ratio;
+    memcpy(r->planar_normal, c.planar_normal, sizeof c.planar_normal);
+
+    r->relative_se = r->reading_se = (trical_real)INFINITY;
+    if (trical_uncertainty(p, &e, model, s.canonical, r->uncertainty_matrix, r->uncertainty_offset) == TRICAL_OK) {
+        trical_real m2 = 0, se2 = 0, b_se = 0;
+        for (int i = 0; i < 3; i++) {
+            for (int j = 0; j < 3; j++) {
+                m2 += r->matrix[i][j] * r->matrix[i][j];
+                se2 += r->uncertainty_matrix[i][j] * r->uncertainty_matrix[i][j];
+            }
+            b_se = r->uncertainty_offset[i] > b_se ? r->uncertainty_offset[i] : b_se;
+        }
+        const trical_real m_rel = TRICAL_SQRT(se2 / m2), b_rel = b_se / r->field_magnitude;
+        r->relative_se = m_rel > b_rel ? m_rel : b_rel;
+        r->reading_se = r->relative_se * TRICAL_SQRT((trical_real)p->n);
+    }
+    trical_verdict_judge(&s, p, r);
+    return r->verdict == TRICAL_VERDICT_REFUSED ? TRICAL_ERROR_REFUSED : TRICAL_OK;
 }
 
 trical_status trical_calibrate(const trical_real *samples, size_t n, const trical_settings *settings,
@@ -95,75 +161,35 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     trical_settings s = settings ? *settings : trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
     trical_status st = check_settings(&s);
     if (st != TRICAL_OK) return st;
-    const trical_solver *solver = trical_solver_find(s.method);
     result->method = s.method;
     result->canonical = s.canonical;
     result->samples = n;
     if (n < TRICAL_MIN_SAMPLES) return TRICAL_ERROR_TOO_FEW_SAMPLES;
-    size_t need = solver->workspace_size(n);
+    size_t need = trical_solver_find(s.method)->workspace_size(n);
     if (need > 0) {
         if (!workspace) return TRICAL_ERROR_NULL_ARGUMENT;
         if (workspace_bytes < need) return TRICAL_ERROR_WORKSPACE_TOO_SMALL;
         if ((uintptr_t)workspace % sizeof(trical_real) != 0) return TRICAL_ERROR_WORKSPACE_MISALIGNED;
     }
     trical_problem p;
-    st = trical_problem_init(&p, samples, n, s.sensor);
+    st = trical_problem_init(&p, samples, n);
     if (st != TRICAL_OK) return st;
     result->magnitude_rms_before = p.raw_magnitude_rms;
     result->scale = p.scale;
     memcpy(result->center, p.center, sizeof p.center);
+    result->clipped = trical_clipping_count(samples, n);
 
-    /* Initial estimate (paper sec. III). */
-    trical_estimate e;
-    trical_estimate_identity(&e);
-    result->initial_estimate = TRICAL_INIT_IDENTITY;
-    if (s.sensor == TRICAL_SENSOR_MAG) {
-        trical_estimate fit;
-        if (trical_ellipsoid_fit(&p, &fit) == TRICAL_OK) {
-            e = fit;
-            result->initial_estimate = TRICAL_INIT_ELLIPSOID;
-        } else {
-            result->initial_estimate = TRICAL_INIT_SPHERE;
-        }
+    /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is
+     * tried when a model is undetermined, planar or collapsed, or its solver failed. */
+    const unsigned undetermined = TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED | TRICAL_REASON_PLANAR;
+    for (trical_model model = s.model == TRICAL_MODEL_AUTO ? TRICAL_MODEL_FULL : s.model;;
+         model = (trical_model)(model + 1)) {
+        st = calibrate_model(&p, &s, model, workspace, workspace_bytes, trace, result);
+        const int failed = st == TRICAL_ERROR_SINGULAR || st == TRICAL_ERROR_NUMERICAL ||
+                           st == TRICAL_ERROR_NOT_ELLIPSOID ||
+                           (st == TRICAL_ERROR_REFUSED && (result->refusing & undetermined));
+        if (s.model != TRICAL_MODEL_AUTO || model == TRICAL_MODEL_OFFSET || !failed) return st;
     }
-    /* Coverage: readings from (nearly) one direction determine no calibration. For H = I and
-     * c = 0 (the accelerometer's start) the first pass over the readings has the spread already. */
-    const trical_real spread =
-        result->initial_estimate == TRICAL_INIT_IDENTITY ? p.raw_direction_spread : estimate_spread(&p, &e);
-    if (spread < s.min_spread) return TRICAL_ERROR_DEGENERATE_INPUT;
-    const trical_real sigma_start = smallest_singular_value(e.H);
-
-    trical_solver_report report = {0, 0, TRICAL_STOP_CLOSED_FORM, 0};
-    st = solver->solve(&p, &s, &e, workspace, workspace_bytes, trace, &report);
-    result->iterations = report.iterations;
-    result->converged = report.converged;
-    result->stop_reason = report.stop_reason;
-    result->final_cost = report.final_cost;
-    if (st != TRICAL_OK) return st;
-    if (!trical_all_finite(&e.H[0][0], 9) || !trical_all_finite(e.v, 3)) return TRICAL_ERROR_NUMERICAL;
-
-    /* The degenerate minimum H = 0 (NOTES.md): the matrix shrinks while J falls. */
-    trical_real sv[3];
-    trical_mat3_singular_values(e.H, sv); /* M = R H / s has the same condition number */
-    result->singular_ratio = sv[0] / sigma_start;
-    result->condition_number = sv[2] / sv[0];
-    if (s.method != TRICAL_METHOD_ELLIPSOID && !(result->singular_ratio >= s.collapse_ratio))
-        return TRICAL_ERROR_COLLAPSED;
-
-    st = unscale(&p, &e, result);
-    if (st != TRICAL_OK) return st;
-    /* Canonical form: the data cannot see a rotation R M (NOTES.md). */
-    if (s.canonical == TRICAL_CANONICAL_SYMMETRIC)
-        trical_mat3_polar(result->matrix, result->matrix);
-    else
-        trical_mat3_upper(result->matrix, result->matrix);
-
-    /* calibrated = M (y - b): the final spread and the "after" metric in one pass. */
-    static const trical_real no_shift[3] = {0, 0, 0};
-    trical_real sq;
-    result->direction_spread = trical_spread(samples, n, result->matrix, result->offset, 1, no_shift, &sq);
-    result->magnitude_rms_after = TRICAL_SQRT(sq / (trical_real)n);
-    return TRICAL_OK;
 }
 
 void trical_apply(const trical_result *c, trical_real field, const trical_real raw[3], trical_real out[3]) {

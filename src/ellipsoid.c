@@ -13,7 +13,7 @@
  */
 #include "trical_internal.h"
 
-TRICAL_PASS trical_status trical_ellipsoid_fit(const trical_problem *p, trical_estimate *e) {
+TRICAL_PASS trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, trical_estimate *e) {
     enum { L = TRICAL_LANES };
     trical_normal ne = {{{0}}, {{0}}};
     for (size_t k0 = 0; k0 < p->n; k0 += L) {
@@ -29,7 +29,7 @@ TRICAL_PASS trical_status trical_ellipsoid_fit(const trical_problem *p, trical_e
     }
     trical_real N[TRICAL_NORMAL_P * TRICAL_NORMAL_P], rhs[TRICAL_NORMAL_P], q[TRICAL_NORMAL_P];
     trical_normal_sum(&ne, N, rhs);
-    if (trical_cholesky_solve(N, 9, rhs, q) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
+    if (trical_model_solve(model, N, rhs, q) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT; /* model.c */
 
     trical_real A[3][3] = {{q[0], q[3], q[4]}, {q[3], q[1], q[5]}, {q[4], q[5], q[2]}};
     trical_real g[3] = {q[6], q[7], q[8]};
@@ -61,14 +61,13 @@ static size_t ellipsoid_workspace(size_t n) {
 static trical_status ellipsoid_solve(const trical_problem *p, const trical_settings *s, trical_estimate *estimate,
                                      void *work, size_t work_bytes, trical_trace *trace,
                                      trical_solver_report *report) {
-    (void)s;
     (void)work;
     (void)work_bytes;
     if (trace) trace->length = 0;
     report->iterations = 0;
     report->converged = 1;
     report->stop_reason = TRICAL_STOP_CLOSED_FORM;
-    trical_status st = trical_ellipsoid_fit(p, estimate);
+    trical_status st = trical_ellipsoid_fit(p, s->model, estimate);
     if (st != TRICAL_OK) return st;
     /* Report the fit's cost as sum (|H z - v| - 1)^2, comparable with `gn`. */
     trical_real cost;

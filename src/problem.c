@@ -13,33 +13,21 @@
  * eigenvalue of the covariance) lie in a plane: a sphere fit is undetermined. */
 #define TRICAL_PLANAR_RATIO ((trical_real)1e-3)
 
-/* First pass: sum y, sum y / |y|, sum |y|, sum |y|^2. */
-TRICAL_PASS static void raw_sums(const trical_real *samples, size_t n, trical_real sum[3], trical_real unit[3],
-                                 trical_real *norm, trical_real *norm2) {
+/* First pass: sum y and sum |y|. */
+TRICAL_PASS static void raw_sums(const trical_real *samples, size_t n, trical_real sum[3], trical_real *norm) {
     enum { L = TRICAL_LANES };
     static const trical_real origin[3] = {0, 0, 0};
-    trical_real s[3][L] = {{0}}, u[3][L] = {{0}}, s1[L] = {0}, s2[L] = {0};
+    trical_real s[3][L] = {{0}}, s1[L] = {0};
     for (size_t k0 = 0; k0 < n; k0 += L) {
         trical_real y[3][L], valid[L];
         trical_block(samples, n, k0, origin, 1, y, valid);
         for (int l = 0; l < L; l++) {
-            const trical_real q = y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l];
-            const trical_real r = TRICAL_SQRT(q);
-            const trical_real inv = r > 0 ? 1 / r : 0;
-            for (int i = 0; i < 3; i++) {
-                s[i][l] += y[i][l];
-                u[i][l] += y[i][l] * inv;
-            }
-            s1[l] += r;
-            s2[l] += q;
+            for (int i = 0; i < 3; i++) s[i][l] += y[i][l];
+            s1[l] += TRICAL_SQRT(y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l]);
         }
     }
-    for (int i = 0; i < 3; i++) {
-        sum[i] = trical_lanes_sum(s[i]);
-        unit[i] = trical_lanes_sum(u[i]);
-    }
+    for (int i = 0; i < 3; i++) sum[i] = trical_lanes_sum(s[i]);
     *norm = trical_lanes_sum(s1);
-    *norm2 = trical_lanes_sum(s2);
 }
 
 /* Second pass, about the mean (the one-pass forms lose digits on raw counts): the scatter
@@ -79,19 +67,17 @@ TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const
     *deviation2 = trical_lanes_sum(dev);
 }
 
-trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n, trical_sensor sensor) {
+trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n) {
     p->samples = samples;
     p->n = n;
-    trical_real sum[3], unit[3], norm, norm2;
-    raw_sums(samples, n, sum, unit, &norm, &norm2);
+    trical_real sum[3], norm;
+    raw_sums(samples, n, sum, &norm);
     /* A NaN or infinity in any reading reaches the sums; a finite overflow there is told
      * apart by the exact check, which runs only then. */
-    if (!(isfinite(sum[0]) && isfinite(sum[1]) && isfinite(sum[2]) && isfinite(norm) && isfinite(norm2)) &&
+    if (!(isfinite(sum[0]) && isfinite(sum[1]) && isfinite(sum[2]) && isfinite(norm)) &&
         !trical_all_finite(samples, 3 * n))
         return TRICAL_ERROR_NONFINITE_INPUT;
     const trical_real inv_n = 1 / (trical_real)n;
-    p->raw_direction_spread =
-        1 - TRICAL_SQRT(unit[0] * unit[0] + unit[1] * unit[1] + unit[2] * unit[2]) * inv_n;
     const trical_real mean[3] = {sum[0] * inv_n, sum[1] * inv_n, sum[2] * inv_n};
     const trical_real mean_norm = norm * inv_n;
 
@@ -102,21 +88,18 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
     trical_sym3_eigen(C, w, V);
     if (!(w[0] > TRICAL_PLANAR_RATIO * w[2])) return TRICAL_ERROR_DEGENERATE_INPUT;
 
-    if (sensor == TRICAL_SENSOR_ACCEL) {
-        p->center[0] = p->center[1] = p->center[2] = 0;
-        p->scale = TRICAL_SQRT(norm2 * inv_n);
-    } else {
-        /* Sphere fit |d|^2 = 2 a.d + k in d = y - mean, linear in (a, k). About the mean
-         * sum d = 0, so its normal equations split: C a = m3 / 2, and k = trace(C) / n. */
-        trical_real A[9] = {C[0][0], C[0][1], C[0][2], C[1][0], C[1][1], C[1][2], C[2][0], C[2][1], C[2][2]};
-        const trical_real rhs[3] = {m3[0] / 2, m3[1] / 2, m3[2] / 2};
-        trical_real a[3];
-        if (trical_cholesky_solve(A, 3, rhs, a) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
-        const trical_real r2 = (C[0][0] + C[1][1] + C[2][2]) * inv_n + a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-        if (!(r2 > 0)) return TRICAL_ERROR_DEGENERATE_INPUT;
-        for (int i = 0; i < 3; i++) p->center[i] = mean[i] + a[i];
-        p->scale = TRICAL_SQRT(r2);
-    }
+    /* Sphere fit |d|^2 = 2 a.d + k in d = y - mean, linear in (a, k), for every sensor: raw ADC
+     * accelerometers have offsets many times the field (NOTES.md, "Small-bias starts"), and the
+     * fit makes every result translation invariant. About the mean sum d = 0, so its normal
+     * equations split: C a = m3 / 2, and k = trace(C) / n. */
+    trical_real A[9] = {C[0][0], C[0][1], C[0][2], C[1][0], C[1][1], C[1][2], C[2][0], C[2][1], C[2][2]};
+    const trical_real rhs[3] = {m3[0] / 2, m3[1] / 2, m3[2] / 2};
+    trical_real a[3];
+    if (trical_cholesky_solve(A, 3, rhs, a) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
+    const trical_real r2 = (C[0][0] + C[1][1] + C[2][2]) * inv_n + a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+    if (!(r2 > 0)) return TRICAL_ERROR_DEGENERATE_INPUT;
+    for (int i = 0; i < 3; i++) p->center[i] = mean[i] + a[i];
+    p->scale = TRICAL_SQRT(r2);
     if (!(p->scale > 0) || !isfinite(p->scale)) return TRICAL_ERROR_DEGENERATE_INPUT;
     p->inv_scale = 1 / p->scale;
     return TRICAL_OK;
@@ -170,5 +153,23 @@ trical_status trical_estimate_symmetrize(trical_estimate *e) {
     trical_mat3_mul(P, Hinv, Rt); /* H = R P, so R^T = P H^-1 */
     trical_mat3_vec(Rt, e->v, e->v);
     memcpy(e->H, P, sizeof P);
+    return TRICAL_OK;
+}
+
+trical_status trical_problem_unscale(const trical_problem *p, const trical_estimate *e, trical_canonical canonical,
+                                     trical_real M[3][3], trical_real b[3]) {
+    trical_real Hinv[3][3], w[3];
+    trical_status st = trical_mat3_inverse(e->H, Hinv);
+    if (st != TRICAL_OK) return st;
+    trical_mat3_vec(Hinv, e->v, w);
+    for (int i = 0; i < 3; i++) {
+        b[i] = p->center[i] + p->scale * w[i];
+        for (int j = 0; j < 3; j++) M[i][j] = e->H[i][j] * p->inv_scale;
+    }
+    /* Canonical form: the data cannot see a rotation R M (NOTES.md). */
+    if (canonical == TRICAL_CANONICAL_SYMMETRIC)
+        trical_mat3_polar(M, M);
+    else
+        trical_mat3_upper(M, M);
     return TRICAL_OK;
 }

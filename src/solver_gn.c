@@ -29,18 +29,6 @@
 #define GN_MU_START ((trical_real)1e-6)
 #define GN_MU_MAX ((trical_real)1e12)
 
-static void gn_to_estimate(const trical_real q[GN_P], trical_estimate *e) {
-    e->H[0][0] = q[0];
-    e->H[1][1] = q[1];
-    e->H[2][2] = q[2];
-    e->H[0][1] = e->H[1][0] = q[3];
-    e->H[0][2] = e->H[2][0] = q[4];
-    e->H[1][2] = e->H[2][1] = q[5];
-    e->v[0] = q[6];
-    e->v[1] = q[7];
-    e->v[2] = q[8];
-}
-
 /* One sample at e: returns r = |H z - v| - 1 and puts dr/dq into d (zeros where H z = v,
  * where r is not differentiable). weight scales both (0 for the unused lanes of a block).
  * Branch-free, so that a block of them vectorises. */
@@ -62,18 +50,18 @@ static inline trical_real gn_residual(const trical_estimate *e, const trical_rea
 trical_real trical_gn_residual(const trical_real q[9], const trical_real z[3], trical_real dr_dq[9]) {
     trical_estimate e;
     trical_real d[GN_P];
-    gn_to_estimate(q, &e);
+    trical_estimate_from_q(q, &e);
     trical_real r = gn_residual(&e, z, 1, d);
     if (dr_dq) memcpy(dr_dq, d, sizeof d);
     return r;
 }
 
 /* F(q) and the normal equations JtJ (9x9) and Jtr (9) at q. */
-TRICAL_PASS static trical_real gn_pass(const trical_problem *p, const trical_real q[GN_P],
-                                       trical_real JtJ[GN_P * GN_P], trical_real Jtr[GN_P]) {
+TRICAL_PASS trical_real trical_gn_pass(const trical_problem *p, const trical_real q[GN_P],
+                                      trical_real JtJ[GN_P * GN_P], trical_real Jtr[GN_P]) {
     enum { L = TRICAL_LANES };
     trical_estimate e;
-    gn_to_estimate(q, &e);
+    trical_estimate_from_q(q, &e);
     trical_normal ne = {{{0}}, {{0}}};
     trical_real cost[L] = {0};
     for (size_t k0 = 0; k0 < p->n; k0 += L) {
@@ -104,14 +92,12 @@ static trical_real gn_model_decrease(const trical_real JtJ[GN_P * GN_P], const t
     return -sum;
 }
 
-/* q of the symmetric gauge of any initial estimate. */
-static trical_status gn_from_estimate(const trical_estimate *e_in, trical_real q[GN_P]) {
+/* q of the symmetric gauge of any initial estimate, in the model's subspace. */
+static trical_status gn_from_estimate(const trical_estimate *e_in, trical_model model, trical_real q[GN_P]) {
     trical_estimate e = *e_in;
-    trical_status st = trical_estimate_symmetrize(&e);
+    trical_status st = trical_model_estimate(model, &e);
     if (st != TRICAL_OK) return st;
-    const trical_real init[GN_P] = {e.H[0][0], e.H[1][1], e.H[2][2], e.H[0][1], e.H[0][2],
-                                    e.H[1][2], e.v[0],    e.v[1],    e.v[2]};
-    memcpy(q, init, sizeof init);
+    trical_estimate_to_q(&e, q);
     return TRICAL_OK;
 }
 
@@ -125,23 +111,23 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
     (void)work;
     (void)work_bytes;
     trical_real q[GN_P], JtJ[GN_P * GN_P], Jtr[GN_P];
-    trical_status st = gn_from_estimate(estimate, q);
+    trical_status st = gn_from_estimate(estimate, s->model, q);
     if (st != TRICAL_OK) return st;
     const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
     /* The length of a Gauss-Newton step delta in standard errors: with Cov(q) = sigma^2 (J^T J)^-1
      * and sigma^2 estimated by F / (N - 9), (delta^T J^T J delta / sigma^2)^(1/2), where
      * delta^T J^T J delta is the step's model decrease. Noise-free data (sigma -> 0) still run
      * to working precision. */
-    const trical_real settled_limit = s->step_tolerance * s->step_tolerance / (trical_real)(p->n - GN_P); /* x F */
-    trical_real F = gn_pass(p, q, JtJ, Jtr);
+    const int params = trical_model_parameters(s->model);
+    const trical_real settled_limit = s->step_tolerance * s->step_tolerance / (trical_real)(p->n - (size_t)params); /* x F */
+    trical_real F = trical_gn_pass(p, q, JtJ, Jtr);
     trical_real mu = GN_MU_START;
     if (trace) trace->length = 0;
     trical_trace_push(trace, F, (trical_real)NAN);
     report->iterations = 0;
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
     for (int it = 1; it <= s->max_iterations; it++) {
-        trical_real g2 = 0;
-        for (int i = 0; i < GN_P; i++) g2 += 4 * Jtr[i] * Jtr[i]; /* grad F = 2 J^T r */
+        const trical_real g2 = 4 * trical_model_gradient2(s->model, Jtr); /* grad F = 2 J^T r, in the model */
         if (TRICAL_SQRT(g2) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;
             break;
@@ -157,7 +143,7 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
                 A[GN_P * i + i] += mu * JtJ[GN_P * i + i];
                 rhs[i] = -Jtr[i];
             }
-            if (trical_cholesky_solve(A, GN_P, rhs, delta) == TRICAL_OK) {
+            if (trical_model_solve(s->model, A, rhs, delta) == TRICAL_OK) {
                 /* The model's decrease |r|^2 - |r + J delta|^2 of the least damped try of an
                  * iteration (a Newton-decrement stop): when it is only rounding, or the step
                  * is a small fraction of q's standard error, q stays and the pass is saved. */
@@ -173,7 +159,7 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
                     }
                 }
                 for (int i = 0; i < GN_P; i++) q_trial[i] = q[i] + delta[i];
-                F_trial = gn_pass(p, q_trial, JtJ_trial, Jtr_trial);
+                F_trial = trical_gn_pass(p, q_trial, JtJ_trial, Jtr_trial);
                 if (F_trial <= F) {
                     accepted = 1;
                     break;
@@ -205,8 +191,8 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
         }
     }
     report->final_cost = F;
-    report->converged = report->stop_reason != TRICAL_STOP_MAX_ITERATIONS;
-    gn_to_estimate(q, estimate);
+    report->converged = trical_stop_converged(report->stop_reason);
+    trical_estimate_from_q(q, estimate);
     return TRICAL_OK;
 }
 

@@ -196,9 +196,9 @@ static int ml_block_inverse(const ml_sample *s, trical_real mu, trical_real inv[
  * N's columns have one or two non-zeros, which the products below exploit
  * (trical_ml_residual_jacobian() builds J_q from the same trical_sym_gradient()).
  * diag(A) = diag(J_q^T J_q) needs only the sums of n_i^2. */
-static trical_status ml_normal(const trical_problem *p, const trical_real q[ML_P], const trical_real *dirs,
-                               trical_real mu, trical_real S[ML_P * ML_P], trical_real rhs[ML_P],
-                               trical_real *grad2) {
+static trical_status ml_normal(const trical_problem *p, trical_model model, const trical_real q[ML_P],
+                               const trical_real *dirs, trical_real mu, trical_real S[ML_P * ML_P],
+                               trical_real rhs[ML_P], trical_real *grad2) {
     trical_real T[3][3], gq[ML_P], nn[3] = {0, 0, 0}, gd2 = 0;
     ml_matrix(q, T);
     memset(S, 0, ML_P * ML_P * sizeof *S);
@@ -252,9 +252,7 @@ static trical_status ml_normal(const trical_problem *p, const trical_real q[ML_P
         for (int b = 0; b < a; b++) S[ML_P * a + b] = S[ML_P * b + a];
     }
     if (grad2) {
-        trical_real g2 = gd2;
-        for (int a = 0; a < ML_P; a++) g2 += gq[a] * gq[a];
-        *grad2 = 4 * g2; /* grad C = 2 J^T r; the signs of g_q do not matter here */
+        *grad2 = 4 * (gd2 + trical_model_gradient2(model, gq)); /* grad C = 2 J^T r (gq is -J_q^T r: one sign) */
     }
     return TRICAL_OK;
 }
@@ -329,7 +327,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     trical_mat3_singular_values(estimate->H, sv_gn);
     if (!(sv_gn[0] >= s->collapse_ratio * sv_start[0])) {
         *estimate = start;
-        st = trical_estimate_symmetrize(estimate);
+        st = trical_model_estimate(s->model, estimate);
         if (st != TRICAL_OK) return st;
     }
 
@@ -363,7 +361,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
     for (int it = gn_iterations + 1; it <= s->max_iterations; it++) {
         trical_real S[ML_P * ML_P], rhs[ML_P], grad2;
-        st = ml_normal(p, q, dirs, mu, S, rhs, &grad2);
+        st = ml_normal(p, s->model, q, dirs, mu, S, rhs, &grad2);
         if (st != TRICAL_OK) return st;
         if (TRICAL_SQRT(grad2) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;
@@ -373,9 +371,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
         int accepted = 0;
         trical_real dq[ML_P], C_trial = C;
         for (;;) {
-            trical_real A[ML_P * ML_P];
-            memcpy(A, S, sizeof A);
-            if (trical_cholesky_solve(A, ML_P, rhs, dq) == TRICAL_OK) {
+            if (trical_model_solve(s->model, S, rhs, dq) == TRICAL_OK) {
                 C_trial = ml_trial(p, q, dq, dirs, mu, trial);
                 if (C_trial <= C) {
                     accepted = 1;
@@ -386,7 +382,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
             }
             mu *= 10;
             if (mu > ML_MU_MAX) break;
-            st = ml_normal(p, q, dirs, mu, S, rhs, NULL);
+            st = ml_normal(p, s->model, q, dirs, mu, S, rhs, NULL);
             if (st != TRICAL_OK) return st;
         }
         if (!accepted) {
@@ -407,7 +403,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
         }
     }
     report->final_cost = C;
-    report->converged = report->stop_reason != TRICAL_STOP_MAX_ITERATIONS;
+    report->converged = trical_stop_converged(report->stop_reason);
 
     /* H = T^-1, v = T^-1 h. */
     ml_matrix(q, T);

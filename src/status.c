@@ -22,6 +22,7 @@ const char *trical_status_str(trical_status status) {
         return "the solution collapsed toward the degenerate minimum (poor orientation coverage)";
     case TRICAL_ERROR_SINGULAR: return "a matrix became singular during the solve";
     case TRICAL_ERROR_NUMERICAL: return "the solver produced a non-finite value";
+    case TRICAL_ERROR_REFUSED: return "the readings do not support this calibration (see the result's reasons)";
     }
     return "unknown status";
 }
@@ -53,4 +54,40 @@ const char *trical_stop_reason_name(trical_stop_reason reason) {
     case TRICAL_STOP_SETTLED: return "settled";
     }
     return "unknown";
+}
+
+static const char *const model_names[TRICAL_MODEL_COUNT] = {"full", "diagonal", "offset", "auto"};
+
+const char *trical_model_name(trical_model model) {
+    if ((int)model < 0 || (int)model >= TRICAL_MODEL_COUNT) return NULL;
+    return model_names[model];
+}
+
+trical_status trical_model_from_name(const char *name, trical_model *model) {
+    if (!name || !model) return TRICAL_ERROR_NULL_ARGUMENT;
+    for (int i = 0; i < TRICAL_MODEL_COUNT; i++)
+        if (strcmp(name, model_names[i]) == 0) {
+            *model = (trical_model)i;
+            return TRICAL_OK;
+        }
+    return TRICAL_ERROR_INVALID_SETTINGS;
+}
+
+static const char *const reason_names[TRICAL_REASON_COUNT] = {
+    "coverage", "planar", "undetermined", "worse_than_raw", "not_converged",
+    "collapsed", "field_implausible", "outliers", "clipping", "motion"};
+
+const char *trical_reason_name(trical_reason reason) {
+    for (int i = 0; i < TRICAL_REASON_COUNT; i++)
+        if ((unsigned)reason == 1u << i) return reason_names[i];
+    return NULL;
+}
+
+const char *trical_verdict_name(trical_verdict verdict) {
+    switch (verdict) {
+    case TRICAL_VERDICT_GOOD: return "good";
+    case TRICAL_VERDICT_USABLE: return "usable";
+    case TRICAL_VERDICT_REFUSED: return "refused";
+    }
+    return NULL;
 }

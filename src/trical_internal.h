@@ -10,6 +10,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
 
 #if defined(TRICAL_USE_FLOAT)
 #define TRICAL_EPS FLT_EPSILON
@@ -34,7 +35,6 @@ typedef struct {
     trical_real scale;               /**< input units per unit field */
     trical_real inv_scale;
     trical_real raw_magnitude_rms;   /**< RMS of |y| / mean|y| - 1, from the same passes */
-    trical_real raw_direction_spread; /**< 1 - |mean of y / |y||: trical_spread of H = I, c = 0 */
 } trical_problem;
 
 /** z = (y_k - center) / scale. */
@@ -46,15 +46,14 @@ static inline void trical_problem_scaled(const trical_problem *p, size_t k, tric
 }
 
 /**
- * Rough offset and scale, in two passes over the readings. Magnetometer: the
- * linear least-squares sphere fit |y - c|^2 = r^2 (center c, scale r).
- * Accelerometer: c = 0 and r = RMS |y|, the paper's assumption of a bias small
- * against 1 g, under which H = I, v = 0 is the initial estimate. Fails with
- * TRICAL_ERROR_NONFINITE_INPUT for a NaN or infinite reading, and with
+ * Rough offset and scale, in two passes over the readings: the linear least-squares
+ * sphere fit |y - c|^2 = r^2 (center c, scale r), for every sensor (NOTES.md, "Scale"
+ * and "Small-bias starts": a raw ADC accelerometer's offset can be many times the field).
+ * Fails with TRICAL_ERROR_NONFINITE_INPUT for a NaN or infinite reading, and with
  * TRICAL_ERROR_DEGENERATE_INPUT when the readings do not span three dimensions
  * (a plane, a line, one point).
  */
-trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n, trical_sensor sensor);
+trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n);
 
 /* Passes over the readings go in blocks of TRICAL_LANES (trical.h), reading k0 + l in lane l. */
 #if TRICAL_LANES < 1
@@ -139,11 +138,20 @@ trical_real trical_spread(const trical_real *samples, size_t n, const trical_rea
 
 /* ------------------------------------------------------------- estimates */
 
+typedef struct trical_estimate_s trical_estimate;
+
+/**
+ * The calibration in input units of the scaled estimate e, in canonical form:
+ * n = H (y - c) / s - v = M (y - b), M = canonical(H / s), b = c + s H^-1 v.
+ */
+trical_status trical_problem_unscale(const trical_problem *p, const trical_estimate *e, trical_canonical canonical,
+                                     trical_real M[3][3], trical_real b[3]);
+
 /** A calibration on the scaled data: n_hat = H z - v (paper eq. 9). */
-typedef struct {
+struct trical_estimate_s {
     trical_real H[3][3];
     trical_real v[3];
-} trical_estimate;
+};
 
 /** H = I, v = 0. */
 void trical_estimate_identity(trical_estimate *e);
@@ -154,8 +162,93 @@ void trical_estimate_identity(trical_estimate *e);
  */
 trical_status trical_estimate_symmetrize(trical_estimate *e);
 
-/** The algebraic ellipsoid fit (9 parameters, unconstrained; sec. III, refs [4], [9]). */
-trical_status trical_ellipsoid_fit(const trical_problem *p, trical_estimate *e);
+/** The algebraic ellipsoid fit (sec. III, refs [4], [9]): unconstrained in the model's
+ *  parameters (9 for full; an axis-aligned ellipsoid for diagonal, a sphere for offset). */
+trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, trical_estimate *e);
+
+/* ---------------------------------------------------------------- models */
+
+/** q = [H11 H22 H33 H12 H13 H23 v1 v2 v3] (symmetric H) to an estimate and back. */
+void trical_estimate_from_q(const trical_real q[TRICAL_NORMAL_P], trical_estimate *e);
+void trical_estimate_to_q(const trical_estimate *e, trical_real q[TRICAL_NORMAL_P]);
+
+/** Parameters of a model (full 9, diagonal 6, offset 4; AUTO counts as full). */
+int trical_model_parameters(trical_model model);
+
+/**
+ * The step of the model's subspace q = P p: dq = P (P^T A P)^-1 P^T g, for the 9x9
+ * symmetric A (row-major) and g in q's layout. TRICAL_ERROR_SINGULAR when P^T A P is not
+ * positive definite at working precision.
+ */
+trical_status trical_model_solve(trical_model model, const trical_real A[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
+                                 const trical_real g[TRICAL_NORMAL_P], trical_real dq[TRICAL_NORMAL_P]);
+
+/** C = P (P^T A P)^-1 P^T (9x9): the covariance of q per unit residual variance, A = J^T J. */
+trical_status trical_model_covariance(trical_model model, const trical_real A[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
+                                      trical_real C[TRICAL_NORMAL_P * TRICAL_NORMAL_P]);
+
+/** |P^T g|^2: the squared length of a gradient g (q's layout) within the model. */
+trical_real trical_model_gradient2(trical_model model, const trical_real g[TRICAL_NORMAL_P]);
+
+/** Projects q onto the model's subspace (off-diagonals 0; for offset, the diagonal's mean). */
+void trical_model_project(trical_model model, trical_real q[TRICAL_NORMAL_P]);
+
+/** e in the symmetric gauge and the model's subspace, with the centre H^-1 v kept. */
+trical_status trical_model_estimate(trical_model model, trical_estimate *e);
+
+/** Projects the gradient of a row-major 3x3 matrix (paper, quartic) onto the model's subspace. */
+void trical_model_project_gradient(trical_model model, trical_real g[9]);
+
+/* ----------------------------------------------------- judging (verdict) */
+
+/** What trical_coverage_measure() finds (coverage.c). */
+typedef struct {
+    uint32_t hit[(TRICAL_COVERAGE_CELLS + 31) / 32]; /**< bit j: cell j holds a calibrated direction */
+    int cells_hit;
+    trical_real gap_deg;          /**< from the emptiest cell's centre to the nearest hit cell's (degrees) */
+    trical_real gap_direction[3]; /**< the emptiest cell's centre */
+    trical_real planar_ratio;     /**< smallest / largest eigenvalue of the unit directions' scatter */
+    trical_real planar_normal[3]; /**< the eigenvector of the smallest */
+    trical_real direction_spread; /**< 1 - |mean unit direction| */
+    trical_real residual_rms;     /**< RMS of |M (y - b)| - 1 */
+    trical_real residual_kurtosis; /**< mean r^4 / (mean r^2)^2 */
+} trical_coverage;
+
+/** The cell (0 .. TRICAL_COVERAGE_CELLS - 1) of the equal-area partition holding the unit vector u. */
+int trical_coverage_cell(const trical_real u[3]);
+
+/** The centre of a cell, a unit vector. */
+void trical_coverage_center(int cell, trical_real c[3]);
+
+/** One pass with the final calibration n = M (y - b): cells, gap, flatness, residual moments. */
+void trical_coverage_measure(const trical_real *samples, size_t n, const trical_real M[3][3],
+                             const trical_real b[3], trical_coverage *c);
+
+/**
+ * How ring-like the unit directions are about the axis (the planar normal): mean(rho^2)^2 /
+ * mean(rho^4), rho the distance from their mean within the plane normal to the axis
+ * (1 on a circle, 3/4 on a filled disc). Two passes.
+ */
+trical_real trical_coverage_ring(const trical_real *samples, size_t n, const trical_real M[3][3],
+                                 const trical_real b[3], const trical_real axis[3]);
+
+/** acos(x) in degrees, |error| < 0.004 degrees, without libm's acos. */
+trical_real trical_acos_deg(trical_real x);
+
+/** Standard errors of M and b (input units) of the symmetric scaled estimate e (uncertainty.c). */
+trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_model model,
+                                 trical_canonical canonical, trical_real se_matrix[3][3], trical_real se_offset[3]);
+
+/** Readings stuck at an axis' extreme value (clipping.c); 0 when none pile up. */
+size_t trical_clipping_count(const trical_real *samples, size_t n);
+
+/** Sets r->reasons, r->refusing and r->verdict from r's measurements and s's thresholds (verdict.c). */
+void trical_verdict_judge(const trical_settings *s, const trical_problem *p, trical_result *r);
+
+/** 1 when a stop reason is convergence: a tolerance stopped the solver (not the cap, not a stall). */
+static inline int trical_stop_converged(trical_stop_reason reason) {
+    return reason != TRICAL_STOP_MAX_ITERATIONS && reason != TRICAL_STOP_STALLED;
+}
 
 /* --------------------------------------------------------------- solvers */
 
@@ -210,6 +303,10 @@ extern const trical_solver trical_solver_gn;
 extern const trical_solver trical_solver_ml;
 
 /* ------------------------------------------ residuals of gn and ml (tests) */
+
+/** gn's pass: F(q) = sum (|H z - v| - 1)^2 and its normal equations J^T J (9x9), J^T r at q. */
+trical_real trical_gn_pass(const trical_problem *p, const trical_real q[TRICAL_NORMAL_P],
+                           trical_real JtJ[TRICAL_NORMAL_P * TRICAL_NORMAL_P], trical_real Jtr[TRICAL_NORMAL_P]);
 
 /**
  * gn's residual for one scaled reading z, q = [H11 H22 H33 H12 H13 H23 v1 v2 v3]

@@ -40,6 +40,7 @@ static const settings_field settings_fields[] = {
     SETTING(sensor, FIELD_ENUM),
     SETTING(method, FIELD_ENUM),
     SETTING(canonical, FIELD_ENUM),
+    SETTING(model, FIELD_ENUM),
     SETTING(lambda, FIELD_REAL),
     SETTING(initial_step, FIELD_REAL),
     SETTING(armijo_alpha, FIELD_REAL),
@@ -51,6 +52,13 @@ static const settings_field settings_fields[] = {
     SETTING(step_tolerance, FIELD_REAL),
     SETTING(collapse_ratio, FIELD_REAL),
     SETTING(min_spread, FIELD_REAL),
+    SETTING(coverage_gap_deg, FIELD_REAL),
+    SETTING(planar_ratio, FIELD_REAL),
+    SETTING(max_relative_se, FIELD_REAL),
+    SETTING(max_reading_se, FIELD_REAL),
+    SETTING(outlier_kurtosis, FIELD_REAL),
+    SETTING(field_min, FIELD_REAL),
+    SETTING(field_max, FIELD_REAL),
 };
 
 #define SETTINGS_COUNT (sizeof settings_fields / sizeof settings_fields[0])
@@ -125,6 +133,9 @@ static int set_field(trical_settings *s, const settings_field *f, PyObject *valu
     } else if (strcmp(f->name, "method") == 0) {
         lo = 0;
         hi = TRICAL_METHOD_COUNT - 1;
+    } else if (strcmp(f->name, "model") == 0) {
+        lo = 0;
+        hi = TRICAL_MODEL_COUNT - 1;
     } else {
         lo = TRICAL_CANONICAL_SYMMETRIC;
         hi = TRICAL_CANONICAL_UPPER_TRIANGULAR;
@@ -136,6 +147,8 @@ static int set_field(trical_settings *s, const settings_field *f, PyObject *valu
         s->sensor = (trical_sensor)v;
     else if (strcmp(f->name, "method") == 0)
         s->method = (trical_method)v;
+    else if (strcmp(f->name, "model") == 0)
+        s->model = (trical_model)v;
     else
         s->canonical = (trical_canonical)v;
     return 0;
@@ -232,6 +245,8 @@ static PyObject *settings_to_dict(const trical_settings *s) {
             v = PyLong_FromLong((long)s->sensor);
         else if (strcmp(f->name, "method") == 0)
             v = PyLong_FromLong((long)s->method);
+        else if (strcmp(f->name, "model") == 0)
+            v = PyLong_FromLong((long)s->model);
         else
             v = PyLong_FromLong((long)s->canonical);
         if (put(d, f->name, v) < 0) {
@@ -259,21 +274,26 @@ static PyObject *tuple_of_reals(const trical_real *x, Py_ssize_t n) {
 }
 
 
+/* A 3x3 matrix as a tuple of three row tuples (NULL with an exception on failure). */
+static PyObject *matrix_tuple(const trical_real m[3][3]) {
+    PyObject *rows = PyTuple_New(3);
+    if (!rows) return NULL;
+    for (Py_ssize_t i = 0; i < 3; i++) {
+        PyObject *row = tuple_of_reals(m[i], 3);
+        if (!row) {
+            Py_DECREF(rows);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(rows, i, row);
+    }
+    return rows;
+}
+
 static PyObject *result_to_dict(const trical_result *r, trical_status status, const trical_settings *s,
                                 const trical_trace *trace) {
     PyObject *d = PyDict_New();
     if (!d) return NULL;
-    PyObject *rows = PyTuple_New(3);
-    if (!rows) goto fail;
-    for (Py_ssize_t i = 0; i < 3; i++) {
-        PyObject *row = tuple_of_reals(r->matrix[i], 3);
-        if (!row) {
-            Py_DECREF(rows);
-            goto fail;
-        }
-        PyTuple_SET_ITEM(rows, i, row);
-    }
-    if (put(d, "matrix", rows) < 0 || put(d, "offset", tuple_of_reals(r->offset, 3)) < 0 ||
+    if (put(d, "matrix", matrix_tuple(r->matrix)) < 0 || put(d, "offset", tuple_of_reals(r->offset, 3)) < 0 ||
         put(d, "method", PyLong_FromLong((long)r->method)) < 0 ||
         put(d, "canonical", PyLong_FromLong((long)r->canonical)) < 0 ||
         put(d, "initial_estimate", PyLong_FromLong((long)r->initial_estimate)) < 0 ||
@@ -289,6 +309,26 @@ static PyObject *result_to_dict(const trical_result *r, trical_status status, co
         put(d, "condition_number", PyFloat_FromDouble((double)r->condition_number)) < 0 ||
         put(d, "singular_ratio", PyFloat_FromDouble((double)r->singular_ratio)) < 0 ||
         put(d, "direction_spread", PyFloat_FromDouble((double)r->direction_spread)) < 0 ||
+        put(d, "growth_ratio", PyFloat_FromDouble((double)r->growth_ratio)) < 0 ||
+        put(d, "model", PyLong_FromLong((long)r->model)) < 0 ||
+        put(d, "verdict", PyLong_FromLong((long)r->verdict)) < 0 ||
+        put(d, "reasons", PyLong_FromUnsignedLong(r->reasons)) < 0 ||
+        put(d, "refusing", PyLong_FromUnsignedLong(r->refusing)) < 0 ||
+        put(d, "field_magnitude", PyFloat_FromDouble((double)r->field_magnitude)) < 0 ||
+        put(d, "uncertainty_matrix", matrix_tuple(r->uncertainty_matrix)) < 0 ||
+        put(d, "uncertainty_offset", tuple_of_reals(r->uncertainty_offset, 3)) < 0 ||
+        put(d, "relative_se", PyFloat_FromDouble((double)r->relative_se)) < 0 ||
+        put(d, "reading_se", PyFloat_FromDouble((double)r->reading_se)) < 0 ||
+        put(d, "residual_rms", PyFloat_FromDouble((double)r->residual_rms)) < 0 ||
+        put(d, "residual_kurtosis", PyFloat_FromDouble((double)r->residual_kurtosis)) < 0 ||
+        put(d, "coverage_cells_hit", PyLong_FromLong((long)r->coverage_cells_hit)) < 0 ||
+        put(d, "coverage_fraction", PyFloat_FromDouble((double)r->coverage_fraction)) < 0 ||
+        put(d, "coverage_gap_deg", PyFloat_FromDouble((double)r->coverage_gap_deg)) < 0 ||
+        put(d, "coverage_gap_direction", tuple_of_reals(r->coverage_gap_direction, 3)) < 0 ||
+        put(d, "planar_ratio", PyFloat_FromDouble((double)r->planar_ratio)) < 0 ||
+        put(d, "planar_normal", tuple_of_reals(r->planar_normal, 3)) < 0 ||
+        put(d, "clipped", PyLong_FromSize_t(r->clipped)) < 0 ||
+        put(d, "rejected", PyLong_FromSize_t(r->rejected)) < 0 ||
         put(d, "status", PyLong_FromLong((long)status)) < 0 || put(d, "settings", settings_to_dict(s)) < 0)
         goto fail;
     size_t length = trace ? trace->length : 0;
@@ -483,6 +523,39 @@ static PyObject *py_method_from_name(PyObject *self, PyObject *arg) {
     return PyLong_FromLong((long)m);
 }
 
+PyDoc_STRVAR(model_name_doc, "model_name(model) -> str or None: the contract name of a model code.");
+
+static PyObject *py_model_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const char *name = (v < 0 || v >= TRICAL_MODEL_COUNT) ? NULL : trical_model_name((trical_model)v);
+    if (!name) Py_RETURN_NONE;
+    return PyUnicode_FromString(name);
+}
+
+PyDoc_STRVAR(reason_name_doc, "reason_name(bit) -> str or None: the contract code of one reason bit.");
+
+static PyObject *py_reason_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const char *name = (v <= 0 || v > (1L << (TRICAL_REASON_COUNT - 1))) ? NULL : trical_reason_name((trical_reason)v);
+    if (!name) Py_RETURN_NONE;
+    return PyUnicode_FromString(name);
+}
+
+PyDoc_STRVAR(verdict_name_doc, "verdict_name(verdict) -> str or None: the name of a verdict code.");
+
+static PyObject *py_verdict_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const char *name = (v < 0 || v > TRICAL_VERDICT_REFUSED) ? NULL : trical_verdict_name((trical_verdict)v);
+    if (!name) Py_RETURN_NONE;
+    return PyUnicode_FromString(name);
+}
+
 PyDoc_STRVAR(stop_reason_name_doc, "stop_reason_name(reason) -> str: trical_stop_reason_name(reason).");
 
 static PyObject *py_stop_reason_name(PyObject *self, PyObject *arg) {
@@ -510,6 +583,9 @@ static PyMethodDef methods[] = {
     {"method_name", py_method_name, METH_O, method_name_doc},
     {"method_from_name", py_method_from_name, METH_O, method_from_name_doc},
     {"stop_reason_name", py_stop_reason_name, METH_O, stop_reason_name_doc},
+    {"model_name", py_model_name, METH_O, model_name_doc},
+    {"reason_name", py_reason_name, METH_O, reason_name_doc},
+    {"verdict_name", py_verdict_name, METH_O, verdict_name_doc},
     {"status_str", py_status_str, METH_O, status_str_doc},
     {NULL, NULL, 0, NULL},
 };
@@ -548,6 +624,17 @@ PyMODINIT_FUNC PyInit__trical(void) {
     CONSTANT("STATUS_ERROR_COLLAPSED", TRICAL_ERROR_COLLAPSED);
     CONSTANT("STATUS_ERROR_SINGULAR", TRICAL_ERROR_SINGULAR);
     CONSTANT("STATUS_ERROR_NUMERICAL", TRICAL_ERROR_NUMERICAL);
+    CONSTANT("STATUS_ERROR_REFUSED", TRICAL_ERROR_REFUSED);
+    CONSTANT("MODEL_FULL", TRICAL_MODEL_FULL);
+    CONSTANT("MODEL_DIAGONAL", TRICAL_MODEL_DIAGONAL);
+    CONSTANT("MODEL_OFFSET", TRICAL_MODEL_OFFSET);
+    CONSTANT("MODEL_AUTO", TRICAL_MODEL_AUTO);
+    CONSTANT("MODEL_COUNT", TRICAL_MODEL_COUNT);
+    CONSTANT("VERDICT_GOOD", TRICAL_VERDICT_GOOD);
+    CONSTANT("VERDICT_USABLE", TRICAL_VERDICT_USABLE);
+    CONSTANT("VERDICT_REFUSED", TRICAL_VERDICT_REFUSED);
+    CONSTANT("REASON_COUNT", TRICAL_REASON_COUNT);
+    CONSTANT("COVERAGE_CELLS", TRICAL_COVERAGE_CELLS);
     CONSTANT("SENSOR_ACCEL", TRICAL_SENSOR_ACCEL);
     CONSTANT("SENSOR_MAG", TRICAL_SENSOR_MAG);
     CONSTANT("METHOD_PAPER", TRICAL_METHOD_PAPER);

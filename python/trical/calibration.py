@@ -30,6 +30,8 @@ from typing import Any, Dict, Mapping, Optional, Tuple, Union
 import numpy as np
 
 from . import _trical
+from .units import UNITS, plausible_field
+from .verdict import REASONS, VERDICTS, Reason, direction_words, reasons_of
 
 __all__ = [
     "CANONICAL_FORMS",
@@ -41,8 +43,15 @@ __all__ = [
     "DEFAULT_OUTPUT_UNIT",
     "FORMAT",
     "FORMAT_VERSION",
+    "DEFAULT_MODEL",
     "InputError",
     "METHODS",
+    "MODELS",
+    "REASONS",
+    "Reason",
+    "RefusedError",
+    "UNITS",
+    "VERDICTS",
     "SENSORS",
     "SETTINGS",
     "calibrate",
@@ -63,6 +72,11 @@ DEFAULT_METHODS: Dict[str, str] = {"accel": "gn", "mag": "ml"}
 
 #: The default method of the default sensor ("mag").
 DEFAULT_METHOD = DEFAULT_METHODS["mag"]
+
+#: The contract model names, in the C core's order (``trical_model_name``): which parameters are
+#: estimated; "auto" picks the largest that the data determine (DESIGN.md).
+MODELS: Tuple[str, ...] = tuple(_trical.model_name(i) for i in range(_trical.MODEL_COUNT))
+DEFAULT_MODEL = "auto"
 
 #: Sensor names and the C codes they stand for.
 SENSORS: Tuple[str, ...] = ("accel", "mag")
@@ -92,7 +106,7 @@ _OTHER_OUTPUT_UNIT = "output units"  # field != 1 and no output_unit given
 _C_SETTING_OF = {
     ("lambda_" if name == "lambda" else name): name
     for name in _trical.default_settings(_trical.SENSOR_MAG, _trical.METHOD_GN)
-    if name not in ("sensor", "method", "canonical")
+    if name not in ("sensor", "method", "canonical", "model")
 }
 SETTINGS: Tuple[str, ...] = tuple(_C_SETTING_OF)
 
@@ -100,7 +114,9 @@ SETTINGS: Tuple[str, ...] = tuple(_C_SETTING_OF)
 _SETTING_RANGES = (
     "lambda_ > 0, initial_step > 0, armijo_alpha in (0, 0.5), backtrack_beta in (0, 1), "
     "max_iterations >= 1, max_backtracks >= 1, relative_tolerance >= 0, gradient_tolerance >= 0, "
-    "step_tolerance >= 0, collapse_ratio in [0, 1), min_spread in [0, 1)"
+    "relative_tolerance in [0, 0.01], gradient_tolerance in [0, 0.01], step_tolerance in [0, 1], "
+    "collapse_ratio in [0, 1), min_spread in [0, 1), coverage_gap_deg in (0, 180], planar_ratio in [0, 1), "
+    "max_relative_se > 0, max_reading_se > 0, outlier_kurtosis > 3, field_min >= 0, field_max = 0 or >= field_min"
 )
 
 # The longest cost trace trace=True records (entries of 8 bytes, two arrays).
@@ -112,7 +128,12 @@ _METRIC_KEYS = (
     "magnitude_rms_after",
     "condition_number",
     "singular_ratio",
+    "growth_ratio",
     "direction_spread",
+    "residual_kurtosis",
+    "relative_se",
+    "reading_se",
+    "planar_ratio",
 )
 
 
@@ -145,6 +166,19 @@ class CalibrationError(RuntimeError):
 
 
 _ROTATE = "rotate the sensor slowly through as many different directions as you can (ideally the whole sphere) and record again"
+
+
+class RefusedError(CalibrationError):
+    """The readings do not support the calibration the solver found (verdict ``refused``).
+
+    ``calibration`` is that calibration (its ``verdict`` is "refused"; pass ``force=True`` to
+    :func:`calibrate` to have it returned instead), ``reasons`` its :class:`Reason` tuple.
+    """
+
+    def __init__(self, message: str, calibration: Optional["Calibration"], reasons: Tuple["Reason", ...]):
+        super().__init__(message, _trical.STATUS_ERROR_REFUSED)
+        self.calibration = calibration
+        self.reasons = reasons
 
 
 def _error_for_status(status: int, c_message: str, n: int, method: str, overrides: Mapping[str, Any]) -> Exception:
@@ -286,6 +320,9 @@ def calibrate(
     input_unit: Optional[str] = None,
     output_unit: Optional[str] = None,
     trace: Union[bool, int] = False,
+    model: str = DEFAULT_MODEL,
+    units: Optional[str] = None,
+    force: bool = False,
     **settings: Any,
 ) -> "Calibration":
     """Calibrate a 3-axis accelerometer or magnetometer from raw readings.
@@ -312,6 +349,16 @@ def calibrate(
     trace : bool or int
         Record the cost per iteration (``cost_trace``, ``cost_other_trace``): True records up
         to max_iterations + 1 entries (at most 10,000,001), an int that many.
+    model : one of :data:`MODELS`
+        Which parameters are estimated: "full" (symmetric M and b), "diagonal" (a scale per
+        axis and b), "offset" (one radius and b), or "auto" (default): the largest of these
+        that the data determine (six static poses get "diagonal").
+    units : one of :data:`UNITS`, optional
+        The raw readings' unit: recorded as input_unit (unless that is given) and used to
+        check the fitted field magnitude (reason ``field_implausible``).
+    force : bool
+        Return a calibration the data do not support (verdict "refused") instead of raising
+        :class:`RefusedError`.
     **settings
         Solver settings by their C names (:data:`SETTINGS`): lambda_, initial_step,
         armijo_alpha, backtrack_beta, max_iterations, max_backtracks, relative_tolerance,
@@ -331,11 +378,19 @@ def calibrate(
         setting is out of range.
     CalibrationError (a RuntimeError)
         the solver failed on these readings.
+    RefusedError (a CalibrationError)
+        the data do not support the calibration (unless force=True); it carries
+        ``.calibration`` and ``.reasons``.
     """
     sensor = _check_choice(sensor, "sensor", SENSORS)
     method = _check_choice(DEFAULT_METHODS[sensor] if method is None else method, "method", METHODS)
     canonical = _check_choice(canonical, "canonical", CANONICAL_FORMS)
+    model = _check_choice(model, "model", MODELS)
     field = _check_field(field)
+    field_range = (0.0, 0.0)
+    if units is not None:
+        field_range = plausible_field(units, sensor)
+        input_unit = units if input_unit is None else input_unit
     input_unit = _check_unit(input_unit, "input_unit", DEFAULT_INPUT_UNIT)
     output_unit = _check_unit(output_unit, "output_unit", DEFAULT_OUTPUT_UNIT if field == 1.0 else _OTHER_OUTPUT_UNIT)
     for name in settings:
@@ -358,6 +413,9 @@ def calibrate(
         "sensor": _SENSOR_CODES[sensor],
         "method": method_code,
         "canonical": _CANONICAL_CODES[canonical],
+        "model": MODELS.index(model),
+        "field_min": field_range[0],
+        "field_max": field_range[1],
     }
     for name, value in settings.items():
         c_settings[_C_SETTING_OF[name]] = value
@@ -375,21 +433,35 @@ def calibrate(
     except _trical.Error as e:
         if e.status == _trical.STATUS_ERROR_NONFINITE_INPUT:
             _check_finite(data, "samples")  # names the rows
-        raise _error_for_status(e.status, e.args[1], data.shape[0], method, settings) from None
+        if e.status != _trical.STATUS_ERROR_REFUSED:
+            raise _error_for_status(e.status, e.args[1], data.shape[0], method, settings) from None
+        r, elapsed = e.result, None
     except (TypeError, ValueError) as e:
         # A setting of the wrong type or out of the int range: name it as the caller spelled it.
         raise type(e)(str(e).replace("setting 'lambda'", "setting 'lambda_'")) from None
 
+    cal = _result(r, sensor, canonical, field, input_unit, output_unit, capacity, elapsed)
+    if cal.verdict == "refused" and not force:
+        raise RefusedError("calibration refused: " + "; ".join(x.message for x in cal.reasons if x.refuses),
+                           cal, cal.reasons)
+    return cal
+
+
+def _result(r: Dict[str, Any], sensor: str, canonical: str, field: float, input_unit: str, output_unit: str,
+            capacity: int, elapsed: Optional[float]) -> "Calibration":
+    """The Calibration of the binding's result dict r."""
     cost_trace = cost_other_trace = None
     if capacity > 0:
         cost_trace = _read_only(np.frombuffer(r["trace_cost"], dtype=np.float64).copy())
         other = np.frombuffer(r["trace_cost_other"], dtype=np.float64).copy()
         # Solvers without a second cost (gn, ml) fill it with NaN: say so with None.
         cost_other_trace = None if other.size and np.isnan(other).all() else _read_only(other)
-    used = r["settings"]
-    for name in ("sensor", "method", "canonical"):
+    used = dict(r["settings"])
+    for name in ("sensor", "method", "canonical", "model"):
         del used[name]
-    rows = _read_only(np.array(r["matrix"] + (r["offset"], r["center"]), dtype=np.float64))  # (5, 3), one copy
+    # (10, 3), one copy: matrix, offset, center, uncertainty of matrix, of offset
+    rows = _read_only(np.array(r["matrix"] + (r["offset"], r["center"]) + r["uncertainty_matrix"]
+                               + (r["uncertainty_offset"],), dtype=np.float64))
     return Calibration._from_core({
         "sensor": sensor,
         "method": _trical.method_name(r["method"]),
@@ -412,7 +484,30 @@ def calibrate(
         "cost_other_trace": cost_other_trace,
         "elapsed_s": elapsed,
         "trical_version": _trical.VERSION,
+        "model": _trical.model_name(r["model"]),
+        "verdict": VERDICTS[r["verdict"]],
+        "reasons": reasons_of(r, sensor, input_unit),
+        "field_magnitude": float(r["field_magnitude"]),
+        "uncertainty_matrix": rows[5:8],
+        "uncertainty_offset": rows[8],
+        "coverage": types.MappingProxyType({
+            "fraction": float(r["coverage_fraction"]),
+            "cells": int(_trical.COVERAGE_CELLS),
+            "cells_hit": int(r["coverage_cells_hit"]),
+            "gap_deg": float(r["coverage_gap_deg"]),
+            "gap_direction": tuple(float(x) for x in r["coverage_gap_direction"]),
+            "missing": _missing_words(r),
+        }),
+        "rejected": int(r["rejected"]),
+        "clipped": int(r["clipped"]),
     })
+
+
+def _missing_words(r: Mapping[str, Any]) -> Optional[str]:
+    """The largest empty region in words, or None when every cell holds a reading."""
+    if r["coverage_cells_hit"] >= _trical.COVERAGE_CELLS:
+        return None
+    return f"no readings within {r['coverage_gap_deg']:.0f} degrees of {direction_words(r['coverage_gap_direction'])}"
 
 
 # ---------------------------------------------------------------------- the result
@@ -474,6 +569,20 @@ class Calibration:
         Wall time of the C call in seconds (None for a loaded calibration).
     trical_version : str or None
         The trical that computed it.
+    model : str
+        The model estimated ("full", "diagonal", "offset"; what "auto" chose).
+    verdict : str
+        "good", "usable" or "refused" (DESIGN.md, "Judging a calibration").
+    reasons : tuple of Reason
+        Every reason that applies: code, a message that says what to do, whether it refuses.
+    field_magnitude : float or None
+        The fitted field: mean semi-axis of the fitted ellipsoid, in ``input_unit``.
+    uncertainty_matrix, uncertainty_offset : ndarray or None
+        One standard error of each entry of matrix (its units) and of offset (``input_unit``).
+    coverage : mapping or None
+        fraction, cells, cells_hit, gap_deg, gap_direction, missing (words or None).
+    rejected, clipped : int
+        Readings given zero weight (0: all were used); readings at an axis' extreme value.
     """
 
     sensor: str
@@ -497,6 +606,15 @@ class Calibration:
     cost_other_trace: Optional[np.ndarray] = None
     elapsed_s: Optional[float] = None
     trical_version: Optional[str] = None
+    model: str = "full"
+    verdict: Optional[str] = None
+    reasons: Tuple[Reason, ...] = ()
+    field_magnitude: Optional[float] = None
+    uncertainty_matrix: Optional[np.ndarray] = None
+    uncertainty_offset: Optional[np.ndarray] = None
+    coverage: Optional[Mapping[str, Any]] = None
+    rejected: int = 0
+    clipped: int = 0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -550,6 +668,35 @@ class Calibration:
             if not isinstance(self.settings, Mapping):
                 raise ValueError(f"settings must be a mapping or None, got {self.settings!r}")
             set_(self, "settings", types.MappingProxyType(dict(self.settings)))
+        _check_choice(self.model, "model", MODELS[:-1])
+        if self.verdict is not None:
+            _check_choice(self.verdict, "verdict", VERDICTS)
+        reasons = tuple(self.reasons)
+        for x in reasons:
+            if not isinstance(x, Reason) or x.code not in REASONS:
+                raise ValueError(f"reasons must be Reason objects with a code of {', '.join(REASONS)}, got {x!r}")
+        set_(self, "reasons", reasons)
+        if self.field_magnitude is not None:
+            if isinstance(self.field_magnitude, bool) or not isinstance(self.field_magnitude, numbers.Real):
+                raise ValueError(f"field_magnitude must be a number or None, got {self.field_magnitude!r}")
+            set_(self, "field_magnitude", float(self.field_magnitude))
+        if self.uncertainty_matrix is not None:
+            set_(self, "uncertainty_matrix", _read_only(np.array(self.uncertainty_matrix, dtype=np.float64)))
+            if self.uncertainty_matrix.shape != (3, 3):
+                raise ValueError(f"uncertainty_matrix must have shape (3, 3), got {self.uncertainty_matrix.shape}")
+        if self.uncertainty_offset is not None:
+            set_(self, "uncertainty_offset", _read_only(np.array(self.uncertainty_offset, dtype=np.float64)))
+            if self.uncertainty_offset.shape != (3,):
+                raise ValueError(f"uncertainty_offset must have shape (3,), got {self.uncertainty_offset.shape}")
+        if self.coverage is not None:
+            if not isinstance(self.coverage, Mapping):
+                raise ValueError(f"coverage must be a mapping or None, got {self.coverage!r}")
+            set_(self, "coverage", types.MappingProxyType(dict(self.coverage)))
+        for name in ("rejected", "clipped"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+            set_(self, name, int(v))
         set_(self, "cost_trace", _optional_trace(self.cost_trace, "cost_trace"))
         set_(self, "cost_other_trace", _optional_trace(self.cost_other_trace, "cost_other_trace"))
 
@@ -573,8 +720,8 @@ class Calibration:
         if "magnitude_rms_before" in m and "magnitude_rms_after" in m:
             rms = f", magnitude_rms {m['magnitude_rms_before']:.3g} -> {m['magnitude_rms_after']:.3g}"
         return (
-            f"Calibration(sensor={self.sensor!r}, method={self.method!r}, converged={self.converged}, "
-            f"iterations={self.iterations}{rms})"
+            f"Calibration(sensor={self.sensor!r}, method={self.method!r}, model={self.model!r}, "
+            f"verdict={self.verdict!r}, converged={self.converged}, iterations={self.iterations}{rms})"
         )
 
     # ------------------------------------------------------------------ applying
@@ -606,8 +753,11 @@ class Calibration:
 
         Keys: format, version, sensor, method, canonical, matrix (row-major), offset, field,
         converged, iterations, metrics; and extras whose meaning never changes: input_unit,
-        output_unit, stop_reason, final_cost, initial_estimate, scale, center, settings,
-        trical_version (those that are known). Non-finite metrics are written as null.
+        output_unit, model, verdict, reasons, coverage, uncertainty, field_magnitude, rejected,
+        clipped, stop_reason, solver (initial_estimate, final_cost, prescale_scale,
+        prescale_center: the scaling used while solving, not the calibration), settings,
+        trical_version (those that are known). Every key is documented in the README.
+        Non-finite numbers are written as null.
         """
 
         def num(x: float) -> Optional[float]:
@@ -633,16 +783,34 @@ class Calibration:
             "input_unit": self.input_unit,
             "output_unit": self.output_unit,
         }
+        d["model"] = self.model
+        if self.verdict is not None:
+            d["verdict"] = self.verdict
+        d["reasons"] = [x.to_dict() for x in self.reasons]
+        if self.coverage is not None:
+            cov = dict(self.coverage)
+            cov["gap_direction"] = [float(x) for x in cov["gap_direction"]]
+            d["coverage"] = cov
+        if self.uncertainty_matrix is not None and self.uncertainty_offset is not None:
+            d["uncertainty"] = {"matrix": [[num(x) for x in row] for row in self.uncertainty_matrix],
+                                "offset": [num(x) for x in self.uncertainty_offset]}
+        if self.field_magnitude is not None:
+            d["field_magnitude"] = num(self.field_magnitude)
+        d["rejected"] = self.rejected
+        d["clipped"] = self.clipped
         if self.stop_reason is not None:
             d["stop_reason"] = self.stop_reason
-        if self.final_cost is not None:
-            d["final_cost"] = num(self.final_cost)
+        solver: Dict[str, Any] = {}
         if self.initial_estimate is not None:
-            d["initial_estimate"] = self.initial_estimate
+            solver["initial_estimate"] = self.initial_estimate
+        if self.final_cost is not None:
+            solver["final_cost"] = num(self.final_cost)
         if self.scale is not None:
-            d["scale"] = num(self.scale)
+            solver["prescale_scale"] = num(self.scale)
         if self.center is not None:
-            d["center"] = [float(x) for x in self.center]
+            solver["prescale_center"] = [float(x) for x in self.center]
+        if solver:
+            d["solver"] = solver
         if self.settings is not None:
             d["settings"] = dict(self.settings)
         if self.trical_version is not None:
@@ -700,8 +868,27 @@ class Calibration:
             raise ValueError(f"parameters file: 'metrics' lacks {', '.join(lacking)}")
         _check_json_matrix(d["matrix"])
         _check_json_vector(d["offset"], "offset")
-        if "center" in d and d["center"] is not None:
-            _check_json_vector(d["center"], "center")
+        solver = d.get("solver", {})
+        if not isinstance(solver, Mapping):
+            raise ValueError(f"parameters file: 'solver' must be an object, got {solver!r}")
+        center = solver.get("prescale_center")
+        if center is not None:
+            _check_json_vector(center, "solver.prescale_center")
+        uncertainty = d.get("uncertainty")
+        if uncertainty is not None:
+            if not isinstance(uncertainty, Mapping) or "matrix" not in uncertainty or "offset" not in uncertainty:
+                raise ValueError("parameters file: 'uncertainty' must be an object with 'matrix' and 'offset'")
+            _check_json_matrix([[math.nan if x is None else x for x in row] if isinstance(row, list) else row
+                                for row in uncertainty["matrix"]] if isinstance(uncertainty["matrix"], list)
+                               else uncertainty["matrix"], "uncertainty.matrix")
+            _check_json_vector([math.nan if x is None else x for x in uncertainty["offset"]]
+                               if isinstance(uncertainty["offset"], list) else uncertainty["offset"],
+                               "uncertainty.offset")
+        reasons = d.get("reasons", [])
+        if not isinstance(reasons, list) or not all(
+                isinstance(x, Mapping) and isinstance(x.get("code"), str) and isinstance(x.get("message"), str)
+                for x in reasons):
+            raise ValueError("parameters file: 'reasons' must be a list of {\"code\", \"message\"} objects")
         try:
             return cls(
                 sensor=d["sensor"],
@@ -715,13 +902,23 @@ class Calibration:
                 converged=d["converged"],
                 iterations=d["iterations"],
                 stop_reason=d.get("stop_reason"),
-                final_cost=_nan_if_none(d.get("final_cost")),
-                initial_estimate=d.get("initial_estimate"),
+                final_cost=_nan_if_none(solver.get("final_cost")),
+                initial_estimate=solver.get("initial_estimate"),
                 metrics=metrics,
-                scale=_nan_if_none(d.get("scale")),
-                center=d.get("center"),
+                scale=_nan_if_none(solver.get("prescale_scale")),
+                center=center,
                 settings=d.get("settings"),
                 trical_version=d.get("trical_version"),
+                model=d.get("model", "full"),
+                verdict=d.get("verdict"),
+                reasons=tuple(Reason(x["code"], x["message"], bool(x.get("refuses", False))) for x in reasons),
+                field_magnitude=_nan_if_none(d.get("field_magnitude")),
+                uncertainty_matrix=None if uncertainty is None else
+                [[_nan_if_none(x) for x in row] for row in uncertainty["matrix"]],
+                uncertainty_offset=None if uncertainty is None else [_nan_if_none(x) for x in uncertainty["offset"]],
+                coverage=d.get("coverage"),
+                rejected=d.get("rejected", 0),
+                clipped=d.get("clipped", 0),
             )
         except ValueError as e:
             raise ValueError(f"parameters file: {e}") from None
@@ -776,9 +973,9 @@ def _check_json_vector(v: Any, name: str) -> None:
         raise ValueError(f"parameters file: {name!r} must be a list of 3 numbers, got {v!r}")
 
 
-def _check_json_matrix(m: Any) -> None:
+def _check_json_matrix(m: Any, name: str = "matrix") -> None:
     ok = isinstance(m, list) and len(m) == 3 and all(
         isinstance(row, list) and len(row) == 3 and all(_is_json_number(x) for x in row) for row in m
     )
     if not ok:
-        raise ValueError(f"parameters file: 'matrix' must be 3 rows of 3 numbers (row-major), got {m!r}")
+        raise ValueError(f"parameters file: {name!r} must be 3 rows of 3 numbers (row-major), got {m!r}")

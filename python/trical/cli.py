@@ -17,6 +17,9 @@ from typing import Dict, List, Optional, Sequence, Tuple, Union
 import click
 import numpy as np
 
+from . import _trical
+from .calibration import (DEFAULT_METHODS, METHODS, MODELS, UNITS, Calibration, CalibrationError,
+                          InputError, RefusedError, calibrate as api_calibrate)
 from .io import InputFileError, Samples, read_samples
 
 EXIT_OK = 0
@@ -41,27 +44,8 @@ class CLIError(Exception):
         self.message = message
 
 
-def _trical():
-    """The trical package (its API: calibrate, Calibration, the exceptions)."""
-    import trical
-
-    return trical
-
-
 def _one_line(text: object) -> str:
     return " ".join(str(text).split())
-
-
-def _methods() -> Sequence[str]:
-    return tuple(_trical().METHODS)
-
-
-def _min_samples() -> int:
-    trical = _trical()
-    value = getattr(trical, "MIN_SAMPLES", None)
-    if value is None:
-        value = getattr(getattr(trical, "_trical", None), "MIN_SAMPLES", 10)
-    return int(value)
 
 
 # ---------------------------------------------------------------------------- files
@@ -153,7 +137,7 @@ def _warn_counter_columns(samples: Samples) -> None:
 
 
 def _check_enough(samples: Samples) -> None:
-    need = _min_samples()
+    need = _trical.MIN_SAMPLES
     n = samples.data.shape[0]
     if n < need:
         raise CLIError(
@@ -164,22 +148,40 @@ def _check_enough(samples: Samples) -> None:
 
 # ---------------------------------------------------------------------------- calibration
 
-def run_calibration(samples: Samples, sensor: str, method: str, **kwargs):
-    """trical.calibrate with its exceptions turned into CLIError (exit 3)."""
-    trical = _trical()
+def run_calibration(samples: Samples, sensor: str, method: Optional[str], *, force: bool = False,
+                    require: str = "usable", **kwargs) -> Calibration:
+    """trical.calibrate with its exceptions turned into CLIError (exit 3).
+
+    A refused calibration exits 3 unless force; with require="good" a usable one does too.
+    The summary goes to stdout either way, so that the user sees why.
+    """
     _check_enough(samples)
     try:
-        return trical.calibrate(samples.data, sensor=sensor, method=method, **kwargs)
-    except trical.InputError as exc:
+        cal = api_calibrate(samples.data, sensor=sensor, method=method, force=force, **kwargs)
+    except RefusedError as exc:
+        click.echo(format_summary(exc.calibration, samples))
+        raise CLIError(EXIT_CALIBRATION, f"{_one_line(exc)} (--force writes it anyway)") from None
+    except InputError as exc:
         raise CLIError(EXIT_CALIBRATION, f"calibration refused: {_one_line(exc)}") from None
-    except trical.CalibrationError as exc:
+    except CalibrationError as exc:
         raise CLIError(EXIT_CALIBRATION, f"calibration failed: {_one_line(exc)}") from None
+    if require == "good" and cal.verdict != "good" and not force:
+        click.echo(format_summary(cal, samples))
+        raise CLIError(EXIT_CALIBRATION, f"calibration is {cal.verdict}, not good (--require good): "
+                       + "; ".join(x.message for x in cal.reasons))
+    return cal
+
+
+def warn_reasons(cal: Calibration) -> None:
+    """Each reason of a usable (or forced) calibration as a warning on stderr."""
+    for x in cal.reasons:
+        click.echo(f"trical: warning: {x.code}: {x.message}", err=True)
 
 
 def unit_labels(cal) -> Tuple[str, str]:
     """(input unit, output unit) as shown to people."""
-    unit_in = getattr(cal, "input_unit", None) or "input units"
-    unit_out = getattr(cal, "output_unit", None)
+    unit_in = cal.input_unit or "input units"
+    unit_out = cal.output_unit
     if not unit_out:
         unit_out = "field" if float(cal.field) == 1.0 else "output units"
     return unit_in, unit_out
@@ -200,28 +202,59 @@ def _fmt_matrix_rows(rows: np.ndarray, indent: str) -> List[str]:
     return [indent + "  ".join(t.rjust(width) for t in row) for row in texts]
 
 
-def format_summary(cal, samples: Optional[Samples] = None) -> str:
-    """The short human summary that ``trical calibrate`` prints."""
+def _with_se(values: np.ndarray, se: Optional[np.ndarray], indent: str) -> List[str]:
+    """Rows of 'value +- se' columns, aligned."""
+    values = np.atleast_2d(values)
+    se = None if se is None else np.atleast_2d(se)
+    texts = [[f"{v:.6g}" + ("" if se is None else f" +- {e:.2g}") for v, e in
+              zip(row, se[i] if se is not None else row)] for i, row in enumerate(values)]
+    width = max(len(t) for row in texts for t in row)
+    return [indent + "  ".join(t.rjust(width) for t in row) for row in texts]
+
+
+def format_summary(cal: Calibration, samples: Optional[Samples] = None) -> str:
+    """The human summary that ``trical calibrate`` prints: the verdict and its reasons first,
+    then M and b with one standard error, the fitted field, coverage, errors, the solver."""
     unit_in_many, unit_out = unit_labels(cal)
     unit_in_one = "input unit" if unit_in_many == "input units" else unit_in_many
     fld = float(cal.field)
     sensor = SENSOR_NAMES.get(cal.sensor, cal.sensor)
     m = cal.metrics
     n = int(m.get("samples", samples.data.shape[0] if samples is not None else 0))
-    lines = [f"trical: {sensor} ({cal.sensor}) calibration, method {cal.method}, {n} readings"]
+    lines = [f"trical: {sensor} ({cal.sensor}) calibration, method {cal.method}, model {cal.model}, {n} readings"]
     if samples is not None:
         lines.append(f"  input:  {samples.source}, columns {samples.describe_columns()}")
-    lines.append(f"  model:  calibrated = field * M @ (raw - b), {field_text(cal)}")
-    lines.append(f"  offset b [{unit_in_many}]:")
-    lines += _fmt_matrix_rows(np.asarray(cal.offset, dtype=float)[None, :], "    ")
+    verdict = (cal.verdict or "unknown").upper()
+    lines.append(f"  verdict: {verdict}" + ("" if cal.reasons else " (no reason to doubt it)"))
+    for x in cal.reasons:
+        lines.append(f"    - {x.code}{' (refuses)' if x.refuses else ''}: {x.message}")
+    if cal.model != "full":
+        why = {"diagonal": "a scale per axis and the offset, no cross-coupling",
+               "offset": "the offset and one radius"}[cal.model]
+        auto = (" (auto: the readings do not determine the larger models)"
+                if cal.settings is not None and "model" not in cal.settings else "")
+        lines.append(f"  model:  {cal.model}: {why}{auto}")
+    lines.append(f"  calibrated = field * M @ (raw - b), {field_text(cal)}")
+    lines.append(f"  offset b [{unit_in_many}], +- one standard error:")
+    lines += _with_se(np.asarray(cal.offset, dtype=float)[None, :],
+                      None if cal.uncertainty_offset is None else cal.uncertainty_offset[None, :], "    ")
     matrix = np.asarray(cal.matrix, dtype=float)
+    se = cal.uncertainty_matrix
     if fld == 1.0:
-        lines.append(f"  matrix M [{unit_out} per {unit_in_one}], {cal.canonical}:")
-        lines += _fmt_matrix_rows(matrix, "    ")
+        lines.append(f"  matrix M [{unit_out} per {unit_in_one}], {cal.canonical}, +- one standard error:")
+        lines += _with_se(matrix, se, "    ")
     else:
-        lines.append(f"  field * M [{unit_out} per {unit_in_one}], {cal.canonical} "
+        lines.append(f"  field * M [{unit_out} per {unit_in_one}], {cal.canonical}, +- one standard error "
                      f"(the JSON's matrix is M, without the field):")
-        lines += _fmt_matrix_rows(fld * matrix, "    ")
+        lines += _with_se(fld * matrix, None if se is None else fld * se, "    ")
+    if cal.field_magnitude is not None:
+        lines.append(f"  fitted field magnitude: {cal.field_magnitude:.6g} {unit_in_many} "
+                     f"(mean semi-axis of the fitted ellipsoid)")
+    if cal.coverage is not None:
+        cov = cal.coverage
+        missing = cov["missing"] or "every cell holds a reading"
+        lines.append(f"  coverage: {100 * cov['fraction']:.0f} % of {cov['cells']} equal-area cells of the sphere; "
+                     f"{missing}")
     before = 100.0 * float(m.get("magnitude_rms_before", float("nan")))
     after = 100.0 * float(m.get("magnitude_rms_after", float("nan")))
     if after > 0 and before / after >= 1.05:
@@ -261,12 +294,12 @@ _METHOD_HELP = {
 
 
 def _method_option(help_extra: str = ""):
-    methods = _methods()
+    methods = METHODS
     described = "; ".join(f"{m} ({_METHOD_HELP[m]})" if m in _METHOD_HELP else m for m in methods)
     return click.option(
         "--method", type=click.Choice(methods), default=None,
         help=f"Solver: {described}. Default: " +
-             ", ".join(f"{m} for {s}" for s, m in sorted(_trical().DEFAULT_METHODS.items())) + ". " +
+             ", ".join(f"{m} for {s}" for s, m in sorted(DEFAULT_METHODS.items())) + ". " +
              help_extra + "Example: --method paper")
 
 
@@ -301,6 +334,25 @@ _canonical_option = click.option(
          "the axes least) or upper (upper triangular, also spelled upper_triangular: axes tied to "
          "the sensor's x axis and xy plane, usual for accelerometers). Example: --canonical upper")
 
+_model_option = click.option(
+    "--model", type=click.Choice(MODELS), default="auto", show_default=True,
+    help="Which parameters to estimate: full (scale, cross-coupling and offset: 9), diagonal (a scale "
+         "per axis and the offset: 6), offset (one radius and the offset: 4), or auto: the largest "
+         "that the readings determine (six static poses get diagonal). Example: --model diagonal")
+_units_option = click.option(
+    "--units", type=click.Choice(list(UNITS)), default=None,
+    help="Unit of the raw readings: recorded in the JSON (as input_unit) and used to check that the "
+         "fitted field magnitude is plausible (Earth's field 15-90 uT raw; gravity 0.85-1.15 g raw). "
+         "Example: --units uT")
+_force_option = click.option(
+    "--force", is_flag=True, default=False,
+    help="Write the outputs even when the verdict is refused (the JSON then says \"verdict\": "
+         "\"refused\"); the exit status is still 3 without it.")
+_require_option = click.option(
+    "--require", type=click.Choice(["usable", "good"]), default="usable", show_default=True,
+    help="The verdict needed for exit status 0 and written files: usable (the default) or good "
+         "(then a usable calibration exits 3 too). Example: --require good")
+
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
@@ -325,11 +377,15 @@ def cli():
 @click.argument("input", metavar="INPUT")
 @_sensor_option
 @_method_option()
+@_model_option
 @_columns_option
+@_units_option
 @_field_option
 @_canonical_option
 @_input_unit_option
 @_output_unit_option
+@_force_option
+@_require_option
 @click.option("--output", "-o", metavar="PARAMS.json", default=None,
               help="Write the calibration (JSON, format version 1) here; written only when the "
                    "calibration succeeds. '-' writes it to standard output (and the summary to "
@@ -340,13 +396,17 @@ def cli():
 @click.option("--prefix", metavar="NAME", default=None,
               help="Prefix of the names in the C header (default: trical_<sensor>). "
                    "Example: --prefix mag_cal")
-def calibrate(input, sensor, method, columns, field, canonical, input_unit, output_unit, output,
-              header, prefix):
-    """Calibrate from the raw readings in INPUT and print a summary.
+def calibrate(input, sensor, method, model, columns, units, field, canonical, input_unit, output_unit,
+              force, require, output, header, prefix):
+    """Calibrate from the raw readings in INPUT, judge the result and print a summary.
 
     INPUT is a CSV or whitespace-separated text file ('-' reads standard input). Lines starting
     with '#' and text preamble lines (such as 'Fs,50.00') are skipped; a header row names the
     columns; extra columns (gyro, time stamps, labels) are ignored.
+
+    The verdict comes first: good, usable (its reasons are printed on stderr too) or refused
+    (exit status 3 and no files, unless --force). Then M and b with one standard error each,
+    the fitted field magnitude, the coverage of the sphere, the magnitude error before and after.
 
     \b
     Examples:
@@ -365,8 +425,8 @@ def calibrate(input, sensor, method, columns, field, canonical, input_unit, outp
         raise click.BadParameter("must be a C identifier (letters, digits and _, not starting "
                                  f"with a digit), got {prefix!r}", param_hint="'--prefix'")
     samples = load_samples(input, columns)
-    cal = run_calibration(samples, sensor, method, field=field, canonical=canonical,
-                          input_unit=input_unit, output_unit=output_unit)
+    cal = run_calibration(samples, sensor, method, force=force, require=require, model=model, units=units,
+                          field=field, canonical=canonical, input_unit=input_unit, output_unit=output_unit)
     files: Dict[str, Union[str, bytes]] = {}
     if output is not None and output != "-":
         files[output] = calibration_json(cal)
@@ -379,10 +439,10 @@ def calibrate(input, sensor, method, columns, field, canonical, input_unit, outp
         click.echo(f"  wrote {path}", err=to_stdout)
     if to_stdout:
         click.echo(calibration_json(cal), nl=False)
-    if not cal.converged:
-        click.echo(f"trical: warning: the solver stopped at its iteration cap ({cal.iterations}) before "
-                   "converging; the result may be poor (try --method ml or gn, or record more orientations)",
-                   err=True)
+    warn_reasons(cal)
+    if cal.verdict == "refused":  # --force: written, and still not a success
+        raise CLIError(EXIT_CALIBRATION, "calibration refused (written anyway: --force): "
+                       + "; ".join(x.message for x in cal.reasons if x.refuses))
 
 
 def calibration_json(cal) -> str:
@@ -391,13 +451,12 @@ def calibration_json(cal) -> str:
 
 
 def load_calibration(path: str):
-    trical = _trical()
     if path == "-":
         raise CLIError(EXIT_INPUT, "PARAMS.json must be a file (INPUT may be '-')")
     if not os.path.exists(path):
         raise CLIError(EXIT_INPUT, f"{path}: no such file")
     try:
-        return trical.Calibration.load(path)
+        return Calibration.load(path)
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise CLIError(EXIT_INPUT, f"{path}: not a trical calibration file ({_one_line(exc)})") from None
 

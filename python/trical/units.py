@@ -1,0 +1,40 @@
+"""Units of raw readings that trical knows (``--units``), and the field magnitude plausible in each.
+
+The fitted field magnitude (``Calibration.field_magnitude``, the mean semi-axis of the fitted
+ellipsoid in input units) is checked against these ranges: reason ``field_implausible`` when it
+falls outside. The ranges hold the true field (Earth's gravity 9.78-9.83 m/s^2; Earth's magnetic
+field 22-67 uT at the surface, IGRF) widened for what an uncalibrated sensor reports: scale-factor
+errors of MEMS accelerometers up to about 10 %, of magnetometers up to about 30 % (soft iron,
+gain tolerances), and indoor fields that differ from the geomagnetic one. ``counts`` has no range.
+"""
+
+from __future__ import annotations
+
+from typing import Dict, Optional, Tuple
+
+__all__ = ["UNITS", "plausible_field"]
+
+#: unit -> (sensor, lowest plausible field, highest plausible field), in that unit
+UNITS: Dict[str, Tuple[Optional[str], float, float]] = {
+    "counts": (None, 0.0, 0.0),
+    "g": ("accel", 0.85, 1.15),
+    "m/s^2": ("accel", 0.85 * 9.80665, 1.15 * 9.80665),
+    "uT": ("mag", 15.0, 90.0),
+    "mG": ("mag", 150.0, 900.0),
+    "gauss": ("mag", 0.15, 0.9),
+    "nT": ("mag", 15000.0, 90000.0),
+}
+
+
+def plausible_field(units: str, sensor: str) -> Tuple[float, float]:
+    """(field_min, field_max) for the C core's settings: (0, 0) turns the check off.
+
+    Raises ValueError for an unknown unit or one of the other sensor (uT for an accelerometer).
+    """
+    if units not in UNITS:
+        raise ValueError(f"units must be one of {', '.join(map(repr, UNITS))}; got {units!r}")
+    kind, lo, hi = UNITS[units]
+    if kind is not None and kind != sensor:
+        raise ValueError(f"units {units!r} are a {'magnetometer' if kind == 'mag' else 'accelerometer'}'s, "
+                         f"not a{'n accelerometer' if sensor == 'accel' else ' magnetometer'}'s")
+    return lo, hi

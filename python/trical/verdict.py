@@ -1,0 +1,104 @@
+"""Words for the verdict the C core reached (src/verdict.c): one message per reason that says
+what to do. No judgment is made here: which reasons apply, and which refuse, is the core's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence, Tuple
+
+import numpy as np
+
+from . import _trical
+
+__all__ = ["REASONS", "VERDICTS", "Reason", "direction_words", "reasons_of"]
+
+#: The stable reason codes, in the C core's bit order.
+REASONS: Tuple[str, ...] = tuple(_trical.reason_name(1 << i) for i in range(_trical.REASON_COUNT))
+
+#: Verdict names by C code.
+VERDICTS: Tuple[str, ...] = tuple(_trical.verdict_name(i) for i in range(3))
+
+
+@dataclass(frozen=True)
+class Reason:
+    """One reason of a verdict: its stable ``code``, a ``message`` that says what to do, and
+    whether it ``refuses`` the calibration."""
+
+    code: str
+    message: str
+    refuses: bool = False
+
+    def to_dict(self) -> dict:
+        return {"code": self.code, "message": self.message, "refuses": self.refuses}
+
+
+_AXES = ("x", "y", "z")
+
+
+def direction_words(v: Sequence[float]) -> str:
+    """A unit vector in the sensor's frame as axis words: '+z', '-x', 'between +x and -z'."""
+    v = np.asarray(v, dtype=float)
+    order = np.argsort(-np.abs(v), kind="stable")
+    main = [i for i in order if abs(v[i]) >= 0.45 * abs(v[order[0]])][:2]
+    words = [("+" if v[i] >= 0 else "-") + _AXES[i] for i in main]
+    return words[0] if len(words) == 1 else f"between {words[0]} and {words[1]}"
+
+
+def _turn(sensor: str, axis: str) -> str:
+    if sensor == "accel":
+        return f"hold the device still with its {axis} axis pointing up"
+    return f"turn the device so that its {axis} axis points along the magnetic field (north, and down in the northern hemisphere)"
+
+
+def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: str) -> str:
+    if code == "coverage":
+        if refuses:
+            return ("the calibrated directions point (nearly) one way: rotate the device through as many "
+                    "different orientations as you can (ideally the whole sphere) and record again")
+        gap = direction_words(r["coverage_gap_direction"])
+        return (f"no readings within {r['coverage_gap_deg']:.0f} degrees of {gap} "
+                f"({100 * r['coverage_fraction']:.0f} % of the sphere covered): {_turn(sensor, gap)}, and record again")
+    if code == "planar":
+        axis = direction_words(r["planar_normal"]).replace("+", "").replace("-", "")
+        return (f"the directions lie near one plane: the device was turned only about its {axis} axis; "
+                "also tilt it (nose up and down, roll it on its side) and record again")
+    if code == "undetermined":
+        return (f"the readings do not determine the {_trical.model_name(r['model'])} model: its largest standard error is "
+                f"{100 * r['relative_se']:.2g} % of the field ({r['reading_se']:.2g} per reading, where pure noise "
+                "gives about 1): record more orientations, or choose a smaller model (--model diagonal or offset)")
+    if code == "worse_than_raw":
+        return (f"the magnitude error after calibration ({100 * r['magnitude_rms_after']:.3g} %) is larger than "
+                f"before ({100 * r['magnitude_rms_before']:.3g} %): this calibration makes the readings worse; "
+                "record again through many more orientations")
+    if code == "not_converged":
+        return (f"the solver stopped ({_trical.stop_reason_name(r['stop_reason'])}) after {r['iterations']} "
+                "iterations without converging: the result may be poor; try --method gn or ml, or record more orientations")
+    if code == "collapsed":
+        return (f"the solution collapsed toward a degenerate minimum (the matrix's singular values moved by "
+                f"{r['singular_ratio']:.2g}x and {r['growth_ratio']:.2g}x from the start): the readings cover "
+                "too few orientations; record again through many more")
+    if code == "field_implausible":
+        lo, hi = r["settings"]["field_min"], r["settings"]["field_max"]
+        return (f"the fitted field is {r['field_magnitude']:.4g} {unit}, outside the {lo:g}-{hi:g} {unit} plausible "
+                f"in {unit}: check --units (are the readings in another unit?)")
+    if code == "outliers":
+        return (f"the residuals are heavy-tailed (kurtosis {r['residual_kurtosis']:.3g}; normal noise gives 3): some "
+                "readings are disturbed (iron or a magnet nearby, a bump during a pose); remove them or record again")
+    if code == "clipping":
+        return (f"{r['clipped']} readings sit at an axis' extreme value (the ADC's rails or an overflow marker): "
+                "use a larger measuring range, or remove those readings")
+    if code == "motion":
+        return ("the accelerometer moved while recording (its magnitude varies far beyond its still-window noise): "
+                "use --static to calibrate on the still intervals only")
+    return code  # pragma: no cover (every code has a message above)
+
+
+def reasons_of(r: Mapping[str, Any], sensor: str, unit: str) -> Tuple[Reason, ...]:
+    """The reasons of a C result dict (the binding's keys), in the core's order."""
+    out = []
+    for i, code in enumerate(REASONS):
+        if r["reasons"] >> i & 1:
+            refuses = bool(r["refusing"] >> i & 1)
+            out.append(Reason(code, _message(code, refuses, r, sensor, unit), refuses))
+    return tuple(out)

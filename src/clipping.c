@@ -1,0 +1,43 @@
+/**
+ * @file clipping.c
+ * @brief Readings stuck at an ADC's rails (DESIGN.md, reason `clipping`).
+ *
+ * A saturated axis reports its extreme value for every reading beyond it, so readings
+ * pile up at exactly that value. Per axis and per extreme (its minimum and its maximum
+ * over the readings): when at least TRICAL_CLIP_MIN readings equal the extreme exactly
+ * and they outnumber the readings in the band within 1 % of the axis' range next to it,
+ * they are counted as clipped. A continuous distribution has few readings at exactly its
+ * extreme (quantised data: about one step's worth), fewer than in a band 1 % of the range
+ * wide unless the data have under 100 distinct values across the range; a rail holds
+ * every reading beyond it. Two passes over the readings.
+ */
+#include "trical_internal.h"
+
+#define TRICAL_CLIP_MIN 3
+
+size_t trical_clipping_count(const trical_real *samples, size_t n) {
+    trical_real lo[3], hi[3];
+    for (int i = 0; i < 3; i++) lo[i] = hi[i] = samples[i];
+    for (size_t k = 1; k < n; k++)
+        for (int i = 0; i < 3; i++) {
+            const trical_real y = samples[3 * k + i];
+            lo[i] = y < lo[i] ? y : lo[i];
+            hi[i] = y > hi[i] ? y : hi[i];
+        }
+    size_t at[3][2] = {{0}}, near[3][2] = {{0}};
+    trical_real band[3];
+    for (int i = 0; i < 3; i++) band[i] = (hi[i] - lo[i]) / 100;
+    for (size_t k = 0; k < n; k++)
+        for (int i = 0; i < 3; i++) {
+            const trical_real y = samples[3 * k + i];
+            at[i][0] += y == lo[i];
+            at[i][1] += y == hi[i];
+            near[i][0] += y != lo[i] && y <= lo[i] + band[i];
+            near[i][1] += y != hi[i] && y >= hi[i] - band[i];
+        }
+    size_t clipped = 0;
+    for (int i = 0; i < 3; i++)
+        for (int s = 0; s < 2; s++)
+            if (band[i] > 0 && at[i][s] >= TRICAL_CLIP_MIN && at[i][s] > near[i][s]) clipped += at[i][s];
+    return clipped;
+}

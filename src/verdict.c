@@ -1,0 +1,53 @@
+/**
+ * @file verdict.c
+ * @brief The verdict and its reasons (DESIGN.md, "Judging a calibration"), from what the
+ *        pipeline measured on the final calibration. Every threshold is a setting; the
+ *        README gives the evidence for each default.
+ *
+ * Refusing reasons (the data do not support the calibration): planar, undetermined,
+ * worse_than_raw, collapsed, and coverage when the directions point one way
+ * (direction_spread < min_spread). The others (coverage, not_converged,
+ * field_implausible, outliers, clipping, motion) make the verdict usable at best.
+ */
+#include "trical_internal.h"
+
+/* Flat directions are a ring (a device turned about one axis), not a cap, when the
+ * squared distances from their mean within the plane vary little: mean(rho^2)^2 /
+ * mean(rho^4) is 1 on a circle, 3/4 on a uniformly filled disc (a cap, a blob). */
+#define TRICAL_RING_RATIO ((trical_real)0.9)
+
+/* worse_than_raw compares with the raw readings only where they resemble field vectors:
+ * when the offset is many times the field (a raw ADC), |raw| hardly varies however the
+ * sensor turns, and the "before" error says nothing about the raw directions. */
+#define TRICAL_RAW_OFFSET_LIMIT 2
+
+static void add(trical_result *r, trical_reason reason, int refuses) {
+    r->reasons |= (unsigned)reason;
+    if (refuses) r->refusing |= (unsigned)reason;
+}
+
+void trical_verdict_judge(const trical_settings *s, const trical_problem *p, trical_result *r) {
+    r->reasons = r->refusing = 0;
+    if (r->direction_spread < s->min_spread)
+        add(r, TRICAL_REASON_COVERAGE, 1);
+    else if (r->coverage_gap_deg > s->coverage_gap_deg)
+        add(r, TRICAL_REASON_COVERAGE, 0);
+    if (r->planar_ratio < s->planar_ratio &&
+        trical_coverage_ring(p->samples, p->n, r->matrix, r->offset, r->planar_normal) > TRICAL_RING_RATIO)
+        add(r, TRICAL_REASON_PLANAR, 1);
+    if (!(r->relative_se <= s->max_relative_se) || !(r->reading_se <= s->max_reading_se))
+        add(r, TRICAL_REASON_UNDETERMINED, 1);
+    const trical_real offset = TRICAL_SQRT(r->offset[0] * r->offset[0] + r->offset[1] * r->offset[1] +
+                                           r->offset[2] * r->offset[2]);
+    if (r->magnitude_rms_after > r->magnitude_rms_before && offset <= TRICAL_RAW_OFFSET_LIMIT * r->field_magnitude)
+        add(r, TRICAL_REASON_WORSE_THAN_RAW, 1);
+    if (!r->converged) add(r, TRICAL_REASON_NOT_CONVERGED, 0);
+    if (!(r->singular_ratio >= s->collapse_ratio) || !(r->growth_ratio * s->collapse_ratio <= 1))
+        add(r, TRICAL_REASON_COLLAPSED, 1);
+    if ((s->field_min > 0 && r->field_magnitude < s->field_min) ||
+        (s->field_max > 0 && r->field_magnitude > s->field_max))
+        add(r, TRICAL_REASON_FIELD_IMPLAUSIBLE, 0);
+    if (r->residual_kurtosis > s->outlier_kurtosis) add(r, TRICAL_REASON_OUTLIERS, 0);
+    if (r->clipped > 0) add(r, TRICAL_REASON_CLIPPING, 0);
+    r->verdict = r->refusing ? TRICAL_VERDICT_REFUSED : r->reasons ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD;
+}
