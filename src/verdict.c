@@ -4,10 +4,11 @@
  *        pipeline measured on the final calibration. Every threshold is a setting; the
  *        README gives the evidence for each default.
  *
- * Refusing reasons (the data do not support the calibration): planar, undetermined,
- * worse_than_raw, collapsed, and coverage when the directions point one way
- * (direction_spread < min_spread). The others (coverage, not_converged,
- * field_implausible, outliers, clipping, motion) make the verdict usable at best.
+ * Refusing reasons (the data do not support the calibration): planar, undetermined (a
+ * standard error above its limit), worse_than_raw, collapsed, and coverage when the
+ * directions point one way (direction_spread < min_spread). The others (coverage of part of
+ * the sphere, undetermined when there are fewer than two readings per parameter,
+ * not_converged, field_implausible, outliers, clipping, motion) make it usable at best.
  */
 #include "trical_internal.h"
 
@@ -37,6 +38,9 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, tri
         add(r, TRICAL_REASON_PLANAR, 1);
     if (!(r->relative_se <= s->max_relative_se) || !(r->reading_se <= s->max_reading_se))
         add(r, TRICAL_REASON_UNDETERMINED, 1);
+    else if (r->samples < 2 * (size_t)trical_model_parameters(r->model))
+        add(r, TRICAL_REASON_UNDETERMINED, 0); /* fewer than 2 readings a parameter: the fit cannot be
+                                                  checked against the noise (residual variance from < p dof) */
     const trical_real offset = TRICAL_SQRT(r->offset[0] * r->offset[0] + r->offset[1] * r->offset[1] +
                                            r->offset[2] * r->offset[2]);
     if (r->magnitude_rms_after > r->magnitude_rms_before && offset <= TRICAL_RAW_OFFSET_LIMIT * r->field_magnitude)

@@ -347,7 +347,7 @@ _units_option = click.option(
 _force_option = click.option(
     "--force", is_flag=True, default=False,
     help="Write the outputs even when the verdict is refused (the JSON then says \"verdict\": "
-         "\"refused\"); the exit status is still 3 without it.")
+         "\"refused\"); the exit status is 3 all the same. Example: --force")
 _require_option = click.option(
     "--require", type=click.Choice(["usable", "good"]), default="usable", show_default=True,
     help="The verdict needed for exit status 0 and written files: usable (the default) or good "

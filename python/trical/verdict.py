@@ -63,6 +63,9 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
         axis = direction_words(r["planar_normal"]).replace("+", "").replace("-", "")
         return (f"the directions lie near one plane: the device was turned only about its {axis} axis; "
                 "also tilt it (nose up and down, roll it on its side) and record again")
+    if code == "undetermined" and not refuses:
+        return (f"only {r['samples']} readings for the {_trical.model_name(r['model'])} model's parameters: too few "
+                "to check the fit against the noise (its standard errors rest on few residuals); record more readings")
     if code == "undetermined":
         return (f"the readings do not determine the {_trical.model_name(r['model'])} model: its largest standard error is "
                 f"{100 * r['relative_se']:.2g} % of the field ({r['reading_se']:.2g} per reading, where pure noise "

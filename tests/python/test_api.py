@@ -50,7 +50,11 @@ def test_module_surface():
     assert set(trical.SETTINGS) == {
         "lambda_", "initial_step", "armijo_alpha", "backtrack_beta", "max_iterations", "max_backtracks",
         "relative_tolerance", "gradient_tolerance", "step_tolerance", "collapse_ratio", "min_spread",
+        "coverage_gap_deg", "planar_ratio", "max_relative_se", "max_reading_se", "outlier_kurtosis",
+        "field_min", "field_max",
     }
+    assert trical.MODELS == ("full", "diagonal", "offset", "auto") and trical.DEFAULT_MODEL == "auto"
+    assert issubclass(trical.RefusedError, trical.CalibrationError)
 
 
 def test_version_matches_package_metadata():
@@ -113,7 +117,7 @@ def test_result_fields(mag_data):
     assert trical.calibrate(y, sensor="accel").initial_estimate == "identity"
     assert set(cal.metrics) == {
         "samples", "magnitude_rms_before", "magnitude_rms_after", "condition_number", "singular_ratio",
-        "direction_spread",
+        "growth_ratio", "direction_spread", "residual_kurtosis", "relative_se", "reading_se", "planar_ratio",
     }
     assert cal.metrics["samples"] == len(y)
     assert cal.metrics["magnitude_rms_after"] < 0.02 < cal.metrics["magnitude_rms_before"]
@@ -297,14 +301,21 @@ def test_planar_readings():
     assert e.value.status == _trical.STATUS_ERROR_DEGENERATE_INPUT
 
 
-def test_narrow_cone_fails_with_advice():
-    y, _, _ = synthetic(n=80, sigma=0.002, seed=12, zmin=0.8)  # a cone of half-angle 37 degrees
-    with pytest.raises(trical.CalibrationError, match="collapsed.*rotate the sensor") as e:
-        trical.calibrate(y, method="gn")
-    assert e.value.status == _trical.STATUS_ERROR_COLLAPSED
-    with pytest.raises(trical.CalibrationError, match="not an ellipsoid.*method 'gn'") as e:
-        trical.calibrate(y, method="ellipsoid")
-    assert e.value.status == _trical.STATUS_ERROR_NOT_ELLIPSOID
+def test_narrow_cone_is_refused_with_advice():
+    """A cone of half-angle 37 degrees (the old collapse case): gn's full model collapses or is
+    undetermined, and auto's smaller models cannot be trusted either: refused, with the
+    calibration and its reasons on the exception; force=True returns it instead."""
+    y, _, _ = synthetic(n=80, sigma=0.002, seed=12, zmin=0.8)
+    with pytest.raises(trical.RefusedError, match="calibration refused") as e:
+        trical.calibrate(y, method="gn", model="full")
+    assert e.value.status == _trical.STATUS_ERROR_REFUSED
+    assert e.value.calibration.verdict == "refused" and e.value.reasons
+    assert {r.code for r in e.value.reasons if r.refuses} & {"collapsed", "undetermined", "coverage"}
+    cal = trical.calibrate(y, method="gn", model="full", force=True)
+    assert cal.verdict == "refused" and cal.reasons == e.value.reasons
+    with pytest.raises(trical.CalibrationError, match="not an ellipsoid.*method 'gn'") as e2:
+        trical.calibrate(y, method="ellipsoid", model="full")
+    assert e2.value.status == _trical.STATUS_ERROR_NOT_ELLIPSOID
 
 
 @pytest.mark.parametrize(
@@ -416,9 +427,10 @@ def test_constructor_validates():
 def test_binding_default_settings():
     s = _trical.default_settings(_trical.SENSOR_MAG, _trical.METHOD_PAPER)
     assert list(s) == [
-        "sensor", "method", "canonical", "lambda", "initial_step", "armijo_alpha", "backtrack_beta",
+        "sensor", "method", "canonical", "model", "lambda", "initial_step", "armijo_alpha", "backtrack_beta",
         "max_iterations", "max_backtracks", "relative_tolerance", "gradient_tolerance", "step_tolerance",
-        "collapse_ratio", "min_spread",
+        "collapse_ratio", "min_spread", "coverage_gap_deg", "planar_ratio", "max_relative_se", "max_reading_se",
+        "outlier_kurtosis", "field_min", "field_max",
     ]
     assert (s["sensor"], s["method"], s["canonical"]) == (1, 0, 0)
     assert (s["lambda"], s["initial_step"], s["armijo_alpha"], s["backtrack_beta"]) == (1.0, 1.0, 0.3, 0.5)

@@ -150,11 +150,11 @@ def test_suarez_mpu6050_multipos(shared_data, tmp_path):
     assert rms_after(cal, means) < rms_before(means) / 8
 
 
-def test_mpu6050_static_poses_ml_warns_when_not_converged(shared_data, tmp_path):
-    """The static readings alone (ten poses, 3464 of 4635 readings in the first): the
-    maximum-likelihood estimate is poorly determined and `ml` drifts to its iteration cap.
-    The command still reports the result, says NOT converged, and warns on stderr; the
-    accelerometer's default (`gn`) converges on the same file."""
+def test_mpu6050_static_poses_get_the_diagonal_model(shared_data, tmp_path):
+    """The static readings alone (ten poses, 3464 of 4635 readings in the first): the full
+    model's weakest parameters are determined no better than pure noise would (reading_se > 1;
+    forced, it is refused as undetermined), so auto takes the diagonal model, says why, and the
+    error falls more than 5x with either solver."""
     path = shared_data / "suarez_mpu6050_multipos" / "example_data_calibration.csv"
     y = read_samples(str(path)).data
     starts, ends = np.loadtxt(path.parent / "reference_static_intervals.csv", delimiter=",").astype(int)
@@ -163,8 +163,9 @@ def test_mpu6050_static_poses_ml_warns_when_not_converged(shared_data, tmp_path)
                header="ax,ay,az", comments="")
     r = run_trical("calibrate", static, "--sensor", "accel", "--method", "ml")
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
-    assert "NOT converged" in r.stdout
-    assert "warning: the solver stopped at its iteration cap" in r.stderr
+    assert "model diagonal" in r.stdout and "auto: the readings do not determine the larger models" in r.stdout
+    r = run_trical("calibrate", static, "--sensor", "accel", "--model", "full")
+    assert r.returncode == 3 and "undetermined" in r.stdout and "calibration refused" in r.stderr
     cal, before, after, out = calibrate_file(tmp_path, static, "accel")
     assert "method gn" in out and after < before / 5
 

@@ -43,11 +43,8 @@ def noisy(n, seed, sensor):
 def test_scaling_and_metrics(sensor):
     for n in SIZES:
         y = noisy(n, n, sensor)
-        cal = trical.calibrate(y, sensor=sensor, method="ellipsoid")
-        if sensor == "mag":
-            c, s = sphere_fit(y)
-        else:
-            c, s = np.zeros(3), float(np.sqrt(np.mean(np.sum(y * y, axis=1))))
+        cal = trical.calibrate(y, sensor=sensor, method="ellipsoid", model="full", force=True)
+        c, s = sphere_fit(y)  # every sensor: the centre of the sphere fit (translation invariance)
         np.testing.assert_allclose(cal.center, c, rtol=0, atol=1e-10 * s, err_msg=f"N {n}")
         assert cal.scale == pytest.approx(s, rel=1e-12), n
         r = np.linalg.norm(y, axis=1)
@@ -67,6 +64,6 @@ def test_ellipsoid_fit():
         y = noisy(n, 100 + n, "mag")
         c, s = sphere_fit(y)
         M, b = ellipsoid_fit(y, c, s)
-        cal = trical.calibrate(y, sensor="mag", method="ellipsoid")
+        cal = trical.calibrate(y, sensor="mag", method="ellipsoid", model="full", force=True)
         np.testing.assert_allclose(cal.matrix, M, rtol=0, atol=1e-9 * np.abs(M).max(), err_msg=f"N {n}")
         np.testing.assert_allclose(cal.offset, b, rtol=0, atol=1e-9 * s, err_msg=f"N {n}")

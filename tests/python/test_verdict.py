@@ -1,0 +1,333 @@
+"""Judging a calibration (DESIGN.md): translation invariance, reduced models, uncertainty, and
+the verdict with its reasons, each triggered by a case built for it beside a near miss.
+
+Evidence, not regression values: the truths are synthetic (known T, h, directions) and the
+z-score test compares the reported standard errors with the spread over seeded repetitions.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import trical
+from conftest import run_trical
+
+
+def polar(A):
+    U, s, Vt = np.linalg.svd(A)
+    return Vt.T @ np.diag(s) @ Vt
+
+
+def cap_dirs(rng, n, cap_deg=180.0):
+    """n directions uniform on the cap of half-angle cap_deg about +z (180: the sphere)."""
+    z = rng.uniform(np.cos(np.radians(cap_deg)), 1, n)
+    phi = rng.uniform(0, 2 * np.pi, n)
+    s = np.sqrt(1 - z * z)
+    return np.column_stack([s * np.cos(phi), s * np.sin(phi), z])
+
+
+def sensor_truth(rng, kind):
+    T = np.eye(3) + rng.uniform(-0.05, 0.05, (3, 3))
+    h = rng.uniform(-0.3, 0.3, 3)
+    if kind == "mag":
+        T = T @ np.diag([1.2, 0.9, 1.0])
+        h = 5 * h
+    return T, h
+
+
+def readings(rng, T, h, n_dirs, sigma):
+    return n_dirs @ T.T + h + sigma * rng.standard_normal(n_dirs.shape)
+
+
+def codes(cal, refusing=None):
+    return {r.code for r in cal.reasons if refusing is None or r.refuses == refusing}
+
+
+def six_poses(rng, per, tilt_deg=3.0):
+    out = []
+    for axis in range(3):
+        for sign in (1, -1):
+            v = np.zeros(3)
+            v[axis] = sign
+            v = v + np.radians(tilt_deg) * rng.standard_normal(3)
+            out += [v / np.linalg.norm(v)] * per
+    return np.array(out)
+
+
+def yaw_only(rng, n, wobble_deg, inclination_deg=60.0):
+    """A device turned about its z axis only, tilted at random by up to wobble_deg: the field
+    (inclination below the horizontal) in the sensor's frame."""
+    inc = np.radians(inclination_deg)
+    f = np.array([np.cos(inc), 0.0, -np.sin(inc)])
+    out = []
+    for k in range(n):
+        psi = 2 * np.pi * k / n
+        a, b = np.radians(wobble_deg) * rng.uniform(-1, 1, 2)
+        Rz = np.array([[np.cos(psi), -np.sin(psi), 0], [np.sin(psi), np.cos(psi), 0], [0, 0, 1]])
+        Rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+        Ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
+        out.append((Rz @ Rx @ Ry).T @ f)
+    return np.array(out)
+
+
+# ----------------------------------------------------------------- translation invariance
+
+
+@pytest.mark.parametrize("sensor", ["accel", "mag"])
+@pytest.mark.parametrize("method", ["paper", "quartic", "ellipsoid", "gn", "ml"])
+def test_translation_invariance(sensor, method):
+    """calibrate(y + c) == calibrate(y) with offset b + c, for an offset 14x the field (a raw
+    ADC). The sphere-fit centre moves with the data, so the scaled problem is the same up to
+    the rounding of y + c: relative 1e-9 (double, |c| / field = 14; descents stop on a relative
+    decrease of 100 eps, whose position moves by about sqrt of that, 1e-6 of the noise)."""
+    rng = np.random.default_rng(3)
+    T, h = sensor_truth(rng, sensor)
+    n = 60 if method in ("paper", "quartic") else 400
+    y = readings(rng, T, h, cap_dirs(rng, n), 0.005) * 1000
+    c = np.array([14000.0, -9000.0, 5000.0])
+    kw = dict(sensor=sensor, method=method, model="full", force=True)
+    a = trical.calibrate(y, **kw)
+    b = trical.calibrate(y + c, **kw)
+    tol = 1e-6 if method in ("paper", "quartic") else 1e-9
+    np.testing.assert_allclose(b.matrix, a.matrix, rtol=0, atol=tol * np.abs(a.matrix).max())
+    np.testing.assert_allclose(b.offset - c, a.offset, rtol=0, atol=tol * 1000 * 14)
+    assert a.verdict == b.verdict and codes(a) == codes(b)
+
+
+def test_raw_adc_accelerometer_is_calibrated():
+    """Offset 14x the field, readings in counts (an unsigned ADC): calibrated, not refused."""
+    rng = np.random.default_rng(9)
+    T, h = sensor_truth(rng, "accel")
+    y = np.round(readings(rng, T, h, cap_dirs(rng, 300), 0.005) * 1000 + 14000)
+    cal = trical.calibrate(y, sensor="accel")
+    assert cal.verdict == "good" and cal.model == "full", cal.reasons
+    assert cal.metrics["magnitude_rms_after"] < 0.007  # noise 0.5 % (+ rounding of 1 count)
+
+
+def test_mpu6050_static_means_shifted_by_half_a_g(shared_data):
+    """The MPU-6050's ten static means and the same shifted by +0.5 g on every axis calibrate
+    alike: offsets differ by the shift, matrices agree to rounding."""
+    from trical.io import read_samples
+
+    path = shared_data / "suarez_mpu6050_multipos" / "example_data_calibration.csv"
+    y = read_samples(str(path)).data
+    starts, ends = np.loadtxt(path.parent / "reference_static_intervals.csv", delimiter=",").astype(int)
+    means = np.array([y[a:b + 1].mean(axis=0) for a, b in zip(starts, ends)])
+    shift = 0.5 * 16384  # +-2 g range: 16384 counts per g
+    a = trical.calibrate(means, sensor="accel", force=True)
+    b = trical.calibrate(means + shift, sensor="accel", force=True)
+    np.testing.assert_allclose(b.matrix, a.matrix, rtol=0, atol=1e-9 * np.abs(a.matrix).max())
+    np.testing.assert_allclose(b.offset - shift, a.offset, rtol=0, atol=1e-6 * 16384)
+    assert a.model == b.model and a.verdict == b.verdict
+    assert a.metrics["magnitude_rms_after"] < 0.01 * a.metrics["magnitude_rms_before"] + 1e-3
+
+
+# ------------------------------------------------------------------------- uncertainty
+
+
+@pytest.mark.parametrize("sensor, method, cap", [("accel", "gn", 180), ("accel", "gn", 120),
+                                                 ("mag", "ml", 180), ("mag", "ml", 120)])
+def test_standard_errors_match_the_spread(sensor, method, cap):
+    """Over 200 seeded data sets (N = 300, 1 % noise), the RMS of (estimate - truth) / standard
+    error lies in [0.8, 1.25] for each of the 12 entries of M and b. With 200 draws the RMS of
+    unit normals has a standard deviation of 1/sqrt(400) = 0.05: the interval is +-4 of those
+    around 1, allowing the ~10 % that a linearised covariance may be off at 1 % noise."""
+    rng0 = np.random.default_rng(42)
+    T, h = sensor_truth(rng0, sensor)
+    M_true = polar(np.linalg.inv(T))
+    z = []
+    for k in range(200):
+        rng = np.random.default_rng(k)
+        y = readings(rng, T, h, cap_dirs(rng, 300, cap), 0.01)
+        cal = trical.calibrate(y, sensor=sensor, method=method, model="full", force=True)
+        z.append(np.concatenate([((cal.matrix - M_true) / cal.uncertainty_matrix).ravel(),
+                                 (cal.offset - h) / cal.uncertainty_offset]))
+    rms = np.sqrt(np.mean(np.square(z), axis=0))
+    assert np.all((rms >= 0.8) & (rms <= 1.25)), np.round(rms, 3)
+
+
+# ------------------------------------------------------------------------------ models
+
+
+def test_six_poses_auto_takes_diagonal_and_full_is_undetermined():
+    """Six static faces, 200 noisy readings each: the cross-coupling is seen only through
+    the noise (reading_se about 1), so full is refused as undetermined, and auto takes the
+    diagonal model, which recovers the per-axis scales and offsets to the noise."""
+    rng = np.random.default_rng(6)
+    T = np.diag([1.03, 0.97, 1.01])
+    h = np.array([0.02, -0.03, 0.01])
+    y = readings(rng, T, h, six_poses(rng, 200), 0.003)
+    with pytest.raises(trical.RefusedError) as e:
+        trical.calibrate(y, sensor="accel", model="full")
+    assert "undetermined" in {r.code for r in e.value.reasons if r.refuses}
+    assert e.value.calibration.metrics["reading_se"] > 0.7
+    cal = trical.calibrate(y, sensor="accel")
+    assert cal.model == "diagonal" and cal.verdict == "good", cal.reasons
+    # 1200 readings at 0.3 % noise: se of a scale ~ 0.003 / sqrt(200): 5 se = 1e-3
+    np.testing.assert_allclose(np.diag(cal.matrix), 1 / np.diag(T), atol=1.2e-3)
+    np.testing.assert_allclose(cal.offset, h, atol=1.2e-3)
+    assert np.count_nonzero(cal.matrix - np.diag(np.diag(cal.matrix))) == 0
+
+
+@pytest.mark.parametrize("model", ["diagonal", "offset"])
+@pytest.mark.parametrize("method", ["gn", "ml", "ellipsoid"])
+def test_reduced_models_recover_their_truth(model, method):
+    rng = np.random.default_rng(11)
+    T = np.diag([1.1, 0.9, 1.0]) if model == "diagonal" else 1.05 * np.eye(3)
+    h = np.array([0.4, -0.2, 0.1])
+    y = readings(rng, T, h, cap_dirs(rng, 2000), 0.01)
+    cal = trical.calibrate(y, sensor="mag", method=method, model=model)
+    assert cal.model == model
+    # 2000 readings at 1 %: standard errors ~ 0.01 * sqrt(5 / 2000) = 5e-4; 6 se
+    np.testing.assert_allclose(cal.matrix, np.linalg.inv(T), atol=3e-3)
+    np.testing.assert_allclose(cal.offset, h, atol=3e-3)
+
+
+# ------------------------------------------------------------------------ the reasons
+
+
+def test_blob_is_refused_and_a_120_degree_cap_is_not():
+    rng = np.random.default_rng(1)
+    T, h = sensor_truth(rng, "mag")
+    blob = readings(rng, T, h, cap_dirs(rng, 2000, 10), 0.01)
+    with pytest.raises(trical.RefusedError) as e:
+        trical.calibrate(blob, sensor="mag")
+    assert {r.code for r in e.value.reasons if r.refuses} & {"undetermined", "coverage", "collapsed"}
+    cap = readings(rng, T, h, cap_dirs(rng, 2000, 120), 0.01)
+    cal = trical.calibrate(cap, sensor="mag")
+    assert cal.verdict != "refused" and cal.model == "full"
+
+
+def test_nothing_refused_on_caps_of_120_degrees_and_full_spheres():
+    """100 seeded 120-degree caps and 100 full spheres, both sensors' defaults, N from 30 to
+    3000 and noise 0.1-2 %: no refusal (the first rule's other half)."""
+    refused = []
+    for seed in range(100):
+        rng = np.random.default_rng(1000 + seed)
+        sensor = "accel" if seed % 2 else "mag"
+        T, h = sensor_truth(rng, sensor)
+        for cap in (120, 180):
+            n = int(rng.choice([30, 100, 300, 3000]))
+            sigma = float(rng.choice([0.001, 0.005, 0.01, 0.02]))
+            y = readings(rng, T, h, cap_dirs(rng, n, cap), sigma) * 1000
+            cal = trical.calibrate(y, sensor=sensor, force=True)
+            if cal.verdict == "refused":
+                refused.append((seed, sensor, cap, n, sigma, [r.code for r in cal.reasons]))
+    assert not refused, refused
+
+
+def test_yaw_only_is_planar_and_the_near_miss_is_not():
+    rng = np.random.default_rng(2)
+    T, h = sensor_truth(rng, "mag")
+    y = readings(rng, T, h, yaw_only(rng, 2000, 3), 0.01)
+    cal = trical.calibrate(y, sensor="mag", model="full", force=True)
+    assert cal.verdict == "refused" and "planar" in codes(cal, refusing=True)
+    auto = trical.calibrate(y, sensor="mag", force=True)  # no smaller model is determined either
+    assert auto.verdict == "refused" and "planar" in codes(auto, refusing=True)
+    near = readings(rng, T, h, yaw_only(rng, 2000, 45, inclination_deg=0), 0.01)
+    cal = trical.calibrate(near, sensor="mag")
+    assert "planar" not in codes(cal) and cal.verdict != "refused"
+
+
+def test_sliding_log_is_refused():
+    """A magnetometer that barely turned (3-degree blob) behind a hard-iron offset 2x the field:
+    the calibration that once came out 56x worse than raw is refused."""
+    rng = np.random.default_rng(4)
+    T, h = sensor_truth(rng, "mag")
+    y = readings(rng, T, np.array([2.0, -1.0, 0.5]), cap_dirs(rng, 3000, 3), 0.01) * 400
+    for method in ("ml", "gn"):
+        with pytest.raises(trical.RefusedError):
+            trical.calibrate(y, sensor="mag", method=method)
+
+
+def test_outliers_are_flagged_and_clean_data_are_not():
+    rng = np.random.default_rng(5)
+    T, h = sensor_truth(rng, "mag")
+    y = readings(rng, T, h, cap_dirs(rng, 3000), 0.01)
+    assert "outliers" not in codes(trical.calibrate(y, sensor="mag"))
+    bad = y.copy()
+    idx = rng.choice(len(y), 60, replace=False)  # 2 %, moved by half the field
+    bad[idx] += 0.5 * rng.standard_normal((60, 3))
+    cal = trical.calibrate(bad, sensor="mag", force=True)
+    assert "outliers" in codes(cal) and cal.verdict != "good"
+
+
+def test_clipping_at_int16_rails():
+    rng = np.random.default_rng(7)
+    T, h = sensor_truth(rng, "accel")
+    y = readings(rng, T, h, cap_dirs(rng, 3000), 0.005)
+    fine = np.round(y * 30000)
+    assert "clipping" not in codes(trical.calibrate(fine, sensor="accel"))
+    clipped = np.clip(np.round(y * 34000), -32768, 32767)  # a few % beyond the rails
+    cal = trical.calibrate(clipped, sensor="accel", force=True)
+    assert "clipping" in codes(cal) and cal.clipped > 0 and cal.verdict != "good"
+
+
+def test_units_mismatch_is_flagged():
+    rng = np.random.default_rng(8)
+    T, h = sensor_truth(rng, "mag")
+    y = readings(rng, T, h, cap_dirs(rng, 2000), 0.01)
+    ok = trical.calibrate(y * 48, sensor="mag", units="uT")  # 48 uT: plausible
+    assert "field_implausible" not in codes(ok) and ok.input_unit == "uT"
+    bad = trical.calibrate(y * 480, sensor="mag", units="uT")  # the readings were in mG
+    assert "field_implausible" in codes(bad) and bad.verdict == "usable"
+    assert "check --units" in [r for r in bad.reasons if r.code == "field_implausible"][0].message
+    with pytest.raises(ValueError, match="magnetometer"):
+        trical.calibrate(y, sensor="accel", units="uT")
+
+
+def test_not_converged_is_usable_not_good():
+    rng = np.random.default_rng(9)
+    T, h = sensor_truth(rng, "mag")
+    y = readings(rng, T, h, cap_dirs(rng, 500), 0.01)
+    cal = trical.calibrate(y, sensor="mag", method="paper", max_iterations=3, force=True)
+    assert not cal.converged and "not_converged" in codes(cal) and cal.verdict != "good"
+
+
+# -------------------------------------------------------------------------- the command
+
+
+def test_cli_refused_exits_3_and_writes_nothing_unless_forced(tmp_path):
+    rng = np.random.default_rng(10)
+    T, h = sensor_truth(rng, "mag")
+    path = tmp_path / "blob.csv"
+    np.savetxt(path, readings(rng, T, h, cap_dirs(rng, 2000, 10), 0.01) * 400, delimiter=",")
+    out, header = tmp_path / "p.json", tmp_path / "p.h"
+    r = run_trical("calibrate", path, "--sensor", "mag", "--output", out, "--header", header)
+    assert r.returncode == 3 and "Traceback" not in r.stderr
+    assert "verdict: REFUSED" in r.stdout and "--force" in r.stderr
+    assert not out.exists() and not header.exists()
+    r = run_trical("calibrate", path, "--sensor", "mag", "--output", out, "--force")
+    assert r.returncode == 3 and out.exists()
+    d = json.loads(out.read_text())
+    assert d["verdict"] == "refused" and all({"code", "message"} <= set(x) for x in d["reasons"])
+
+
+def test_cli_require_good_and_usable_warnings(tmp_path):
+    rng = np.random.default_rng(12)
+    T, h = sensor_truth(rng, "accel")
+    path = tmp_path / "hemi.csv"
+    np.savetxt(path, readings(rng, T, h, cap_dirs(rng, 2000, 90), 0.005), delimiter=",")
+    r = run_trical("calibrate", path, "--sensor", "accel", "--output", tmp_path / "a.json")
+    assert r.returncode == 0 and "verdict: USABLE" in r.stdout
+    assert "warning: coverage: no readings within" in r.stderr and "pointing up" in r.stderr
+    r = run_trical("calibrate", path, "--sensor", "accel", "--require", "good", "--output", tmp_path / "b.json")
+    assert r.returncode == 3 and not (tmp_path / "b.json").exists()
+
+
+def test_json_carries_the_judgment(tmp_path):
+    rng = np.random.default_rng(13)
+    T, h = sensor_truth(rng, "mag")
+    cal = trical.calibrate(readings(rng, T, h, cap_dirs(rng, 1000, 90), 0.01), sensor="mag", units="gauss")
+    path = tmp_path / "c.json"
+    cal.save(path)
+    d = json.loads(path.read_text())
+    for key in ("model", "verdict", "reasons", "coverage", "uncertainty", "field_magnitude", "rejected"):
+        assert key in d, key
+    assert set(d["coverage"]) >= {"fraction", "cells", "missing"} and d["coverage"]["cells"] == 106
+    assert np.array(d["uncertainty"]["matrix"]).shape == (3, 3)
+    back = trical.Calibration.load(path)
+    assert back.verdict == cal.verdict and back.reasons == cal.reasons and back.model == cal.model
+    np.testing.assert_array_equal(back.uncertainty_matrix, cal.uncertainty_matrix)
+    assert "center" not in d and "scale" not in d  # the prescaling lives under "solver"
