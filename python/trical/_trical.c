@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "trical.h"
+#include "trical_internal.h" /* trical_coverage_cell: the coverage figure draws the core's cells */
 
 #if defined(TRICAL_USE_FLOAT)
 #error "the Python extension needs the double build of the C core (TRICAL_REAL=double)"
@@ -523,6 +524,31 @@ static PyObject *py_method_from_name(PyObject *self, PyObject *arg) {
     return PyLong_FromLong((long)m);
 }
 
+PyDoc_STRVAR(coverage_cells_doc,
+             "coverage_cells(directions) -> bytes: the cell (0 .. COVERAGE_CELLS - 1) of the core's\n"
+             "equal-area partition holding each row of directions, a C-contiguous (N, 3) buffer of doubles\n"
+             "(unit vectors); one byte per row.");
+
+static PyObject *py_coverage_cells(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer view;
+    if (PyObject_GetBuffer(arg, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+    if (!native_double_format(view.format) || view.ndim != 2 || view.shape[1] != 3) {
+        PyBuffer_Release(&view);
+        PyErr_SetString(PyExc_ValueError, "directions must be a C-contiguous (N, 3) buffer of doubles");
+        return NULL;
+    }
+    const Py_ssize_t n = view.shape[0];
+    PyObject *out = PyBytes_FromStringAndSize(NULL, n);
+    if (out) {
+        char *cells = PyBytes_AS_STRING(out);
+        const double *u = view.buf;
+        for (Py_ssize_t k = 0; k < n; k++) cells[k] = (char)trical_coverage_cell(u + 3 * k);
+    }
+    PyBuffer_Release(&view);
+    return out;
+}
+
 PyDoc_STRVAR(model_name_doc, "model_name(model) -> str or None: the contract name of a model code.");
 
 static PyObject *py_model_name(PyObject *self, PyObject *arg) {
@@ -584,6 +610,7 @@ static PyMethodDef methods[] = {
     {"method_from_name", py_method_from_name, METH_O, method_from_name_doc},
     {"stop_reason_name", py_stop_reason_name, METH_O, stop_reason_name_doc},
     {"model_name", py_model_name, METH_O, model_name_doc},
+    {"coverage_cells", py_coverage_cells, METH_O, coverage_cells_doc},
     {"reason_name", py_reason_name, METH_O, reason_name_doc},
     {"verdict_name", py_verdict_name, METH_O, verdict_name_doc},
     {"status_str", py_status_str, METH_O, status_str_doc},

@@ -20,6 +20,7 @@ import numpy as np
 from . import _trical
 from .calibration import (DEFAULT_METHODS, METHODS, MODELS, UNITS, Calibration, CalibrationError,
                           InputError, RefusedError, calibrate as api_calibrate)
+from . import report as report_mod
 from .io import InputFileError, Samples, read_samples
 
 EXIT_OK = 0
@@ -535,37 +536,45 @@ def _silence_stdout() -> None:
                    "iterations over all readings. Example: --descent-samples 500")
 @click.option("--dpi", type=click.IntRange(min=30, max=600), default=100, show_default=True,
               help="Resolution of the PNG files. Example: --dpi 150")
+@click.option("--paper-figures", is_flag=True, default=False,
+              help="Also run the paper's gradient descents (paper, quartic) for its convergence "
+                   "figures, Figs. 1-3 (slow: thousands of iterations). Example: --paper-figures")
+@_model_option
+@_units_option
+@_force_option
 def report(input, sensor, columns, output_dir, method, field, canonical, input_unit, output_unit,
-           descent_samples, dpi):
-    """Reproduce the figures of the paper's section IV for the readings in INPUT.
+           descent_samples, dpi, paper_figures, model, units, force):
+    """Calibrate the readings in INPUT and draw what a user needs to judge the result.
 
     \b
     Writes into DIR:
-      convergence.png  cost J per iteration of Algorithm 1 (method paper), log scale (Figs. 1, 2)
-      comparison.png   paper vs quartic, each evaluated with J and J0, against iteration
-                       and against time (Fig. 3)
       magnitude.png    |raw|/mean|raw| before and |calibrated|/field after, per reading
                        (Figs. 4, 5)
       projections.png  the point cloud before and after, xy, xz and yz, with the unit circle
+      coverage.png     the calibrated directions on the 106 equal-area cells of the sphere,
+                       the cells hit shaded, the emptiest region marked
+      residuals.png    histogram of |calibrated|/field - 1 against the normal (outliers)
       params.json      the calibration (--method), as 'trical calibrate --output' writes it
       summary.txt      the calibration summary and what each figure shows
+    and with --paper-figures the paper's section IV figures:
+      convergence.png  cost J per iteration of Algorithm 1 (method paper), log scale (Figs. 1, 2)
+      comparison.png   paper vs quartic, each evaluated with J and J0, against iteration
+                       and against time (Fig. 3)
 
     \b
     Examples:
       trical report noisy_raw_data.csv --sensor mag --output-dir report
       trical report session.csv --sensor accel --columns acc_x,acc_y,acc_z -d report
     """
-    from . import report as report_mod
-
     if os.path.exists(output_dir) and not os.path.isdir(output_dir):
         raise CLIError(EXIT_INPUT, f"--output-dir {output_dir}: exists and is not a folder")
     samples = load_samples(input, columns)
-    cal = run_calibration(samples, sensor, method, field=field, canonical=canonical,
-                          input_unit=input_unit, output_unit=output_unit)
+    cal = run_calibration(samples, sensor, method, force=force, model=model, units=units, field=field,
+                          canonical=canonical, input_unit=input_unit, output_unit=output_unit)
     try:
         rep = report_mod.build_report(samples, cal, sensor=sensor, canonical=canonical,
                                       descent_samples=descent_samples,
-                                      summary=format_summary(cal, samples))
+                                      summary=format_summary(cal, samples), paper=paper_figures)
         files = rep.render(dpi=dpi)
     finally:
         report_mod.close_all()

@@ -29,10 +29,13 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["Report", "build_report", "subsample_indices", "FIGURES"]
+__all__ = ["Report", "build_report", "subsample_indices", "FIGURES", "PAPER_FIGURES"]
 
 #: the figure files, in the order they are described
-FIGURES = ("convergence.png", "comparison.png", "magnitude.png", "projections.png")
+FIGURES = ("magnitude.png", "projections.png", "coverage.png", "residuals.png")
+
+#: the paper's figures (``build_report(paper=True)``, ``trical report --paper-figures``)
+PAPER_FIGURES = ("convergence.png", "comparison.png")
 
 #: most points drawn in one scatter panel (the file stays small; the figure says so)
 MAX_SCATTER = 2500
@@ -120,7 +123,7 @@ def _run_descent(trical, data: np.ndarray, sensor: str, method: str, canonical: 
     t0 = time.perf_counter()
     try:
         run.cal = trical.calibrate(data, sensor=sensor, method=method, canonical=canonical,
-                                   trace=True)
+                                   trace=True, force=True)
     except (trical.InputError, trical.CalibrationError) as exc:
         run.error = " ".join(str(exc).split())
     run.wall_s = time.perf_counter() - t0
@@ -303,29 +306,110 @@ def _projections_figure(cal, samples, sensor: str) -> Figure:
     return fig
 
 
+def _coverage_figure(cal, samples, sensor: str) -> Figure:
+    """The calibrated directions on a longitude / sin(latitude) map (equal-area: every cell of
+    the core's 106-cell partition has the same area here), cells with a reading shaded."""
+    from . import _trical
+
+    out = np.asarray(cal.apply(samples.data), dtype=float)
+    norms = np.linalg.norm(out, axis=1)
+    u = np.ascontiguousarray(out[norms > 0] / norms[norms > 0, None])
+    hit = np.zeros(_trical.COVERAGE_CELLS, dtype=bool)
+    hit[np.frombuffer(_trical.coverage_cells(u), dtype=np.uint8)] = True
+    lon = np.linspace(-np.pi, np.pi, 721)
+    z = np.linspace(-1, 1, 361)
+    L, Z = np.meshgrid(lon, z)
+    R = np.sqrt(1 - Z * Z)
+    grid = np.ascontiguousarray(np.stack([R * np.cos(L), R * np.sin(L), Z], axis=-1).reshape(-1, 3))
+    cells = np.frombuffer(_trical.coverage_cells(grid), dtype=np.uint8).reshape(Z.shape)
+    fig = Figure(figsize=(10.5, 5.6), layout="constrained")
+    ax = fig.subplots()
+    ax.pcolormesh(np.degrees(lon), z, hit[cells].astype(float), cmap="Greens", vmin=-0.2, vmax=2.5,
+                  shading="auto")
+    edges = np.zeros(cells.shape, dtype=bool)  # cell boundaries, one grid step wide
+    edges[1:, :] |= cells[1:, :] != cells[:-1, :]
+    edges[:, 1:] |= cells[:, 1:] != cells[:, :-1]
+    ax.contour(np.degrees(lon), z, edges.astype(float), levels=[0.5], colors="0.6", linewidths=0.4)
+    idx = subsample_indices(u.shape[0], MAX_SCATTER)
+    ax.plot(np.degrees(np.arctan2(u[idx, 1], u[idx, 0])), u[idx, 2], ".", ms=1.5, color="k", alpha=0.5,
+            label="calibrated directions")
+    cov = cal.coverage or {}
+    if cov.get("missing"):
+        g = np.asarray(cov["gap_direction"])
+        ax.plot(np.degrees(np.arctan2(g[1], g[0])), g[2], "x", ms=14, mew=2.5, color="#d62728",
+                label=f"emptiest region: {cov['missing']}")
+    ax.set_xlim(-180, 180)
+    ax.set_ylim(-1, 1)
+    ax.set_xlabel("longitude of the calibrated direction, atan2(y, x) (degrees)")
+    ax.set_ylabel("z of the calibrated unit direction (= sin latitude)")
+    ax.legend(loc="lower left", fontsize=8)
+    what = ("the direction the sensor's axes saw 'up'" if sensor == "accel"
+            else "the field's direction in the sensor's frame")
+    fig.suptitle(f"Coverage: {100 * cov.get('fraction', 0):.0f} % of the {cov.get('cells', 106)} equal-area cells "
+                 f"hold a reading (shaded); verdict {cal.verdict}, model {cal.model}\n"
+                 f"{_source_line(samples)}\nEach point is {what}; an even, complete shading "
+                 "determines every parameter.", fontsize=9.5)
+    return fig
+
+
+def _residuals_figure(cal, samples, sensor: str) -> Figure:
+    """Histogram of |calibrated| / field - 1 against the normal of the same RMS (log scale):
+    outliers show as a heavy tail."""
+    r = np.linalg.norm(np.asarray(cal.apply(samples.data), dtype=float), axis=1) / float(cal.field) - 1
+    rms = float(np.sqrt(np.mean(r * r)))
+    fig = Figure(figsize=(9, 5), layout="constrained")
+    ax = fig.subplots()
+    lim = max(6 * rms, float(np.abs(r).max()))
+    bins = np.linspace(-lim, lim, 121)
+    ax.hist(100 * r, bins=100 * bins, color=_AFTER, alpha=0.8, label="readings")
+    x = np.linspace(-lim, lim, 400)
+    width = bins[1] - bins[0]
+    if rms > 0:
+        ax.plot(100 * x, r.size * width * np.exp(-0.5 * (x / rms) ** 2) / (rms * np.sqrt(2 * np.pi)), "k-",
+                lw=1, label=f"normal, RMS {100 * rms:.3g} %")
+    ax.set_yscale("log")
+    ax.set_ylim(bottom=0.5)
+    ax.set_xlabel("residual |calibrated| / field - 1 (%)")
+    ax.set_ylabel("readings per bin")
+    ax.legend(fontsize=8)
+    kurt = float(cal.metrics.get("residual_kurtosis", float("nan")))
+    fig.suptitle(f"Residuals of the calibration (method {cal.method}, model {cal.model}): kurtosis {kurt:.3g} "
+                 f"(normal noise: 3; a heavy tail means disturbed readings)\n{_source_line(samples)}", fontsize=9.5)
+    return fig
+
+
 def build_report(samples, cal, *, sensor: str, canonical: str = "symmetric",
-                 descent_samples: int = 1000, summary: str = "") -> Report:
-    """Run paper and quartic on (a subsample of) the readings and draw every figure.
+                 descent_samples: int = 1000, summary: str = "", paper: bool = False) -> Report:
+    """Draw the figures of a calibration: magnitude, projections, coverage, residuals; with
+    paper=True also run paper and quartic on (a subsample of) the readings for the paper's
+    convergence figures (Figs. 1-3).
 
     ``samples`` is a :class:`trical.io.Samples`; ``cal`` the calibration of all readings by
-    the method of the user's choice (the magnitude and point-cloud figures show it).
+    the method of the user's choice (every figure but the paper's shows it).
     """
     import trical
 
     data = samples.data
-    idx = subsample_indices(data.shape[0], descent_samples)
-    sub = np.ascontiguousarray(data[idx])
-    paper = _run_descent(trical, sub, sensor, "paper", canonical)
-    quartic = _run_descent(trical, sub, sensor, "quartic", canonical)
     figures = {
-        "convergence.png": _convergence_figure(paper, sensor, samples, len(idx)),
-        "comparison.png": _comparison_figure(paper, quartic, sensor, samples, len(idx)),
         "magnitude.png": _magnitude_figure(cal, samples, sensor),
         "projections.png": _projections_figure(cal, samples, sensor),
+        "coverage.png": _coverage_figure(cal, samples, sensor),
+        "residuals.png": _residuals_figure(cal, samples, sensor),
     }
+    lines = [summary] if summary else []
+    if not paper:
+        lines.append("  files: magnitude.png (Figs. 4, 5), projections.png, coverage.png, residuals.png, "
+                     "params.json, summary.txt (--paper-figures adds the paper's Figs. 1-3)")
+        return Report(figures, "\n".join(lines), [])
+    idx = subsample_indices(data.shape[0], descent_samples)
+    sub = np.ascontiguousarray(data[idx])
+    paper_run = _run_descent(trical, sub, sensor, "paper", canonical)
+    quartic = _run_descent(trical, sub, sensor, "quartic", canonical)
+    figures["convergence.png"] = _convergence_figure(paper_run, sensor, samples, len(idx))
+    figures["comparison.png"] = _comparison_figure(paper_run, quartic, sensor, samples, len(idx))
+    paper = paper_run
     warnings = [f"{r.method} failed on the {len(idx)} readings of the convergence figures: {r.error}"
                 for r in (paper, quartic) if not r.ok]
-    lines = [summary] if summary else []
     used = (f"all {len(idx)} readings" if len(idx) == data.shape[0]
             else f"{len(idx)} of {data.shape[0]} readings, evenly spaced")
     lines.append(f"  convergence figures ({used}):")
@@ -340,6 +424,6 @@ def build_report(samples, cal, *, sensor: str, canonical: str = "symmetric",
                 f"{100 * float(c.metrics['magnitude_rms_after']):.3g} %")
         else:
             lines.append(f"    {run.method:8s} failed: {run.error}")
-    lines.append("  files: convergence.png (Figs. 1, 2), comparison.png (Fig. 3), "
-                 "magnitude.png (Figs. 4, 5), projections.png, params.json, summary.txt")
+    lines.append("  files: magnitude.png (Figs. 4, 5), projections.png, coverage.png, residuals.png, "
+                 "convergence.png (Figs. 1, 2), comparison.png (Fig. 3), params.json, summary.txt")
     return Report(figures, "\n".join(lines), warnings)
