@@ -457,8 +457,9 @@ def _result(r: Dict[str, Any], sensor: str, canonical: str, field: float, input_
         # Solvers without a second cost (gn, ml) fill it with NaN: say so with None.
         cost_other_trace = None if other.size and np.isnan(other).all() else _read_only(other)
     used = dict(r["settings"])
-    for name in ("sensor", "method", "canonical", "model"):
+    for name in ("sensor", "method", "canonical"):
         del used[name]
+    used["model"] = MODELS[used["model"]]  # the model asked for ("auto"); the result's model is what it chose
     # (10, 3), one copy: matrix, offset, center, uncertainty of matrix, of offset
     rows = _read_only(np.array(r["matrix"] + (r["offset"], r["center"]) + r["uncertainty_matrix"]
                                + (r["uncertainty_offset"],), dtype=np.float64))

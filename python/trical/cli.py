@@ -233,7 +233,7 @@ def format_summary(cal: Calibration, samples: Optional[Samples] = None) -> str:
         why = {"diagonal": "a scale per axis and the offset, no cross-coupling",
                "offset": "the offset and one radius"}[cal.model]
         auto = (" (auto: the readings do not determine the larger models)"
-                if cal.settings is not None and "model" not in cal.settings else "")
+                if cal.settings is not None and cal.settings.get("model") == "auto" else "")
         lines.append(f"  model:  {cal.model}: {why}{auto}")
     lines.append(f"  calibrated = field * M @ (raw - b), {field_text(cal)}")
     lines.append(f"  offset b [{unit_in_many}], +- one standard error:")

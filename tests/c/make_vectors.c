@@ -11,6 +11,13 @@
  *                            on its line), everything else identical (ctest
  *                            vectors_match)
  *
+ * Each method's entry holds the status and its message, and, when a calibration was
+ * computed (TRICAL_OK, or TRICAL_ERROR_REFUSED: the result is filled in and its verdict
+ * says why), the calibration, its solver report and its judgment: model (what AUTO
+ * chose), verdict, reasons and refusing (lists of reason codes, in bit order),
+ * field_magnitude, uncertainty_matrix, uncertainty_offset, coverage_fraction and
+ * coverage_gap_deg.
+ *
  * When the library's results change on purpose (a solver is added or changed),
  * regenerate the files with `make_vectors write tests/vectors` and commit them.
  *
@@ -138,6 +145,28 @@ static trical_settings case_settings(const vector_case *c, trical_method method)
 
 static void write_row(FILE *f, const double *x) { fprintf(f, "[%.17g, %.17g, %.17g]", x[0], x[1], x[2]); }
 
+/* A 3x3 matrix as three rows. */
+static void write_matrix(FILE *f, const double m[3][3]) {
+    fputc('[', f);
+    for (int i = 0; i < 3; i++) {
+        write_row(f, m[i]);
+        fputs(i < 2 ? ", " : "", f);
+    }
+    fputc(']', f);
+}
+
+/* The codes of the reason bits set in `bits`, as a JSON list of strings, in bit order. */
+static void write_reasons(FILE *f, unsigned bits) {
+    const char *sep = "";
+    fputc('[', f);
+    for (int i = 0; i < TRICAL_REASON_COUNT; i++)
+        if (bits & (1u << i)) {
+            fprintf(f, "%s\"%s\"", sep, trical_reason_name((trical_reason)(1u << i)));
+            sep = ", ";
+        }
+    fputc(']', f);
+}
+
 static int write_case(FILE *f, const vector_case *c) {
     static double y[3 * MAX_SAMPLES];
     if (c->n > MAX_SAMPLES) return -1;
@@ -190,20 +219,31 @@ static int write_case(FILE *f, const vector_case *c) {
         fprintf(f, "    \"%s\": {\n", trical_method_name((trical_method)m));
         fprintf(f, "      \"status\": %d,\n", (int)st);
         fprintf(f, "      \"message\": \"%s\"", trical_status_str(st));
-        if (st == TRICAL_OK) {
-            fprintf(f, ",\n      \"matrix\": [");
-            for (int i = 0; i < 3; i++) {
-                write_row(f, r.matrix[i]);
-                fputs(i < 2 ? ", " : "", f);
-            }
-            fprintf(f, "],\n      \"offset\": ");
+        /* A refused calibration is computed and filled in too (its verdict says why). */
+        if (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) {
+            fprintf(f, ",\n      \"matrix\": ");
+            write_matrix(f, r.matrix);
+            fprintf(f, ",\n      \"offset\": ");
             write_row(f, r.offset);
             fprintf(f, ",\n      \"iterations\": %d,\n", r.iterations);
             fprintf(f, "      \"converged\": %s,\n", r.converged ? "true" : "false");
             fprintf(f, "      \"stop_reason\": \"%s\",\n", trical_stop_reason_name(r.stop_reason));
             fprintf(f, "      \"final_cost\": %.17g,\n", r.final_cost);
             fprintf(f, "      \"magnitude_rms_before\": %.17g,\n", r.magnitude_rms_before);
-            fprintf(f, "      \"magnitude_rms_after\": %.17g", r.magnitude_rms_after);
+            fprintf(f, "      \"magnitude_rms_after\": %.17g,\n", r.magnitude_rms_after);
+            fprintf(f, "      \"model\": \"%s\",\n", trical_model_name(r.model));
+            fprintf(f, "      \"verdict\": \"%s\",\n", trical_verdict_name(r.verdict));
+            fprintf(f, "      \"reasons\": ");
+            write_reasons(f, r.reasons);
+            fprintf(f, ",\n      \"refusing\": ");
+            write_reasons(f, r.refusing);
+            fprintf(f, ",\n      \"field_magnitude\": %.17g,\n", r.field_magnitude);
+            fprintf(f, "      \"uncertainty_matrix\": ");
+            write_matrix(f, r.uncertainty_matrix);
+            fprintf(f, ",\n      \"uncertainty_offset\": ");
+            write_row(f, r.uncertainty_offset);
+            fprintf(f, ",\n      \"coverage_fraction\": %.17g,\n", r.coverage_fraction);
+            fprintf(f, "      \"coverage_gap_deg\": %.17g", r.coverage_gap_deg);
         }
         fprintf(f, "\n    }%s\n", m + 1 < TRICAL_METHOD_COUNT ? "," : "");
     }

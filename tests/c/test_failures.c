@@ -5,12 +5,14 @@
  *
  *  NULL_ARGUMENT, TOO_FEW_SAMPLES, NONFINITE_INPUT (NaN, +Inf, -Inf anywhere),
  *  WORKSPACE_TOO_SMALL, WORKSPACE_MISALIGNED, INVALID_SETTINGS (every range of every
- *  setting, and the boundary values that are valid), DEGENERATE_INPUT (an accelerometer
- *  that never left one pose; magnetometer readings in a plane; identical readings),
- *  NOT_ELLIPSOID (the ellipsoid method on readings from a hyperboloid), COLLAPSED (paper
- *  and gn on readings from a narrow cap with noise, both natural, default settings).
- *  Then trical_status_str (never NULL), method names (round trip), stop-reason names and
- *  the workspace size query.
+ *  setting, and the boundary values that are valid), DEGENERATE_INPUT (magnetometer
+ *  readings in a plane; identical readings), REFUSED for an accelerometer that never left
+ *  one pose (reason coverage: the pre-solve spread check is gone, the verdict judges the
+ *  calibrated directions), NOT_ELLIPSOID (the ellipsoid method, model full, on readings
+ *  from a hyperboloid), REFUSED with reason collapsed (paper and gn on readings from a
+ *  narrow cap with noise, both natural, default settings but for the model: full).
+ *  Then trical_status_str (never NULL), method, model, reason and verdict names (round
+ *  trip where there is a parser), stop-reason names and the workspace size query.
  */
 #include "testkit.h"
 
@@ -161,6 +163,40 @@ static void test_settings(void) {
         BAD(min_spread, -(trical_real)0.1);
         BAD(min_spread, 1);
         BAD(min_spread, nan);
+        BAD(model, (trical_model)TRICAL_MODEL_COUNT);
+        BAD(model, (trical_model)-1);
+        /* The tolerances' upper bounds: a stop rule that loose would call any point converged. */
+        BAD(relative_tolerance, (trical_real)2e-2);
+        BAD(gradient_tolerance, (trical_real)2e-2);
+        BAD(step_tolerance, (trical_real)1.5);
+        /* The judgment's thresholds. */
+        BAD(coverage_gap_deg, 0);
+        BAD(coverage_gap_deg, -1);
+        BAD(coverage_gap_deg, (trical_real)180.5);
+        BAD(coverage_gap_deg, nan);
+        BAD(planar_ratio, -(trical_real)0.1);
+        BAD(planar_ratio, 1);
+        BAD(planar_ratio, nan);
+        BAD(max_relative_se, 0);
+        BAD(max_relative_se, -1);
+        BAD(max_relative_se, nan);
+        BAD(max_relative_se, inf);
+        BAD(max_reading_se, 0);
+        BAD(max_reading_se, nan);
+        BAD(max_reading_se, inf);
+        BAD(outlier_kurtosis, 3);
+        BAD(outlier_kurtosis, nan);
+        BAD(outlier_kurtosis, inf);
+        BAD(field_min, -1);
+        BAD(field_min, nan);
+        BAD(field_min, inf);
+        BAD(field_max, -1);
+        BAD(field_max, nan);
+        BAD(field_max, inf);
+        s = d; /* an empty range: field_max below field_min */
+        s.field_min = 2;
+        s.field_max = 1;
+        TK_CHECK_STATUS(cal(good_accel, N_SAMPLES, &s, &res), TRICAL_ERROR_INVALID_SETTINGS);
         /* The documented boundaries that are inside the ranges (short runs: max_iterations 50). */
         s = d;
         s.max_iterations = 50;
@@ -186,6 +222,22 @@ static void test_settings(void) {
         GOOD50(armijo_alpha, (trical_real)0.49);
         GOOD50(backtrack_beta, (trical_real)0.99);
         GOOD50(canonical, TRICAL_CANONICAL_UPPER_TRIANGULAR);
+        GOOD50(relative_tolerance, (trical_real)1e-2);
+        GOOD50(gradient_tolerance, (trical_real)1e-2);
+        GOOD50(step_tolerance, 1);
+        GOOD50(model, TRICAL_MODEL_FULL);
+        GOOD50(model, TRICAL_MODEL_DIAGONAL);
+        GOOD50(model, TRICAL_MODEL_OFFSET);
+        GOOD50(coverage_gap_deg, 180);
+        GOOD50(coverage_gap_deg, (trical_real)0.5);
+        GOOD50(planar_ratio, 0);
+        GOOD50(planar_ratio, (trical_real)0.99);
+        GOOD50(outlier_kurtosis, (trical_real)3.5);
+        GOOD50(field_min, 1);
+        GOOD50(field_max, 1);
+        s = d50; /* a range of one value is not empty */
+        s.field_min = s.field_max = 1;
+        TK_CHECK(cal(good_accel, N_SAMPLES, &s, &res) != TRICAL_ERROR_INVALID_SETTINGS);
 #undef GOOD50
     }
 }
@@ -195,7 +247,13 @@ static void test_degenerate(void) {
     tk_rng r;
     tk_sensor s;
     /* An accelerometer that never left one pose: 100 readings of one direction with 1 % noise.
-     * The noise spreads them in 3-D (not planar), but every reading points the same way. */
+     * The noise spreads them in 3-D (not planar), so a calibration is computed, and refused.
+     * How depends on where the solver ends (under AUTO, in the offset model, the last tried):
+     * either M shrinks until every calibrated direction is the pose's (direction_spread ~ 0,
+     * measured <= 2e-3 against min_spread 0.05: reason coverage, refusing; paper, gn, and
+     * quartic in double), or a sphere is fitted to the noise ball itself (field_magnitude
+     * ~0.02 g, calibrated directions everywhere: spread ~0.5; ellipsoid, and quartic in
+     * float), which only its standard errors refuse (reading_se 0.80 > 0.7: undetermined). */
     tk_rng_seed(&r, 9191);
     tk_sensor_accel(&r, 1.0, &s);
     const double up[3] = {0.3, -0.2, 0.93};
@@ -203,7 +261,19 @@ static void test_degenerate(void) {
     tk_readings(&r, &s, &one_pose, 0.01, 100, NULL, bad, NULL);
     for (int m = 0; m < 4; m++) {
         trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, issue_methods[m]);
-        TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_DEGENERATE_INPUT);
+        TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_REFUSED);
+        printf("  one pose, %-9s: refused (0x%03x), model %s, direction_spread %.3g, reading_se %.3g, field %.3g g\n",
+               trical_method_name(issue_methods[m]), res.refusing, trical_model_name(res.model),
+               (double)res.direction_spread, (double)res.reading_se, (double)res.field_magnitude);
+        TK_CHECK_INT(res.verdict, TRICAL_VERDICT_REFUSED);
+        TK_CHECK(res.refusing != 0 && (res.refusing & ~res.reasons) == 0);
+        TK_CHECK(matrix_finite(&res)); /* the result is filled in */
+        TK_CHECK(res.refusing & (TRICAL_REASON_COVERAGE | TRICAL_REASON_UNDETERMINED));
+        /* Directions that point one way are refused for coverage, whatever else applies. */
+        if (res.direction_spread < st.min_spread) TK_CHECK(res.refusing & TRICAL_REASON_COVERAGE);
+        if (issue_methods[m] == TRICAL_METHOD_PAPER || issue_methods[m] == TRICAL_METHOD_GN)
+            TK_CHECK_MSG(res.refusing & TRICAL_REASON_COVERAGE, "%s: one pose not refused for coverage (0x%x)",
+                         trical_method_name(issue_methods[m]), res.refusing);
     }
     /* The same readings tilted within 60 degrees of that pose are accepted (the near miss). */
     tk_coverage tilted = {60.0 * PI / 180, {up[0], up[1], up[2]}};
@@ -211,6 +281,7 @@ static void test_degenerate(void) {
     {
         trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_ELLIPSOID);
         TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_OK);
+        TK_CHECK(!(res.refusing & TRICAL_REASON_COVERAGE));
     }
 
     /* A magnetometer turned about one axis only: directions on a circle, readings in a plane
@@ -260,11 +331,20 @@ static void test_not_ellipsoid(void) {
     }
     trical_result res;
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ELLIPSOID);
+    st.model = TRICAL_MODEL_FULL;
     memset(&res, 0x7F, sizeof res);
     TK_CHECK_STATUS(cal(bad, 200, &st, &res), TRICAL_ERROR_NOT_ELLIPSOID);
     TK_CHECK(matrix_finite(&res)); /* never a NaN matrix */
+    /* AUTO does not stop there: a full fit that is no ellipsoid makes it try the smaller models
+     * (an axis-aligned quadric, a sphere), whose fits are ellipsoids. */
+    st.model = TRICAL_MODEL_AUTO;
+    trical_status sauto = cal(bad, 200, &st, &res);
+    TK_CHECK(sauto != TRICAL_ERROR_NOT_ELLIPSOID);
+    TK_CHECK(res.model != TRICAL_MODEL_FULL);
+    TK_CHECK(matrix_finite(&res));
     /* The iterative methods do not stop there: they start from the sphere fit instead. */
     st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    st.model = TRICAL_MODEL_FULL;
     trical_status sgn = cal(bad, 200, &st, &res);
     TK_CHECK(sgn != TRICAL_ERROR_NOT_ELLIPSOID);
     TK_CHECK_INT(res.initial_estimate, TRICAL_INIT_SPHERE);
@@ -282,17 +362,22 @@ static void test_not_ellipsoid(void) {
 }
 
 /*
- * COLLAPSED, from natural data with default settings. An accelerometer tilted only within a
- * cone about one axis leaves most of the calibration undetermined, and with noise the penalty
+ * Reason collapsed, from natural data with default settings but for the model (full: the
+ * nine parameters these data do not determine). An accelerometer tilted only within a cone
+ * about one axis leaves most of the calibration undetermined, and with noise the penalty
  * J of eq. 11 is lower toward the degenerate minimum H = 0 (NOTES.md): the descent drifts
  * there (sigma_min(H) falls steadily, 0.8 -> 0.6 -> 0.3 -> 0.1 of its start after 1e3, 3e3,
  * 1e4, 3e4 iterations at N = 24, 35 degrees, 3 % noise) until the collapse check refuses it.
  * gn's cost sum (|H z - v| - 1)^2 has the same degenerate minimum (H = 0, |v| = 1) and
  * Levenberg-Marquardt reaches it within ~100 iterations on a 60-degree cap with 1 % noise.
- * Disabling the check (collapse_ratio = 0) turns the same run into a "success" with a
- * matrix shrunk by orders of magnitude: the status comes from the check. (The gn case pins
- * gn's present behaviour on such data: should gn gain a safeguard that keeps it off the
- * degenerate minimum, that part of the test will say so and needs a new case.)
+ * Disabling the check (collapse_ratio = 0) removes the reason collapsed from the same run,
+ * which leaves a matrix shrunk by orders of magnitude (still refused: its standard errors
+ * are infinite, reason undetermined): the reason comes from the check. AUTO, on the same
+ * gn data, gives up the full and diagonal models (both collapse) and calibrates the offset
+ * model (4 parameters, which a 60-degree cap determines): no collapse, only the coverage
+ * gap reported (the cap leaves a 120-degree hole), usable. (The gn case pins gn's present
+ * behaviour on such data: should gn gain a safeguard that keeps it off the degenerate
+ * minimum, that part of the test will say so and needs a new case.)
  */
 static void test_collapsed(void) {
     trical_result res;
@@ -303,13 +388,20 @@ static void test_collapsed(void) {
         tk_sensor_accel(&r, 1.0, &s);
         tk_coverage cone = {35.0 * PI / 180, {0, 0, 1}};
         tk_readings(&r, &s, &cone, 0.03, 24, NULL, bad, NULL);
-        trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_PAPER);
-        TK_CHECK_STATUS(cal(bad, 24, &st, &res), TRICAL_ERROR_COLLAPSED);
-        TK_CHECK_LE(res.singular_ratio, st.collapse_ratio);
-        TK_CHECK(res.iterations > 0);
-        printf("  paper, 24 readings in a 35-degree cone, 3 %% noise (seed %d): %s after %d iterations, "
-               "sigma_min(H) ratio %.3f\n",
-               (int)seed, trical_status_str(TRICAL_ERROR_COLLAPSED), res.iterations, (double)res.singular_ratio);
+        for (int model = 0; model < 2; model++) {
+            trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_PAPER);
+            st.model = model ? TRICAL_MODEL_AUTO : TRICAL_MODEL_FULL; /* AUTO: every model collapses here */
+            TK_CHECK_STATUS(cal(bad, 24, &st, &res), TRICAL_ERROR_REFUSED);
+            TK_CHECK(res.refusing & TRICAL_REASON_COLLAPSED);
+            TK_CHECK_INT(res.verdict, TRICAL_VERDICT_REFUSED);
+            TK_CHECK_LE(res.singular_ratio, st.collapse_ratio);
+            TK_CHECK(res.iterations > 0);
+            TK_CHECK(matrix_finite(&res));
+            printf("  paper, 24 readings in a 35-degree cone, 3 %% noise (seed %d, model %s -> %s): refused (0x%03x) "
+                   "after %d iterations, sigma_min(H) ratio %.3g\n",
+                   (int)seed, trical_model_name(st.model), trical_model_name(res.model), res.refusing, res.iterations,
+                   (double)res.singular_ratio);
+        }
     }
     for (uint64_t seed = 1; seed <= 3; seed++) {
         tk_rng_seed(&r, seed);
@@ -317,24 +409,35 @@ static void test_collapsed(void) {
         tk_coverage cone = {60.0 * PI / 180, {0, 0, 1}};
         tk_readings(&r, &s, &cone, 0.01, 100, NULL, bad, NULL);
         trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_GN);
-        TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_COLLAPSED);
+        st.model = TRICAL_MODEL_FULL;
+        TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_REFUSED);
+        TK_CHECK(res.refusing & TRICAL_REASON_COLLAPSED);
         TK_CHECK_LE(res.singular_ratio, st.collapse_ratio);
-        printf("  gn, 100 readings in a 60-degree cone, 1 %% noise (seed %d): %s after %d iterations, "
+        printf("  gn, 100 readings in a 60-degree cone, 1 %% noise (seed %d): refused (0x%03x) after %d iterations, "
                "sigma_min(H) ratio %.2e\n",
-               (int)seed, trical_status_str(TRICAL_ERROR_COLLAPSED), res.iterations, (double)res.singular_ratio);
+               (int)seed, res.refusing, res.iterations, (double)res.singular_ratio);
         st.collapse_ratio = 0;
-        TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_OK);
+        TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_REFUSED);
+        TK_CHECK(!(res.reasons & TRICAL_REASON_COLLAPSED));
+        TK_CHECK(res.refusing & TRICAL_REASON_UNDETERMINED);
         /* What the check protects from: a near-zero matrix (|M| ~ |H| / scale, scale ~ 1 g). */
         double mnorm = 0;
         for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++) mnorm += (double)res.matrix[i][j] * (double)res.matrix[i][j];
         TK_CHECK_LE(sqrt(mnorm), 0.25);
+        /* AUTO: the offset model, not collapsed (sigma_min ratio measured 0.99), usable. */
+        st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_GN);
+        TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_OK);
+        TK_CHECK_INT(res.model, TRICAL_MODEL_OFFSET);
+        TK_CHECK_INT(res.verdict, TRICAL_VERDICT_USABLE);
+        TK_CHECK_INT(res.reasons, TRICAL_REASON_COVERAGE);
+        TK_CHECK(res.singular_ratio >= st.collapse_ratio);
     }
 }
 
 static void test_names(void) {
-    const char *msgs[TRICAL_ERROR_NUMERICAL + 1];
-    for (int st = TRICAL_OK; st <= TRICAL_ERROR_NUMERICAL; st++) {
+    const char *msgs[TRICAL_ERROR_REFUSED + 1];
+    for (int st = TRICAL_OK; st <= TRICAL_ERROR_REFUSED; st++) {
         msgs[st] = trical_status_str((trical_status)st);
         TK_CHECK(msgs[st] != NULL && msgs[st][0] != 0);
         TK_CHECK_MSG(msgs[st] && strcmp(msgs[st], trical_status_str((trical_status)1000)) != 0,
@@ -342,7 +445,7 @@ static void test_names(void) {
         for (int o = 0; o < st; o++) TK_CHECK_MSG(msgs[o] && msgs[st] && strcmp(msgs[o], msgs[st]) != 0,
                                                   "statuses %d and %d share a message", o, st);
     }
-    const int out_of_range[3] = {-1, TRICAL_ERROR_NUMERICAL + 1, 1000};
+    const int out_of_range[3] = {-1, TRICAL_ERROR_REFUSED + 1, 1000};
     for (int i = 0; i < 3; i++) {
         const char *m = trical_status_str((trical_status)out_of_range[i]);
         TK_CHECK(m != NULL && m[0] != 0);
@@ -370,6 +473,50 @@ static void test_names(void) {
     TK_CHECK_INT(mm, TRICAL_METHOD_GN); /* untouched on failure */
     TK_CHECK_STATUS(trical_method_from_name(NULL, &mm), TRICAL_ERROR_NULL_ARGUMENT);
     TK_CHECK_STATUS(trical_method_from_name("paper", NULL), TRICAL_ERROR_NULL_ARGUMENT);
+
+    /* Models: the contract names, a round trip, and the parser's refusals. */
+    static const char *const model_names[TRICAL_MODEL_COUNT] = {"full", "diagonal", "offset", "auto"};
+    for (int m = 0; m < TRICAL_MODEL_COUNT; m++) {
+        const char *name = trical_model_name((trical_model)m);
+        TK_CHECK(name != NULL && strcmp(name, model_names[m]) == 0);
+        trical_model back = (trical_model)-1;
+        TK_CHECK_STATUS(trical_model_from_name(model_names[m], &back), TRICAL_OK);
+        TK_CHECK_INT(back, m);
+    }
+    TK_CHECK(trical_model_name((trical_model)-1) == NULL);
+    TK_CHECK(trical_model_name((trical_model)TRICAL_MODEL_COUNT) == NULL);
+    trical_model mo = TRICAL_MODEL_DIAGONAL;
+    TK_CHECK_STATUS(trical_model_from_name("Full", &mo), TRICAL_ERROR_INVALID_SETTINGS);
+    TK_CHECK_STATUS(trical_model_from_name("", &mo), TRICAL_ERROR_INVALID_SETTINGS);
+    TK_CHECK_INT(mo, TRICAL_MODEL_DIAGONAL); /* untouched on failure */
+    TK_CHECK_STATUS(trical_model_from_name(NULL, &mo), TRICAL_ERROR_NULL_ARGUMENT);
+    TK_CHECK_STATUS(trical_model_from_name("full", NULL), TRICAL_ERROR_NULL_ARGUMENT);
+
+    /* Reasons: the stable codes of DESIGN.md, one per bit; NULL for no bit, two bits, or beyond. */
+    static const char *const reason_codes[TRICAL_REASON_COUNT] = {
+        "coverage", "planar", "undetermined", "worse_than_raw", "not_converged",
+        "collapsed", "field_implausible", "outliers", "clipping", "motion"};
+    const trical_reason reason_bits[TRICAL_REASON_COUNT] = {
+        TRICAL_REASON_COVERAGE,      TRICAL_REASON_PLANAR,          TRICAL_REASON_UNDETERMINED,
+        TRICAL_REASON_WORSE_THAN_RAW, TRICAL_REASON_NOT_CONVERGED,  TRICAL_REASON_COLLAPSED,
+        TRICAL_REASON_FIELD_IMPLAUSIBLE, TRICAL_REASON_OUTLIERS,    TRICAL_REASON_CLIPPING,
+        TRICAL_REASON_MOTION};
+    for (int i = 0; i < TRICAL_REASON_COUNT; i++) {
+        TK_CHECK_INT(reason_bits[i], 1 << i);
+        const char *code = trical_reason_name(reason_bits[i]);
+        TK_CHECK_MSG(code != NULL && strcmp(code, reason_codes[i]) == 0, "reason bit %d: code %s, want %s", i,
+                     code ? code : "(null)", reason_codes[i]);
+    }
+    TK_CHECK(trical_reason_name((trical_reason)0) == NULL);
+    TK_CHECK(trical_reason_name((trical_reason)(TRICAL_REASON_COVERAGE | TRICAL_REASON_PLANAR)) == NULL);
+    TK_CHECK(trical_reason_name((trical_reason)(1 << TRICAL_REASON_COUNT)) == NULL);
+
+    /* Verdicts. */
+    TK_CHECK(strcmp(trical_verdict_name(TRICAL_VERDICT_GOOD), "good") == 0);
+    TK_CHECK(strcmp(trical_verdict_name(TRICAL_VERDICT_USABLE), "usable") == 0);
+    TK_CHECK(strcmp(trical_verdict_name(TRICAL_VERDICT_REFUSED), "refused") == 0);
+    TK_CHECK(trical_verdict_name((trical_verdict)3) == NULL);
+    TK_CHECK(trical_verdict_name((trical_verdict)-1) == NULL);
 
     const char *stops[6];
     for (int s = TRICAL_STOP_CLOSED_FORM; s <= TRICAL_STOP_SETTLED; s++) {

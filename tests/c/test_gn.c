@@ -127,6 +127,7 @@ static void test_noise_free(void) {
             TK_CHECK_LE(em, tol);
             TK_CHECK_LE(eb, tol);
             TK_CHECK(res.converged);
+            TK_CHECK_INT(res.model, TRICAL_MODEL_FULL); /* exact data determine all 9 parameters */
         }
 }
 

@@ -82,7 +82,7 @@ static void make_problem(tk_rng *r, trical_problem *p, trical_real *y) {
     tk_sensor s;
     tk_sensor_mag(r, 1000.0, 2.0, &s);
     tk_readings(r, &s, &tk_full_sphere, 0.01, N_SAMPLES, NULL, y, NULL);
-    TK_CHECK_STATUS(trical_problem_init(p, y, N_SAMPLES, TRICAL_SENSOR_MAG), TRICAL_OK);
+    TK_CHECK_STATUS(trical_problem_init(p, y, N_SAMPLES), TRICAL_OK);
 }
 
 /* A point away from any minimum: matrix I + 0.3 G, vector 0.2 G, n_k = z_k + 0.2 G (|n_k| != 1). */

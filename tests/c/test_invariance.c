@@ -19,6 +19,11 @@
  *     T R, whose readings lie on the same ellipsoid as those of T: the returned M must be the
  *     same (noise-free data, to the recovery tolerance of test_recovery.c), although the
  *     estimate the descent reaches differs by a rotation (checked on the solver directly).
+ *  4. Translation. Both sensors take their centre from the sphere fit, so calibrate(y + c) is
+ *     calibrate(y) with the offset moved by c and the same matrix, for every sensor and every
+ *     method (and the same model, verdict and reasons): an accelerometer in g moved by
+ *     several g, a magnetometer in counts, and a raw-ADC accelerometer (integer counts, offset
+ *     14 times the field) moved back to a small offset. TRANSLATION_TOL below.
  */
 #include "testkit.h"
 
@@ -34,6 +39,11 @@ static trical_real workspace[4 * TRICAL_X_SIZE(N_SAMPLES)];
 
 static const trical_method methods[4] = {TRICAL_METHOD_ELLIPSOID, TRICAL_METHOD_GN, TRICAL_METHOD_PAPER,
                                          TRICAL_METHOD_QUARTIC};
+static const trical_method all_methods[TRICAL_METHOD_COUNT] = {TRICAL_METHOD_ELLIPSOID, TRICAL_METHOD_GN,
+                                                               TRICAL_METHOD_ML, TRICAL_METHOD_PAPER,
+                                                               TRICAL_METHOD_QUARTIC};
+/* Enough for every method at N_SAMPLES (ml needs 6 N reals). */
+static trical_real big_workspace[6 * N_SAMPLES + 4 * TRICAL_X_SIZE(N_SAMPLES)];
 
 static trical_status calibrate(const trical_real *y, trical_sensor sensor, trical_method method,
                                trical_canonical canonical, trical_result *res) {
@@ -238,14 +248,15 @@ static void test_rotation(void) {
          * orientation, and differs between the two sets by far more than the tolerance. */
         {
             trical_settings st = trical_settings_default(which, TRICAL_METHOD_PAPER);
+            st.model = TRICAL_MODEL_FULL; /* a solver is handed a model, never AUTO (calibrate.c picks) */
             trical_problem pa, pb;
             trical_estimate ea, eb;
             trical_solver_report rep;
-            TK_CHECK_STATUS(trical_problem_init(&pa, base, N_SAMPLES, which), TRICAL_OK);
-            TK_CHECK_STATUS(trical_problem_init(&pb, scaled, N_SAMPLES, which), TRICAL_OK);
+            TK_CHECK_STATUS(trical_problem_init(&pa, base, N_SAMPLES), TRICAL_OK);
+            TK_CHECK_STATUS(trical_problem_init(&pb, scaled, N_SAMPLES), TRICAL_OK);
             if (sensor) {
-                TK_CHECK_STATUS(trical_ellipsoid_fit(&pa, &ea), TRICAL_OK);
-                TK_CHECK_STATUS(trical_ellipsoid_fit(&pb, &eb), TRICAL_OK);
+                TK_CHECK_STATUS(trical_ellipsoid_fit(&pa, TRICAL_MODEL_FULL, &ea), TRICAL_OK);
+                TK_CHECK_STATUS(trical_ellipsoid_fit(&pb, TRICAL_MODEL_FULL, &eb), TRICAL_OK);
             } else {
                 trical_estimate_identity(&ea);
                 trical_estimate_identity(&eb);
@@ -268,9 +279,93 @@ static void test_rotation(void) {
     }
 }
 
+/*
+ * TRANSLATION_TOL. y + c is rounded only where it is not exact (the raw-ADC readings and their
+ * c are integers: exact); the sums of the sphere fit and the centring y - center round
+ * differently on the two sets, so the scaled data z differ by ~eps times the largest |y| over
+ * the field (mag_ratio below, 17 for the raw ADC). Then, as for UNIT_TOL: the ellipsoid fit
+ * maps that to its result with a gain ~cond ~ 10, tolerance 256 eps mag_ratio; the
+ * iterative solvers stop where the cost falls by less than 100 eps, which resolves the
+ * stopping point only to sqrt(100 eps) (1.5e-7 double, 3.4e-3 float), whatever the
+ * perturbation below it. Measured (double): ellipsoid <= ~1e-14, iterative <= ~1e-9.
+ */
+static void test_translation(void) {
+    static trical_real y[3 * N_SAMPLES], moved[3 * N_SAMPLES];
+    for (int which = 0; which < 3; which++) {
+        const char *what = which == 0 ? "accelerometer (g)" : which == 1 ? "magnetometer" : "raw-ADC accel";
+        const trical_sensor sensor = which == 1 ? TRICAL_SENSOR_MAG : TRICAL_SENSOR_ACCEL;
+        tk_rng r;
+        tk_sensor s;
+        tk_rng_seed(&r, 818 + (uint64_t)which);
+        double c[3];
+        if (which == 0) {
+            tk_sensor_accel(&r, 1.0, &s);
+            c[0] = 3, c[1] = -2, c[2] = 5; /* g */
+        } else if (which == 1) {
+            tk_sensor_mag(&r, 1000.0, 3.0, &s);
+            c[0] = -2500, c[1] = 4000, c[2] = 1250; /* counts, 1000 per field */
+        } else {
+            /* 16384 counts per g and an offset of 14 g (a raw ADC reading around mid-scale). */
+            tk_sensor_accel(&r, 16384.0, &s);
+            const double dir[3] = {0.48, -0.6, 0.64}; /* unit */
+            for (int i = 0; i < 3; i++) s.h[i] = 14 * dir[i];
+        }
+        tk_readings(&r, &s, &tk_full_sphere, 0.01, N_SAMPLES, NULL, y, NULL);
+        if (which == 2) {
+            /* Integer counts, moved back to an offset of about 0.01 g: every sum exact to the count. */
+            for (size_t k = 0; k < 3 * N_SAMPLES; k++) y[k] = (trical_real)floor((double)y[k] + 0.5);
+            for (int i = 0; i < 3; i++) c[i] = -floor(s.units * s.h[i] + 0.5) + 100 * (i - 1);
+        }
+        double ymax = 0;
+        for (size_t k = 0; k < N_SAMPLES; k++) {
+            double a = 0, b = 0;
+            for (int i = 0; i < 3; i++) {
+                moved[3 * k + i] = (trical_real)((double)y[3 * k + i] + c[i]);
+                a += (double)y[3 * k + i] * (double)y[3 * k + i];
+                b += (double)moved[3 * k + i] * (double)moved[3 * k + i];
+            }
+            ymax = fmax(ymax, fmax(sqrt(a), sqrt(b)));
+        }
+        const double mag_ratio = fmax(1, ymax / s.units);
+        for (int m = 0; m < TRICAL_METHOD_COUNT; m++) {
+            const trical_method method = all_methods[m];
+            trical_settings st = trical_settings_default(sensor, method);
+            trical_result a, b;
+            TK_CHECK_STATUS(trical_calibrate(y, N_SAMPLES, &st, big_workspace, sizeof big_workspace, NULL, &a),
+                            TRICAL_OK);
+            TK_CHECK_STATUS(trical_calibrate(moved, N_SAMPLES, &st, big_workspace, sizeof big_workspace, NULL, &b),
+                            TRICAL_OK);
+            double Ma[3][3], db[3];
+            for (int i = 0; i < 3; i++) {
+                for (int j = 0; j < 3; j++) Ma[i][j] = (double)a.matrix[i][j];
+                db[i] = ((double)b.offset[i] - ((double)a.offset[i] + c[i])) / s.units; /* per field */
+            }
+            const double dm = tk_mat_rel_err(b.matrix, Ma), dbn = tk_norm3(db);
+            const double tol = method == TRICAL_METHOD_ELLIPSOID ? 256 * EPS * mag_ratio : sqrt(100 * EPS);
+            printf("  %-17s %-9s y + c: |dM|/|M| = %.2e, |b(y + c) - b(y) - c| / field = %.2e (tol %.1e), "
+                   "model %s, %d vs %d iterations\n",
+                   what, trical_method_name(method), dm, dbn, tol, trical_model_name(b.model), b.iterations,
+                   a.iterations);
+            TK_CHECK_LE(dm, tol);
+            TK_CHECK_LE(dbn, tol);
+            /* Full-sphere data with cross-coupling: AUTO keeps the full model, in both frames. */
+            TK_CHECK_INT(a.model, TRICAL_MODEL_FULL);
+            TK_CHECK_INT(b.model, TRICAL_MODEL_FULL);
+            TK_CHECK_INT(b.verdict, a.verdict);
+            TK_CHECK_INT(b.reasons, a.reasons);
+            /* The dimensionless judgment does not move either (coverage is a count of cells:
+             * equal unless a direction sits within ~tol of a cell edge). */
+            TK_CHECK_CLOSE(b.magnitude_rms_after, a.magnitude_rms_after, 10 * tol + 16 * EPS);
+            TK_CHECK_CLOSE(b.field_magnitude, a.field_magnitude, 10 * tol * (double)a.field_magnitude);
+            TK_CHECK_INT(b.coverage_cells_hit, a.coverage_cells_hit);
+        }
+    }
+}
+
 int main(void) {
     test_units();
     test_canonical();
     test_rotation();
+    test_translation();
     return tk_finish("test_invariance");
 }

@@ -241,6 +241,7 @@ static void test_noise_free(void) {
                 TK_CHECK_LE(em, tol);
                 TK_CHECK_LE(eb, tol);
                 TK_CHECK(res.converged);
+                TK_CHECK_INT(res.model, TRICAL_MODEL_FULL); /* exact data determine all 9 parameters */
                 TK_CHECK_LE(res.final_cost, TK_DOUBLE_BUILD ? 1e-20 : 1e-8);
             }
         }
@@ -343,7 +344,9 @@ static void test_cap90_better(void) {
  * magnetometer on a 90-degree cap with a sphere-fit start; 3 of 100 seeds of this generator
  * at N = 300 and at N = 2000), ml starts from the initial estimate and calibrates. Seed 32
  * is one of them; the bound 0.03 is about twice the worst error measured over those cases
- * (0.014 matrix, 0.0075 offset at N = 300). */
+ * (0.014 matrix, 0.0075 offset at N = 300). gn's collapse is refused (reason collapsed, in
+ * the full model and in every smaller one AUTO then tries); ml, with the default AUTO,
+ * keeps the full model. */
 static void test_gn_collapse(void) {
     const size_t n = 300;
     trical_real *y = malloc(3 * n * sizeof *y), *work = malloc(6 * n * sizeof *work);
@@ -354,9 +357,16 @@ static void test_gn_collapse(void) {
     raw_readings(&r, &s, TK_PI / 2, 0.01, n, y);
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
     trical_result gn, ml;
-    TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, NULL, &gn), TRICAL_ERROR_COLLAPSED);
+    TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, NULL, &gn), TRICAL_ERROR_REFUSED);
+    TK_CHECK(gn.refusing & TRICAL_REASON_COLLAPSED);
+    st.model = TRICAL_MODEL_FULL;
+    TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, NULL, &gn), TRICAL_ERROR_REFUSED);
+    TK_CHECK(gn.refusing & TRICAL_REASON_COLLAPSED);
+    st.model = TRICAL_MODEL_AUTO;
     st.method = TRICAL_METHOD_ML;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, 6 * n * sizeof *work, NULL, &ml), TRICAL_OK);
+    TK_CHECK_INT(ml.model, TRICAL_MODEL_FULL);
+    TK_CHECK(!(ml.reasons & TRICAL_REASON_COLLAPSED));
     TK_CHECK(ml.converged);
     TK_CHECK(ml.iterations > gn.iterations);
     double em, eb;

@@ -46,6 +46,9 @@ static double fresh_ratio(const char *what, trical_sensor sensor, const tk_senso
     trical_settings st = trical_settings_default(sensor, method);
     trical_result res;
     TK_CHECK_STATUS(trical_calibrate(samples, N_SAMPLES, &st, workspace, sizeof workspace, NULL, &res), TRICAL_OK);
+    /* The floor counts 9 parameters: AUTO must keep the full model on these data, and judge them good. */
+    TK_CHECK_INT(res.model, TRICAL_MODEL_FULL);
+    TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
     tk_rng fr;
     tk_rng_seed(&fr, fresh_seed);
     double rms = tk_fresh_rms(&fr, &res, s, SIGMA, N_FRESH);

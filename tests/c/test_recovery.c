@@ -58,6 +58,11 @@ static void recover(const char *what, trical_sensor sensor, const tk_sensor *s, 
     TK_CHECK_INT(res.canonical, TRICAL_CANONICAL_SYMMETRIC);
     TK_CHECK_INT(res.samples, N_SAMPLES);
     TK_CHECK_INT(res.converged, 1);
+    /* A full 9-parameter truth on a full sphere: AUTO keeps the full model, and nothing is wrong. */
+    TK_CHECK_INT(res.model, TRICAL_MODEL_FULL);
+    TK_CHECK_MSG(res.refusing == 0, "%s %s: refused (0x%x)", what, trical_method_name(method), res.refusing);
+    TK_CHECK_MSG(res.reasons == 0, "%s %s: reasons 0x%x", what, trical_method_name(method), res.reasons);
+    TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
     TK_CHECK_INT(res.initial_estimate, sensor == TRICAL_SENSOR_MAG ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_IDENTITY);
     if (method == TRICAL_METHOD_ELLIPSOID) {
         TK_CHECK_INT(res.stop_reason, TRICAL_STOP_CLOSED_FORM);

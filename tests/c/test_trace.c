@@ -66,7 +66,7 @@ static void test_full(trical_method method) {
     /* Entry 0 at the documented initial point of the accelerometer: H = I, v = 0 (so T = I,
      * h = 0 for quartic), n_k = z_k. */
     trical_problem p;
-    TK_CHECK_STATUS(trical_problem_init(&p, samples, N_SAMPLES, TRICAL_SENSOR_ACCEL), TRICAL_OK);
+    TK_CHECK_STATUS(trical_problem_init(&p, samples, N_SAMPLES), TRICAL_OK);
     static trical_real n0[3 * N_SAMPLES];
     for (size_t k = 0; k < N_SAMPLES; k++) trical_problem_scaled(&p, k, n0 + 3 * k);
     const trical_real id[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};

@@ -5,7 +5,7 @@ import pytest
 
 import trical
 from conftest import EXAMPLES_DATA, run_trical, synthetic
-from trical.report import FIGURES, subsample_indices
+from trical.report import FIGURES, PAPER_FIGURES, subsample_indices
 
 EXAMPLES = [
     pytest.param(EXAMPLES_DATA / "suarez_qmc5883l_mag" / "filtered_raw_data.csv", "mag", id="mag"),
@@ -18,12 +18,13 @@ PNG = b"\x89PNG\r\n\x1a\n"
 def test_report_writes_every_file(tmp_path, path, sensor):
     out = tmp_path / "report"
     # 300 readings for the two gradient descents keep this test fast (the default is 1000)
-    r = run_trical("report", path, "--sensor", sensor, "--output-dir", out, "--descent-samples", 300)
+    r = run_trical("report", path, "--sensor", sensor, "--output-dir", out, "--descent-samples", 300,
+                   "--paper-figures")
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr
     written = sorted(p.name for p in out.iterdir())
-    assert written == sorted(FIGURES + ("params.json", "summary.txt"))
-    for name in FIGURES:
+    assert written == sorted(FIGURES + PAPER_FIGURES + ("params.json", "summary.txt"))
+    for name in FIGURES + PAPER_FIGURES:
         data = (out / name).read_bytes()
         assert data.startswith(PNG), name
         assert 10_000 < len(data) < 600_000, (name, len(data))
@@ -32,6 +33,16 @@ def test_report_writes_every_file(tmp_path, path, sensor):
     summary = (out / "summary.txt").read_text()
     assert "300 of" in summary and "paper" in summary and "quartic" in summary
     assert summary.strip() in r.stdout
+    assert "verdict:" in summary and "coverage:" in summary
+
+
+def test_report_leads_with_the_users_figures(tmp_path):
+    """Without --paper-figures: the calibration's own figures only, no descents run."""
+    out = tmp_path / "report"
+    r = run_trical("report", EXAMPLES_DATA / "ckexplorer_acc" / "acc_log.csv", "--sensor", "accel", "-d", out)
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in out.iterdir()) == sorted(FIGURES + ("params.json", "summary.txt"))
+    assert "--paper-figures adds" in r.stdout
 
 
 def test_report_on_bad_input_writes_nothing(tmp_path):
@@ -63,10 +74,10 @@ def test_report_in_process_small(tmp_path):
     path.write_text("mx,my,mz\n" + "\n".join(",".join(repr(float(v)) for v in row) for row in y) + "\n")
     s = read_samples(str(path))
     cal = trical.calibrate(s.data, sensor="mag")
-    rep = build_report(s, cal, sensor="mag", descent_samples=50)
+    rep = build_report(s, cal, sensor="mag", descent_samples=50, paper=True)
     files = rep.render(dpi=40)
-    assert set(files) == set(FIGURES) | {"summary.txt"}
-    assert all(files[name].startswith(PNG) for name in FIGURES)
+    assert set(files) == set(FIGURES) | set(PAPER_FIGURES) | {"summary.txt"}
+    assert all(files[name].startswith(PNG) for name in FIGURES + PAPER_FIGURES)
     assert "50 of 120 readings" in rep.summary_text
     import matplotlib.pyplot as plt
 
