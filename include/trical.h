@@ -303,6 +303,53 @@ const char *trical_verdict_name(trical_verdict verdict);
 /** The name of a stop reason ("relative_decrease", ...). Never NULL. */
 const char *trical_stop_reason_name(trical_stop_reason reason);
 
+/* ------------------------------------------------------------ stream calibrator */
+
+/**
+ * The stream calibrator (stream.c): readings go in one at a time, a fixed buffer in the
+ * caller's memory keeps a spatially spread subset (even over the equal-area cells), coverage
+ * is known at every step, and trical_stream_calibrate() calibrates the subset on demand,
+ * with its verdict. Memory does not grow with the recording.
+ */
+typedef struct trical_stream trical_stream;
+
+/** The memory a firmware gives a magnetometer's stream by default: 4 KiB. */
+#define TRICAL_STREAM_DEFAULT_BYTES 4096
+
+/** Bytes of memory for a stream of capacity readings (0 when that overflows size_t). */
+size_t trical_stream_bytes(size_t capacity);
+
+/** Readings a stream in bytes of memory holds. */
+size_t trical_stream_capacity(size_t bytes);
+
+/**
+ * Lay a stream out in the caller's memory (aligned for trical_real and size_t; at least
+ * trical_stream_bytes(2 * TRICAL_MIN_SAMPLES) bytes); *stream points into it.
+ */
+trical_status trical_stream_init(void *memory, size_t bytes, trical_stream **stream);
+
+/** Add one reading (input units); TRICAL_ERROR_NONFINITE_INPUT leaves the stream as it was. */
+trical_status trical_stream_add(trical_stream *stream, const trical_real reading[3]);
+
+/** Readings held (at most the capacity), and readings added so far. */
+size_t trical_stream_count(const trical_stream *stream);
+size_t trical_stream_seen(const trical_stream *stream);
+
+/** The readings held, trical_stream_count() rows of x, y, z. */
+const trical_real *trical_stream_readings(const trical_stream *stream);
+
+/**
+ * Coverage of the held readings' directions about the current sphere-fit centre: the fraction
+ * of the TRICAL_COVERAGE_CELLS cells hit, the largest empty region's radius (degrees) and centre.
+ * Any output may be NULL.
+ */
+void trical_stream_coverage(const trical_stream *stream, trical_real *fraction, trical_real *gap_deg,
+                            trical_real gap_direction[3]);
+
+/** trical_calibrate() on the held readings (workspace as trical_workspace_size(count, method)). */
+trical_status trical_stream_calibrate(const trical_stream *stream, const trical_settings *settings,
+                                      void *workspace, size_t workspace_bytes, trical_result *result);
+
 #ifdef __cplusplus
 }
 #endif

@@ -135,17 +135,23 @@ void trical_coverage_measure(const trical_real *samples, size_t n, const trical_
     c->planar_ratio = w[2] > 0 ? (w[0] > 0 ? w[0] / w[2] : 0) : 0;
     for (int i = 0; i < 3; i++) c->planar_normal[i] = V[i][0];
 
+    trical_coverage_gap(c->hit, &c->cells_hit, &c->gap_deg, c->gap_direction);
+}
+
+void trical_coverage_gap(const uint32_t hit[], int *cells_hit, trical_real *gap_deg, trical_real gap_direction[3]) {
     /* The largest empty region: the cell farthest from every hit cell. */
     trical_real worst = 2; /* cosine of the largest gap so far */
+    *cells_hit = 0;
+    gap_direction[0] = gap_direction[1] = gap_direction[2] = 0;
     for (int j = 0; j < TRICAL_COVERAGE_CELLS; j++) {
-        if (c->hit[j / 32] >> (j % 32) & 1) {
-            c->cells_hit++;
+        if (hit[j / 32] >> (j % 32) & 1) {
+            ++*cells_hit;
             continue;
         }
-        trical_real cj[3], nearest = -2;
+        trical_real cj[3], nearest = -1;
         trical_coverage_center(j, cj);
         for (int i = 0; i < TRICAL_COVERAGE_CELLS; i++) {
-            if (!(c->hit[i / 32] >> (i % 32) & 1)) continue;
+            if (!(hit[i / 32] >> (i % 32) & 1)) continue;
             trical_real ci[3];
             trical_coverage_center(i, ci);
             const trical_real dot = ci[0] * cj[0] + ci[1] * cj[1] + ci[2] * cj[2];
@@ -153,10 +159,10 @@ void trical_coverage_measure(const trical_real *samples, size_t n, const trical_
         }
         if (nearest < worst) {
             worst = nearest;
-            memcpy(c->gap_direction, cj, sizeof cj);
+            memcpy(gap_direction, cj, sizeof cj);
         }
     }
-    c->gap_deg = worst > 1 ? 0 : trical_acos_deg(worst < -1 ? -1 : worst);
+    *gap_deg = worst > 1 ? 0 : trical_acos_deg(worst);
 }
 
 trical_real trical_coverage_ring(const trical_real *samples, size_t n, const trical_real M[3][3],

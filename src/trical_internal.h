@@ -224,6 +224,9 @@ void trical_coverage_center(int cell, trical_real c[3]);
 void trical_coverage_measure(const trical_real *samples, size_t n, const trical_real M[3][3],
                              const trical_real b[3], trical_coverage *c);
 
+/** The hit cells' count and the largest empty region (gap_deg 180 when no cell is hit). */
+void trical_coverage_gap(const uint32_t hit[], int *cells_hit, trical_real *gap_deg, trical_real gap_direction[3]);
+
 /**
  * How ring-like the unit directions are about the axis (the planar normal): mean(rho^2)^2 /
  * mean(rho^4), rho the distance from their mean within the plane normal to the axis

@@ -549,6 +549,103 @@ static PyObject *py_coverage_cells(PyObject *self, PyObject *arg) {
     return out;
 }
 
+/* ------------------------------------------------------------ the stream calibrator */
+
+/* The stream in a writable buffer (a bytearray the Python StreamCalibrator owns). */
+static trical_stream *stream_of(Py_buffer *view) {
+    if (view->readonly || view->len < 0) {
+        PyErr_SetString(PyExc_ValueError, "the stream's memory must be a writable buffer");
+        return NULL;
+    }
+    return (trical_stream *)view->buf;
+}
+
+PyDoc_STRVAR(stream_init_doc, "stream_init(memory) -> int: trical_stream_init() in the writable buffer memory;\n"
+                              "returns the capacity in readings.");
+
+static PyObject *py_stream_init(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer view;
+    if (PyObject_GetBuffer(arg, &view, PyBUF_WRITABLE) < 0) return NULL;
+    trical_stream *s = NULL;
+    trical_status st = trical_stream_init(view.buf, (size_t)view.len, &s);
+    PyBuffer_Release(&view);
+    if (st != TRICAL_OK) {
+        PyErr_Format(PyExc_ValueError, "cannot lay a stream out in %zd bytes: %s", view.len, trical_status_str(st));
+        return NULL;
+    }
+    return PyLong_FromSize_t(trical_stream_capacity((size_t)view.len));
+}
+
+PyDoc_STRVAR(stream_add_doc, "stream_add(memory, readings) -> None: trical_stream_add() for each row of readings,\n"
+                             "a C-contiguous (N, 3) buffer of doubles; ValueError at the first non-finite row.");
+
+static PyObject *py_stream_add(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *mem_obj, *readings_obj;
+    if (!PyArg_ParseTuple(args, "OO:stream_add", &mem_obj, &readings_obj)) return NULL;
+    Py_buffer mem, view;
+    if (PyObject_GetBuffer(mem_obj, &mem, PyBUF_WRITABLE) < 0) return NULL;
+    if (PyObject_GetBuffer(readings_obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyBuffer_Release(&mem);
+        return NULL;
+    }
+    trical_stream *s = stream_of(&mem);
+    Py_ssize_t bad = -1;
+    if (s && (!native_double_format(view.format) || view.ndim != 2 || view.shape[1] != 3)) {
+        PyErr_SetString(PyExc_ValueError, "readings must be a C-contiguous (N, 3) buffer of doubles");
+        s = NULL;
+    }
+    if (s) {
+        const double *y = view.buf;
+        for (Py_ssize_t k = 0; k < view.shape[0] && bad < 0; k++)
+            if (trical_stream_add(s, y + 3 * k) != TRICAL_OK) bad = k;
+    }
+    PyBuffer_Release(&view);
+    PyBuffer_Release(&mem);
+    if (!s) return NULL;
+    if (bad >= 0) return PyErr_Format(PyExc_ValueError, "reading %zd (0-based) is NaN or infinite", bad);
+    Py_RETURN_NONE;
+}
+
+PyDoc_STRVAR(stream_state_doc, "stream_state(memory) -> dict: count, seen, coverage_fraction, coverage_gap_deg,\n"
+                               "coverage_gap_direction, and 'readings' (bytes: count rows of 3 doubles).");
+
+static PyObject *py_stream_state(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer mem;
+    if (PyObject_GetBuffer(arg, &mem, PyBUF_WRITABLE) < 0) return NULL;
+    trical_stream *s = stream_of(&mem);
+    PyObject *d = s ? PyDict_New() : NULL;
+    if (d) {
+        trical_real fraction, gap, dir[3];
+        trical_stream_coverage(s, &fraction, &gap, dir);
+        const size_t count = trical_stream_count(s);
+        if (put(d, "count", PyLong_FromSize_t(count)) < 0 || put(d, "seen", PyLong_FromSize_t(trical_stream_seen(s))) < 0 ||
+            put(d, "coverage_fraction", PyFloat_FromDouble(fraction)) < 0 ||
+            put(d, "coverage_gap_deg", PyFloat_FromDouble(gap)) < 0 ||
+            put(d, "coverage_gap_direction", tuple_of_reals(dir, 3)) < 0 ||
+            put(d, "readings", PyBytes_FromStringAndSize((const char *)trical_stream_readings(s),
+                                                         (Py_ssize_t)(3 * count * sizeof(double)))) < 0)
+            Py_CLEAR(d);
+    }
+    PyBuffer_Release(&mem);
+    return d;
+}
+
+PyDoc_STRVAR(stream_bytes_doc, "stream_bytes(capacity) -> int: trical_stream_bytes(capacity).");
+
+static PyObject *py_stream_bytes(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_ssize_t n = PyLong_AsSsize_t(arg);
+    if (n == -1 && PyErr_Occurred()) return NULL;
+    if (n < 0) {
+        PyErr_SetString(PyExc_ValueError, "capacity must be >= 0");
+        return NULL;
+    }
+    return PyLong_FromSize_t(trical_stream_bytes((size_t)n));
+}
+
 PyDoc_STRVAR(model_name_doc, "model_name(model) -> str or None: the contract name of a model code.");
 
 static PyObject *py_model_name(PyObject *self, PyObject *arg) {
@@ -611,6 +708,10 @@ static PyMethodDef methods[] = {
     {"stop_reason_name", py_stop_reason_name, METH_O, stop_reason_name_doc},
     {"model_name", py_model_name, METH_O, model_name_doc},
     {"coverage_cells", py_coverage_cells, METH_O, coverage_cells_doc},
+    {"stream_init", py_stream_init, METH_O, stream_init_doc},
+    {"stream_add", py_stream_add, METH_VARARGS, stream_add_doc},
+    {"stream_state", py_stream_state, METH_O, stream_state_doc},
+    {"stream_bytes", py_stream_bytes, METH_O, stream_bytes_doc},
     {"reason_name", py_reason_name, METH_O, reason_name_doc},
     {"verdict_name", py_verdict_name, METH_O, verdict_name_doc},
     {"status_str", py_status_str, METH_O, status_str_doc},
@@ -662,6 +763,7 @@ PyMODINIT_FUNC PyInit__trical(void) {
     CONSTANT("VERDICT_REFUSED", TRICAL_VERDICT_REFUSED);
     CONSTANT("REASON_COUNT", TRICAL_REASON_COUNT);
     CONSTANT("COVERAGE_CELLS", TRICAL_COVERAGE_CELLS);
+    CONSTANT("STREAM_DEFAULT_BYTES", TRICAL_STREAM_DEFAULT_BYTES);
     CONSTANT("SENSOR_ACCEL", TRICAL_SENSOR_ACCEL);
     CONSTANT("SENSOR_MAG", TRICAL_SENSOR_MAG);
     CONSTANT("METHOD_PAPER", TRICAL_METHOD_PAPER);

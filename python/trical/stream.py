@@ -1,0 +1,89 @@
+"""The stream calibrator (``src/stream.c``) from Python: readings go in as they come, a fixed
+buffer keeps a spatially spread subset, coverage is known at every step, and
+:meth:`StreamCalibrator.calibrate` calibrates the subset (with its verdict) on demand.
+
+The memory is one block that the C core lays out and works in; this class owns it (a
+``bytearray``) and never looks inside: the same code runs on a microcontroller with the block
+in its RAM.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Optional
+
+import numpy as np
+
+from . import _trical
+from .calibration import SENSORS, Calibration, _as_readings, _check_choice, calibrate
+
+__all__ = ["StreamCalibrator"]
+
+
+class StreamCalibrator:
+    """A bounded-memory calibrator fed one reading (or a batch) at a time.
+
+    sensor: "mag" or "accel". capacity: readings the buffer keeps; by default as many as fit in
+    ``trical._trical.STREAM_DEFAULT_BYTES`` (4 KiB, what a firmware gives a magnetometer). The
+    memory does not grow with the number of readings added.
+    """
+
+    def __init__(self, sensor: str = "mag", capacity: Optional[int] = None):
+        self.sensor = _check_choice(sensor, "sensor", SENSORS)
+        if capacity is None:
+            size = _trical.STREAM_DEFAULT_BYTES
+        else:
+            if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 2 * _trical.MIN_SAMPLES:
+                raise ValueError(f"capacity must be an integer >= {2 * _trical.MIN_SAMPLES}, got {capacity!r}")
+            size = _trical.stream_bytes(capacity)
+            if size == 0:
+                raise ValueError(f"capacity {capacity} is too large")
+        self._memory = bytearray(size)
+        self.capacity = _trical.stream_init(self._memory)
+
+    @property
+    def memory_bytes(self) -> int:
+        """Bytes of the stream's memory block (state, readings and their cells)."""
+        return len(self._memory)
+
+    def add(self, readings: Any) -> "StreamCalibrator":
+        """Add one reading (3,) or several (N, 3), in input units. NaN or infinite values raise a
+        ValueError naming the first such row (the readings before it are kept)."""
+        y = _as_readings(readings, "readings", allow_single=True, check_finite=False)
+        _trical.stream_add(self._memory, np.ascontiguousarray(y.reshape(-1, 3)))
+        return self
+
+    def _state(self) -> Mapping[str, Any]:
+        return _trical.stream_state(self._memory)
+
+    @property
+    def count(self) -> int:
+        """Readings held (at most the capacity)."""
+        return int(self._state()["count"])
+
+    @property
+    def seen(self) -> int:
+        """Readings added so far."""
+        return int(self._state()["seen"])
+
+    @property
+    def coverage(self) -> Mapping[str, Any]:
+        """fraction (of the 106 equal-area cells hit), gap_deg and gap_direction (the largest
+        empty region) of the held readings' directions about their sphere-fit centre."""
+        st = self._state()
+        return {"fraction": st["coverage_fraction"], "gap_deg": st["coverage_gap_deg"],
+                "gap_direction": tuple(st["coverage_gap_direction"]), "cells": _trical.COVERAGE_CELLS}
+
+    @property
+    def readings(self) -> np.ndarray:
+        """A copy of the held readings, (count, 3)."""
+        return np.frombuffer(self._state()["readings"], dtype=np.float64).reshape(-1, 3).copy()
+
+    def calibrate(self, **kwargs: Any) -> Calibration:
+        """:func:`trical.calibrate` on the held readings (what ``trical_stream_calibrate`` does in C),
+        with the same keyword arguments; ``sensor`` is the stream's."""
+        return calibrate(self.readings, sensor=self.sensor, **kwargs)
+
+    def __repr__(self) -> str:
+        st = self._state()
+        return (f"StreamCalibrator(sensor={self.sensor!r}, capacity={self.capacity}, held={st['count']}, "
+                f"seen={st['seen']}, coverage={100 * st['coverage_fraction']:.0f} %, {self.memory_bytes} bytes)")
