@@ -362,8 +362,8 @@ static void test_not_ellipsoid(void) {
 }
 
 /*
- * Reason collapsed, from natural data with default settings but for the model (full: the
- * nine parameters these data do not determine). An accelerometer tilted only within a cone
+ * Reason collapsed, from natural data with default settings (for gn also with the model
+ * forced to full, where it collapses). An accelerometer tilted only within a cone
  * about one axis leaves most of the calibration undetermined, and with noise the penalty
  * J of eq. 11 is lower toward the degenerate minimum H = 0 (NOTES.md): the descent drifts
  * there (sigma_min(H) falls steadily, 0.8 -> 0.6 -> 0.3 -> 0.1 of its start after 1e3, 3e3,
@@ -388,19 +388,19 @@ static void test_collapsed(void) {
         tk_sensor_accel(&r, 1.0, &s);
         tk_coverage cone = {35.0 * PI / 180, {0, 0, 1}};
         tk_readings(&r, &s, &cone, 0.03, 24, NULL, bad, NULL);
-        for (int model = 0; model < 2; model++) {
+        {
+            /* Default settings: AUTO tries full, diagonal and offset, and every one collapses
+             * (full alone: the same, measured sigma_min ratio 0.015-0.019 after the 1e5 cap). */
             trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_PAPER);
-            st.model = model ? TRICAL_MODEL_AUTO : TRICAL_MODEL_FULL; /* AUTO: every model collapses here */
             TK_CHECK_STATUS(cal(bad, 24, &st, &res), TRICAL_ERROR_REFUSED);
             TK_CHECK(res.refusing & TRICAL_REASON_COLLAPSED);
             TK_CHECK_INT(res.verdict, TRICAL_VERDICT_REFUSED);
             TK_CHECK_LE(res.singular_ratio, st.collapse_ratio);
             TK_CHECK(res.iterations > 0);
             TK_CHECK(matrix_finite(&res));
-            printf("  paper, 24 readings in a 35-degree cone, 3 %% noise (seed %d, model %s -> %s): refused (0x%03x) "
+            printf("  paper, 24 readings in a 35-degree cone, 3 %% noise (seed %d, model auto -> %s): refused (0x%03x) "
                    "after %d iterations, sigma_min(H) ratio %.3g\n",
-                   (int)seed, trical_model_name(st.model), trical_model_name(res.model), res.refusing, res.iterations,
-                   (double)res.singular_ratio);
+                   (int)seed, trical_model_name(res.model), res.refusing, res.iterations, (double)res.singular_ratio);
         }
     }
     for (uint64_t seed = 1; seed <= 3; seed++) {

@@ -17,7 +17,7 @@
  *  - outliers: 2 % of the readings moved by half the field; near miss: the clean readings.
  *  - field_implausible: field_min / field_max around the fitted field; near miss: a range
  *    that holds it.
- *  - not_converged: ml with max_iterations = 1; near miss: the default cap.
+ *  - not_converged: ml with max_iterations = 1, and paper stalled; near miss: the default cap.
  * Collapsed is triggered in test_failures.c (test_collapsed). And always: the verdict follows
  * from the bits (refused iff a refusing bit, good iff none), refusing is a subset of reasons,
  * and the status is TRICAL_ERROR_REFUSED exactly when the verdict is refused.
@@ -76,12 +76,14 @@ static void cap_readings(tk_rng *r, const tk_sensor *s, const double axis[3], do
 
 /* ------------------------------------------------------------ coverage */
 
-/* A blob: the device hardly turned. From a 10-degree cone the calibrated directions point one
- * way (direction_spread ~ 1 - cos(10 deg) / 2... well below min_spread 0.05: ~0.008), and
- * what little the readings span leaves the parameters undetermined: refused, for coverage or
- * undetermined (which of them depends on where the solver ends). The near miss, a 120-degree
- * cap (three quarters of the sphere), determines the full model: not refused, though the
- * 60-degree hole it leaves may be reported (coverage_gap_deg 70 is the threshold). */
+/* A blob: the device hardly turned. Uniform directions on a cap of half-angle a have a mean of
+ * length (1 + cos a) / 2, so from a 10-degree cone direction_spread = (1 - cos a) / 2 = 0.008,
+ * far below min_spread 0.05, if the calibration keeps them there; and what little the readings
+ * span leaves the parameters undetermined: refused, for coverage or undetermined (which of
+ * them depends on where the solver ends; measured: both, with collapsed for gn). The near
+ * miss, a 120-degree cap (three quarters of the sphere), determines the full model: not
+ * refused, though the 60-degree hole it leaves may be reported (coverage_gap_deg 70 is the
+ * threshold; measured gap 50 degrees, verdict good). */
 static void test_blob(void) {
     static const trical_method methods[3] = {TRICAL_METHOD_GN, TRICAL_METHOD_ML, TRICAL_METHOD_ELLIPSOID};
     const double axis[3] = {0.2, -0.5, 0.84};
@@ -391,6 +393,16 @@ static void test_not_converged(void) {
     TK_CHECK(res.converged);
     TK_CHECK(!(res.reasons & TRICAL_REASON_NOT_CONVERGED));
     TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
+    /* A stall is not convergence either: paper with a first step of 1e6 and one halving finds
+     * no decrease at the start (the ellipsoid fit, already close), stops STALLED after 0
+     * iterations: not converged, reason not_converged, though the calibration is good. */
+    st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_PAPER);
+    st.initial_step = (trical_real)1e6;
+    st.max_backtracks = 1;
+    TK_CHECK_STATUS(judge("mag, paper, stalled", y, n, &st, &res), TRICAL_OK);
+    TK_CHECK_INT(res.stop_reason, TRICAL_STOP_STALLED);
+    TK_CHECK(!res.converged);
+    TK_CHECK_INT(res.reasons, TRICAL_REASON_NOT_CONVERGED);
 }
 
 int main(void) {
