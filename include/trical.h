@@ -62,9 +62,9 @@ typedef enum {
     TRICAL_ERROR_NONFINITE_INPUT,     /**< a reading is NaN or infinite */
     TRICAL_ERROR_WORKSPACE_TOO_SMALL, /**< workspace smaller than trical_workspace_size() */
     TRICAL_ERROR_WORKSPACE_MISALIGNED, /**< workspace not aligned for trical_real */
-    TRICAL_ERROR_DEGENERATE_INPUT,    /**< readings lie in a plane or come from one direction */
+    TRICAL_ERROR_DEGENERATE_INPUT,    /**< readings lie in a plane or on a line (a sphere fit is undetermined) */
     TRICAL_ERROR_NOT_ELLIPSOID,       /**< the algebraic fit is not an ellipsoid (not positive definite) */
-    TRICAL_ERROR_COLLAPSED,           /**< the solution collapsed toward the degenerate minimum H = 0 */
+    TRICAL_ERROR_COLLAPSED,           /**< no longer returned: a collapse is now the refusing reason TRICAL_REASON_COLLAPSED */
     TRICAL_ERROR_SINGULAR,            /**< a matrix the solver must invert became singular */
     TRICAL_ERROR_NUMERICAL,           /**< the solver produced a non-finite value */
     TRICAL_ERROR_REFUSED              /**< a calibration was computed, but the data do not support it: the
@@ -118,7 +118,7 @@ typedef enum {
     TRICAL_REASON_COVERAGE = 1 << 0,         /**< a large part of the sphere has no calibrated direction */
     TRICAL_REASON_PLANAR = 1 << 1,           /**< the directions lie near one plane (a device turned about one axis) */
     TRICAL_REASON_UNDETERMINED = 1 << 2,     /**< a parameter's standard error is too large */
-    TRICAL_REASON_WORSE_THAN_RAW = 1 << 3,   /**< the magnitude error after is larger than before */
+    TRICAL_REASON_WORSE_THAN_RAW = 1 << 3,   /**< the magnitude error after is larger than before, or than max_residual */
     TRICAL_REASON_NOT_CONVERGED = 1 << 4,    /**< no tolerance stopped the solver (cap reached, or stalled) */
     TRICAL_REASON_COLLAPSED = 1 << 5,        /**< M shrank or grew far from its start (a degenerate minimum) */
     TRICAL_REASON_FIELD_IMPLAUSIBLE = 1 << 6, /**< field_magnitude is outside [field_min, field_max] */
@@ -182,12 +182,19 @@ typedef struct {
     /* Judging the calibration (verdict.c); the README gives the evidence for each default. */
     trical_real coverage_gap_deg;   /**< reason coverage when the largest empty cap of directions has a radius above
                                          this (degrees, in (0, 180]) */
+    trical_real coverage_refuse_deg; /**< reason coverage refuses when that radius is above this (degrees, in
+                                          [coverage_gap_deg, 180]): the readings lie within a small cap */
     trical_real planar_ratio;       /**< reason planar (refuses) when the smallest over the largest eigenvalue of the
                                          calibrated directions' scatter is below this, in [0, 1) */
     trical_real max_relative_se;    /**< reason undetermined (refuses) when a standard error of M (per |M|) or of b
                                          (per field_magnitude) is above this (dimensionless, > 0) */
     trical_real max_reading_se;     /**< reason undetermined (refuses) when that largest standard error times sqrt(N)
-                                         (what one reading determines; pure noise gives about 1) is above this (> 0) */
+                                         (what one reading determines; pure noise gives about 1) is above this (> 0),
+                                         for directions in fewer than two cells a parameter (static poses) */
+    trical_real max_residual;       /**< reason worse_than_raw (refuses) when the RMS of |M (y - b)| - 1 is above this
+                                         (dimensionless, > 0): worse than a raw MEMS sensor's own error */
+    trical_real max_misfit_ratio;   /**< AUTO: reason undetermined (refuses) for a smaller model whose residual RMS is
+                                         above this times the full model's (>= 1): the data need the parameters it lacks */
     trical_real outlier_kurtosis;   /**< reason outliers when the residuals' kurtosis is above this (normal: 3; > 3) */
     trical_real field_min;          /**< reason field_implausible when field_magnitude < field_min (input units; 0: off) */
     trical_real field_max;          /**< reason field_implausible when field_magnitude > field_max (input units; 0: off) */
@@ -237,6 +244,7 @@ typedef struct {
     trical_real reading_se;           /**< relative_se * sqrt(N): what one reading determines (pure noise: ~1) */
     trical_real residual_rms;         /**< RMS of |M (y - b)| - 1 (= magnitude_rms_after) */
     trical_real residual_kurtosis;    /**< mean r^4 / (mean r^2)^2 of those residuals (normal: 3) */
+    trical_real misfit_ratio;         /**< AUTO: residual_rms over the full model's (1 for the full model) */
     int coverage_cells_hit;           /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit */
     trical_real coverage_fraction;    /**< coverage_cells_hit / TRICAL_COVERAGE_CELLS */
     trical_real coverage_gap_deg;     /**< angular radius of the largest empty cap of calibrated directions (degrees) */

@@ -44,9 +44,12 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.min_spread = (trical_real)0.05;
     /* The judgment's thresholds: README, "Verdicts and reasons", has the evidence. */
     s.coverage_gap_deg = 70;
+    s.coverage_refuse_deg = 150;
     s.planar_ratio = (trical_real)0.05;
     s.max_relative_se = (trical_real)0.05;
     s.max_reading_se = (trical_real)0.7;
+    s.max_residual = (trical_real)0.1;
+    s.max_misfit_ratio = (trical_real)1.1;
     s.outlier_kurtosis = 10;
     s.field_min = 0;
     s.field_max = 0;
@@ -72,18 +75,22 @@ static trical_status check_settings(const trical_settings *s) {
              s->max_backtracks >= 1 && s->relative_tolerance >= 0 && s->relative_tolerance <= (trical_real)1e-2 &&
              s->gradient_tolerance >= 0 && s->gradient_tolerance <= (trical_real)1e-2 && s->step_tolerance >= 0 &&
              s->step_tolerance <= 1 && s->collapse_ratio >= 0 && s->collapse_ratio < 1 && s->min_spread >= 0 &&
-             s->min_spread < 1 && s->coverage_gap_deg > 0 && s->coverage_gap_deg <= 180 && s->planar_ratio >= 0 &&
+             s->min_spread < 1 && s->coverage_gap_deg > 0 && s->coverage_gap_deg <= 180 &&
+             s->coverage_refuse_deg >= s->coverage_gap_deg && s->coverage_refuse_deg <= 180 && s->planar_ratio >= 0 &&
              s->planar_ratio < 1 && s->max_relative_se > 0 && isfinite(s->max_relative_se) &&
-             s->max_reading_se > 0 && isfinite(s->max_reading_se) && s->outlier_kurtosis > 3 &&
+             s->max_reading_se > 0 && isfinite(s->max_reading_se) && s->max_residual > 0 &&
+             isfinite(s->max_residual) && s->max_misfit_ratio >= 1 && isfinite(s->max_misfit_ratio) &&
+             s->outlier_kurtosis > 3 &&
              isfinite(s->outlier_kurtosis) && s->field_min >= 0 && isfinite(s->field_min) && s->field_max >= 0 &&
              isfinite(s->field_max) && (s->field_max == 0 || s->field_max >= s->field_min);
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }
 
-/* One model: start, solve, unscale, judge. TRICAL_ERROR_REFUSED when a refusing reason applies. */
+/* One model: start, solve, unscale, judge. TRICAL_ERROR_REFUSED when a refusing reason applies.
+ * full_rms: the full model's residual RMS when AUTO tried it first (0: none). */
 static trical_status calibrate_model(const trical_problem *p, const trical_settings *settings, trical_model model,
-                                     void *workspace, size_t workspace_bytes, trical_trace *trace,
-                                     trical_result *r) {
+                                     trical_real full_rms, void *workspace, size_t workspace_bytes,
+                                     trical_trace *trace, trical_result *r) {
     trical_settings s = *settings;
     s.model = model;
     r->model = model;
@@ -124,7 +131,8 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
     if (st != TRICAL_OK) return st;
     trical_coverage c;
     trical_coverage_measure(p->samples, p->n, r->matrix, r->offset, &c);
-    r->direction_spread = c.direction_spread;
+    r->direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
+    r->misfit_ratio = full_rms > 0 ? c.residual_rms / full_rms : 1;
     r->magnitude_rms_after = r->residual_rms = c.residual_rms;
     r->residual_kurtosis = c.residual_kurtosis;
     r->coverage_cells_hit = c.cells_hit;
@@ -157,6 +165,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
                                trical_result *result) {
     if (!result || !samples) return TRICAL_ERROR_NULL_ARGUMENT;
     memset(result, 0, sizeof *result);
+    result->verdict = TRICAL_VERDICT_REFUSED; /* a result that failed never reads good */
     if (trace) trace->length = 0;
     trical_settings s = settings ? *settings : trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
     trical_status st = check_settings(&s);
@@ -181,14 +190,27 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
 
     /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is
      * tried when a model is undetermined, planar or collapsed, or its solver failed. */
+    /* A smaller model is taken only when it fits about as well as the full one (max_misfit_ratio):
+     * otherwise the data need the parameters it lacks. A refusal keeps the refusing reasons of
+     * every model tried, so that its advice is the whole story. */
     const unsigned undetermined = TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED | TRICAL_REASON_PLANAR;
+    trical_real full_rms = 0;
+    unsigned refused_before = 0;
     for (trical_model model = s.model == TRICAL_MODEL_AUTO ? TRICAL_MODEL_FULL : s.model;;
          model = (trical_model)(model + 1)) {
-        st = calibrate_model(&p, &s, model, workspace, workspace_bytes, trace, result);
+        st = calibrate_model(&p, &s, model, full_rms, workspace, workspace_bytes, trace, result);
         const int failed = st == TRICAL_ERROR_SINGULAR || st == TRICAL_ERROR_NUMERICAL ||
                            st == TRICAL_ERROR_NOT_ELLIPSOID ||
                            (st == TRICAL_ERROR_REFUSED && (result->refusing & undetermined));
+        if (st == TRICAL_ERROR_REFUSED && refused_before) {
+            result->reasons |= refused_before;
+            result->refusing |= refused_before;
+        }
         if (s.model != TRICAL_MODEL_AUTO || model == TRICAL_MODEL_OFFSET || !failed) return st;
+        if (model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
+            !(result->refusing & TRICAL_REASON_COLLAPSED))
+            full_rms = result->residual_rms;
+        if (st == TRICAL_ERROR_REFUSED) refused_before |= result->refusing & (TRICAL_REASON_PLANAR | TRICAL_REASON_COVERAGE);
     }
 }
 

@@ -28,8 +28,8 @@ static int model_basis(trical_model model, trical_real B[TRICAL_NORMAL_P][TRICAL
     memset(B, 0, sizeof(trical_real) * TRICAL_NORMAL_P * TRICAL_NORMAL_P);
     const int m = trical_model_parameters(model);
     for (int j = 0; j < m; j++) {
-        if (model == TRICAL_MODEL_FULL)
-            B[j][j] = 1;
+        if (model != TRICAL_MODEL_DIAGONAL && model != TRICAL_MODEL_OFFSET)
+            B[j][j] = 1; /* full (and AUTO, which the pipeline never passes on, as full) */
         else if (model == TRICAL_MODEL_DIAGONAL)
             B[j < 3 ? j : j + 3][j] = 1; /* H11 H22 H33, then v */
         else if (j == 0)
@@ -44,7 +44,7 @@ trical_status trical_model_solve(trical_model model, const trical_real A[TRICAL_
                                  const trical_real g[TRICAL_NORMAL_P], trical_real dq[TRICAL_NORMAL_P]) {
     enum { P = TRICAL_NORMAL_P };
     trical_real R[P * P], rhs[P], dp[P], B[P][P];
-    if (model == TRICAL_MODEL_FULL) { /* P = I */
+    if (model != TRICAL_MODEL_DIAGONAL && model != TRICAL_MODEL_OFFSET) { /* full: P = I */
         memcpy(R, A, sizeof R);
         return trical_cholesky_solve(R, P, g, dq);
     }
@@ -90,7 +90,7 @@ void trical_model_project(trical_model model, trical_real q[TRICAL_NORMAL_P]) {
 
 trical_status trical_model_estimate(trical_model model, trical_estimate *e) {
     trical_status st = trical_estimate_symmetrize(e);
-    if (st != TRICAL_OK || model == TRICAL_MODEL_FULL) return st;
+    if (st != TRICAL_OK || (model != TRICAL_MODEL_DIAGONAL && model != TRICAL_MODEL_OFFSET)) return st;
     /* Keep the centre o = H^-1 v of the start: v = H' o for the projected H'. */
     trical_real Hinv[3][3], o[3];
     st = trical_mat3_inverse(e->H, Hinv);
@@ -104,7 +104,7 @@ trical_status trical_model_estimate(trical_model model, trical_estimate *e) {
 }
 
 void trical_model_project_gradient(trical_model model, trical_real g[9]) {
-    if (model == TRICAL_MODEL_FULL) return;
+    if (model != TRICAL_MODEL_DIAGONAL && model != TRICAL_MODEL_OFFSET) return;
     /* Row-major 3x3: the off-diagonal entries 1, 2, 3, 5, 6, 7. */
     g[1] = g[2] = g[3] = g[5] = g[6] = g[7] = 0;
     if (model == TRICAL_MODEL_OFFSET) g[0] = g[4] = g[8] = (g[0] + g[4] + g[8]) / 3;

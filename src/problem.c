@@ -2,8 +2,9 @@
  * @file problem.c
  * @brief Scaling the readings to unit field magnitude (NOTES.md, "Scale"):
  *        a rough offset and a scale, so that lambda and the step sizes of the
- *        solvers mean the same whatever the input units. Two passes over the
- *        readings give the scaling, the planarity check and the "before" metric.
+ *        solvers mean the same whatever the input units. Three passes over the
+ *        readings (the largest coordinate, the sums, the central sums) give the scaling,
+ *        the planarity check and the "before" metric.
  */
 #include "trical_internal.h"
 
@@ -13,76 +14,115 @@
  * eigenvalue of the covariance) lie in a plane: a sphere fit is undetermined. */
 #define TRICAL_PLANAR_RATIO ((trical_real)1e-3)
 
-/* First pass: sum y and sum |y|. */
-TRICAL_PASS static void raw_sums(const trical_real *samples, size_t n, trical_real sum[3], trical_real *norm) {
+/* Sums in float keep their accuracy over millions of readings: the lanes' partial sums are
+ * flushed into totals every TRICAL_FLUSH blocks (blocked summation: the error grows with
+ * TRICAL_FLUSH + n / TRICAL_FLUSH instead of n), and the readings are shifted by the first one
+ * (a raw ADC's offset many times the field no longer eats the digits of the mean). */
+#define TRICAL_FLUSH 512
+
+static void flush(trical_real *acc, trical_real *total, int count) {
+    for (int i = 0; i < count; i++) {
+        total[i] += acc[i];
+        acc[i] = 0;
+    }
+}
+
+/* A power of 4 near the largest |coordinate|: the sums run on y / s, which a power of 4 makes
+ * exact (and sqrt exact), so that readings of 1e150 or 1e-150 neither overflow nor underflow
+ * in the third moments. 0 for a non-finite reading. */
+static trical_real power_of_4(const trical_real *samples, size_t n) {
+    trical_real m = 0;
+    for (size_t k = 0; k < 3 * n; k++) {
+        const trical_real a = TRICAL_FABS(samples[k]);
+        if (a != a) return 0; /* NaN */
+        if (a > m) m = a;
+    }
+    if (!isfinite(m)) return 0;
+    trical_real s = 1;
+    if (m > 0) {
+        while (s < m) s *= 4;
+        while (s > 4 * m) s /= 4;
+    }
+    return s;
+}
+
+/* First pass: sum d and sum |y| / s, d = (y - y0) / s (y0 the first reading). */
+TRICAL_PASS static void raw_sums(const trical_real *samples, size_t n, trical_real inv_s, trical_real sum[3],
+                                 trical_real *norm) {
     enum { L = TRICAL_LANES };
     static const trical_real origin[3] = {0, 0, 0};
-    trical_real s[3][L] = {{0}}, s1[L] = {0};
+    trical_real acc[4][L] = {{0}}, total[4][L] = {{0}};
+    size_t blocks = 0;
     for (size_t k0 = 0; k0 < n; k0 += L) {
-        trical_real y[3][L], valid[L];
-        trical_block(samples, n, k0, origin, 1, y, valid);
+        trical_real d[3][L], y[3][L], valid[L];
+        trical_block(samples, n, k0, samples, inv_s, d, valid);
+        trical_block(samples, n, k0, origin, inv_s, y, valid);
         for (int l = 0; l < L; l++) {
-            for (int i = 0; i < 3; i++) s[i][l] += y[i][l];
-            s1[l] += TRICAL_SQRT(y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l]);
+            for (int i = 0; i < 3; i++) acc[i][l] += d[i][l];
+            acc[3][l] += TRICAL_SQRT(y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l]);
         }
+        if (++blocks % TRICAL_FLUSH == 0) flush(&acc[0][0], &total[0][0], 4 * L);
     }
-    for (int i = 0; i < 3; i++) sum[i] = trical_lanes_sum(s[i]);
-    *norm = trical_lanes_sum(s1);
+    flush(&acc[0][0], &total[0][0], 4 * L);
+    for (int i = 0; i < 3; i++) sum[i] = trical_lanes_sum(total[i]);
+    *norm = trical_lanes_sum(total[3]);
 }
 
 /* Second pass, about the mean (the one-pass forms lose digits on raw counts): the scatter
- * C = sum d d^T, the third moments m3 = sum d |d|^2 (d = y - mean), and sum (|y| / mean_norm - 1)^2. */
+ * C = sum d d^T, the third moments m3 = sum d |d|^2 (d = (y - mean) / s), and
+ * sum (|y| / mean_norm - 1)^2 (mean_norm of |y| / s). */
 TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const trical_real mean[3],
-                                     trical_real mean_norm, trical_real C[3][3], trical_real m3[3],
-                                     trical_real *deviation2) {
+                                     trical_real inv_s, trical_real mean_norm, trical_real C[3][3],
+                                     trical_real m3[3], trical_real *deviation2) {
     enum { L = TRICAL_LANES };
     static const trical_real origin[3] = {0, 0, 0};
     const trical_real inv_mean_norm = 1 / mean_norm;
-    trical_real c[6][L] = {{0}}, t[3][L] = {{0}}, dev[L] = {0};
+    trical_real acc[10][L] = {{0}}, total[10][L] = {{0}};
+    size_t blocks = 0;
     for (size_t k0 = 0; k0 < n; k0 += L) {
         trical_real d[3][L], y[3][L], valid[L];
-        trical_block(samples, n, k0, mean, 1, d, valid);
-        trical_block(samples, n, k0, origin, 1, y, valid);
+        trical_block(samples, n, k0, mean, inv_s, d, valid);
+        trical_block(samples, n, k0, origin, inv_s, y, valid);
         for (int l = 0; l < L; l++) {
             const trical_real d2 = d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l];
             const trical_real r = TRICAL_SQRT(y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l]);
             const trical_real e = (r * inv_mean_norm - 1) * valid[l];
-            c[0][l] += d[0][l] * d[0][l];
-            c[1][l] += d[1][l] * d[1][l];
-            c[2][l] += d[2][l] * d[2][l];
-            c[3][l] += d[0][l] * d[1][l];
-            c[4][l] += d[0][l] * d[2][l];
-            c[5][l] += d[1][l] * d[2][l];
-            for (int i = 0; i < 3; i++) t[i][l] += d[i][l] * d2;
-            dev[l] += e * e;
+            acc[0][l] += d[0][l] * d[0][l];
+            acc[1][l] += d[1][l] * d[1][l];
+            acc[2][l] += d[2][l] * d[2][l];
+            acc[3][l] += d[0][l] * d[1][l];
+            acc[4][l] += d[0][l] * d[2][l];
+            acc[5][l] += d[1][l] * d[2][l];
+            for (int i = 0; i < 3; i++) acc[6 + i][l] += d[i][l] * d2;
+            acc[9][l] += e * e;
         }
+        if (++blocks % TRICAL_FLUSH == 0) flush(&acc[0][0], &total[0][0], 10 * L);
     }
-    C[0][0] = trical_lanes_sum(c[0]);
-    C[1][1] = trical_lanes_sum(c[1]);
-    C[2][2] = trical_lanes_sum(c[2]);
-    C[0][1] = C[1][0] = trical_lanes_sum(c[3]);
-    C[0][2] = C[2][0] = trical_lanes_sum(c[4]);
-    C[1][2] = C[2][1] = trical_lanes_sum(c[5]);
-    for (int i = 0; i < 3; i++) m3[i] = trical_lanes_sum(t[i]);
-    *deviation2 = trical_lanes_sum(dev);
+    flush(&acc[0][0], &total[0][0], 10 * L);
+    C[0][0] = trical_lanes_sum(total[0]);
+    C[1][1] = trical_lanes_sum(total[1]);
+    C[2][2] = trical_lanes_sum(total[2]);
+    C[0][1] = C[1][0] = trical_lanes_sum(total[3]);
+    C[0][2] = C[2][0] = trical_lanes_sum(total[4]);
+    C[1][2] = C[2][1] = trical_lanes_sum(total[5]);
+    for (int i = 0; i < 3; i++) m3[i] = trical_lanes_sum(total[6 + i]);
+    *deviation2 = trical_lanes_sum(total[9]);
 }
 
 trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n) {
     p->samples = samples;
     p->n = n;
+    const trical_real s = power_of_4(samples, n);
+    if (!(s > 0)) return TRICAL_ERROR_NONFINITE_INPUT;
+    const trical_real inv_s = 1 / s, inv_n = 1 / (trical_real)n;
     trical_real sum[3], norm;
-    raw_sums(samples, n, sum, &norm);
-    /* A NaN or infinity in any reading reaches the sums; a finite overflow there is told
-     * apart by the exact check, which runs only then. */
-    if (!(isfinite(sum[0]) && isfinite(sum[1]) && isfinite(sum[2]) && isfinite(norm)) &&
-        !trical_all_finite(samples, 3 * n))
-        return TRICAL_ERROR_NONFINITE_INPUT;
-    const trical_real inv_n = 1 / (trical_real)n;
-    const trical_real mean[3] = {sum[0] * inv_n, sum[1] * inv_n, sum[2] * inv_n};
-    const trical_real mean_norm = norm * inv_n;
+    raw_sums(samples, n, inv_s, sum, &norm);
+    const trical_real mean[3] = {samples[0] + s * (sum[0] * inv_n), samples[1] + s * (sum[1] * inv_n),
+                                 samples[2] + s * (sum[2] * inv_n)};
+    const trical_real mean_norm = norm * inv_n; /* of |y| / s */
 
     trical_real C[3][3], m3[3], deviation2 = 0;
-    central_sums(samples, n, mean, mean_norm > 0 ? mean_norm : 1, C, m3, &deviation2);
+    central_sums(samples, n, mean, inv_s, mean_norm > 0 ? mean_norm : 1, C, m3, &deviation2);
     p->raw_magnitude_rms = mean_norm > 0 ? TRICAL_SQRT(deviation2 * inv_n) : 0;
     trical_real w[3], V[3][3];
     trical_sym3_eigen(C, w, V);
@@ -98,8 +138,8 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
     if (trical_cholesky_solve(A, 3, rhs, a) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
     const trical_real r2 = (C[0][0] + C[1][1] + C[2][2]) * inv_n + a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
     if (!(r2 > 0)) return TRICAL_ERROR_DEGENERATE_INPUT;
-    for (int i = 0; i < 3; i++) p->center[i] = mean[i] + a[i];
-    p->scale = TRICAL_SQRT(r2);
+    for (int i = 0; i < 3; i++) p->center[i] = mean[i] + s * a[i];
+    p->scale = s * TRICAL_SQRT(r2);
     if (!(p->scale > 0) || !isfinite(p->scale)) return TRICAL_ERROR_DEGENERATE_INPUT;
     p->inv_scale = 1 / p->scale;
     return TRICAL_OK;

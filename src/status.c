@@ -16,7 +16,7 @@ const char *trical_status_str(trical_status status) {
     case TRICAL_ERROR_WORKSPACE_TOO_SMALL: return "the workspace is smaller than trical_workspace_size()";
     case TRICAL_ERROR_WORKSPACE_MISALIGNED: return "the workspace is not aligned for trical_real";
     case TRICAL_ERROR_DEGENERATE_INPUT:
-        return "the readings do not cover enough orientations (they lie in a plane or point one way)";
+        return "the readings lie in a plane or on a line: a sphere fit is undetermined";
     case TRICAL_ERROR_NOT_ELLIPSOID: return "the fitted quadric is not an ellipsoid (poor orientation coverage?)";
     case TRICAL_ERROR_COLLAPSED:
         return "the solution collapsed toward the degenerate minimum (poor orientation coverage)";

@@ -22,6 +22,12 @@
  * sensor turns, and the "before" error says nothing about the raw directions. */
 #define TRICAL_RAW_OFFSET_LIMIT 2
 
+/* A parameter whose standard error times sqrt(N) exceeds 1 is determined by each reading no
+ * better than pure noise would determine it (six static poses give 0.8-1.0, a 10-degree blob
+ * 0.9-2): undetermined however the directions are spread. Clustered directions use the lower
+ * max_reading_se. */
+#define TRICAL_NOISE_ONLY_SE 1
+
 static void add(trical_result *r, trical_reason reason, int refuses) {
     r->reasons |= (unsigned)reason;
     if (refuses) r->refusing |= (unsigned)reason;
@@ -29,21 +35,30 @@ static void add(trical_result *r, trical_reason reason, int refuses) {
 
 void trical_verdict_judge(const trical_settings *s, const trical_problem *p, trical_result *r) {
     r->reasons = r->refusing = 0;
-    if (r->direction_spread < s->min_spread)
+    if (r->direction_spread < s->min_spread || r->coverage_gap_deg > s->coverage_refuse_deg)
         add(r, TRICAL_REASON_COVERAGE, 1);
     else if (r->coverage_gap_deg > s->coverage_gap_deg)
         add(r, TRICAL_REASON_COVERAGE, 0);
     if (r->planar_ratio < s->planar_ratio &&
         trical_coverage_ring(p->samples, p->n, r->matrix, r->offset, r->planar_normal) > TRICAL_RING_RATIO)
         add(r, TRICAL_REASON_PLANAR, 1);
-    if (!(r->relative_se <= s->max_relative_se) || !(r->reading_se <= s->max_reading_se))
+    /* reading_se tells noise-only information (static poses: few distinct directions, each
+     * parameter seen through the readings' jitter) from a continuous log's, whose reading_se
+     * grows with the noise: it applies where the directions fill fewer than two cells a
+     * parameter. */
+    const int params = trical_model_parameters(r->model);
+    const int clustered = r->coverage_cells_hit < 2 * params;
+    const trical_real reading_limit = clustered ? s->max_reading_se : TRICAL_NOISE_ONLY_SE;
+    if (!(r->relative_se <= s->max_relative_se) || !(r->reading_se <= reading_limit) ||
+        r->misfit_ratio > s->max_misfit_ratio)
         add(r, TRICAL_REASON_UNDETERMINED, 1);
-    else if (r->samples < 2 * (size_t)trical_model_parameters(r->model))
+    else if (r->samples < 2 * (size_t)params)
         add(r, TRICAL_REASON_UNDETERMINED, 0); /* fewer than 2 readings a parameter: the fit cannot be
                                                   checked against the noise (residual variance from < p dof) */
     const trical_real offset = TRICAL_SQRT(r->offset[0] * r->offset[0] + r->offset[1] * r->offset[1] +
                                            r->offset[2] * r->offset[2]);
-    if (r->magnitude_rms_after > r->magnitude_rms_before && offset <= TRICAL_RAW_OFFSET_LIMIT * r->field_magnitude)
+    if ((r->magnitude_rms_after > r->magnitude_rms_before && offset <= TRICAL_RAW_OFFSET_LIMIT * r->field_magnitude) ||
+        !(r->magnitude_rms_after <= s->max_residual))
         add(r, TRICAL_REASON_WORSE_THAN_RAW, 1);
     if (!r->converged) add(r, TRICAL_REASON_NOT_CONVERGED, 0);
     if (!(r->singular_ratio >= s->collapse_ratio) || !(r->growth_ratio * s->collapse_ratio <= 1))

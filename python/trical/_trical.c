@@ -54,9 +54,12 @@ static const settings_field settings_fields[] = {
     SETTING(collapse_ratio, FIELD_REAL),
     SETTING(min_spread, FIELD_REAL),
     SETTING(coverage_gap_deg, FIELD_REAL),
+    SETTING(coverage_refuse_deg, FIELD_REAL),
     SETTING(planar_ratio, FIELD_REAL),
     SETTING(max_relative_se, FIELD_REAL),
     SETTING(max_reading_se, FIELD_REAL),
+    SETTING(max_residual, FIELD_REAL),
+    SETTING(max_misfit_ratio, FIELD_REAL),
     SETTING(outlier_kurtosis, FIELD_REAL),
     SETTING(field_min, FIELD_REAL),
     SETTING(field_max, FIELD_REAL),
@@ -322,6 +325,7 @@ static PyObject *result_to_dict(const trical_result *r, trical_status status, co
         put(d, "reading_se", PyFloat_FromDouble((double)r->reading_se)) < 0 ||
         put(d, "residual_rms", PyFloat_FromDouble((double)r->residual_rms)) < 0 ||
         put(d, "residual_kurtosis", PyFloat_FromDouble((double)r->residual_kurtosis)) < 0 ||
+        put(d, "misfit_ratio", PyFloat_FromDouble((double)r->misfit_ratio)) < 0 ||
         put(d, "coverage_cells_hit", PyLong_FromLong((long)r->coverage_cells_hit)) < 0 ||
         put(d, "coverage_fraction", PyFloat_FromDouble((double)r->coverage_fraction)) < 0 ||
         put(d, "coverage_gap_deg", PyFloat_FromDouble((double)r->coverage_gap_deg)) < 0 ||

@@ -115,8 +115,10 @@ _SETTING_RANGES = (
     "lambda_ > 0, initial_step > 0, armijo_alpha in (0, 0.5), backtrack_beta in (0, 1), "
     "max_iterations >= 1, max_backtracks >= 1, relative_tolerance >= 0, gradient_tolerance >= 0, "
     "relative_tolerance in [0, 0.01], gradient_tolerance in [0, 0.01], step_tolerance in [0, 1], "
-    "collapse_ratio in [0, 1), min_spread in [0, 1), coverage_gap_deg in (0, 180], planar_ratio in [0, 1), "
-    "max_relative_se > 0, max_reading_se > 0, outlier_kurtosis > 3, field_min >= 0, field_max = 0 or >= field_min"
+    "collapse_ratio in [0, 1), min_spread in [0, 1), coverage_gap_deg in (0, 180], "
+    "coverage_refuse_deg in [coverage_gap_deg, 180], planar_ratio in [0, 1), "
+    "max_relative_se > 0, max_reading_se > 0, max_residual > 0, max_misfit_ratio >= 1, outlier_kurtosis > 3, "
+    "field_min >= 0, field_max = 0 or >= field_min"
 )
 
 # The longest cost trace trace=True records (entries of 8 bytes, two arrays).
@@ -133,6 +135,7 @@ _METRIC_KEYS = (
     "residual_kurtosis",
     "relative_se",
     "reading_se",
+    "misfit_ratio",
     "planar_ratio",
 )
 

@@ -54,8 +54,9 @@ def _turn(sensor: str, axis: str) -> str:
 def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: str) -> str:
     if code == "coverage":
         if refuses:
-            return ("the calibrated directions point (nearly) one way: rotate the device through as many "
-                    "different orientations as you can (ideally the whole sphere) and record again")
+            return (f"the calibrated directions point (nearly) one way (no readings within {r['coverage_gap_deg']:.0f} "
+                    "degrees of the opposite side): rotate the device through as many different orientations as "
+                    "you can (ideally the whole sphere) and record again")
         gap = direction_words(r["coverage_gap_direction"])
         return (f"no readings within {r['coverage_gap_deg']:.0f} degrees of {gap} "
                 f"({100 * r['coverage_fraction']:.0f} % of the sphere covered): {_turn(sensor, gap)}, and record again")
@@ -66,10 +67,18 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
     if code == "undetermined" and not refuses:
         return (f"only {r['samples']} readings for the {_trical.model_name(r['model'])} model's parameters: too few "
                 "to check the fit against the noise (its standard errors rest on few residuals); record more readings")
+    if code == "undetermined" and r["misfit_ratio"] > r["settings"]["max_misfit_ratio"]:
+        return (f"the readings do not determine the full model, and the {_trical.model_name(r['model'])} model "
+                f"leaves {r['misfit_ratio']:.3g}x its magnitude error (the data need the parameters it lacks): "
+                "record more orientations")
     if code == "undetermined":
         return (f"the readings do not determine the {_trical.model_name(r['model'])} model: its largest standard error is "
                 f"{100 * r['relative_se']:.2g} % of the field ({r['reading_se']:.2g} per reading, where pure noise "
                 "gives about 1): record more orientations, or choose a smaller model (--model diagonal or offset)")
+    if code == "worse_than_raw" and r["magnitude_rms_after"] > r["settings"]["max_residual"]:
+        return (f"the magnitude error after calibration is {100 * r['magnitude_rms_after']:.3g} % of the field, "
+                f"above {100 * r['settings']['max_residual']:.3g} %: the readings do not lie on an ellipsoid (a sensor "
+                "that did not turn, the wrong columns, motion, or several sensors mixed); check the input and record again")
     if code == "worse_than_raw":
         return (f"the magnitude error after calibration ({100 * r['magnitude_rms_after']:.3g} %) is larger than "
                 f"before ({100 * r['magnitude_rms_before']:.3g} %): this calibration makes the readings worse; "
