@@ -20,6 +20,11 @@ endif()
 option(TRICAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TRICAL_BUILD_TESTS "Build the C tests" ON)
 option(TRICAL_BUILD_PYTHON "Build the Python extension (set by pip / scikit-build-core)" OFF)
+# Which solvers this build holds (src/solvers.c): firmware that needs only the on-device path
+# (the ellipsoid start and gn) sets the others OFF, and their code is not linked.
+foreach(method PAPER QUARTIC ELLIPSOID GN ML)
+  option(TRICAL_WITH_${method} "Build the solver of this method into the library" ON)
+endforeach()
 option(TRICAL_DISPATCH "Compile the passes over the readings for AVX2 and AVX-512 too, picked at load time (where the compiler supports target_clones)" ON)
 
 set(CMAKE_C_STANDARD 99)
@@ -48,7 +53,18 @@ add_library(trical STATIC ${TRICAL_SOURCES})
 target_include_directories(trical PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(trical PRIVATE ${TRICAL_WARNINGS})
-set_target_properties(trical PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# Position-independent for the Python extension; not on bare metal (Generic), where it would
+# only add GOT loads.
+if(NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  set_target_properties(trical PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
+foreach(method PAPER QUARTIC ELLIPSOID GN ML)
+  if(TRICAL_WITH_${method})
+    target_compile_definitions(trical PRIVATE TRICAL_WITH_${method}=1)
+  else()
+    target_compile_definitions(trical PRIVATE TRICAL_WITH_${method}=0)
+  endif()
+endforeach()
 if(TRICAL_REAL STREQUAL "float")
   target_compile_definitions(trical PUBLIC TRICAL_REAL=float TRICAL_USE_FLOAT=1)
 endif()

@@ -39,10 +39,18 @@ typedef TRICAL_REAL trical_real;
  * k mod TRICAL_LANES), the lanes added in order at the end: a fixed order, so results
  * are deterministic, and one compilers turn into vector instructions. The value changes
  * results only by rounding. The 9x9 normal equations then take about 72 TRICAL_LANES + 20
- * reals of stack: define it to 1 for a small-stack microcontroller.
+ * reals of stack. The default is 8 where the target has vector instructions for floating
+ * point (x86 SSE2/AVX, Arm NEON or MVE, WebAssembly SIMD) and 1 elsewhere (a Cortex-M0/M3/M4/M7:
+ * a lane then buys nothing and costs 72 reals of stack); define it to override.
  */
 #ifndef TRICAL_LANES
+#if defined(__SSE2__) || defined(_M_X64) || defined(_M_AMD64) || defined(__AVX__) || defined(__ARM_NEON) || \
+    defined(__ARM_FEATURE_MVE) || defined(__wasm_simd128__) || defined(__ALTIVEC__) || defined(__VSX__) ||   \
+    defined(__riscv_vector)
 #define TRICAL_LANES 8
+#else
+#define TRICAL_LANES 1
+#endif
 #endif
 
 /** Library version. */

@@ -8,17 +8,6 @@
 #include <stdint.h>
 #include <string.h>
 
-static const trical_solver *const solvers[] = {
-    &trical_solver_paper, &trical_solver_quartic, &trical_solver_ellipsoid, &trical_solver_gn,
-    &trical_solver_ml,
-};
-
-const trical_solver *trical_solver_find(trical_method method) {
-    for (size_t i = 0; i < sizeof solvers / sizeof solvers[0]; i++)
-        if (solvers[i]->method == method) return solvers[i];
-    return NULL;
-}
-
 trical_settings trical_settings_default(trical_sensor sensor, trical_method method) {
     trical_settings s;
     s.sensor = sensor;
@@ -35,7 +24,7 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     /* A decrease below ~100 ulps of J is rounding, not progress. */
     s.relative_tolerance = 100 * TRICAL_EPS;
     /* |grad| per sqrt(sample) at which the parameters are settled to ~1e-9 (double) / ~1e-4 (float). */
-    s.gradient_tolerance = (trical_real)(TRICAL_EPS > 1e-10 ? 1e-5 : 1e-10);
+    s.gradient_tolerance = (trical_real)(TRICAL_EPS > (trical_real)1e-10 ? 1e-5 : 1e-10);
     /* A thousandth of a standard error: nothing the data can tell apart (1e-6 of the variance). */
     s.step_tolerance = (trical_real)1e-3;
     s.collapse_ratio = (trical_real)0.25;

@@ -29,7 +29,9 @@ const char *trical_status_str(trical_status status) {
 static const char *const method_names[TRICAL_METHOD_COUNT] = {"paper", "quartic", "ellipsoid", "gn", "ml"};
 
 const char *trical_method_name(trical_method method) {
-    if ((int)method < 0 || (int)method >= TRICAL_METHOD_COUNT) return NULL;
+    /* unsigned: a negative value is out of range too, whatever integer type the enum has (a
+     * byte with -fshort-enums, the default of arm-none-eabi). */
+    if ((unsigned)method >= (unsigned)TRICAL_METHOD_COUNT) return NULL;
     return method_names[method];
 }
 
