@@ -1,0 +1,87 @@
+# The firmware example: the trical library with only the on-device path (the ellipsoid start
+# and gn), an example that calibrates a magnetometer and an accelerometer, and a budget
+# program that measures one magnetometer calibration. run-qemu.sh drives it:
+#
+#   device: cmake -S examples/firmware -B build/fw-m4f -DCMAKE_BUILD_TYPE=MinSizeRel \
+#             -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake -DTRICAL_ARM_CPU=cortex-m4f \
+#             -DTRICAL_REAL=float -DEXAMPLE_BOARD=mps2-an386
+#   host:   cmake -S examples/firmware -B build/fw-host -DEXAMPLE_BOARD=host (double: the reference)
+cmake_minimum_required(VERSION 3.15)
+project(trical_firmware LANGUAGES C)
+
+set(EXAMPLE_BOARD "host" CACHE STRING "host, mps2-an386 (Cortex-M4F) or microbit (Cortex-M0)")
+set(EXAMPLE_BUDGET_READINGS "100;300;1000" CACHE STRING "Reading counts of the budget programs")
+set(EXAMPLE_MAG_READINGS 300 CACHE STRING "Magnetometer readings of the example")
+
+# The library, as firmware links it: only the solver of the on-device path.
+set(TRICAL_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+set(TRICAL_DISPATCH OFF CACHE BOOL "" FORCE)
+foreach(method PAPER QUARTIC ELLIPSOID ML)
+  set(TRICAL_WITH_${method} OFF CACHE BOOL "" FORCE)
+endforeach()
+set(TRICAL_WITH_GN ON CACHE BOOL "" FORCE)
+get_filename_component(TRICAL_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
+add_subdirectory(${TRICAL_ROOT} trical)
+
+set(EXAMPLE_WARNINGS -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror)
+target_compile_options(trical PRIVATE -Wdouble-promotion)
+
+if(EXAMPLE_BOARD STREQUAL "host")
+  set(board_source board_host.c)
+elseif(EXAMPLE_BOARD STREQUAL "mps2-an386")
+  set(board_source board_cortexm.c)
+  set(board_define BOARD_MPS2_AN386)
+  # QEMU's AN386: 4 MB of code SRAM at 0, 4 MB of data SRAM at 0x20000000.
+  set(BOARD_FLASH_ORIGIN 0x00000000)
+  set(BOARD_FLASH_SIZE 4M)
+  set(BOARD_RAM_ORIGIN 0x20000000)
+  set(BOARD_RAM_SIZE 4M)
+  set(BOARD_STACK_SIZE 0x4000)
+elseif(EXAMPLE_BOARD STREQUAL "microbit")
+  set(board_source board_cortexm.c)
+  set(board_define BOARD_MICROBIT)
+  # nRF51822: 256 KB flash, 16 KB RAM.
+  set(BOARD_FLASH_ORIGIN 0x00000000)
+  set(BOARD_FLASH_SIZE 256K)
+  set(BOARD_RAM_ORIGIN 0x20000000)
+  set(BOARD_RAM_SIZE 16K)
+  set(BOARD_STACK_SIZE 0xC00)
+else()
+  message(FATAL_ERROR "EXAMPLE_BOARD must be host, mps2-an386 or microbit, not '${EXAMPLE_BOARD}'")
+endif()
+if(NOT EXAMPLE_BOARD STREQUAL "host")
+  configure_file(cortexm.ld.in ${CMAKE_CURRENT_BINARY_DIR}/board.ld @ONLY)
+endif()
+
+set(MAG_CSV ${TRICAL_ROOT}/examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv)
+set(ACCEL_CSV ${TRICAL_ROOT}/examples/data/suarez_mpu6050_multipos/reference_calibrated_accel_avg_data.csv)
+
+# One firmware image: NAME from SOURCE with MAG_COUNT magnetometer readings.
+function(example_image name source mag_count)
+  set(readings ${CMAKE_CURRENT_BINARY_DIR}/readings_${mag_count}.c)
+  if(NOT TARGET readings_${mag_count})
+    add_custom_command(OUTPUT ${readings}
+      COMMAND ${CMAKE_COMMAND} -DMAG_CSV=${MAG_CSV} -DACCEL_CSV=${ACCEL_CSV} -DMAG_COUNT=${mag_count}
+              -DOUT=${readings} -P ${CMAKE_CURRENT_SOURCE_DIR}/readings.cmake
+      DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/readings.cmake ${MAG_CSV} ${ACCEL_CSV} VERBATIM)
+    add_custom_target(readings_${mag_count} DEPENDS ${readings})
+  endif()
+  add_executable(${name} ${source} calibrate_readings.c console.c ${board_source} ${readings})
+  add_dependencies(${name} readings_${mag_count})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE trical)
+  target_compile_options(${name} PRIVATE ${EXAMPLE_WARNINGS})
+  target_compile_definitions(${name} PRIVATE EXAMPLE_CAPACITY=${mag_count})
+  if(board_define)
+    target_compile_definitions(${name} PRIVATE ${board_define})
+    target_link_options(${name} PRIVATE -nostartfiles -T${CMAKE_CURRENT_BINARY_DIR}/board.ld
+                        -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/${name}.map)
+    target_link_libraries(${name} PRIVATE m)
+    set_target_properties(${name} PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/board.ld)
+  endif()
+endfunction()
+
+example_image(trical_example main.c ${EXAMPLE_MAG_READINGS})
+foreach(n IN LISTS EXAMPLE_BUDGET_READINGS)
+  example_image(trical_budget_${n} budget.c ${n})
+endforeach()

@@ -1,0 +1,29 @@
+/*
+ * The measured budget of the on-device path: one magnetometer calibration (ellipsoid start,
+ * then gn) through example_calibrate(), with its instructions counted and its peak stack
+ * measured on a painted stack. run-qemu.sh builds it for 100, 300 and 1000 readings.
+ */
+#include "board.h"
+#include "calibrate_readings.h"
+#include "console.h"
+#include "readings.h"
+#include "trical.h"
+
+int main(void) {
+    trical_result cal;
+    size_t memory_bytes = 0;
+    uint32_t instructions = 0, stack_bytes = 0;
+    board_probe probe;
+    board_measure_begin(&probe, board_sp());
+    const trical_status status = example_calibrate(TRICAL_SENSOR_MAG, example_mag, example_mag_count, &cal, &memory_bytes);
+    const int measured = board_measure_end(&probe, &instructions, &stack_bytes);
+    console_text("board", board_name);
+    console_uint("budget.readings", (unsigned long)example_mag_count);
+    console_uint("budget.status_code", (unsigned long)status);
+    console_uint("budget.iterations", (unsigned long)cal.iterations);
+    console_uint("budget.measured", measured == 0 ? 1ul : 0ul);
+    console_uint("budget.instructions", (unsigned long)instructions);
+    console_uint("budget.stack_bytes", (unsigned long)stack_bytes);
+    console_uint("budget.memory_bytes", (unsigned long)memory_bytes);
+    return status == TRICAL_OK ? 0 : 1;
+}

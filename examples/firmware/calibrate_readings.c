@@ -1,0 +1,28 @@
+#include "calibrate_readings.h"
+
+#ifndef EXAMPLE_CAPACITY
+#define EXAMPLE_CAPACITY 300
+#endif
+
+const size_t example_capacity = EXAMPLE_CAPACITY;
+
+/* Every reading, row-major: what a batch calibration needs in RAM while the device turns. */
+static trical_real buffer[3 * EXAMPLE_CAPACITY];
+
+trical_status example_calibrate(trical_sensor sensor, const float (*readings)[3], size_t n, trical_result *result,
+                                size_t *memory_bytes) {
+    const trical_method method = TRICAL_METHOD_GN;
+    *memory_bytes = 0;
+    if (n > EXAMPLE_CAPACITY || trical_workspace_size(n, method) > 0) return TRICAL_ERROR_WORKSPACE_TOO_SMALL;
+    for (size_t k = 0; k < n; k++) /* one reading at a time, as they arrive */
+        for (size_t i = 0; i < 3; i++) buffer[3 * k + i] = (trical_real)readings[k][i];
+    trical_settings settings = trical_settings_default(sensor, method);
+    /* Stop on the cost's relative decrease or a settled step only: the float default gradient
+     * tolerance (1e-5 sqrt(N), an absolute one) stops gn early on low-noise data. On the
+     * accelerometer's static means it stopped 1.4 standard errors short of the optimum, which
+     * run-qemu.sh's comparison with the host caught; with it off the two agree to 0.02 of a
+     * tenth of a standard error. */
+    settings.gradient_tolerance = 0;
+    *memory_bytes = 3 * n * sizeof(trical_real) + sizeof settings + sizeof *result;
+    return trical_calibrate(buffer, n, &settings, NULL, 0, NULL, result);
+}

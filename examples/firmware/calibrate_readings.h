@@ -1,0 +1,27 @@
+/*
+ * The one function the firmware example calibrates with. Readings go in one at a time, as a
+ * sensor driver delivers them, into memory the function owns; then one call calibrates.
+ * Today that memory is a buffer of every reading (12 bytes each in float) and the call is
+ * trical_calibrate() with the on-device path (the ellipsoid start for a magnetometer, then
+ * gn). The bounded-memory stream calibrator replaces this function's body, not its callers.
+ */
+#ifndef CALIBRATE_READINGS_H
+#define CALIBRATE_READINGS_H
+
+#include <stddef.h>
+
+#include "trical.h"
+
+/** Readings the buffer holds (compile-time: EXAMPLE_CAPACITY). */
+extern const size_t example_capacity;
+
+/**
+ * Calibrate from n readings (input units: counts, m/s^2, ...). memory_bytes receives the
+ * bytes of caller-owned memory the calibration used besides the stack (the reading buffer,
+ * workspace, settings and result). TRICAL_ERROR_WORKSPACE_TOO_SMALL when n exceeds the
+ * capacity or gn would need workspace (it needs none); otherwise trical_calibrate()'s status.
+ */
+trical_status example_calibrate(trical_sensor sensor, const float (*readings)[3], size_t n, trical_result *result,
+                                size_t *memory_bytes);
+
+#endif /* CALIBRATE_READINGS_H */

@@ -1,0 +1,58 @@
+/*
+ * The firmware example: calibrate a magnetometer and an accelerometer on the device and
+ * print what a developer checks, as "key = value" lines over semihosting.
+ *
+ *   examples/firmware/run-qemu.sh      builds it for QEMU's Cortex-M4F and Cortex-M0 boards
+ *                                      and a host reference, runs them, compares
+ *
+ * The readings stand in for a sensor driver: an excerpt of a real QMC5883L recording
+ * (raw counts) and the static-pose means of an MPU-6050 (m/s^2), from examples/data/.
+ */
+#include "board.h"
+#include "calibrate_readings.h"
+#include "console.h"
+#include "readings.h"
+#include "trical.h"
+
+/* "prefix.name" into out. */
+static char *key_of(char *out, const char *prefix, const char *name) {
+    char *o = out;
+    while (*prefix) *o++ = *prefix++;
+    *o++ = '.';
+    while (*name) *o++ = *name++;
+    *o = 0;
+    return out;
+}
+
+static void report(const char *sensor_name, trical_sensor sensor, const float (*readings)[3], size_t n) {
+    char key[48];
+#define KEY(name) (key_of(key, sensor_name, name))
+    trical_result cal;
+    size_t memory_bytes = 0;
+    const trical_status status = example_calibrate(sensor, readings, n, &cal, &memory_bytes);
+    console_uint(KEY("readings"), (unsigned long)n);
+    console_uint(KEY("status_code"), (unsigned long)status);
+    console_text(KEY("status"), trical_status_str(status));
+    if (status != TRICAL_OK) return;
+    console_reals(KEY("matrix"), &cal.matrix[0][0], 9);
+    console_reals(KEY("offset"), cal.offset, 3);
+    console_uint(KEY("iterations"), (unsigned long)cal.iterations);
+    console_text(KEY("stop"), trical_stop_reason_name(cal.stop_reason));
+    console_uint(KEY("converged"), (unsigned long)cal.converged);
+    /* The verdict (good / usable / refused, with reasons) comes with the trust issue's code in
+     * the C core; until then the device reports the status, stop reason and metrics. */
+    console_text(KEY("verdict"), "none (this version of the library computes no verdict)");
+    console_reals(KEY("magnitude_rms_before"), &cal.magnitude_rms_before, 1);
+    console_reals(KEY("magnitude_rms_after"), &cal.magnitude_rms_after, 1);
+    console_uint(KEY("memory_bytes"), (unsigned long)memory_bytes);
+#undef KEY
+}
+
+int main(void) {
+    console_text("board", board_name);
+    console_uint("real_bytes", (unsigned long)sizeof(trical_real));
+    console_uint("lanes", (unsigned long)TRICAL_LANES);
+    report("mag", TRICAL_SENSOR_MAG, example_mag, example_mag_count);
+    report("accel", TRICAL_SENSOR_ACCEL, example_accel, example_accel_count);
+    return 0;
+}

@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# The firmware example under QEMU: builds trical for a Cortex-M4F (hard float) and a Cortex-M0+
+# (soft float) with only the on-device path, runs the example and the budget programs on
+# QEMU's boards (-M mps2-an386, -M microbit) with a time limit, checks each device's
+# calibration against the host's double build on the same readings (check.py compare), and
+# prints the measured budget, last:
+#
+#   flash_bytes=... ram_bytes=... stack_bytes=... instructions=...
+#
+# for the magnetometer calibration (ellipsoid start + gn) on 300 readings on the Cortex-M4F:
+#   flash_bytes   text + rodata + data of libtrical.a's objects in the image (from the link map)
+#   ram_bytes     the library's static data + bss (none) + the caller-owned memory of the call
+#                 (reading buffer, workspace, settings, result)
+#   stack_bytes   the peak below the caller, measured on a painted stack
+#   instructions  executed by the call: QEMU -icount shift=0 (1 ns of virtual time per
+#                 instruction) read from SysTick (resolution 40 instructions on the M4F)
+#
+# Installs nothing: needs cmake, a host C compiler, arm-none-eabi-gcc with newlib, and
+# qemu-system-arm (Debian: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi
+# qemu-system-arm), and python3. Exit status 0 when every run passed and agreed with the
+# host, 1 on a mismatch or a failed run, 2 when a tool is missing.
+#
+#   examples/firmware/run-qemu.sh               build in build/firmware
+#   TRICAL_FIRMWARE_BUILD_DIR=DIR ...           elsewhere
+#   QEMU_TIME_LIMIT=SECONDS ...                 per run (default 120)
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+build=${TRICAL_FIRMWARE_BUILD_DIR:-"$root/build/firmware"}
+limit=${QEMU_TIME_LIMIT:-120}
+for tool in cmake cc arm-none-eabi-gcc qemu-system-arm python3 timeout; do
+    if ! command -v "$tool" >/dev/null 2>&1; then
+        echo "run-qemu.sh: $tool not found (apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)" >&2
+        exit 2
+    fi
+done
+generator=()
+command -v ninja >/dev/null 2>&1 && generator=(-G Ninja)
+boards=("mps2-an386 cortex-m4f" "microbit cortex-m0plus")
+
+echo "== build: host (double, the reference)"
+env -u CFLAGS cmake -S "$here" -B "$build/host" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DEXAMPLE_BOARD=host >/dev/null
+cmake --build "$build/host" -j 2 >/dev/null
+for entry in "${boards[@]}"; do
+    read -r board cpu <<<"$entry"
+    echo "== build: $board ($cpu, float, -Os, -Wall -Wextra -Wconversion -Wdouble-promotion -Werror)"
+    # Warnings are errors in the library's own flags (-Werror); -Wdouble-promotion is added here.
+    CFLAGS="-Wdouble-promotion" cmake -S "$here" -B "$build/$board" "${generator[@]}" -DCMAKE_BUILD_TYPE=MinSizeRel \
+        -DCMAKE_TOOLCHAIN_FILE="$root/cmake/arm-none-eabi.cmake" -DTRICAL_ARM_CPU="$cpu" -DTRICAL_REAL=float \
+        -DEXAMPLE_BOARD="$board" >/dev/null
+    cmake --build "$build/$board" -j 2 >/dev/null
+done
+
+# run BOARD IMAGE OUT: the image under QEMU, its semihosting output into OUT.
+run() {
+    local board=$1 image=$2 out=$3 status=0
+    rm -f "$out"
+    timeout "$limit" qemu-system-arm -M "$board" -display none -monitor none -serial none \
+        -chardev "file,id=console,path=$out" -semihosting-config enable=on,target=native,chardev=console \
+        -icount shift=0 -kernel "$image" || status=$?
+    if [ "$status" -ne 0 ]; then
+        [ "$status" -eq 124 ] && echo "FAIL: $image on $board exceeded ${limit} s" >&2
+        [ "$status" -ne 124 ] && echo "FAIL: $image on $board exited with $status" >&2
+        [ -f "$out" ] && cat "$out" >&2
+        return 1
+    fi
+}
+
+failed=0
+"$build/host/trical_example" >"$build/host/example.txt"
+for entry in "${boards[@]}"; do
+    read -r board cpu <<<"$entry"
+    echo "== $board: the example, against the host"
+    run "$board" "$build/$board/trical_example.elf" "$build/$board/example.txt" || { failed=1; continue; }
+    grep -E '^(board|(mag|accel)\.(matrix|offset|iterations|stop|verdict|status))' "$build/$board/example.txt"
+    python3 "$here/check.py" compare "$build/host/example.txt" "$build/$board/example.txt" \
+        "$build/host/readings_300.c" || failed=1
+done
+
+echo "== the on-device path (ellipsoid start + gn), magnetometer readings: measured"
+printf '%-12s %-14s %8s %12s %12s %13s %12s\n' board cpu readings instructions stack_bytes memory_bytes flash_bytes
+last=""
+for entry in "${boards[@]}"; do
+    read -r board cpu <<<"$entry"
+    for n in 100 300 1000; do
+        out="$build/$board/budget_$n.txt"
+        run "$board" "$build/$board/trical_budget_$n.elf" "$out" || { failed=1; continue; }
+        value() { sed -n "s/^budget\.$1 = //p" "$out"; }
+        if [ "$(value status_code)" != 0 ] || [ "$(value measured)" != 1 ]; then
+            echo "FAIL: budget on $board with $n readings: status $(value status_code), measured $(value measured)" >&2
+            failed=1
+            continue
+        fi
+        sizes=$(python3 "$here/check.py" flash "$build/$board/trical_budget_$n.map")
+        flash=$(sed -n 's/.*flash_bytes=\([0-9]*\).*/\1/p' <<<"$sizes")
+        static_ram=$(sed -n 's/.*ram_bytes=\([0-9]*\).*/\1/p' <<<"$sizes")
+        printf '%-12s %-14s %8s %12s %12s %13s %12s\n' "$board" "$cpu" "$n" "$(value instructions)" \
+            "$(value stack_bytes)" "$(value memory_bytes)" "$flash"
+        if [ "$board" = mps2-an386 ] && [ "$n" = 300 ]; then
+            last="flash_bytes=$flash ram_bytes=$((static_ram + $(value memory_bytes))) stack_bytes=$(value stack_bytes) instructions=$(value instructions)"
+        fi
+    done
+done
+if [ "$failed" -ne 0 ]; then
+    echo "run-qemu.sh: FAILED (see above)" >&2
+    exit 1
+fi
+echo "$last"
