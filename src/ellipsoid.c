@@ -13,23 +13,71 @@
  */
 #include "trical_internal.h"
 
-TRICAL_PASS trical_status trical_ellipsoid_fit(const trical_problem *p, trical_estimate *e) {
+/* The normal equations of the fit need only the 34 distinct sums of the monomials of z of
+ * degree 1 to 4 (3 + 6 + 10 + 15), not the 54 products of its 9x9 matrix and right-hand side.
+ * Solved for the row d = [x^2, y^2, w^2, xy, xw, yw, x, y, w] of a reading (the cross and linear
+ * terms without their factor 2, which doubles those parameters: a power of 2, so the solve
+ * gives the same bits as with the 2s; only the Cholesky's singularity threshold, relative to
+ * the largest diagonal entry, can be up to 4x lower), sum d_i d_j is the sum of the monomial of degree
+ * deg d_i + deg d_j and sum d_i (right-hand side 1) that of d_i. The sums, in this order: */
+enum {
+    M_X, M_Y, M_W, M_XX, M_XY, M_XW, M_YY, M_YW, M_WW,                                      /* degree 1, 2 */
+    M_XXX, M_XXY, M_XXW, M_XYY, M_XYW, M_XWW, M_YYY, M_YYW, M_YWW, M_WWW,                    /* degree 3 */
+    M_XXXX, M_XXXY, M_XXXW, M_XXYY, M_XXYW, M_XXWW, M_XYYY, M_XYYW, M_XYWW, M_XWWW, M_YYYY, /* degree 4 */
+    M_YYYW, M_YYWW, M_YWWW, M_WWWW,
+    MOMENTS
+};
+
+/* The monomial of d_i d_j and that of d_i. */
+static const unsigned char normal_moment[TRICAL_NORMAL_P][TRICAL_NORMAL_P] = {
+    {M_XXXX, M_XXYY, M_XXWW, M_XXXY, M_XXXW, M_XXYW, M_XXX, M_XXY, M_XXW},
+    {M_XXYY, M_YYYY, M_YYWW, M_XYYY, M_XYYW, M_YYYW, M_XYY, M_YYY, M_YYW},
+    {M_XXWW, M_YYWW, M_WWWW, M_XYWW, M_XWWW, M_YWWW, M_XWW, M_YWW, M_WWW},
+    {M_XXXY, M_XYYY, M_XYWW, M_XXYY, M_XXYW, M_XYYW, M_XXY, M_XYY, M_XYW},
+    {M_XXXW, M_XYYW, M_XWWW, M_XXYW, M_XXWW, M_XYWW, M_XXW, M_XYW, M_XWW},
+    {M_XXYW, M_YYYW, M_YWWW, M_XYYW, M_XYWW, M_YYWW, M_XYW, M_YYW, M_YWW},
+    {M_XXX, M_XYY, M_XWW, M_XXY, M_XXW, M_XYW, M_XX, M_XY, M_XW},
+    {M_XXY, M_YYY, M_YWW, M_XYY, M_XYW, M_YYW, M_XY, M_YY, M_YW},
+    {M_XXW, M_YYW, M_WWW, M_XYW, M_XWW, M_YWW, M_XW, M_YW, M_WW},
+};
+static const unsigned char rhs_moment[TRICAL_NORMAL_P] = {M_XX, M_YY, M_WW, M_XY, M_XW, M_YW, M_X, M_Y, M_W};
+
+/* Sums of the moments over the scaled readings, lane by lane (lanes past n hold z = 0, so they
+ * add nothing to any moment). Each monomial of degree 3 or 4 is one product of two of lower
+ * degree (3 = 2 + 1, 4 = 2 + 2), written out: a loop over a table of factors costs more
+ * instructions on a microcontroller than the 54 products it replaces. */
+TRICAL_PASS static void moment_sums(const trical_problem *p, trical_real sum[MOMENTS]) {
     enum { L = TRICAL_LANES };
-    trical_normal ne = {{{0}}, {{0}}};
+    trical_real m[MOMENTS][L] = {{0}};
     for (size_t k0 = 0; k0 < p->n; k0 += L) {
-        trical_real z[3][L], valid[L], d[TRICAL_NORMAL_P][L];
+        trical_real z[3][L], valid[L];
         trical_problem_block(p, k0, z, valid);
         for (int l = 0; l < L; l++) {
             const trical_real x = z[0][l], y = z[1][l], w = z[2][l];
-            const trical_real dl[TRICAL_NORMAL_P] = {x * x, y * y, w * w, 2 * x * y, 2 * x * w, 2 * y * w,
-                                                     2 * x, 2 * y, 2 * w};
-            for (int i = 0; i < TRICAL_NORMAL_P; i++) d[i][l] = dl[i];
+            const trical_real xx = x * x, xy = x * y, xw = x * w, yy = y * y, yw = y * w, ww = w * w;
+#define M(name, product) m[M_##name][l] += product
+            M(X, x); M(Y, y); M(W, w); M(XX, xx); M(XY, xy); M(XW, xw); M(YY, yy); M(YW, yw); M(WW, ww);
+            M(XXX, xx * x); M(XXY, xx * y); M(XXW, xx * w); M(XYY, xy * y); M(XYW, xy * w); M(XWW, xw * w);
+            M(YYY, yy * y); M(YYW, yy * w); M(YWW, yw * w); M(WWW, ww * w); M(XXXX, xx * xx); M(XXXY, xx * xy);
+            M(XXXW, xx * xw); M(XXYY, xx * yy); M(XXYW, xx * yw); M(XXWW, xx * ww); M(XYYY, xy * yy);
+            M(XYYW, xy * yw); M(XYWW, xy * ww); M(XWWW, xw * ww); M(YYYY, yy * yy); M(YYYW, yy * yw);
+            M(YYWW, yy * ww); M(YWWW, yw * ww); M(WWWW, ww * ww);
+#undef M
         }
-        trical_normal_add(&ne, d, valid); /* right-hand side 1 per reading */
     }
+    for (int i = 0; i < MOMENTS; i++) sum[i] = trical_lanes_sum(m[i]);
+}
+
+trical_status trical_ellipsoid_fit(const trical_problem *p, trical_estimate *e) {
+    trical_real m[MOMENTS];
+    moment_sums(p, m);
     trical_real N[TRICAL_NORMAL_P * TRICAL_NORMAL_P], rhs[TRICAL_NORMAL_P], q[TRICAL_NORMAL_P];
-    trical_normal_sum(&ne, N, rhs);
+    for (int i = 0; i < TRICAL_NORMAL_P; i++) {
+        rhs[i] = m[rhs_moment[i]];
+        for (int j = 0; j < TRICAL_NORMAL_P; j++) N[TRICAL_NORMAL_P * i + j] = m[normal_moment[i][j]];
+    }
     if (trical_cholesky_solve(N, 9, rhs, q) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
+    for (int i = 3; i < TRICAL_NORMAL_P; i++) q[i] *= (trical_real)0.5; /* the 2 of 2xy, ..., 2w */
 
     trical_real A[3][3] = {{q[0], q[3], q[4]}, {q[3], q[1], q[5]}, {q[4], q[5], q[2]}};
     trical_real g[3] = {q[6], q[7], q[8]};

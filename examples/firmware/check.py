@@ -127,7 +127,8 @@ def compare(host_path, device_path, readings_path):
                 print(f"MISMATCH {sensor} {name}: host {h:.9g} device {d:.9g}, differ by {abs(d - h):.3g} "
                       f"> tolerance {tolerance:.3g} (0.1 standard error {0.1 * se[p]:.3g}, float floor {floor:.3g})")
                 ok = False
-        print(f"{sensor}: device agrees with host: the largest difference is {worst:.3f} of its tolerance "
+        verdict = "agrees with" if worst <= 1 else "DIFFERS from"
+        print(f"{sensor}: the device {verdict} the host: the largest difference is {worst:.3f} of its tolerance "
               f"(iterations host {host[sensor + '.iterations']}, device {device[sensor + '.iterations']})")
     return ok
 
