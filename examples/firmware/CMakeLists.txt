@@ -13,13 +13,23 @@ set(EXAMPLE_BOARD "host" CACHE STRING "host, mps2-an386 (Cortex-M4F) or microbit
 set(EXAMPLE_BUDGET_READINGS "100;300;1000" CACHE STRING "Reading counts of the budget programs")
 set(EXAMPLE_MAG_READINGS 300 CACHE STRING "Magnetometer readings of the example")
 
-# The library, as firmware links it: only the solver of the on-device path.
+set(EXAMPLE_METHOD "gn" CACHE STRING "The method the example and budget programs use: gn (the on-device path), ellipsoid, ml, paper or quartic")
+set_property(CACHE EXAMPLE_METHOD PROPERTY STRINGS gn ellipsoid ml paper quartic)
+string(TOUPPER "${EXAMPLE_METHOD}" example_method)
+if(NOT example_method MATCHES "^(GN|ELLIPSOID|ML|PAPER|QUARTIC)$")
+  message(FATAL_ERROR "EXAMPLE_METHOD must be gn, ellipsoid, ml, paper or quartic, not '${EXAMPLE_METHOD}'")
+endif()
+
+# The library, as firmware links it: only the solver of that method.
 set(TRICAL_BUILD_TESTS OFF CACHE BOOL "" FORCE)
 set(TRICAL_DISPATCH OFF CACHE BOOL "" FORCE)
-foreach(method PAPER QUARTIC ELLIPSOID ML)
-  set(TRICAL_WITH_${method} OFF CACHE BOOL "" FORCE)
+foreach(method PAPER QUARTIC ELLIPSOID GN ML)
+  if(method STREQUAL example_method)
+    set(TRICAL_WITH_${method} ON CACHE BOOL "" FORCE)
+  else()
+    set(TRICAL_WITH_${method} OFF CACHE BOOL "" FORCE)
+  endif()
 endforeach()
-set(TRICAL_WITH_GN ON CACHE BOOL "" FORCE)
 get_filename_component(TRICAL_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
 add_subdirectory(${TRICAL_ROOT} trical)
 
@@ -77,7 +87,16 @@ function(example_image name source mag_count)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE trical)
   target_compile_options(${name} PRIVATE ${EXAMPLE_WARNINGS})
-  target_compile_definitions(${name} PRIVATE EXAMPLE_CAPACITY=${mag_count})
+  # Reals of workspace (trical_workspace_size): paper and quartic 4 (12 + 3 N), ml 6 N, others none.
+  if(example_method MATCHES "^(PAPER|QUARTIC)$")
+    math(EXPR workspace "4 * (12 + 3 * ${mag_count})")
+  elseif(example_method STREQUAL "ML")
+    math(EXPR workspace "6 * ${mag_count}")
+  else()
+    set(workspace 1)
+  endif()
+  target_compile_definitions(${name} PRIVATE EXAMPLE_CAPACITY=${mag_count} EXAMPLE_METHOD=TRICAL_METHOD_${example_method}
+                             EXAMPLE_WORKSPACE_REALS=${workspace})
   if(board_define)
     target_compile_definitions(${name} PRIVATE ${board_define})
     target_link_options(${name} PRIVATE -nostartfiles -T${CMAKE_CURRENT_BINARY_DIR}/board.ld

@@ -4,16 +4,27 @@
 #define EXAMPLE_CAPACITY 300
 #endif
 
+/* The method (CMake: EXAMPLE_METHOD): gn, the on-device path, unless measuring another. */
+#ifndef EXAMPLE_METHOD
+#define EXAMPLE_METHOD TRICAL_METHOD_GN
+#endif
+/* Workspace of that method for EXAMPLE_CAPACITY readings (gn needs none; C has no empty arrays). */
+#ifndef EXAMPLE_WORKSPACE_REALS
+#define EXAMPLE_WORKSPACE_REALS 1
+#endif
+
 const size_t example_capacity = EXAMPLE_CAPACITY;
 
 /* Every reading, row-major: what a batch calibration needs in RAM while the device turns. */
 static trical_real buffer[3 * EXAMPLE_CAPACITY];
+static trical_real workspace[EXAMPLE_WORKSPACE_REALS];
 
 trical_status example_calibrate(trical_sensor sensor, const float (*readings)[3], size_t n, trical_result *result,
                                 size_t *memory_bytes) {
-    const trical_method method = TRICAL_METHOD_GN;
+    const trical_method method = EXAMPLE_METHOD;
+    const size_t need = trical_workspace_size(n, method);
     *memory_bytes = 0;
-    if (n > EXAMPLE_CAPACITY || trical_workspace_size(n, method) > 0) return TRICAL_ERROR_WORKSPACE_TOO_SMALL;
+    if (n > EXAMPLE_CAPACITY || need > sizeof workspace) return TRICAL_ERROR_WORKSPACE_TOO_SMALL;
     for (size_t k = 0; k < n; k++) /* one reading at a time, as they arrive */
         for (size_t i = 0; i < 3; i++) buffer[3 * k + i] = (trical_real)readings[k][i];
     trical_settings settings = trical_settings_default(sensor, method);
@@ -23,6 +34,6 @@ trical_status example_calibrate(trical_sensor sensor, const float (*readings)[3]
      * run-qemu.sh's comparison with the host caught; with it off the two agree to 0.02 of a
      * tenth of a standard error. */
     settings.gradient_tolerance = 0;
-    *memory_bytes = 3 * n * sizeof(trical_real) + sizeof settings + sizeof *result;
-    return trical_calibrate(buffer, n, &settings, NULL, 0, NULL, result);
+    *memory_bytes = 3 * n * sizeof(trical_real) + need + sizeof settings + sizeof *result;
+    return trical_calibrate(buffer, n, &settings, workspace, sizeof workspace, NULL, result);
 }

@@ -19,7 +19,8 @@ extern const size_t example_capacity;
  * Calibrate from n readings (input units: counts, m/s^2, ...). memory_bytes receives the
  * bytes of caller-owned memory the calibration used besides the stack (the reading buffer,
  * workspace, settings and result). TRICAL_ERROR_WORKSPACE_TOO_SMALL when n exceeds the
- * capacity or gn would need workspace (it needs none); otherwise trical_calibrate()'s status.
+ * capacity or the method needs more workspace than was reserved; otherwise
+ * trical_calibrate()'s status.
  */
 trical_status example_calibrate(trical_sensor sensor, const float (*readings)[3], size_t n, trical_result *result,
                                 size_t *memory_bytes);

@@ -20,10 +20,20 @@
 # qemu-system-arm), and python3. Exit status 0 when every run passed and agreed with the
 # host, 1 on a mismatch or a failed run, 2 when a tool is missing.
 #
-#   examples/firmware/run-qemu.sh               build in build/firmware
+#   examples/firmware/run-qemu.sh               build in build/firmware, run, check, measure
+#   examples/firmware/run-qemu.sh --profile     also the instructions of each stage (profile.c)
+#   examples/firmware/run-qemu.sh --solvers     only the flash of each solver linked alone
 #   TRICAL_FIRMWARE_BUILD_DIR=DIR ...           elsewhere
 #   QEMU_TIME_LIMIT=SECONDS ...                 per run (default 120)
 set -euo pipefail
+mode=${1:-}
+case "$mode" in
+"" | --profile | --solvers) ;;
+*)
+    echo "usage: run-qemu.sh [--profile | --solvers]" >&2
+    exit 2
+    ;;
+esac
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 build=${TRICAL_FIRMWARE_BUILD_DIR:-"$root/build/firmware"}
@@ -38,17 +48,41 @@ generator=()
 command -v ninja >/dev/null 2>&1 && generator=(-G Ninja)
 boards=("mps2-an386 cortex-m4f" "microbit cortex-m0plus")
 
+# configure DIR BOARD CPU [CMAKE ARGS...]: a float build for a Cortex-M board.
+configure() {
+    local dir=$1 board=$2 cpu=$3
+    shift 3
+    # Warnings are errors in the library's own flags (-Werror); -Wdouble-promotion is added here.
+    CFLAGS="-Wdouble-promotion" cmake -S "$here" -B "$dir" "${generator[@]}" -DCMAKE_BUILD_TYPE=MinSizeRel \
+        -DCMAKE_TOOLCHAIN_FILE="$root/cmake/arm-none-eabi.cmake" -DTRICAL_ARM_CPU="$cpu" -DTRICAL_REAL=float \
+        -DEXAMPLE_BOARD="$board" "$@" >/dev/null
+}
+
+if [ "$mode" = --solvers ]; then
+    echo "== flash of the library's objects with one solver linked (text + rodata + data, bytes)"
+    printf '%-12s %-14s %-10s %s\n' board cpu method flash_bytes
+    for entry in "${boards[@]}"; do
+        read -r board cpu <<<"$entry"
+        for method in ellipsoid gn ml paper quartic; do
+            dir="$build/solvers/$board-$method"
+            configure "$dir" "$board" "$cpu" -DEXAMPLE_METHOD=$method -DEXAMPLE_BUDGET_READINGS=100
+            cmake --build "$dir" -j 2 --target trical_budget_100 >/dev/null
+            sizes=$(python3 "$here/check.py" flash "$dir/trical_budget_100.map")
+            printf '%-12s %-14s %-10s %s\n' "$board" "$cpu" "$method" "$(sed -n 's/.*flash_bytes=\([0-9]*\).*/\1/p' <<<"$sizes")"
+        done
+    done
+    exit 0
+fi
+
 echo "== build: host (double, the reference)"
 env -u CFLAGS cmake -S "$here" -B "$build/host" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DEXAMPLE_BOARD=host >/dev/null
 cmake --build "$build/host" -j 2 >/dev/null
 for entry in "${boards[@]}"; do
     read -r board cpu <<<"$entry"
     echo "== build: $board ($cpu, float, -Os, -Wall -Wextra -Wconversion -Wdouble-promotion -Werror)"
-    # Warnings are errors in the library's own flags (-Werror); -Wdouble-promotion is added here.
-    CFLAGS="-Wdouble-promotion" cmake -S "$here" -B "$build/$board" "${generator[@]}" -DCMAKE_BUILD_TYPE=MinSizeRel \
-        -DCMAKE_TOOLCHAIN_FILE="$root/cmake/arm-none-eabi.cmake" -DTRICAL_ARM_CPU="$cpu" -DTRICAL_REAL=float \
-        -DEXAMPLE_BOARD="$board" >/dev/null
+    configure "$build/$board" "$board" "$cpu" -DEXAMPLE_METHOD=gn
     cmake --build "$build/$board" -j 2 >/dev/null
+    [ "$mode" = --profile ] && cmake --build "$build/$board" -j 2 --target trical_profile >/dev/null
 done
 
 # run BOARD IMAGE OUT: the image under QEMU, its semihosting output into OUT.
@@ -101,6 +135,14 @@ for entry in "${boards[@]}"; do
         fi
     done
 done
+if [ "$mode" = --profile ]; then
+    echo "== instructions by stage, magnetometer, 300 readings (profile.c)"
+    for entry in "${boards[@]}"; do
+        read -r board cpu <<<"$entry"
+        run "$board" "$build/$board/trical_profile.elf" "$build/$board/profile.txt" || { failed=1; continue; }
+        sed -n "s/^profile\./$board $cpu /p" "$build/$board/profile.txt"
+    done
+fi
 if [ "$failed" -ne 0 ]; then
     echo "run-qemu.sh: FAILED (see above)" >&2
     exit 1
