@@ -18,6 +18,9 @@ void board_exit(int status);
 /** The board's name as printed ("mps2-an386 (Cortex-M4F)", "host"). */
 extern const char board_name[];
 
+/** 1 where board_measure_end() measures (the device), 0 where it cannot (the host). */
+extern const int board_measures;
+
 /** A measurement of one call: begin just before it, end just after. */
 typedef struct {
     uintptr_t sp;          /* the caller's stack pointer at begin */

@@ -22,6 +22,8 @@ const char board_name[] = "microbit (Cortex-M0)";
 #error "define BOARD_MPS2_AN386 or BOARD_MICROBIT"
 #endif
 
+const int board_measures = 1;
+
 int main(void);
 
 /* From the linker script. */

@@ -6,6 +6,7 @@
 #include "board.h"
 
 const char board_name[] = "host";
+const int board_measures = 0;
 
 void board_print(const char *text) { fputs(text, stdout); }
 

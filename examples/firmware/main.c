@@ -29,8 +29,19 @@ static void report(const char *sensor_name, trical_sensor sensor, const float (*
 #define KEY(name) (key_of(key, sensor_name, name))
     trical_result cal;
     size_t memory_bytes = 0;
+    board_probe probe;
+    uint32_t instructions = 0, stack_bytes = 0;
+    board_measure_begin(&probe, board_sp());
     const trical_status status = example_calibrate(sensor, readings, n, &cal, &memory_bytes);
+    const int measured = board_measure_end(&probe, &instructions, &stack_bytes);
     console_uint(KEY("readings"), (unsigned long)n);
+    /* The host measures nothing; on the device a stack overflow (the painted stack used up) has
+     * overwritten memory and nothing after it can be trusted. */
+    if (board_measures && measured != 0) {
+        console_text(KEY("error"), "stack overflow or counter wrap: the measurement failed");
+        board_exit(1);
+    }
+    console_uint(KEY("stack_bytes"), (unsigned long)stack_bytes);
     console_uint(KEY("status_code"), (unsigned long)status);
     console_text(KEY("status"), trical_status_str(status));
     if (status != TRICAL_OK) return;

@@ -82,7 +82,10 @@ for entry in "${boards[@]}"; do
     echo "== build: $board ($cpu, float, -Os, -Wall -Wextra -Wconversion -Wdouble-promotion -Werror)"
     configure "$build/$board" "$board" "$cpu" -DEXAMPLE_METHOD=gn
     cmake --build "$build/$board" -j 2 >/dev/null
-    [ "$mode" = --profile ] && cmake --build "$build/$board" -j 2 --target trical_profile >/dev/null
+    if [ "$mode" = --profile ] && ! cmake --build "$build/$board" -j 2 --target trical_profile >/dev/null; then
+        echo "run-qemu.sh: profile.c does not build against the library's internal functions: update it" >&2
+        exit 1
+    fi
 done
 
 # run BOARD IMAGE OUT: the image under QEMU, its semihosting output into OUT.
@@ -106,7 +109,7 @@ for entry in "${boards[@]}"; do
     read -r board cpu <<<"$entry"
     echo "== $board: the example, against the host"
     run "$board" "$build/$board/trical_example.elf" "$build/$board/example.txt" || { failed=1; continue; }
-    grep -E '^(board|(mag|accel)\.(matrix|offset|iterations|stop|verdict|status))' "$build/$board/example.txt"
+    grep -E '^(board|(mag|accel)\.(matrix|offset|iterations|stop|verdict|status|stack_bytes))' "$build/$board/example.txt"
     python3 "$here/check.py" compare "$build/host/example.txt" "$build/$board/example.txt" \
         "$build/host/readings_300.c" || failed=1
 done
@@ -116,9 +119,11 @@ printf '%-12s %-14s %8s %12s %12s %13s %12s\n' board cpu readings instructions s
 last=""
 for entry in "${boards[@]}"; do
     read -r board cpu <<<"$entry"
-    for n in 100 300 1000; do
+    for image in $(ls "$build/$board"/trical_budget_*.elf | sort -t_ -k3 -n); do
+        n=${image##*_budget_}
+        n=${n%.elf}
         out="$build/$board/budget_$n.txt"
-        run "$board" "$build/$board/trical_budget_$n.elf" "$out" || { failed=1; continue; }
+        run "$board" "$image" "$out" || { failed=1; continue; }
         value() { sed -n "s/^budget\.$1 = //p" "$out"; }
         if [ "$(value status_code)" != 0 ] || [ "$(value measured)" != 1 ]; then
             echo "FAIL: budget on $board with $n readings: status $(value status_code), measured $(value measured)" >&2
