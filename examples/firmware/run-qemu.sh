@@ -104,6 +104,24 @@ run() {
 }
 
 failed=0
+echo "== only the on-device path is linked (TRICAL_WITH_<METHOD>, --gc-sections)"
+for entry in "${boards[@]}"; do
+    read -r board cpu <<<"$entry"
+    symbols=$(arm-none-eabi-nm "$build/$board/trical_example.elf")
+    if ! grep -q ' trical_solver_gn$' <<<"$symbols"; then
+        echo "FAIL: $board: gn's solver is not in the image" >&2
+        failed=1
+    fi
+    for unused in trical_solver_paper trical_solver_quartic trical_solver_ml trical_solver_ellipsoid trical_descent \
+        trical_cost_j trical_cost_j0; do
+        if grep -q " $unused\$" <<<"$symbols"; then
+            echo "FAIL: $board: $unused is linked, though only gn is called" >&2
+            failed=1
+        fi
+    done
+done
+[ "$failed" -eq 0 ] && echo "ok: gn's solver is in the images; paper, quartic, ml, the ellipsoid method and the descent are not"
+
 "$build/host/trical_example" >"$build/host/example.txt"
 for entry in "${boards[@]}"; do
     read -r board cpu <<<"$entry"
