@@ -76,7 +76,6 @@ set(ACCEL_CSV ${TRICAL_ROOT}/examples/data/suarez_mpu6050_multipos/reference_cal
 
 # One firmware image: NAME from SOURCE with MAG_COUNT magnetometer readings.
 function(example_image name source mag_count)
-  cmake_parse_arguments(image "EXCLUDE_FROM_ALL" "" "" ${ARGN})
   set(readings ${CMAKE_CURRENT_BINARY_DIR}/readings_${mag_count}.c)
   if(NOT TARGET readings_${mag_count})
     add_custom_command(OUTPUT ${readings}
@@ -85,12 +84,7 @@ function(example_image name source mag_count)
       DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/readings.cmake ${MAG_CSV} ${ACCEL_CSV} VERBATIM)
     add_custom_target(readings_${mag_count} DEPENDS ${readings})
   endif()
-  if(image_EXCLUDE_FROM_ALL)
-    add_executable(${name} EXCLUDE_FROM_ALL ${source} calibrate_readings.c console.c ${board_source} ${readings})
-    target_include_directories(${name} PRIVATE ${TRICAL_ROOT}/src)
-  else()
-    add_executable(${name} ${source} calibrate_readings.c console.c ${board_source} ${readings})
-  endif()
+  add_executable(${name} ${source} calibrate_readings.c console.c ${board_source} ${readings})
   add_dependencies(${name} readings_${mag_count})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE trical)
@@ -118,5 +112,3 @@ example_image(trical_example main.c ${EXAMPLE_MAG_READINGS})
 foreach(n IN LISTS EXAMPLE_BUDGET_READINGS)
   example_image(trical_budget_${n} budget.c ${n})
 endforeach()
-# Stage by stage (internal functions of the library): run-qemu.sh --profile.
-example_image(trical_profile profile.c ${EXAMPLE_MAG_READINGS} EXCLUDE_FROM_ALL)

@@ -21,7 +21,7 @@
 # host, 1 on a mismatch or a failed run, 2 when a tool is missing.
 #
 #   examples/firmware/run-qemu.sh               build in build/firmware, run, check, measure
-#   examples/firmware/run-qemu.sh --profile     also the instructions of each stage (profile.c)
+#   examples/firmware/run-qemu.sh --profile     also the instructions by function (QEMU's exec log)
 #   examples/firmware/run-qemu.sh --solvers     only the flash of each solver linked alone
 #   TRICAL_FIRMWARE_BUILD_DIR=DIR ...           elsewhere
 #   QEMU_TIME_LIMIT=SECONDS ...                 per run (default 120)
@@ -82,10 +82,6 @@ for entry in "${boards[@]}"; do
     echo "== build: $board ($cpu, float, -Os, -Wall -Wextra -Wconversion -Wdouble-promotion -Werror)"
     configure "$build/$board" "$board" "$cpu" -DEXAMPLE_METHOD=gn
     cmake --build "$build/$board" -j 2 >/dev/null
-    if [ "$mode" = --profile ] && ! cmake --build "$build/$board" -j 2 --target trical_profile >/dev/null; then
-        echo "run-qemu.sh: profile.c does not build against the library's internal functions: update it" >&2
-        exit 1
-    fi
 done
 
 # run BOARD IMAGE OUT: the image under QEMU, its semihosting output into OUT.
@@ -159,11 +155,24 @@ for entry in "${boards[@]}"; do
     done
 done
 if [ "$mode" = --profile ]; then
-    echo "== instructions by stage, magnetometer, 300 readings (profile.c)"
+    # One instruction per translation block (-singlestep), every block logged (-d exec,nochain)
+    # with the function it is in: the instructions of each function, its callees not included,
+    # for the whole budget program (the calibration, the stack painting and the printing).
+    echo "== instructions by function: the budget program, magnetometer, 300 readings (QEMU -singlestep -d exec)"
     for entry in "${boards[@]}"; do
         read -r board cpu <<<"$entry"
-        run "$board" "$build/$board/trical_profile.elf" "$build/$board/profile.txt" || { failed=1; continue; }
-        sed -n "s/^profile\./$board $cpu /p" "$build/$board/profile.txt"
+        log=$(mktemp -u "$build/$board/exec.XXXXXX")
+        mkfifo "$log"
+        awk -v board="$board" '{ count[$NF]++; total++ }
+            END { for (f in count) printf "%-12s %10d %5.1f %%  %s\n", board, count[f], 100 * count[f] / total, f
+                  printf "%-12s %10d 100.0 %%  (all)\n", board, total }' <"$log" | sort -k2,2 -n -r | head -16 &
+        reader=$!
+        timeout "$limit" qemu-system-arm -M "$board" -display none -monitor none -serial none \
+            -chardev null,id=console -semihosting-config enable=on,target=native,chardev=console \
+            -singlestep -d exec,nochain -D "$log" \
+            -kernel "$build/$board/trical_budget_300.elf" >/dev/null || failed=1
+        wait "$reader" || failed=1
+        rm -f "$log"
     done
 fi
 if [ "$failed" -ne 0 ]; then
