@@ -332,7 +332,13 @@ typedef struct trical_stream trical_stream;
 /** The memory a firmware gives a magnetometer's stream by default: 4 KiB. */
 #define TRICAL_STREAM_DEFAULT_BYTES 4096
 
-/** Bytes of memory for a stream of capacity readings (0 when that overflows size_t). */
+/** Bytes of the stream's state at the start of its memory (an upper bound, checked at build time). */
+#define TRICAL_STREAM_STATE_BYTES 768
+
+/** Bytes of memory for a stream of capacity readings, as a constant expression (for static arrays). */
+#define TRICAL_STREAM_BYTES(capacity) (TRICAL_STREAM_STATE_BYTES + (capacity) * (3 * sizeof(trical_real) + 1))
+
+/** TRICAL_STREAM_BYTES(capacity), or 0 when that overflows size_t. */
 size_t trical_stream_bytes(size_t capacity);
 
 /** Readings a stream in bytes of memory holds. */

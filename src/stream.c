@@ -40,11 +40,14 @@ struct trical_stream {
      * be copied or kept in non-volatile memory as it is */
 };
 
-/* The state's size rounded up so that the readings after it are aligned for trical_real. */
-static size_t state_bytes(void) {
-    const size_t a = sizeof(trical_real);
-    return (sizeof(struct trical_stream) + a - 1) / a * a;
-}
+/* The state takes TRICAL_STREAM_STATE_BYTES (a multiple of any trical_real's size), so that a
+ * firmware can size its memory at compile time; the readings follow it, aligned. */
+typedef char trical_stream_state_fits[sizeof(struct trical_stream) <= TRICAL_STREAM_STATE_BYTES &&
+                                              TRICAL_STREAM_STATE_BYTES % sizeof(trical_real) == 0
+                                          ? 1
+                                          : -1];
+
+static size_t state_bytes(void) { return TRICAL_STREAM_STATE_BYTES; }
 
 static trical_real *stream_readings(const trical_stream *s) {
     return (trical_real *)(void *)((unsigned char *)(uintptr_t)s + state_bytes());
@@ -55,9 +58,8 @@ static uint8_t *stream_cells(const trical_stream *s) {
 }
 
 size_t trical_stream_bytes(size_t capacity) {
-    const size_t per = 3 * sizeof(trical_real) + 1;
-    if (capacity > (SIZE_MAX - state_bytes()) / per) return 0;
-    return state_bytes() + capacity * per;
+    if (capacity > (SIZE_MAX - TRICAL_STREAM_STATE_BYTES) / (3 * sizeof(trical_real) + 1)) return 0;
+    return TRICAL_STREAM_BYTES(capacity);
 }
 
 size_t trical_stream_capacity(size_t bytes) {

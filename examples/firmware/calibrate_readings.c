@@ -15,6 +15,29 @@
 
 const size_t example_capacity = EXAMPLE_CAPACITY;
 
+/* The stream calibrator's memory: a fixed block, whatever the number of readings that pass. */
+#ifndef EXAMPLE_STREAM_CAPACITY
+#define EXAMPLE_STREAM_CAPACITY 256
+#endif
+static trical_real stream_memory[TRICAL_STREAM_BYTES(EXAMPLE_STREAM_CAPACITY) / sizeof(trical_real) + 1];
+
+trical_status example_stream_calibrate(trical_sensor sensor, const float (*readings)[3], size_t n,
+                                       trical_result *result, size_t *memory_bytes, trical_real *coverage) {
+    trical_stream *stream;
+    trical_status st = trical_stream_init(stream_memory, sizeof stream_memory, &stream);
+    *memory_bytes = sizeof stream_memory;
+    if (st != TRICAL_OK) return st;
+    for (size_t k = 0; k < n; k++) { /* one reading at a time, as a sensor driver delivers them */
+        const trical_real y[3] = {(trical_real)readings[k][0], (trical_real)readings[k][1], (trical_real)readings[k][2]};
+        st = trical_stream_add(stream, y);
+        if (st != TRICAL_OK) return st;
+    }
+    trical_stream_coverage(stream, coverage, NULL, NULL); /* known at every step; reported at the end */
+    trical_settings settings = trical_settings_default(sensor, TRICAL_METHOD_GN);
+    settings.gradient_tolerance = 0; /* as example_calibrate(), below */
+    return trical_stream_calibrate(stream, &settings, NULL, 0, result);
+}
+
 /* Every reading, row-major: what a batch calibration needs in RAM while the device turns. */
 static trical_real buffer[3 * EXAMPLE_CAPACITY];
 static trical_real workspace[EXAMPLE_WORKSPACE_REALS];

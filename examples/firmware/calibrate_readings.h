@@ -25,4 +25,13 @@ extern const size_t example_capacity;
 trical_status example_calibrate(trical_sensor sensor, const float (*readings)[3], size_t n, trical_result *result,
                                 size_t *memory_bytes);
 
+/**
+ * The same through the stream calibrator: the readings go one at a time into a fixed block of
+ * TRICAL_STREAM_BYTES(EXAMPLE_STREAM_CAPACITY) bytes, which keeps a spatially spread subset;
+ * coverage receives the fraction of the sphere's cells covered. trical_stream_calibrate()'s
+ * status (TRICAL_ERROR_REFUSED with the result filled in when the data do not support it).
+ */
+trical_status example_stream_calibrate(trical_sensor sensor, const float (*readings)[3], size_t n,
+                                       trical_result *result, size_t *memory_bytes, trical_real *coverage);
+
 #endif /* CALIBRATE_READINGS_H */

@@ -104,9 +104,14 @@ def compare(host_path, device_path, readings_path):
             print(f"MISMATCH {sensor}: status host {hs} device {ds}")
             ok = False
             continue
-        if hs != "0":
-            print(f"{sensor}: both refused with status {hs}")
+        if hs not in ("0", "12"):  # TRICAL_OK, TRICAL_ERROR_REFUSED: a calibration to compare
+            print(f"{sensor}: both failed with status {hs}")
             continue
+        for key in ("verdict", "model", "reasons"):
+            if host.get(sensor + "." + key) != device.get(sensor + "." + key):
+                print(f"MISMATCH {sensor}: {key} host {host.get(sensor + '.' + key)} device "
+                      f"{device.get(sensor + '.' + key)}")
+                ok = False
         Mh, Md = numbers(host[sensor + ".matrix"]), numbers(device[sensor + ".matrix"])
         bh, bd = numbers(host[sensor + ".offset"]), numbers(device[sensor + ".offset"])
         se = standard_errors(Mh, bh, data[sensor])

@@ -32,7 +32,8 @@ static void report(const char *sensor_name, trical_sensor sensor, const float (*
     board_probe probe;
     uint32_t instructions = 0, stack_bytes = 0;
     board_measure_begin(&probe, board_sp());
-    const trical_status status = example_calibrate(sensor, readings, n, &cal, &memory_bytes);
+    trical_real coverage = 0;
+    const trical_status status = example_stream_calibrate(sensor, readings, n, &cal, &memory_bytes, &coverage);
     const int measured = board_measure_end(&probe, &instructions, &stack_bytes);
     console_uint(KEY("readings"), (unsigned long)n);
     /* The host measures nothing; on the device a stack overflow (the painted stack used up) has
@@ -44,15 +45,26 @@ static void report(const char *sensor_name, trical_sensor sensor, const float (*
     console_uint(KEY("stack_bytes"), (unsigned long)stack_bytes);
     console_uint(KEY("status_code"), (unsigned long)status);
     console_text(KEY("status"), trical_status_str(status));
-    if (status != TRICAL_OK) return;
+    if (status != TRICAL_OK && status != TRICAL_ERROR_REFUSED) return;
     console_reals(KEY("matrix"), &cal.matrix[0][0], 9);
     console_reals(KEY("offset"), cal.offset, 3);
     console_uint(KEY("iterations"), (unsigned long)cal.iterations);
     console_text(KEY("stop"), trical_stop_reason_name(cal.stop_reason));
     console_uint(KEY("converged"), (unsigned long)cal.converged);
-    /* The verdict (good / usable / refused, with reasons) comes with the trust issue's code in
-     * the C core; until then the device reports the status, stop reason and metrics. */
-    console_text(KEY("verdict"), "none (this version of the library computes no verdict)");
+    /* The verdict the device reached, and each reason that applies. */
+    console_text(KEY("verdict"), trical_verdict_name(cal.verdict));
+    console_text(KEY("model"), trical_model_name(cal.model));
+    char reasons[160]; /* every name with commas: 114 characters */
+    size_t len = 0;
+    for (int i = 0; i < TRICAL_REASON_COUNT; i++) {
+        if (!(cal.reasons >> i & 1u)) continue;
+        if (len > 0) reasons[len++] = ',';
+        for (const char *c = trical_reason_name((trical_reason)(1u << i)); *c; c++) reasons[len++] = *c;
+    }
+    reasons[len] = 0;
+    console_text(KEY("reasons"), reasons[0] ? reasons : "none");
+    console_reals(KEY("coverage_fraction"), &coverage, 1);
+    console_reals(KEY("field_magnitude"), &cal.field_magnitude, 1);
     console_reals(KEY("magnitude_rms_before"), &cal.magnitude_rms_before, 1);
     console_reals(KEY("magnitude_rms_after"), &cal.magnitude_rms_after, 1);
     console_uint(KEY("memory_bytes"), (unsigned long)memory_bytes);
