@@ -98,7 +98,9 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
     trical_real sv_start[3], sv[3];
     trical_mat3_singular_values(e.H, sv_start);
 
-    trical_solver_report report = {0, 0, TRICAL_STOP_CLOSED_FORM, 0};
+    trical_solver_report report;
+    memset(&report, 0, sizeof report);
+    report.stop_reason = TRICAL_STOP_CLOSED_FORM;
     st = trical_solver_find(s.method)->solve(p, &s, &e, workspace, workspace_bytes, trace, &report);
     r->iterations = report.iterations;
     r->converged = report.converged;
@@ -106,8 +108,10 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
     r->final_cost = report.final_cost;
     if (st != TRICAL_OK) return st;
     if (!trical_all_finite(&e.H[0][0], 9) || !trical_all_finite(e.v, 3)) return TRICAL_ERROR_NUMERICAL;
+    const trical_estimate solved = e;
     st = trical_estimate_symmetrize(&e); /* the gauge the uncertainty is measured in */
     if (st != TRICAL_OK) return st;
+    if (memcmp(&solved, &e, sizeof e) != 0) report.has_normal = 0; /* gn's J^T J was at another H */
 
     /* The degenerate minima (NOTES.md): H shrinks toward 0 (J, F), or grows (ml). */
     trical_mat3_singular_values(e.H, sv); /* M = R H / s has the same condition number */
@@ -132,7 +136,8 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
     memcpy(r->planar_normal, c.planar_normal, sizeof c.planar_normal);
 
     r->relative_se = r->reading_se = (trical_real)INFINITY;
-    if (trical_uncertainty(p, &e, model, s.canonical, r->uncertainty_matrix, r->uncertainty_offset) == TRICAL_OK) {
+    if (trical_uncertainty(p, &e, model, s.canonical, report.normal, report.has_normal, report.normal_cost,
+                           r->uncertainty_matrix, r->uncertainty_offset) == TRICAL_OK) {
         trical_real m2 = 0, se2 = 0, b_se = 0;
         for (int i = 0; i < 3; i++) {
             for (int j = 0; j < 3; j++) {
@@ -175,7 +180,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     result->magnitude_rms_before = p.raw_magnitude_rms;
     result->scale = p.scale;
     memcpy(result->center, p.center, sizeof p.center);
-    result->clipped = trical_clipping_count(samples, n);
+    result->clipped = trical_clipping_count(&p);
 
     /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is
      * tried when a model is undetermined, planar or collapsed, or its solver failed. */

@@ -9,27 +9,20 @@
  * they are counted as clipped. A continuous distribution has few readings at exactly its
  * extreme (quantised data: about one step's worth), fewer than in a band 1 % of the range
  * wide unless the data have under 100 distinct values across the range; a rail holds
- * every reading beyond it. Two passes over the readings.
+ * every reading beyond it. One pass over the readings (the ranges come from problem.c's).
  */
 #include "trical_internal.h"
 
 #define TRICAL_CLIP_MIN 3
 
-size_t trical_clipping_count(const trical_real *samples, size_t n) {
-    trical_real lo[3], hi[3];
-    for (int i = 0; i < 3; i++) lo[i] = hi[i] = samples[i];
-    for (size_t k = 1; k < n; k++)
-        for (int i = 0; i < 3; i++) {
-            const trical_real y = samples[3 * k + i];
-            lo[i] = y < lo[i] ? y : lo[i];
-            hi[i] = y > hi[i] ? y : hi[i];
-        }
+size_t trical_clipping_count(const trical_problem *p) {
+    const trical_real *lo = p->lo, *hi = p->hi;
     size_t at[3][2] = {{0}}, near[3][2] = {{0}};
     trical_real band[3];
     for (int i = 0; i < 3; i++) band[i] = (hi[i] - lo[i]) / 100;
-    for (size_t k = 0; k < n; k++)
+    for (size_t k = 0; k < p->n; k++)
         for (int i = 0; i < 3; i++) {
-            const trical_real y = samples[3 * k + i];
+            const trical_real y = p->samples[3 * k + i];
             at[i][0] += y == lo[i];
             at[i][1] += y == hi[i];
             near[i][0] += y != lo[i] && y <= lo[i] + band[i];

@@ -27,15 +27,23 @@ static void flush(trical_real *acc, trical_real *total, int count) {
     }
 }
 
-/* A power of 4 near the largest |coordinate|: the sums run on y / s, which a power of 4 makes
- * exact (and sqrt exact), so that readings of 1e150 or 1e-150 neither overflow nor underflow
- * in the third moments. 0 for a non-finite reading. */
-static trical_real power_of_4(const trical_real *samples, size_t n) {
+/* Each axis' range (p->lo, p->hi: clipping.c uses them), and a power of 4 near the largest
+ * |coordinate|: the sums run on y / s, which a power of 4 makes exact (and sqrt exact), so that
+ * readings of 1e150 or 1e-150 neither overflow nor underflow in the third moments. 0 for a
+ * non-finite reading. */
+static trical_real axis_ranges(trical_problem *p, const trical_real *samples, size_t n) {
+    for (int i = 0; i < 3; i++) p->lo[i] = p->hi[i] = samples[i];
+    for (size_t k = 0; k < n; k++)
+        for (int i = 0; i < 3; i++) {
+            const trical_real y = samples[3 * k + i];
+            if (y != y) return 0; /* NaN */
+            p->lo[i] = y < p->lo[i] ? y : p->lo[i];
+            p->hi[i] = y > p->hi[i] ? y : p->hi[i];
+        }
     trical_real m = 0;
-    for (size_t k = 0; k < 3 * n; k++) {
-        const trical_real a = TRICAL_FABS(samples[k]);
-        if (a != a) return 0; /* NaN */
-        if (a > m) m = a;
+    for (int i = 0; i < 3; i++) {
+        m = TRICAL_FABS(p->lo[i]) > m ? TRICAL_FABS(p->lo[i]) : m;
+        m = TRICAL_FABS(p->hi[i]) > m ? TRICAL_FABS(p->hi[i]) : m;
     }
     if (!isfinite(m)) return 0;
     trical_real s = 1;
@@ -112,7 +120,7 @@ TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const
 trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n) {
     p->samples = samples;
     p->n = n;
-    const trical_real s = power_of_4(samples, n);
+    const trical_real s = axis_ranges(p, samples, n);
     if (!(s > 0)) return TRICAL_ERROR_NONFINITE_INPUT;
     const trical_real inv_s = 1 / s, inv_n = 1 / (trical_real)n;
     trical_real sum[3], norm;

@@ -192,6 +192,9 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
     }
     report->final_cost = F;
     report->converged = trical_stop_converged(report->stop_reason);
+    report->has_normal = 1; /* J^T J and F are those of q: the uncertainty needs no pass of its own */
+    report->normal_cost = F;
+    memcpy(report->normal, JtJ, sizeof JtJ);
     trical_estimate_from_q(q, estimate);
     return TRICAL_OK;
 }

@@ -319,6 +319,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     trical_status st = trical_solver_gn.solve(p, s, estimate, work, work_bytes, trace, report);
     if (st != TRICAL_OK) return st;
     const int gn_iterations = report->iterations;
+    report->has_normal = 0; /* gn's normal equations are not those of ml's solution */
     /* gn's cost has the degenerate minimum H -> 0 (NOTES.md), C has not: when gn
      * collapsed (calibrate.c's test), ml starts from the initial estimate instead,
      * in the symmetric gauge. */

@@ -35,6 +35,7 @@ typedef struct {
     trical_real scale;               /**< input units per unit field */
     trical_real inv_scale;
     trical_real raw_magnitude_rms;   /**< RMS of |y| / mean|y| - 1, from the same passes */
+    trical_real lo[3], hi[3];        /**< each axis' smallest and largest reading, input units */
 } trical_problem;
 
 /** z = (y_k - center) / scale. */
@@ -108,10 +109,20 @@ typedef struct {
 } trical_normal;
 
 /** Adds one block: rows d[.][l] with right-hand sides r[l] (zeros in unused lanes). */
+/* Unrolled by GCC: on a one-lane microcontroller build the 54 multiply-adds of a reading then
+ * run without loop overhead (measured under QEMU: a third fewer instructions for gn's pass). */
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define TRICAL_UNROLL _Pragma("GCC unroll 9")
+#else
+#define TRICAL_UNROLL
+#endif
+
 static inline void trical_normal_add(trical_normal *ne, const trical_real d[TRICAL_NORMAL_P][TRICAL_LANES],
                                      const trical_real r[TRICAL_LANES]) {
+    TRICAL_UNROLL
     for (int i = 0, t = 0; i < TRICAL_NORMAL_P; i++) {
         for (int l = 0; l < TRICAL_LANES; l++) ne->dr[i][l] += d[i][l] * r[l];
+        TRICAL_UNROLL
         for (int j = i; j < TRICAL_NORMAL_P; j++, t++)
             for (int l = 0; l < TRICAL_LANES; l++) ne->dd[t][l] += d[i][l] * d[j][l];
     }
@@ -238,12 +249,16 @@ trical_real trical_coverage_ring(const trical_real *samples, size_t n, const tri
 /** acos(x) in degrees, |error| < 0.004 degrees, without libm's acos. */
 trical_real trical_acos_deg(trical_real x);
 
-/** Standard errors of M and b (input units) of the symmetric scaled estimate e (uncertainty.c). */
+/**
+ * Standard errors of M and b (input units) of the symmetric scaled estimate e (uncertainty.c).
+ * JtJ and F: gn's normal equations and cost at e when have is 1; else they are computed there.
+ */
 trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_model model,
-                                 trical_canonical canonical, trical_real se_matrix[3][3], trical_real se_offset[3]);
+                                 trical_canonical canonical, trical_real JtJ[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
+                                 int have, trical_real F, trical_real se_matrix[3][3], trical_real se_offset[3]);
 
-/** Readings stuck at an axis' extreme value (clipping.c); 0 when none pile up. */
-size_t trical_clipping_count(const trical_real *samples, size_t n);
+/** Readings stuck at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none pile up. */
+size_t trical_clipping_count(const trical_problem *p);
 
 /** Sets r->reasons, r->refusing and r->verdict from r's measurements and s's thresholds (verdict.c). */
 void trical_verdict_judge(const trical_settings *s, const trical_problem *p, trical_result *r);
@@ -261,6 +276,11 @@ typedef struct {
     int converged;
     trical_stop_reason stop_reason;
     trical_real final_cost;
+    /* gn's normal equations J^T J and F at its solution (has_normal 1), so that the uncertainty
+     * does not repeat the pass; 0 from every other solver (ml resets what its gn phase left). */
+    int has_normal;
+    trical_real normal_cost;
+    trical_real normal[TRICAL_NORMAL_P * TRICAL_NORMAL_P];
 } trical_solver_report;
 
 /**

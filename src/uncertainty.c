@@ -29,11 +29,15 @@ static trical_status outputs(const trical_problem *p, trical_canonical canonical
 }
 
 trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_model model,
-                                 trical_canonical canonical, trical_real se_matrix[3][3], trical_real se_offset[3]) {
+                                 trical_canonical canonical, trical_real JtJ[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
+                                 int have, trical_real F, trical_real se_matrix[3][3], trical_real se_offset[3]) {
     enum { P = TRICAL_NORMAL_P };
-    trical_real q[P], JtJ[P * P], Jtr[P], C[P * P];
+    trical_real q[P], C[P * P];
     trical_estimate_to_q(e, q);
-    const trical_real F = trical_gn_pass(p, q, JtJ, Jtr);
+    if (!have) {
+        trical_real Jtr[P];
+        F = trical_gn_pass(p, q, JtJ, Jtr);
+    }
     const int params = trical_model_parameters(model);
     const trical_real sigma2 = F / (trical_real)(p->n - (size_t)params);
     trical_status st = trical_model_covariance(model, JtJ, C);
