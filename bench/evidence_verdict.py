@@ -22,31 +22,6 @@ import synthetic as syn  # noqa: E402
 import trical  # noqa: E402
 
 
-def six_poses(rng, per, tilt_deg=3.0):
-    out = []
-    for axis in range(3):
-        for sign in (1, -1):
-            v = np.zeros(3)
-            v[axis] = sign
-            v = v + np.radians(tilt_deg) * rng.standard_normal(3)
-            out += [v / np.linalg.norm(v)] * per
-    return np.array(out)
-
-
-def yaw_only(rng, n, wobble_deg, inclination_deg=60.0):
-    inc = np.radians(inclination_deg)
-    f = np.array([np.cos(inc), 0.0, -np.sin(inc)])
-    out = []
-    for k in range(n):
-        psi = 2 * np.pi * k / n
-        a, b = np.radians(wobble_deg) * rng.uniform(-1, 1, 2)
-        Rz = np.array([[np.cos(psi), -np.sin(psi), 0], [np.sin(psi), np.cos(psi), 0], [0, 0, 1]])
-        Rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-        Ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
-        out.append((Rz @ Rx @ Ry).T @ f)
-    return np.array(out)
-
-
 def family(name, kind, make, seeds, model="auto"):
     """make(rng) -> unit directions (or raw readings with a 'raw' flag)."""
     stats, verdicts, models = [], Counter(), Counter()
@@ -93,11 +68,11 @@ def main():
             family(f"{kind} blob {deg} deg, N 3000, noise 1%", kind, cap(deg, 3000, 0.01), n)
     for per in (20, 200, 2000):
         for sigma in (0.001, 0.01):
-            make = (lambda per, sigma: lambda rng, s: syn.readings(s, six_poses(rng, per), sigma, rng))(per, sigma)
+            make = (lambda per, sigma: lambda rng, s: syn.readings(s, syn.six_poses(rng, per), sigma, rng))(per, sigma)
             family(f"accel six poses x {per}, noise {sigma:.1%}", "accel", make, n, model="full")
             family(f"accel six poses x {per}, noise {sigma:.1%}", "accel", make, n)
     for wob in (3, 10, 25, 45):
-        make = (lambda wob: lambda rng, s: syn.readings(s, yaw_only(rng, 2000, wob), 0.01, rng))(wob)
+        make = (lambda wob: lambda rng, s: syn.readings(s, syn.yaw_only(rng, 2000, wob), 0.01, rng))(wob)
         family(f"mag yaw only, wobble {wob} deg", "mag", make, n)
     for frac in (0.005, 0.02, 0.05):
         def make(rng, s, frac=frac):

@@ -76,3 +76,31 @@ def noise_floor(sensor: Sensor, n_dirs: np.ndarray, sigma: float) -> float:
     """
     m = n_dirs @ sensor.M_true  # rows: (M^T n)^T
     return float(sigma * np.sqrt(np.mean(np.sum(m * m, axis=1))))
+
+
+def six_poses(rng: np.random.Generator, per: int, tilt_deg: float = 3.0) -> np.ndarray:
+    """Six static faces (+-x, +-y, +-z), each tilted at random by about tilt_deg, per readings each."""
+    out = []
+    for axis in range(3):
+        for sign in (1, -1):
+            v = np.zeros(3)
+            v[axis] = sign
+            v = v + np.radians(tilt_deg) * rng.standard_normal(3)
+            out += [v / np.linalg.norm(v)] * per
+    return np.array(out)
+
+
+def yaw_only(rng: np.random.Generator, n: int, wobble_deg: float, inclination_deg: float = 60.0) -> np.ndarray:
+    """The field's direction in the frame of a device turned once about its z axis only (a ground
+    robot, a boat), tilted at random by up to wobble_deg; the field dips inclination_deg."""
+    inc = np.radians(inclination_deg)
+    f = np.array([np.cos(inc), 0.0, -np.sin(inc)])
+    out = []
+    for k in range(n):
+        psi = 2 * np.pi * k / n
+        a, b = np.radians(wobble_deg) * rng.uniform(-1, 1, 2)
+        Rz = np.array([[np.cos(psi), -np.sin(psi), 0], [np.sin(psi), np.cos(psi), 0], [0, 0, 1]])
+        Rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+        Ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
+        out.append((Rz @ Rx @ Ry).T @ f)
+    return np.array(out)

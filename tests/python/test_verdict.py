@@ -6,12 +6,17 @@ z-score test compares the reported standard errors with the spread over seeded r
 """
 
 import json
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import trical
 from conftest import run_trical
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+from synthetic import six_poses, yaw_only  # noqa: E402  (the generators the evidence script uses)
 
 
 def polar(A):
@@ -42,33 +47,6 @@ def readings(rng, T, h, n_dirs, sigma):
 
 def codes(cal, refusing=None):
     return {r.code for r in cal.reasons if refusing is None or r.refuses == refusing}
-
-
-def six_poses(rng, per, tilt_deg=3.0):
-    out = []
-    for axis in range(3):
-        for sign in (1, -1):
-            v = np.zeros(3)
-            v[axis] = sign
-            v = v + np.radians(tilt_deg) * rng.standard_normal(3)
-            out += [v / np.linalg.norm(v)] * per
-    return np.array(out)
-
-
-def yaw_only(rng, n, wobble_deg, inclination_deg=60.0):
-    """A device turned about its z axis only, tilted at random by up to wobble_deg: the field
-    (inclination below the horizontal) in the sensor's frame."""
-    inc = np.radians(inclination_deg)
-    f = np.array([np.cos(inc), 0.0, -np.sin(inc)])
-    out = []
-    for k in range(n):
-        psi = 2 * np.pi * k / n
-        a, b = np.radians(wobble_deg) * rng.uniform(-1, 1, 2)
-        Rz = np.array([[np.cos(psi), -np.sin(psi), 0], [np.sin(psi), np.cos(psi), 0], [0, 0, 1]])
-        Rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-        Ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
-        out.append((Rz @ Rx @ Ry).T @ f)
-    return np.array(out)
 
 
 # ----------------------------------------------------------------- translation invariance
