@@ -30,6 +30,7 @@ from typing import Any, Dict, Mapping, Optional, Tuple, Union
 import numpy as np
 
 from . import _trical
+from .export import c_header
 from .units import UNITS, plausible_field
 from .verdict import REASONS, VERDICTS, Reason, direction_words, reasons_of
 
@@ -950,8 +951,6 @@ class Calibration:
     def to_c_header(self, prefix: str = "trical_mag") -> str:
         """A C header with ``static const float PREFIX_matrix[3][3]``, ``PREFIX_offset[3]`` and
         ``PREFIX_field``, ready to paste into firmware (see :mod:`trical.export`)."""
-        from .export import c_header
-
         return c_header(self, prefix)
 
     def save_c_header(self, path: Union[str, "os.PathLike[str]"], prefix: str = "trical_mag") -> None:
