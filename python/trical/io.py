@@ -1,89 +1,263 @@
-"""Reading sensor logs: CSV or whitespace-separated text, as real loggers write them.
+"""Reading sensor logs as real loggers write them: :func:`read_readings`.
 
-A file is read as a block of rows that share one field count (the most common count in
-the file). What comes before the first row of that block whose numeric columns all hold
-numbers is preamble (``Fs,50.00``, ``Initialization time,60``, ``Logging Type,0``) and is
-skipped; the line just before the block, when it has the block's field count, is the
-header and names the columns. Lines starting with ``#`` and blank lines are skipped
-anywhere. A column is numeric when most rows of the block hold a number in it; other
-columns (text labels such as imucal's ``part``) are carried along and ignored.
+    import trical
+    r = trical.read_readings("log.csv", sensor="accel")   # or columns="ax,ay,az"
+    r.data          # (N, 3) float64 raw readings, in the file's units
+    r.names         # the three columns used, r.indices their 0-based positions
+    r.gyro          # (N, 3) gyro columns when the file names them (accelerometer logs), or None
+    r.rate          # readings per second from a time column, or None
+    r.skipped       # how many non-data lines were skipped (prompts, banners, separators)
 
-Every problem is reported as an :class:`InputFileError` whose message is one line and
-names the file and, where there is one, the line number.
+What is read:
+
+- **Data rows** are the lines that share the file's most common *shape*: the line with every
+  number replaced by ``0``, every word by ``a`` and runs of spaces collapsed. So CSV
+  (``,`` ``;``), whitespace- or tab-separated columns, Python tuple prints
+  (``((ax, ay, az), (mx, my, mz))``), bracketed lists (``[1, 2, 3]``) and ``key value`` rows
+  (``Mx 144 My -270 Mz 415``, ``ax=0.1 ay=0.2 az=9.8``) are all read, and a text label column
+  (imucal's ``part``) is carried along and ignored.
+- **Other lines** (preamble such as ``Fs,100``, prompts such as ``>>> Type key when ready...``,
+  banners, ``---`` separators, repeated headers, ``#`` comments) are skipped anywhere in the
+  file and counted (``skipped``, with their line numbers in ``table.skipped``). Blank lines
+  are skipped too. A UTF-8 byte-order mark and CRLF line ends are accepted.
+- **A line that looks like a damaged data row** is an error with its line number: a row with
+  the data's field count in which some fields are numbers and a needed one is not
+  (``1.0,oops,3``, ``4,,6``, ``nan``), or a row of numbers with a different count after the
+  first data row (a line cut short).
+- **A file that is mostly not data** (fewer data rows than other lines) is refused, naming the
+  first line that is not data.
+- **Columns**: the line just before the first data row names the columns when it has their
+  count (``ax,ay,az``, ``acc_x [m/s^2]``: units in brackets are part of the name). Sensor
+  columns are recognised by name (ax/ay/az, acc_x, accel_x, AccX, ...; mx/my/mz, mag_x, ...;
+  gx/gy/gz, gyr_x, gyro_x, ...), a time column by name (t, time, timestamp, time_ms,
+  millis, ...; its unit from the name, else from the size of its steps).
+
+Reading is vectorised with numpy (the shape of every line is computed on the whole file at
+once, the numbers parsed in C): about a second for 10^6 rows. Every problem is an
+:class:`InputFileError` whose message is one line naming the file and, where there is one,
+the line number.
 """
 
 from __future__ import annotations
 
-import math
 import os
+import re
 import sys
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import List, Optional, Sequence, Tuple, Union
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-__all__ = ["InputFileError", "Table", "read_table", "read_samples", "parse_columns"]
+__all__ = ["InputFileError", "Table", "Readings", "Samples", "read_table", "read_readings",
+           "read_samples", "parse_columns", "sensor_columns", "SENSOR_AXES"]
 
 
 class InputFileError(ValueError):
     """A file that cannot be read as sensor data; the message is one line."""
 
 
+# ---------------------------------------------------------------------------- names
+
+#: Column-name stems recognised per sensor (after lower-casing, dropping units in brackets
+#: and every character that is not a letter or digit): stem + x, y or z ("acc_x" -> "accx").
+SENSOR_AXES = {
+    "accel": ("a", "acc", "accel", "accl", "accelerometer", "acceleration", "imuacc", "rawacc", "rawa"),
+    "mag": ("m", "mag", "magn", "magnet", "magnetometer", "compass", "imumag", "rawmag", "rawm"),
+    "gyro": ("g", "w", "gyr", "gyro", "gyroscope", "imugyr", "imugyro", "rawgyr", "rawgyro", "rawg",
+             "omega", "rate"),
+}
+_AXIS_RE = {sensor: re.compile(r"^(?:%s)_?([xyz])$" % "|".join(sorted(stems, key=len, reverse=True)))
+            for sensor, stems in SENSOR_AXES.items()}
+
+#: Time columns and the unit their name implies (None: decided by the size of the steps).
+_TIME_NAMES = {"t": None, "time": None, "timestamp": None, "ts": None, "stamp": None,
+               "elapsed": None, "clock": None,
+               "times": 1.0, "ts_s": 1.0, "sec": 1.0, "secs": 1.0, "seconds": 1.0,
+               "timems": 1e-3, "tms": 1e-3, "ms": 1e-3, "millis": 1e-3, "timestampms": 1e-3,
+               "timeus": 1e-6, "tus": 1e-6, "us": 1e-6, "micros": 1e-6, "timestampus": 1e-6,
+               "timens": 1e-9, "tns": 1e-9, "ns": 1e-9}
+_UNIT_SECONDS = {"s": 1.0, "sec": 1.0, "seconds": 1.0, "ms": 1e-3, "us": 1e-6, "\u00b5s": 1e-6,
+                 "ns": 1e-9}
+#: sample counters (not sensor axes, not time)
+_COUNTER_NAMES = {"sample", "samples", "index", "idx", "i", "n", "count", "counter", "frame", "seq",
+                  "id", "no", "nr", "row", "line"}
+
+
+def _bare(name: str) -> str:
+    """'Acc_X [m/s^2]' -> 'accx': lower case, no units in brackets, letters and digits only."""
+    name = re.sub(r"[\[(<{].*?[\])>}]", "", name)
+    return re.sub(r"[^0-9a-z\u00b5]", "", name.casefold())
+
+
+def _name_unit(name: str) -> Optional[str]:
+    m = re.search(r"[\[(<{]\s*([^\])>}]*?)\s*[\])>}]", name)
+    return m.group(1).casefold() if m else None
+
+
+def sensor_columns(names: Optional[Sequence[str]], sensor: str) -> Optional[List[int]]:
+    """The indices of the x, y, z columns that ``names`` gives ``sensor`` ("accel", "mag" or
+    "gyro"), or None when the header does not name all three exactly once."""
+    if names is None:
+        return None
+    found: Dict[str, List[int]] = {"x": [], "y": [], "z": []}
+    for j, name in enumerate(names):
+        m = _AXIS_RE[sensor].match(_bare(name))
+        if m:
+            found[m.group(1)].append(j)
+    if all(len(v) == 1 for v in found.values()):
+        return [found["x"][0], found["y"][0], found["z"][0]]
+    return None
+
+
+def _time_scale(name: str) -> Tuple[bool, Optional[float]]:
+    """(is a time column, seconds per unit or None when the name does not say)."""
+    bare = _bare(name)
+    unit = _name_unit(name)
+    if bare in _TIME_NAMES or (unit in _UNIT_SECONDS and bare in ("t", "time", "timestamp", "ts")):
+        if unit in _UNIT_SECONDS:
+            return True, _UNIT_SECONDS[unit]
+        return True, _TIME_NAMES.get(bare)
+    return False, None
+
+
+# ---------------------------------------------------------------------------- the table
+
 @dataclass
 class Table:
-    """The data block of a file: rows of fields with their line numbers."""
+    """The data rows of a file as numbers, with where they came from."""
 
-    source: str                      # the path as given, or "<stdin>"
-    names: Optional[List[str]]       # header names, or None when the file has none
-    rows: List[List[str]]            # the fields of each data row
-    line_numbers: List[int]          # 1-based line number of each row in the file
-    numeric: List[int]               # indices of the numeric columns
-    delimiter: Optional[str]         # ",", ";", "\t" or None (any whitespace)
-    skipped_preamble: List[int] = field(default_factory=list)  # line numbers skipped before the header
+    source: str                       # the path as given, or "<stdin>"
+    names: Optional[List[str]]        # column names from the header row, or None
+    values: np.ndarray                # (rows, columns) float64; NaN where a field is not a number
+    line_numbers: np.ndarray          # (rows,) 1-based line number of each row
+    numeric: List[int]                # the columns that hold numbers
+    delimiter: Optional[str]          # ",", ";", "\t", None (whitespace); None also for other layouts
+    layout: str = "columns"           # "columns", "key-value" or "tuple"
+    skipped: List[int] = field(default_factory=list)  # line numbers of the non-data lines skipped
+    blank: int = 0                    # blank lines
+    header_line: Optional[int] = None  # line number of the header row
+    damaged: Dict[int, str] = field(default_factory=dict)  # row -> its text, rows with a field that is not a number
+    _lines: Optional[List[bytes]] = field(default=None, repr=False)
 
     @property
     def ncols(self) -> int:
-        return len(self.rows[0]) if self.rows else (len(self.names) if self.names else 0)
+        return int(self.values.shape[1])
+
+    @property
+    def rows(self) -> int:
+        return int(self.values.shape[0])
 
     def column_label(self, index: int) -> str:
         if self.names is not None:
             return self.names[index]
         return str(index)
 
+    @property
+    def time_column(self) -> Optional[int]:
+        if self.names is None:
+            return None
+        for j in self.numeric:
+            if _time_scale(self.names[j])[0]:
+                return j
+        return None
+
+    def fields(self, row: int) -> List[str]:
+        """The texts of the fields of one data row, one per column."""
+        text = _decode(self._lines[self.line_numbers[row] - 1]) if self._lines else ""
+        if self.layout == "columns":
+            return _split(text, self.delimiter)
+        return _NUMBER_RE.findall(text)
+
+    def column_text(self, index: int) -> List[str]:
+        """The texts of one column, one per row (a label column such as imucal's ``part``)."""
+        if self.layout != "columns":
+            return [f"{v:.17g}" for v in self.values[:, index]]
+        return [_split(_decode(self._lines[k - 1]).strip(), self.delimiter)[index]
+                for k in self.line_numbers.tolist()]
+
+    def skipped_summary(self) -> str:
+        """'skipped 38 non-data lines (lines 1-4, 4017, ...)', or '' when none were."""
+        n = len(self.skipped)
+        if n == 0:
+            return ""
+        shown = ", ".join(str(k) for k in self.skipped[:5]) + (", ..." if n > 5 else "")
+        return f"skipped {n} non-data line{'s' if n != 1 else ''} (line{'s' if n != 1 else ''} {shown})"
+
 
 @dataclass
-class Samples:
+class Readings:
     """Three columns of a file as an (N, 3) float array, with where they came from."""
 
-    data: np.ndarray                  # (N, 3) float64
+    data: np.ndarray                  # (N, 3) float64, the file's units
     names: Tuple[str, str, str]       # column names (or their indices as text when no header)
     indices: Tuple[int, int, int]     # 0-based column indices in the file
     source: str
     line_numbers: np.ndarray          # (N,) line number of each reading
     table: Table
+    gyro: Optional[np.ndarray] = None          # (N, 3) gyro columns named in the header (with sensor="accel")
+    gyro_indices: Optional[Tuple[int, int, int]] = None
+    time: Optional[np.ndarray] = None          # (N,) seconds, from a time column
+    time_index: Optional[int] = None
+    rate: Optional[float] = None               # readings per second, from the time column
+
+    @property
+    def skipped(self) -> int:
+        """Non-data lines skipped (prompts, banners, preamble, comments)."""
+        return len(self.table.skipped)
 
     def describe_columns(self) -> str:
-        if self.table.names is not None:
-            return ", ".join(f"{n} (#{i})" for n, i in zip(self.names, self.indices))
-        return ", ".join(str(i) for i in self.indices) + " (0-based; the file has no header row)"
+        t = self.table
+        if t.names is not None:
+            text = ", ".join(f"{n} (#{i})" for n, i in zip(self.names, self.indices))
+        else:
+            text = ", ".join(str(i) for i in self.indices) + " (0-based; the file has no header row)"
+        if len(t.numeric) > 3 and (t.names is None or not _names_say_sensor(t.names)):
+            text += (f" of {len(t.numeric)} numeric columns: the first three by default, "
+                     f"others with --columns")
+        return text
+
+    def describe_reading(self) -> str:
+        """'9414 rows; skipped 38 non-data lines (...); time column t, 204.8 Hz' (for summaries)."""
+        parts = [f"{self.data.shape[0]} rows"]
+        s = self.table.skipped_summary()
+        if s:
+            parts.append(s)
+        if self.time_index is not None and self.rate is not None:
+            parts.append(f"time column {self.table.column_label(self.time_index)}, {self.rate:.4g} Hz")
+        if self.gyro_indices is not None:
+            parts.append("gyro " + ", ".join(self.table.column_label(j) for j in self.gyro_indices))
+        return "; ".join(parts)
 
 
-def _is_number(text: str) -> bool:
+#: the name the command line and older code use
+Samples = Readings
+
+
+def _names_say_sensor(names: Sequence[str]) -> bool:
+    return any(sensor_columns(names, s) is not None for s in SENSOR_AXES)
+
+
+# ---------------------------------------------------------------------------- bytes
+
+_NUMBER_RE = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:nan|inf(?:inity)?)\b",
+                        re.IGNORECASE)
+
+
+def _decode(line: bytes) -> str:
     try:
-        float(text)
-    except ValueError:
-        return False
-    return True
+        return line.decode("utf-8")
+    except UnicodeDecodeError:
+        return line.decode("latin-1")
 
 
-def _read_text(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, str]:
-    """The text of a file, or of standard input for "-"; (label, text)."""
-
+def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
+    """The bytes of a file, or of standard input for "-"; (label, data)."""
     if str(source) == "-":
         label = "<stdin>"
         try:
-            data = sys.stdin.buffer.read()
+            stream = getattr(sys.stdin, "buffer", None)
+            data = stream.read() if stream is not None else sys.stdin.read().encode("utf-8")
         except (OSError, ValueError) as exc:
             raise InputFileError(f"{label}: cannot read standard input ({exc})") from None
     else:
@@ -99,32 +273,87 @@ def _read_text(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, str]:
             raise InputFileError(f"{label}: cannot read ({exc.strerror or exc})") from None
     if b"\x00" in data[:65536]:
         raise InputFileError(f"{label}: not a text file (binary data)")
-    for enc in ("utf-8-sig", "latin-1"):
-        try:
-            return label, data.decode(enc)
-        except UnicodeDecodeError:
-            continue
-    raise InputFileError(f"{label}: not a text file")  # pragma: no cover (latin-1 decodes all)
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    if b"\r" in data:
+        data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+    if not data.endswith(b"\n"):
+        data += b"\n"
+    return label, data
 
 
-def _choose_delimiter(lines: Sequence[str]) -> Optional[str]:
-    """The field separator of the data, decided on the last lines (preamble may differ).
+# byte classes
+_OTHER, _DIGIT, _DOT, _SIGN, _E, _WORD, _SPACE, _NL = range(8)
+_CLASS = np.full(256, _OTHER, dtype=np.uint8)
+_CLASS[ord("0"):ord("9") + 1] = _DIGIT
+_CLASS[ord(".")] = _DOT
+_CLASS[[ord("+"), ord("-")]] = _SIGN
+_CLASS[ord("a"):ord("z") + 1] = _WORD
+_CLASS[ord("A"):ord("Z") + 1] = _WORD
+_CLASS[ord("_")] = _WORD
+_CLASS[128:] = _WORD
+_CLASS[[ord("e"), ord("E")]] = _E
+_CLASS[[ord(" "), ord("\t"), 0x0b, 0x0c]] = _SPACE
+_CLASS[ord("\n")] = _NL
 
-    Each candidate (comma, semicolon, tab, any whitespace) splits the last lines; the one
-    under which most of them share one field count (of at least 2) wins, then the one giving
-    more fields, then the earlier in that list (so "1, 2, 3" is comma-separated).
-    """
-    tail = lines[-50:]
-    best, best_score = None, (-1.0, -1.0, -1)
-    for delim in (",", ";", "\t", None):
-        if delim is not None and sum(delim in ln for ln in tail) * 2 <= len(tail):
-            continue
-        counts = Counter(len(_split(ln, delim)) for ln in tail)
-        count, freq = max(counts.items(), key=lambda kv: (kv[1], kv[0]))
-        score = (float(count >= 2), freq / len(tail), count)
-        if score > best_score:
-            best, best_score = delim, score
-    return best
+
+def _shapes(b: np.ndarray) -> Tuple[bytes, np.ndarray]:
+    """The shape of every line at once: numbers -> b'0', words -> b'a', numbers glued to
+    letters (``12.5x``) -> b'x', runs of blanks -> one b' ', other bytes kept. Returns the
+    shapes joined by newlines, and a per-byte mask of the bytes that belong to a number."""
+    c = _CLASS[b]
+    prev = np.empty_like(c)
+    prev[0] = _NL
+    prev[1:] = c[:-1]
+    nxt = np.empty_like(c)
+    nxt[-1] = _NL
+    nxt[:-1] = c[1:]
+    nxt2 = np.empty_like(c)
+    nxt2[-2:] = _NL
+    nxt2[:-2] = c[2:]
+    prev2 = np.empty_like(c)
+    prev2[:2] = _NL
+    prev2[2:] = c[:-2]
+
+    digitdot = (c == _DIGIT) | (c == _DOT)
+    word = (c == _WORD) | (c == _E)
+    # e/E between a mantissa and its exponent: 1e5, 2.5E-3
+    exp_e = (c == _E) & ((prev == _DIGIT) | (prev == _DOT)) & (
+        (nxt == _DIGIT) | ((nxt == _SIGN) & (nxt2 == _DIGIT)))
+    tokenish = digitdot | word
+    prev_tok = np.empty_like(tokenish)
+    prev_tok[0] = False
+    prev_tok[1:] = tokenish[:-1]
+    # a sign is part of a number when it leads one (-5, +.5) or is an exponent's (1e-5)
+    lead_sign = (c == _SIGN) & ~prev_tok & ((nxt == _DIGIT) | ((nxt == _DOT) & (nxt2 == _DIGIT)))
+    exp_sign = (c == _SIGN) & (prev == _E) & ((prev2 == _DIGIT) | (prev2 == _DOT)) & (nxt == _DIGIT)
+    tok = tokenish | lead_sign | exp_sign
+    prev_in = np.empty_like(tok)
+    prev_in[0] = False
+    prev_in[1:] = tok[:-1]
+    start = tok & ~prev_in
+    starts = np.flatnonzero(start)
+    # a token is a number when it starts with a digit, a dot or a sign; a word otherwise
+    is_num = ~word[starts] | lead_sign[starts]
+    # a number with letters in it (other than an exponent's e) is neither: 12.5x, 0x1F, 3rd
+    letters = (word & ~exp_e).view(np.uint8)
+    glued = np.maximum.reduceat(letters, starts).astype(bool) if starts.size else np.zeros(0, bool)
+    kind = np.where(is_num, np.where(glued, ord("x"), ord("0")), ord("a")).astype(np.uint8)
+
+    space = c == _SPACE
+    out = b.copy()
+    out[starts] = kind
+    out[space] = ord(" ")
+    keep = start | (~tok & ~space) | (space & (nxt != _SPACE))
+    number_bytes = np.zeros(b.shape, dtype=bool)
+    num_starts = starts[is_num & ~glued]
+    if num_starts.size:
+        # the bytes of number tokens: a token runs from its start to the next non-token byte
+        run_id = np.cumsum(start, dtype=np.int32) * tok  # 0 outside tokens, k inside the k-th token
+        is_num_token = np.zeros(starts.size + 1, dtype=bool)
+        is_num_token[1:] = is_num & ~glued
+        number_bytes = is_num_token[run_id]
+    return out[keep].tobytes(), number_bytes
 
 
 def _split(line: str, delimiter: Optional[str]) -> List[str]:
@@ -136,68 +365,172 @@ def _split(line: str, delimiter: Optional[str]) -> List[str]:
     return fields
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _columns_layout(shape: bytes) -> Optional[Tuple[Optional[str], List[bytes]]]:
+    """(delimiter, field kinds) when the shape is delimited columns of one token each."""
+    for delim, name in ((b",", ","), (b";", ";"), (b"\t", "\t")):
+        if delim in shape:
+            fields = [f.strip() for f in shape.split(delim)]
+            while len(fields) > 1 and fields[-1] == b"":
+                fields.pop()
+            if all(f in (b"0", b"a", b"x", b"") for f in fields):
+                return name, fields
+            return None
+    fields = shape.split()
+    if fields and all(f in (b"0", b"a", b"x") for f in fields):
+        return None, fields
+    return None
+
+
 def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
-    """Read a file (or "-" for standard input) into its data block. See the module docs."""
-    label, text = _read_text(source)
-    numbered = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        s = raw.strip()
-        if not s or s.startswith("#"):
-            continue
-        numbered.append((lineno, s))
-    if not numbered:
+    """Read a file (or "-" for standard input) into its data rows. See the module docs."""
+    label, data = _read_bytes(source)
+    b = np.frombuffer(data, dtype=np.uint8)
+    shapes_blob, number_bytes = _shapes(b)
+    shapes = shapes_blob.split(b"\n")[:-1]  # the data ends with a newline
+    lines = data.split(b"\n")[:-1]
+    nlines = len(lines)
+    counts = Counter(shapes)
+    stripped = {s: s.strip() for s in counts}
+    totals: Counter = Counter()
+    for s, k in counts.items():
+        totals[stripped[s]] += k
+    blank = totals.get(b"", 0)
+    comment = sum(k for s, k in totals.items() if s.startswith(b"#"))
+    if blank + comment == nlines:
         raise InputFileError(f"{label}: empty file (no data rows)")
-
-    delimiter = _choose_delimiter([s for _, s in numbered])
-    split = [(lineno, _split(s, delimiter)) for lineno, s in numbered]
-
-    # The block's field count: the most common one (ties go to the count of the last line).
-    counts = Counter(len(f) for _, f in split)
-    top = max(counts.values())
-    candidates = {c for c, k in counts.items() if k == top}
-    nfields = len(split[-1][1]) if len(split[-1][1]) in candidates else max(candidates)
-
-    same = [f for _, f in split if len(f) == nfields]
-    # A column is numeric when at least as many rows hold numbers in it as not (the header
-    # row not counted); label columns such as imucal's "part" hold no numbers at all.
-    numeric = [j for j in range(nfields)
-               if 2 * sum(_is_number(f[j]) for f in same) >= len(same) - 1]
-    if not numeric:
-        raise InputFileError(f"{label}: no numeric data rows (no column holds numbers in most rows)")
-
-    def has_number(f: List[str]) -> bool:
-        return any(_is_number(f[j]) for j in numeric)
-
-    # The first data row: the first line with the block's field count whose numeric columns
-    # all parse; a line just before it that holds some numbers there is a damaged data row
-    # (reported below with its line number), not a header.
-    start = next((pos for pos, (_, f) in enumerate(split)
-                  if len(f) == nfields and all(_is_number(f[j]) for j in numeric)), None)
-    if start is None:
+    candidates = [(k, s.count(b"0"), s) for s, k in totals.items()
+                  if b"0" in s and not s.startswith(b"#")]
+    if not candidates:
         raise InputFileError(f"{label}: no numeric data rows (only text lines)")
-    while start > 0 and len(split[start - 1][1]) == nfields and has_number(split[start - 1][1]):
-        start -= 1
+    _, _, shape = max(candidates)
+    layout_cols = _columns_layout(shape)
+    if layout_cols is not None:
+        layout, (delimiter, kinds) = "columns", layout_cols
+        variants = {s for s in counts if stripped[s] == shape}
+    else:
+        delimiter = None
+        kinds = [k for k in re.findall(rb"[0ax]", shape) if k == b"0"]
+        toks = re.findall(rb"[0ax]", shape)
+        layout = ("key-value" if len(toks) % 2 == 0 and toks[0::2] == [b"a"] * (len(toks) // 2)
+                  and toks[1::2] == [b"0"] * (len(toks) // 2) else "tuple")
+        squeeze = shape.replace(b" ", b"")
+        variants = {s for s in counts if s.replace(b" ", b"").strip() == squeeze}
+    is_data = np.fromiter((s in variants for s in shapes), dtype=bool, count=nlines)
+    data_rows = np.flatnonzero(is_data)
+    ncols = len(kinds)
+    numeric = [j for j, k in enumerate(kinds) if k == b"0"]
+    first, last = int(data_rows[0]), int(data_rows[-1])
 
-    names = None
-    preamble_end = start
-    if start > 0 and len(split[start - 1][1]) == nfields:
-        names = split[start - 1][1]
-        preamble_end = start - 1
-    skipped = [lineno for lineno, _ in split[:preamble_end]]
-
-    rows, line_numbers = [], []
-    for lineno, f in split[start:]:
-        if len(f) != nfields:
+    # Lines that are not data rows: damaged data rows (errors or rows with a bad field) or
+    # non-data lines (skipped).
+    damaged_rows: Dict[int, List[str]] = {}  # line index -> fields
+    skipped: List[int] = []
+    header_index: Optional[int] = None
+    other = np.flatnonzero(~is_data)
+    for i in other.tolist():
+        s = stripped[shapes[i]]
+        if s == b"":
+            continue
+        if s.startswith(b"#"):
+            skipped.append(i + 1)
+            continue
+        text = _decode(lines[i]).strip()
+        if layout == "columns":
+            fields = _split(text, delimiter)
+            if len(fields) == ncols:
+                parsed = sum(_is_number(fields[j]) for j in numeric)
+                if parsed * 2 >= len(numeric) and parsed > 0:
+                    damaged_rows[i] = fields
+                    continue
+            elif b"a" not in s and b"x" not in s and i > first:
+                raise InputFileError(
+                    f"{label}, line {i + 1}: {len(fields)} field{'s' if len(fields) != 1 else ''} where "
+                    f"the data rows have {ncols} (is the line cut short or is it a second header?)")
+        elif b"a" not in s and b"x" not in s and b"0" in s and i > first:
+            k = s.count(b"0")
             raise InputFileError(
-                f"{label}, line {lineno}: {len(f)} field{'s' if len(f) != 1 else ''} where the data "
-                f"rows have {nfields} (is the line cut short or is it a second header?)")
-        rows.append(f)
-        line_numbers.append(lineno)
+                f"{label}, line {i + 1}: {k} number{'s' if k != 1 else ''} where the data rows have "
+                f"{ncols} (is the line cut short?)")
+        skipped.append(i + 1)
 
-    if names is not None:
-        names = [n if n else str(j) for j, n in enumerate(names)]
-    return Table(label, names, rows, line_numbers, numeric, delimiter, skipped)
+    # The header: the last line before the first row (data or damaged) that is not blank or
+    # a comment.
+    names: Optional[List[str]] = None
+    first_row = min(first, min(damaged_rows)) if damaged_rows else first
+    i = next((i for i in range(first_row - 1, -1, -1) if stripped[shapes[i]] != b""
+              and not stripped[shapes[i]].startswith(b"#")), None)
+    if i is not None:
+        text = _decode(lines[i]).strip()
+        if layout == "columns":
+            if delimiter is None:
+                text = re.sub(r"\s*[\[(<{][^\])>}]*[\])>}]", "", text)
+            fields = _split(text, delimiter)
+            if len(fields) == ncols and not any(_is_number(fields[j]) for j in numeric):
+                names = [f if f else str(j) for j, f in enumerate(fields)]
+                header_index = i
+    if layout == "key-value":
+        words = re.findall(r"(?<![\w.])[A-Za-z_\u0080-\uffff][\w\u0080-\uffff]*", _decode(lines[first]))
+        keys = [w for w in words if not _is_number(w)]
+        if len(keys) == ncols and len(set(keys)) == ncols:
+            names = keys
+    if header_index is not None:
+        skipped = [k for k in skipped if k != header_index + 1]
 
+    rows = np.union1d(data_rows, np.fromiter(damaged_rows.keys(), dtype=np.int64,
+                                             count=len(damaged_rows))).astype(np.int64)
+    total = nlines - blank - (1 if header_index is not None else 0)
+    if 2 * rows.size < total:
+        after = [k for k in skipped if k > first + 1]
+        bad = after[0] if after else skipped[0]
+        raise InputFileError(
+            f"{label}: mostly not sensor data: {rows.size} of {total} lines are data rows like line "
+            f"{first + 1}; line {bad} is not: {_decode(lines[bad - 1]).strip()[:60]!r}")
+
+    values = np.full((rows.size, ncols), np.nan)
+    # The numbers of the data rows, parsed in C: every byte that is not part of a number
+    # (and every byte of the other lines) becomes a space.
+    line_mask = np.repeat(is_data, np.fromiter((len(ln) + 1 for ln in lines), dtype=np.int64, count=nlines))
+    keep = number_bytes & line_mask
+    buf = np.where(keep, b, np.uint8(ord(" "))).tobytes()
+    k0 = len(numeric)
+    flat = np.fromstring(buf, dtype=np.float64, sep=" ") if k0 else np.zeros(0)  # noqa: NPY201 (text mode)
+    is_data_row = is_data[rows]
+    if flat.size == data_rows.size * k0:
+        values[np.ix_(is_data_row, numeric)] = flat.reshape(data_rows.size, k0)
+    else:  # a token that looked like a number is not one (1.2.3): find it, line by line
+        for r in np.flatnonzero(is_data_row).tolist():
+            i = int(rows[r])
+            toks = _NUMBER_RE.findall(_decode(lines[i])) if layout != "columns" else None
+            fields = _split(_decode(lines[i]).strip(), delimiter) if layout == "columns" else toks
+            for col, j in enumerate(numeric):
+                text = fields[j] if layout == "columns" else fields[col]
+                try:
+                    values[r, j] = float(text)
+                except (ValueError, IndexError):
+                    damaged_rows[i] = fields if layout == "columns" else toks
+    damaged: Dict[int, str] = {}
+    for r in np.flatnonzero(~is_data_row).tolist():
+        i = int(rows[r])
+        fields = damaged_rows[i]
+        damaged[r] = _decode(lines[i])
+        for j in numeric:
+            try:
+                values[r, j] = float(fields[j])
+            except (ValueError, IndexError):
+                pass
+    return Table(label, names, values, rows + 1, numeric, delimiter, layout, skipped, blank,
+                 None if header_index is None else header_index + 1, damaged, lines)
+
+
+# ---------------------------------------------------------------------------- columns
 
 def parse_columns(spec: Union[None, str, Sequence[Union[str, int]]]) -> Optional[List[Union[str, int]]]:
     """Turn "ax,ay,az" / "2,3,4" / ["ax", 3, "az"] into a list of three names or indices."""
@@ -222,6 +555,9 @@ def _resolve(table: Table, item: Union[str, int]) -> int:
         folded = [n.casefold() for n in table.names]
         if folded.count(item.casefold()) == 1:
             return folded.index(item.casefold())
+        bare = [_bare(n) for n in table.names]  # "acc_x" finds "acc_x [m/s^2]"
+        if _bare(item) and bare.count(_bare(item)) == 1:
+            return bare.index(_bare(item))
     index = None
     if isinstance(item, (int, np.integer)) and not isinstance(item, bool):
         index = int(item)
@@ -244,48 +580,99 @@ def _resolve(table: Table, item: Union[str, int]) -> int:
     return index
 
 
-def read_samples(source: Union[str, "os.PathLike[str]"],
-                 columns: Union[None, str, Sequence[Union[str, int]]] = None,
-                 table: Optional[Table] = None) -> Samples:
-    """Read three columns of a file as an (N, 3) array of finite floats.
+def _default_columns(table: Table, sensor: Optional[str]) -> List[int]:
+    if sensor is not None:
+        named = sensor_columns(table.names, sensor)
+        if named is not None:
+            return named
+    skip = set()
+    if table.names is not None:
+        for j in table.numeric:
+            n = _bare(table.names[j])
+            if n in _COUNTER_NAMES or _time_scale(table.names[j])[0]:
+                skip.add(j)
+    cols = [j for j in table.numeric if j not in skip]
+    if len(cols) < 3:
+        found = ", ".join(table.column_label(j) for j in table.numeric)
+        raise InputFileError(
+            f"{table.source}: {len(table.numeric)} numeric column{'s' if len(table.numeric) != 1 else ''}"
+            f" ({found}){'' if not skip else ', of which ' + ', '.join(table.column_label(j) for j in sorted(skip)) + ' count or time'}"
+            f"; 3 are needed (x, y, z)")
+    return cols[:3]
 
-    ``columns``: three names or 0-based indices (a "x,y,z" string or a sequence); default:
-    the first three numeric columns. Raises :class:`InputFileError` with a one-line message.
+
+def _take(table: Table, indices: Sequence[int]) -> np.ndarray:
+    """The columns as an (N, 3) array; the first row (in file order) with a field that is not
+    a finite number in them is an error naming the line and the column."""
+    data = np.ascontiguousarray(table.values[:, list(indices)])
+    ok = np.isfinite(data)
+    if not ok.all():
+        r = int(np.flatnonzero(~ok.all(axis=1))[0])
+        col = indices[int(np.flatnonzero(~ok[r])[0])]
+        fields = table.fields(r)
+        numeric_pos = table.numeric.index(col) if table.layout != "columns" else col
+        text = fields[numeric_pos] if numeric_pos < len(fields) else ""
+        where = f"{table.source}, line {table.line_numbers[r]}"
+        if text == "":
+            raise InputFileError(f"{where}: empty field (column {table.column_label(col)})")
+        if _is_number(text):
+            raise InputFileError(f"{where}: {text} in column {table.column_label(col)} "
+                                 f"(readings must be finite numbers)")
+        raise InputFileError(f"{where}: {text!r} is not a number (column {table.column_label(col)})")
+    return data
+
+
+def read_readings(source: Union[str, "os.PathLike[str]"],
+                  columns: Union[None, str, Sequence[Union[str, int]]] = None,
+                  sensor: Optional[str] = None, table: Optional[Table] = None) -> Readings:
+    """Read a sensor log (a path, or "-" for standard input) as an (N, 3) array of finite floats.
+
+    ``columns``: three names or 0-based indices (a "x,y,z" string or a sequence). Default: the
+    columns the header names for ``sensor`` ("accel" or "mag": ax/ay/az, acc_x, mag_x, ...),
+    else the first three numeric columns that are not a counter or a time. With
+    ``sensor="accel"``, gyro columns named in the header come along as ``.gyro``; a time
+    column gives ``.time`` (seconds) and ``.rate`` (Hz). Raises :class:`InputFileError` with a
+    one-line message (the file, the line, the column). See the module docs for the formats.
     """
     if table is None:
         table = read_table(source)
+    if sensor is not None and sensor not in ("accel", "mag"):
+        raise InputFileError(f"sensor must be 'accel' or 'mag', got {sensor!r}")
     items = parse_columns(columns)
     if items is None:
-        if len(table.numeric) < 3:
-            found = ", ".join(table.column_label(j) for j in table.numeric)
-            raise InputFileError(
-                f"{table.source}: {len(table.numeric)} numeric column"
-                f"{'s' if len(table.numeric) != 1 else ''} ({found}); 3 are needed (x, y, z)")
-        indices = table.numeric[:3]
+        indices = _default_columns(table, sensor)
     else:
         indices = [_resolve(table, it) for it in items]
         if len(set(indices)) != 3:
             raise InputFileError(
                 f"{table.source}: --columns names the same column twice "
                 f"({', '.join(table.column_label(j) for j in indices)})")
+    data = _take(table, indices)
+    out = Readings(data, tuple(table.column_label(j) for j in indices), tuple(indices),  # type: ignore[arg-type]
+                   table.source, table.line_numbers, table)
+    if sensor == "accel":
+        g = sensor_columns(table.names, "gyro")
+        if g is not None and not set(g) & set(indices):
+            values = table.values[:, g]
+            if np.isfinite(values).all():
+                out.gyro, out.gyro_indices = np.ascontiguousarray(values), tuple(g)  # type: ignore[assignment]
+    tcol = table.time_column
+    if tcol is not None and tcol not in indices:
+        t = table.values[:, tcol]
+        steps = np.diff(t)
+        if t.size > 2 and np.isfinite(t).all() and np.all(steps > 0):
+            scale = _time_scale(table.names[tcol])[1]  # type: ignore[index]
+            dt = float(np.median(steps))
+            if scale is None:  # the name does not say: s below 0.5, ms below 500, else us
+                scale = 1.0 if dt < 0.5 else 1e-3 if dt < 500 else 1e-6
+            out.time = (t - t[0]) * scale
+            out.time_index = tcol
+            out.rate = 1.0 / (dt * scale)
+    return out
 
-    n = len(table.rows)
-    data = np.empty((n, 3), dtype=np.float64)
-    for i, row in enumerate(table.rows):
-        for col, j in enumerate(indices):
-            text = row[j]
-            try:
-                value = float(text)
-            except ValueError:
-                what = "empty field" if text == "" else f"{text!r} is not a number"
-                raise InputFileError(
-                    f"{table.source}, line {table.line_numbers[i]}: {what} "
-                    f"(column {table.column_label(j)})") from None
-            if not math.isfinite(value):
-                raise InputFileError(
-                    f"{table.source}, line {table.line_numbers[i]}: {text} in column "
-                    f"{table.column_label(j)} (readings must be finite numbers)")
-            data[i, col] = value
-    names = tuple(table.column_label(j) for j in indices)
-    return Samples(data, names, tuple(indices), table.source,  # type: ignore[arg-type]
-                   np.asarray(table.line_numbers, dtype=np.int64), table)
+
+def read_samples(source: Union[str, "os.PathLike[str]"],
+                 columns: Union[None, str, Sequence[Union[str, int]]] = None,
+                 table: Optional[Table] = None, sensor: Optional[str] = None) -> Readings:
+    """:func:`read_readings` (the older name)."""
+    return read_readings(source, columns, sensor=sensor, table=table)

@@ -119,8 +119,13 @@ def test_default_columns_warn_about_a_counter(tmp_path):
     path = write_csv(tmp_path / "log.csv", data, header="samples,ax,ay,az")
     r = run_trical("calibrate", path, "--sensor", "accel", "--columns", "ax,ay,az")
     assert r.returncode == 0 and r.stderr == ""
+    # named axes are found by name, a named counter is never a default column
     r = run_trical("calibrate", path, "--sensor", "accel")
-    assert "column samples looks like a sample counter" in r.stderr
+    assert r.returncode == 0 and r.stderr == "" and "ax (#1), ay (#2), az (#3)" in r.stdout
+    # without a header the default is the first three numeric columns: a counter among them is named
+    path = write_csv(tmp_path / "log.csv", data, header="")
+    r = run_trical("calibrate", path, "--sensor", "accel")
+    assert "column 0 looks like a sample counter" in r.stderr
     assert "--columns" in r.stderr
 
 

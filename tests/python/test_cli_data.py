@@ -108,7 +108,7 @@ def test_imucal_annotated(shared_data, tmp_path):
     assert "acc_x (#2), acc_y (#3), acc_z (#4)" in out
     assert after < before
     s = read_samples(str(path), "acc_x,acc_y,acc_z")
-    labels = np.array([row[0] for row in s.table.rows])
+    labels = np.array(s.table.column_text(0))
     static = np.isin(labels, IMUCAL_STATIC)
     assert static.sum() == 5596  # PROVENANCE.md
     y = s.data[static]
@@ -121,14 +121,15 @@ def test_imucal_annotated(shared_data, tmp_path):
     np.testing.assert_allclose(cal.offset, ref["b_a"], atol=3.0)
 
 
-def test_imucal_default_columns_are_refused_or_warned(shared_data):
-    # The first three numeric columns are samples, acc_x, acc_y: the command warns, and the
-    # calibration of that nonsense fails with exit 3 rather than printing a result.
+def test_imucal_default_columns_are_the_named_accelerometer(shared_data):
+    # The first numeric column is the counter "samples"; the header names acc_x, acc_y, acc_z
+    # (and gyr_x..z): --sensor accel picks the accelerometer's columns by name, no warning.
     r = run_trical("calibrate", shared_data / "imucal_annotated_raw" / "annotated_session.csv",
                    "--sensor", "accel")
-    assert "column samples looks like a sample counter" in r.stderr
     assert "Traceback" not in r.stderr
-    assert r.returncode in (0, 3)
+    assert r.returncode == 0, r.stderr
+    assert "acc_x (#2), acc_y (#3), acc_z (#4)" in r.stdout
+    assert "looks like a sample counter" not in r.stderr
 
 
 # ---------------------------------------------------------------------------- suarez

@@ -35,7 +35,7 @@ def test_preamble_lines_are_skipped(tmp_path):
     text += rows(4, "{},{},{},1,2,3")
     t = read_table(write(tmp_path, text))
     assert t.names == ["ax", "ay", "az", "gx", "gy", "gz"]
-    assert t.skipped_preamble == [1, 2, 3, 4]
+    assert t.skipped == [1, 2, 3, 4]
     s = read_samples(write(tmp_path, text), "gx,gy,gz")
     np.testing.assert_array_equal(s.data, np.tile([1.0, 2, 3], (4, 1)))
     assert s.line_numbers[0] == 6
@@ -82,8 +82,8 @@ def test_label_column_is_ignored(tmp_path):
     text += "".join(f"x_p,{i},{i}.5,-{i},{2 * i}\n" for i in range(6))
     t = read_table(write(tmp_path, text))
     assert t.numeric == [1, 2, 3, 4]
-    s = read_samples(write(tmp_path, text))  # default: the first three numeric columns
-    assert s.names == ("samples", "acc_x", "acc_y")
+    s = read_samples(write(tmp_path, text))  # default: the first three numeric columns that
+    assert s.names == ("acc_x", "acc_y", "acc_z")  # are not a counter (named "samples")
     s = read_samples(write(tmp_path, text), "acc_x,acc_y,acc_z")
     assert s.indices == (2, 3, 4)
 

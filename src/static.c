@@ -1,0 +1,270 @@
+/**
+ * @file static.c
+ * @brief Static-pose detection: the still intervals of a continuous log, each averaged into
+ *        one reading (include/trical.h, section "static-pose detection").
+ *
+ * Not in the paper: the paper calibrates from readings in many orientations, and for an
+ * accelerometer every reading taken while the sensor moves carries the motion's specific
+ * force on top of gravity (|a| != 1 g), which no calibration removes. Averaging the still
+ * intervals keeps the orientations and drops the motion (the multi-position scheme of
+ * Tedaldi, Pretto & Menegatti 2014, who judge stillness by the variance of the readings).
+ *
+ * Streaming: readings are summed into blocks of `window` readings, relative to the block's
+ * first reading (so that float sums of counts keep their precision); each full block is
+ * judged still or moving once, and still blocks are merged into the run in progress with
+ * the shifted-sum update (sums about one point moved to another):
+ *     S1' = S1 + n d,   S2' = S2 + 2 d S1 + n d^2,   d = shift_block - shift_run.
+ * Variances are sample variances (n - 1), per axis, summed over the three axes:
+ * (input units)^2.
+ */
+#include "trical_internal.h"
+
+#include <string.h>
+
+trical_static_settings trical_static_settings_default(size_t window) {
+    trical_static_settings s;
+    s.window = window;
+    s.min_samples = 2 * window;
+    s.edge_blocks = 0;
+    s.accel_factor = (trical_real)4;
+    s.gyro_factor = (trical_real)1000;
+    s.accel_floor = 0;
+    s.gyro_floor = 0;
+    s.motion_threshold = (trical_real)3;
+    return s;
+}
+
+static int finite_positive(trical_real x) { return isfinite(x) && x > 0; }
+
+static int settings_valid(const trical_static_settings *s) {
+    return s->window >= 2 && s->min_samples >= 1 && s->edge_blocks <= TRICAL_STATIC_MAX_EDGE &&
+           finite_positive(s->accel_factor) && s->accel_factor > 1 && finite_positive(s->gyro_factor) &&
+           s->gyro_factor > 1 && isfinite(s->accel_floor) && s->accel_floor >= 0 && isfinite(s->gyro_floor) &&
+           s->gyro_floor >= 0 && finite_positive(s->motion_threshold) && s->motion_threshold > 1;
+}
+
+static void run_reset(trical_static_state *st) {
+    st->pending_count = 0;
+    st->run_blocks = 0;
+    st->run_start = 0;
+    st->run_count = 0;
+    for (int i = 0; i < 3; i++) st->run_shift[i] = st->run_sum[i] = st->run_sq[i] = 0;
+    st->run_max = st->run_gmax = 0;
+}
+
+trical_status trical_static_init(trical_static_state *state, const trical_static_settings *settings, int has_gyro) {
+    if (!state || !settings) return TRICAL_ERROR_NULL_ARGUMENT;
+    if (!settings_valid(settings)) return TRICAL_ERROR_INVALID_SETTINGS;
+    memset(state, 0, sizeof *state);
+    state->settings = *settings;
+    state->has_gyro = has_gyro ? 1 : 0;
+    state->floor = settings->accel_floor;
+    state->gfloor = settings->gyro_floor;
+    state->learn = settings->accel_floor == 0;
+    state->glearn = settings->gyro_floor == 0;
+    run_reset(state);
+    return TRICAL_OK;
+}
+
+/* Summed per-axis sample variance from sums about a shift (n >= 2). */
+static trical_real variance3(const trical_real sum[3], const trical_real sq[3], size_t n) {
+    const trical_real rn = (trical_real)n;
+    trical_real v = 0;
+    for (int i = 0; i < 3; i++) {
+        trical_real vi = (sq[i] - sum[i] * sum[i] / rn) / (rn - 1);
+        v += vi > 0 ? vi : 0;
+    }
+    return v;
+}
+
+static trical_real variance1(trical_real sum, trical_real sq, size_t n) {
+    const trical_real rn = (trical_real)n;
+    trical_real v = (sq - sum * sum / rn) / (rn - 1);
+    return v > 0 ? v : 0;
+}
+
+/* Merge a still block's sums into the run (the shifted-sum update of the file comment). */
+static void run_merge(trical_static_state *st, const trical_static_block *b) {
+    const trical_real rn = (trical_real)b->count;
+    if (st->run_count == 0) {
+        st->run_start = b->start;
+        for (int i = 0; i < 3; i++) st->run_shift[i] = b->shift[i];
+    }
+    for (int i = 0; i < 3; i++) {
+        const trical_real d = b->shift[i] - st->run_shift[i];
+        st->run_sq[i] += b->sq[i] + 2 * d * b->sum[i] + rn * d * d;
+        st->run_sum[i] += b->sum[i] + rn * d;
+    }
+    st->run_count += b->count;
+}
+
+/* The run ends: write it when it is long enough; start a new one. */
+static int run_close(trical_static_state *st, trical_static_interval *out) {
+    int emitted = 0;
+    const size_t n = st->run_count;
+    if (n > 0 && n >= st->settings.min_samples) {
+        const trical_real rn = (trical_real)n;
+        if (out) {
+            out->start = st->run_start;
+            out->count = n;
+            for (int i = 0; i < 3; i++) {
+                out->mean[i] = st->run_shift[i] + st->run_sum[i] / rn;
+                trical_real v = n > 1 ? (st->run_sq[i] - st->run_sum[i] * st->run_sum[i] / rn) / (rn - 1) : 0;
+                out->spread[i] = v > 0 ? TRICAL_SQRT(v) : 0;
+            }
+        }
+        emitted = 1;
+    }
+    run_reset(st);
+    return emitted;
+}
+
+/* A full block: judge it, extend or end the run. Returns 1 when a run ended and was written. */
+static int block_judge(trical_static_state *st, trical_static_interval *out) {
+    const trical_static_block *b = &st->block;
+    const trical_static_settings *s = &st->settings;
+    if (b->nonfinite) return run_close(st, out);
+    st->blocks++;
+    const trical_real va = variance3(b->sum, b->sq, b->count);
+    const trical_real vg = st->has_gyro ? variance3(b->gsum, b->gsq, b->count) : 0;
+    const trical_real vm = variance1(b->msum, b->msq, b->count);
+    st->mvar_sum += vm;
+    if (vm > 0 && (st->mfloor == 0 || vm < st->mfloor)) st->mfloor = vm;
+    /* A lower floor (a quieter block than any before): the run in progress may no longer be
+     * still by it. Zero-variance blocks (a stuck or clipped sensor) never set the floor. */
+    int lowered = 0;
+    if (st->learn && va > 0 && (st->floor == 0 || va < st->floor)) {
+        st->floor = va;
+        lowered = 1;
+    }
+    if (st->has_gyro && st->glearn && vg > 0 && (st->gfloor == 0 || vg < st->gfloor)) {
+        st->gfloor = vg;
+        lowered = 1;
+    }
+    int emitted = 0;
+    if (lowered && (st->run_max > s->accel_factor * st->floor || st->run_gmax > s->gyro_factor * st->gfloor))
+        run_reset(st); /* judged still against a floor the log has since shown to be too high */
+    const int still = va <= s->accel_factor * st->floor && (!st->has_gyro || vg <= s->gyro_factor * st->gfloor);
+    if (!still) return run_close(st, out);
+    /* A still block whose mean moved from the last still block's by more than a still block's
+     * spread may lie in another pose (a jump between blocks, or a log joined from pieces):
+     * the run ends and a new one starts here. */
+    trical_real mean[3], jump = 0;
+    for (int i = 0; i < 3; i++) {
+        mean[i] = b->shift[i] + b->sum[i] / (trical_real)b->count;
+        jump += (mean[i] - st->last_mean[i]) * (mean[i] - st->last_mean[i]);
+    }
+    for (int i = 0; i < 3; i++) st->last_mean[i] = mean[i];
+    if (st->run_blocks > 0 && jump > s->accel_factor * st->floor) emitted = run_close(st, out);
+    if (va > st->run_max) st->run_max = va;
+    if (vg > st->run_gmax) st->run_gmax = vg;
+    st->run_blocks++;
+    if (st->run_blocks <= s->edge_blocks) return emitted; /* the run's first blocks are dropped */
+    st->pending[st->pending_count++] = *b;
+    if (st->pending_count > s->edge_blocks) { /* the oldest held-back block is not an end block */
+        run_merge(st, &st->pending[0]);
+        for (size_t i = 1; i < st->pending_count; i++) st->pending[i - 1] = st->pending[i];
+        st->pending_count--;
+    }
+    return emitted;
+}
+
+int trical_static_push(trical_static_state *state, const trical_real reading[3], const trical_real *gyro,
+                       trical_static_interval *out) {
+    if (!state || !reading) return 0;
+    trical_static_block *b = &state->block;
+    const int use_gyro = state->has_gyro && gyro;
+    int finite = isfinite(reading[0]) && isfinite(reading[1]) && isfinite(reading[2]);
+    if (state->has_gyro) finite = finite && use_gyro && isfinite(gyro[0]) && isfinite(gyro[1]) && isfinite(gyro[2]);
+    const trical_real mag =
+        finite ? TRICAL_SQRT(reading[0] * reading[0] + reading[1] * reading[1] + reading[2] * reading[2]) : 0;
+    if (b->count == 0) {
+        memset(b, 0, sizeof *b);
+        b->start = state->index;
+        if (finite) {
+            for (int i = 0; i < 3; i++) {
+                b->shift[i] = reading[i];
+                b->gshift[i] = use_gyro ? gyro[i] : 0;
+            }
+            b->mshift = mag;
+        } else {
+            b->nonfinite = 1;
+        }
+    }
+    if (!finite) {
+        b->nonfinite = 1;
+    } else if (!b->nonfinite) {
+        for (int i = 0; i < 3; i++) {
+            const trical_real d = reading[i] - b->shift[i];
+            b->sum[i] += d;
+            b->sq[i] += d * d;
+            if (use_gyro) {
+                const trical_real e = gyro[i] - b->gshift[i];
+                b->gsum[i] += e;
+                b->gsq[i] += e * e;
+            }
+        }
+        const trical_real dm = mag - b->mshift;
+        b->msum += dm;
+        b->msq += dm * dm;
+    }
+    b->count++;
+    state->index++;
+    if (b->count < state->settings.window) return 0;
+    const int emitted = block_judge(state, out);
+    b->count = 0;
+    return emitted;
+}
+
+int trical_static_finish(trical_static_state *state, trical_static_interval *out) {
+    if (!state) return 0;
+    state->block.count = 0; /* a last, partial block is not judged */
+    return run_close(state, out);
+}
+
+trical_real trical_static_motion(const trical_static_state *state) {
+    if (!state || state->blocks == 0) return 0;
+    if (state->mfloor == 0) return 1; /* every block's magnitude constant: nothing moved */
+    return TRICAL_SQRT(state->mvar_sum / (trical_real)state->blocks / state->mfloor);
+}
+
+trical_status trical_static_detect(const trical_real *readings, const trical_real *gyro, size_t n,
+                                   const trical_static_settings *settings, trical_static_interval *intervals,
+                                   size_t capacity, trical_static_report *report) {
+    if (!settings || (n > 0 && !readings) || (capacity > 0 && !intervals)) return TRICAL_ERROR_NULL_ARGUMENT;
+    if (!settings_valid(settings)) return TRICAL_ERROR_INVALID_SETTINGS;
+    for (size_t k = 0; k < 3 * n; k++)
+        if (!isfinite(readings[k]) || (gyro && !isfinite(gyro[k]))) return TRICAL_ERROR_NONFINITE_INPUT;
+    const int has_gyro = gyro != NULL;
+    trical_static_state st;
+    trical_static_settings fixed = *settings;
+    /* Pass 1: the floors (the quietest block of the whole log) and the motion measure. */
+    trical_status status = trical_static_init(&st, settings, has_gyro);
+    if (status != TRICAL_OK) return status;
+    for (size_t k = 0; k < n; k++) trical_static_push(&st, readings + 3 * k, has_gyro ? gyro + 3 * k : NULL, NULL);
+    const trical_real motion = trical_static_motion(&st);
+    if (fixed.accel_floor == 0) fixed.accel_floor = st.floor;
+    if (fixed.gyro_floor == 0) fixed.gyro_floor = st.gfloor;
+    /* Pass 2: every block judged against those floors. */
+    status = trical_static_init(&st, &fixed, has_gyro);
+    if (status != TRICAL_OK) return status;
+    size_t found = 0, still = 0;
+    trical_static_interval iv;
+    for (size_t k = 0; k <= n; k++) {
+        const int got = k < n ? trical_static_push(&st, readings + 3 * k, has_gyro ? gyro + 3 * k : NULL, &iv)
+                              : trical_static_finish(&st, &iv);
+        if (!got) continue;
+        if (found < capacity) intervals[found] = iv;
+        found++;
+        still += iv.count;
+    }
+    if (report) {
+        report->intervals = found;
+        report->still_samples = still;
+        report->blocks = st.blocks;
+        report->accel_floor = st.floor;
+        report->gyro_floor = has_gyro ? st.gfloor : 0;
+        report->motion = motion;
+    }
+    return TRICAL_OK;
+}
