@@ -126,9 +126,10 @@ def _check_writable(path: Optional[str], what: str) -> None:
         raise CLIError(EXIT_INPUT, f"{what} {path}: the folder {folder} is not writable")
 
 
-def load_samples(path: str, columns: Optional[str], *, warn: bool = True) -> Samples:
+def load_samples(path: str, columns: Optional[str], *, warn: bool = True,
+                 sensor: Optional[str] = None) -> Samples:
     try:
-        samples = read_samples(path, columns)
+        samples = read_samples(path, columns, sensor=sensor)
     except InputFileError as exc:
         raise CLIError(EXIT_INPUT, str(exc)) from None
     if warn and columns is None:
@@ -171,9 +172,18 @@ def run_calibration(samples: Samples, sensor: str, method: str, **kwargs):
     try:
         return trical.calibrate(samples.data, sensor=sensor, method=method, **kwargs)
     except trical.InputError as exc:
-        raise CLIError(EXIT_CALIBRATION, f"calibration refused: {_one_line(exc)}") from None
+        raise CLIError(EXIT_CALIBRATION, f"calibration refused: {_one_line(exc)}{columns_note(samples)}") from None
     except trical.CalibrationError as exc:
-        raise CLIError(EXIT_CALIBRATION, f"calibration failed: {_one_line(exc)}") from None
+        raise CLIError(EXIT_CALIBRATION, f"calibration failed: {_one_line(exc)}{columns_note(samples)}") from None
+
+
+def columns_note(samples: Samples) -> str:
+    """' (columns used: ...; other columns with --columns)' for failure messages: the data may
+    be fine and the columns wrong."""
+    t = samples.table
+    numeric = ", ".join(t.column_label(j) for j in t.numeric)
+    return (f" (columns used: {', '.join(samples.names)} of the numeric columns {numeric}; "
+            f"if these are not the sensor's x, y, z, choose them with --columns)")
 
 
 def unit_labels(cal) -> Tuple[str, str]:
@@ -211,6 +221,7 @@ def format_summary(cal, samples: Optional[Samples] = None) -> str:
     lines = [f"trical: {sensor} ({cal.sensor}) calibration, method {cal.method}, {n} readings"]
     if samples is not None:
         lines.append(f"  input:  {samples.source}, columns {samples.describe_columns()}")
+        lines.append(f"  read:   {samples.describe_reading()}")
     lines.append(f"  model:  calibrated = field * M @ (raw - b), {field_text(cal)}")
     lines.append(f"  offset b [{unit_in_many}]:")
     lines += _fmt_matrix_rows(np.asarray(cal.offset, dtype=float)[None, :], "    ")
@@ -301,6 +312,28 @@ _canonical_option = click.option(
          "the axes least) or upper (upper triangular, also spelled upper_triangular: axes tied to "
          "the sensor's x axis and xy plane, usual for accelerometers). Example: --canonical upper")
 
+def _parse_positive(ctx, param, value):
+    if value is None:
+        return value
+    if not (math.isfinite(value) and value > 0):
+        raise click.BadParameter(f"must be a positive finite number, got {value:g}")
+    return value
+
+
+_rate_option = click.option(
+    "--rate", type=float, default=None, metavar="HZ", callback=_parse_positive,
+    help="Sampling rate of the log in readings per second, for --static and 'poses' (default: "
+         "from a time column such as t, time, timestamp, time_ms). Example: --rate 100")
+_window_option = click.option(
+    "--window", type=float, default=0.5, show_default=True, metavar="S", callback=_parse_positive,
+    help="Static-pose detection: seconds per block; each block is judged still or moving by "
+         "the variance of its readings against the log's quietest block. Example: --window 0.25")
+_min_duration_option = click.option(
+    "--min-duration", type=float, default=1.0, show_default=True, metavar="S",
+    callback=_parse_positive,
+    help="Static-pose detection: the shortest still interval kept, in seconds. "
+         "Example: --min-duration 2")
+
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
@@ -340,20 +373,35 @@ def cli():
 @click.option("--prefix", metavar="NAME", default=None,
               help="Prefix of the names in the C header (default: trical_<sensor>). "
                    "Example: --prefix mag_cal")
+@click.option("--static", "static", is_flag=True, default=False,
+              help="Calibrate from the still intervals of a continuous log only (the readings "
+                   "taken while the sensor was held still; 'trical poses' lists them). Needs the "
+                   "sampling rate: --rate, or a time column (t, time, time_ms, ...). "
+                   "Example: --static --rate 100")
+@_rate_option
+@_window_option
+@_min_duration_option
 def calibrate(input, sensor, method, columns, field, canonical, input_unit, output_unit, output,
-              header, prefix):
+              header, prefix, static, rate, window, min_duration):
     """Calibrate from the raw readings in INPUT and print a summary.
 
     INPUT is a CSV or whitespace-separated text file ('-' reads standard input). Lines starting
     with '#' and text preamble lines (such as 'Fs,50.00') are skipped; a header row names the
     columns; extra columns (gyro, time stamps, labels) are ignored.
 
+    With --static, only the readings of the still intervals of a continuous log are used
+    (see 'trical poses'); without it, an accelerometer log that moved while recording gets a
+    warning that says so.
+
     \b
-    Examples:
-      trical calibrate noisy_raw_data.csv --sensor mag
-      trical calibrate session.csv --sensor accel --columns acc_x,acc_y,acc_z \\
-          --field 9.80665 --output-unit m/s^2 --input-unit counts --output acc.json
-      cat log.txt | trical calibrate - --sensor mag --columns 3,4,5 --header mag_cal.h
+    Examples (the files are in the repository's examples/data/):
+      trical calibrate suarez_qmc5883l_mag/filtered_raw_data.csv --sensor mag
+      trical calibrate ckexplorer_acc/acc_log.csv --sensor accel --columns ax,ay,az \\
+          --field 9.80665 --output-unit m/s^2 --input-unit g --output acc.json
+      trical calibrate suarez_mpu6050_multipos/example_data_calibration.csv \\
+          --sensor accel --static --rate 100
+      cat suarez_qmc5883l_mag/filtered_raw_data.csv | trical calibrate - --sensor mag \\
+          --columns 0,1,2 --header mag_cal.h
     """
     _check_writable(output, "--output")
     if header == "-":
@@ -364,7 +412,10 @@ def calibrate(input, sensor, method, columns, field, canonical, input_unit, outp
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", prefix):
         raise click.BadParameter("must be a C identifier (letters, digits and _, not starting "
                                  f"with a digit), got {prefix!r}", param_hint="'--prefix'")
-    samples = load_samples(input, columns)
+    samples = load_samples(input, columns, sensor=sensor)
+    static_note = ""
+    if static:
+        samples, static_note = still_readings(samples, rate, window, min_duration)
     cal = run_calibration(samples, sensor, method, field=field, canonical=canonical,
                           input_unit=input_unit, output_unit=output_unit)
     files: Dict[str, Union[str, bytes]] = {}
@@ -375,8 +426,12 @@ def calibrate(input, sensor, method, columns, field, canonical, input_unit, outp
     write_all_atomic(files)
     to_stdout = output == "-"  # the JSON on stdout, the summary on stderr
     click.echo(format_summary(cal, samples), err=to_stdout)
+    if static_note:
+        click.echo(static_note, err=to_stdout)
     for path in files:
         click.echo(f"  wrote {path}", err=to_stdout)
+    if not static and sensor == "accel":
+        warn_motion(samples, rate, window)
     if to_stdout:
         click.echo(calibration_json(cal), nl=False)
     if not cal.converged:
@@ -500,7 +555,7 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
 
     if os.path.exists(output_dir) and not os.path.isdir(output_dir):
         raise CLIError(EXIT_INPUT, f"--output-dir {output_dir}: exists and is not a folder")
-    samples = load_samples(input, columns)
+    samples = load_samples(input, columns, sensor=sensor)
     cal = run_calibration(samples, sensor, method, field=field, canonical=canonical,
                           input_unit=input_unit, output_unit=output_unit)
     try:
@@ -520,6 +575,155 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
     for w in rep.warnings:
         click.echo(f"trical: warning: {w}", err=True)
     click.echo(f"  wrote {', '.join(sorted(files))} in {output_dir}")
+
+
+# ---------------------------------------------------------------------------- static poses
+
+def log_rate(samples: Samples, rate: Optional[float]) -> float:
+    """--rate, else the rate of the file's time column; exit 2 when neither is there."""
+    if rate is not None:
+        return float(rate)
+    if samples.rate is not None:
+        return float(samples.rate)
+    raise CLIError(EXIT_INPUT, f"{samples.source}: the sampling rate is needed to find still "
+                               "intervals and the file has no time column (t, time, timestamp, "
+                               "time_ms, ...): give it with --rate HZ")
+
+
+def find_poses(samples: Samples, rate: Optional[float], window: float, min_duration: float):
+    """trical.detect_static on the file's readings (and its gyro columns, when named)."""
+    trical = _trical()
+    hz = log_rate(samples, rate)
+    try:
+        return trical.detect_static(samples.data, hz, samples.gyro, window=window,
+                                    min_duration=min_duration)
+    except ValueError as exc:
+        raise CLIError(EXIT_INPUT, f"{samples.source}: {_one_line(exc)}") from None
+
+
+def still_readings(samples: Samples, rate: Optional[float], window: float,
+                   min_duration: float) -> Tuple[Samples, str]:
+    """The readings of the still intervals only, and a line for the summary."""
+    poses = find_poses(samples, rate, window, min_duration)
+    if len(poses) == 0:
+        raise CLIError(EXIT_CALIBRATION,
+                       f"calibration refused: no still interval of at least {min_duration:g} s in "
+                       f"{samples.source} (the sensor never rested; --min-duration shorter, or "
+                       f"record poses held for a few seconds){columns_note(samples)}")
+    keep = poses.mask()
+    still = Samples(np.ascontiguousarray(samples.data[keep]), samples.names, samples.indices,
+                    samples.source, samples.line_numbers[keep], samples.table,
+                    None if samples.gyro is None else samples.gyro[keep], samples.gyro_indices,
+                    None if samples.time is None else samples.time[keep], samples.time_index,
+                    samples.rate)
+    gyro = "" if samples.gyro is None else " and gyro"
+    note = (f"  static: {len(poses)} still interval{'s' if len(poses) != 1 else ''}, "
+            f"{poses.still_samples} of {poses.samples} readings (accelerometer{gyro} variance, "
+            f"{window:g} s blocks at {poses.rate:.4g} Hz, at least {min_duration:g} s; "
+            f"'trical poses' lists them)")
+    return still, note
+
+
+def warn_motion(samples: Samples, rate: Optional[float], window: float) -> None:
+    """Warn when an accelerometer log moved while recording (the motion measure of the C core's
+    static-pose detector): such readings hold the motion's acceleration as well as gravity."""
+    trical = _trical()
+    hz = rate if rate is not None else samples.rate
+    # Without a rate the blocks are 50 readings (0.5 s at 100 Hz): the measure compares
+    # blocks of the same log with each other, so their length matters little.
+    hz_used = float(hz) if hz is not None else 100.0
+    if samples.data.shape[0] < 4 * max(2, int(round(window * hz_used))):
+        return
+    poses = trical.detect_static(samples.data, hz_used, None, window=window)
+    if poses.has_motion:
+        click.echo(
+            f"trical: warning: the accelerometer moved while recording: |reading| varies "
+            f"{poses.motion:.3g}x its noise in the quietest {window:g} s block (threshold "
+            f"{poses.motion_threshold:g}), and readings taken in motion hold the motion's "
+            f"acceleration as well as gravity; calibrate from the still intervals with --static "
+            f"('trical poses' lists them)", err=True)
+
+
+def poses_csv(poses, samples: Samples) -> str:
+    """The still intervals as CSV: x,y,z first, so that the file is itself calibration input."""
+    unit = "input units"
+    head = (f"# trical poses: still intervals of {samples.source} (columns {', '.join(samples.names)}); "
+            f"x,y,z = mean reading [{unit}], spread = per-axis standard deviation [{unit}], "
+            f"start/end = reading index (end exclusive) and seconds at {poses.rate:.6g} Hz")
+    rows = [head, "x,y,z,samples,spread_x,spread_y,spread_z,start_s,end_s,start,end"]
+    r = float.__repr__
+    for k in range(len(poses)):
+        m, sp = poses.means[k], poses.spreads[k]
+        rows.append(",".join([r(float(m[0])), r(float(m[1])), r(float(m[2])), str(int(poses.counts[k])),
+                              r(float(sp[0])), r(float(sp[1])), r(float(sp[2])),
+                              f"{poses.start_s[k]:.6g}", f"{poses.end_s[k]:.6g}",
+                              str(int(poses.start[k])), str(int(poses.end[k]))]))
+    return "\n".join(rows) + "\n"
+
+
+def format_poses(poses, samples: Samples) -> str:
+    gyro = "" if samples.gyro is None else ", gyro " + ", ".join(
+        samples.table.column_label(j) for j in samples.gyro_indices)
+    lines = [f"trical: {len(poses)} still interval{'s' if len(poses) != 1 else ''} in "
+             f"{poses.samples} readings ({poses.still_samples} still), {poses.rate:.4g} Hz, "
+             f"blocks of {poses.window} readings",
+             f"  input:  {samples.source}, columns {samples.describe_columns()}{gyro}",
+             f"  read:   {samples.describe_reading()}",
+             f"  motion: |reading| varies {poses.motion:.3g}x its noise in the quietest block "
+             f"(threshold {poses.motion_threshold:g}: "
+             f"{'the log moved; calibrate with --static' if poses.has_motion else 'still poses'})"]
+    if len(poses):
+        table = [["#", "start [s]", "end [s]", "samples", "mean x", "mean y", "mean z",
+                  "spread x", "spread y", "spread z"]]
+        for k in range(len(poses)):
+            table.append([str(k + 1), f"{poses.start_s[k]:.2f}", f"{poses.end_s[k]:.2f}",
+                          str(int(poses.counts[k]))] + [f"{v:.6g}" for v in poses.means[k]]
+                         + [f"{v:.3g}" for v in poses.spreads[k]])
+        widths = [max(len(row[j]) for row in table) for j in range(len(table[0]))]
+        lines.append("  mean and spread (per-axis standard deviation) in input units:")
+        lines += ["  " + "  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in table]
+    return "\n".join(lines)
+
+
+@cli.command(context_settings=CONTEXT)
+@click.argument("input", metavar="INPUT")
+@click.option("--sensor", type=click.Choice(["accel", "mag"]), default="accel", show_default=True,
+              help="Whose columns to read when the header names several sensors (with accel, "
+                   "named gyro columns take part too). Example: --sensor mag")
+@_columns_option
+@_rate_option
+@_window_option
+@_min_duration_option
+@click.option("--output", "-o", metavar="POSES.csv", default=None,
+              help="Write the still intervals as CSV (x,y,z = the mean reading first, so that "
+                   "'trical calibrate POSES.csv' calibrates from the means). Example: -o poses.csv")
+def poses(input, sensor, columns, rate, window, min_duration, output):
+    """List the still intervals of a continuous log: start, end, samples, mean, spread.
+
+    A block of --window seconds is still when the variance of its readings (and of the gyro,
+    when the header names gyro columns) is at most a few times that of the log's quietest
+    block; a run of still blocks of at least --min-duration seconds is one pose, averaged.
+    Also says whether the log moved (|reading| varying inside blocks far beyond the still
+    noise), the case for 'trical calibrate --static'.
+
+    \b
+    Examples (the files are in the repository's examples/data/):
+      trical poses suarez_mpu6050_multipos/example_data_calibration.csv --rate 100
+      trical poses suarez_mpu6050_multipos/example_data_calibration.csv --rate 100 \\
+          --window 0.25 --min-duration 2 --output poses.csv
+    """
+    _check_writable(output, "--output")
+    samples = load_samples(input, columns, sensor=sensor)
+    found = find_poses(samples, rate, window, min_duration)
+    if output is not None and output != "-":
+        write_atomic(output, poses_csv(found, samples))
+    if output == "-":
+        click.echo(format_poses(found, samples), err=True)
+        click.echo(poses_csv(found, samples), nl=False)
+    else:
+        click.echo(format_poses(found, samples))
+        if output is not None:
+            click.echo(f"  wrote {output}")
 
 
 # ---------------------------------------------------------------------------- entry point

@@ -219,7 +219,7 @@ class Readings:
 
     def describe_reading(self) -> str:
         """'9414 rows; skipped 38 non-data lines (...); time column t, 204.8 Hz' (for summaries)."""
-        parts = [f"{self.data.shape[0]} rows"]
+        parts = [f"{self.table.rows} rows"]
         s = self.table.skipped_summary()
         if s:
             parts.append(s)
@@ -282,8 +282,8 @@ def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
     return label, data
 
 
-# byte classes
-_OTHER, _DIGIT, _DOT, _SIGN, _E, _WORD, _SPACE, _NL = range(8)
+# byte classes, ordered so that the classes a token is made of come last (class >= _SIGN)
+_OTHER, _SPACE, _NL, _SIGN, _DIGIT, _DOT, _E, _WORD = range(8)
 _CLASS = np.full(256, _OTHER, dtype=np.uint8)
 _CLASS[ord("0"):ord("9") + 1] = _DIGIT
 _CLASS[ord(".")] = _DOT
@@ -297,63 +297,96 @@ _CLASS[[ord(" "), ord("\t"), 0x0b, 0x0c]] = _SPACE
 _CLASS[ord("\n")] = _NL
 
 
-def _shapes(b: np.ndarray) -> Tuple[bytes, np.ndarray]:
+def _at(c: np.ndarray, idx: np.ndarray, offset: int) -> np.ndarray:
+    """c[idx + offset], _NL outside the array."""
+    j = idx + offset
+    ok = (j >= 0) & (j < c.size)
+    out = np.full(idx.shape, _NL, dtype=c.dtype)
+    out[ok] = c[j[ok]]
+    return out
+
+
+class _Lines:
+    """The lines of the data (without their newline), cut on demand."""
+
+    def __init__(self, data: bytes, ends: np.ndarray):
+        self.data = data
+        self.ends = ends
+
+    def __len__(self) -> int:
+        return int(self.ends.size)
+
+    def __getitem__(self, i: int) -> bytes:
+        lo = int(self.ends[i - 1]) + 1 if i > 0 else 0
+        return self.data[lo:int(self.ends[i])]
+
+
+def _shapes(b: np.ndarray):
     """The shape of every line at once: numbers -> b'0', words -> b'a', numbers glued to
     letters (``12.5x``) -> b'x', runs of blanks -> one b' ', other bytes kept. Returns the
-    shapes joined by newlines, and a per-byte mask of the bytes that belong to a number."""
-    c = _CLASS[b]
-    prev = np.empty_like(c)
-    prev[0] = _NL
-    prev[1:] = c[:-1]
-    nxt = np.empty_like(c)
-    nxt[-1] = _NL
-    nxt[:-1] = c[1:]
-    nxt2 = np.empty_like(c)
-    nxt2[-2:] = _NL
-    nxt2[:-2] = c[2:]
-    prev2 = np.empty_like(c)
-    prev2[:2] = _NL
-    prev2[2:] = c[:-2]
+    shapes joined by newlines, the per-byte mask of token bytes, and a function giving the
+    per-byte mask of the bytes that belong to a number.
 
-    digitdot = (c == _DIGIT) | (c == _DOT)
-    word = (c == _WORD) | (c == _E)
-    # e/E between a mantissa and its exponent: 1e5, 2.5E-3
-    exp_e = (c == _E) & ((prev == _DIGIT) | (prev == _DOT)) & (
-        (nxt == _DIGIT) | ((nxt == _SIGN) & (nxt2 == _DIGIT)))
-    tokenish = digitdot | word
-    prev_tok = np.empty_like(tokenish)
-    prev_tok[0] = False
-    prev_tok[1:] = tokenish[:-1]
-    # a sign is part of a number when it leads one (-5, +.5) or is an exponent's (1e-5)
-    lead_sign = (c == _SIGN) & ~prev_tok & ((nxt == _DIGIT) | ((nxt == _DOT) & (nxt2 == _DIGIT)))
-    exp_sign = (c == _SIGN) & (prev == _E) & ((prev2 == _DIGIT) | (prev2 == _DOT)) & (nxt == _DIGIT)
-    tok = tokenish | lead_sign | exp_sign
-    prev_in = np.empty_like(tok)
-    prev_in[0] = False
-    prev_in[1:] = tok[:-1]
-    start = tok & ~prev_in
+    Whole-array passes are few (about 25); the rules for signs and exponents run on the
+    positions of those bytes only."""
+    c = _CLASS[b]
+    # Token bytes: digits, dots, letters; a sign only when it leads a number (-5, +.5; not
+    # after a token byte) or is an exponent's (1e-5).
+    tok = c >= _DIGIT
+    si = np.flatnonzero(c == _SIGN)
+    if si.size:
+        p1, n1, n2, p2 = _at(c, si, -1), _at(c, si, 1), _at(c, si, 2), _at(c, si, -2)
+        lead = (p1 < _DIGIT) & ((n1 == _DIGIT) | ((n1 == _DOT) & (n2 == _DIGIT)))
+        expo = (p1 == _E) & ((p2 == _DIGIT) | (p2 == _DOT)) & (n1 == _DIGIT)
+        tok[si[lead | expo]] = True
+        lead_at = si[lead]
+    else:
+        lead_at = si
+    # e/E between a mantissa and its exponent (1e5, 2.5E-3) is part of the number
+    ei = np.flatnonzero(c == _E)
+    if ei.size:
+        p1, n1, n2 = _at(c, ei, -1), _at(c, ei, 1), _at(c, ei, 2)
+        exp_at = ei[((p1 == _DIGIT) | (p1 == _DOT)) & ((n1 == _DIGIT) | ((n1 == _SIGN) & (n2 == _DIGIT)))]
+    else:
+        exp_at = ei
+    start = tok.copy()
+    start[1:] &= ~tok[:-1]
     starts = np.flatnonzero(start)
-    # a token is a number when it starts with a digit, a dot or a sign; a word otherwise
-    is_num = ~word[starts] | lead_sign[starts]
+    first = c[starts]
+    is_num = (first == _DIGIT) | (first == _DOT)
+    if lead_at.size:
+        is_num |= np.isin(starts, lead_at, assume_unique=True)
     # a number with letters in it (other than an exponent's e) is neither: 12.5x, 0x1F, 3rd
-    letters = (word & ~exp_e).view(np.uint8)
-    glued = np.maximum.reduceat(letters, starts).astype(bool) if starts.size else np.zeros(0, bool)
+    letters = c >= _E
+    letters[exp_at] = False
+    glued = (np.maximum.reduceat(letters.view(np.uint8), starts).astype(bool) if starts.size
+             else np.zeros(0, dtype=bool))
     kind = np.where(is_num, np.where(glued, ord("x"), ord("0")), ord("a")).astype(np.uint8)
 
     space = c == _SPACE
     out = b.copy()
     out[starts] = kind
     out[space] = ord(" ")
-    keep = start | (~tok & ~space) | (space & (nxt != _SPACE))
-    number_bytes = np.zeros(b.shape, dtype=bool)
-    num_starts = starts[is_num & ~glued]
-    if num_starts.size:
-        # the bytes of number tokens: a token runs from its start to the next non-token byte
-        run_id = np.cumsum(start, dtype=np.int32) * tok  # 0 outside tokens, k inside the k-th token
-        is_num_token = np.zeros(starts.size + 1, dtype=bool)
-        is_num_token[1:] = is_num & ~glued
-        number_bytes = is_num_token[run_id]
-    return out[keep].tobytes(), number_bytes
+    keep = ~tok
+    last_space = space.copy()
+    last_space[:-1] &= ~space[1:]
+    keep &= ~space
+    keep |= start
+    keep |= last_space
+
+    def number_bytes() -> np.ndarray:
+        """The bytes of number tokens (only needed when data rows hold words too): +1 where
+        one starts, -1 one past its end, summed."""
+        end = tok.copy()
+        end[:-1] &= ~tok[1:]
+        ends = np.flatnonzero(end) + 1
+        numbers = is_num & ~glued
+        delta = np.zeros(b.size + 1, dtype=np.int8)
+        delta[starts[numbers]] = 1
+        delta[ends[numbers]] = -1
+        return np.cumsum(delta[:-1], dtype=np.int8).view(bool)
+
+    return out[keep].tobytes(), tok, number_bytes
 
 
 def _split(line: str, delimiter: Optional[str]) -> List[str]:
@@ -393,9 +426,10 @@ def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
     """Read a file (or "-" for standard input) into its data rows. See the module docs."""
     label, data = _read_bytes(source)
     b = np.frombuffer(data, dtype=np.uint8)
-    shapes_blob, number_bytes = _shapes(b)
+    shapes_blob, token_bytes, number_bytes = _shapes(b)
     shapes = shapes_blob.split(b"\n")[:-1]  # the data ends with a newline
-    lines = data.split(b"\n")[:-1]
+    line_ends = np.flatnonzero(b == 10)
+    lines = _Lines(data, line_ends)
     nlines = len(lines)
     counts = Counter(shapes)
     stripped = {s: s.strip() for s in counts}
@@ -412,18 +446,24 @@ def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
         raise InputFileError(f"{label}: no numeric data rows (only text lines)")
     _, _, shape = max(candidates)
     layout_cols = _columns_layout(shape)
+    toks = re.findall(rb"[0ax]", shape)
+    half = len(toks) // 2
+    if (layout_cols is not None and layout_cols[0] is None and len(toks) % 2 == 0
+            and toks[0::2] == [b"a"] * half and toks[1::2] == [b"0"] * half):
+        layout_cols = None  # "Mx 144 My -270 Mz 415": key-value, not columns
     if layout_cols is not None:
         layout, (delimiter, kinds) = "columns", layout_cols
         variants = {s for s in counts if stripped[s] == shape}
     else:
         delimiter = None
-        kinds = [k for k in re.findall(rb"[0ax]", shape) if k == b"0"]
-        toks = re.findall(rb"[0ax]", shape)
-        layout = ("key-value" if len(toks) % 2 == 0 and toks[0::2] == [b"a"] * (len(toks) // 2)
-                  and toks[1::2] == [b"0"] * (len(toks) // 2) else "tuple")
+        kinds = [k for k in toks if k == b"0"]
+        layout = ("key-value" if len(toks) % 2 == 0 and toks[0::2] == [b"a"] * half
+                  and toks[1::2] == [b"0"] * half else "tuple")
         squeeze = shape.replace(b" ", b"")
         variants = {s for s in counts if s.replace(b" ", b"").strip() == squeeze}
-    is_data = np.fromiter((s in variants for s in shapes), dtype=bool, count=nlines)
+    ids = {s: k for k, s in enumerate(counts)}
+    is_variant = np.array([s in variants for s in counts], dtype=bool)
+    is_data = is_variant[np.fromiter(map(ids.__getitem__, shapes), dtype=np.intp, count=nlines)]
     data_rows = np.flatnonzero(is_data)
     ncols = len(kinds)
     numeric = [j for j, k in enumerate(kinds) if k == b"0"]
@@ -484,8 +524,9 @@ def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
     if header_index is not None:
         skipped = [k for k in skipped if k != header_index + 1]
 
-    rows = np.union1d(data_rows, np.fromiter(damaged_rows.keys(), dtype=np.int64,
-                                             count=len(damaged_rows))).astype(np.int64)
+    rows = data_rows.astype(np.int64)
+    if damaged_rows:
+        rows = np.sort(np.concatenate([rows, np.fromiter(damaged_rows, dtype=np.int64)]))
     total = nlines - blank - (1 if header_index is not None else 0)
     if 2 * rows.size < total:
         after = [k for k in skipped if k > first + 1]
@@ -497,11 +538,22 @@ def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
     values = np.full((rows.size, ncols), np.nan)
     # The numbers of the data rows, parsed in C: every byte that is not part of a number
     # (and every byte of the other lines) becomes a space.
-    line_mask = np.repeat(is_data, np.fromiter((len(ln) + 1 for ln in lines), dtype=np.int64, count=nlines))
-    keep = number_bytes & line_mask
-    buf = np.where(keep, b, np.uint8(ord(" "))).tobytes()
+    # rows of numbers only: every token byte is a number's
+    keep = number_bytes() if (b"a" in shape or b"x" in shape) else token_bytes.copy()
+    not_data = np.flatnonzero(~is_data)
+    if not_data.size < 10000:
+        for i in not_data.tolist():
+            keep[(int(line_ends[i - 1]) + 1 if i > 0 else 0):int(line_ends[i])] = False
+    else:
+        keep &= np.repeat(is_data, np.diff(line_ends, prepend=-1))
+    buf = b.copy()
+    buf[~keep] = ord(" ")
+    buf = buf.tobytes()
     k0 = len(numeric)
-    flat = np.fromstring(buf, dtype=np.float64, sep=" ") if k0 else np.zeros(0)  # noqa: NPY201 (text mode)
+    try:
+        flat = np.fromstring(buf, dtype=np.float64, sep=" ") if k0 else np.zeros(0)  # text mode: not deprecated
+    except ValueError:  # a token that looked like a number is not one (numpy >= 2 raises)
+        flat = np.zeros(0)
     is_data_row = is_data[rows]
     if flat.size == data_rows.size * k0:
         values[np.ix_(is_data_row, numeric)] = flat.reshape(data_rows.size, k0)

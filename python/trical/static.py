@@ -66,6 +66,13 @@ class StaticPoses:
     def still_samples(self) -> int:
         return int(self.counts.sum())
 
+    def mask(self) -> np.ndarray:
+        """(samples,) bool: True for the readings inside a still interval."""
+        m = np.zeros(self.samples, dtype=bool)
+        for a, b in zip(self.start.tolist(), self.end.tolist()):
+            m[a:b] = True
+        return m
+
 
 def _as_readings(x, what: str) -> np.ndarray:
     a = np.ascontiguousarray(x, dtype=np.float64)
