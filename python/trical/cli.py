@@ -696,7 +696,7 @@ def format_poses(poses, samples: Samples) -> str:
 @_min_duration_option
 @click.option("--output", "-o", metavar="POSES.csv", default=None,
               help="Write the still intervals as CSV (x,y,z = the mean reading first, so that "
-                   "'trical calibrate POSES.csv' calibrates from the means). Example: -o poses.csv")
+                   "'trical calibrate POSES.csv' calibrates from the means). Example: --output poses.csv")
 def poses(input, sensor, columns, rate, window, min_duration, output):
     """List the still intervals of a continuous log: start, end, samples, mean, spread.
 
