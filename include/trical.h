@@ -217,7 +217,8 @@ const char *trical_stop_reason_name(trical_stop_reason reason);
  * readings) is at most `*_factor` times the noise floor: the variance of the quietest block
  * (the data's own noise, learned as the log goes by) or a floor the caller gives. A run of
  * still blocks, less `edge_blocks` at each end, that spans at least `min_samples` readings
- * is one still interval; a still block whose mean moved from the previous still block's by more
+ * is one still interval. A block noisier than max_noise of its own magnitude is never still
+ * (a log that never rests has no quiet block to learn from). A still block whose mean moved from the previous still block's by more
  * than the still threshold's standard deviation, sqrt(accel_factor * floor), starts a new
  * interval (another pose reached between two blocks). Memory: one trical_static_state (no heap, no buffer of readings),
  * so a device can run it reading by reading (trical_static_push); trical_static_detect is
@@ -237,6 +238,7 @@ typedef struct {
     trical_real accel_floor;    /**< noise floor, summed per-axis variance of a still block, (input units)^2; 0: learned */
     trical_real gyro_floor;     /**< the same for the gyroscope, (gyro units)^2; 0: learned */
     trical_real motion_threshold; /**< trical_static_motion() above this: the log holds motion, calibrate from its still intervals (> 1) */
+    trical_real max_noise;      /**< a block whose per-axis RMS standard deviation exceeds this fraction of |its mean| is never still, nor the floor (in (0, 1]) */
 } trical_static_settings;
 
 /** One still interval: readings start .. start + count - 1, averaged. */
@@ -295,7 +297,9 @@ typedef struct {
  * deviation, to count as moving), gyro_factor 1000 (the quietest gyro block is the sensor at
  * rest; a hand holding a pose moves the gyro's variance up to about 400 times that while the
  * accelerometer stays at its noise, and motion moves it 10^4 to 10^5 times: MPU-6050 recording),
- * floors learned, motion_threshold 3.
+ * floors learned, motion_threshold 3, max_noise 0.1 (a still accelerometer's noise is 0.1-1 %
+ * of 1 g, a noisy magnetometer's about 6 % of the field; a log that never rests, whose blocks
+ * then all look alike, must not be taken for still).
  */
 trical_static_settings trical_static_settings_default(size_t window);
 

@@ -31,6 +31,7 @@ trical_static_settings trical_static_settings_default(size_t window) {
     s.accel_floor = 0;
     s.gyro_floor = 0;
     s.motion_threshold = (trical_real)3;
+    s.max_noise = (trical_real)0.1;
     return s;
 }
 
@@ -40,7 +41,8 @@ static int settings_valid(const trical_static_settings *s) {
     return s->window >= 2 && s->min_samples >= 1 && s->edge_blocks <= TRICAL_STATIC_MAX_EDGE &&
            finite_positive(s->accel_factor) && s->accel_factor > 1 && finite_positive(s->gyro_factor) &&
            s->gyro_factor > 1 && isfinite(s->accel_floor) && s->accel_floor >= 0 && isfinite(s->gyro_floor) &&
-           s->gyro_floor >= 0 && finite_positive(s->motion_threshold) && s->motion_threshold > 1;
+           s->gyro_floor >= 0 && finite_positive(s->motion_threshold) && s->motion_threshold > 1 &&
+           finite_positive(s->max_noise) && s->max_noise <= 1;
 }
 
 static void run_reset(trical_static_state *st) {
@@ -130,6 +132,13 @@ static int block_judge(trical_static_state *st, trical_static_interval *out) {
     const trical_real vm = variance1(b->msum, b->msq, b->count);
     st->mvar_sum += vm;
     if (vm > 0 && (st->mfloor == 0 || vm < st->mfloor)) st->mfloor = vm;
+    /* Noisier than max_noise of its own magnitude: never still, never the floor. */
+    trical_real mean[3], m2 = 0;
+    for (int i = 0; i < 3; i++) {
+        mean[i] = b->shift[i] + b->sum[i] / (trical_real)b->count;
+        m2 += mean[i] * mean[i];
+    }
+    if (va > 3 * s->max_noise * s->max_noise * m2) return run_close(st, out);
     /* A lower floor (a quieter block than any before): the run in progress may no longer be
      * still by it. Zero-variance blocks (a stuck or clipped sensor) never set the floor. */
     int lowered = 0;
@@ -149,11 +158,8 @@ static int block_judge(trical_static_state *st, trical_static_interval *out) {
     /* A still block whose mean moved from the last still block's by more than a still block's
      * spread may lie in another pose (a jump between blocks, or a log joined from pieces):
      * the run ends and a new one starts here. */
-    trical_real mean[3], jump = 0;
-    for (int i = 0; i < 3; i++) {
-        mean[i] = b->shift[i] + b->sum[i] / (trical_real)b->count;
-        jump += (mean[i] - st->last_mean[i]) * (mean[i] - st->last_mean[i]);
-    }
+    trical_real jump = 0;
+    for (int i = 0; i < 3; i++) jump += (mean[i] - st->last_mean[i]) * (mean[i] - st->last_mean[i]);
     for (int i = 0; i < 3; i++) st->last_mean[i] = mean[i];
     if (st->run_blocks > 0 && jump > s->accel_factor * st->floor) emitted = run_close(st, out);
     if (va > st->run_max) st->run_max = va;

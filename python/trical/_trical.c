@@ -516,7 +516,7 @@ typedef struct {
 static const static_field static_fields[] = {
     STATIC_FIELD(window, 1),       STATIC_FIELD(min_samples, 1), STATIC_FIELD(edge_blocks, 1),
     STATIC_FIELD(accel_factor, 0), STATIC_FIELD(gyro_factor, 0), STATIC_FIELD(accel_floor, 0),
-    STATIC_FIELD(gyro_floor, 0),   STATIC_FIELD(motion_threshold, 0),
+    STATIC_FIELD(gyro_floor, 0),   STATIC_FIELD(motion_threshold, 0), STATIC_FIELD(max_noise, 0),
 };
 
 #define STATIC_FIELDS (sizeof static_fields / sizeof static_fields[0])

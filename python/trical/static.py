@@ -86,7 +86,8 @@ def _as_readings(x, what: str) -> np.ndarray:
 def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
                   min_duration: float = 1.0, accel_factor: Optional[float] = None,
                   gyro_factor: Optional[float] = None, edge_blocks: int = 0,
-                  accel_floor: float = 0.0, gyro_floor: float = 0.0) -> StaticPoses:
+                  accel_floor: float = 0.0, gyro_floor: float = 0.0,
+                  max_noise: Optional[float] = None) -> StaticPoses:
     """The still intervals of a continuous log of (N, 3) readings sampled at ``rate`` Hz.
 
     ``gyro``: the gyroscope's (N, 3) readings of the same instants (optional; a pose must then
@@ -95,7 +96,9 @@ def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
     quietest block's variance a still block may have (defaults from the C core: 4 and 100).
     ``edge_blocks``: still blocks dropped at each end of a pose. ``accel_floor`` /
     ``gyro_floor``: give the noise floors ((units)^2, summed over the axes) instead of learning
-    them from the log. Raises ValueError for bad arguments.
+    them from the log. ``max_noise``: a block whose per-axis RMS standard deviation exceeds this
+    fraction of its mean magnitude is never still (default 0.1). Raises ValueError for bad
+    arguments.
     """
     if not (np.isfinite(rate) and rate > 0):
         raise ValueError(f"rate must be a positive number of readings per second (Hz), got {rate!r}")
@@ -115,6 +118,8 @@ def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
         settings["accel_factor"] = float(accel_factor)
     if gyro_factor is not None:
         settings["gyro_factor"] = float(gyro_factor)
+    if max_noise is not None:
+        settings["max_noise"] = float(max_noise)
     try:
         intervals, report = _trical.static_detect(acc, gyr, settings)
     except _trical.Error as exc:

@@ -247,15 +247,16 @@ static void test_bad_input(void) {
     trical_static_report rep;
     TK_CHECK_STATUS(trical_static_init(NULL, &s, 0), TRICAL_ERROR_NULL_ARGUMENT);
     TK_CHECK_STATUS(trical_static_detect(NULL, NULL, 10, &s, found, 64, &rep), TRICAL_ERROR_NULL_ARGUMENT);
-    trical_static_settings bad[6];
-    for (int i = 0; i < 6; i++) bad[i] = s;
+    trical_static_settings bad[7];
+    for (int i = 0; i < 7; i++) bad[i] = s;
     bad[0].window = 1;
     bad[1].accel_factor = 1;
     bad[2].gyro_factor = (trical_real)NAN;
     bad[3].accel_floor = -1;
     bad[4].edge_blocks = TRICAL_STATIC_MAX_EDGE + 1;
     bad[5].motion_threshold = (trical_real)0.5;
-    for (int i = 0; i < 6; i++) {
+    bad[6].max_noise = 0;
+    for (int i = 0; i < 7; i++) {
         TK_CHECK_STATUS(trical_static_init(&st, &bad[i], 0), TRICAL_ERROR_INVALID_SETTINGS);
         TK_CHECK_STATUS(trical_static_detect(acc, NULL, 100, &bad[i], found, 64, &rep),
                         TRICAL_ERROR_INVALID_SETTINGS);
@@ -282,6 +283,24 @@ static void test_bad_input(void) {
     TK_CHECK_STATUS(trical_static_detect(acc, NULL, 20, &s, found, 64, &rep), TRICAL_OK);
     TK_CHECK_INT(rep.intervals, 0);
     TK_CHECK(rep.motion == 0);
+}
+
+/* A log that never rests (a new direction every reading): every block looks alike, so the
+ * quietest one is no still block; max_noise refuses them all. */
+static void test_never_still(void) {
+    tk_rng r;
+    tk_rng_seed(&r, 31);
+    const size_t n = 20 * RATE;
+    for (size_t k = 0; k < n; k++) {
+        double d[3];
+        tk_unit(&r, d);
+        for (int i = 0; i < 3; i++) acc[3 * k + i] = (trical_real)(COUNTS * d[i] + SIGMA * tk_gauss(&r));
+    }
+    trical_static_settings s = trical_static_settings_default(RATE / 2);
+    trical_static_report rep;
+    TK_CHECK_STATUS(trical_static_detect(acc, NULL, n, &s, found, 64, &rep), TRICAL_OK);
+    TK_CHECK_INT(rep.intervals, 0);
+    TK_CHECK(rep.accel_floor == 0); /* no block could be the floor */
 }
 
 /* edge_blocks drops that many blocks at each end of every run. */
@@ -312,5 +331,6 @@ int main(void) {
     test_gyro_sees_a_yaw_turn();
     test_bad_input();
     test_edge_blocks();
+    test_never_still();
     return tk_finish("test_static");
 }
