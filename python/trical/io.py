@@ -490,7 +490,7 @@ def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
                 if parsed * 2 >= len(numeric) and parsed > 0:
                     damaged_rows[i] = fields
                     continue
-            elif b"a" not in s and b"x" not in s and i > first:
+            elif b"0" in s and b"a" not in s and b"x" not in s and i > first:
                 raise InputFileError(
                     f"{label}, line {i + 1}: {len(fields)} field{'s' if len(fields) != 1 else ''} where "
                     f"the data rows have {ncols} (is the line cut short or is it a second header?)")

@@ -244,3 +244,197 @@ def test_first_error_in_file_order(tmp_path):
     with pytest.raises(InputFileError) as e:
         read_samples(write(tmp_path, text))
     assert "line 5:" in message(e)
+
+
+# ---------------------------------------------------------------------------- real logs
+
+from trical.io import sensor_columns  # noqa: E402
+
+import trical  # noqa: E402
+
+
+def pio_capture(poses=20, rows_per_pose=6, crlf=False, bom=False):
+    """A PlatformIO serial-monitor capture: the monitor's banner, a sketch's banner, then per
+    pose a prompt, a blank line and a block of whitespace-separated readings. Returns
+    (text, data, data line numbers, non-data non-blank line numbers)."""
+    lines = ["--- Terminal on /dev/ttyUSB0 | 115200 8-N-1",
+             "--- Available filters and text transformations: colorize, debug, default, direct",
+             "--- More details at https://bit.ly/pio-monitor-filters",
+             "--- Quit: Ctrl+C | Menu: Ctrl+T | Help: Ctrl+T followed by Ctrl+H",
+             "",
+             "MPU6050 found at 0x68, range +-2 g",
+             "Accelerometer calibration: 20 poses"]
+    data, data_lines, other = [], [], [1, 2, 3, 4, 6, 7]
+    rng = np.random.default_rng(0)
+    for p in range(poses):
+        lines.append(f">>> Pose {p + 1}/{poses}: Type key when ready...")
+        other.append(len(lines))
+        lines.append("")
+        d = rng.normal(size=3)
+        d = np.round(16384 * d / np.linalg.norm(d))
+        for _ in range(rows_per_pose):
+            y = d + rng.integers(-60, 60, size=3)
+            lines.append(f"{int(y[0])}\t{int(y[1])}\t{int(y[2])}")
+            data.append(y)
+            data_lines.append(len(lines))
+        lines.append("----")
+        other.append(len(lines))
+    nl = "\r\n" if crlf else "\n"
+    text = nl.join(lines) + nl
+    return ("\ufeff" if bom else "") + text, np.array(data), data_lines, other
+
+
+def test_serial_monitor_capture(tmp_path):
+    # the prompts between the blocks used to stop the reader at the first one
+    text, data, data_lines, other = pio_capture()
+    r = trical.read_readings(write(tmp_path, text))
+    np.testing.assert_array_equal(r.data, data)
+    assert r.line_numbers.tolist() == data_lines
+    assert r.table.skipped == other and r.skipped == len(other)
+    assert r.table.skipped_summary().startswith(f"skipped {len(other)} non-data lines (lines 1, 2, 3")
+    assert f"skipped {len(other)} non-data lines" in r.describe_reading()
+
+
+def test_serial_monitor_capture_bom_crlf(tmp_path):
+    text, data, data_lines, other = pio_capture(crlf=True, bom=True)
+    path = tmp_path / "capture.txt"
+    path.write_bytes(text.encode("utf-8"))
+    r = trical.read_readings(str(path))
+    np.testing.assert_array_equal(r.data, data)
+    assert r.line_numbers.tolist() == data_lines and r.table.skipped == other
+
+
+def test_python_tuple_rows(tmp_path):
+    # print((accel, mag)) in a Python logger: used to be refused as "2 numeric columns"
+    rows_ = [((i, -i, 2 * i + 0.5), (100 + i, -200, 300.25)) for i in range(6)]
+    path = write(tmp_path, "# accel then mag\n" + "".join(f"{r}\n" for r in rows_))
+    r = trical.read_readings(path)
+    assert r.table.layout == "tuple" and r.table.ncols == 6 and r.table.names is None
+    np.testing.assert_array_equal(r.data, [a for a, _ in rows_])
+    m = trical.read_readings(path, "3,4,5")
+    np.testing.assert_array_equal(m.data, [b for _, b in rows_])
+
+
+@pytest.mark.parametrize("fmt", ["[{}, {}, {}]", "[ {}  {}  {}]", "({};{};{})", "{{x: {}, y: {}, z: {}}}"])
+def test_bracket_rows(tmp_path, fmt):
+    vals = [(i + 0.5, -i, 1e-3 * i) for i in range(7)]
+    r = trical.read_readings(write(tmp_path, "".join(fmt.format(*v) + "\n" for v in vals)))
+    np.testing.assert_array_equal(r.data, vals)
+
+
+@pytest.mark.parametrize("fmt, names", [
+    ("Mx {} My {} Mz {}", ("Mx", "My", "Mz")),
+    ("mag_x={}, mag_y={}, mag_z={}", ("mag_x", "mag_y", "mag_z")),
+    ("X: {}  Y: {}  Z: {}", ("X", "Y", "Z")),
+])
+def test_key_value_rows(tmp_path, fmt, names):
+    vals = [(144 + i, -270 - i, 415.5) for i in range(8)]
+    text = "Magnetometer ready\n" + "".join(fmt.format(*v) + "\n" for v in vals)
+    r = trical.read_readings(write(tmp_path, text), sensor="mag")
+    assert r.table.layout == "key-value"
+    assert r.names == names
+    np.testing.assert_array_equal(r.data, vals)
+    assert r.skipped == 1
+
+
+def test_key_value_with_exponents(tmp_path):
+    # the "e" of 1e-3 is not a key
+    r = trical.read_readings(write(tmp_path, "".join(f"ax {i}e-3 ay 2.5E+1 az -1e0\n" for i in range(5))))
+    assert r.names == ("ax", "ay", "az") and r.data[2].tolist() == [2e-3, 25.0, -1.0]
+
+
+def test_mostly_not_data_is_refused(tmp_path):
+    text = "Welcome to the logger\nPress a key\n1,2,3\nThe sensor is warming up\nPlease wait\nok\n"
+    with pytest.raises(InputFileError) as e:
+        read_samples(write(tmp_path, text))
+    assert "mostly not sensor data: 1 of 6 lines are data rows like line 3" in message(e)
+    assert "line 4 is not: 'The sensor is warming up'" in message(e)
+
+
+def test_short_line_before_the_data_is_preamble(tmp_path):
+    # a capture that starts mid-line: the first, partial row is skipped, not an error
+    s = read_samples(write(tmp_path, "23,-10\n" + rows(5)))
+    assert s.data.shape == (5, 3) and s.table.skipped == [1]
+
+
+@pytest.mark.parametrize("header, sensor, expected", [
+    ("acc_x [m/s^2],acc_y [m/s^2],acc_z [m/s^2],mag_x [uT],mag_y [uT],mag_z [uT]", "mag", (3, 4, 5)),
+    ("acc_x [m/s^2],acc_y [m/s^2],acc_z [m/s^2],mag_x [uT],mag_y [uT],mag_z [uT]", "accel", (0, 1, 2)),
+    ("MagX,MagY,MagZ,AccX,AccY,AccZ", "accel", (3, 4, 5)),
+    ("t,ax,ay,az,gx,gy,gz,mx,my,mz", "mag", (7, 8, 9)),
+    ("time,accelerometer_x,accelerometer_y,accelerometer_z", "accel", (1, 2, 3)),
+])
+def test_sensor_columns_by_name(tmp_path, header, sensor, expected):
+    n = len(header.split(","))
+    text = header + "\n" + "".join(",".join(str(i + j) for j in range(n)) + "\n" for i in range(5))
+    r = trical.read_readings(write(tmp_path, text), sensor=sensor)
+    assert r.indices == expected
+
+
+def test_sensor_columns_need_all_three_once():
+    assert sensor_columns(["ax", "ay"], "accel") is None
+    assert sensor_columns(["ax", "ay", "az", "acc_x"], "accel") is None  # x twice
+    assert sensor_columns(["gyr_x", "gyr_y", "gyr_z"], "gyro") == [0, 1, 2]
+    assert sensor_columns(None, "mag") is None
+
+
+def test_gyro_columns_come_with_the_accelerometer(tmp_path):
+    text = "ax,ay,az,gx,gy,gz\n" + rows(6, "{},{},{},1,2,3")
+    r = trical.read_readings(write(tmp_path, text), sensor="accel")
+    assert r.gyro_indices == (3, 4, 5)
+    np.testing.assert_array_equal(r.gyro, np.tile([1.0, 2, 3], (6, 1)))
+    assert trical.read_readings(write(tmp_path, text)).gyro is None  # only with sensor="accel"
+
+
+@pytest.mark.parametrize("name, step, rate", [
+    ("t [s]", 0.01, 100.0), ("time_ms", 5, 200.0), ("micros", 1000, 1000.0),
+    ("timestamp", 20, 50.0),  # no unit in the name: steps of 20 are milliseconds
+    ("time", 0.004, 250.0),   # steps below 0.5: seconds
+])
+def test_time_column(tmp_path, name, step, rate):
+    text = f"{name},ax,ay,az\n" + "".join(f"{1000 + step * i},{i},{-i},{i * i}\n" for i in range(10))
+    r = trical.read_readings(write(tmp_path, text))
+    assert r.names == ("ax", "ay", "az")  # the time column is not a default axis
+    assert r.time_index == 0 and r.rate == pytest.approx(rate)
+    np.testing.assert_allclose(r.time, np.arange(10) / rate, atol=1e-9)
+    assert f"time column {name}, {rate:.4g} Hz" in r.describe_reading()
+
+
+def test_many_unnamed_columns_are_named_in_the_summary(tmp_path):
+    r = trical.read_readings(write(tmp_path, rows(5, "{},{},{},1,2,3,4,5,6")))
+    assert r.indices == (0, 1, 2)
+    assert "of 9 numeric columns" in r.describe_columns() and "--columns" in r.describe_columns()
+
+
+def test_a_failure_names_the_columns_used(tmp_path):
+    # nine unnamed columns: accel (one pose), gyro, mag; the default takes the accelerometer's,
+    # which cannot give a magnetometer calibration: the message says which columns were used
+    from conftest import run_trical, synthetic
+
+    mag, _, _ = synthetic(n=300, sensor="mag", sigma=0.002, seed=3)
+    rng = np.random.default_rng(2)
+    acc = np.array([0.0, 0.0, 16384.0]) + rng.normal(size=(300, 3))
+    gyr = rng.normal(size=(300, 3))
+    path = tmp_path / "nine.csv"
+    np.savetxt(path, np.column_stack([acc, gyr, mag]), delimiter=",")
+    res = run_trical("calibrate", path, "--sensor", "mag")
+    assert res.returncode == 3
+    assert "columns used: 0, 1, 2 of the numeric columns 0, 1, 2, 3, 4, 5, 6, 7, 8" in res.stderr
+    assert "--columns" in res.stderr
+    res = run_trical("calibrate", path, "--sensor", "mag", "--columns", "6,7,8")
+    assert res.returncode == 0, res.stderr
+
+
+def test_a_token_that_only_looks_like_a_number(tmp_path):
+    # 1.2.3 is one token in the shape of a number; numpy's parser stops at it and the rows are
+    # read one by one to say where
+    with pytest.raises(InputFileError) as e:
+        read_samples(write(tmp_path, "a,b,c\n" + rows(4) + "1.2.3,4,5\n" + rows(3)))
+    assert "line 6: '1.2.3' is not a number (column a)" in message(e)
+
+
+def test_read_readings_is_the_public_reader():
+    from trical import io as trical_io
+
+    assert trical.read_readings is trical_io.read_readings
+    assert {"read_readings", "Readings", "InputFileError", "detect_static"} <= set(trical.__all__)
