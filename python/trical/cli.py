@@ -344,10 +344,11 @@ def cli():
     (Papafotis & Sotiriadis 2019): calibrated = field * M @ (raw - b).
 
     \b
-    Examples:
-      trical calibrate noisy_raw_data.csv --sensor mag --output params.json
-      trical apply params.json noisy_raw_data.csv --output calibrated.csv
-      trical report noisy_raw_data.csv --sensor mag --output-dir report/
+    Examples (run in the repository; the files are bundled in examples/data/):
+      trical calibrate examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv --sensor mag --output params.json
+      trical apply params.json examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv --output calibrated.csv
+      trical report examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv --sensor mag --output-dir report/
+      trical poses examples/data/suarez_mpu6050_multipos/example_data_calibration.csv --rate 100
 
     Exit status: 0 success, 2 bad usage or unreadable input, 3 the calibration failed or was
     refused.
@@ -394,13 +395,13 @@ def calibrate(input, sensor, method, columns, field, canonical, input_unit, outp
     warning that says so.
 
     \b
-    Examples (the files are in the repository's examples/data/):
-      trical calibrate suarez_qmc5883l_mag/filtered_raw_data.csv --sensor mag
-      trical calibrate ckexplorer_acc/acc_log.csv --sensor accel --columns ax,ay,az \\
-          --field 9.80665 --output-unit m/s^2 --input-unit g --output acc.json
-      trical calibrate suarez_mpu6050_multipos/example_data_calibration.csv \\
+    Examples (run in the repository; the files are bundled in examples/data/):
+      trical calibrate examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv --sensor mag
+      trical calibrate examples/data/ckexplorer_acc/acc_log.csv --sensor accel \\
+          --columns ax,ay,az --field 9.80665 --output-unit m/s^2 --input-unit g --output acc.json
+      trical calibrate examples/data/suarez_mpu6050_multipos/example_data_calibration.csv \\
           --sensor accel --static --rate 100
-      cat suarez_qmc5883l_mag/filtered_raw_data.csv | trical calibrate - --sensor mag \\
+      cat examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv | trical calibrate - --sensor mag \\
           --columns 0,1,2 --header mag_cal.h
     """
     _check_writable(output, "--output")
@@ -472,9 +473,10 @@ def apply(params, input, columns, output):
     written with full precision (they read back bit for bit).
 
     \b
-    Examples:
-      trical apply params.json noisy_raw_data.csv > calibrated.csv
-      trical apply acc.json session.csv --columns acc_x,acc_y,acc_z --output acc_ms2.csv
+    Examples (run in the repository; params.json and acc.json from the examples of
+    'trical calibrate --help'):
+      trical apply params.json examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv > calibrated.csv
+      trical apply acc.json examples/data/ckexplorer_acc/acc_log.csv --columns ax,ay,az --output acc_ms2.csv
     """
     cal = load_calibration(params)
     _check_writable(output, "--output")
@@ -547,9 +549,9 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
       summary.txt      the calibration summary and what each figure shows
 
     \b
-    Examples:
-      trical report noisy_raw_data.csv --sensor mag --output-dir report
-      trical report session.csv --sensor accel --columns acc_x,acc_y,acc_z -d report
+    Examples (run in the repository; the files are bundled in examples/data/):
+      trical report examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv --sensor mag --output-dir report
+      trical report examples/data/ckexplorer_acc/acc_log.csv --sensor accel --columns ax,ay,az -d report
     """
     from . import report as report_mod
 
@@ -707,9 +709,9 @@ def poses(input, sensor, columns, rate, window, min_duration, output):
     noise), the case for 'trical calibrate --static'.
 
     \b
-    Examples (the files are in the repository's examples/data/):
-      trical poses suarez_mpu6050_multipos/example_data_calibration.csv --rate 100
-      trical poses suarez_mpu6050_multipos/example_data_calibration.csv --rate 100 \\
+    Examples (run in the repository; the file is bundled in examples/data/):
+      trical poses examples/data/suarez_mpu6050_multipos/example_data_calibration.csv --rate 100
+      trical poses examples/data/suarez_mpu6050_multipos/example_data_calibration.csv --rate 100 \\
           --window 0.25 --min-duration 2 --output poses.csv
     """
     _check_writable(output, "--output")

@@ -82,6 +82,7 @@ def run_trical(*args, stdin=None, cwd=None, timeout=300):
 def shared_data():
     """The folder ../shared/data, or a skip saying it is absent."""
     if not SHARED_DATA.is_dir():
-        pytest.skip(f"the real recordings are not here: {SHARED_DATA} is absent "
-                    "(they live in the workplace's shared/ folder beside the repository)")
+        pytest.skip(f"needs the real sensor recordings of ../shared/data (imucal, MPU-6050, "
+                    f"QMC5883L, ckexplorer logs), which CI places beside the repository; "
+                    f"{SHARED_DATA} is absent here")
     return SHARED_DATA
