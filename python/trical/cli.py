@@ -312,25 +312,18 @@ _canonical_option = click.option(
          "the axes least) or upper (upper triangular, also spelled upper_triangular: axes tied to "
          "the sensor's x axis and xy plane, usual for accelerometers). Example: --canonical upper")
 
-def _parse_positive(ctx, param, value):
-    if value is None:
-        return value
-    if not (math.isfinite(value) and value > 0):
-        raise click.BadParameter(f"must be a positive finite number, got {value:g}")
-    return value
-
 
 _rate_option = click.option(
-    "--rate", type=float, default=None, metavar="HZ", callback=_parse_positive,
+    "--rate", type=float, default=None, metavar="HZ", callback=_parse_field,
     help="Sampling rate of the log in readings per second, for --static and 'poses' (default: "
          "from a time column such as t, time, timestamp, time_ms). Example: --rate 100")
 _window_option = click.option(
-    "--window", type=float, default=0.5, show_default=True, metavar="S", callback=_parse_positive,
+    "--window", type=float, default=0.5, show_default=True, metavar="S", callback=_parse_field,
     help="Static-pose detection: seconds per block; each block is judged still or moving by "
          "the variance of its readings against the log's quietest block. Example: --window 0.25")
 _min_duration_option = click.option(
     "--min-duration", type=float, default=1.0, show_default=True, metavar="S",
-    callback=_parse_positive,
+    callback=_parse_field,
     help="Static-pose detection: the shortest still interval kept, in seconds. "
          "Example: --min-duration 2")
 
