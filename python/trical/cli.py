@@ -316,7 +316,8 @@ _canonical_option = click.option(
 _rate_option = click.option(
     "--rate", type=float, default=None, metavar="HZ", callback=_parse_field,
     help="Sampling rate of the log in readings per second, for --static and 'poses' (default: "
-         "from a time column such as t, time, timestamp, time_ms). Example: --rate 100")
+         "from a time column such as t, time, timestamp, time_ms, or a preamble line such as "
+         "'Fs,100'). Example: --rate 100")
 _window_option = click.option(
     "--window", type=float, default=0.5, show_default=True, metavar="S", callback=_parse_field,
     help="Static-pose detection: seconds per block; each block is judged still or moving by "
@@ -370,7 +371,8 @@ def cli():
 @click.option("--static", "static", is_flag=True, default=False,
               help="Calibrate from the still intervals of a continuous log only (the readings "
                    "taken while the sensor was held still; 'trical poses' lists them). Needs the "
-                   "sampling rate: --rate, or a time column (t, time, time_ms, ...). "
+                   "sampling rate: --rate, a time column (t, time, time_ms, ...) or a preamble "
+                   "line such as 'Fs,100'. "
                    "Example: --static --rate 100")
 @_rate_option
 @_window_option
@@ -582,7 +584,8 @@ def log_rate(samples: Samples, rate: Optional[float]) -> float:
         return float(samples.rate)
     raise CLIError(EXIT_INPUT, f"{samples.source}: the sampling rate is needed to find still "
                                "intervals and the file has no time column (t, time, timestamp, "
-                               "time_ms, ...): give it with --rate HZ")
+                               "time_ms, ...) nor a preamble line such as 'Fs,100': give it with "
+                               "--rate HZ")
 
 
 def find_poses(samples: Samples, rate: Optional[float], window: float, min_duration: float):
@@ -610,7 +613,7 @@ def still_readings(samples: Samples, rate: Optional[float], window: float,
                     samples.source, samples.line_numbers[keep], samples.table,
                     None if samples.gyro is None else samples.gyro[keep], samples.gyro_indices,
                     None if samples.time is None else samples.time[keep], samples.time_index,
-                    samples.rate)
+                    samples.rate, samples.rate_line)
     gyro = "" if samples.gyro is None else " and gyro"
     note = (f"  static: {len(poses)} still interval{'s' if len(poses) != 1 else ''}, "
             f"{poses.still_samples} of {poses.samples} readings (accelerometer{gyro} variance, "

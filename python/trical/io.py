@@ -5,7 +5,7 @@
     r.data          # (N, 3) float64 raw readings, in the file's units
     r.names         # the three columns used, r.indices their 0-based positions
     r.gyro          # (N, 3) gyro columns when the file names them (accelerometer logs), or None
-    r.rate          # readings per second from a time column, or None
+    r.rate          # readings per second from a time column or a preamble line (Fs,100), or None
     r.skipped       # how many non-data lines were skipped (prompts, banners, separators)
 
 What is read:
@@ -30,7 +30,8 @@ What is read:
   count (``ax,ay,az``, ``acc_x [m/s^2]``: units in brackets are part of the name). Sensor
   columns are recognised by name (ax/ay/az, acc_x, accel_x, AccX, ...; mx/my/mz, mag_x, ...;
   gx/gy/gz, gyr_x, gyro_x, ...), a time column by name (t, time, timestamp, time_ms,
-  millis, ...; its unit from the name, else from the size of its steps).
+  millis, ...; its unit from the name, else from the size of its steps). Without a time
+  column, a preamble line such as ``Fs,100`` or ``Sample rate: 204.8 Hz`` gives the rate.
 
 Reading is vectorised with numpy (the shape of every line is computed on the whole file at
 once, the numbers parsed in C): about a second for 10^6 rows. Every problem is an
@@ -169,6 +170,22 @@ class Table:
             return _split(text, self.delimiter)
         return _NUMBER_RE.findall(text)
 
+    def preamble_rate(self) -> Tuple[Optional[float], Optional[int]]:
+        """(rate in Hz, line number) from a preamble line before the first data row that states
+        the sampling rate ("Fs,100", "Sample rate: 204.8 Hz", "ODR = 50"), or (None, None)."""
+        if not self._lines or self.rows == 0:
+            return None, None
+        first = int(self.line_numbers[0])
+        for k in self.skipped:
+            if k >= first:
+                break
+            m = _RATE_RE.match(_decode(self._lines[k - 1]).strip())
+            if m:
+                value = float(m.group(1))
+                if value > 0 and np.isfinite(value):
+                    return value, k
+        return None, None
+
     def column_text(self, index: int) -> List[str]:
         """The texts of one column, one per row (a label column such as imucal's ``part``)."""
         if self.layout != "columns":
@@ -199,7 +216,8 @@ class Readings:
     gyro_indices: Optional[Tuple[int, int, int]] = None
     time: Optional[np.ndarray] = None          # (N,) seconds, from a time column
     time_index: Optional[int] = None
-    rate: Optional[float] = None               # readings per second, from the time column
+    rate: Optional[float] = None               # readings per second, from the time column or the preamble
+    rate_line: Optional[int] = None            # the preamble line that gave the rate ("Fs,100")
 
     @property
     def skipped(self) -> int:
@@ -225,6 +243,8 @@ class Readings:
             parts.append(s)
         if self.time_index is not None and self.rate is not None:
             parts.append(f"time column {self.table.column_label(self.time_index)}, {self.rate:.4g} Hz")
+        elif self.rate_line is not None and self.rate is not None:
+            parts.append(f"{self.rate:.4g} Hz from line {self.rate_line}")
         if self.gyro_indices is not None:
             parts.append("gyro " + ", ".join(self.table.column_label(j) for j in self.gyro_indices))
         return "; ".join(parts)
@@ -236,6 +256,11 @@ Samples = Readings
 
 def _names_say_sensor(names: Sequence[str]) -> bool:
     return any(sensor_columns(names, s) is not None for s in SENSOR_AXES)
+
+
+#: a preamble line that states the sampling rate: "Fs,100", "Sample rate: 204.8 Hz", "ODR = 50"
+_RATE_RE = re.compile(r"(?i)^(?:fs|f_s|sample[ _-]?rate|sampling[ _-]?rate|sampling[ _-]?frequency|"
+                      r"rate|odr|data[ _-]?rate)(?:\s*\[hz\])?\s*[,;:=\s]\s*([0-9]*\.?[0-9]+)\s*(?:hz)?$")
 
 
 # ---------------------------------------------------------------------------- bytes
@@ -720,6 +745,8 @@ def read_readings(source: Union[str, "os.PathLike[str]"],
             out.time = (t - t[0]) * scale
             out.time_index = tcol
             out.rate = 1.0 / (dt * scale)
+    if out.rate is None:
+        out.rate, out.rate_line = table.preamble_rate()
     return out
 
 

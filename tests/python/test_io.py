@@ -438,3 +438,16 @@ def test_read_readings_is_the_public_reader():
 
     assert trical.read_readings is trical_io.read_readings
     assert {"read_readings", "Readings", "InputFileError", "detect_static"} <= set(trical.__all__)
+
+
+@pytest.mark.parametrize("line, rate", [("Fs,100", 100.0), ("Sample rate: 204.8 Hz", 204.8),
+                                        ("ODR = 50", 50.0), ("sampling_frequency 25", 25.0)])
+def test_rate_from_the_preamble(tmp_path, line, rate):
+    r = trical.read_readings(write(tmp_path, f"{line}\nax,ay,az\n" + rows(5)))
+    assert r.rate == rate and r.rate_line == 1
+    assert f"{rate:.4g} Hz from line 1" in r.describe_reading()
+
+
+def test_no_rate_from_other_preamble(tmp_path):
+    r = trical.read_readings(write(tmp_path, "Initialization time,36.5\nWaiting time,3\n" + rows(5)))
+    assert r.rate is None

@@ -238,10 +238,16 @@ def test_poses_command_lists_the_intervals(tmp_path):
     np.testing.assert_array_equal(table.values[:, table.names.index("start")], found.start)
 
 
-def test_static_needs_a_rate():
-    r = run_trical("calibrate", MPU_BUNDLED, "--sensor", "accel", "--static")
+def test_static_needs_a_rate(tmp_path):
+    acc, _, _, _ = synthetic_log(poses=3)
+    path = tmp_path / "log.csv"
+    np.savetxt(path, acc, delimiter=",", header="ax,ay,az", comments="")
+    r = run_trical("calibrate", path, "--sensor", "accel", "--static")
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "give it with --rate HZ" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    # the bundled MPU-6050 log states its rate in its preamble (Fs,100)
+    r = run_trical("calibrate", MPU_BUNDLED, "--sensor", "accel", "--static")
+    assert r.returncode == 0 and "100 Hz from line 1" in r.stdout, r.stderr
 
 
 def test_time_column_gives_the_rate(tmp_path):
