@@ -475,7 +475,7 @@ def apply(params, input, columns, output):
     """
     cal = load_calibration(params)
     _check_writable(output, "--output")
-    samples = load_samples(input, columns)
+    samples = load_samples(input, columns, sensor=cal.sensor)
     out = np.asarray(cal.apply(samples.data), dtype=np.float64)
     text = calibrated_csv(cal, samples, out, params)
     if output is None or output == "-":
