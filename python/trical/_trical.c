@@ -686,6 +686,108 @@ static PyObject *py_static_detect(PyObject *self, PyObject *args) {
     return Py_BuildValue("(NN)", list, rep);
 }
 
+/* ------------------------------------------------------------ reading text logs */
+
+/* Byte classes of the reader (python/trical/io.py): the classes a token is made of last. */
+enum { B_OTHER, B_SPACE, B_NL, B_SIGN, B_DIGIT, B_DOT, B_E, B_WORD };
+
+static unsigned char byte_class(unsigned char c) {
+    if (c >= '0' && c <= '9') return B_DIGIT;
+    if (c == '.') return B_DOT;
+    if (c == '+' || c == '-') return B_SIGN;
+    if (c == 'e' || c == 'E') return B_E;
+    if ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_' || c >= 128) return B_WORD;
+    if (c == ' ' || c == '\t' || c == 0x0b || c == 0x0c) return B_SPACE;
+    if (c == '\n') return B_NL;
+    return B_OTHER;
+}
+
+PyDoc_STRVAR(scan_text_doc,
+             "scan_text(data) -> (shapes, numbers)\n"
+             "\n"
+             "One pass over the bytes of a text log (newline-terminated, LF only). shapes: every\n"
+             "line's shape, the lines joined by b'\\n' as in data: a number -> b'0', a word -> b'a',\n"
+             "a number with letters in it (12.5x) -> b'x', a run of blanks -> one b' ', other\n"
+             "bytes kept. A token is a run of digits, dots and letters; a sign belongs to it when\n"
+             "it leads a number (-5, +.5: not after a digit, dot or letter) or is an exponent's\n"
+             "(1e-5); an e/E between a mantissa and an exponent is the number's. numbers: data\n"
+             "with every byte that is not part of a number (and every newline) made a space.");
+
+static PyObject *py_scan_text(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer view;
+    if (PyObject_GetBuffer(arg, &view, PyBUF_SIMPLE) < 0) return NULL;
+    const unsigned char *b = view.buf;
+    const Py_ssize_t n = view.len;
+    PyObject *shapes = PyBytes_FromStringAndSize(NULL, n);
+    PyObject *numbers = PyBytes_FromStringAndSize(NULL, n);
+    if (!shapes || !numbers) {
+        Py_XDECREF(shapes);
+        Py_XDECREF(numbers);
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    unsigned char *out = (unsigned char *)PyBytes_AS_STRING(shapes);
+    unsigned char *num = (unsigned char *)PyBytes_AS_STRING(numbers);
+    Py_ssize_t len = 0;
+    Py_BEGIN_ALLOW_THREADS
+    Py_ssize_t tok_start = -1, tok_out = 0; /* the token in progress (tok_start >= 0): its first byte, its shape byte */
+    int tok_number = 0, tok_glued = 0, prev_tok = 0;
+#define CLS(j) ((j) >= 0 && (j) < n ? byte_class(b[j]) : (unsigned char)B_NL)
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const unsigned char c = byte_class(b[i]);
+        int tok = c >= B_DIGIT, exp_e = 0;
+        if (c == B_SIGN) {
+            const unsigned char p1 = CLS(i - 1), p2 = CLS(i - 2), n1 = CLS(i + 1), n2 = CLS(i + 2);
+            const int lead = p1 < B_DIGIT && (n1 == B_DIGIT || (n1 == B_DOT && n2 == B_DIGIT));
+            const int expo = p1 == B_E && (p2 == B_DIGIT || p2 == B_DOT) && n1 == B_DIGIT;
+            tok = lead || expo;
+        } else if (c == B_E) {
+            const unsigned char p1 = CLS(i - 1), n1 = CLS(i + 1), n2 = CLS(i + 2);
+            exp_e = (p1 == B_DIGIT || p1 == B_DOT) && (n1 == B_DIGIT || (n1 == B_SIGN && n2 == B_DIGIT));
+        }
+        if (tok_start >= 0 && !tok) { /* the token ended at i */
+            if (tok_number && tok_glued) {
+                out[tok_out] = 'x';
+                memset(num + tok_start, ' ', (size_t)(i - tok_start));
+            }
+            tok_start = -1;
+        }
+        if (tok) {
+            if (tok_start < 0) {
+                tok_start = i;
+                tok_out = len;
+                tok_number = c == B_DIGIT || c == B_DOT || c == B_SIGN;
+                tok_glued = 0;
+                out[len++] = tok_number ? '0' : 'a';
+            }
+            if (tok_number && (c == B_WORD || (c == B_E && !exp_e))) tok_glued = 1;
+            num[i] = tok_number ? b[i] : ' ';
+        } else {
+            num[i] = ' ';
+            if (c == B_SPACE) {
+                if (CLS(i + 1) != B_SPACE) out[len++] = ' ';
+            } else {
+                out[len++] = b[i];
+            }
+        }
+        prev_tok = tok;
+    }
+    if (tok_start >= 0 && tok_number && tok_glued) {
+        out[tok_out] = 'x';
+        memset(num + tok_start, ' ', (size_t)(n - tok_start));
+    }
+    (void)prev_tok;
+#undef CLS
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&view);
+    if (_PyBytes_Resize(&shapes, len) < 0) {
+        Py_DECREF(numbers);
+        return NULL;
+    }
+    return Py_BuildValue("(NN)", shapes, numbers);
+}
+
 static PyMethodDef methods[] = {
     {"calibrate", (PyCFunction)(void (*)(void))py_calibrate, METH_VARARGS | METH_KEYWORDS, calibrate_doc},
     {"default_settings", py_default_settings, METH_VARARGS, default_settings_doc},
@@ -696,6 +798,7 @@ static PyMethodDef methods[] = {
     {"status_str", py_status_str, METH_O, status_str_doc},
     {"static_default_settings", py_static_default_settings, METH_VARARGS, static_default_settings_doc},
     {"static_detect", py_static_detect, METH_VARARGS, static_detect_doc},
+    {"scan_text", py_scan_text, METH_O, scan_text_doc},
     {NULL, NULL, 0, NULL},
 };
 

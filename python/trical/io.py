@@ -33,8 +33,9 @@ What is read:
   millis, ...; its unit from the name, else from the size of its steps). Without a time
   column, a preamble line such as ``Fs,100`` or ``Sample rate: 204.8 Hz`` gives the rate.
 
-Reading is vectorised with numpy (the shape of every line is computed on the whole file at
-once, the numbers parsed in C): about a second for 10^6 rows. Every problem is an
+Reading is fast: the shape of every line comes from one pass in C over the whole file (the
+binding's ``scan_text``), the numbers are parsed by numpy's C parser, and only the lines that
+are not data rows are looked at one by one in Python. Every problem is an
 :class:`InputFileError` whose message is one line naming the file and, where there is one,
 the line number.
 """
@@ -49,6 +50,8 @@ from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
+
+from . import _trical
 
 __all__ = ["InputFileError", "Table", "Readings", "Samples", "read_table", "read_readings",
            "read_samples", "parse_columns", "sensor_columns", "SENSOR_AXES"]
@@ -307,30 +310,6 @@ def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
     return label, data
 
 
-# byte classes, ordered so that the classes a token is made of come last (class >= _SIGN)
-_OTHER, _SPACE, _NL, _SIGN, _DIGIT, _DOT, _E, _WORD = range(8)
-_CLASS = np.full(256, _OTHER, dtype=np.uint8)
-_CLASS[ord("0"):ord("9") + 1] = _DIGIT
-_CLASS[ord(".")] = _DOT
-_CLASS[[ord("+"), ord("-")]] = _SIGN
-_CLASS[ord("a"):ord("z") + 1] = _WORD
-_CLASS[ord("A"):ord("Z") + 1] = _WORD
-_CLASS[ord("_")] = _WORD
-_CLASS[128:] = _WORD
-_CLASS[[ord("e"), ord("E")]] = _E
-_CLASS[[ord(" "), ord("\t"), 0x0b, 0x0c]] = _SPACE
-_CLASS[ord("\n")] = _NL
-
-
-def _at(c: np.ndarray, idx: np.ndarray, offset: int) -> np.ndarray:
-    """c[idx + offset], _NL outside the array."""
-    j = idx + offset
-    ok = (j >= 0) & (j < c.size)
-    out = np.full(idx.shape, _NL, dtype=c.dtype)
-    out[ok] = c[j[ok]]
-    return out
-
-
 class _Lines:
     """The lines of the data (without their newline), cut on demand."""
 
@@ -344,74 +323,6 @@ class _Lines:
     def __getitem__(self, i: int) -> bytes:
         lo = int(self.ends[i - 1]) + 1 if i > 0 else 0
         return self.data[lo:int(self.ends[i])]
-
-
-def _shapes(b: np.ndarray):
-    """The shape of every line at once: numbers -> b'0', words -> b'a', numbers glued to
-    letters (``12.5x``) -> b'x', runs of blanks -> one b' ', other bytes kept. Returns the
-    shapes joined by newlines, the per-byte mask of token bytes, and a function giving the
-    per-byte mask of the bytes that belong to a number.
-
-    Whole-array passes are few (about 25); the rules for signs and exponents run on the
-    positions of those bytes only."""
-    c = _CLASS[b]
-    # Token bytes: digits, dots, letters; a sign only when it leads a number (-5, +.5; not
-    # after a token byte) or is an exponent's (1e-5).
-    tok = c >= _DIGIT
-    si = np.flatnonzero(c == _SIGN)
-    if si.size:
-        p1, n1, n2, p2 = _at(c, si, -1), _at(c, si, 1), _at(c, si, 2), _at(c, si, -2)
-        lead = (p1 < _DIGIT) & ((n1 == _DIGIT) | ((n1 == _DOT) & (n2 == _DIGIT)))
-        expo = (p1 == _E) & ((p2 == _DIGIT) | (p2 == _DOT)) & (n1 == _DIGIT)
-        tok[si[lead | expo]] = True
-        lead_at = si[lead]
-    else:
-        lead_at = si
-    # e/E between a mantissa and its exponent (1e5, 2.5E-3) is part of the number
-    ei = np.flatnonzero(c == _E)
-    if ei.size:
-        p1, n1, n2 = _at(c, ei, -1), _at(c, ei, 1), _at(c, ei, 2)
-        exp_at = ei[((p1 == _DIGIT) | (p1 == _DOT)) & ((n1 == _DIGIT) | ((n1 == _SIGN) & (n2 == _DIGIT)))]
-    else:
-        exp_at = ei
-    start = tok.copy()
-    start[1:] &= ~tok[:-1]
-    starts = np.flatnonzero(start)
-    first = c[starts]
-    is_num = (first == _DIGIT) | (first == _DOT)
-    if lead_at.size:
-        is_num |= np.isin(starts, lead_at, assume_unique=True)
-    # a number with letters in it (other than an exponent's e) is neither: 12.5x, 0x1F, 3rd
-    letters = c >= _E
-    letters[exp_at] = False
-    glued = (np.maximum.reduceat(letters.view(np.uint8), starts).astype(bool) if starts.size
-             else np.zeros(0, dtype=bool))
-    kind = np.where(is_num, np.where(glued, ord("x"), ord("0")), ord("a")).astype(np.uint8)
-
-    space = c == _SPACE
-    out = b.copy()
-    out[starts] = kind
-    out[space] = ord(" ")
-    keep = ~tok
-    last_space = space.copy()
-    last_space[:-1] &= ~space[1:]
-    keep &= ~space
-    keep |= start
-    keep |= last_space
-
-    def number_bytes() -> np.ndarray:
-        """The bytes of number tokens (only needed when data rows hold words too): +1 where
-        one starts, -1 one past its end, summed."""
-        end = tok.copy()
-        end[:-1] &= ~tok[1:]
-        ends = np.flatnonzero(end) + 1
-        numbers = is_num & ~glued
-        delta = np.zeros(b.size + 1, dtype=np.int8)
-        delta[starts[numbers]] = 1
-        delta[ends[numbers]] = -1
-        return np.cumsum(delta[:-1], dtype=np.int8).view(bool)
-
-    return out[keep].tobytes(), tok, number_bytes
 
 
 def _split(line: str, delimiter: Optional[str]) -> List[str]:
@@ -451,7 +362,8 @@ def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
     """Read a file (or "-" for standard input) into its data rows. See the module docs."""
     label, data = _read_bytes(source)
     b = np.frombuffer(data, dtype=np.uint8)
-    shapes_blob, token_bytes, number_bytes = _shapes(b)
+    # One pass in C (the binding's scan_text): every line's shape, and the bytes of the numbers.
+    shapes_blob, number_text = _trical.scan_text(data)
     shapes = shapes_blob.split(b"\n")[:-1]  # the data ends with a newline
     line_ends = np.flatnonzero(b == 10)
     lines = _Lines(data, line_ends)
@@ -563,17 +475,18 @@ def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
     values = np.full((rows.size, ncols), np.nan)
     # The numbers of the data rows, parsed in C: every byte that is not part of a number
     # (and every byte of the other lines) becomes a space.
-    # rows of numbers only: every token byte is a number's
-    keep = number_bytes() if (b"a" in shape or b"x" in shape) else token_bytes.copy()
+    # the numbers of the data rows only: the other lines blanked
     not_data = np.flatnonzero(~is_data)
     if not_data.size < 10000:
+        buf = bytearray(number_text)
         for i in not_data.tolist():
-            keep[(int(line_ends[i - 1]) + 1 if i > 0 else 0):int(line_ends[i])] = False
+            lo, hi = (int(line_ends[i - 1]) + 1 if i > 0 else 0), int(line_ends[i])
+            buf[lo:hi] = b" " * (hi - lo)
+        buf = bytes(buf)
     else:
-        keep &= np.repeat(is_data, np.diff(line_ends, prepend=-1))
-    buf = b.copy()
-    buf[~keep] = ord(" ")
-    buf = buf.tobytes()
+        arr = np.frombuffer(number_text, dtype=np.uint8).copy()
+        arr[~np.repeat(is_data, np.diff(line_ends, prepend=-1))] = ord(" ")
+        buf = arr.tobytes()
     k0 = len(numeric)
     try:
         flat = np.fromstring(buf, dtype=np.float64, sep=" ") if k0 else np.zeros(0)  # text mode: not deprecated
