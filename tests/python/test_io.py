@@ -451,3 +451,15 @@ def test_rate_from_the_preamble(tmp_path, line, rate):
 def test_no_rate_from_other_preamble(tmp_path):
     r = trical.read_readings(write(tmp_path, "Initialization time,36.5\nWaiting time,3\n" + rows(5)))
     assert r.rate is None
+
+
+def test_line_shapes():
+    # the C pass behind the reader: numbers -> 0 (signs and exponents included), words -> a,
+    # numbers glued to letters -> x, blank runs -> one space, other bytes kept
+    from trical import _trical
+
+    text = b"x_a,-1.5e-3,12.5x, +.5 --\nType 1e5  key\t\t-2\n"
+    shapes, numbers = _trical.scan_text(text)
+    assert shapes == b"a,0,x, 0 --\na 0 a 0\n"
+    assert numbers.split() == [b"-1.5e-3", b"+.5", b"1e5", b"-2"]
+    assert len(numbers) == len(text)
