@@ -13,7 +13,7 @@ from trical.export import c_float
 from conftest import synthetic
 
 CC = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
-needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (cc) on PATH")
+needs_cc = pytest.mark.skipif(CC is None, reason="needs a C compiler (cc, gcc or clang on PATH) to compile a program against the exported C header")
 
 MAIN = r"""
 #include <stdio.h>
