@@ -15,9 +15,10 @@ from .calibration import *  # noqa: F401,F403 (the API; its names are calibratio
 from .calibration import __all__ as _api
 from .io import InputFileError, Readings, read_readings
 from .static import StaticPoses, detect_static
+from .stream import StreamCalibrator
 
 #: The version of the package and of the C core it was built with (CMakeLists.txt, trical.h).
 __version__ = _trical.VERSION
 
-__all__ = [*_api, "InputFileError", "Readings", "read_readings", "StaticPoses", "detect_static",
-           "__version__"]
+__all__ = [*_api, "StreamCalibrator", "InputFileError", "Readings", "read_readings", "StaticPoses",
+           "detect_static", "__version__"]

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "trical.h"
+#include "trical_internal.h" /* trical_coverage_cell: the coverage figure draws the core's cells */
 
 #if defined(TRICAL_USE_FLOAT)
 #error "the Python extension needs the double build of the C core (TRICAL_REAL=double)"
@@ -40,6 +41,7 @@ static const settings_field settings_fields[] = {
     SETTING(sensor, FIELD_ENUM),
     SETTING(method, FIELD_ENUM),
     SETTING(canonical, FIELD_ENUM),
+    SETTING(model, FIELD_ENUM),
     SETTING(lambda, FIELD_REAL),
     SETTING(initial_step, FIELD_REAL),
     SETTING(armijo_alpha, FIELD_REAL),
@@ -51,6 +53,16 @@ static const settings_field settings_fields[] = {
     SETTING(step_tolerance, FIELD_REAL),
     SETTING(collapse_ratio, FIELD_REAL),
     SETTING(min_spread, FIELD_REAL),
+    SETTING(coverage_gap_deg, FIELD_REAL),
+    SETTING(coverage_refuse_deg, FIELD_REAL),
+    SETTING(planar_ratio, FIELD_REAL),
+    SETTING(max_relative_se, FIELD_REAL),
+    SETTING(max_reading_se, FIELD_REAL),
+    SETTING(max_residual, FIELD_REAL),
+    SETTING(max_misfit_ratio, FIELD_REAL),
+    SETTING(outlier_kurtosis, FIELD_REAL),
+    SETTING(field_min, FIELD_REAL),
+    SETTING(field_max, FIELD_REAL),
 };
 
 #define SETTINGS_COUNT (sizeof settings_fields / sizeof settings_fields[0])
@@ -125,6 +137,9 @@ static int set_field(trical_settings *s, const settings_field *f, PyObject *valu
     } else if (strcmp(f->name, "method") == 0) {
         lo = 0;
         hi = TRICAL_METHOD_COUNT - 1;
+    } else if (strcmp(f->name, "model") == 0) {
+        lo = 0;
+        hi = TRICAL_MODEL_COUNT - 1;
     } else {
         lo = TRICAL_CANONICAL_SYMMETRIC;
         hi = TRICAL_CANONICAL_UPPER_TRIANGULAR;
@@ -136,6 +151,8 @@ static int set_field(trical_settings *s, const settings_field *f, PyObject *valu
         s->sensor = (trical_sensor)v;
     else if (strcmp(f->name, "method") == 0)
         s->method = (trical_method)v;
+    else if (strcmp(f->name, "model") == 0)
+        s->model = (trical_model)v;
     else
         s->canonical = (trical_canonical)v;
     return 0;
@@ -232,6 +249,8 @@ static PyObject *settings_to_dict(const trical_settings *s) {
             v = PyLong_FromLong((long)s->sensor);
         else if (strcmp(f->name, "method") == 0)
             v = PyLong_FromLong((long)s->method);
+        else if (strcmp(f->name, "model") == 0)
+            v = PyLong_FromLong((long)s->model);
         else
             v = PyLong_FromLong((long)s->canonical);
         if (put(d, f->name, v) < 0) {
@@ -259,21 +278,26 @@ static PyObject *tuple_of_reals(const trical_real *x, Py_ssize_t n) {
 }
 
 
+/* A 3x3 matrix as a tuple of three row tuples (NULL with an exception on failure). */
+static PyObject *matrix_tuple(const trical_real m[3][3]) {
+    PyObject *rows = PyTuple_New(3);
+    if (!rows) return NULL;
+    for (Py_ssize_t i = 0; i < 3; i++) {
+        PyObject *row = tuple_of_reals(m[i], 3);
+        if (!row) {
+            Py_DECREF(rows);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(rows, i, row);
+    }
+    return rows;
+}
+
 static PyObject *result_to_dict(const trical_result *r, trical_status status, const trical_settings *s,
                                 const trical_trace *trace) {
     PyObject *d = PyDict_New();
     if (!d) return NULL;
-    PyObject *rows = PyTuple_New(3);
-    if (!rows) goto fail;
-    for (Py_ssize_t i = 0; i < 3; i++) {
-        PyObject *row = tuple_of_reals(r->matrix[i], 3);
-        if (!row) {
-            Py_DECREF(rows);
-            goto fail;
-        }
-        PyTuple_SET_ITEM(rows, i, row);
-    }
-    if (put(d, "matrix", rows) < 0 || put(d, "offset", tuple_of_reals(r->offset, 3)) < 0 ||
+    if (put(d, "matrix", matrix_tuple(r->matrix)) < 0 || put(d, "offset", tuple_of_reals(r->offset, 3)) < 0 ||
         put(d, "method", PyLong_FromLong((long)r->method)) < 0 ||
         put(d, "canonical", PyLong_FromLong((long)r->canonical)) < 0 ||
         put(d, "initial_estimate", PyLong_FromLong((long)r->initial_estimate)) < 0 ||
@@ -289,6 +313,27 @@ static PyObject *result_to_dict(const trical_result *r, trical_status status, co
         put(d, "condition_number", PyFloat_FromDouble((double)r->condition_number)) < 0 ||
         put(d, "singular_ratio", PyFloat_FromDouble((double)r->singular_ratio)) < 0 ||
         put(d, "direction_spread", PyFloat_FromDouble((double)r->direction_spread)) < 0 ||
+        put(d, "growth_ratio", PyFloat_FromDouble((double)r->growth_ratio)) < 0 ||
+        put(d, "model", PyLong_FromLong((long)r->model)) < 0 ||
+        put(d, "verdict", PyLong_FromLong((long)r->verdict)) < 0 ||
+        put(d, "reasons", PyLong_FromUnsignedLong(r->reasons)) < 0 ||
+        put(d, "refusing", PyLong_FromUnsignedLong(r->refusing)) < 0 ||
+        put(d, "field_magnitude", PyFloat_FromDouble((double)r->field_magnitude)) < 0 ||
+        put(d, "uncertainty_matrix", matrix_tuple(r->uncertainty_matrix)) < 0 ||
+        put(d, "uncertainty_offset", tuple_of_reals(r->uncertainty_offset, 3)) < 0 ||
+        put(d, "relative_se", PyFloat_FromDouble((double)r->relative_se)) < 0 ||
+        put(d, "reading_se", PyFloat_FromDouble((double)r->reading_se)) < 0 ||
+        put(d, "residual_rms", PyFloat_FromDouble((double)r->residual_rms)) < 0 ||
+        put(d, "residual_kurtosis", PyFloat_FromDouble((double)r->residual_kurtosis)) < 0 ||
+        put(d, "misfit_ratio", PyFloat_FromDouble((double)r->misfit_ratio)) < 0 ||
+        put(d, "coverage_cells_hit", PyLong_FromLong((long)r->coverage_cells_hit)) < 0 ||
+        put(d, "coverage_fraction", PyFloat_FromDouble((double)r->coverage_fraction)) < 0 ||
+        put(d, "coverage_gap_deg", PyFloat_FromDouble((double)r->coverage_gap_deg)) < 0 ||
+        put(d, "coverage_gap_direction", tuple_of_reals(r->coverage_gap_direction, 3)) < 0 ||
+        put(d, "planar_ratio", PyFloat_FromDouble((double)r->planar_ratio)) < 0 ||
+        put(d, "planar_normal", tuple_of_reals(r->planar_normal, 3)) < 0 ||
+        put(d, "clipped", PyLong_FromSize_t(r->clipped)) < 0 ||
+        put(d, "rejected", PyLong_FromSize_t(r->rejected)) < 0 ||
         put(d, "status", PyLong_FromLong((long)status)) < 0 || put(d, "settings", settings_to_dict(s)) < 0)
         goto fail;
     size_t length = trace ? trace->length : 0;
@@ -481,6 +526,161 @@ static PyObject *py_method_from_name(PyObject *self, PyObject *arg) {
         return NULL;
     }
     return PyLong_FromLong((long)m);
+}
+
+PyDoc_STRVAR(coverage_cells_doc,
+             "coverage_cells(directions) -> bytes: the cell (0 .. COVERAGE_CELLS - 1) of the core's\n"
+             "equal-area partition holding each row of directions, a C-contiguous (N, 3) buffer of doubles\n"
+             "(unit vectors); one byte per row.");
+
+static PyObject *py_coverage_cells(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer view;
+    if (PyObject_GetBuffer(arg, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+    if (!native_double_format(view.format) || view.ndim != 2 || view.shape[1] != 3) {
+        PyBuffer_Release(&view);
+        PyErr_SetString(PyExc_ValueError, "directions must be a C-contiguous (N, 3) buffer of doubles");
+        return NULL;
+    }
+    const Py_ssize_t n = view.shape[0];
+    PyObject *out = PyBytes_FromStringAndSize(NULL, n);
+    if (out) {
+        char *cells = PyBytes_AS_STRING(out);
+        const double *u = view.buf;
+        for (Py_ssize_t k = 0; k < n; k++) cells[k] = (char)trical_coverage_cell(u + 3 * k);
+    }
+    PyBuffer_Release(&view);
+    return out;
+}
+
+/* ------------------------------------------------------------ the stream calibrator */
+
+/* The stream in a writable buffer (a bytearray the Python StreamCalibrator owns). */
+static trical_stream *stream_of(Py_buffer *view) {
+    if (view->readonly || view->len < 0) {
+        PyErr_SetString(PyExc_ValueError, "the stream's memory must be a writable buffer");
+        return NULL;
+    }
+    return (trical_stream *)view->buf;
+}
+
+PyDoc_STRVAR(stream_init_doc, "stream_init(memory) -> int: trical_stream_init() in the writable buffer memory;\n"
+                              "returns the capacity in readings.");
+
+static PyObject *py_stream_init(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer view;
+    if (PyObject_GetBuffer(arg, &view, PyBUF_WRITABLE) < 0) return NULL;
+    trical_stream *s = NULL;
+    trical_status st = trical_stream_init(view.buf, (size_t)view.len, &s);
+    PyBuffer_Release(&view);
+    if (st != TRICAL_OK) {
+        PyErr_Format(PyExc_ValueError, "cannot lay a stream out in %zd bytes: %s", view.len, trical_status_str(st));
+        return NULL;
+    }
+    return PyLong_FromSize_t(trical_stream_capacity((size_t)view.len));
+}
+
+PyDoc_STRVAR(stream_add_doc, "stream_add(memory, readings) -> None: trical_stream_add() for each row of readings,\n"
+                             "a C-contiguous (N, 3) buffer of doubles; ValueError at the first non-finite row.");
+
+static PyObject *py_stream_add(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *mem_obj, *readings_obj;
+    if (!PyArg_ParseTuple(args, "OO:stream_add", &mem_obj, &readings_obj)) return NULL;
+    Py_buffer mem, view;
+    if (PyObject_GetBuffer(mem_obj, &mem, PyBUF_WRITABLE) < 0) return NULL;
+    if (PyObject_GetBuffer(readings_obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyBuffer_Release(&mem);
+        return NULL;
+    }
+    trical_stream *s = stream_of(&mem);
+    Py_ssize_t bad = -1;
+    if (s && (!native_double_format(view.format) || view.ndim != 2 || view.shape[1] != 3)) {
+        PyErr_SetString(PyExc_ValueError, "readings must be a C-contiguous (N, 3) buffer of doubles");
+        s = NULL;
+    }
+    if (s) {
+        const double *y = view.buf;
+        for (Py_ssize_t k = 0; k < view.shape[0] && bad < 0; k++)
+            if (trical_stream_add(s, y + 3 * k) != TRICAL_OK) bad = k;
+    }
+    PyBuffer_Release(&view);
+    PyBuffer_Release(&mem);
+    if (!s) return NULL;
+    if (bad >= 0) return PyErr_Format(PyExc_ValueError, "reading %zd (0-based) is NaN or infinite", bad);
+    Py_RETURN_NONE;
+}
+
+PyDoc_STRVAR(stream_state_doc, "stream_state(memory) -> dict: count, seen, coverage_fraction, coverage_gap_deg,\n"
+                               "coverage_gap_direction, and 'readings' (bytes: count rows of 3 doubles).");
+
+static PyObject *py_stream_state(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer mem;
+    if (PyObject_GetBuffer(arg, &mem, PyBUF_WRITABLE) < 0) return NULL;
+    trical_stream *s = stream_of(&mem);
+    PyObject *d = s ? PyDict_New() : NULL;
+    if (d) {
+        trical_real fraction, gap, dir[3];
+        trical_stream_coverage(s, &fraction, &gap, dir);
+        const size_t count = trical_stream_count(s);
+        if (put(d, "count", PyLong_FromSize_t(count)) < 0 || put(d, "seen", PyLong_FromSize_t(trical_stream_seen(s))) < 0 ||
+            put(d, "coverage_fraction", PyFloat_FromDouble(fraction)) < 0 ||
+            put(d, "coverage_gap_deg", PyFloat_FromDouble(gap)) < 0 ||
+            put(d, "coverage_gap_direction", tuple_of_reals(dir, 3)) < 0 ||
+            put(d, "readings", PyBytes_FromStringAndSize((const char *)trical_stream_readings(s),
+                                                         (Py_ssize_t)(3 * count * sizeof(double)))) < 0)
+            Py_CLEAR(d);
+    }
+    PyBuffer_Release(&mem);
+    return d;
+}
+
+PyDoc_STRVAR(stream_bytes_doc, "stream_bytes(capacity) -> int: trical_stream_bytes(capacity).");
+
+static PyObject *py_stream_bytes(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_ssize_t n = PyLong_AsSsize_t(arg);
+    if (n == -1 && PyErr_Occurred()) return NULL;
+    if (n < 0) {
+        PyErr_SetString(PyExc_ValueError, "capacity must be >= 0");
+        return NULL;
+    }
+    return PyLong_FromSize_t(trical_stream_bytes((size_t)n));
+}
+
+PyDoc_STRVAR(model_name_doc, "model_name(model) -> str or None: the contract name of a model code.");
+
+static PyObject *py_model_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const char *name = (v < 0 || v >= TRICAL_MODEL_COUNT) ? NULL : trical_model_name((trical_model)v);
+    if (!name) Py_RETURN_NONE;
+    return PyUnicode_FromString(name);
+}
+
+PyDoc_STRVAR(reason_name_doc, "reason_name(bit) -> str or None: the contract code of one reason bit.");
+
+static PyObject *py_reason_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const char *name = (v <= 0 || v > (1L << (TRICAL_REASON_COUNT - 1))) ? NULL : trical_reason_name((trical_reason)v);
+    if (!name) Py_RETURN_NONE;
+    return PyUnicode_FromString(name);
+}
+
+PyDoc_STRVAR(verdict_name_doc, "verdict_name(verdict) -> str or None: the name of a verdict code.");
+
+static PyObject *py_verdict_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const char *name = (v < 0 || v > TRICAL_VERDICT_REFUSED) ? NULL : trical_verdict_name((trical_verdict)v);
+    if (!name) Py_RETURN_NONE;
+    return PyUnicode_FromString(name);
 }
 
 PyDoc_STRVAR(stop_reason_name_doc, "stop_reason_name(reason) -> str: trical_stop_reason_name(reason).");
@@ -795,6 +995,14 @@ static PyMethodDef methods[] = {
     {"method_name", py_method_name, METH_O, method_name_doc},
     {"method_from_name", py_method_from_name, METH_O, method_from_name_doc},
     {"stop_reason_name", py_stop_reason_name, METH_O, stop_reason_name_doc},
+    {"model_name", py_model_name, METH_O, model_name_doc},
+    {"coverage_cells", py_coverage_cells, METH_O, coverage_cells_doc},
+    {"stream_init", py_stream_init, METH_O, stream_init_doc},
+    {"stream_add", py_stream_add, METH_VARARGS, stream_add_doc},
+    {"stream_state", py_stream_state, METH_O, stream_state_doc},
+    {"stream_bytes", py_stream_bytes, METH_O, stream_bytes_doc},
+    {"reason_name", py_reason_name, METH_O, reason_name_doc},
+    {"verdict_name", py_verdict_name, METH_O, verdict_name_doc},
     {"status_str", py_status_str, METH_O, status_str_doc},
     {"static_default_settings", py_static_default_settings, METH_VARARGS, static_default_settings_doc},
     {"static_detect", py_static_detect, METH_VARARGS, static_detect_doc},
@@ -836,6 +1044,18 @@ PyMODINIT_FUNC PyInit__trical(void) {
     CONSTANT("STATUS_ERROR_COLLAPSED", TRICAL_ERROR_COLLAPSED);
     CONSTANT("STATUS_ERROR_SINGULAR", TRICAL_ERROR_SINGULAR);
     CONSTANT("STATUS_ERROR_NUMERICAL", TRICAL_ERROR_NUMERICAL);
+    CONSTANT("STATUS_ERROR_REFUSED", TRICAL_ERROR_REFUSED);
+    CONSTANT("MODEL_FULL", TRICAL_MODEL_FULL);
+    CONSTANT("MODEL_DIAGONAL", TRICAL_MODEL_DIAGONAL);
+    CONSTANT("MODEL_OFFSET", TRICAL_MODEL_OFFSET);
+    CONSTANT("MODEL_AUTO", TRICAL_MODEL_AUTO);
+    CONSTANT("MODEL_COUNT", TRICAL_MODEL_COUNT);
+    CONSTANT("VERDICT_GOOD", TRICAL_VERDICT_GOOD);
+    CONSTANT("VERDICT_USABLE", TRICAL_VERDICT_USABLE);
+    CONSTANT("VERDICT_REFUSED", TRICAL_VERDICT_REFUSED);
+    CONSTANT("REASON_COUNT", TRICAL_REASON_COUNT);
+    CONSTANT("COVERAGE_CELLS", TRICAL_COVERAGE_CELLS);
+    CONSTANT("STREAM_DEFAULT_BYTES", TRICAL_STREAM_DEFAULT_BYTES);
     CONSTANT("SENSOR_ACCEL", TRICAL_SENSOR_ACCEL);
     CONSTANT("SENSOR_MAG", TRICAL_SENSOR_MAG);
     CONSTANT("METHOD_PAPER", TRICAL_METHOD_PAPER);
