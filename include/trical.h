@@ -39,10 +39,18 @@ typedef TRICAL_REAL trical_real;
  * k mod TRICAL_LANES), the lanes added in order at the end: a fixed order, so results
  * are deterministic, and one compilers turn into vector instructions. The value changes
  * results only by rounding. The 9x9 normal equations then take about 72 TRICAL_LANES + 20
- * reals of stack: define it to 1 for a small-stack microcontroller.
+ * reals of stack. The default is 8 where the target has vector instructions for floating
+ * point (x86 SSE2/AVX, Arm NEON or MVE, WebAssembly SIMD) and 1 elsewhere (a Cortex-M0/M3/M4/M7:
+ * a lane then buys nothing and costs 72 reals of stack); define it to override.
  */
 #ifndef TRICAL_LANES
+#if defined(__SSE2__) || defined(_M_X64) || defined(_M_AMD64) || defined(__AVX__) || defined(__ARM_NEON) || \
+    defined(__ARM_FEATURE_MVE) || defined(__wasm_simd128__) || defined(__ALTIVEC__) || defined(__VSX__) ||   \
+    defined(__riscv_vector)
 #define TRICAL_LANES 8
+#else
+#define TRICAL_LANES 1
+#endif
 #endif
 
 /** Library version. */
@@ -183,7 +191,7 @@ typedef struct {
     trical_real coverage_gap_deg;   /**< reason coverage when the largest empty cap of directions has a radius above
                                          this (degrees, in (0, 180]) */
     trical_real coverage_refuse_deg; /**< reason coverage refuses when that radius is above this (degrees, in
-                                          [coverage_gap_deg, 180]): the readings lie within a small cap */
+                                          (0, 180]): the readings lie within a small cap */
     trical_real planar_ratio;       /**< reason planar (refuses) when the smallest over the largest eigenvalue of the
                                          calibrated directions' scatter is below this, in [0, 1) */
     trical_real max_relative_se;    /**< reason undetermined (refuses) when a standard error of M (per |M|) or of b
@@ -324,7 +332,13 @@ typedef struct trical_stream trical_stream;
 /** The memory a firmware gives a magnetometer's stream by default: 4 KiB. */
 #define TRICAL_STREAM_DEFAULT_BYTES 4096
 
-/** Bytes of memory for a stream of capacity readings (0 when that overflows size_t). */
+/** Bytes of the stream's state at the start of its memory (an upper bound, checked at build time). */
+#define TRICAL_STREAM_STATE_BYTES 768
+
+/** Bytes of memory for a stream of capacity readings, as a constant expression (for static arrays). */
+#define TRICAL_STREAM_BYTES(capacity) (TRICAL_STREAM_STATE_BYTES + (capacity) * (3 * sizeof(trical_real) + 1))
+
+/** TRICAL_STREAM_BYTES(capacity), or 0 when that overflows size_t. */
 size_t trical_stream_bytes(size_t capacity);
 
 /** Readings a stream in bytes of memory holds. */
