@@ -703,6 +703,291 @@ static PyObject *py_status_str(PyObject *self, PyObject *arg) {
     return PyUnicode_FromString(trical_status_str((trical_status)v));
 }
 
+/* ------------------------------------------------------------ static-pose detection */
+
+typedef struct {
+    const char *name;
+    int is_size; /* size_t field, else trical_real */
+    size_t offset;
+} static_field;
+
+#define STATIC_FIELD(name, is_size) {#name, is_size, offsetof(trical_static_settings, name)}
+
+static const static_field static_fields[] = {
+    STATIC_FIELD(window, 1),       STATIC_FIELD(min_samples, 1), STATIC_FIELD(edge_blocks, 1),
+    STATIC_FIELD(accel_factor, 0), STATIC_FIELD(gyro_factor, 0), STATIC_FIELD(accel_floor, 0),
+    STATIC_FIELD(gyro_floor, 0),   STATIC_FIELD(motion_threshold, 0), STATIC_FIELD(max_noise, 0),
+};
+
+#define STATIC_FIELDS (sizeof static_fields / sizeof static_fields[0])
+
+static PyObject *static_settings_to_dict(const trical_static_settings *s) {
+    PyObject *d = PyDict_New();
+    if (!d) return NULL;
+    for (size_t i = 0; i < STATIC_FIELDS; i++) {
+        const char *base = (const char *)s + static_fields[i].offset;
+        PyObject *v = static_fields[i].is_size ? PyLong_FromSize_t(*(const size_t *)(const void *)base)
+                                               : PyFloat_FromDouble(*(const trical_real *)(const void *)base);
+        if (!v || PyDict_SetItemString(d, static_fields[i].name, v) < 0) {
+            Py_XDECREF(v);
+            Py_DECREF(d);
+            return NULL;
+        }
+        Py_DECREF(v);
+    }
+    return d;
+}
+
+/* Settings from a dict holding every field (static_default_settings() plus changes). */
+static int static_settings_from_dict(PyObject *dict, trical_static_settings *s) {
+    if (!PyDict_Check(dict)) {
+        PyErr_Format(PyExc_TypeError, "settings must be a dict, not %.100s", Py_TYPE(dict)->tp_name);
+        return -1;
+    }
+    if (PyDict_Size(dict) != (Py_ssize_t)STATIC_FIELDS) {
+        PyErr_Format(PyExc_TypeError, "static settings must hold exactly the %d keys of static_default_settings()",
+                     (int)STATIC_FIELDS);
+        return -1;
+    }
+    memset(s, 0, sizeof *s);
+    for (size_t i = 0; i < STATIC_FIELDS; i++) {
+        PyObject *v = PyDict_GetItemString(dict, static_fields[i].name); /* borrowed */
+        if (!v) {
+            PyErr_Format(PyExc_TypeError, "static setting '%s' is missing", static_fields[i].name);
+            return -1;
+        }
+        char *base = (char *)s + static_fields[i].offset;
+        if (static_fields[i].is_size) {
+            if (PyBool_Check(v) || !PyLong_Check(v)) {
+                PyErr_Format(PyExc_TypeError, "static setting '%s' must be an integer", static_fields[i].name);
+                return -1;
+            }
+            size_t n = PyLong_AsSize_t(v);
+            if (n == (size_t)-1 && PyErr_Occurred()) return -1;
+            *(size_t *)(void *)base = n;
+        } else {
+            double x = PyFloat_AsDouble(v);
+            if (x == -1.0 && PyErr_Occurred()) return -1;
+            *(trical_real *)(void *)base = (trical_real)x;
+        }
+    }
+    return 0;
+}
+
+/* An (N, 3) C-contiguous buffer of doubles, or a TypeError/ValueError naming `what`. */
+static int readings_buffer(PyObject *obj, Py_buffer *view, const char *what) {
+    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError, "%s must be a C-contiguous buffer of doubles of shape (N, 3), not %.100s", what,
+                     Py_TYPE(obj)->tp_name);
+        return -1;
+    }
+    if (!native_double_format(view->format) || view->itemsize != (Py_ssize_t)sizeof(double) || view->ndim != 2 ||
+        view->shape[1] != 3) {
+        PyErr_Format(PyExc_ValueError, "%s must be doubles of shape (N, 3)", what);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+PyDoc_STRVAR(static_default_settings_doc, "static_default_settings(window) -> dict\n"
+                                          "\n"
+                                          "trical_static_settings_default(window) as a dict keyed by the\n"
+                                          "trical_static_settings field names.");
+
+static PyObject *py_static_default_settings(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_ssize_t window;
+    if (!PyArg_ParseTuple(args, "n:static_default_settings", &window)) return NULL;
+    if (window < 0) {
+        PyErr_SetString(PyExc_ValueError, "window must be >= 0");
+        return NULL;
+    }
+    trical_static_settings s = trical_static_settings_default((size_t)window);
+    return static_settings_to_dict(&s);
+}
+
+PyDoc_STRVAR(static_detect_doc,
+             "static_detect(readings, gyro, settings) -> (intervals, report)\n"
+             "\n"
+             "trical_static_detect(): readings and gyro (or None) are (N, 3) C-contiguous\n"
+             "doubles, settings a dict as static_default_settings() returns it. intervals is a\n"
+             "list of (start, count, (mean x, y, z), (spread x, y, z)); report a dict keyed by\n"
+             "the trical_static_report field names. Raises Error(status, message).");
+
+static PyObject *py_static_detect(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *readings_obj, *gyro_obj, *settings_obj;
+    if (!PyArg_ParseTuple(args, "OOO:static_detect", &readings_obj, &gyro_obj, &settings_obj)) return NULL;
+    trical_static_settings settings;
+    if (static_settings_from_dict(settings_obj, &settings) < 0) return NULL;
+    Py_buffer view, gview;
+    if (readings_buffer(readings_obj, &view, "readings") < 0) return NULL;
+    const int has_gyro = gyro_obj != Py_None;
+    if (has_gyro) {
+        if (readings_buffer(gyro_obj, &gview, "gyro") < 0) {
+            PyBuffer_Release(&view);
+            return NULL;
+        }
+        if (gview.shape[0] != view.shape[0]) {
+            PyErr_Format(PyExc_ValueError, "gyro has %zd rows, readings %zd", gview.shape[0], view.shape[0]);
+            PyBuffer_Release(&gview);
+            PyBuffer_Release(&view);
+            return NULL;
+        }
+    }
+    const size_t n = (size_t)view.shape[0];
+    /* The intervals are disjoint and hold at least max(min_samples, 1) readings each. */
+    const size_t capacity = n / (settings.min_samples > 0 ? settings.min_samples : 1) + 1;
+    trical_static_interval *iv = PyMem_Malloc(capacity * sizeof *iv);
+    if (!iv) {
+        PyBuffer_Release(&view);
+        if (has_gyro) PyBuffer_Release(&gview);
+        return PyErr_NoMemory();
+    }
+    trical_static_report report;
+    memset(&report, 0, sizeof report);
+    trical_status status;
+    Py_BEGIN_ALLOW_THREADS
+    status = trical_static_detect((const trical_real *)view.buf, has_gyro ? (const trical_real *)gview.buf : NULL, n,
+                                  &settings, iv, capacity, &report);
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&view);
+    if (has_gyro) PyBuffer_Release(&gview);
+    if (status != TRICAL_OK) {
+        PyMem_Free(iv);
+        PyObject *exc = PyObject_CallFunction(TricalError, "is", (int)status, trical_status_str(status));
+        if (exc) {
+            PyErr_SetObject(TricalError, exc);
+            Py_DECREF(exc);
+        }
+        return NULL;
+    }
+    const size_t found = report.intervals < capacity ? report.intervals : capacity;
+    PyObject *list = PyList_New((Py_ssize_t)found);
+    for (size_t i = 0; list && i < found; i++) {
+        PyObject *item = Py_BuildValue("nn(ddd)(ddd)", (Py_ssize_t)iv[i].start, (Py_ssize_t)iv[i].count,
+                                       iv[i].mean[0], iv[i].mean[1], iv[i].mean[2], iv[i].spread[0],
+                                       iv[i].spread[1], iv[i].spread[2]);
+        if (!item) Py_CLEAR(list);
+        else PyList_SET_ITEM(list, (Py_ssize_t)i, item);
+    }
+    PyMem_Free(iv);
+    if (!list) return NULL;
+    PyObject *rep = Py_BuildValue("{s:n,s:n,s:n,s:d,s:d,s:d}", "intervals", (Py_ssize_t)report.intervals,
+                                  "still_samples", (Py_ssize_t)report.still_samples, "blocks",
+                                  (Py_ssize_t)report.blocks, "accel_floor", report.accel_floor, "gyro_floor",
+                                  report.gyro_floor, "motion", report.motion);
+    if (!rep) {
+        Py_DECREF(list);
+        return NULL;
+    }
+    return Py_BuildValue("(NN)", list, rep);
+}
+
+/* ------------------------------------------------------------ reading text logs */
+
+/* Byte classes of the reader (python/trical/io.py): the classes a token is made of last. */
+enum { B_OTHER, B_SPACE, B_NL, B_SIGN, B_DIGIT, B_DOT, B_E, B_WORD };
+
+static unsigned char byte_class(unsigned char c) {
+    if (c >= '0' && c <= '9') return B_DIGIT;
+    if (c == '.') return B_DOT;
+    if (c == '+' || c == '-') return B_SIGN;
+    if (c == 'e' || c == 'E') return B_E;
+    if ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_' || c >= 128) return B_WORD;
+    if (c == ' ' || c == '\t' || c == 0x0b || c == 0x0c) return B_SPACE;
+    if (c == '\n') return B_NL;
+    return B_OTHER;
+}
+
+PyDoc_STRVAR(scan_text_doc,
+             "scan_text(data) -> (shapes, numbers)\n"
+             "\n"
+             "One pass over the bytes of a text log (newline-terminated, LF only). shapes: every\n"
+             "line's shape, the lines joined by b'\\n' as in data: a number -> b'0', a word -> b'a',\n"
+             "a number with letters in it (12.5x) -> b'x', a run of blanks -> one b' ', other\n"
+             "bytes kept. A token is a run of digits, dots and letters; a sign belongs to it when\n"
+             "it leads a number (-5, +.5: not after a digit, dot or letter) or is an exponent's\n"
+             "(1e-5); an e/E between a mantissa and an exponent is the number's. numbers: data\n"
+             "with every byte that is not part of a number (and every newline) made a space.");
+
+static PyObject *py_scan_text(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer view;
+    if (PyObject_GetBuffer(arg, &view, PyBUF_SIMPLE) < 0) return NULL;
+    const unsigned char *b = view.buf;
+    const Py_ssize_t n = view.len;
+    PyObject *shapes = PyBytes_FromStringAndSize(NULL, n);
+    PyObject *numbers = PyBytes_FromStringAndSize(NULL, n);
+    if (!shapes || !numbers) {
+        Py_XDECREF(shapes);
+        Py_XDECREF(numbers);
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    unsigned char *out = (unsigned char *)PyBytes_AS_STRING(shapes);
+    unsigned char *num = (unsigned char *)PyBytes_AS_STRING(numbers);
+    Py_ssize_t len = 0;
+    Py_BEGIN_ALLOW_THREADS
+    Py_ssize_t tok_start = -1, tok_out = 0; /* the token in progress (tok_start >= 0): its first byte, its shape byte */
+    int tok_number = 0, tok_glued = 0, prev_tok = 0;
+#define CLS(j) ((j) >= 0 && (j) < n ? byte_class(b[j]) : (unsigned char)B_NL)
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const unsigned char c = byte_class(b[i]);
+        int tok = c >= B_DIGIT, exp_e = 0;
+        if (c == B_SIGN) {
+            const unsigned char p1 = CLS(i - 1), p2 = CLS(i - 2), n1 = CLS(i + 1), n2 = CLS(i + 2);
+            const int lead = p1 < B_DIGIT && (n1 == B_DIGIT || (n1 == B_DOT && n2 == B_DIGIT));
+            const int expo = p1 == B_E && (p2 == B_DIGIT || p2 == B_DOT) && n1 == B_DIGIT;
+            tok = lead || expo;
+        } else if (c == B_E) {
+            const unsigned char p1 = CLS(i - 1), n1 = CLS(i + 1), n2 = CLS(i + 2);
+            exp_e = (p1 == B_DIGIT || p1 == B_DOT) && (n1 == B_DIGIT || (n1 == B_SIGN && n2 == B_DIGIT));
+        }
+        if (tok_start >= 0 && !tok) { /* the token ended at i */
+            if (tok_number && tok_glued) {
+                out[tok_out] = 'x';
+                memset(num + tok_start, ' ', (size_t)(i - tok_start));
+            }
+            tok_start = -1;
+        }
+        if (tok) {
+            if (tok_start < 0) {
+                tok_start = i;
+                tok_out = len;
+                tok_number = c == B_DIGIT || c == B_DOT || c == B_SIGN;
+                tok_glued = 0;
+                out[len++] = tok_number ? '0' : 'a';
+            }
+            if (tok_number && (c == B_WORD || (c == B_E && !exp_e))) tok_glued = 1;
+            num[i] = tok_number ? b[i] : ' ';
+        } else {
+            num[i] = ' ';
+            if (c == B_SPACE) {
+                if (CLS(i + 1) != B_SPACE) out[len++] = ' ';
+            } else {
+                out[len++] = b[i];
+            }
+        }
+        prev_tok = tok;
+    }
+    if (tok_start >= 0 && tok_number && tok_glued) {
+        out[tok_out] = 'x';
+        memset(num + tok_start, ' ', (size_t)(n - tok_start));
+    }
+    (void)prev_tok;
+#undef CLS
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&view);
+    if (_PyBytes_Resize(&shapes, len) < 0) {
+        Py_DECREF(numbers);
+        return NULL;
+    }
+    return Py_BuildValue("(NN)", shapes, numbers);
+}
+
 static PyMethodDef methods[] = {
     {"calibrate", (PyCFunction)(void (*)(void))py_calibrate, METH_VARARGS | METH_KEYWORDS, calibrate_doc},
     {"default_settings", py_default_settings, METH_VARARGS, default_settings_doc},
@@ -719,6 +1004,9 @@ static PyMethodDef methods[] = {
     {"reason_name", py_reason_name, METH_O, reason_name_doc},
     {"verdict_name", py_verdict_name, METH_O, verdict_name_doc},
     {"status_str", py_status_str, METH_O, status_str_doc},
+    {"static_default_settings", py_static_default_settings, METH_VARARGS, static_default_settings_doc},
+    {"static_detect", py_static_detect, METH_VARARGS, static_detect_doc},
+    {"scan_text", py_scan_text, METH_O, scan_text_doc},
     {NULL, NULL, 0, NULL},
 };
 
@@ -788,6 +1076,7 @@ PyMODINIT_FUNC PyInit__trical(void) {
     CONSTANT("INIT_ELLIPSOID", TRICAL_INIT_ELLIPSOID);
     CONSTANT("INIT_SPHERE", TRICAL_INIT_SPHERE);
     CONSTANT("MIN_SAMPLES", TRICAL_MIN_SAMPLES);
+    CONSTANT("STATIC_MAX_EDGE", TRICAL_STATIC_MAX_EDGE);
     CONSTANT("LANES", TRICAL_LANES);
     CONSTANT("VERSION_MAJOR", TRICAL_VERSION_MAJOR);
     CONSTANT("VERSION_MINOR", TRICAL_VERSION_MINOR);
