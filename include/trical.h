@@ -132,7 +132,7 @@ typedef enum {
     TRICAL_REASON_FIELD_IMPLAUSIBLE = 1 << 6, /**< field_magnitude is outside [field_min, field_max] */
     TRICAL_REASON_OUTLIERS = 1 << 7,         /**< the residuals are heavy-tailed (kurtosis above outlier_kurtosis) */
     TRICAL_REASON_CLIPPING = 1 << 8,         /**< readings pile up at an axis' extreme value (ADC rails) */
-    TRICAL_REASON_MOTION = 1 << 9            /**< an accelerometer log that moved: use static-pose detection */
+    TRICAL_REASON_MOTION = 1 << 9            /**< an accelerometer log that moved (motion above motion_threshold): use static-pose detection */
 } trical_reason;
 
 /** Number of reasons (bits 0 .. TRICAL_REASON_COUNT - 1). */
@@ -204,6 +204,9 @@ typedef struct {
     trical_real max_misfit_ratio;   /**< AUTO: reason undetermined (refuses) for a smaller model whose residual RMS is
                                          above this times the full model's (>= 1): the data need the parameters it lacks */
     trical_real outlier_kurtosis;   /**< reason outliers when the residuals' kurtosis is above this (normal: 3; > 3) */
+    size_t motion_window;           /**< accelerometer: readings per block of the motion measure (0.5 s of readings;
+                                         0: off), trical_static_motion() */
+    trical_real motion_threshold;   /**< reason motion when that measure is above this (> 1; still poses give 1.3-1.9) */
     trical_real field_min;          /**< reason field_implausible when field_magnitude < field_min (input units; 0: off) */
     trical_real field_max;          /**< reason field_implausible when field_magnitude > field_max (input units; 0: off) */
 } trical_settings;
@@ -253,6 +256,7 @@ typedef struct {
     trical_real residual_rms;         /**< RMS of |M (y - b)| - 1 (= magnitude_rms_after) */
     trical_real residual_kurtosis;    /**< mean r^4 / (mean r^2)^2 of those residuals (normal: 3) */
     trical_real misfit_ratio;         /**< AUTO: residual_rms over the full model's (1 for the full model) */
+    trical_real motion;               /**< accelerometer: trical_static_motion() of the log (0: not measured) */
     int coverage_cells_hit;           /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit */
     trical_real coverage_fraction;    /**< coverage_cells_hit / TRICAL_COVERAGE_CELLS */
     trical_real coverage_gap_deg;     /**< angular radius of the largest empty cap of calibrated directions (degrees) */
@@ -461,7 +465,7 @@ typedef struct {
  * deviation, to count as moving), gyro_factor 1000 (the quietest gyro block is the sensor at
  * rest; a hand holding a pose moves the gyro's variance up to about 400 times that while the
  * accelerometer stays at its noise, and motion moves it 10^4 to 10^5 times: MPU-6050 recording),
- * floors learned, motion_threshold 3, max_noise 0.1 (a still accelerometer's noise is 0.1-1 %
+ * floors learned, motion_threshold 4.5, max_noise 0.1 (a still accelerometer's noise is 0.1-1 %
  * of 1 g, a noisy magnetometer's about 6 % of the field; a log that never rests, whose blocks
  * then all look alike, must not be taken for still).
  */

@@ -40,6 +40,8 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.max_residual = (trical_real)0.1;
     s.max_misfit_ratio = (trical_real)1.1;
     s.outlier_kurtosis = 10;
+    s.motion_window = 50; /* 0.5 s at 100 Hz; the CLI and Python set it from the sampling rate */
+    s.motion_threshold = trical_static_settings_default(50).motion_threshold; /* one threshold: static.c's */
     s.field_min = 0;
     s.field_max = 0;
     return s;
@@ -70,7 +72,7 @@ static trical_status check_settings(const trical_settings *s) {
              s->max_reading_se > 0 && isfinite(s->max_reading_se) && s->max_residual > 0 &&
              isfinite(s->max_residual) && s->max_misfit_ratio >= 1 && isfinite(s->max_misfit_ratio) &&
              s->outlier_kurtosis > 3 &&
-             isfinite(s->outlier_kurtosis) && s->field_min >= 0 && isfinite(s->field_min) && s->field_max >= 0 &&
+             isfinite(s->outlier_kurtosis) && s->motion_threshold > 1 && isfinite(s->motion_threshold) && s->field_min >= 0 && isfinite(s->field_min) && s->field_max >= 0 &&
              isfinite(s->field_max) && (s->field_max == 0 || s->field_max >= s->field_min);
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }
@@ -181,6 +183,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     result->scale = p.scale;
     memcpy(result->center, p.center, sizeof p.center);
     result->clipped = trical_clipping_count(&p);
+    if (s.sensor == TRICAL_SENSOR_ACCEL) result->motion = trical_static_log_motion(samples, n, s.motion_window);
 
     /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is
      * tried when a model is undetermined, planar or collapsed, or its solver failed. */

@@ -30,7 +30,10 @@ trical_static_settings trical_static_settings_default(size_t window) {
     s.gyro_factor = (trical_real)1000;
     s.accel_floor = 0;
     s.gyro_floor = 0;
-    s.motion_threshold = (trical_real)3;
+    /* Still-pose logs give 1.3-1.9, a slow continuous tumbling 3.9 (its calibration is good:
+     * 0.4 %), a handheld log 4.6 and logs with handling between poses 14-15 (their calibration
+     * from every row leaves 3.3-4.4 %). */
+    s.motion_threshold = (trical_real)4.5;
     s.max_noise = (trical_real)0.1;
     return s;
 }
@@ -273,4 +276,12 @@ trical_status trical_static_detect(const trical_real *readings, const trical_rea
         report->motion = motion;
     }
     return TRICAL_OK;
+}
+
+trical_real trical_static_log_motion(const trical_real *readings, size_t n, size_t window) {
+    const trical_static_settings settings = trical_static_settings_default(window);
+    trical_static_state st;
+    if (window < 2 || n < 2 * window || trical_static_init(&st, &settings, 0) != TRICAL_OK) return 0;
+    for (size_t k = 0; k < n; k++) trical_static_push(&st, readings + 3 * k, NULL, NULL);
+    return trical_static_motion(&st);
 }

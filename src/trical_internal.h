@@ -260,6 +260,9 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
 /** Readings stuck at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none pile up. */
 size_t trical_clipping_count(const trical_problem *p);
 
+/** trical_static_motion() of a whole log in blocks of window readings (static.c; 0 when too short). */
+trical_real trical_static_log_motion(const trical_real *readings, size_t n, size_t window);
+
 /** Sets r->reasons, r->refusing and r->verdict from r's measurements and s's thresholds (verdict.c). */
 void trical_verdict_judge(const trical_settings *s, const trical_problem *p, trical_result *r);
 

@@ -68,5 +68,6 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, tri
         add(r, TRICAL_REASON_FIELD_IMPLAUSIBLE, 0);
     if (r->residual_kurtosis > s->outlier_kurtosis) add(r, TRICAL_REASON_OUTLIERS, 0);
     if (r->clipped > 0) add(r, TRICAL_REASON_CLIPPING, 0);
+    if (r->motion > s->motion_threshold) add(r, TRICAL_REASON_MOTION, 0);
     r->verdict = r->refusing ? TRICAL_VERDICT_REFUSED : r->reasons ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD;
 }

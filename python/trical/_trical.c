@@ -27,7 +27,7 @@ static PyObject *TricalError; /* trical._trical.Error(status_code, message) */
 
 /* ------------------------------------------------------------ settings */
 
-typedef enum { FIELD_ENUM, FIELD_INT, FIELD_REAL } field_kind;
+typedef enum { FIELD_ENUM, FIELD_INT, FIELD_SIZE, FIELD_REAL } field_kind;
 
 typedef struct {
     const char *name;
@@ -61,6 +61,8 @@ static const settings_field settings_fields[] = {
     SETTING(max_residual, FIELD_REAL),
     SETTING(max_misfit_ratio, FIELD_REAL),
     SETTING(outlier_kurtosis, FIELD_REAL),
+    SETTING(motion_window, FIELD_SIZE),
+    SETTING(motion_threshold, FIELD_REAL),
     SETTING(field_min, FIELD_REAL),
     SETTING(field_max, FIELD_REAL),
 };
@@ -128,6 +130,11 @@ static int set_field(trical_settings *s, const settings_field *f, PyObject *valu
         return 0;
     }
     long lo = 0, hi = 0, v = 0;
+    if (f->kind == FIELD_SIZE) { /* a count that may be 0 */
+        if (int_from_object(value, f->name, 0, 2147483647L, &v) < 0) return -1;
+        *(size_t *)(void *)base = (size_t)v;
+        return 0;
+    }
     if (f->kind == FIELD_INT) {
         lo = 1;
         hi = 2147483647L;
@@ -245,6 +252,8 @@ static PyObject *settings_to_dict(const trical_settings *s) {
             v = PyFloat_FromDouble((double)*(const trical_real *)(const void *)base);
         else if (f->kind == FIELD_INT)
             v = PyLong_FromLong(*(const int *)(const void *)base);
+        else if (f->kind == FIELD_SIZE)
+            v = PyLong_FromSize_t(*(const size_t *)(const void *)base);
         else if (strcmp(f->name, "sensor") == 0)
             v = PyLong_FromLong((long)s->sensor);
         else if (strcmp(f->name, "method") == 0)
@@ -326,6 +335,7 @@ static PyObject *result_to_dict(const trical_result *r, trical_status status, co
         put(d, "residual_rms", PyFloat_FromDouble((double)r->residual_rms)) < 0 ||
         put(d, "residual_kurtosis", PyFloat_FromDouble((double)r->residual_kurtosis)) < 0 ||
         put(d, "misfit_ratio", PyFloat_FromDouble((double)r->misfit_ratio)) < 0 ||
+        put(d, "motion", PyFloat_FromDouble((double)r->motion)) < 0 ||
         put(d, "coverage_cells_hit", PyLong_FromLong((long)r->coverage_cells_hit)) < 0 ||
         put(d, "coverage_fraction", PyFloat_FromDouble((double)r->coverage_fraction)) < 0 ||
         put(d, "coverage_gap_deg", PyFloat_FromDouble((double)r->coverage_gap_deg)) < 0 ||

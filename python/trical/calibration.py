@@ -119,6 +119,7 @@ _SETTING_RANGES = (
     "collapse_ratio in [0, 1), min_spread in [0, 1), coverage_gap_deg in (0, 180], "
     "coverage_refuse_deg in (0, 180], planar_ratio in [0, 1), "
     "max_relative_se > 0, max_reading_se > 0, max_residual > 0, max_misfit_ratio >= 1, outlier_kurtosis > 3, "
+    "motion_window >= 0, motion_threshold > 1, "
     "field_min >= 0, field_max = 0 or >= field_min"
 )
 
@@ -138,6 +139,7 @@ _METRIC_KEYS = (
     "reading_se",
     "misfit_ratio",
     "planar_ratio",
+    "motion",
 )
 
 

@@ -475,7 +475,8 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     if static:
         samples, static_note = still_readings(samples, rate, window, min_duration)
     cal = run_calibration(samples, sensor, method, force=force, require=require, model=model, units=units,
-                          field=field, canonical=canonical, input_unit=input_unit, output_unit=output_unit)
+                          field=field, canonical=canonical, input_unit=input_unit, output_unit=output_unit,
+                          motion_window=motion_window(samples, rate, window))
     files: Dict[str, Union[str, bytes]] = {}
     if output is not None and output != "-":
         files[output] = calibration_json(cal)
@@ -488,8 +489,6 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
         click.echo(static_note, err=to_stdout)
     for path in files:
         click.echo(f"  wrote {path}", err=to_stdout)
-    if not static and sensor == "accel":
-        warn_motion(samples, rate, window)
     if to_stdout:
         click.echo(calibration_json(cal), nl=False)
     warn_reasons(cal)
@@ -690,23 +689,13 @@ def still_readings(samples: Samples, rate: Optional[float], window: float,
     return still, note
 
 
-def warn_motion(samples: Samples, rate: Optional[float], window: float) -> None:
-    """Warn when an accelerometer log moved while recording (the motion measure of the C core's
-    static-pose detector): such readings hold the motion's acceleration as well as gravity."""
+def motion_window(samples: Samples, rate: Optional[float], window: float) -> int:
+    """Readings per block of the C core's motion measure (reason ``motion``): window seconds at the
+    log's rate (--rate, a time column or a preamble line); 50 readings (0.5 s at 100 Hz) without
+    one: the measure compares blocks of the same log with each other, so their length matters
+    little."""
     hz = rate if rate is not None else samples.rate
-    # Without a rate the blocks are 50 readings (0.5 s at 100 Hz): the measure compares
-    # blocks of the same log with each other, so their length matters little.
-    hz_used = float(hz) if hz is not None else 100.0
-    if samples.data.shape[0] < 4 * max(2, int(round(window * hz_used))):
-        return
-    poses = detect_static(samples.data, hz_used, None, window=window)
-    if poses.has_motion:
-        click.echo(
-            f"trical: warning: the accelerometer moved while recording: |reading| varies "
-            f"{poses.motion:.3g}x its noise in the quietest {window:g} s block (threshold "
-            f"{poses.motion_threshold:g}), and readings taken in motion hold the motion's "
-            f"acceleration as well as gravity; calibrate from the still intervals with --static "
-            f"('trical poses' lists them)", err=True)
+    return 50 if hz is None else max(2, int(round(window * float(hz))))
 
 
 def poses_csv(poses, samples: Samples) -> str:

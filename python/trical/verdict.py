@@ -101,8 +101,10 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
         return (f"{r['clipped']} readings sit at an axis' extreme value (the ADC's rails or an overflow marker): "
                 "use a larger measuring range, or remove those readings")
     if code == "motion":
-        return ("the accelerometer moved while recording (its magnitude varies far beyond its still-window noise): "
-                "use --static to calibrate on the still intervals only")
+        return (f"the accelerometer moved while recording: |reading| varies {r['motion']:.3g}x its noise in the "
+                f"quietest block (limit {r['settings']['motion_threshold']:g}), and readings taken in motion hold "
+                "the motion's acceleration as well as gravity: calibrate from the still intervals with --static "
+                "('trical poses' lists them), or trical.detect_static()")
     return code  # pragma: no cover (every code has a message above)
 
 

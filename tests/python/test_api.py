@@ -51,7 +51,8 @@ def test_module_surface():
         "lambda_", "initial_step", "armijo_alpha", "backtrack_beta", "max_iterations", "max_backtracks",
         "relative_tolerance", "gradient_tolerance", "step_tolerance", "collapse_ratio", "min_spread",
         "coverage_gap_deg", "coverage_refuse_deg", "planar_ratio", "max_relative_se", "max_reading_se",
-        "max_residual", "max_misfit_ratio", "outlier_kurtosis", "field_min", "field_max",
+        "max_residual", "max_misfit_ratio", "outlier_kurtosis", "motion_window", "motion_threshold",
+        "field_min", "field_max",
     }
     assert trical.MODELS == ("full", "diagonal", "offset", "auto") and trical.DEFAULT_MODEL == "auto"
     assert issubclass(trical.RefusedError, trical.CalibrationError)
@@ -118,7 +119,7 @@ def test_result_fields(mag_data):
     assert set(cal.metrics) == {
         "samples", "magnitude_rms_before", "magnitude_rms_after", "condition_number", "singular_ratio",
         "growth_ratio", "direction_spread", "residual_kurtosis", "relative_se", "reading_se", "misfit_ratio",
-        "planar_ratio",
+        "planar_ratio", "motion",
     }
     assert cal.metrics["samples"] == len(y)
     assert cal.metrics["magnitude_rms_after"] < 0.02 < cal.metrics["magnitude_rms_before"]
@@ -431,7 +432,8 @@ def test_binding_default_settings():
         "sensor", "method", "canonical", "model", "lambda", "initial_step", "armijo_alpha", "backtrack_beta",
         "max_iterations", "max_backtracks", "relative_tolerance", "gradient_tolerance", "step_tolerance",
         "collapse_ratio", "min_spread", "coverage_gap_deg", "coverage_refuse_deg", "planar_ratio",
-        "max_relative_se", "max_reading_se", "max_residual", "max_misfit_ratio", "outlier_kurtosis", "field_min", "field_max",
+        "max_relative_se", "max_reading_se", "max_residual", "max_misfit_ratio", "outlier_kurtosis",
+        "motion_window", "motion_threshold", "field_min", "field_max",
     ]
     assert (s["sensor"], s["method"], s["canonical"]) == (1, 0, 0)
     assert (s["lambda"], s["initial_step"], s["armijo_alpha"], s["backtrack_beta"]) == (1.0, 1.0, 0.3, 0.5)

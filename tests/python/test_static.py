@@ -264,7 +264,7 @@ def test_time_column_gives_the_rate(tmp_path):
 def test_motion_warning_without_static(tmp_path):
     r = run_trical("calibrate", MPU_BUNDLED, "--sensor", "accel")
     assert r.returncode == 0
-    assert "warning: the accelerometer moved while recording" in r.stderr and "--static" in r.stderr
+    assert "warning: motion: the accelerometer moved while recording" in r.stderr and "--static" in r.stderr
     # a log of still poses: no warning
     acc, _, truth, _ = synthetic_log(poses=12)
     path = tmp_path / "still.csv"
