@@ -7,7 +7,7 @@
  *
  *        by Levenberg-Marquardt over the 9 calibration parameters and the N
  *        directions (2 degrees of freedom each, on the sphere), with the directions
- *        eliminated by the Schur complement so that an iteration costs O(N).
+ *        eliminated by the Schur complement so that an iteration costs one pass.
  *
  * Gauge. The data cannot see T -> T Q, n_k -> Q^T n_k for a rotation Q. Every
  * T is P Q with P = (T T^T)^(1/2) symmetric positive definite (left polar
@@ -25,55 +25,76 @@
  *     dr/dT_ii = -n_i e_i,  dr/dT_ij = -(n_j e_i + n_i e_j),  dr/dh = -I,
  *     dr/dd_k  = -T E_k     (the derivative of the retraction at d = 0 is E_k).
  *
- * One iteration. With J_k = [J_qk (3x9), J_dk (3x2)], the damped normal
- * equations are [[A, B],[B^T, D]] [dq; d] = -[g_q; g_d], A = sum J_qk^T J_qk,
- * B_k = J_qk^T J_dk, D block-diagonal with D_k = J_dk^T J_dk, g = J^T r. Damping
- * is Marquardt's on the whole system: every diagonal entry, of A and of each
- * D_k, is multiplied by (1 + mu); it is exactly LM on the 9 + 2N parameters,
- * solved by block elimination. Pass 1 accumulates the 9x9 Schur complement
- *     S = A + mu diag(A) - sum_k B_k D_k^-1 B_k^T = sum_k J_qk^T W_k J_qk + mu diag(A),
- *     W_k = I - J_dk D_k^-1 J_dk^T      (D_k damped; 3x3 per sample),
- * and the reduced right-hand side -sum_k J_qk^T W_k r_k; trical_cholesky_solve
- * gives dq; pass 2 back-substitutes d_k = -D_k^-1 J_dk^T (r_k + J_qk dq),
- * retracts n_k into the trial buffer and sums the trial cost. Per-sample
- * quantities are recomputed in each pass, never stored. A rejected trial
- * (cost increased, or S not positive definite) multiplies mu by 10 and repeats
- * both passes; an accepted one divides it by 10 (floor 1e-9).
+ * One step. With J_k = [J_qk (3x9), J_dk (3x2)], the Gauss-Newton equations are
+ * [[A, B],[B^T, D]] [dq; d] = -[g_q; g_d], A = sum J_qk^T J_qk, B_k = J_qk^T J_dk,
+ * D block-diagonal with D_k = J_dk^T J_dk, g = J^T r. Eliminating d leaves
+ *     S dq = -sum_k J_qk^T W_k r_k,   S = sum_k J_qk^T W_k J_qk,
+ *     W_k = I - J_dk D_k^-1 J_dk^T,
+ * and d_k = -D_k^-1 J_dk^T (r_k + J_qk dq). W_k is the orthogonal projector onto
+ * the normal of the plane T E_k spans; for symmetric T that normal is
+ * u_k = T^-1 n_k / |T^-1 n_k| ((T e)^T T^-1 n = e^T n = 0), so W_k = u_k u_k^T and
+ * each reading adds one rank-one term c c^T, c = [N^T u_k; u_k] (N the 3x6 matrix
+ * of columns N_a = -dr/dT_a), to S and c (u_k . r_k) to the right-hand side: the
+ * 9x9 normal equations of gn's shape (trical_normal_add). Likewise the direction
+ * step E_k d_k, the least-squares t in the tangent plane of |T t - x_k|^2 with
+ * x_k = r_k + J_qk dq, is T^-1 (x_k - u_k (u_k . x_k)): no tangent basis in the
+ * passes (only in the test hooks, which define the same steps in coordinates).
+ * Levenberg-Marquardt damps the 9 parameters: S + mu diag(S) (Marquardt's scaling);
+ * the directions are left undamped, so that S does not depend on mu and a rejected
+ * step costs only a 9x9 solve and the trial pass.
+ *
+ * One pass (ml_pass). At (q, n_k) and the step dq it moves every direction by its
+ * d_k, writes the trial directions, sums the trial cost and, at the trial point,
+ * the next S and right-hand side, |grad C|^2 (over all 9 + 2N parameters, grad C
+ * = 2 J^T r; |E^T x|^2 = |x|^2 - (n . x)^2 for the direction part) and the
+ * directions' own model decrease sum |r_k|^2 - (u_k . r_k)^2. An accepted step
+ * therefore needs no second pass. The model |r + J_q dq + J_d d|^2 minimised over
+ * d is sum r^T W r + 2 dq^T b + dq^T S dq with b = sum J_q^T W r, so the decrease
+ * the Gauss-Newton model predicts for the step is
+ *     sum (|r_k|^2 - (u_k . r_k)^2) - 2 dq^T b - dq^T S dq.
+ * Sums run in TRICAL_LANES lanes in a fixed order, branch-free (the same bits in
+ * every dispatched build).
  *
  * Start. `gn` runs first on the same problem, settings and initial estimate
- * (trical_solver_gn.solve); then T = H^-1, h = H^-1 v, n_k = normalize(H z_k - v).
- * Exception: gn's cost has the degenerate minimum H -> 0 (NOTES.md) and C has not;
- * when gn collapsed toward it (sigma_min(H) below collapse_ratio times its value at
- * the initial estimate, the test calibrate.c applies afterwards), ml starts from the
- * initial estimate instead (gn's iterations still count). On poorly covered
- * magnetometer data (90-degree caps, strong soft iron) that turns a collapse into
- * a calibration. The result is H = T^-1, v = T^-1 h (symmetric H).
+ * (trical_solver_gn.solve); then T = H^-1, h = H^-1 v, and the first pass (with
+ * dq = 0) takes n_k = normalize(H z_k - v) and moves it by its Gauss-Newton step
+ * d_k for that (T, h). Exception: gn's cost has the degenerate minimum H -> 0
+ * (NOTES.md) and C has not; when gn collapsed toward it (sigma_min(H) below
+ * collapse_ratio times its value at the initial estimate, the test calibrate.c
+ * applies afterwards), ml starts from the initial estimate instead (gn's
+ * iterations still count), more damped (mu 1e-3 instead of 1e-6). On poorly
+ * covered magnetometer data (90-degree caps, strong soft iron) that turns a
+ * collapse into a calibration. The result is H = T^-1, v = T^-1 h (symmetric H).
  *
  * Report. iterations = gn's iterations + ml's iterations, and the iteration cap
  * (settings max_iterations) applies to that total: ml gets what gn left. Stop
- * rules are gn's, applied to C: relative decrease of C <= relative_tolerance,
- * |grad C| <= gradient_tolerance * sqrt(N) with grad C = 2 J^T r over all
- * 9 + 2N parameters, the cap, or stalled when mu exceeds 1e12. stop_reason and
- * converged are those of the ml phase; final_cost is C (the ML cost).
+ * rules are gn's, applied to C: |grad C| <= gradient_tolerance * sqrt(N); the
+ * decrease the model predicts for the undamped step at most relative_tolerance C
+ * (the pass that would confirm it is saved: the parameters are at the minimum to
+ * working precision); a step's decrease at most relative_tolerance C; the cap; or
+ * stalled when mu exceeds 1e12. (gn's "settled" rule is not used: ml runs to
+ * working precision.) stop_reason and converged are those of the ml phase;
+ * final_cost is C (the ML cost).
  *
  * Trace. Entry k is still the point after iteration k of the total count:
  * entries 0 .. g-1 (g = gn's iterations) are gn's cost F = sum (|H z - v| - 1)^2,
- * entry g is C at the ml start (the gn solution, or the initial estimate after a
- * gn collapse; it replaces gn's last entry),
- * entries g+1 .. are C after each ml iteration; cost_other is NAN throughout.
- * The cost function therefore changes at entry g.
+ * entry g is C at the ml start (after the first pass's direction steps; it
+ * replaces gn's last entry), entries g+1 .. are C after each ml iteration;
+ * cost_other is NAN throughout. The cost function therefore changes at entry g.
  *
  * Memory: 6 N reals of workspace (the directions n_k, 3N, and the trial
- * directions of pass 2, 3N; the two buffers swap on acceptance), or gn's
+ * directions of the pass, 3N; the two buffers swap on acceptance), or gn's
  * workspace if that is larger (gn runs before the buffers are used). Everything
- * else is O(1) on the stack.
+ * else is O(1) on the stack (about 70 TRICAL_LANES reals of lane sums).
  */
 #include "trical_internal.h"
 
 #include <string.h>
 
 #define ML_P 9
-#define ML_MU_START ((trical_real)1e-3)
+/* Nearly undamped from gn's solution (a close start), more from the initial estimate. */
+#define ML_MU_START ((trical_real)1e-6)
+#define ML_MU_FAR ((trical_real)1e-3)
 #define ML_MU_MAX ((trical_real)1e12)
 #define ML_MU_MIN (ML_MU_START * (trical_real)1e-6)
 
@@ -173,138 +194,155 @@ void trical_ml_residual_jacobian(const trical_real q[9], const trical_real z[3],
     }
 }
 
-/* The damped inverse of D_k = G^T G (diagonal times 1 + mu): inv = [i00 i01; i01 i11]. */
-static int ml_block_inverse(const ml_sample *s, trical_real mu, trical_real inv[3]) {
-    trical_real a = dot3(s->g1, s->g1) * (1 + mu);
-    trical_real b = dot3(s->g1, s->g2);
-    trical_real c = dot3(s->g2, s->g2) * (1 + mu);
-    trical_real det = a * c - b * b;
-    if (!(det > 0)) return 0;
-    trical_real f = 1 / det;
-    inv[0] = c * f;
-    inv[1] = -b * f;
-    inv[2] = a * f;
-    return 1;
+/* ------------------------------------------------------------------ passes */
+
+/* The points a pass works at: the current (T, h) with T^-1, and the trial (T + dT, h + dh)
+ * with its inverse. */
+typedef struct {
+    trical_real T[3][3], Ti[3][3], h[3];
+    trical_real Tt[3][3], Tti[3][3], ht[3];
+} ml_points;
+
+/* What a pass sums at the trial point: S (9x9, row-major, both triangles) and the right-hand
+ * side rhs = -sum J_q^T W r of S dq = rhs, the cost C, the directions' model decrease
+ * sum |r|^2 - (u . r)^2, and |grad C|^2. */
+typedef struct {
+    trical_real S[ML_P * ML_P], rhs[ML_P];
+    trical_real cost, direction_decrease, grad2;
+} ml_sums;
+
+/* x / |x|, or 0 for x = 0 (the unused lanes of a block), branch-free. */
+static inline void ml_unit(trical_real x[3]) {
+    const trical_real len = TRICAL_SQRT(dot3(x, x));
+    const trical_real inv = len > 0 ? 1 / len : 0;
+    x[0] *= inv;
+    x[1] *= inv;
+    x[2] *= inv;
 }
 
-/* Pass 1 at (q, dirs) with damping mu: the Schur complement S (9x9, row-major)
- * and the reduced right-hand side rhs. When grad2 is not NULL it receives
- * |grad C|^2 (independent of mu).
- *
- * With J_q = -[N | I] (N the 3x6 matrix of columns N_a), the contribution
- * J_q^T W J_q is [[N^T W N, N^T W], [W N, W]] and -J_q^T W r = [N^T W r; W r];
- * N's columns have one or two non-zeros, which the products below exploit
- * (trical_ml_residual_jacobian() builds J_q from the same trical_sym_gradient()).
- * diag(A) = diag(J_q^T J_q) needs only the sums of n_i^2. */
-static trical_status ml_normal(const trical_problem *p, const trical_real q[ML_P], const trical_real *dirs,
-                               trical_real mu, trical_real S[ML_P * ML_P], trical_real rhs[ML_P],
-                               trical_real *grad2) {
-    trical_real T[3][3], gq[ML_P], nn[3] = {0, 0, 0}, gd2 = 0;
-    ml_matrix(q, T);
-    memset(S, 0, ML_P * ML_P * sizeof *S);
-    memset(rhs, 0, ML_P * sizeof *rhs);
-    memset(gq, 0, sizeof gq);
-    for (size_t k = 0; k < p->n; k++) {
-        trical_real z[3], inv[3], W[3][3], wr[3], WN[6][3], t[6];
-        const trical_real *n = dirs + 3 * k;
-        ml_sample s;
-        trical_problem_scaled(p, k, z);
-        ml_eval(T, q + 6, z, n, &s);
-        if (!ml_block_inverse(&s, mu, inv)) return TRICAL_ERROR_SINGULAR;
-        /* g_d = J_d^T r = -G^T r. */
-        trical_real t1 = dot3(s.g1, s.r), t2 = dot3(s.g2, s.r);
-        gd2 += t1 * t1 + t2 * t2;
-        /* W = I - G D^-1 G^T. */
-        for (int i = 0; i < 3; i++)
-            for (int j = i; j < 3; j++) {
-                trical_real a = inv[0] * s.g1[j] + inv[1] * s.g2[j];
-                trical_real b = inv[1] * s.g1[j] + inv[2] * s.g2[j];
-                W[i][j] = W[j][i] = (trical_real)(i == j) - (s.g1[i] * a + s.g2[i] * b);
+/* One pass (see the file comment). start: the directions are not read but taken as
+ * normalize(T^-1 (z - h)) = normalize(H z - v) (and pt's trial point is its current one).
+ * The moved directions go to out. */
+TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt, const trical_real *dirs, int start,
+                                trical_real *out, ml_sums *res) {
+    enum { L = TRICAL_LANES };
+    trical_normal ne = {{{0}}, {{0}}};
+    trical_real cost[L] = {0}, dec[L] = {0}, gq[ML_P][L] = {{0}}, gd2[L] = {0};
+    for (size_t k0 = 0; k0 < p->n; k0 += L) {
+        trical_real z[3][L], valid[L], nb[3][L], d[ML_P][L], s[L];
+        trical_problem_block(p, k0, z, valid);
+        const size_t used = p->n - k0 < L ? p->n - k0 : L;
+        if (!start) {
+            for (size_t l = 0; l < used; l++)
+                for (int i = 0; i < 3; i++) nb[i][l] = dirs[3 * (k0 + l) + i];
+            for (size_t l = used; l < L; l++) nb[0][l] = 1, nb[1][l] = nb[2][l] = 0;
+        }
+        for (int l = 0; l < L; l++) {
+            const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
+            trical_real n[3], m[3], x[3], t[3], nt[3], e[3], u[3], c[ML_P], g[6], Te[3];
+            if (start) {
+                const trical_real w[3] = {zl[0] - pt->h[0], zl[1] - pt->h[1], zl[2] - pt->h[2]};
+                trical_mat3_vec(pt->Ti, w, n);
+                ml_unit(n);
+            } else {
+                n[0] = nb[0][l];
+                n[1] = nb[1][l];
+                n[2] = nb[2][l];
             }
-        /* W N: (W N_b)_i = N_b . W[i] (W symmetric: W[i] is row and column i). */
-        for (int i = 0; i < 3; i++) {
-            trical_sym_gradient(n, W[i], t);
-            for (int b = 0; b < 6; b++) WN[b][i] = t[b];
+            /* The direction's step at (T, h) for the trial parameters: x = z - Tt n - ht = r + J_q dq,
+             * t = T^-1 (x - m (m . x) / |m|^2) with m = T^-1 n (the normal, unnormalised). */
+            trical_mat3_vec(pt->Ti, n, m);
+            trical_mat3_vec(pt->Tt, n, t);
+            for (int i = 0; i < 3; i++) x[i] = zl[i] - t[i] - pt->ht[i];
+            const trical_real mm = dot3(m, m);
+            const trical_real f = (mm > 0 ? 1 / mm : 0) * dot3(m, x);
+            for (int i = 0; i < 3; i++) x[i] -= f * m[i];
+            trical_mat3_vec(pt->Ti, x, t);
+            for (int i = 0; i < 3; i++) nt[i] = n[i] + t[i];
+            ml_unit(nt);
+            /* At the trial point: e = z - Tt nt - ht, u = Tt^-1 nt / |Tt^-1 nt|, the rank-one term
+             * c c^T with c = [N^T u; u], c (u . e) on the right-hand side. */
+            trical_mat3_vec(pt->Tt, nt, t);
+            for (int i = 0; i < 3; i++) e[i] = (zl[i] - t[i] - pt->ht[i]) * valid[l];
+            trical_mat3_vec(pt->Tti, nt, u);
+            ml_unit(u);
+            for (int i = 0; i < 3; i++) u[i] *= valid[l];
+            trical_sym_gradient(nt, u, c);
+            c[6] = u[0];
+            c[7] = u[1];
+            c[8] = u[2];
+            const trical_real ue = dot3(u, e), e2 = dot3(e, e);
+            cost[l] += e2;
+            dec[l] += e2 - ue * ue;
+            /* grad C / 2 = J^T r: over q, -[N^T e; e]; over d, -E^T Tt e with |E^T y|^2 = |y|^2 - (nt . y)^2. */
+            trical_sym_gradient(nt, e, g);
+            for (int a = 0; a < 6; a++) gq[a][l] += g[a];
+            for (int i = 0; i < 3; i++) gq[6 + i][l] += e[i];
+            trical_mat3_vec(pt->Tt, e, Te);
+            const trical_real nTe = dot3(nt, Te);
+            gd2[l] += dot3(Te, Te) - nTe * nTe;
+            for (int a = 0; a < ML_P; a++) d[a][l] = c[a];
+            s[l] = ue;
+            for (int i = 0; i < 3; i++) nb[i][l] = nt[i];
         }
-        for (int b = 0; b < 6; b++) {
-            trical_sym_gradient(n, WN[b], t); /* t[a] = N_a . W N_b */
-            for (int a = 0; a <= b; a++) S[ML_P * a + b] += t[a];
-            for (int i = 0; i < 3; i++) S[ML_P * b + 6 + i] += WN[b][i];
-        }
-        for (int i = 0; i < 3; i++)
-            for (int j = i; j < 3; j++) S[ML_P * (6 + i) + 6 + j] += W[i][j];
-        trical_mat3_vec(W, s.r, wr);
-        trical_sym_gradient(n, wr, t);
-        for (int a = 0; a < 6; a++) rhs[a] += t[a];
-        for (int i = 0; i < 3; i++) rhs[6 + i] += wr[i];
-        for (int i = 0; i < 3; i++) nn[i] += n[i] * n[i];
-        if (grad2) {
-            trical_sym_gradient(n, s.r, t);
-            for (int a = 0; a < 6; a++) gq[a] += t[a];
-            for (int i = 0; i < 3; i++) gq[6 + i] += s.r[i];
-        }
+        trical_normal_add(&ne, d, s);
+        for (size_t l = 0; l < used; l++)
+            for (int i = 0; i < 3; i++) out[3 * (k0 + l) + i] = nb[i][l];
     }
-    /* Marquardt damping of A's diagonal: |N_a|^2 summed, and N for the offset. */
-    const trical_real diagA[ML_P] = {nn[0], nn[1], nn[2], nn[0] + nn[1], nn[0] + nn[2], nn[1] + nn[2],
-                                     (trical_real)p->n, (trical_real)p->n, (trical_real)p->n};
+    trical_normal_sum(&ne, res->S, res->rhs);
+    res->cost = trical_lanes_sum(cost);
+    res->direction_decrease = trical_lanes_sum(dec);
+    trical_real g2 = trical_lanes_sum(gd2);
     for (int a = 0; a < ML_P; a++) {
-        S[ML_P * a + a] += mu * diagA[a];
-        for (int b = 0; b < a; b++) S[ML_P * a + b] = S[ML_P * b + a];
+        const trical_real ga = trical_lanes_sum(gq[a]);
+        g2 += ga * ga;
     }
-    if (grad2) {
-        trical_real g2 = gd2;
-        for (int a = 0; a < ML_P; a++) g2 += gq[a] * gq[a];
-        *grad2 = 4 * g2; /* grad C = 2 J^T r; the signs of g_q do not matter here */
-    }
-    return TRICAL_OK;
+    res->grad2 = 4 * g2; /* grad C = 2 J^T r */
 }
 
-/* Pass 2: back-substitute the direction steps for the parameter step dq at
- * damping mu, write the trial directions and return the trial cost. */
-static trical_real ml_trial(const trical_problem *p, const trical_real q[ML_P], const trical_real dq[ML_P],
-                            const trical_real *dirs, trical_real mu, trical_real *dirs_out) {
-    trical_real T[3][3], dT[3][3], Tt[3][3], qt[ML_P], cost = 0;
+/* The start pass: directions from (T, h), moved by their step at dq = 0. */
+TRICAL_PASS static void ml_pass_start(const trical_problem *p, const ml_points *pt, trical_real *out,
+                                      ml_sums *res) {
+    ml_pass_body(p, pt, NULL, 1, out, res);
+}
+
+/* A trial pass: the directions dirs moved for the step to pt's trial point. */
+TRICAL_PASS static void ml_pass(const trical_problem *p, const ml_points *pt, const trical_real *dirs,
+                                trical_real *out, ml_sums *res) {
+    ml_pass_body(p, pt, dirs, 0, out, res);
+}
+
+/* The points of a pass from q and the step dq: T, T^-1, h and the same at q + dq. */
+static trical_status ml_points_at(const trical_real q[ML_P], const trical_real dq[ML_P], ml_points *pt) {
+    trical_real qt[ML_P];
     for (int a = 0; a < ML_P; a++) qt[a] = q[a] + dq[a];
-    ml_matrix(q, T);
-    ml_matrix(dq, dT);
-    ml_matrix(qt, Tt);
-    for (size_t k = 0; k < p->n; k++) {
-        trical_real z[3], inv[3], x[3], dTn[3], nt[3], Tnt[3];
-        const trical_real *n = dirs + 3 * k;
-        ml_sample s;
-        trical_problem_scaled(p, k, z);
-        ml_eval(T, q + 6, z, n, &s);
-        if (!ml_block_inverse(&s, mu, inv)) return (trical_real)NAN; /* pass 1 would have failed */
-        /* x = r + J_q dq = r - dT n - dh;  d = -D^-1 J_d^T x = D^-1 G^T x. */
-        trical_mat3_vec(dT, n, dTn);
-        for (int i = 0; i < 3; i++) x[i] = s.r[i] - dTn[i] - dq[6 + i];
-        trical_real t1 = dot3(s.g1, x), t2 = dot3(s.g2, x);
-        trical_real d1 = inv[0] * t1 + inv[1] * t2, d2 = inv[1] * t1 + inv[2] * t2;
-        for (int i = 0; i < 3; i++) nt[i] = n[i] + d1 * s.e1[i] + d2 * s.e2[i];
-        ml_normalize(nt);
-        memcpy(dirs_out + 3 * k, nt, sizeof nt);
-        trical_mat3_vec(Tt, nt, Tnt);
-        for (int i = 0; i < 3; i++) {
-            trical_real e = z[i] - Tnt[i] - qt[6 + i];
-            cost += e * e;
-        }
-    }
-    return cost;
+    ml_matrix(q, pt->T);
+    ml_matrix(qt, pt->Tt);
+    memcpy(pt->h, q + 6, sizeof pt->h);
+    memcpy(pt->ht, qt + 6, sizeof pt->ht);
+    trical_status st = trical_mat3_inverse(pt->T, pt->Ti);
+    if (st != TRICAL_OK) return st;
+    return trical_mat3_inverse(pt->Tt, pt->Tti);
 }
 
-static trical_real ml_cost(const trical_problem *p, const trical_real q[ML_P], const trical_real *dirs) {
-    trical_real T[3][3], cost = 0;
-    ml_matrix(q, T);
-    for (size_t k = 0; k < p->n; k++) {
-        trical_real z[3], Tn[3];
-        trical_problem_scaled(p, k, z);
-        trical_mat3_vec(T, dirs + 3 * k, Tn);
-        for (int i = 0; i < 3; i++) {
-            trical_real e = z[i] - Tn[i] - q[6 + i];
-            cost += e * e;
-        }
+/* The one place the damped 9x9 Schur system is formed and solved: (S + mu diag(S)) dq = rhs. */
+static trical_status ml_step(const ml_sums *at, trical_real mu, trical_real dq[ML_P]) {
+    trical_real A[ML_P * ML_P];
+    memcpy(A, at->S, sizeof A);
+    for (int a = 0; a < ML_P; a++) A[ML_P * a + a] += mu * at->S[ML_P * a + a];
+    return trical_cholesky_solve(A, ML_P, at->rhs, dq);
+}
+
+/* The decrease of C the Gauss-Newton model predicts for the step dq (directions moved by
+ * their d_k): sum (|r|^2 - (u . r)^2) + 2 dq^T rhs - dq^T S dq. */
+static trical_real ml_model_decrease(const ml_sums *at, const trical_real dq[ML_P]) {
+    trical_real sum = at->direction_decrease;
+    for (int a = 0; a < ML_P; a++) {
+        trical_real row = 0;
+        for (int b = 0; b < ML_P; b++) row += at->S[ML_P * a + b] * dq[b];
+        sum += dq[a] * (2 * at->rhs[a] - row);
     }
-    return cost;
+    return sum;
 }
 
 static size_t ml_workspace(size_t n) {
@@ -312,7 +350,6 @@ static size_t ml_workspace(size_t n) {
     size_t gn = trical_solver_gn.workspace_size(n);
     return own > gn ? own : gn;
 }
-
 
 static trical_status ml_solve(const trical_problem *p, const trical_settings *s, trical_estimate *estimate,
                               void *work, size_t work_bytes, trical_trace *trace, trical_solver_report *report) {
@@ -327,13 +364,15 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     trical_real sv_start[3], sv_gn[3];
     trical_mat3_singular_values(start.H, sv_start);
     trical_mat3_singular_values(estimate->H, sv_gn);
-    if (!(sv_gn[0] >= s->collapse_ratio * sv_start[0])) {
+    const int collapsed = !(sv_gn[0] >= s->collapse_ratio * sv_start[0]);
+    if (collapsed) {
         *estimate = start;
         st = trical_estimate_symmetrize(estimate);
         if (st != TRICAL_OK) return st;
     }
 
-    /* Phase 2 start: T = H^-1 (symmetric, gn's gauge), h = H^-1 v, n_k = normalize(H z_k - v). */
+    /* Phase 2 start: T = H^-1 (symmetric, gn's gauge), h = H^-1 v; the start pass takes the
+     * directions normalize(H z_k - v) and moves them by their step for that (T, h). */
     trical_real H[3][3], T[3][3], hv[3], q[ML_P];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) H[i][j] = (trical_real)0.5 * (estimate->H[i][j] + estimate->H[j][i]);
@@ -341,56 +380,57 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     if (st != TRICAL_OK) return st;
     trical_mat3_vec(T, estimate->v, hv);
     const trical_real q0[ML_P] = {T[0][0], T[1][1], T[2][2], T[0][1], T[0][2], T[1][2], hv[0], hv[1], hv[2]};
+    static const trical_real no_step[ML_P] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     memcpy(q, q0, sizeof q);
     trical_real *dirs = work, *trial = dirs + 3 * p->n;
-    for (size_t k = 0; k < p->n; k++) {
-        trical_real z[3], w[3];
-        trical_problem_scaled(p, k, z);
-        trical_mat3_vec(H, z, w);
-        for (int i = 0; i < 3; i++) w[i] -= estimate->v[i];
-        ml_normalize(w);
-        memcpy(dirs + 3 * k, w, sizeof w);
-    }
-    trical_real C = ml_cost(p, q, dirs);
+    ml_points pt;
+    ml_sums at, next;
+    st = ml_points_at(q, no_step, &pt);
+    if (st != TRICAL_OK) return st;
+    ml_pass_start(p, &pt, dirs, &at);
+    trical_real C = at.cost;
     if (trace && trace->length == (size_t)gn_iterations + 1) {
         trace->length--; /* entry g: C at the ml start instead of gn's F there */
         trical_trace_push(trace, C, (trical_real)NAN);
     }
 
     const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
-    trical_real mu = ML_MU_START;
+    trical_real mu = collapsed ? ML_MU_FAR : ML_MU_START;
     report->iterations = gn_iterations;
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
     for (int it = gn_iterations + 1; it <= s->max_iterations; it++) {
-        trical_real S[ML_P * ML_P], rhs[ML_P], grad2;
-        st = ml_normal(p, q, dirs, mu, S, rhs, &grad2);
-        if (st != TRICAL_OK) return st;
-        if (TRICAL_SQRT(grad2) <= gradient_limit) {
+        if (TRICAL_SQRT(at.grad2) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;
             break;
         }
-        /* Damp until a step decreases C. */
-        int accepted = 0;
-        trical_real dq[ML_P], C_trial = C;
-        for (;;) {
-            trical_real A[ML_P * ML_P];
-            memcpy(A, S, sizeof A);
-            if (trical_cholesky_solve(A, ML_P, rhs, dq) == TRICAL_OK) {
-                C_trial = ml_trial(p, q, dq, dirs, mu, trial);
-                if (C_trial <= C) {
-                    accepted = 1;
+        /* Damp until a step decreases C; S and rhs do not depend on mu, so a try is a 9x9
+         * solve and a pass. */
+        int accepted = 0, predicted_none = 0;
+        trical_real dq[ML_P];
+        for (int attempt = 0; mu <= ML_MU_MAX; attempt++) {
+            if (ml_step(&at, mu, dq) == TRICAL_OK) {
+                /* The least damped try of an iteration: when the model's decrease is only
+                 * rounding, C is at its minimum to working precision and the pass is saved. */
+                if (attempt == 0 && ml_model_decrease(&at, dq) <= s->relative_tolerance * C) {
+                    predicted_none = 1;
                     break;
                 }
-                /* C rose by rounding only: at its minimum to working precision (as in gn). */
-                if (C_trial - C <= s->relative_tolerance * C) break;
+                st = ml_points_at(q, dq, &pt);
+                if (st == TRICAL_OK) {
+                    ml_pass(p, &pt, dirs, trial, &next);
+                    if (next.cost <= C) {
+                        accepted = 1;
+                        break;
+                    }
+                    /* C rose by rounding only: at its minimum to working precision (as in gn). */
+                    if (next.cost - C <= s->relative_tolerance * C) break;
+                }
             }
             mu *= 10;
-            if (mu > ML_MU_MAX) break;
-            st = ml_normal(p, q, dirs, mu, S, rhs, NULL);
-            if (st != TRICAL_OK) return st;
         }
         if (!accepted) {
-            report->stop_reason = mu <= ML_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
+            report->stop_reason =
+                predicted_none || mu <= ML_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
             break;
         }
         mu = mu / 10 > ML_MU_MIN ? mu / 10 : ML_MU_MIN;
@@ -398,7 +438,8 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
         for (int a = 0; a < ML_P; a++) q[a] += dq[a];
         dirs = trial;
         trial = swap;
-        C = C_trial;
+        at = next;
+        C = at.cost;
         report->iterations = it;
         trical_trace_push(trace, C, (trical_real)NAN);
         if (C_prev - C <= s->relative_tolerance * C_prev) {

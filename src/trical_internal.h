@@ -69,6 +69,14 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
 #define TRICAL_PASS
 #endif
 
+/* The body of a pass shared by several TRICAL_PASS functions: inlined into each (and so
+ * compiled for each of their instruction sets), not called. */
+#if defined(__GNUC__)
+#define TRICAL_PASS_BODY static inline __attribute__((always_inline))
+#else
+#define TRICAL_PASS_BODY static inline
+#endif
+
 /**
  * Readings k0 .. k0 + TRICAL_LANES - 1 of samples (n rows) as z[axis][lane] =
  * (y - center) * inv_scale; lanes past n get z = 0 and valid = 0, the others valid = 1.
