@@ -220,22 +220,26 @@ static inline void ml_unit(trical_real x[3]) {
     x[2] *= inv;
 }
 
-/* One pass (see the file comment). start: the directions are not read but taken as
- * normalize(T^-1 (z - h)) = normalize(H z - v) (and pt's trial point is its current one).
- * The moved directions go to out. */
+/* One pass (see the file comment). dirs and out hold the directions axis by axis
+ * (n_k's axis i at i N + k: whole lanes load and store at once). start: the directions are
+ * not read but taken as normalize(T^-1 (z - h)) = normalize(H z - v) (and pt's trial point
+ * is its current one). The moved directions go to out. */
 TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt, const trical_real *dirs, int start,
-                                trical_real *out, ml_sums *res) {
+                                   trical_real *out, ml_sums *res) {
     enum { L = TRICAL_LANES };
+    const size_t N = p->n;
     trical_normal ne = {{{0}}, {{0}}};
     trical_real cost[L] = {0}, dec[L] = {0}, gq[ML_P][L] = {{0}}, gd2[L] = {0};
-    for (size_t k0 = 0; k0 < p->n; k0 += L) {
+    for (size_t k0 = 0; k0 < N; k0 += L) {
         trical_real z[3][L], valid[L], nb[3][L], d[ML_P][L], s[L];
         trical_problem_block(p, k0, z, valid);
-        const size_t used = p->n - k0 < L ? p->n - k0 : L;
-        if (!start) {
-            for (size_t l = 0; l < used; l++)
-                for (int i = 0; i < 3; i++) nb[i][l] = dirs[3 * (k0 + l) + i];
-            for (size_t l = used; l < L; l++) nb[0][l] = 1, nb[1][l] = nb[2][l] = 0;
+        const int full = k0 + L <= N;
+        if (!start && full) { /* whole lanes: vector loads */
+            for (int i = 0; i < 3; i++)
+                for (int l = 0; l < L; l++) nb[i][l] = dirs[i * N + k0 + l];
+        } else if (!start) {
+            for (int i = 0; i < 3; i++)
+                for (int l = 0; l < L; l++) nb[i][l] = k0 + (size_t)l < N ? dirs[i * N + k0 + l] : (i == 0);
         }
         for (int l = 0; l < L; l++) {
             const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
@@ -250,23 +254,29 @@ TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt,
                 n[2] = nb[2][l];
             }
             /* The direction's step at (T, h) for the trial parameters: x = z - Tt n - ht = r + J_q dq,
-             * t = T^-1 (x - m (m . x) / |m|^2) with m = T^-1 n (the normal, unnormalised). */
+             * n + t with t = T^-1 (x - m (m . x) / |m|^2), m = T^-1 n (the normal, unnormalised);
+             * times |m|^2 > 0, which the normalisation removes: nt ~ |m|^2 n + T^-1 (|m|^2 x - (m . x) m). */
             trical_mat3_vec(pt->Ti, n, m);
             trical_mat3_vec(pt->Tt, n, t);
             for (int i = 0; i < 3; i++) x[i] = zl[i] - t[i] - pt->ht[i];
-            const trical_real mm = dot3(m, m);
-            const trical_real f = (mm > 0 ? 1 / mm : 0) * dot3(m, x);
-            for (int i = 0; i < 3; i++) x[i] -= f * m[i];
+            const trical_real mm = dot3(m, m), mx = dot3(m, x);
+            for (int i = 0; i < 3; i++) x[i] = mm * x[i] - mx * m[i];
             trical_mat3_vec(pt->Ti, x, t);
-            for (int i = 0; i < 3; i++) nt[i] = n[i] + t[i];
-            ml_unit(nt);
-            /* At the trial point: e = z - Tt nt - ht, u = Tt^-1 nt / |Tt^-1 nt|, the rank-one term
-             * c c^T with c = [N^T u; u], c (u . e) on the right-hand side. */
+            for (int i = 0; i < 3; i++) nt[i] = mm * n[i] + t[i];
+            /* nt / |nt| and u = Tt^-1 nt / |Tt^-1 nt| (the normal at the trial point), with one
+             * division for both. */
+            trical_mat3_vec(pt->Tti, nt, u);
+            const trical_real a = TRICAL_SQRT(dot3(nt, nt)), b = TRICAL_SQRT(dot3(u, u));
+            const trical_real ab = a * b, inv = ab > 0 ? 1 / ab : 0;
+            const trical_real inv_a = inv * b, inv_b = inv * a * valid[l];
+            for (int i = 0; i < 3; i++) {
+                nt[i] *= inv_a;
+                u[i] *= inv_b;
+            }
+            /* At the trial point: e = z - Tt nt - ht, the rank-one term c c^T with c = [N^T u; u],
+             * c (u . e) on the right-hand side. */
             trical_mat3_vec(pt->Tt, nt, t);
             for (int i = 0; i < 3; i++) e[i] = (zl[i] - t[i] - pt->ht[i]) * valid[l];
-            trical_mat3_vec(pt->Tti, nt, u);
-            ml_unit(u);
-            for (int i = 0; i < 3; i++) u[i] *= valid[l];
             trical_sym_gradient(nt, u, c);
             c[6] = u[0];
             c[7] = u[1];
@@ -276,26 +286,31 @@ TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt,
             dec[l] += e2 - ue * ue;
             /* grad C / 2 = J^T r: over q, -[N^T e; e]; over d, -E^T Tt e with |E^T y|^2 = |y|^2 - (nt . y)^2. */
             trical_sym_gradient(nt, e, g);
-            for (int a = 0; a < 6; a++) gq[a][l] += g[a];
+            for (int k = 0; k < 6; k++) gq[k][l] += g[k];
             for (int i = 0; i < 3; i++) gq[6 + i][l] += e[i];
             trical_mat3_vec(pt->Tt, e, Te);
             const trical_real nTe = dot3(nt, Te);
             gd2[l] += dot3(Te, Te) - nTe * nTe;
-            for (int a = 0; a < ML_P; a++) d[a][l] = c[a];
+            for (int k = 0; k < ML_P; k++) d[k][l] = c[k];
             s[l] = ue;
             for (int i = 0; i < 3; i++) nb[i][l] = nt[i];
         }
         trical_normal_add(&ne, d, s);
-        for (size_t l = 0; l < used; l++)
-            for (int i = 0; i < 3; i++) out[3 * (k0 + l) + i] = nb[i][l];
+        if (full) {
+            for (int i = 0; i < 3; i++)
+                for (int l = 0; l < L; l++) out[i * N + k0 + l] = nb[i][l];
+        } else {
+            for (int i = 0; i < 3; i++)
+                for (int l = 0; k0 + (size_t)l < N; l++) out[i * N + k0 + l] = nb[i][l];
+        }
     }
     trical_normal_sum(&ne, res->S, res->rhs);
     res->cost = trical_lanes_sum(cost);
     res->direction_decrease = trical_lanes_sum(dec);
     trical_real g2 = trical_lanes_sum(gd2);
-    for (int a = 0; a < ML_P; a++) {
-        const trical_real ga = trical_lanes_sum(gq[a]);
-        g2 += ga * ga;
+    for (int k = 0; k < ML_P; k++) {
+        const trical_real gk = trical_lanes_sum(gq[k]);
+        g2 += gk * gk;
     }
     res->grad2 = 4 * g2; /* grad C = 2 J^T r */
 }
@@ -398,6 +413,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     trical_real mu = collapsed ? ML_MU_FAR : ML_MU_START;
     report->iterations = gn_iterations;
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
+    trical_real last_decrease = 0; /* C's decrease in the last accepted step */
     for (int it = gn_iterations + 1; it <= s->max_iterations; it++) {
         if (TRICAL_SQRT(at.grad2) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;
@@ -405,15 +421,27 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
         }
         /* Damp until a step decreases C; S and rhs do not depend on mu, so a try is a 9x9
          * solve and a pass. */
-        int accepted = 0, predicted_none = 0;
-        trical_real dq[ML_P];
+        int accepted = 0, predicted_none = 0, last_step = 0;
+        trical_real dq[ML_P], predicted = 0;
         for (int attempt = 0; mu <= ML_MU_MAX; attempt++) {
             if (ml_step(&at, mu, dq) == TRICAL_OK) {
-                /* The least damped try of an iteration: when the model's decrease is only
-                 * rounding, C is at its minimum to working precision and the pass is saved. */
-                if (attempt == 0 && ml_model_decrease(&at, dq) <= s->relative_tolerance * C) {
-                    predicted_none = 1;
-                    break;
+                if (attempt == 0) {
+                    /* The least damped try of an iteration. When the model's decrease is only
+                     * rounding, C is at its minimum to working precision: the pass is saved. */
+                    predicted = ml_model_decrease(&at, dq);
+                    if (predicted <= s->relative_tolerance * C) {
+                        predicted_none = 1;
+                        break;
+                    }
+                    /* Converging linearly, the decreases of consecutive steps fall by a ratio
+                     * that the last two show: this step's predicted decrease over the last
+                     * one's. When the step after this one would then decrease C by rounding
+                     * only, this is the last: taken without its pass (C is the model's). */
+                    if (predicted <= last_decrease &&
+                        predicted * predicted <= s->relative_tolerance * C * last_decrease) {
+                        last_step = 1;
+                        break;
+                    }
                 }
                 st = ml_points_at(q, dq, &pt);
                 if (st == TRICAL_OK) {
@@ -428,6 +456,14 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
             }
             mu *= 10;
         }
+        if (last_step) {
+            for (int a = 0; a < ML_P; a++) q[a] += dq[a];
+            C -= predicted;
+            report->iterations = it;
+            trical_trace_push(trace, C, (trical_real)NAN);
+            report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
+            break;
+        }
         if (!accepted) {
             report->stop_reason =
                 predicted_none || mu <= ML_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
@@ -440,9 +476,10 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
         trial = swap;
         at = next;
         C = at.cost;
+        last_decrease = C_prev - C;
         report->iterations = it;
         trical_trace_push(trace, C, (trical_real)NAN);
-        if (C_prev - C <= s->relative_tolerance * C_prev) {
+        if (last_decrease <= s->relative_tolerance * C_prev) {
             report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
             break;
         }
