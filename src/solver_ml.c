@@ -45,15 +45,16 @@
  *
  * One pass (ml_pass). At (q, n_k) and the step dq it moves every direction by its
  * d_k, writes the trial directions, sums the trial cost and, at the trial point,
- * the next S and right-hand side, |grad C|^2 (over all 9 + 2N parameters, grad C
- * = 2 J^T r; |E^T x|^2 = |x|^2 - (n . x)^2 for the direction part) and the
- * directions' own model decrease sum |r_k|^2 - (u_k . r_k)^2. An accepted step
- * therefore needs no second pass. The model |r + J_q dq + J_d d|^2 minimised over
- * d is sum r^T W r + 2 dq^T b + dq^T S dq with b = sum J_q^T W r, so the decrease
- * the Gauss-Newton model predicts for the step is
+ * the next S and right-hand side and the directions' own model decrease
+ * sum |r_k|^2 - (u_k . r_k)^2. An accepted step therefore needs no second pass.
+ * The model |r + J_q dq + J_d d|^2 minimised over d is sum r^T W r + 2 dq^T b +
+ * dq^T S dq with b = sum J_q^T W r, so the decrease the Gauss-Newton model
+ * predicts for the step is
  *     sum (|r_k|^2 - (u_k . r_k)^2) - 2 dq^T b - dq^T S dq.
- * Sums run in TRICAL_LANES lanes in a fixed order, branch-free (the same bits in
- * every dispatched build).
+ * The gradient stop uses an upper bound of |grad C| (over all 9 + 2N parameters,
+ * grad C = 2 J^T r) from the same sums (ml_gradient_bound). Sums run in
+ * TRICAL_LANES lanes in a fixed order, branch-free (the same bits in every
+ * dispatched build).
  *
  * Start. `gn` runs first on the same problem, settings and initial estimate
  * (trical_solver_gn.solve); then T = H^-1, h = H^-1 v, and the first pass (with
@@ -68,13 +69,19 @@
  *
  * Report. iterations = gn's iterations + ml's iterations, and the iteration cap
  * (settings max_iterations) applies to that total: ml gets what gn left. Stop
- * rules are gn's, applied to C: |grad C| <= gradient_tolerance * sqrt(N); the
- * decrease the model predicts for the undamped step at most relative_tolerance C
- * (the pass that would confirm it is saved: the parameters are at the minimum to
- * working precision); a step's decrease at most relative_tolerance C; the cap; or
- * stalled when mu exceeds 1e12. (gn's "settled" rule is not used: ml runs to
- * working precision.) stop_reason and converged are those of the ml phase;
- * final_cost is C (the ML cost).
+ * rules are gn's, applied to C: |grad C| <= gradient_tolerance * sqrt(N) (on the
+ * bound); the decrease the model predicts for the least damped step at most
+ * relative_tolerance C (the pass that would confirm it is saved: the parameters
+ * are at the minimum to working precision); a step's decrease at most
+ * relative_tolerance C; the cap; or stalled when mu exceeds 1e12. (gn's "settled"
+ * rule is not used: ml runs to working precision.) One more saves a pass: the
+ * decreases of consecutive steps fall by a ratio (linear convergence: 1e-2 to
+ * 1e-3 per step at 1 % noise); when the predicted decrease p of a step and the last
+ * step's decrease p_last give p^2 / p_last <= relative_tolerance C, the step after
+ * this one would be rounding, so this step is taken without its pass and C is the
+ * model's C - p (the model is off by a fraction of p about the convergence ratio,
+ * near 1e-15 C in the benchmarks' runs). stop_reason and converged are those of
+ * the ml phase; final_cost is C (the ML cost).
  *
  * Trace. Entry k is still the point after iteration k of the total count:
  * entries 0 .. g-1 (g = gn's iterations) are gn's cost F = sum (|H z - v| - 1)^2,
@@ -83,9 +90,10 @@
  * cost_other is NAN throughout. The cost function therefore changes at entry g.
  *
  * Memory: 6 N reals of workspace (the directions n_k, 3N, and the trial
- * directions of the pass, 3N; the two buffers swap on acceptance), or gn's
- * workspace if that is larger (gn runs before the buffers are used). Everything
- * else is O(1) on the stack (about 70 TRICAL_LANES reals of lane sums).
+ * directions of the pass, 3N, each axis by axis; the two buffers swap on
+ * acceptance), or gn's workspace if that is larger (gn runs before the buffers
+ * are used). Everything else is O(1) on the stack (about 75 TRICAL_LANES reals
+ * for the lanes of a pass).
  */
 #include "trical_internal.h"
 
@@ -204,11 +212,11 @@ typedef struct {
 } ml_points;
 
 /* What a pass sums at the trial point: S (9x9, row-major, both triangles) and the right-hand
- * side rhs = -sum J_q^T W r of S dq = rhs, the cost C, the directions' model decrease
- * sum |r|^2 - (u . r)^2, and |grad C|^2. */
+ * side rhs = -sum J_q^T W r of S dq = rhs, the cost C, and the directions' model decrease
+ * sum |r|^2 - (u . r)^2 = sum |P r|^2 (P = I - u u^T). */
 typedef struct {
     trical_real S[ML_P * ML_P], rhs[ML_P];
-    trical_real cost, direction_decrease, grad2;
+    trical_real cost, direction_decrease;
 } ml_sums;
 
 /* x / |x|, or 0 for x = 0 (the unused lanes of a block), branch-free. */
@@ -229,7 +237,7 @@ TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt,
     enum { L = TRICAL_LANES };
     const size_t N = p->n;
     trical_normal ne = {{{0}}, {{0}}};
-    trical_real cost[L] = {0}, dec[L] = {0}, gq[ML_P][L] = {{0}}, gd2[L] = {0};
+    trical_real cost[L] = {0}, dec[L] = {0};
     for (size_t k0 = 0; k0 < N; k0 += L) {
         trical_real z[3][L], valid[L], nb[3][L], d[ML_P][L], s[L];
         trical_problem_block(p, k0, z, valid);
@@ -243,7 +251,7 @@ TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt,
         }
         for (int l = 0; l < L; l++) {
             const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
-            trical_real n[3], m[3], x[3], t[3], nt[3], e[3], u[3], c[ML_P], g[6], Te[3];
+            trical_real n[3], m[3], x[3], t[3], nt[3], e[3], u[3], c[ML_P];
             if (start) {
                 const trical_real w[3] = {zl[0] - pt->h[0], zl[1] - pt->h[1], zl[2] - pt->h[2]};
                 trical_mat3_vec(pt->Ti, w, n);
@@ -284,13 +292,6 @@ TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt,
             const trical_real ue = dot3(u, e), e2 = dot3(e, e);
             cost[l] += e2;
             dec[l] += e2 - ue * ue;
-            /* grad C / 2 = J^T r: over q, -[N^T e; e]; over d, -E^T Tt e with |E^T y|^2 = |y|^2 - (nt . y)^2. */
-            trical_sym_gradient(nt, e, g);
-            for (int k = 0; k < 6; k++) gq[k][l] += g[k];
-            for (int i = 0; i < 3; i++) gq[6 + i][l] += e[i];
-            trical_mat3_vec(pt->Tt, e, Te);
-            const trical_real nTe = dot3(nt, Te);
-            gd2[l] += dot3(Te, Te) - nTe * nTe;
             for (int k = 0; k < ML_P; k++) d[k][l] = c[k];
             s[l] = ue;
             for (int i = 0; i < 3; i++) nb[i][l] = nt[i];
@@ -307,12 +308,6 @@ TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt,
     trical_normal_sum(&ne, res->S, res->rhs);
     res->cost = trical_lanes_sum(cost);
     res->direction_decrease = trical_lanes_sum(dec);
-    trical_real g2 = trical_lanes_sum(gd2);
-    for (int k = 0; k < ML_P; k++) {
-        const trical_real gk = trical_lanes_sum(gq[k]);
-        g2 += gk * gk;
-    }
-    res->grad2 = 4 * g2; /* grad C = 2 J^T r */
 }
 
 /* The start pass: directions from (T, h), moved by their step at dq = 0. */
@@ -358,6 +353,21 @@ static trical_real ml_model_decrease(const ml_sums *at, const trical_real dq[ML_
         sum += dq[a] * (2 * at->rhs[a] - row);
     }
     return sum;
+}
+
+/* An upper bound of |grad C| at the point of the sums (T its matrix, n readings), from the
+ * sums alone. grad C = 2 J^T r; with r = u (u . r) + P r: over q, sum J_q^T r = -rhs +
+ * sum J_q^T P r, and |sum J_q^T P r| <= (sum |J_q|_F^2)^(1/2) (sum |P r|^2)^(1/2) with
+ * |J_q|_F^2 = 6 for every unit n (|N|_F^2 = 3, |I|_F^2 = 3); over d_k, J_d^T r = -E^T T r =
+ * -E^T T P r (T u is along n, which E^T annihilates), so sum |J_d^T r|^2 <= |T|_F^2 sum |P r|^2. */
+static trical_real ml_gradient_bound(const ml_sums *at, const trical_real T[3][3], size_t n) {
+    trical_real rhs2 = 0, T2 = 0;
+    for (int a = 0; a < ML_P; a++) rhs2 += at->rhs[a] * at->rhs[a];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) T2 += T[i][j] * T[i][j];
+    const trical_real dec = at->direction_decrease > 0 ? at->direction_decrease : 0;
+    const trical_real gq = TRICAL_SQRT(rhs2) + TRICAL_SQRT(6 * (trical_real)n * dec);
+    return 2 * TRICAL_SQRT(gq * gq + T2 * dec);
 }
 
 static size_t ml_workspace(size_t n) {
@@ -415,7 +425,8 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
     trical_real last_decrease = 0; /* C's decrease in the last accepted step */
     for (int it = gn_iterations + 1; it <= s->max_iterations; it++) {
-        if (TRICAL_SQRT(at.grad2) <= gradient_limit) {
+        ml_matrix(q, T);
+        if (ml_gradient_bound(&at, T, p->n) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;
             break;
         }
