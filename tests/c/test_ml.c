@@ -206,6 +206,129 @@ static void test_jacobian(void) {
     printf("  ml Jacobian (q and d): worst |analytic - central| / tolerance = %.3g\n", worst);
 }
 
+/* The passes against the test hooks. One ml iteration (max_iterations = gn's + 1) from gn's
+ * solution, recomputed here densely from trical_ml_residual_jacobian() and trical_ml_retract():
+ * the start directions normalize(H z - v), each moved by its Gauss-Newton step
+ * d = -(J_d^T J_d)^-1 J_d^T r; at those, S = sum J_q^T W J_q and b = sum J_q^T W r with
+ * W = I - J_d (J_d^T J_d)^-1 J_d^T (the 3x3 projector, no rank-one shortcut); then
+ * (S + mu diag(S)) dq = -b with ml's first damping mu = 1e-6, by Gaussian elimination in
+ * double. The library takes the same step with W = u u^T and basis-free direction steps.
+ *
+ * Tolerance. Both start from gn's result as the library returns it (H / scale through the
+ * polar factor, offset through H^-1 v) and hold q in trical_real: a few eps of |q|, which the
+ * step contracts (Gauss-Newton: q1 - q* is a small multiple of q0 - q*), hence 64 eps |q|.
+ * The sums of N = 400 terms lose up to about 100 eps each, which the solve amplifies by the
+ * condition number of S (below 1e3 on the full sphere): 1e5 eps of |dq|. The step itself is
+ * 3.5e-4 of |q|, so a damping off by 1e-6 or a wrong projector would show. */
+static void test_one_step(void) {
+    tk_rng r;
+    tk_rng_seed(&r, 4242);
+    tk_sensor sen;
+    tk_sensor_mag(&r, 48.0, 2.0, &sen);
+    const size_t n = 400;
+    trical_real *y = malloc(3 * n * sizeof *y), *work = malloc(6 * n * sizeof *work);
+    raw_readings(&r, &sen, 4 * TK_PI, 0.01, n, y);
+    trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    trical_result gn, ml;
+    TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, NULL, &gn), TRICAL_OK);
+    st.method = TRICAL_METHOD_ML;
+    st.max_iterations = gn.iterations + 1;
+    TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, 6 * n * sizeof *work, NULL, &ml), TRICAL_OK);
+    TK_CHECK_INT(ml.iterations, gn.iterations + 1);
+    /* gn's solution on the scaled data: H = matrix * scale, H^-1 v = (offset - center) / scale. */
+    const double sc = (double)gn.scale;
+    double H[3][3], T[3][3], h[3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) H[i][j] = 0.5 * ((double)gn.matrix[i][j] + (double)gn.matrix[j][i]) * sc;
+    tk_mat_inverse(H, T);
+    for (int i = 0; i < 3; i++) h[i] = ((double)gn.offset[i] - (double)gn.center[i]) / sc;
+    trical_real q[9] = {(trical_real)T[0][0], (trical_real)T[1][1], (trical_real)T[2][2],
+                        (trical_real)T[0][1], (trical_real)T[0][2], (trical_real)T[1][2],
+                        (trical_real)h[0],    (trical_real)h[1],    (trical_real)h[2]};
+    double S[9][10] = {{0}}; /* [S | -b] */
+    for (size_t k = 0; k < n; k++) {
+        trical_real z[3], nk[3], rr[3], Jq[3][9], Jd[3][2];
+        double w[3], zd[3];
+        for (int i = 0; i < 3; i++) {
+            z[i] = (trical_real)(((double)y[3 * k + i] - (double)gn.center[i]) / sc);
+            zd[i] = (double)z[i] - h[i];
+        }
+        tk_mat_vec(H, zd, w); /* H z - v = H (z - h) */
+        const double len = tk_norm3(w);
+        for (int i = 0; i < 3; i++) nk[i] = (trical_real)(w[i] / len);
+        for (int pass = 0; pass < 2; pass++) {
+            trical_ml_residual_jacobian(q, z, nk, rr, Jq, Jd);
+            double D[2][2] = {{0, 0}, {0, 0}}, g[2] = {0, 0};
+            for (int i = 0; i < 3; i++)
+                for (int a = 0; a < 2; a++) {
+                    g[a] += (double)Jd[i][a] * (double)rr[i];
+                    for (int c = 0; c < 2; c++) D[a][c] += (double)Jd[i][a] * (double)Jd[i][c];
+                }
+            const double det = D[0][0] * D[1][1] - D[0][1] * D[1][0];
+            const double Di[2][2] = {{D[1][1] / det, -D[0][1] / det}, {-D[1][0] / det, D[0][0] / det}};
+            if (pass == 0) { /* the start pass: the direction's own step */
+                trical_real d[2] = {(trical_real)-(Di[0][0] * g[0] + Di[0][1] * g[1]),
+                                    (trical_real)-(Di[1][0] * g[0] + Di[1][1] * g[1])};
+                trical_ml_retract(nk, d, nk);
+                continue;
+            }
+            double W[3][3], WJ[3][9];
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) {
+                    double p = 0;
+                    for (int a = 0; a < 2; a++)
+                        for (int c = 0; c < 2; c++) p += (double)Jd[i][a] * Di[a][c] * (double)Jd[j][c];
+                    W[i][j] = (i == j) - p;
+                }
+            for (int i = 0; i < 3; i++)
+                for (int a = 0; a < 9; a++)
+                    WJ[i][a] = W[i][0] * (double)Jq[0][a] + W[i][1] * (double)Jq[1][a] + W[i][2] * (double)Jq[2][a];
+            for (int a = 0; a < 9; a++) {
+                for (int c = 0; c < 9; c++)
+                    for (int i = 0; i < 3; i++) S[a][c] += (double)Jq[i][a] * WJ[i][c];
+                for (int i = 0; i < 3; i++) S[a][9] -= WJ[i][a] * (double)rr[i];
+            }
+        }
+    }
+    for (int a = 0; a < 9; a++) S[a][a] *= 1 + 1e-6;
+    for (int c = 0; c < 9; c++) /* Gaussian elimination (S is symmetric positive definite: no pivoting) */
+        for (int a = c + 1; a < 9; a++) {
+            const double f = S[a][c] / S[c][c];
+            for (int j = c; j < 10; j++) S[a][j] -= f * S[c][j];
+        }
+    double dq[9], q1[9], q_ml[9];
+    for (int a = 8; a >= 0; a--) {
+        double t = S[a][9];
+        for (int j = a + 1; j < 9; j++) t -= S[a][j] * dq[j];
+        dq[a] = t / S[a][a];
+    }
+    for (int a = 0; a < 9; a++) q1[a] = (double)q[a] + dq[a];
+    /* ml's result on the scaled data: T = (matrix * scale)^-1, h = (offset - center) / scale. */
+    double M[3][3], Tm[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) M[i][j] = (double)ml.matrix[i][j] * sc;
+    tk_mat_inverse(M, Tm);
+    const double qm[9] = {Tm[0][0], Tm[1][1], Tm[2][2], Tm[0][1], Tm[0][2], Tm[1][2],
+                          ((double)ml.offset[0] - (double)ml.center[0]) / sc,
+                          ((double)ml.offset[1] - (double)ml.center[1]) / sc,
+                          ((double)ml.offset[2] - (double)ml.center[2]) / sc};
+    memcpy(q_ml, qm, sizeof qm);
+    double diff = 0, size = 0, step = 0;
+    for (int a = 0; a < 9; a++) {
+        diff = fmax(diff, fabs(q_ml[a] - q1[a]));
+        size = fmax(size, fabs(q1[a]));
+        step = fmax(step, fabs(dq[a]));
+    }
+    const double tol = 64 * (double)TRICAL_EPS + 1e5 * (double)TRICAL_EPS * step / size;
+    printf("  one ml step against the hooks (N %zu, full sphere, 1%%): |q_ml - q_dense| / |q| = %.3g (step |dq| / |q| "
+           "= %.3g)\n",
+           n, diff / size, step / size);
+    TK_CHECK_LE(diff / size, tol);
+    TK_CHECK(step / size > 10 * tol); /* the step is not lost in the tolerance */
+    free(y);
+    free(work);
+}
+
 /* Noise-free readings: ml recovers the calibration to working precision. */
 static void test_noise_free(void) {
     const double tol = TK_DOUBLE_BUILD ? 1e-9 : 1e-4;
@@ -289,6 +412,42 @@ static void test_optimality(void) {
     TK_CHECK_CLOSE(C_final, C_ml, (TK_DOUBLE_BUILD ? 1e-9 : 1e-3) * C_ml);
     TK_CHECK_LE(C_ml, C_gn);
     TK_CHECK_LE(C_ml, C_true);
+    free(y);
+    free(work);
+}
+
+/* final_cost is C at the returned calibration, also when the last step was taken without its
+ * pass (the model's C - p): against the profile cost the test computes (directions re-optimised
+ * in double, 8 Gauss-Newton steps each), full sphere and 90-degree cap, N = 3000, 1 %.
+ * Tolerance: the library's sum of 3000 terms in trical_real loses up to N eps relative; the
+ * model's error at a step without its pass is below relative_tolerance C; and the library's
+ * directions sit above the profile's optimum by a fraction of their last step's decrease
+ * (below relative_tolerance C too): N eps + 2 * 100 eps, about 7e-13 (double), 4e-4 (float). */
+static void test_final_cost(void) {
+    const size_t n = 3000;
+    trical_real *y = malloc(3 * n * sizeof *y), *work = malloc(6 * n * sizeof *work);
+    for (int cover = 0; cover < 2; cover++) {
+        tk_rng r;
+        tk_rng_seed(&r, (uint64_t)(77 + cover));
+        tk_sensor s;
+        tk_sensor_mag(&r, 48.0, 2.0, &s);
+        raw_readings(&r, &s, cover ? TK_PI / 2 : 4 * TK_PI, 0.01, n, y);
+        trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
+        trical_result ml;
+        TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, 6 * n * sizeof *work, NULL, &ml), TRICAL_OK);
+        TK_CHECK(ml.converged);
+        trical_real q[9];
+        double g[9], gabs[9];
+        ml_params(&ml, q);
+        const double C = profile_cost(q, y, n, g, gabs);
+        const double C_final = (double)ml.final_cost * (double)ml.scale * (double)ml.scale;
+        const double tol = ((double)n + 200) * (double)TRICAL_EPS;
+        printf("  final_cost, %s: %.15g, profile cost at the result %.15g (relative difference %.3g, %d iterations, "
+               "%s)\n",
+               cover ? "90-degree cap" : "full sphere", C_final, C, fabs(C_final - C) / C, ml.iterations,
+               trical_stop_reason_name(ml.stop_reason));
+        TK_CHECK_CLOSE(C_final, C, tol * C);
+    }
     free(y);
     free(work);
 }
@@ -432,8 +591,10 @@ static void test_report(void) {
 
 int main(void) {
     test_jacobian();
+    test_one_step();
     test_noise_free();
     test_optimality();
+    test_final_cost();
     test_cap90_better();
     test_gn_collapse();
     test_report();
