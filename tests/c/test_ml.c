@@ -7,7 +7,9 @@
  *        that cost, and it is below the cost at gn's solution and at the truth);
  *        that it is more accurate than `gn` on a 90-degree cap, and calibrates where
  *        gn collapses; and its report:
- *        iterations = gn's + ml's, the trace, the iteration cap, the workspace.
+ *        iterations = gn's + ml's, the trace, the iteration cap, the workspace. One ml
+ *        step against the same step computed densely from the test hooks (the passes' rank-one
+ *        Schur terms and basis-free direction steps), and final_cost against the profile cost.
  *
  * Noisy data here follow the model ml is the maximum-likelihood estimator for (eq. 5):
  * y = units (T n + h + sigma g), g standard normal, noise on the raw readings.
