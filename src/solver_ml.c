@@ -44,12 +44,17 @@
  * step costs only a 9x9 solve and the trial pass.
  *
  * One pass (ml_pass). At (q, n_k) and the step dq it moves every direction by its
- * d_k, writes the trial directions, sums the trial cost and, at the trial point,
- * the next S and right-hand side and the directions' own model decrease
- * sum |r_k|^2 - (u_k . r_k)^2. An accepted step therefore needs no second pass.
- * The model |r + J_q dq + J_d d|^2 minimised over d is sum r^T W r + 2 dq^T b +
- * dq^T S dq with b = sum J_q^T W r, so the decrease the Gauss-Newton model
- * predicts for the step is
+ * d_k (the step coupled to dq), then by one more Gauss-Newton step of its own at
+ * the trial parameters q + dq (measured: the directions' error is what limits the
+ * rate of the whole iteration; with the second step a step's decrease is 1e-4 to
+ * 1e-8 of the previous one's at 1 % noise instead of about 1e-3, for about a third
+ * more work per pass), writes the trial directions, sums the trial cost and, at
+ * the trial point, the next S and right-hand side and the directions' own model
+ * decrease sum |r_k|^2 - (u_k . r_k)^2. An accepted step therefore needs no second
+ * pass. The extra direction step does not change the fixed point: every step
+ * vanishes where grad C does. The model |r + J_q dq + J_d d|^2 minimised over d is
+ * sum r^T W r + 2 dq^T b + dq^T S dq with b = sum J_q^T W r, so the decrease the
+ * Gauss-Newton model predicts for the step is
  *     sum (|r_k|^2 - (u_k . r_k)^2) - 2 dq^T b - dq^T S dq.
  * The gradient stop uses an upper bound of |grad C| (over all 9 + 2N parameters,
  * grad C = 2 J^T r) from the same sums (ml_gradient_bound). Sums run in
@@ -58,8 +63,8 @@
  *
  * Start. `gn` runs first on the same problem, settings and initial estimate
  * (trical_solver_gn.solve); then T = H^-1, h = H^-1 v, and the first pass (with
- * dq = 0) takes n_k = normalize(H z_k - v) and moves it by its Gauss-Newton step
- * d_k for that (T, h). Exception: gn's cost has the degenerate minimum H -> 0
+ * dq = 0) takes n_k = normalize(H z_k - v) and moves it by two Gauss-Newton steps
+ * for that (T, h). Exception: gn's cost has the degenerate minimum H -> 0
  * (NOTES.md) and C has not; when gn collapsed toward it (sigma_min(H) below
  * collapse_ratio times its value at the initial estimate, the test calibrate.c
  * applies afterwards), ml starts from the initial estimate instead (gn's
@@ -74,14 +79,14 @@
  * relative_tolerance C (the pass that would confirm it is saved: the parameters
  * are at the minimum to working precision); a step's decrease at most
  * relative_tolerance C; the cap; or stalled when mu exceeds 1e12. (gn's "settled"
- * rule is not used: ml runs to working precision.) One more saves a pass: the
- * decreases of consecutive steps fall by a ratio (linear convergence: 1e-2 to
- * 1e-3 per step at 1 % noise); when the predicted decrease p of a step and the last
- * step's decrease p_last give p^2 / p_last <= relative_tolerance C, the step after
- * this one would be rounding, so this step is taken without its pass and C is the
- * model's C - p (the model is off by a fraction of p about the convergence ratio,
- * near 1e-15 C in the benchmarks' runs). stop_reason and converged are those of
- * the ml phase; final_cost is C (the ML cost).
+ * rule is not used: ml runs to working precision.) The last step is cheaper: the
+ * decreases of consecutive steps fall by a ratio; when the predicted decrease p of
+ * a step and the last step's decrease p_last give p^2 / p_last <= relative_tolerance
+ * C, the step after this one would be rounding, so this step is the last and its
+ * pass (ml_pass_cost) evaluates only C, with the directions moved as a trial pass
+ * moves them, but no normal equations and nothing stored (if C did not decrease,
+ * q stays). stop_reason and converged are those of the ml phase; final_cost is C
+ * (the ML cost).
  *
  * Trace. Entry k is still the point after iteration k of the total count:
  * entries 0 .. g-1 (g = gn's iterations) are gn's cost F = sum (|H z - v| - 1)^2,
@@ -228,12 +233,29 @@ static inline void ml_unit(trical_real x[3]) {
     x[2] *= inv;
 }
 
+/* The direction's Gauss-Newton step for the residual x at the unit n, with m = M n and M the
+ * inverse of the matrix of the point: n + t with t = M (x - m (m . x) / |m|^2), the
+ * least-squares tangent step (file comment), times |m|^2 > 0 (which the normalisation
+ * that follows removes): out = |m|^2 n + M (|m|^2 x - (m . x) m), not unit. */
+static inline void ml_direction_step(const trical_real M[3][3], const trical_real n[3], const trical_real m[3],
+                                     const trical_real x[3], trical_real out[3]) {
+    const trical_real mm = dot3(m, m), mx = dot3(m, x);
+    trical_real w[3], t[3];
+    for (int i = 0; i < 3; i++) w[i] = mm * x[i] - mx * m[i];
+    trical_mat3_vec(M, w, t);
+    for (int i = 0; i < 3; i++) out[i] = mm * n[i] + t[i];
+}
+
+/* What a pass does: the start (directions from (T, h), not read), a trial step, or the last
+ * step's trial (its cost only: no normal equations, nothing stored). */
+enum { ML_START, ML_TRIAL, ML_COST };
+
 /* One pass (see the file comment). dirs and out hold the directions axis by axis
- * (n_k's axis i at i N + k: whole lanes load and store at once). start: the directions are
- * not read but taken as normalize(T^-1 (z - h)) = normalize(H z - v) (and pt's trial point
- * is its current one). The moved directions go to out. */
-TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt, const trical_real *dirs, int start,
-                                   trical_real *out, ml_sums *res) {
+ * (n_k's axis i at i N + k: whole lanes load and store at once). ML_START: the directions
+ * are taken as normalize(T^-1 (z - h)) = normalize(H z - v), and pt's trial point is its
+ * current one. The moved directions go to out; ML_COST returns the cost alone. */
+TRICAL_PASS_BODY trical_real ml_pass_body(const trical_problem *p, const ml_points *pt, const trical_real *dirs,
+                                          int mode, trical_real *out, ml_sums *res) {
     enum { L = TRICAL_LANES };
     const size_t N = p->n;
     trical_normal ne = {{{0}}, {{0}}};
@@ -242,17 +264,17 @@ TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt,
         trical_real z[3][L], valid[L], nb[3][L], d[ML_P][L], s[L];
         trical_problem_block(p, k0, z, valid);
         const int full = k0 + L <= N;
-        if (!start && full) { /* whole lanes: vector loads */
+        if (mode != ML_START && full) { /* whole lanes: vector loads */
             for (int i = 0; i < 3; i++)
                 for (int l = 0; l < L; l++) nb[i][l] = dirs[i * N + k0 + l];
-        } else if (!start) {
+        } else if (mode != ML_START) {
             for (int i = 0; i < 3; i++)
                 for (int l = 0; l < L; l++) nb[i][l] = k0 + (size_t)l < N ? dirs[i * N + k0 + l] : (i == 0);
         }
         for (int l = 0; l < L; l++) {
             const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
             trical_real n[3], m[3], x[3], t[3], nt[3], e[3], u[3], c[ML_P];
-            if (start) {
+            if (mode == ML_START) {
                 const trical_real w[3] = {zl[0] - pt->h[0], zl[1] - pt->h[1], zl[2] - pt->h[2]};
                 trical_mat3_vec(pt->Ti, w, n);
                 ml_unit(n);
@@ -261,24 +283,27 @@ TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt,
                 n[1] = nb[1][l];
                 n[2] = nb[2][l];
             }
-            /* The direction's step at (T, h) for the trial parameters: x = z - Tt n - ht = r + J_q dq,
-             * n + t with t = T^-1 (x - m (m . x) / |m|^2), m = T^-1 n (the normal, unnormalised);
-             * times |m|^2 > 0, which the normalisation removes: nt ~ |m|^2 n + T^-1 (|m|^2 x - (m . x) m). */
+            /* The direction's step coupled to dq: at (T, h) for the trial parameters, with
+             * x = z - Tt n - ht = r + J_q dq (ml_direction_step), then unit. */
             trical_mat3_vec(pt->Ti, n, m);
             trical_mat3_vec(pt->Tt, n, t);
             for (int i = 0; i < 3; i++) x[i] = zl[i] - t[i] - pt->ht[i];
-            const trical_real mm = dot3(m, m), mx = dot3(m, x);
-            for (int i = 0; i < 3; i++) x[i] = mm * x[i] - mx * m[i];
-            trical_mat3_vec(pt->Ti, x, t);
-            for (int i = 0; i < 3; i++) nt[i] = mm * n[i] + t[i];
-            /* nt / |nt| and u = Tt^-1 nt / |Tt^-1 nt| (the normal at the trial point), with one
+            ml_direction_step(pt->Ti, n, m, x, nt);
+            ml_unit(nt);
+            /* Its own step at the trial parameters (a second Gauss-Newton step for the direction
+             * alone: the directions' error is what limits the rate of the whole iteration). */
+            trical_mat3_vec(pt->Tti, nt, m);
+            trical_mat3_vec(pt->Tt, nt, t);
+            for (int i = 0; i < 3; i++) x[i] = zl[i] - t[i] - pt->ht[i];
+            ml_direction_step(pt->Tti, nt, m, x, n);
+            /* n / |n| and u = Tt^-1 n / |Tt^-1 n| (the normal at the trial point), with one
              * division for both. */
-            trical_mat3_vec(pt->Tti, nt, u);
-            const trical_real a = TRICAL_SQRT(dot3(nt, nt)), b = TRICAL_SQRT(dot3(u, u));
+            trical_mat3_vec(pt->Tti, n, u);
+            const trical_real a = TRICAL_SQRT(dot3(n, n)), b = TRICAL_SQRT(dot3(u, u));
             const trical_real ab = a * b, inv = ab > 0 ? 1 / ab : 0;
             const trical_real inv_a = inv * b, inv_b = inv * a * valid[l];
             for (int i = 0; i < 3; i++) {
-                nt[i] *= inv_a;
+                nt[i] = n[i] * inv_a;
                 u[i] *= inv_b;
             }
             /* At the trial point: e = z - Tt nt - ht, the rank-one term c c^T with c = [N^T u; u],
@@ -291,11 +316,13 @@ TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt,
             c[8] = u[2];
             const trical_real ue = dot3(u, e), e2 = dot3(e, e);
             cost[l] += e2;
+            if (mode == ML_COST) continue;
             dec[l] += e2 - ue * ue;
             for (int k = 0; k < ML_P; k++) d[k][l] = c[k];
             s[l] = ue;
             for (int i = 0; i < 3; i++) nb[i][l] = nt[i];
         }
+        if (mode == ML_COST) continue;
         trical_normal_add(&ne, d, s);
         if (full) {
             for (int i = 0; i < 3; i++)
@@ -305,21 +332,28 @@ TRICAL_PASS_BODY void ml_pass_body(const trical_problem *p, const ml_points *pt,
                 for (int l = 0; k0 + (size_t)l < N; l++) out[i * N + k0 + l] = nb[i][l];
         }
     }
+    if (mode == ML_COST) return trical_lanes_sum(cost);
     trical_normal_sum(&ne, res->S, res->rhs);
     res->cost = trical_lanes_sum(cost);
     res->direction_decrease = trical_lanes_sum(dec);
+    return res->cost;
 }
 
-/* The start pass: directions from (T, h), moved by their step at dq = 0. */
+/* The start pass: directions from (T, h), moved by two steps at dq = 0. */
 TRICAL_PASS static void ml_pass_start(const trical_problem *p, const ml_points *pt, trical_real *out,
                                       ml_sums *res) {
-    ml_pass_body(p, pt, NULL, 1, out, res);
+    ml_pass_body(p, pt, NULL, ML_START, out, res);
 }
 
 /* A trial pass: the directions dirs moved for the step to pt's trial point. */
 TRICAL_PASS static void ml_pass(const trical_problem *p, const ml_points *pt, const trical_real *dirs,
                                 trical_real *out, ml_sums *res) {
-    ml_pass_body(p, pt, dirs, 0, out, res);
+    ml_pass_body(p, pt, dirs, ML_TRIAL, out, res);
+}
+
+/* The last step's pass: C at pt's trial point, the directions moved as by a trial pass. */
+TRICAL_PASS static trical_real ml_pass_cost(const trical_problem *p, const ml_points *pt, const trical_real *dirs) {
+    return ml_pass_body(p, pt, dirs, ML_COST, NULL, NULL);
 }
 
 /* The points of a pass from q and the step dq: T, T^-1, h and the same at q + dq. */
@@ -444,10 +478,10 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
                         predicted_none = 1;
                         break;
                     }
-                    /* Converging linearly, the decreases of consecutive steps fall by a ratio
-                     * that the last two show: this step's predicted decrease over the last
-                     * one's. When the step after this one would then decrease C by rounding
-                     * only, this is the last: taken without its pass (C is the model's). */
+                    /* The decreases of consecutive steps fall by a ratio that the last two
+                     * show: this step's predicted decrease over the last one's. When the step
+                     * after this one would then decrease C by rounding only, this is the
+                     * last: its pass evaluates C alone (ml_pass_cost). */
                     if (predicted <= last_decrease &&
                         predicted * predicted <= s->relative_tolerance * C * last_decrease) {
                         last_step = 1;
@@ -468,11 +502,15 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
             mu *= 10;
         }
         if (last_step) {
+            st = ml_points_at(q, dq, &pt);
+            if (st != TRICAL_OK) return st;
+            const trical_real C_last = ml_pass_cost(p, &pt, dirs);
+            report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
+            if (!(C_last <= C)) break; /* not a decrease after all: q stays */
             for (int a = 0; a < ML_P; a++) q[a] += dq[a];
-            C -= predicted;
+            C = C_last;
             report->iterations = it;
             trical_trace_push(trace, C, (trical_real)NAN);
-            report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
             break;
         }
         if (!accepted) {

@@ -210,8 +210,8 @@ static void test_jacobian(void) {
 
 /* The passes against the test hooks. One ml iteration (max_iterations = gn's + 1) from gn's
  * solution, recomputed here densely from trical_ml_residual_jacobian() and trical_ml_retract():
- * the start directions normalize(H z - v), each moved by its Gauss-Newton step
- * d = -(J_d^T J_d)^-1 J_d^T r; at those, S = sum J_q^T W J_q and b = sum J_q^T W r with
+ * the start directions normalize(H z - v), each moved by two Gauss-Newton steps
+ * d = -(J_d^T J_d)^-1 J_d^T r (the start pass's); at those, S = sum J_q^T W J_q and b = sum J_q^T W r with
  * W = I - J_d (J_d^T J_d)^-1 J_d^T (the 3x3 projector, no rank-one shortcut); then
  * (S + mu diag(S)) dq = -b with ml's first damping mu = 1e-6, by Gaussian elimination in
  * double. The library takes the same step with W = u u^T and basis-free direction steps.
@@ -258,7 +258,7 @@ static void test_one_step(void) {
         tk_mat_vec(H, zd, w); /* H z - v = H (z - h) */
         const double len = tk_norm3(w);
         for (int i = 0; i < 3; i++) nk[i] = (trical_real)(w[i] / len);
-        for (int pass = 0; pass < 2; pass++) {
+        for (int pass = 0; pass < 3; pass++) {
             trical_ml_residual_jacobian(q, z, nk, rr, Jq, Jd);
             double D[2][2] = {{0, 0}, {0, 0}}, g[2] = {0, 0};
             for (int i = 0; i < 3; i++)
@@ -268,7 +268,7 @@ static void test_one_step(void) {
                 }
             const double det = D[0][0] * D[1][1] - D[0][1] * D[1][0];
             const double Di[2][2] = {{D[1][1] / det, -D[0][1] / det}, {-D[1][0] / det, D[0][0] / det}};
-            if (pass == 0) { /* the start pass: the direction's own step */
+            if (pass < 2) { /* the start pass: the direction's own steps */
                 trical_real d[2] = {(trical_real)-(Di[0][0] * g[0] + Di[0][1] * g[1]),
                                     (trical_real)-(Di[1][0] * g[0] + Di[1][1] * g[1])};
                 trical_ml_retract(nk, d, nk);

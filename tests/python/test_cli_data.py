@@ -150,11 +150,14 @@ def test_suarez_mpu6050_multipos(shared_data, tmp_path):
     assert rms_after(cal, means) < rms_before(means) / 8
 
 
-def test_mpu6050_static_poses_ml_warns_when_not_converged(shared_data, tmp_path):
+def test_mpu6050_static_poses_ml_refuses_the_collapse(shared_data, tmp_path):
     """The static readings alone (ten poses, 3464 of 4635 readings in the first): the
-    maximum-likelihood estimate is poorly determined and `ml` drifts to its iteration cap.
-    The command still reports the result, says NOT converged, and warns on stderr; the
-    accelerometer's default (`gn`) converges on the same file."""
+    maximum-likelihood estimate does not exist (its cost keeps falling as the ellipsoid
+    degenerates along one axis), and `ml` follows that valley until the collapse test
+    refuses the result (smallest singular value below a quarter of the start's, reached
+    after about 110 iterations; before issue 12 `ml` crept along it more slowly and stopped at
+    its cap of 200 with the same trend). The command refuses with the collapse message
+    (exit 3, no traceback); the accelerometer's default (`gn`) converges on the same file."""
     path = shared_data / "suarez_mpu6050_multipos" / "example_data_calibration.csv"
     y = read_samples(str(path)).data
     starts, ends = np.loadtxt(path.parent / "reference_static_intervals.csv", delimiter=",").astype(int)
@@ -162,9 +165,8 @@ def test_mpu6050_static_poses_ml_warns_when_not_converged(shared_data, tmp_path)
     np.savetxt(static, np.concatenate([y[a:b + 1] for a, b in zip(starts, ends)]), delimiter=",",
                header="ax,ay,az", comments="")
     r = run_trical("calibrate", static, "--sensor", "accel", "--method", "ml")
-    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
-    assert "NOT converged" in r.stdout
-    assert "warning: the solver stopped at its iteration cap" in r.stderr
+    assert r.returncode == 3 and "Traceback" not in r.stderr, r.stderr
+    assert "collapsed toward the degenerate minimum" in r.stderr
     cal, before, after, out = calibrate_file(tmp_path, static, "accel")
     assert "method gn" in out and after < before / 5
 
