@@ -4,9 +4,10 @@
     python bench/bench_ml.py --quick    # N = 300, 3000 only
 
 Magnetometer data from bench/synthetic.py (soft iron up to 2:1, hard iron up to 3x the field),
-1 % noise. For each data set both methods run through `trical.calibrate` in this process; a time
-is the best of as many repeats as fit in a budget (at most 50), the ratio ml / gn is taken per
-data set and the medians over the data sets are printed. Prints tables; asserts nothing about
+1 % noise. For each data set both methods run through `trical.calibrate` in this process, in
+alternation (a round is one gn fit then one ml fit, as many rounds as fit in a budget, at most 50);
+a time is the best of its rounds, the ratio ml / gn is taken per data set and the medians over
+the data sets are printed. Prints tables; asserts nothing about
 time. The matrix error is max |sigma_i(M T) - 1| (0 for a perfect calibration).
 """
 from __future__ import annotations
@@ -25,35 +26,36 @@ from synthetic import COVERAGES, calibration_error, directions, make_sensor, rea
 SIGMA = 0.01
 
 
-def best_time(y: np.ndarray, method: str, budget_s: float):
-    """The fit and the best wall-clock time of up to 50 repeats within budget_s (at least one)."""
-    best = np.inf
-    cal = None
+def best_times(y: np.ndarray, budget_s: float):
+    """Both fits and each method's best wall-clock time over up to 50 rounds within budget_s (at
+    least one); a round runs gn then ml, so that both see the same load of the shared machine."""
+    best = {"gn": np.inf, "ml": np.inf}
+    cal = {}
     deadline = time.perf_counter() + budget_s
     for _ in range(50):
-        t0 = time.perf_counter()
-        cal = trical.calibrate(y, sensor="mag", method=method)
-        best = min(best, time.perf_counter() - t0)
+        for m in ("gn", "ml"):
+            t0 = time.perf_counter()
+            cal[m] = trical.calibrate(y, sensor="mag", method=m)
+            best[m] = min(best[m], time.perf_counter() - t0)
         if time.perf_counter() > deadline:
             break
     return cal, best
 
 
 def cell(cov: str, n: int, seeds: int):
-    budget = 0.3 if n <= 3000 else 1.0
+    budget = 0.5 if n <= 3000 else 3.0
     rec = {m: {"t": [], "err": [], "it": []} for m in ("gn", "ml")}
     ratios, err_ratios = [], []
     for seed in range(seeds):
         rng = np.random.default_rng([12, n, seed, list(COVERAGES).index(cov)])
         sensor = make_sensor("mag", rng)
         y = readings(sensor, directions(n, rng, COVERAGES[cov]), SIGMA, rng)
-        t = {}
+        cal, t = best_times(y, budget)
         for m in ("gn", "ml"):
-            cal, t[m] = best_time(y, m, budget)
-            e_m, _ = calibration_error(cal.matrix, cal.offset, sensor)
+            e_m, _ = calibration_error(cal[m].matrix, cal[m].offset, sensor)
             rec[m]["t"].append(t[m])
             rec[m]["err"].append(e_m)
-            rec[m]["it"].append(cal.iterations)
+            rec[m]["it"].append(cal[m].iterations)
         ratios.append(t["ml"] / t["gn"])
         err_ratios.append(rec["ml"]["err"][-1] / rec["gn"]["err"][-1])
     med = {m: {k: float(np.median(v)) for k, v in rec[m].items()} for m in rec}
