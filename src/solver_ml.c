@@ -502,10 +502,9 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
             mu *= 10;
         }
         if (last_step) {
-            st = ml_points_at(q, dq, &pt);
-            if (st != TRICAL_OK) return st;
-            const trical_real C_last = ml_pass_cost(p, &pt, dirs);
             report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
+            if (ml_points_at(q, dq, &pt) != TRICAL_OK) break; /* q stays */
+            const trical_real C_last = ml_pass_cost(p, &pt, dirs);
             if (!(C_last <= C)) break; /* not a decrease after all: q stays */
             for (int a = 0; a < ML_P; a++) q[a] += dq[a];
             C = C_last;
