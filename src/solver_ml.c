@@ -431,7 +431,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     }
 
     /* Phase 2 start: T = H^-1 (symmetric, gn's gauge), h = H^-1 v; the start pass takes the
-     * directions normalize(H z_k - v) and moves them by their step for that (T, h). */
+     * directions normalize(H z_k - v) and moves them by two steps for that (T, h). */
     trical_real H[3][3], T[3][3], hv[3], q[ML_P];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) H[i][j] = (trical_real)0.5 * (estimate->H[i][j] + estimate->H[j][i]);
