@@ -41,7 +41,10 @@
  * passes (only in the test hooks, which define the same steps in coordinates).
  * Levenberg-Marquardt damps the 9 parameters: S + mu diag(S) (Marquardt's scaling);
  * the directions are left undamped, so that S does not depend on mu and a rejected
- * step costs only a 9x9 solve and the trial pass.
+ * step costs only a 9x9 solve and the trial pass. In a reduced model (settings
+ * model, model.c) the step is solved in the model's subspace q = P p
+ * (trical_model_solve in ml_step); T = H^-1 of gn's diagonal or scalar H is
+ * diagonal or scalar too, so the start is in the subspace and every step stays in it.
  *
  * One pass (ml_pass). At (q, n_k) and the step dq it moves every direction by its
  * d_k (the step coupled to dq), then by one more Gauss-Newton step of its own at
@@ -369,12 +372,13 @@ static trical_status ml_points_at(const trical_real q[ML_P], const trical_real d
     return trical_mat3_inverse(pt->Tt, pt->Tti);
 }
 
-/* The one place the damped 9x9 Schur system is formed and solved: (S + mu diag(S)) dq = rhs. */
-static trical_status ml_step(const ml_sums *at, trical_real mu, trical_real dq[ML_P]) {
+/* The one place the damped 9x9 Schur system is formed and solved: (S + mu diag(S)) dq = rhs,
+ * in the model's subspace (trical_model_solve). */
+static trical_status ml_step(const ml_sums *at, trical_model model, trical_real mu, trical_real dq[ML_P]) {
     trical_real A[ML_P * ML_P];
     memcpy(A, at->S, sizeof A);
     for (int a = 0; a < ML_P; a++) A[ML_P * a + a] += mu * at->S[ML_P * a + a];
-    return trical_cholesky_solve(A, ML_P, at->rhs, dq);
+    return trical_model_solve(model, A, at->rhs, dq);
 }
 
 /* The decrease of C the Gauss-Newton model predicts for the step dq (directions moved by
@@ -390,17 +394,21 @@ static trical_real ml_model_decrease(const ml_sums *at, const trical_real dq[ML_
 }
 
 /* An upper bound of |grad C| at the point of the sums (T its matrix, n readings), from the
- * sums alone. grad C = 2 J^T r; with r = u (u . r) + P r: over q, sum J_q^T r = -rhs +
- * sum J_q^T P r, and |sum J_q^T P r| <= (sum |J_q|_F^2)^(1/2) (sum |P r|^2)^(1/2) with
- * |J_q|_F^2 = 6 for every unit n (|N|_F^2 = 3, |I|_F^2 = 3); over d_k, J_d^T r = -E^T T r =
- * -E^T T P r (T u is along n, which E^T annihilates), so sum |J_d^T r|^2 <= |T|_F^2 sum |P r|^2. */
-static trical_real ml_gradient_bound(const ml_sums *at, const trical_real T[3][3], size_t n) {
-    trical_real rhs2 = 0, T2 = 0;
-    for (int a = 0; a < ML_P; a++) rhs2 += at->rhs[a] * at->rhs[a];
+ * sums alone, over the model's parameters p (q = B p) and the directions. grad C = 2 J^T r;
+ * with r = u (u . r) + P r: over q, sum J_q^T r = -rhs + sum J_q^T P r, and
+ * |sum J_q^T P r| <= (sum |J_q|_F^2)^(1/2) (sum |P r|^2)^(1/2) with |J_q|_F^2 = 6 for every
+ * unit n (|N|_F^2 = 3, |I|_F^2 = 3); B^T (the model's 0/1 basis, model.c) lengthens a vector
+ * by at most the square root of the most entries one parameter moves (3 for the offset
+ * model's scale, else 1). Over d_k, J_d^T r = -E^T T r = -E^T T P r (T u is along n, which
+ * E^T annihilates), so sum |J_d^T r|^2 <= |T|_F^2 sum |P r|^2. */
+static trical_real ml_gradient_bound(const ml_sums *at, trical_model model, const trical_real T[3][3], size_t n) {
+    trical_real T2 = 0;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) T2 += T[i][j] * T[i][j];
     const trical_real dec = at->direction_decrease > 0 ? at->direction_decrease : 0;
-    const trical_real gq = TRICAL_SQRT(rhs2) + TRICAL_SQRT(6 * (trical_real)n * dec);
+    const trical_real widen = model == TRICAL_MODEL_OFFSET ? 3 : 1;
+    const trical_real gq = TRICAL_SQRT(trical_model_gradient2(model, at->rhs)) +
+                           TRICAL_SQRT(widen * 6 * (trical_real)n * dec);
     return 2 * TRICAL_SQRT(gq * gq + T2 * dec);
 }
 
@@ -417,6 +425,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     trical_status st = trical_solver_gn.solve(p, s, estimate, work, work_bytes, trace, report);
     if (st != TRICAL_OK) return st;
     const int gn_iterations = report->iterations;
+    report->has_normal = 0; /* gn's normal equations are not those of ml's solution */
     /* gn's cost has the degenerate minimum H -> 0 (NOTES.md), C has not: when gn
      * collapsed (calibrate.c's test), ml starts from the initial estimate instead,
      * in the symmetric gauge. */
@@ -426,7 +435,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     const int collapsed = !(sv_gn[0] >= s->collapse_ratio * sv_start[0]);
     if (collapsed) {
         *estimate = start;
-        st = trical_estimate_symmetrize(estimate);
+        st = trical_model_estimate(s->model, estimate);
         if (st != TRICAL_OK) return st;
     }
 
@@ -460,7 +469,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     trical_real last_decrease = 0; /* C's decrease in the last accepted step */
     for (int it = gn_iterations + 1; it <= s->max_iterations; it++) {
         ml_matrix(q, T);
-        if (ml_gradient_bound(&at, T, p->n) <= gradient_limit) {
+        if (ml_gradient_bound(&at, s->model, T, p->n) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;
             break;
         }
@@ -469,7 +478,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
         int accepted = 0, predicted_none = 0, last_step = 0;
         trical_real dq[ML_P], predicted = 0;
         for (int attempt = 0; mu <= ML_MU_MAX; attempt++) {
-            if (ml_step(&at, mu, dq) == TRICAL_OK) {
+            if (ml_step(&at, s->model, mu, dq) == TRICAL_OK) {
                 if (attempt == 0) {
                     /* The least damped try of an iteration. When the model's decrease is only
                      * rounding, C is at its minimum to working precision: the pass is saved. */
@@ -533,7 +542,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
         }
     }
     report->final_cost = C;
-    report->converged = report->stop_reason != TRICAL_STOP_MAX_ITERATIONS;
+    report->converged = trical_stop_converged(report->stop_reason);
 
     /* H = T^-1, v = T^-1 h. */
     ml_matrix(q, T);

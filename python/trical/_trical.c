@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "trical.h"
+#include "trical_internal.h" /* trical_coverage_cell: the coverage figure draws the core's cells */
 
 #if defined(TRICAL_USE_FLOAT)
 #error "the Python extension needs the double build of the C core (TRICAL_REAL=double)"
@@ -40,6 +41,7 @@ static const settings_field settings_fields[] = {
     SETTING(sensor, FIELD_ENUM),
     SETTING(method, FIELD_ENUM),
     SETTING(canonical, FIELD_ENUM),
+    SETTING(model, FIELD_ENUM),
     SETTING(lambda, FIELD_REAL),
     SETTING(initial_step, FIELD_REAL),
     SETTING(armijo_alpha, FIELD_REAL),
@@ -51,6 +53,16 @@ static const settings_field settings_fields[] = {
     SETTING(step_tolerance, FIELD_REAL),
     SETTING(collapse_ratio, FIELD_REAL),
     SETTING(min_spread, FIELD_REAL),
+    SETTING(coverage_gap_deg, FIELD_REAL),
+    SETTING(coverage_refuse_deg, FIELD_REAL),
+    SETTING(planar_ratio, FIELD_REAL),
+    SETTING(max_relative_se, FIELD_REAL),
+    SETTING(max_reading_se, FIELD_REAL),
+    SETTING(max_residual, FIELD_REAL),
+    SETTING(max_misfit_ratio, FIELD_REAL),
+    SETTING(outlier_kurtosis, FIELD_REAL),
+    SETTING(field_min, FIELD_REAL),
+    SETTING(field_max, FIELD_REAL),
 };
 
 #define SETTINGS_COUNT (sizeof settings_fields / sizeof settings_fields[0])
@@ -125,6 +137,9 @@ static int set_field(trical_settings *s, const settings_field *f, PyObject *valu
     } else if (strcmp(f->name, "method") == 0) {
         lo = 0;
         hi = TRICAL_METHOD_COUNT - 1;
+    } else if (strcmp(f->name, "model") == 0) {
+        lo = 0;
+        hi = TRICAL_MODEL_COUNT - 1;
     } else {
         lo = TRICAL_CANONICAL_SYMMETRIC;
         hi = TRICAL_CANONICAL_UPPER_TRIANGULAR;
@@ -136,6 +151,8 @@ static int set_field(trical_settings *s, const settings_field *f, PyObject *valu
         s->sensor = (trical_sensor)v;
     else if (strcmp(f->name, "method") == 0)
         s->method = (trical_method)v;
+    else if (strcmp(f->name, "model") == 0)
+        s->model = (trical_model)v;
     else
         s->canonical = (trical_canonical)v;
     return 0;
@@ -232,6 +249,8 @@ static PyObject *settings_to_dict(const trical_settings *s) {
             v = PyLong_FromLong((long)s->sensor);
         else if (strcmp(f->name, "method") == 0)
             v = PyLong_FromLong((long)s->method);
+        else if (strcmp(f->name, "model") == 0)
+            v = PyLong_FromLong((long)s->model);
         else
             v = PyLong_FromLong((long)s->canonical);
         if (put(d, f->name, v) < 0) {
@@ -259,21 +278,26 @@ static PyObject *tuple_of_reals(const trical_real *x, Py_ssize_t n) {
 }
 
 
+/* A 3x3 matrix as a tuple of three row tuples (NULL with an exception on failure). */
+static PyObject *matrix_tuple(const trical_real m[3][3]) {
+    PyObject *rows = PyTuple_New(3);
+    if (!rows) return NULL;
+    for (Py_ssize_t i = 0; i < 3; i++) {
+        PyObject *row = tuple_of_reals(m[i], 3);
+        if (!row) {
+            Py_DECREF(rows);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(rows, i, row);
+    }
+    return rows;
+}
+
 static PyObject *result_to_dict(const trical_result *r, trical_status status, const trical_settings *s,
                                 const trical_trace *trace) {
     PyObject *d = PyDict_New();
     if (!d) return NULL;
-    PyObject *rows = PyTuple_New(3);
-    if (!rows) goto fail;
-    for (Py_ssize_t i = 0; i < 3; i++) {
-        PyObject *row = tuple_of_reals(r->matrix[i], 3);
-        if (!row) {
-            Py_DECREF(rows);
-            goto fail;
-        }
-        PyTuple_SET_ITEM(rows, i, row);
-    }
-    if (put(d, "matrix", rows) < 0 || put(d, "offset", tuple_of_reals(r->offset, 3)) < 0 ||
+    if (put(d, "matrix", matrix_tuple(r->matrix)) < 0 || put(d, "offset", tuple_of_reals(r->offset, 3)) < 0 ||
         put(d, "method", PyLong_FromLong((long)r->method)) < 0 ||
         put(d, "canonical", PyLong_FromLong((long)r->canonical)) < 0 ||
         put(d, "initial_estimate", PyLong_FromLong((long)r->initial_estimate)) < 0 ||
@@ -289,6 +313,27 @@ static PyObject *result_to_dict(const trical_result *r, trical_status status, co
         put(d, "condition_number", PyFloat_FromDouble((double)r->condition_number)) < 0 ||
         put(d, "singular_ratio", PyFloat_FromDouble((double)r->singular_ratio)) < 0 ||
         put(d, "direction_spread", PyFloat_FromDouble((double)r->direction_spread)) < 0 ||
+        put(d, "growth_ratio", PyFloat_FromDouble((double)r->growth_ratio)) < 0 ||
+        put(d, "model", PyLong_FromLong((long)r->model)) < 0 ||
+        put(d, "verdict", PyLong_FromLong((long)r->verdict)) < 0 ||
+        put(d, "reasons", PyLong_FromUnsignedLong(r->reasons)) < 0 ||
+        put(d, "refusing", PyLong_FromUnsignedLong(r->refusing)) < 0 ||
+        put(d, "field_magnitude", PyFloat_FromDouble((double)r->field_magnitude)) < 0 ||
+        put(d, "uncertainty_matrix", matrix_tuple(r->uncertainty_matrix)) < 0 ||
+        put(d, "uncertainty_offset", tuple_of_reals(r->uncertainty_offset, 3)) < 0 ||
+        put(d, "relative_se", PyFloat_FromDouble((double)r->relative_se)) < 0 ||
+        put(d, "reading_se", PyFloat_FromDouble((double)r->reading_se)) < 0 ||
+        put(d, "residual_rms", PyFloat_FromDouble((double)r->residual_rms)) < 0 ||
+        put(d, "residual_kurtosis", PyFloat_FromDouble((double)r->residual_kurtosis)) < 0 ||
+        put(d, "misfit_ratio", PyFloat_FromDouble((double)r->misfit_ratio)) < 0 ||
+        put(d, "coverage_cells_hit", PyLong_FromLong((long)r->coverage_cells_hit)) < 0 ||
+        put(d, "coverage_fraction", PyFloat_FromDouble((double)r->coverage_fraction)) < 0 ||
+        put(d, "coverage_gap_deg", PyFloat_FromDouble((double)r->coverage_gap_deg)) < 0 ||
+        put(d, "coverage_gap_direction", tuple_of_reals(r->coverage_gap_direction, 3)) < 0 ||
+        put(d, "planar_ratio", PyFloat_FromDouble((double)r->planar_ratio)) < 0 ||
+        put(d, "planar_normal", tuple_of_reals(r->planar_normal, 3)) < 0 ||
+        put(d, "clipped", PyLong_FromSize_t(r->clipped)) < 0 ||
+        put(d, "rejected", PyLong_FromSize_t(r->rejected)) < 0 ||
         put(d, "status", PyLong_FromLong((long)status)) < 0 || put(d, "settings", settings_to_dict(s)) < 0)
         goto fail;
     size_t length = trace ? trace->length : 0;
@@ -483,6 +528,161 @@ static PyObject *py_method_from_name(PyObject *self, PyObject *arg) {
     return PyLong_FromLong((long)m);
 }
 
+PyDoc_STRVAR(coverage_cells_doc,
+             "coverage_cells(directions) -> bytes: the cell (0 .. COVERAGE_CELLS - 1) of the core's\n"
+             "equal-area partition holding each row of directions, a C-contiguous (N, 3) buffer of doubles\n"
+             "(unit vectors); one byte per row.");
+
+static PyObject *py_coverage_cells(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer view;
+    if (PyObject_GetBuffer(arg, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+    if (!native_double_format(view.format) || view.ndim != 2 || view.shape[1] != 3) {
+        PyBuffer_Release(&view);
+        PyErr_SetString(PyExc_ValueError, "directions must be a C-contiguous (N, 3) buffer of doubles");
+        return NULL;
+    }
+    const Py_ssize_t n = view.shape[0];
+    PyObject *out = PyBytes_FromStringAndSize(NULL, n);
+    if (out) {
+        char *cells = PyBytes_AS_STRING(out);
+        const double *u = view.buf;
+        for (Py_ssize_t k = 0; k < n; k++) cells[k] = (char)trical_coverage_cell(u + 3 * k);
+    }
+    PyBuffer_Release(&view);
+    return out;
+}
+
+/* ------------------------------------------------------------ the stream calibrator */
+
+/* The stream in a writable buffer (a bytearray the Python StreamCalibrator owns). */
+static trical_stream *stream_of(Py_buffer *view) {
+    if (view->readonly || view->len < 0) {
+        PyErr_SetString(PyExc_ValueError, "the stream's memory must be a writable buffer");
+        return NULL;
+    }
+    return (trical_stream *)view->buf;
+}
+
+PyDoc_STRVAR(stream_init_doc, "stream_init(memory) -> int: trical_stream_init() in the writable buffer memory;\n"
+                              "returns the capacity in readings.");
+
+static PyObject *py_stream_init(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer view;
+    if (PyObject_GetBuffer(arg, &view, PyBUF_WRITABLE) < 0) return NULL;
+    trical_stream *s = NULL;
+    trical_status st = trical_stream_init(view.buf, (size_t)view.len, &s);
+    PyBuffer_Release(&view);
+    if (st != TRICAL_OK) {
+        PyErr_Format(PyExc_ValueError, "cannot lay a stream out in %zd bytes: %s", view.len, trical_status_str(st));
+        return NULL;
+    }
+    return PyLong_FromSize_t(trical_stream_capacity((size_t)view.len));
+}
+
+PyDoc_STRVAR(stream_add_doc, "stream_add(memory, readings) -> None: trical_stream_add() for each row of readings,\n"
+                             "a C-contiguous (N, 3) buffer of doubles; ValueError at the first non-finite row.");
+
+static PyObject *py_stream_add(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *mem_obj, *readings_obj;
+    if (!PyArg_ParseTuple(args, "OO:stream_add", &mem_obj, &readings_obj)) return NULL;
+    Py_buffer mem, view;
+    if (PyObject_GetBuffer(mem_obj, &mem, PyBUF_WRITABLE) < 0) return NULL;
+    if (PyObject_GetBuffer(readings_obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyBuffer_Release(&mem);
+        return NULL;
+    }
+    trical_stream *s = stream_of(&mem);
+    Py_ssize_t bad = -1;
+    if (s && (!native_double_format(view.format) || view.ndim != 2 || view.shape[1] != 3)) {
+        PyErr_SetString(PyExc_ValueError, "readings must be a C-contiguous (N, 3) buffer of doubles");
+        s = NULL;
+    }
+    if (s) {
+        const double *y = view.buf;
+        for (Py_ssize_t k = 0; k < view.shape[0] && bad < 0; k++)
+            if (trical_stream_add(s, y + 3 * k) != TRICAL_OK) bad = k;
+    }
+    PyBuffer_Release(&view);
+    PyBuffer_Release(&mem);
+    if (!s) return NULL;
+    if (bad >= 0) return PyErr_Format(PyExc_ValueError, "reading %zd (0-based) is NaN or infinite", bad);
+    Py_RETURN_NONE;
+}
+
+PyDoc_STRVAR(stream_state_doc, "stream_state(memory) -> dict: count, seen, coverage_fraction, coverage_gap_deg,\n"
+                               "coverage_gap_direction, and 'readings' (bytes: count rows of 3 doubles).");
+
+static PyObject *py_stream_state(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer mem;
+    if (PyObject_GetBuffer(arg, &mem, PyBUF_WRITABLE) < 0) return NULL;
+    trical_stream *s = stream_of(&mem);
+    PyObject *d = s ? PyDict_New() : NULL;
+    if (d) {
+        trical_real fraction, gap, dir[3];
+        trical_stream_coverage(s, &fraction, &gap, dir);
+        const size_t count = trical_stream_count(s);
+        if (put(d, "count", PyLong_FromSize_t(count)) < 0 || put(d, "seen", PyLong_FromSize_t(trical_stream_seen(s))) < 0 ||
+            put(d, "coverage_fraction", PyFloat_FromDouble(fraction)) < 0 ||
+            put(d, "coverage_gap_deg", PyFloat_FromDouble(gap)) < 0 ||
+            put(d, "coverage_gap_direction", tuple_of_reals(dir, 3)) < 0 ||
+            put(d, "readings", PyBytes_FromStringAndSize((const char *)trical_stream_readings(s),
+                                                         (Py_ssize_t)(3 * count * sizeof(double)))) < 0)
+            Py_CLEAR(d);
+    }
+    PyBuffer_Release(&mem);
+    return d;
+}
+
+PyDoc_STRVAR(stream_bytes_doc, "stream_bytes(capacity) -> int: trical_stream_bytes(capacity).");
+
+static PyObject *py_stream_bytes(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_ssize_t n = PyLong_AsSsize_t(arg);
+    if (n == -1 && PyErr_Occurred()) return NULL;
+    if (n < 0) {
+        PyErr_SetString(PyExc_ValueError, "capacity must be >= 0");
+        return NULL;
+    }
+    return PyLong_FromSize_t(trical_stream_bytes((size_t)n));
+}
+
+PyDoc_STRVAR(model_name_doc, "model_name(model) -> str or None: the contract name of a model code.");
+
+static PyObject *py_model_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const char *name = (v < 0 || v >= TRICAL_MODEL_COUNT) ? NULL : trical_model_name((trical_model)v);
+    if (!name) Py_RETURN_NONE;
+    return PyUnicode_FromString(name);
+}
+
+PyDoc_STRVAR(reason_name_doc, "reason_name(bit) -> str or None: the contract code of one reason bit.");
+
+static PyObject *py_reason_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const char *name = (v <= 0 || v > (1L << (TRICAL_REASON_COUNT - 1))) ? NULL : trical_reason_name((trical_reason)v);
+    if (!name) Py_RETURN_NONE;
+    return PyUnicode_FromString(name);
+}
+
+PyDoc_STRVAR(verdict_name_doc, "verdict_name(verdict) -> str or None: the name of a verdict code.");
+
+static PyObject *py_verdict_name(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const char *name = (v < 0 || v > TRICAL_VERDICT_REFUSED) ? NULL : trical_verdict_name((trical_verdict)v);
+    if (!name) Py_RETURN_NONE;
+    return PyUnicode_FromString(name);
+}
+
 PyDoc_STRVAR(stop_reason_name_doc, "stop_reason_name(reason) -> str: trical_stop_reason_name(reason).");
 
 static PyObject *py_stop_reason_name(PyObject *self, PyObject *arg) {
@@ -503,6 +703,291 @@ static PyObject *py_status_str(PyObject *self, PyObject *arg) {
     return PyUnicode_FromString(trical_status_str((trical_status)v));
 }
 
+/* ------------------------------------------------------------ static-pose detection */
+
+typedef struct {
+    const char *name;
+    int is_size; /* size_t field, else trical_real */
+    size_t offset;
+} static_field;
+
+#define STATIC_FIELD(name, is_size) {#name, is_size, offsetof(trical_static_settings, name)}
+
+static const static_field static_fields[] = {
+    STATIC_FIELD(window, 1),       STATIC_FIELD(min_samples, 1), STATIC_FIELD(edge_blocks, 1),
+    STATIC_FIELD(accel_factor, 0), STATIC_FIELD(gyro_factor, 0), STATIC_FIELD(accel_floor, 0),
+    STATIC_FIELD(gyro_floor, 0),   STATIC_FIELD(motion_threshold, 0), STATIC_FIELD(max_noise, 0),
+};
+
+#define STATIC_FIELDS (sizeof static_fields / sizeof static_fields[0])
+
+static PyObject *static_settings_to_dict(const trical_static_settings *s) {
+    PyObject *d = PyDict_New();
+    if (!d) return NULL;
+    for (size_t i = 0; i < STATIC_FIELDS; i++) {
+        const char *base = (const char *)s + static_fields[i].offset;
+        PyObject *v = static_fields[i].is_size ? PyLong_FromSize_t(*(const size_t *)(const void *)base)
+                                               : PyFloat_FromDouble(*(const trical_real *)(const void *)base);
+        if (!v || PyDict_SetItemString(d, static_fields[i].name, v) < 0) {
+            Py_XDECREF(v);
+            Py_DECREF(d);
+            return NULL;
+        }
+        Py_DECREF(v);
+    }
+    return d;
+}
+
+/* Settings from a dict holding every field (static_default_settings() plus changes). */
+static int static_settings_from_dict(PyObject *dict, trical_static_settings *s) {
+    if (!PyDict_Check(dict)) {
+        PyErr_Format(PyExc_TypeError, "settings must be a dict, not %.100s", Py_TYPE(dict)->tp_name);
+        return -1;
+    }
+    if (PyDict_Size(dict) != (Py_ssize_t)STATIC_FIELDS) {
+        PyErr_Format(PyExc_TypeError, "static settings must hold exactly the %d keys of static_default_settings()",
+                     (int)STATIC_FIELDS);
+        return -1;
+    }
+    memset(s, 0, sizeof *s);
+    for (size_t i = 0; i < STATIC_FIELDS; i++) {
+        PyObject *v = PyDict_GetItemString(dict, static_fields[i].name); /* borrowed */
+        if (!v) {
+            PyErr_Format(PyExc_TypeError, "static setting '%s' is missing", static_fields[i].name);
+            return -1;
+        }
+        char *base = (char *)s + static_fields[i].offset;
+        if (static_fields[i].is_size) {
+            if (PyBool_Check(v) || !PyLong_Check(v)) {
+                PyErr_Format(PyExc_TypeError, "static setting '%s' must be an integer", static_fields[i].name);
+                return -1;
+            }
+            size_t n = PyLong_AsSize_t(v);
+            if (n == (size_t)-1 && PyErr_Occurred()) return -1;
+            *(size_t *)(void *)base = n;
+        } else {
+            double x = PyFloat_AsDouble(v);
+            if (x == -1.0 && PyErr_Occurred()) return -1;
+            *(trical_real *)(void *)base = (trical_real)x;
+        }
+    }
+    return 0;
+}
+
+/* An (N, 3) C-contiguous buffer of doubles, or a TypeError/ValueError naming `what`. */
+static int readings_buffer(PyObject *obj, Py_buffer *view, const char *what) {
+    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError, "%s must be a C-contiguous buffer of doubles of shape (N, 3), not %.100s", what,
+                     Py_TYPE(obj)->tp_name);
+        return -1;
+    }
+    if (!native_double_format(view->format) || view->itemsize != (Py_ssize_t)sizeof(double) || view->ndim != 2 ||
+        view->shape[1] != 3) {
+        PyErr_Format(PyExc_ValueError, "%s must be doubles of shape (N, 3)", what);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+PyDoc_STRVAR(static_default_settings_doc, "static_default_settings(window) -> dict\n"
+                                          "\n"
+                                          "trical_static_settings_default(window) as a dict keyed by the\n"
+                                          "trical_static_settings field names.");
+
+static PyObject *py_static_default_settings(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_ssize_t window;
+    if (!PyArg_ParseTuple(args, "n:static_default_settings", &window)) return NULL;
+    if (window < 0) {
+        PyErr_SetString(PyExc_ValueError, "window must be >= 0");
+        return NULL;
+    }
+    trical_static_settings s = trical_static_settings_default((size_t)window);
+    return static_settings_to_dict(&s);
+}
+
+PyDoc_STRVAR(static_detect_doc,
+             "static_detect(readings, gyro, settings) -> (intervals, report)\n"
+             "\n"
+             "trical_static_detect(): readings and gyro (or None) are (N, 3) C-contiguous\n"
+             "doubles, settings a dict as static_default_settings() returns it. intervals is a\n"
+             "list of (start, count, (mean x, y, z), (spread x, y, z)); report a dict keyed by\n"
+             "the trical_static_report field names. Raises Error(status, message).");
+
+static PyObject *py_static_detect(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *readings_obj, *gyro_obj, *settings_obj;
+    if (!PyArg_ParseTuple(args, "OOO:static_detect", &readings_obj, &gyro_obj, &settings_obj)) return NULL;
+    trical_static_settings settings;
+    if (static_settings_from_dict(settings_obj, &settings) < 0) return NULL;
+    Py_buffer view, gview;
+    if (readings_buffer(readings_obj, &view, "readings") < 0) return NULL;
+    const int has_gyro = gyro_obj != Py_None;
+    if (has_gyro) {
+        if (readings_buffer(gyro_obj, &gview, "gyro") < 0) {
+            PyBuffer_Release(&view);
+            return NULL;
+        }
+        if (gview.shape[0] != view.shape[0]) {
+            PyErr_Format(PyExc_ValueError, "gyro has %zd rows, readings %zd", gview.shape[0], view.shape[0]);
+            PyBuffer_Release(&gview);
+            PyBuffer_Release(&view);
+            return NULL;
+        }
+    }
+    const size_t n = (size_t)view.shape[0];
+    /* The intervals are disjoint and hold at least max(min_samples, 1) readings each. */
+    const size_t capacity = n / (settings.min_samples > 0 ? settings.min_samples : 1) + 1;
+    trical_static_interval *iv = PyMem_Malloc(capacity * sizeof *iv);
+    if (!iv) {
+        PyBuffer_Release(&view);
+        if (has_gyro) PyBuffer_Release(&gview);
+        return PyErr_NoMemory();
+    }
+    trical_static_report report;
+    memset(&report, 0, sizeof report);
+    trical_status status;
+    Py_BEGIN_ALLOW_THREADS
+    status = trical_static_detect((const trical_real *)view.buf, has_gyro ? (const trical_real *)gview.buf : NULL, n,
+                                  &settings, iv, capacity, &report);
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&view);
+    if (has_gyro) PyBuffer_Release(&gview);
+    if (status != TRICAL_OK) {
+        PyMem_Free(iv);
+        PyObject *exc = PyObject_CallFunction(TricalError, "is", (int)status, trical_status_str(status));
+        if (exc) {
+            PyErr_SetObject(TricalError, exc);
+            Py_DECREF(exc);
+        }
+        return NULL;
+    }
+    const size_t found = report.intervals < capacity ? report.intervals : capacity;
+    PyObject *list = PyList_New((Py_ssize_t)found);
+    for (size_t i = 0; list && i < found; i++) {
+        PyObject *item = Py_BuildValue("nn(ddd)(ddd)", (Py_ssize_t)iv[i].start, (Py_ssize_t)iv[i].count,
+                                       iv[i].mean[0], iv[i].mean[1], iv[i].mean[2], iv[i].spread[0],
+                                       iv[i].spread[1], iv[i].spread[2]);
+        if (!item) Py_CLEAR(list);
+        else PyList_SET_ITEM(list, (Py_ssize_t)i, item);
+    }
+    PyMem_Free(iv);
+    if (!list) return NULL;
+    PyObject *rep = Py_BuildValue("{s:n,s:n,s:n,s:d,s:d,s:d}", "intervals", (Py_ssize_t)report.intervals,
+                                  "still_samples", (Py_ssize_t)report.still_samples, "blocks",
+                                  (Py_ssize_t)report.blocks, "accel_floor", report.accel_floor, "gyro_floor",
+                                  report.gyro_floor, "motion", report.motion);
+    if (!rep) {
+        Py_DECREF(list);
+        return NULL;
+    }
+    return Py_BuildValue("(NN)", list, rep);
+}
+
+/* ------------------------------------------------------------ reading text logs */
+
+/* Byte classes of the reader (python/trical/io.py): the classes a token is made of last. */
+enum { B_OTHER, B_SPACE, B_NL, B_SIGN, B_DIGIT, B_DOT, B_E, B_WORD };
+
+static unsigned char byte_class(unsigned char c) {
+    if (c >= '0' && c <= '9') return B_DIGIT;
+    if (c == '.') return B_DOT;
+    if (c == '+' || c == '-') return B_SIGN;
+    if (c == 'e' || c == 'E') return B_E;
+    if ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_' || c >= 128) return B_WORD;
+    if (c == ' ' || c == '\t' || c == 0x0b || c == 0x0c) return B_SPACE;
+    if (c == '\n') return B_NL;
+    return B_OTHER;
+}
+
+PyDoc_STRVAR(scan_text_doc,
+             "scan_text(data) -> (shapes, numbers)\n"
+             "\n"
+             "One pass over the bytes of a text log (newline-terminated, LF only). shapes: every\n"
+             "line's shape, the lines joined by b'\\n' as in data: a number -> b'0', a word -> b'a',\n"
+             "a number with letters in it (12.5x) -> b'x', a run of blanks -> one b' ', other\n"
+             "bytes kept. A token is a run of digits, dots and letters; a sign belongs to it when\n"
+             "it leads a number (-5, +.5: not after a digit, dot or letter) or is an exponent's\n"
+             "(1e-5); an e/E between a mantissa and an exponent is the number's. numbers: data\n"
+             "with every byte that is not part of a number (and every newline) made a space.");
+
+static PyObject *py_scan_text(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer view;
+    if (PyObject_GetBuffer(arg, &view, PyBUF_SIMPLE) < 0) return NULL;
+    const unsigned char *b = view.buf;
+    const Py_ssize_t n = view.len;
+    PyObject *shapes = PyBytes_FromStringAndSize(NULL, n);
+    PyObject *numbers = PyBytes_FromStringAndSize(NULL, n);
+    if (!shapes || !numbers) {
+        Py_XDECREF(shapes);
+        Py_XDECREF(numbers);
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    unsigned char *out = (unsigned char *)PyBytes_AS_STRING(shapes);
+    unsigned char *num = (unsigned char *)PyBytes_AS_STRING(numbers);
+    Py_ssize_t len = 0;
+    Py_BEGIN_ALLOW_THREADS
+    Py_ssize_t tok_start = -1, tok_out = 0; /* the token in progress (tok_start >= 0): its first byte, its shape byte */
+    int tok_number = 0, tok_glued = 0, prev_tok = 0;
+#define CLS(j) ((j) >= 0 && (j) < n ? byte_class(b[j]) : (unsigned char)B_NL)
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const unsigned char c = byte_class(b[i]);
+        int tok = c >= B_DIGIT, exp_e = 0;
+        if (c == B_SIGN) {
+            const unsigned char p1 = CLS(i - 1), p2 = CLS(i - 2), n1 = CLS(i + 1), n2 = CLS(i + 2);
+            const int lead = p1 < B_DIGIT && (n1 == B_DIGIT || (n1 == B_DOT && n2 == B_DIGIT));
+            const int expo = p1 == B_E && (p2 == B_DIGIT || p2 == B_DOT) && n1 == B_DIGIT;
+            tok = lead || expo;
+        } else if (c == B_E) {
+            const unsigned char p1 = CLS(i - 1), n1 = CLS(i + 1), n2 = CLS(i + 2);
+            exp_e = (p1 == B_DIGIT || p1 == B_DOT) && (n1 == B_DIGIT || (n1 == B_SIGN && n2 == B_DIGIT));
+        }
+        if (tok_start >= 0 && !tok) { /* the token ended at i */
+            if (tok_number && tok_glued) {
+                out[tok_out] = 'x';
+                memset(num + tok_start, ' ', (size_t)(i - tok_start));
+            }
+            tok_start = -1;
+        }
+        if (tok) {
+            if (tok_start < 0) {
+                tok_start = i;
+                tok_out = len;
+                tok_number = c == B_DIGIT || c == B_DOT || c == B_SIGN;
+                tok_glued = 0;
+                out[len++] = tok_number ? '0' : 'a';
+            }
+            if (tok_number && (c == B_WORD || (c == B_E && !exp_e))) tok_glued = 1;
+            num[i] = tok_number ? b[i] : ' ';
+        } else {
+            num[i] = ' ';
+            if (c == B_SPACE) {
+                if (CLS(i + 1) != B_SPACE) out[len++] = ' ';
+            } else {
+                out[len++] = b[i];
+            }
+        }
+        prev_tok = tok;
+    }
+    if (tok_start >= 0 && tok_number && tok_glued) {
+        out[tok_out] = 'x';
+        memset(num + tok_start, ' ', (size_t)(n - tok_start));
+    }
+    (void)prev_tok;
+#undef CLS
+    Py_END_ALLOW_THREADS
+    PyBuffer_Release(&view);
+    if (_PyBytes_Resize(&shapes, len) < 0) {
+        Py_DECREF(numbers);
+        return NULL;
+    }
+    return Py_BuildValue("(NN)", shapes, numbers);
+}
+
 static PyMethodDef methods[] = {
     {"calibrate", (PyCFunction)(void (*)(void))py_calibrate, METH_VARARGS | METH_KEYWORDS, calibrate_doc},
     {"default_settings", py_default_settings, METH_VARARGS, default_settings_doc},
@@ -510,7 +995,18 @@ static PyMethodDef methods[] = {
     {"method_name", py_method_name, METH_O, method_name_doc},
     {"method_from_name", py_method_from_name, METH_O, method_from_name_doc},
     {"stop_reason_name", py_stop_reason_name, METH_O, stop_reason_name_doc},
+    {"model_name", py_model_name, METH_O, model_name_doc},
+    {"coverage_cells", py_coverage_cells, METH_O, coverage_cells_doc},
+    {"stream_init", py_stream_init, METH_O, stream_init_doc},
+    {"stream_add", py_stream_add, METH_VARARGS, stream_add_doc},
+    {"stream_state", py_stream_state, METH_O, stream_state_doc},
+    {"stream_bytes", py_stream_bytes, METH_O, stream_bytes_doc},
+    {"reason_name", py_reason_name, METH_O, reason_name_doc},
+    {"verdict_name", py_verdict_name, METH_O, verdict_name_doc},
     {"status_str", py_status_str, METH_O, status_str_doc},
+    {"static_default_settings", py_static_default_settings, METH_VARARGS, static_default_settings_doc},
+    {"static_detect", py_static_detect, METH_VARARGS, static_detect_doc},
+    {"scan_text", py_scan_text, METH_O, scan_text_doc},
     {NULL, NULL, 0, NULL},
 };
 
@@ -548,6 +1044,18 @@ PyMODINIT_FUNC PyInit__trical(void) {
     CONSTANT("STATUS_ERROR_COLLAPSED", TRICAL_ERROR_COLLAPSED);
     CONSTANT("STATUS_ERROR_SINGULAR", TRICAL_ERROR_SINGULAR);
     CONSTANT("STATUS_ERROR_NUMERICAL", TRICAL_ERROR_NUMERICAL);
+    CONSTANT("STATUS_ERROR_REFUSED", TRICAL_ERROR_REFUSED);
+    CONSTANT("MODEL_FULL", TRICAL_MODEL_FULL);
+    CONSTANT("MODEL_DIAGONAL", TRICAL_MODEL_DIAGONAL);
+    CONSTANT("MODEL_OFFSET", TRICAL_MODEL_OFFSET);
+    CONSTANT("MODEL_AUTO", TRICAL_MODEL_AUTO);
+    CONSTANT("MODEL_COUNT", TRICAL_MODEL_COUNT);
+    CONSTANT("VERDICT_GOOD", TRICAL_VERDICT_GOOD);
+    CONSTANT("VERDICT_USABLE", TRICAL_VERDICT_USABLE);
+    CONSTANT("VERDICT_REFUSED", TRICAL_VERDICT_REFUSED);
+    CONSTANT("REASON_COUNT", TRICAL_REASON_COUNT);
+    CONSTANT("COVERAGE_CELLS", TRICAL_COVERAGE_CELLS);
+    CONSTANT("STREAM_DEFAULT_BYTES", TRICAL_STREAM_DEFAULT_BYTES);
     CONSTANT("SENSOR_ACCEL", TRICAL_SENSOR_ACCEL);
     CONSTANT("SENSOR_MAG", TRICAL_SENSOR_MAG);
     CONSTANT("METHOD_PAPER", TRICAL_METHOD_PAPER);
@@ -568,6 +1076,7 @@ PyMODINIT_FUNC PyInit__trical(void) {
     CONSTANT("INIT_ELLIPSOID", TRICAL_INIT_ELLIPSOID);
     CONSTANT("INIT_SPHERE", TRICAL_INIT_SPHERE);
     CONSTANT("MIN_SAMPLES", TRICAL_MIN_SAMPLES);
+    CONSTANT("STATIC_MAX_EDGE", TRICAL_STATIC_MAX_EDGE);
     CONSTANT("LANES", TRICAL_LANES);
     CONSTANT("VERSION_MAJOR", TRICAL_VERSION_MAJOR);
     CONSTANT("VERSION_MINOR", TRICAL_VERSION_MINOR);

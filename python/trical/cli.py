@@ -17,7 +17,12 @@ from typing import Dict, List, Optional, Sequence, Tuple, Union
 import click
 import numpy as np
 
+from . import _trical
+from .calibration import (DEFAULT_METHODS, METHODS, MODELS, UNITS, Calibration, CalibrationError,
+                          InputError, RefusedError, calibrate as api_calibrate)
+from . import report as report_mod
 from .io import InputFileError, Samples, read_samples
+from .static import detect_static
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
@@ -41,27 +46,8 @@ class CLIError(Exception):
         self.message = message
 
 
-def _trical():
-    """The trical package (its API: calibrate, Calibration, the exceptions)."""
-    import trical
-
-    return trical
-
-
 def _one_line(text: object) -> str:
     return " ".join(str(text).split())
-
-
-def _methods() -> Sequence[str]:
-    return tuple(_trical().METHODS)
-
-
-def _min_samples() -> int:
-    trical = _trical()
-    value = getattr(trical, "MIN_SAMPLES", None)
-    if value is None:
-        value = getattr(getattr(trical, "_trical", None), "MIN_SAMPLES", 10)
-    return int(value)
 
 
 # ---------------------------------------------------------------------------- files
@@ -126,9 +112,10 @@ def _check_writable(path: Optional[str], what: str) -> None:
         raise CLIError(EXIT_INPUT, f"{what} {path}: the folder {folder} is not writable")
 
 
-def load_samples(path: str, columns: Optional[str], *, warn: bool = True) -> Samples:
+def load_samples(path: str, columns: Optional[str], *, warn: bool = True,
+                 sensor: Optional[str] = None) -> Samples:
     try:
-        samples = read_samples(path, columns)
+        samples = read_samples(path, columns, sensor=sensor)
     except InputFileError as exc:
         raise CLIError(EXIT_INPUT, str(exc)) from None
     if warn and columns is None:
@@ -153,7 +140,7 @@ def _warn_counter_columns(samples: Samples) -> None:
 
 
 def _check_enough(samples: Samples) -> None:
-    need = _min_samples()
+    need = _trical.MIN_SAMPLES
     n = samples.data.shape[0]
     if n < need:
         raise CLIError(
@@ -164,22 +151,50 @@ def _check_enough(samples: Samples) -> None:
 
 # ---------------------------------------------------------------------------- calibration
 
-def run_calibration(samples: Samples, sensor: str, method: str, **kwargs):
-    """trical.calibrate with its exceptions turned into CLIError (exit 3)."""
-    trical = _trical()
+def run_calibration(samples: Samples, sensor: str, method: Optional[str], *, force: bool = False,
+                    require: str = "usable", **kwargs) -> Calibration:
+    """trical.calibrate with its exceptions turned into CLIError (exit 3).
+
+    A refused calibration exits 3 unless force; with require="good" a usable one does too.
+    The summary goes to stdout either way, so that the user sees why.
+    """
     _check_enough(samples)
     try:
-        return trical.calibrate(samples.data, sensor=sensor, method=method, **kwargs)
-    except trical.InputError as exc:
-        raise CLIError(EXIT_CALIBRATION, f"calibration refused: {_one_line(exc)}") from None
-    except trical.CalibrationError as exc:
-        raise CLIError(EXIT_CALIBRATION, f"calibration failed: {_one_line(exc)}") from None
+        cal = api_calibrate(samples.data, sensor=sensor, method=method, force=force, **kwargs)
+    except RefusedError as exc:
+        click.echo(format_summary(exc.calibration, samples))
+        raise CLIError(EXIT_CALIBRATION, f"{_one_line(exc)}{columns_note(samples)} (--force writes it "
+                                         "anyway)") from None
+    except InputError as exc:
+        raise CLIError(EXIT_CALIBRATION, f"calibration refused: {_one_line(exc)}{columns_note(samples)}") from None
+    except CalibrationError as exc:
+        raise CLIError(EXIT_CALIBRATION, f"calibration failed: {_one_line(exc)}{columns_note(samples)}") from None
+    if require == "good" and cal.verdict != "good" and not force:
+        click.echo(format_summary(cal, samples))
+        raise CLIError(EXIT_CALIBRATION, f"calibration is {cal.verdict}, not good (--require good): "
+                       + "; ".join(x.message for x in cal.reasons))
+    return cal
+
+
+def warn_reasons(cal: Calibration) -> None:
+    """Each reason of a usable (or forced) calibration as a warning on stderr."""
+    for x in cal.reasons:
+        click.echo(f"trical: warning: {x.code}: {x.message}", err=True)
+
+
+def columns_note(samples: Samples) -> str:
+    """' (columns used: ...; other columns with --columns)' for failure messages: the data may
+    be fine and the columns wrong."""
+    t = samples.table
+    numeric = ", ".join(t.column_label(j) for j in t.numeric)
+    return (f" (columns used: {', '.join(samples.names)} of the numeric columns {numeric}; "
+            f"if these are not the sensor's x, y, z, choose them with --columns)")
 
 
 def unit_labels(cal) -> Tuple[str, str]:
     """(input unit, output unit) as shown to people."""
-    unit_in = getattr(cal, "input_unit", None) or "input units"
-    unit_out = getattr(cal, "output_unit", None)
+    unit_in = cal.input_unit or "input units"
+    unit_out = cal.output_unit
     if not unit_out:
         unit_out = "field" if float(cal.field) == 1.0 else "output units"
     return unit_in, unit_out
@@ -200,28 +215,60 @@ def _fmt_matrix_rows(rows: np.ndarray, indent: str) -> List[str]:
     return [indent + "  ".join(t.rjust(width) for t in row) for row in texts]
 
 
-def format_summary(cal, samples: Optional[Samples] = None) -> str:
-    """The short human summary that ``trical calibrate`` prints."""
+def _with_se(values: np.ndarray, se: Optional[np.ndarray], indent: str) -> List[str]:
+    """Rows of 'value +- se' columns, aligned."""
+    values = np.atleast_2d(values)
+    se = None if se is None else np.atleast_2d(se)
+    texts = [[f"{v:.6g}" + ("" if se is None else f" +- {e:.2g}") for v, e in
+              zip(row, se[i] if se is not None else row)] for i, row in enumerate(values)]
+    width = max(len(t) for row in texts for t in row)
+    return [indent + "  ".join(t.rjust(width) for t in row) for row in texts]
+
+
+def format_summary(cal: Calibration, samples: Optional[Samples] = None) -> str:
+    """The human summary that ``trical calibrate`` prints: the verdict and its reasons first,
+    then M and b with one standard error, the fitted field, coverage, errors, the solver."""
     unit_in_many, unit_out = unit_labels(cal)
     unit_in_one = "input unit" if unit_in_many == "input units" else unit_in_many
     fld = float(cal.field)
     sensor = SENSOR_NAMES.get(cal.sensor, cal.sensor)
     m = cal.metrics
     n = int(m.get("samples", samples.data.shape[0] if samples is not None else 0))
-    lines = [f"trical: {sensor} ({cal.sensor}) calibration, method {cal.method}, {n} readings"]
+    lines = [f"trical: {sensor} ({cal.sensor}) calibration, method {cal.method}, model {cal.model}, {n} readings"]
     if samples is not None:
         lines.append(f"  input:  {samples.source}, columns {samples.describe_columns()}")
-    lines.append(f"  model:  calibrated = field * M @ (raw - b), {field_text(cal)}")
-    lines.append(f"  offset b [{unit_in_many}]:")
-    lines += _fmt_matrix_rows(np.asarray(cal.offset, dtype=float)[None, :], "    ")
+        lines.append(f"  read:   {samples.describe_reading()}")
+    verdict = (cal.verdict or "unknown").upper()
+    lines.append(f"  verdict: {verdict}" + ("" if cal.reasons else " (no reason to doubt it)"))
+    for x in cal.reasons:
+        lines.append(f"    - {x.code}{' (refuses)' if x.refuses else ''}: {x.message}")
+    if cal.model != "full":
+        why = {"diagonal": "a scale per axis and the offset, no cross-coupling",
+               "offset": "the offset and one radius"}[cal.model]
+        auto = (" (auto: the readings do not determine the larger models)"
+                if cal.settings is not None and cal.settings.get("model") == "auto" else "")
+        lines.append(f"  model:  {cal.model}: {why}{auto}")
+    lines.append(f"  calibrated = field * M @ (raw - b), {field_text(cal)}")
+    lines.append(f"  offset b [{unit_in_many}], +- one standard error:")
+    lines += _with_se(np.asarray(cal.offset, dtype=float)[None, :],
+                      None if cal.uncertainty_offset is None else cal.uncertainty_offset[None, :], "    ")
     matrix = np.asarray(cal.matrix, dtype=float)
+    se = cal.uncertainty_matrix
     if fld == 1.0:
-        lines.append(f"  matrix M [{unit_out} per {unit_in_one}], {cal.canonical}:")
-        lines += _fmt_matrix_rows(matrix, "    ")
+        lines.append(f"  matrix M [{unit_out} per {unit_in_one}], {cal.canonical}, +- one standard error:")
+        lines += _with_se(matrix, se, "    ")
     else:
-        lines.append(f"  field * M [{unit_out} per {unit_in_one}], {cal.canonical} "
+        lines.append(f"  field * M [{unit_out} per {unit_in_one}], {cal.canonical}, +- one standard error "
                      f"(the JSON's matrix is M, without the field):")
-        lines += _fmt_matrix_rows(fld * matrix, "    ")
+        lines += _with_se(fld * matrix, None if se is None else fld * se, "    ")
+    if cal.field_magnitude is not None:
+        lines.append(f"  fitted field magnitude: {cal.field_magnitude:.6g} {unit_in_many} "
+                     f"(mean semi-axis of the fitted ellipsoid)")
+    if cal.coverage is not None:
+        cov = cal.coverage
+        missing = cov["missing"] or "every cell holds a reading"
+        lines.append(f"  coverage: {100 * cov['fraction']:.0f} % of {cov['cells']} equal-area cells of the sphere; "
+                     f"{missing}")
     before = 100.0 * float(m.get("magnitude_rms_before", float("nan")))
     after = 100.0 * float(m.get("magnitude_rms_after", float("nan")))
     if after > 0 and before / after >= 1.05:
@@ -261,12 +308,12 @@ _METHOD_HELP = {
 
 
 def _method_option(help_extra: str = ""):
-    methods = _methods()
+    methods = METHODS
     described = "; ".join(f"{m} ({_METHOD_HELP[m]})" if m in _METHOD_HELP else m for m in methods)
     return click.option(
         "--method", type=click.Choice(methods), default=None,
         help=f"Solver: {described}. Default: " +
-             ", ".join(f"{m} for {s}" for s, m in sorted(_trical().DEFAULT_METHODS.items())) + ". " +
+             ", ".join(f"{m} for {s}" for s, m in sorted(DEFAULT_METHODS.items())) + ". " +
              help_extra + "Example: --method paper")
 
 
@@ -301,6 +348,40 @@ _canonical_option = click.option(
          "the axes least) or upper (upper triangular, also spelled upper_triangular: axes tied to "
          "the sensor's x axis and xy plane, usual for accelerometers). Example: --canonical upper")
 
+_model_option = click.option(
+    "--model", type=click.Choice(MODELS), default="auto", show_default=True,
+    help="Which parameters to estimate: full (scale, cross-coupling and offset: 9), diagonal (a scale "
+         "per axis and the offset: 6), offset (one radius and the offset: 4), or auto: the largest "
+         "that the readings determine (six static poses get diagonal). Example: --model diagonal")
+_units_option = click.option(
+    "--units", type=click.Choice(list(UNITS)), default=None,
+    help="Unit of the raw readings: recorded in the JSON (as input_unit) and used to check that the "
+         "fitted field magnitude is plausible (Earth's field 15-90 uT raw; gravity 0.85-1.15 g raw). "
+         "Example: --units uT")
+_force_option = click.option(
+    "--force", is_flag=True, default=False,
+    help="Write the outputs even when the verdict is refused (the JSON then says \"verdict\": "
+         "\"refused\"); the exit status is 3 all the same. Example: --force")
+_require_option = click.option(
+    "--require", type=click.Choice(["usable", "good"]), default="usable", show_default=True,
+    help="The verdict needed for exit status 0 and written files: usable (the default) or good "
+         "(then a usable calibration exits 3 too). Example: --require good")
+
+_rate_option = click.option(
+    "--rate", type=float, default=None, metavar="HZ", callback=_parse_field,
+    help="Sampling rate of the log in readings per second, for --static and 'poses' (default: "
+         "from a time column such as t, time, timestamp, time_ms, or a preamble line such as "
+         "'Fs,100'). Example: --rate 100")
+_window_option = click.option(
+    "--window", type=float, default=0.5, show_default=True, metavar="S", callback=_parse_field,
+    help="Static-pose detection: seconds per block; each block is judged still or moving by "
+         "the variance of its readings against the log's quietest block. Example: --window 0.25")
+_min_duration_option = click.option(
+    "--min-duration", type=float, default=1.0, show_default=True, metavar="S",
+    callback=_parse_field,
+    help="Static-pose detection: the shortest still interval kept, in seconds. "
+         "Example: --min-duration 2")
+
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
@@ -311,10 +392,11 @@ def cli():
     (Papafotis & Sotiriadis 2019): calibrated = field * M @ (raw - b).
 
     \b
-    Examples:
-      trical calibrate noisy_raw_data.csv --sensor mag --output params.json
-      trical apply params.json noisy_raw_data.csv --output calibrated.csv
-      trical report noisy_raw_data.csv --sensor mag --output-dir report/
+    Examples (run in the repository; the files are bundled in examples/data/):
+      trical calibrate examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv --sensor mag --output params.json
+      trical apply params.json examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv --output calibrated.csv
+      trical report examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv --sensor mag --output-dir report/
+      trical poses examples/data/suarez_mpu6050_multipos/example_data_calibration.csv --rate 100
 
     Exit status: 0 success, 2 bad usage or unreadable input, 3 the calibration failed or was
     refused.
@@ -325,11 +407,15 @@ def cli():
 @click.argument("input", metavar="INPUT")
 @_sensor_option
 @_method_option()
+@_model_option
 @_columns_option
+@_units_option
 @_field_option
 @_canonical_option
 @_input_unit_option
 @_output_unit_option
+@_force_option
+@_require_option
 @click.option("--output", "-o", metavar="PARAMS.json", default=None,
               help="Write the calibration (JSON, format version 1) here; written only when the "
                    "calibration succeeds. '-' writes it to standard output (and the summary to "
@@ -340,20 +426,40 @@ def cli():
 @click.option("--prefix", metavar="NAME", default=None,
               help="Prefix of the names in the C header (default: trical_<sensor>). "
                    "Example: --prefix mag_cal")
-def calibrate(input, sensor, method, columns, field, canonical, input_unit, output_unit, output,
-              header, prefix):
-    """Calibrate from the raw readings in INPUT and print a summary.
+@click.option("--static", "static", is_flag=True, default=False,
+              help="Calibrate from the still intervals of a continuous log only (the readings "
+                   "taken while the sensor was held still; 'trical poses' lists them). Needs the "
+                   "sampling rate: --rate, a time column (t, time, time_ms, ...) or a preamble "
+                   "line such as 'Fs,100'. "
+                   "Example: --static --rate 100")
+@_rate_option
+@_window_option
+@_min_duration_option
+def calibrate(input, sensor, method, model, columns, units, field, canonical, input_unit, output_unit,
+              force, require, output, header, prefix, static, rate, window, min_duration):
+    """Calibrate from the raw readings in INPUT, judge the result and print a summary.
 
     INPUT is a CSV or whitespace-separated text file ('-' reads standard input). Lines starting
     with '#' and text preamble lines (such as 'Fs,50.00') are skipped; a header row names the
     columns; extra columns (gyro, time stamps, labels) are ignored.
 
+    The verdict comes first: good, usable (its reasons are printed on stderr too) or refused
+    (exit status 3 and no files, unless --force). Then M and b with one standard error each,
+    the fitted field magnitude, the coverage of the sphere, the magnitude error before and after.
+
+    With --static, only the readings of the still intervals of a continuous log are used
+    (see 'trical poses'); without it, an accelerometer log that moved while recording gets a
+    warning that says so.
+
     \b
-    Examples:
-      trical calibrate noisy_raw_data.csv --sensor mag
-      trical calibrate session.csv --sensor accel --columns acc_x,acc_y,acc_z \\
-          --field 9.80665 --output-unit m/s^2 --input-unit counts --output acc.json
-      cat log.txt | trical calibrate - --sensor mag --columns 3,4,5 --header mag_cal.h
+    Examples (run in the repository; the files are bundled in examples/data/):
+      trical calibrate examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv --sensor mag
+      trical calibrate examples/data/ckexplorer_acc/acc_log.csv --sensor accel \\
+          --columns ax,ay,az --field 9.80665 --output-unit m/s^2 --input-unit g --output acc.json
+      trical calibrate examples/data/suarez_mpu6050_multipos/example_data_calibration.csv \\
+          --sensor accel --static --rate 100
+      cat examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv | trical calibrate - --sensor mag \\
+          --columns 0,1,2 --header mag_cal.h
     """
     _check_writable(output, "--output")
     if header == "-":
@@ -364,9 +470,12 @@ def calibrate(input, sensor, method, columns, field, canonical, input_unit, outp
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", prefix):
         raise click.BadParameter("must be a C identifier (letters, digits and _, not starting "
                                  f"with a digit), got {prefix!r}", param_hint="'--prefix'")
-    samples = load_samples(input, columns)
-    cal = run_calibration(samples, sensor, method, field=field, canonical=canonical,
-                          input_unit=input_unit, output_unit=output_unit)
+    samples = load_samples(input, columns, sensor=sensor)
+    static_note = ""
+    if static:
+        samples, static_note = still_readings(samples, rate, window, min_duration)
+    cal = run_calibration(samples, sensor, method, force=force, require=require, model=model, units=units,
+                          field=field, canonical=canonical, input_unit=input_unit, output_unit=output_unit)
     files: Dict[str, Union[str, bytes]] = {}
     if output is not None and output != "-":
         files[output] = calibration_json(cal)
@@ -375,14 +484,18 @@ def calibrate(input, sensor, method, columns, field, canonical, input_unit, outp
     write_all_atomic(files)
     to_stdout = output == "-"  # the JSON on stdout, the summary on stderr
     click.echo(format_summary(cal, samples), err=to_stdout)
+    if static_note:
+        click.echo(static_note, err=to_stdout)
     for path in files:
         click.echo(f"  wrote {path}", err=to_stdout)
+    if not static and sensor == "accel":
+        warn_motion(samples, rate, window)
     if to_stdout:
         click.echo(calibration_json(cal), nl=False)
-    if not cal.converged:
-        click.echo(f"trical: warning: the solver stopped at its iteration cap ({cal.iterations}) before "
-                   "converging; the result may be poor (try --method ml or gn, or record more orientations)",
-                   err=True)
+    warn_reasons(cal)
+    if cal.verdict == "refused":  # --force: written, and still not a success
+        raise CLIError(EXIT_CALIBRATION, "calibration refused (written anyway: --force): "
+                       + "; ".join(x.message for x in cal.reasons if x.refuses))
 
 
 def calibration_json(cal) -> str:
@@ -391,13 +504,12 @@ def calibration_json(cal) -> str:
 
 
 def load_calibration(path: str):
-    trical = _trical()
     if path == "-":
         raise CLIError(EXIT_INPUT, "PARAMS.json must be a file (INPUT may be '-')")
     if not os.path.exists(path):
         raise CLIError(EXIT_INPUT, f"{path}: no such file")
     try:
-        return trical.Calibration.load(path)
+        return Calibration.load(path)
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise CLIError(EXIT_INPUT, f"{path}: not a trical calibration file ({_one_line(exc)})") from None
 
@@ -417,13 +529,14 @@ def apply(params, input, columns, output):
     written with full precision (they read back bit for bit).
 
     \b
-    Examples:
-      trical apply params.json noisy_raw_data.csv > calibrated.csv
-      trical apply acc.json session.csv --columns acc_x,acc_y,acc_z --output acc_ms2.csv
+    Examples (run in the repository; params.json and acc.json from the examples of
+    'trical calibrate --help'):
+      trical apply params.json examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv > calibrated.csv
+      trical apply acc.json examples/data/ckexplorer_acc/acc_log.csv --columns ax,ay,az --output acc_ms2.csv
     """
     cal = load_calibration(params)
     _check_writable(output, "--output")
-    samples = load_samples(input, columns)
+    samples = load_samples(input, columns, sensor=cal.sensor)
     out = np.asarray(cal.apply(samples.data), dtype=np.float64)
     text = calibrated_csv(cal, samples, out, params)
     if output is None or output == "-":
@@ -476,37 +589,45 @@ def _silence_stdout() -> None:
                    "iterations over all readings. Example: --descent-samples 500")
 @click.option("--dpi", type=click.IntRange(min=30, max=600), default=100, show_default=True,
               help="Resolution of the PNG files. Example: --dpi 150")
+@click.option("--paper-figures", is_flag=True, default=False,
+              help="Also run the paper's gradient descents (paper, quartic) for its convergence "
+                   "figures, Figs. 1-3 (slow: thousands of iterations). Example: --paper-figures")
+@_model_option
+@_units_option
+@_force_option
 def report(input, sensor, columns, output_dir, method, field, canonical, input_unit, output_unit,
-           descent_samples, dpi):
-    """Reproduce the figures of the paper's section IV for the readings in INPUT.
+           descent_samples, dpi, paper_figures, model, units, force):
+    """Calibrate the readings in INPUT and draw what a user needs to judge the result.
 
     \b
     Writes into DIR:
-      convergence.png  cost J per iteration of Algorithm 1 (method paper), log scale (Figs. 1, 2)
-      comparison.png   paper vs quartic, each evaluated with J and J0, against iteration
-                       and against time (Fig. 3)
       magnitude.png    |raw|/mean|raw| before and |calibrated|/field after, per reading
                        (Figs. 4, 5)
       projections.png  the point cloud before and after, xy, xz and yz, with the unit circle
+      coverage.png     the calibrated directions on the 106 equal-area cells of the sphere,
+                       the cells hit shaded, the emptiest region marked
+      residuals.png    histogram of |calibrated|/field - 1 against the normal (outliers)
       params.json      the calibration (--method), as 'trical calibrate --output' writes it
       summary.txt      the calibration summary and what each figure shows
+    and with --paper-figures the paper's section IV figures:
+      convergence.png  cost J per iteration of Algorithm 1 (method paper), log scale (Figs. 1, 2)
+      comparison.png   paper vs quartic, each evaluated with J and J0, against iteration
+                       and against time (Fig. 3)
 
     \b
-    Examples:
-      trical report noisy_raw_data.csv --sensor mag --output-dir report
-      trical report session.csv --sensor accel --columns acc_x,acc_y,acc_z -d report
+    Examples (run in the repository; the files are bundled in examples/data/):
+      trical report examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv --sensor mag --output-dir report
+      trical report examples/data/ckexplorer_acc/acc_log.csv --sensor accel --columns ax,ay,az -d report
     """
-    from . import report as report_mod
-
     if os.path.exists(output_dir) and not os.path.isdir(output_dir):
         raise CLIError(EXIT_INPUT, f"--output-dir {output_dir}: exists and is not a folder")
-    samples = load_samples(input, columns)
-    cal = run_calibration(samples, sensor, method, field=field, canonical=canonical,
-                          input_unit=input_unit, output_unit=output_unit)
+    samples = load_samples(input, columns, sensor=sensor)
+    cal = run_calibration(samples, sensor, method, force=force, model=model, units=units, field=field,
+                          canonical=canonical, input_unit=input_unit, output_unit=output_unit)
     try:
         rep = report_mod.build_report(samples, cal, sensor=sensor, canonical=canonical,
                                       descent_samples=descent_samples,
-                                      summary=format_summary(cal, samples))
+                                      summary=format_summary(cal, samples), paper=paper_figures)
         files = rep.render(dpi=dpi)
     finally:
         report_mod.close_all()
@@ -520,6 +641,154 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
     for w in rep.warnings:
         click.echo(f"trical: warning: {w}", err=True)
     click.echo(f"  wrote {', '.join(sorted(files))} in {output_dir}")
+
+
+# ---------------------------------------------------------------------------- static poses
+
+def log_rate(samples: Samples, rate: Optional[float]) -> float:
+    """--rate, else the rate of the file's time column; exit 2 when neither is there."""
+    if rate is not None:
+        return float(rate)
+    if samples.rate is not None:
+        return float(samples.rate)
+    raise CLIError(EXIT_INPUT, f"{samples.source}: the sampling rate is needed to find still "
+                               "intervals and the file has no time column (t, time, timestamp, "
+                               "time_ms, ...) nor a preamble line such as 'Fs,100': give it with "
+                               "--rate HZ")
+
+
+def find_poses(samples: Samples, rate: Optional[float], window: float, min_duration: float):
+    """trical.detect_static on the file's readings (and its gyro columns, when named)."""
+    hz = log_rate(samples, rate)
+    try:
+        return detect_static(samples.data, hz, samples.gyro, window=window,
+                                    min_duration=min_duration)
+    except ValueError as exc:
+        raise CLIError(EXIT_INPUT, f"{samples.source}: {_one_line(exc)}") from None
+
+
+def still_readings(samples: Samples, rate: Optional[float], window: float,
+                   min_duration: float) -> Tuple[Samples, str]:
+    """The readings of the still intervals only, and a line for the summary."""
+    poses = find_poses(samples, rate, window, min_duration)
+    if len(poses) == 0:
+        raise CLIError(EXIT_CALIBRATION,
+                       f"calibration refused: no still interval of at least {min_duration:g} s in "
+                       f"{samples.source} (the sensor never rested; --min-duration shorter, or "
+                       f"record poses held for a few seconds){columns_note(samples)}")
+    keep = poses.mask()
+    still = Samples(np.ascontiguousarray(samples.data[keep]), samples.names, samples.indices,
+                    samples.source, samples.line_numbers[keep], samples.table,
+                    None if samples.gyro is None else samples.gyro[keep], samples.gyro_indices,
+                    None if samples.time is None else samples.time[keep], samples.time_index,
+                    samples.rate, samples.rate_line)
+    gyro = "" if samples.gyro is None else " and gyro"
+    note = (f"  static: {len(poses)} still interval{'s' if len(poses) != 1 else ''}, "
+            f"{poses.still_samples} of {poses.samples} readings (accelerometer{gyro} variance, "
+            f"{window:g} s blocks at {poses.rate:.4g} Hz, at least {min_duration:g} s; "
+            f"'trical poses' lists them)")
+    return still, note
+
+
+def warn_motion(samples: Samples, rate: Optional[float], window: float) -> None:
+    """Warn when an accelerometer log moved while recording (the motion measure of the C core's
+    static-pose detector): such readings hold the motion's acceleration as well as gravity."""
+    hz = rate if rate is not None else samples.rate
+    # Without a rate the blocks are 50 readings (0.5 s at 100 Hz): the measure compares
+    # blocks of the same log with each other, so their length matters little.
+    hz_used = float(hz) if hz is not None else 100.0
+    if samples.data.shape[0] < 4 * max(2, int(round(window * hz_used))):
+        return
+    poses = detect_static(samples.data, hz_used, None, window=window)
+    if poses.has_motion:
+        click.echo(
+            f"trical: warning: the accelerometer moved while recording: |reading| varies "
+            f"{poses.motion:.3g}x its noise in the quietest {window:g} s block (threshold "
+            f"{poses.motion_threshold:g}), and readings taken in motion hold the motion's "
+            f"acceleration as well as gravity; calibrate from the still intervals with --static "
+            f"('trical poses' lists them)", err=True)
+
+
+def poses_csv(poses, samples: Samples) -> str:
+    """The still intervals as CSV: x,y,z first, so that the file is itself calibration input."""
+    unit = "input units"
+    head = (f"# trical poses: still intervals of {samples.source} (columns {', '.join(samples.names)}); "
+            f"x,y,z = mean reading [{unit}], spread = per-axis standard deviation [{unit}], "
+            f"start/end = reading index (end exclusive) and seconds at {poses.rate:.6g} Hz")
+    rows = [head, "x,y,z,samples,spread_x,spread_y,spread_z,start_s,end_s,start,end"]
+    r = float.__repr__
+    for k in range(len(poses)):
+        m, sp = poses.means[k], poses.spreads[k]
+        rows.append(",".join([r(float(m[0])), r(float(m[1])), r(float(m[2])), str(int(poses.counts[k])),
+                              r(float(sp[0])), r(float(sp[1])), r(float(sp[2])),
+                              f"{poses.start_s[k]:.6g}", f"{poses.end_s[k]:.6g}",
+                              str(int(poses.start[k])), str(int(poses.end[k]))]))
+    return "\n".join(rows) + "\n"
+
+
+def format_poses(poses, samples: Samples) -> str:
+    gyro = "" if samples.gyro is None else ", gyro " + ", ".join(
+        samples.table.column_label(j) for j in samples.gyro_indices)
+    lines = [f"trical: {len(poses)} still interval{'s' if len(poses) != 1 else ''} in "
+             f"{poses.samples} readings ({poses.still_samples} still), {poses.rate:.4g} Hz, "
+             f"blocks of {poses.window} readings",
+             f"  input:  {samples.source}, columns {samples.describe_columns()}{gyro}",
+             f"  read:   {samples.describe_reading()}",
+             f"  motion: |reading| varies {poses.motion:.3g}x its noise in the quietest block "
+             f"(threshold {poses.motion_threshold:g}: "
+             f"{'the log moved; calibrate with --static' if poses.has_motion else 'still poses'})"]
+    if len(poses):
+        table = [["#", "start [s]", "end [s]", "samples", "mean x", "mean y", "mean z",
+                  "spread x", "spread y", "spread z"]]
+        for k in range(len(poses)):
+            table.append([str(k + 1), f"{poses.start_s[k]:.2f}", f"{poses.end_s[k]:.2f}",
+                          str(int(poses.counts[k]))] + [f"{v:.6g}" for v in poses.means[k]]
+                         + [f"{v:.3g}" for v in poses.spreads[k]])
+        widths = [max(len(row[j]) for row in table) for j in range(len(table[0]))]
+        lines.append("  mean and spread (per-axis standard deviation) in input units:")
+        lines += ["  " + "  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in table]
+    return "\n".join(lines)
+
+
+@cli.command(context_settings=CONTEXT)
+@click.argument("input", metavar="INPUT")
+@click.option("--sensor", type=click.Choice(["accel", "mag"]), default="accel", show_default=True,
+              help="Whose columns to read when the header names several sensors (with accel, "
+                   "named gyro columns take part too). Example: --sensor mag")
+@_columns_option
+@_rate_option
+@_window_option
+@_min_duration_option
+@click.option("--output", "-o", metavar="POSES.csv", default=None,
+              help="Write the still intervals as CSV (x,y,z = the mean reading first, so that "
+                   "'trical calibrate POSES.csv' calibrates from the means). Example: --output poses.csv")
+def poses(input, sensor, columns, rate, window, min_duration, output):
+    """List the still intervals of a continuous log: start, end, samples, mean, spread.
+
+    A block of --window seconds is still when the variance of its readings (and of the gyro,
+    when the header names gyro columns) is at most a few times that of the log's quietest
+    block; a run of still blocks of at least --min-duration seconds is one pose, averaged.
+    Also says whether the log moved (|reading| varying inside blocks far beyond the still
+    noise), the case for 'trical calibrate --static'.
+
+    \b
+    Examples (run in the repository; the file is bundled in examples/data/):
+      trical poses examples/data/suarez_mpu6050_multipos/example_data_calibration.csv --rate 100
+      trical poses examples/data/suarez_mpu6050_multipos/example_data_calibration.csv --rate 100 \\
+          --window 0.25 --min-duration 2 --output poses.csv
+    """
+    _check_writable(output, "--output")
+    samples = load_samples(input, columns, sensor=sensor)
+    found = find_poses(samples, rate, window, min_duration)
+    if output is not None and output != "-":
+        write_atomic(output, poses_csv(found, samples))
+    if output == "-":
+        click.echo(format_poses(found, samples), err=True)
+        click.echo(poses_csv(found, samples), nl=False)
+    else:
+        click.echo(format_poses(found, samples))
+        if output is not None:
+            click.echo(f"  wrote {output}")
 
 
 # ---------------------------------------------------------------------------- entry point

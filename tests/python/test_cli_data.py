@@ -108,7 +108,7 @@ def test_imucal_annotated(shared_data, tmp_path):
     assert "acc_x (#2), acc_y (#3), acc_z (#4)" in out
     assert after < before
     s = read_samples(str(path), "acc_x,acc_y,acc_z")
-    labels = np.array([row[0] for row in s.table.rows])
+    labels = np.array(s.table.column_text(0))
     static = np.isin(labels, IMUCAL_STATIC)
     assert static.sum() == 5596  # PROVENANCE.md
     y = s.data[static]
@@ -121,14 +121,15 @@ def test_imucal_annotated(shared_data, tmp_path):
     np.testing.assert_allclose(cal.offset, ref["b_a"], atol=3.0)
 
 
-def test_imucal_default_columns_are_refused_or_warned(shared_data):
-    # The first three numeric columns are samples, acc_x, acc_y: the command warns, and the
-    # calibration of that nonsense fails with exit 3 rather than printing a result.
+def test_imucal_default_columns_are_the_named_accelerometer(shared_data):
+    # The first numeric column is the counter "samples"; the header names acc_x, acc_y, acc_z
+    # (and gyr_x..z): --sensor accel picks the accelerometer's columns by name, no warning.
     r = run_trical("calibrate", shared_data / "imucal_annotated_raw" / "annotated_session.csv",
                    "--sensor", "accel")
-    assert "column samples looks like a sample counter" in r.stderr
     assert "Traceback" not in r.stderr
-    assert r.returncode in (0, 3)
+    assert r.returncode == 0, r.stderr
+    assert "acc_x (#2), acc_y (#3), acc_z (#4)" in r.stdout
+    assert "looks like a sample counter" not in r.stderr
 
 
 # ---------------------------------------------------------------------------- suarez
@@ -150,14 +151,11 @@ def test_suarez_mpu6050_multipos(shared_data, tmp_path):
     assert rms_after(cal, means) < rms_before(means) / 8
 
 
-def test_mpu6050_static_poses_ml_refuses_the_collapse(shared_data, tmp_path):
-    """The static readings alone (ten poses, 3464 of 4635 readings in the first): the
-    maximum-likelihood estimate does not exist (its cost keeps falling as the ellipsoid
-    degenerates along one axis), and `ml` follows that valley until the collapse test
-    refuses the result (smallest singular value below a quarter of the start's, reached
-    after about 110 iterations; before issue 12 `ml` crept along it more slowly and stopped at
-    its cap of 200 with the same trend). The command refuses with the collapse message
-    (exit 3, no traceback); the accelerometer's default (`gn`) converges on the same file."""
+def test_mpu6050_static_poses_get_the_diagonal_model(shared_data, tmp_path):
+    """The static readings alone (ten poses, 3464 of 4635 readings in the first): the full
+    model's weakest parameters are determined no better than pure noise would (reading_se > 1;
+    forced, it is refused as undetermined), so auto takes the diagonal model, says why, and the
+    error falls more than 5x with either solver."""
     path = shared_data / "suarez_mpu6050_multipos" / "example_data_calibration.csv"
     y = read_samples(str(path)).data
     starts, ends = np.loadtxt(path.parent / "reference_static_intervals.csv", delimiter=",").astype(int)
@@ -165,8 +163,10 @@ def test_mpu6050_static_poses_ml_refuses_the_collapse(shared_data, tmp_path):
     np.savetxt(static, np.concatenate([y[a:b + 1] for a, b in zip(starts, ends)]), delimiter=",",
                header="ax,ay,az", comments="")
     r = run_trical("calibrate", static, "--sensor", "accel", "--method", "ml")
-    assert r.returncode == 3 and "Traceback" not in r.stderr, r.stderr
-    assert "collapsed toward the degenerate minimum" in r.stderr
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert "model diagonal" in r.stdout and "auto: the readings do not determine the larger models" in r.stdout
+    r = run_trical("calibrate", static, "--sensor", "accel", "--model", "full")
+    assert r.returncode == 3 and "undetermined" in r.stdout and "calibration refused" in r.stderr
     cal, before, after, out = calibrate_file(tmp_path, static, "accel")
     assert "method gn" in out and after < before / 5
 
