@@ -1,0 +1,109 @@
+/**
+ * @file test_stream.c
+ * @brief The stream calibrator (src/stream.c): bounded memory laid out in the caller's block,
+ *        readings refused whole, a block that can be copied as it is, the cells kept even,
+ *        coverage that grows as the sensor turns, and a calibration close to that of every
+ *        reading (synthetic truth: tk_fresh_rms against the noise floor).
+ */
+#include "testkit.h"
+
+#include <string.h>
+
+enum { N = 6000, CAPACITY = 256 };
+static trical_real readings[3 * N];
+static trical_real memory_a[TRICAL_STREAM_BYTES(CAPACITY) / sizeof(trical_real) + 1];
+static trical_real memory_b[TRICAL_STREAM_BYTES(CAPACITY) / sizeof(trical_real) + 1];
+
+static void test_layout_and_refusals(void) {
+    trical_stream *s = NULL;
+    TK_CHECK_INT((int)trical_stream_capacity(sizeof memory_a), CAPACITY);
+    TK_CHECK(trical_stream_bytes(CAPACITY) == TRICAL_STREAM_BYTES(CAPACITY));
+    TK_CHECK(trical_stream_bytes((size_t)-1) == 0); /* overflow */
+    TK_CHECK_STATUS(trical_stream_init(NULL, sizeof memory_a, &s), TRICAL_ERROR_NULL_ARGUMENT);
+    TK_CHECK_STATUS(trical_stream_init(memory_a, TRICAL_STREAM_BYTES(2 * TRICAL_MIN_SAMPLES - 1), &s),
+                    TRICAL_ERROR_WORKSPACE_TOO_SMALL);
+    TK_CHECK_STATUS(trical_stream_init((char *)memory_a + 1, sizeof memory_a - 1, &s),
+                    TRICAL_ERROR_WORKSPACE_MISALIGNED);
+    TK_CHECK_STATUS(trical_stream_init(memory_a, sizeof memory_a, &s), TRICAL_OK);
+    TK_CHECK((void *)s == (void *)memory_a); /* everything lives in the caller's block */
+    const trical_real bad[3] = {1, (trical_real)NAN, 0};
+    TK_CHECK_STATUS(trical_stream_add(s, bad), TRICAL_ERROR_NONFINITE_INPUT);
+    TK_CHECK_INT((int)trical_stream_seen(s), 0);
+    trical_result r;
+    TK_CHECK_STATUS(trical_stream_calibrate(s, NULL, NULL, 0, &r), TRICAL_ERROR_TOO_FEW_SAMPLES);
+}
+
+/* A full-sphere magnetometer, fed reading by reading: memory fixed, the cells even, the block
+ * copyable, the calibration within 5 % of every reading's (both against the noise floor). */
+static void test_full_sphere(void) {
+    tk_rng rng;
+    tk_rng_seed(&rng, 11);
+    tk_sensor sensor;
+    tk_sensor_mag(&rng, 300, 2, &sensor);
+    const double sigma = 0.01;
+    tk_readings(&rng, &sensor, &tk_full_sphere, sigma, N, NULL, readings, NULL);
+    trical_stream *s;
+    TK_CHECK_STATUS(trical_stream_init(memory_a, sizeof memory_a, &s), TRICAL_OK);
+    trical_real previous = 0, fraction = 0, gap = 0, dir[3];
+    for (size_t k = 0; k < N; k++) {
+        TK_CHECK_STATUS(trical_stream_add(s, readings + 3 * k), TRICAL_OK);
+        if (k == 999) {
+            memcpy(memory_b, memory_a, sizeof memory_a); /* a copy goes on as the original does */
+            trical_stream_coverage(s, &previous, NULL, NULL);
+        }
+    }
+    TK_CHECK_INT((int)trical_stream_count(s), CAPACITY);
+    TK_CHECK_INT((int)trical_stream_seen(s), N);
+    trical_stream_coverage(s, &fraction, &gap, dir);
+    TK_CHECK_MSG(fraction > (trical_real)0.9 && fraction >= previous, "coverage %g (at 1000: %g)", (double)fraction,
+                 (double)previous);
+    TK_CHECK_MSG(gap < 40, "gap %g degrees", (double)gap);
+
+    trical_stream *copy = (trical_stream *)(void *)memory_b;
+    for (size_t k = 1000; k < N; k++) trical_stream_add(copy, readings + 3 * k);
+    TK_CHECK(memcmp(trical_stream_readings(copy), trical_stream_readings(s), 3 * CAPACITY * sizeof(trical_real)) == 0);
+
+    trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    trical_result stream, all;
+    TK_CHECK_STATUS(trical_stream_calibrate(s, &st, NULL, 0, &stream), TRICAL_OK);
+    TK_CHECK_STATUS(trical_calibrate(readings, N, &st, NULL, 0, NULL, &all), TRICAL_OK);
+    TK_CHECK_INT(stream.verdict, TRICAL_VERDICT_GOOD);
+    /* With 256 readings and 9 parameters the floor is reached to about sqrt(1 + 9/256) = 1.018;
+     * 5 % leaves room for one sensor's chi-square scatter (bench/bench_stream.py: mean 1.016). */
+    tk_rng fresh;
+    tk_rng_seed(&fresh, 99);
+    const double e_stream = tk_fresh_rms(&fresh, &stream, &sensor, sigma, 20000);
+    tk_rng_seed(&fresh, 99);
+    const double e_all = tk_fresh_rms(&fresh, &all, &sensor, sigma, 20000);
+    TK_CHECK_MSG(e_stream <= 1.05 * e_all, "fresh RMS: stream %g, all %g", e_stream, e_all);
+}
+
+/* A user who dwelt: 5000 readings within a few degrees, then 1000 over the sphere. The
+ * buffer keeps the sphere (cells even), where the first 256 readings are one blob. */
+static void test_dwelling(void) {
+    tk_rng rng;
+    tk_rng_seed(&rng, 12);
+    tk_sensor sensor;
+    tk_sensor_mag(&rng, 300, 2, &sensor);
+    const tk_coverage blob = {0.05, {0, 0, 1}};
+    tk_readings(&rng, &sensor, &blob, 0.01, 5000, NULL, readings, NULL);
+    tk_readings(&rng, &sensor, &tk_full_sphere, 0.01, 1000, NULL, readings + 3 * 5000, NULL);
+    trical_stream *s;
+    TK_CHECK_STATUS(trical_stream_init(memory_a, sizeof memory_a, &s), TRICAL_OK);
+    for (size_t k = 0; k < N; k++) trical_stream_add(s, readings + 3 * k);
+    trical_real fraction;
+    trical_stream_coverage(s, &fraction, NULL, NULL);
+    TK_CHECK_MSG(fraction > (trical_real)0.85, "coverage %g", (double)fraction);
+    trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    trical_result r;
+    TK_CHECK_STATUS(trical_stream_calibrate(s, &st, NULL, 0, &r), TRICAL_OK);
+    trical_result first;
+    TK_CHECK_STATUS(trical_calibrate(readings, CAPACITY, &st, NULL, 0, NULL, &first), TRICAL_ERROR_REFUSED);
+}
+
+int main(void) {
+    test_layout_and_refusals();
+    test_full_sphere();
+    test_dwelling();
+    return tk_finish("test_stream");
+}
