@@ -259,8 +259,10 @@ typedef struct {
     trical_real motion;               /**< accelerometer: trical_static_motion() of the log (0: not measured) */
     int coverage_cells_hit;           /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit */
     trical_real coverage_fraction;    /**< coverage_cells_hit / TRICAL_COVERAGE_CELLS */
-    trical_real coverage_gap_deg;     /**< angular radius of the largest empty cap of calibrated directions (degrees) */
-    trical_real coverage_gap_direction[3]; /**< its centre, a unit vector in the calibrated frame */
+    trical_real coverage_gap_deg;     /**< the largest empty region: from the emptiest cell's centre to the nearest hit
+                                           cell's centre (degrees, in steps of about 20: the cells' size) */
+    trical_real coverage_gap_direction[3]; /**< its centre, a unit vector in the calibrated frame (the sensor's axes
+                                                after calibration) */
     trical_real planar_ratio;         /**< smallest over largest eigenvalue of the unit directions' scatter */
     trical_real planar_normal[3];     /**< the eigenvector of the smallest: the axis the device was not turned about */
     size_t clipped;                   /**< readings at an axis' extreme value where they pile up (0: none) */
@@ -336,16 +338,19 @@ typedef struct trical_stream trical_stream;
 /** The memory a firmware gives a magnetometer's stream by default: 4 KiB. */
 #define TRICAL_STREAM_DEFAULT_BYTES 4096
 
+/** Most readings a stream holds (its per-cell counts are 16 bits). */
+#define TRICAL_STREAM_MAX_CAPACITY 65535u
+
 /** Bytes of the stream's state at the start of its memory (an upper bound, checked at build time). */
 #define TRICAL_STREAM_STATE_BYTES 768
 
 /** Bytes of memory for a stream of capacity readings, as a constant expression (for static arrays). */
 #define TRICAL_STREAM_BYTES(capacity) (TRICAL_STREAM_STATE_BYTES + (capacity) * (3 * sizeof(trical_real) + 1))
 
-/** TRICAL_STREAM_BYTES(capacity), or 0 when that overflows size_t. */
+/** TRICAL_STREAM_BYTES(capacity), or 0 above TRICAL_STREAM_MAX_CAPACITY. */
 size_t trical_stream_bytes(size_t capacity);
 
-/** Readings a stream in bytes of memory holds. */
+/** Readings a stream in bytes of memory holds (at most TRICAL_STREAM_MAX_CAPACITY). */
 size_t trical_stream_capacity(size_t bytes);
 
 /**

@@ -31,7 +31,7 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.step_tolerance = (trical_real)1e-3;
     s.collapse_ratio = (trical_real)0.25;
     s.min_spread = (trical_real)0.05;
-    /* The judgment's thresholds: README, "Verdicts and reasons", has the evidence. */
+    /* The judgment's thresholds: README, "Judging a calibration", has the evidence. */
     s.coverage_gap_deg = 70;
     s.coverage_refuse_deg = 150;
     s.planar_ratio = (trical_real)0.05;
@@ -183,13 +183,13 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     result->scale = p.scale;
     memcpy(result->center, p.center, sizeof p.center);
     result->clipped = trical_clipping_count(&p);
-    if (s.sensor == TRICAL_SENSOR_ACCEL) result->motion = trical_static_log_motion(samples, n, s.motion_window);
+    if (s.sensor == TRICAL_SENSOR_ACCEL) result->motion = trical_static_log_motion(samples, n, s.motion_window, p.center);
 
     /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is
      * tried when a model is undetermined, planar or collapsed, or its solver failed. */
     /* A smaller model is taken only when it fits about as well as the full one (max_misfit_ratio):
-     * otherwise the data need the parameters it lacks. A refusal keeps the refusing reasons of
-     * every model tried, so that its advice is the whole story. */
+     * otherwise the data need the parameters it lacks. A refusal also keeps `planar` from a
+     * larger model tried (its advice, tilt the device, is then the useful one). */
     const unsigned undetermined = TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED | TRICAL_REASON_PLANAR;
     trical_real full_rms = 0;
     unsigned refused_before = 0;
@@ -207,7 +207,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
         if (model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
             !(result->refusing & TRICAL_REASON_COLLAPSED))
             full_rms = result->residual_rms;
-        if (st == TRICAL_ERROR_REFUSED) refused_before |= result->refusing & (TRICAL_REASON_PLANAR | TRICAL_REASON_COVERAGE);
+        if (st == TRICAL_ERROR_REFUSED) refused_before |= result->refusing & TRICAL_REASON_PLANAR;
     }
 }
 

@@ -25,9 +25,9 @@ static const trical_real band_floor[BANDS - 1] = {R(0.9811320754716981),  R(0.86
                                                  R(0.339622641509434),   R(0.0),                 R(-0.3396226415094339),
                                                  R(-0.6415094339622642), R(-0.8679245283018868), R(-0.9811320754716981)};
 
-/* The cells' western edges in band of n cells, j = 1 .. n - 1, as diamond angles (below) of
- * 2 pi j / n; and every cell's centre. Generated in double (cos, sin) and rounded once. */
-/* Cell centres (unit vectors): the band's middle z, the cell's middle longitude. */
+/* Every cell's centre (a unit vector: the band's middle z, the cell's middle longitude), then
+ * the western edges of the cells of a band of n cells, j = 1 .. n - 1, as diamond angles (below)
+ * of 2 pi j / n. Generated in double (cos, sin) and rounded once. */
 static const trical_real cell_center[TRICAL_COVERAGE_CELLS][3] = {
     {R(0.0), R(0.0), R(1.0)},
     {R(0.33005388084029996), R(0.1905566969502278), R(0.9245283018867925)},
@@ -180,21 +180,30 @@ trical_real trical_acos_deg(trical_real x) {
     return rad * R(57.295779513082320876798);
 }
 
+/* The calibrated direction of reading y: u = M (y - b) / |M (y - b)|; returns |M (y - b)|
+ * (u untouched when it is 0). */
+static inline trical_real unit_direction(const trical_real M[3][3], const trical_real b[3], const trical_real *y,
+                                         trical_real u[3]) {
+    const trical_real d[3] = {y[0] - b[0], y[1] - b[1], y[2] - b[2]};
+    trical_real m[3];
+    trical_mat3_vec(M, d, m);
+    const trical_real norm = TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+    if (norm > 0)
+        for (int i = 0; i < 3; i++) u[i] = m[i] / norm;
+    return norm;
+}
+
 void trical_coverage_measure(const trical_real *samples, size_t n, const trical_real M[3][3],
                              const trical_real b[3], trical_coverage *c) {
     memset(c, 0, sizeof *c);
     trical_real sum[3] = {0, 0, 0}, S[3][3] = {{0}}, r2 = 0, r4 = 0;
     for (size_t k = 0; k < n; k++) {
-        const trical_real *y = samples + 3 * k;
-        const trical_real d[3] = {y[0] - b[0], y[1] - b[1], y[2] - b[2]};
-        trical_real m[3];
-        trical_mat3_vec(M, d, m);
-        const trical_real norm = TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+        trical_real u[3];
+        const trical_real norm = unit_direction(M, b, samples + 3 * k, u);
         const trical_real r = norm - 1, rr = r * r;
         r2 += rr;
         r4 += rr * rr;
         if (!(norm > 0)) continue;
-        const trical_real u[3] = {m[0] / norm, m[1] / norm, m[2] / norm};
         const int cell = trical_coverage_cell(u);
         c->hit[cell / 32] |= (uint32_t)1 << (cell % 32);
         for (int i = 0; i < 3; i++) {
@@ -255,13 +264,8 @@ trical_real trical_coverage_ring(const trical_real *samples, size_t n, const tri
             for (int i = 0; i < 3; i++) mean[i] = sum[i] / (trical_real)count;
         }
         for (size_t k = 0; k < n; k++) {
-            const trical_real *y = samples + 3 * k;
-            const trical_real d[3] = {y[0] - b[0], y[1] - b[1], y[2] - b[2]};
-            trical_real m[3];
-            trical_mat3_vec(M, d, m);
-            const trical_real norm = TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
-            if (!(norm > 0)) continue;
-            trical_real u[3] = {m[0] / norm, m[1] / norm, m[2] / norm};
+            trical_real u[3];
+            if (!(unit_direction(M, b, samples + 3 * k, u) > 0)) continue;
             if (pass == 0) {
                 for (int i = 0; i < 3; i++) sum[i] += u[i];
                 count++;

@@ -118,9 +118,7 @@ static trical_status ellipsoid_solve(const trical_problem *p, const trical_setti
     trical_status st = trical_ellipsoid_fit(p, s->model, estimate);
     if (st != TRICAL_OK) return st;
     /* Report the fit's cost as sum (|H z - v| - 1)^2, comparable with `gn`. */
-    trical_real cost;
-    trical_spread(p->samples, p->n, estimate->H, p->center, p->inv_scale, estimate->v, &cost);
-    report->final_cost = cost;
+    report->final_cost = trical_magnitude_cost(p, estimate);
     return TRICAL_OK;
 }
 

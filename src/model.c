@@ -96,8 +96,9 @@ trical_status trical_model_estimate(trical_model model, trical_estimate *e) {
     st = trical_mat3_inverse(e->H, Hinv);
     if (st != TRICAL_OK) return st;
     trical_mat3_vec(Hinv, e->v, o);
-    trical_real q[TRICAL_NORMAL_P] = {e->H[0][0], e->H[1][1], e->H[2][2], e->H[0][1], e->H[0][2], e->H[1][2], 0, 0, 0};
-    trical_model_project(model, q);
+    trical_real q[TRICAL_NORMAL_P];
+    trical_estimate_to_q(e, q);
+    trical_model_project(model, q); /* v is set from o below */
     trical_estimate_from_q(q, e);
     trical_mat3_vec(e->H, o, e->v);
     return TRICAL_OK;

@@ -153,29 +153,22 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
     return TRICAL_OK;
 }
 
-TRICAL_PASS trical_real trical_spread(const trical_real *samples, size_t n, const trical_real A[3][3],
-                                    const trical_real c[3], trical_real inv_scale, const trical_real v[3],
-                                    trical_real *sq) {
+TRICAL_PASS trical_real trical_magnitude_cost(const trical_problem *p, const trical_estimate *e) {
     enum { L = TRICAL_LANES };
-    trical_real sum[3][L] = {{0}}, dev[L] = {0};
-    for (size_t k0 = 0; k0 < n; k0 += L) {
+    trical_real dev[L] = {0};
+    for (size_t k0 = 0; k0 < p->n; k0 += L) {
         trical_real z[3][L], valid[L];
-        trical_block(samples, n, k0, c, inv_scale, z, valid);
+        trical_problem_block(p, k0, z, valid);
         for (int l = 0; l < L; l++) {
             const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
             trical_real m[3];
-            trical_mat3_vec(A, zl, m);
-            for (int i = 0; i < 3; i++) m[i] -= v[i];
-            const trical_real norm = TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
-            const trical_real inv = norm > 0 ? valid[l] / norm : 0;
-            const trical_real e = (norm - 1) * valid[l];
-            for (int i = 0; i < 3; i++) sum[i][l] += m[i] * inv;
-            dev[l] += e * e;
+            trical_mat3_vec(e->H, zl, m);
+            for (int i = 0; i < 3; i++) m[i] -= e->v[i];
+            const trical_real e_l = (TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) - 1) * valid[l];
+            dev[l] += e_l * e_l;
         }
     }
-    const trical_real s0 = trical_lanes_sum(sum[0]), s1 = trical_lanes_sum(sum[1]), s2 = trical_lanes_sum(sum[2]);
-    if (sq) *sq = trical_lanes_sum(dev);
-    return 1 - TRICAL_SQRT(s0 * s0 + s1 * s1 + s2 * s2) / (trical_real)n;
+    return trical_lanes_sum(dev);
 }
 
 void trical_estimate_identity(trical_estimate *e) {

@@ -115,7 +115,7 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
     if (st != TRICAL_OK) return st;
     const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
     /* The length of a Gauss-Newton step delta in standard errors: with Cov(q) = sigma^2 (J^T J)^-1
-     * and sigma^2 estimated by F / (N - 9), (delta^T J^T J delta / sigma^2)^(1/2), where
+     * and sigma^2 estimated by F / (N - p) (p the model's parameters), (delta^T J^T J delta / sigma^2)^(1/2), where
      * delta^T J^T J delta is the step's model decrease. Noise-free data (sigma -> 0) still run
      * to working precision. */
     const int params = trical_model_parameters(s->model);

@@ -30,7 +30,7 @@ struct trical_stream {
     size_t capacity;  /* readings the buffer holds */
     size_t count;     /* readings held */
     size_t seen;      /* readings added */
-    size_t next_fit;  /* count (while filling) or seen (after) of the next sphere fit */
+    size_t next_fit;  /* seen at the next sphere fit */
     int fitted;       /* center holds a sphere fit */
     uint32_t random;  /* xorshift32 state */
     trical_real center[3]; /* binning centre, input units */
@@ -58,12 +58,13 @@ static uint8_t *stream_cells(const trical_stream *s) {
 }
 
 size_t trical_stream_bytes(size_t capacity) {
-    if (capacity > (SIZE_MAX - TRICAL_STREAM_STATE_BYTES) / (3 * sizeof(trical_real) + 1)) return 0;
+    if (capacity > TRICAL_STREAM_MAX_CAPACITY) return 0;
     return TRICAL_STREAM_BYTES(capacity);
 }
 
 size_t trical_stream_capacity(size_t bytes) {
-    return bytes <= state_bytes() ? 0 : (bytes - state_bytes()) / (3 * sizeof(trical_real) + 1);
+    const size_t capacity = bytes <= state_bytes() ? 0 : (bytes - state_bytes()) / (3 * sizeof(trical_real) + 1);
+    return capacity < TRICAL_STREAM_MAX_CAPACITY ? capacity : TRICAL_STREAM_MAX_CAPACITY;
 }
 
 trical_status trical_stream_init(void *memory, size_t bytes, trical_stream **stream) {
@@ -152,12 +153,12 @@ trical_status trical_stream_add(trical_stream *s, const trical_real reading[3]) 
         s->per_cell[cell]++;
     }
     s->seen++;
-    /* Refit while filling at counts 10, 20, 40, ..., then every capacity / 2 readings. */
-    const size_t clock = s->count < s->capacity ? s->count : s->seen;
-    if (clock >= s->next_fit) {
+    /* Refit at 10, 20, 40, ... readings while the buffer fills (count == seen then), then every
+     * capacity / 2 readings. */
+    if (s->seen >= s->next_fit) {
         stream_refit(s);
-        s->next_fit = s->count < s->capacity ? 2 * s->count : s->seen + s->capacity / 2;
-        if (s->count < s->capacity && s->next_fit > s->capacity) s->next_fit = s->capacity;
+        s->next_fit = s->seen < s->capacity ? 2 * s->seen : s->seen + s->capacity / 2;
+        if (s->seen < s->capacity && s->next_fit > s->capacity) s->next_fit = s->capacity;
     }
     return TRICAL_OK;
 }

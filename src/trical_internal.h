@@ -147,14 +147,6 @@ static inline trical_real trical_lanes_sum(const trical_real x[TRICAL_LANES]) {
     return s;
 }
 
-/**
- * One pass over samples (n rows) with m_k = A (y_k - c) * inv_scale - v: returns the
- * direction spread 1 - |mean of m_k / |m_k|| (0 when every reading points one way) and,
- * when sq is not NULL, puts sum (|m_k| - 1)^2 there.
- */
-trical_real trical_spread(const trical_real *samples, size_t n, const trical_real A[3][3], const trical_real c[3],
-                          trical_real inv_scale, const trical_real v[3], trical_real *sq);
-
 /* ------------------------------------------------------------- estimates */
 
 typedef struct trical_estimate_s trical_estimate;
@@ -268,8 +260,15 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
 /** Readings stuck at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none pile up. */
 size_t trical_clipping_count(const trical_problem *p);
 
-/** trical_static_motion() of a whole log in blocks of window readings (static.c; 0 when too short). */
-trical_real trical_static_log_motion(const trical_real *readings, size_t n, size_t window);
+/**
+ * trical_static_motion() of a whole log of readings minus center (the sphere-fit centre: |y - c|,
+ * not |y|, so that a raw ADC's offset does not turn rotation into motion), in blocks of window
+ * readings (static.c; 0 when too short).
+ */
+trical_real trical_static_log_motion(const trical_real *readings, size_t n, size_t window, const trical_real center[3]);
+
+/** F = sum (|H z_k - v| - 1)^2 of the scaled estimate e: gn's cost, for any estimate (problem.c). */
+trical_real trical_magnitude_cost(const trical_problem *p, const trical_estimate *e);
 
 /** Sets r->reasons, r->refusing and r->verdict from r's measurements and s's thresholds (verdict.c). */
 void trical_verdict_judge(const trical_settings *s, const trical_problem *p, trical_result *r);

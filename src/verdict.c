@@ -5,8 +5,9 @@
  *        README gives the evidence for each default.
  *
  * Refusing reasons (the data do not support the calibration): planar, undetermined (a
- * standard error above its limit), worse_than_raw, collapsed, and coverage when the
- * directions point one way (direction_spread < min_spread). The others (coverage of part of
+ * standard error above its limit, or a smaller model that misfits), worse_than_raw, collapsed,
+ * and coverage when the directions point one way (direction_spread < min_spread) or leave a
+ * gap wider than coverage_refuse_deg. The others (coverage of part of
  * the sphere, undetermined when there are fewer than two readings per parameter,
  * not_converged, field_implausible, outliers, clipping, motion) make it usable at best.
  */

@@ -942,7 +942,7 @@ static PyObject *py_scan_text(PyObject *self, PyObject *arg) {
     Py_ssize_t len = 0;
     Py_BEGIN_ALLOW_THREADS
     Py_ssize_t tok_start = -1, tok_out = 0; /* the token in progress (tok_start >= 0): its first byte, its shape byte */
-    int tok_number = 0, tok_glued = 0, prev_tok = 0;
+    int tok_number = 0, tok_glued = 0;
 #define CLS(j) ((j) >= 0 && (j) < n ? byte_class(b[j]) : (unsigned char)B_NL)
     for (Py_ssize_t i = 0; i < n; i++) {
         const unsigned char c = byte_class(b[i]);
@@ -981,13 +981,11 @@ static PyObject *py_scan_text(PyObject *self, PyObject *arg) {
                 out[len++] = b[i];
             }
         }
-        prev_tok = tok;
     }
     if (tok_start >= 0 && tok_number && tok_glued) {
         out[tok_out] = 'x';
         memset(num + tok_start, ' ', (size_t)(n - tok_start));
     }
-    (void)prev_tok;
 #undef CLS
     Py_END_ALLOW_THREADS
     PyBuffer_Release(&view);

@@ -32,7 +32,7 @@ import numpy as np
 from . import _trical
 from .export import c_header
 from .units import UNITS, plausible_field
-from .verdict import REASONS, VERDICTS, Reason, direction_words, reasons_of
+from .verdict import REASONS, VERDICTS, Reason, gap_words, reasons_of
 
 __all__ = [
     "CANONICAL_FORMS",
@@ -200,7 +200,7 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, override
         return InputError("a reading is NaN or infinite: remove or repair such readings and try again", status)
     if status == t.STATUS_ERROR_DEGENERATE_INPUT:
         return InputError(
-            "the readings do not cover enough orientations (they lie in a plane or point one way): " + _ROTATE,
+            "the readings lie in a plane or on a line (a sphere fit is undetermined): " + _ROTATE,
             status,
         )
     if status == t.STATUS_ERROR_INVALID_SETTINGS:
@@ -216,12 +216,6 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, override
         return CalibrationError(
             "the algebraic fit of these readings is not an ellipsoid (too little orientation coverage, "
             f"or outliers): {_ROTATE}, or use method 'gn', which does not need the fit to be an ellipsoid",
-            status,
-        )
-    if status == t.STATUS_ERROR_COLLAPSED:
-        return CalibrationError(
-            "the solution collapsed toward the degenerate minimum (every reading mapped to one point), "
-            "which happens when the readings cover too few orientations: " + _ROTATE,
             status,
         )
     if status == t.STATUS_ERROR_SINGULAR:
@@ -366,10 +360,13 @@ def calibrate(
         Return a calibration the data do not support (verdict "refused") instead of raising
         :class:`RefusedError`.
     **settings
-        Solver settings by their C names (:data:`SETTINGS`): lambda_, initial_step,
-        armijo_alpha, backtrack_beta, max_iterations, max_backtracks, relative_tolerance,
-        gradient_tolerance, step_tolerance, collapse_ratio, min_spread. Unset ones take the C
-        defaults.
+        Solver and judgment settings by their C names (:data:`SETTINGS`; ``include/trical.h``
+        documents each): lambda_, initial_step, armijo_alpha, backtrack_beta, max_iterations,
+        max_backtracks, relative_tolerance, gradient_tolerance, step_tolerance, collapse_ratio,
+        min_spread, and the verdict's thresholds coverage_gap_deg, coverage_refuse_deg,
+        planar_ratio, max_relative_se, max_reading_se, max_residual, max_misfit_ratio,
+        outlier_kurtosis, motion_window, motion_threshold, field_min, field_max. Unset ones take
+        the C defaults.
 
     Returns
     -------
@@ -514,7 +511,7 @@ def _missing_words(r: Mapping[str, Any]) -> Optional[str]:
     """The largest empty region in words, or None when every cell holds a reading."""
     if r["coverage_cells_hit"] >= _trical.COVERAGE_CELLS:
         return None
-    return f"no readings within {r['coverage_gap_deg']:.0f} degrees of {direction_words(r['coverage_gap_direction'])}"
+    return gap_words(r)
 
 
 # ---------------------------------------------------------------------- the result
@@ -564,7 +561,9 @@ class Calibration:
         "sphere").
     metrics : mapping
         samples, magnitude_rms_before, magnitude_rms_after (RMS of |calibrated| / field - 1),
-        condition_number, singular_ratio, direction_spread.
+        condition_number, singular_ratio, growth_ratio, direction_spread, residual_kurtosis,
+        relative_se, reading_se, misfit_ratio, planar_ratio, motion (README, "The parameters
+        file", says what each is).
     scale, center
         The scaling the C core used (input units per unit field; rough offset).
     settings : mapping or None
@@ -882,15 +881,18 @@ class Calibration:
         if center is not None:
             _check_json_vector(center, "solver.prescale_center")
         uncertainty = d.get("uncertainty")
-        if uncertainty is not None:
+        se_matrix = se_offset = None
+        if uncertainty is not None:  # null entries (a standard error that could not be computed) are NaN
             if not isinstance(uncertainty, Mapping) or "matrix" not in uncertainty or "offset" not in uncertainty:
                 raise ValueError("parameters file: 'uncertainty' must be an object with 'matrix' and 'offset'")
-            _check_json_matrix([[math.nan if x is None else x for x in row] if isinstance(row, list) else row
-                                for row in uncertainty["matrix"]] if isinstance(uncertainty["matrix"], list)
-                               else uncertainty["matrix"], "uncertainty.matrix")
-            _check_json_vector([math.nan if x is None else x for x in uncertainty["offset"]]
-                               if isinstance(uncertainty["offset"], list) else uncertainty["offset"],
-                               "uncertainty.offset")
+            se_matrix = _nulls_as_nan(uncertainty["matrix"], 2)
+            se_offset = _nulls_as_nan(uncertainty["offset"], 1)
+            _check_json_matrix(se_matrix, "uncertainty.matrix")
+            _check_json_vector(se_offset, "uncertainty.offset")
+        coverage = d.get("coverage")
+        coverage_keys = ("fraction", "cells", "cells_hit", "gap_deg", "gap_direction", "missing")
+        if coverage is not None and not (isinstance(coverage, Mapping) and all(k in coverage for k in coverage_keys)):
+            raise ValueError(f"parameters file: 'coverage' must be an object with {', '.join(coverage_keys)}")
         reasons = d.get("reasons", [])
         if not isinstance(reasons, list) or not all(
                 isinstance(x, Mapping) and isinstance(x.get("code"), str) and isinstance(x.get("message"), str)
@@ -920,10 +922,9 @@ class Calibration:
                 verdict=d.get("verdict"),
                 reasons=tuple(Reason(x["code"], x["message"], bool(x.get("refuses", False))) for x in reasons),
                 field_magnitude=_nan_if_none(d.get("field_magnitude")),
-                uncertainty_matrix=None if uncertainty is None else
-                [[_nan_if_none(x) for x in row] for row in uncertainty["matrix"]],
-                uncertainty_offset=None if uncertainty is None else [_nan_if_none(x) for x in uncertainty["offset"]],
-                coverage=d.get("coverage"),
+                uncertainty_matrix=se_matrix,
+                uncertainty_offset=se_offset,
+                coverage=coverage,
                 rejected=d.get("rejected", 0),
                 clipped=d.get("clipped", 0),
             )
@@ -967,6 +968,13 @@ _CALIBRATION_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Calibrati
 
 def _nan_if_none(x: Any) -> Any:
     return math.nan if x is None else x
+
+
+def _nulls_as_nan(v: Any, depth: int) -> Any:
+    """A JSON list (of lists, depth 2) with null entries as NaN; anything else as it is."""
+    if not isinstance(v, list):
+        return v
+    return [_nulls_as_nan(x, depth - 1) if depth > 1 else _nan_if_none(x) for x in v]
 
 
 def _is_json_number(x: Any) -> bool:

@@ -21,7 +21,7 @@ from . import _trical
 from .calibration import (DEFAULT_METHODS, METHODS, MODELS, UNITS, Calibration, CalibrationError,
                           InputError, RefusedError, calibrate as api_calibrate)
 from . import report as report_mod
-from .io import InputFileError, Samples, read_samples
+from .io import InputFileError, Samples, is_counter_or_time, read_samples
 from .static import detect_static
 
 EXIT_OK = 0
@@ -30,12 +30,6 @@ EXIT_INPUT = 2
 EXIT_CALIBRATION = 3
 
 SENSOR_NAMES = {"accel": "accelerometer", "mag": "magnetometer"}
-
-#: column names that are sample counters or clocks, not sensor axes
-_COUNTER_NAMES = {"sample", "samples", "index", "idx", "i", "n", "count", "counter", "t", "time",
-                  "timestamp", "ts", "ms", "us", "millis", "micros", "seconds", "sec", "s",
-                  "time_s", "time_ms", "time_us", "t_s", "t_ms", "frame", "seq", "id"}
-
 
 class CLIError(Exception):
     """An error with its exit status and a one-line message."""
@@ -128,7 +122,7 @@ def _warn_counter_columns(samples: Samples) -> None:
     table = samples.table
     for name, col in zip(samples.names, range(3)):
         values = samples.data[:, col]
-        named = table.names is not None and name.strip().casefold() in _COUNTER_NAMES
+        named = table.names is not None and is_counter_or_time(name)
         counter = (len(values) > 10 and np.all(np.diff(values) > 0))
         if named or counter:
             available = ", ".join(table.column_label(j) for j in table.numeric)
@@ -474,9 +468,10 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     static_note = ""
     if static:
         samples, static_note = still_readings(samples, rate, window, min_duration)
+    # --static: the still intervals' readings, whose motion the detector has judged already
     cal = run_calibration(samples, sensor, method, force=force, require=require, model=model, units=units,
                           field=field, canonical=canonical, input_unit=input_unit, output_unit=output_unit,
-                          motion_window=motion_window(samples, rate, window))
+                          motion_window=0 if static else motion_window(samples, rate, window))
     files: Dict[str, Union[str, bytes]] = {}
     if output is not None and output != "-":
         files[output] = calibration_json(cal)
@@ -622,7 +617,8 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
         raise CLIError(EXIT_INPUT, f"--output-dir {output_dir}: exists and is not a folder")
     samples = load_samples(input, columns, sensor=sensor)
     cal = run_calibration(samples, sensor, method, force=force, model=model, units=units, field=field,
-                          canonical=canonical, input_unit=input_unit, output_unit=output_unit)
+                          canonical=canonical, input_unit=input_unit, output_unit=output_unit,
+                          motion_window=motion_window(samples, None, 0.5))
     try:
         rep = report_mod.build_report(samples, cal, sensor=sensor, canonical=canonical,
                                       descent_samples=descent_samples,
@@ -640,6 +636,10 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
     for w in rep.warnings:
         click.echo(f"trical: warning: {w}", err=True)
     click.echo(f"  wrote {', '.join(sorted(files))} in {output_dir}")
+    warn_reasons(cal)
+    if cal.verdict == "refused":  # --force: drawn, and still not a success
+        raise CLIError(EXIT_CALIBRATION, "calibration refused (the report was written anyway: --force): "
+                       + "; ".join(x.message for x in cal.reasons if x.refuses))
 
 
 # ---------------------------------------------------------------------------- static poses

@@ -88,6 +88,11 @@ _COUNTER_NAMES = {"sample", "samples", "index", "idx", "i", "n", "count", "count
                   "id", "no", "nr", "row", "line"}
 
 
+def is_counter_or_time(name: str) -> bool:
+    """A column name that is a sample counter or a clock, not a sensor axis."""
+    return _bare(name) in _COUNTER_NAMES or _time_scale(name)[0]
+
+
 def _bare(name: str) -> str:
     """'Acc_X [m/s^2]' -> 'accx': lower case, no units in brackets, letters and digits only."""
     name = re.sub(r"[\[(<{].*?[\])>}]", "", name)
@@ -578,8 +583,7 @@ def _default_columns(table: Table, sensor: Optional[str]) -> List[int]:
     skip = set()
     if table.names is not None:
         for j in table.numeric:
-            n = _bare(table.names[j])
-            if n in _COUNTER_NAMES or _time_scale(table.names[j])[0]:
+            if is_counter_or_time(table.names[j]):
                 skip.add(j)
     cols = [j for j in table.numeric if j not in skip]
     if len(cols) < 3:

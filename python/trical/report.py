@@ -1,12 +1,16 @@
-"""The figures of the paper's section IV (``trical report``), drawn with matplotlib.
+"""The figures of ``trical report``, drawn with matplotlib: what a user needs to judge a
+calibration, and (``paper=True``) the paper's section IV figures.
 
 Figures are built on :class:`matplotlib.figure.Figure` objects with the Agg canvas, never
 through pyplot, so that importing this module changes no global matplotlib state (it works
 on a machine without a display and inside a notebook alike).
 
-* ``convergence.png``: the cost J of eq. 11 per iteration of Algorithm 1 (method ``paper``),
+* ``coverage.png``: the calibrated directions on an equal-area map with the C core's 106 cells,
+  those holding a reading shaded, the emptiest region marked.
+* ``residuals.png``: the histogram of |calibrated| / field - 1 against the normal: outliers.
+* ``convergence.png`` (paper=True): the cost J of eq. 11 per iteration of Algorithm 1 (method ``paper``),
   log scale: the paper's Figs. 1 and 2.
-* ``comparison.png``: ``paper`` (descent on J, eq. 11) against ``quartic`` (descent on J0,
+* ``comparison.png`` (paper=True): ``paper`` (descent on J, eq. 11) against ``quartic`` (descent on J0,
   eq. 7), both evaluated with J and J0 at every iterate, against iteration and against time:
   Fig. 3.
 * ``magnitude.png``: |raw| / mean|raw| before and |calibrated| / field after, per reading:
@@ -359,7 +363,7 @@ def _residuals_figure(cal, samples, sensor: str) -> Figure:
     rms = float(np.sqrt(np.mean(r * r)))
     fig = Figure(figsize=(9, 5), layout="constrained")
     ax = fig.subplots()
-    lim = max(6 * rms, float(np.abs(r).max()))
+    lim = max(6 * rms, float(np.abs(r).max()), 1e-9)  # noise-free data: a narrow, not empty, range
     bins = np.linspace(-lim, lim, 121)
     ax.hist(100 * r, bins=100 * bins, color=_AFTER, alpha=0.8, label="readings")
     x = np.linspace(-lim, lim, 400)
@@ -403,17 +407,16 @@ def build_report(samples, cal, *, sensor: str, canonical: str = "symmetric",
         return Report(figures, "\n".join(lines), [])
     idx = subsample_indices(data.shape[0], descent_samples)
     sub = np.ascontiguousarray(data[idx])
-    paper_run = _run_descent(trical, sub, sensor, "paper", canonical)
+    descent = _run_descent(trical, sub, sensor, "paper", canonical)
     quartic = _run_descent(trical, sub, sensor, "quartic", canonical)
-    figures["convergence.png"] = _convergence_figure(paper_run, sensor, samples, len(idx))
-    figures["comparison.png"] = _comparison_figure(paper_run, quartic, sensor, samples, len(idx))
-    paper = paper_run
+    figures["convergence.png"] = _convergence_figure(descent, sensor, samples, len(idx))
+    figures["comparison.png"] = _comparison_figure(descent, quartic, sensor, samples, len(idx))
     warnings = [f"{r.method} failed on the {len(idx)} readings of the convergence figures: {r.error}"
-                for r in (paper, quartic) if not r.ok]
+                for r in (descent, quartic) if not r.ok]
     used = (f"all {len(idx)} readings" if len(idx) == data.shape[0]
             else f"{len(idx)} of {data.shape[0]} readings, evenly spaced")
     lines.append(f"  convergence figures ({used}):")
-    for run in (paper, quartic):
+    for run in (descent, quartic):
         if run.ok:
             c = run.cal
             J, J0 = run.traces()

@@ -23,6 +23,7 @@ from typing import Optional
 import numpy as np
 
 from . import _trical
+from .calibration import _as_readings
 
 __all__ = ["StaticPoses", "detect_static"]
 
@@ -74,15 +75,6 @@ class StaticPoses:
         return m
 
 
-def _as_readings(x, what: str) -> np.ndarray:
-    a = np.ascontiguousarray(x, dtype=np.float64)
-    if a.ndim != 2 or a.shape[1] != 3:
-        raise ValueError(f"{what} must have shape (N, 3), got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{what} must be finite numbers (a NaN or infinite value was found)")
-    return a
-
-
 def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
                   min_duration: float = 1.0, accel_factor: Optional[float] = None,
                   gyro_factor: Optional[float] = None, edge_blocks: int = 0,
@@ -93,7 +85,7 @@ def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
     ``gyro``: the gyroscope's (N, 3) readings of the same instants (optional; a pose must then
     be still in both). ``window``: block length in seconds (0.5); ``min_duration``: shortest
     pose kept, in seconds (1.0). ``accel_factor`` / ``gyro_factor``: how many times the
-    quietest block's variance a still block may have (defaults from the C core: 4 and 100).
+    quietest block's variance a still block may have (defaults from the C core: 4 and 1000).
     ``edge_blocks``: still blocks dropped at each end of a pose. ``accel_floor`` /
     ``gyro_floor``: give the noise floors ((units)^2, summed over the axes) instead of learning
     them from the log. ``max_noise``: a block whose per-axis RMS standard deviation exceeds this
@@ -104,7 +96,7 @@ def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
         raise ValueError(f"rate must be a positive number of readings per second (Hz), got {rate!r}")
     if not (np.isfinite(window) and window > 0 and np.isfinite(min_duration) and min_duration >= 0):
         raise ValueError("window must be > 0 and min_duration >= 0 (seconds)")
-    acc = _as_readings(readings, "readings")
+    acc = _as_readings(readings, "readings")  # shape, type and finiteness, as calibrate() checks them
     gyr = None if gyro is None else _as_readings(gyro, "gyro")
     if gyr is not None and gyr.shape[0] != acc.shape[0]:
         raise ValueError(f"gyro has {gyr.shape[0]} readings, readings {acc.shape[0]}")

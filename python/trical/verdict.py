@@ -11,7 +11,7 @@ import numpy as np
 
 from . import _trical
 
-__all__ = ["REASONS", "VERDICTS", "Reason", "direction_words", "reasons_of"]
+__all__ = ["REASONS", "VERDICTS", "Reason", "direction_words", "gap_words", "reasons_of"]
 
 #: The stable reason codes, in the C core's bit order.
 REASONS: Tuple[str, ...] = tuple(_trical.reason_name(1 << i) for i in range(_trical.REASON_COUNT))
@@ -45,10 +45,18 @@ def direction_words(v: Sequence[float]) -> str:
     return words[0] if len(words) == 1 else f"between {words[0]} and {words[1]}"
 
 
-def _turn(sensor: str, axis: str) -> str:
+def gap_words(r: Mapping[str, Any]) -> str:
+    """The largest empty region of a result (the binding's keys) in words."""
+    return f"no readings within {r['coverage_gap_deg']:.0f} degrees of {direction_words(r['coverage_gap_direction'])}"
+
+
+def _turn(sensor: str, direction: str) -> str:
+    """What to do so that calibrated readings point in direction ('+z', 'between +x and -z')."""
+    what = f"its {direction} axis" if not direction.startswith("between") else f"the direction {direction}"
     if sensor == "accel":
-        return f"hold the device still with its {axis} axis pointing up"
-    return f"turn the device so that its {axis} axis points along the magnetic field (north, and down in the northern hemisphere)"
+        return f"hold the device still with {what} pointing up"
+    return (f"turn the device so that {what} points along the magnetic field (north, and down in the "
+            "northern hemisphere)")
 
 
 def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: str) -> str:
@@ -57,12 +65,12 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
             return (f"the calibrated directions point (nearly) one way (no readings within {r['coverage_gap_deg']:.0f} "
                     "degrees of the opposite side): rotate the device through as many different orientations as "
                     "you can (ideally the whole sphere) and record again")
-        gap = direction_words(r["coverage_gap_direction"])
-        return (f"no readings within {r['coverage_gap_deg']:.0f} degrees of {gap} "
-                f"({100 * r['coverage_fraction']:.0f} % of the sphere covered): {_turn(sensor, gap)}, and record again")
+        return (f"{gap_words(r)} ({100 * r['coverage_fraction']:.0f} % of the sphere covered): "
+                f"{_turn(sensor, direction_words(r['coverage_gap_direction']))}, and record again")
     if code == "planar":
         axis = direction_words(r["planar_normal"]).replace("+", "").replace("-", "")
-        return (f"the directions lie near one plane: the device was turned only about its {axis} axis; "
+        about = f"its {axis} axis" if not axis.startswith("between") else f"an axis {axis}"
+        return (f"the directions lie near one plane: the device was turned only about {about}; "
                 "also tilt it (nose up and down, roll it on its side) and record again")
     if code == "undetermined" and not refuses:
         return (f"only {r['samples']} readings for the {_trical.model_name(r['model'])} model's parameters: too few "
@@ -72,9 +80,14 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
                 f"leaves {r['misfit_ratio']:.3g}x its magnitude error (the data need the parameters it lacks): "
                 "record more orientations")
     if code == "undetermined":
-        return (f"the readings do not determine the {_trical.model_name(r['model'])} model: its largest standard error is "
-                f"{100 * r['relative_se']:.2g} % of the field ({r['reading_se']:.2g} per reading, where pure noise "
-                "gives about 1): record more orientations, or choose a smaller model (--model diagonal or offset)")
+        model = _trical.model_name(r["model"])
+        smaller = {"full": " or choose a smaller model (--model diagonal or offset)",
+                   "diagonal": " or choose the offset model (--model offset)"}.get(model, "")
+        if not np.isfinite(r["relative_se"]):
+            return f"the readings do not determine the {model} model (its normal equations are singular): record more orientations{smaller}"
+        return (f"the readings do not determine the {model} model: its largest standard error is "
+                f"{100 * r['relative_se']:.2g} % (of |M| for the matrix, of the field for the offset; "
+                f"{r['reading_se']:.2g} per reading, where pure noise gives about 1): record more orientations{smaller}")
     if code == "worse_than_raw" and r["magnitude_rms_after"] > r["settings"]["max_residual"]:
         return (f"the magnitude error after calibration is {100 * r['magnitude_rms_after']:.3g} % of the field, "
                 f"above {100 * r['settings']['max_residual']:.3g} %: the readings do not lie on an ellipsoid (a sensor "

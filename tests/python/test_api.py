@@ -298,7 +298,7 @@ def test_planar_readings():
     rng = np.random.default_rng(0)
     d = unit_directions(rng, 60)
     d[:, 2] = 0.3  # every reading in one plane
-    with pytest.raises(trical.InputError, match="do not cover enough orientations.*rotate the sensor") as e:
+    with pytest.raises(trical.InputError, match="lie in a plane or on a line.*rotate the sensor") as e:
         trical.calibrate(d, sensor="accel")
     assert e.value.status == _trical.STATUS_ERROR_DEGENERATE_INPUT
 

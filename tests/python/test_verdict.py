@@ -309,3 +309,25 @@ def test_json_carries_the_judgment(tmp_path):
     assert back.verdict == cal.verdict and back.reasons == cal.reasons and back.model == cal.model
     np.testing.assert_array_equal(back.uncertainty_matrix, cal.uncertainty_matrix)
     assert "center" not in d and "scale" not in d  # the prescaling lives under "solver"
+
+
+def test_motion_is_measured_about_the_centre():
+    """A slow tumble of a still accelerometer: its |y - centre| hardly moves within blocks, so a
+    raw ADC's offset 14x the field (|y| then moves with every turn) gives no motion reason."""
+    rng = np.random.default_rng(14)
+    T, h = sensor_truth(rng, "accel")
+    t = np.linspace(0, 1, 6000)
+    n = np.column_stack([np.cos(6 * np.pi * t) * np.cos(2 * np.pi * t), np.sin(6 * np.pi * t) * np.cos(2 * np.pi * t),
+                         np.sin(2 * np.pi * t)])
+    y = readings(rng, T, h, n, 0.002)
+    a = trical.calibrate(y, sensor="accel")
+    b = trical.calibrate(y + 14.0, sensor="accel")
+    assert "motion" not in codes(a) and "motion" not in codes(b)
+    assert b.metrics["motion"] == pytest.approx(a.metrics["motion"], rel=1e-6)
+
+
+def test_advice_reads_well_for_a_direction_between_axes():
+    from trical.verdict import _turn
+
+    assert _turn("accel", "+z") == "hold the device still with its +z axis pointing up"
+    assert "with the direction between +x and -z pointing up" in _turn("accel", "between +x and -z")
