@@ -54,7 +54,8 @@ import numpy as np
 from . import _trical
 
 __all__ = ["InputFileError", "Table", "Readings", "Samples", "read_table", "read_readings",
-           "read_samples", "parse_columns", "sensor_columns", "SENSOR_AXES"]
+           "read_samples", "parse_columns", "sensor_columns", "SENSOR_AXES", "table_from_bytes",
+           "LineReader", "MOTIONCAL_NAMES", "MOTIONCAL_UNITS", "motioncal_label", "shape_key"]
 
 
 class InputFileError(ValueError):
@@ -299,6 +300,11 @@ def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
                 data = fh.read()
         except OSError as exc:
             raise InputFileError(f"{label}: cannot read ({exc.strerror or exc})") from None
+    return label, _normalise(label, data)
+
+
+def _normalise(label: str, data: bytes) -> bytes:
+    """Refuse binary data; drop a byte-order mark; CRLF and CR to LF; end with a newline."""
     if b"\x00" in data[:65536]:
         raise InputFileError(f"{label}: not a text file (binary data)")
     if data.startswith(b"\xef\xbb\xbf"):
@@ -307,7 +313,7 @@ def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
         data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
     if not data.endswith(b"\n"):
         data += b"\n"
-    return label, data
+    return data
 
 
 class _Lines:
@@ -360,7 +366,17 @@ def _columns_layout(shape: bytes) -> Optional[Tuple[Optional[str], List[bytes]]]
 
 def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
     """Read a file (or "-" for standard input) into its data rows. See the module docs."""
-    label, data = _read_bytes(source)
+    return table_from_bytes(*_read_bytes(source))
+
+
+def table_from_bytes(label: str, data: bytes) -> Table:
+    """:func:`read_table` on text already read (``label`` names it in messages)."""
+    data = _normalise(label, data)
+    motioncal = motioncal_label(data)
+    if motioncal is not None:  # the other labels' lines become comments: skipped and counted
+        data, other_kind = _MOTIONCAL_OTHER[motioncal].subn(b"#", data)
+    else:
+        other_kind = 0
     b = np.frombuffer(data, dtype=np.uint8)
     # One pass in C (the binding's scan_text): every line's shape, and the bytes of the numbers.
     shapes_blob, number_text = _trical.scan_text(data)
@@ -390,14 +406,13 @@ def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
         layout_cols = None  # "Mx 144 My -270 Mz 415": key-value, not columns
     if layout_cols is not None:
         layout, (delimiter, kinds) = "columns", layout_cols
-        variants = {s for s in counts if stripped[s] == shape}
+        variants = {s for s in counts if shape_key(s, layout) == shape}
     else:
         delimiter = None
         kinds = [k for k in toks if k == b"0"]
         layout = ("key-value" if len(toks) % 2 == 0 and toks[0::2] == [b"a"] * half
                   and toks[1::2] == [b"0"] * half else "tuple")
-        squeeze = shape.replace(b" ", b"")
-        variants = {s for s in counts if s.replace(b" ", b"").strip() == squeeze}
+        variants = {s for s in counts if shape_key(s, layout) == shape_key(shape, layout)}
     ids = {s: k for k, s in enumerate(counts)}
     is_variant = np.array([s in variants for s in counts], dtype=bool)
     is_data = is_variant[np.fromiter(map(ids.__getitem__, shapes), dtype=np.intp, count=nlines)]
@@ -464,7 +479,7 @@ def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
     rows = data_rows.astype(np.int64)
     if damaged_rows:
         rows = np.sort(np.concatenate([rows, np.fromiter(damaged_rows, dtype=np.int64)]))
-    total = nlines - blank - (1 if header_index is not None else 0)
+    total = nlines - blank - (1 if header_index is not None else 0) - other_kind
     if 2 * rows.size < total:
         after = [k for k in skipped if k > first + 1]
         bad = after[0] if after else skipped[0]
@@ -516,8 +531,149 @@ def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
                 values[r, j] = float(fields[j])
             except (ValueError, IndexError):
                 pass
+    if motioncal is not None and names is None and ncols == len(MOTIONCAL_NAMES):
+        names = list(MOTIONCAL_NAMES)
     return Table(label, names, values, rows + 1, numeric, delimiter, layout, skipped, blank,
                  None if header_index is None else header_index + 1, damaged, lines)
+
+
+def shape_key(shape: bytes, layout: str) -> bytes:
+    """What the data rows of a layout share: the shape without its outer spaces (columns), or
+    without any spaces (key-value and tuple rows, whose spacing varies with the numbers)."""
+    if layout == "columns":
+        return shape.strip()
+    return shape.replace(b" ", b"").strip()
+
+
+# ---------------------------------------------------------------------------- MotionCal
+
+#: The nine values of a MotionCal line (PJRC MotionCal; Adafruit's calibration sketches):
+#: ``Raw:`` integers, accelerometer 8192 per g, gyro 16 per degree/s, magnetometer 10 per uT;
+#: ``Uni:`` the same readings in m/s^2, rad/s and uT.
+MOTIONCAL_NAMES = ("ax", "ay", "az", "gx", "gy", "gz", "mx", "my", "mz")
+#: unit of the magnetometer and accelerometer columns of each MotionCal line kind
+MOTIONCAL_UNITS = {"Raw": {"mag": "0.1 uT", "accel": "1/8192 g"}, "Uni": {"mag": "uT", "accel": "m/s^2"}}
+_MOTIONCAL_LINE = re.compile(rb"(?m)^[ \t]*(Raw|Uni):")
+_MOTIONCAL_OTHER = {b"Raw": re.compile(rb"(?m)^(?=[ \t]*Uni:)"), b"Uni": re.compile(rb"(?m)^(?=[ \t]*Raw:)")}
+
+
+def motioncal_label(data: bytes) -> Optional[bytes]:
+    """b"Raw" when the text holds MotionCal ``Raw:`` lines (the ones MotionCal reads), else
+    b"Uni" when it holds ``Uni:`` lines, else None. The other kind repeats the same readings
+    in other units, so its lines are skipped (as comments), not mixed in."""
+    kinds = set(_MOTIONCAL_LINE.findall(data))
+    if b"Raw" in kinds:
+        return b"Raw"
+    return b"Uni" if kinds else None
+
+
+# ---------------------------------------------------------------------------- line by line
+
+class LineReader:
+    """The file reader's rules applied to lines as they arrive (a serial port, a pipe).
+
+    The data's layout is learned by :func:`table_from_bytes` from the first lines that hold
+    numbers (``learn`` of them; fewer when they already agree); from then on each line is a
+    data row when its shape (the same C scan as for files) has the data rows' key, and every
+    other line is counted, never fatal: ``skipped`` (prompts, banners, the other MotionCal
+    kind), ``damaged`` (a data row with a field that is not a finite number). :meth:`feed`
+    returns the readings of the line (or of the learned block), an (k, 3) array.
+    """
+
+    def __init__(self, columns: Union[None, str, Sequence[Union[str, int]]] = None,
+                 sensor: Optional[str] = None, learn: int = 20, label: str = "<serial>"):
+        self.columns = parse_columns(columns)
+        self.sensor = sensor
+        self.learn = learn
+        self.label = label
+        self.lines = 0          # lines fed
+        self.readings = 0       # readings returned
+        self.skipped = 0        # non-data lines (not counting blank ones)
+        self.damaged = 0        # data-shaped lines with a field that is not a finite number
+        self.table: Optional[Table] = None   # the learned block
+        self.names: Optional[Tuple[str, str, str]] = None
+        self._pending: List[bytes] = []
+        self._numeric_lines = 0
+        self._key: Optional[bytes] = None
+        self._pick: List[int] = []
+        self._motioncal: Optional[bytes] = None
+
+    @property
+    def learned(self) -> bool:
+        return self.table is not None
+
+    def feed(self, line: bytes) -> np.ndarray:
+        """One line (without or with its newline) -> its readings, shape (0, 3) or (k, 3)."""
+        line = line.rstrip(b"\r\n")
+        self.lines += 1
+        if self.table is None:
+            self._pending.append(line)
+            if b"\x00" not in line and re.search(rb"\d", line):
+                self._numeric_lines += 1
+            if self._numeric_lines >= self.learn:
+                return self._learn()
+            return np.zeros((0, 3))
+        return self._row(line)
+
+    def finish(self) -> np.ndarray:
+        """The end of the stream: learn from what is pending (fewer lines than ``learn``)."""
+        if self.table is None and self._numeric_lines > 0:
+            return self._learn(final=True)
+        return np.zeros((0, 3))
+
+    def _learn(self, final: bool = False) -> np.ndarray:
+        text = b"\n".join(self._pending) + b"\n"
+        try:
+            table = table_from_bytes(self.label, text)
+            indices = column_indices(table, self.columns, self.sensor)
+        except InputFileError:
+            if final or self._numeric_lines >= 10 * self.learn:
+                raise
+            self.learn *= 2  # garbage among the first lines: wait for more
+            return np.zeros((0, 3))
+        self.table = table
+        self.names = tuple(table.column_label(j) for j in indices)  # type: ignore[assignment]
+        self._motioncal = motioncal_label(text)
+        self._layout = table.layout
+        self._delimiter = table.delimiter
+        first = self._pending[int(table.line_numbers[0]) - 1]
+        self._key = shape_key(_shape(first), table.layout)
+        self._pick = indices if table.layout == "columns" else [table.numeric.index(j) for j in indices]
+        self.skipped += len(table.skipped)
+        data = table.values[:, indices]
+        bad = ~np.isfinite(data).all(axis=1)
+        self.damaged += int(bad.sum())
+        data = data[~bad]
+        self._pending = []
+        self.readings += data.shape[0]
+        return np.ascontiguousarray(data, dtype=np.float64)
+
+    def _row(self, line: bytes) -> np.ndarray:
+        none = np.zeros((0, 3))
+        if not line.strip():
+            return none
+        if self._motioncal is not None and _MOTIONCAL_OTHER[self._motioncal].match(line):
+            self.skipped += 1
+            return none
+        if b"\x00" in line or shape_key(_shape(line), self._layout) != self._key:
+            self.skipped += 1
+            return none
+        text = _decode(line).strip()
+        fields = _split(text, self._delimiter) if self._layout == "columns" else _NUMBER_RE.findall(text)
+        try:
+            y = np.array([float(fields[j]) for j in self._pick], dtype=np.float64)
+        except (ValueError, IndexError):
+            y = np.array([np.nan])
+        if y.size != 3 or not np.isfinite(y).all():
+            self.damaged += 1
+            return none
+        self.readings += 1
+        return y.reshape(1, 3)
+
+
+def _shape(line: bytes) -> bytes:
+    """The shape of one line: the C scan the file reader runs over whole files."""
+    return _trical.scan_text(line + b"\n")[0].split(b"\n")[0]
 
 
 # ---------------------------------------------------------------------------- columns
@@ -612,6 +768,22 @@ def _take(table: Table, indices: Sequence[int]) -> np.ndarray:
     return data
 
 
+def column_indices(table: Table, columns: Union[None, str, Sequence[Union[str, int]]] = None,
+                   sensor: Optional[str] = None) -> List[int]:
+    """The 0-based columns of x, y, z: ``columns`` resolved, or the default for ``sensor``."""
+    if sensor is not None and sensor not in ("accel", "mag"):
+        raise InputFileError(f"sensor must be 'accel' or 'mag', got {sensor!r}")
+    items = parse_columns(columns)
+    if items is None:
+        return _default_columns(table, sensor)
+    indices = [_resolve(table, it) for it in items]
+    if len(set(indices)) != 3:
+        raise InputFileError(
+            f"{table.source}: --columns names the same column twice "
+            f"({', '.join(table.column_label(j) for j in indices)})")
+    return indices
+
+
 def read_readings(source: Union[str, "os.PathLike[str]"],
                   columns: Union[None, str, Sequence[Union[str, int]]] = None,
                   sensor: Optional[str] = None, table: Optional[Table] = None) -> Readings:
@@ -626,17 +798,7 @@ def read_readings(source: Union[str, "os.PathLike[str]"],
     """
     if table is None:
         table = read_table(source)
-    if sensor is not None and sensor not in ("accel", "mag"):
-        raise InputFileError(f"sensor must be 'accel' or 'mag', got {sensor!r}")
-    items = parse_columns(columns)
-    if items is None:
-        indices = _default_columns(table, sensor)
-    else:
-        indices = [_resolve(table, it) for it in items]
-        if len(set(indices)) != 3:
-            raise InputFileError(
-                f"{table.source}: --columns names the same column twice "
-                f"({', '.join(table.column_label(j) for j in indices)})")
+    indices = column_indices(table, columns, sensor)
     data = _take(table, indices)
     out = Readings(data, tuple(table.column_label(j) for j in indices), tuple(indices),  # type: ignore[arg-type]
                    table.source, table.line_numbers, table)
