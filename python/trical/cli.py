@@ -10,8 +10,11 @@ from __future__ import annotations
 import math
 import os
 import re
+import select
 import sys
 import tempfile
+import termios
+import time
 from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import click
@@ -20,6 +23,8 @@ import numpy as np
 from . import _trical
 from .calibration import (DEFAULT_METHODS, METHODS, MODELS, UNITS, Calibration, CalibrationError,
                           InputError, RefusedError, calibrate as api_calibrate)
+from . import autopilot
+from . import capture as capture_mod
 from . import report as report_mod
 from .io import InputFileError, Samples, read_samples
 from .static import detect_static
@@ -789,6 +794,264 @@ def poses(input, sensor, columns, rate, window, min_duration, output):
         click.echo(format_poses(found, samples))
         if output is not None:
             click.echo(f"  wrote {output}")
+
+
+# ---------------------------------------------------------------------------- live capture
+
+def _capture_log_path(log: Optional[str]) -> str:
+    if log:
+        return log
+    return time.strftime("trical-capture-%Y%m%d-%H%M%S.log")
+
+
+def _run_capture(source, cap, log_file, duration: Optional[float], until: Optional[str],
+                 show: bool, keys: Optional[int]) -> str:
+    """Read until a stop; return why it stopped. Every chunk is logged before it is parsed."""
+    started = time.monotonic()
+    next_frame = 0.0
+    last_sync = started
+    while True:
+        now = time.monotonic()
+        if duration is not None and now - started >= duration:
+            return f"--duration {duration:g} s"
+        try:
+            chunk = source.read(0.05)
+        except capture_mod.EndOfInput:
+            return "end of input"
+        except capture_mod.Disconnected as exc:
+            return f"disconnected ({_one_line(exc)})"
+        if chunk:
+            log_file.write(chunk)
+            log_file.flush()
+            cap.feed(chunk)
+        if now - last_sync >= 1.0:
+            os.fsync(log_file.fileno())
+            last_sync = now
+        if keys is not None:
+            ready, _, _ = select.select([keys], [], [], 0)
+            if ready and os.read(keys, 1024):
+                return "Enter"
+        if now >= next_frame:
+            next_frame = now + 0.25
+            cal = cap.update()
+            if show:
+                sys.stdout.write(capture_mod.HOME_CLEAR + cap.view() + "\n")
+                sys.stdout.flush()
+            if until == "good" and cal is not None and cal.verdict == "good":
+                return "--until good: the verdict is good"
+
+
+@cli.command(context_settings=CONTEXT)
+@click.option("--port", required=True, metavar="PORT",
+              help="The serial port (pyserial: /dev/ttyUSB0, /dev/ttyACM0, COM3) or '-' for "
+                   "standard input (any logger can pipe in). Example: --port /dev/ttyUSB0")
+@click.option("--baud", type=click.IntRange(min=50), default=115200, show_default=True,
+              help="Serial speed in bits per second (ignored for '-'). Example: --baud 9600")
+@click.option("--sensor", type=click.Choice(["accel", "mag"]), default="mag", show_default=True,
+              help="Whose columns to read and calibrate (a MotionCal line holds both). "
+                   "Example: --sensor accel")
+@_columns_option
+@click.option("--log", metavar="FILE", default=None,
+              help="Where every byte received is written as it arrives (default: "
+                   "trical-capture-YYYYMMDD-HHMMSS.log in the current folder); 'trical calibrate "
+                   "FILE' re-calibrates it later. Example: --log session.log")
+@click.option("--duration", type=float, default=None, metavar="S", callback=_parse_field,
+              help="Stop after S seconds. Example: --duration 60")
+@click.option("--until", type=click.Choice(["good"]), default=None,
+              help="Stop by itself once the live verdict is good. Example: --until good")
+@click.option("--capacity", type=click.IntRange(min=2 * _trical.MIN_SAMPLES), default=1024,
+              show_default=True,
+              help="Readings the stream calibrator keeps (a spatially even subset of all readings); "
+                   "the calibration is made from them. Example: --capacity 256")
+@_method_option()
+@_model_option
+@_units_option
+@_field_option
+@_canonical_option
+@_input_unit_option
+@_output_unit_option
+@_force_option
+@_require_option
+@click.option("--output", "-o", metavar="PARAMS.json", default=None,
+              help="Write the calibration (JSON) here when it succeeds. Example: --output mag.json")
+@click.option("--header", metavar="PARAMS.h", default=None,
+              help="Also write a C header. Example: --header mag_cal.h")
+@click.option("--prefix", metavar="NAME", default=None,
+              help="Prefix of the names in the C header (default: trical_<sensor>). Example: --prefix mag_cal")
+def capture(port, baud, sensor, columns, log, duration, until, capacity, method, model, units, field,
+            canonical, input_unit, output_unit, force, require, output, header, prefix):
+    """Capture readings live from a serial port or standard input, show how much of the sphere
+    is covered, and calibrate when you stop.
+
+    Lines are read as 'trical calibrate' reads files (CSV, key-value, MotionCal's
+    'Raw:ax,ay,az,gx,gy,gz,mx,my,mz' and 'Uni:' lines, ...); lines that are not data are
+    counted, never fatal. Every byte is written to --log as it arrives. The terminal shows,
+    a few times a second, the readings so far, the 106 equal-area cells of the sphere (# hit,
+    . empty) with the largest empty region in words, the fitted field and the verdict.
+    Stops on Enter or Ctrl-C, after --duration, with --until good, or when the device
+    disconnects (the log is kept and what was read is calibrated). Then the summary, and
+    --output / --header as 'trical calibrate' writes them.
+
+    \b
+    Examples:
+      trical capture --port /dev/ttyUSB0 --sensor mag --output mag.json
+      trical capture --port /dev/ttyACM0 --baud 9600 --until good --units uT --header mag_cal.h
+      my_logger | trical capture --port - --sensor mag --duration 120
+    """
+    _check_writable(output, "--output")
+    _check_writable(header, "--header")
+    prefix = prefix or f"trical_{sensor}"
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", prefix):
+        raise click.BadParameter(f"must be a C identifier, got {prefix!r}", param_hint="'--prefix'")
+    log_path = _capture_log_path(log)
+    _check_writable(log_path, "--log")
+    kwargs = dict(method=method, model=model, units=units, field=field, canonical=canonical,
+                  input_unit=input_unit, output_unit=output_unit)
+    try:
+        cap = capture_mod.Capture(sensor, columns, capacity=capacity, calibrate_kwargs=kwargs,
+                                  label=port if port != "-" else "<stdin>")
+    except InputFileError as exc:
+        raise CLIError(EXIT_INPUT, str(exc)) from None
+    try:
+        source = capture_mod.open_source(port, baud)
+    except OSError as exc:
+        raise CLIError(EXIT_INPUT, _one_line(exc)) from None
+    show = sys.stdout.isatty()
+    keys = None
+    saved_tty = None
+    if port != "-" and sys.stdin.isatty():
+        keys = sys.stdin.fileno()
+        saved_tty = termios.tcgetattr(keys)
+        quiet = termios.tcgetattr(keys)
+        quiet[3] &= ~termios.ECHO  # Enter stops; the keys are not echoed into the frame
+        termios.tcsetattr(keys, termios.TCSANOW, quiet)
+    try:
+        with open(log_path, "wb") as log_file:
+            if show:
+                sys.stdout.write(capture_mod.HIDE_CURSOR)
+            try:
+                stop = _run_capture(source, cap, log_file, duration, until, show, keys)
+            except KeyboardInterrupt:
+                stop = "Ctrl-C"
+            except InputFileError as exc:
+                stop = f"unreadable input ({_one_line(exc)})"
+            log_file.flush()
+            os.fsync(log_file.fileno())
+    except OSError as exc:
+        raise CLIError(EXIT_INPUT, f"--log {log_path}: cannot write ({exc.strerror or exc})") from None
+    finally:
+        source.close()
+        if saved_tty is not None:
+            termios.tcsetattr(keys, termios.TCSANOW, saved_tty)
+        if show:
+            sys.stdout.write(capture_mod.SHOW_CURSOR)
+            sys.stdout.flush()
+    try:
+        cap.finish()
+    except InputFileError as exc:
+        raise CLIError(EXIT_INPUT, f"{_one_line(exc)}; the log {log_path} holds every line") from None
+    r = cap.reader
+    note = (f"  capture: {cap.label}, {r.lines} lines ({r.skipped} not data, {r.damaged} damaged), "
+            f"{cap.stream.seen} readings{' (columns ' + ', '.join(r.names) + ')' if r.names else ''}; "
+            f"stopped: {stop}\n"
+            f"  log:     {log_path} (every byte received; 'trical calibrate {log_path} --sensor {sensor}' "
+            f"calibrates every reading)\n"
+            f"  stream:  calibrated from the {cap.stream.count} readings the stream calibrator kept, "
+            f"spread evenly over the sphere")
+    if stop.startswith("disconnected"):
+        click.echo(f"trical: warning: {stop}: the log {log_path} is kept; calibrating what was read", err=True)
+    if cap.stream.count < _trical.MIN_SAMPLES:
+        click.echo(note)
+        raise CLIError(EXIT_INPUT, f"{cap.stream.seen} readings captured; at least {_trical.MIN_SAMPLES} "
+                                   f"are needed (the log {log_path} holds every line received)")
+    try:
+        cal = cap.stream.calibrate(force=force, **kwargs)
+    except RefusedError as exc:
+        click.echo(format_summary(exc.calibration))
+        click.echo(note)
+        raise CLIError(EXIT_CALIBRATION, f"{_one_line(exc)} (--force writes it anyway; the log {log_path} is kept)") from None
+    except (InputError, CalibrationError) as exc:
+        click.echo(note)
+        raise CLIError(EXIT_CALIBRATION, f"calibration failed: {_one_line(exc)} (the log {log_path} is kept)") from None
+    if require == "good" and cal.verdict != "good" and not force:
+        click.echo(format_summary(cal))
+        click.echo(note)
+        raise CLIError(EXIT_CALIBRATION, f"calibration is {cal.verdict}, not good (--require good): "
+                       + "; ".join(x.message for x in cal.reasons))
+    files: Dict[str, Union[str, bytes]] = {}
+    if output is not None:
+        files[output] = calibration_json(cal)
+    if header is not None:
+        files[header] = cal.to_c_header(prefix)
+    write_all_atomic(files)
+    click.echo(format_summary(cal))
+    click.echo(note)
+    for path in files:
+        click.echo(f"  wrote {path}")
+    warn_reasons(cal)
+    if cal.verdict == "refused":
+        raise CLIError(EXIT_CALIBRATION, "calibration refused (written anyway: --force): "
+                       + "; ".join(x.message for x in cal.reasons if x.refuses))
+
+
+# ---------------------------------------------------------------------------- export
+
+@cli.command(context_settings=CONTEXT)
+@click.argument("params", metavar="PARAMS.json")
+@click.option("--format", "fmt", type=click.Choice(["json", "c", "ardupilot", "px4"]), required=True,
+              help="json (the parameters file), c (a C header), ardupilot (COMPASS_OFS/DIA/ODI, "
+                   "milligauss, a .parm file), px4 (CAL_MAG0_* or CAL_ACC0_*, 'param set' lines). "
+                   "Example: --format ardupilot")
+@click.option("--output", "-o", metavar="FILE", default=None,
+              help="Write here instead of standard output. Example: --output compass.parm")
+@click.option("--input-unit", metavar="U", default=None,
+              help="The unit of the raw readings when the calibration does not say (uT, mG, gauss, nT; "
+                   "g, m/s^2; MotionCal's '0.1 uT'). Example: --input-unit uT")
+@click.option("--lossy", is_flag=True, default=False,
+              help="px4 accelerometer: drop the cross-coupling PX4 cannot hold, and say how much "
+                   "that costs. Example: --lossy")
+@click.option("--prefix", metavar="NAME", default=None,
+              help="c: prefix of the names (default: trical_<sensor>). Example: --prefix mag_cal")
+def export(params, fmt, output, input_unit, lossy, prefix):
+    """Write the calibration in PARAMS.json in the format an autopilot or a firmware reads.
+
+    \b
+    ardupilot: COMPASS_OFS_X/Y/Z (mG, added to the raw reading), COMPASS_DIA_*, COMPASS_ODI_*:
+               mag = mat * (raw + OFS); the corrected field keeps its fitted strength
+    px4:       CAL_MAG0_{X,Y,Z}OFF (gauss, subtracted), _SCALE, _ODIAG: mag = S * (raw - OFF);
+               CAL_ACC0_{X,Y,Z}OFF (m/s^2), _SCALE: acc = (raw - OFF) .* SCALE (no cross-coupling:
+               refused unless --model diagonal or --lossy)
+    The readings' unit must be known (--units at calibration, or --input-unit here).
+
+    \b
+    Examples:
+      trical export mag.json --format ardupilot --output compass.parm
+      trical export mag.json --format px4 --input-unit uT
+      trical export acc.json --format px4 --lossy
+    """
+    cal = load_calibration(params)
+    _check_writable(output, "--output")
+    loss = None
+    if fmt == "json":
+        text = calibration_json(cal)
+    elif fmt == "c":
+        name = prefix or f"trical_{cal.sensor}"
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+            raise click.BadParameter(f"must be a C identifier, got {name!r}", param_hint="'--prefix'")
+        text = cal.to_c_header(name)
+    else:
+        try:
+            text, loss = autopilot.params_text(cal, fmt, input_unit=input_unit, lossy=lossy, source=params)
+        except autopilot.ExportError as exc:
+            raise CLIError(EXIT_CALIBRATION, f"{params}: cannot export as {fmt}: {_one_line(exc)}") from None
+    if output is None or output == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    else:
+        write_atomic(output, text)
+        click.echo(f"trical: wrote {output} ({fmt})", err=True)
+    if loss:
+        click.echo(f"trical: warning: {loss}", err=True)
 
 
 # ---------------------------------------------------------------------------- entry point

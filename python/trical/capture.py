@@ -1,0 +1,229 @@
+"""Live capture: lines from a serial port (pyserial) or standard input, every raw byte logged as
+it arrives, every reading into the C stream calibrator, and a terminal view of how much of the
+sphere is covered.
+
+    cap = Capture(sensor="mag")                      # a StreamCalibrator and a LineReader
+    cap.feed(b"Raw:1,2,8192,0,0,0,310,-45,402\\n")   # bytes as they come; returns readings added
+    cap.view()                                       # the current frame (text)
+
+The lines are read by :class:`trical.io.LineReader`, the file reader's rules line by line
+(MotionCal's ``Raw:``/``Uni:`` lines included); lines that are not data are counted. The map
+bins the held readings' calibrated directions (the current calibration of the stream's subset)
+into the C core's 106 equal-area cells (``_trical.coverage_cells``): one text row per band of
+z, each cell as wide as its longitude span.
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import sys
+import time
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+import serial
+
+from . import _trical
+from .calibration import Calibration, CalibrationError, InputError
+from .io import LineReader
+from .stream import StreamCalibrator
+
+__all__ = ["Capture", "coverage_map", "open_source", "Disconnected", "EndOfInput", "HIDE_CURSOR", "SHOW_CURSOR"]
+
+#: the cells per band of z of the core's partition (src/coverage.c), north to south
+BAND_CELLS = (1, 6, 12, 16, 18, 18, 16, 12, 6, 1)
+HIDE_CURSOR, SHOW_CURSOR, HOME_CLEAR = "\x1b[?25l", "\x1b[?25h", "\x1b[H\x1b[J"
+MAP_WIDTH = 72  # characters per band: 360 degrees of longitude
+
+
+class Disconnected(Exception):
+    """The source went away (cable pulled, the writer of a pty closed)."""
+
+
+class EndOfInput(Disconnected):
+    """Standard input ended (the logger piping in finished)."""
+
+
+def coverage_map(directions: np.ndarray, width: int = MAP_WIDTH) -> List[str]:
+    """Text rows of the equal-area map: '#' a cell holding a direction, '.' an empty one.
+
+    One row per band of z (+z on top), longitude -180..180 degrees left to right. Each
+    character is binned by the C core (the cell of the direction at its centre), so the map is
+    the core's partition, not a second one.
+    """
+    hit = np.zeros(_trical.COVERAGE_CELLS, dtype=bool)
+    if directions.shape[0]:
+        hit[np.frombuffer(_trical.coverage_cells(np.ascontiguousarray(directions, dtype=np.float64)),
+                          dtype=np.uint8)] = True
+    edges = np.concatenate([[1.0], 1 - 2 * np.cumsum(BAND_CELLS) / _trical.COVERAGE_CELLS])
+    z = 0.5 * (edges[:-1] + edges[1:])
+    lon = np.radians(-180 + 360 * (np.arange(width) + 0.5) / width)
+    rows = []
+    for zb in z:
+        r = np.sqrt(1 - zb * zb)
+        grid = np.column_stack([r * np.cos(lon), r * np.sin(lon), np.full(width, zb)])
+        cells = np.frombuffer(_trical.coverage_cells(np.ascontiguousarray(grid)), dtype=np.uint8)
+        rows.append("".join("#" if hit[c] else "." for c in cells))
+    return rows
+
+
+class Capture:
+    """The state of one capture: the reader, the stream, the counts and the latest calibration."""
+
+    def __init__(self, sensor: str = "mag", columns: Any = None, capacity: Optional[int] = None,
+                 calibrate_kwargs: Optional[Dict[str, Any]] = None, label: str = "<serial>"):
+        self.sensor = sensor
+        self.label = label
+        self.reader = LineReader(columns, sensor=sensor, label=label)
+        self.stream = StreamCalibrator(sensor, capacity=capacity)
+        self.kwargs = dict(calibrate_kwargs or {})
+        self.bytes = 0
+        self.started = time.monotonic()
+        self.calibration: Optional[Calibration] = None
+        self.problem: Optional[str] = None   # why the live calibration is not there
+        self._partial = b""
+        self._added_since = 0
+
+    def feed(self, chunk: bytes) -> int:
+        """Bytes as they arrived; complete lines go through the reader into the stream."""
+        self.bytes += len(chunk)
+        data = self._partial + chunk
+        lines = data.split(b"\n")
+        self._partial = lines.pop()
+        added = 0
+        for line in lines:
+            y = self.reader.feed(line)
+            if y.shape[0]:
+                self.stream.add(y)
+                added += y.shape[0]
+        self._added_since += added
+        return added
+
+    def finish(self) -> int:
+        """The end of the input: the last line without its newline, and what is still pending."""
+        added = 0
+        if self._partial.strip():
+            y = self.reader.feed(self._partial)
+            self._partial = b""
+            if y.shape[0]:
+                self.stream.add(y)
+                added += y.shape[0]
+        y = self.reader.finish()
+        if y.shape[0]:
+            self.stream.add(y)
+            added += y.shape[0]
+        return added
+
+    def update(self) -> Optional[Calibration]:
+        """Calibrate the stream's subset again when readings came in (force: the verdict, even
+        refused, is what the view shows)."""
+        if self._added_since == 0 and (self.calibration is not None or self.problem is not None):
+            return self.calibration
+        self._added_since = 0
+        if self.stream.count < 2 * _trical.MIN_SAMPLES:
+            self.problem = f"waiting for readings ({self.stream.count} of {2 * _trical.MIN_SAMPLES})"
+            return self.calibration
+        try:
+            self.calibration = self.stream.calibrate(force=True, **self.kwargs)
+            self.problem = None
+        except (InputError, CalibrationError) as exc:
+            self.calibration = None
+            self.problem = " ".join(str(exc).split())
+        return self.calibration
+
+    def view(self, width: int = MAP_WIDTH) -> str:
+        """The frame: readings so far, the map, the fitted field, the verdict and its reasons."""
+        r = self.reader
+        secs = time.monotonic() - self.started
+        lines = [f"trical capture ({self.sensor}): {self.stream.seen} readings in {secs:.0f} s, "
+                 f"{r.lines} lines ({r.skipped} not data, {r.damaged} damaged), "
+                 f"{self.stream.count} held of {self.stream.capacity}"]
+        cal = self.calibration
+        if cal is not None:
+            u = cal.apply(self.stream.readings)
+            n = np.linalg.norm(u, axis=1)
+            u = u[n > 0] / n[n > 0, None]
+            cov = cal.coverage or {}
+            lines.append(f"coverage: {100 * cov.get('fraction', 0):.0f} % of {_trical.COVERAGE_CELLS} "
+                         f"equal-area cells; {cov.get('missing') or 'every cell holds a reading'}")
+        else:
+            u = np.zeros((0, 3))
+            cov = self.stream.coverage
+            lines.append(f"coverage: {100 * cov['fraction']:.0f} % of {_trical.COVERAGE_CELLS} cells "
+                         f"(about the readings' sphere fit)")
+        lines.append("  +z " + "-" * width)
+        for k, row in enumerate(coverage_map(u, width)):
+            lines.append(f"     |{row}|")
+        lines.append("  -z " + "-" * width + "  (longitude -180 .. 180 degrees, # = cell hit)")
+        if cal is not None:
+            unit = cal.input_unit or "input units"
+            lines.append(f"field: {cal.field_magnitude:.6g} {unit} (fitted); magnitude error after "
+                         f"{100 * float(cal.metrics.get('magnitude_rms_after', float('nan'))):.3g} %")
+            lines.append(f"verdict: {cal.verdict.upper()}" + ("" if cal.reasons else " (no reason to doubt it)"))
+            for x in cal.reasons:
+                lines.append(f"  - {x.code}{' (refuses)' if x.refuses else ''}: {x.message}")
+        else:
+            lines.append(f"verdict: none yet: {self.problem or 'waiting for readings'}")
+        lines.append("Enter or Ctrl-C stops")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- sources
+
+class _FdSource:
+    """Standard input (or any file descriptor): os.read when select says it is readable."""
+
+    def __init__(self, fd: int, label: str):
+        self.fd, self.label = fd, label
+
+    def read(self, timeout: float) -> bytes:
+        ready, _, _ = select.select([self.fd], [], [], timeout)
+        if not ready:
+            return b""
+        try:
+            data = os.read(self.fd, 65536)
+        except OSError as exc:  # a pty whose other end closed: EIO
+            raise Disconnected(f"{self.label}: {exc.strerror or exc}") from None
+        if not data:
+            raise EndOfInput(f"{self.label}: end of input")
+        return data
+
+    def close(self) -> None:
+        pass
+
+
+class _SerialSource:
+    """A serial port through pyserial."""
+
+    def __init__(self, port: str, baud: int):
+        self.label = port
+        try:
+            self.port = serial.Serial(port, baud, timeout=0)
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise OSError(f"{port}: cannot open ({' '.join(str(exc).split())})") from None
+
+    def read(self, timeout: float) -> bytes:
+        try:
+            ready, _, _ = select.select([self.port.fileno()], [], [], timeout)
+            if not ready:
+                return b""
+            data = self.port.read(self.port.in_waiting or 1)
+        except (serial.SerialException, OSError) as exc:
+            raise Disconnected(f"{self.label}: {' '.join(str(exc).split())}") from None
+        if not data:
+            raise Disconnected(f"{self.label}: the device disconnected")
+        return data
+
+    def close(self) -> None:
+        try:
+            self.port.close()
+        except Exception:  # pragma: no cover (closing a vanished port)
+            pass
+
+
+def open_source(port: str, baud: int):
+    """'-' standard input, else a serial port (pyserial)."""
+    if port == "-":
+        return _FdSource(sys.stdin.fileno(), "<stdin>")
+    return _SerialSource(port, baud)
