@@ -917,6 +917,9 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     except OSError as exc:
         raise CLIError(EXIT_INPUT, _one_line(exc)) from None
     show = sys.stdout.isatty()
+    click.echo(f"trical: capturing from {cap.label} into {log_path}"
+               + (" (Enter or Ctrl-C stops)" if port != "-" and sys.stdin.isatty() else " (Ctrl-C stops)"),
+               err=True)
     keys = None
     saved_tty = None
     if port != "-" and sys.stdin.isatty():
