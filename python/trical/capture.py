@@ -26,7 +26,7 @@ import serial
 
 from . import _trical
 from .calibration import Calibration, CalibrationError, InputError
-from .io import LineReader
+from .io import MOTIONCAL_UNITS, LineReader
 from .stream import StreamCalibrator
 
 __all__ = ["Capture", "coverage_map", "open_source", "Disconnected", "EndOfInput", "HIDE_CURSOR", "SHOW_CURSOR"]
@@ -124,6 +124,7 @@ class Capture:
         if self.stream.count < 2 * _trical.MIN_SAMPLES:
             self.problem = f"waiting for readings ({self.stream.count} of {2 * _trical.MIN_SAMPLES})"
             return self.calibration
+        self.motioncal_unit()
         try:
             self.calibration = self.stream.calibrate(force=True, **self.kwargs)
             self.problem = None
@@ -131,6 +132,14 @@ class Capture:
             self.calibration = None
             self.problem = " ".join(str(exc).split())
         return self.calibration
+
+    def motioncal_unit(self) -> Dict[str, Any]:
+        """MotionCal lines say their unit (Raw: 0.1 uT and 1/8192 g, Uni: uT and m/s^2): it
+        becomes the calibration's input unit unless one was given. Returns the keywords."""
+        kind = self.reader.motioncal
+        if kind is not None and self.kwargs.get("input_unit") is None and self.kwargs.get("units") is None:
+            self.kwargs["input_unit"] = MOTIONCAL_UNITS[kind][self.sensor]
+        return self.kwargs
 
     def view(self, width: int = MAP_WIDTH) -> str:
         """The frame: readings so far, the map, the fitted field, the verdict and its reasons."""

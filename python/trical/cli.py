@@ -967,6 +967,7 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
         click.echo(note)
         raise CLIError(EXIT_INPUT, f"{cap.stream.seen} readings captured; at least {_trical.MIN_SAMPLES} "
                                    f"are needed (the log {log_path} holds every line received)")
+    kwargs = cap.motioncal_unit()
     try:
         cal = cap.stream.calibrate(force=force, **kwargs)
     except RefusedError as exc:

@@ -602,6 +602,11 @@ class LineReader:
     def learned(self) -> bool:
         return self.table is not None
 
+    @property
+    def motioncal(self) -> Optional[str]:
+        """"Raw" or "Uni" when the lines are MotionCal's (the kind read), else None."""
+        return None if self._motioncal is None else self._motioncal.decode()
+
     def feed(self, line: bytes) -> np.ndarray:
         """One line (without or with its newline) -> its readings, shape (0, 3) or (k, 3)."""
         line = line.rstrip(b"\r\n")

@@ -116,6 +116,7 @@ def test_pty_capture_equals_the_stream_and_the_batch_calibration(tmp_path):
     assert log.read_bytes() == b"".join(chunks)
     assert "disconnected" in stdout and "disconnected" in stderr and "Traceback" not in stderr
     cal = trical.Calibration.load(out)
+    assert cal.input_unit == "0.1 uT"  # MotionCal's Raw: magnetometer unit, so that export can convert
     # the log re-read by the file reader gives the same readings (Raw: lines only, garbage skipped)
     logged = trical.read_readings(str(log), sensor="mag")
     assert np.array_equal(logged.data, y)
