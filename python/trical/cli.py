@@ -954,7 +954,9 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     except InputFileError as exc:
         raise CLIError(EXIT_INPUT, f"{_one_line(exc)}; the log {log_path} holds every line") from None
     r = cap.reader
-    note = (f"  capture: {cap.label}, {r.lines} lines ({r.skipped} not data, {r.damaged} damaged), "
+    other = (f", of which {r.other_kind} {'Uni' if r.motioncal == 'Raw' else 'Raw'}: lines (the same "
+             f"readings in other units)" if r.other_kind else "")
+    note = (f"  capture: {cap.label}, {r.lines} lines ({r.skipped} not data{other}, {r.damaged} damaged), "
             f"{cap.stream.seen} readings{' (columns ' + ', '.join(r.names) + ')' if r.names else ''}; "
             f"stopped: {stop}\n"
             f"  log:     {log_path} (every byte received; 'trical calibrate {log_path} --sensor {sensor}' "

@@ -590,6 +590,7 @@ class LineReader:
         self.readings = 0       # readings returned
         self.skipped = 0        # non-data lines (not counting blank ones)
         self.damaged = 0        # data-shaped lines with a field that is not a finite number
+        self.other_kind = 0     # of the skipped: MotionCal lines of the kind not read (Uni: beside Raw:)
         self.table: Optional[Table] = None   # the learned block
         self.names: Optional[Tuple[str, str, str]] = None
         self._pending: List[bytes] = []
@@ -645,6 +646,8 @@ class LineReader:
         self._key = shape_key(_shape(first), table.layout)
         self._pick = indices if table.layout == "columns" else [table.numeric.index(j) for j in indices]
         self.skipped += len(table.skipped)
+        if self._motioncal is not None:
+            self.other_kind += sum(1 for line in self._pending if _MOTIONCAL_OTHER[self._motioncal].match(line))
         data = table.values[:, indices]
         bad = ~np.isfinite(data).all(axis=1)
         self.damaged += int(bad.sum())
@@ -659,6 +662,7 @@ class LineReader:
             return none
         if self._motioncal is not None and _MOTIONCAL_OTHER[self._motioncal].match(line):
             self.skipped += 1
+            self.other_kind += 1
             return none
         if b"\x00" in line or shape_key(_shape(line), self._layout) != self._key:
             self.skipped += 1

@@ -110,7 +110,7 @@ def run_rig(tmp_path, chunks, extra=()):
 def test_pty_capture_equals_the_stream_and_the_batch_calibration(tmp_path):
     y = recording()
     chunks = script(y)
-    code, stdout, stderr, log, out = run_rig(tmp_path, chunks)
+    code, stdout, stderr, log, out = run_rig(tmp_path, chunks, extra=("--capacity", "256"))
     assert code == 0, stderr
     # every byte the board printed is in the log, in order
     assert log.read_bytes() == b"".join(chunks)
@@ -121,12 +121,14 @@ def test_pty_capture_equals_the_stream_and_the_batch_calibration(tmp_path):
     logged = trical.read_readings(str(log), sensor="mag")
     assert np.array_equal(logged.data, y)
     # regression of the plumbing: the capture's calibration is the stream calibrator's on them
-    sc = trical.StreamCalibrator("mag", capacity=1024).add(y)
+    sc = trical.StreamCalibrator("mag", capacity=256).add(y)
     ref = sc.calibrate()
     assert np.array_equal(cal.matrix, ref.matrix) and np.array_equal(cal.offset, ref.offset)
     # against the batch calibration of the same readings: within the stream's tolerance, that
     # is the stream subset's own standard errors (4 of them: 12 parameters, so a normal error
-    # passes with probability 0.999), and a magnitude error on every reading within 1.2x
+    # passes with probability 0.999; the subset of 256 of 1500 readings scatters about the
+    # batch by a little less than its own error), and a magnitude error on every reading
+    # within 1.2x (the README's QMC5883L figure is 1.17x on the whole recording)
     batch = trical.calibrate(y, sensor="mag")
     z_m = np.abs(cal.matrix - batch.matrix) / cal.uncertainty_matrix
     z_b = np.abs(cal.offset - batch.offset) / cal.uncertainty_offset
@@ -135,6 +137,7 @@ def test_pty_capture_equals_the_stream_and_the_batch_calibration(tmp_path):
         return np.sqrt(np.mean((np.linalg.norm(c.apply(y), axis=1) - 1) ** 2))
     assert rms(cal) < 1.2 * rms(batch), (rms(cal), rms(batch))
     assert f"{2 * len(y) + 10} lines" in stdout  # 3 banner lines, 6 garbage, 1 prompt
+    assert f"{len(y)} Uni: lines" in stdout
 
 
 def test_pulled_cable_mid_line_keeps_the_log_and_calibrates(tmp_path):
