@@ -30,7 +30,9 @@ parameters read in Magnetometer.cpp)::
 
 PX4 accelerometer (``calibration::Accelerometer::Correct``, Accelerometer.hpp)::
 
-    corrected = rotation * ((data - offset) .* scale)  data in m/s^2, a scale per axis only
+    corrected = rotation * ((data - thermal_offset - offset) .* scale)   data in m/s^2, a
+                                                  scale per axis only; thermal_offset 0 unless
+                                                  PX4's thermal calibration is on
     => CAL_ACC0_{X,Y,Z}OFF = c b,  CAL_ACC0_{X,Y,Z}SCALE = g M_ii / c, g = 9.80665 m/s^2
 
 PX4 has no off-diagonal accelerometer terms: a calibration whose M has off-diagonal entries
