@@ -59,12 +59,21 @@ class Writer(threading.Thread):
         super().__init__(daemon=True)
         self.master, self.chunks, self.rate = master, chunks, rate
         self.go = threading.Event()
+        self.stop = threading.Event()  # the reader has gone: stop writing into a full buffer
+
+    def write(self, chunk):
+        while chunk and not self.stop.is_set():
+            try:
+                chunk = chunk[os.write(self.master, chunk):]
+            except BlockingIOError:
+                time.sleep(0.01)
 
     def run(self):
         self.go.wait(10)
+        os.set_blocking(self.master, False)
         t0 = time.monotonic()
         for k, chunk in enumerate(self.chunks):
-            os.write(self.master, chunk)
+            self.write(chunk)
             if k % 10 == 9:  # a real rate: sleep until the k-th line is due
                 delay = t0 + (k + 1) / self.rate - time.monotonic()
                 if delay > 0:
@@ -88,20 +97,22 @@ def wait_for(stream_fd, text, timeout=10):
     return seen
 
 
-def run_rig(tmp_path, chunks, extra=()):
+def run_rig(tmp_path, chunks, extra=(), rate=RATE):
     master, slave = pty.openpty()
     port = os.ttyname(slave)
     log = tmp_path / "capture.log"
     out = tmp_path / "mag.json"
     p = start_capture(["--port", port, "--sensor", "mag", "--log", str(log), "--output", str(out), *extra],
                       stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    writer = Writer(master, chunks)
+    writer = Writer(master, chunks, rate)
     writer.start()
     wait_for(p.stderr.fileno(), b"capturing from")
     writer.go.set()
     try:
         stdout, stderr = p.communicate(timeout=60)
     finally:
+        writer.stop.set()
+        writer.join(5)
         os.close(slave)
     err_rest = stderr.decode()
     return p.returncode, stdout.decode(), err_rest, log, out
@@ -156,6 +167,15 @@ def test_duration_and_too_few_readings(tmp_path):
     code, stdout, stderr, log, out = run_rig(tmp_path, script(y)[:8], extra=("--duration", "1"))
     assert code == 2 and "at least" in stderr and not out.exists()
     assert log.exists() and "Traceback" not in stderr
+
+
+def test_until_good_stops_by_itself(tmp_path):
+    y = recording(4000)
+    code, stdout, stderr, log, out = run_rig(tmp_path, script(y), extra=("--until", "good"), rate=4000)
+    assert code == 0, stderr
+    assert "stopped: --until good" in stdout and '"verdict": "good"' in out.read_text()
+    sent = b"".join(script(y))
+    assert 0 < len(log.read_bytes()) < len(sent) and sent.startswith(log.read_bytes())
 
 
 def test_stdin_pipe(tmp_path):
