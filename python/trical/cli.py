@@ -387,6 +387,14 @@ _min_duration_option = click.option(
     help="Static-pose detection: the shortest still interval kept, in seconds. "
          "Example: --min-duration 2")
 
+def _calibration_options(f):
+    """--units, --field, --canonical, --input-unit, --output-unit, --force, --require (calibrate, capture)."""
+    for option in reversed((_units_option, _field_option, _canonical_option, _input_unit_option,
+                            _output_unit_option, _force_option, _require_option)):
+        f = option(f)
+    return f
+
+
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
@@ -414,13 +422,7 @@ def cli():
 @_method_option()
 @_model_option
 @_columns_option
-@_units_option
-@_field_option
-@_canonical_option
-@_input_unit_option
-@_output_unit_option
-@_force_option
-@_require_option
+@_calibration_options
 @click.option("--output", "-o", metavar="PARAMS.json", default=None,
               help="Write the calibration (JSON, format version 1) here; written only when the "
                    "calibration succeeds. '-' writes it to standard output (and the summary to "
@@ -865,13 +867,7 @@ def _run_capture(source, cap, log_file, duration: Optional[float], until: Option
                    "the calibration is made from them. Example: --capacity 256")
 @_method_option()
 @_model_option
-@_units_option
-@_field_option
-@_canonical_option
-@_input_unit_option
-@_output_unit_option
-@_force_option
-@_require_option
+@_calibration_options
 @click.option("--output", "-o", metavar="PARAMS.json", default=None,
               help="Write the calibration (JSON) here when it succeeds. Example: --output mag.json")
 @click.option("--header", metavar="PARAMS.h", default=None,
