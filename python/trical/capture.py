@@ -24,6 +24,11 @@ from typing import Any, Dict, List, Optional
 import numpy as np
 import serial
 
+try:  # POSIX terminals; elsewhere the keys are not silenced (Ctrl-C still stops)
+    import termios
+except ImportError:  # pragma: no cover (Windows)
+    termios = None
+
 from . import _trical
 from .calibration import Calibration, CalibrationError, InputError
 from .io import MOTIONCAL_UNITS, LineReader
@@ -176,6 +181,25 @@ class Capture:
             lines.append(f"verdict: none yet: {self.problem or 'waiting for readings'}")
         lines.append("Enter or Ctrl-C stops")
         return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- the keyboard
+
+def quiet_keys(fd: Optional[int]) -> Optional[list]:
+    """Turn the echo of terminal fd off (Enter stops the capture; the keys are not drawn into
+    the frame); returns the settings to restore, or None."""
+    if fd is None or termios is None:
+        return None
+    saved = termios.tcgetattr(fd)
+    quiet = termios.tcgetattr(fd)
+    quiet[3] &= ~termios.ECHO
+    termios.tcsetattr(fd, termios.TCSANOW, quiet)
+    return saved
+
+
+def restore_keys(fd: Optional[int], saved: Optional[list]) -> None:
+    if fd is not None and saved is not None and termios is not None:
+        termios.tcsetattr(fd, termios.TCSANOW, saved)
 
 
 # ---------------------------------------------------------------------------- sources

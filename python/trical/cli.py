@@ -13,7 +13,6 @@ import re
 import select
 import sys
 import tempfile
-import termios
 import time
 from typing import Dict, List, Optional, Sequence, Tuple, Union
 
@@ -916,14 +915,8 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     click.echo(f"trical: capturing from {cap.label} into {log_path}"
                + (" (Enter or Ctrl-C stops)" if port != "-" and sys.stdin.isatty() else " (Ctrl-C stops)"),
                err=True)
-    keys = None
-    saved_tty = None
-    if port != "-" and sys.stdin.isatty():
-        keys = sys.stdin.fileno()
-        saved_tty = termios.tcgetattr(keys)
-        quiet = termios.tcgetattr(keys)
-        quiet[3] &= ~termios.ECHO  # Enter stops; the keys are not echoed into the frame
-        termios.tcsetattr(keys, termios.TCSANOW, quiet)
+    keys = sys.stdin.fileno() if port != "-" and sys.stdin.isatty() else None
+    saved_tty = capture_mod.quiet_keys(keys)
     try:
         with open(log_path, "wb") as log_file:
             if show:
@@ -940,8 +933,7 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
         raise CLIError(EXIT_INPUT, f"--log {log_path}: cannot write ({exc.strerror or exc})") from None
     finally:
         source.close()
-        if saved_tty is not None:
-            termios.tcsetattr(keys, termios.TCSANOW, saved_tty)
+        capture_mod.restore_keys(keys, saved_tty)
         if show:
             sys.stdout.write(capture_mod.SHOW_CURSOR)
             sys.stdout.flush()

@@ -187,6 +187,26 @@ def test_stdin_pipe(tmp_path):
     assert b"end of input" in r.stdout and (tmp_path / "s.log").read_bytes() == data
 
 
+@pytest.mark.parametrize("path,sensor", [
+    ("examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv", "mag"),
+    ("examples/data/ckexplorer_acc/acc_log.csv", "accel"),
+    ("examples/data/suarez_mpu6050_multipos/example_data_calibration.csv", "accel"),
+    ("examples/data/suarez_mpu6050_multipos/reference_calibrated_accel_avg_data.csv", None),
+])
+def test_line_reader_reads_as_the_file_reader(path, sensor):
+    """Fed line by line, the live reader returns exactly the readings read_readings finds in the
+    file (the same reader: the layout learned by it, every line classified by the same scan)."""
+    from trical.io import LineReader
+    full = os.path.join(ROOT, path)
+    ref = trical.read_readings(full, sensor=sensor)
+    reader = LineReader(sensor=sensor)
+    with open(full, "rb") as fh:
+        got = [reader.feed(line) for line in fh]
+    got.append(reader.finish())
+    assert np.array_equal(np.vstack(got), ref.data)
+    assert reader.names == ref.names and reader.skipped == ref.skipped and reader.damaged == 0
+
+
 def test_the_map_is_the_cores_partition():
     rows = coverage_map(np.zeros((0, 3)))
     assert len(rows) == 10 and set("".join(rows)) == {"."}
