@@ -16,6 +16,9 @@ What is read:
   (``((ax, ay, az), (mx, my, mz))``), bracketed lists (``[1, 2, 3]``) and ``key value`` rows
   (``Mx 144 My -270 Mz 415``, ``ax=0.1 ay=0.2 az=9.8``) are all read, and a text label column
   (imucal's ``part``) is carried along and ignored.
+- **MotionCal lines** (``Raw:ax,ay,az,gx,gy,gz,mx,my,mz`` and ``Uni:``, PJRC MotionCal's serial
+  format): one kind is read (``Raw:`` when present), its nine columns named ax .. mz; the other
+  kind's lines (the same readings in other units) are skipped and counted.
 - **Other lines** (preamble such as ``Fs,100``, prompts such as ``>>> Type key when ready...``,
   banners, ``---`` separators, repeated headers, ``#`` comments) are skipped anywhere in the
   file and counted (``skipped``, with their line numbers in ``table.skipped``). Blank lines
@@ -32,6 +35,8 @@ What is read:
   gx/gy/gz, gyr_x, gyro_x, ...), a time column by name (t, time, timestamp, time_ms,
   millis, ...; its unit from the name, else from the size of its steps). Without a time
   column, a preamble line such as ``Fs,100`` or ``Sample rate: 204.8 Hz`` gives the rate.
+
+Live input (a serial port) goes through :class:`LineReader`: the same rules, line by line.
 
 Reading is fast: the shape of every line comes from one pass in C over the whole file (the
 binding's ``scan_text``), the numbers are parsed by numpy's C parser, and only the lines that
