@@ -137,6 +137,15 @@ def _warn_counter_columns(samples: Samples) -> None:
             return
 
 
+def header_prefix(prefix: Optional[str], sensor: str) -> str:
+    """--prefix, by default trical_<sensor>; a usage error unless it is a C identifier."""
+    prefix = prefix or f"trical_{sensor}"
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", prefix):
+        raise click.BadParameter("must be a C identifier (letters, digits and _, not starting "
+                                 f"with a digit), got {prefix!r}", param_hint="'--prefix'")
+    return prefix
+
+
 def _check_enough(samples: Samples) -> None:
     need = _trical.MIN_SAMPLES
     n = samples.data.shape[0]
@@ -466,10 +475,7 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
         raise click.BadParameter("give a file name (only --output can be '-')",
                                  param_hint="'--header'")
     _check_writable(header, "--header")
-    prefix = prefix or f"trical_{sensor}"
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", prefix):
-        raise click.BadParameter("must be a C identifier (letters, digits and _, not starting "
-                                 f"with a digit), got {prefix!r}", param_hint="'--prefix'")
+    prefix = header_prefix(prefix, sensor)
     samples = load_samples(input, columns, sensor=sensor)
     static_note = ""
     if static:
@@ -884,9 +890,7 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     """
     _check_writable(output, "--output")
     _check_writable(header, "--header")
-    prefix = prefix or f"trical_{sensor}"
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", prefix):
-        raise click.BadParameter(f"must be a C identifier, got {prefix!r}", param_hint="'--prefix'")
+    prefix = header_prefix(prefix, sensor)
     log_path = _capture_log_path(log)
     _check_writable(log_path, "--log")
     kwargs = dict(method=method, model=model, units=units, field=field, canonical=canonical,
@@ -1018,10 +1022,7 @@ def export(params, fmt, output, input_unit, lossy, prefix):
     if fmt == "json":
         text = calibration_json(cal)
     elif fmt == "c":
-        name = prefix or f"trical_{cal.sensor}"
-        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
-            raise click.BadParameter(f"must be a C identifier, got {name!r}", param_hint="'--prefix'")
-        text = cal.to_c_header(name)
+        text = cal.to_c_header(header_prefix(prefix, cal.sensor))
     else:
         try:
             text, loss = autopilot.params_text(cal, fmt, input_unit=input_unit, lossy=lossy, source=params)
