@@ -54,6 +54,10 @@ trical_status trical_mat3_inverse(const trical_real a[3][3], trical_real out[3][
     return TRICAL_OK;
 }
 
+/* |a_pq / d| below which a rotation's first-order form is exact to rounding: its relative
+ * errors, (a_pq / d)^2 in t and 3 t^4 / 8 in c, stay under eps / 2. */
+#define JACOBI_SMALL (TRICAL_SQRT(TRICAL_EPS / 2))
+
 void trical_sym3_eigen(const trical_real a_in[3][3], trical_real w[3], trical_real V[3][3]) {
     trical_real a[3][3];
     for (int i = 0; i < 3; i++)
@@ -65,12 +69,30 @@ void trical_sym3_eigen(const trical_real a_in[3][3], trical_real w[3], trical_re
         if (off <= TRICAL_EPS * TRICAL_EPS * diag || off == 0) break;
         for (int p = 0; p < 2; p++) {
             for (int q = p + 1; q < 3; q++) {
-                if (a[p][q] == 0) continue;
-                /* Rotation that zeroes a[p][q] (Golub & Van Loan, sym. Schur 2x2). */
-                trical_real theta = (a[q][q] - a[p][p]) / (2 * a[p][q]);
-                trical_real t = (theta >= 0 ? 1 : -1) / (TRICAL_FABS(theta) + TRICAL_SQRT(theta * theta + 1));
-                trical_real c = 1 / TRICAL_SQRT(t * t + 1);
-                trical_real s = t * c;
+                /* Rotation that zeroes a[p][q] (Golub & Van Loan, sym. Schur 2x2): t = tan(phi) is
+                 * the smaller root of t^2 + 2 theta t - 1 = 0, theta = d / (2 a_pq), d = a_qq - a_pp,
+                 * i.e. t = sgn(d) 2 a_pq / (|d| + r) with r = (d^2 + 4 a_pq^2)^(1/2); then
+                 * c = (1 + t^2)^(-1/2) = u / w and s = t c = sgn(d) 2 a_pq / w with u = |d| + r,
+                 * w = (u^2 + 4 a_pq^2)^(1/2): two square roots and one division in the chain of
+                 * dependent operations (theta's form takes three divisions). Entries below
+                 * 1e150 (double) or 1e18 (float) in magnitude: the squares do not overflow. An
+                 * a_pq whose square underflows is left (it is zero against any diagonal). */
+                const trical_real apq = a[p][q], d = a[q][q] - a[p][p], apq2 = 4 * apq * apq;
+                if (apq2 == 0) continue;
+                trical_real c, s;
+                if (TRICAL_FABS(apq) <= JACOBI_SMALL * TRICAL_FABS(d)) {
+                    /* Nearly diagonal (the last sweep): t = (a_pq / d) (1 - O((a_pq / d)^2)) and
+                     * c = 1 - t^2 / 2 + O(t^4), both exact to rounding for |a_pq / d| below
+                     * JACOBI_SMALL: one division, no square root. */
+                    const trical_real t = apq / d;
+                    c = 1 - t * t / 2;
+                    s = t * c;
+                } else {
+                    const trical_real u = TRICAL_FABS(d) + TRICAL_SQRT(d * d + apq2);
+                    const trical_real iw = 1 / TRICAL_SQRT(u * u + apq2);
+                    c = u * iw;
+                    s = (d >= 0 ? 2 : -2) * apq * iw;
+                }
                 for (int k = 0; k < 3; k++) {
                     trical_real akp = a[k][p], akq = a[k][q];
                     a[k][p] = c * akp - s * akq;
@@ -174,7 +196,7 @@ void trical_mat3_upper(const trical_real a_in[3][3], trical_real R[3][3]) {
 }
 
 trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b, trical_real *x) {
-    trical_real maxdiag = 0;
+    trical_real maxdiag = 0, inv[12]; /* inv: 1 / L_jj, for the two triangular solves */
     for (int i = 0; i < m; i++) maxdiag = A[i * m + i] > maxdiag ? A[i * m + i] : maxdiag;
     if (!(maxdiag > 0)) return TRICAL_ERROR_SINGULAR;
     for (int j = 0; j < m; j++) {
@@ -184,6 +206,7 @@ trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b,
         d = TRICAL_SQRT(d);
         A[j * m + j] = d;
         const trical_real inv_d = 1 / d; /* one division per column: the factorisation is latency-bound */
+        inv[j] = inv_d;
         for (int i = j + 1; i < m; i++) {
             trical_real s = A[i * m + j];
             for (int k = 0; k < j; k++) s -= A[i * m + k] * A[j * m + k];
@@ -194,12 +217,12 @@ trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b,
     for (int i = 0; i < m; i++) {
         trical_real s = b[i];
         for (int k = 0; k < i; k++) s -= A[i * m + k] * y[k];
-        y[i] = s / A[i * m + i];
+        y[i] = s * inv[i];
     }
     for (int i = m - 1; i >= 0; i--) {
         trical_real s = y[i];
         for (int k = i + 1; k < m; k++) s -= A[k * m + i] * x[k];
-        x[i] = s / A[i * m + i];
+        x[i] = s * inv[i];
     }
     return TRICAL_OK;
 }
