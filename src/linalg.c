@@ -6,6 +6,8 @@
  */
 #include "trical_internal.h"
 
+#include <string.h>
+
 void trical_mat3_identity(trical_real a[3][3]) {
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) a[i][j] = (trical_real)(i == j);
@@ -158,6 +160,15 @@ trical_status trical_sym3_sqrt(const trical_real a[3][3], trical_real out[3][3])
     for (int i = 0; i < 3; i++) w[i] = TRICAL_SQRT(w[i]);
     sym_from_eigen(V, w, out);
     return TRICAL_OK;
+}
+
+int trical_mat3_is_spd(const trical_real a[3][3]) {
+    if (!(a[0][1] == a[1][0] && a[0][2] == a[2][0] && a[1][2] == a[2][1])) return 0;
+    trical_real A[9];
+    memcpy(A, a, sizeof A);
+    const trical_real zero[3] = {0, 0, 0};
+    trical_real x[3];
+    return trical_cholesky_solve(A, 3, zero, x) == TRICAL_OK;
 }
 
 void trical_mat3_polar(const trical_real a[3][3], trical_real P[3][3]) {

@@ -179,14 +179,7 @@ void trical_estimate_identity(trical_estimate *e) {
 trical_status trical_estimate_symmetrize(trical_estimate *e) {
     /* A symmetric positive definite H is its own polar factor, as the initial estimates are
      * (the identity, and the ellipsoid fit's (A / r)^(1/2)): nothing to do. */
-    trical_real(*H)[3] = e->H;
-    if (H[0][1] == H[1][0] && H[0][2] == H[2][0] && H[1][2] == H[2][1]) {
-        trical_real A[9];
-        memcpy(A, H, sizeof A);
-        const trical_real zero[3] = {0, 0, 0};
-        trical_real x[3];
-        if (trical_cholesky_solve(A, 3, zero, x) == TRICAL_OK) return TRICAL_OK;
-    }
+    if (trical_mat3_is_spd(e->H)) return TRICAL_OK;
     trical_real P[3][3], Hinv[3][3], Rt[3][3];
     trical_status st = trical_mat3_inverse(e->H, Hinv);
     if (st != TRICAL_OK) return st;
@@ -207,10 +200,12 @@ trical_status trical_problem_unscale(const trical_problem *p, const trical_estim
         b[i] = p->center[i] + p->scale * w[i];
         for (int j = 0; j < 3; j++) M[i][j] = e->H[i][j] * p->inv_scale;
     }
-    /* Canonical form: the data cannot see a rotation R M (NOTES.md). */
-    if (canonical == TRICAL_CANONICAL_SYMMETRIC)
-        trical_mat3_polar(M, M);
-    else
+    /* Canonical form: the data cannot see a rotation R M (NOTES.md). A symmetric positive definite
+     * M (gn's and ml's gauge) is its own polar factor: no eigen-decomposition then. */
+    if (canonical == TRICAL_CANONICAL_SYMMETRIC) {
+        if (!trical_mat3_is_spd(M)) trical_mat3_polar(M, M);
+    } else {
         trical_mat3_upper(M, M);
+    }
     return TRICAL_OK;
 }

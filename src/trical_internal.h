@@ -425,6 +425,8 @@ trical_status trical_mat3_inverse(const trical_real a[3][3], trical_real out[3][
 void trical_sym3_eigen(const trical_real a[3][3], trical_real w[3], trical_real V[3][3]);
 /** Singular values of a, ascending. */
 void trical_mat3_singular_values(const trical_real a[3][3], trical_real s[3]);
+/** 1 when a is exactly symmetric and positive definite at working precision (its own polar factor). */
+int trical_mat3_is_spd(const trical_real a[3][3]);
 /** Symmetric positive definite polar factor P = sqrt(a^T a), so that a = R P. */
 void trical_mat3_polar(const trical_real a[3][3], trical_real P[3][3]);
 /** Upper-triangular R with positive diagonal, R = Q^T a (Householder-free Gram-Schmidt on a's columns). */
