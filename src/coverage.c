@@ -153,17 +153,26 @@ static trical_real diamond(trical_real x, trical_real y) {
     return x < 0 ? 2 - y / s : 3 + x / s;
 }
 
-int trical_coverage_cell(const trical_real u[3]) {
-    int band = 0, first = 0;
-    while (band < BANDS - 1 && u[2] <= band_floor[band]) first += band_cells[band++];
+/* The first cell of each band. */
+static const int band_first[BANDS] = {0, 1, 7, 19, 35, 53, 71, 87, 99, 105};
+
+/* Inline for the coverage pass. The diamond angle d of a longitude is within about 0.3 cells of
+ * d n / 4 cells, so the cell is found from that guess with one or two comparisons. */
+static inline int coverage_cell(const trical_real u[3]) {
+    int band = 0;
+    while (band < BANDS - 1 && u[2] <= band_floor[band]) band++;
     const int n = band_cells[band];
-    if (n == 1) return first;
-    const trical_real *edges = edges_of(n);
+    if (n == 1) return band_first[band];
+    const trical_real *edges = edges_of(n); /* edges[j - 1]: the western edge of cell j */
     const trical_real d = diamond(u[0], u[1]);
-    int j = 0;
+    int j = (int)(d * (trical_real)n * (trical_real)0.25);
+    j = j < 0 ? 0 : j > n - 1 ? n - 1 : j;
+    while (j > 0 && d < edges[j - 1]) j--;
     while (j + 1 < n && d >= edges[j]) j++;
-    return first + j;
+    return band_first[band] + j;
 }
+
+int trical_coverage_cell(const trical_real u[3]) { return coverage_cell(u); }
 
 void trical_coverage_center(int cell, trical_real c[3]) {
     c[0] = cell_center[cell][0];
@@ -204,7 +213,7 @@ void trical_coverage_measure(const trical_real *samples, size_t n, const trical_
         r2 += rr;
         r4 += rr * rr;
         if (!(norm > 0)) continue;
-        const int cell = trical_coverage_cell(u);
+        const int cell = coverage_cell(u);
         c->hit[cell / 32] |= (uint32_t)1 << (cell % 32);
         for (int i = 0; i < 3; i++) {
             sum[i] += u[i];
