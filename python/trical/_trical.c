@@ -508,6 +508,16 @@ static PyObject *py_workspace_size(PyObject *self, PyObject *args) {
     return PyLong_FromSize_t(trical_workspace_size((size_t)n, (trical_method)method));
 }
 
+PyDoc_STRVAR(method_available_doc, "method_available(method) -> bool: the method's solver is in this build "
+                                   "(TRICAL_WITH_<METHOD>).");
+
+static PyObject *py_method_available(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    return PyBool_FromLong(v >= 0 && v < TRICAL_METHOD_COUNT && trical_solver_find((trical_method)v) != NULL);
+}
+
 PyDoc_STRVAR(method_name_doc, "method_name(method) -> str or None: the contract name of a method code.");
 
 static PyObject *py_method_name(PyObject *self, PyObject *arg) {
@@ -1004,6 +1014,7 @@ static PyMethodDef methods[] = {
     {"method_from_name", py_method_from_name, METH_O, method_from_name_doc},
     {"stop_reason_name", py_stop_reason_name, METH_O, stop_reason_name_doc},
     {"model_name", py_model_name, METH_O, model_name_doc},
+    {"method_available", py_method_available, METH_O, method_available_doc},
     {"coverage_cells", py_coverage_cells, METH_O, coverage_cells_doc},
     {"stream_init", py_stream_init, METH_O, stream_init_doc},
     {"stream_add", py_stream_add, METH_VARARGS, stream_add_doc},

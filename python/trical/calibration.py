@@ -204,7 +204,7 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, override
             status,
         )
     if status == t.STATUS_ERROR_INVALID_SETTINGS:
-        if not overrides:
+        if not _trical.method_available(METHODS.index(method)):
             return InputError(
                 f"method {method!r} is not available in this build of the C core: "
                 f"use another method (for example {DEFAULT_METHOD!r})",
