@@ -75,8 +75,9 @@ typedef enum {
     TRICAL_ERROR_COLLAPSED,           /**< no longer returned: a collapse is now the refusing reason TRICAL_REASON_COLLAPSED */
     TRICAL_ERROR_SINGULAR,            /**< a matrix the solver must invert became singular */
     TRICAL_ERROR_NUMERICAL,           /**< the solver produced a non-finite value */
-    TRICAL_ERROR_REFUSED              /**< a calibration was computed, but the data do not support it: the
+    TRICAL_ERROR_REFUSED,             /**< a calibration was computed, but the data do not support it: the
                                            result is filled in, verdict TRICAL_VERDICT_REFUSED, reasons say why */
+    TRICAL_ERROR_CANCELLED            /**< the settings' progress callback returned non-zero: no calibration */
 } trical_status;
 
 /** Which sensor the readings come from: selects the initial estimate. */
@@ -154,7 +155,8 @@ typedef enum {
     TRICAL_STOP_GRADIENT = 2,          /**< |grad J| <= gradient_tolerance * sqrt(N) */
     TRICAL_STOP_MAX_ITERATIONS = 3,    /**< max_iterations reached (not converged) */
     TRICAL_STOP_STALLED = 4,           /**< no step decreases J at working precision */
-    TRICAL_STOP_SETTLED = 5            /**< gn: the next step would move the parameters by less than step_tolerance standard errors */
+    TRICAL_STOP_SETTLED = 5,           /**< gn: the next step would move the parameters by less than step_tolerance standard errors */
+    TRICAL_STOP_CANCELLED = 6          /**< the progress callback returned non-zero (trical_calibrate: TRICAL_ERROR_CANCELLED) */
 } trical_stop_reason;
 
 /** Which initial estimate the iterative solver started from. */
@@ -163,6 +165,15 @@ typedef enum {
     TRICAL_INIT_ELLIPSOID = 1, /**< the algebraic ellipsoid fit */
     TRICAL_INIT_SPHERE = 2     /**< ellipsoid fit was not an ellipsoid: H = I, v = 0 about the sphere-fit center */
 } trical_init;
+
+/**
+ * Progress and cancel callback (trical_settings.progress): called once per iteration of every
+ * iterative solver, before the iteration, with its number (1-based, counted as result.iterations
+ * counts) and the cap (settings max_iterations). Return 0 to go on, non-zero to cancel: the
+ * calibration then stops with TRICAL_ERROR_CANCELLED. It must not change the readings or the
+ * workspace; it does not change results (a callback that returns 0 gives the same bits as none).
+ */
+typedef int (*trical_progress_fn)(void *context, int iteration, int max_iterations);
 
 /**
  * Settings of a calibration. Start from trical_settings_default() and change
@@ -209,6 +220,8 @@ typedef struct {
     trical_real motion_threshold;   /**< reason motion when that measure is above this (> 1; still poses give 1.3-1.9) */
     trical_real field_min;          /**< reason field_implausible when field_magnitude < field_min (input units; 0: off) */
     trical_real field_max;          /**< reason field_implausible when field_magnitude > field_max (input units; 0: off) */
+    trical_progress_fn progress;    /**< called per iteration, non-zero cancels (NULL by default: none) */
+    void *progress_context;         /**< passed to progress unchanged (NULL by default) */
 } trical_settings;
 
 /**
@@ -275,7 +288,9 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
 
 /**
  * Bytes of workspace trical_calibrate() needs for n readings with this method
- * (0 when none is needed). Returns 0 also for n == 0.
+ * (0 when none is needed). Returns 0 also for n == 0, and SIZE_MAX when the size does not
+ * fit in a size_t (no buffer is that large: trical_calibrate() then refuses with
+ * TRICAL_ERROR_WORKSPACE_TOO_SMALL).
  */
 size_t trical_workspace_size(size_t n, trical_method method);
 

@@ -44,12 +44,16 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.motion_threshold = trical_static_settings_default(50).motion_threshold; /* one threshold: static.c's */
     s.field_min = 0;
     s.field_max = 0;
+    s.progress = NULL;
+    s.progress_context = NULL;
     return s;
 }
 
 size_t trical_workspace_size(size_t n, trical_method method) {
     const trical_solver *solver = trical_solver_find(method);
     if (!solver || n == 0) return 0;
+    if (n > TRICAL_WORKSPACE_MAX_READINGS) /* (48 + 12 n) reals would wrap around */
+        return solver->workspace_size(TRICAL_MIN_SAMPLES) > 0 ? SIZE_MAX : 0;
     return solver->workspace_size(n);
 }
 
@@ -109,6 +113,7 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
     r->stop_reason = report.stop_reason;
     r->final_cost = report.final_cost;
     if (st != TRICAL_OK) return st;
+    if (report.stop_reason == TRICAL_STOP_CANCELLED) return TRICAL_ERROR_CANCELLED;
     if (!trical_all_finite(&e.H[0][0], 9) || !trical_all_finite(e.v, 3)) return TRICAL_ERROR_NUMERICAL;
     const trical_estimate solved = e;
     st = trical_estimate_symmetrize(&e); /* the gauge the uncertainty is measured in */
@@ -170,7 +175,8 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     result->canonical = s.canonical;
     result->samples = n;
     if (n < TRICAL_MIN_SAMPLES) return TRICAL_ERROR_TOO_FEW_SAMPLES;
-    size_t need = trical_solver_find(s.method)->workspace_size(n);
+    size_t need = trical_workspace_size(n, s.method);
+    if (need == SIZE_MAX) return TRICAL_ERROR_WORKSPACE_TOO_SMALL; /* no buffer holds SIZE_MAX bytes */
     if (need > 0) {
         if (!workspace) return TRICAL_ERROR_NULL_ARGUMENT;
         if (workspace_bytes < need) return TRICAL_ERROR_WORKSPACE_TOO_SMALL;

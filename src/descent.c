@@ -43,6 +43,7 @@ void trical_descent(const trical_problem *p, const trical_settings *s, trical_co
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
     report->iterations = 0;
     for (int it = 1; it <= s->max_iterations; it++) {
+        if (trical_cancelled(s, it)) { report->stop_reason = TRICAL_STOP_CANCELLED; break; }
         trical_real g2 = dot(g, g, m);
         if (TRICAL_SQRT(g2) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;

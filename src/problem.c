@@ -210,14 +210,16 @@ trical_status trical_problem_unscale(const trical_problem *p, const trical_estim
     trical_status st = trical_mat3_inverse(e->H, Hinv);
     if (st != TRICAL_OK) return st;
     trical_mat3_vec(Hinv, e->v, w);
+    /* Canonical form: the data cannot see a rotation R M (NOTES.md). It is taken on H (entries
+     * near 1) and then scaled: on M itself, readings of 1e150 units make M^T M and det M underflow. */
+    trical_real C[3][3];
+    if (canonical == TRICAL_CANONICAL_SYMMETRIC)
+        trical_mat3_polar(e->H, C);
+    else
+        trical_mat3_upper(e->H, C);
     for (int i = 0; i < 3; i++) {
         b[i] = p->center[i] + p->scale * w[i];
-        for (int j = 0; j < 3; j++) M[i][j] = e->H[i][j] * p->inv_scale;
+        for (int j = 0; j < 3; j++) M[i][j] = C[i][j] * p->inv_scale;
     }
-    /* Canonical form: the data cannot see a rotation R M (NOTES.md). */
-    if (canonical == TRICAL_CANONICAL_SYMMETRIC)
-        trical_mat3_polar(M, M);
-    else
-        trical_mat3_upper(M, M);
     return TRICAL_OK;
 }

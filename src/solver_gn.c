@@ -127,6 +127,7 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
     report->iterations = 0;
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
     for (int it = 1; it <= s->max_iterations; it++) {
+        if (trical_cancelled(s, it)) { report->stop_reason = TRICAL_STOP_CANCELLED; break; }
         const trical_real g2 = 4 * trical_model_gradient2(s->model, Jtr); /* grad F = 2 J^T r, in the model */
         if (TRICAL_SQRT(g2) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;

@@ -423,7 +423,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     /* Phase 1: gn, on the same problem and settings (its iterations count against the cap). */
     const trical_estimate start = *estimate;
     trical_status st = trical_solver_gn.solve(p, s, estimate, work, work_bytes, trace, report);
-    if (st != TRICAL_OK) return st;
+    if (st != TRICAL_OK || report->stop_reason == TRICAL_STOP_CANCELLED) return st;
     const int gn_iterations = report->iterations;
     report->has_normal = 0; /* gn's normal equations are not those of ml's solution */
     /* gn's cost has the degenerate minimum H -> 0 (NOTES.md), C has not: when gn
@@ -468,6 +468,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
     trical_real last_decrease = 0; /* C's decrease in the last accepted step */
     for (int it = gn_iterations + 1; it <= s->max_iterations; it++) {
+        if (trical_cancelled(s, it)) { report->stop_reason = TRICAL_STOP_CANCELLED; break; }
         ml_matrix(q, T);
         if (ml_gradient_bound(&at, s->model, T, p->n) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;

@@ -23,6 +23,7 @@ const char *trical_status_str(trical_status status) {
     case TRICAL_ERROR_SINGULAR: return "a matrix became singular during the solve";
     case TRICAL_ERROR_NUMERICAL: return "the solver produced a non-finite value";
     case TRICAL_ERROR_REFUSED: return "the readings do not support this calibration (see the result's reasons)";
+    case TRICAL_ERROR_CANCELLED: return "cancelled by the progress callback";
     }
     return "unknown status";
 }
@@ -54,6 +55,7 @@ const char *trical_stop_reason_name(trical_stop_reason reason) {
     case TRICAL_STOP_MAX_ITERATIONS: return "max_iterations";
     case TRICAL_STOP_STALLED: return "stalled";
     case TRICAL_STOP_SETTLED: return "settled";
+    case TRICAL_STOP_CANCELLED: return "cancelled";
     }
     return "unknown";
 }

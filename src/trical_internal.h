@@ -276,8 +276,19 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, tri
 
 /** 1 when a stop reason is convergence: a tolerance stopped the solver (not the cap, not a stall). */
 static inline int trical_stop_converged(trical_stop_reason reason) {
-    return reason != TRICAL_STOP_MAX_ITERATIONS && reason != TRICAL_STOP_STALLED;
+    return reason != TRICAL_STOP_MAX_ITERATIONS && reason != TRICAL_STOP_STALLED && reason != TRICAL_STOP_CANCELLED;
 }
+
+/** The per-iteration hook of every iterative solver (settings progress, trical.h): 1 when the
+ *  caller cancels. A solver's loop calls it first thing in an iteration and, on 1, stops with
+ *  stop reason TRICAL_STOP_CANCELLED (calibrate.c turns that into TRICAL_ERROR_CANCELLED). */
+static inline int trical_cancelled(const trical_settings *s, int iteration) {
+    return s->progress != NULL && s->progress(s->progress_context, iteration, s->max_iterations) != 0;
+}
+
+/** Most readings trical_workspace_size() sizes a workspace for: every solver's workspace is at
+ *  most 16 n + 64 reals (paper and quartic 12 n + 48, ml 6 n), which then fits in a size_t. */
+#define TRICAL_WORKSPACE_MAX_READINGS ((SIZE_MAX / sizeof(trical_real) - 64) / 16)
 
 /* --------------------------------------------------------------- solvers */
 
