@@ -19,6 +19,7 @@ if(NOT TRICAL_REAL STREQUAL "double" AND NOT TRICAL_REAL STREQUAL "float")
 endif()
 option(TRICAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TRICAL_BUILD_TESTS "Build the C tests" ON)
+option(TRICAL_FUZZ "Build the libFuzzer harness tests/fuzz (clang)" OFF)
 option(TRICAL_BUILD_PYTHON "Build the Python extension (set by pip / scikit-build-core)" OFF)
 # Which solvers this build holds (src/solvers.c): firmware that needs only the on-device path
 # (the ellipsoid start and gn) sets the others OFF, and their code is not linked.
@@ -90,6 +91,7 @@ endif()
 if(TRICAL_BUILD_TESTS AND NOT TRICAL_BUILD_PYTHON)
   enable_testing()
   add_subdirectory(tests/c)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # ---- Python extension (pip install .) --------------------------------------------

@@ -366,6 +366,47 @@ static int native_double_format(const char *format) {
     return format && (strcmp(format, "d") == 0 || strcmp(format, "@d") == 0 || strcmp(format, "=d") == 0);
 }
 
+/* A copy of an (N, 3) buffer of doubles in memory of our own (PyMem_Malloc: aligned for
+ * doubles), byte by byte so that a misaligned source is read without a misaligned load. NULL
+ * with MemoryError. At least 3 doubles, so that N = 0 has a valid pointer too. */
+static trical_real *readings_copy(const Py_buffer *view) {
+    const size_t bytes = (size_t)view->len;
+    trical_real *copy = PyMem_Malloc(bytes > 3 * sizeof(trical_real) ? bytes : 3 * sizeof(trical_real));
+    if (!copy) {
+        PyErr_NoMemory();
+        return NULL;
+    }
+    if (bytes > 0) memcpy(copy, view->buf, bytes);
+    return copy;
+}
+
+/* The progress callback of trical_calibrate() (trical.h) while the GIL is released: every
+ * `every` iterations (about PROGRESS_READINGS readings of work, a few milliseconds) it takes
+ * the GIL, runs the pending signal handlers (Ctrl-C: KeyboardInterrupt) and the caller's
+ * progress callable; an exception cancels the calibration and is raised by calibrate(). */
+#define PROGRESS_READINGS 100000
+typedef struct {
+    PyThreadState *save;
+    PyObject *callable; /* Py_None: none */
+    int every;
+    int failed;
+} progress_state;
+
+static int progress_call(void *context, int iteration, int max_iterations) {
+    progress_state *ps = context;
+    if (iteration % ps->every != 0 && iteration != 1) return 0;
+    PyEval_RestoreThread(ps->save);
+    int failed = PyErr_CheckSignals() < 0;
+    if (!failed && ps->callable != Py_None) {
+        PyObject *r = PyObject_CallFunction(ps->callable, "ii", iteration, max_iterations);
+        failed = r == NULL;
+        Py_XDECREF(r);
+    }
+    ps->failed = failed;
+    ps->save = PyEval_SaveThread();
+    return failed;
+}
+
 PyDoc_STRVAR(calibrate_doc,
              "calibrate(samples, settings, trace_capacity) -> dict\n"
              "\n"
@@ -373,7 +414,9 @@ PyDoc_STRVAR(calibrate_doc,
              "(format 'd'), with settings a dict keyed by trical_settings field names\n"
              "(missing keys take trical_settings_default(sensor, method); sensor and method\n"
              "default to SENSOR_MAG and METHOD_GN). trace_capacity (>= 0) is the number of\n"
-             "per-iteration costs to record.\n"
+             "per-iteration costs to record. progress (optional) is called as\n"
+             "progress(iteration, max_iterations) every few milliseconds of solving; what it\n"
+             "raises (and KeyboardInterrupt on Ctrl-C) cancels the calibration and is raised.\n"
              "\n"
              "Returns a dict keyed by the trical_result field names, plus 'status',\n"
              "'settings' (the settings used, as default_settings() returns them),\n"
@@ -383,12 +426,16 @@ PyDoc_STRVAR(calibrate_doc,
 
 static PyObject *py_calibrate(PyObject *self, PyObject *args, PyObject *kwargs) {
     (void)self;
-    static char *keywords[] = {"samples", "settings", "trace_capacity", NULL};
-    PyObject *samples_obj, *settings_obj;
+    static char *keywords[] = {"samples", "settings", "trace_capacity", "progress", NULL};
+    PyObject *samples_obj, *settings_obj, *progress_obj = Py_None;
     Py_ssize_t trace_capacity = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|n:calibrate", keywords, &samples_obj, &settings_obj,
-                                     &trace_capacity))
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|nO:calibrate", keywords, &samples_obj, &settings_obj,
+                                     &trace_capacity, &progress_obj))
         return NULL;
+    if (progress_obj != Py_None && !PyCallable_Check(progress_obj)) {
+        PyErr_Format(PyExc_TypeError, "progress must be callable or None, not %.100s", Py_TYPE(progress_obj)->tp_name);
+        return NULL;
+    }
     if (trace_capacity < 0) {
         PyErr_Format(PyExc_ValueError, "trace_capacity must be >= 0, got %zd", trace_capacity);
         return NULL;
@@ -425,12 +472,21 @@ static PyObject *py_calibrate(PyObject *self, PyObject *args, PyObject *kwargs) 
         return NULL;
     }
     const size_t n = (size_t)view.shape[0];
-    static const double empty[3] = {0, 0, 0};
-    const trical_real *samples = view.buf ? (const trical_real *)view.buf : empty;
+    /* The readings are copied, with the GIL held, into memory of our own (aligned for doubles):
+     * another thread that writes or resizes the caller's array while the C core runs, or a
+     * misaligned view, cannot reach the core. */
+    trical_real *samples = readings_copy(&view);
+    PyBuffer_Release(&view);
+    if (!samples) return NULL;
 
     const size_t workspace_bytes = trical_workspace_size(n, settings.method);
     void *workspace = NULL;
     trical_real *cost = NULL, *cost_other = NULL;
+    if (workspace_bytes == (size_t)-1) {
+        PyMem_Free(samples);
+        PyErr_Format(PyExc_MemoryError, "%zu readings need a workspace larger than memory can address", n);
+        return NULL;
+    }
     if (workspace_bytes > 0 && !(workspace = PyMem_Malloc(workspace_bytes))) goto nomem;
     if (trace_capacity > 0) {
         cost = PyMem_Malloc((size_t)trace_capacity * sizeof(double));
@@ -441,12 +497,21 @@ static PyObject *py_calibrate(PyObject *self, PyObject *args, PyObject *kwargs) 
     trical_result result;
     memset(&result, 0, sizeof result);
     trical_status status;
-    Py_BEGIN_ALLOW_THREADS
+    progress_state progress = {NULL, progress_obj, 0, 0};
+    progress.every = n >= PROGRESS_READINGS ? 1 : (int)(PROGRESS_READINGS / (n > 0 ? n : 1));
+    settings.progress = progress_call;
+    settings.progress_context = &progress;
+    progress.save = PyEval_SaveThread();
     status = trical_calibrate(samples, n, &settings, workspace, workspace_bytes,
                               trace_capacity > 0 ? &trace : NULL, &result);
-    Py_END_ALLOW_THREADS
-    PyBuffer_Release(&view);
+    PyEval_RestoreThread(progress.save);
+    PyMem_Free(samples);
     PyMem_Free(workspace);
+    if (progress.failed) { /* KeyboardInterrupt, or what the progress callable raised */
+        PyMem_Free(cost);
+        PyMem_Free(cost_other);
+        return NULL;
+    }
 
     PyObject *out = result_to_dict(&result, status, &settings, trace_capacity > 0 ? &trace : NULL);
     PyMem_Free(cost);
@@ -469,7 +534,7 @@ static PyObject *py_calibrate(PyObject *self, PyObject *args, PyObject *kwargs) 
     return NULL;
 
 nomem:
-    PyBuffer_Release(&view);
+    PyMem_Free(samples);
     PyMem_Free(workspace);
     PyMem_Free(cost);
     PyMem_Free(cost_other);
@@ -556,8 +621,12 @@ static PyObject *py_coverage_cells(PyObject *self, PyObject *arg) {
     PyObject *out = PyBytes_FromStringAndSize(NULL, n);
     if (out) {
         char *cells = PyBytes_AS_STRING(out);
-        const double *u = view.buf;
-        for (Py_ssize_t k = 0; k < n; k++) cells[k] = (char)trical_coverage_cell(u + 3 * k);
+        const char *u = view.buf;
+        for (Py_ssize_t k = 0; k < n; k++) {
+            double d[3]; /* copied: the view may be misaligned */
+            memcpy(d, u + 3 * sizeof(double) * (size_t)k, sizeof d);
+            cells[k] = (char)trical_coverage_cell(d);
+        }
     }
     PyBuffer_Release(&view);
     return out;
@@ -611,9 +680,12 @@ static PyObject *py_stream_add(PyObject *self, PyObject *args) {
         s = NULL;
     }
     if (s) {
-        const double *y = view.buf;
-        for (Py_ssize_t k = 0; k < view.shape[0] && bad < 0; k++)
-            if (trical_stream_add(s, y + 3 * k) != TRICAL_OK) bad = k;
+        const char *y = view.buf;
+        for (Py_ssize_t k = 0; k < view.shape[0] && bad < 0; k++) {
+            double d[3]; /* copied: the view may be misaligned */
+            memcpy(d, y + 3 * sizeof(double) * (size_t)k, sizeof d);
+            if (trical_stream_add(s, d) != TRICAL_OK) bad = k;
+        }
     }
     PyBuffer_Release(&view);
     PyBuffer_Release(&mem);
@@ -856,15 +928,24 @@ static PyObject *py_static_detect(PyObject *self, PyObject *args) {
         if (has_gyro) PyBuffer_Release(&gview);
         return PyErr_NoMemory();
     }
+    /* Copies of our own, as in calibrate(): no other thread or misaligned view reaches the core. */
+    trical_real *readings = readings_copy(&view), *gyro = has_gyro ? readings_copy(&gview) : NULL;
+    PyBuffer_Release(&view);
+    if (has_gyro) PyBuffer_Release(&gview);
+    if (!readings || (has_gyro && !gyro)) {
+        PyMem_Free(readings);
+        PyMem_Free(gyro);
+        PyMem_Free(iv);
+        return NULL;
+    }
     trical_static_report report;
     memset(&report, 0, sizeof report);
     trical_status status;
     Py_BEGIN_ALLOW_THREADS
-    status = trical_static_detect((const trical_real *)view.buf, has_gyro ? (const trical_real *)gview.buf : NULL, n,
-                                  &settings, iv, capacity, &report);
+    status = trical_static_detect(readings, gyro, n, &settings, iv, capacity, &report);
     Py_END_ALLOW_THREADS
-    PyBuffer_Release(&view);
-    if (has_gyro) PyBuffer_Release(&gview);
+    PyMem_Free(readings);
+    PyMem_Free(gyro);
     if (status != TRICAL_OK) {
         PyMem_Free(iv);
         PyObject *exc = PyObject_CallFunction(TricalError, "is", (int)status, trical_status_str(status));
@@ -1055,6 +1136,7 @@ PyMODINIT_FUNC PyInit__trical(void) {
     CONSTANT("STATUS_ERROR_SINGULAR", TRICAL_ERROR_SINGULAR);
     CONSTANT("STATUS_ERROR_NUMERICAL", TRICAL_ERROR_NUMERICAL);
     CONSTANT("STATUS_ERROR_REFUSED", TRICAL_ERROR_REFUSED);
+    CONSTANT("STATUS_ERROR_CANCELLED", TRICAL_ERROR_CANCELLED);
     CONSTANT("MODEL_FULL", TRICAL_MODEL_FULL);
     CONSTANT("MODEL_DIAGONAL", TRICAL_MODEL_DIAGONAL);
     CONSTANT("MODEL_OFFSET", TRICAL_MODEL_OFFSET);
@@ -1082,6 +1164,7 @@ PyMODINIT_FUNC PyInit__trical(void) {
     CONSTANT("STOP_MAX_ITERATIONS", TRICAL_STOP_MAX_ITERATIONS);
     CONSTANT("STOP_STALLED", TRICAL_STOP_STALLED);
     CONSTANT("STOP_SETTLED", TRICAL_STOP_SETTLED);
+    CONSTANT("STOP_CANCELLED", TRICAL_STOP_CANCELLED);
     CONSTANT("INIT_IDENTITY", TRICAL_INIT_IDENTITY);
     CONSTANT("INIT_ELLIPSOID", TRICAL_INIT_ELLIPSOID);
     CONSTANT("INIT_SPHERE", TRICAL_INIT_SPHERE);

@@ -25,7 +25,7 @@ import time
 import types
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, Dict, Mapping, Optional, Tuple, Union
+from typing import Any, Callable, Dict, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
@@ -329,6 +329,7 @@ def calibrate(
     model: str = DEFAULT_MODEL,
     units: Optional[str] = None,
     force: bool = False,
+    progress: Optional[Callable[[int, int], Any]] = None,
     **settings: Any,
 ) -> "Calibration":
     """Calibrate a 3-axis accelerometer or magnetometer from raw readings.
@@ -365,6 +366,10 @@ def calibrate(
     force : bool
         Return a calibration the data do not support (verdict "refused") instead of raising
         :class:`RefusedError`.
+    progress : callable, optional
+        Called as ``progress(iteration, max_iterations)`` every few milliseconds of an iterative
+        solve (with the GIL held); what it raises cancels the calibration and propagates. Ctrl-C
+        cancels it too (KeyboardInterrupt), whether or not progress is given.
     **settings
         Solver settings by their C names (:data:`SETTINGS`): lambda_, initial_step,
         armijo_alpha, backtrack_beta, max_iterations, max_backtracks, relative_tolerance,
@@ -434,7 +439,7 @@ def calibrate(
                 max_iterations = 0  # the binding reports the type error below
             capacity = int(min(max(int(max_iterations), 0) + 1, _MAX_TRACE))
         start = time.perf_counter()
-        r = _trical.calibrate(data, c_settings, capacity)
+        r = _trical.calibrate(data, c_settings, capacity, progress)
         elapsed = time.perf_counter() - start
     except _trical.Error as e:
         if e.status == _trical.STATUS_ERROR_NONFINITE_INPUT:
