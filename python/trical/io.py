@@ -44,10 +44,11 @@ from __future__ import annotations
 
 import os
 import re
+import stat
 import sys
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -279,13 +280,53 @@ def _decode(line: bytes) -> str:
         return line.decode("latin-1")
 
 
+#: Most bytes of text read from one input: 10^7 readings of up to 100 characters a line. More
+#: is refused as it arrives (endless input such as ``yes 1,2,3 | trical calibrate -``).
+MAX_INPUT_BYTES = 1 << 30
+#: Bytes read at a time from a pipe; each piece is checked for NUL bytes (binary input such as
+#: /dev/zero is refused after the first piece).
+_CHUNK_BYTES = 1 << 20
+
+
+def _too_long(label: str) -> InputFileError:
+    return InputFileError(f"{label}: more than {MAX_INPUT_BYTES >> 20} MiB of text: not a log of readings "
+                          "(endless input?); split it or keep every n-th line")
+
+
+def _binary(label: str, where: int) -> InputFileError:
+    return InputFileError(f"{label}: not a text file (binary data: a NUL byte at byte {where})")
+
+
+def _read_stream(fh: Any, label: str) -> bytes:
+    """Everything fh holds, read piece by piece: NUL bytes and more than MAX_INPUT_BYTES are
+    refused as they arrive, so that binary or endless input ends early in bounded memory."""
+    pieces: List[bytes] = []
+    total = 0
+    while True:
+        piece = fh.read(_CHUNK_BYTES)
+        if not piece:
+            break
+        nul = piece.find(b"\x00")
+        if nul >= 0:
+            raise _binary(label, total + nul)
+        total += len(piece)
+        if total > MAX_INPUT_BYTES:
+            raise _too_long(label)
+        pieces.append(piece)
+    return b"".join(pieces)
+
+
 def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
     """The bytes of a file, or of standard input for "-"; (label, data)."""
     if str(source) == "-":
         label = "<stdin>"
+        if sys.stdin is None:
+            raise InputFileError(f"{label}: standard input is closed")
         try:
             stream = getattr(sys.stdin, "buffer", None)
-            data = stream.read() if stream is not None else sys.stdin.read().encode("utf-8")
+            data = _read_stream(stream, label) if stream is not None else sys.stdin.read().encode("utf-8")
+        except InputFileError:
+            raise
         except (OSError, ValueError) as exc:
             raise InputFileError(f"{label}: cannot read standard input ({exc})") from None
     else:
@@ -296,11 +337,23 @@ def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
             raise InputFileError(f"{label}: is a directory, not a data file")
         try:
             with open(label, "rb") as fh:
-                data = fh.read()
+                info = os.fstat(fh.fileno())
+                if stat.S_ISREG(info.st_mode):
+                    if info.st_size > MAX_INPUT_BYTES:
+                        raise _too_long(label)
+                    head = fh.read(65536)  # binary is refused before the rest is read
+                    nul = head.find(b"\x00")
+                    if nul >= 0:
+                        raise _binary(label, nul)
+                    data = head + fh.read(MAX_INPUT_BYTES + 1 - len(head))
+                    if len(data) > MAX_INPUT_BYTES:  # grew while read
+                        raise _too_long(label)
+                else:  # a FIFO or a device (/dev/zero): piece by piece
+                    data = _read_stream(fh, label)
         except OSError as exc:
             raise InputFileError(f"{label}: cannot read ({exc.strerror or exc})") from None
     if b"\x00" in data[:65536]:
-        raise InputFileError(f"{label}: not a text file (binary data)")
+        raise _binary(label, data.find(b"\x00"))
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
     if b"\r" in data:
@@ -541,7 +594,12 @@ def _resolve(table: Table, item: Union[str, int]) -> int:
     ncols = table.ncols
     if isinstance(item, str) and table.names is not None:
         if item in table.names:
-            return table.names.index(item)
+            where = [i for i, n in enumerate(table.names) if n == item]
+            if len(where) > 1:  # which one was meant? (the first, silently, was a guess)
+                raise InputFileError(
+                    f"{table.source}: the column name {item!r} is ambiguous: the header has it "
+                    f"{len(where)} times (columns {', '.join(map(str, where))}, 0-based); give indices")
+            return where[0]
         folded = [n.casefold() for n in table.names]
         if folded.count(item.casefold()) == 1:
             return folded.index(item.casefold())
