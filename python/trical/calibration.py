@@ -879,6 +879,7 @@ class Calibration:
         if lacking:
             raise ValueError(f"parameters file: 'metrics' lacks {', '.join(lacking)}")
         _check_json_matrix(d["matrix"])
+        _check_invertible(d["matrix"])
         _check_json_vector(d["offset"], "offset")
         solver = d.get("solver", {})
         if not isinstance(solver, Mapping):
@@ -948,8 +949,12 @@ class Calibration:
             d = json.loads(text)
         except json.JSONDecodeError as e:
             raise ValueError(f"{os.fspath(path)}: not a trical parameters file (invalid JSON: {e})") from None
+        except RecursionError:
+            raise ValueError(f"{os.fspath(path)}: not a trical parameters file (JSON nested too deep)") from None
         try:
             return cls.from_dict(d)
+        except (OverflowError, RecursionError) as e:  # an integer such as 10^400 where a number is read
+            raise ValueError(f"{os.fspath(path)}: not a trical parameters file ({e})") from None
         except ValueError as e:
             raise ValueError(f"{os.fspath(path)}: {e}") from None
 
@@ -981,6 +986,20 @@ def _is_json_number(x: Any) -> bool:
 def _check_json_vector(v: Any, name: str) -> None:
     if not (isinstance(v, list) and len(v) == 3 and all(_is_json_number(x) for x in v)):
         raise ValueError(f"parameters file: {name!r} must be a list of 3 numbers, got {v!r}")
+
+
+def _check_invertible(m: Any) -> None:
+    """A ValueError when M is not finite or is singular: applying it would write zeros or inf, and
+    a calibration trical computed has sigma_min / sigma_max far above 1e-12 (an axis 10^12 times
+    less sensitive than another is not a sensor)."""
+    with np.errstate(all="ignore"):
+        a = np.array(m, dtype=np.float64)
+    if not np.isfinite(a).all():
+        raise ValueError("parameters file: 'matrix' holds a value that is not a finite number")
+    sv = np.linalg.svd(a, compute_uv=False)
+    if not sv[-1] > 1e-12 * sv[0]:
+        raise ValueError(f"parameters file: 'matrix' is singular (singular values {', '.join('%.3g' % x for x in sv)}): "
+                         "not a calibration")
 
 
 def _check_json_matrix(m: Any, name: str = "matrix") -> None:

@@ -11,7 +11,9 @@ import math
 import os
 import re
 import sys
+import stat
 import tempfile
+import time
 from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import click
@@ -61,8 +63,19 @@ def write_all_atomic(files: Dict[str, Union[str, bytes]]) -> None:
     """Write several files so that none is half-written: each goes to a temporary file in
     its folder first, and only when all of them are written are they renamed into place."""
     staged: List[Tuple[str, str]] = []
+    direct: List[Tuple[str, bytes]] = []
     try:
-        for path, data in files.items():
+        for given, data in files.items():
+            # A symbolic link keeps pointing where it did: its target is replaced. A FIFO or a
+            # device (/dev/stdout) is written into, not replaced by a regular file.
+            path = os.path.realpath(given)
+            try:
+                info: Optional[os.stat_result] = os.stat(path)
+            except OSError:
+                info = None
+            if info is not None and not stat.S_ISREG(info.st_mode):
+                direct.append((path, data.encode("utf-8") if isinstance(data, str) else data))
+                continue
             folder = os.path.dirname(os.path.abspath(path))
             if not os.path.isdir(folder):
                 raise CLIError(EXIT_INPUT, f"{path}: the folder {folder} does not exist")
@@ -76,12 +89,19 @@ def write_all_atomic(files: Dict[str, Union[str, bytes]]) -> None:
             try:
                 with os.fdopen(fd, "wb") as fh:
                     fh.write(raw)
-                os.chmod(tmp, 0o666 & ~_umask())
+                # A file replaced keeps its mode; a new one gets the umask's.
+                os.chmod(tmp, stat.S_IMODE(info.st_mode) if info is not None else 0o666 & ~_umask())
             except OSError as exc:
                 raise CLIError(EXIT_INPUT, f"{path}: cannot write ({exc.strerror or exc})") from None
         for tmp, path in staged:
             try:
                 os.replace(tmp, path)
+            except OSError as exc:
+                raise CLIError(EXIT_INPUT, f"{path}: cannot write ({exc.strerror or exc})") from None
+        for path, raw in direct:
+            try:
+                with open(path, "wb") as fh:
+                    fh.write(raw)
             except OSError as exc:
                 raise CLIError(EXIT_INPUT, f"{path}: cannot write ({exc.strerror or exc})") from None
     finally:
@@ -110,6 +130,27 @@ def _check_writable(path: Optional[str], what: str) -> None:
         raise CLIError(EXIT_INPUT, f"{what} {path}: is a directory")
     if not os.access(folder, os.W_OK):
         raise CLIError(EXIT_INPUT, f"{what} {path}: the folder {folder} is not writable")
+
+
+def _same_file(a: str, b: str) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one does not exist (yet): the same path then
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def check_distinct(inputs: Dict[str, Optional[str]], outputs: Dict[str, Optional[str]]) -> None:
+    """Exit 2 when an output is an input or another output (it would destroy data): what ->
+    path, '-' and None skipped."""
+    seen: List[Tuple[str, str]] = [(w, p) for w, p in inputs.items() if p not in (None, "-")]
+    for what, path in outputs.items():
+        if path in (None, "-"):
+            continue
+        for other, other_path in seen:
+            if _same_file(path, other_path):
+                raise CLIError(EXIT_INPUT, f"{what} {path} is the same file as {other} {other_path}: "
+                                           "it would be overwritten; give another name")
+        seen.append((what, path))
 
 
 def load_samples(path: str, columns: Optional[str], *, warn: bool = True,
@@ -159,9 +200,11 @@ def run_calibration(samples: Samples, sensor: str, method: Optional[str], *, for
     The summary goes to stdout either way, so that the user sees why.
     """
     _check_enough(samples)
+    bar = ProgressBar()
     try:
-        cal = api_calibrate(samples.data, sensor=sensor, method=method, force=force, **kwargs)
+        cal = api_calibrate(samples.data, sensor=sensor, method=method, force=force, progress=bar, **kwargs)
     except RefusedError as exc:
+        bar.clear()
         click.echo(format_summary(exc.calibration, samples))
         raise CLIError(EXIT_CALIBRATION, f"{_one_line(exc)}{columns_note(samples)} (--force writes it "
                                          "anyway)") from None
@@ -169,11 +212,43 @@ def run_calibration(samples: Samples, sensor: str, method: Optional[str], *, for
         raise CLIError(EXIT_CALIBRATION, f"calibration refused: {_one_line(exc)}{columns_note(samples)}") from None
     except CalibrationError as exc:
         raise CLIError(EXIT_CALIBRATION, f"calibration failed: {_one_line(exc)}{columns_note(samples)}") from None
+    except ValueError as exc:  # an option's value (an empty --output-unit)
+        raise CLIError(EXIT_INPUT, _one_line(exc)) from None
+    finally:
+        bar.clear()
     if require == "good" and cal.verdict != "good" and not force:
         click.echo(format_summary(cal, samples))
         raise CLIError(EXIT_CALIBRATION, f"calibration is {cal.verdict}, not good (--require good): "
                        + "; ".join(x.message for x in cal.reasons))
     return cal
+
+
+class ProgressBar:
+    """The solver's progress on stderr, for solves longer than a second, only on a terminal.
+    trical.calibrate calls it every few milliseconds (and turns Ctrl-C into KeyboardInterrupt
+    then, so that the CLI exits 130 within a second, nothing written)."""
+
+    def __init__(self) -> None:
+        self.start = time.monotonic()
+        self.shown = 0.0
+        self.on = sys.stderr is not None and sys.stderr.isatty()
+
+    def __call__(self, iteration: int, max_iterations: int) -> None:
+        now = time.monotonic()
+        if not self.on or now - self.start < 1.0 or now - self.shown < 0.1:
+            return
+        self.shown = now
+        width = 30
+        filled = int(width * iteration / max(max_iterations, 1))
+        sys.stderr.write(f"\r  solving [{'#' * filled}{'.' * (width - filled)}] iteration {iteration} "
+                         f"of at most {max_iterations}, {now - self.start:.0f} s (Ctrl-C stops)")
+        sys.stderr.flush()
+
+    def clear(self) -> None:
+        if self.shown:
+            sys.stderr.write("\r\033[K")
+            sys.stderr.flush()
+            self.shown = 0.0
 
 
 def warn_reasons(cal: Calibration) -> None:
@@ -466,6 +541,7 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
         raise click.BadParameter("give a file name (only --output can be '-')",
                                  param_hint="'--header'")
     _check_writable(header, "--header")
+    check_distinct({"INPUT": input}, {"--output": output, "--header": header})
     prefix = prefix or f"trical_{sensor}"
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", prefix):
         raise click.BadParameter("must be a C identifier (letters, digits and _, not starting "
@@ -481,7 +557,10 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     if output is not None and output != "-":
         files[output] = calibration_json(cal)
     if header is not None:
-        files[header] = cal.to_c_header(prefix)
+        try:
+            files[header] = cal.to_c_header(prefix)
+        except ValueError as exc:  # a value a C float cannot hold (--field 1e39)
+            raise CLIError(EXIT_INPUT, f"--header {header}: {_one_line(exc)}") from None
     write_all_atomic(files)
     to_stdout = output == "-"  # the JSON on stdout, the summary on stderr
     click.echo(format_summary(cal, samples), err=to_stdout)
@@ -509,7 +588,7 @@ def load_calibration(path: str):
         raise CLIError(EXIT_INPUT, f"{path}: no such file")
     try:
         return Calibration.load(path)
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (OSError, ValueError, KeyError, TypeError, OverflowError, RecursionError) as exc:
         raise CLIError(EXIT_INPUT, f"{path}: not a trical calibration file ({_one_line(exc)})") from None
 
 
@@ -535,6 +614,7 @@ def apply(params, input, columns, output):
     """
     cal = load_calibration(params)
     _check_writable(output, "--output")
+    check_distinct({"PARAMS.json": params, "INPUT": input}, {"--output": output})
     samples = load_samples(input, columns, sensor=cal.sensor)
     out = np.asarray(cal.apply(samples.data), dtype=np.float64)
     text = calibrated_csv(cal, samples, out, params)
@@ -818,6 +898,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except BrokenPipeError:
         _silence_stdout()
         code = EXIT_OK
+    except OSError as exc:  # standard output or error cannot be written (/dev/full)
+        _silence_stdout()
+        _report_io_error(exc)
+        code = EXIT_INPUT
     except KeyboardInterrupt:
         click.echo("trical: interrupted", err=True)
         code = 130
@@ -827,9 +911,26 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         click.echo(f"trical: internal error: {type(exc).__name__}: {_one_line(exc)} "
                    f"(set TRICAL_DEBUG=1 to see the traceback, and please report it)", err=True)
         code = EXIT_INTERNAL
+    try:
+        if sys.stdout is not None:
+            sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
+    except OSError as exc:
+        _silence_stdout()
+        _report_io_error(exc)
+        code = EXIT_INPUT if code == EXIT_OK else code
     if argv is None:
         sys.exit(code)
     return code
+
+
+def _report_io_error(exc: OSError) -> None:
+    try:
+        sys.stderr.write(f"trical: error: cannot write the output ({exc.strerror or exc})\n")
+        sys.stderr.flush()
+    except (OSError, AttributeError):  # stderr too: the exit status says it
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -48,7 +48,20 @@ def _comment_text(s: object) -> str:
 
 
 def _row(values: Iterable[float]) -> str:
-    return "{" + ", ".join(c_float(v) for v in values) + "}"
+    """Values as C floats. One below float's normal range (1.2e-38; a denormal, which some FPUs
+    flush or trap on) is written 0 when it is below float's precision (2^-24) of the row's
+    largest, and refused otherwise (the whole row is out of float's range)."""
+    xs = [float(v) for v in values]
+    largest = max((abs(x) for x in xs), default=0.0)
+    tiny = float(np.finfo(np.float32).tiny)
+    out = []
+    for x in xs:
+        if x != 0 and abs(x) < tiny:
+            if abs(x) > largest * 2.0 ** -24:
+                raise ValueError(f"{x!r} is below the range of a C float (1.2e-38): give the readings in larger units")
+            x = 0.0
+        out.append(c_float(x))
+    return "{" + ", ".join(out) + "}"
 
 
 def c_header(cal: "Calibration", prefix: str = "trical_mag") -> str:
