@@ -879,7 +879,6 @@ class Calibration:
         if lacking:
             raise ValueError(f"parameters file: 'metrics' lacks {', '.join(lacking)}")
         _check_json_matrix(d["matrix"])
-        _check_invertible(d["matrix"])
         _check_json_vector(d["offset"], "offset")
         solver = d.get("solver", {})
         if not isinstance(solver, Mapping):
@@ -988,17 +987,17 @@ def _check_json_vector(v: Any, name: str) -> None:
         raise ValueError(f"parameters file: {name!r} must be a list of 3 numbers, got {v!r}")
 
 
-def _check_invertible(m: Any) -> None:
-    """A ValueError when M is not finite or is singular: applying it would write zeros or inf, and
-    a calibration trical computed has sigma_min / sigma_max far above 1e-12 (an axis 10^12 times
-    less sensitive than another is not a sensor)."""
+def check_invertible(m: Any) -> None:
+    """A ValueError when M is not finite or is singular (trical apply checks the file it reads):
+    applying it would write zeros or inf, and a calibration trical computed has sigma_min /
+    sigma_max far above 1e-12 (an axis 10^12 times less sensitive than another is not a sensor)."""
     with np.errstate(all="ignore"):
         a = np.array(m, dtype=np.float64)
     if not np.isfinite(a).all():
-        raise ValueError("parameters file: 'matrix' holds a value that is not a finite number")
+        raise ValueError("'matrix' holds a value that is not a finite number")
     sv = np.linalg.svd(a, compute_uv=False)
     if not sv[-1] > 1e-12 * sv[0]:
-        raise ValueError(f"parameters file: 'matrix' is singular (singular values {', '.join('%.3g' % x for x in sv)}): "
+        raise ValueError(f"'matrix' is singular (singular values {', '.join('%.3g' % x for x in sv)}): "
                          "not a calibration")
 
 

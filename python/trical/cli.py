@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _trical
 from .calibration import (DEFAULT_METHODS, METHODS, MODELS, UNITS, Calibration, CalibrationError,
-                          InputError, RefusedError, calibrate as api_calibrate)
+                          InputError, RefusedError, calibrate as api_calibrate, check_invertible)
 from . import report as report_mod
 from .io import InputFileError, Samples, read_samples
 from .static import detect_static
@@ -613,6 +613,10 @@ def apply(params, input, columns, output):
       trical apply acc.json examples/data/ckexplorer_acc/acc_log.csv --columns ax,ay,az --output acc_ms2.csv
     """
     cal = load_calibration(params)
+    try:
+        check_invertible(cal.matrix)
+    except ValueError as exc:
+        raise CLIError(EXIT_INPUT, f"{params}: {_one_line(exc)}") from None
     _check_writable(output, "--output")
     check_distinct({"PARAMS.json": params, "INPUT": input}, {"--output": output})
     samples = load_samples(input, columns, sensor=cal.sensor)
@@ -884,9 +888,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         else:
             click.echo(_usage_message(exc), err=True)
             code = EXIT_INPUT
-    except click.exceptions.Abort:
-        click.echo("trical: aborted", err=True)
-        code = EXIT_INPUT
+    except click.exceptions.Abort as exc:
+        if isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):  # click's form of Ctrl-C
+            click.echo("trical: interrupted", err=True)
+            code = 130
+        else:
+            click.echo("trical: aborted", err=True)
+            code = EXIT_INPUT
     except click.exceptions.Exit as exc:  # pragma: no cover (standalone_mode=False returns it)
         code = exc.exit_code
     except click.ClickException as exc:

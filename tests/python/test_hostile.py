@@ -1,0 +1,298 @@
+"""Hostile input (issue 10, part B): one regression test per defect found by the probe, the
+progress / cancel callback, the binding's copy of the readings, and property tests (hypothesis).
+
+The numbers checked are the library's own results compared with themselves under a change that
+must not matter (a copy, a callback, a scale, a shift, an order): regression checks of
+invariance, not evidence of accuracy. The tolerances are the solver's: it stops when J decreases
+by less than 100 ulps, which settles the parameters to ~1e-7 relative (sqrt of that).
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis.extra import numpy as hnp
+
+import trical
+from trical import _trical
+from trical.export import c_header
+from conftest import run_trical, synthetic
+from test_cli import mag_csv, one_line_error, write_csv  # noqa: F401 (fixture)
+
+
+# ---------------------------------------------------------------- the binding
+
+def test_progress_is_called_and_changes_nothing(mag_data):
+    y, _, _ = mag_data
+    calls = []
+    plain = trical.calibrate(y, method="paper")
+    watched = trical.calibrate(y, method="paper", progress=lambda i, m: calls.append((i, m)))
+    assert calls and calls[0] == (1, plain.settings["max_iterations"])
+    assert [i for i, _ in calls] == sorted(i for i, _ in calls)
+    assert np.array_equal(plain.matrix, watched.matrix) and np.array_equal(plain.offset, watched.offset)
+
+
+class Stop(Exception):
+    pass
+
+
+@pytest.mark.parametrize("method", ["paper", "quartic", "gn", "ml"])
+def test_what_progress_raises_cancels_and_propagates(mag_data, method):
+    y, _, _ = mag_data
+
+    def stop(i, m):  # called at iteration 1, then every ~10^5 readings of work
+        raise Stop()
+
+    with pytest.raises(Stop):
+        trical.calibrate(y, method=method, progress=stop)
+
+
+def test_progress_must_be_callable(mag_data):
+    with pytest.raises(TypeError, match="progress"):
+        _trical.calibrate(mag_data[0], {}, 0, 42)
+
+
+def test_ctrl_c_raises_keyboard_interrupt_within_a_second(mag_data):
+    """SIGINT during a paper solve that would run for minutes: KeyboardInterrupt, promptly."""
+    y = np.tile(mag_data[0], (25, 1))  # 10^4 readings: ~1 ms an iteration
+    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        trical.calibrate(y, method="paper", max_iterations=10**8, relative_tolerance=0.0, gradient_tolerance=0.0)
+    assert time.monotonic() - start < 1.3
+    timer.join()
+
+
+def test_writing_or_resizing_the_array_during_the_solve_changes_nothing(mag_data):
+    """Defect 4: the core read the caller's array in place with the GIL released. The progress
+    callable runs with the GIL held in the middle of the solve, as another thread would."""
+    y = np.array(mag_data[0])
+    clean = trical.calibrate(y.copy(), method="gn")
+
+    def vandal(i, m):
+        y[:] = np.nan  # what another thread might write
+    a = trical.calibrate(y, method="gn", progress=vandal)
+    assert np.array_equal(a.matrix, clean.matrix) and np.array_equal(a.offset, clean.offset)
+
+    z = np.array(mag_data[0])
+
+    def resize(i, m):
+        z.resize((5, 3), refcheck=False)  # only possible when no buffer export is held
+    b = _trical.calibrate(z, {"method": _trical.METHOD_GN}, 0, resize)
+    assert b["offset"] == tuple(clean.offset)
+
+
+def test_a_misaligned_array_is_read_as_an_aligned_one(mag_data):
+    y = np.ascontiguousarray(mag_data[0])
+    raw = bytearray(y.nbytes + 1)
+    z = np.frombuffer(raw, dtype=np.float64, offset=1, count=y.size).reshape(y.shape)
+    z[:] = y
+    assert not z.flags.aligned
+    want = _trical.calibrate(y, {"method": _trical.METHOD_ML}, 0)
+    got = _trical.calibrate(z, {"method": _trical.METHOD_ML}, 0)
+    assert got["matrix"] == want["matrix"] and got["offset"] == want["offset"]
+    assert _trical.coverage_cells(z / np.linalg.norm(z, axis=1)[:, None].copy()) is not None
+
+
+# ---------------------------------------------------------------- the command line
+
+def test_output_that_is_the_input_is_refused(mag_csv, tmp_path):
+    before = mag_csv.read_bytes()
+    one_line_error(run_trical("calibrate", mag_csv, "--sensor", "mag", "--output", mag_csv), 2, "same file")
+    assert mag_csv.read_bytes() == before
+    p = tmp_path / "p.json"
+    one_line_error(run_trical("calibrate", mag_csv, "--sensor", "mag", "--output", p, "--header", p), 2, "same file")
+    assert not p.exists()
+    assert run_trical("calibrate", mag_csv, "--sensor", "mag", "--output", p).returncode == 0
+    params = p.read_bytes()
+    one_line_error(run_trical("apply", p, mag_csv, "--output", mag_csv), 2, "same file")
+    one_line_error(run_trical("apply", p, mag_csv, "--output", p), 2, "same file")
+    assert mag_csv.read_bytes() == before and p.read_bytes() == params
+
+
+def test_binary_and_endless_input_end_early(tmp_path):
+    one_line_error(run_trical("calibrate", "/dev/zero", "--sensor", "mag", timeout=60), 2, "binary")
+    yes = subprocess.Popen(["yes", "1,2,3"], stdout=subprocess.PIPE)
+    try:
+        r = subprocess.run([sys.executable, "-m", "trical", "calibrate", "-", "--sensor", "mag"], stdin=yes.stdout,
+                           capture_output=True, text=True, timeout=120)
+    finally:
+        yes.kill()
+        yes.wait()
+    one_line_error(r, 2, "MiB of text")
+    big = tmp_path / "big.bin"
+    with open(big, "wb") as fh:  # a large file with binary in its first bytes: refused before it is read
+        fh.write(b"1,2,3\n\x00")
+        fh.truncate(64 << 20)
+    one_line_error(run_trical("calibrate", big, "--sensor", "mag"), 2, "binary")
+
+
+def test_the_input_limit_is_enforced_as_it_arrives(monkeypatch, tmp_path):
+    from trical import io
+    p = write_csv(tmp_path / "a.csv", np.ones((1000, 3)))
+    monkeypatch.setattr(io, "MAX_INPUT_BYTES", 1000)
+    with pytest.raises(io.InputFileError, match="MiB of text"):
+        io.read_samples(str(p))
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--output-unit", ""], "output_unit"),
+    (["--field", "1e39", "--header", "{tmp}/h.h"], "C float"),
+])
+def test_bad_option_values_exit_2(mag_csv, tmp_path, args, needle):
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    one_line_error(run_trical("calibrate", mag_csv, "--sensor", "mag", *args), 2, needle)
+
+
+def test_closed_stdin_and_full_stdout_exit_2(mag_csv):
+    env = dict(os.environ)
+    env.pop("TRICAL_DEBUG", None)
+    r = subprocess.run([sys.executable, "-m", "trical", "calibrate", "-", "--sensor", "mag"],
+                       stdin=subprocess.DEVNULL, capture_output=True, text=True, env=env)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    closed = subprocess.run(f'"{sys.executable}" -m trical calibrate - --sensor mag <&-', shell=True,
+                            capture_output=True, text=True, env=env)
+    one_line_error(closed, 2, "standard input is closed")
+    with open("/dev/full", "w") as full:
+        r = subprocess.run([sys.executable, "-m", "trical", "calibrate", str(mag_csv), "--sensor", "mag"],
+                           stdout=full, stderr=subprocess.PIPE, text=True, env=env)
+    one_line_error(r, 2, "No space left")
+
+
+def _params(mag_csv, tmp_path):
+    p = tmp_path / "p.json"
+    assert run_trical("calibrate", mag_csv, "--sensor", "mag", "--output", p).returncode == 0
+    return json.loads(p.read_text())
+
+
+@pytest.mark.parametrize("change,needle", [
+    (lambda d: d.update(matrix=[[0, 0, 0]] * 3), "singular"),
+    (lambda d: d.update(matrix=[[1, 0, 0], [0, 1, 0], [0, 0, 1e-300]]), "singular"),
+    (lambda d: d.update(field=10 ** 400), "too large"),
+])
+def test_apply_refuses_bad_parameters(mag_csv, tmp_path, change, needle):
+    d = _params(mag_csv, tmp_path)
+    change(d)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(d))
+    one_line_error(run_trical("apply", bad, mag_csv), 2, needle)
+
+
+def test_deeply_nested_json_exits_2(mag_csv, tmp_path):
+    bad = tmp_path / "deep.json"
+    bad.write_text("[" * 100000 + "]" * 100000)
+    one_line_error(run_trical("apply", bad, mag_csv), 2, "nested too deep")
+
+
+def test_replacing_an_output_keeps_mode_symlink_and_fifo(mag_csv, tmp_path):
+    p = tmp_path / "p.json"
+    p.write_text("old")
+    p.chmod(0o600)
+    assert run_trical("calibrate", mag_csv, "--sensor", "mag", "--output", p).returncode == 0
+    assert (p.stat().st_mode & 0o777) == 0o600
+    link = tmp_path / "link.json"
+    link.symlink_to(p)
+    assert run_trical("calibrate", mag_csv, "--sensor", "mag", "--output", link).returncode == 0
+    assert link.is_symlink() and json.loads(p.read_text())["format"]
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(open(fifo).read()))
+    reader.start()
+    r = run_trical("calibrate", mag_csv, "--sensor", "mag", "--output", fifo, timeout=60)
+    reader.join(30)
+    assert r.returncode == 0, r.stderr
+    assert fifo.is_fifo() and json.loads(got[0])["format"]
+
+
+def test_ctrl_c_exits_130_and_writes_nothing(tmp_path):
+    y = np.tile(synthetic(n=400, sigma=0.005, seed=3)[0], (25, 1))
+    csv = write_csv(tmp_path / "big.csv", y)
+    out = tmp_path / "p.json"
+    env = dict(os.environ)
+    env.pop("TRICAL_DEBUG", None)
+    proc = subprocess.Popen([sys.executable, "-m", "trical", "calibrate", str(csv), "--sensor", "mag", "--method",
+                             "paper", "--output", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE,
+                            text=True, env=env)
+    time.sleep(2.5)  # start-up, reading, and into the solve (paper on 10^4 readings: minutes)
+    assert proc.poll() is None
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert time.monotonic() - sent < 1.0
+    assert proc.returncode == 130 and "interrupted" in err
+    assert not out.exists() and not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
+
+
+def test_ambiguous_duplicate_column_name_is_refused(tmp_path):
+    p = write_csv(tmp_path / "d.csv", synthetic(n=50)[0], header="mx,mx,mz")
+    one_line_error(run_trical("calibrate", p, "--sensor", "mag", "--columns", "mx,1,mz"), 2, "ambiguous")
+    assert run_trical("calibrate", p, "--sensor", "mag", "--columns", "0,1,mz").returncode == 0
+
+
+def test_c_header_writes_no_denormal(mag_data):
+    cal = trical.calibrate(mag_data[0])
+    d = cal.to_dict()
+    m = [list(r) for r in d["matrix"]]
+    m[0][1] = m[1][0] = 1e-42  # below float's normal range, far below the row's precision
+    d["matrix"] = m
+    text = c_header(trical.Calibration.from_dict(d), "cal")
+    assert "e-42" not in text and "e-39" not in text and "e-40" not in text and "e-41" not in text
+    d["matrix"] = [[x * 1e-40 for x in row] for row in d["matrix"]]
+    with pytest.raises(ValueError, match="range of a C float"):
+        c_header(trical.Calibration.from_dict(d), "cal")
+
+
+# ---------------------------------------------------------------- properties (hypothesis)
+
+_BASE = synthetic(n=200, sigma=0.005, seed=21)[0]
+_CLEAN = trical.calibrate(_BASE, method="gn")
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(min_value=1e-6, max_value=1e6))
+def test_invariant_to_the_units_scale(k):
+    c = trical.calibrate(_BASE * k, method="gn")
+    assert np.allclose(c.matrix * k, _CLEAN.matrix, rtol=1e-6, atol=1e-6 * np.abs(_CLEAN.matrix).max())
+    assert np.allclose(c.offset / k, _CLEAN.offset, rtol=0, atol=1e-6 * 48)
+
+
+@settings(max_examples=25, deadline=None)
+@given(hnp.arrays(np.float64, 3, elements=st.floats(-1e4, 1e4)))
+def test_invariant_to_translation(t):
+    c = trical.calibrate(_BASE + t, method="gn")
+    assert np.allclose(c.matrix, _CLEAN.matrix, rtol=1e-6, atol=1e-6 * np.abs(_CLEAN.matrix).max())
+    # the readings themselves round at ulp(|t| + 48): that is the floor of the offset's agreement
+    assert np.allclose(c.offset - t, _CLEAN.offset, rtol=0, atol=1e-6 * 48 + 1e-11 * np.abs(t).max())
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.permutations(range(len(_BASE))))
+def test_invariant_to_the_order_of_readings(order):
+    c = trical.calibrate(_BASE[list(order)], method="gn")
+    assert np.allclose(c.matrix, _CLEAN.matrix, rtol=1e-7, atol=1e-7 * np.abs(_CLEAN.matrix).max())
+    assert np.allclose(c.offset, _CLEAN.offset, rtol=0, atol=1e-7 * 48)
+
+
+_finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(hnp.arrays(np.float64, st.tuples(st.integers(0, 40), st.just(3)), elements=_finite),
+       st.sampled_from(trical.METHODS), st.sampled_from(["mag", "accel"]),
+       st.sampled_from(["auto", "full", "diagonal", "offset"]))
+def test_arbitrary_finite_input_never_crashes(y, method, sensor, model):
+    caps = {"max_iterations": 300 if method in ("paper", "quartic") else 50}
+    try:
+        c = trical.calibrate(y, sensor=sensor, method=method, model=model, force=True, **caps)
+    except (trical.InputError, trical.CalibrationError):
+        return
+    assert c.verdict in ("good", "usable", "refused")
