@@ -345,7 +345,7 @@ def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
                     nul = head.find(b"\x00")
                     if nul >= 0:
                         raise _binary(label, nul)
-                    data = head + fh.read(MAX_INPUT_BYTES + 1 - len(head))
+                    data = head + fh.read()  # sized from fstat (read(n) would allocate n bytes)
                     if len(data) > MAX_INPUT_BYTES:  # grew while read
                         raise _too_long(label)
                 else:  # a FIFO or a device (/dev/zero): piece by piece
