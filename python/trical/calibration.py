@@ -25,7 +25,7 @@ import time
 import types
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, Dict, Mapping, Optional, Tuple, Union
+from typing import Any, Callable, Dict, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
@@ -323,6 +323,7 @@ def calibrate(
     model: str = DEFAULT_MODEL,
     units: Optional[str] = None,
     force: bool = False,
+    progress: Optional[Callable[[int, int], Any]] = None,
     **settings: Any,
 ) -> "Calibration":
     """Calibrate a 3-axis accelerometer or magnetometer from raw readings.
@@ -359,6 +360,10 @@ def calibrate(
     force : bool
         Return a calibration the data do not support (verdict "refused") instead of raising
         :class:`RefusedError`.
+    progress : callable, optional
+        Called as ``progress(iteration, max_iterations)`` every few milliseconds of an iterative
+        solve (with the GIL held); what it raises cancels the calibration and propagates. Ctrl-C
+        cancels it too (KeyboardInterrupt), whether or not progress is given.
     **settings
         Solver and judgment settings by their C names (:data:`SETTINGS`; ``include/trical.h``
         documents each): lambda_, initial_step, armijo_alpha, backtrack_beta, max_iterations,
@@ -431,7 +436,7 @@ def calibrate(
                 max_iterations = 0  # the binding reports the type error below
             capacity = int(min(max(int(max_iterations), 0) + 1, _MAX_TRACE))
         start = time.perf_counter()
-        r = _trical.calibrate(data, c_settings, capacity)
+        r = _trical.calibrate(data, c_settings, capacity, progress)
         elapsed = time.perf_counter() - start
     except _trical.Error as e:
         if e.status == _trical.STATUS_ERROR_NONFINITE_INPUT:
@@ -944,8 +949,12 @@ class Calibration:
             d = json.loads(text)
         except json.JSONDecodeError as e:
             raise ValueError(f"{os.fspath(path)}: not a trical parameters file (invalid JSON: {e})") from None
+        except RecursionError:
+            raise ValueError(f"{os.fspath(path)}: not a trical parameters file (JSON nested too deep)") from None
         try:
             return cls.from_dict(d)
+        except (OverflowError, RecursionError) as e:  # an integer such as 10^400 where a number is read
+            raise ValueError(f"{os.fspath(path)}: not a trical parameters file ({e})") from None
         except ValueError as e:
             raise ValueError(f"{os.fspath(path)}: {e}") from None
 
@@ -984,6 +993,20 @@ def _is_json_number(x: Any) -> bool:
 def _check_json_vector(v: Any, name: str) -> None:
     if not (isinstance(v, list) and len(v) == 3 and all(_is_json_number(x) for x in v)):
         raise ValueError(f"parameters file: {name!r} must be a list of 3 numbers, got {v!r}")
+
+
+def check_invertible(m: Any) -> None:
+    """A ValueError when M is not finite or is singular (trical apply checks the file it reads):
+    applying it would write zeros or inf, and a calibration trical computed has sigma_min /
+    sigma_max far above 1e-12 (an axis 10^12 times less sensitive than another is not a sensor)."""
+    with np.errstate(all="ignore"):
+        a = np.array(m, dtype=np.float64)
+    if not np.isfinite(a).all():
+        raise ValueError("'matrix' holds a value that is not a finite number")
+    sv = np.linalg.svd(a, compute_uv=False)
+    if not sv[-1] > 1e-12 * sv[0]:
+        raise ValueError(f"'matrix' is singular (singular values {', '.join('%.3g' % x for x in sv)}): "
+                         "not a calibration")
 
 
 def _check_json_matrix(m: Any, name: str = "matrix") -> None:
