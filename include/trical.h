@@ -209,6 +209,14 @@ typedef struct {
     trical_real motion_threshold;   /**< reason motion when that measure is above this (> 1; still poses give 1.3-1.9) */
     trical_real field_min;          /**< reason field_implausible when field_magnitude < field_min (input units; 0: off) */
     trical_real field_max;          /**< reason field_implausible when field_magnitude > field_max (input units; 0: off) */
+    /* Robust estimation (weights.c; DESIGN.md, README "Robustness"). */
+    int robust;                     /**< 1: a weight per reading, by iteratively reweighted least squares with Tukey's
+                                         biweight on the magnitude residual |M (y - b)| - 1, from a trimmed start;
+                                         readings at the ADC rails get weight 0. 0: every reading weighs 1 (0 or 1;
+                                         default 1 for ellipsoid, gn and ml, 0 for paper and quartic, which refuse 1) */
+    trical_real robust_constant;    /**< the biweight's cut: weight 0 beyond this many robust standard deviations
+                                         (1.4826 times the median |residual|), dimensionless, in [2, 100]; 4.685 gives
+                                         95 % efficiency on normal residuals */
 } trical_settings;
 
 /**
@@ -237,7 +245,7 @@ typedef struct {
     trical_real center[3];          /**< rough offset removed before scaling, input units */
     size_t samples;                 /**< N */
     trical_real magnitude_rms_before; /**< RMS of |y| / mean|y| - 1 (dimensionless) */
-    trical_real magnitude_rms_after;  /**< RMS of |M (y - b)| - 1 (dimensionless) */
+    trical_real magnitude_rms_after;  /**< RMS of |M (y - b)| - 1 (dimensionless; robust: over the readings kept) */
     trical_real condition_number;     /**< sigma_max(M) / sigma_min(M) */
     trical_real singular_ratio;       /**< sigma_min(H) at the solution over sigma_min(H) at the start */
     trical_real growth_ratio;         /**< sigma_max(H) at the solution over sigma_max(H) at the start */
@@ -264,7 +272,8 @@ typedef struct {
     trical_real planar_ratio;         /**< smallest over largest eigenvalue of the unit directions' scatter */
     trical_real planar_normal[3];     /**< the eigenvector of the smallest: the axis the device was not turned about */
     size_t clipped;                   /**< readings at an axis' extreme value where they pile up (0: none) */
-    size_t rejected;                  /**< readings given zero weight (0: every reading was used) */
+    size_t rejected;                  /**< readings given zero weight by the robust solver (0: every reading was used);
+                                           robust, coverage and the residuals' statistics are over the others */
 } trical_result;
 
 /**

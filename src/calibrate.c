@@ -44,6 +44,9 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.motion_threshold = trical_static_settings_default(50).motion_threshold; /* one threshold: static.c's */
     s.field_min = 0;
     s.field_max = 0;
+    /* Robust estimation (weights.c): README "Robustness" has the benchmark behind the default. */
+    s.robust = 0;
+    s.robust_constant = (trical_real)4.685;
     return s;
 }
 
@@ -73,7 +76,10 @@ static trical_status check_settings(const trical_settings *s) {
              isfinite(s->max_residual) && s->max_misfit_ratio >= 1 && isfinite(s->max_misfit_ratio) &&
              s->outlier_kurtosis > 3 &&
              isfinite(s->outlier_kurtosis) && s->motion_threshold > 1 && isfinite(s->motion_threshold) && s->field_min >= 0 && isfinite(s->field_min) && s->field_max >= 0 &&
-             isfinite(s->field_max) && (s->field_max == 0 || s->field_max >= s->field_min);
+             isfinite(s->field_max) && (s->field_max == 0 || s->field_max >= s->field_min) &&
+             (s->robust == 0 || (s->robust == 1 && s->method != TRICAL_METHOD_PAPER &&
+                                 s->method != TRICAL_METHOD_QUARTIC)) &&
+             s->robust_constant >= 2 && s->robust_constant <= 100;
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }
 
@@ -97,13 +103,21 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
     }
     trical_status st = trical_model_estimate(model, &e);
     if (st != TRICAL_OK) return st;
+    /* Robust (weights.c): the solver runs on a copy of the problem that weighs its readings. */
+    trical_problem wp = *p;
+    if (s.robust) trical_weights_start(&wp, &s, &e);
     trical_real sv_start[3], sv[3];
     trical_mat3_singular_values(e.H, sv_start);
 
     trical_solver_report report;
     memset(&report, 0, sizeof report);
     report.stop_reason = TRICAL_STOP_CLOSED_FORM;
-    st = trical_solver_find(s.method)->solve(p, &s, &e, workspace, workspace_bytes, trace, &report);
+    const trical_solver *solver = trical_solver_find(s.method);
+    if (s.robust)
+        st = trical_weights_solve(&wp, &s, solver, &e, workspace, workspace_bytes, trace, &report);
+    else
+        st = solver->solve(p, &s, &e, workspace, workspace_bytes, trace, &report);
+    r->rejected = p->n - wp.kept;
     r->iterations = report.iterations;
     r->converged = report.converged;
     r->stop_reason = report.stop_reason;
@@ -125,7 +139,7 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
     st = trical_problem_unscale(p, &e, s.canonical, r->matrix, r->offset);
     if (st != TRICAL_OK) return st;
     trical_coverage c;
-    trical_coverage_measure(p->samples, p->n, r->matrix, r->offset, &c);
+    trical_coverage_measure_kept(&wp, r->matrix, r->offset, &c); /* every reading when not robust */
     r->direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
     r->misfit_ratio = full_rms > 0 ? c.residual_rms / full_rms : 1;
     r->magnitude_rms_after = r->residual_rms = c.residual_rms;
@@ -138,7 +152,7 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
     memcpy(r->planar_normal, c.planar_normal, sizeof c.planar_normal);
 
     r->relative_se = r->reading_se = (trical_real)INFINITY;
-    if (trical_uncertainty(p, &e, model, s.canonical, report.normal, report.has_normal, report.normal_cost,
+    if (trical_uncertainty(&wp, &e, model, s.canonical, report.normal, report.has_normal, report.normal_cost,
                            r->uncertainty_matrix, r->uncertainty_offset) == TRICAL_OK) {
         trical_real m2 = 0, se2 = 0, b_se = 0;
         for (int i = 0; i < 3; i++) {
@@ -182,7 +196,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     result->magnitude_rms_before = p.raw_magnitude_rms;
     result->scale = p.scale;
     memcpy(result->center, p.center, sizeof p.center);
-    result->clipped = trical_clipping_count(&p);
+    result->clipped = trical_clipping_rails(&p, p.rail); /* the rails robust weights exclude */
     if (s.sensor == TRICAL_SENSOR_ACCEL) result->motion = trical_static_log_motion(samples, n, s.motion_window);
 
     /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is

@@ -16,6 +16,11 @@
 #define TRICAL_CLIP_MIN 3
 
 size_t trical_clipping_count(const trical_problem *p) {
+    unsigned char rail[3][2];
+    return trical_clipping_rails(p, rail);
+}
+
+size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) {
     const trical_real *lo = p->lo, *hi = p->hi;
     size_t at[3][2] = {{0}}, near[3][2] = {{0}};
     trical_real band[3];
@@ -30,7 +35,9 @@ size_t trical_clipping_count(const trical_problem *p) {
         }
     size_t clipped = 0;
     for (int i = 0; i < 3; i++)
-        for (int s = 0; s < 2; s++)
-            if (band[i] > 0 && at[i][s] >= TRICAL_CLIP_MIN && at[i][s] > near[i][s]) clipped += at[i][s];
+        for (int s = 0; s < 2; s++) {
+            rail[i][s] = band[i] > 0 && at[i][s] >= TRICAL_CLIP_MIN && at[i][s] > near[i][s];
+            if (rail[i][s]) clipped += at[i][s];
+        }
     return clipped;
 }

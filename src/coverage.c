@@ -180,12 +180,20 @@ trical_real trical_acos_deg(trical_real x) {
     return rad * R(57.295779513082320876798);
 }
 
-void trical_coverage_measure(const trical_real *samples, size_t n, const trical_real M[3][3],
-                             const trical_real b[3], trical_coverage *c) {
+/* keep: NULL, or the problem whose readings of zero weight are left out (weights.c). */
+static void measure(const trical_real *samples, size_t n, const trical_real M[3][3], const trical_real b[3],
+                    const trical_problem *keep, trical_coverage *c) {
     memset(c, 0, sizeof *c);
     trical_real sum[3] = {0, 0, 0}, S[3][3] = {{0}}, r2 = 0, r4 = 0;
+    size_t used = 0;
     for (size_t k = 0; k < n; k++) {
         const trical_real *y = samples + 3 * k;
+        if (keep) {
+            trical_real z[3];
+            trical_problem_scaled(keep, k, z);
+            if (!(trical_weights_reading(keep, y, z) > 0)) continue;
+        }
+        used++;
         const trical_real d[3] = {y[0] - b[0], y[1] - b[1], y[2] - b[2]};
         trical_real m[3];
         trical_mat3_vec(M, d, m);
@@ -202,6 +210,7 @@ void trical_coverage_measure(const trical_real *samples, size_t n, const trical_
             for (int j = i; j < 3; j++) S[i][j] += u[i] * u[j];
         }
     }
+    n = used > 0 ? used : 1;
     const trical_real inv_n = 1 / (trical_real)n;
     c->residual_rms = TRICAL_SQRT(r2 * inv_n);
     c->residual_kurtosis = r2 > 0 ? r4 * (trical_real)n / (r2 * r2) : 0;
@@ -216,6 +225,16 @@ void trical_coverage_measure(const trical_real *samples, size_t n, const trical_
     for (int i = 0; i < 3; i++) c->planar_normal[i] = V[i][0];
 
     trical_coverage_gap(c->hit, &c->cells_hit, &c->gap_deg, c->gap_direction);
+}
+
+void trical_coverage_measure(const trical_real *samples, size_t n, const trical_real M[3][3],
+                             const trical_real b[3], trical_coverage *c) {
+    measure(samples, n, M, b, NULL, c);
+}
+
+void trical_coverage_measure_kept(const trical_problem *p, const trical_real M[3][3], const trical_real b[3],
+                                  trical_coverage *c) {
+    measure(p->samples, p->n, M, b, p->robust_cut > 0 ? p : NULL, c);
 }
 
 void trical_coverage_gap(const uint32_t hit[], int *cells_hit, trical_real *gap_deg, trical_real gap_direction[3]) {

@@ -45,8 +45,10 @@ static const unsigned char rhs_moment[TRICAL_NORMAL_P] = {M_XX, M_YY, M_WW, M_XY
 /* Sums of the moments over the scaled readings, lane by lane (lanes past n hold z = 0, so they
  * add nothing to any moment). Each monomial of degree 3 or 4 is one product of two of lower
  * degree (3 = 2 + 1, 4 = 2 + 2), written out: a loop over a table of factors costs more
- * instructions on a microcontroller than the 54 products it replaces. */
-TRICAL_PASS static void moment_sums(const trical_problem *p, trical_real sum[MOMENTS]) {
+ * instructions on a microcontroller than the 54 products it replaces. weighted (weights.c, a
+ * constant in each caller): each reading's moments times its weight, valid^2 (the weighted least
+ * squares min sum w_k (d_k^T q - 1)^2). */
+TRICAL_PASS_BODY void moment_body(const trical_problem *p, trical_real sum[MOMENTS], int weighted) {
     enum { L = TRICAL_LANES };
     trical_real m[MOMENTS][L] = {{0}};
     for (size_t k0 = 0; k0 < p->n; k0 += L) {
@@ -55,7 +57,8 @@ TRICAL_PASS static void moment_sums(const trical_problem *p, trical_real sum[MOM
         for (int l = 0; l < L; l++) {
             const trical_real x = z[0][l], y = z[1][l], w = z[2][l];
             const trical_real xx = x * x, xy = x * y, xw = x * w, yy = y * y, yw = y * w, ww = w * w;
-#define M(name, product) m[M_##name][l] += product
+            const trical_real wt = valid[l] * valid[l];
+#define M(name, product) m[M_##name][l] += weighted ? wt * (product) : (product)
             M(X, x); M(Y, y); M(W, w); M(XX, xx); M(XY, xy); M(XW, xw); M(YY, yy); M(YW, yw); M(WW, ww);
             M(XXX, xx * x); M(XXY, xx * y); M(XXW, xx * w); M(XYY, xy * y); M(XYW, xy * w); M(XWW, xw * w);
             M(YYY, yy * y); M(YYW, yy * w); M(YWW, yw * w); M(WWW, ww * w); M(XXXX, xx * xx); M(XXXY, xx * xy);
@@ -68,9 +71,18 @@ TRICAL_PASS static void moment_sums(const trical_problem *p, trical_real sum[MOM
     for (int i = 0; i < MOMENTS; i++) sum[i] = trical_lanes_sum(m[i]);
 }
 
+TRICAL_PASS static void moment_sums(const trical_problem *p, trical_real sum[MOMENTS]) { moment_body(p, sum, 0); }
+
+TRICAL_PASS static void moment_sums_weighted(const trical_problem *p, trical_real sum[MOMENTS]) {
+    moment_body(p, sum, 1);
+}
+
 trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, trical_estimate *e) {
     trical_real m[MOMENTS];
-    moment_sums(p, m);
+    if (p->robust_cut > 0)
+        moment_sums_weighted(p, m);
+    else
+        moment_sums(p, m);
     trical_real N[TRICAL_NORMAL_P * TRICAL_NORMAL_P], rhs[TRICAL_NORMAL_P], q[TRICAL_NORMAL_P];
     for (int i = 0; i < TRICAL_NORMAL_P; i++) {
         rhs[i] = m[rhs_moment[i]];

@@ -120,6 +120,12 @@ TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const
 trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n) {
     p->samples = samples;
     p->n = n;
+    p->robust_cut = 0; /* weights off (weights.c) */
+    p->robust_trim = 0;
+    memset(p->robust_H, 0, sizeof p->robust_H);
+    memset(p->robust_v, 0, sizeof p->robust_v);
+    memset(p->rail, 0, sizeof p->rail);
+    p->kept = n;
     const trical_real s = axis_ranges(p, samples, n);
     if (!(s > 0)) return TRICAL_ERROR_NONFINITE_INPUT;
     const trical_real inv_s = 1 / s, inv_n = 1 / (trical_real)n;

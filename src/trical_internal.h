@@ -36,7 +36,31 @@ typedef struct {
     trical_real inv_scale;
     trical_real raw_magnitude_rms;   /**< RMS of |y| / mean|y| - 1, from the same passes */
     trical_real lo[3], hi[3];        /**< each axis' smallest and largest reading, input units */
+    /* Weights (weights.c): when robust_cut > 0, every pass through trical_problem_block() weighs
+     * reading k by trical_weights_reading() at the reference (robust_H, robust_v); 0: weight 1. */
+    trical_real robust_cut;          /**< cut of the weight function on |H z - v| - 1 (scaled units; 0: off) */
+    int robust_trim;                 /**< 1: weight 1 within the cut, 0 beyond (the start's trimming); 0: biweight */
+    trical_real robust_H[3][3], robust_v[3]; /**< the reference estimate the weights are computed at */
+    unsigned char rail[3][2];        /**< 1: readings equal to lo[i] (rail[i][0]) or hi[i] (rail[i][1]) are clipped */
+    size_t kept;                     /**< readings of nonzero weight (n when robust_cut is 0) */
 } trical_problem;
+
+/**
+ * The square root of reading y's weight (y raw, z = its scaled reading), for robust_cut > 0:
+ * 0 at a rail; with r = |robust_H z - robust_v| - 1 and u = r / robust_cut, Tukey's biweight
+ * w = (1 - u^2)^2 for |u| < 1 (else 0), whose root 1 - u^2 scales a residual so that its square
+ * carries w (IRLS); robust_trim: 1 for |u| <= 1, else 0.
+ */
+static inline trical_real trical_weights_reading(const trical_problem *p, const trical_real y[3], const trical_real z[3]) {
+    trical_real w[3];
+    for (int i = 0; i < 3; i++)
+        w[i] = p->robust_H[i][0] * z[0] + p->robust_H[i][1] * z[1] + p->robust_H[i][2] * z[2] - p->robust_v[i];
+    const trical_real u = (TRICAL_SQRT(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) - 1) / p->robust_cut, u2 = u * u;
+    trical_real f = p->robust_trim ? (u2 <= 1 ? 1 : 0) : (u2 < 1 ? 1 - u2 : 0);
+    for (int i = 0; i < 3; i++)
+        if ((p->rail[i][0] && y[i] == p->lo[i]) || (p->rail[i][1] && y[i] == p->hi[i])) f = 0;
+    return f;
+}
 
 /** z = (y_k - center) / scale. */
 static inline void trical_problem_scaled(const trical_problem *p, size_t k, trical_real z[3]) {
@@ -103,6 +127,11 @@ static inline void trical_block(const trical_real *samples, size_t n, size_t k0,
 static inline void trical_problem_block(const trical_problem *p, size_t k0, trical_real z[3][TRICAL_LANES],
                                         trical_real valid[TRICAL_LANES]) {
     trical_block(p->samples, p->n, k0, p->center, p->inv_scale, z, valid);
+    if (p->robust_cut > 0) /* weights.c: valid carries the root of each reading's weight */
+        for (int l = 0; l < TRICAL_LANES && k0 + (size_t)l < p->n; l++) {
+            const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
+            valid[l] = trical_weights_reading(p, p->samples + 3 * (k0 + (size_t)l), zl);
+        }
 }
 
 /* ------------------------------------------------------ normal equations */
@@ -268,6 +297,14 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
 /** Readings stuck at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none pile up. */
 size_t trical_clipping_count(const trical_problem *p);
 
+/** The same, and rail[i][0] (rail[i][1]) set to 1 when axis i's minimum (maximum) is a rail, else 0. */
+size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]);
+
+/** trical_coverage_measure() over the readings of nonzero weight in p (weights.c) only. */
+void trical_coverage_measure_kept(const trical_problem *p, const trical_real M[3][3], const trical_real b[3],
+                                  trical_coverage *c);
+
+
 /** trical_static_motion() of a whole log in blocks of window readings (static.c; 0 when too short). */
 trical_real trical_static_log_motion(const trical_real *readings, size_t n, size_t window);
 
@@ -335,6 +372,25 @@ extern const trical_solver trical_solver_quartic;
 extern const trical_solver trical_solver_ellipsoid;
 extern const trical_solver trical_solver_gn;
 extern const trical_solver trical_solver_ml;
+
+/* ---------------------------------------------------------------- weights */
+
+/**
+ * The robust start (weights.c): from the initial estimate e (on every reading), concentration
+ * steps of the model's ellipsoid fit (magnetometer) or of gn (accelerometer) on the half of
+ * the readings (rails excluded) with the smallest |residual| at the previous step.
+ * *p is the working copy of the problem; its weights are off on return.
+ */
+void trical_weights_start(trical_problem *p, const trical_settings *s, trical_estimate *e);
+
+/**
+ * Iteratively reweighted least squares with the solver on *p (weights.c): weights at e,
+ * solve, until the estimate moves by less than a hundredth of its noise. On return p's
+ * weights are those at the solution (p->kept set). Report as the solver's (iterations summed).
+ */
+trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, const trical_solver *solver,
+                                   trical_estimate *e, void *work, size_t work_bytes, trical_trace *trace,
+                                   trical_solver_report *report);
 
 /* ------------------------------------------ residuals of gn and ml (tests) */
 

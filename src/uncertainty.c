@@ -39,7 +39,9 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
         F = trical_gn_pass(p, q, JtJ, Jtr);
     }
     const int params = trical_model_parameters(model);
-    const trical_real sigma2 = F / (trical_real)(p->n - (size_t)params);
+    /* Weighted (weights.c): F and J^T J carry the weights, and the kept readings are the data. */
+    const size_t kept = p->kept > (size_t)params ? p->kept : (size_t)params + 1;
+    const trical_real sigma2 = F / (trical_real)(kept - (size_t)params);
     trical_status st = trical_model_covariance(model, JtJ, C);
     if (st != TRICAL_OK) return st;
 

@@ -27,7 +27,7 @@ static PyObject *TricalError; /* trical._trical.Error(status_code, message) */
 
 /* ------------------------------------------------------------ settings */
 
-typedef enum { FIELD_ENUM, FIELD_INT, FIELD_SIZE, FIELD_REAL } field_kind;
+typedef enum { FIELD_ENUM, FIELD_INT, FIELD_SIZE, FIELD_REAL, FIELD_FLAG /* an int, 0 or 1 */ } field_kind;
 
 typedef struct {
     const char *name;
@@ -65,6 +65,8 @@ static const settings_field settings_fields[] = {
     SETTING(motion_threshold, FIELD_REAL),
     SETTING(field_min, FIELD_REAL),
     SETTING(field_max, FIELD_REAL),
+    SETTING(robust, FIELD_FLAG),
+    SETTING(robust_constant, FIELD_REAL),
 };
 
 #define SETTINGS_COUNT (sizeof settings_fields / sizeof settings_fields[0])
@@ -130,6 +132,14 @@ static int set_field(trical_settings *s, const settings_field *f, PyObject *valu
         return 0;
     }
     long lo = 0, hi = 0, v = 0;
+    if (f->kind == FIELD_FLAG) { /* on (1, True) or off (0, False) */
+        if (PyBool_Check(value))
+            v = value == Py_True;
+        else if (int_from_object(value, f->name, 0, 1, &v) < 0)
+            return -1;
+        *(int *)(void *)base = (int)v;
+        return 0;
+    }
     if (f->kind == FIELD_SIZE) { /* a count that may be 0 */
         if (int_from_object(value, f->name, 0, 2147483647L, &v) < 0) return -1;
         *(size_t *)(void *)base = (size_t)v;
@@ -250,7 +260,7 @@ static PyObject *settings_to_dict(const trical_settings *s) {
         PyObject *v;
         if (f->kind == FIELD_REAL)
             v = PyFloat_FromDouble((double)*(const trical_real *)(const void *)base);
-        else if (f->kind == FIELD_INT)
+        else if (f->kind == FIELD_INT || f->kind == FIELD_FLAG)
             v = PyLong_FromLong(*(const int *)(const void *)base);
         else if (f->kind == FIELD_SIZE)
             v = PyLong_FromSize_t(*(const size_t *)(const void *)base);

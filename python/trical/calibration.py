@@ -120,7 +120,8 @@ _SETTING_RANGES = (
     "coverage_refuse_deg in (0, 180], planar_ratio in [0, 1), "
     "max_relative_se > 0, max_reading_se > 0, max_residual > 0, max_misfit_ratio >= 1, outlier_kurtosis > 3, "
     "motion_window >= 0, motion_threshold > 1, "
-    "field_min >= 0, field_max = 0 or >= field_min"
+    "field_min >= 0, field_max = 0 or >= field_min, "
+    "robust 0 or 1 (1 not for paper, quartic), robust_constant in [2, 100]"
 )
 
 # The longest cost trace trace=True records (entries of 8 bytes, two arrays).

@@ -1,0 +1,201 @@
+/**
+ * @file weights.c
+ * @brief Robust estimation (DESIGN.md: a weight per reading in every least-squares solver;
+ *        README "Robustness"): a trimmed start, then iteratively reweighted least squares
+ *        (IRLS) with Tukey's biweight on the magnitude residual, readings at the ADC rails
+ *        excluded.
+ *
+ * No memory per reading. The weights are not stored: the problem carries a reference estimate
+ * (H_ref, v_ref) and a cut c, and every pass that loads its readings through
+ * trical_problem_block() computes reading k's weight from its residual
+ * r_k = |H_ref z_k - v_ref| - 1 (trical_weights_reading(), trical_internal.h) and puts its
+ * root into the lane's `valid`, which every pass already multiplies into its residuals (gn's
+ * |H z - v| - 1, ml's z - T n - h) and the ellipsoid fit into its moments (squared). A
+ * weighted solve is therefore the unweighted solver, unchanged, on the problem with weights on.
+ * The cost: a 3x3 product and a square root per reading and pass.
+ *
+ * Robust scale: sigma = 1.4826 median_k |r_k| (the MAD about 0, the residuals' centre at a
+ * fit; 1.4826 makes it the standard deviation of normal residuals), the median found without
+ * memory by two passes of histograms (median_abs_residual). Weight w(u) = (1 - u^2)^2 for
+ * |u| < 1, 0 beyond, u = r / (robust_constant sigma): Tukey's biweight, redescending, so that a
+ * gross outlier weighs exactly 0 (it is counted in `rejected`); 4.685 gives 95 % of least
+ * squares' efficiency on normal residuals.
+ *
+ * Start. The algebraic ellipsoid fit breaks with a few percent of gross outliers (it refuses
+ * "not an ellipsoid", or fits them). Concentration steps, as in least trimmed squares
+ * (Rousseeuw & Van Driessen 2006): from the initial estimate, keep the half of the readings
+ * with the smallest |r| (weight 1, the others 0), refit on them, repeat WEIGHTS_START_STEPS
+ * times. Each step cannot increase the trimmed sum of squares of an exact refit, and the half
+ * tolerates up to half the readings being outliers. Deterministic: no random subsets. The fit
+ * is the model's ellipsoid fit for a magnetometer (whose initial estimate it is) and gn for an
+ * accelerometer (whose static poses may not determine the algebraic fit).
+ *
+ * IRLS. Each round computes sigma at the current estimate, sets the reference to it, and runs
+ * the solver from it; it stops when the estimate moved by less than WEIGHTS_SETTLE of its
+ * noise, sigma / sqrt(kept), in every entry of H and v (scaled units), or after
+ * WEIGHTS_MAX_ROUNDS rounds, or when the iteration cap (summed over the rounds) is spent.
+ */
+#include "trical_internal.h"
+
+#include <string.h>
+
+#define WEIGHTS_START_STEPS 5
+#define WEIGHTS_MAX_ROUNDS 20
+#define WEIGHTS_SETTLE ((trical_real)0.01)
+/* 1.4826 = 1 / Phi^-1(3/4): the MAD of normal residuals times it is their standard deviation. */
+#define WEIGHTS_MAD_SCALE ((trical_real)1.482602218505602)
+
+/* Histogram of |r|: WEIGHTS_OCTAVES octaves from 2^-WEIGHTS_LOW_EXP, WEIGHTS_SUB bins each, one
+ * bin below and one above; the bin holding the median is then cut into WEIGHTS_FINE bins. The
+ * median is the middle of its fine bin: within 1 / (2 WEIGHTS_SUB WEIGHTS_FINE) = 2.4e-4 of
+ * itself (relative), far below the median's own sampling error. */
+#define WEIGHTS_LOW_EXP 44
+#define WEIGHTS_OCTAVES 48
+#define WEIGHTS_SUB 8
+#define WEIGHTS_COARSE (WEIGHTS_OCTAVES * WEIGHTS_SUB + 2)
+#define WEIGHTS_FINE 256
+
+/* |r| of reading k at e (scaled units), or -1 at a rail (never counted). */
+static trical_real abs_residual(const trical_problem *p, const trical_estimate *e, size_t k) {
+    const trical_real *y = p->samples + 3 * k;
+    for (int i = 0; i < 3; i++)
+        if ((p->rail[i][0] && y[i] == p->lo[i]) || (p->rail[i][1] && y[i] == p->hi[i])) return -1;
+    trical_real z[3], w[3];
+    trical_problem_scaled(p, k, z);
+    trical_mat3_vec(e->H, z, w);
+    for (int i = 0; i < 3; i++) w[i] -= e->v[i];
+    return TRICAL_FABS(TRICAL_SQRT(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) - 1);
+}
+
+/* The coarse bin of a >= 0, and its edges. */
+static int coarse_bin(trical_real a) {
+    if (!(a >= (trical_real)ldexp(1, -WEIGHTS_LOW_EXP))) return 0;
+    if (!(a < (trical_real)ldexp(1, WEIGHTS_OCTAVES - WEIGHTS_LOW_EXP))) return WEIGHTS_COARSE - 1;
+    int ex;
+    const double m = frexp((double)a, &ex); /* a = m 2^ex, m in [0.5, 1) */
+    int sub = (int)((m - 0.5) * 2 * WEIGHTS_SUB);
+    sub = sub < WEIGHTS_SUB ? sub : WEIGHTS_SUB - 1;
+    return 1 + (ex - 1 + WEIGHTS_LOW_EXP) * WEIGHTS_SUB + sub;
+}
+
+static void coarse_edges(int bin, trical_real *lo, trical_real *hi) {
+    const int ex = (bin - 1) / WEIGHTS_SUB + 1 - WEIGHTS_LOW_EXP, sub = (bin - 1) % WEIGHTS_SUB;
+    *lo = (trical_real)ldexp(0.5 + (double)sub / (2 * WEIGHTS_SUB), ex);
+    *hi = (trical_real)ldexp(0.5 + (double)(sub + 1) / (2 * WEIGHTS_SUB), ex);
+}
+
+/* The median of |r| at e over the readings off the rails (two passes); *count gets their number. */
+static trical_real median_abs_residual(const trical_problem *p, const trical_estimate *e, size_t *count) {
+    size_t coarse[WEIGHTS_COARSE] = {0}, fine[WEIGHTS_FINE] = {0}, total = 0;
+    for (size_t k = 0; k < p->n; k++) {
+        const trical_real a = abs_residual(p, e, k);
+        if (a < 0) continue;
+        coarse[coarse_bin(a)]++;
+        total++;
+    }
+    *count = total;
+    if (total == 0) return 0;
+    const size_t rank = (total + 1) / 2; /* the lower median, 1-based */
+    size_t below = 0;
+    int bin = 0;
+    while (below + coarse[bin] < rank) below += coarse[bin++];
+    if (bin == 0) return 0;                                                  /* below 2^-44: a perfect fit */
+    if (bin == WEIGHTS_COARSE - 1) return (trical_real)ldexp(1, WEIGHTS_OCTAVES - WEIGHTS_LOW_EXP); /* no fit */
+    trical_real lo, hi;
+    coarse_edges(bin, &lo, &hi);
+    const trical_real width = (hi - lo) / WEIGHTS_FINE;
+    for (size_t k = 0; k < p->n; k++) {
+        const trical_real a = abs_residual(p, e, k);
+        if (a < 0 || coarse_bin(a) != bin) continue;
+        int j = (int)((a - lo) / width);
+        fine[j < 0 ? 0 : j < WEIGHTS_FINE ? j : WEIGHTS_FINE - 1]++;
+    }
+    int j = 0;
+    while (j < WEIGHTS_FINE - 1 && below + fine[j] < rank) below += fine[j++];
+    return lo + ((trical_real)j + (trical_real)0.5) * width;
+}
+
+static void set_reference(trical_problem *p, const trical_estimate *e, trical_real cut, int trim) {
+    memcpy(p->robust_H, e->H, sizeof p->robust_H);
+    memcpy(p->robust_v, e->v, sizeof p->robust_v);
+    p->robust_cut = cut;
+    p->robust_trim = trim;
+}
+
+/* Readings of nonzero weight. */
+static size_t count_kept(const trical_problem *p) {
+    size_t kept = 0;
+    for (size_t k = 0; k < p->n; k++) {
+        trical_real z[3];
+        trical_problem_scaled(p, k, z);
+        kept += trical_weights_reading(p, p->samples + 3 * k, z) > 0;
+    }
+    return kept;
+}
+
+void trical_weights_start(trical_problem *p, const trical_settings *s, trical_estimate *e) {
+    for (int step = 0; step < WEIGHTS_START_STEPS; step++) {
+        size_t count;
+        const trical_real cut = median_abs_residual(p, e, &count);
+        if (!(cut > 0) || count < 2 * TRICAL_MIN_SAMPLES) break; /* a perfect fit, or too few readings */
+        set_reference(p, e, cut, 1);
+        trical_estimate next = *e;
+        trical_status st;
+        if (s->sensor == TRICAL_SENSOR_MAG) {
+            st = trical_ellipsoid_fit(p, s->model, &next);
+            if (st == TRICAL_OK) st = trical_model_estimate(s->model, &next);
+        } else {
+            trical_settings gs = *s;
+            gs.max_iterations = 20; /* a start, not the solution */
+            trical_solver_report report;
+            memset(&report, 0, sizeof report);
+            st = trical_solver_gn.solve(p, &gs, &next, NULL, 0, NULL, &report);
+        }
+        if (st != TRICAL_OK || !trical_all_finite(&next.H[0][0], 9) || !trical_all_finite(next.v, 3)) break;
+        *e = next;
+    }
+    p->robust_cut = 0;
+    p->robust_trim = 0;
+}
+
+trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, const trical_solver *solver,
+                                   trical_estimate *e, void *work, size_t work_bytes, trical_trace *trace,
+                                   trical_solver_report *report) {
+    /* Residuals below this are rounding (scaled units): noise-free data keep every reading. */
+    const trical_real sigma_floor = TRICAL_SQRT(TRICAL_EPS);
+    trical_settings rs = *s;
+    int iterations = 0;
+    trical_status st = TRICAL_OK;
+    for (int round = 0; round < WEIGHTS_MAX_ROUNDS && iterations < s->max_iterations; round++) {
+        size_t count;
+        trical_real sigma = WEIGHTS_MAD_SCALE * median_abs_residual(p, e, &count);
+        sigma = sigma > sigma_floor ? sigma : sigma_floor;
+        set_reference(p, e, s->robust_constant * sigma, 0);
+        const trical_estimate before = *e;
+        trical_solver_report rr;
+        memset(&rr, 0, sizeof rr);
+        rr.stop_reason = TRICAL_STOP_CLOSED_FORM;
+        rs.max_iterations = s->max_iterations - iterations; /* the cap holds for the rounds together */
+        st = solver->solve(p, &rs, e, work, work_bytes, trace, &rr);
+        iterations += rr.iterations;
+        *report = rr;
+        report->iterations = iterations;
+        if (st != TRICAL_OK) break;
+        trical_real moved = 0;
+        for (int i = 0; i < 3; i++) {
+            const trical_real dv = TRICAL_FABS(e->v[i] - before.v[i]);
+            moved = dv > moved ? dv : moved;
+            for (int j = 0; j < 3; j++) {
+                const trical_real dh = TRICAL_FABS(e->H[i][j] - before.H[i][j]);
+                moved = dh > moved ? dh : moved;
+            }
+        }
+        if (!(moved > WEIGHTS_SETTLE * sigma / TRICAL_SQRT((trical_real)(count > 0 ? count : 1)))) break;
+    }
+    /* The weights at the solution: what `rejected`, the coverage and the verdict see. The solver's
+     * normal equations (gn) are those of the last round's weights, at most WEIGHTS_SETTLE of the
+     * noise away. */
+    set_reference(p, e, p->robust_cut, 0);
+    p->kept = count_kept(p);
+    return st;
+}
