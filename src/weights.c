@@ -28,7 +28,9 @@
  * times. Each step cannot increase the trimmed sum of squares of an exact refit, and the half
  * tolerates up to half the readings being outliers. Deterministic: no random subsets. The fit
  * is the model's ellipsoid fit for a magnetometer (whose initial estimate it is) and gn for an
- * accelerometer (whose static poses may not determine the algebraic fit).
+ * accelerometer (whose static poses may not determine the algebraic fit), or gn where the fit on
+ * the kept readings is not an ellipsoid; a step that fails or collapses (gn's H -> 0) ends the
+ * steps. Two starts run, the one with the smaller median |r| is kept (trical_weights_start).
  *
  * IRLS. Each round computes sigma at the current estimate, sets the reference to it, and runs
  * the solver from it; it stops when the estimate moved by less than WEIGHTS_SETTLE of its
@@ -40,6 +42,8 @@
 #include <string.h>
 
 #define WEIGHTS_START_STEPS 5
+/* The start keeps this many quarters of the readings: up to a quarter may be outliers. */
+#define WEIGHTS_START_KEEP 3
 #define WEIGHTS_MAX_ROUNDS 20
 #define WEIGHTS_SETTLE ((trical_real)0.01)
 /* 1.4826 = 1 / Phi^-1(3/4): the MAD of normal residuals times it is their standard deviation. */
@@ -84,8 +88,11 @@ static void coarse_edges(int bin, trical_real *lo, trical_real *hi) {
     *hi = (trical_real)ldexp(0.5 + (double)(sub + 1) / (2 * WEIGHTS_SUB), ex);
 }
 
-/* The median of |r| at e over the readings off the rails (two passes); *count gets their number. */
-static trical_real median_abs_residual(const trical_problem *p, const trical_estimate *e, size_t *count) {
+/* The quantile (its rank: numerator / WEIGHTS_QUANTILE_DEN of them) of |r| at e over the readings
+ * off the rails (two passes); *count gets their number. */
+#define WEIGHTS_QUANTILE_DEN 4
+static trical_real quantile_abs_residual(const trical_problem *p, const trical_estimate *e, int numerator,
+                                         size_t *count) {
     size_t coarse[WEIGHTS_COARSE] = {0}, fine[WEIGHTS_FINE] = {0}, total = 0;
     for (size_t k = 0; k < p->n; k++) {
         const trical_real a = abs_residual(p, e, k);
@@ -95,7 +102,10 @@ static trical_real median_abs_residual(const trical_problem *p, const trical_est
     }
     *count = total;
     if (total == 0) return 0;
-    const size_t rank = (total + 1) / 2; /* the lower median, 1-based */
+    /* ceil(total numerator / DEN), 1-based, without overflow: the lower median for 2 / 4. */
+    const size_t rank = (total / WEIGHTS_QUANTILE_DEN) * (size_t)numerator +
+                        (total % WEIGHTS_QUANTILE_DEN * (size_t)numerator + WEIGHTS_QUANTILE_DEN - 1) /
+                            WEIGHTS_QUANTILE_DEN;
     size_t below = 0;
     int bin = 0;
     while (below + coarse[bin] < rank) below += coarse[bin++];
@@ -122,6 +132,11 @@ static void set_reference(trical_problem *p, const trical_estimate *e, trical_re
     p->robust_trim = trim;
 }
 
+/* The lower median of |r|. */
+static trical_real median_abs_residual(const trical_problem *p, const trical_estimate *e, size_t *count) {
+    return quantile_abs_residual(p, e, 2, count);
+}
+
 /* Readings of nonzero weight. */
 static size_t count_kept(const trical_problem *p) {
     size_t kept = 0;
@@ -133,27 +148,95 @@ static size_t count_kept(const trical_problem *p) {
     return kept;
 }
 
-void trical_weights_start(trical_problem *p, const trical_settings *s, trical_estimate *e) {
+/* WEIGHTS_START_STEPS concentration steps in one model; returns when a step fails or collapses. */
+static void concentrate(trical_problem *p, const trical_settings *s, trical_model model, trical_estimate *e) {
     for (int step = 0; step < WEIGHTS_START_STEPS; step++) {
         size_t count;
-        const trical_real cut = median_abs_residual(p, e, &count);
+        const trical_real cut = quantile_abs_residual(p, e, WEIGHTS_START_KEEP, &count);
         if (!(cut > 0) || count < 2 * TRICAL_MIN_SAMPLES) break; /* a perfect fit, or too few readings */
         set_reference(p, e, cut, 1);
         trical_estimate next = *e;
-        trical_status st;
-        if (s->sensor == TRICAL_SENSOR_MAG) {
-            st = trical_ellipsoid_fit(p, s->model, &next);
-            if (st == TRICAL_OK) st = trical_model_estimate(s->model, &next);
-        } else {
+        trical_status st = TRICAL_ERROR_NOT_ELLIPSOID;
+        if (s->sensor == TRICAL_SENSOR_MAG || model == TRICAL_MODEL_OFFSET) /* a sphere fit: linear */
+            st = trical_ellipsoid_fit(p, model, &next);
+        if (st != TRICAL_OK) { /* an accelerometer, or a kept half that is not an ellipsoid */
+            next = *e;
             trical_settings gs = *s;
+            gs.model = model;
             gs.max_iterations = 20; /* a start, not the solution */
             trical_solver_report report;
             memset(&report, 0, sizeof report);
             st = trical_solver_gn.solve(p, &gs, &next, NULL, 0, NULL, &report);
         }
+        if (st == TRICAL_OK) st = trical_model_estimate(model, &next);
         if (st != TRICAL_OK || !trical_all_finite(&next.H[0][0], 9) || !trical_all_finite(next.v, 3)) break;
+        /* gn's degenerate minimum H -> 0 (NOTES.md) fits any half: not a start. */
+        trical_real sv0[3], sv1[3];
+        trical_mat3_singular_values(e->H, sv0);
+        trical_mat3_singular_values(next.H, sv1);
+        if (!(sv1[0] >= s->collapse_ratio * sv0[0]) || !(sv1[2] * s->collapse_ratio <= sv0[2])) break;
         *e = next;
     }
+}
+
+/* The median of axis i's readings off the rails: two passes of WEIGHTS_FINE bins over [lo, hi]. */
+static trical_real axis_median(const trical_problem *p, int i) {
+    size_t bins[WEIGHTS_FINE], total = 0, below = 0;
+    trical_real lo = p->lo[i], width = (p->hi[i] - p->lo[i]) / WEIGHTS_FINE;
+    int bin = 0;
+    for (int level = 0; level < 2 && width > 0; level++) {
+        memset(bins, 0, sizeof bins);
+        size_t inside = 0;
+        for (size_t k = 0; k < p->n; k++) {
+            const trical_real *y = p->samples + 3 * k;
+            int rail = 0;
+            for (int a = 0; a < 3; a++) rail |= (p->rail[a][0] && y[a] == p->lo[a]) || (p->rail[a][1] && y[a] == p->hi[a]);
+            if (rail) continue;
+            if (level == 0) total++;
+            const trical_real t = (y[i] - lo) / width;
+            if (level == 1 && !(t >= 0 && t < WEIGHTS_FINE)) continue; /* another coarse bin */
+            int j = (int)t;
+            bins[j < 0 ? 0 : j < WEIGHTS_FINE ? j : WEIGHTS_FINE - 1]++;
+            inside++;
+        }
+        (void)inside;
+        if (total == 0) return (p->lo[i] + p->hi[i]) / 2;
+        const size_t rank = (total + 1) / 2;
+        bin = 0;
+        while (bin < WEIGHTS_FINE - 1 && below + bins[bin] < rank) below += bins[bin++];
+        if (level == 0) {
+            lo += (trical_real)bin * width;
+            width /= WEIGHTS_FINE;
+        }
+    }
+    return lo + ((trical_real)bin + (trical_real)0.5) * width;
+}
+
+void trical_weights_start(trical_problem *p, const trical_settings *s, trical_estimate *e) {
+    /* Two starts, the better kept (the smaller median |residual|, the criterion of least median
+     * and least trimmed squares): the initial estimate, concentrated in the model; and a sphere
+     * about the readings' coordinate-wise median (the algebraic fit needs the origin inside the
+     * readings' surface, which outliers can move the problem's centre out of: problem.c's sphere
+     * fit is least squares), concentrated (the offset model: 4 parameters, determined by most of
+     * a sphere's readings even with a cap left out), then in the model. */
+    trical_estimate direct = *e;
+    concentrate(p, s, s->model, &direct);
+    trical_problem local = *p;
+    for (int i = 0; i < 3; i++) local.center[i] = axis_median(p, i);
+    trical_estimate sphere;
+    trical_estimate_identity(&sphere);
+    concentrate(&local, s, TRICAL_MODEL_OFFSET, &sphere);
+    /* In p's scaling: z_local = z + (c - c_local) / s, so v <- v - H (c - c_local) / s. */
+    trical_real d[3], Hd[3];
+    for (int i = 0; i < 3; i++) d[i] = (p->center[i] - local.center[i]) * p->inv_scale;
+    trical_mat3_vec(sphere.H, d, Hd);
+    for (int i = 0; i < 3; i++) sphere.v[i] -= Hd[i];
+    if (trical_model_estimate(s->model, &sphere) == TRICAL_OK) {
+        concentrate(p, s, s->model, &sphere);
+        size_t count;
+        if (median_abs_residual(p, &sphere, &count) < median_abs_residual(p, &direct, &count)) direct = sphere;
+    }
+    *e = direct;
     p->robust_cut = 0;
     p->robust_trim = 0;
 }
@@ -170,13 +253,28 @@ trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, 
         size_t count;
         trical_real sigma = WEIGHTS_MAD_SCALE * median_abs_residual(p, e, &count);
         sigma = sigma > sigma_floor ? sigma : sigma_floor;
-        set_reference(p, e, s->robust_constant * sigma, 0);
         const trical_estimate before = *e;
+        /* The round runs about the estimate's centre c + s H^-1 v (v = 0 there): the ellipsoid
+         * fit needs the origin inside the readings, which outliers can move problem.c's centre
+         * out of. Back in p's scaling, v = v_local - H (c - c_local) / s. */
+        trical_problem local = *p;
+        trical_real Hi[3][3], centre[3];
+        if (trical_mat3_inverse(e->H, Hi) == TRICAL_OK) {
+            trical_mat3_vec(Hi, e->v, centre);
+            for (int i = 0; i < 3; i++) local.center[i] = p->center[i] + p->scale * centre[i];
+            e->v[0] = e->v[1] = e->v[2] = 0;
+        }
+        set_reference(&local, e, s->robust_constant * sigma, 0);
         trical_solver_report rr;
         memset(&rr, 0, sizeof rr);
         rr.stop_reason = TRICAL_STOP_CLOSED_FORM;
         rs.max_iterations = s->max_iterations - iterations; /* the cap holds for the rounds together */
-        st = solver->solve(p, &rs, e, work, work_bytes, trace, &rr);
+        st = solver->solve(&local, &rs, e, work, work_bytes, trace, &rr);
+        trical_real d[3], Hd[3];
+        for (int i = 0; i < 3; i++) d[i] = (p->center[i] - local.center[i]) * p->inv_scale;
+        trical_mat3_vec(e->H, d, Hd);
+        for (int i = 0; i < 3; i++) e->v[i] -= Hd[i];
+        p->robust_cut = local.robust_cut;
         iterations += rr.iterations;
         *report = rr;
         report->iterations = iterations;
