@@ -6,7 +6,8 @@ equal thirds: all-zero rows (a dropped I2C read), a saturated axis (the reading'
 the ADC's rail, 4 fields below the offset: an HMC5883L overflow), and disturbances (the true
 reading scaled by 1.5 to 4: a magnet, a steel desk). Accuracy is the RMS of |calibrated| - 1 on
 FRESH clean readings of the same sensor over the RMS the true calibration leaves there (1 = the
-noise floor), the median over the seeds; time is the best of REPEATS runs, median over seeds.
+noise floor), the median over the seeds (force=True: refused calibrations are measured too, and
+counted); time is the best of REPEATS runs, median over seeds.
 Both robust=0 and robust=1 run on the same data in the same process, side by side.
 
     python bench/bench_robust.py [--seeds 5] [--n 2000]
@@ -63,7 +64,7 @@ def main(argv=None):
     print(f"N = {args.n}, noise 1 % of the field, full sphere, {args.seeds} seeds; accuracy = fresh RMS / noise floor "
           "(median), time in ms (median of the best of 5); rejected = readings of weight 0 (median)\n")
     print("| sensor | solver | outliers | plain accuracy | robust accuracy | plain ms | robust ms | time ratio | "
-          "rejected | plain failed | robust failed |")
+          "rejected | plain failed + refused | robust failed + refused |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for kind in ("mag", "accel"):
         for method in SOLVERS:
@@ -71,6 +72,7 @@ def main(argv=None):
                 acc = {0: [], 1: []}
                 tms = {0: [], 1: []}
                 failed = {0: 0, 1: 0}
+                refused = {0: 0, 1: 0}
                 rejected = []
                 for seed in range(args.seeds):
                     rng = np.random.default_rng(1000 * seed + 7)
@@ -88,15 +90,16 @@ def main(argv=None):
                         out = (fresh - cal.offset) @ cal.matrix.T
                         acc[robust].append(float(np.sqrt(np.mean((np.linalg.norm(out, axis=1) - 1) ** 2))) / floor)
                         tms[robust].append(1e3 * t)
+                        refused[robust] += cal.verdict == "refused"
                         if robust:
                             rejected.append(cal.rejected)
 
                 def med(v):
-                    return f"{np.median(v):.3g}" if v else "-"
+                    return f"{np.median(v):.4g}" if v else "-"
 
                 ratio = (f"{np.median(tms[1]) / np.median(tms[0]):.2f}" if tms[0] and tms[1] else "-")
                 print(f"| {kind} | {method} | {100 * frac:g} % | {med(acc[0])} | {med(acc[1])} | {med(tms[0])} | "
-                      f"{med(tms[1])} | {ratio} | {med(rejected)} | {failed[0]} | {failed[1]} |", flush=True)
+                      f"{med(tms[1])} | {ratio} | {med(rejected)} | {failed[0]} + {refused[0]} | {failed[1]} + {refused[1]} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -362,6 +362,12 @@ _force_option = click.option(
     "--force", is_flag=True, default=False,
     help="Write the outputs even when the verdict is refused (the JSON then says \"verdict\": "
          "\"refused\"); the exit status is 3 all the same. Example: --force")
+_robust_option = click.option(
+    "--robust/--no-robust", default=None,
+    help="Robust estimation (README, \"Robustness\"): weigh each reading by its fit (Tukey's "
+         "biweight), so that outliers (a magnet nearby, a bump, zero rows) and readings at the ADC's "
+         "rails get weight 0 (counted as \"rejected\" in the JSON). Default: the method's (off). "
+         "Not for paper, quartic. Example: --robust")
 _require_option = click.option(
     "--require", type=click.Choice(["usable", "good"]), default="usable", show_default=True,
     help="The verdict needed for exit status 0 and written files: usable (the default) or good "
@@ -416,6 +422,7 @@ def cli():
 @_output_unit_option
 @_force_option
 @_require_option
+@_robust_option
 @click.option("--output", "-o", metavar="PARAMS.json", default=None,
               help="Write the calibration (JSON, format version 1) here; written only when the "
                    "calibration succeeds. '-' writes it to standard output (and the summary to "
@@ -436,7 +443,7 @@ def cli():
 @_window_option
 @_min_duration_option
 def calibrate(input, sensor, method, model, columns, units, field, canonical, input_unit, output_unit,
-              force, require, output, header, prefix, static, rate, window, min_duration):
+              force, require, robust, output, header, prefix, static, rate, window, min_duration):
     """Calibrate from the raw readings in INPUT, judge the result and print a summary.
 
     INPUT is a CSV or whitespace-separated text file ('-' reads standard input). Lines starting
@@ -476,7 +483,8 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
         samples, static_note = still_readings(samples, rate, window, min_duration)
     cal = run_calibration(samples, sensor, method, force=force, require=require, model=model, units=units,
                           field=field, canonical=canonical, input_unit=input_unit, output_unit=output_unit,
-                          motion_window=motion_window(samples, rate, window))
+                          motion_window=motion_window(samples, rate, window),
+                          **({} if robust is None else {"robust": robust}))
     files: Dict[str, Union[str, bytes]] = {}
     if output is not None and output != "-":
         files[output] = calibration_json(cal)

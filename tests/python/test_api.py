@@ -52,7 +52,7 @@ def test_module_surface():
         "relative_tolerance", "gradient_tolerance", "step_tolerance", "collapse_ratio", "min_spread",
         "coverage_gap_deg", "coverage_refuse_deg", "planar_ratio", "max_relative_se", "max_reading_se",
         "max_residual", "max_misfit_ratio", "outlier_kurtosis", "motion_window", "motion_threshold",
-        "field_min", "field_max",
+        "field_min", "field_max", "robust", "robust_constant",
     }
     assert trical.MODELS == ("full", "diagonal", "offset", "auto") and trical.DEFAULT_MODEL == "auto"
     assert issubclass(trical.RefusedError, trical.CalibrationError)
@@ -433,7 +433,7 @@ def test_binding_default_settings():
         "max_iterations", "max_backtracks", "relative_tolerance", "gradient_tolerance", "step_tolerance",
         "collapse_ratio", "min_spread", "coverage_gap_deg", "coverage_refuse_deg", "planar_ratio",
         "max_relative_se", "max_reading_se", "max_residual", "max_misfit_ratio", "outlier_kurtosis",
-        "motion_window", "motion_threshold", "field_min", "field_max",
+        "motion_window", "motion_threshold", "field_min", "field_max", "robust", "robust_constant",
     ]
     assert (s["sensor"], s["method"], s["canonical"]) == (1, 0, 0)
     assert (s["lambda"], s["initial_step"], s["armijo_alpha"], s["backtrack_beta"]) == (1.0, 1.0, 0.3, 0.5)
