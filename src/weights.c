@@ -159,7 +159,8 @@ static void concentrate(trical_problem *p, const trical_settings *s, trical_mode
         trical_status st = TRICAL_ERROR_NOT_ELLIPSOID;
         if (s->sensor == TRICAL_SENSOR_MAG || model == TRICAL_MODEL_OFFSET) /* a sphere fit: linear */
             st = trical_ellipsoid_fit(p, model, &next);
-        if (st != TRICAL_OK) { /* an accelerometer, or a kept half that is not an ellipsoid */
+        const int by_gn = st != TRICAL_OK;
+        if (by_gn) { /* an accelerometer, or kept readings that are not an ellipsoid */
             next = *e;
             trical_settings gs = *s;
             gs.model = model;
@@ -170,11 +171,13 @@ static void concentrate(trical_problem *p, const trical_settings *s, trical_mode
         }
         if (st == TRICAL_OK) st = trical_model_estimate(model, &next);
         if (st != TRICAL_OK || !trical_all_finite(&next.H[0][0], 9) || !trical_all_finite(next.v, 3)) break;
-        /* gn's degenerate minimum H -> 0 (NOTES.md) fits any half: not a start. */
+        /* gn's degenerate minimum H -> 0 (NOTES.md) fits any subset: not a start. (The algebraic
+         * fit has none; its first step may rightly scale H by far more: a start whose radius
+         * outliers inflated.) */
         trical_real sv0[3], sv1[3];
         trical_mat3_singular_values(e->H, sv0);
         trical_mat3_singular_values(next.H, sv1);
-        if (!(sv1[0] >= s->collapse_ratio * sv0[0]) || !(sv1[2] * s->collapse_ratio <= sv0[2])) break;
+        if (by_gn && !(sv1[0] >= s->collapse_ratio * sv0[0])) break;
         *e = next;
     }
 }

@@ -1,0 +1,79 @@
+"""Robust estimation through the binding and the CLI (src/weights.c; C tests: tests/c/test_robust.c).
+
+Data: conftest.synthetic's magnetometer (field 48 uT), 1000 readings over the sphere, noise 1 % of
+the field, 5 % of the readings replaced by gross outliers (thirds: zero rows, an HMC5883L overflow
+marker -4096 on one axis, the reading scaled by 3 about the offset). The oracle is the sensor's
+truth: the offset within 1 % of the field (its standard error here is about 0.03 % of the field,
+sigma sqrt(3 / N); 1 % is what a user of a compass needs, and what the plain solver misses).
+"""
+import json
+
+import numpy as np
+import pytest
+
+import trical
+from conftest import run_trical, synthetic
+
+FIELD = 48.0
+
+
+def contaminated(seed=3):
+    y, M, b = synthetic(n=1000, sensor="mag", sigma=0.01, seed=seed)
+    y = y.copy()
+    rng = np.random.default_rng(seed)
+    idx = rng.permutation(len(y))[:50]
+    y[idx[0::3]] = 0.0
+    y[idx[1::3], 0] = -4096.0
+    y[idx[2::3]] = b + 3.0 * (y[idx[2::3]] - b)
+    return y, M, b, len(idx)
+
+
+def test_robust_recovers_the_offset_and_counts_the_rejected():
+    y, M, b, outliers = contaminated()
+    cal = trical.calibrate(y, sensor="mag", method="gn", robust=True)
+    assert cal.verdict != "refused"
+    assert np.linalg.norm(cal.offset - b) < 0.01 * FIELD
+    assert outliers <= cal.rejected <= outliers + 10  # 10: 1 % of the readings
+    assert cal.to_dict()["rejected"] == cal.rejected
+
+
+def test_plain_least_squares_fails_on_the_same_data():
+    y, M, b, _ = contaminated()
+    try:
+        cal = trical.calibrate(y, sensor="mag", method="gn", robust=False, force=True)
+    except trical.CalibrationError:
+        return
+    assert cal.verdict == "refused" or np.linalg.norm(cal.offset - b) > 0.01 * FIELD
+
+
+def test_robust_on_clean_data_rejects_nothing():
+    y, M, b = synthetic(n=1000, sensor="mag", sigma=0.01, seed=4)
+    for method in ("ellipsoid", "gn", "ml"):
+        cal = trical.calibrate(y, sensor="mag", method=method, robust=1)
+        plain = trical.calibrate(y, sensor="mag", method=method)
+        assert cal.rejected == 0 and plain.rejected == 0
+        # within a tenth of the noise per reading (0.01 field) of the plain fit: the two estimators differ by
+        # about a quarter of a standard error, sigma sqrt(3 / N) = 5e-4 field
+        assert np.linalg.norm(cal.offset - plain.offset) < 1e-3 * FIELD
+
+
+def test_robust_settings_are_checked():
+    y, _, _ = synthetic(n=300, sensor="mag", sigma=0.01)
+    with pytest.raises(ValueError):
+        trical.calibrate(y, sensor="mag", method="paper", robust=True)
+    with pytest.raises(ValueError):
+        trical.calibrate(y, sensor="mag", method="gn", robust=2)
+    with pytest.raises(ValueError):
+        trical.calibrate(y, sensor="mag", method="gn", robust=True, robust_constant=1.0)
+
+
+def test_cli_robust(tmp_path):
+    y, _, b, outliers = contaminated()
+    path = tmp_path / "dirty.csv"
+    np.savetxt(path, y, delimiter=",", header="mx,my,mz", comments="")
+    r = run_trical("calibrate", path, "--sensor", "mag", "--method", "gn", "--robust", "--output", tmp_path / "p.json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads((tmp_path / "p.json").read_text())
+    assert outliers <= d["rejected"] <= outliers + 10
+    r = run_trical("calibrate", path, "--sensor", "mag", "--method", "gn", "--no-robust")
+    assert r.returncode == 3, r.stderr
