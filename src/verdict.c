@@ -9,6 +9,9 @@
  * directions point one way (direction_spread < min_spread). The others (coverage of part of
  * the sphere, undetermined when there are fewer than two readings per parameter,
  * not_converged, field_implausible, outliers, clipping, motion) make it usable at best.
+ * With the robust solver (weights.c) the measurements are those of the readings kept
+ * (coverage_measure_kept): outliers then judges what the weights left, and the readings given
+ * weight 0 are counted in `rejected` instead.
  */
 #include "trical_internal.h"
 
