@@ -602,8 +602,9 @@ def _silence_stdout() -> None:
 @_model_option
 @_units_option
 @_force_option
+@_robust_option
 def report(input, sensor, columns, output_dir, method, field, canonical, input_unit, output_unit,
-           descent_samples, dpi, paper_figures, model, units, force):
+           descent_samples, dpi, paper_figures, model, units, force, robust):
     """Calibrate the readings in INPUT and draw what a user needs to judge the result.
 
     \b
@@ -630,7 +631,8 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
         raise CLIError(EXIT_INPUT, f"--output-dir {output_dir}: exists and is not a folder")
     samples = load_samples(input, columns, sensor=sensor)
     cal = run_calibration(samples, sensor, method, force=force, model=model, units=units, field=field,
-                          canonical=canonical, input_unit=input_unit, output_unit=output_unit)
+                          canonical=canonical, input_unit=input_unit, output_unit=output_unit,
+                          **({} if robust is None else {"robust": robust}))
     try:
         rep = report_mod.build_report(samples, cal, sensor=sensor, canonical=canonical,
                                       descent_samples=descent_samples,

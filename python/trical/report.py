@@ -373,8 +373,12 @@ def _residuals_figure(cal, samples, sensor: str) -> Figure:
     ax.set_ylabel("readings per bin")
     ax.legend(fontsize=8)
     kurt = float(cal.metrics.get("residual_kurtosis", float("nan")))
+    # The robust solver (README, "Robustness") gave these readings weight 0: the kurtosis is of the others.
+    rejected = (f"; {cal.rejected} readings rejected (weight 0, in the tails; kurtosis of the others)"
+                if cal.rejected else "")
     fig.suptitle(f"Residuals of the calibration (method {cal.method}, model {cal.model}): kurtosis {kurt:.3g} "
-                 f"(normal noise: 3; a heavy tail means disturbed readings)\n{_source_line(samples)}", fontsize=9.5)
+                 f"(normal noise: 3; a heavy tail means disturbed readings){rejected}\n{_source_line(samples)}",
+                 fontsize=9.5)
     return fig
 
 

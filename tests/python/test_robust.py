@@ -77,3 +77,13 @@ def test_cli_robust(tmp_path):
     assert outliers <= d["rejected"] <= outliers + 10
     r = run_trical("calibrate", path, "--sensor", "mag", "--method", "gn", "--no-robust")
     assert r.returncode == 3, r.stderr
+
+
+def test_report_robust(tmp_path):
+    y, _, _, outliers = contaminated()
+    path = tmp_path / "dirty.csv"
+    np.savetxt(path, y, delimiter=",", header="mx,my,mz", comments="")
+    r = run_trical("report", path, "--sensor", "mag", "--method", "gn", "--robust", "--output-dir", tmp_path / "rep")
+    assert r.returncode == 0, r.stderr
+    d = json.loads((tmp_path / "rep" / "params.json").read_text())
+    assert outliers <= d["rejected"] <= outliers + 10
