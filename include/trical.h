@@ -213,7 +213,9 @@ typedef struct {
     int robust;                     /**< 1: a weight per reading, by iteratively reweighted least squares with Tukey's
                                          biweight on the magnitude residual |M (y - b)| - 1, from a trimmed start;
                                          readings at the ADC rails get weight 0. 0: every reading weighs 1 (0 or 1;
-                                         default 1 for ellipsoid, gn and ml, 0 for paper and quartic, which refuse 1) */
+                                         default 0: 7-23 times the time on clean data, README "Robustness"; paper
+                                         and quartic refuse 1). The trace then holds the last reweighting round's
+                                         solve; iterations and the cap count every round's */
     trical_real robust_constant;    /**< the biweight's cut: weight 0 beyond this many robust standard deviations
                                          (1.4826 times the median |residual|), dimensionless, in [2, 100]; 4.685 gives
                                          95 % efficiency on normal residuals */
