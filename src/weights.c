@@ -35,7 +35,11 @@
  * IRLS. Each round computes sigma at the current estimate, sets the reference to it, and runs
  * the solver from it; it stops when the estimate moved by less than WEIGHTS_SETTLE of its
  * noise, sigma / sqrt(kept), in every entry of H and v (scaled units), or after
- * WEIGHTS_MAX_ROUNDS rounds, or when the iteration cap (summed over the rounds) is spent.
+ * WEIGHTS_MAX_ROUNDS rounds, or when the iteration cap (summed over the rounds) is spent. The
+ * robust scale is the MAD times sqrt(N / (N - p)) (a fit's residuals are shrunk by its p
+ * parameters). With fewer than WEIGHTS_START_MIN readings a parameter (45 for the full model)
+ * there is no robust scale to speak of (measured: 25 clean readings lost 0-6 to their own fit):
+ * the solve is then plain least squares and nothing is rejected.
  */
 #include "trical_internal.h"
 
@@ -44,6 +48,7 @@
 #define WEIGHTS_START_STEPS 5
 /* The start keeps this many quarters of the readings: up to a quarter may be outliers. */
 #define WEIGHTS_START_KEEP 3
+#define WEIGHTS_START_MIN 5
 #define WEIGHTS_MAX_ROUNDS 20
 #define WEIGHTS_SETTLE ((trical_real)0.01)
 /* 1.4826 = 1 / Phi^-1(3/4): the MAD of normal residuals times it is their standard deviation. */
@@ -216,6 +221,9 @@ static trical_real axis_median(const trical_problem *p, int i) {
 }
 
 void trical_weights_start(trical_problem *p, const trical_settings *s, trical_estimate *e) {
+    /* Below WEIGHTS_START_MIN readings a parameter, a 3/4 subset is fitted nearly exactly by
+     * every model and concentration steps chase noise; trical_weights_solve then solves plainly. */
+    if (p->n < (size_t)(WEIGHTS_START_MIN * trical_model_parameters(s->model))) return;
     /* Two starts, the better kept (the smaller median |residual|, the criterion of least median
      * and least trimmed squares): the initial estimate, concentrated in the model; and a sphere
      * about the readings' coordinate-wise median (the algebraic fit needs the origin inside the
@@ -247,6 +255,13 @@ void trical_weights_start(trical_problem *p, const trical_settings *s, trical_es
 trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, const trical_solver *solver,
                                    trical_estimate *e, void *work, size_t work_bytes, trical_trace *trace,
                                    trical_solver_report *report) {
+    /* Too few readings a parameter for a robust scale (the median of a few dozen residuals of a
+     * fit that nearly interpolates them): plain least squares, every reading kept. */
+    if (p->n < (size_t)(WEIGHTS_START_MIN * trical_model_parameters(s->model))) {
+        p->robust_cut = 0;
+        p->kept = p->n;
+        return solver->solve(p, s, e, work, work_bytes, trace, report);
+    }
     /* Residuals below this are rounding (scaled units): noise-free data keep every reading. */
     const trical_real sigma_floor = TRICAL_SQRT(TRICAL_EPS);
     trical_settings rs = *s;
@@ -255,6 +270,10 @@ trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, 
     for (int round = 0; round < WEIGHTS_MAX_ROUNDS && iterations < s->max_iterations; round++) {
         size_t count;
         trical_real sigma = WEIGHTS_MAD_SCALE * median_abs_residual(p, e, &count);
+        /* A fit of p parameters shrinks its N residuals by about sqrt((N - p) / N): undone, so that
+         * a few dozen readings do not look like outliers to their own fit. */
+        const size_t params = (size_t)trical_model_parameters(s->model);
+        if (count > 2 * params) sigma *= TRICAL_SQRT((trical_real)count / (trical_real)(count - params));
         sigma = sigma > sigma_floor ? sigma : sigma_floor;
         const trical_estimate before = *e;
         /* The round runs about the estimate's centre c + s H^-1 v (v = 0 there): the ellipsoid

@@ -1,6 +1,6 @@
 """Robust estimation through the binding and the CLI (src/weights.c; C tests: tests/c/test_robust.c).
 
-Data: conftest.synthetic's magnetometer (field 48 uT), 1000 readings over the sphere, noise 1 % of
+Data (unless a test says otherwise): conftest.synthetic's magnetometer (field 48 uT), 1000 readings over the sphere, noise 1 % of
 the field, 5 % of the readings replaced by gross outliers (thirds: zero rows, an HMC5883L overflow
 marker -4096 on one axis, the reading scaled by 3 about the offset). The oracle is the sensor's
 truth: the offset within 1 % of the field (its standard error here is about 0.03 % of the field,
@@ -87,3 +87,14 @@ def test_report_robust(tmp_path):
     assert r.returncode == 0, r.stderr
     d = json.loads((tmp_path / "rep" / "params.json").read_text())
     assert outliers <= d["rejected"] <= outliers + 10
+
+
+@pytest.mark.parametrize("n", [25, 40, 60])
+def test_few_clean_readings_lose_none(n):
+    # The biweight's cut (4.685 robust standard deviations) is passed by normal noise with probability
+    # 3e-6 a reading: a rejection here is the robust scale shrunk by the fit (before the fix: 0-6 of 25,
+    # 0-6 of 40 readings; weights.c's sqrt(N / (N - p)) and WEIGHTS_START_MIN).
+    for seed in range(10):
+        y, _, _ = synthetic(n=n, sensor="mag", sigma=0.01, seed=seed)
+        cal = trical.calibrate(y, sensor="mag", method="gn", robust=True, force=True)
+        assert cal.rejected == 0, (n, seed)
