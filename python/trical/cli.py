@@ -443,6 +443,12 @@ _force_option = click.option(
     "--force", is_flag=True, default=False,
     help="Write the outputs even when the verdict is refused (the JSON then says \"verdict\": "
          "\"refused\"); the exit status is 3 all the same. Example: --force")
+_robust_option = click.option(
+    "--robust/--no-robust", default=None,
+    help="Robust estimation (README, \"Robustness\"): weigh each reading by its fit (Tukey's "
+         "biweight), so that outliers (a magnet nearby, a bump, zero rows) and readings at the ADC's "
+         "rails get weight 0 (counted as \"rejected\" in the JSON). Default: the method's (off). "
+         "Not for paper, quartic. Example: --robust")
 _require_option = click.option(
     "--require", type=click.Choice(["usable", "good"]), default="usable", show_default=True,
     help="The verdict needed for exit status 0 and written files: usable (the default) or good "
@@ -499,6 +505,7 @@ def cli():
 @_model_option
 @_columns_option
 @_calibration_options
+@_robust_option
 @click.option("--output", "-o", metavar="PARAMS.json", default=None,
               help="Write the calibration (JSON, format version 1) here; written only when the "
                    "calibration succeeds. '-' writes it to standard output (and the summary to "
@@ -519,7 +526,7 @@ def cli():
 @_window_option
 @_min_duration_option
 def calibrate(input, sensor, method, model, columns, units, field, canonical, input_unit, output_unit,
-              force, require, output, header, prefix, static, rate, window, min_duration):
+              force, require, robust, output, header, prefix, static, rate, window, min_duration):
     """Calibrate from the raw readings in INPUT, judge the result and print a summary.
 
     INPUT is a CSV or whitespace-separated text file ('-' reads standard input). Lines starting
@@ -558,7 +565,8 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     # --static: the still intervals' readings, whose motion the detector has judged already
     cal = run_calibration(samples, sensor, method, force=force, require=require, model=model, units=units,
                           field=field, canonical=canonical, input_unit=input_unit, output_unit=output_unit,
-                          motion_window=0 if static else motion_window(samples, rate, window))
+                          motion_window=0 if static else motion_window(samples, rate, window),
+                          **({} if robust is None else {"robust": robust}))
     files: Dict[str, Union[str, bytes]] = {}
     if output is not None and output != "-":
         files[output] = calibration_json(cal)
@@ -684,8 +692,9 @@ def _silence_stdout() -> None:
 @_model_option
 @_units_option
 @_force_option
+@_robust_option
 def report(input, sensor, columns, output_dir, method, field, canonical, input_unit, output_unit,
-           descent_samples, dpi, paper_figures, model, units, force):
+           descent_samples, dpi, paper_figures, model, units, force, robust):
     """Calibrate the readings in INPUT and draw what a user needs to judge the result.
 
     \b
@@ -713,7 +722,8 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
     samples = load_samples(input, columns, sensor=sensor)
     cal = run_calibration(samples, sensor, method, force=force, model=model, units=units, field=field,
                           canonical=canonical, input_unit=input_unit, output_unit=output_unit,
-                          motion_window=motion_window(samples, None, 0.5))
+                          motion_window=motion_window(samples, None, 0.5),
+                          **({} if robust is None else {"robust": robust}))
     try:
         rep = report_mod.build_report(samples, cal, sensor=sensor, canonical=canonical,
                                       descent_samples=descent_samples,
