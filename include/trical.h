@@ -291,6 +291,10 @@ typedef struct {
     size_t clipped;                   /**< readings at an axis' extreme value where they pile up (0: none) */
     size_t rejected;                  /**< readings given zero weight by the robust solver (0: every reading was used);
                                            robust, coverage and the residuals' statistics are over the others */
+    trical_real robust_cut;           /**< robust: weight 0 where |M (y - b)| - 1 is beyond this (dimensionless; 0:
+                                           not robust); trical_rejected() marks those readings */
+    trical_real rail_value[3][2];     /**< each axis' rails (lowest, highest reading) where readings pile up, input
+                                           units; INFINITY where there is none */
 } trical_result;
 
 /**
@@ -335,6 +339,14 @@ const char *trical_method_name(trical_method method);
 
 /** Parse a method name; returns TRICAL_OK or TRICAL_ERROR_INVALID_SETTINGS. */
 trical_status trical_method_from_name(const char *name, trical_method *method);
+
+/**
+ * Marks the readings the robust solver gave zero weight (robust_cut > 0; else none): rejected[k] = 1
+ * for reading k at a rail of the calibration (rail_value) or whose |M (y - b)| - 1 lies beyond
+ * robust_cut, else 0. n readings, row-major; rejected holds n bytes.
+ */
+void trical_rejected(const trical_result *calibration, const trical_real *samples, size_t n,
+                     unsigned char *rejected);
 
 /** The contract name of a model ("full", "diagonal", "offset", "auto"), or NULL when out of range. */
 const char *trical_model_name(trical_model model);

@@ -122,6 +122,7 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
     else
         st = solver->solve(p, &s, &e, workspace, workspace_bytes, trace, &report);
     r->rejected = p->n - wp.kept;
+    r->robust_cut = s.robust ? wp.robust_cut : 0;
     r->iterations = report.iterations;
     r->converged = report.converged;
     r->stop_reason = report.stop_reason;
@@ -203,6 +204,10 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     result->scale = p.scale;
     memcpy(result->center, p.center, sizeof p.center);
     result->clipped = trical_clipping_rails(&p, p.rail); /* the rails robust weights exclude */
+    for (int i = 0; i < 3; i++) {
+        result->rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
+        result->rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
+    }
     if (s.sensor == TRICAL_SENSOR_ACCEL) result->motion = trical_static_log_motion(samples, n, s.motion_window, p.center);
 
     /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is

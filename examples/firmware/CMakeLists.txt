@@ -56,9 +56,9 @@ elseif(EXAMPLE_BOARD STREQUAL "microbit")
   set(BOARD_FLASH_SIZE 256K)
   set(BOARD_RAM_ORIGIN 0x20000000)
   set(BOARD_RAM_SIZE 16K)
-  # 4 KB of stack: the path needs 2.2 KB, and room to grow. The reading buffer of 1000 readings
-  # (12 KB) would not fit beside it, so the budgets run 100 and 300 readings here.
-  set(BOARD_STACK_SIZE 0x1000)
+  # 6 KB of stack: the path with the verdict needs 3.7 KB, the example's printing more. The reading
+  # buffer of 1000 readings (12 KB) would not fit beside it, so the budgets run 100 and 300 here.
+  set(BOARD_STACK_SIZE 0x1800)
   set(board_budgets "100;300")
 else()
   message(FATAL_ERROR "EXAMPLE_BOARD must be host, mps2-an386 or microbit, not '${EXAMPLE_BOARD}'")

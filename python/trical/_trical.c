@@ -354,6 +354,8 @@ static PyObject *result_to_dict(const trical_result *r, trical_status status, co
         put(d, "planar_normal", tuple_of_reals(r->planar_normal, 3)) < 0 ||
         put(d, "clipped", PyLong_FromSize_t(r->clipped)) < 0 ||
         put(d, "rejected", PyLong_FromSize_t(r->rejected)) < 0 ||
+        put(d, "robust_cut", PyFloat_FromDouble((double)r->robust_cut)) < 0 ||
+        put(d, "rail_value", tuple_of_reals(&r->rail_value[0][0], 6)) < 0 ||
         put(d, "status", PyLong_FromLong((long)status)) < 0 || put(d, "settings", settings_to_dict(s)) < 0)
         goto fail;
     size_t length = trace ? trace->length : 0;
@@ -581,6 +583,60 @@ static PyObject *py_workspace_size(PyObject *self, PyObject *args) {
         return NULL;
     }
     return PyLong_FromSize_t(trical_workspace_size((size_t)n, (trical_method)method));
+}
+
+PyDoc_STRVAR(rejected_doc, "rejected(samples, matrix, offset, robust_cut, rail_value) -> bytes: trical_rejected()\n"
+                            "for a calibration given by its row-major matrix (9), offset (3), robust_cut and rail\n"
+                            "values (6, axis by axis: lowest, highest); one byte (1: rejected) per row of samples,\n"
+                            "a C-contiguous (N, 3) buffer of doubles.");
+
+static PyObject *py_rejected(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *samples_obj, *matrix_obj, *offset_obj, *rails_obj;
+    double cut;
+    if (!PyArg_ParseTuple(args, "OOOdO:rejected", &samples_obj, &matrix_obj, &offset_obj, &cut, &rails_obj)) return NULL;
+    trical_result r;
+    memset(&r, 0, sizeof r);
+    r.robust_cut = cut;
+    PyObject *objs[3] = {matrix_obj, offset_obj, rails_obj};
+    trical_real *dst[3] = {&r.matrix[0][0], r.offset, &r.rail_value[0][0]};
+    const Py_ssize_t len[3] = {9, 3, 6};
+    for (int a = 0; a < 3; a++) {
+        PyObject *seq = PySequence_Fast(objs[a], "matrix, offset and rail_value must be sequences of numbers");
+        if (!seq) return NULL;
+        if (PySequence_Fast_GET_SIZE(seq) != len[a]) {
+            Py_DECREF(seq);
+            return PyErr_Format(PyExc_ValueError, "expected %zd numbers", len[a]);
+        }
+        for (Py_ssize_t i = 0; i < len[a]; i++) {
+            dst[a][i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(seq, i));
+            if (PyErr_Occurred()) {
+                Py_DECREF(seq);
+                return NULL;
+            }
+        }
+        Py_DECREF(seq);
+    }
+    Py_buffer view;
+    if (PyObject_GetBuffer(samples_obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+    if (!native_double_format(view.format) || view.ndim != 2 || view.shape[1] != 3) {
+        PyBuffer_Release(&view);
+        PyErr_SetString(PyExc_ValueError, "samples must be a C-contiguous (N, 3) buffer of doubles");
+        return NULL;
+    }
+    PyObject *out = PyBytes_FromStringAndSize(NULL, view.shape[0]);
+    if (out) {
+        /* row by row through an aligned copy: a misaligned view is read safely */
+        const char *base = view.buf;
+        unsigned char *mask = (unsigned char *)PyBytes_AS_STRING(out);
+        for (Py_ssize_t k = 0; k < view.shape[0]; k++) {
+            trical_real y[3];
+            memcpy(y, base + 3 * sizeof(double) * (size_t)k, sizeof y);
+            trical_rejected(&r, y, 1, mask + k);
+        }
+    }
+    PyBuffer_Release(&view);
+    return out;
 }
 
 PyDoc_STRVAR(method_available_doc, "method_available(method) -> bool: the method's solver is in this build "
@@ -1106,6 +1162,7 @@ static PyMethodDef methods[] = {
     {"stop_reason_name", py_stop_reason_name, METH_O, stop_reason_name_doc},
     {"model_name", py_model_name, METH_O, model_name_doc},
     {"method_available", py_method_available, METH_O, method_available_doc},
+    {"rejected", py_rejected, METH_VARARGS, rejected_doc},
     {"coverage_cells", py_coverage_cells, METH_O, coverage_cells_doc},
     {"stream_init", py_stream_init, METH_O, stream_init_doc},
     {"stream_add", py_stream_add, METH_VARARGS, stream_add_doc},

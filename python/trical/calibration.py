@@ -509,6 +509,8 @@ def _result(r: Dict[str, Any], sensor: str, canonical: str, field: float, input_
             "missing": _missing_words(r),
         }),
         "rejected": int(r["rejected"]),
+        "robust_cut": float(r["robust_cut"]),
+        "rail_value": tuple(float(x) for x in r["rail_value"]),
         "clipped": int(r["clipped"]),
     })
 
@@ -595,6 +597,10 @@ class Calibration:
         fraction, cells, cells_hit, gap_deg, gap_direction, missing (words or None).
     rejected, clipped : int
         Readings given zero weight (0: all were used); readings at an axis' extreme value.
+    robust_cut, rail_value
+        What the robust solver rejected: |M (raw - b)| - 1 beyond robust_cut (0: not robust), and
+        readings at the rails (6 values, axis by axis: lowest, highest; inf: none); see
+        :meth:`rejected_mask`. Not written to the parameters file.
     """
 
     sensor: str
@@ -627,6 +633,8 @@ class Calibration:
     coverage: Optional[Mapping[str, Any]] = None
     rejected: int = 0
     clipped: int = 0
+    robust_cut: float = 0.0
+    rail_value: Optional[Tuple[float, ...]] = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -757,6 +765,14 @@ class Calibration:
             out[:, i] = m[i, 0] * d[:, 0] + m[i, 1] * d[:, 1] + m[i, 2] * d[:, 2]
         out *= self.field
         return out
+
+    def rejected_mask(self, raw: Any) -> np.ndarray:
+        """A boolean (N,) array: True for the readings of raw the robust solver gave zero weight
+        (C: trical_rejected); all False when it was not robust."""
+        y = _as_readings(raw, "raw")
+        rails = self.rail_value if self.rail_value is not None else (math.inf,) * 6
+        mask = _trical.rejected(y, self.matrix.ravel().tolist(), self.offset.tolist(), self.robust_cut, rails)
+        return np.frombuffer(mask, dtype=np.uint8).astype(bool)
 
     # ---------------------------------------------------------------- JSON, v1
 

@@ -289,11 +289,15 @@ def _projections_figure(cal, samples, sensor: str) -> Figure:
         (f"after: calibrated / field (field = {float(cal.field):g})",
          after, _AFTER, lambda n: f"{n} calibrated / field"),
     )
+    rejected = np.flatnonzero(cal.rejected_mask(y))  # the robust solver's weight-0 readings, marked
     for r, (title, pts, color, label) in enumerate(rows):
         for c, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
             ax = axes[r, c]
             ax.plot(pts[idx, i], pts[idx, j], ".", ms=1.5, color=color, alpha=0.5,
                     label="readings")
+            if rejected.size:
+                ax.plot(pts[rejected, i], pts[rejected, j], "x", ms=3, color="#d62728",
+                        label=f"rejected ({rejected.size})")
             ax.plot(np.cos(theta), np.sin(theta), "k-", lw=0.9, label="unit circle")
             ax.set_xlim(-lim, lim)
             ax.set_ylim(-lim, lim)
@@ -360,16 +364,19 @@ def _residuals_figure(cal, samples, sensor: str) -> Figure:
     """Histogram of |calibrated| / field - 1 against the normal of the same RMS (log scale):
     outliers show as a heavy tail."""
     r = np.linalg.norm(np.asarray(cal.apply(samples.data), dtype=float), axis=1) / float(cal.field) - 1
-    rms = float(np.sqrt(np.mean(r * r)))
+    out = cal.rejected_mask(samples.data)  # what the robust solver gave weight 0 (C: trical_rejected)
+    rms = float(np.sqrt(np.mean(r[~out] ** 2))) if (~out).any() else 0.0
     fig = Figure(figsize=(9, 5), layout="constrained")
     ax = fig.subplots()
     lim = max(6 * rms, float(np.abs(r).max()), 1e-9)  # noise-free data: a narrow, not empty, range
     bins = np.linspace(-lim, lim, 121)
-    ax.hist(100 * r, bins=100 * bins, color=_AFTER, alpha=0.8, label="readings")
+    ax.hist(100 * r[~out], bins=100 * bins, color=_AFTER, alpha=0.8, label="readings")
+    if out.any():
+        ax.hist(100 * r[out], bins=100 * bins, color="#d62728", alpha=0.8, label=f"rejected ({int(out.sum())})")
     x = np.linspace(-lim, lim, 400)
     width = bins[1] - bins[0]
     if rms > 0:
-        ax.plot(100 * x, r.size * width * np.exp(-0.5 * (x / rms) ** 2) / (rms * np.sqrt(2 * np.pi)), "k-",
+        ax.plot(100 * x, int((~out).sum()) * width * np.exp(-0.5 * (x / rms) ** 2) / (rms * np.sqrt(2 * np.pi)), "k-",
                 lw=1, label=f"normal, RMS {100 * rms:.3g} %")
     ax.set_yscale("log")
     ax.set_ylim(bottom=0.5)

@@ -98,3 +98,19 @@ def test_few_clean_readings_lose_none(n):
         y, _, _ = synthetic(n=n, sensor="mag", sigma=0.01, seed=seed)
         cal = trical.calibrate(y, sensor="mag", method="gn", robust=True, force=True)
         assert cal.rejected == 0, (n, seed)
+
+
+def test_rejected_readings_are_marked():
+    """Calibration.rejected_mask (C: trical_rejected) marks exactly the readings the robust solver
+    gave weight 0: as many as `rejected`, and on 5 % of readings scaled 3x (gross outliers) every
+    one of them; the report's figures draw them."""
+    rng = np.random.default_rng(5)
+    n = rng.standard_normal((2000, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    y = n * 300 + [100, 50, -20] + rng.standard_normal((2000, 3)) * 3
+    idx = rng.choice(2000, 100, replace=False)
+    y[idx] *= 3
+    cal = trical.calibrate(y, sensor="mag", robust=True)
+    mask = cal.rejected_mask(y)
+    assert mask.sum() == cal.rejected and set(np.flatnonzero(mask)) >= set(idx.tolist())
+    assert not trical.calibrate(y, sensor="mag", robust=False, force=True).rejected_mask(y).any()
