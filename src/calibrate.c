@@ -87,65 +87,66 @@ static trical_status check_settings(const trical_settings *s) {
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }
 
-/* One model: start, solve, unscale, judge. TRICAL_ERROR_REFUSED when a refusing reason applies.
- * full_rms: the full model's residual RMS when AUTO tried it first (0: none). */
-static trical_status calibrate_model(const trical_problem *p, const trical_settings *settings, trical_model model,
-                                     trical_real full_rms, void *workspace, size_t workspace_bytes,
-                                     trical_trace *trace, trical_result *r) {
-    trical_settings s = *settings;
-    s.model = model;
-    r->model = model;
-    /* Initial estimate (paper sec. III), in the model's subspace (model.c). */
-    trical_estimate e;
-    trical_estimate_identity(&e);
+/* One model's estimate: the initial estimate (paper sec. III) in the model's subspace (model.c),
+ * then the solver (robust: weights.c, on p, whose weights it leaves at the solution). Not
+ * inlined, like judge_model(): each has its own stack frame, live only while it runs. */
+static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical_settings *s, void *workspace,
+                                                 size_t workspace_bytes, trical_trace *trace, trical_estimate *e,
+                                                 trical_real sv_start[3], trical_solver_report *report,
+                                                 trical_result *r) {
+    p->robust_cut = 0; /* weights off: a larger model tried before may have left its own */
+    p->kept = p->n;
+    r->model = p->model;
     r->initial_estimate = TRICAL_INIT_IDENTITY;
-    if (s.sensor == TRICAL_SENSOR_MAG) {
-        trical_estimate fit;
-        const int ok = trical_ellipsoid_fit(p, model, &fit) == TRICAL_OK;
-        if (ok) e = fit;
-        r->initial_estimate = ok ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_SPHERE;
-    }
-    trical_status st = trical_model_estimate(model, &e);
+    if (s->sensor == TRICAL_SENSOR_MAG)
+        r->initial_estimate = trical_ellipsoid_fit(p, p->model, e) == TRICAL_OK ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_SPHERE;
+    if (r->initial_estimate != TRICAL_INIT_ELLIPSOID) trical_estimate_identity(e);
+    trical_status st = trical_model_estimate(p->model, e);
     if (st != TRICAL_OK) return st;
-    /* Robust (weights.c): the solver runs on a copy of the problem that weighs its readings. */
-    trical_problem wp = *p;
-    if (s.robust) trical_weights_start(&wp, &s, &e);
-    trical_real sv_start[3], sv[3];
-    trical_mat3_singular_values(e.H, sv_start);
+    if (s->robust) trical_weights_start(p, s, e);
+    trical_mat3_singular_values(e->H, sv_start);
 
-    trical_solver_report report;
-    memset(&report, 0, sizeof report);
-    report.stop_reason = TRICAL_STOP_CLOSED_FORM;
-    const trical_solver *solver = trical_solver_find(s.method);
-    if (s.robust)
-        st = trical_weights_solve(&wp, &s, solver, &e, workspace, workspace_bytes, trace, &report);
+    memset(report, 0, sizeof *report);
+    report->stop_reason = TRICAL_STOP_CLOSED_FORM;
+    const trical_solver *solver = trical_solver_find(s->method);
+    if (s->robust)
+        st = trical_weights_solve(p, s, solver, e, workspace, workspace_bytes, trace, report);
     else
-        st = solver->solve(p, &s, &e, workspace, workspace_bytes, trace, &report);
-    r->rejected = p->n - wp.kept;
-    r->robust_cut = s.robust ? wp.robust_cut : 0;
-    r->iterations = report.iterations;
-    r->converged = report.converged;
-    r->stop_reason = report.stop_reason;
-    r->final_cost = report.final_cost;
+        st = solver->solve(p, s, e, workspace, workspace_bytes, trace, report);
+    r->rejected = p->n - p->kept;
+    r->robust_cut = s->robust ? p->robust_cut : 0;
+    r->iterations = report->iterations;
+    r->converged = report->converged;
+    r->stop_reason = report->stop_reason;
+    r->final_cost = report->final_cost;
     if (st != TRICAL_OK) return st;
-    if (report.stop_reason == TRICAL_STOP_CANCELLED) return TRICAL_ERROR_CANCELLED;
-    if (!trical_all_finite(&e.H[0][0], 9) || !trical_all_finite(e.v, 3)) return TRICAL_ERROR_NUMERICAL;
-    const trical_estimate solved = e;
-    st = trical_estimate_symmetrize(&e); /* the gauge the uncertainty is measured in */
-    if (st != TRICAL_OK) return st;
-    if (memcmp(&solved, &e, sizeof e) != 0) report.has_normal = 0; /* gn's J^T J was at another H */
+    if (report->stop_reason == TRICAL_STOP_CANCELLED) return TRICAL_ERROR_CANCELLED;
+    if (!trical_all_finite(&e->H[0][0], 9) || !trical_all_finite(e->v, 3)) return TRICAL_ERROR_NUMERICAL;
+    const int symmetric = trical_mat3_is_spd(e->H);
+    st = trical_estimate_symmetrize(e); /* the gauge the uncertainty is measured in */
+    if (!symmetric) report->has_normal = 0; /* gn's J^T J was at another H */
+    return st;
+}
 
+/* One model's judgment: unscale to the canonical form, coverage, uncertainty, verdict.
+ * full_rms: the full model's residual RMS when AUTO tried it first (0: none).
+ * TRICAL_ERROR_REFUSED when a refusing reason applies. */
+static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const trical_settings *s,
+                                                 const trical_estimate *e, const trical_real sv_start[3],
+                                                 trical_solver_report *report, trical_real full_rms,
+                                                 trical_result *r) {
     /* The degenerate minima (NOTES.md): H shrinks toward 0 (J, F), or grows (ml). */
-    trical_mat3_singular_values(e.H, sv); /* M = R H / s has the same condition number */
+    trical_real sv[3];
+    trical_mat3_singular_values(e->H, sv); /* M = R H / s has the same condition number */
     r->singular_ratio = sv[0] / sv_start[0];
     r->growth_ratio = sv[2] / sv_start[2];
     r->condition_number = sv[2] / sv[0];
     r->field_magnitude = p->scale * (1 / sv[0] + 1 / sv[1] + 1 / sv[2]) / 3;
 
-    st = trical_problem_unscale(p, &e, s.canonical, r->matrix, r->offset);
+    trical_status st = trical_problem_unscale(p, e, s->canonical, r->matrix, r->offset);
     if (st != TRICAL_OK) return st;
     trical_coverage c;
-    trical_coverage_measure_kept(&wp, r->matrix, r->offset, &c); /* every reading when not robust */
+    trical_coverage_measure_kept(p, r->matrix, r->offset, &c); /* every reading when not robust */
     r->direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
     r->misfit_ratio = full_rms > 0 ? c.residual_rms / full_rms : 1;
     r->magnitude_rms_after = r->residual_rms = c.residual_rms;
@@ -158,8 +159,9 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
     memcpy(r->planar_normal, c.planar_normal, sizeof c.planar_normal);
 
     r->relative_se = r->reading_se = (trical_real)INFINITY;
-    if (trical_uncertainty(&wp, &e, model, s.canonical, report.normal, report.has_normal, report.normal_cost,
-                           r->uncertainty_matrix, r->uncertainty_offset) == TRICAL_OK) {
+    if (!report->has_normal) report->normal_cost = trical_gn_normal(p, e, report->normal); /* not from gn */
+    if (trical_uncertainty(p, e, p->model, s->canonical, report->normal, report->normal_cost, r->uncertainty_matrix,
+                           r->uncertainty_offset) == TRICAL_OK) {
         trical_real m2 = 0, se2 = 0, b_se = 0;
         for (int i = 0; i < 3; i++) {
             for (int j = 0; j < 3; j++) {
@@ -172,8 +174,28 @@ static trical_status calibrate_model(const trical_problem *p, const trical_setti
         r->relative_se = m_rel > b_rel ? m_rel : b_rel;
         r->reading_se = r->relative_se * TRICAL_SQRT((trical_real)p->n);
     }
-    trical_verdict_judge(&s, p, r);
+    trical_verdict_judge(s, p, r);
     return r->verdict == TRICAL_VERDICT_REFUSED ? TRICAL_ERROR_REFUSED : TRICAL_OK;
+}
+
+/* One model (p->model): estimate, then judgment. */
+static trical_status calibrate_model(trical_problem *p, const trical_settings *s, trical_real full_rms,
+                                     void *workspace, size_t workspace_bytes, trical_trace *trace,
+                                     trical_result *r) {
+    trical_estimate e;
+    trical_real sv_start[3];
+    trical_solver_report report;
+    const trical_status st = solve_model(p, s, workspace, workspace_bytes, trace, &e, sv_start, &report, r);
+    if (st != TRICAL_OK) return st;
+    return judge_model(p, s, &e, sv_start, &report, full_rms, r);
+}
+
+/* settings NULL: the defaults, in a frame of their own (the settings are not copied otherwise). */
+static TRICAL_NOINLINE trical_status calibrate_defaults(const trical_real *samples, size_t n, void *workspace,
+                                                        size_t workspace_bytes, trical_trace *trace,
+                                                        trical_result *result) {
+    const trical_settings defaults = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
+    return trical_calibrate(samples, n, &defaults, workspace, workspace_bytes, trace, result);
 }
 
 trical_status trical_calibrate(const trical_real *samples, size_t n, const trical_settings *settings,
@@ -183,14 +205,15 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     memset(result, 0, sizeof *result);
     result->verdict = TRICAL_VERDICT_REFUSED; /* a result that failed never reads good */
     if (trace) trace->length = 0;
-    trical_settings s = settings ? *settings : trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
-    trical_status st = check_settings(&s);
+    if (!settings) return calibrate_defaults(samples, n, workspace, workspace_bytes, trace, result);
+    const trical_settings *s = settings; /* not copied: the stack of a microcontroller is small */
+    trical_status st = check_settings(s);
     if (st != TRICAL_OK) return st;
-    result->method = s.method;
-    result->canonical = s.canonical;
+    result->method = s->method;
+    result->canonical = s->canonical;
     result->samples = n;
     if (n < TRICAL_MIN_SAMPLES) return TRICAL_ERROR_TOO_FEW_SAMPLES;
-    size_t need = trical_workspace_size(n, s.method);
+    size_t need = trical_workspace_size(n, s->method);
     if (need == SIZE_MAX) return TRICAL_ERROR_WORKSPACE_TOO_SMALL; /* no buffer holds SIZE_MAX bytes */
     if (need > 0) {
         if (!workspace) return TRICAL_ERROR_NULL_ARGUMENT;
@@ -208,7 +231,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
         result->rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
         result->rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
     }
-    if (s.sensor == TRICAL_SENSOR_ACCEL) result->motion = trical_static_log_motion(samples, n, s.motion_window, p.center);
+    if (s->sensor == TRICAL_SENSOR_ACCEL) result->motion = trical_static_log_motion(samples, n, s->motion_window, p.center);
 
     /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is
      * tried when a model is undetermined, planar or collapsed, or its solver failed. */
@@ -218,9 +241,9 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     const unsigned undetermined = TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED | TRICAL_REASON_PLANAR;
     trical_real full_rms = 0;
     unsigned refused_before = 0;
-    for (trical_model model = s.model == TRICAL_MODEL_AUTO ? TRICAL_MODEL_FULL : s.model;;
-         model = (trical_model)(model + 1)) {
-        st = calibrate_model(&p, &s, model, full_rms, workspace, workspace_bytes, trace, result);
+    const int automatic = s->model == TRICAL_MODEL_AUTO;
+    for (p.model = automatic ? TRICAL_MODEL_FULL : s->model;; p.model = (trical_model)(p.model + 1)) {
+        st = calibrate_model(&p, s, full_rms, workspace, workspace_bytes, trace, result);
         const int failed = st == TRICAL_ERROR_SINGULAR || st == TRICAL_ERROR_NUMERICAL ||
                            st == TRICAL_ERROR_NOT_ELLIPSOID ||
                            (st == TRICAL_ERROR_REFUSED && (result->refusing & undetermined));
@@ -228,8 +251,8 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
             result->reasons |= refused_before;
             result->refusing |= refused_before;
         }
-        if (s.model != TRICAL_MODEL_AUTO || model == TRICAL_MODEL_OFFSET || !failed) return st;
-        if (model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
+        if (!automatic || p.model == TRICAL_MODEL_OFFSET || !failed) return st;
+        if (p.model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
             !(result->refusing & TRICAL_REASON_COLLAPSED))
             full_rms = result->residual_rms;
         if (st == TRICAL_ERROR_REFUSED) refused_before |= result->refusing & TRICAL_REASON_PLANAR;

@@ -35,7 +35,7 @@ void trical_descent(const trical_problem *p, const trical_settings *s, trical_co
     trical_real *g = work, *x_trial = work + m, *g_trial = work + 2 * m;
     const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
     trical_real J = cost(p, s->lambda, x, x + 12, g);
-    trical_model_project_gradient(s->model, g); /* the matrix moves within the model (model.c) */
+    trical_model_project_gradient(p->model, g); /* the matrix moves within the model (model.c) */
     trical_real t = s->initial_step;
     if (trace) trace->length = 0;
     record(p, s, other, x, J, trace);
@@ -55,7 +55,7 @@ void trical_descent(const trical_problem *p, const trical_settings *s, trical_co
         for (int b = 0; b <= s->max_backtracks; b++) {
             for (size_t i = 0; i < m; i++) x_trial[i] = x[i] - t * g[i];
             J_trial = cost(p, s->lambda, x_trial, x_trial + 12, g_trial);
-            trical_model_project_gradient(s->model, g_trial);
+            trical_model_project_gradient(p->model, g_trial);
             if (J_trial <= J - s->armijo_alpha * t * g2) {
                 accepted = 1;
                 break;

@@ -13,6 +13,8 @@
  */
 #include "trical_internal.h"
 
+#include <string.h>
+
 /* The normal equations of the fit need only the 34 distinct sums of the monomials of z of
  * degree 1 to 4 (3 + 6 + 10 + 15), not the 54 products of its 9x9 matrix and right-hand side.
  * Solved for the row d = [x^2, y^2, w^2, xy, xw, yw, x, y, w] of a reading (the cross and linear
@@ -28,17 +30,17 @@ enum {
     MOMENTS
 };
 
-/* The monomial of d_i d_j and that of d_i. */
-static const unsigned char normal_moment[TRICAL_NORMAL_P][TRICAL_NORMAL_P] = {
-    {M_XXXX, M_XXYY, M_XXWW, M_XXXY, M_XXXW, M_XXYW, M_XXX, M_XXY, M_XXW},
-    {M_XXYY, M_YYYY, M_YYWW, M_XYYY, M_XYYW, M_YYYW, M_XYY, M_YYY, M_YYW},
-    {M_XXWW, M_YYWW, M_WWWW, M_XYWW, M_XWWW, M_YWWW, M_XWW, M_YWW, M_WWW},
-    {M_XXXY, M_XYYY, M_XYWW, M_XXYY, M_XXYW, M_XYYW, M_XXY, M_XYY, M_XYW},
-    {M_XXXW, M_XYYW, M_XWWW, M_XXYW, M_XXWW, M_XYWW, M_XXW, M_XYW, M_XWW},
-    {M_XXYW, M_YYYW, M_YWWW, M_XYYW, M_XYWW, M_YYWW, M_XYW, M_YYW, M_YWW},
-    {M_XXX, M_XYY, M_XWW, M_XXY, M_XXW, M_XYW, M_XX, M_XY, M_XW},
-    {M_XXY, M_YYY, M_YWW, M_XYY, M_XYW, M_YYW, M_XY, M_YY, M_YW},
-    {M_XXW, M_YYW, M_WWW, M_XYW, M_XWW, M_YWW, M_XW, M_YW, M_WW},
+/* The monomial of d_i d_j (upper triangle, row by row: trical_tri) and that of d_i. */
+static const unsigned char normal_moment[TRICAL_NORMAL_TRI] = {
+    M_XXXX, M_XXYY, M_XXWW, M_XXXY, M_XXXW, M_XXYW, M_XXX, M_XXY, M_XXW,
+            M_YYYY, M_YYWW, M_XYYY, M_XYYW, M_YYYW, M_XYY, M_YYY, M_YYW,
+                    M_WWWW, M_XYWW, M_XWWW, M_YWWW, M_XWW, M_YWW, M_WWW,
+                            M_XXYY, M_XXYW, M_XYYW, M_XXY, M_XYY, M_XYW,
+                                    M_XXWW, M_XYWW, M_XXW, M_XYW, M_XWW,
+                                            M_YYWW, M_XYW, M_YYW, M_YWW,
+                                                    M_XX,  M_XY,  M_XW,
+                                                           M_YY,  M_YW,
+                                                                  M_WW,
 };
 static const unsigned char rhs_moment[TRICAL_NORMAL_P] = {M_XX, M_YY, M_WW, M_XY, M_XW, M_YW, M_X, M_Y, M_W};
 
@@ -48,9 +50,9 @@ static const unsigned char rhs_moment[TRICAL_NORMAL_P] = {M_XX, M_YY, M_WW, M_XY
  * instructions on a microcontroller than the 54 products it replaces. weighted (weights.c, a
  * constant in each caller): each reading's moments times its weight, valid^2 (the weighted least
  * squares min sum w_k (d_k^T q - 1)^2). */
-TRICAL_PASS_BODY void moment_body(const trical_problem *p, trical_real sum[MOMENTS], int weighted) {
+TRICAL_PASS_BODY void moment_body(const trical_problem *p, trical_real m[MOMENTS][TRICAL_LANES], int weighted) {
     enum { L = TRICAL_LANES };
-    trical_real m[MOMENTS][L] = {{0}};
+    memset(m, 0, sizeof(trical_real) * MOMENTS * L);
     for (size_t k0 = 0; k0 < p->n; k0 += L) {
         trical_real z[3][L], valid[L];
         trical_problem_block(p, k0, z, valid);
@@ -68,27 +70,35 @@ TRICAL_PASS_BODY void moment_body(const trical_problem *p, trical_real sum[MOMEN
 #undef M
         }
     }
-    for (int i = 0; i < MOMENTS; i++) sum[i] = trical_lanes_sum(m[i]);
+    for (int i = 0; i < MOMENTS; i++) m[i][0] = trical_lanes_sum(m[i]); /* the sums, in lane 0 */
 }
 
-TRICAL_PASS static void moment_sums(const trical_problem *p, trical_real sum[MOMENTS]) { moment_body(p, sum, 0); }
-
-TRICAL_PASS static void moment_sums_weighted(const trical_problem *p, trical_real sum[MOMENTS]) {
-    moment_body(p, sum, 1);
+TRICAL_PASS static void moment_sums(const trical_problem *p, trical_real m[MOMENTS][TRICAL_LANES]) {
+    moment_body(p, m, 0);
 }
 
-trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, trical_estimate *e) {
-    trical_real m[MOMENTS];
+TRICAL_PASS static void moment_sums_weighted(const trical_problem *p, trical_real m[MOMENTS][TRICAL_LANES]) {
+    moment_body(p, m, 1);
+}
+
+/* The quadric's coefficients q: the model's least squares over the moments. Out of line, so
+ * that the moments and the normal equations are off the stack for the rest of the fit. */
+static TRICAL_NOINLINE trical_status ellipsoid_quadric(const trical_problem *p, trical_model model,
+                                                      trical_real q[TRICAL_NORMAL_P]) {
+    trical_real m[MOMENTS][TRICAL_LANES]; /* lanes, then the sums in m[.][0] */
     if (p->robust_cut > 0)
         moment_sums_weighted(p, m);
     else
         moment_sums(p, m);
-    trical_real N[TRICAL_NORMAL_P * TRICAL_NORMAL_P], rhs[TRICAL_NORMAL_P], q[TRICAL_NORMAL_P];
-    for (int i = 0; i < TRICAL_NORMAL_P; i++) {
-        rhs[i] = m[rhs_moment[i]];
-        for (int j = 0; j < TRICAL_NORMAL_P; j++) N[TRICAL_NORMAL_P * i + j] = m[normal_moment[i][j]];
-    }
-    if (trical_model_solve(model, N, rhs, q) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT; /* model.c */
+    trical_real N[TRICAL_NORMAL_TRI];
+    for (int i = 0; i < TRICAL_NORMAL_P; i++) q[i] = m[rhs_moment[i]][0]; /* the right-hand side, solved in place */
+    for (int t = 0; t < TRICAL_NORMAL_TRI; t++) N[t] = m[normal_moment[t]][0];
+    return trical_model_solve(model, N, q, q); /* model.c */
+}
+
+trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, trical_estimate *e) {
+    trical_real q[TRICAL_NORMAL_P];
+    if (ellipsoid_quadric(p, model, q) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
     for (int i = 3; i < TRICAL_NORMAL_P; i++) q[i] *= (trical_real)0.5; /* the 2 of 2xy, ..., 2w */
 
     trical_real A[3][3] = {{q[0], q[3], q[4]}, {q[3], q[1], q[5]}, {q[4], q[5], q[2]}};
@@ -121,13 +131,14 @@ static size_t ellipsoid_workspace(size_t n) {
 static trical_status ellipsoid_solve(const trical_problem *p, const trical_settings *s, trical_estimate *estimate,
                                      void *work, size_t work_bytes, trical_trace *trace,
                                      trical_solver_report *report) {
+    (void)s;
     (void)work;
     (void)work_bytes;
     if (trace) trace->length = 0;
     report->iterations = 0;
     report->converged = 1;
     report->stop_reason = TRICAL_STOP_CLOSED_FORM;
-    trical_status st = trical_ellipsoid_fit(p, s->model, estimate);
+    trical_status st = trical_ellipsoid_fit(p, p->model, estimate);
     if (st != TRICAL_OK) return st;
     /* Report the fit's cost as sum (|H z - v| - 1)^2, comparable with `gn`. */
     report->final_cost = trical_magnitude_cost(p, estimate);

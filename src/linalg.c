@@ -164,11 +164,8 @@ trical_status trical_sym3_sqrt(const trical_real a[3][3], trical_real out[3][3])
 
 int trical_mat3_is_spd(const trical_real a[3][3]) {
     if (!(a[0][1] == a[1][0] && a[0][2] == a[2][0] && a[1][2] == a[2][1])) return 0;
-    trical_real A[9];
-    memcpy(A, a, sizeof A);
-    const trical_real zero[3] = {0, 0, 0};
-    trical_real x[3];
-    return trical_cholesky_solve(A, 3, zero, x) == TRICAL_OK;
+    trical_real A[6] = {a[0][0], a[0][1], a[0][2], a[1][1], a[1][2], a[2][2]}, inv[3];
+    return trical_cholesky_factor(A, 3, inv) == TRICAL_OK;
 }
 
 void trical_mat3_polar(const trical_real a[3][3], trical_real P[3][3]) {
@@ -206,36 +203,62 @@ void trical_mat3_upper(const trical_real a_in[3][3], trical_real R[3][3]) {
     }
 }
 
-trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b, trical_real *x) {
-    trical_real maxdiag = 0, inv[12]; /* inv: 1 / L_jj, for the two triangular solves */
-    for (int i = 0; i < m; i++) maxdiag = A[i * m + i] > maxdiag ? A[i * m + i] : maxdiag;
+trical_status trical_cholesky_factor(trical_real *A, int m, trical_real inv[]) {
+    trical_real maxdiag = 0;
+    for (int i = 0; i < m; i++) maxdiag = A[trical_tri(m, i, i)] > maxdiag ? A[trical_tri(m, i, i)] : maxdiag;
     if (!(maxdiag > 0)) return TRICAL_ERROR_SINGULAR;
-    for (int j = 0; j < m; j++) {
-        trical_real d = A[j * m + j];
-        for (int k = 0; k < j; k++) d -= A[j * m + k] * A[j * m + k];
+    for (int j = 0; j < m; j++) { /* row j of R from A's row j and R's rows above */
+        trical_real d = A[trical_tri(m, j, j)];
+        for (int k = 0; k < j; k++) d -= A[trical_tri(m, k, j)] * A[trical_tri(m, k, j)];
         if (!(d > 16 * TRICAL_EPS * maxdiag)) return TRICAL_ERROR_SINGULAR;
         d = TRICAL_SQRT(d);
-        A[j * m + j] = d;
-        const trical_real inv_d = 1 / d; /* one division per column: the factorisation is latency-bound */
+        A[trical_tri(m, j, j)] = d;
+        const trical_real inv_d = 1 / d; /* one division per row: the factorisation is latency-bound */
         inv[j] = inv_d;
         for (int i = j + 1; i < m; i++) {
-            trical_real s = A[i * m + j];
-            for (int k = 0; k < j; k++) s -= A[i * m + k] * A[j * m + k];
-            A[i * m + j] = s * inv_d;
+            trical_real s = A[trical_tri(m, j, i)];
+            for (int k = 0; k < j; k++) s -= A[trical_tri(m, k, i)] * A[trical_tri(m, k, j)];
+            A[trical_tri(m, j, i)] = s * inv_d;
         }
     }
-    trical_real y[12];
-    for (int i = 0; i < m; i++) {
-        trical_real s = b[i];
-        for (int k = 0; k < i; k++) s -= A[i * m + k] * y[k];
-        y[i] = s * inv[i];
-    }
+    return TRICAL_OK;
+}
+
+void trical_cholesky_upper_solve(const trical_real *R, const trical_real inv[], int m, const trical_real *y,
+                                 trical_real *x) {
     for (int i = m - 1; i >= 0; i--) {
         trical_real s = y[i];
-        for (int k = i + 1; k < m; k++) s -= A[k * m + i] * x[k];
+        for (int k = i + 1; k < m; k++) s -= R[trical_tri(m, i, k)] * x[k];
         x[i] = s * inv[i];
     }
+}
+
+void trical_cholesky_apply(const trical_real *R, const trical_real inv[], int m, const trical_real *b,
+                           trical_real *x) {
+    for (int i = 0; i < m; i++) { /* R^T y = b, y into x: b[i] is read before x[i] is written */
+        trical_real s = b[i];
+        for (int k = 0; k < i; k++) s -= R[trical_tri(m, k, i)] * x[k];
+        x[i] = s * inv[i];
+    }
+    trical_cholesky_upper_solve(R, inv, m, x, x); /* R x = y */
+}
+
+trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b, trical_real *x) {
+    trical_real inv[TRICAL_CHOLESKY_MAX]; /* 1 / R_jj, for the two triangular solves */
+    const trical_status st = trical_cholesky_factor(A, m, inv);
+    if (st != TRICAL_OK) return st;
+    trical_cholesky_apply(A, inv, m, b, x);
     return TRICAL_OK;
+}
+
+trical_real trical_tri_quadratic(const trical_real *A, int m, const trical_real *x) {
+    trical_real sum = 0;
+    for (int i = 0; i < m; i++) {
+        trical_real row = 0; /* the off-diagonal entries of row i count twice */
+        for (int j = i + 1; j < m; j++) row += A[trical_tri(m, i, j)] * x[j];
+        sum += x[i] * (A[trical_tri(m, i, i)] * x[i] + 2 * row);
+    }
+    return sum;
 }
 
 int trical_all_finite(const trical_real *x, size_t n) {
@@ -244,11 +267,7 @@ int trical_all_finite(const trical_real *x, size_t n) {
     return 1;
 }
 
-void trical_normal_sum(const trical_normal *ne, trical_real A[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
-                       trical_real b[TRICAL_NORMAL_P]) {
-    for (int i = 0, t = 0; i < TRICAL_NORMAL_P; i++) {
-        b[i] = trical_lanes_sum(ne->dr[i]);
-        for (int j = i; j < TRICAL_NORMAL_P; j++, t++)
-            A[TRICAL_NORMAL_P * i + j] = A[TRICAL_NORMAL_P * j + i] = trical_lanes_sum(ne->dd[t]);
-    }
+void trical_normal_sum(const trical_normal *ne, trical_real A[TRICAL_NORMAL_TRI], trical_real b[TRICAL_NORMAL_P]) {
+    for (int i = 0; i < TRICAL_NORMAL_P; i++) b[i] = trical_lanes_sum(ne->dr[i]);
+    for (int t = 0; t < TRICAL_NORMAL_TRI; t++) A[t] = trical_lanes_sum(ne->dd[t]);
 }

@@ -12,7 +12,9 @@
  *     offset    p = [r v1 v2 v3], H11 = H22 = H33 = r   4 (H = r I)
  *
  * A Newton or Gauss-Newton step in the subspace solves (P^T A P) dp = P^T g and moves
- * q by P dp; the columns of P are 0/1 vectors, so P^T A P sums entries of A. The
+ * q by P dp; the columns of P are 0/1 vectors, so P^T A P sums entries of A (A packed:
+ * trical_tri(), linalg). The covariance P (P^T A P)^-1 P^T is (P R^-1)(P R^-1)^T with
+ * P^T A P = R^T R: its square root's columns come one at a time, without a 9x9 inverse. The
  * descent solvers (paper, quartic) project their gradient onto the same subspace.
  */
 #include "trical_internal.h"
@@ -23,63 +25,82 @@ int trical_model_parameters(trical_model model) {
     return model == TRICAL_MODEL_DIAGONAL ? 6 : model == TRICAL_MODEL_OFFSET ? 4 : 9;
 }
 
-/* P (9 x m, 0/1 entries): column j holds the q entries that parameter j moves. */
-static int model_basis(trical_model model, trical_real B[TRICAL_NORMAL_P][TRICAL_NORMAL_P]) {
-    memset(B, 0, sizeof(trical_real) * TRICAL_NORMAL_P * TRICAL_NORMAL_P);
-    const int m = trical_model_parameters(model);
+/* Column j of P (0/1 entries): the q entries parameter j moves, into idx; returns how many. */
+static int model_column(trical_model model, int j, int idx[3]) {
+    if (model == TRICAL_MODEL_DIAGONAL) {
+        idx[0] = j < 3 ? j : j + 3; /* H11 H22 H33, then v */
+        return 1;
+    }
+    if (model == TRICAL_MODEL_OFFSET && j == 0) { /* r on the diagonal */
+        idx[0] = 0;
+        idx[1] = 1;
+        idx[2] = 2;
+        return 3;
+    }
+    idx[0] = model == TRICAL_MODEL_OFFSET ? 5 + j : j; /* full (and AUTO, passed on as full): P = I */
+    return 1;
+}
+
+/* (P^T x)_j. */
+static trical_real model_reduce_vector(trical_model model, const trical_real x[TRICAL_NORMAL_P], int j) {
+    int idx[3];
+    trical_real sum = 0;
+    for (int a = 0, na = model_column(model, j, idx); a < na; a++) sum += x[idx[a]];
+    return sum;
+}
+
+/* dq = P dp. */
+static void model_expand(trical_model model, const trical_real dp[], int m, trical_real dq[TRICAL_NORMAL_P]) {
+    memset(dq, 0, TRICAL_NORMAL_P * sizeof *dq);
     for (int j = 0; j < m; j++) {
-        if (model != TRICAL_MODEL_DIAGONAL && model != TRICAL_MODEL_OFFSET)
-            B[j][j] = 1; /* full (and AUTO, which the pipeline never passes on, as full) */
-        else if (model == TRICAL_MODEL_DIAGONAL)
-            B[j < 3 ? j : j + 3][j] = 1; /* H11 H22 H33, then v */
-        else if (j == 0)
-            B[0][0] = B[1][0] = B[2][0] = 1; /* offset: r on the diagonal */
-        else
-            B[5 + j][j] = 1;
+        int idx[3];
+        for (int a = 0, na = model_column(model, j, idx); a < na; a++) dq[idx[a]] = dp[j];
     }
-    return m;
 }
 
-trical_status trical_model_solve(trical_model model, const trical_real A[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
-                                 const trical_real g[TRICAL_NORMAL_P], trical_real dq[TRICAL_NORMAL_P]) {
-    enum { P = TRICAL_NORMAL_P };
-    trical_real R[P * P], rhs[P], dp[P], B[P][P];
-    if (model != TRICAL_MODEL_DIAGONAL && model != TRICAL_MODEL_OFFSET) { /* full: P = I */
-        memcpy(R, A, sizeof R);
-        return trical_cholesky_solve(R, P, g, dq);
-    }
-    const int m = model_basis(model, B);
-    for (int i = 0; i < m; i++) {
-        rhs[i] = 0;
-        for (int a = 0; a < P; a++) rhs[i] += B[a][i] * g[a];
-        for (int j = 0; j < m; j++) {
+trical_status trical_model_factorize(trical_model model, trical_real A[TRICAL_NORMAL_TRI], trical_model_factor *f) {
+    const int m = f->m = trical_model_parameters(model);
+    /* P^T A P, packed m x m, in place over A (full: P = I, A itself). Entry (i, j) sums entries
+     * of A at packed indices no smaller than its own (every column of P starts at or after
+     * its parameter's index, and the columns keep their order), so no entry is overwritten
+     * before it is read. */
+    for (int i = 0; i < m && m < TRICAL_NORMAL_P; i++)
+        for (int j = i; j < m; j++) {
+            int ia[3], jb[3];
+            const int na = model_column(model, i, ia), nb = model_column(model, j, jb);
             trical_real sum = 0;
-            for (int a = 0; a < P; a++)
-                for (int b = 0; b < P; b++) sum += B[a][i] * A[P * a + b] * B[b][j];
-            R[m * i + j] = sum;
+            for (int a = 0; a < na; a++)
+                for (int b = 0; b < nb; b++) {
+                    const int r = ia[a] < jb[b] ? ia[a] : jb[b], c = ia[a] < jb[b] ? jb[b] : ia[a];
+                    sum += A[trical_tri(TRICAL_NORMAL_P, r, c)];
+                }
+            A[trical_tri(m, i, j)] = sum;
         }
-    }
-    trical_status st = trical_cholesky_solve(R, m, rhs, dp);
-    if (st != TRICAL_OK) return st;
-    for (int a = 0; a < P; a++) {
-        dq[a] = 0;
-        for (int j = 0; j < m; j++) dq[a] += B[a][j] * dp[j];
-    }
-    return TRICAL_OK;
+    f->R = A;
+    return trical_cholesky_factor(A, m, f->inv);
 }
 
-trical_status trical_model_covariance(trical_model model, const trical_real A[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
-                                      trical_real C[TRICAL_NORMAL_P * TRICAL_NORMAL_P]) {
-    enum { P = TRICAL_NORMAL_P };
-    memset(C, 0, P * P * sizeof *C);
-    for (int k = 0; k < P; k++) {
-        /* Column k of P (P^T A P)^-1 P^T: the step for the unit gradient e_k. */
-        trical_real e[P] = {0}, col[P];
-        e[k] = 1;
-        trical_status st = trical_model_solve(model, A, e, col);
-        if (st != TRICAL_OK) return st;
-        for (int i = 0; i < P; i++) C[P * i + k] = col[i];
-    }
+void trical_model_step(const trical_model_factor *f, trical_model model, const trical_real g[TRICAL_NORMAL_P],
+                       trical_real dq[TRICAL_NORMAL_P]) {
+    trical_real dp[TRICAL_NORMAL_P];
+    for (int j = 0; j < f->m; j++) dp[j] = model_reduce_vector(model, g, j);
+    trical_cholesky_apply(f->R, f->inv, f->m, dp, dp);
+    model_expand(model, dp, f->m, dq);
+}
+
+void trical_model_root_column(const trical_model_factor *f, trical_model model, int c, trical_real s[TRICAL_NORMAL_P]) {
+    trical_real e[TRICAL_NORMAL_P] = {0};
+    e[c] = 1;
+    trical_cholesky_upper_solve(f->R, f->inv, f->m, e, e);
+    model_expand(model, e, f->m, s);
+}
+
+trical_status trical_model_solve(trical_model model, trical_real A[TRICAL_NORMAL_TRI], const trical_real g[TRICAL_NORMAL_P],
+                                 trical_real dq[TRICAL_NORMAL_P]) {
+    trical_model_factor f;
+    const trical_status st = trical_model_factorize(model, A, &f);
+    if (st != TRICAL_OK) return st;
+    trical_model_step(&f, model, g, dq);
     return TRICAL_OK;
 }
 
@@ -130,11 +151,9 @@ void trical_estimate_to_q(const trical_estimate *e, trical_real q[TRICAL_NORMAL_
 }
 
 trical_real trical_model_gradient2(trical_model model, const trical_real g[TRICAL_NORMAL_P]) {
-    trical_real B[TRICAL_NORMAL_P][TRICAL_NORMAL_P], sum = 0;
-    const int m = model_basis(model, B);
-    for (int j = 0; j < m; j++) {
-        trical_real gj = 0;
-        for (int a = 0; a < TRICAL_NORMAL_P; a++) gj += B[a][j] * g[a];
+    trical_real sum = 0;
+    for (int j = 0, m = trical_model_parameters(model); j < m; j++) {
+        const trical_real gj = model_reduce_vector(model, g, j);
         sum += gj * gj;
     }
     return sum;

@@ -126,6 +126,7 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
     memset(p->robust_v, 0, sizeof p->robust_v);
     memset(p->rail, 0, sizeof p->rail);
     p->kept = n;
+    p->model = TRICAL_MODEL_FULL;
     const trical_real s = axis_ranges(p, samples, n);
     if (!(s > 0)) return TRICAL_ERROR_NONFINITE_INPUT;
     const trical_real inv_s = 1 / s, inv_n = 1 / (trical_real)n;
@@ -146,7 +147,7 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
      * accelerometers have offsets many times the field (NOTES.md, "Small-bias starts"), and the
      * fit makes every result translation invariant. About the mean sum d = 0, so its normal
      * equations split: C a = m3 / 2, and k = trace(C) / n. */
-    trical_real A[9] = {C[0][0], C[0][1], C[0][2], C[1][0], C[1][1], C[1][2], C[2][0], C[2][1], C[2][2]};
+    trical_real A[6] = {C[0][0], C[0][1], C[0][2], C[1][1], C[1][2], C[2][2]}; /* packed (linalg) */
     const trical_real rhs[3] = {m3[0] / 2, m3[1] / 2, m3[2] / 2};
     trical_real a[3];
     if (trical_cholesky_solve(A, 3, rhs, a) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;

@@ -9,7 +9,7 @@
  *        solved by Levenberg-Marquardt over a symmetric H (6 parameters, the
  *        gauge that fixes the unobservable rotation: every H is R P with P
  *        symmetric) and v (3). One pass over the data per iteration builds the
- *        9x9 normal equations at the trial point; no memory beyond the readings.
+ *        9x9 normal equations (packed) at the trial point; no memory beyond the readings.
  *        It stops when a step decreases F by at most relative_tolerance F, or
  *        when the model |r + J delta|^2 promises no more than that for the next
  *        step, or ("settled") when that step would move q by less than
@@ -33,63 +33,66 @@
  * where r is not differentiable). weight scales both (0 for the unused lanes of a block).
  * Branch-free, so that a block of them vectorises. */
 static inline trical_real gn_residual(const trical_estimate *e, const trical_real z[3], trical_real weight,
-                                      trical_real d[GN_P]) {
+                                      trical_real d[GN_P][TRICAL_LANES], int lane) {
     trical_real w[3];
     trical_mat3_vec(e->H, z, w);
     for (int i = 0; i < 3; i++) w[i] -= e->v[i];
     trical_real norm = TRICAL_SQRT(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     const trical_real inv = norm > 0 ? weight / norm : 0;
-    trical_real u[3] = {w[0] * inv, w[1] * inv, w[2] * inv};
-    trical_sym_gradient(u, z, d); /* dr/dH: r depends on H through u^T H z */
-    d[6] = -u[0];
-    d[7] = -u[1];
-    d[8] = -u[2];
+    trical_real u[3] = {w[0] * inv, w[1] * inv, w[2] * inv}, g[6];
+    trical_sym_gradient(u, z, g); /* dr/dH: r depends on H through u^T H z */
+    for (int i = 0; i < 6; i++) d[i][lane] = g[i];
+    d[6][lane] = -u[0];
+    d[7][lane] = -u[1];
+    d[8][lane] = -u[2];
     return (norm - 1) * weight;
 }
 
 trical_real trical_gn_residual(const trical_real q[9], const trical_real z[3], trical_real dr_dq[9]) {
     trical_estimate e;
-    trical_real d[GN_P];
+    trical_real d[GN_P][TRICAL_LANES];
     trical_estimate_from_q(q, &e);
-    trical_real r = gn_residual(&e, z, 1, d);
-    if (dr_dq) memcpy(dr_dq, d, sizeof d);
+    trical_real r = gn_residual(&e, z, 1, d, 0);
+    if (dr_dq)
+        for (int i = 0; i < GN_P; i++) dr_dq[i] = d[i][0];
     return r;
 }
 
-/* F(q) and the normal equations JtJ (9x9) and Jtr (9) at q. */
-TRICAL_PASS trical_real trical_gn_pass(const trical_problem *p, const trical_real q[GN_P],
-                                      trical_real JtJ[GN_P * GN_P], trical_real Jtr[GN_P]) {
+/* F(q), and into ne the lanes of the normal equations at q (trical_normal_sum adds them). */
+TRICAL_PASS trical_real trical_gn_pass(const trical_problem *p, const trical_real q[GN_P], trical_normal *ne) {
     enum { L = TRICAL_LANES };
     trical_estimate e;
     trical_estimate_from_q(q, &e);
-    trical_normal ne = {{{0}}, {{0}}};
+    memset(ne, 0, sizeof *ne);
     trical_real cost[L] = {0};
     for (size_t k0 = 0; k0 < p->n; k0 += L) {
         trical_real z[3][L], valid[L], d[GN_P][L], r[L];
         trical_problem_block(p, k0, z, valid);
         for (int l = 0; l < L; l++) {
             const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
-            trical_real dl[GN_P];
-            r[l] = gn_residual(&e, zl, valid[l], dl);
+            r[l] = gn_residual(&e, zl, valid[l], d, l);
             cost[l] += r[l] * r[l];
-            for (int i = 0; i < GN_P; i++) d[i][l] = dl[i];
         }
-        trical_normal_add(&ne, d, r);
+        trical_normal_add(ne, d, r);
     }
-    trical_normal_sum(&ne, JtJ, Jtr);
     return trical_lanes_sum(cost);
 }
 
+trical_real trical_gn_normal(const trical_problem *p, const trical_estimate *e, trical_real JtJ[TRICAL_NORMAL_TRI]) {
+    trical_real q[GN_P], Jtr[GN_P];
+    trical_normal ne;
+    trical_estimate_to_q(e, q);
+    const trical_real F = trical_gn_pass(p, q, &ne);
+    trical_normal_sum(&ne, JtJ, Jtr);
+    return F;
+}
+
 /* F(q) - |r + J delta|^2 = -(2 delta^T J^T r + delta^T J^T J delta). */
-static trical_real gn_model_decrease(const trical_real JtJ[GN_P * GN_P], const trical_real Jtr[GN_P],
+static trical_real gn_model_decrease(const trical_real JtJ[TRICAL_NORMAL_TRI], const trical_real Jtr[GN_P],
                                      const trical_real delta[GN_P]) {
     trical_real sum = 0;
-    for (int i = 0; i < GN_P; i++) {
-        trical_real row = 0;
-        for (int j = 0; j < GN_P; j++) row += JtJ[GN_P * i + j] * delta[j];
-        sum += delta[i] * (2 * Jtr[i] + row);
-    }
-    return -sum;
+    for (int i = 0; i < GN_P; i++) sum += delta[i] * Jtr[i];
+    return -(2 * sum + trical_tri_quadratic(JtJ, GN_P, delta));
 }
 
 /* q of the symmetric gauge of any initial estimate, in the model's subspace. */
@@ -110,17 +113,25 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
                               void *work, size_t work_bytes, trical_trace *trace, trical_solver_report *report) {
     (void)work;
     (void)work_bytes;
-    trical_real q[GN_P], JtJ[GN_P * GN_P], Jtr[GN_P];
-    trical_status st = gn_from_estimate(estimate, s->model, q);
+    /* J^T J lives in the report: at the solution the uncertainty takes it from there. */
+    trical_real q[GN_P], *JtJ = report->normal, Jtr[GN_P];
+    trical_status st = gn_from_estimate(estimate, p->model, q);
     if (st != TRICAL_OK) return st;
     const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
     /* The length of a Gauss-Newton step delta in standard errors: with Cov(q) = sigma^2 (J^T J)^-1
      * and sigma^2 estimated by F / (N - p) (p the model's parameters), (delta^T J^T J delta / sigma^2)^(1/2), where
      * delta^T J^T J delta is the step's model decrease. Noise-free data (sigma -> 0) still run
      * to working precision. */
-    const int params = trical_model_parameters(s->model);
+    const int params = trical_model_parameters(p->model);
     const trical_real settled_limit = s->step_tolerance * s->step_tolerance / (trical_real)(p->n - (size_t)params); /* x F */
-    trical_real F = trical_gn_pass(p, q, JtJ, Jtr);
+    /* pass: the lanes of a pass's normal equations, and (while no pass runs) the damped system,
+     * factored in place: one buffer for both. */
+    union {
+        trical_normal ne;
+        trical_real A[TRICAL_NORMAL_TRI];
+    } pass;
+    trical_real F = trical_gn_pass(p, q, &pass.ne);
+    trical_normal_sum(&pass.ne, JtJ, Jtr);
     trical_real mu = GN_MU_START;
     if (trace) trace->length = 0;
     trical_trace_push(trace, F, (trical_real)NAN);
@@ -128,7 +139,7 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
     for (int it = 1; it <= s->max_iterations; it++) {
         if (trical_cancelled(s, it)) { report->stop_reason = TRICAL_STOP_CANCELLED; break; }
-        const trical_real g2 = 4 * trical_model_gradient2(s->model, Jtr); /* grad F = 2 J^T r, in the model */
+        const trical_real g2 = 4 * trical_model_gradient2(p->model, Jtr); /* grad F = 2 J^T r, in the model */
         if (TRICAL_SQRT(g2) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;
             break;
@@ -136,15 +147,15 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
         /* Damp until a step decreases F (Marquardt's scaling by diag(J^T J)). */
         int accepted = 0;
         trical_stop_reason settled = TRICAL_STOP_MAX_ITERATIONS; /* not settled */
-        trical_real q_trial[GN_P], JtJ_trial[GN_P * GN_P], Jtr_trial[GN_P], F_trial = F;
+        trical_real step[GN_P], F_trial = F; /* step: delta, then q + delta */
         for (int attempt = 0; mu <= GN_MU_MAX; attempt++) {
-            trical_real A[GN_P * GN_P], delta[GN_P], rhs[GN_P];
-            memcpy(A, JtJ, sizeof A);
+            trical_real *delta = step;
+            memcpy(pass.A, JtJ, sizeof pass.A);
             for (int i = 0; i < GN_P; i++) {
-                A[GN_P * i + i] += mu * JtJ[GN_P * i + i];
-                rhs[i] = -Jtr[i];
+                pass.A[trical_tri(GN_P, i, i)] += mu * JtJ[trical_tri(GN_P, i, i)];
+                delta[i] = -Jtr[i];
             }
-            if (trical_model_solve(s->model, A, rhs, delta) == TRICAL_OK) {
+            if (trical_model_solve(p->model, pass.A, delta, delta) == TRICAL_OK) {
                 /* The model's decrease |r|^2 - |r + J delta|^2 of the least damped try of an
                  * iteration (a Newton-decrement stop): when it is only rounding, or the step
                  * is a small fraction of q's standard error, q stays and the pass is saved. */
@@ -159,8 +170,8 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
                         break;
                     }
                 }
-                for (int i = 0; i < GN_P; i++) q_trial[i] = q[i] + delta[i];
-                F_trial = trical_gn_pass(p, q_trial, JtJ_trial, Jtr_trial);
+                for (int i = 0; i < GN_P; i++) step[i] = q[i] + delta[i];
+                F_trial = trical_gn_pass(p, step, &pass.ne);
                 if (F_trial <= F) {
                     accepted = 1;
                     break;
@@ -180,9 +191,8 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
         }
         mu = mu / 10 > GN_MU_START * (trical_real)1e-6 ? mu / 10 : GN_MU_START * (trical_real)1e-6;
         trical_real F_prev = F;
-        memcpy(q, q_trial, sizeof q);
-        memcpy(JtJ, JtJ_trial, sizeof JtJ);
-        memcpy(Jtr, Jtr_trial, sizeof Jtr);
+        memcpy(q, step, sizeof q);
+        trical_normal_sum(&pass.ne, JtJ, Jtr);
         F = F_trial;
         report->iterations = it;
         trical_trace_push(trace, F, (trical_real)NAN);
@@ -195,7 +205,6 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
     report->converged = trical_stop_converged(report->stop_reason);
     report->has_normal = 1; /* J^T J and F are those of q: the uncertainty needs no pass of its own */
     report->normal_cost = F;
-    memcpy(report->normal, JtJ, sizeof JtJ);
     trical_estimate_from_q(q, estimate);
     return TRICAL_OK;
 }

@@ -219,11 +219,11 @@ typedef struct {
     trical_real Tt[3][3], Tti[3][3], ht[3];
 } ml_points;
 
-/* What a pass sums at the trial point: S (9x9, row-major, both triangles) and the right-hand
+/* What a pass sums at the trial point: S (9x9, packed: trical_tri) and the right-hand
  * side rhs = -sum J_q^T W r of S dq = rhs, the cost C, and the directions' model decrease
  * sum |r|^2 - (u . r)^2 = sum |P r|^2 (P = I - u u^T). */
 typedef struct {
-    trical_real S[ML_P * ML_P], rhs[ML_P];
+    trical_real S[TRICAL_NORMAL_TRI], rhs[ML_P];
     trical_real cost, direction_decrease;
 } ml_sums;
 
@@ -375,22 +375,18 @@ static trical_status ml_points_at(const trical_real q[ML_P], const trical_real d
 /* The one place the damped 9x9 Schur system is formed and solved: (S + mu diag(S)) dq = rhs,
  * in the model's subspace (trical_model_solve). */
 static trical_status ml_step(const ml_sums *at, trical_model model, trical_real mu, trical_real dq[ML_P]) {
-    trical_real A[ML_P * ML_P];
+    trical_real A[TRICAL_NORMAL_TRI];
     memcpy(A, at->S, sizeof A);
-    for (int a = 0; a < ML_P; a++) A[ML_P * a + a] += mu * at->S[ML_P * a + a];
+    for (int a = 0; a < ML_P; a++) A[trical_tri(ML_P, a, a)] += mu * at->S[trical_tri(ML_P, a, a)];
     return trical_model_solve(model, A, at->rhs, dq);
 }
 
 /* The decrease of C the Gauss-Newton model predicts for the step dq (directions moved by
  * their d_k): sum (|r|^2 - (u . r)^2) + 2 dq^T rhs - dq^T S dq. */
 static trical_real ml_model_decrease(const ml_sums *at, const trical_real dq[ML_P]) {
-    trical_real sum = at->direction_decrease;
-    for (int a = 0; a < ML_P; a++) {
-        trical_real row = 0;
-        for (int b = 0; b < ML_P; b++) row += at->S[ML_P * a + b] * dq[b];
-        sum += dq[a] * (2 * at->rhs[a] - row);
-    }
-    return sum;
+    trical_real sum = 0;
+    for (int a = 0; a < ML_P; a++) sum += dq[a] * at->rhs[a];
+    return at->direction_decrease + 2 * sum - trical_tri_quadratic(at->S, ML_P, dq);
 }
 
 /* An upper bound of |grad C| at the point of the sums (T its matrix, n readings), from the
@@ -435,7 +431,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     const int collapsed = !(sv_gn[0] >= s->collapse_ratio * sv_start[0]);
     if (collapsed) {
         *estimate = start;
-        st = trical_model_estimate(s->model, estimate);
+        st = trical_model_estimate(p->model, estimate);
         if (st != TRICAL_OK) return st;
     }
 
@@ -470,7 +466,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     for (int it = gn_iterations + 1; it <= s->max_iterations; it++) {
         if (trical_cancelled(s, it)) { report->stop_reason = TRICAL_STOP_CANCELLED; break; }
         ml_matrix(q, T);
-        if (ml_gradient_bound(&at, s->model, T, p->n) <= gradient_limit) {
+        if (ml_gradient_bound(&at, p->model, T, p->n) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;
             break;
         }
@@ -479,7 +475,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
         int accepted = 0, predicted_none = 0, last_step = 0;
         trical_real dq[ML_P], predicted = 0;
         for (int attempt = 0; mu <= ML_MU_MAX; attempt++) {
-            if (ml_step(&at, s->model, mu, dq) == TRICAL_OK) {
+            if (ml_step(&at, p->model, mu, dq) == TRICAL_OK) {
                 if (attempt == 0) {
                     /* The least damped try of an iteration. When the model's decrease is only
                      * rounding, C is at its minimum to working precision: the pass is saved. */

@@ -43,6 +43,8 @@ typedef struct {
     trical_real robust_H[3][3], robust_v[3]; /**< the reference estimate the weights are computed at */
     unsigned char rail[3][2];        /**< 1: readings equal to lo[i] (rail[i][0]) or hi[i] (rail[i][1]) are clipped */
     size_t kept;                     /**< readings of nonzero weight (n when robust_cut is 0) */
+    trical_model model;              /**< the parameters the solvers estimate (model.c; never AUTO):
+                                          calibrate.c sets it per model tried, FULL after init */
 } trical_problem;
 
 /**
@@ -91,6 +93,14 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
 #define TRICAL_PASS __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define TRICAL_PASS
+#endif
+
+/* A function kept out of line, so that its stack frame is live only while it runs (calibrate.c:
+ * the estimate's and the judgment's locals are not on the stack at once). */
+#if defined(__GNUC__)
+#define TRICAL_NOINLINE __attribute__((noinline))
+#else
+#define TRICAL_NOINLINE
 #endif
 
 /* The body of a pass shared by several TRICAL_PASS functions: inlined into each (and so
@@ -165,9 +175,8 @@ static inline void trical_normal_add(trical_normal *ne, const trical_real d[TRIC
     }
 }
 
-/** The lanes added: A = sum d d^T (9x9, row-major, both triangles) and b = sum d r. */
-void trical_normal_sum(const trical_normal *ne, trical_real A[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
-                       trical_real b[TRICAL_NORMAL_P]);
+/** The lanes added: A = sum d d^T (9x9, packed) and b = sum d r. */
+void trical_normal_sum(const trical_normal *ne, trical_real A[TRICAL_NORMAL_TRI], trical_real b[TRICAL_NORMAL_P]);
 
 /** Sum of the lanes of x. */
 static inline trical_real trical_lanes_sum(const trical_real x[TRICAL_LANES]) {
@@ -215,17 +224,31 @@ void trical_estimate_to_q(const trical_estimate *e, trical_real q[TRICAL_NORMAL_
 /** Parameters of a model (full 9, diagonal 6, offset 4; AUTO counts as full). */
 int trical_model_parameters(trical_model model);
 
-/**
- * The step of the model's subspace q = P p: dq = P (P^T A P)^-1 P^T g, for the 9x9
- * symmetric A (row-major) and g in q's layout. TRICAL_ERROR_SINGULAR when P^T A P is not
- * positive definite at working precision.
- */
-trical_status trical_model_solve(trical_model model, const trical_real A[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
-                                 const trical_real g[TRICAL_NORMAL_P], trical_real dq[TRICAL_NORMAL_P]);
+/** The Cholesky factor P^T A P = R^T R of a model's normal equations (model.c). */
+typedef struct {
+    int m;                            /**< the model's parameters */
+    const trical_real *R;             /**< R (m x m, packed), in the storage of the A factored */
+    trical_real inv[TRICAL_NORMAL_P]; /**< 1 / R_jj */
+} trical_model_factor;
 
-/** C = P (P^T A P)^-1 P^T (9x9): the covariance of q per unit residual variance, A = J^T J. */
-trical_status trical_model_covariance(trical_model model, const trical_real A[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
-                                      trical_real C[TRICAL_NORMAL_P * TRICAL_NORMAL_P]);
+/**
+ * Factors P^T A P for the 9x9 symmetric A (packed), in place: A is destroyed, and holds R
+ * for as long as f is used. TRICAL_ERROR_SINGULAR when P^T A P is not positive definite at
+ * working precision.
+ */
+trical_status trical_model_factorize(trical_model model, trical_real A[TRICAL_NORMAL_TRI], trical_model_factor *f);
+
+/** The step dq = P (P^T A P)^-1 P^T g of a factored model (g, dq in q's layout; dq may alias g). */
+void trical_model_step(const trical_model_factor *f, trical_model model, const trical_real g[TRICAL_NORMAL_P],
+                       trical_real dq[TRICAL_NORMAL_P]);
+
+/** Column c (< f->m) of S = P R^-1, so that P (P^T A P)^-1 P^T = S S^T: with A = J^T J, the
+ *  covariance of q per unit residual variance is the sum of s s^T over the columns. */
+void trical_model_root_column(const trical_model_factor *f, trical_model model, int c, trical_real s[TRICAL_NORMAL_P]);
+
+/** Factor and step: dq = P (P^T A P)^-1 P^T g (A destroyed). */
+trical_status trical_model_solve(trical_model model, trical_real A[TRICAL_NORMAL_TRI], const trical_real g[TRICAL_NORMAL_P],
+                                 trical_real dq[TRICAL_NORMAL_P]);
 
 /** |P^T g|^2: the squared length of a gradient g (q's layout) within the model. */
 trical_real trical_model_gradient2(trical_model model, const trical_real g[TRICAL_NORMAL_P]);
@@ -279,12 +302,12 @@ trical_real trical_coverage_ring(const trical_real *samples, size_t n, const tri
 trical_real trical_acos_deg(trical_real x);
 
 /**
- * Standard errors of M and b (input units) of the symmetric scaled estimate e (uncertainty.c).
- * JtJ and F: gn's normal equations and cost at e when have is 1; else they are computed there.
+ * Standard errors of M and b (input units) of the symmetric scaled estimate e (uncertainty.c),
+ * from gn's normal equations JtJ (packed; destroyed) and cost F at e.
  */
 trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_model model,
-                                 trical_canonical canonical, trical_real JtJ[TRICAL_NORMAL_P * TRICAL_NORMAL_P],
-                                 int have, trical_real F, trical_real se_matrix[3][3], trical_real se_offset[3]);
+                                 trical_canonical canonical, trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F,
+                                 trical_real se_matrix[3][3], trical_real se_offset[3]);
 
 /** Readings stuck at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none pile up. */
 size_t trical_clipping_count(const trical_problem *p);
@@ -337,7 +360,7 @@ typedef struct {
      * does not repeat the pass; 0 from every other solver (ml resets what its gn phase left). */
     int has_normal;
     trical_real normal_cost;
-    trical_real normal[TRICAL_NORMAL_P * TRICAL_NORMAL_P];
+    trical_real normal[TRICAL_NORMAL_TRI]; /* packed */
 } trical_solver_report;
 
 /**
@@ -403,9 +426,12 @@ trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, 
 
 /* ------------------------------------------ residuals of gn and ml (tests) */
 
-/** gn's pass: F(q) = sum (|H z - v| - 1)^2 and its normal equations J^T J (9x9), J^T r at q. */
-trical_real trical_gn_pass(const trical_problem *p, const trical_real q[TRICAL_NORMAL_P],
-                           trical_real JtJ[TRICAL_NORMAL_P * TRICAL_NORMAL_P], trical_real Jtr[TRICAL_NORMAL_P]);
+/** gn's pass: F(q) = sum (|H z - v| - 1)^2, and into ne the lanes of its normal equations
+ *  J^T J, J^T r at q (trical_normal_sum adds them). */
+trical_real trical_gn_pass(const trical_problem *p, const trical_real q[TRICAL_NORMAL_P], trical_normal *ne);
+
+/** gn's cost F at e, returned, and J^T J (packed) there: the pass and the lanes added. */
+trical_real trical_gn_normal(const trical_problem *p, const trical_estimate *e, trical_real JtJ[TRICAL_NORMAL_TRI]);
 
 /**
  * gn's residual for one scaled reading z, q = [H11 H22 H33 H12 H13 H23 v1 v2 v3]
@@ -500,12 +526,31 @@ void trical_mat3_upper(const trical_real a[3][3], trical_real R[3][3]);
 /** Symmetric square root of a symmetric positive definite matrix; TRICAL_ERROR_NOT_ELLIPSOID if not PD. */
 trical_status trical_sym3_sqrt(const trical_real a[3][3], trical_real out[3][3]);
 
+/* Symmetric matrices are stored as their upper triangle, row by row ("packed"): m (m + 1) / 2
+ * reals, entry (i, j), i <= j, at trical_tri(m, i, j). Normal equations keep half the memory. */
+#define TRICAL_CHOLESKY_MAX 12 /* the largest m the Cholesky functions take */
+static inline int trical_tri(int m, int i, int j) { return i * m - i * (i - 1) / 2 + (j - i); }
+
 /**
- * Solve the m x m symmetric positive definite system A x = b (A row-major,
- * destroyed: it receives its Cholesky factor), m <= 12. x may alias b.
- * TRICAL_ERROR_SINGULAR when A is not positive definite at working precision.
+ * Cholesky factor A = R^T R of the m x m symmetric positive definite A (packed, m <= 12),
+ * in place: A receives the upper-triangular R, inv[j] = 1 / R_jj. TRICAL_ERROR_SINGULAR when
+ * A is not positive definite at working precision (a pivot below 16 eps of the largest diagonal).
  */
+trical_status trical_cholesky_factor(trical_real *A, int m, trical_real inv[]);
+
+/** x = (R^T R)^-1 b for the factor of trical_cholesky_factor(); x may alias b. */
+void trical_cholesky_apply(const trical_real *R, const trical_real inv[], int m, const trical_real *b,
+                           trical_real *x);
+
+/** x = R^-1 y (back substitution) for the factor of trical_cholesky_factor(); x may alias y. */
+void trical_cholesky_upper_solve(const trical_real *R, const trical_real inv[], int m, const trical_real *y,
+                                 trical_real *x);
+
+/** Factor and apply: solves A x = b (A packed, destroyed: it receives R). x may alias b. */
 trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b, trical_real *x);
+
+/** x^T A x of the packed symmetric m x m A. */
+trical_real trical_tri_quadratic(const trical_real *A, int m, const trical_real *x);
 
 /** 1 when every entry of the n-vector is finite. */
 int trical_all_finite(const trical_real *x, size_t n);

@@ -168,11 +168,13 @@ static void concentrate(trical_problem *p, const trical_settings *s, trical_mode
         if (by_gn) { /* an accelerometer, or kept readings that are not an ellipsoid */
             next = *e;
             trical_settings gs = *s;
-            gs.model = model;
             gs.max_iterations = 20; /* a start, not the solution */
             trical_solver_report report;
             memset(&report, 0, sizeof report);
+            const trical_model own = p->model;
+            p->model = model;
             st = trical_solver_gn.solve(p, &gs, &next, NULL, 0, NULL, &report);
+            p->model = own;
         }
         if (st == TRICAL_OK) st = trical_model_estimate(model, &next);
         if (st != TRICAL_OK || !trical_all_finite(&next.H[0][0], 9) || !trical_all_finite(next.v, 3)) break;
@@ -223,7 +225,7 @@ static trical_real axis_median(const trical_problem *p, int i) {
 void trical_weights_start(trical_problem *p, const trical_settings *s, trical_estimate *e) {
     /* Below WEIGHTS_START_MIN readings a parameter, a 3/4 subset is fitted nearly exactly by
      * every model and concentration steps chase noise; trical_weights_solve then solves plainly. */
-    if (p->n < (size_t)(WEIGHTS_START_MIN * trical_model_parameters(s->model))) return;
+    if (p->n < (size_t)(WEIGHTS_START_MIN * trical_model_parameters(p->model))) return;
     /* Two starts, the better kept (the smaller median |residual|, the criterion of least median
      * and least trimmed squares): the initial estimate, concentrated in the model; and a sphere
      * about the readings' coordinate-wise median (the algebraic fit needs the origin inside the
@@ -231,7 +233,7 @@ void trical_weights_start(trical_problem *p, const trical_settings *s, trical_es
      * fit is least squares), concentrated (the offset model: 4 parameters, determined by most of
      * a sphere's readings even with a cap left out), then in the model. */
     trical_estimate direct = *e;
-    concentrate(p, s, s->model, &direct);
+    concentrate(p, s, p->model, &direct);
     trical_problem local = *p;
     for (int i = 0; i < 3; i++) local.center[i] = axis_median(p, i);
     trical_estimate sphere;
@@ -242,8 +244,8 @@ void trical_weights_start(trical_problem *p, const trical_settings *s, trical_es
     for (int i = 0; i < 3; i++) d[i] = (p->center[i] - local.center[i]) * p->inv_scale;
     trical_mat3_vec(sphere.H, d, Hd);
     for (int i = 0; i < 3; i++) sphere.v[i] -= Hd[i];
-    if (trical_model_estimate(s->model, &sphere) == TRICAL_OK) {
-        concentrate(p, s, s->model, &sphere);
+    if (trical_model_estimate(p->model, &sphere) == TRICAL_OK) {
+        concentrate(p, s, p->model, &sphere);
         size_t count;
         if (median_abs_residual(p, &sphere, &count) < median_abs_residual(p, &direct, &count)) direct = sphere;
     }
@@ -257,7 +259,7 @@ trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, 
                                    trical_solver_report *report) {
     /* Too few readings a parameter for a robust scale (the median of a few dozen residuals of a
      * fit that nearly interpolates them): plain least squares, every reading kept. */
-    if (p->n < (size_t)(WEIGHTS_START_MIN * trical_model_parameters(s->model))) {
+    if (p->n < (size_t)(WEIGHTS_START_MIN * trical_model_parameters(p->model))) {
         p->robust_cut = 0;
         p->kept = p->n;
         return solver->solve(p, s, e, work, work_bytes, trace, report);
@@ -272,7 +274,7 @@ trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, 
         trical_real sigma = WEIGHTS_MAD_SCALE * median_abs_residual(p, e, &count);
         /* A fit of p parameters shrinks its N residuals by about sqrt((N - p) / N): undone, so that
          * a few dozen readings do not look like outliers to their own fit. */
-        const size_t params = (size_t)trical_model_parameters(s->model);
+        const size_t params = (size_t)trical_model_parameters(p->model);
         if (count > 2 * params) sigma *= TRICAL_SQRT((trical_real)count / (trical_real)(count - params));
         sigma = sigma > sigma_floor ? sigma : sigma_floor;
         const trical_estimate before = *e;

@@ -248,7 +248,6 @@ static void test_rotation(void) {
          * orientation, and differs between the two sets by far more than the tolerance. */
         {
             trical_settings st = trical_settings_default(which, TRICAL_METHOD_PAPER);
-            st.model = TRICAL_MODEL_FULL; /* a solver is handed a model, never AUTO (calibrate.c picks) */
             trical_problem pa, pb;
             trical_estimate ea, eb;
             trical_solver_report rep;

@@ -229,19 +229,20 @@ static void test_sqrt(void) {
 }
 
 static void test_cholesky(void) {
-    /* A = L L^T with integer L: every step is exact. */
-    trical_real A[9] = {4, 12, -16, 12, 37, -43, -16, -43, 98};
-    const trical_real L[3][3] = {{2, 0, 0}, {6, 1, 0}, {-8, 5, 3}};
+    /* A = R^T R with integer R: every step is exact. A packed: its upper triangle, row by row. */
+    trical_real A[6] = {4, 12, -16, 37, -43, 98};
+    const trical_real R[3][3] = {{2, 6, -8}, {0, 1, 5}, {0, 0, 3}};
     trical_real b[3] = {-68, -191, 364}, x[3];
     TK_CHECK_STATUS(trical_cholesky_solve(A, 3, b, x), TRICAL_OK);
     TK_CHECK(x[0] == 1 && x[1] == -2 && x[2] == 3);
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j <= i; j++) TK_CHECK(A[3 * i + j] == L[i][j]);
-    trical_real A2[9] = {4, 12, -16, 12, 37, -43, -16, -43, 98};
+        for (int j = i; j < 3; j++) TK_CHECK(A[trical_tri(3, i, j)] == R[i][j]);
+    TK_CHECK(trical_tri_quadratic((const trical_real[6]){4, 12, -16, 37, -43, 98}, 3, x) == 1 * 4 + 4 * 37 + 9 * 98 + 2 * (12 * -2 + -16 * 3 + -43 * -6));
+    trical_real A2[6] = {4, 12, -16, 37, -43, 98};
     TK_CHECK_STATUS(trical_cholesky_solve(A2, 3, b, b), TRICAL_OK); /* x aliases b */
     TK_CHECK(b[0] == 1 && b[1] == -2 && b[2] == 3);
 
-    trical_real indefinite[4] = {1, 2, 2, 1}, zero[4] = {0, 0, 0, 0}, rhs[2] = {1, 1}, sol[2];
+    trical_real indefinite[3] = {1, 2, 1}, zero[3] = {0, 0, 0}, rhs[2] = {1, 1}, sol[2];
     TK_CHECK_STATUS(trical_cholesky_solve(indefinite, 2, rhs, sol), TRICAL_ERROR_SINGULAR);
     TK_CHECK_STATUS(trical_cholesky_solve(zero, 2, rhs, sol), TRICAL_ERROR_SINGULAR);
 
@@ -260,10 +261,10 @@ static void test_cholesky(void) {
             Ad[i][j] = sum;
         }
     }
-    trical_real Ar[M * M], br[M], xr[M];
+    trical_real Ar[M * (M + 1) / 2], br[M], xr[M];
     for (int i = 0; i < M; i++) {
         br[i] = (trical_real)bd[i];
-        for (int j = 0; j < M; j++) Ar[M * i + j] = (trical_real)Ad[i][j];
+        for (int j = i; j < M; j++) Ar[trical_tri(M, i, j)] = (trical_real)Ad[i][j];
     }
     TK_CHECK_STATUS(trical_cholesky_solve(Ar, M, br, xr), TRICAL_OK);
     double res = 0, anorm = 0, xnorm = 0;
