@@ -23,15 +23,28 @@ size_t trical_clipping_count(const trical_problem *p) {
 size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) {
     const trical_real *lo = p->lo, *hi = p->hi;
     size_t at[3][2] = {{0}}, near[3][2] = {{0}};
-    trical_real band[3];
-    for (int i = 0; i < 3; i++) band[i] = (hi[i] - lo[i]) / 100;
+    trical_real band[3], lo_band[3], hi_band[3];
+    for (int i = 0; i < 3; i++) {
+        band[i] = (hi[i] - lo[i]) / 100;
+        lo_band[i] = lo[i] + band[i];
+        hi_band[i] = hi[i] - band[i];
+    }
+    /* Most readings are inside both bands: two comparisons an axis. */
     for (size_t k = 0; k < p->n; k++)
         for (int i = 0; i < 3; i++) {
             const trical_real y = p->samples[3 * k + i];
-            at[i][0] += y == lo[i];
-            at[i][1] += y == hi[i];
-            near[i][0] += y != lo[i] && y <= lo[i] + band[i];
-            near[i][1] += y != hi[i] && y >= hi[i] - band[i];
+            if (y <= lo_band[i]) {
+                if (y == lo[i])
+                    at[i][0]++;
+                else
+                    near[i][0]++;
+            }
+            if (y >= hi_band[i]) {
+                if (y == hi[i])
+                    at[i][1]++;
+                else
+                    near[i][1]++;
+            }
         }
     size_t clipped = 0;
     for (int i = 0; i < 3; i++)

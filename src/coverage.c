@@ -268,12 +268,17 @@ void trical_coverage_gap(const uint32_t hit[], int *cells_hit, trical_real *gap_
         }
         const trical_real *cj = cell_center[j];
         trical_real nearest = -1;
-        for (int i = 0; i < TRICAL_COVERAGE_CELLS && nearest < worst; i++) { /* no nearer than the worst: */
-            if (!(hit[i / 32] >> (i % 32) & 1)) continue;                     /* it is not the largest gap */
-            const trical_real *ci = cell_center[i];
-            const trical_real dot = ci[0] * cj[0] + ci[1] * cj[1] + ci[2] * cj[2];
-            if (dot > nearest) nearest = dot;
-        }
+        /* Cells j - d and j + d, d = 1, 2, ...: near in index is near on the sphere (the same or
+         * the next band), so a hit cell nearer than the worst gap (j is then not the largest
+         * gap: the search stops) is usually found in the first few. */
+        for (int d = 1; d < TRICAL_COVERAGE_CELLS && nearest < worst; d++)
+            for (int side = 0; side < 2; side++) {
+                const int i = side ? j + d : j - d;
+                if (i < 0 || i >= TRICAL_COVERAGE_CELLS || !(hit[i / 32] >> (i % 32) & 1)) continue;
+                const trical_real *ci = cell_center[i];
+                const trical_real dot = ci[0] * cj[0] + ci[1] * cj[1] + ci[2] * cj[2];
+                if (dot > nearest) nearest = dot;
+            }
         if (nearest < worst) {
             worst = nearest;
             trical_coverage_center(j, gap_direction);

@@ -529,6 +529,9 @@ trical_status trical_sym3_sqrt(const trical_real a[3][3], trical_real out[3][3])
 /* Symmetric matrices are stored as their upper triangle, row by row ("packed"): m (m + 1) / 2
  * reals, entry (i, j), i <= j, at trical_tri(m, i, j). Normal equations keep half the memory. */
 #define TRICAL_CHOLESKY_MAX 12 /* the largest m the Cholesky functions take */
+#if defined(__GNUC__)
+__attribute__((always_inline)) /* an index: inlined even at -Os, where a call per entry costs more */
+#endif
 static inline int trical_tri(int m, int i, int j) { return i * m - i * (i - 1) / 2 + (j - i); }
 
 /**
