@@ -207,9 +207,11 @@ trical_status trical_cholesky_factor(trical_real *A, int m, trical_real inv[]) {
     trical_real maxdiag = 0;
     for (int i = 0; i < m; i++) maxdiag = A[trical_tri(m, i, i)] > maxdiag ? A[trical_tri(m, i, i)] : maxdiag;
     if (!(maxdiag > 0)) return TRICAL_ERROR_SINGULAR;
-    for (int j = 0; j < m; j++) { /* row j of R from A's row j and R's rows above */
+    /* Row j of R from A's row j and R's rows above. Entry (k, j) of a packed column: index
+     * tri(m, k, j), which grows by m - k - 1 from k to k + 1 (running indices, no products). */
+    for (int j = 0; j < m; j++) {
         trical_real d = A[trical_tri(m, j, j)];
-        for (int k = 0; k < j; k++) d -= A[trical_tri(m, k, j)] * A[trical_tri(m, k, j)];
+        for (int k = 0, kj = j; k < j; kj += m - k - 1, k++) d -= A[kj] * A[kj];
         if (!(d > 16 * TRICAL_EPS * maxdiag)) return TRICAL_ERROR_SINGULAR;
         d = TRICAL_SQRT(d);
         A[trical_tri(m, j, j)] = d;
@@ -217,7 +219,7 @@ trical_status trical_cholesky_factor(trical_real *A, int m, trical_real inv[]) {
         inv[j] = inv_d;
         for (int i = j + 1; i < m; i++) {
             trical_real s = A[trical_tri(m, j, i)];
-            for (int k = 0; k < j; k++) s -= A[trical_tri(m, k, i)] * A[trical_tri(m, k, j)];
+            for (int k = 0, ki = i, kj = j; k < j; ki += m - k - 1, kj += m - k - 1, k++) s -= A[ki] * A[kj];
             A[trical_tri(m, j, i)] = s * inv_d;
         }
     }

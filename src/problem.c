@@ -34,6 +34,7 @@ static void flush(trical_real *acc, trical_real *total, int count) {
 static trical_real axis_ranges(trical_problem *p, const trical_real *samples, size_t n) {
     for (int i = 0; i < 3; i++) p->lo[i] = p->hi[i] = samples[i];
     for (size_t k = 0; k < n; k++)
+        TRICAL_UNROLL
         for (int i = 0; i < 3; i++) {
             const trical_real y = samples[3 * k + i];
             if (y != y) return 0; /* NaN */
@@ -54,20 +55,22 @@ static trical_real axis_ranges(trical_problem *p, const trical_real *samples, si
     return s;
 }
 
-/* First pass: sum d and sum |y| / s, d = (y - y0) / s (y0 the first reading). */
+/* First pass: sum d and sum |y| / s, d = (y - y0) / s (y0 the first reading; y / s = d + y0 / s,
+ * to rounding: the "before" metric needs no more). */
 TRICAL_PASS static void raw_sums(const trical_real *samples, size_t n, trical_real inv_s, trical_real sum[3],
                                  trical_real *norm) {
     enum { L = TRICAL_LANES };
-    static const trical_real origin[3] = {0, 0, 0};
+    const trical_real y0[3] = {samples[0] * inv_s, samples[1] * inv_s, samples[2] * inv_s}; /* exact: a power of 4 */
     trical_real acc[4][L] = {{0}}, total[4][L] = {{0}};
     size_t blocks = 0;
     for (size_t k0 = 0; k0 < n; k0 += L) {
-        trical_real d[3][L], y[3][L], valid[L];
+        trical_real d[3][L], valid[L];
         trical_block(samples, n, k0, samples, inv_s, d, valid);
-        trical_block(samples, n, k0, origin, inv_s, y, valid);
         for (int l = 0; l < L; l++) {
+            const trical_real y[3] = {d[0][l] + y0[0], d[1][l] + y0[1], d[2][l] + y0[2]}; /* y / s */
+            TRICAL_UNROLL
             for (int i = 0; i < 3; i++) acc[i][l] += d[i][l];
-            acc[3][l] += TRICAL_SQRT(y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l]);
+            acc[3][l] += TRICAL_SQRT(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]) * valid[l];
         }
         if (++blocks % TRICAL_FLUSH == 0) flush(&acc[0][0], &total[0][0], 4 * L);
     }
@@ -83,17 +86,17 @@ TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const
                                      trical_real inv_s, trical_real mean_norm, trical_real C[3][3],
                                      trical_real m3[3], trical_real *deviation2) {
     enum { L = TRICAL_LANES };
-    static const trical_real origin[3] = {0, 0, 0};
     const trical_real inv_mean_norm = 1 / mean_norm;
+    const trical_real ms[3] = {mean[0] * inv_s, mean[1] * inv_s, mean[2] * inv_s}; /* exact: a power of 4 */
     trical_real acc[10][L] = {{0}}, total[10][L] = {{0}};
     size_t blocks = 0;
     for (size_t k0 = 0; k0 < n; k0 += L) {
-        trical_real d[3][L], y[3][L], valid[L];
+        trical_real d[3][L], valid[L];
         trical_block(samples, n, k0, mean, inv_s, d, valid);
-        trical_block(samples, n, k0, origin, inv_s, y, valid);
         for (int l = 0; l < L; l++) {
+            const trical_real y[3] = {d[0][l] + ms[0], d[1][l] + ms[1], d[2][l] + ms[2]}; /* y / s */
             const trical_real d2 = d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l];
-            const trical_real r = TRICAL_SQRT(y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l]);
+            const trical_real r = TRICAL_SQRT(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
             const trical_real e = (r * inv_mean_norm - 1) * valid[l];
             acc[0][l] += d[0][l] * d[0][l];
             acc[1][l] += d[1][l] * d[1][l];
@@ -101,6 +104,7 @@ TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const
             acc[3][l] += d[0][l] * d[1][l];
             acc[4][l] += d[0][l] * d[2][l];
             acc[5][l] += d[1][l] * d[2][l];
+            TRICAL_UNROLL
             for (int i = 0; i < 3; i++) acc[6 + i][l] += d[i][l] * d2;
             acc[9][l] += e * e;
         }

@@ -36,11 +36,13 @@ static inline trical_real gn_residual(const trical_estimate *e, const trical_rea
                                       trical_real d[GN_P][TRICAL_LANES], int lane) {
     trical_real w[3];
     trical_mat3_vec(e->H, z, w);
+    TRICAL_UNROLL
     for (int i = 0; i < 3; i++) w[i] -= e->v[i];
     trical_real norm = TRICAL_SQRT(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     const trical_real inv = norm > 0 ? weight / norm : 0;
     trical_real u[3] = {w[0] * inv, w[1] * inv, w[2] * inv}, g[6];
     trical_sym_gradient(u, z, g); /* dr/dH: r depends on H through u^T H z */
+    TRICAL_UNROLL
     for (int i = 0; i < 6; i++) d[i][lane] = g[i];
     d[6][lane] = -u[0];
     d[7][lane] = -u[1];
@@ -65,15 +67,24 @@ TRICAL_PASS trical_real trical_gn_pass(const trical_problem *p, const trical_rea
     trical_estimate_from_q(q, &e);
     memset(ne, 0, sizeof *ne);
     trical_real cost[L] = {0};
-    for (size_t k0 = 0; k0 < p->n; k0 += L) {
-        trical_real z[3][L], valid[L], d[GN_P][L], r[L];
-        trical_problem_block(p, k0, z, valid);
-        for (int l = 0; l < L; l++) {
-            const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
-            r[l] = gn_residual(&e, zl, valid[l], d, l);
-            cost[l] += r[l] * r[l];
+    for (size_t k0 = 0; k0 < p->n; k0 += 2 * L) { /* two blocks a sweep over the sums */
+        trical_real d[2][GN_P][L], r[2][L];
+        for (int h = 0; h < 2; h++) {
+            const size_t kb = k0 + (size_t)h * L;
+            if (kb >= p->n) { /* past the readings: a block that adds nothing */
+                memset(d[h], 0, sizeof d[h]);
+                memset(r[h], 0, sizeof r[h]);
+                continue;
+            }
+            trical_real z[3][L], valid[L];
+            trical_problem_block(p, kb, z, valid);
+            for (int l = 0; l < L; l++) {
+                const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
+                r[h][l] = gn_residual(&e, zl, valid[l], d[h], l);
+                cost[l] += r[h][l] * r[h][l];
+            }
         }
-        trical_normal_add(ne, d, r);
+        trical_normal_add2(ne, d[0], r[0], d[1], r[1]);
     }
     return trical_lanes_sum(cost);
 }

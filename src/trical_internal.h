@@ -115,13 +115,15 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
  * Readings k0 .. k0 + TRICAL_LANES - 1 of samples (n rows) as z[axis][lane] =
  * (y - center) * inv_scale; lanes past n get z = 0 and valid = 0, the others valid = 1.
  */
-static inline void trical_block(const trical_real *samples, size_t n, size_t k0, const trical_real center[3],
+TRICAL_PASS_BODY void trical_block(const trical_real *samples, size_t n, size_t k0, const trical_real center[3],
                                 trical_real inv_scale, trical_real z[3][TRICAL_LANES],
                                 trical_real valid[TRICAL_LANES]) {
     const trical_real *y = samples + 3 * k0;
     if (k0 + TRICAL_LANES <= n) { /* a full block: no test per lane */
-        for (int l = 0; l < TRICAL_LANES; l++) {
-            for (int i = 0; i < 3; i++) z[i][l] = (y[3 * l + i] - center[i]) * inv_scale;
+        for (int l = 0; l < TRICAL_LANES; l++) { /* the axes written out: no loop on a one-lane build */
+            z[0][l] = (y[3 * l + 0] - center[0]) * inv_scale;
+            z[1][l] = (y[3 * l + 1] - center[1]) * inv_scale;
+            z[2][l] = (y[3 * l + 2] - center[2]) * inv_scale;
             valid[l] = 1;
         }
         return;
@@ -172,6 +174,30 @@ static inline void trical_normal_add(trical_normal *ne, const trical_real d[TRIC
         TRICAL_UNROLL
         for (int j = i; j < TRICAL_NORMAL_P; j++, t++)
             for (int l = 0; l < TRICAL_LANES; l++) ne->dd[t][l] += d[i][l] * d[j][l];
+    }
+}
+
+/**
+ * Adds two blocks (rows d, right-hand sides r; then e, s) in one sweep over the sums: on a
+ * one-lane microcontroller build each sum is loaded and stored once for two readings
+ * (measured under QEMU: a fifth fewer instructions for gn's pass than two trical_normal_add()).
+ */
+static inline void trical_normal_add2(trical_normal *ne, const trical_real d[TRICAL_NORMAL_P][TRICAL_LANES],
+                                      const trical_real r[TRICAL_LANES],
+                                      const trical_real e[TRICAL_NORMAL_P][TRICAL_LANES],
+                                      const trical_real s[TRICAL_LANES]) {
+    TRICAL_UNROLL
+    for (int i = 0, t = 0; i < TRICAL_NORMAL_P; i++) {
+        for (int l = 0; l < TRICAL_LANES; l++) {
+            const trical_real sum = ne->dr[i][l] + d[i][l] * r[l]; /* two multiply-adds, one load and store */
+            ne->dr[i][l] = sum + e[i][l] * s[l];
+        }
+        TRICAL_UNROLL
+        for (int j = i; j < TRICAL_NORMAL_P; j++, t++)
+            for (int l = 0; l < TRICAL_LANES; l++) {
+                const trical_real sum = ne->dd[t][l] + d[i][l] * d[j][l];
+                ne->dd[t][l] = sum + e[i][l] * e[j][l];
+            }
     }
 }
 
