@@ -26,6 +26,10 @@ option(TRICAL_BUILD_PYTHON "Build the Python extension (set by pip / scikit-buil
 foreach(method PAPER QUARTIC ELLIPSOID GN ML)
   option(TRICAL_WITH_${method} "Build the solver of this method into the library" ON)
 endforeach()
+# Optional parts of the pipeline (src/trical_internal.h): a firmware that does not use them
+# sets them OFF and links neither their code nor the tests for them in every pass.
+option(TRICAL_WITH_ROBUST "Robust estimation (settings.robust; src/weights.c)" ON)
+option(TRICAL_WITH_MOTION "The accelerometer log's motion measure in trical_calibrate (reason motion; src/static.c)" ON)
 option(TRICAL_DISPATCH "Compile the passes over the readings for AVX2 and AVX-512 too, picked at load time (where the compiler supports target_clones)" ON)
 
 set(CMAKE_C_STANDARD 99)
@@ -64,6 +68,14 @@ foreach(method PAPER QUARTIC ELLIPSOID GN ML)
     target_compile_definitions(trical PRIVATE TRICAL_WITH_${method}=1)
   else()
     target_compile_definitions(trical PRIVATE TRICAL_WITH_${method}=0)
+  endif()
+endforeach()
+# PUBLIC: what the library accepts (settings.robust) and reports (result.motion) depends on them.
+foreach(part ROBUST MOTION)
+  if(TRICAL_WITH_${part})
+    target_compile_definitions(trical PUBLIC TRICAL_WITH_${part}=1)
+  else()
+    target_compile_definitions(trical PUBLIC TRICAL_WITH_${part}=0)
   endif()
 endforeach()
 if(TRICAL_REAL STREQUAL "float")

@@ -81,7 +81,7 @@ static trical_status check_settings(const trical_settings *s) {
              s->outlier_kurtosis > 3 &&
              isfinite(s->outlier_kurtosis) && s->motion_threshold > 1 && isfinite(s->motion_threshold) && s->field_min >= 0 && isfinite(s->field_min) && s->field_max >= 0 &&
              isfinite(s->field_max) && (s->field_max == 0 || s->field_max >= s->field_min) &&
-             (s->robust == 0 || (s->robust == 1 && s->method != TRICAL_METHOD_PAPER &&
+             (s->robust == 0 || (TRICAL_WITH_ROBUST && s->robust == 1 && s->method != TRICAL_METHOD_PAPER &&
                                  s->method != TRICAL_METHOD_QUARTIC)) &&
              s->robust_constant >= 2 && s->robust_constant <= 100;
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
@@ -103,18 +103,19 @@ static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical
     if (r->initial_estimate != TRICAL_INIT_ELLIPSOID) trical_estimate_identity(e);
     trical_status st = trical_model_estimate(p->model, e);
     if (st != TRICAL_OK) return st;
-    if (s->robust) trical_weights_start(p, s, e);
+    const int robust = TRICAL_WITH_ROBUST && s->robust;
+    if (robust) trical_weights_start(p, s, e);
     trical_mat3_singular_values(e->H, sv_start);
 
     memset(report, 0, sizeof *report);
     report->stop_reason = TRICAL_STOP_CLOSED_FORM;
     const trical_solver *solver = trical_solver_find(s->method);
-    if (s->robust)
+    if (robust)
         st = trical_weights_solve(p, s, solver, e, workspace, workspace_bytes, trace, report);
     else
         st = solver->solve(p, s, e, workspace, workspace_bytes, trace, report);
     r->rejected = p->n - p->kept;
-    r->robust_cut = s->robust ? p->robust_cut : 0;
+    r->robust_cut = robust ? p->robust_cut : 0;
     r->iterations = report->iterations;
     r->converged = report->converged;
     r->stop_reason = report->stop_reason;
@@ -231,7 +232,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
         result->rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
         result->rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
     }
-    if (s->sensor == TRICAL_SENSOR_ACCEL) result->motion = trical_static_log_motion(samples, n, s->motion_window, p.center);
+    if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) result->motion = trical_static_log_motion(samples, n, s->motion_window, p.center);
 
     /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is
      * tried when a model is undetermined, planar or collapsed, or its solver failed. */

@@ -73,11 +73,11 @@ TRICAL_PASS_BODY void moment_body(const trical_problem *p, trical_real m[MOMENTS
     for (int i = 0; i < MOMENTS; i++) m[i][0] = trical_lanes_sum(m[i]); /* the sums, in lane 0 */
 }
 
-TRICAL_PASS static void moment_sums(const trical_problem *p, trical_real m[MOMENTS][TRICAL_LANES]) {
+TRICAL_PASS static TRICAL_NOINLINE void moment_sums(const trical_problem *p, trical_real m[MOMENTS][TRICAL_LANES]) {
     moment_body(p, m, 0);
 }
 
-TRICAL_PASS static void moment_sums_weighted(const trical_problem *p, trical_real m[MOMENTS][TRICAL_LANES]) {
+TRICAL_PASS static TRICAL_NOINLINE void moment_sums_weighted(const trical_problem *p, trical_real m[MOMENTS][TRICAL_LANES]) {
     moment_body(p, m, 1);
 }
 
@@ -86,7 +86,7 @@ TRICAL_PASS static void moment_sums_weighted(const trical_problem *p, trical_rea
 static TRICAL_NOINLINE trical_status ellipsoid_quadric(const trical_problem *p, trical_model model,
                                                       trical_real q[TRICAL_NORMAL_P]) {
     trical_real m[MOMENTS][TRICAL_LANES]; /* lanes, then the sums in m[.][0] */
-    if (p->robust_cut > 0)
+    if (TRICAL_WEIGHED(p))
         moment_sums_weighted(p, m);
     else
         moment_sums(p, m);

@@ -22,6 +22,23 @@
 #define TRICAL_FABS fabs
 #endif
 
+/* ------------------------------------------------------- optional parts */
+
+/* Parts of the pipeline a firmware may leave out (CMake options of the same names; 1 by default):
+ *   TRICAL_WITH_ROBUST  robust estimation (weights.c); without it settings.robust = 1 is
+ *                       TRICAL_ERROR_INVALID_SETTINGS, and no pass tests for weights
+ *   TRICAL_WITH_MOTION  the accelerometer log's motion measure (static.c) in trical_calibrate;
+ *                       without it result.motion is 0 and the reason `motion` is never given
+ *                       (the static detector itself is still there for the firmware that calls it)
+ * Each is tested as a constant, so the compiler drops what it guards and the linker the files
+ * only it calls. */
+#ifndef TRICAL_WITH_ROBUST
+#define TRICAL_WITH_ROBUST 1
+#endif
+#ifndef TRICAL_WITH_MOTION
+#define TRICAL_WITH_MOTION 1
+#endif
+
 /* ---------------------------------------------------------------- problem */
 
 /**
@@ -63,6 +80,9 @@ static inline trical_real trical_weights_reading(const trical_problem *p, const 
         if ((p->rail[i][0] && y[i] == p->lo[i]) || (p->rail[i][1] && y[i] == p->hi[i])) f = 0;
     return f;
 }
+
+/** 1 when the passes over p weigh its readings (weights.c). */
+#define TRICAL_WEIGHED(p) (TRICAL_WITH_ROBUST && (p)->robust_cut > 0)
 
 /** z = (y_k - center) / scale. */
 static inline void trical_problem_scaled(const trical_problem *p, size_t k, trical_real z[3]) {
@@ -139,7 +159,7 @@ TRICAL_PASS_BODY void trical_block(const trical_real *samples, size_t n, size_t 
 static inline void trical_problem_block(const trical_problem *p, size_t k0, trical_real z[3][TRICAL_LANES],
                                         trical_real valid[TRICAL_LANES]) {
     trical_block(p->samples, p->n, k0, p->center, p->inv_scale, z, valid);
-    if (p->robust_cut > 0) /* weights.c: valid carries the root of each reading's weight */
+    if (TRICAL_WEIGHED(p)) /* weights.c: valid carries the root of each reading's weight */
         for (int l = 0; l < TRICAL_LANES && k0 + (size_t)l < p->n; l++) {
             const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
             valid[l] = trical_weights_reading(p, p->samples + 3 * (k0 + (size_t)l), zl);

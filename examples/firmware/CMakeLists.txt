@@ -29,6 +29,12 @@ foreach(method PAPER QUARTIC ELLIPSOID GN ML)
     set(TRICAL_WITH_${method} OFF CACHE BOOL "" FORCE)
   endif()
 endforeach()
+# No robust estimation on the device; the accelerometer's motion measure where the example
+# calibrates an accelerometer (run-qemu.sh builds the magnetometer's budget programs without it:
+# a magnetometer firmware does not link it).
+set(EXAMPLE_MOTION ON CACHE BOOL "Link the accelerometer's motion measure (TRICAL_WITH_MOTION)")
+set(TRICAL_WITH_ROBUST OFF CACHE BOOL "" FORCE)
+set(TRICAL_WITH_MOTION ${EXAMPLE_MOTION} CACHE BOOL "" FORCE)
 get_filename_component(TRICAL_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
 add_subdirectory(${TRICAL_ROOT} trical)
 

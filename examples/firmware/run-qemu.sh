@@ -65,7 +65,7 @@ if [ "$mode" = --solvers ]; then
         read -r board cpu <<<"$entry"
         for method in ellipsoid gn ml paper quartic; do
             dir="$build/solvers/$board-$method"
-            configure "$dir" "$board" "$cpu" -DEXAMPLE_METHOD=$method -DEXAMPLE_BUDGET_READINGS=100
+            configure "$dir" "$board" "$cpu" -DEXAMPLE_METHOD=$method -DEXAMPLE_BUDGET_READINGS=100 -DEXAMPLE_MOTION=OFF
             cmake --build "$dir" -j 2 --target trical_budget_100 >/dev/null
             sizes=$(python3 "$here/check.py" flash "$dir/trical_budget_100.map")
             printf '%-12s %-14s %-10s %s\n' "$board" "$cpu" "$method" "$(sed -n 's/.*flash_bytes=\([0-9]*\).*/\1/p' <<<"$sizes")"
@@ -81,7 +81,10 @@ for entry in "${boards[@]}"; do
     read -r board cpu <<<"$entry"
     echo "== build: $board ($cpu, float, -Os, -Wall -Wextra -Wconversion -Wdouble-promotion -Werror)"
     configure "$build/$board" "$board" "$cpu" -DEXAMPLE_METHOD=gn
-    cmake --build "$build/$board" -j 2 >/dev/null
+    cmake --build "$build/$board" -j 2 --target trical_example >/dev/null
+    # The budget programs: a magnetometer's firmware, without the accelerometer's motion measure.
+    configure "$build/$board-budget" "$board" "$cpu" -DEXAMPLE_METHOD=gn -DEXAMPLE_MOTION=OFF
+    cmake --build "$build/$board-budget" -j 2 >/dev/null
 done
 
 # run BOARD IMAGE OUT: the image under QEMU, its semihosting output into OUT.
@@ -109,14 +112,18 @@ for entry in "${boards[@]}"; do
         failed=1
     fi
     for unused in trical_solver_paper trical_solver_quartic trical_solver_ml trical_solver_ellipsoid trical_descent \
-        trical_cost_j trical_cost_j0; do
+        trical_cost_j trical_cost_j0 trical_weights_start trical_weights_solve; do
         if grep -q " $unused\$" <<<"$symbols"; then
-            echo "FAIL: $board: $unused is linked, though only gn is called" >&2
+            echo "FAIL: $board: $unused is linked, though only gn is called (TRICAL_WITH_ROBUST OFF)" >&2
             failed=1
         fi
     done
+    if grep -q ' trical_static_log_motion$' <<<"$(arm-none-eabi-nm "$build/$board-budget/trical_budget_300.elf")"; then
+        echo "FAIL: $board: the motion measure is in the magnetometer's budget image (TRICAL_WITH_MOTION OFF)" >&2
+        failed=1
+    fi
 done
-[ "$failed" -eq 0 ] && echo "ok: gn's solver is in the images; paper, quartic, ml, the ellipsoid method and the descent are not"
+[ "$failed" -eq 0 ] && echo "ok: gn's solver is in the images; paper, quartic, ml, the ellipsoid method, the descent and the robust weights are not, nor the motion measure in the magnetometer's"
 
 "$build/host/trical_example" >"$build/host/example.txt"
 for entry in "${boards[@]}"; do
@@ -133,10 +140,10 @@ printf '%-12s %-14s %8s %12s %12s %13s %12s\n' board cpu readings instructions s
 last=""
 for entry in "${boards[@]}"; do
     read -r board cpu <<<"$entry"
-    for image in $(ls "$build/$board"/trical_budget_*.elf | sort -t_ -k3 -n); do
+    for image in $(ls "$build/$board-budget"/trical_budget_*.elf | sort -t_ -k3 -n); do
         n=${image##*_budget_}
         n=${n%.elf}
-        out="$build/$board/budget_$n.txt"
+        out="$build/$board-budget/budget_$n.txt"
         run "$board" "$image" "$out" || { failed=1; continue; }
         value() { sed -n "s/^budget\.$1 = //p" "$out"; }
         if [ "$(value status_code)" != 0 ] || [ "$(value measured)" != 1 ]; then
@@ -144,7 +151,7 @@ for entry in "${boards[@]}"; do
             failed=1
             continue
         fi
-        sizes=$(python3 "$here/check.py" flash "$build/$board/trical_budget_$n.map")
+        sizes=$(python3 "$here/check.py" flash "$build/$board-budget/trical_budget_$n.map")
         flash=$(sed -n 's/.*flash_bytes=\([0-9]*\).*/\1/p' <<<"$sizes")
         static_ram=$(sed -n 's/.*ram_bytes=\([0-9]*\).*/\1/p' <<<"$sizes")
         printf '%-12s %-14s %8s %12s %12s %13s %12s\n' "$board" "$cpu" "$n" "$(value instructions)" \
@@ -161,7 +168,7 @@ if [ "$mode" = --profile ]; then
     echo "== instructions by function: the budget program, magnetometer, 300 readings (QEMU -singlestep -d exec)"
     for entry in "${boards[@]}"; do
         read -r board cpu <<<"$entry"
-        log=$(mktemp -u "$build/$board/exec.XXXXXX")
+        log=$(mktemp -u "$build/$board-budget/exec.XXXXXX")
         mkfifo "$log"
         awk -v board="$board" '{ count[$NF]++; total++ }
             END { for (f in count) printf "%-12s %10d %5.1f %%  %s\n", board, count[f], 100 * count[f] / total, f
@@ -170,7 +177,7 @@ if [ "$mode" = --profile ]; then
         timeout "$limit" qemu-system-arm -M "$board" -display none -monitor none -serial none \
             -chardev null,id=console -semihosting-config enable=on,target=native,chardev=console \
             -singlestep -d exec,nochain -D "$log" \
-            -kernel "$build/$board/trical_budget_300.elf" >/dev/null || failed=1
+            -kernel "$build/$board-budget/trical_budget_300.elf" >/dev/null || failed=1
         wait "$reader" || failed=1
         rm -f "$log"
     done

@@ -108,6 +108,20 @@ static void check_sensor(const char *what, trical_sensor sensor, const tk_sensor
 }
 
 int main(void) {
+#if !TRICAL_WITH_ROBUST
+    /* Built without robust estimation (CMake TRICAL_WITH_ROBUST=OFF): robust = 1 is refused as
+     * invalid, plain least squares still runs. */
+    trical_result a;
+    trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    st.robust = 1;
+    TK_CHECK_STATUS(trical_calibrate(clean, N, &st, workspace, sizeof workspace, NULL, &a),
+                    TRICAL_ERROR_INVALID_SETTINGS);
+    (void)run;
+    (void)check_sensor;
+    (void)outliers;
+    printf("test_robust: built without robust estimation (TRICAL_WITH_ROBUST=0): only its refusal checked\n");
+    return tk_finish("test_robust");
+#else
     tk_rng r;
     tk_sensor s;
     tk_rng_seed(&r, 20261216);
@@ -149,4 +163,5 @@ int main(void) {
     trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &b);
     TK_CHECK(memcmp(&a, &b, sizeof a) == 0);
     return tk_finish("test_robust");
+#endif
 }
