@@ -227,8 +227,9 @@ typedef struct {
                                          biweight on the magnitude residual |M (y - b)| - 1, from a trimmed start;
                                          readings at the ADC rails get weight 0. 0: every reading weighs 1 (0 or 1;
                                          default 0: 7-23 times the time on clean data, README "Robustness"; paper
-                                         and quartic refuse 1). The trace then holds the last reweighting round's
-                                         solve; iterations and the cap count every round's */
+                                         and quartic refuse 1, as does a library built with TRICAL_WITH_ROBUST=0).
+                                         The trace then holds the last reweighting round's solve; iterations and
+                                         the cap count every round's */
     trical_real robust_constant;    /**< the biweight's cut: weight 0 beyond this many robust standard deviations
                                          (1.4826 times the median |residual|), dimensionless, in [2, 100]; 4.685 gives
                                          95 % efficiency on normal residuals */
@@ -279,7 +280,8 @@ typedef struct {
     trical_real residual_rms;         /**< RMS of |M (y - b)| - 1 (= magnitude_rms_after) */
     trical_real residual_kurtosis;    /**< mean r^4 / (mean r^2)^2 of those residuals (normal: 3) */
     trical_real misfit_ratio;         /**< AUTO: residual_rms over the full model's (1 for the full model) */
-    trical_real motion;               /**< accelerometer: trical_static_motion() of the log (0: not measured) */
+    trical_real motion;               /**< accelerometer: trical_static_motion() of the log (0: not measured,
+                                           also in a library built with TRICAL_WITH_MOTION=0) */
     int coverage_cells_hit;           /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit */
     trical_real coverage_fraction;    /**< coverage_cells_hit / TRICAL_COVERAGE_CELLS */
     trical_real coverage_gap_deg;     /**< the largest empty region: from the emptiest cell's centre to the nearest hit

@@ -62,7 +62,7 @@ elseif(EXAMPLE_BOARD STREQUAL "microbit")
   set(BOARD_FLASH_SIZE 256K)
   set(BOARD_RAM_ORIGIN 0x20000000)
   set(BOARD_RAM_SIZE 16K)
-  # 6 KB of stack: the path with the verdict needs 3.7 KB, the example's printing more. The reading
+  # 6 KB of stack: the path with the verdict needs 1.5 KB, the example's printing more. The reading
   # buffer of 1000 readings (12 KB) would not fit beside it, so the budgets run 100 and 300 here.
   set(BOARD_STACK_SIZE 0x1800)
   set(board_budgets "100;300")
