@@ -38,10 +38,11 @@ typedef TRICAL_REAL trical_real;
  * Sums over the readings run in TRICAL_LANES interleaved lanes (reading k in lane
  * k mod TRICAL_LANES), the lanes added in order at the end: a fixed order, so results
  * are deterministic, and one compilers turn into vector instructions. The value changes
- * results only by rounding. The 9x9 normal equations then take about 72 TRICAL_LANES + 20
- * reals of stack. The default is 8 where the target has vector instructions for floating
- * point (x86 SSE2/AVX, Arm NEON or MVE, WebAssembly SIMD) and 1 elsewhere (a Cortex-M0/M3/M4/M7:
- * a lane then buys nothing and costs 72 reals of stack); define it to override.
+ * results only by rounding. gn's pass (its normal equations and two blocks of readings) then
+ * takes about 80 TRICAL_LANES + 60 reals of stack. The default is 8 where the target has vector
+ * instructions for floating point (x86 SSE2/AVX, Arm NEON or MVE, WebAssembly SIMD) and 1
+ * elsewhere (a Cortex-M0/M3/M4/M7: a lane then buys nothing and costs 80 reals of stack);
+ * define it to override.
  */
 #ifndef TRICAL_LANES
 #if defined(__SSE2__) || defined(_M_X64) || defined(_M_AMD64) || defined(__AVX__) || defined(__ARM_NEON) || \

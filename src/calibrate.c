@@ -123,10 +123,9 @@ static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical
     if (st != TRICAL_OK) return st;
     if (report->stop_reason == TRICAL_STOP_CANCELLED) return TRICAL_ERROR_CANCELLED;
     if (!trical_all_finite(&e->H[0][0], 9) || !trical_all_finite(e->v, 3)) return TRICAL_ERROR_NUMERICAL;
-    const int symmetric = trical_mat3_is_spd(e->H);
-    st = trical_estimate_symmetrize(e); /* the gauge the uncertainty is measured in */
-    if (!symmetric) report->has_normal = 0; /* gn's J^T J was at another H */
-    return st;
+    if (trical_mat3_is_spd(e->H)) return TRICAL_OK; /* already the gauge the uncertainty is measured in */
+    report->has_normal = 0;                       /* gn's J^T J was at another H */
+    return trical_estimate_symmetrize(e);
 }
 
 /* One model's judgment: unscale to the canonical form, coverage, uncertainty, verdict.
@@ -191,7 +190,8 @@ static trical_status calibrate_model(trical_problem *p, const trical_settings *s
     return judge_model(p, s, &e, sv_start, &report, full_rms, r);
 }
 
-/* settings NULL: the defaults, in a frame of their own (the settings are not copied otherwise). */
+/* settings NULL: the defaults, in a frame of their own (the settings are not copied otherwise; a
+ * firmware short of stack passes its own). */
 static TRICAL_NOINLINE trical_status calibrate_defaults(const trical_real *samples, size_t n, void *workspace,
                                                         size_t workspace_bytes, trical_trace *trace,
                                                         trical_result *result) {

@@ -258,7 +258,7 @@ void trical_coverage_measure(const trical_real *samples, size_t n, const trical_
 
 void trical_coverage_measure_kept(const trical_problem *p, const trical_real M[3][3], const trical_real b[3],
                                   trical_coverage *c) {
-    measure(p->samples, p->n, M, b, TRICAL_WEIGHED(p) ? p : NULL, c);
+    measure(p->samples, p->n, M, b, TRICAL_WEIGHTED(p) ? p : NULL, c);
 }
 
 void trical_coverage_gap(const uint32_t hit[], int *cells_hit, trical_real *gap_deg, trical_real gap_direction[3]) {

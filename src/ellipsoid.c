@@ -86,7 +86,7 @@ TRICAL_PASS static TRICAL_NOINLINE void moment_sums_weighted(const trical_proble
 static TRICAL_NOINLINE trical_status ellipsoid_quadric(const trical_problem *p, trical_model model,
                                                       trical_real q[TRICAL_NORMAL_P]) {
     trical_real m[MOMENTS][TRICAL_LANES]; /* lanes, then the sums in m[.][0] */
-    if (TRICAL_WEIGHED(p))
+    if (TRICAL_WEIGHTED(p))
         moment_sums_weighted(p, m);
     else
         moment_sums(p, m);

@@ -64,18 +64,19 @@ trical_status trical_model_factorize(trical_model model, trical_real A[TRICAL_NO
      * of A at packed indices no smaller than its own (every column of P starts at or after
      * its parameter's index, and the columns keep their order), so no entry is overwritten
      * before it is read. */
-    for (int i = 0; i < m && m < TRICAL_NORMAL_P; i++)
-        for (int j = i; j < m; j++) {
-            int ia[3], jb[3];
-            const int na = model_column(model, i, ia), nb = model_column(model, j, jb);
-            trical_real sum = 0;
-            for (int a = 0; a < na; a++)
-                for (int b = 0; b < nb; b++) {
-                    const int r = ia[a] < jb[b] ? ia[a] : jb[b], c = ia[a] < jb[b] ? jb[b] : ia[a];
-                    sum += A[trical_tri(TRICAL_NORMAL_P, r, c)];
-                }
-            A[trical_tri(m, i, j)] = sum;
-        }
+    if (m < TRICAL_NORMAL_P)
+        for (int i = 0; i < m; i++)
+            for (int j = i; j < m; j++) {
+                int ia[3], jb[3];
+                const int na = model_column(model, i, ia), nb = model_column(model, j, jb);
+                trical_real sum = 0;
+                for (int a = 0; a < na; a++)
+                    for (int b = 0; b < nb; b++) {
+                        const int r = ia[a] < jb[b] ? ia[a] : jb[b], c = ia[a] < jb[b] ? jb[b] : ia[a];
+                        sum += A[trical_tri(TRICAL_NORMAL_P, r, c)];
+                    }
+                A[trical_tri(m, i, j)] = sum;
+            }
     f->R = A;
     return trical_cholesky_factor(A, m, f->inv);
 }

@@ -41,7 +41,7 @@
  * passes (only in the test hooks, which define the same steps in coordinates).
  * Levenberg-Marquardt damps the 9 parameters: S + mu diag(S) (Marquardt's scaling);
  * the directions are left undamped, so that S does not depend on mu and a rejected
- * step costs only a 9x9 solve and the trial pass. In a reduced model (settings
+ * step costs only a 9x9 solve and the trial pass. In a reduced model (the problem's
  * model, model.c) the step is solved in the model's subspace q = P p
  * (trical_model_solve in ml_step); T = H^-1 of gn's diagonal or scalar H is
  * diagonal or scalar too, so the start is in the subspace and every step stays in it.

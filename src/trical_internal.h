@@ -82,7 +82,7 @@ static inline trical_real trical_weights_reading(const trical_problem *p, const 
 }
 
 /** 1 when the passes over p weigh its readings (weights.c). */
-#define TRICAL_WEIGHED(p) (TRICAL_WITH_ROBUST && (p)->robust_cut > 0)
+#define TRICAL_WEIGHTED(p) (TRICAL_WITH_ROBUST && (p)->robust_cut > 0)
 
 /** z = (y_k - center) / scale. */
 static inline void trical_problem_scaled(const trical_problem *p, size_t k, trical_real z[3]) {
@@ -159,7 +159,7 @@ TRICAL_PASS_BODY void trical_block(const trical_real *samples, size_t n, size_t 
 static inline void trical_problem_block(const trical_problem *p, size_t k0, trical_real z[3][TRICAL_LANES],
                                         trical_real valid[TRICAL_LANES]) {
     trical_block(p->samples, p->n, k0, p->center, p->inv_scale, z, valid);
-    if (TRICAL_WEIGHED(p)) /* weights.c: valid carries the root of each reading's weight */
+    if (TRICAL_WEIGHTED(p)) /* weights.c: valid carries the root of each reading's weight */
         for (int l = 0; l < TRICAL_LANES && k0 + (size_t)l < p->n; l++) {
             const trical_real zl[3] = {z[0][l], z[1][l], z[2][l]};
             valid[l] = trical_weights_reading(p, p->samples + 3 * (k0 + (size_t)l), zl);
@@ -457,7 +457,8 @@ extern const trical_solver trical_solver_ml;
  * The robust start (weights.c): from the initial estimate e (on every reading), concentration
  * steps of the model's ellipsoid fit (magnetometer) or of gn (accelerometer) on the half of
  * the readings (rails excluded) with the smallest |residual| at the previous step.
- * *p is the working copy of the problem; its weights are off on return.
+ * *p is calibrate.c's problem (its weights off on entry, reset per model tried); its weights
+ * are off on return.
  */
 void trical_weights_start(trical_problem *p, const trical_settings *s, trical_estimate *e);
 

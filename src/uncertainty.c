@@ -60,7 +60,7 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
         for (int j = 0; j < P; j++) qs[j] = q[j] - t * s[j];
         if (st == TRICAL_OK) st = outputs(p, canonical, qs, fm);
         if (st != TRICAL_OK) return st;
-        for (int k = 0; k < 12; k++) { /* in the scaled problem's units: M s and b / s are of order 1 */
+        for (int k = 0; k < 12; k++) { /* in the scaled problem's units: M scale and b / scale are of order 1 */
             const trical_real g = (fp[k] - fm[k]) / (2 * t) * (k < 9 ? p->scale : p->inv_scale);
             se2[k] += g * g;
         }

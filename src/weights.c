@@ -153,8 +153,8 @@ static size_t count_kept(const trical_problem *p) {
     return kept;
 }
 
-/* WEIGHTS_START_STEPS concentration steps in one model; returns when a step fails or collapses. */
-static void concentrate(trical_problem *p, const trical_settings *s, trical_model model, trical_estimate *e) {
+/* WEIGHTS_START_STEPS concentration steps in p's model; returns when a step fails or collapses. */
+static void concentrate(trical_problem *p, const trical_settings *s, trical_estimate *e) {
     for (int step = 0; step < WEIGHTS_START_STEPS; step++) {
         size_t count;
         const trical_real cut = quantile_abs_residual(p, e, WEIGHTS_START_KEEP, &count);
@@ -162,8 +162,8 @@ static void concentrate(trical_problem *p, const trical_settings *s, trical_mode
         set_reference(p, e, cut, 1);
         trical_estimate next = *e;
         trical_status st = TRICAL_ERROR_NOT_ELLIPSOID;
-        if (s->sensor == TRICAL_SENSOR_MAG || model == TRICAL_MODEL_OFFSET) /* a sphere fit: linear */
-            st = trical_ellipsoid_fit(p, model, &next);
+        if (s->sensor == TRICAL_SENSOR_MAG || p->model == TRICAL_MODEL_OFFSET) /* a sphere fit: linear */
+            st = trical_ellipsoid_fit(p, p->model, &next);
         const int by_gn = st != TRICAL_OK;
         if (by_gn) { /* an accelerometer, or kept readings that are not an ellipsoid */
             next = *e;
@@ -171,12 +171,9 @@ static void concentrate(trical_problem *p, const trical_settings *s, trical_mode
             gs.max_iterations = 20; /* a start, not the solution */
             trical_solver_report report;
             memset(&report, 0, sizeof report);
-            const trical_model own = p->model;
-            p->model = model;
             st = trical_solver_gn.solve(p, &gs, &next, NULL, 0, NULL, &report);
-            p->model = own;
         }
-        if (st == TRICAL_OK) st = trical_model_estimate(model, &next);
+        if (st == TRICAL_OK) st = trical_model_estimate(p->model, &next);
         if (st != TRICAL_OK || !trical_all_finite(&next.H[0][0], 9) || !trical_all_finite(next.v, 3)) break;
         /* gn's degenerate minimum H -> 0 (NOTES.md) fits any subset: not a start. (The algebraic
          * fit has none; its first step may rightly scale H by far more: a start whose radius
@@ -233,19 +230,20 @@ void trical_weights_start(trical_problem *p, const trical_settings *s, trical_es
      * fit is least squares), concentrated (the offset model: 4 parameters, determined by most of
      * a sphere's readings even with a cap left out), then in the model. */
     trical_estimate direct = *e;
-    concentrate(p, s, p->model, &direct);
+    concentrate(p, s, &direct);
     trical_problem local = *p;
     for (int i = 0; i < 3; i++) local.center[i] = axis_median(p, i);
     trical_estimate sphere;
     trical_estimate_identity(&sphere);
-    concentrate(&local, s, TRICAL_MODEL_OFFSET, &sphere);
+    local.model = TRICAL_MODEL_OFFSET;
+    concentrate(&local, s, &sphere);
     /* In p's scaling: z_local = z + (c - c_local) / s, so v <- v - H (c - c_local) / s. */
     trical_real d[3], Hd[3];
     for (int i = 0; i < 3; i++) d[i] = (p->center[i] - local.center[i]) * p->inv_scale;
     trical_mat3_vec(sphere.H, d, Hd);
     for (int i = 0; i < 3; i++) sphere.v[i] -= Hd[i];
     if (trical_model_estimate(p->model, &sphere) == TRICAL_OK) {
-        concentrate(p, s, p->model, &sphere);
+        concentrate(p, s, &sphere);
         size_t count;
         if (median_abs_residual(p, &sphere, &count) < median_abs_residual(p, &direct, &count)) direct = sphere;
     }
@@ -314,11 +312,12 @@ trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, 
         }
         if (!(moved > WEIGHTS_SETTLE * sigma / TRICAL_SQRT((trical_real)(count > 0 ? count : 1)))) break;
     }
-    /* The weights at the solution: what `rejected`, the coverage and the verdict see. The solver's
-     * normal equations (gn) are those of the last round's weights, at most WEIGHTS_SETTLE of the
-     * noise away. */
+    /* The weights at the solution: what `rejected`, the coverage, the uncertainty and the verdict
+     * see. The solver's normal equations (gn) were those of the last round's weights and of its
+     * own centre (local): calibrate.c computes them anew at the solution. */
     set_reference(p, e, p->robust_cut, 0);
     p->kept = count_kept(p);
+    report->has_normal = 0;
     return st;
 }
 

@@ -11,6 +11,7 @@
  *  3. FULL against DIAGONAL on a full-sphere sensor with cross-coupling, which a diagonal M
  *     cannot represent: the diagonal model's residual is larger by the misfit, the full
  *     model's is the noise, and AUTO picks full.
+ *  4. The normal equations of each model, reduced and factored in place (test_factorize).
  *
  * Noise level. The readings carry sigma = 1 % of the field per axis (tk_readings: added to the
  * field). Linearised at the truth (T near I), the residual r = |H z - v| - 1 has derivatives
@@ -179,9 +180,77 @@ static void test_full_vs_diagonal(void) {
     }
 }
 
+/* trical_model_factorize reduces P^T A P in place over A: against the product P^T A P formed
+ * apart (double sums over P's 0/1 entries), the factor is the same to rounding; the square
+ * root's columns s_c give P (P^T A P)^-1 P^T = sum s_c s_c^T, the steps for the unit
+ * gradients; a step may overwrite its gradient. A = J^T J of random J (20 x 9). */
+static void test_factorize(void) {
+    enum { P = TRICAL_NORMAL_P, ROWS = 20 };
+    const trical_model models[3] = {TRICAL_MODEL_FULL, TRICAL_MODEL_DIAGONAL, TRICAL_MODEL_OFFSET};
+    tk_rng r;
+    tk_rng_seed(&r, 37);
+    double worst_factor = 0, worst_cov = 0;
+    for (int trial = 0; trial < 200; trial++) {
+        double J[ROWS][P], A[P][P];
+        for (int k = 0; k < ROWS; k++)
+            for (int i = 0; i < P; i++) J[k][i] = tk_gauss(&r);
+        for (int i = 0; i < P; i++)
+            for (int j = 0; j < P; j++) {
+                A[i][j] = 0;
+                for (int k = 0; k < ROWS; k++) A[i][j] += J[k][i] * J[k][j];
+            }
+        for (int mi = 0; mi < 3; mi++) {
+            const trical_model model = models[mi];
+            const int m = trical_model_parameters(model);
+            double B[P][P] = {{0}}; /* P: parameter j moves these entries of q (model.c's layout) */
+            for (int j = 0; j < m; j++) {
+                if (model == TRICAL_MODEL_FULL) B[j][j] = 1;
+                else if (model == TRICAL_MODEL_DIAGONAL) B[j < 3 ? j : j + 3][j] = 1;
+                else if (j == 0) B[0][0] = B[1][0] = B[2][0] = 1;
+                else B[5 + j][j] = 1;
+            }
+            trical_real reduced[TRICAL_NORMAL_TRI], inv[P], packed[TRICAL_NORMAL_TRI];
+            for (int i = 0; i < m; i++)
+                for (int j = i; j < m; j++) {
+                    double sum = 0;
+                    for (int a = 0; a < P; a++)
+                        for (int b = 0; b < P; b++) sum += B[a][i] * A[a][b] * B[b][j];
+                    reduced[trical_tri(m, i, j)] = (trical_real)sum;
+                }
+            for (int i = 0; i < P; i++)
+                for (int j = i; j < P; j++) packed[trical_tri(P, i, j)] = (trical_real)A[i][j];
+            TK_CHECK_STATUS(trical_cholesky_factor(reduced, m, inv), TRICAL_OK);
+            trical_model_factor f;
+            TK_CHECK_STATUS(trical_model_factorize(model, packed, &f), TRICAL_OK);
+            for (int t = 0; t < m * (m + 1) / 2; t++)
+                worst_factor = fmax(worst_factor, fabs((double)f.R[t] - (double)reduced[t]) / (fabs((double)reduced[t]) + 1));
+            double C[P][P] = {{0}};
+            for (int c = 0; c < m; c++) {
+                trical_real s[P];
+                trical_model_root_column(&f, model, c, s);
+                for (int i = 0; i < P; i++)
+                    for (int j = 0; j < P; j++) C[i][j] += (double)s[i] * (double)s[j];
+            }
+            for (int k = 0; k < P; k++) {
+                trical_real g[P] = {0}, dq[P];
+                g[k] = 1;
+                trical_model_step(&f, model, g, dq);
+                for (int i = 0; i < P; i++) worst_cov = fmax(worst_cov, fabs((double)dq[i] - C[i][k]) / (1 + fabs(C[i][k])));
+                trical_model_step(&f, model, g, g); /* in place */
+                TK_CHECK(memcmp(g, dq, sizeof dq) == 0);
+            }
+        }
+    }
+    /* A is well conditioned (20 Gaussian rows for 9 columns): rounding of a few hundred eps. */
+    printf("  in-place reduction and factor: worst %.2g relative; S S^T against the steps %.2g\n", worst_factor, worst_cov);
+    TK_CHECK_LE(worst_factor, 256 * (double)TRICAL_EPS);
+    TK_CHECK_LE(worst_cov, 4096 * (double)TRICAL_EPS);
+}
+
 int main(void) {
     tk_rng r;
     tk_sensor s;
+    test_factorize();
     tk_rng_seed(&r, 31);
     diagonal_sensor(&r, &s);
     recover("diagonal", TRICAL_MODEL_DIAGONAL, &s, TRICAL_SENSOR_MAG);

@@ -323,7 +323,28 @@ static void test_edge_blocks(void) {
     }
 }
 
+/* The motion measure inside trical_calibrate (the reason `motion`), on the log that moves 0.3 g
+ * between its poses; none in a library built without it (TRICAL_WITH_MOTION=0). */
+static void test_calibrate_motion(void) {
+    tk_rng r;
+    tk_rng_seed(&r, 7);
+    make_log(&r, 0.3);
+    trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_GN);
+    st.motion_window = RATE / 2;
+    trical_result res;
+    const trical_status status = trical_calibrate(acc, LOG_N, &st, NULL, 0, NULL, &res);
+    TK_CHECK_MSG(status == TRICAL_OK || status == TRICAL_ERROR_REFUSED, "%s", trical_status_str(status));
+#if TRICAL_WITH_MOTION
+    TK_CHECK_MSG(res.motion > st.motion_threshold, "motion %g in the calibration of a moving log", (double)res.motion);
+    TK_CHECK(res.reasons & TRICAL_REASON_MOTION);
+#else
+    TK_CHECK(res.motion == 0);
+    TK_CHECK(!(res.reasons & TRICAL_REASON_MOTION));
+#endif
+}
+
 int main(void) {
+    test_calibrate_motion();
     test_batch_and_stream();
     test_jump_between_blocks();
     test_starts_moving();
