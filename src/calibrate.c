@@ -6,6 +6,7 @@
  */
 #include "trical_internal.h"
 
+#include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -60,30 +61,58 @@ size_t trical_workspace_size(size_t n, trical_method method) {
     return solver->workspace_size(n);
 }
 
-/* The tolerances have upper bounds: a stop rule that loose would call any point converged. */
+/* The range of every real setting: lo < x (or lo <= x) and x < hi (or x <= hi); an open upper
+ * bound of INFINITY asks for a finite value (NaN fails every comparison). The tolerances have
+ * upper bounds: a stop rule that loose would call any point converged. */
+#define R(x) ((trical_real)(x))
+enum { CLOSED = 0, LO_OPEN = 1, HI_OPEN = 2, OPEN = 3 };
+static const struct {
+    unsigned char offset, bounds; /* offsetof the field; which bounds are open */
+    trical_real lo, hi;
+} real_ranges[] = {
+    {offsetof(trical_settings, lambda), OPEN, 0, R(INFINITY)},
+    {offsetof(trical_settings, initial_step), OPEN, 0, R(INFINITY)},
+    {offsetof(trical_settings, armijo_alpha), OPEN, 0, R(0.5)},
+    {offsetof(trical_settings, backtrack_beta), OPEN, 0, 1},
+    {offsetof(trical_settings, relative_tolerance), CLOSED, 0, R(1e-2)},
+    {offsetof(trical_settings, gradient_tolerance), CLOSED, 0, R(1e-2)},
+    {offsetof(trical_settings, step_tolerance), CLOSED, 0, 1},
+    {offsetof(trical_settings, collapse_ratio), HI_OPEN, 0, 1},
+    {offsetof(trical_settings, min_spread), HI_OPEN, 0, 1},
+    {offsetof(trical_settings, coverage_gap_deg), LO_OPEN, 0, 180},
+    {offsetof(trical_settings, coverage_refuse_deg), LO_OPEN, 0, 180},
+    {offsetof(trical_settings, planar_ratio), HI_OPEN, 0, 1},
+    {offsetof(trical_settings, max_relative_se), OPEN, 0, R(INFINITY)},
+    {offsetof(trical_settings, max_reading_se), OPEN, 0, R(INFINITY)},
+    {offsetof(trical_settings, max_residual), OPEN, 0, R(INFINITY)},
+    {offsetof(trical_settings, max_misfit_ratio), HI_OPEN, 1, R(INFINITY)},
+    {offsetof(trical_settings, outlier_kurtosis), OPEN, 3, R(INFINITY)},
+    {offsetof(trical_settings, motion_threshold), OPEN, 1, R(INFINITY)},
+    {offsetof(trical_settings, field_min), HI_OPEN, 0, R(INFINITY)},
+    {offsetof(trical_settings, field_max), HI_OPEN, 0, R(INFINITY)},
+    {offsetof(trical_settings, robust_constant), CLOSED, 2, 100},
+};
+#undef R
+typedef char trical_settings_offsets_fit_a_byte[sizeof(trical_settings) <= 255 ? 1 : -1];
+
 static trical_status check_settings(const trical_settings *s) {
+    for (size_t i = 0; i < sizeof real_ranges / sizeof real_ranges[0]; i++) {
+        trical_real x;
+        memcpy(&x, (const unsigned char *)s + real_ranges[i].offset, sizeof x);
+        const trical_real lo = real_ranges[i].lo, hi = real_ranges[i].hi;
+        const unsigned bounds = real_ranges[i].bounds;
+        if (!((bounds & LO_OPEN) ? x > lo : x >= lo) || !((bounds & HI_OPEN) ? x < hi : x <= hi))
+            return TRICAL_ERROR_INVALID_SETTINGS;
+    }
     int ok = (s->sensor == TRICAL_SENSOR_ACCEL || s->sensor == TRICAL_SENSOR_MAG) &&
              trical_solver_find(s->method) != NULL &&
              (s->canonical == TRICAL_CANONICAL_SYMMETRIC || s->canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR) &&
              (s->model == TRICAL_MODEL_FULL || s->model == TRICAL_MODEL_DIAGONAL || s->model == TRICAL_MODEL_OFFSET ||
               s->model == TRICAL_MODEL_AUTO) &&
-             s->lambda > 0 && isfinite(s->lambda) && s->initial_step > 0 && isfinite(s->initial_step) &&
-             s->armijo_alpha > 0 && s->armijo_alpha < (trical_real)0.5 && s->backtrack_beta > 0 &&
-             s->backtrack_beta < 1 && s->max_iterations >= 1 && s->max_iterations < 0x7fffffff &&
-             s->max_backtracks >= 1 && s->relative_tolerance >= 0 && s->relative_tolerance <= (trical_real)1e-2 &&
-             s->gradient_tolerance >= 0 && s->gradient_tolerance <= (trical_real)1e-2 && s->step_tolerance >= 0 &&
-             s->step_tolerance <= 1 && s->collapse_ratio >= 0 && s->collapse_ratio < 1 && s->min_spread >= 0 &&
-             s->min_spread < 1 && s->coverage_gap_deg > 0 && s->coverage_gap_deg <= 180 &&
-             s->coverage_refuse_deg > 0 && s->coverage_refuse_deg <= 180 && s->planar_ratio >= 0 &&
-             s->planar_ratio < 1 && s->max_relative_se > 0 && isfinite(s->max_relative_se) &&
-             s->max_reading_se > 0 && isfinite(s->max_reading_se) && s->max_residual > 0 &&
-             isfinite(s->max_residual) && s->max_misfit_ratio >= 1 && isfinite(s->max_misfit_ratio) &&
-             s->outlier_kurtosis > 3 &&
-             isfinite(s->outlier_kurtosis) && s->motion_threshold > 1 && isfinite(s->motion_threshold) && s->field_min >= 0 && isfinite(s->field_min) && s->field_max >= 0 &&
-             isfinite(s->field_max) && (s->field_max == 0 || s->field_max >= s->field_min) &&
+             s->max_iterations >= 1 && s->max_iterations < 0x7fffffff && s->max_backtracks >= 1 &&
+             (s->field_max == 0 || s->field_max >= s->field_min) &&
              (s->robust == 0 || (TRICAL_WITH_ROBUST && s->robust == 1 && s->method != TRICAL_METHOD_PAPER &&
-                                 s->method != TRICAL_METHOD_QUARTIC)) &&
-             s->robust_constant >= 2 && s->robust_constant <= 100;
+                                 s->method != TRICAL_METHOD_QUARTIC));
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }
 
