@@ -164,8 +164,20 @@ trical_status trical_sym3_sqrt(const trical_real a[3][3], trical_real out[3][3])
 
 int trical_mat3_is_spd(const trical_real a[3][3]) {
     if (!(a[0][1] == a[1][0] && a[0][2] == a[2][0] && a[1][2] == a[2][1])) return 0;
-    trical_real A[6] = {a[0][0], a[0][1], a[0][2], a[1][1], a[1][2], a[2][2]}, inv[3];
-    return trical_cholesky_factor(A, 3, inv) == TRICAL_OK;
+    /* trical_cholesky_factor's pivots for m = 3, the same operations in the same order, written
+     * out (the pipeline asks this of every H it unscales: 20-odd times a calibration). */
+    trical_real maxdiag = 0;
+    for (int i = 0; i < 3; i++) maxdiag = a[i][i] > maxdiag ? a[i][i] : maxdiag;
+    if (!(maxdiag > 0)) return 0;
+    const trical_real tiny = 16 * TRICAL_EPS * maxdiag;
+    if (!(a[0][0] > tiny)) return 0;
+    const trical_real inv0 = 1 / TRICAL_SQRT(a[0][0]), r01 = a[0][1] * inv0, r02 = a[0][2] * inv0;
+    const trical_real d1 = a[1][1] - r01 * r01;
+    if (!(d1 > tiny)) return 0;
+    const trical_real r12 = (a[1][2] - r02 * r01) * (1 / TRICAL_SQRT(d1));
+    trical_real d2 = a[2][2] - r02 * r02;
+    d2 -= r12 * r12;
+    return d2 > tiny;
 }
 
 void trical_mat3_polar(const trical_real a[3][3], trical_real P[3][3]) {
@@ -207,21 +219,26 @@ trical_status trical_cholesky_factor(trical_real *A, int m, trical_real inv[]) {
     trical_real maxdiag = 0;
     for (int i = 0; i < m; i++) maxdiag = A[trical_tri(m, i, i)] > maxdiag ? A[trical_tri(m, i, i)] : maxdiag;
     if (!(maxdiag > 0)) return TRICAL_ERROR_SINGULAR;
-    /* Row j of R from A's row j and R's rows above. Entry (k, j) of a packed column: index
-     * tri(m, k, j), which grows by m - k - 1 from k to k + 1 (running indices, no products). */
+    /* Row by row of the packed triangle, each row contiguous: row j becomes R's row j (its pivot's
+     * root, the rest divided by it), then every row below loses its product with row j. Every
+     * entry receives the same subtractions in the same order as in the dot-product form
+     * R_ji = (A_ji - sum_k R_kj R_ki) / R_jj, so the same bits, with no strided access. */
+    trical_real *row = A;
     for (int j = 0; j < m; j++) {
-        trical_real d = A[trical_tri(m, j, j)];
-        for (int k = 0, kj = j; k < j; kj += m - k - 1, k++) d -= A[kj] * A[kj];
+        const int len = m - j; /* entries (j, j) .. (j, m - 1) */
+        trical_real d = row[0];
         if (!(d > 16 * TRICAL_EPS * maxdiag)) return TRICAL_ERROR_SINGULAR;
         d = TRICAL_SQRT(d);
-        A[trical_tri(m, j, j)] = d;
+        row[0] = d;
         const trical_real inv_d = 1 / d; /* one division per row: the factorisation is latency-bound */
         inv[j] = inv_d;
-        for (int i = j + 1; i < m; i++) {
-            trical_real s = A[trical_tri(m, j, i)];
-            for (int k = 0, ki = i, kj = j; k < j; ki += m - k - 1, kj += m - k - 1, k++) s -= A[ki] * A[kj];
-            A[trical_tri(m, j, i)] = s * inv_d;
+        for (int i = 1; i < len; i++) row[i] *= inv_d;
+        trical_real *below = row + len; /* row j + k, entries (j + k, j + k) .. */
+        for (int k = 1; k < len; below += len - k, k++) {
+            const trical_real r = row[k];
+            for (int i = k; i < len; i++) below[i - k] -= r * row[i];
         }
+        row += len;
     }
     return TRICAL_OK;
 }
@@ -237,10 +254,15 @@ void trical_cholesky_upper_solve(const trical_real *R, const trical_real inv[], 
 
 void trical_cholesky_apply(const trical_real *R, const trical_real inv[], int m, const trical_real *b,
                            trical_real *x) {
-    for (int i = 0; i < m; i++) { /* R^T y = b, y into x: b[i] is read before x[i] is written */
-        trical_real s = b[i];
-        for (int k = 0; k < i; k++) s -= R[trical_tri(m, k, i)] * x[k];
-        x[i] = s * inv[i];
+    /* R^T y = b, y into x, R's rows in turn (contiguous): x[k] is final once the rows above have
+     * been subtracted, then leaves its share in the entries after it (the same operations, in the
+     * same order, as y_i = (b_i - sum_k R_ki y_k) / R_ii). x may alias b. */
+    if (x != b)
+        for (int i = 0; i < m; i++) x[i] = b[i];
+    const trical_real *row = R;
+    for (int k = 0; k < m; row += m - k, k++) {
+        x[k] *= inv[k];
+        for (int i = k + 1; i < m; i++) x[i] -= row[i - k] * x[k];
     }
     trical_cholesky_upper_solve(R, inv, m, x, x); /* R x = y */
 }
