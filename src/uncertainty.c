@@ -10,32 +10,42 @@
  *     Cov(q) = sigma^2 P (P^T J^T J P)^-1 P^T,   sigma^2 = F / (N - p),   F = sum r_k^2,
  *
  * on the scaled data, then carried to (M, b) in input units through the Jacobian G of
- * the map q -> (canonical M, b) (central differences of trical_problem_unscale):
- * se = sqrt(diag(G Cov(q) G^T)). With Cov(q) = sigma^2 S S^T (S = P R^-1, P^T J^T J P = R^T R:
- * one factorisation) only G's derivatives along S's columns are needed, one pair of
- * trical_problem_unscale() calls per parameter, and no 9x9 or 12x9 matrix.
+ * the map q -> (canonical M, b): se = sqrt(diag(G Cov(q) G^T)). With Cov(q) = sigma^2 S S^T
+ * (S = P R^-1, P^T J^T J P = R^T R: one factorisation, model.c) only G's derivatives along S's
+ * columns are needed, in closed form. For a step (dH, dv) of q (dH symmetric):
+ *
+ *     b = c + s H^-1 v              db = s H^-1 (dv - dH o),   o = H^-1 v
+ *     M = H / s (symmetric)         dM = dH / s
+ *     M = R / s (H = Q R, R upper)  dM = U R / s,  X = Q^T dH R^-1, U = X on the diagonal,
+ *                                   X_ij + X_ji above it, 0 below (Q^T dQ is skew)
+ *
+ * (s the problem's scale, c its centre). Accumulated in the scaled problem's units (M s and
+ * b / s are of order 1), so that float does not overflow on readings of 1e30.
  */
 #include "trical_internal.h"
 
 #include <string.h>
 
-/* (canonical M, b) of q as 12 numbers; TRICAL_OK or the reason it has none. */
-static trical_status outputs(const trical_problem *p, trical_canonical canonical, const trical_real q[9],
-                             trical_real out[12]) {
-    trical_estimate e;
-    trical_real M[3][3];
-    trical_estimate_from_q(q, &e);
-    trical_status st = trical_problem_unscale(p, &e, canonical, M, out + 9);
-    memcpy(out, M, sizeof M);
-    return st;
+/* dR of H = Q R for the step dH (above), times s: U R with X = Q^T dH R^-1. Out of line: its
+ * matrices are on the stack only for the upper-triangular form. */
+static TRICAL_NOINLINE void upper_step(const trical_real Q[3][3], const trical_real R[3][3],
+                                       const trical_real Rinv[3][3], const trical_real dH[3][3],
+                                       trical_real dM[3][3]) {
+    trical_real Qt[3][3], QtdH[3][3], X[3][3], U[3][3] = {{0}};
+    trical_mat3_transpose(Q, Qt);
+    trical_mat3_mul(Qt, dH, QtdH);
+    trical_mat3_mul(QtdH, Rinv, X);
+    for (int i = 0; i < 3; i++) {
+        U[i][i] = X[i][i];
+        for (int j = i + 1; j < 3; j++) U[i][j] = X[i][j] + X[j][i];
+    }
+    trical_mat3_mul(U, R, dM);
 }
 
 trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_model model,
                                  trical_canonical canonical, trical_real JtJ[TRICAL_NORMAL_TRI],
                                  trical_real F, trical_real se_matrix[3][3], trical_real se_offset[3]) {
     enum { P = TRICAL_NORMAL_P };
-    trical_real q[P];
-    trical_estimate_to_q(e, q);
     const int params = trical_model_parameters(model);
     /* Weighted (weights.c): F and J^T J carry the weights, and the kept readings are the data. */
     const size_t kept = p->kept > (size_t)params ? p->kept : (size_t)params + 1;
@@ -44,26 +54,37 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
     trical_status st = trical_model_factorize(model, JtJ, &f);
     if (st != TRICAL_OK) return st;
 
-    /* Cov(q) / sigma^2 = S S^T (model.c), so diag(G Cov(q) G^T) = sigma^2 sum over S's columns s
-     * of (G s)^2: G s is the derivative of the outputs along s, a central difference with a step
-     * of about sqrt(eps) of q. */
-    trical_real qmax = 1, se2[12] = {0};
-    for (int j = 0; j < P; j++) qmax = TRICAL_FABS(q[j]) > qmax ? TRICAL_FABS(q[j]) : qmax;
-    for (int c = 0; c < f.m; c++) {
-        trical_real s[P], qs[P], fp[12], fm[12], smax = 0;
-        trical_model_root_column(&f, model, c, s);
-        for (int j = 0; j < P; j++) smax = TRICAL_FABS(s[j]) > smax ? TRICAL_FABS(s[j]) : smax;
-        if (!(smax > 0) || !isfinite(smax)) return TRICAL_ERROR_SINGULAR;
-        const trical_real t = TRICAL_SQRT(TRICAL_EPS) * qmax / smax; /* q moves by sqrt(eps) qmax at most */
-        for (int j = 0; j < P; j++) qs[j] = q[j] + t * s[j];
-        st = outputs(p, canonical, qs, fp);
-        for (int j = 0; j < P; j++) qs[j] = q[j] - t * s[j];
-        if (st == TRICAL_OK) st = outputs(p, canonical, qs, fm);
+    /* The derivatives' constant parts (above): H^-1 and o; for the upper-triangular form Q, R, R^-1.
+     * The symmetric form is H itself only where H is positive definite (else its polar factor:
+     * not a calibration's, and no closed form here). */
+    trical_real Hinv[3][3], o[3], Q[3][3], R[3][3], Rinv[3][3];
+    st = trical_mat3_inverse(e->H, Hinv);
+    if (st != TRICAL_OK) return st;
+    trical_mat3_vec(Hinv, e->v, o);
+    if (canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR) {
+        trical_mat3_upper(e->H, R);
+        st = trical_mat3_inverse(R, Rinv);
         if (st != TRICAL_OK) return st;
-        for (int k = 0; k < 12; k++) { /* in the scaled problem's units: M scale and b / scale are of order 1 */
-            const trical_real g = (fp[k] - fm[k]) / (2 * t) * (k < 9 ? p->scale : p->inv_scale);
-            se2[k] += g * g;
-        }
+        trical_mat3_mul(e->H, Rinv, Q);
+    } else if (!trical_mat3_is_spd(e->H)) {
+        return TRICAL_ERROR_NOT_ELLIPSOID;
+    }
+    trical_real se2[12] = {0}; /* M s, then b / s */
+    for (int c = 0; c < f.m; c++) {
+        trical_real s[P];
+        trical_estimate d; /* the step along S's column c: dH, dv */
+        trical_model_root_column(&f, model, c, s);
+        trical_estimate_from_q(s, &d);
+        trical_real dM[3][3], w[3], dHo[3];
+        trical_mat3_vec(d.H, o, dHo);
+        for (int i = 0; i < 3; i++) w[i] = d.v[i] - dHo[i];
+        trical_mat3_vec(Hinv, w, w); /* db / s */
+        if (canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR)
+            upper_step(Q, R, Rinv, d.H, dM);
+        else
+            memcpy(dM, d.H, sizeof dM);
+        for (int k = 0; k < 9; k++) se2[k] += dM[k / 3][k % 3] * dM[k / 3][k % 3];
+        for (int i = 0; i < 3; i++) se2[9 + i] += w[i] * w[i];
     }
     for (int k = 0; k < 12; k++) {
         const trical_real se = TRICAL_SQRT(se2[k] * sigma2) * (k < 9 ? p->inv_scale : p->scale);

@@ -125,6 +125,62 @@ def test_standard_errors_match_the_spread(sensor, method, cap):
     assert np.all((rms >= 0.8) & (rms <= 1.25)), np.round(rms, 3)
 
 
+def _sym_sqrt(S):
+    w, V = np.linalg.eigh(S)
+    return (V * np.sqrt(w)) @ V.T
+
+
+def _upper(A):
+    """R of A = Q R with a positive diagonal."""
+    Q, R = np.linalg.qr(A)
+    return np.diag(np.sign(np.diag(R))) @ R
+
+
+@pytest.mark.parametrize("canonical", ["symmetric", "upper_triangular"])
+@pytest.mark.parametrize("sensor", ["accel", "mag"])
+def test_standard_errors_equal_a_propagation_written_here(sensor, canonical):
+    """The core's closed-form standard errors (uncertainty.c) against an oracle in numpy, at the
+    core's solution: r_k = |A (y_k - b)| - 1 in A symmetric (6 parameters) and b, Cov = sigma^2
+    (J^T J)^-1 with sigma^2 = sum r^2 / (N - 9), carried to the canonical M by central
+    differences of A -> M (M = A, or R of A = Q R). The same quantity in other coordinates, so
+    equal to rounding and the differences' error: 1e-5 relative."""
+    rng = np.random.default_rng(7)
+    T, h = sensor_truth(rng, sensor)
+    y = readings(rng, T, h, cap_dirs(rng, 300, 120), 0.01)
+    cal = trical.calibrate(y, sensor=sensor, method="gn", model="full", canonical=canonical, force=True)
+    A = cal.matrix if canonical == "symmetric" else _sym_sqrt(cal.matrix.T @ cal.matrix)
+    b = cal.offset
+    d = y - b
+    w = d @ A.T
+    norm = np.linalg.norm(w, axis=1)
+    u = w / norm[:, None]
+    pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]
+    J = np.column_stack([u[:, i] * d[:, j] + (u[:, j] * d[:, i] if i != j else 0) for i, j in pairs] +
+                        [-(u @ A)[:, i] for i in range(3)])
+    r = norm - 1
+    cov = np.sum(r ** 2) / (len(y) - 9) * np.linalg.inv(J.T @ J)
+
+    def outputs(p):
+        S = np.zeros((3, 3))
+        for (i, j), v in zip(pairs, p[:6]):
+            S[i, j] = S[j, i] = v
+        M = S if canonical == "symmetric" else _upper(S)
+        return np.concatenate([M.ravel(), p[6:]])
+
+    p0 = np.concatenate([[A[i, j] for i, j in pairs], b])
+    G = np.empty((12, 9))
+    for k in range(9):
+        step = 1e-6 * max(abs(p0[k]), 1e-3 * np.max(np.abs(p0[:6])))
+        e = np.zeros(9)
+        e[k] = step
+        G[:, k] = (outputs(p0 + e) - outputs(p0 - e)) / (2 * step)
+    se = np.sqrt(np.diag(G @ cov @ G.T))
+    want = np.concatenate([cal.uncertainty_matrix.ravel(), cal.uncertainty_offset])
+    structural_zero = se < 1e-12 * np.max(se)  # the upper form's entries below its diagonal
+    assert np.all(want[structural_zero] == 0)
+    np.testing.assert_allclose(want[~structural_zero], se[~structural_zero], rtol=1e-5)
+
+
 # ------------------------------------------------------------------------------ models
 
 
