@@ -2,8 +2,9 @@
 
 Every number is computed by the C core (``include/trical.h``) through the thin binding
 ``trical._trical``; this module only checks arguments, converts them, turns C status codes
-into exceptions with a message that says what was wrong and what to do, and stores,
-loads and applies the result.
+into exceptions with a message that says what was wrong and what to do, and applies the
+result. Its parameters file (JSON) is :mod:`trical.persistence`'s, its C header
+:mod:`trical.export`'s.
 
 The model (DESIGN.md)::
 
@@ -17,7 +18,6 @@ m/s^2, the local field strength for uT, ...).
 
 from __future__ import annotations
 
-import json
 import math
 import numbers
 import os
@@ -29,9 +29,10 @@ from typing import Any, Callable, Dict, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
-from . import _trical
+from . import _trical, persistence
 from .export import c_header
-from .units import UNITS, plausible_field
+from .persistence import FORMAT, FORMAT_VERSION
+from .units import DEFAULT_INPUT_UNIT, DEFAULT_OUTPUT_UNIT, UNITS, plausible_field
 from .verdict import REASONS, VERDICTS, Reason, gap_words, reasons_of
 
 __all__ = [
@@ -57,10 +58,6 @@ __all__ = [
     "SETTINGS",
     "calibrate",
 ]
-
-#: The ``format`` value of a parameters file, and the only version this trical reads and writes.
-FORMAT = "trical-calibration"
-FORMAT_VERSION = 1
 
 #: The contract method names, in the C core's order (``trical_method_name``).
 METHODS: Tuple[str, ...] = tuple(_trical.method_name(i) for i in range(_trical.METHOD_COUNT))
@@ -96,10 +93,6 @@ _INITIAL_ESTIMATES = {
     _trical.INIT_SPHERE: "sphere",
 }
 
-#: Unit names used when none is given: raw readings are in "input units"; with the
-#: default field of 1 the calibrated output is in multiples of the field ("field").
-DEFAULT_INPUT_UNIT = "input units"
-DEFAULT_OUTPUT_UNIT = "field"
 _OTHER_OUTPUT_UNIT = "output units"  # field != 1 and no output_unit given
 
 #: Solver settings that :func:`calibrate` takes as keyword arguments: the trical_settings
@@ -774,94 +767,20 @@ class Calibration:
         mask = _trical.rejected(y, self.matrix.ravel().tolist(), self.offset.tolist(), self.robust_cut, rails)
         return np.frombuffer(mask, dtype=np.uint8).astype(bool)
 
-    # ---------------------------------------------------------------- JSON, v1
+    # ------------------------------------------- the parameters file, JSON v1 (trical.persistence)
 
     def to_dict(self) -> Dict[str, Any]:
-        """The parameters file's content (DESIGN.md, format version 1) as plain Python values.
-
-        Keys: format, version, sensor, method, canonical, matrix (row-major), offset, field,
-        converged, iterations, metrics; and extras whose meaning never changes: input_unit,
-        output_unit, model, verdict, reasons, coverage, uncertainty, field_magnitude, rejected,
-        clipped, stop_reason, solver (initial_estimate, final_cost, prescale_scale,
-        prescale_center: the scaling used while solving, not the calibration), settings,
-        trical_version (those that are known). Every key is documented in the README.
-        Non-finite numbers are written as null.
-        """
-
-        def num(x: float) -> Optional[float]:
-            x = float(x)
-            return x if math.isfinite(x) else None
-
-        # The three metrics DESIGN.md lists are always written (null when unknown).
-        metrics: Dict[str, Any] = {"samples": None, "magnitude_rms_before": None, "magnitude_rms_after": None}
-        for k, v in self.metrics.items():
-            metrics[k] = num(v) if isinstance(v, float) else v
-        d: Dict[str, Any] = {
-            "format": FORMAT,
-            "version": FORMAT_VERSION,
-            "sensor": self.sensor,
-            "method": self.method,
-            "canonical": self.canonical,
-            "matrix": [[float(x) for x in row] for row in self.matrix],
-            "offset": [float(x) for x in self.offset],
-            "field": float(self.field),
-            "converged": bool(self.converged),
-            "iterations": int(self.iterations),
-            "metrics": metrics,
-            "input_unit": self.input_unit,
-            "output_unit": self.output_unit,
-        }
-        d["model"] = self.model
-        if self.verdict is not None:
-            d["verdict"] = self.verdict
-        d["reasons"] = [x.to_dict() for x in self.reasons]
-        if self.coverage is not None:
-            cov = dict(self.coverage)
-            cov["gap_direction"] = [float(x) for x in cov["gap_direction"]]
-            d["coverage"] = cov
-        if self.uncertainty_matrix is not None and self.uncertainty_offset is not None:
-            d["uncertainty"] = {"matrix": [[num(x) for x in row] for row in self.uncertainty_matrix],
-                                "offset": [num(x) for x in self.uncertainty_offset]}
-        if self.field_magnitude is not None:
-            d["field_magnitude"] = num(self.field_magnitude)
-        d["rejected"] = self.rejected
-        d["clipped"] = self.clipped
-        if self.stop_reason is not None:
-            d["stop_reason"] = self.stop_reason
-        solver: Dict[str, Any] = {}
-        if self.initial_estimate is not None:
-            solver["initial_estimate"] = self.initial_estimate
-        if self.final_cost is not None:
-            solver["final_cost"] = num(self.final_cost)
-        if self.scale is not None:
-            solver["prescale_scale"] = num(self.scale)
-        if self.center is not None:
-            solver["prescale_center"] = [float(x) for x in self.center]
-        if solver:
-            d["solver"] = solver
-        if self.settings is not None:
-            d["settings"] = dict(self.settings)
-        if self.trical_version is not None:
-            d["trical_version"] = self.trical_version
-        return d
+        """The parameters file's content (DESIGN.md, format version 1) as plain Python values
+        (:func:`trical.persistence.to_dict` says which keys)."""
+        return persistence.to_dict(self)
 
     def to_json(self) -> str:
         """The parameters file as text: one key per line, matrix one row per line."""
-        d = self.to_dict()
-        lines = []
-        for key, value in d.items():
-            if key == "matrix":
-                rows = ",\n".join("    " + json.dumps(row, allow_nan=False) for row in value)
-                lines.append(f'  "matrix": [\n{rows}\n  ]')
-            else:
-                lines.append(f"  {json.dumps(key)}: {json.dumps(value, allow_nan=False)}")
-        return "{\n" + ",\n".join(lines) + "\n}\n"
+        return persistence.to_json(self)
 
     def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
         """Write the parameters file (JSON, format version 1) to path."""
-        text = self.to_json()
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(text)
+        persistence.save(self, path)
 
     @classmethod
     def from_dict(cls, d: Any) -> "Calibration":
@@ -871,87 +790,7 @@ class Calibration:
         ``format``, a ``version`` other than 1, a missing key, a value of the wrong type or shape.
         Unknown extra keys are ignored.
         """
-        if not isinstance(d, Mapping):
-            raise ValueError(f"not a trical parameters file: expected a JSON object, got {type(d).__name__}")
-        fmt = d.get("format")
-        if fmt != FORMAT:
-            raise ValueError(f"not a trical parameters file: 'format' is {fmt!r}, expected {FORMAT!r}")
-        version = d.get("version")
-        if isinstance(version, bool) or not isinstance(version, int):
-            raise ValueError(f"parameters file has no valid 'version' (got {version!r}); expected {FORMAT_VERSION}")
-        if version != FORMAT_VERSION:
-            raise ValueError(
-                f"parameters file version {version} is not supported: this trical ({_trical.VERSION}) reads "
-                f"version {FORMAT_VERSION} only; use the trical that wrote the file, or a newer one"
-            )
-        required = ("sensor", "method", "canonical", "matrix", "offset", "field", "converged", "iterations", "metrics")
-        missing = [k for k in required if k not in d]
-        if missing:
-            raise ValueError(f"parameters file lacks required key(s): {', '.join(missing)}")
-        metrics = d["metrics"]
-        if not isinstance(metrics, Mapping):
-            raise ValueError(f"parameters file: 'metrics' must be an object, got {metrics!r}")
-        lacking = [k for k in ("samples", "magnitude_rms_before", "magnitude_rms_after") if k not in metrics]
-        if lacking:
-            raise ValueError(f"parameters file: 'metrics' lacks {', '.join(lacking)}")
-        _check_json_matrix(d["matrix"])
-        _check_json_vector(d["offset"], "offset")
-        solver = d.get("solver", {})
-        if not isinstance(solver, Mapping):
-            raise ValueError(f"parameters file: 'solver' must be an object, got {solver!r}")
-        center = solver.get("prescale_center")
-        if center is not None:
-            _check_json_vector(center, "solver.prescale_center")
-        uncertainty = d.get("uncertainty")
-        se_matrix = se_offset = None
-        if uncertainty is not None:  # null entries (a standard error that could not be computed) are NaN
-            if not isinstance(uncertainty, Mapping) or "matrix" not in uncertainty or "offset" not in uncertainty:
-                raise ValueError("parameters file: 'uncertainty' must be an object with 'matrix' and 'offset'")
-            se_matrix = _nulls_as_nan(uncertainty["matrix"], 2)
-            se_offset = _nulls_as_nan(uncertainty["offset"], 1)
-            _check_json_matrix(se_matrix, "uncertainty.matrix")
-            _check_json_vector(se_offset, "uncertainty.offset")
-        coverage = d.get("coverage")
-        coverage_keys = ("fraction", "cells", "cells_hit", "gap_deg", "gap_direction", "missing")
-        if coverage is not None and not (isinstance(coverage, Mapping) and all(k in coverage for k in coverage_keys)):
-            raise ValueError(f"parameters file: 'coverage' must be an object with {', '.join(coverage_keys)}")
-        reasons = d.get("reasons", [])
-        if not isinstance(reasons, list) or not all(
-                isinstance(x, Mapping) and isinstance(x.get("code"), str) and isinstance(x.get("message"), str)
-                for x in reasons):
-            raise ValueError("parameters file: 'reasons' must be a list of {\"code\", \"message\"} objects")
-        try:
-            return cls(
-                sensor=d["sensor"],
-                method=d["method"],
-                canonical=d["canonical"],
-                matrix=d["matrix"],
-                offset=d["offset"],
-                field=d["field"],
-                input_unit=d.get("input_unit", DEFAULT_INPUT_UNIT),
-                output_unit=d.get("output_unit", DEFAULT_OUTPUT_UNIT),
-                converged=d["converged"],
-                iterations=d["iterations"],
-                stop_reason=d.get("stop_reason"),
-                final_cost=_nan_if_none(solver.get("final_cost")),
-                initial_estimate=solver.get("initial_estimate"),
-                metrics=metrics,
-                scale=_nan_if_none(solver.get("prescale_scale")),
-                center=center,
-                settings=d.get("settings"),
-                trical_version=d.get("trical_version"),
-                model=d.get("model", "full"),
-                verdict=d.get("verdict"),
-                reasons=tuple(Reason(x["code"], x["message"], bool(x.get("refuses", False))) for x in reasons),
-                field_magnitude=_nan_if_none(d.get("field_magnitude")),
-                uncertainty_matrix=se_matrix,
-                uncertainty_offset=se_offset,
-                coverage=coverage,
-                rejected=d.get("rejected", 0),
-                clipped=d.get("clipped", 0),
-            )
-        except ValueError as e:
-            raise ValueError(f"parameters file: {e}") from None
+        return persistence.from_dict(d, cls)
 
     @classmethod
     def load(cls, path: Union[str, "os.PathLike[str]"]) -> "Calibration":
@@ -960,20 +799,7 @@ class Calibration:
         Raises OSError when the file cannot be read, ValueError (naming the file) when it is
         not valid JSON, not a trical parameters file, or of another version.
         """
-        with open(path, "r", encoding="utf-8") as f:
-            text = f.read()
-        try:
-            d = json.loads(text)
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{os.fspath(path)}: not a trical parameters file (invalid JSON: {e})") from None
-        except RecursionError:
-            raise ValueError(f"{os.fspath(path)}: not a trical parameters file (JSON nested too deep)") from None
-        try:
-            return cls.from_dict(d)
-        except (OverflowError, RecursionError) as e:  # an integer such as 10^400 where a number is read
-            raise ValueError(f"{os.fspath(path)}: not a trical parameters file ({e})") from None
-        except ValueError as e:
-            raise ValueError(f"{os.fspath(path)}: {e}") from None
+        return persistence.load(path, cls.from_dict)
 
     # ---------------------------------------------------------------- C header
 
@@ -984,32 +810,10 @@ class Calibration:
 
     def save_c_header(self, path: Union[str, "os.PathLike[str]"], prefix: str = "trical_mag") -> None:
         """Write :meth:`to_c_header` to path."""
-        text = self.to_c_header(prefix)
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(text)
+        persistence.write_text(path, self.to_c_header(prefix))
 
 
 _CALIBRATION_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Calibration)}
-
-
-def _nan_if_none(x: Any) -> Any:
-    return math.nan if x is None else x
-
-
-def _nulls_as_nan(v: Any, depth: int) -> Any:
-    """A JSON list (of lists, depth 2) with null entries as NaN; anything else as it is."""
-    if not isinstance(v, list):
-        return v
-    return [_nulls_as_nan(x, depth - 1) if depth > 1 else _nan_if_none(x) for x in v]
-
-
-def _is_json_number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-
-def _check_json_vector(v: Any, name: str) -> None:
-    if not (isinstance(v, list) and len(v) == 3 and all(_is_json_number(x) for x in v)):
-        raise ValueError(f"parameters file: {name!r} must be a list of 3 numbers, got {v!r}")
 
 
 def check_invertible(m: Any) -> None:
@@ -1024,11 +828,3 @@ def check_invertible(m: Any) -> None:
     if not sv[-1] > 1e-12 * sv[0]:
         raise ValueError(f"'matrix' is singular (singular values {', '.join('%.3g' % x for x in sv)}): "
                          "not a calibration")
-
-
-def _check_json_matrix(m: Any, name: str = "matrix") -> None:
-    ok = isinstance(m, list) and len(m) == 3 and all(
-        isinstance(row, list) and len(row) == 3 and all(_is_json_number(x) for x in row) for row in m
-    )
-    if not ok:
-        raise ValueError(f"parameters file: {name!r} must be 3 rows of 3 numbers (row-major), got {m!r}")

@@ -33,6 +33,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from . import _trical
+from .calibration import CalibrationError, InputError, calibrate
+
 __all__ = ["Report", "build_report", "subsample_indices", "FIGURES", "PAPER_FIGURES"]
 
 #: the figure files, in the order they are described
@@ -122,13 +125,12 @@ def close_all() -> None:
     """Nothing to close: figures are not registered with pyplot (kept for callers)."""
 
 
-def _run_descent(trical, data: np.ndarray, sensor: str, method: str, canonical: str) -> DescentRun:
+def _run_descent(data: np.ndarray, sensor: str, method: str, canonical: str) -> DescentRun:
     run = DescentRun(method)
     t0 = time.perf_counter()
     try:
-        run.cal = trical.calibrate(data, sensor=sensor, method=method, canonical=canonical,
-                                   trace=True, force=True)
-    except (trical.InputError, trical.CalibrationError) as exc:
+        run.cal = calibrate(data, sensor=sensor, method=method, canonical=canonical, trace=True, force=True)
+    except (InputError, CalibrationError) as exc:
         run.error = " ".join(str(exc).split())
     run.wall_s = time.perf_counter() - t0
     if run.ok and run.cal.cost_trace is None:  # pragma: no cover (trace=True asks for it)
@@ -317,8 +319,6 @@ def _projections_figure(cal, samples, sensor: str) -> Figure:
 def _coverage_figure(cal, samples, sensor: str) -> Figure:
     """The calibrated directions on a longitude / sin(latitude) map (equal-area: every cell of
     the core's 106-cell partition has the same area here), cells with a reading shaded."""
-    from . import _trical
-
     out = np.asarray(cal.apply(samples.data), dtype=float)
     norms = np.linalg.norm(out, axis=1)
     u = np.ascontiguousarray(out[norms > 0] / norms[norms > 0, None])
@@ -402,8 +402,6 @@ def build_report(samples, cal, *, sensor: str, canonical: str = "symmetric",
     ``samples`` is a :class:`trical.io.Samples`; ``cal`` the calibration of all readings by
     the method of the user's choice (every figure but the paper's shows it).
     """
-    import trical
-
     data = samples.data
     figures = {
         "magnitude.png": _magnitude_figure(cal, samples, sensor),
@@ -418,8 +416,8 @@ def build_report(samples, cal, *, sensor: str, canonical: str = "symmetric",
         return Report(figures, "\n".join(lines), [])
     idx = subsample_indices(data.shape[0], descent_samples)
     sub = np.ascontiguousarray(data[idx])
-    descent = _run_descent(trical, sub, sensor, "paper", canonical)
-    quartic = _run_descent(trical, sub, sensor, "quartic", canonical)
+    descent = _run_descent(sub, sensor, "paper", canonical)
+    quartic = _run_descent(sub, sensor, "quartic", canonical)
     figures["convergence.png"] = _convergence_figure(descent, sensor, samples, len(idx))
     figures["comparison.png"] = _comparison_figure(descent, quartic, sensor, samples, len(idx))
     warnings = [f"{r.method} failed on the {len(idx)} readings of the convergence figures: {r.error}"

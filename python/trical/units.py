@@ -12,7 +12,12 @@ from __future__ import annotations
 
 from typing import Dict, Optional, Tuple
 
-__all__ = ["UNITS", "plausible_field"]
+__all__ = ["DEFAULT_INPUT_UNIT", "DEFAULT_OUTPUT_UNIT", "UNITS", "plausible_field"]
+
+#: Unit names used when none is given: raw readings are in "input units"; with the
+#: default field of 1 the calibrated output is in multiples of the field ("field").
+DEFAULT_INPUT_UNIT = "input units"
+DEFAULT_OUTPUT_UNIT = "field"
 
 #: unit -> (sensor, lowest plausible field, highest plausible field), in that unit
 UNITS: Dict[str, Tuple[Optional[str], float, float]] = {
