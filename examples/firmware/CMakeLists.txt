@@ -33,6 +33,7 @@ endforeach()
 # calibrates an accelerometer (run-qemu.sh builds the magnetometer's budget programs without it:
 # a magnetometer firmware does not link it).
 set(EXAMPLE_MOTION ON CACHE BOOL "Link the accelerometer's motion measure (TRICAL_WITH_MOTION)")
+set(EXAMPLE_SMALL_STACK OFF CACHE BOOL "The micro:bit's budget programs: a 2.5 KB stack, room for 1000 readings")
 set(TRICAL_WITH_ROBUST OFF CACHE BOOL "" FORCE)
 set(TRICAL_WITH_MOTION ${EXAMPLE_MOTION} CACHE BOOL "" FORCE)
 get_filename_component(TRICAL_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
@@ -62,10 +63,16 @@ elseif(EXAMPLE_BOARD STREQUAL "microbit")
   set(BOARD_FLASH_SIZE 256K)
   set(BOARD_RAM_ORIGIN 0x20000000)
   set(BOARD_RAM_SIZE 16K)
-  # 6 KB of stack: the path with the verdict needs 1.5 KB, the example's printing more. The reading
-  # buffer of 1000 readings (12 KB) would not fit beside it, so the budgets run 100 and 300 here.
-  set(BOARD_STACK_SIZE 0x1800)
-  set(board_budgets "100;300")
+  # 6 KB of stack for the example (the path with the verdict needs 1.5 KB, the example's printing
+  # more); the budget programs print little, and with 2.5 KB (EXAMPLE_SMALL_STACK, run-qemu.sh's
+  # budget build) their buffer of 1000 readings (12 KB) fits beside it.
+  if(EXAMPLE_SMALL_STACK)
+    set(BOARD_STACK_SIZE 0xA00)
+    set(board_budgets "100;300;1000")
+  else()
+    set(BOARD_STACK_SIZE 0x1800)
+    set(board_budgets "100;300")
+  endif()
 else()
   message(FATAL_ERROR "EXAMPLE_BOARD must be host, mps2-an386 or microbit, not '${EXAMPLE_BOARD}'")
 endif()

@@ -83,7 +83,7 @@ for entry in "${boards[@]}"; do
     configure "$build/$board" "$board" "$cpu" -DEXAMPLE_METHOD=gn
     cmake --build "$build/$board" -j 2 --target trical_example >/dev/null
     # The budget programs: a magnetometer's firmware, without the accelerometer's motion measure.
-    configure "$build/$board-budget" "$board" "$cpu" -DEXAMPLE_METHOD=gn -DEXAMPLE_MOTION=OFF
+    configure "$build/$board-budget" "$board" "$cpu" -DEXAMPLE_METHOD=gn -DEXAMPLE_MOTION=OFF -DEXAMPLE_SMALL_STACK=ON
     cmake --build "$build/$board-budget" -j 2 >/dev/null
 done
 
