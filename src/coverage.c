@@ -150,15 +150,12 @@ static void measure(const trical_real *samples, size_t n, const trical_real M[3]
         if (!(norm > 0)) continue;
         const int cell = coverage_cell(u);
         c->hit[cell / 32] |= (uint32_t)1 << (cell % 32);
-        sum[0] += u[0]; /* written out: no loops on a microcontroller */
-        sum[1] += u[1];
-        sum[2] += u[2];
-        S[0][0] += u[0] * u[0];
-        S[0][1] += u[0] * u[1];
-        S[0][2] += u[0] * u[2];
-        S[1][1] += u[1] * u[1];
-        S[1][2] += u[1] * u[2];
-        S[2][2] += u[2] * u[2];
+        TRICAL_UNROLL
+        for (int i = 0; i < 3; i++) {
+            sum[i] += u[i];
+            TRICAL_UNROLL
+            for (int j = i; j < 3; j++) S[i][j] += u[i] * u[j];
+        }
     }
     n = used > 0 ? used : 1;
     const trical_real inv_n = 1 / (trical_real)n;

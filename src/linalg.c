@@ -164,20 +164,8 @@ trical_status trical_sym3_sqrt(const trical_real a[3][3], trical_real out[3][3])
 
 int trical_mat3_is_spd(const trical_real a[3][3]) {
     if (!(a[0][1] == a[1][0] && a[0][2] == a[2][0] && a[1][2] == a[2][1])) return 0;
-    /* trical_cholesky_factor's pivots for m = 3, the same operations in the same order, written
-     * out (the pipeline asks this of every H it unscales: 20-odd times a calibration). */
-    trical_real maxdiag = 0;
-    for (int i = 0; i < 3; i++) maxdiag = a[i][i] > maxdiag ? a[i][i] : maxdiag;
-    if (!(maxdiag > 0)) return 0;
-    const trical_real tiny = 16 * TRICAL_EPS * maxdiag;
-    if (!(a[0][0] > tiny)) return 0;
-    const trical_real inv0 = 1 / TRICAL_SQRT(a[0][0]), r01 = a[0][1] * inv0, r02 = a[0][2] * inv0;
-    const trical_real d1 = a[1][1] - r01 * r01;
-    if (!(d1 > tiny)) return 0;
-    const trical_real r12 = (a[1][2] - r02 * r01) * (1 / TRICAL_SQRT(d1));
-    trical_real d2 = a[2][2] - r02 * r02;
-    d2 -= r12 * r12;
-    return d2 > tiny;
+    trical_real A[6] = {a[0][0], a[0][1], a[0][2], a[1][1], a[1][2], a[2][2]}, inv[3]; /* packed */
+    return trical_cholesky_factor(A, 3, inv) == TRICAL_OK;
 }
 
 void trical_mat3_polar(const trical_real a[3][3], trical_real P[3][3]) {

@@ -123,6 +123,15 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
 #define TRICAL_NOINLINE
 #endif
 
+/* A short loop of a pass, unrolled by GCC even at -Os: on a one-lane microcontroller build its
+ * body then runs without loop overhead (measured under QEMU: a third fewer instructions for gn's
+ * normal-equation update, and the blocks' and the coverage sums' three axes). */
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define TRICAL_UNROLL _Pragma("GCC unroll 9")
+#else
+#define TRICAL_UNROLL
+#endif
+
 /* The body of a pass shared by several TRICAL_PASS functions: inlined into each (and so
  * compiled for each of their instruction sets), not called. */
 #if defined(__GNUC__)
@@ -140,10 +149,9 @@ TRICAL_PASS_BODY void trical_block(const trical_real *samples, size_t n, size_t 
                                 trical_real valid[TRICAL_LANES]) {
     const trical_real *y = samples + 3 * k0;
     if (k0 + TRICAL_LANES <= n) { /* a full block: no test per lane */
-        for (int l = 0; l < TRICAL_LANES; l++) { /* the axes written out: no loop on a one-lane build */
-            z[0][l] = (y[3 * l + 0] - center[0]) * inv_scale;
-            z[1][l] = (y[3 * l + 1] - center[1]) * inv_scale;
-            z[2][l] = (y[3 * l + 2] - center[2]) * inv_scale;
+        for (int l = 0; l < TRICAL_LANES; l++) {
+            TRICAL_UNROLL
+            for (int i = 0; i < 3; i++) z[i][l] = (y[3 * l + i] - center[i]) * inv_scale;
             valid[l] = 1;
         }
         return;
@@ -178,13 +186,6 @@ typedef struct {
 } trical_normal;
 
 /** Adds one block: rows d[.][l] with right-hand sides r[l] (zeros in unused lanes). */
-/* Unrolled by GCC: on a one-lane microcontroller build the 54 multiply-adds of a reading then
- * run without loop overhead (measured under QEMU: a third fewer instructions for gn's pass). */
-#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
-#define TRICAL_UNROLL _Pragma("GCC unroll 9")
-#else
-#define TRICAL_UNROLL
-#endif
 
 static inline void trical_normal_add(trical_normal *ne, const trical_real d[TRICAL_NORMAL_P][TRICAL_LANES],
                                      const trical_real r[TRICAL_LANES]) {

@@ -26,7 +26,7 @@
 
 #include <string.h>
 
-/* dR of H = Q R for the step dH (above), times s: U R with X = Q^T dH R^-1. Out of line: its
+/* dR = U R of H = Q R for the step dH (above; that is s dM), X = Q^T dH R^-1. Out of line: its
  * matrices are on the stack only for the upper-triangular form. */
 static TRICAL_NOINLINE void upper_step(const trical_real Q[3][3], const trical_real R[3][3],
                                        const trical_real Rinv[3][3], const trical_real dH[3][3],
