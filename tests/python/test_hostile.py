@@ -213,6 +213,13 @@ def test_replacing_an_output_keeps_mode_symlink_and_fifo(mag_csv, tmp_path):
     assert fifo.is_fifo() and json.loads(got[0])["format"]
 
 
+def _cpu_seconds(pid):
+    """User + system CPU time of a running process, in seconds (Linux: /proc/PID/stat)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def test_ctrl_c_exits_130_and_writes_nothing(tmp_path):
     y = np.tile(synthetic(n=400, sigma=0.005, seed=3)[0], (25, 1))
     csv = write_csv(tmp_path / "big.csv", y)
@@ -222,7 +229,16 @@ def test_ctrl_c_exits_130_and_writes_nothing(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "trical", "calibrate", str(csv), "--sensor", "mag", "--method",
                              "paper", "--output", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE,
                             text=True, env=env)
-    time.sleep(2.5)  # start-up, reading, and into the solve (paper on 10^4 readings: minutes)
+    # Into the solve (paper on 10^4 readings: minutes) once the process has used 2 s of CPU time
+    # (start-up and reading take under 1 s): on a loaded machine a fixed wall-clock wait could
+    # interrupt the imports instead.
+    if os.path.exists(f"/proc/{proc.pid}/stat"):
+        deadline = time.monotonic() + 60
+        while _cpu_seconds(proc.pid) < 2.0 and time.monotonic() < deadline:
+            assert proc.poll() is None
+            time.sleep(0.05)
+    else:
+        time.sleep(2.5)
     assert proc.poll() is None
     sent = time.monotonic()
     proc.send_signal(signal.SIGINT)
