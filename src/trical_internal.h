@@ -125,11 +125,14 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
 
 /* A short loop of a pass, unrolled by GCC even at -Os: on a one-lane microcontroller build its
  * body then runs without loop overhead (measured under QEMU: a third fewer instructions for gn's
- * normal-equation update, and the blocks' and the coverage sums' three axes). */
+ * normal-equation update, and the blocks' and the coverage sums' three axes). A firmware short
+ * of flash builds with -DTRICAL_UNROLL= (empty): 1.1 KB less, 40 % more instructions (README). */
+#if !defined(TRICAL_UNROLL)
 #if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
 #define TRICAL_UNROLL _Pragma("GCC unroll 9")
 #else
 #define TRICAL_UNROLL
+#endif
 #endif
 
 /* The body of a pass shared by several TRICAL_PASS functions: inlined into each (and so
@@ -141,14 +144,15 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
 #endif
 
 /**
- * Readings k0 .. k0 + TRICAL_LANES - 1 of samples (n rows) as z[axis][lane] =
+ * Readings k0 .. k0 + TRICAL_LANES - 1 of samples (n rows, k0 < n) as z[axis][lane] =
  * (y - center) * inv_scale; lanes past n get z = 0 and valid = 0, the others valid = 1.
+ * With one lane every block is full (k0 < n): the compiler drops the partial one's code.
  */
 TRICAL_PASS_BODY void trical_block(const trical_real *samples, size_t n, size_t k0, const trical_real center[3],
                                 trical_real inv_scale, trical_real z[3][TRICAL_LANES],
                                 trical_real valid[TRICAL_LANES]) {
     const trical_real *y = samples + 3 * k0;
-    if (k0 + TRICAL_LANES <= n) { /* a full block: no test per lane */
+    if (TRICAL_LANES == 1 || k0 + TRICAL_LANES <= n) { /* a full block: no test per lane */
         for (int l = 0; l < TRICAL_LANES; l++) {
             TRICAL_UNROLL
             for (int i = 0; i < 3; i++) z[i][l] = (y[3 * l + i] - center[i]) * inv_scale;
