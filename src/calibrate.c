@@ -187,6 +187,7 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     r->planar_ratio = c.planar_ratio;
     memcpy(r->planar_normal, c.planar_normal, sizeof c.planar_normal);
 
+    r->clipped = trical_clipping_confirmed(p, r);
     r->relative_se = r->reading_se = (trical_real)INFINITY;
     if (!report->has_normal) report->normal_cost = trical_gn_normal(p, e, report->normal); /* not from gn */
     if (trical_uncertainty(p, e, p->model, s->canonical, report->normal, report->normal_cost, r->uncertainty_matrix,
@@ -256,7 +257,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     result->magnitude_rms_before = p.raw_magnitude_rms;
     result->scale = p.scale;
     memcpy(result->center, p.center, sizeof p.center);
-    result->clipped = trical_clipping_rails(&p, p.rail); /* the rails robust weights exclude */
+    result->clipped = trical_clipping_rails(&p, p.rail); /* the piles robust weights exclude; judged after the fit */
     for (int i = 0; i < 3; i++) {
         result->rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
         result->rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;

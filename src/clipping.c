@@ -5,19 +5,34 @@
  * A saturated axis reports its extreme value for every reading beyond it, so readings
  * pile up at exactly that value. Per axis and per extreme (its minimum and its maximum
  * over the readings): when at least TRICAL_CLIP_MIN readings equal the extreme exactly
- * and they outnumber the readings in the band within 1 % of the axis' range next to it,
- * they are counted as clipped. A continuous distribution has few readings at exactly its
- * extreme (quantised data: about one step's worth), fewer than in a band 1 % of the range
- * wide unless the data have under 100 distinct values across the range; a rail holds
- * every reading beyond it. One pass over the readings (the ranges come from problem.c's).
+ * and they outnumber the readings in the band next to it, they are counted as clipped.
+ * The band is 1 % of the axis' range wide, or TRICAL_CLIP_STEPS times the gap from the
+ * extreme to the next distinct value if wider (up to 5 %: step()): a quantised sensor with
+ * fewer than a hundred steps across its range (a 10-bit accelerometer, a 14-bit magnetometer:
+ * tens of counts per unit field) has about one step's worth of readings at its extreme, the
+ * band two steps' worth; a rail holds every reading beyond it. A continuous distribution has
+ * few readings at exactly its extreme. One pass over the readings (the ranges and the next
+ * distinct values come from problem.c's first pass).
+ *
+ * A pile is not yet a rail: a few readings can gather at an extreme by chance, and a static
+ * pose along an axis piles its readings there, both at the fitted ellipsoid's extent. After
+ * the fit, trical_clipping_confirmed() keeps a pile only where the ellipsoid reaches beyond it
+ * (a rail cut off the readings there) or it lies beyond the ellipsoid (an overflow marker, a
+ * value no field gives), by more than a reading's standard deviation, a step and the gap
+ * between directions at the pole.
  */
 #include "trical_internal.h"
 
 #define TRICAL_CLIP_MIN 3
+/* The band spans two steps of a quantised sensor (the values extreme + 1 and + 2 steps). */
+#define TRICAL_CLIP_STEPS ((trical_real)2.5)
 
-size_t trical_clipping_count(const trical_problem *p) {
-    unsigned char rail[3][2];
-    return trical_clipping_rails(p, rail);
+/* The step of a quantised sensor at an extreme: the gap to the next distinct value, up to 2 % of
+ * the axis' range (the band then 5 %): an overflow marker far from the readings leaves a gap that
+ * is no step. 0 for a constant axis. */
+static trical_real step(trical_real gap, trical_real range) {
+    const trical_real widest = range * (trical_real)0.02;
+    return gap < widest ? gap : widest;
 }
 
 size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) {
@@ -26,8 +41,10 @@ size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) 
     trical_real band[3], lo_band[3], hi_band[3];
     for (int i = 0; i < 3; i++) {
         band[i] = (hi[i] - lo[i]) / 100;
-        lo_band[i] = lo[i] + band[i];
-        hi_band[i] = hi[i] - band[i];
+        const trical_real lo_steps = TRICAL_CLIP_STEPS * step(p->lo_next[i] - lo[i], hi[i] - lo[i]);
+        const trical_real hi_steps = TRICAL_CLIP_STEPS * step(hi[i] - p->hi_next[i], hi[i] - lo[i]);
+        lo_band[i] = lo[i] + (lo_steps > band[i] ? lo_steps : band[i]);
+        hi_band[i] = hi[i] - (hi_steps > band[i] ? hi_steps : band[i]);
     }
     /* Most readings are inside both bands: two comparisons an axis. */
     for (size_t k = 0; k < p->n; k++)
@@ -51,6 +68,40 @@ size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) 
         for (int s = 0; s < 2; s++) {
             rail[i][s] = band[i] > 0 && at[i][s] >= TRICAL_CLIP_MIN && at[i][s] > near[i][s];
             if (rail[i][s]) clipped += at[i][s];
+        }
+    return clipped;
+}
+
+/* What a rail must lie inside the fitted ellipsoid's extent by (a marker beyond it): a standard
+ * deviation of a reading along the axis, the step, and the gap the directions leave at the axis'
+ * pole (of N uniform directions the nearest to it lies 1 - cos = 2 / N away, on average). A
+ * chance pile sits at the extent: the readings nearest the pole reach it, to their noise and that
+ * gap. Measured on quantised spheres (README, "clipping"). */
+#define TRICAL_CLIP_POLE_GAP 2
+
+size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r) {
+    trical_real Minv[3][3];
+    if (trical_mat3_inverse(r->matrix, Minv) != TRICAL_OK) return 0;
+    unsigned char rail[3][2];
+    int any = 0;
+    for (int i = 0; i < 3; i++) {
+        /* The ellipsoid |M (y - b)| = 1 spans b_i -+ |row i of M^-1| along axis i. */
+        const trical_real extent =
+            TRICAL_SQRT(Minv[i][0] * Minv[i][0] + Minv[i][1] * Minv[i][1] + Minv[i][2] * Minv[i][2]);
+        const trical_real margin = (r->residual_rms + TRICAL_CLIP_POLE_GAP / (trical_real)p->n) * extent;
+        const trical_real lo_inside = p->lo[i] - (r->offset[i] - extent); /* < 0: beyond the ellipsoid */
+        const trical_real hi_inside = (r->offset[i] + extent) - p->hi[i];
+        const trical_real range = p->hi[i] - p->lo[i];
+        rail[i][0] = p->rail[i][0] && TRICAL_FABS(lo_inside) > margin + step(p->lo_next[i] - p->lo[i], range);
+        rail[i][1] = p->rail[i][1] && TRICAL_FABS(hi_inside) > margin + step(p->hi[i] - p->hi_next[i], range);
+        any |= rail[i][0] | rail[i][1];
+    }
+    if (!any) return 0;
+    size_t clipped = 0;
+    for (size_t k = 0; k < p->n; k++)
+        for (int i = 0; i < 3; i++) {
+            const trical_real y = p->samples[3 * k + i];
+            clipped += (size_t)((rail[i][0] && y == p->lo[i]) + (rail[i][1] && y == p->hi[i]));
         }
     return clipped;
 }

@@ -53,6 +53,8 @@ typedef struct {
     trical_real inv_scale;
     trical_real raw_magnitude_rms;   /**< RMS of |y| / mean|y| - 1, from the same passes */
     trical_real lo[3], hi[3];        /**< each axis' smallest and largest reading, input units */
+    trical_real lo_next[3], hi_next[3]; /**< the next distinct values inside them (clipping.c: a quantised
+                                             sensor's step at each extreme); +-inf for a constant axis */
     /* Weights (weights.c): when robust_cut > 0, every pass through trical_problem_block() weighs
      * reading k by trical_weights_reading() at the reference (robust_H, robust_v); 0: weight 1. */
     trical_real robust_cut;          /**< cut of the weight function on |H z - v| - 1 (scaled units; 0: off) */
@@ -360,9 +362,6 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
                                  trical_canonical canonical, trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F,
                                  trical_real se_matrix[3][3], trical_real se_offset[3]);
 
-/** Readings stuck at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none pile up. */
-size_t trical_clipping_count(const trical_problem *p);
-
 /**
  * trical_static_motion() of a whole log of readings minus center (the sphere-fit centre: |y - c|,
  * not |y|, so that a raw ADC's offset does not turn rotation into motion), in blocks of window
@@ -373,8 +372,13 @@ trical_real trical_static_log_motion(const trical_real *readings, size_t n, size
 /** F = sum (|H z_k - v| - 1)^2 of the scaled estimate e: gn's cost, for any estimate (problem.c). */
 trical_real trical_magnitude_cost(const trical_problem *p, const trical_estimate *e);
 
-/** The same, and rail[i][0] (rail[i][1]) set to 1 when axis i's minimum (maximum) is a rail, else 0. */
+/**
+ * Readings piled up at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none
+ * pile up. rail[i][0] (rail[i][1]) is set to 1 when axis i's minimum (maximum) is such a pile.
+ */
 size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]);
+/** Of p->rail's readings, those at a rail the calibration r (matrix, offset, residual_rms) reaches beyond. */
+size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r);
 
 /** trical_coverage_measure() over the readings of nonzero weight in p (weights.c) only. */
 void trical_coverage_measure_kept(const trical_problem *p, const trical_real M[3][3], const trical_real b[3],

@@ -204,6 +204,10 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, override
                 f"use another method (for example {DEFAULT_METHOD!r})",
                 status,
             )
+        if overrides.get("robust") and method in ("paper", "quartic"):
+            # a combination of options, not a value out of range: the caller's usage (CLI: exit 2)
+            return ValueError(f"robust estimation is not available for method {method!r} (gradient descent): "
+                              "use method 'gn', 'ml' or 'ellipsoid' with robust")
         given = ", ".join(f"{k}={v!r}" for k, v in overrides.items())
         return InputError(f"a setting is out of its range ({given}); the ranges are: {_SETTING_RANGES}", status)
     if status == t.STATUS_ERROR_NOT_ELLIPSOID:

@@ -25,8 +25,10 @@ What is read:
   are skipped too. A UTF-8 byte-order mark and CRLF line ends are accepted.
 - **A line that looks like a damaged data row** is an error with its line number: a row with
   the data's field count in which some fields are numbers and a needed one is not
-  (``1.0,oops,3``, ``4,,6``, ``nan``), or a row of numbers with a different count after the
-  first data row (a line cut short).
+  (``1.0,oops,3``, ``4,,6``, ``nan``). A row of numbers with a different count after the
+  first data row (a line cut short: a pulled cable, a serial buffer overrun) is skipped and
+  reported (``table.cut``) while such rows are at most 1 % of the data rows; more of them are
+  an error with the first one's line number.
 - **A file that is mostly not data** (fewer data rows than other lines) is refused, naming the
   first line that is not data.
 - **Columns**: the line just before the first data row names the columns when it has their
@@ -155,6 +157,7 @@ class Table:
     header_line: Optional[int] = None  # line number of the header row
     damaged: Dict[int, str] = field(default_factory=dict)  # row -> its text, rows with a field that is not a number
     _lines: Optional[List[bytes]] = field(default=None, repr=False)
+    cut: List[int] = field(default_factory=list)  # of the skipped: line numbers of data rows cut short
 
     @property
     def ncols(self) -> int:
@@ -214,7 +217,12 @@ class Table:
         if n == 0:
             return ""
         shown = ", ".join(str(k) for k in self.skipped[:5]) + (", ..." if n > 5 else "")
-        return f"skipped {n} non-data line{'s' if n != 1 else ''} (line{'s' if n != 1 else ''} {shown})"
+        text = f"skipped {n} non-data line{'s' if n != 1 else ''} (line{'s' if n != 1 else ''} {shown})"
+        if self.cut:
+            c = len(self.cut)
+            shown = ", ".join(str(k) for k in self.cut[:5]) + (", ..." if c > 5 else "")
+            text += f", {c} of them data rows cut short (line{'s' if c != 1 else ''} {shown})"
+        return text
 
 
 @dataclass
@@ -488,6 +496,7 @@ def table_from_bytes(label: str, data: bytes) -> Table:
     # non-data lines (skipped).
     damaged_rows: Dict[int, List[str]] = {}  # line index -> fields
     skipped: List[int] = []
+    cut: List[Tuple[int, str]] = []  # (line number, what is wrong): data rows cut short
     header_index: Optional[int] = None
     other = np.flatnonzero(~is_data)
     for i in other.tolist():
@@ -506,15 +515,16 @@ def table_from_bytes(label: str, data: bytes) -> Table:
                     damaged_rows[i] = fields
                     continue
             elif b"0" in s and b"a" not in s and b"x" not in s and i > first:
-                raise InputFileError(
-                    f"{label}, line {i + 1}: {len(fields)} field{'s' if len(fields) != 1 else ''} where "
-                    f"the data rows have {ncols} (is the line cut short or is it a second header?)")
+                cut.append((i + 1, f"{len(fields)} field{'s' if len(fields) != 1 else ''} where the data rows "
+                                   f"have {ncols} (is the line cut short or is it a second header?)"))
         elif b"a" not in s and b"x" not in s and b"0" in s and i > first:
             k = s.count(b"0")
-            raise InputFileError(
-                f"{label}, line {i + 1}: {k} number{'s' if k != 1 else ''} where the data rows have "
-                f"{ncols} (is the line cut short?)")
+            cut.append((i + 1, f"{k} number{'s' if k != 1 else ''} where the data rows have {ncols} "
+                               "(is the line cut short?)"))
         skipped.append(i + 1)
+    if len(cut) > max(1, data_rows.size // 100):  # damage, not a pulled cable
+        line, what = cut[0]
+        raise InputFileError(f"{label}, line {line}: {what}; {len(cut)} such lines")
 
     # The header: the last line before the first row (data or damaged) that is not blank or
     # a comment.
@@ -597,7 +607,7 @@ def table_from_bytes(label: str, data: bytes) -> Table:
     if motioncal is not None and names is None and ncols == len(MOTIONCAL_NAMES):
         names = list(MOTIONCAL_NAMES)
     return Table(label, names, values, rows + 1, numeric, delimiter, layout, skipped, blank,
-                 None if header_index is None else header_index + 1, damaged, lines)
+                 None if header_index is None else header_index + 1, damaged, lines, [line for line, _ in cut])
 
 
 def shape_key(shape: bytes, layout: str) -> bytes:

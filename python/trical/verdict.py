@@ -59,6 +59,13 @@ def _turn(sensor: str, direction: str) -> str:
             "northern hemisphere)")
 
 
+def _robust_hint(r: Mapping[str, Any], what: str) -> str:
+    """The advice to try robust estimation, where the result was not robust and its method has it."""
+    if r["settings"]["robust"] or _trical.method_name(r["method"]) not in ("gn", "ml", "ellipsoid"):
+        return ""
+    return f", or calibrate with robust estimation (--robust; robust=True in Python), which gives {what} weight 0"
+
+
 def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: str) -> str:
     if code == "coverage":
         if refuses:
@@ -102,17 +109,19 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
     if code == "collapsed":
         return (f"the solution collapsed toward a degenerate minimum (the matrix's singular values moved by "
                 f"{r['singular_ratio']:.2g}x and {r['growth_ratio']:.2g}x from the start): the readings cover "
-                "too few orientations; record again through many more")
+                "too few orientations, or gross outliers (zero rows, overflow values) pull the fit; record again "
+                "through many more" + _robust_hint(r, "outliers"))
     if code == "field_implausible":
         lo, hi = r["settings"]["field_min"], r["settings"]["field_max"]
         return (f"the fitted field is {r['field_magnitude']:.4g} {unit}, outside the {lo:g}-{hi:g} {unit} plausible "
                 f"in {unit}: check --units (are the readings in another unit?)")
     if code == "outliers":
         return (f"the residuals are heavy-tailed (kurtosis {r['residual_kurtosis']:.3g}; normal noise gives 3): some "
-                "readings are disturbed (iron or a magnet nearby, a bump during a pose); remove them or record again")
+                "readings are disturbed (iron or a magnet nearby, a bump during a pose); remove them or record again"
+                + _robust_hint(r, "them"))
     if code == "clipping":
         return (f"{r['clipped']} readings sit at an axis' extreme value (the ADC's rails or an overflow marker): "
-                "use a larger measuring range, or remove those readings")
+                "use a larger measuring range, or remove those readings" + _robust_hint(r, "them"))
     if code == "motion":
         return (f"the accelerometer moved while recording: |reading| varies {r['motion']:.3g}x its noise in the "
                 f"quietest block (limit {r['settings']['motion_threshold']:g}), and readings taken in motion hold "

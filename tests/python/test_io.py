@@ -219,10 +219,23 @@ def test_empty_field(tmp_path):
     assert "line 3: empty field (column b)" in message(e)
 
 
-def test_short_line(tmp_path):
+def test_a_line_cut_short_is_skipped_and_reported(tmp_path):
+    """A serial capture whose cable was pulled mid-line, or whose buffer overran once."""
+    s = read_samples(write(tmp_path, "a,b,c\n" + rows(5) + "1,2"))  # the last line, no newline
+    assert s.data.shape == (5, 3) and s.table.cut == [7] and 7 in s.table.skipped
+    assert "1 of them data rows cut short (line 7)" in s.describe_reading()
+    text = "a,b,c\n" + rows(150) + "1,2\n" + rows(100) + "4,5,6,7\n" + rows(50)
+    s = read_samples(write(tmp_path, text))
+    assert s.data.shape == (300, 3) and s.table.cut == [152, 253]
+
+
+def test_many_lines_cut_short_are_an_error(tmp_path):
+    """More than 1 % of the data rows: damage, not a pulled cable."""
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, "a,b,c\n" + rows(5) + "1,2\n"))
-    assert "line 7: 2 fields where the data rows have 3" in message(e)
+        read_samples(write(tmp_path, "a,b,c\n" + rows(5) + "1,2\n" + rows(2) + "3\n"))
+    assert "line 7: 2 fields where the data rows have 3" in message(e) and "2 such lines" in message(e)
+    with pytest.raises(InputFileError):
+        read_samples(write(tmp_path, "a,b,c\n" + "".join(rows(50) + "1,2\n" for _ in range(4))))
 
 
 @pytest.mark.parametrize("bad", ["nan", "NaN", "inf", "-Infinity"])

@@ -77,6 +77,11 @@ def test_cli_robust(tmp_path):
     assert outliers <= d["rejected"] <= outliers + 10
     r = run_trical("calibrate", path, "--sensor", "mag", "--method", "gn", "--no-robust")
     assert r.returncode == 3, r.stderr
+    for method in ("paper", "quartic"):  # a combination of options the solver lacks: usage, one line
+        r = run_trical("calibrate", path, "--sensor", "mag", "--method", method, "--robust", "--output",
+                       tmp_path / "q.json")
+        assert r.returncode == 2 and "not available for method" in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "q.json").exists()
 
 
 def test_report_robust(tmp_path):

@@ -285,6 +285,10 @@ def test_outliers_are_flagged_and_clean_data_are_not():
     bad[idx] += 0.5 * rng.standard_normal((60, 3))
     cal = trical.calibrate(bad, sensor="mag", force=True)
     assert "outliers" in codes(cal) and cal.verdict != "good"
+    message = [r.message for r in cal.reasons if r.code == "outliers"][0]
+    assert "--robust" in message  # the remedy, where the method has it
+    quartic = trical.calibrate(bad, sensor="mag", method="quartic", force=True)
+    assert all("--robust" not in r.message for r in quartic.reasons)
 
 
 def test_clipping_at_int16_rails():
@@ -296,6 +300,40 @@ def test_clipping_at_int16_rails():
     clipped = np.clip(np.round(y * 34000), -32768, 32767)  # a few % beyond the rails
     cal = trical.calibrate(clipped, sensor="accel", force=True)
     assert "clipping" in codes(cal) and cal.clipped > 0 and cal.verdict != "good"
+    assert "--robust" in [r.message for r in cal.reasons if r.code == "clipping"][0]
+    robust = trical.calibrate(clipped, sensor="accel", robust=True, force=True)
+    assert all("--robust" not in r.message for r in robust.reasons)
+
+
+@pytest.mark.parametrize("counts", [30, 100, 300])
+def test_a_coarse_sensor_is_not_clipping(counts):
+    """Tens to hundreds of counts per unit field (a 10-bit accelerometer, a 14-bit magnetometer):
+    several readings share each axis' extreme value by chance, and six static poses pile theirs
+    there, but no rail cut anything off. Regression for the 1 %-of-the-range band alone, which
+    called 20-100 % of these spheres clipped (README, "clipping")."""
+    rng = np.random.default_rng(counts)
+    for seed in range(5):
+        T, h = sensor_truth(rng, "mag")
+        y = np.round(readings(rng, T, h, cap_dirs(rng, 3000), 0.5 / counts) * counts)
+        cal = trical.calibrate(y, sensor="mag")
+        assert cal.clipped == 0 and "clipping" not in codes(cal), (seed, cal.reasons)
+    T, h = sensor_truth(rng, "accel")
+    poses = np.round(readings(rng, T, h, six_poses(rng, 200), 1.0 / counts) * counts)
+    cal = trical.calibrate(poses, sensor="accel")
+    assert cal.clipped == 0 and "clipping" not in codes(cal)
+
+
+def test_the_rails_of_a_coarse_sensor_are_clipping():
+    """The same sensor at 100 counts per field, whose rails sit at 95 % of each axis' extent
+    (2.5 % of the readings beyond each): the rails are found, though every extreme is a pile."""
+    rng = np.random.default_rng(11)
+    for seed in range(5):
+        T, h = sensor_truth(rng, "mag")
+        y = readings(rng, T, h, cap_dirs(rng, 3000), 0.005) * 100
+        extent = np.linalg.norm(T, axis=1) * 100
+        lo, hi = np.round(100 * h - 0.95 * extent), np.round(100 * h + 0.95 * extent)
+        cal = trical.calibrate(np.clip(np.round(y), lo, hi), sensor="mag", force=True)
+        assert cal.clipped > 0 and "clipping" in codes(cal) and cal.verdict != "good", seed
 
 
 def test_units_mismatch_is_flagged():
