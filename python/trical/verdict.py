@@ -72,8 +72,11 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
             return (f"the calibrated directions point (nearly) one way (no readings within {r['coverage_gap_deg']:.0f} "
                     "degrees of the opposite side): rotate the device through as many different orientations as "
                     "you can (ideally the whole sphere) and record again")
+        ml = ("; for a continuous log, --method ml (method='ml') is the one to trust on part of the sphere: "
+              "gn's fit drifts there (README, \"Methods\")"
+              if sensor == "accel" and _trical.method_name(r["method"]) == "gn" else "")
         return (f"{gap_words(r)} ({100 * r['coverage_fraction']:.0f} % of the sphere covered): "
-                f"{_turn(sensor, direction_words(r['coverage_gap_direction']))}, and record again")
+                f"{_turn(sensor, direction_words(r['coverage_gap_direction']))}, and record again{ml}")
     if code == "planar":
         axis = direction_words(r["planar_normal"]).replace("+", "").replace("-", "")
         about = f"its {axis} axis" if not axis.startswith("between") else f"an axis {axis}"
