@@ -26,7 +26,7 @@ from .calibration import (DEFAULT_METHODS, METHODS, MODELS, UNITS, Calibration, 
 from . import autopilot
 from . import capture as capture_mod
 from . import report as report_mod
-from .io import InputFileError, Samples, is_counter_or_time, read_samples
+from .io import InputFileError, Samples, read_samples
 from .static import detect_static
 
 EXIT_OK = 0
@@ -150,31 +150,12 @@ def check_distinct(inputs: Dict[str, Optional[str]], outputs: Dict[str, Optional
         seen.append((what, path))
 
 
-def load_samples(path: str, columns: Optional[str], *, warn: bool = True,
-                 sensor: Optional[str] = None) -> Samples:
+def load_samples(path: str, columns: Optional[str], *, sensor: Optional[str] = None) -> Samples:
     try:
         samples = read_samples(path, columns, sensor=sensor)
     except InputFileError as exc:
         raise CLIError(EXIT_INPUT, str(exc)) from None
-    if warn and columns is None:
-        _warn_counter_columns(samples)
     return samples
-
-
-def _warn_counter_columns(samples: Samples) -> None:
-    """The default (first three numeric columns) may pick a counter: say so."""
-    table = samples.table
-    for name, col in zip(samples.names, range(3)):
-        values = samples.data[:, col]
-        named = table.names is not None and is_counter_or_time(name)
-        counter = (len(values) > 10 and np.all(np.diff(values) > 0))
-        if named or counter:
-            available = ", ".join(table.column_label(j) for j in table.numeric)
-            click.echo(
-                f"trical: warning: column {name} looks like a sample counter or time stamp, "
-                f"not a sensor axis; choose the axes with --columns (numeric columns: {available})",
-                err=True)
-            return
 
 
 def header_prefix(prefix: Optional[str], sensor: str) -> str:

@@ -102,6 +102,16 @@ def is_counter_or_time(name: str) -> bool:
     return _bare(name) in _COUNTER_NAMES or _time_scale(name)[0]
 
 
+#: readings after which a column that only increases is taken for a counter or a clock: a
+#: sensor axis goes up and down as the device turns (and with its noise)
+_COUNTER_MIN_ROWS = 50
+
+
+def only_increases(values: np.ndarray) -> bool:
+    """A column of a headerless file that is a sample counter or a time stamp (millis, index)."""
+    return values.size >= _COUNTER_MIN_ROWS and bool(np.all(np.diff(values) > 0))
+
+
 def _bare(name: str) -> str:
     """'Acc_X [m/s^2]' -> 'accx': lower case, no units in brackets, letters and digits only."""
     name = re.sub(r"[\[(<{].*?[\])>}]", "", name)
@@ -253,6 +263,11 @@ class Readings:
             text = ", ".join(f"{n} (#{i})" for n, i in zip(self.names, self.indices))
         else:
             text = ", ".join(str(i) for i in self.indices) + " (0-based; the file has no header row)"
+            counters = [j for j in t.numeric if j < max(self.indices) and j not in self.indices
+                        and only_increases(t.values[:, j])]
+            if counters:
+                text += (f"; column{'s' if len(counters) > 1 else ''} {', '.join(map(str, counters))} only "
+                         f"increase{'s' if len(counters) == 1 else ''}: a counter or time stamp, skipped")
         if len(t.numeric) > 3 and (t.names is None or not _names_say_sensor(t.names)):
             text += (f" of {len(t.numeric)} numeric columns: the first three by default, "
                      f"others with --columns")
@@ -818,11 +833,8 @@ def _default_columns(table: Table, sensor: Optional[str]) -> List[int]:
         named = sensor_columns(table.names, sensor)
         if named is not None:
             return named
-    skip = set()
-    if table.names is not None:
-        for j in table.numeric:
-            if is_counter_or_time(table.names[j]):
-                skip.add(j)
+    skip = {j for j in table.numeric
+            if (is_counter_or_time(table.names[j]) if table.names is not None else only_increases(table.values[:, j]))}
     cols = [j for j in table.numeric if j not in skip]
     if len(cols) < 3:
         found = ", ".join(table.column_label(j) for j in table.numeric)

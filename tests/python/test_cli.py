@@ -113,7 +113,7 @@ def test_header_file(mag_csv, tmp_path):
     assert text == cal.to_c_header("magcal")
 
 
-def test_default_columns_warn_about_a_counter(tmp_path):
+def test_default_columns_skip_a_counter(tmp_path):
     y, _, _ = synthetic(n=200, sensor="accel", sigma=0.003, seed=5)
     data = np.column_stack([np.arange(len(y)), y])
     path = write_csv(tmp_path / "log.csv", data, header="samples,ax,ay,az")
@@ -122,11 +122,20 @@ def test_default_columns_warn_about_a_counter(tmp_path):
     # named axes are found by name, a named counter is never a default column
     r = run_trical("calibrate", path, "--sensor", "accel")
     assert r.returncode == 0 and r.stderr == "" and "ax (#1), ay (#2), az (#3)" in r.stdout
-    # without a header the default is the first three numeric columns: a counter among them is named
-    path = write_csv(tmp_path / "log.csv", data, header="")
+    # without a header: a column that only increases (an Arduino's millis, an index) is skipped,
+    # and the summary says so; the calibration is the named columns' one
+    named = trical.calibrate(y, sensor="accel")
+    for counter in (np.arange(len(y)), 1000 + 20 * np.arange(len(y)) + (np.arange(len(y)) % 3)):
+        path = write_csv(tmp_path / "log.csv", np.column_stack([counter, y]), header="")
+        r = run_trical("calibrate", path, "--sensor", "accel", "--output", tmp_path / "c.json")
+        assert r.returncode == 0, r.stderr
+        assert "1, 2, 3 (0-based; the file has no header row); column 0 only increases" in r.stdout
+        got = trical.Calibration.load(tmp_path / "c.json")
+        np.testing.assert_allclose(got.offset, named.offset, rtol=1e-6)  # the CSV's printed digits
+    # an axis that goes up and down is never taken for one
+    path = write_csv(tmp_path / "log.csv", data[:, [1, 2, 3, 0]], header="")
     r = run_trical("calibrate", path, "--sensor", "accel")
-    assert "column 0 looks like a sample counter" in r.stderr
-    assert "--columns" in r.stderr
+    assert "0, 1, 2 (0-based" in r.stdout and "only increases" not in r.stdout
 
 
 # ---------------------------------------------------------------------------- exit 2

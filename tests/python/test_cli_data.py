@@ -129,7 +129,7 @@ def test_imucal_default_columns_are_the_named_accelerometer(shared_data):
     assert "Traceback" not in r.stderr
     assert r.returncode == 0, r.stderr
     assert "acc_x (#2), acc_y (#3), acc_z (#4)" in r.stdout
-    assert "looks like a sample counter" not in r.stderr
+    assert "only increases" not in r.stdout
 
 
 # ---------------------------------------------------------------------------- suarez
