@@ -69,9 +69,22 @@ class ExportError(ValueError):
     """A calibration the format cannot express; the message says why and what to do."""
 
 
+class InputUnitError(ExportError):
+    """The input_unit given is not one the format knows, or contradicts the calibration's (the
+    caller's usage: the CLI exits 2)."""
+
+
 def _scale(cal: "Calibration", target: str, input_unit: Optional[str]) -> float:
-    unit = input_unit or cal.input_unit
     table = UNIT_SCALE[target]
+    # A physical unit recorded at calibration is what the offset is in; "counts" and "input
+    # units" say no physical unit, so input_unit names one.
+    if input_unit is not None and cal.input_unit in table and input_unit != cal.input_unit:
+        raise InputUnitError(
+            f"the calibration's readings are in {cal.input_unit} (its input_unit), not {input_unit}: "
+            f"the offset is in {cal.input_unit}; give no input unit (or calibrate again with --units)")
+    unit = input_unit or cal.input_unit
+    if input_unit is not None and unit not in table:
+        raise InputUnitError(f"unknown input unit {unit!r} for {target}: one of {', '.join(table)}")
     if unit not in table:
         raise ExportError(
             f"the readings' unit is {unit!r}: the autopilot applies these parameters to readings in "

@@ -1067,7 +1067,8 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
               help="Write here instead of standard output. Example: --output compass.parm")
 @click.option("--input-unit", metavar="U", default=None,
               help="The unit of the raw readings when the calibration does not say (uT, mG, gauss, nT; "
-                   "g, m/s^2; MotionCal's '0.1 uT'). Example: --input-unit uT")
+                   "g, m/s^2; MotionCal's '0.1 uT'); one that contradicts the calibration's is refused. "
+                   "Example: --input-unit uT")
 @click.option("--lossy", is_flag=True, default=False,
               help="px4 accelerometer: drop the cross-coupling PX4 cannot hold, and say how much "
                    "that costs. Example: --lossy")
@@ -1100,6 +1101,8 @@ def export(params, fmt, output, input_unit, lossy, prefix):
     else:
         try:
             text, loss = autopilot.params_text(cal, fmt, input_unit=input_unit, lossy=lossy, source=params)
+        except autopilot.InputUnitError as exc:
+            raise CLIError(EXIT_INPUT, f"--input-unit: {_one_line(exc)}") from None
         except autopilot.ExportError as exc:
             raise CLIError(EXIT_CALIBRATION, f"{params}: cannot export as {fmt}: {_one_line(exc)}") from None
     if output is None or output == "-":

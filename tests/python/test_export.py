@@ -118,6 +118,12 @@ def test_refusals():
     with pytest.raises(autopilot.ExportError, match="unit"):
         autopilot.params_text(cal, "ardupilot")
     assert autopilot.params_text(cal, "ardupilot", input_unit="uT")[0]
+    ut, _ = mag_cal("uT")  # a recorded physical unit is what the offset is in: not overridden
+    with pytest.raises(autopilot.InputUnitError, match="readings are in uT"):
+        autopilot.params_text(ut, "px4", input_unit="mG")
+    assert autopilot.params_text(ut, "px4", input_unit="uT")[0] == autopilot.params_text(ut, "px4")[0]
+    with pytest.raises(autopilot.InputUnitError, match="unknown input unit"):
+        autopilot.params_text(cal, "px4", input_unit="furlongs")
     upper, _ = mag_cal("uT", canonical="upper_triangular")
     with pytest.raises(autopilot.ExportError, match="symmetric"):
         autopilot.params_text(upper, "px4")
@@ -149,3 +155,6 @@ def test_cli_export(tmp_path):
     assert r.returncode == 0 and "dropped" in r.stderr and "LOSSY" in r.stdout
     r = trical_cli("export", str(tmp_path / "missing.json"), "--format", "px4")
     assert r.returncode == 2
+    for unit in ("mG", "furlongs"):  # contradicts the recorded uT / unknown: usage, one line
+        r = trical_cli("export", str(params), "--format", "px4", "--input-unit", unit)
+        assert r.returncode == 2 and "--input-unit" in r.stderr and len(r.stderr.strip().splitlines()) == 1
