@@ -305,8 +305,11 @@ def format_summary(cal: Calibration, samples: Optional[Samples] = None) -> str:
     for x in cal.reasons:
         lines.append(f"    - {x.code}{' (refuses)' if x.refuses else ''}: {x.message}")
     if cal.model != "full":
-        why = {"diagonal": "a scale per axis and the offset, no cross-coupling",
-               "offset": "the offset and one radius"}[cal.model]
+        why = {"diagonal": "a scale per axis and the offset, no cross-coupling (any the sensor has stays in "
+                           "the output, and these readings cannot show it; the magnitude error below is "
+                           "only in their directions)",
+               "offset": "the offset and one radius (the sensor's scale and cross-coupling errors stay in "
+                         "the output; the magnitude error below is only in these readings' directions)"}[cal.model]
         auto = (" (auto: the readings do not determine the larger models)"
                 if cal.settings is not None and cal.settings.get("model") == "auto" else "")
         lines.append(f"  model:  {cal.model}: {why}{auto}")
