@@ -39,7 +39,6 @@ static trical_real axis_ranges(trical_problem *p, const trical_real *samples, si
         hi_next[i] = -(trical_real)INFINITY;
     }
     for (size_t k = 0; k < n; k++)
-        TRICAL_UNROLL
         for (int i = 0; i < 3; i++) {
             const trical_real y = samples[3 * k + i];
             if (y != y) return 0; /* NaN */
