@@ -291,8 +291,9 @@ typedef struct {
                                                 after calibration) */
     trical_real planar_ratio;         /**< smallest over largest eigenvalue of the unit directions' scatter */
     trical_real planar_normal[3];     /**< the eigenvector of the smallest: the axis the device was not turned about */
-    size_t clipped;                   /**< readings at a rail: an axis' extreme value where they pile up, which
-                                           the fitted ellipsoid reaches beyond (0: none) */
+    size_t clipped;                   /**< readings at a rail: an axis' extreme value where they pile up (on a
+                                           coarse axis: and which the fitted ellipsoid reaches beyond, or a
+                                           marker beyond it; the piles alone when no model could be fitted) */
     size_t rejected;                  /**< readings given zero weight by the robust solver (0: every reading was used);
                                            robust, coverage and the residuals' statistics are over the others */
     trical_real robust_cut;           /**< robust: weight 0 where |M (y - b)| - 1 is beyond this (dimensionless; 0:

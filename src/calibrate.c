@@ -220,18 +220,6 @@ static trical_status calibrate_model(trical_problem *p, const trical_settings *s
     return judge_model(p, s, &e, sv_start, &report, full_rms, r);
 }
 
-/* The full model's residual RMS where its solve collapsed or failed, for AUTO's misfit check of
- * the smaller models: the algebraic ellipsoid fit's (closed form: no degenerate minimum to fall
- * into); 0 when it is no ellipsoid. It is at least the full model's optimum, so the check errs
- * toward taking the smaller model. Unweighted (p's weights reset, as solve_model() does). */
-static TRICAL_NOINLINE trical_real reference_rms(trical_problem *p) {
-    trical_estimate e;
-    p->robust_cut = 0;
-    p->kept = p->n;
-    if (trical_ellipsoid_fit(p, TRICAL_MODEL_FULL, &e) != TRICAL_OK) return 0;
-    return TRICAL_SQRT(trical_magnitude_cost(p, &e) / (trical_real)p->n);
-}
-
 /* settings NULL: the defaults, in a frame of their own (the settings are not copied otherwise; a
  * firmware short of stack passes its own). */
 static TRICAL_NOINLINE trical_status calibrate_defaults(const trical_real *samples, size_t n, void *workspace,
@@ -295,10 +283,9 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
             result->refusing |= refused_before;
         }
         if (!automatic || p.model == TRICAL_MODEL_OFFSET || !failed) return st;
-        if (p.model == TRICAL_MODEL_FULL)
-            full_rms = (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) && !(result->refusing & TRICAL_REASON_COLLAPSED)
-                           ? result->residual_rms
-                           : reference_rms(&p);
+        if (p.model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
+            !(result->refusing & TRICAL_REASON_COLLAPSED))
+            full_rms = result->residual_rms;
         if (st == TRICAL_ERROR_REFUSED) refused_before |= result->refusing & TRICAL_REASON_PLANAR;
     }
 }

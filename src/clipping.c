@@ -6,20 +6,21 @@
  * pile up at exactly that value. Per axis and per extreme (its minimum and its maximum
  * over the readings): when at least TRICAL_CLIP_MIN readings equal the extreme exactly
  * and they outnumber the readings in the band next to it, they are counted as clipped.
- * The band is 1 % of the axis' range wide, or TRICAL_CLIP_STEPS times the gap from the
- * extreme to the next distinct value if wider (up to 5 %: step()): a quantised sensor with
- * fewer than a hundred steps across its range (a 10-bit accelerometer, a 14-bit magnetometer:
- * tens of counts per unit field) has about one step's worth of readings at its extreme, the
- * band two steps' worth; a rail holds every reading beyond it. A continuous distribution has
- * few readings at exactly its extreme. One pass over the readings (the ranges and the next
- * distinct values come from problem.c's first pass).
+ * The band is 1 % of the axis' range wide, or TRICAL_CLIP_STEPS quantisation steps if
+ * wider (up to 5 %: step()): a sensor with fewer than a hundred steps across its range (a
+ * 10-bit accelerometer, a 14-bit magnetometer: tens of counts per unit field) has about
+ * one step's worth of readings at its extreme, the band two steps' worth; a rail holds
+ * every reading beyond it. A continuous distribution has few readings at exactly its
+ * extreme. One pass over the readings (the ranges and the steps come from problem.c's
+ * first pass).
  *
- * A pile is not yet a rail: a few readings can gather at an extreme by chance, and a static
- * pose along an axis piles its readings there, both at the fitted ellipsoid's extent. After
- * the fit, trical_clipping_confirmed() keeps a pile only where the ellipsoid reaches beyond it
- * (a rail cut off the readings there) or it lies beyond the ellipsoid (an overflow marker, a
- * value no field gives), by more than a reading's standard deviation, a step and the gap
- * between directions at the pole.
+ * Where the step is as large as the readings' noise, a pile is not yet a rail: a few
+ * readings gather at an extreme by chance, and a static pose along an axis piles its
+ * readings there, both at the fitted ellipsoid's extent. After the fit,
+ * trical_clipping_confirmed() keeps such a pile only where the ellipsoid reaches beyond it
+ * (a rail cut off the readings there) or it lies beyond the ellipsoid (an overflow marker,
+ * a value no field gives), by more than a reading's standard deviation and a step. Finer
+ * readings pile up only at a rail or a marker.
  */
 #include "trical_internal.h"
 
@@ -27,12 +28,11 @@
 /* The band spans two steps of a quantised sensor (the values extreme + 1 and + 2 steps). */
 #define TRICAL_CLIP_STEPS ((trical_real)2.5)
 
-/* The step of a quantised sensor at an extreme: the gap to the next distinct value, up to 2 % of
- * the axis' range (the band then 5 %): an overflow marker far from the readings leaves a gap that
- * is no step. 0 for a constant axis. */
-static trical_real step(trical_real gap, trical_real range) {
-    const trical_real widest = range * (trical_real)0.02;
-    return gap < widest ? gap : widest;
+/* Axis i's quantisation step (problem.c), up to 2 % of its range (the band then 5 %): readings in
+ * a shuffled order change by more than a step from one to the next. 0 for a constant axis. */
+static trical_real step(const trical_problem *p, int i) {
+    const trical_real widest = (p->hi[i] - p->lo[i]) * (trical_real)0.02;
+    return p->step[i] < widest ? p->step[i] : widest;
 }
 
 size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) {
@@ -41,10 +41,9 @@ size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) 
     trical_real band[3], lo_band[3], hi_band[3];
     for (int i = 0; i < 3; i++) {
         band[i] = (hi[i] - lo[i]) / 100;
-        const trical_real lo_steps = TRICAL_CLIP_STEPS * step(p->lo_next[i] - lo[i], hi[i] - lo[i]);
-        const trical_real hi_steps = TRICAL_CLIP_STEPS * step(hi[i] - p->hi_next[i], hi[i] - lo[i]);
-        lo_band[i] = lo[i] + (lo_steps > band[i] ? lo_steps : band[i]);
-        hi_band[i] = hi[i] - (hi_steps > band[i] ? hi_steps : band[i]);
+        const trical_real steps = TRICAL_CLIP_STEPS * step(p, i), width = steps > band[i] ? steps : band[i];
+        lo_band[i] = lo[i] + width;
+        hi_band[i] = hi[i] - width;
     }
     /* Most readings are inside both bands: two comparisons an axis. */
     for (size_t k = 0; k < p->n; k++)
@@ -72,12 +71,13 @@ size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) 
     return clipped;
 }
 
-/* What a rail must lie inside the fitted ellipsoid's extent by (a marker beyond it): a standard
- * deviation of a reading along the axis, the step, and the gap the directions leave at the axis'
- * pole (of N uniform directions the nearest to it lies 1 - cos = 2 / N away, on average). A
- * chance pile sits at the extent: the readings nearest the pole reach it, to their noise and that
- * gap. Measured on quantised spheres (README, "clipping"). */
-#define TRICAL_CLIP_POLE_GAP 2
+/* A coarse axis' rail must lie inside the fitted ellipsoid's extent (a marker beyond it) by more
+ * than a standard deviation of a reading along the axis and a step: a chance pile sits at the
+ * extent, the readings nearest the axis' pole reaching it to their noise. Coarse: a step of at
+ * least TRICAL_CLIP_COARSE standard deviations. Measured on quantised spheres and static poses
+ * (README, "Clipping"); an allowance for the gap between directions at the pole (2 / N of the
+ * extent) cost more rails at N = 50 than the chance piles it kept out. */
+#define TRICAL_CLIP_COARSE ((trical_real)0.25)
 
 size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r) {
     trical_real Minv[3][3];
@@ -88,12 +88,13 @@ size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r
         /* The ellipsoid |M (y - b)| = 1 spans b_i -+ |row i of M^-1| along axis i. */
         const trical_real extent =
             TRICAL_SQRT(Minv[i][0] * Minv[i][0] + Minv[i][1] * Minv[i][1] + Minv[i][2] * Minv[i][2]);
-        const trical_real margin = (r->residual_rms + TRICAL_CLIP_POLE_GAP / (trical_real)p->n) * extent;
+        const trical_real sigma = r->residual_rms * extent, q = step(p, i);
+        const trical_real margin = sigma + q;
         const trical_real lo_inside = p->lo[i] - (r->offset[i] - extent); /* < 0: beyond the ellipsoid */
         const trical_real hi_inside = (r->offset[i] + extent) - p->hi[i];
-        const trical_real range = p->hi[i] - p->lo[i];
-        rail[i][0] = p->rail[i][0] && TRICAL_FABS(lo_inside) > margin + step(p->lo_next[i] - p->lo[i], range);
-        rail[i][1] = p->rail[i][1] && TRICAL_FABS(hi_inside) > margin + step(p->hi[i] - p->hi_next[i], range);
+        const int fine = q < TRICAL_CLIP_COARSE * sigma; /* a pile is a rail or a marker */
+        rail[i][0] = p->rail[i][0] && (fine || TRICAL_FABS(lo_inside) > margin);
+        rail[i][1] = p->rail[i][1] && (fine || TRICAL_FABS(hi_inside) > margin);
         any |= rail[i][0] | rail[i][1];
     }
     if (!any) return 0;

@@ -27,46 +27,30 @@ static void flush(trical_real *acc, trical_real *total, int count) {
     }
 }
 
-/* Each axis' range (p->lo, p->hi) and the next distinct values inside it (p->lo_next, p->hi_next):
- * clipping.c uses them. And a power of 4 near the largest |coordinate|: the sums run on y / s,
- * which a power of 4 makes exact (and sqrt exact), so that readings of 1e150 or 1e-150 neither
- * overflow nor underflow in the third moments. 0 for a non-finite reading. */
+/* Each axis' range (p->lo, p->hi) and its step, the smallest nonzero change between consecutive
+ * readings (p->step): clipping.c uses them. A quantised sensor changes by whole steps, and a log's
+ * consecutive readings are close, so the smallest change is one step (a continuous value's is
+ * tiny). And a power of 4 near the largest |coordinate|: the sums run on y / s, which a power of 4
+ * makes exact (and sqrt exact), so that readings of 1e150 or 1e-150 neither overflow nor underflow
+ * in the third moments. 0 for a non-finite reading. */
 static trical_real axis_ranges(trical_problem *p, const trical_real *samples, size_t n) {
-    trical_real lo[3], hi[3], lo_next[3], hi_next[3];
-    for (int i = 0; i < 3; i++) {
-        lo[i] = hi[i] = samples[i];
-        lo_next[i] = (trical_real)INFINITY;
-        hi_next[i] = -(trical_real)INFINITY;
-    }
+    trical_real step[3] = {(trical_real)INFINITY, (trical_real)INFINITY, (trical_real)INFINITY};
+    for (int i = 0; i < 3; i++) p->lo[i] = p->hi[i] = samples[i];
     for (size_t k = 0; k < n; k++)
+        TRICAL_UNROLL
         for (int i = 0; i < 3; i++) {
             const trical_real y = samples[3 * k + i];
             if (y != y) return 0; /* NaN */
-            if (y < lo_next[i]) { /* rare after the first readings: most are inside both */
-                if (y < lo[i]) {
-                    lo_next[i] = lo[i];
-                    lo[i] = y;
-                } else if (y > lo[i]) {
-                    lo_next[i] = y;
-                }
-            }
-            if (y > hi_next[i]) {
-                if (y > hi[i]) {
-                    hi_next[i] = hi[i];
-                    hi[i] = y;
-                } else if (y < hi[i]) {
-                    hi_next[i] = y;
-                }
-            }
+            p->lo[i] = y < p->lo[i] ? y : p->lo[i];
+            p->hi[i] = y > p->hi[i] ? y : p->hi[i];
+            const trical_real d = k > 0 ? TRICAL_FABS(y - samples[3 * (k - 1) + i]) : 0;
+            step[i] = d > 0 && d < step[i] ? d : step[i];
         }
     trical_real m = 0;
     for (int i = 0; i < 3; i++) {
-        p->lo[i] = lo[i];
-        p->hi[i] = hi[i];
-        p->lo_next[i] = lo_next[i];
-        p->hi_next[i] = hi_next[i];
-        m = TRICAL_FABS(lo[i]) > m ? TRICAL_FABS(lo[i]) : m;
-        m = TRICAL_FABS(hi[i]) > m ? TRICAL_FABS(hi[i]) : m;
+        p->step[i] = isfinite(step[i]) ? step[i] : 0;
+        m = TRICAL_FABS(p->lo[i]) > m ? TRICAL_FABS(p->lo[i]) : m;
+        m = TRICAL_FABS(p->hi[i]) > m ? TRICAL_FABS(p->hi[i]) : m;
     }
     if (!isfinite(m)) return 0;
     trical_real s = 1;

@@ -53,8 +53,8 @@ typedef struct {
     trical_real inv_scale;
     trical_real raw_magnitude_rms;   /**< RMS of |y| / mean|y| - 1, from the same passes */
     trical_real lo[3], hi[3];        /**< each axis' smallest and largest reading, input units */
-    trical_real lo_next[3], hi_next[3]; /**< the next distinct values inside them (clipping.c: a quantised
-                                             sensor's step at each extreme); +-inf for a constant axis */
+    trical_real step[3];             /**< each axis' smallest nonzero change between consecutive readings
+                                          (clipping.c: a quantised sensor's step); 0 when it never changes */
     /* Weights (weights.c): when robust_cut > 0, every pass through trical_problem_block() weighs
      * reading k by trical_weights_reading() at the reference (robust_H, robust_v); 0: weight 1. */
     trical_real robust_cut;          /**< cut of the weight function on |H z - v| - 1 (scaled units; 0: off) */

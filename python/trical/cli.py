@@ -716,11 +716,13 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
     finally:
         report_mod.close_all()
     files["params.json"] = calibration_json(cal)
+    paths = {os.path.join(output_dir, name): data for name, data in files.items()}
+    check_distinct({"INPUT": input}, {f"--output-dir's {os.path.basename(path)}": path for path in paths})
     try:
         os.makedirs(output_dir, exist_ok=True)
     except OSError as exc:
         raise CLIError(EXIT_INPUT, f"--output-dir {output_dir}: cannot create ({exc.strerror})") from None
-    write_all_atomic({os.path.join(output_dir, name): data for name, data in files.items()})
+    write_all_atomic(paths)
     click.echo(rep.summary_text)
     for w in rep.warnings:
         click.echo(f"trical: warning: {w}", err=True)
@@ -856,6 +858,7 @@ def poses(input, sensor, columns, rate, window, min_duration, output):
           --window 0.25 --min-duration 2 --output poses.csv
     """
     _check_writable(output, "--output")
+    check_distinct({"INPUT": input}, {"--output": output})
     samples = load_samples(input, columns, sensor=sensor)
     found = find_poses(samples, rate, window, min_duration)
     if output is not None and output != "-":
@@ -970,6 +973,9 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     prefix = header_prefix(prefix, sensor)
     log_path = _capture_log_path(log)
     _check_writable(log_path, "--log")
+    if os.path.lexists(log_path):  # an earlier capture's log: a recording, not to be truncated
+        raise CLIError(EXIT_INPUT, f"--log {log_path}: exists (an earlier recording?); give a new name")
+    check_distinct({"--log": log_path}, {"--output": output, "--header": header})
     kwargs = dict(method=method, model=model, units=units, field=field, canonical=canonical,
                   input_unit=input_unit, output_unit=output_unit)
     try:
@@ -1096,6 +1102,7 @@ def export(params, fmt, output, input_unit, lossy, prefix):
     """
     cal = load_calibration(params)
     _check_writable(output, "--output")
+    check_distinct({"PARAMS.json": params}, {"--output": output})
     loss = None
     if fmt == "json":
         text = calibration_json(cal)

@@ -263,14 +263,15 @@ class Readings:
             text = ", ".join(f"{n} (#{i})" for n, i in zip(self.names, self.indices))
         else:
             text = ", ".join(str(i) for i in self.indices) + " (0-based; the file has no header row)"
-            counters = [j for j in t.numeric if j < max(self.indices) and j not in self.indices
-                        and only_increases(t.values[:, j])]
-            if counters:
-                text += (f"; column{'s' if len(counters) > 1 else ''} {', '.join(map(str, counters))} only "
-                         f"increase{'s' if len(counters) == 1 else ''}: a counter or time stamp, skipped")
+        counters = [j for j in t.numeric if j < max(self.indices) and j not in self.indices
+                    and only_increases(t.values[:, j])]
         if len(t.numeric) > 3 and (t.names is None or not _names_say_sensor(t.names)):
-            text += (f" of {len(t.numeric)} numeric columns: the first three by default, "
-                     f"others with --columns")
+            text += (f" of {len(t.numeric)} numeric columns: the first three "
+                     f"{'that are not counters ' if counters else ''}by default, others with --columns")
+        if counters:
+            names = ", ".join(t.column_label(j) for j in counters)
+            text += (f"; column{'s' if len(counters) > 1 else ''} {names} only increase"
+                     f"{'s' if len(counters) == 1 else ''}: a counter or time stamp, skipped")
         return text
 
     def describe_reading(self) -> str:
@@ -834,7 +835,7 @@ def _default_columns(table: Table, sensor: Optional[str]) -> List[int]:
         if named is not None:
             return named
     skip = {j for j in table.numeric
-            if (is_counter_or_time(table.names[j]) if table.names is not None else only_increases(table.values[:, j]))}
+            if (table.names is not None and is_counter_or_time(table.names[j])) or only_increases(table.values[:, j])}
     cols = [j for j in table.numeric if j not in skip]
     if len(cols) < 3:
         found = ", ".join(table.column_label(j) for j in table.numeric)

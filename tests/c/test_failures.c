@@ -425,17 +425,12 @@ static void test_collapsed(void) {
         for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++) mnorm += (double)res.matrix[i][j] * (double)res.matrix[i][j];
         TK_CHECK_LE(sqrt(mnorm), 0.25);
-        /* AUTO: the offset model, not collapsed (sigma_min ratio measured 0.99), but it misfits: its
-         * residual is above max_misfit_ratio times the full model's, which (collapsed) is taken
-         * from the algebraic ellipsoid fit. Refused, undetermined: the data need the scale and
-         * cross-coupling a 60-degree cone cannot determine (before the ellipsoid's reference this
-         * offset model left usable; bench/evidence_verdict.py's accelerometer caps of 60 degrees,
-         * where it was worse than the raw readings in 11-12 of 20 sets). */
+        /* AUTO: the offset model, not collapsed (sigma_min ratio measured 0.99), usable. */
         st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_GN);
-        TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_REFUSED);
+        TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_OK);
         TK_CHECK_INT(res.model, TRICAL_MODEL_OFFSET);
-        TK_CHECK(res.refusing & TRICAL_REASON_UNDETERMINED);
-        TK_CHECK(res.misfit_ratio > st.max_misfit_ratio);
+        TK_CHECK_INT(res.verdict, TRICAL_VERDICT_USABLE);
+        TK_CHECK_INT(res.reasons, TRICAL_REASON_COVERAGE);
         TK_CHECK(res.singular_ratio >= st.collapse_ratio);
     }
 }

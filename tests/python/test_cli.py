@@ -129,9 +129,14 @@ def test_default_columns_skip_a_counter(tmp_path):
         path = write_csv(tmp_path / "log.csv", np.column_stack([counter, y]), header="")
         r = run_trical("calibrate", path, "--sensor", "accel", "--output", tmp_path / "c.json")
         assert r.returncode == 0, r.stderr
-        assert "1, 2, 3 (0-based; the file has no header row); column 0 only increases" in r.stdout
+        assert "1, 2, 3 (0-based; the file has no header row) of 4 numeric columns: the first three that are not counters by default" in r.stdout
+        assert "column 0 only increases: a counter or time stamp, skipped" in r.stdout
         got = trical.Calibration.load(tmp_path / "c.json")
         np.testing.assert_allclose(got.offset, named.offset, rtol=1e-6)  # the CSV's printed digits
+    # a header whose counter has a name trical does not know: skipped all the same
+    path = write_csv(tmp_path / "log.csv", data, header="tick,a,b,c")
+    r = run_trical("calibrate", path, "--sensor", "accel")
+    assert r.returncode == 0 and "a (#1), b (#2), c (#3)" in r.stdout and "column tick only increases" in r.stdout
     # an axis that goes up and down is never taken for one
     path = write_csv(tmp_path / "log.csv", data[:, [1, 2, 3, 0]], header="")
     r = run_trical("calibrate", path, "--sensor", "accel")

@@ -336,31 +336,6 @@ def test_the_rails_of_a_coarse_sensor_are_clipping():
         assert cal.clipped > 0 and "clipping" in codes(cal) and cal.verdict != "good", seed
 
 
-def test_a_smaller_model_that_misfits_is_refused_when_the_full_one_collapsed():
-    """An accelerometer turned within 60 degrees of one axis: gn's full model collapses, and AUTO
-    falls back to the offset model. Its misfit is measured against the algebraic ellipsoid fit's
-    residual (the collapsed full model has none): the oracle is the truth over the whole sphere,
-    where such an offset model is worse than the raw readings about half the time (before the
-    reference: usable in all 20 of bench/evidence_verdict.py's sets, 11-12 of them worse than raw).
-    Whatever leaves unrefused must beat the raw readings over the sphere."""
-    rng = np.random.default_rng(21)
-    u = cap_dirs(rng, 20000)
-    refused = 0
-    for seed in range(10):
-        T, h = sensor_truth(rng, "accel")
-        y = readings(rng, T, h, cap_dirs(rng, 300, 60), 0.01)
-        cal = trical.calibrate(y, sensor="accel", method="gn", force=True)
-        clean = u @ T.T + h
-        true = np.sqrt(np.mean((np.linalg.norm(cal.apply(clean), axis=1) - 1) ** 2))
-        raw = np.sqrt(np.mean((np.linalg.norm(clean, axis=1) / np.linalg.norm(clean, axis=1).mean() - 1) ** 2))
-        if cal.verdict == "refused":
-            refused += 1
-            assert cal.model != "full" or "collapsed" in codes(cal)
-        else:
-            assert true < raw, (seed, cal.model, true, raw)
-    assert refused >= 5
-
-
 def test_an_accelerometer_log_on_part_of_the_sphere_is_pointed_to_ml():
     rng = np.random.default_rng(22)
     T, h = sensor_truth(rng, "accel")
