@@ -213,8 +213,9 @@ typedef struct {
                                          for directions in fewer than two cells a parameter (static poses) */
     trical_real max_residual;       /**< reason worse_than_raw (refuses) when the RMS of |M (y - b)| - 1 is above this
                                          (dimensionless, > 0): worse than a raw MEMS sensor's own error */
-    trical_real max_misfit_ratio;   /**< AUTO: reason undetermined (refuses) for a smaller model whose residual RMS is
-                                         above this times the full model's (>= 1): the data need the parameters it lacks */
+    trical_real max_misfit_ratio;   /**< reason undetermined for a smaller model whose residual RMS is above this times
+                                         the full model's (>= 1): the data need the parameters it lacks. Refuses under
+                                         AUTO; a model asked for is usable at best */
     trical_real outlier_kurtosis;   /**< reason outliers when the residuals' kurtosis is above this (normal: 3; > 3) */
     size_t motion_window;           /**< accelerometer: readings per block of the motion measure (0.5 s of readings;
                                          0: off), trical_static_motion() */
@@ -280,10 +281,13 @@ typedef struct {
     trical_real reading_se;           /**< relative_se * sqrt(N): what one reading determines (pure noise: ~1) */
     trical_real residual_rms;         /**< RMS of |M (y - b)| - 1 (= magnitude_rms_after) */
     trical_real residual_kurtosis;    /**< mean r^4 / (mean r^2)^2 of those residuals (normal: 3) */
-    trical_real misfit_ratio;         /**< AUTO: residual_rms over the full model's (1 for the full model) */
+    trical_real misfit_ratio;         /**< residual_rms over the full model's (1 for the full model, or when the
+                                           full model collapsed or failed) */
     trical_real motion;               /**< accelerometer: trical_static_motion() of the log (0: not measured,
                                            also in a library built with TRICAL_WITH_MOTION=0) */
     int coverage_cells_hit;           /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit */
+    int coverage_poses;               /**< static poses: groups of calibrated directions within 5 degrees
+                                           (counted below 18 cells hit, else coverage_cells_hit) */
     trical_real coverage_fraction;    /**< coverage_cells_hit / TRICAL_COVERAGE_CELLS */
     trical_real coverage_gap_deg;     /**< the largest empty region: from the emptiest cell's centre to the nearest hit
                                            cell's centre (degrees, in steps of about 20: the cells' size) */

@@ -181,6 +181,7 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     r->magnitude_rms_after = r->residual_rms = c.residual_rms;
     r->residual_kurtosis = c.residual_kurtosis;
     r->coverage_cells_hit = c.cells_hit;
+    r->coverage_poses = c.poses;
     r->coverage_fraction = (trical_real)c.cells_hit / TRICAL_COVERAGE_CELLS;
     r->coverage_gap_deg = c.gap_deg;
     memcpy(r->coverage_gap_direction, c.gap_direction, sizeof c.gap_direction);
@@ -269,12 +270,20 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     /* A smaller model is taken only when it fits about as well as the full one (max_misfit_ratio):
      * otherwise the data need the parameters it lacks. A refusal also keeps `planar` from a
      * larger model tried (its advice, tilt the device, is then the useful one). */
+    /* A smaller model asked for is judged the same way: the full model is fitted first, for its
+     * residual only. */
     const unsigned undetermined = TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED | TRICAL_REASON_PLANAR;
     trical_real full_rms = 0;
     unsigned refused_before = 0;
     const int automatic = s->model == TRICAL_MODEL_AUTO;
-    for (p.model = automatic ? TRICAL_MODEL_FULL : s->model;; p.model = (trical_model)(p.model + 1)) {
+    for (p.model = TRICAL_MODEL_FULL;; p.model = (trical_model)(automatic ? p.model + 1 : s->model)) {
         st = calibrate_model(&p, s, full_rms, workspace, workspace_bytes, trace, result);
+        if (!automatic && p.model != s->model) { /* the full model, for the smaller one's reference */
+            if ((st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) && !(result->refusing & TRICAL_REASON_COLLAPSED))
+                full_rms = result->residual_rms;
+            if (st == TRICAL_ERROR_CANCELLED) return st;
+            continue;
+        }
         const int failed = st == TRICAL_ERROR_SINGULAR || st == TRICAL_ERROR_NUMERICAL ||
                            st == TRICAL_ERROR_NOT_ELLIPSOID ||
                            (st == TRICAL_ERROR_REFUSED && (result->refusing & undetermined));

@@ -129,8 +129,38 @@ static inline trical_real unit_direction(const trical_real M[3][3], const trical
 }
 
 /* keep: NULL, or the problem whose readings of zero weight are left out (weights.c). */
+/* Readings within this angle of a pose's first are that pose (a still device's directions lie
+ * within a fraction of a degree; the cells are 20 across). */
+#define TRICAL_POSE_COS ((trical_real)0.9961947) /* cos 5 degrees */
+
+/* The static poses among the directions (leader clustering: a reading more than 5 degrees from
+ * every pose so far starts one), counted when fewer than TRICAL_COVERAGE_GROUPS_MAX cells are
+ * hit; else cells_hit, and a continuous log needs no second pass. */
+static int coverage_poses(const trical_real *samples, size_t n, const trical_real M[3][3], const trical_real b[3],
+                          const trical_problem *keep, int cells_hit) {
+    if (cells_hit >= TRICAL_COVERAGE_GROUPS_MAX) return cells_hit;
+    trical_real pose[TRICAL_COVERAGE_GROUPS_MAX][3];
+    int poses = 0;
+    for (size_t k = 0; k < n && poses < TRICAL_COVERAGE_GROUPS_MAX; k++) {
+        const trical_real *y = samples + 3 * k;
+        if (keep) {
+            trical_real z[3];
+            trical_problem_scaled(keep, k, z);
+            if (!(trical_weights_reading(keep, y, z) > 0)) continue;
+        }
+        trical_real u[3];
+        if (!(unit_direction(M, b, y, u) > 0)) continue;
+        int near = 0;
+        for (int j = 0; j < poses && !near; j++)
+            near = pose[j][0] * u[0] + pose[j][1] * u[1] + pose[j][2] * u[2] > TRICAL_POSE_COS;
+        if (!near) memcpy(pose[poses++], u, sizeof u);
+    }
+    return poses;
+}
+
 static void measure(const trical_real *samples, size_t n, const trical_real M[3][3], const trical_real b[3],
                     const trical_problem *keep, trical_coverage *c) {
+    const size_t readings = n;
     memset(c, 0, sizeof *c);
     trical_real sum[3] = {0, 0, 0}, S[3][3] = {{0}}, r2 = 0, r4 = 0;
     size_t used = 0;
@@ -172,6 +202,7 @@ static void measure(const trical_real *samples, size_t n, const trical_real M[3]
     for (int i = 0; i < 3; i++) c->planar_normal[i] = V[i][0];
 
     trical_coverage_gap(c->hit, &c->cells_hit, &c->gap_deg, c->gap_direction);
+    c->poses = coverage_poses(samples, readings, M, b, keep, c->cells_hit);
 }
 
 void trical_coverage_measure(const trical_real *samples, size_t n, const trical_real M[3][3],

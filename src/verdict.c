@@ -53,9 +53,14 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, tri
     const int params = trical_model_parameters(r->model);
     const int clustered = r->coverage_cells_hit < 2 * params;
     const trical_real reading_limit = clustered ? s->max_reading_se : TRICAL_NOISE_ONLY_SE;
+    /* Static poses give one constraint each (|M (y - b)| = 1 at the pose): fewer poses than
+     * parameters leave the model undetermined, whatever their noise says. */
     if (!(r->relative_se <= s->max_relative_se) || !(r->reading_se <= reading_limit) ||
-        r->misfit_ratio > s->max_misfit_ratio)
+        (clustered && r->coverage_poses < params) ||
+        (r->misfit_ratio > s->max_misfit_ratio && s->model == TRICAL_MODEL_AUTO))
         add(r, TRICAL_REASON_UNDETERMINED, 1);
+    else if (r->misfit_ratio > s->max_misfit_ratio)
+        add(r, TRICAL_REASON_UNDETERMINED, 0); /* the smaller model asked for: the data show what it lacks */
     else if (r->samples < 2 * (size_t)params)
         add(r, TRICAL_REASON_UNDETERMINED, 0); /* fewer than 2 readings a parameter: the fit cannot be
                                                   checked against the noise (residual variance from < p dof) */

@@ -82,6 +82,10 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
         about = f"its {axis} axis" if not axis.startswith("between") else f"an axis {axis}"
         return (f"the directions lie near one plane: the device was turned only about {about}; "
                 "also tilt it (nose up and down, roll it on its side) and record again")
+    if code == "undetermined" and not refuses and r["misfit_ratio"] > r["settings"]["max_misfit_ratio"]:
+        return (f"the {_trical.model_name(r['model'])} model leaves {r['misfit_ratio']:.3g}x the full model's "
+                "magnitude error: the sensor has errors this model lacks (cross-coupling, or a scale per axis), "
+                "and they stay in the output; --model full (model='full') corrects them")
     if code == "undetermined" and not refuses:
         return (f"only {r['samples']} readings for the {_trical.model_name(r['model'])} model's parameters: too few "
                 "to check the fit against the noise (its standard errors rest on few residuals); record more readings")

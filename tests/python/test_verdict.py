@@ -336,6 +336,27 @@ def test_the_rails_of_a_coarse_sensor_are_clipping():
         assert cal.clipped > 0 and "clipping" in codes(cal) and cal.verdict != "good", seed
 
 
+def static_poses(rng, T, h, k, per=300, sigma=0.002):
+    d = rng.standard_normal((k, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    return np.repeat(d, per, axis=0) @ T.T + h + sigma * rng.standard_normal((k * per, 3))
+
+
+def test_fewer_static_poses_than_parameters_never_give_the_full_model():
+    """Eight still poses are eight constraints for the full model's nine parameters: what fits them
+    is undetermined, however small the noise makes its standard errors (a pose: directions within
+    5 degrees). The oracle: the full model never leaves (before: good and 5 % off over the sphere
+    in 1 of 20 sets). Twelve poses determine it: good or usable, never refused for it."""
+    rng = np.random.default_rng(31)
+    for seed in range(10):
+        T, h = sensor_truth(rng, "accel")
+        for k in (7, 8):
+            cal = trical.calibrate(static_poses(rng, T, h, k), sensor="accel", force=True)
+            assert cal.model != "full" or cal.verdict == "refused", (seed, k, cal.verdict)
+        cal = trical.calibrate(static_poses(rng, T, h, 12), sensor="accel", force=True)
+        assert cal.model == "full" or cal.verdict != "refused", (seed, cal.reasons)
+
+
 def test_an_accelerometer_log_on_part_of_the_sphere_is_pointed_to_ml():
     rng = np.random.default_rng(22)
     T, h = sensor_truth(rng, "accel")
