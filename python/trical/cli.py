@@ -929,8 +929,9 @@ def _run_capture(source, cap, log_file, duration: Optional[float], until: Option
 @_columns_option
 @click.option("--log", metavar="FILE", default=None,
               help="Where every byte received is written as it arrives (default: "
-                   "trical-capture-YYYYMMDD-HHMMSS.log in the current folder); 'trical calibrate "
-                   "FILE' re-calibrates it later. Example: --log session.log")
+                   "trical-capture-YYYYMMDD-HHMMSS.log in the current folder); a new file: an "
+                   "existing one (an earlier recording) is refused. 'trical calibrate FILE' "
+                   "re-calibrates it later. Example: --log session.log")
 @click.option("--duration", type=float, default=None, metavar="S", callback=_parse_field,
               help="Stop after S seconds. Example: --duration 60")
 @click.option("--until", type=click.Choice(["good"]), default=None,
@@ -1083,7 +1084,10 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
                    "that costs. Example: --lossy")
 @click.option("--prefix", metavar="NAME", default=None,
               help="c: prefix of the names (default: trical_<sensor>). Example: --prefix mag_cal")
-def export(params, fmt, output, input_unit, lossy, prefix):
+@click.option("--force", is_flag=True, default=False,
+              help="c, ardupilot, px4: write a calibration whose verdict is refused all the same (saved "
+                   "with 'trical calibrate --force'); the exit status is 3 all the same. Example: --force")
+def export(params, fmt, output, input_unit, lossy, prefix, force):
     """Write the calibration in PARAMS.json in the format an autopilot or a firmware reads.
 
     \b
@@ -1103,6 +1107,14 @@ def export(params, fmt, output, input_unit, lossy, prefix):
     cal = load_calibration(params)
     _check_writable(output, "--output")
     check_distinct({"PARAMS.json": params}, {"--output": output})
+    if fmt != "json":  # what a firmware or an autopilot will apply
+        try:
+            check_invertible(cal.matrix)
+        except ValueError as exc:
+            raise CLIError(EXIT_INPUT, f"{params}: {_one_line(exc)}") from None
+        if cal.verdict == "refused" and not force:
+            raise CLIError(EXIT_CALIBRATION, f"{params}: the calibration's verdict is refused (it was saved with "
+                                             "--force): the readings do not support it; --force exports it anyway")
     loss = None
     if fmt == "json":
         text = calibration_json(cal)
@@ -1123,6 +1135,8 @@ def export(params, fmt, output, input_unit, lossy, prefix):
         click.echo(f"trical: wrote {output} ({fmt})", err=True)
     if loss:
         click.echo(f"trical: warning: {loss}", err=True)
+    if fmt != "json" and cal.verdict == "refused":  # --force: written, and still not a success
+        raise CLIError(EXIT_CALIBRATION, f"{params}: exported a calibration whose verdict is refused (--force)")
 
 
 # ---------------------------------------------------------------------------- entry point

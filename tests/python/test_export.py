@@ -155,6 +155,19 @@ def test_cli_export(tmp_path):
     assert r.returncode == 0 and "dropped" in r.stderr and "LOSSY" in r.stdout
     r = trical_cli("export", str(tmp_path / "missing.json"), "--format", "px4")
     assert r.returncode == 2
+    refused = trical.Calibration.from_dict({**cal.to_dict(), "verdict": "refused"})
+    refused.save(tmp_path / "refused.json")
+    for fmt in ("px4", "ardupilot", "c"):  # what a device applies: not from a refused calibration
+        r = trical_cli("export", str(tmp_path / "refused.json"), "--format", fmt, "--output", str(tmp_path / "x"))
+        assert r.returncode == 3 and "refused" in r.stderr and not (tmp_path / "x").exists()
+        r = trical_cli("export", str(tmp_path / "refused.json"), "--format", fmt, "--force", "--output", str(tmp_path / "x"))
+        assert r.returncode == 3 and (tmp_path / "x").exists()
+        (tmp_path / "x").unlink()
+    assert trical_cli("export", str(tmp_path / "refused.json"), "--format", "json").returncode == 0
+    singular = {**cal.to_dict(), "matrix": [[0.0] * 3] * 3}
+    (tmp_path / "sing.json").write_text(__import__("json").dumps(singular))
+    r = trical_cli("export", str(tmp_path / "sing.json"), "--format", "ardupilot")
+    assert r.returncode == 2 and "singular" in r.stderr
     for unit in ("mG", "furlongs"):  # contradicts the recorded uT / unknown: usage, one line
         r = trical_cli("export", str(params), "--format", "px4", "--input-unit", unit)
         assert r.returncode == 2 and "--input-unit" in r.stderr and len(r.stderr.strip().splitlines()) == 1

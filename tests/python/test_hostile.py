@@ -118,6 +118,31 @@ def test_output_that_is_the_input_is_refused(mag_csv, tmp_path):
     assert mag_csv.read_bytes() == before and p.read_bytes() == params
 
 
+def test_no_command_overwrites_its_input_or_a_recording(mag_csv, tmp_path):
+    """poses, export, report and capture: an output that is an input, or capture's log that exists
+    already (an earlier recording), is a usage error, and the file keeps its bytes."""
+    data = tmp_path / "log.csv"
+    data.write_bytes(mag_csv.read_bytes())
+    before = data.read_bytes()
+    one_line_error(run_trical("poses", data, "--rate", "100", "--output", data), 2, "same file")
+    p = tmp_path / "p.json"
+    assert run_trical("calibrate", data, "--sensor", "mag", "--units", "uT", "--output", p).returncode == 0
+    params = p.read_bytes()
+    one_line_error(run_trical("export", p, "--format", "px4", "--output", p), 2, "same file")
+    report_dir = tmp_path / "r"
+    report_dir.mkdir()
+    inside = report_dir / "summary.txt"
+    inside.write_bytes(before)
+    one_line_error(run_trical("report", inside, "--sensor", "mag", "--output-dir", report_dir), 2, "same file")
+    one_line_error(run_trical("capture", "--port", "-", "--sensor", "mag", "--log", data, stdin=before.decode()),
+                   2, "exists")
+    log = tmp_path / "new.log"
+    one_line_error(run_trical("capture", "--port", "-", "--sensor", "mag", "--log", log, "--output", log,
+                              stdin=before.decode()), 2, "same file")
+    assert data.read_bytes() == before and inside.read_bytes() == before and p.read_bytes() == params
+    assert not log.exists()
+
+
 def test_binary_and_endless_input_end_early(tmp_path):
     one_line_error(run_trical("calibrate", "/dev/zero", "--sensor", "mag", timeout=60), 2, "binary")
     yes = subprocess.Popen(["yes", "1,2,3"], stdout=subprocess.PIPE)
