@@ -34,10 +34,10 @@ def fresh(cal, sensor, sigma):
 
 def main():
     sigma, seeds = 0.01, 20
-    # capacities of a 4 KiB stream: the float build (12 bytes a reading) and this double build
+    # the capacity of a 4 KiB stream in the float build (12 bytes a reading), and the Python default
     float_capacity = int((_trical.STREAM_DEFAULT_BYTES - 768) // 13)
     print(f"{seeds} sensors, 5000 readings, noise {sigma:.0%}; RMS on fresh readings / noise floor (mean, max)\n")
-    print("| recording | all readings | stream 4 KiB float (%d) | random %d | first come %d | stream 4 KiB double (%d) |"
+    print("| recording | all readings | stream 4 KiB float (%d) | random %d | first come %d | StreamCalibrator default, double (%d) |"
           % (float_capacity, float_capacity, float_capacity, trical.StreamCalibrator("mag").capacity))
     print("|---|---|---|---|---|---|")
     for name, dwell in (("uniform sphere", 0.0), ("80 % dwelt in 25 degrees", 0.8)):

@@ -9,6 +9,7 @@ in its RAM.
 
 from __future__ import annotations
 
+import operator
 from typing import Any, Mapping, Optional
 
 import numpy as np
@@ -22,21 +23,28 @@ __all__ = ["StreamCalibrator"]
 class StreamCalibrator:
     """A bounded-memory calibrator fed one reading (or a batch) at a time.
 
-    sensor: "mag" or "accel". capacity: readings the buffer keeps; by default as many as fit in
-    ``trical._trical.STREAM_DEFAULT_BYTES`` (4 KiB, what a firmware gives a magnetometer). The
-    memory does not grow with the number of readings added.
+    sensor: "mag" or "accel". capacity: readings the buffer keeps; by default DEFAULT_CAPACITY,
+    what a firmware's 4 KiB (``trical._trical.STREAM_DEFAULT_BYTES``) holds in the float build,
+    so that this double build keeps the same readings and reaches the same accuracy (README,
+    "Stream calibration"; its memory_bytes is then about 8 KiB). The memory does not grow with
+    the number of readings added.
     """
+
+    #: readings of the float build's default 4 KiB stream (12 bytes a reading and one of its cell)
+    DEFAULT_CAPACITY = 256
 
     def __init__(self, sensor: str = "mag", capacity: Optional[int] = None):
         self.sensor = _check_choice(sensor, "sensor", SENSORS)
-        if capacity is None:
-            size = _trical.STREAM_DEFAULT_BYTES
-        else:
-            if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 2 * _trical.MIN_SAMPLES:
-                raise ValueError(f"capacity must be an integer >= {2 * _trical.MIN_SAMPLES}, got {capacity!r}")
-            size = _trical.stream_bytes(capacity)
-            if size == 0:
-                raise ValueError(f"capacity {capacity} is too large")
+        given = self.DEFAULT_CAPACITY if capacity is None else capacity
+        try:  # int and numpy integers; not bool, float or str
+            capacity = None if isinstance(given, (bool, np.bool_)) else operator.index(given)
+        except TypeError:
+            capacity = None
+        if capacity is None or capacity < 2 * _trical.MIN_SAMPLES:
+            raise ValueError(f"capacity must be an integer >= {2 * _trical.MIN_SAMPLES}, got {given!r}")
+        size = _trical.stream_bytes(capacity) if capacity < 2 ** 62 else 0  # the binding takes a size_t
+        if size == 0:
+            raise ValueError(f"capacity {capacity} is too large")
         self._memory = bytearray(size)
         self.capacity = _trical.stream_init(self._memory)
 

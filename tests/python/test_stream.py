@@ -31,14 +31,22 @@ def fresh_error(cal, T, h, sigma):
     return np.sqrt(np.mean((np.linalg.norm(cal.apply(y), axis=1) - 1) ** 2)) / floor
 
 
-def test_memory_is_bounded_and_the_default_is_4_kib():
+def test_memory_is_bounded_and_the_default_is_the_firmware_s():
+    """The default keeps what a firmware's 4 KiB holds in float (256 readings), in double here."""
     sc = trical.StreamCalibrator("mag")
-    assert sc.memory_bytes == _trical.STREAM_DEFAULT_BYTES == 4096 and sc.capacity >= 100
+    assert sc.capacity == trical.StreamCalibrator.DEFAULT_CAPACITY == 256
+    assert sc.memory_bytes == _trical.stream_bytes(256)
+    assert _trical.STREAM_DEFAULT_BYTES == 4096 and 12 * 256 < 4096
+    for bad in (True, 2.5, "300", 2 ** 64, 19):
+        with pytest.raises(ValueError):
+            trical.StreamCalibrator("mag", capacity=bad)
+    assert trical.StreamCalibrator("mag", capacity=np.int64(50)).capacity == 50
+    memory = sc.memory_bytes
     rng = np.random.default_rng(0)
     T, h = sensor(rng)
     for _ in range(20):
         sc.add(directions(rng, 1000) @ T.T + h)
-    assert sc.memory_bytes == 4096 and sc.count == sc.capacity and sc.seen == 20000
+    assert sc.memory_bytes == memory and sc.count == sc.capacity and sc.seen == 20000
     assert sc.readings.shape == (sc.capacity, 3)
 
 
