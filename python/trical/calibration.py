@@ -389,6 +389,8 @@ def calibrate(
         ``.calibration`` and ``.reasons``.
     """
     sensor = _check_choice(sensor, "sensor", SENSORS)
+    if not isinstance(force, (bool, np.bool_)):  # "no" would read as True
+        raise ValueError(f"force must be True or False, got {force!r}")
     method = _check_choice(DEFAULT_METHODS[sensor] if method is None else method, "method", METHODS)
     canonical = _check_choice(canonical, "canonical", CANONICAL_FORMS)
     model = _check_choice(model, "model", MODELS)

@@ -503,3 +503,11 @@ def test_binding_names():
         _trical.method_from_name("nope")
     assert _trical.stop_reason_name(_trical.STOP_GRADIENT) == "gradient"
     assert _trical.workspace_size(100, _trical.METHOD_PAPER) > 0
+
+
+def test_force_is_a_bool():
+    y, _, _ = synthetic(n=100, sensor="mag", sigma=0.01)
+    for bad in ("no", 1, None):
+        with pytest.raises(ValueError, match="force"):
+            trical.calibrate(y, sensor="mag", force=bad)
+    assert trical.calibrate(y, sensor="mag", force=np.bool_(True)).verdict
