@@ -269,9 +269,8 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
      * tried when a model is undetermined, planar or collapsed, or its solver failed. */
     /* A smaller model is taken only when it fits about as well as the full one (max_misfit_ratio):
      * otherwise the data need the parameters it lacks. A refusal also keeps `planar` from a
-     * larger model tried (its advice, tilt the device, is then the useful one). */
-    /* A smaller model asked for is judged the same way: the full model is fitted first, for its
-     * residual only. */
+     * larger model tried (its advice, tilt the device, is then the useful one). A smaller model
+     * asked for is judged the same way: the full model is fitted first, for its residual only. */
     const unsigned undetermined = TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED | TRICAL_REASON_PLANAR;
     trical_real full_rms = 0;
     unsigned refused_before = 0;

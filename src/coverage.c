@@ -128,20 +128,19 @@ static inline trical_real unit_direction(const trical_real M[3][3], const trical
     return norm;
 }
 
-/* keep: NULL, or the problem whose readings of zero weight are left out (weights.c). */
 /* Readings within this angle of a pose's first are that pose (a still device's directions lie
  * within a fraction of a degree; the cells are 20 across). */
 #define TRICAL_POSE_COS ((trical_real)0.9961947) /* cos 5 degrees */
 
 /* The static poses among the directions (leader clustering: a reading more than 5 degrees from
- * every pose so far starts one), counted when fewer than TRICAL_COVERAGE_GROUPS_MAX cells are
+ * every pose so far starts one), counted when fewer than TRICAL_COVERAGE_POSES_MAX cells are
  * hit; else cells_hit, and a continuous log needs no second pass. */
 static int coverage_poses(const trical_real *samples, size_t n, const trical_real M[3][3], const trical_real b[3],
                           const trical_problem *keep, int cells_hit) {
-    if (cells_hit >= TRICAL_COVERAGE_GROUPS_MAX) return cells_hit;
-    trical_real pose[TRICAL_COVERAGE_GROUPS_MAX][3];
+    if (cells_hit >= TRICAL_COVERAGE_POSES_MAX) return cells_hit;
+    trical_real pose[TRICAL_COVERAGE_POSES_MAX][3];
     int poses = 0;
-    for (size_t k = 0; k < n && poses < TRICAL_COVERAGE_GROUPS_MAX; k++) {
+    for (size_t k = 0; k < n && poses < TRICAL_COVERAGE_POSES_MAX; k++) {
         const trical_real *y = samples + 3 * k;
         if (keep) {
             trical_real z[3];
@@ -158,6 +157,7 @@ static int coverage_poses(const trical_real *samples, size_t n, const trical_rea
     return poses;
 }
 
+/* keep: NULL, or the problem whose readings of zero weight are left out (weights.c). */
 static void measure(const trical_real *samples, size_t n, const trical_real M[3][3], const trical_real b[3],
                     const trical_problem *keep, trical_coverage *c) {
     const size_t readings = n;

@@ -318,14 +318,14 @@ void trical_model_project_gradient(trical_model model, trical_real g[9]);
 /* ----------------------------------------------------- judging (verdict) */
 
 /* Static poses hit fewer cells than twice the parameters (verdict.c): up to 2 x 9. */
-#define TRICAL_COVERAGE_GROUPS_MAX 18
+#define TRICAL_COVERAGE_POSES_MAX 18
 
 /** What trical_coverage_measure() finds (coverage.c). */
 typedef struct {
     uint32_t hit[(TRICAL_COVERAGE_CELLS + 31) / 32]; /**< bit j: cell j holds a calibrated direction */
     int cells_hit;
     int poses;                    /**< static poses: directions within 5 degrees of each other are one, counted
-                                       when fewer than TRICAL_COVERAGE_GROUPS_MAX cells are hit, else cells_hit */
+                                       when fewer than TRICAL_COVERAGE_POSES_MAX cells are hit, else cells_hit */
     trical_real gap_deg;          /**< from the emptiest cell's centre to the nearest hit cell's (degrees) */
     trical_real gap_direction[3]; /**< the emptiest cell's centre */
     trical_real planar_ratio;     /**< smallest / largest eigenvalue of the unit directions' scatter */

@@ -306,13 +306,13 @@ def format_summary(cal: Calibration, samples: Optional[Samples] = None) -> str:
         lines.append(f"    - {x.code}{' (refuses)' if x.refuses else ''}: {x.message}")
     if cal.model != "full":
         why = {"diagonal": "a scale per axis and the offset, no cross-coupling (any the sensor has stays in "
-                           "the output, and these readings cannot show it; the magnitude error below is "
-                           "only in their directions)",
+                           "the output",
                "offset": "the offset and one radius (the sensor's scale and cross-coupling errors stay in "
-                         "the output; the magnitude error below is only in these readings' directions)"}[cal.model]
-        auto = (" (auto: the readings do not determine the larger models)"
-                if cal.settings is not None and cal.settings.get("model") == "auto" else "")
-        lines.append(f"  model:  {cal.model}: {why}{auto}")
+                         "the output"}[cal.model]
+        auto = cal.settings is not None and cal.settings.get("model") == "auto"
+        why += ("; these readings cannot show them, and the magnitude error below is only in their directions)"
+                " (auto: the readings do not determine the larger models)" if auto else ")")
+        lines.append(f"  model:  {cal.model}: {why}")
     lines.append(f"  calibrated = field * M @ (raw - b), {field_text(cal)}")
     lines.append(f"  offset b [{unit_in_many}], +- one standard error:")
     lines += _with_se(np.asarray(cal.offset, dtype=float)[None, :],

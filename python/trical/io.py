@@ -108,7 +108,7 @@ _COUNTER_MIN_ROWS = 50
 
 
 def only_increases(values: np.ndarray) -> bool:
-    """A column of a headerless file that is a sample counter or a time stamp (millis, index)."""
+    """A column that is a sample counter or a time stamp (millis, an index), whatever its name."""
     return values.size >= _COUNTER_MIN_ROWS and bool(np.all(np.diff(values) > 0))
 
 
