@@ -128,6 +128,14 @@ static inline trical_real unit_direction(const trical_real M[3][3], const trical
     return norm;
 }
 
+/* keep: NULL (every reading), or the problem whose readings of zero weight are left out (weights.c). */
+static inline int kept(const trical_problem *keep, size_t k) {
+    if (!keep) return 1;
+    trical_real z[3];
+    trical_problem_scaled(keep, k, z);
+    return trical_weights_reading(keep, keep->samples + 3 * k, z) > 0;
+}
+
 /* Readings within this angle of a pose's first are that pose (a still device's directions lie
  * within a fraction of a degree; the cells are 20 across). */
 #define TRICAL_POSE_COS ((trical_real)0.9961947) /* cos 5 degrees */
@@ -142,13 +150,8 @@ static int coverage_poses(const trical_real *samples, size_t n, const trical_rea
     int poses = 0;
     for (size_t k = 0; k < n && poses < TRICAL_COVERAGE_POSES_MAX; k++) {
         const trical_real *y = samples + 3 * k;
-        if (keep) {
-            trical_real z[3];
-            trical_problem_scaled(keep, k, z);
-            if (!(trical_weights_reading(keep, y, z) > 0)) continue;
-        }
         trical_real u[3];
-        if (!(unit_direction(M, b, y, u) > 0)) continue;
+        if (!kept(keep, k) || !(unit_direction(M, b, y, u) > 0)) continue;
         int near = 0;
         for (int j = 0; j < poses && !near; j++)
             near = pose[j][0] * u[0] + pose[j][1] * u[1] + pose[j][2] * u[2] > TRICAL_POSE_COS;
@@ -157,7 +160,6 @@ static int coverage_poses(const trical_real *samples, size_t n, const trical_rea
     return poses;
 }
 
-/* keep: NULL, or the problem whose readings of zero weight are left out (weights.c). */
 static void measure(const trical_real *samples, size_t n, const trical_real M[3][3], const trical_real b[3],
                     const trical_problem *keep, trical_coverage *c) {
     const size_t readings = n;
@@ -166,11 +168,7 @@ static void measure(const trical_real *samples, size_t n, const trical_real M[3]
     size_t used = 0;
     for (size_t k = 0; k < n; k++) {
         const trical_real *y = samples + 3 * k;
-        if (keep) {
-            trical_real z[3];
-            trical_problem_scaled(keep, k, z);
-            if (!(trical_weights_reading(keep, y, z) > 0)) continue;
-        }
+        if (!kept(keep, k)) continue;
         used++;
         trical_real u[3];
         const trical_real norm = unit_direction(M, b, y, u);
