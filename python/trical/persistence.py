@@ -185,6 +185,8 @@ def fields_from_dict(d: Any) -> Dict[str, Any]:
     coverage_keys = ("fraction", "cells", "cells_hit", "gap_deg", "gap_direction", "missing")
     if coverage is not None and not (isinstance(coverage, Mapping) and all(k in coverage for k in coverage_keys)):
         raise ValueError(f"parameters file: 'coverage' must be an object with {', '.join(coverage_keys)}")
+    if coverage is not None:  # as trical.calibrate gives it: the direction a tuple
+        coverage = {**coverage, "gap_direction": tuple(float(x) for x in coverage["gap_direction"])}
     reasons = d.get("reasons", [])
     if not isinstance(reasons, list) or not all(
             isinstance(x, Mapping) and isinstance(x.get("code"), str) and isinstance(x.get("message"), str)

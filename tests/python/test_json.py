@@ -62,6 +62,7 @@ def test_round_trip_bit_for_bit(cal, raw, tmp_path):
                  "output_unit", "initial_estimate", "trical_version", "final_cost", "scale"):
         assert getattr(loaded, name) == getattr(cal, name), name
     assert dict(loaded.metrics) == dict(cal.metrics)
+    assert dict(loaded.coverage) == dict(cal.coverage)  # the gap's direction a tuple in both
     assert loaded.elapsed_s is None and loaded.cost_trace is None
     assert trical.Calibration.from_dict(cal.to_dict()).to_dict() == cal.to_dict()
 
