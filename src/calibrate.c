@@ -277,9 +277,10 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     const int automatic = s->model == TRICAL_MODEL_AUTO;
     for (p.model = TRICAL_MODEL_FULL;; p.model = (trical_model)(automatic ? p.model + 1 : s->model)) {
         st = calibrate_model(&p, s, full_rms, workspace, workspace_bytes, trace, result);
-        if (!automatic && p.model != s->model) { /* the full model, for the smaller one's reference */
-            if ((st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) && !(result->refusing & TRICAL_REASON_COLLAPSED))
-                full_rms = result->residual_rms;
+        if (p.model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
+            !(result->refusing & TRICAL_REASON_COLLAPSED))
+            full_rms = result->residual_rms; /* the smaller models' reference */
+        if (!automatic && p.model != s->model) { /* the full model, for the smaller one asked for */
             if (st == TRICAL_ERROR_CANCELLED) return st;
             continue;
         }
@@ -291,9 +292,6 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
             result->refusing |= refused_before;
         }
         if (!automatic || p.model == TRICAL_MODEL_OFFSET || !failed) return st;
-        if (p.model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
-            !(result->refusing & TRICAL_REASON_COLLAPSED))
-            full_rms = result->residual_rms;
         if (st == TRICAL_ERROR_REFUSED) refused_before |= result->refusing & TRICAL_REASON_PLANAR;
     }
 }

@@ -35,7 +35,7 @@ static trical_real step(const trical_problem *p, int i) {
     return p->step[i] < widest ? p->step[i] : widest;
 }
 
-size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) {
+size_t trical_clipping_rails(const trical_problem *p, size_t rail[3][2]) {
     const trical_real *lo = p->lo, *hi = p->hi;
     size_t at[3][2] = {{0}}, near[3][2] = {{0}};
     trical_real band[3], lo_band[3], hi_band[3];
@@ -65,8 +65,8 @@ size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) 
     size_t clipped = 0;
     for (int i = 0; i < 3; i++)
         for (int s = 0; s < 2; s++) {
-            rail[i][s] = band[i] > 0 && at[i][s] >= TRICAL_CLIP_MIN && at[i][s] > near[i][s];
-            if (rail[i][s]) clipped += at[i][s];
+            rail[i][s] = band[i] > 0 && at[i][s] >= TRICAL_CLIP_MIN && at[i][s] > near[i][s] ? at[i][s] : 0;
+            clipped += rail[i][s];
         }
     return clipped;
 }
@@ -82,8 +82,7 @@ size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]) 
 size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r) {
     trical_real Minv[3][3];
     if (trical_mat3_inverse(r->matrix, Minv) != TRICAL_OK) return 0;
-    unsigned char rail[3][2];
-    int any = 0;
+    size_t clipped = 0;
     for (int i = 0; i < 3; i++) {
         /* The ellipsoid |M (y - b)| = 1 spans b_i -+ |row i of M^-1| along axis i. */
         const trical_real extent =
@@ -93,16 +92,8 @@ size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r
         const trical_real lo_inside = p->lo[i] - (r->offset[i] - extent); /* < 0: beyond the ellipsoid */
         const trical_real hi_inside = (r->offset[i] + extent) - p->hi[i];
         const int fine = q < TRICAL_CLIP_COARSE * sigma; /* a pile is a rail or a marker */
-        rail[i][0] = p->rail[i][0] && (fine || TRICAL_FABS(lo_inside) > margin);
-        rail[i][1] = p->rail[i][1] && (fine || TRICAL_FABS(hi_inside) > margin);
-        any |= rail[i][0] | rail[i][1];
+        clipped += fine || TRICAL_FABS(lo_inside) > margin ? p->rail[i][0] : 0;
+        clipped += fine || TRICAL_FABS(hi_inside) > margin ? p->rail[i][1] : 0;
     }
-    if (!any) return 0;
-    size_t clipped = 0;
-    for (size_t k = 0; k < p->n; k++)
-        for (int i = 0; i < 3; i++) {
-            const trical_real y = p->samples[3 * k + i];
-            clipped += (size_t)((rail[i][0] && y == p->lo[i]) + (rail[i][1] && y == p->hi[i]));
-        }
     return clipped;
 }

@@ -60,7 +60,8 @@ typedef struct {
     trical_real robust_cut;          /**< cut of the weight function on |H z - v| - 1 (scaled units; 0: off) */
     int robust_trim;                 /**< 1: weight 1 within the cut, 0 beyond (the start's trimming); 0: biweight */
     trical_real robust_H[3][3], robust_v[3]; /**< the reference estimate the weights are computed at */
-    unsigned char rail[3][2];        /**< 1: readings equal to lo[i] (rail[i][0]) or hi[i] (rail[i][1]) are clipped */
+    size_t rail[3][2];               /**< readings piled up at lo[i] (rail[i][0]) or hi[i] (rail[i][1]): clipped
+                                          (clipping.c); 0 where there is no pile */
     size_t kept;                     /**< readings of nonzero weight (n when robust_cut is 0) */
     trical_model model;              /**< the parameters the solvers estimate (model.c; never AUTO):
                                           calibrate.c sets it per model tried, FULL after init */
@@ -379,9 +380,10 @@ trical_real trical_magnitude_cost(const trical_problem *p, const trical_estimate
 
 /**
  * Readings piled up at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none
- * pile up. rail[i][0] (rail[i][1]) is set to 1 when axis i's minimum (maximum) is such a pile.
+ * pile up. rail[i][0] (rail[i][1]) is set to the readings of axis i's minimum (maximum) when it is
+ * such a pile, else 0.
  */
-size_t trical_clipping_rails(const trical_problem *p, unsigned char rail[3][2]);
+size_t trical_clipping_rails(const trical_problem *p, size_t rail[3][2]);
 /** Of p->rail's readings, those at a rail the calibration r (matrix, offset, residual_rms) reaches beyond. */
 size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r);
 
