@@ -29,7 +29,7 @@ endforeach()
 # Optional parts of the pipeline (src/trical_internal.h): a firmware that does not use them
 # sets them OFF and links neither their code nor the tests for them in every pass.
 option(TRICAL_WITH_ROBUST "Robust estimation (settings.robust; src/weights.c)" ON)
-option(TRICAL_WITH_MOTION "The accelerometer log's motion measure in trical_calibrate (reason motion; src/static.c)" ON)
+option(TRICAL_WITH_MOTION "The accelerometer log's motion measure in trical_calibrate (reason motion; src/motion.c)" ON)
 option(TRICAL_DISPATCH "Compile the passes over the readings for AVX2 and AVX-512 too, picked at load time (where the compiler supports target_clones)" ON)
 
 set(CMAKE_C_STANDARD 99)

@@ -59,15 +59,17 @@ typedef TRICAL_REAL trical_real;
 #define TRICAL_VERSION_MINOR 1
 #define TRICAL_VERSION_PATCH 0
 
-/** Fewest readings any method accepts (9 parameters are estimated). */
-#define TRICAL_MIN_SAMPLES 10
+/** Fewest readings any calibration accepts: the offset model's 4 parameters (the full model needs 9,
+ *  the diagonal 6; a model asked for needs its own count, exact repeats of the reading before counted
+ *  once). */
+#define TRICAL_MIN_SAMPLES 4
 
 /** Status returned by every function that can fail. */
 typedef enum {
     TRICAL_OK = 0,
     TRICAL_ERROR_NULL_ARGUMENT,       /**< a required pointer was NULL */
     TRICAL_ERROR_INVALID_SETTINGS,    /**< a setting is out of its documented range */
-    TRICAL_ERROR_TOO_FEW_SAMPLES,     /**< fewer than TRICAL_MIN_SAMPLES readings */
+    TRICAL_ERROR_TOO_FEW_SAMPLES,     /**< fewer readings than the model's parameters (trical_model_parameters; exact repeats count once) */
     TRICAL_ERROR_NONFINITE_INPUT,     /**< a reading is NaN or infinite */
     TRICAL_ERROR_WORKSPACE_TOO_SMALL, /**< workspace smaller than trical_workspace_size() */
     TRICAL_ERROR_WORKSPACE_MISALIGNED, /**< workspace not aligned for trical_real */
@@ -134,11 +136,24 @@ typedef enum {
     TRICAL_REASON_FIELD_IMPLAUSIBLE = 1 << 6, /**< field_magnitude is outside [field_min, field_max] */
     TRICAL_REASON_OUTLIERS = 1 << 7,         /**< the residuals are heavy-tailed (kurtosis above outlier_kurtosis) */
     TRICAL_REASON_CLIPPING = 1 << 8,         /**< readings pile up at an axis' extreme value (ADC rails) */
-    TRICAL_REASON_MOTION = 1 << 9            /**< an accelerometer log that moved (motion above motion_threshold): use static-pose detection */
+    TRICAL_REASON_MOTION = 1 << 9,           /**< an accelerometer log that moved (its calibrated magnitude varies beyond
+                                                  its noise): use static-pose detection */
+    TRICAL_REASON_INCONSISTENT = 1 << 10,    /**< parts of the log (in time order) want calibrations of their own: the
+                                                  readings are not one sensor state (consistency.c) */
+    TRICAL_REASON_UNCHECKED = 1 << 11        /**< no reading beyond the model's parameters: nothing redundant can check the
+                                                  result (six pose means for the diagonal model) */
 } trical_reason;
 
 /** Number of reasons (bits 0 .. TRICAL_REASON_COUNT - 1). */
-#define TRICAL_REASON_COUNT 10
+#define TRICAL_REASON_COUNT 12
+
+/** settings.robust: the robust fit never (0), always (1), or when the evidence asks for it (the default). */
+#define TRICAL_ROBUST_OFF 0
+#define TRICAL_ROBUST_ON 1
+#define TRICAL_ROBUST_AUTO 2
+
+/** Most parts the consistency test cuts a log into (settings consistency_parts). */
+#define TRICAL_CONSISTENCY_MAX_PARTS 8
 
 /** Cells of the equal-area partition of the sphere that coverage is measured on. */
 #define TRICAL_COVERAGE_CELLS 106
@@ -212,29 +227,46 @@ typedef struct {
                                          (what one reading determines; pure noise gives about 1) is above this (> 0),
                                          for directions in fewer than two cells a parameter (static poses) */
     trical_real max_residual;       /**< reason worse_than_raw (refuses) when the RMS of |M (y - b)| - 1 is above this
-                                         (dimensionless, > 0): worse than a raw MEMS sensor's own error */
+                                         (dimensionless, > 0): worse than a raw MEMS sensor's own error; or above
+                                         3 times result.quantization, for a sensor coarser than that */
     trical_real max_misfit_ratio;   /**< reason undetermined for a smaller model whose residual RMS is above this times
                                          the full model's (>= 1): the data need the parameters it lacks. Refuses under
                                          AUTO; a model asked for is usable at best */
     trical_real outlier_kurtosis;   /**< reason outliers when the residuals' kurtosis is above this (normal: 3; > 3) */
-    size_t motion_window;           /**< accelerometer: readings per block of the motion measure (0.5 s of readings;
-                                         0: off), trical_static_motion() */
-    trical_real motion_threshold;   /**< reason motion when that measure is above this (> 1; still poses give 1.3-1.9) */
+    size_t motion_window;           /**< accelerometer: readings per block of the noise estimate of the motion
+                                         measure (0.5 s of readings; 0: no motion measure) */
+    trical_real motion_threshold;   /**< reason motion when the calibrated magnitude's spread among readings of one
+                                         direction is above this times the sensor's noise (> 1) ... */
+    trical_real motion_min;         /**< ... and that spread beyond the noise is above this (fraction of the field,
+                                         >= 0) */
     trical_real field_min;          /**< reason field_implausible when field_magnitude < field_min (input units; 0: off) */
     trical_real field_max;          /**< reason field_implausible when field_magnitude > field_max (input units; 0: off) */
     trical_progress_fn progress;    /**< called per iteration, non-zero cancels (NULL by default: none) */
     void *progress_context;         /**< passed to progress unchanged (NULL by default) */
     /* Robust estimation (weights.c; DESIGN.md, README "Robustness"). */
-    int robust;                     /**< 1: a weight per reading, by iteratively reweighted least squares with Tukey's
-                                         biweight on the magnitude residual |M (y - b)| - 1, from a trimmed start;
-                                         readings at the ADC rails get weight 0. 0: every reading weighs 1 (0 or 1;
-                                         default 0: 7-23 times the time on clean data, README "Robustness"; paper
-                                         and quartic refuse 1, as does a library built with TRICAL_WITH_ROBUST=0).
-                                         The trace then holds the last reweighting round's solve; iterations and
-                                         the cap count every round's */
+    int robust;                     /**< TRICAL_ROBUST_ON: a weight per reading, by iteratively reweighted least
+                                         squares with Tukey's biweight on the magnitude residual |M (y - b)| - 1, from
+                                         a trimmed start; readings at the ADC rails get weight 0. TRICAL_ROBUST_OFF:
+                                         every reading weighs 1. TRICAL_ROBUST_AUTO (default): the plain fit, then
+                                         the robust one where the judgment sees outliers, a collapse, rails or a
+                                         refusal, kept unless its verdict is worse (result.robust says which). Paper
+                                         and quartic, and a library built with TRICAL_WITH_ROBUST=0, refuse ON and
+                                         take AUTO as OFF. The trace then holds the last reweighting round's solve;
+                                         iterations and the cap count every round's */
     trical_real robust_constant;    /**< the biweight's cut: weight 0 beyond this many robust standard deviations
                                          (1.4826 times the median |residual|), dimensionless, in [2, 100]; 4.685 gives
                                          95 % efficiency on normal residuals */
+    /* The whole log (consistency.c): one calibration must explain every part of it. */
+    int consistency_parts;          /**< parts in time order the log is cut into (0: not checked, for readings with
+                                         no time order such as pose means; 2 .. TRICAL_CONSISTENCY_MAX_PARTS) */
+    trical_real consistency_flag;   /**< reason inconsistent when a part's own calibration fits it better, beyond
+                                         its noise, by more than this (RMS of |M (y - b)| - 1, fraction of the field,
+                                         > 0) */
+    trical_real consistency_refuse; /**< reason inconsistent refuses above this (fraction of the field,
+                                         >= consistency_flag) */
+    trical_real clipping_bias;      /**< reason clipping when the readings near an axis' extreme lie inside the
+                                         fitted ellipsoid by more than this on average (fraction of the field, > 0):
+                                         an analog stage at its rail, or compressing */
 } trical_settings;
 
 /**
@@ -283,7 +315,9 @@ typedef struct {
     trical_real residual_kurtosis;    /**< mean r^4 / (mean r^2)^2 of those residuals (normal: 3) */
     trical_real misfit_ratio;         /**< residual_rms over the full model's (1 for the full model, or when the
                                            full model collapsed or failed) */
-    trical_real motion;               /**< accelerometer: trical_static_motion() of the log (0: not measured,
+    trical_real motion;               /**< accelerometer: the spread (standard deviation) of the calibrated magnitude
+                                           among readings of one direction (a coverage cell) over the sensor's noise
+                                           (dimensionless; about 1 for a sensor that only turned; 0: not measured,
                                            also in a library built with TRICAL_WITH_MOTION=0) */
     int coverage_cells_hit;           /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit */
     int coverage_poses;               /**< static poses: groups of calibrated directions within 5 degrees
@@ -302,6 +336,29 @@ typedef struct {
                                            robust, coverage and the residuals' statistics are over the others */
     trical_real robust_cut;           /**< robust: weight 0 where |M (y - b)| - 1 is beyond this (dimensionless; 0:
                                            not robust); trical_rejected() marks those readings */
+    int robust;                       /**< 1: the robust fit was used (settings robust 1, or auto and the evidence
+                                           asked for it), else 0 */
+    size_t unique_samples;            /**< readings that count: not an exact repeat of the reading before, and of
+                                           nonzero weight (the standard errors' and the verdict's N) */
+    trical_real autocorrelation;      /**< lag-1 autocorrelation of the residuals in time order, after each part's
+                                           own correction (consistency.c): the standard errors are widened by
+                                           sqrt((1 + rho) / (1 - rho)), in [0, 0.95] */
+    trical_real consistency;          /**< how much better, beyond its noise, the part that disagrees most fits a
+                                           calibration of its own (RMS of |M (y - b)| - 1, fraction of the field;
+                                           0: no part disagrees) */
+    int consistency_part;             /**< that part, 0-based in time order (readings part * N / parts on) */
+    int consistency_parts;            /**< parts compared (0: not checked: too few readings, or settings 0) */
+    trical_real consistency_offset[3]; /**< that part's own offset minus the whole log's (input units) */
+    trical_real consistency_gain[3];  /**< that part's own gain per calibrated axis over the whole log's, minus 1 */
+    trical_real noise;                /**< accelerometer: the sensor's noise, the standard deviation of the
+                                           calibrated magnitude in the quietest block (fraction of the field) */
+    trical_real motion_rms;           /**< accelerometer: the calibrated magnitude's spread among readings of one
+                                           direction beyond that noise (fraction of the field) */
+    trical_real quantization;         /**< RMS of |M (y - b)| - 1 the sensor's quantisation step alone gives (fraction
+                                           of the field; 0 for a fine sensor) */
+    trical_real clipping_bias;        /**< the largest significant inward bias of the readings near an axis' extreme
+                                           (fraction of the field; 0: none) */
+    int clipping_axis;                /**< that extreme: 0 +x, 1 -x, 2 +y, 3 -y, 4 +z, 5 -z */
     trical_real rail_value[3][2];     /**< each axis' extremes (lowest, highest reading) where readings pile up,
                                            input units; INFINITY where there is none (robust: weight 0 there) */
 } trical_result;
@@ -363,6 +420,10 @@ const char *trical_model_name(trical_model model);
 /** Parse a model name; returns TRICAL_OK or TRICAL_ERROR_INVALID_SETTINGS. */
 trical_status trical_model_from_name(const char *name, trical_model *model);
 
+/** The parameters a model estimates (full 9, diagonal 6, offset 4; AUTO counts as full): also the
+ *  fewest readings it takes (exact repeats of the reading before counted once). */
+int trical_model_parameters(trical_model model);
+
 /** The contract code of one reason bit ("coverage", ...), or NULL when not exactly one known bit. */
 const char *trical_reason_name(trical_reason reason);
 
@@ -376,9 +437,10 @@ const char *trical_stop_reason_name(trical_stop_reason reason);
 
 /**
  * The stream calibrator (stream.c): readings go in one at a time, a fixed buffer in the
- * caller's memory keeps a spatially spread subset (even over the equal-area cells), coverage
- * is known at every step, and trical_stream_calibrate() calibrates the subset on demand,
- * with its verdict. Memory does not grow with the recording.
+ * caller's memory keeps a subset spread over the directions (even over the equal-area cells)
+ * and over the whole recording in time (each cell a uniform sample of all it saw), in the order
+ * the readings came; coverage is known at every step, and trical_stream_calibrate() calibrates
+ * the subset on demand, with its verdict. Memory does not grow with the recording.
  */
 typedef struct trical_stream trical_stream;
 
@@ -388,11 +450,15 @@ typedef struct trical_stream trical_stream;
 /** Most readings a stream holds (its per-cell counts are 16 bits). */
 #define TRICAL_STREAM_MAX_CAPACITY 65535u
 
-/** Bytes of the stream's state at the start of its memory (an upper bound, checked at build time). */
-#define TRICAL_STREAM_STATE_BYTES 768
+/** Fewest readings a stream holds (its memory must take this many). */
+#define TRICAL_STREAM_MIN_CAPACITY 20
 
-/** Bytes of memory for a stream of capacity readings, as a constant expression (for static arrays). */
-#define TRICAL_STREAM_BYTES(capacity) (TRICAL_STREAM_STATE_BYTES + (capacity) * (3 * sizeof(trical_real) + 1))
+/** Bytes of the stream's state at the start of its memory (an upper bound, checked at build time). */
+#define TRICAL_STREAM_STATE_BYTES 512
+
+/** Bytes of memory for a stream of capacity readings, as a constant expression (for static arrays):
+ *  the state, then per reading its 3 values, its cell (a byte) and its key (two bytes). */
+#define TRICAL_STREAM_BYTES(capacity) (TRICAL_STREAM_STATE_BYTES + (capacity) * (3 * sizeof(trical_real) + 3))
 
 /** TRICAL_STREAM_BYTES(capacity), or 0 above TRICAL_STREAM_MAX_CAPACITY. */
 size_t trical_stream_bytes(size_t capacity);
@@ -402,7 +468,7 @@ size_t trical_stream_capacity(size_t bytes);
 
 /**
  * Lay a stream out in the caller's memory (aligned for trical_real and size_t; at least
- * trical_stream_bytes(2 * TRICAL_MIN_SAMPLES) bytes); *stream points into it.
+ * trical_stream_bytes(TRICAL_STREAM_MIN_CAPACITY) bytes); *stream points into it.
  */
 trical_status trical_stream_init(void *memory, size_t bytes, trical_stream **stream);
 
@@ -427,6 +493,16 @@ void trical_stream_coverage(const trical_stream *stream, trical_real *fraction, 
 /** trical_calibrate() on the held readings (workspace as trical_workspace_size(count, method)). */
 trical_status trical_stream_calibrate(const trical_stream *stream, const trical_settings *settings,
                                       void *workspace, size_t workspace_bytes, trical_result *result);
+
+/**
+ * The stream's settle rule (trical capture --until good, the browser page): 1 when the later
+ * calibration differs from the earlier one (say, of the readings held some seconds before) by at
+ * most tolerance of the later one's standard errors in every entry of the matrix and the offset,
+ * both are calibrations (verdict not refused) of one model, and the later one's coverage leaves
+ * no part of the sphere empty beyond its settings' coverage_gap_deg; else 0. NULL: 0.
+ */
+int trical_stream_settled(const trical_result *earlier, const trical_result *later, const trical_settings *settings,
+                          trical_real tolerance);
 
 /* ================================================================ static-pose detection
  * (src/static.c) Find the intervals of a continuous log in which the sensor was still, and

@@ -42,14 +42,19 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.max_misfit_ratio = (trical_real)1.1;
     s.outlier_kurtosis = 10;
     s.motion_window = 50; /* 0.5 s at 100 Hz; the CLI and Python set it from the sampling rate */
-    s.motion_threshold = trical_static_settings_default(50).motion_threshold; /* one threshold: static.c's */
+    s.motion_threshold = 2;
+    s.motion_min = (trical_real)0.01;
     s.field_min = 0;
     s.field_max = 0;
     s.progress = NULL;
     s.progress_context = NULL;
-    /* Robust estimation (weights.c): README "Robustness" has the benchmark behind the default. */
-    s.robust = 0;
+    /* Robust estimation (weights.c) where the evidence asks for it: README "Robustness". */
+    s.robust = TRICAL_WITH_ROBUST ? TRICAL_ROBUST_AUTO : TRICAL_ROBUST_OFF;
     s.robust_constant = (trical_real)4.685;
+    s.consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS;
+    s.consistency_flag = (trical_real)0.005;
+    s.consistency_refuse = (trical_real)0.05;
+    s.clipping_bias = (trical_real)0.005;
     return s;
 }
 
@@ -67,7 +72,8 @@ size_t trical_workspace_size(size_t n, trical_method method) {
 #define R(x) ((trical_real)(x))
 enum { CLOSED = 0, LO_OPEN = 1, HI_OPEN = 2, OPEN = 3 };
 static const struct {
-    unsigned char offset, bounds; /* offsetof the field; which bounds are open */
+    unsigned short offset;  /* offsetof the field */
+    unsigned char bounds;   /* which bounds are open */
     trical_real lo, hi;
 } real_ranges[] = {
     {offsetof(trical_settings, lambda), OPEN, 0, R(INFINITY)},
@@ -88,12 +94,22 @@ static const struct {
     {offsetof(trical_settings, max_misfit_ratio), HI_OPEN, 1, R(INFINITY)},
     {offsetof(trical_settings, outlier_kurtosis), OPEN, 3, R(INFINITY)},
     {offsetof(trical_settings, motion_threshold), OPEN, 1, R(INFINITY)},
+    {offsetof(trical_settings, motion_min), HI_OPEN, 0, R(INFINITY)},
+    {offsetof(trical_settings, consistency_flag), OPEN, 0, R(INFINITY)},
+    {offsetof(trical_settings, consistency_refuse), OPEN, 0, R(INFINITY)},
+    {offsetof(trical_settings, clipping_bias), OPEN, 0, R(INFINITY)},
     {offsetof(trical_settings, field_min), HI_OPEN, 0, R(INFINITY)},
     {offsetof(trical_settings, field_max), HI_OPEN, 0, R(INFINITY)},
     {offsetof(trical_settings, robust_constant), CLOSED, 2, 100},
 };
 #undef R
-typedef char trical_settings_offsets_fit_a_byte[sizeof(trical_settings) <= 255 ? 1 : -1];
+typedef char trical_settings_offsets_fit[sizeof(trical_settings) <= 65535 ? 1 : -1];
+
+/* Robust estimation needs a least-squares solver (weights.c): not the descent methods, and not a
+ * library built without it. */
+static int robust_capable(trical_method method) {
+    return TRICAL_WITH_ROBUST && method != TRICAL_METHOD_PAPER && method != TRICAL_METHOD_QUARTIC;
+}
 
 static trical_status check_settings(const trical_settings *s) {
     for (size_t i = 0; i < sizeof real_ranges / sizeof real_ranges[0]; i++) {
@@ -111,30 +127,36 @@ static trical_status check_settings(const trical_settings *s) {
               s->model == TRICAL_MODEL_AUTO) &&
              s->max_iterations >= 1 && s->max_iterations < 0x7fffffff && s->max_backtracks >= 1 &&
              (s->field_max == 0 || s->field_max >= s->field_min) &&
-             (s->robust == 0 || (TRICAL_WITH_ROBUST && s->robust == 1 && s->method != TRICAL_METHOD_PAPER &&
-                                 s->method != TRICAL_METHOD_QUARTIC));
+             (s->robust == TRICAL_ROBUST_OFF || s->robust == TRICAL_ROBUST_AUTO ||
+              (s->robust == TRICAL_ROBUST_ON && robust_capable(s->method))) &&
+             (s->consistency_parts == 0 ||
+              (s->consistency_parts >= 2 && s->consistency_parts <= TRICAL_CONSISTENCY_MAX_PARTS)) &&
+             s->consistency_refuse >= s->consistency_flag;
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }
 
 /* One model's estimate: the initial estimate (paper sec. III) in the model's subspace (model.c),
- * then the solver (robust: weights.c, on p, whose weights it leaves at the solution). Not
- * inlined, like judge_model(): each has its own stack frame, live only while it runs. */
-static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical_settings *s, void *workspace,
-                                                 size_t workspace_bytes, trical_trace *trace, trical_estimate *e,
+ * then the solver (robust: weights.c, on p, whose weights it leaves at the solution). from_fit:
+ * start from the algebraic ellipsoid fit whatever the sensor (an accelerometer starts from H = I).
+ * Not inlined, like judge_model(): each has its own stack frame, live only while it runs. */
+static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical_settings *s, int robust,
+                                                 int from_fit, void *workspace, size_t workspace_bytes,
+                                                 trical_trace *trace, trical_estimate *e, trical_estimate *start,
                                                  trical_real sv_start[3], trical_solver_report *report,
                                                  trical_result *r) {
     p->robust_cut = 0; /* weights off: a larger model tried before may have left its own */
     p->kept = p->n;
     r->model = p->model;
+    r->robust = robust;
     r->initial_estimate = TRICAL_INIT_IDENTITY;
-    if (s->sensor == TRICAL_SENSOR_MAG)
+    if (s->sensor == TRICAL_SENSOR_MAG || from_fit)
         r->initial_estimate = trical_ellipsoid_fit(p, p->model, e) == TRICAL_OK ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_SPHERE;
     if (r->initial_estimate != TRICAL_INIT_ELLIPSOID) trical_estimate_identity(e);
     trical_status st = trical_model_estimate(p->model, e);
     if (st != TRICAL_OK) return st;
-    const int robust = TRICAL_WITH_ROBUST && s->robust;
     if (robust) trical_weights_start(p, s, e);
     trical_mat3_singular_values(e->H, sv_start);
+    *start = *e;
 
     memset(report, 0, sizeof *report);
     report->stop_reason = TRICAL_STOP_CLOSED_FORM;
@@ -157,13 +179,25 @@ static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical
     return trical_estimate_symmetrize(e);
 }
 
+/* The RMS of |M (y - b)| - 1 that the quantisation step alone gives: a uniform error of a step on
+ * each axis i (variance step_i^2 / 12), mapped by column i of M, and a third of it radial on average
+ * over the directions. */
+static trical_real quantization_rms(const trical_problem *p, const trical_real M[3][3]) {
+    trical_real sum = 0;
+    for (int i = 0; i < 3; i++) {
+        const trical_real widest = (p->hi[i] - p->lo[i]) * (trical_real)0.02, q = p->step[i] < widest ? p->step[i] : widest;
+        sum += q * q * (M[0][i] * M[0][i] + M[1][i] * M[1][i] + M[2][i] * M[2][i]);
+    }
+    return TRICAL_SQRT(sum / 36);
+}
+
 /* One model's judgment: unscale to the canonical form, coverage, uncertainty, verdict.
  * full_rms: the full model's residual RMS when AUTO tried it first (0: none).
  * TRICAL_ERROR_REFUSED when a refusing reason applies. */
 static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const trical_settings *s,
-                                                 const trical_estimate *e, const trical_real sv_start[3],
-                                                 trical_solver_report *report, trical_real full_rms,
-                                                 trical_result *r) {
+                                                 const trical_estimate *e, const trical_estimate *start,
+                                                 const trical_real sv_start[3], trical_solver_report *report,
+                                                 trical_real full_rms, trical_result *r) {
     /* The degenerate minima (NOTES.md): H shrinks toward 0 (J, F), or grows (ml). */
     trical_real sv[3];
     trical_mat3_singular_values(e->H, sv); /* M = R H / s has the same condition number */
@@ -176,10 +210,21 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     if (st != TRICAL_OK) return st;
     trical_coverage c;
     trical_coverage_measure_kept(p, r->matrix, r->offset, &c); /* every reading when not robust */
-    r->direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
     r->misfit_ratio = full_rms > 0 ? c.residual_rms / full_rms : 1;
     r->magnitude_rms_after = r->residual_rms = c.residual_rms;
     r->residual_kurtosis = c.residual_kurtosis;
+    /* Collapsed (verdict.c): its calibrated directions describe the collapse, not the readings; the
+     * directions the initial estimate gives them (the start, which has no such minimum) say whether
+     * they cover the sphere, or lie in a plane. */
+    trical_real start_M[3][3], start_b[3];
+    const trical_real(*dir_M)[3] = r->matrix;
+    const trical_real *dir_b = r->offset;
+    if (trical_collapsed(s, r) && trical_problem_unscale(p, start, TRICAL_CANONICAL_SYMMETRIC, start_M, start_b) == TRICAL_OK) {
+        trical_coverage_measure_kept(p, start_M, start_b, &c);
+        dir_M = (const trical_real(*)[3])start_M;
+        dir_b = start_b;
+    }
+    r->direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
     r->coverage_cells_hit = c.cells_hit;
     r->coverage_poses = c.poses;
     r->coverage_fraction = (trical_real)c.cells_hit / TRICAL_COVERAGE_CELLS;
@@ -188,14 +233,30 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     r->planar_ratio = c.planar_ratio;
     memcpy(r->planar_normal, c.planar_normal, sizeof c.planar_normal);
 
+    r->quantization = quantization_rms(p, r->matrix);
     r->clipped = trical_clipping_confirmed(p, r);
+    trical_parts parts;
+    trical_consistency_measure(p, e, s, r, &parts); /* also the autocorrelation and the readings that count */
     r->relative_se = r->reading_se = (trical_real)INFINITY;
     if (!report->has_normal) report->normal_cost = trical_gn_normal(p, e, report->normal); /* not from gn */
     if (trical_uncertainty(p, e, p->model, s->canonical, report->normal, report->normal_cost, r->uncertainty_matrix,
                            r->uncertainty_offset) == TRICAL_OK) {
+        /* The effective number of readings: exact repeats count once (uncertainty.c took the residual
+         * variance over kept - p degrees of freedom of repeated readings: unique - p of them carry
+         * it), and residuals correlated in time (lag-1 autocorrelation rho, a filtered sensor) carry
+         * (1 - rho) / (1 + rho) of a reading's information each (AR(1): the directions change slowly
+         * along a log). */
+        const int params = trical_model_parameters(p->model);
+        const size_t unique = r->unique_samples > (size_t)params ? r->unique_samples : (size_t)params + 1;
+        const size_t kept = p->kept > (size_t)params ? p->kept : (size_t)params + 1;
+        const trical_real rho = r->autocorrelation, inflation = (1 + rho) / (1 - rho);
+        const trical_real n_eff = (trical_real)unique / inflation;
+        const trical_real widen = TRICAL_SQRT((trical_real)(kept - (size_t)params) / (trical_real)(unique - (size_t)params) * inflation);
         trical_real m2 = 0, se2 = 0, b_se = 0;
         for (int i = 0; i < 3; i++) {
+            r->uncertainty_offset[i] *= widen;
             for (int j = 0; j < 3; j++) {
+                r->uncertainty_matrix[i][j] *= widen;
                 m2 += r->matrix[i][j] * r->matrix[i][j];
                 se2 += r->uncertainty_matrix[i][j] * r->uncertainty_matrix[i][j];
             }
@@ -203,22 +264,82 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
         }
         const trical_real m_rel = TRICAL_SQRT(se2 / m2), b_rel = b_se / r->field_magnitude;
         r->relative_se = m_rel > b_rel ? m_rel : b_rel;
-        r->reading_se = r->relative_se * TRICAL_SQRT((trical_real)p->n);
+        r->reading_se = r->relative_se * TRICAL_SQRT(n_eff);
     }
-    trical_verdict_judge(s, p, r);
+    trical_clipping_inward(p, e, &parts, r);
+    if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) trical_motion_measure(p, e, &parts, s->motion_window, r);
+    trical_verdict_judge(s, p, dir_M, dir_b, r);
     return r->verdict == TRICAL_VERDICT_REFUSED ? TRICAL_ERROR_REFUSED : TRICAL_OK;
 }
 
-/* One model (p->model): estimate, then judgment. */
+/* One fit of p->model: estimate, then judgment. */
+static trical_status fit_model(trical_problem *p, const trical_settings *s, int robust, int from_fit,
+                               trical_real full_rms, void *workspace, size_t workspace_bytes, trical_trace *trace,
+                               trical_result *r) {
+    trical_estimate e, start;
+    trical_real sv_start[3];
+    trical_solver_report report;
+    const trical_status st =
+        solve_model(p, s, robust, from_fit, workspace, workspace_bytes, trace, &e, &start, sv_start, &report, r);
+    if (st != TRICAL_OK) return st;
+    return judge_model(p, s, &e, &start, sv_start, &report, full_rms, r);
+}
+
+/* How bad a fit's outcome is: a solver's failure 3, refused 2, usable 1, good 0. */
+static int outcome(trical_status st, const trical_result *r) {
+    if (st != TRICAL_OK && st != TRICAL_ERROR_REFUSED) return 3;
+    return r->verdict == TRICAL_VERDICT_GOOD ? 0 : r->verdict == TRICAL_VERDICT_USABLE ? 1 : 2;
+}
+
+/* Reasons that readings the robust fit leaves out can cause: heavy tails, a collapse, rails. */
+#define ROBUST_EVIDENCE (TRICAL_REASON_OUTLIERS | TRICAL_REASON_COLLAPSED | TRICAL_REASON_CLIPPING)
+
+/* One model (p->model): the plain fit (or the robust one, settings robust on); then, for an
+ * accelerometer whose fit from H = I failed or collapsed (axes' gains several times apart put the
+ * identity far from the solution), the same from the algebraic fit; then, robust auto, the robust
+ * fit where the evidence asks for it. A second fit is kept only where its outcome is no worse;
+ * otherwise the first is fitted again (the same bits: nothing of it needs to be kept meanwhile). */
 static trical_status calibrate_model(trical_problem *p, const trical_settings *s, trical_real full_rms,
                                      void *workspace, size_t workspace_bytes, trical_trace *trace,
                                      trical_result *r) {
-    trical_estimate e;
-    trical_real sv_start[3];
-    trical_solver_report report;
-    const trical_status st = solve_model(p, s, workspace, workspace_bytes, trace, &e, sv_start, &report, r);
-    if (st != TRICAL_OK) return st;
-    return judge_model(p, s, &e, sv_start, &report, full_rms, r);
+    int robust = s->robust == TRICAL_ROBUST_ON, from_fit = 0;
+    trical_status st = fit_model(p, s, robust, from_fit, full_rms, workspace, workspace_bytes, trace, r);
+    if (st == TRICAL_ERROR_CANCELLED) return st;
+    if (s->sensor == TRICAL_SENSOR_ACCEL &&
+        (outcome(st, r) == 3 || (r->refusing & TRICAL_REASON_COLLAPSED))) {
+        const int before = outcome(st, r);
+        st = fit_model(p, s, robust, 1, full_rms, workspace, workspace_bytes, trace, r);
+        if (st == TRICAL_ERROR_CANCELLED) return st;
+        if (r->initial_estimate == TRICAL_INIT_ELLIPSOID && outcome(st, r) < before)
+            from_fit = 1;
+        else
+            st = fit_model(p, s, robust, 0, full_rms, workspace, workspace_bytes, trace, r);
+    }
+    /* Robust auto: where the plain fit shows outliers, a collapse or rails, or was refused or failed.
+     * The robust fit is kept where its outcome is better, or as good where the plain fit showed what
+     * the readings it leaves out cause and it left some out (a refusal both share is the plain fit's:
+     * its reasons are about every reading; a robust fit that rejected nothing is the plain one, its
+     * rounds spent). */
+    const int evidence = (r->reasons & ROBUST_EVIDENCE) != 0;
+    if (s->robust == TRICAL_ROBUST_AUTO && robust_capable(s->method) && (evidence || outcome(st, r) >= 2)) {
+        const int before = outcome(st, r);
+        st = fit_model(p, s, 1, from_fit, full_rms, workspace, workspace_bytes, trace, r);
+        if (st == TRICAL_ERROR_CANCELLED) return st;
+        const int after = outcome(st, r);
+        if (after > before || (after == before && (!evidence || r->rejected == 0)))
+            st = fit_model(p, s, 0, from_fit, full_rms, workspace, workspace_bytes, trace, r);
+    }
+    return st;
+}
+
+/* A calibration that failed (not refused: no calibration at all) says so in its result whatever a
+ * model judged before it: verdict refused, no reasons. */
+static trical_status finished(trical_status st, trical_result *r) {
+    if (st != TRICAL_OK && st != TRICAL_ERROR_REFUSED) {
+        r->verdict = TRICAL_VERDICT_REFUSED;
+        r->reasons = r->refusing = 0;
+    }
+    return st;
 }
 
 /* settings NULL: the defaults, in a frame of their own (the settings are not copied otherwise; a
@@ -233,10 +354,11 @@ static TRICAL_NOINLINE trical_status calibrate_defaults(const trical_real *sampl
 trical_status trical_calibrate(const trical_real *samples, size_t n, const trical_settings *settings,
                                void *workspace, size_t workspace_bytes, trical_trace *trace,
                                trical_result *result) {
-    if (!result || !samples) return TRICAL_ERROR_NULL_ARGUMENT;
+    if (!result) return TRICAL_ERROR_NULL_ARGUMENT;
     memset(result, 0, sizeof *result);
     result->verdict = TRICAL_VERDICT_REFUSED; /* a result that failed never reads good */
     if (trace) trace->length = 0;
+    if (!samples) return TRICAL_ERROR_NULL_ARGUMENT;
     if (!settings) return calibrate_defaults(samples, n, workspace, workspace_bytes, trace, result);
     const trical_settings *s = settings; /* not copied: the stack of a microcontroller is small */
     trical_status st = check_settings(s);
@@ -263,7 +385,13 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
         result->rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
         result->rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
     }
-    if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) result->motion = trical_static_log_motion(samples, n, s->motion_window, p.center);
+    /* The fewest readings: the model's parameters (AUTO: the largest model they allow), exact
+     * repeats counted once. */
+    const int automatic = s->model == TRICAL_MODEL_AUTO;
+    trical_model first = TRICAL_MODEL_FULL;
+    if (automatic)
+        while (first < TRICAL_MODEL_OFFSET && p.unique < (size_t)trical_model_parameters(first)) first++;
+    if (p.unique < (size_t)trical_model_parameters(automatic ? first : s->model)) return TRICAL_ERROR_TOO_FEW_SAMPLES;
 
     /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is
      * tried when a model is undetermined, planar or collapsed, or its solver failed. */
@@ -274,14 +402,15 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     const unsigned undetermined = TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED | TRICAL_REASON_PLANAR;
     trical_real full_rms = 0;
     unsigned refused_before = 0;
-    const int automatic = s->model == TRICAL_MODEL_AUTO;
-    for (p.model = TRICAL_MODEL_FULL;; p.model = (trical_model)(automatic ? p.model + 1 : s->model)) {
+    if (!automatic && p.unique < (size_t)trical_model_parameters(TRICAL_MODEL_FULL))
+        first = s->model; /* too few readings for the full model's reference */
+    for (p.model = first;; p.model = (trical_model)(automatic ? p.model + 1 : s->model)) {
         st = calibrate_model(&p, s, full_rms, workspace, workspace_bytes, trace, result);
         if (p.model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
-            !(result->refusing & TRICAL_REASON_COLLAPSED))
-            full_rms = result->residual_rms; /* the smaller models' reference */
+            !(result->refusing & TRICAL_REASON_COLLAPSED) && !result->robust)
+            full_rms = result->residual_rms; /* the smaller models' reference: every reading's (not a robust fit's few) */
         if (!automatic && p.model != s->model) { /* the full model, for the smaller one asked for */
-            if (st == TRICAL_ERROR_CANCELLED) return st;
+            if (st == TRICAL_ERROR_CANCELLED) return finished(st, result);
             continue;
         }
         const int failed = st == TRICAL_ERROR_SINGULAR || st == TRICAL_ERROR_NUMERICAL ||
@@ -291,7 +420,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
             result->reasons |= refused_before;
             result->refusing |= refused_before;
         }
-        if (!automatic || p.model == TRICAL_MODEL_OFFSET || !failed) return st;
+        if (!automatic || p.model == TRICAL_MODEL_OFFSET || !failed) return finished(st, result);
         if (st == TRICAL_ERROR_REFUSED) refused_before |= result->refusing & TRICAL_REASON_PLANAR;
     }
 }

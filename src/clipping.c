@@ -21,6 +21,21 @@
  * (a rail cut off the readings there) or it lies beyond the ellipsoid (an overflow marker,
  * a value no field gives), by more than a reading's standard deviation and a step. Finer
  * readings pile up only at a rail or a marker.
+ *
+ * An analog stage at its rail leaves no pile: the ADC's noise after it spreads the readings that
+ * stop at the rail over a few counts. A compressing amplifier has no rail at all. Both leave the
+ * readings near the axis' extreme inside the fitted ellipsoid, and (the fit spreading the deficit)
+ * the others a little outside: trical_clipping_inward() takes, for each axis' extreme (+x, -x, ...),
+ * the mean residual |M (y - b)| - 1 (after each part's own correction: consistency.c) of the
+ * readings whose calibrated direction lies within 25 degrees of it, against the mean of all the
+ * others. Their difference, where it is beyond TRICAL_CLIP_Z of its standard error, is the inward
+ * bias, and verdict.c gives the reason when it is above settings clipping_bias. The standard error
+ * is white noise's: along a path the residuals' autocorrelation comes mostly from the very misfit
+ * measured here (a rail's deficit follows the direction), and widening by it would hide the rail;
+ * the size limit keeps noise out.
+ *
+ * Readings that repeat the reading before exactly count once (a logger faster than its sensor
+ * would otherwise make a pile of any value).
  */
 #include "trical_internal.h"
 
@@ -46,7 +61,8 @@ size_t trical_clipping_rails(const trical_problem *p, size_t rail[3][2]) {
         hi_band[i] = hi[i] - width;
     }
     /* Most readings are inside both bands: two comparisons an axis. */
-    for (size_t k = 0; k < p->n; k++)
+    for (size_t k = 0; k < p->n; k++) {
+        if (trical_problem_repeat(p, k)) continue;
         for (int i = 0; i < 3; i++) {
             const trical_real y = p->samples[3 * k + i];
             if (y <= lo_band[i]) {
@@ -62,6 +78,7 @@ size_t trical_clipping_rails(const trical_problem *p, size_t rail[3][2]) {
                     near[i][1]++;
             }
         }
+    }
     size_t clipped = 0;
     for (int i = 0; i < 3; i++)
         for (int s = 0; s < 2; s++) {
@@ -96,4 +113,47 @@ size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r
         clipped += fine || TRICAL_FABS(hi_inside) > margin ? p->rail[i][1] : 0;
     }
     return clipped;
+}
+
+/* Readings within 25 degrees of an axis' extreme (cos 25 degrees), at least this many, an inward
+ * bias of at least this many standard errors. */
+#define TRICAL_CLIP_CAP_COS ((trical_real)0.9063078)
+#define TRICAL_CLIP_CAP_MIN 20
+#define TRICAL_CLIP_Z ((trical_real)4)
+
+void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
+                            trical_result *r) {
+    trical_real sum[6] = {0}, sq[6] = {0}, all_sum = 0, all_sq = 0;
+    size_t count[6] = {0}, all = 0, j = 0;
+    for (size_t k = 0; k < p->n; k++) {
+        trical_real res, u[3];
+        if (!(trical_parts_residual(p, e, parts, k, &j, &res, u) > 0)) continue;
+        all_sum += res;
+        all_sq += res * res;
+        all++;
+        for (int i = 0; i < 3; i++) {
+            const int side = 2 * i + (u[i] < 0); /* +x 0, -x 1, ... */
+            if (!(TRICAL_FABS(u[i]) > TRICAL_CLIP_CAP_COS)) continue;
+            sum[side] += res;
+            sq[side] += res * res;
+            count[side]++;
+        }
+    }
+    r->clipping_bias = 0;
+    r->clipping_axis = 0;
+    for (int side = 0; side < 6; side++) {
+        const size_t rest = all - count[side];
+        if (count[side] < TRICAL_CLIP_CAP_MIN || rest < TRICAL_CLIP_CAP_MIN) continue;
+        const trical_real n = (trical_real)count[side], nr = (trical_real)rest;
+        const trical_real mean = sum[side] / n, mean_rest = (all_sum - sum[side]) / nr;
+        const trical_real var = (sq[side] - sum[side] * mean) / (n - 1);
+        const trical_real var_rest = ((all_sq - sq[side]) - (all_sum - sum[side]) * mean_rest) / (nr - 1);
+        const trical_real floor = TRICAL_EPS; /* residuals below sqrt(eps) are rounding */
+        const trical_real se = TRICAL_SQRT((var > floor ? var : floor) / n + (var_rest > floor ? var_rest : floor) / nr);
+        const trical_real bias = mean_rest - mean;
+        if (bias > TRICAL_CLIP_Z * se && bias > r->clipping_bias) {
+            r->clipping_bias = bias;
+            r->clipping_axis = side;
+        }
+    }
 }

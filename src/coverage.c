@@ -189,7 +189,20 @@ static void measure(const trical_real *samples, size_t n, const trical_real M[3]
     const trical_real inv_n = 1 / (trical_real)n;
     c->residual_rms = TRICAL_SQRT(r2 * inv_n);
     c->residual_kurtosis = r2 > 0 ? r4 * (trical_real)n / (r2 * r2) : 0;
-    c->direction_spread = 1 - TRICAL_SQRT(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]) * inv_n;
+    /* One-sidedness weighs places, not readings: the mean of the hit cells' centres (a log that
+     * rests for most of its readings after turning through the sphere is not one-sided). */
+    trical_real centres[3] = {0, 0, 0};
+    int hit = 0;
+    for (int j = 0; j < TRICAL_COVERAGE_CELLS; j++) {
+        if (!(c->hit[j / 32] >> (j % 32) & 1)) continue;
+        trical_real cj[3];
+        trical_coverage_center(j, cj);
+        for (int i = 0; i < 3; i++) centres[i] += cj[i];
+        hit++;
+    }
+    c->direction_spread = hit > 0 ? 1 - TRICAL_SQRT(centres[0] * centres[0] + centres[1] * centres[1] +
+                                                    centres[2] * centres[2]) / (trical_real)hit
+                                  : 0;
 
     /* Flatness: the scatter of the unit directions about their mean. */
     trical_real mean[3] = {sum[0] * inv_n, sum[1] * inv_n, sum[2] * inv_n}, C[3][3], w[3], V[3][3];

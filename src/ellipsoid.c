@@ -10,6 +10,13 @@
  * H = (A / r)^(1/2) and v = H o map it to the unit sphere: n = H z - v.
  * Unconstrained, unlike the k = 4 "ellipsoid-specific" fit, which is biased for
  * elongated ellipsoids (NOTES.md, "Which ellipsoid fit").
+ *
+ * The quadric's form needs the origin inside the ellipsoid (its left side is 0 there, below the 1 of
+ * the surface). The sphere fit's centre, where the problem is scaled about, can lie outside an
+ * elongated ellipsoid (soft iron of condition number above about 5, or a cap of directions), and the
+ * quadric then comes out indefinite; the readings' mean cannot (it lies in the hull of points on the
+ * ellipsoid). The fit is then redone about the mean, and kept where the first centre lies outside
+ * the ellipsoid it finds (the failure that explains an indefinite quadric).
  */
 #include "trical_internal.h"
 
@@ -96,7 +103,7 @@ static TRICAL_NOINLINE trical_status ellipsoid_quadric(const trical_problem *p, 
     return trical_model_solve(model, N, q, q); /* model.c */
 }
 
-trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, trical_estimate *e) {
+static trical_status ellipsoid_about(const trical_problem *p, trical_model model, trical_estimate *e) {
     trical_real q[TRICAL_NORMAL_P];
     if (ellipsoid_quadric(p, model, q) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
     for (int i = 3; i < TRICAL_NORMAL_P; i++) q[i] *= (trical_real)0.5; /* the 2 of 2xy, ..., 2w */
@@ -120,6 +127,30 @@ trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, 
     if (trical_sym3_sqrt(A, e->H) != TRICAL_OK) return TRICAL_ERROR_NOT_ELLIPSOID;
     trical_mat3_vec(e->H, o, e->v);
     if (!trical_all_finite(&e->H[0][0], 9) || !trical_all_finite(e->v, 3)) return TRICAL_ERROR_NOT_ELLIPSOID;
+    return TRICAL_OK;
+}
+
+trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, trical_estimate *e) {
+    const trical_status st = ellipsoid_about(p, model, e);
+    if (st != TRICAL_ERROR_NOT_ELLIPSOID) return st;
+    /* About the readings' mean: z_mean = z - d, d = (mean - centre) / s, so n = H z_mean - v_mean
+     * = H z - (v_mean + H d); robust weights' reference moves the same way. */
+    trical_problem about_mean = *p;
+    trical_real d[3], Hd[3];
+    for (int i = 0; i < 3; i++) {
+        about_mean.center[i] = p->mean[i];
+        d[i] = (p->mean[i] - p->center[i]) * p->inv_scale;
+    }
+    trical_mat3_vec(p->robust_H, d, Hd);
+    for (int i = 0; i < 3; i++) about_mean.robust_v[i] = p->robust_v[i] - Hd[i];
+    const trical_status again = ellipsoid_about(&about_mean, model, e);
+    if (again != TRICAL_OK) return again == TRICAL_ERROR_DEGENERATE_INPUT ? TRICAL_ERROR_NOT_ELLIPSOID : again;
+    /* Only the failure this cures: the first centre outside the ellipsoid (at z_mean = -d it maps to
+     * |H (-d) - v| >= 1). Inside it, the readings themselves were no ellipsoid (a cap, a ring). */
+    trical_mat3_vec(e->H, d, Hd);
+    const trical_real w[3] = {-Hd[0] - e->v[0], -Hd[1] - e->v[1], -Hd[2] - e->v[2]};
+    if (w[0] * w[0] + w[1] * w[1] + w[2] * w[2] < 1) return TRICAL_ERROR_NOT_ELLIPSOID;
+    for (int i = 0; i < 3; i++) e->v[i] += Hd[i];
     return TRICAL_OK;
 }
 

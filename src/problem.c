@@ -36,7 +36,9 @@ static void flush(trical_real *acc, trical_real *total, int count) {
 static trical_real axis_ranges(trical_problem *p, const trical_real *samples, size_t n) {
     trical_real step[3] = {(trical_real)INFINITY, (trical_real)INFINITY, (trical_real)INFINITY};
     for (int i = 0; i < 3; i++) p->lo[i] = p->hi[i] = samples[i];
-    for (size_t k = 0; k < n; k++)
+    p->unique = 0;
+    for (size_t k = 0; k < n; k++) {
+        int changed = k == 0;
         TRICAL_UNROLL
         for (int i = 0; i < 3; i++) {
             const trical_real y = samples[3 * k + i];
@@ -45,7 +47,10 @@ static trical_real axis_ranges(trical_problem *p, const trical_real *samples, si
             p->hi[i] = y > p->hi[i] ? y : p->hi[i];
             const trical_real d = k > 0 ? TRICAL_FABS(y - samples[3 * (k - 1) + i]) : 0;
             step[i] = d > 0 && d < step[i] ? d : step[i];
+            changed |= d > 0;
         }
+        p->unique += (size_t)changed;
+    }
     trical_real m = 0;
     for (int i = 0; i < 3; i++) {
         p->step[i] = isfinite(step[i]) ? step[i] : 0;
@@ -164,6 +169,7 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
     const trical_real r2 = (C[0][0] + C[1][1] + C[2][2]) * inv_n + a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
     if (!(r2 > 0)) return TRICAL_ERROR_DEGENERATE_INPUT;
     for (int i = 0; i < 3; i++) p->center[i] = mean[i] + s * a[i];
+    memcpy(p->mean, mean, sizeof p->mean);
     p->scale = s * TRICAL_SQRT(r2);
     if (!(p->scale > 0) || !isfinite(p->scale)) return TRICAL_ERROR_DEGENERATE_INPUT;
     p->inv_scale = 1 / p->scale;

@@ -134,7 +134,10 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
      * delta^T J^T J delta is the step's model decrease. Noise-free data (sigma -> 0) still run
      * to working precision. */
     const int params = trical_model_parameters(p->model);
-    const trical_real settled_limit = s->step_tolerance * s->step_tolerance / (trical_real)(p->n - (size_t)params); /* x F */
+    /* No readings beyond the parameters (six pose means for the diagonal model): no noise to measure
+     * a step against, and the fit is exact: the rule is off. */
+    const trical_real settled_limit =
+        p->n > (size_t)params ? s->step_tolerance * s->step_tolerance / (trical_real)(p->n - (size_t)params) : 0; /* x F */
     /* pass: the lanes of a pass's normal equations, and (while no pass runs) the damped system,
      * factored in place: one buffer for both. */
     union {

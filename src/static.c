@@ -277,15 +277,3 @@ trical_status trical_static_detect(const trical_real *readings, const trical_rea
     }
     return TRICAL_OK;
 }
-
-trical_real trical_static_log_motion(const trical_real *readings, size_t n, size_t window, const trical_real center[3]) {
-    const trical_static_settings settings = trical_static_settings_default(window);
-    trical_static_state st;
-    if (window < 2 || n < 2 * window || trical_static_init(&st, &settings, 0) != TRICAL_OK) return 0;
-    for (size_t k = 0; k < n; k++) {
-        const trical_real *y = readings + 3 * k;
-        const trical_real d[3] = {y[0] - center[0], y[1] - center[1], y[2] - center[2]};
-        trical_static_push(&st, d, NULL, NULL);
-    }
-    return trical_static_motion(&st);
-}

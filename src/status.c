@@ -11,7 +11,7 @@ const char *trical_status_str(trical_status status) {
     case TRICAL_OK: return "success";
     case TRICAL_ERROR_NULL_ARGUMENT: return "a required pointer argument is NULL";
     case TRICAL_ERROR_INVALID_SETTINGS: return "a setting is out of its documented range";
-    case TRICAL_ERROR_TOO_FEW_SAMPLES: return "too few readings (at least 10 are needed)";
+    case TRICAL_ERROR_TOO_FEW_SAMPLES: return "too few readings (fewer than the model's parameters; exact repeats count once)";
     case TRICAL_ERROR_NONFINITE_INPUT: return "a reading is NaN or infinite";
     case TRICAL_ERROR_WORKSPACE_TOO_SMALL: return "the workspace is smaller than trical_workspace_size()";
     case TRICAL_ERROR_WORKSPACE_MISALIGNED: return "the workspace is not aligned for trical_real";
@@ -79,7 +79,7 @@ trical_status trical_model_from_name(const char *name, trical_model *model) {
 
 static const char *const reason_names[TRICAL_REASON_COUNT] = {
     "coverage", "planar", "undetermined", "worse_than_raw", "not_converged",
-    "collapsed", "field_implausible", "outliers", "clipping", "motion"};
+    "collapsed", "field_implausible", "outliers", "clipping", "motion", "inconsistent", "unchecked"};
 
 const char *trical_reason_name(trical_reason reason) {
     for (int i = 0; i < TRICAL_REASON_COUNT; i++)

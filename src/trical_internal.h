@@ -65,7 +65,15 @@ typedef struct {
     size_t kept;                     /**< readings of nonzero weight (n when robust_cut is 0) */
     trical_model model;              /**< the parameters the solvers estimate (model.c; never AUTO):
                                           calibrate.c sets it per model tried, FULL after init */
+    size_t unique;                   /**< readings that are not an exact repeat of the reading before */
+    trical_real mean[3];             /**< the readings' mean, input units (inside the ellipsoid they lie on) */
 } trical_problem;
+
+/** 1 when reading k repeats reading k - 1 exactly (a logger faster than its sensor): it counts once. */
+static inline int trical_problem_repeat(const trical_problem *p, size_t k) {
+    const trical_real *y = p->samples + 3 * k;
+    return k > 0 && y[0] == y[-3] && y[1] == y[-2] && y[2] == y[-1];
+}
 
 /**
  * The square root of reading y's weight (y raw, z = its scaled reading), for robust_cut > 0:
@@ -275,8 +283,6 @@ trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, 
 void trical_estimate_from_q(const trical_real q[TRICAL_NORMAL_P], trical_estimate *e);
 void trical_estimate_to_q(const trical_estimate *e, trical_real q[TRICAL_NORMAL_P]);
 
-/** Parameters of a model (full 9, diagonal 6, offset 4; AUTO counts as full). */
-int trical_model_parameters(trical_model model);
 
 /** The Cholesky factor P^T A P = R^T R of a model's normal equations (model.c). */
 typedef struct {
@@ -368,13 +374,6 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
                                  trical_canonical canonical, trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F,
                                  trical_real se_matrix[3][3], trical_real se_offset[3]);
 
-/**
- * trical_static_motion() of a whole log of readings minus center (the sphere-fit centre: |y - c|,
- * not |y|, so that a raw ADC's offset does not turn rotation into motion), in blocks of window
- * readings (static.c; 0 when too short).
- */
-trical_real trical_static_log_motion(const trical_real *readings, size_t n, size_t window, const trical_real center[3]);
-
 /** F = sum (|H z_k - v| - 1)^2 of the scaled estimate e: gn's cost, for any estimate (problem.c). */
 trical_real trical_magnitude_cost(const trical_problem *p, const trical_estimate *e);
 
@@ -391,8 +390,63 @@ size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r
 void trical_coverage_measure_kept(const trical_problem *p, const trical_real M[3][3], const trical_real b[3],
                                   trical_coverage *c);
 
-/** Sets r->reasons, r->refusing and r->verdict from r's measurements and s's thresholds (verdict.c). */
-void trical_verdict_judge(const trical_settings *s, const trical_problem *p, trical_result *r);
+/* The consistency test (consistency.c): readings a parameter of the correction a part needs, the ridge
+ * per reading (below), and the largest autocorrelation the standard errors are widened for. */
+#define TRICAL_CONSISTENCY_PER_PART 10
+#define TRICAL_CONSISTENCY_RIDGE 1e-2
+#define TRICAL_CONSISTENCY_RHO_MAX 0.95
+
+/** The corrections each part of the log wants (consistency.c): x_s = [gains, offset], m of them. */
+typedef struct {
+    int parts;       /**< parts (1: the whole log, and no correction) */
+    int m;           /**< the correction's parameters (6; the offset model 4) */
+    size_t count;    /**< readings that count (not a repeat, nonzero weight) */
+    trical_real x[TRICAL_CONSISTENCY_MAX_PARTS][6];
+} trical_parts;
+
+/**
+ * Whether one calibration explains every part of the log in time order, and the residuals'
+ * autocorrelation (consistency.c), for the scaled estimate e in the symmetric gauge: sets
+ * r->consistency, _part, _parts, _offset, _gain, r->autocorrelation and r->unique_samples, and
+ * into parts the corrections each part wants (none when the log was not cut into parts).
+ */
+void trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
+                                trical_result *r, trical_parts *parts);
+
+/**
+ * Reading k's residual |H z - v| - 1 after its part's own correction, and its calibrated direction
+ * (NULL: not wanted), for the measures that should not take a change of the sensor's state between
+ * parts for motion or a rail. Returns the reading's weight (> 0: it counts), 0 for a reading of
+ * zero robust weight (residual and direction set all the same), -1 for one that says nothing (an
+ * exact repeat of the reading before); *j counts the readings that counted so far (0 before the
+ * first), and must run over the readings in order.
+ */
+trical_real trical_parts_residual(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
+                                  size_t k, size_t *j, trical_real *residual, trical_real direction[3]);
+
+/**
+ * The accelerometer's motion (motion.c): the spread of the calibrated magnitude among readings of one
+ * direction against the sensor's noise in the quietest block of window readings; sets r->motion,
+ * r->motion_rms and r->noise.
+ */
+void trical_motion_measure(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
+                           size_t window, trical_result *r);
+
+/**
+ * Rails without a pile (clipping.c): the mean residual of the readings whose calibrated direction lies
+ * within 25 degrees of each axis' extreme; sets r->clipping_bias and r->clipping_axis to the largest
+ * significant inward bias (r->autocorrelation widens its standard error).
+ */
+void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
+                            trical_result *r);
+
+/** 1 when r's singular values moved from their start beyond s's collapse_ratio (the degenerate minimum). */
+int trical_collapsed(const trical_settings *s, const trical_result *r);
+
+/** Sets r->reasons, r->refusing and r->verdict from r's measurements and s's thresholds (verdict.c);
+ *  (M, b) the calibration r's directions were measured with (the start's, for a collapsed fit). */
+void trical_verdict_judge(const trical_settings *s, const trical_problem *p, const trical_real M[3][3],
+                          const trical_real b[3], trical_result *r);
 
 /** 1 when a stop reason is convergence: a tolerance stopped the solver (not the cap, not a stall). */
 static inline int trical_stop_converged(trical_stop_reason reason) {

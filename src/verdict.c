@@ -6,10 +6,12 @@
  *
  * Refusing reasons (the data do not support the calibration): planar, undetermined (a
  * standard error above its limit, or a smaller model that misfits), worse_than_raw, collapsed,
- * and coverage when the directions point one way (direction_spread < min_spread) or leave a
- * gap wider than coverage_refuse_deg. The others (coverage of part of
- * the sphere, undetermined when there are fewer than two readings per parameter,
- * not_converged, field_implausible, outliers, clipping, motion) make it usable at best.
+ * coverage when the directions point one way (direction_spread < min_spread) or leave a gap
+ * wider than coverage_refuse_deg, and inconsistent when a part of the log disagrees by more than
+ * consistency_refuse. The others (coverage of part of the sphere, undetermined when there are
+ * fewer than two readings per parameter, unchecked when there are no more readings than
+ * parameters, not_converged, field_implausible, outliers, clipping, motion, inconsistent below
+ * consistency_refuse) make it usable at best.
  * With the robust solver (weights.c) the measurements are those of the readings kept
  * (coverage_measure_kept): outliers then judges what the weights left, and the readings given
  * weight 0 are counted in `rejected` instead.
@@ -37,46 +39,74 @@ static void add(trical_result *r, trical_reason reason, int refuses) {
     if (refuses) r->refusing |= (unsigned)reason;
 }
 
-void trical_verdict_judge(const trical_settings *s, const trical_problem *p, trical_result *r) {
+/* worse_than_raw allows a coarse sensor this many times the residual its quantisation alone gives
+ * (result.quantization: a uniform error of a step on each axis). */
+#define TRICAL_QUANTIZATION_ALLOWANCE 3
+
+int trical_collapsed(const trical_settings *s, const trical_result *r) {
+    return !(r->singular_ratio >= s->collapse_ratio) || !(r->growth_ratio * s->collapse_ratio <= 1);
+}
+
+void trical_verdict_judge(const trical_settings *s, const trical_problem *p, const trical_real M[3][3],
+                          const trical_real b[3], trical_result *r) {
     r->reasons = r->refusing = 0;
     if (r->direction_spread < s->min_spread || r->coverage_gap_deg > s->coverage_refuse_deg)
         add(r, TRICAL_REASON_COVERAGE, 1);
     else if (r->coverage_gap_deg > s->coverage_gap_deg)
         add(r, TRICAL_REASON_COVERAGE, 0);
     if (r->planar_ratio < s->planar_ratio &&
-        trical_coverage_ring(p->samples, p->n, r->matrix, r->offset, r->planar_normal) > TRICAL_RING_RATIO)
+        trical_coverage_ring(p->samples, p->n, M, b, r->planar_normal) > TRICAL_RING_RATIO)
         add(r, TRICAL_REASON_PLANAR, 1);
+    /* The degenerate minimum (NOTES.md): the residuals and standard errors of a collapsed fit describe
+     * the collapse, not the readings (a full sphere with a few spikes collapses as a cap does), so
+     * only the collapse is said, with what the readings show of themselves: their coverage and
+     * flatness, measured with the initial estimate (calibrate.c), and the rails' piles. */
+    if (trical_collapsed(s, r)) {
+        add(r, TRICAL_REASON_COLLAPSED, 1);
+        if (r->clipped > 0) add(r, TRICAL_REASON_CLIPPING, 0);
+        r->verdict = TRICAL_VERDICT_REFUSED;
+        return;
+    }
     /* reading_se tells noise-only information (static poses: few distinct directions, each
      * parameter seen through the readings' jitter) from a continuous log's, whose reading_se
      * grows with the noise: it applies where the directions fill fewer than two cells a
      * parameter. */
     const int params = trical_model_parameters(r->model);
+    const size_t n = r->unique_samples;
     const int clustered = r->coverage_cells_hit < 2 * params;
     const trical_real reading_limit = clustered ? s->max_reading_se : TRICAL_NOISE_ONLY_SE;
-    /* Static poses give one constraint each (|M (y - b)| = 1 at the pose): fewer poses than
-     * parameters leave the model undetermined, whatever their noise says. */
-    if (!(r->relative_se <= s->max_relative_se) || !(r->reading_se <= reading_limit) ||
-        (clustered && r->coverage_poses < params) ||
-        (r->misfit_ratio > s->max_misfit_ratio && s->model == TRICAL_MODEL_AUTO))
+    if (n <= (size_t)params) {
+        /* As many readings as parameters (six pose means for the diagonal model): the fit is exact,
+         * and nothing redundant can check it (its standard errors rest on no residual). */
+        add(r, TRICAL_REASON_UNCHECKED, 0);
+    } else if (!(r->relative_se <= s->max_relative_se) || !(r->reading_se <= reading_limit) ||
+               /* Static poses give one constraint each (|M (y - b)| = 1 at the pose): fewer poses than
+                * parameters leave the model undetermined, whatever their noise says. */
+               (clustered && r->coverage_poses < params) ||
+               (r->misfit_ratio > s->max_misfit_ratio && s->model == TRICAL_MODEL_AUTO)) {
         add(r, TRICAL_REASON_UNDETERMINED, 1);
-    else if (r->misfit_ratio > s->max_misfit_ratio)
+    } else if (r->misfit_ratio > s->max_misfit_ratio) {
         add(r, TRICAL_REASON_UNDETERMINED, 0); /* the smaller model asked for: the data show what it lacks */
-    else if (r->samples < 2 * (size_t)params)
+    } else if (n < 2 * (size_t)params) {
         add(r, TRICAL_REASON_UNDETERMINED, 0); /* fewer than 2 readings a parameter: the fit cannot be
                                                   checked against the noise (residual variance from < p dof) */
+    }
     const trical_real offset = TRICAL_SQRT(r->offset[0] * r->offset[0] + r->offset[1] * r->offset[1] +
                                            r->offset[2] * r->offset[2]);
+    const trical_real coarse = TRICAL_QUANTIZATION_ALLOWANCE * r->quantization;
+    const trical_real residual_limit = s->max_residual > coarse ? s->max_residual : coarse;
     if ((r->magnitude_rms_after > r->magnitude_rms_before && offset <= TRICAL_RAW_OFFSET_LIMIT * r->field_magnitude) ||
-        !(r->magnitude_rms_after <= s->max_residual))
+        !(r->magnitude_rms_after <= residual_limit))
         add(r, TRICAL_REASON_WORSE_THAN_RAW, 1);
     if (!r->converged) add(r, TRICAL_REASON_NOT_CONVERGED, 0);
-    if (!(r->singular_ratio >= s->collapse_ratio) || !(r->growth_ratio * s->collapse_ratio <= 1))
-        add(r, TRICAL_REASON_COLLAPSED, 1);
     if ((s->field_min > 0 && r->field_magnitude < s->field_min) ||
         (s->field_max > 0 && r->field_magnitude > s->field_max))
         add(r, TRICAL_REASON_FIELD_IMPLAUSIBLE, 0);
-    if (r->residual_kurtosis > s->outlier_kurtosis) add(r, TRICAL_REASON_OUTLIERS, 0);
-    if (r->clipped > 0) add(r, TRICAL_REASON_CLIPPING, 0);
-    if (r->motion > s->motion_threshold) add(r, TRICAL_REASON_MOTION, 0);
+    /* Heavy tails among the readings judged, or readings the robust fit gave weight 0. */
+    if (r->residual_kurtosis > s->outlier_kurtosis || r->rejected > 0) add(r, TRICAL_REASON_OUTLIERS, 0);
+    if (r->clipped > 0 || r->clipping_bias > s->clipping_bias) add(r, TRICAL_REASON_CLIPPING, 0);
+    if (r->motion > s->motion_threshold && r->motion_rms > s->motion_min) add(r, TRICAL_REASON_MOTION, 0);
+    if (r->consistency > s->consistency_flag)
+        add(r, TRICAL_REASON_INCONSISTENT, r->consistency > s->consistency_refuse);
     r->verdict = r->refusing ? TRICAL_VERDICT_REFUSED : r->reasons ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD;
 }

@@ -49,6 +49,8 @@
 /* The start keeps this many quarters of the readings: up to a quarter may be outliers. */
 #define WEIGHTS_START_KEEP 3
 #define WEIGHTS_START_MIN 5
+/* Fewest readings a concentration step fits. */
+#define WEIGHTS_CONCENTRATE_MIN 20
 #define WEIGHTS_MAX_ROUNDS 20
 #define WEIGHTS_SETTLE ((trical_real)0.01)
 /* 1.4826 = 1 / Phi^-1(3/4): the MAD of normal residuals times it is their standard deviation. */
@@ -158,7 +160,7 @@ static void concentrate(trical_problem *p, const trical_settings *s, trical_esti
     for (int step = 0; step < WEIGHTS_START_STEPS; step++) {
         size_t count;
         const trical_real cut = quantile_abs_residual(p, e, WEIGHTS_START_KEEP, &count);
-        if (!(cut > 0) || count < 2 * TRICAL_MIN_SAMPLES) break; /* a perfect fit, or too few readings */
+        if (!(cut > 0) || count < WEIGHTS_CONCENTRATE_MIN) break; /* a perfect fit, or too few readings */
         set_reference(p, e, cut, 1);
         trical_estimate next = *e;
         trical_status st = TRICAL_ERROR_NOT_ELLIPSOID;

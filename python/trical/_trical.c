@@ -27,7 +27,14 @@ static PyObject *TricalError; /* trical._trical.Error(status_code, message) */
 
 /* ------------------------------------------------------------ settings */
 
-typedef enum { FIELD_ENUM, FIELD_INT, FIELD_SIZE, FIELD_REAL, FIELD_FLAG /* an int, 0 or 1 */ } field_kind;
+typedef enum {
+    FIELD_ENUM,
+    FIELD_INT,    /* an int >= 1 */
+    FIELD_COUNT,  /* an int >= 0 */
+    FIELD_SIZE,
+    FIELD_REAL,
+    FIELD_ROBUST  /* TRICAL_ROBUST_OFF/ON/AUTO: also False and True */
+} field_kind;
 
 typedef struct {
     const char *name;
@@ -63,10 +70,15 @@ static const settings_field settings_fields[] = {
     SETTING(outlier_kurtosis, FIELD_REAL),
     SETTING(motion_window, FIELD_SIZE),
     SETTING(motion_threshold, FIELD_REAL),
+    SETTING(motion_min, FIELD_REAL),
     SETTING(field_min, FIELD_REAL),
     SETTING(field_max, FIELD_REAL),
-    SETTING(robust, FIELD_FLAG),
+    SETTING(robust, FIELD_ROBUST),
     SETTING(robust_constant, FIELD_REAL),
+    SETTING(consistency_parts, FIELD_COUNT),
+    SETTING(consistency_flag, FIELD_REAL),
+    SETTING(consistency_refuse, FIELD_REAL),
+    SETTING(clipping_bias, FIELD_REAL),
 };
 
 #define SETTINGS_COUNT (sizeof settings_fields / sizeof settings_fields[0])
@@ -132,11 +144,16 @@ static int set_field(trical_settings *s, const settings_field *f, PyObject *valu
         return 0;
     }
     long lo = 0, hi = 0, v = 0;
-    if (f->kind == FIELD_FLAG) { /* on (1, True) or off (0, False) */
+    if (f->kind == FIELD_ROBUST) { /* off (0, False), on (1, True) or auto (2) */
         if (PyBool_Check(value))
-            v = value == Py_True;
-        else if (int_from_object(value, f->name, 0, 1, &v) < 0)
+            v = value == Py_True ? TRICAL_ROBUST_ON : TRICAL_ROBUST_OFF;
+        else if (int_from_object(value, f->name, TRICAL_ROBUST_OFF, TRICAL_ROBUST_AUTO, &v) < 0)
             return -1;
+        *(int *)(void *)base = (int)v;
+        return 0;
+    }
+    if (f->kind == FIELD_COUNT) {
+        if (int_from_object(value, f->name, 0, 2147483647L, &v) < 0) return -1;
         *(int *)(void *)base = (int)v;
         return 0;
     }
@@ -225,7 +242,7 @@ static int settings_from_dict(PyObject *dict, trical_settings *s) {
  * Making a str per key and call costs as much as calibrating a few hundred readings. The
  * GIL is held wherever this runs. */
 static PyObject *key_object(const char *name) {
-    enum { CACHED = 64 };
+    enum { CACHED = 128 };
     static const char *names[CACHED];
     static PyObject *keys[CACHED];
     for (int i = 0; i < CACHED; i++) {
@@ -260,7 +277,7 @@ static PyObject *settings_to_dict(const trical_settings *s) {
         PyObject *v;
         if (f->kind == FIELD_REAL)
             v = PyFloat_FromDouble((double)*(const trical_real *)(const void *)base);
-        else if (f->kind == FIELD_INT || f->kind == FIELD_FLAG)
+        else if (f->kind == FIELD_INT || f->kind == FIELD_COUNT || f->kind == FIELD_ROBUST)
             v = PyLong_FromLong(*(const int *)(const void *)base);
         else if (f->kind == FIELD_SIZE)
             v = PyLong_FromSize_t(*(const size_t *)(const void *)base);
@@ -356,6 +373,19 @@ static PyObject *result_to_dict(const trical_result *r, trical_status status, co
         put(d, "rejected", PyLong_FromSize_t(r->rejected)) < 0 ||
         put(d, "robust_cut", PyFloat_FromDouble((double)r->robust_cut)) < 0 ||
         put(d, "rail_value", tuple_of_reals(&r->rail_value[0][0], 6)) < 0 ||
+        put(d, "robust", PyBool_FromLong(r->robust)) < 0 ||
+        put(d, "unique_samples", PyLong_FromSize_t(r->unique_samples)) < 0 ||
+        put(d, "autocorrelation", PyFloat_FromDouble((double)r->autocorrelation)) < 0 ||
+        put(d, "consistency", PyFloat_FromDouble((double)r->consistency)) < 0 ||
+        put(d, "consistency_part", PyLong_FromLong((long)r->consistency_part)) < 0 ||
+        put(d, "consistency_parts", PyLong_FromLong((long)r->consistency_parts)) < 0 ||
+        put(d, "consistency_offset", tuple_of_reals(r->consistency_offset, 3)) < 0 ||
+        put(d, "consistency_gain", tuple_of_reals(r->consistency_gain, 3)) < 0 ||
+        put(d, "noise", PyFloat_FromDouble((double)r->noise)) < 0 ||
+        put(d, "motion_rms", PyFloat_FromDouble((double)r->motion_rms)) < 0 ||
+        put(d, "quantization", PyFloat_FromDouble((double)r->quantization)) < 0 ||
+        put(d, "clipping_bias", PyFloat_FromDouble((double)r->clipping_bias)) < 0 ||
+        put(d, "clipping_axis", PyLong_FromLong((long)r->clipping_axis)) < 0 ||
         put(d, "status", PyLong_FromLong((long)status)) < 0 || put(d, "settings", settings_to_dict(s)) < 0)
         goto fail;
     size_t length = trace ? trace->length : 0;
@@ -795,6 +825,71 @@ static PyObject *py_stream_state(PyObject *self, PyObject *arg) {
     return d;
 }
 
+/* The fields of a result the settle rule reads, from a dict of the result's keys (as calibrate()
+ * gives them): -1 with an exception when one is missing or of the wrong type. */
+static int settle_fields(PyObject *d, trical_result *r) {
+    memset(r, 0, sizeof *r);
+    PyObject *m = PyDict_Check(d) ? PyDict_GetItemString(d, "matrix") : NULL;
+    PyObject *sm = PyDict_Check(d) ? PyDict_GetItemString(d, "uncertainty_matrix") : NULL;
+    PyObject *o = PyDict_Check(d) ? PyDict_GetItemString(d, "offset") : NULL;
+    PyObject *so = PyDict_Check(d) ? PyDict_GetItemString(d, "uncertainty_offset") : NULL;
+    PyObject *v = PyDict_Check(d) ? PyDict_GetItemString(d, "verdict") : NULL;
+    PyObject *mo = PyDict_Check(d) ? PyDict_GetItemString(d, "model") : NULL;
+    PyObject *c = PyDict_Check(d) ? PyDict_GetItemString(d, "canonical") : NULL;
+    PyObject *g = PyDict_Check(d) ? PyDict_GetItemString(d, "coverage_gap_deg") : NULL;
+    if (!m || !sm || !o || !so || !v || !mo || !c || !g) {
+        PyErr_SetString(PyExc_TypeError, "stream_settled: a result dict with matrix, uncertainty_matrix, offset, "
+                                         "uncertainty_offset, verdict, model, canonical, coverage_gap_deg");
+        return -1;
+    }
+    for (int i = 0; i < 3; i++) {
+        PyObject *row = PySequence_GetItem(m, i), *srow = PySequence_GetItem(sm, i);
+        PyObject *oi = PySequence_GetItem(o, i), *soi = PySequence_GetItem(so, i);
+        int bad = !row || !srow || !oi || !soi;
+        if (!bad) {
+            r->offset[i] = (trical_real)PyFloat_AsDouble(oi);
+            r->uncertainty_offset[i] = (trical_real)PyFloat_AsDouble(soi);
+            for (int j = 0; j < 3 && !bad; j++) {
+                PyObject *x = PySequence_GetItem(row, j), *sx = PySequence_GetItem(srow, j);
+                bad = !x || !sx;
+                if (!bad) {
+                    r->matrix[i][j] = (trical_real)PyFloat_AsDouble(x);
+                    r->uncertainty_matrix[i][j] = (trical_real)PyFloat_AsDouble(sx);
+                }
+                Py_XDECREF(x);
+                Py_XDECREF(sx);
+            }
+        }
+        Py_XDECREF(row);
+        Py_XDECREF(srow);
+        Py_XDECREF(oi);
+        Py_XDECREF(soi);
+        if (bad || PyErr_Occurred()) return -1;
+    }
+    r->verdict = (trical_verdict)PyLong_AsLong(v);
+    r->model = (trical_model)PyLong_AsLong(mo);
+    r->canonical = (trical_canonical)PyLong_AsLong(c);
+    r->coverage_gap_deg = (trical_real)PyFloat_AsDouble(g);
+    return PyErr_Occurred() ? -1 : 0;
+}
+
+PyDoc_STRVAR(stream_settled_doc,
+             "stream_settled(earlier, later, coverage_gap_deg, tolerance) -> bool: trical_stream_settled() of two\n"
+             "results, each a dict of matrix, uncertainty_matrix, offset, uncertainty_offset (rows of floats),\n"
+             "verdict, model, canonical (their C codes) and coverage_gap_deg.");
+
+static PyObject *py_stream_settled(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *a_obj, *b_obj;
+    double gap, tolerance;
+    if (!PyArg_ParseTuple(args, "OOdd:stream_settled", &a_obj, &b_obj, &gap, &tolerance)) return NULL;
+    trical_result a, b;
+    if (settle_fields(a_obj, &a) < 0 || settle_fields(b_obj, &b) < 0) return NULL;
+    trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    st.coverage_gap_deg = (trical_real)gap;
+    return PyBool_FromLong(trical_stream_settled(&a, &b, &st, (trical_real)tolerance));
+}
+
 PyDoc_STRVAR(stream_bytes_doc, "stream_bytes(capacity) -> int: trical_stream_bytes(capacity).");
 
 static PyObject *py_stream_bytes(PyObject *self, PyObject *arg) {
@@ -817,6 +912,17 @@ static PyObject *py_model_name(PyObject *self, PyObject *arg) {
     const char *name = (v < 0 || v >= TRICAL_MODEL_COUNT) ? NULL : trical_model_name((trical_model)v);
     if (!name) Py_RETURN_NONE;
     return PyUnicode_FromString(name);
+}
+
+PyDoc_STRVAR(model_parameters_doc, "model_parameters(model) -> int: trical_model_parameters(), the parameters a\n"
+                                   "model estimates and the fewest readings it takes.");
+
+static PyObject *py_model_parameters(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    if (v < 0 || v >= TRICAL_MODEL_COUNT) return PyErr_Format(PyExc_ValueError, "no model %ld", v);
+    return PyLong_FromLong(trical_model_parameters((trical_model)v));
 }
 
 PyDoc_STRVAR(reason_name_doc, "reason_name(bit) -> str or None: the contract code of one reason bit.");
@@ -1161,6 +1267,7 @@ static PyMethodDef methods[] = {
     {"method_from_name", py_method_from_name, METH_O, method_from_name_doc},
     {"stop_reason_name", py_stop_reason_name, METH_O, stop_reason_name_doc},
     {"model_name", py_model_name, METH_O, model_name_doc},
+    {"model_parameters", py_model_parameters, METH_O, model_parameters_doc},
     {"method_available", py_method_available, METH_O, method_available_doc},
     {"rejected", py_rejected, METH_VARARGS, rejected_doc},
     {"coverage_cells", py_coverage_cells, METH_O, coverage_cells_doc},
@@ -1168,6 +1275,7 @@ static PyMethodDef methods[] = {
     {"stream_add", py_stream_add, METH_VARARGS, stream_add_doc},
     {"stream_state", py_stream_state, METH_O, stream_state_doc},
     {"stream_bytes", py_stream_bytes, METH_O, stream_bytes_doc},
+    {"stream_settled", py_stream_settled, METH_VARARGS, stream_settled_doc},
     {"reason_name", py_reason_name, METH_O, reason_name_doc},
     {"verdict_name", py_verdict_name, METH_O, verdict_name_doc},
     {"status_str", py_status_str, METH_O, status_str_doc},
@@ -1224,6 +1332,8 @@ PyMODINIT_FUNC PyInit__trical(void) {
     CONSTANT("REASON_COUNT", TRICAL_REASON_COUNT);
     CONSTANT("COVERAGE_CELLS", TRICAL_COVERAGE_CELLS);
     CONSTANT("STREAM_DEFAULT_BYTES", TRICAL_STREAM_DEFAULT_BYTES);
+    CONSTANT("STREAM_STATE_BYTES", TRICAL_STREAM_STATE_BYTES);
+    CONSTANT("STREAM_MIN_CAPACITY", TRICAL_STREAM_MIN_CAPACITY);
     CONSTANT("SENSOR_ACCEL", TRICAL_SENSOR_ACCEL);
     CONSTANT("SENSOR_MAG", TRICAL_SENSOR_MAG);
     CONSTANT("METHOD_PAPER", TRICAL_METHOD_PAPER);

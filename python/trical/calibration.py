@@ -112,9 +112,10 @@ _SETTING_RANGES = (
     "collapse_ratio in [0, 1), min_spread in [0, 1), coverage_gap_deg in (0, 180], "
     "coverage_refuse_deg in (0, 180], planar_ratio in [0, 1), "
     "max_relative_se > 0, max_reading_se > 0, max_residual > 0, max_misfit_ratio >= 1, outlier_kurtosis > 3, "
-    "motion_window >= 0, motion_threshold > 1, "
+    "motion_window >= 0, motion_threshold > 1, motion_min >= 0, "
     "field_min >= 0, field_max = 0 or >= field_min, "
-    "robust 0 or 1 (1 not for paper, quartic), robust_constant in [2, 100]"
+    "robust False, True or 2 (auto; True not for paper, quartic), robust_constant in [2, 100], "
+    "consistency_parts 0 or 2..8, consistency_flag > 0, consistency_refuse >= consistency_flag, clipping_bias > 0"
 )
 
 # The longest cost trace trace=True records (entries of 8 bytes, two arrays).
@@ -134,7 +135,17 @@ _METRIC_KEYS = (
     "misfit_ratio",
     "planar_ratio",
     "motion",
+    "unique_samples",
+    "autocorrelation",
+    "consistency",
+    "noise",
+    "motion_rms",
+    "quantization",
+    "clipping_bias",
 )
+
+# Metrics that count readings (integers; the others are reals).
+_COUNT_METRICS = ("samples", "unique_samples")
 
 
 # --------------------------------------------------------------------------- errors
@@ -181,13 +192,16 @@ class RefusedError(CalibrationError):
         self.reasons = reasons
 
 
-def _error_for_status(status: int, c_message: str, n: int, method: str, overrides: Mapping[str, Any]) -> Exception:
+def _error_for_status(status: int, c_message: str, n: int, method: str, model: str,
+                      overrides: Mapping[str, Any]) -> Exception:
     """The Python exception for a C status other than TRICAL_OK."""
     t = _trical
     if status == t.STATUS_ERROR_TOO_FEW_SAMPLES:
+        need = t.model_parameters(MODELS.index(model)) if model != "auto" else t.MIN_SAMPLES
+        what = f"the {model} model's {need} parameters" if model != "auto" else f"the smallest model's {need} parameters"
         return InputError(
-            f"only {n} reading(s) were given; at least {t.MIN_SAMPLES} are needed: "
-            "record more readings while rotating the sensor through different directions",
+            f"only {n} reading(s) were given (exact repeats of the reading before count once); at least {need} "
+            f"are needed ({what}): record more readings while rotating the sensor through different directions",
             status,
         )
     if status == t.STATUS_ERROR_NONFINITE_INPUT:
@@ -442,7 +456,7 @@ def calibrate(
         if e.status == _trical.STATUS_ERROR_NONFINITE_INPUT:
             _check_finite(data, "samples")  # names the rows
         if e.status != _trical.STATUS_ERROR_REFUSED:
-            raise _error_for_status(e.status, e.args[1], data.shape[0], method, settings) from None
+            raise _error_for_status(e.status, e.args[1], data.shape[0], method, model, settings) from None
         r, elapsed = e.result, None
     except (TypeError, ValueError) as e:
         # A setting of the wrong type or out of the int range: name it as the caller spelled it.
@@ -508,9 +522,32 @@ def _result(r: Dict[str, Any], sensor: str, canonical: str, field: float, input_
             "missing": _missing_words(r),
         }),
         "rejected": int(r["rejected"]),
+        "robust": bool(r["robust"]),
+        "consistency": _consistency(r),
         "robust_cut": float(r["robust_cut"]),
         "rail_value": tuple(float(x) for x in r["rail_value"]),
         "clipped": int(r["clipped"]),
+    })
+
+
+def _consistency(r: Mapping[str, Any]) -> Optional[Mapping[str, Any]]:
+    """What the time-consistency test found (C: consistency.c), or None when it did not run: the
+    parts compared, the one that disagrees most (0-based; its readings first_reading ..
+    last_reading, 0-based over the readings given), how much better it fits a calibration of its
+    own (disagreement, a fraction of the field; 0 when no part disagrees), and that calibration's
+    offset minus the whole log's (input units) and gains (per calibrated axis, minus 1)."""
+    parts = int(r["consistency_parts"])
+    if parts == 0:
+        return None
+    part, n = int(r["consistency_part"]), int(r["samples"])
+    return types.MappingProxyType({
+        "parts": parts,
+        "part": part,
+        "first_reading": part * n // parts,
+        "last_reading": (part + 1) * n // parts - 1,
+        "disagreement": float(r["consistency"]),
+        "offset": tuple(float(x) for x in r["consistency_offset"]),
+        "gain": tuple(float(x) for x in r["consistency_gain"]),
     })
 
 
@@ -596,6 +633,11 @@ class Calibration:
         fraction, cells, cells_hit, gap_deg, gap_direction, missing (words or None).
     rejected, clipped : int
         Readings given zero weight (0: all were used); readings at an axis' extreme value.
+    robust : bool
+        True when the robust fit was used (robust=True, or the default and the evidence asked for it).
+    consistency : mapping or None
+        What the time-consistency test found (parts, part, first_reading, last_reading,
+        disagreement, offset, gain); None when it did not run (too few readings, or no time order).
     robust_cut, rail_value
         What the robust solver rejected: |M (raw - b)| - 1 beyond robust_cut (0: not robust), and
         readings at the rails (6 values, axis by axis: lowest, highest; inf: none); see
@@ -632,6 +674,8 @@ class Calibration:
     coverage: Optional[Mapping[str, Any]] = None
     rejected: int = 0
     clipped: int = 0
+    robust: bool = False
+    consistency: Optional[Mapping[str, Any]] = None
     robust_cut: float = 0.0
     rail_value: Optional[Tuple[float, ...]] = None
 
@@ -670,10 +714,10 @@ class Calibration:
             raise ValueError(f"metrics must be a mapping, got {self.metrics!r}")
         metrics: Dict[str, Any] = {}
         for k, v in self.metrics.items():
-            if k == "samples":
+            if k in _COUNT_METRICS:
                 if v is not None:
                     if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 0:
-                        raise ValueError(f"metrics.samples must be an integer >= 0 or null, got {v!r}")
+                        raise ValueError(f"metrics.{k} must be an integer >= 0 or null, got {v!r}")
                     v = int(v)
             elif k in _METRIC_KEYS:
                 if v is None:
@@ -716,6 +760,13 @@ class Calibration:
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
             set_(self, name, int(v))
+        if not isinstance(self.robust, (bool, np.bool_)):
+            raise ValueError(f"robust must be true or false, got {self.robust!r}")
+        set_(self, "robust", bool(self.robust))
+        if self.consistency is not None:
+            if not isinstance(self.consistency, Mapping):
+                raise ValueError(f"consistency must be a mapping or None, got {self.consistency!r}")
+            set_(self, "consistency", types.MappingProxyType(dict(self.consistency)))
         set_(self, "cost_trace", _optional_trace(self.cost_trace, "cost_trace"))
         set_(self, "cost_other_trace", _optional_trace(self.cost_other_trace, "cost_other_trace"))
 

@@ -87,6 +87,7 @@ class Capture:
         self.started = time.monotonic()
         self.calibration: Optional[Calibration] = None
         self.problem: Optional[str] = None   # why the live calibration is not there
+        self.history: List[Any] = []         # (readings seen, calibration) of the updates, for settled()
         self._partial = b""
         self._added_since = 0
 
@@ -126,17 +127,35 @@ class Capture:
         if self._added_since == 0 and (self.calibration is not None or self.problem is not None):
             return self.calibration
         self._added_since = 0
-        if self.stream.count < 2 * _trical.MIN_SAMPLES:
-            self.problem = f"waiting for readings ({self.stream.count} of {2 * _trical.MIN_SAMPLES})"
+        if self.stream.count < _trical.STREAM_MIN_CAPACITY:
+            self.problem = f"waiting for readings ({self.stream.count} of {_trical.STREAM_MIN_CAPACITY})"
             return self.calibration
         self.motioncal_unit()
         try:
             self.calibration = self.stream.calibrate(force=True, **self.kwargs)
             self.problem = None
+            self.history.append((self.stream.seen, self.calibration))
         except (InputError, CalibrationError) as exc:
             self.calibration = None
             self.problem = " ".join(str(exc).split())
         return self.calibration
+
+    #: settled() compares the calibration with the one of SETTLE_SHARE as many readings seen
+    SETTLE_SHARE = 0.75
+
+    def settled(self) -> bool:
+        """The settle rule of --until good: the live calibration is good, and the one made when
+        three quarters as many readings had been seen differs from it by at most two of its
+        standard errors in every entry, with the sphere covered (C: trical_stream_settled)."""
+        cal = self.calibration
+        if cal is None or cal.verdict != "good" or not self.history:
+            return False
+        seen = self.history[-1][0]
+        earlier = [c for n, c in self.history if n <= self.SETTLE_SHARE * seen]
+        if not earlier:
+            return False
+        del self.history[:len(earlier) - 1]  # older ones are never compared again
+        return StreamCalibrator.settled(earlier[-1], cal)
 
     def motioncal_unit(self) -> Dict[str, Any]:
         """MotionCal lines say their unit (Raw: 0.1 uT and 1/8192 g, Uni: uT and m/s^2): it

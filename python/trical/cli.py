@@ -174,7 +174,7 @@ def _check_enough(samples: Samples) -> None:
         raise CLIError(
             EXIT_INPUT,
             f"{samples.source}: {n} reading{'s' if n != 1 else ''}; at least {need} are needed "
-            f"(9 calibration parameters), ideally hundreds from many orientations")
+            f"(the offset model's parameters; the full model needs 9), ideally hundreds from many orientations")
 
 
 # ---------------------------------------------------------------------------- calibration
@@ -913,8 +913,8 @@ def _run_capture(source, cap, log_file, duration: Optional[float], until: Option
             if show:
                 sys.stdout.write(capture_mod.HOME_CLEAR + cap.view() + "\n")
                 sys.stdout.flush()
-            if until == "good" and cal is not None and cal.verdict == "good":
-                return "--until good: the verdict is good"
+            if until == "good" and cap.settled():
+                return "--until good: the verdict is good and the calibration has settled"
 
 
 @cli.command(context_settings=CONTEXT)
@@ -935,8 +935,10 @@ def _run_capture(source, cap, log_file, duration: Optional[float], until: Option
 @click.option("--duration", type=float, default=None, metavar="S", callback=_parse_field,
               help="Stop after S seconds. Example: --duration 60")
 @click.option("--until", type=click.Choice(["good"]), default=None,
-              help="Stop by itself once the live verdict is good. Example: --until good")
-@click.option("--capacity", type=click.IntRange(min=2 * _trical.MIN_SAMPLES), default=1024,
+              help="Stop by itself once the live verdict is good and the calibration has settled (it "
+                   "moved by at most two standard errors over the last quarter of the readings). "
+                   "Example: --until good")
+@click.option("--capacity", type=click.IntRange(min=_trical.STREAM_MIN_CAPACITY), default=1024,
               show_default=True,
               help="Readings the stream calibrator keeps (a spatially even subset of all readings); "
                    "the calibration is made from them. Example: --capacity 256")

@@ -42,7 +42,7 @@ def to_dict(cal: "Calibration") -> Dict[str, Any]:
     Keys: format, version, sensor, method, canonical, matrix (row-major), offset, field,
     converged, iterations, metrics; and extras whose meaning never changes: input_unit,
     output_unit, model, verdict, reasons, coverage, uncertainty, field_magnitude, rejected,
-    clipped, stop_reason, solver (initial_estimate, final_cost, prescale_scale,
+    clipped, robust, consistency, stop_reason, solver (initial_estimate, final_cost, prescale_scale,
     prescale_center: the scaling used while solving, not the calibration), settings,
     trical_version (those that are known). Every key is documented in the README.
     Non-finite numbers are written as null.
@@ -86,6 +86,12 @@ def to_dict(cal: "Calibration") -> Dict[str, Any]:
         d["field_magnitude"] = num(cal.field_magnitude)
     d["rejected"] = cal.rejected
     d["clipped"] = cal.clipped
+    d["robust"] = cal.robust
+    if cal.consistency is not None:
+        cons = dict(cal.consistency)
+        cons["offset"] = [num(x) for x in cons["offset"]]
+        cons["gain"] = [num(x) for x in cons["gain"]]
+        d["consistency"] = cons
     if cal.stop_reason is not None:
         d["stop_reason"] = cal.stop_reason
     solver: Dict[str, Any] = {}
@@ -220,6 +226,8 @@ def fields_from_dict(d: Any) -> Dict[str, Any]:
         "coverage": coverage,
         "rejected": d.get("rejected", 0),
         "clipped": d.get("clipped", 0),
+        "robust": d.get("robust", False),
+        "consistency": d.get("consistency"),
     }
 
 

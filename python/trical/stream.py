@@ -1,6 +1,8 @@
 """The stream calibrator (``src/stream.c``) from Python: readings go in as they come, a fixed
-buffer keeps a spatially spread subset, coverage is known at every step, and
-:meth:`StreamCalibrator.calibrate` calibrates the subset (with its verdict) on demand.
+buffer keeps a subset spread over the directions and over the whole recording in time (in the
+order the readings came), coverage is known at every step, and
+:meth:`StreamCalibrator.calibrate` calibrates the subset (with its verdict) on demand;
+:meth:`StreamCalibrator.settled` is the settle rule of ``trical capture --until good``.
 
 The memory is one block that the C core lays out and works in; this class owns it (a
 ``bytearray``) and never looks inside: the same code runs on a microcontroller with the block
@@ -15,7 +17,7 @@ from typing import Any, Mapping, Optional
 import numpy as np
 
 from . import _trical
-from .calibration import SENSORS, Calibration, _as_readings, _check_choice, calibrate
+from .calibration import CANONICAL_FORMS, MODELS, SENSORS, VERDICTS, Calibration, _as_readings, _check_choice, calibrate
 
 __all__ = ["StreamCalibrator"]
 
@@ -30,8 +32,8 @@ class StreamCalibrator:
     the number of readings added.
     """
 
-    #: readings of the float build's default 4 KiB stream (12 bytes a reading and one of its cell)
-    DEFAULT_CAPACITY = 256
+    #: readings of the float build's default 4 KiB stream (a reading's 12 bytes, its cell and its key)
+    DEFAULT_CAPACITY = (_trical.STREAM_DEFAULT_BYTES - _trical.STREAM_STATE_BYTES) // (3 * 4 + 3)
 
     def __init__(self, sensor: str = "mag", capacity: Optional[int] = None):
         self.sensor = _check_choice(sensor, "sensor", SENSORS)
@@ -40,8 +42,8 @@ class StreamCalibrator:
             capacity = None if isinstance(given, (bool, np.bool_)) else operator.index(given)
         except TypeError:
             capacity = None
-        if capacity is None or capacity < 2 * _trical.MIN_SAMPLES:
-            raise ValueError(f"capacity must be an integer >= {2 * _trical.MIN_SAMPLES}, got {given!r}")
+        if capacity is None or capacity < _trical.STREAM_MIN_CAPACITY:
+            raise ValueError(f"capacity must be an integer >= {_trical.STREAM_MIN_CAPACITY}, got {given!r}")
         size = _trical.stream_bytes(capacity) if capacity < 2 ** 62 else 0  # the binding takes a size_t
         if size == 0:
             raise ValueError(f"capacity {capacity} is too large")
@@ -90,6 +92,22 @@ class StreamCalibrator:
         """:func:`trical.calibrate` on the held readings (what ``trical_stream_calibrate`` does in C),
         with the same keyword arguments; ``sensor`` is the stream's."""
         return calibrate(self.readings, sensor=self.sensor, **kwargs)
+
+    @staticmethod
+    def settled(earlier: Calibration, later: Calibration, tolerance: float = 2.0) -> bool:
+        """The settle rule (C: ``trical_stream_settled``): True when ``later`` differs from
+        ``earlier`` by at most ``tolerance`` of its standard errors in every entry of the matrix and
+        the offset, neither is refused, both are of one model and form, and ``later``'s largest
+        empty region is within its settings' coverage_gap_deg."""
+        def fields(c: Calibration) -> dict:
+            if c.uncertainty_matrix is None or c.uncertainty_offset is None or c.coverage is None:
+                raise ValueError("settled() needs calibrations with their uncertainty and coverage")
+            return {"matrix": c.matrix.tolist(), "uncertainty_matrix": c.uncertainty_matrix.tolist(),
+                    "offset": c.offset.tolist(), "uncertainty_offset": c.uncertainty_offset.tolist(),
+                    "verdict": VERDICTS.index(c.verdict), "model": MODELS.index(c.model),
+                    "canonical": CANONICAL_FORMS.index(c.canonical), "coverage_gap_deg": c.coverage["gap_deg"]}
+        gap = (later.settings or {}).get("coverage_gap_deg", 70.0)
+        return bool(_trical.stream_settled(fields(earlier), fields(later), float(gap), float(tolerance)))
 
     def __repr__(self) -> str:
         st = self._state()

@@ -60,8 +60,9 @@ def _turn(sensor: str, direction: str) -> str:
 
 
 def _robust_hint(r: Mapping[str, Any], what: str) -> str:
-    """The advice to try robust estimation, where the result was not robust and its method has it."""
-    if r["settings"]["robust"] or _trical.method_name(r["method"]) not in ("gn", "ml", "ellipsoid"):
+    """The advice to try robust estimation, where it was turned off (--no-robust; by default the
+    core tries it where the evidence asks) and the method has it."""
+    if r["settings"]["robust"] != 0 or _trical.method_name(r["method"]) not in ("gn", "ml", "ellipsoid"):
         return ""
     return f", or calibrate with robust estimation (--robust; robust=True in Python), which gives {what} weight 0"
 
@@ -87,8 +88,12 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
                 "magnitude error: the sensor has errors this model lacks (cross-coupling, or a scale per axis), "
                 "and they stay in the output; --model full (model='full') corrects them")
     if code == "undetermined" and not refuses:
-        return (f"only {r['samples']} readings for the {_trical.model_name(r['model'])} model's parameters: too few "
-                "to check the fit against the noise (its standard errors rest on few residuals); record more readings")
+        return (f"only {r['unique_samples']} readings for the {_trical.model_name(r['model'])} model's parameters: too "
+                "few to check the fit against the noise (its standard errors rest on few residuals); record more readings")
+    if code == "unchecked":
+        return (f"{r['unique_samples']} readings for the {_trical.model_name(r['model'])} model's "
+                f"{r['unique_samples']} parameters: the fit is exact, and nothing redundant checks it (its standard "
+                "errors rest on no residual); record more readings or poses to have it checked")
     if code == "undetermined" and r["misfit_ratio"] > r["settings"]["max_misfit_ratio"]:
         return (f"the readings do not determine the full model, and the {_trical.model_name(r['model'])} model "
                 f"leaves {r['misfit_ratio']:.3g}x its magnitude error (the data need the parameters it lacks): "
@@ -123,18 +128,58 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
         return (f"the fitted field is {r['field_magnitude']:.4g} {unit}, outside the {lo:g}-{hi:g} {unit} plausible "
                 f"in {unit}: check --units (are the readings in another unit?)")
     if code == "outliers":
-        return (f"the residuals are heavy-tailed (kurtosis {r['residual_kurtosis']:.3g}; normal noise gives 3): some "
-                "readings are disturbed (iron or a magnet nearby, a bump during a pose); remove them or record again"
-                + _robust_hint(r, "them"))
+        tails = (f"the residuals are heavy-tailed (kurtosis {r['residual_kurtosis']:.3g}; normal noise gives 3)"
+                 if r["residual_kurtosis"] > r["settings"]["outlier_kurtosis"] else "")
+        if r["rejected"] > 0:
+            share = 100 * r["rejected"] / max(r["samples"], 1)
+            what = (f"the robust fit gave {r['rejected']} readings ({share:.2g} %) weight 0 and calibrated from the "
+                    "others" + (f"; among those, {tails}" if tails else ""))
+            cause = ("readings taken in motion (their acceleration adds to gravity: --static calibrates from the "
+                     "still intervals), a bump, a glitch" if sensor == "accel" else
+                     "iron or a magnet nearby, a current switched on for a while, a glitch")
+            return (f"{what}: some readings are disturbed ({cause}); the calibration holds for the others, and "
+                    "rejected_mask() (Python) marks the ones left out")
+        return (f"{tails}: some readings are disturbed (iron or a magnet nearby, a bump during a pose); remove them "
+                "or record again" + _robust_hint(r, "them"))
     if code == "clipping":
-        return (f"{r['clipped']} readings sit at an axis' extreme value (the ADC's rails or an overflow marker): "
-                "use a larger measuring range, or remove those readings" + _robust_hint(r, "them"))
+        piles = (f"{r['clipped']} readings sit at an axis' extreme value (the ADC's rails or an overflow marker)"
+                 if r["clipped"] > 0 else "")
+        inward = ""
+        if r["clipping_bias"] > r["settings"]["clipping_bias"]:
+            axis = ("+x", "-x", "+y", "-y", "+z", "-z")[r["clipping_axis"]]
+            inward = (f"the readings near {axis} stop short of the fitted ellipsoid by {100 * r['clipping_bias']:.2g} % "
+                      "of the field on average (an axis at its analog rail, or a compressing amplifier)")
+        what = "; ".join(x for x in (piles, inward) if x)
+        return f"{what}: use a larger measuring range, or remove those readings" + (
+            _robust_hint(r, "them") if piles else "")
     if code == "motion":
-        return (f"the accelerometer moved while recording: |reading| varies {r['motion']:.3g}x its noise in the "
-                f"quietest block (limit {r['settings']['motion_threshold']:g}), and readings taken in motion hold "
-                "the motion's acceleration as well as gravity: calibrate from the still intervals with --static "
-                "('trical poses' lists them), or trical.detect_static()")
+        return (f"the accelerometer moved while recording: among readings of the same direction its calibrated "
+                f"magnitude varies by {100 * r['motion_rms']:.2g} % of the field beyond its noise "
+                f"({r['motion']:.3g}x the {100 * r['noise']:.2g} % of its quietest block; limits "
+                f"{r['settings']['motion_threshold']:g}x and {100 * r['settings']['motion_min']:g} %), and readings "
+                "taken in motion hold the motion's acceleration as well as gravity: calibrate from the still "
+                "intervals with --static ('trical poses' lists them), or trical.detect_static()")
+    if code == "inconsistent":
+        return _inconsistent(refuses, r, unit)
     return code  # pragma: no cover (every code has a message above)
+
+
+def _inconsistent(refuses: bool, r: Mapping[str, Any], unit: str) -> str:
+    """The message of reason inconsistent: which part of the log disagrees, by how much, what changed."""
+    parts, part, n = r["consistency_parts"], r["consistency_part"], r["samples"]
+    first, last = part * n // parts + 1, (part + 1) * n // parts
+    field = r["field_magnitude"]
+    offset = float(np.linalg.norm(r["consistency_offset"]))
+    gain = max(abs(g) for g in r["consistency_gain"])
+    change = f"an offset {100 * offset / field:.2g} % of the field away" if field > 0 else "another offset"
+    if gain >= 0.005:
+        change += f" and gains up to {100 * gain:.2g} % apart"
+    head = "the log is not one sensor state: " if refuses else ""
+    return (f"{head}readings {first}-{last} (part {part + 1} of {parts}, in time order) want a calibration of their own: "
+            f"it fits them {100 * r['consistency']:.2g} % of the field better than the whole log's (beyond their noise), "
+            f"with {change}: the sensor's state changed during the recording (a current switched on, iron or a magnet "
+            "moved near it, a temperature drift, two recordings in one file); record again without the change, or "
+            "calibrate the readings of one state alone")
 
 
 def reasons_of(r: Mapping[str, Any], sensor: str, unit: str) -> Tuple[Reason, ...]:

@@ -112,8 +112,8 @@ static const vector_case cases[] = {
     {"planar", "accelerometer readings in one plane (z = 0): degenerate",
      TRICAL_SENSOR_ACCEL, TRICAL_CANONICAL_SYMMETRIC, 40, 5, COVER_PLANE, 0,
      {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}}, {0.01, -0.02, 0.0}, 0.0, 0, 0, 0},
-    {"too_few", "nine readings: one fewer than TRICAL_MIN_SAMPLES",
-     TRICAL_SENSOR_MAG, TRICAL_CANONICAL_SYMMETRIC, 9, 6, COVER_SPHERE, 0,
+    {"too_few", "three readings: one fewer than TRICAL_MIN_SAMPLES (the offset model's four parameters)",
+     TRICAL_SENSOR_MAG, TRICAL_CANONICAL_SYMMETRIC, 3, 6, COVER_SPHERE, 0,
      {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}}, {0.0, 0.0, 0.0}, 0.01, 0, 0, 0},
 };
 

@@ -249,11 +249,10 @@ static void test_degenerate(void) {
     /* An accelerometer that never left one pose: 100 readings of one direction with 1 % noise.
      * The noise spreads them in 3-D (not planar), so a calibration is computed, and refused.
      * How depends on where the solver ends (under AUTO, in the offset model, the last tried):
-     * either M shrinks until every calibrated direction is the pose's (direction_spread ~ 0,
-     * measured <= 2e-3 against min_spread 0.05: reason coverage, refusing; paper, gn, and
-     * quartic in double), or a sphere is fitted to the noise ball itself (field_magnitude
-     * ~0.02 g, calibrated directions everywhere: spread ~0.5; ellipsoid, and quartic in
-     * float), which only its standard errors refuse (reading_se 0.80 > 0.7: undetermined). */
+     * either M shrinks until every calibrated direction is the pose's (reason collapsed; paper,
+     * gn, quartic), or a sphere is fitted to the noise ball itself (field_magnitude ~0.02 g,
+     * calibrated directions everywhere: spread ~0.5; ellipsoid), which only its standard errors
+     * refuse (reading_se 0.80 > 0.7: undetermined). */
     tk_rng_seed(&r, 9191);
     tk_sensor_accel(&r, 1.0, &s);
     const double up[3] = {0.3, -0.2, 0.93};
@@ -268,12 +267,15 @@ static void test_degenerate(void) {
         TK_CHECK_INT(res.verdict, TRICAL_VERDICT_REFUSED);
         TK_CHECK(res.refusing != 0 && (res.refusing & ~res.reasons) == 0);
         TK_CHECK(matrix_finite(&res)); /* the result is filled in */
-        TK_CHECK(res.refusing & (TRICAL_REASON_COVERAGE | TRICAL_REASON_UNDETERMINED));
+        TK_CHECK(res.refusing & (TRICAL_REASON_COVERAGE | TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED));
         /* Directions that point one way are refused for coverage, whatever else applies. */
         if (res.direction_spread < st.min_spread) TK_CHECK(res.refusing & TRICAL_REASON_COVERAGE);
-        if (issue_methods[m] == TRICAL_METHOD_PAPER || issue_methods[m] == TRICAL_METHOD_GN)
-            TK_CHECK_MSG(res.refusing & TRICAL_REASON_COVERAGE, "%s: one pose not refused for coverage (0x%x)",
-                         trical_method_name(issue_methods[m]), res.refusing);
+        /* A collapse says only that, and what the readings show with the initial estimate (their
+         * coverage and flatness, which for a ball of noise about the sphere fit's centre point
+         * everywhere): the collapse's own directions are not facts about the readings. */
+        if (res.refusing & TRICAL_REASON_COLLAPSED)
+            TK_CHECK(!(res.reasons & (TRICAL_REASON_UNDETERMINED | TRICAL_REASON_WORSE_THAN_RAW |
+                                      TRICAL_REASON_OUTLIERS | TRICAL_REASON_INCONSISTENT)));
     }
     /* The same readings tilted within 60 degrees of that pose are accepted (the near miss). */
     tk_coverage tilted = {60.0 * PI / 180, {up[0], up[1], up[2]}};
@@ -495,12 +497,12 @@ static void test_names(void) {
     /* Reasons: the stable codes of DESIGN.md, one per bit; NULL for no bit, two bits, or beyond. */
     static const char *const reason_codes[TRICAL_REASON_COUNT] = {
         "coverage", "planar", "undetermined", "worse_than_raw", "not_converged",
-        "collapsed", "field_implausible", "outliers", "clipping", "motion"};
+        "collapsed", "field_implausible", "outliers", "clipping", "motion", "inconsistent", "unchecked"};
     const trical_reason reason_bits[TRICAL_REASON_COUNT] = {
         TRICAL_REASON_COVERAGE,      TRICAL_REASON_PLANAR,          TRICAL_REASON_UNDETERMINED,
         TRICAL_REASON_WORSE_THAN_RAW, TRICAL_REASON_NOT_CONVERGED,  TRICAL_REASON_COLLAPSED,
         TRICAL_REASON_FIELD_IMPLAUSIBLE, TRICAL_REASON_OUTLIERS,    TRICAL_REASON_CLIPPING,
-        TRICAL_REASON_MOTION};
+        TRICAL_REASON_MOTION,        TRICAL_REASON_INCONSISTENT,    TRICAL_REASON_UNCHECKED};
     for (int i = 0; i < TRICAL_REASON_COUNT; i++) {
         TK_CHECK_INT(reason_bits[i], 1 << i);
         const char *code = trical_reason_name(reason_bits[i]);

@@ -517,6 +517,7 @@ static void test_gn_collapse(void) {
     tk_sensor_mag(&r, 50.0, 2.0, &s);
     raw_readings(&r, &s, TK_PI / 2, 0.01, n, y);
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    st.robust = TRICAL_ROBUST_OFF; /* gn's own collapse (robust auto refits it, and counts its rounds) */
     trical_result gn, ml;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, NULL, &gn), TRICAL_ERROR_REFUSED);
     TK_CHECK(gn.refusing & TRICAL_REASON_COLLAPSED);

@@ -143,8 +143,15 @@ int main(void) {
     st.robust = 1;
     TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),
                     TRICAL_ERROR_INVALID_SETTINGS);
+    st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_PAPER);
+    st.robust = TRICAL_ROBUST_AUTO; /* the descent methods take auto as off */
+    TK_CHECK(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a) != TRICAL_ERROR_INVALID_SETTINGS);
+    TK_CHECK(!a.robust && a.rejected == 0);
     st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
-    st.robust = 2;
+    st.robust = 3;
+    TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),
+                    TRICAL_ERROR_INVALID_SETTINGS);
+    st.robust = -1;
     TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),
                     TRICAL_ERROR_INVALID_SETTINGS);
     st.robust = 1;
@@ -154,7 +161,8 @@ int main(void) {
     st.robust_constant = 101;
     TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),
                     TRICAL_ERROR_INVALID_SETTINGS);
-    TK_CHECK_INT(trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN).robust, 0);
+    TK_CHECK_INT(trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN).robust,
+                 TRICAL_WITH_ROBUST ? TRICAL_ROBUST_AUTO : TRICAL_ROBUST_OFF);
 
     /* The same bits twice. */
     st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_ML);

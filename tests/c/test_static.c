@@ -324,12 +324,15 @@ static void test_edge_blocks(void) {
 }
 
 /* The motion measure inside trical_calibrate (the reason `motion`), on the log that moves 0.3 g
- * between its poses; none in a library built without it (TRICAL_WITH_MOTION=0). */
+ * between its poses, fitted plainly (the robust default gives the moving readings weight 0 and says
+ * outliers instead; test_verdict.c has a log that moves throughout); none in a library built
+ * without it (TRICAL_WITH_MOTION=0). */
 static void test_calibrate_motion(void) {
     tk_rng r;
     tk_rng_seed(&r, 7);
     make_log(&r, 0.3);
     trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_GN);
+    st.robust = TRICAL_ROBUST_OFF;
     st.motion_window = RATE / 2;
     trical_result res;
     const trical_status status = trical_calibrate(acc, LOG_N, &st, NULL, 0, NULL, &res);

@@ -20,7 +20,7 @@ static void test_layout_and_refusals(void) {
     TK_CHECK(trical_stream_bytes(CAPACITY) == TRICAL_STREAM_BYTES(CAPACITY));
     TK_CHECK(trical_stream_bytes((size_t)-1) == 0); /* overflow */
     TK_CHECK_STATUS(trical_stream_init(NULL, sizeof memory_a, &s), TRICAL_ERROR_NULL_ARGUMENT);
-    TK_CHECK_STATUS(trical_stream_init(memory_a, TRICAL_STREAM_BYTES(2 * TRICAL_MIN_SAMPLES - 1), &s),
+    TK_CHECK_STATUS(trical_stream_init(memory_a, TRICAL_STREAM_BYTES(TRICAL_STREAM_MIN_CAPACITY - 1), &s),
                     TRICAL_ERROR_WORKSPACE_TOO_SMALL);
     TK_CHECK_STATUS(trical_stream_init((char *)memory_a + 1, sizeof memory_a - 1, &s),
                     TRICAL_ERROR_WORKSPACE_MISALIGNED);
@@ -101,9 +101,76 @@ static void test_dwelling(void) {
     TK_CHECK_STATUS(trical_calibrate(readings, CAPACITY, &st, NULL, 0, NULL, &first), TRICAL_ERROR_REFUSED);
 }
 
+/* A long recording (60 000 readings, a sensor turned over the sphere again and again): the readings
+ * held are spread over the whole of it in time, in the order they came (each cell a uniform sample
+ * of its history: every tenth of the recording holds about a tenth of them, binomially about
+ * 25.6 +- 4.8 of 256), not the latest ones. */
+enum { LONG_N = 60000 };
+static trical_real long_log[3 * LONG_N];
+
+static void test_time_spread(void) {
+    tk_rng rng;
+    tk_rng_seed(&rng, 13);
+    tk_sensor sensor;
+    tk_sensor_mag(&rng, 300, 2, &sensor);
+    tk_readings(&rng, &sensor, &tk_full_sphere, 0.01, LONG_N, NULL, long_log, NULL);
+    trical_stream *s;
+    TK_CHECK_STATUS(trical_stream_init(memory_a, sizeof memory_a, &s), TRICAL_OK);
+    for (size_t k = 0; k < LONG_N; k++) trical_stream_add(s, long_log + 3 * k);
+    const size_t held = trical_stream_count(s);
+    TK_CHECK_INT((int)held, CAPACITY);
+    const trical_real *y = trical_stream_readings(s);
+    size_t tenth[10] = {0}, at = 0;
+    int ordered = 1;
+    for (size_t j = 0; j < held; j++) {
+        size_t k = at;
+        while (k < LONG_N && memcmp(long_log + 3 * k, y + 3 * j, 3 * sizeof *y) != 0) k++;
+        ordered &= k < LONG_N; /* found after the one before: time order */
+        if (k == LONG_N) break;
+        tenth[k * 10 / LONG_N]++;
+        at = k + 1;
+    }
+    TK_CHECK_MSG(ordered, "the readings held are not in the order they came");
+    for (int t = 0; t < 10; t++)
+        TK_CHECK_MSG(tenth[t] >= 10 && tenth[t] <= 45, "tenth %d of the recording holds %zu of %zu readings", t,
+                     tenth[t], held);
+}
+
+/* trical_stream_settled: a calibration is settled against itself and against one within two of its
+ * standard errors, not against one three away, nor when refused; NULL is never settled. */
+static void test_settled(void) {
+    tk_rng rng;
+    tk_rng_seed(&rng, 14);
+    tk_sensor sensor;
+    tk_sensor_mag(&rng, 300, 2, &sensor);
+    tk_readings(&rng, &sensor, &tk_full_sphere, 0.01, 2000, NULL, readings, NULL);
+    trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    trical_result a, b;
+    TK_CHECK_STATUS(trical_calibrate(readings, 2000, &st, NULL, 0, NULL, &a), TRICAL_OK);
+    b = a;
+    TK_CHECK(trical_stream_settled(&a, &b, &st, 2));
+    b.offset[1] += 1.9 * b.uncertainty_offset[1];
+    TK_CHECK(trical_stream_settled(&a, &b, &st, 2));
+    b.offset[1] += 1.2 * b.uncertainty_offset[1];
+    TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
+    b = a;
+    b.matrix[0][2] -= 3 * b.uncertainty_matrix[0][2];
+    TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
+    b = a;
+    b.verdict = TRICAL_VERDICT_REFUSED;
+    TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
+    b = a;
+    b.coverage_gap_deg = st.coverage_gap_deg + 1;
+    TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
+    TK_CHECK(!trical_stream_settled(NULL, &b, &st, 2));
+    trical_stream_coverage(NULL, NULL, NULL, NULL); /* NULL is no stream: nothing to read */
+}
+
 int main(void) {
     test_layout_and_refusals();
     test_full_sphere();
     test_dwelling();
+    test_time_spread();
+    test_settled();
     return tk_finish("test_stream");
 }

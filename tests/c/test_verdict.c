@@ -299,8 +299,10 @@ static void test_clipping(void) {
 /* ------------------------------------------------------------ outliers */
 
 /* 2 % of the readings moved by half the field in a random direction: their residuals are
- * ~0.3-0.5 against a noise of 0.01, so the residuals' kurtosis is ~1 / 0.02 = 50, far above
- * outlier_kurtosis 10; clean Gaussian residuals have 3 (measured 2.9-3.2). */
+ * ~0.3-0.5 against a noise of 0.01, so the plain fit's residuals have a kurtosis of ~1 / 0.02 = 50,
+ * far above outlier_kurtosis 10; clean Gaussian residuals have 3 (measured 2.9-3.2). By default
+ * (robust auto) that evidence brings the robust fit, which gives the moved readings weight 0:
+ * reason outliers for the readings it rejected, the kept ones' kurtosis normal. */
 static void test_outliers(void) {
     static const trical_method methods[3] = {TRICAL_METHOD_GN, TRICAL_METHOD_ML, TRICAL_METHOD_ELLIPSOID};
     tk_rng r;
@@ -321,7 +323,17 @@ static void test_outliers(void) {
         judge("mag, 2 % of readings moved by half the field", y2, n, &st, &res);
         TK_CHECK(res.reasons & TRICAL_REASON_OUTLIERS);
         TK_CHECK(!(res.refusing & TRICAL_REASON_OUTLIERS));
+        TK_CHECK_INT(res.verdict, TRICAL_VERDICT_USABLE);
+        TK_CHECK(res.robust);
+        TK_CHECK_MSG(res.rejected >= n / 50 - 2 && res.rejected <= n / 50 + 5, "rejected %zu of the %zu moved",
+                     res.rejected, n / 50);
+        TK_CHECK_LE(res.residual_kurtosis, 4);
+        st.robust = TRICAL_ROBUST_OFF;
+        judge("mag, 2 % of readings moved, --no-robust", y2, n, &st, &res);
+        TK_CHECK(res.reasons & TRICAL_REASON_OUTLIERS);
+        TK_CHECK(!res.robust && res.rejected == 0);
         TK_CHECK(res.residual_kurtosis > st.outlier_kurtosis);
+        st.robust = TRICAL_ROBUST_AUTO;
         TK_CHECK_STATUS(judge("mag, clean", y, n, &st, &res), TRICAL_OK);
         TK_CHECK(!(res.reasons & TRICAL_REASON_OUTLIERS));
         TK_CHECK_CLOSE(res.residual_kurtosis, 3, 0.5); /* normal, to its sampling error (sd ~ sqrt(24 / N) = 0.15) */

@@ -51,8 +51,9 @@ def test_module_surface():
         "lambda_", "initial_step", "armijo_alpha", "backtrack_beta", "max_iterations", "max_backtracks",
         "relative_tolerance", "gradient_tolerance", "step_tolerance", "collapse_ratio", "min_spread",
         "coverage_gap_deg", "coverage_refuse_deg", "planar_ratio", "max_relative_se", "max_reading_se",
-        "max_residual", "max_misfit_ratio", "outlier_kurtosis", "motion_window", "motion_threshold",
-        "field_min", "field_max", "robust", "robust_constant",
+        "max_residual", "max_misfit_ratio", "outlier_kurtosis", "motion_window", "motion_threshold", "motion_min",
+        "field_min", "field_max", "robust", "robust_constant", "consistency_parts", "consistency_flag",
+        "consistency_refuse", "clipping_bias",
     }
     assert trical.MODELS == ("full", "diagonal", "offset", "auto") and trical.DEFAULT_MODEL == "auto"
     assert issubclass(trical.RefusedError, trical.CalibrationError)
@@ -119,8 +120,11 @@ def test_result_fields(mag_data):
     assert set(cal.metrics) == {
         "samples", "magnitude_rms_before", "magnitude_rms_after", "condition_number", "singular_ratio",
         "growth_ratio", "direction_spread", "residual_kurtosis", "relative_se", "reading_se", "misfit_ratio",
-        "planar_ratio", "motion",
+        "planar_ratio", "motion", "unique_samples", "autocorrelation", "consistency", "noise", "motion_rms",
+        "quantization", "clipping_bias",
     }
+    assert cal.metrics["unique_samples"] == len(y) and not cal.robust
+    assert cal.consistency["parts"] == 6 and cal.consistency["disagreement"] == 0
     assert cal.metrics["samples"] == len(y)
     assert cal.metrics["magnitude_rms_after"] < 0.02 < cal.metrics["magnitude_rms_before"]
     assert cal.final_cost > 0 and cal.scale > 0 and cal.center.shape == (3,)
@@ -162,11 +166,11 @@ def test_default_method_is_used(mag_data):
 
 def test_settings_pass_through(mag_data):
     y, _, _ = mag_data
-    cal = trical.calibrate(y, method="paper", lambda_=0.5, initial_step=0.25, max_iterations=7)
+    cal = trical.calibrate(y, method="paper", lambda_=0.5, initial_step=0.25, max_iterations=7, force=True)
     assert cal.settings["lambda"] == 0.5 and cal.settings["initial_step"] == 0.25
     assert cal.iterations == 7 and not cal.converged and cal.stop_reason == "max_iterations"
     # numpy scalars are numbers too
-    cal = trical.calibrate(y, method="paper", lambda_=np.float64(0.5), max_iterations=np.int64(3))
+    cal = trical.calibrate(y, method="paper", lambda_=np.float64(0.5), max_iterations=np.int64(3), force=True)
     assert cal.iterations == 3
 
 
@@ -286,10 +290,18 @@ def test_nonfinite_readings(bad):
 
 
 def test_too_few_readings():
+    """The fewest readings are the model's parameters (C: trical_model_parameters), exact repeats
+    counted once: 3 for auto (whose smallest model, offset, has 4), 8 for the full model."""
     y, _, _ = synthetic(n=9, seed=10)
-    with pytest.raises(trical.InputError, match="only 9 reading.*at least 10") as e:
-        trical.calibrate(y)
+    with pytest.raises(trical.InputError, match="only 3 reading.*at least 4 .*the smallest model's 4") as e:
+        trical.calibrate(y[:3])
     assert e.value.status == _trical.STATUS_ERROR_TOO_FEW_SAMPLES
+    with pytest.raises(trical.InputError, match="only 8 reading.*at least 9 .*the full model's 9"):
+        trical.calibrate(y[:8], model="full")
+    with pytest.raises(trical.InputError, match="only 10 reading.*count once.*at least 9"):
+        trical.calibrate(np.repeat(y[:5], 2, axis=0), model="full")
+    assert trical.calibrate(y[:4], force=True).model == "offset"
+    assert trical.calibrate(y, force=True).model in ("full", "diagonal", "offset")
     with pytest.raises(trical.InputError, match="only 0 reading"):
         trical.calibrate(np.zeros((0, 3)))
 
@@ -433,7 +445,8 @@ def test_binding_default_settings():
         "max_iterations", "max_backtracks", "relative_tolerance", "gradient_tolerance", "step_tolerance",
         "collapse_ratio", "min_spread", "coverage_gap_deg", "coverage_refuse_deg", "planar_ratio",
         "max_relative_se", "max_reading_se", "max_residual", "max_misfit_ratio", "outlier_kurtosis",
-        "motion_window", "motion_threshold", "field_min", "field_max", "robust", "robust_constant",
+        "motion_window", "motion_threshold", "motion_min", "field_min", "field_max", "robust", "robust_constant",
+        "consistency_parts", "consistency_flag", "consistency_refuse", "clipping_bias",
     ]
     assert (s["sensor"], s["method"], s["canonical"]) == (1, 0, 0)
     assert (s["lambda"], s["initial_step"], s["armijo_alpha"], s["backtrack_beta"]) == (1.0, 1.0, 0.3, 0.5)
@@ -486,12 +499,13 @@ def test_binding_refuses_bad_arguments():
 
 
 def test_binding_error_carries_status():
-    y, _, _ = synthetic(n=9, seed=16)
+    y, _, _ = synthetic(n=3, seed=16)
     with pytest.raises(_trical.Error) as e:
         _trical.calibrate(y, {}, 0)
     assert e.value.args == (_trical.STATUS_ERROR_TOO_FEW_SAMPLES, _trical.status_str(_trical.STATUS_ERROR_TOO_FEW_SAMPLES))
     assert e.value.status == _trical.STATUS_ERROR_TOO_FEW_SAMPLES
-    assert e.value.result["samples"] == 9
+    assert e.value.result["samples"] == 3
+    assert e.value.result["verdict"] == 2 and e.value.result["reasons"] == 0  # a failure never reads good
 
 
 def test_binding_names():

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import trical
+from conftest import synthetic
 from trical.capture import coverage_map
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -170,7 +171,9 @@ def test_duration_and_too_few_readings(tmp_path):
 
 
 def test_until_good_stops_by_itself(tmp_path):
-    y = recording(4000)
+    """A clean synthetic rotation (the shared QMC5883L recording is not one sensor state: usable,
+    inconsistent): the live verdict turns good and the estimate settles before the log ends."""
+    y = synthetic(n=4000, sensor="mag", sigma=0.005, seed=5)[0] * 20
     code, stdout, stderr, log, out = run_rig(tmp_path, script(y), extra=("--until", "good"), rate=4000)
     assert code == 0, stderr
     assert "stopped: --until good" in stdout and '"verdict": "good"' in out.read_text()

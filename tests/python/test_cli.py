@@ -182,10 +182,10 @@ def test_text_where_numbers_should_be(mag_csv, tmp_path):
 
 
 def test_too_few_rows(tmp_path):
-    y, _, _ = synthetic(n=5, sensor="mag", seed=1)
+    y, _, _ = synthetic(n=3, sensor="mag", seed=1)
     path = write_csv(tmp_path / "few.csv", y)
     one_line_error(run_trical("calibrate", path, "--sensor", "mag"), 2,
-                   "5 readings; at least 10 are needed")
+                   "3 readings; at least 4 are needed (the offset model's parameters")
 
 
 def test_nan_values(mag_csv, tmp_path):

@@ -35,6 +35,22 @@ def ellipsoid_fit(y, c, s):
     return H / s, c + s * o
 
 
+BAND_CELLS = (1, 6, 12, 16, 18, 18, 16, 12, 6, 1)  # DESIGN: 106 equal-area cells in 10 bands of z
+
+
+def cell_centre(cell):
+    """The centre of a cell of the equal-area partition, from its definition (src/coverage.c's
+    comment): bands of equal height in z, cells of equal longitude width from +x toward +y."""
+    edges = 1 - 2 * np.concatenate([[0], np.cumsum(BAND_CELLS)]) / sum(BAND_CELLS)
+    first = np.concatenate([[0], np.cumsum(BAND_CELLS)])
+    band = int(np.searchsorted(first, cell, side="right") - 1)
+    if BAND_CELLS[band] == 1:  # a polar cap: its centre is the pole
+        return np.array([0.0, 0.0, 1.0 if band == 0 else -1.0])
+    z = (edges[band] + edges[band + 1]) / 2
+    phi = 2 * np.pi * (cell - first[band] + 0.5) / BAND_CELLS[band]
+    return np.array([np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z])
+
+
 def noisy(n, seed, sensor):
     return synthetic(n=n, sensor=sensor, sigma=0.01, seed=seed)[0]
 
@@ -53,8 +69,12 @@ def test_scaling_and_metrics(sensor):
         out = cal.apply(y)
         norms = np.linalg.norm(out, axis=1)
         assert cal.metrics["magnitude_rms_after"] == pytest.approx(np.sqrt(np.mean((norms - 1) ** 2)), rel=1e-10), n
-        spread = 1 - np.linalg.norm((out / norms[:, None]).mean(axis=0))
-        assert cal.metrics["direction_spread"] == pytest.approx(spread, rel=1e-10, abs=1e-14), n
+        # one-sidedness weighs places: the mean of the hit cells' centres (the band's middle z, the
+        # cell's middle longitude; the core keeps them in Q15, within 2e-5)
+        cells = np.unique(np.frombuffer(_trical.coverage_cells(np.ascontiguousarray(out / norms[:, None])),
+                                        dtype=np.uint8))
+        spread = 1 - np.linalg.norm(np.mean([cell_centre(c) for c in cells], axis=0))
+        assert cal.metrics["direction_spread"] == pytest.approx(spread, abs=1e-4), n
 
 
 def test_ellipsoid_fit():

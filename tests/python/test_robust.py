@@ -62,7 +62,10 @@ def test_robust_settings_are_checked():
     with pytest.raises(ValueError):
         trical.calibrate(y, sensor="mag", method="paper", robust=True)
     with pytest.raises(ValueError):
-        trical.calibrate(y, sensor="mag", method="gn", robust=2)
+        trical.calibrate(y, sensor="mag", method="gn", robust=3)
+    # 2 is the default (auto: robust where the evidence asks for it), for the descent methods too
+    assert not trical.calibrate(y, sensor="mag", method="paper", robust=2, force=True).robust
+    assert trical.calibrate(y, sensor="mag", method="gn").settings["robust"] == 2
     with pytest.raises(ValueError):
         trical.calibrate(y, sensor="mag", method="gn", robust=True, robust_constant=1.0)
 

@@ -91,13 +91,17 @@ def test_calibration_from_the_poses_matches_the_truth():
     poses = trical.detect_static(acc, RATE, gyr)
     cal_static = trical.calibrate(acc[poses.mask()], sensor="accel")
     cal_truth = trical.calibrate(np.concatenate([acc[s:e] for s, e in truth]), sensor="accel")
-    cal_all = trical.calibrate(acc, sensor="accel")
+    cal_all = trical.calibrate(acc, sensor="accel", robust=False)
     fresh = COUNTS * dirs
     err = lambda c: np.sqrt(np.mean((np.linalg.norm(c.apply(fresh), axis=1) - 1) ** 2))
     # the still intervals hold the truth's readings less the edge blocks: the same error to
     # within the noise of the fit (about SIGMA / COUNTS / sqrt(readings per pose) = 2e-4)
     assert abs(err(cal_static) - err(cal_truth)) < 2e-4
-    assert err(cal_all) > 5 * err(cal_static)  # the moves' 0.3 g pushes spoil the rest
+    assert err(cal_all) > 5 * err(cal_static)  # the moves' 0.3 g pushes spoil a plain fit of every row
+    # by default the moves' heavy tails bring the robust fit, which leaves most of them out and says so
+    default = trical.calibrate(acc, sensor="accel")
+    assert default.robust and default.rejected > 0 and default.verdict == "usable"
+    assert {r.code for r in default.reasons} >= {"outliers"}
 
 
 def test_arguments_are_checked():
@@ -211,10 +215,11 @@ def test_static_calibration_matches_the_labelled_poses(imucal, mpu, tmp_path):
         y = r.data
         cal_label = trical.calibrate(y[labelled_rows] if reference == "rows" else labelled_means,
                                      sensor="accel")
-        cal_all = trical.calibrate(y, sensor="accel")
+        cal_all = trical.calibrate(y, sensor="accel", robust=False)  # every row, plainly: the moves spoil it
         a, b = rms(cal_static, y[labelled_rows]), rms(cal_label, y[labelled_rows])
         assert abs(a - b) <= 0.1 * b, (path.name, a, b)
         assert rms(cal_static, labelled_means) < rms(cal_all, labelled_means) / 3, path.name
+        assert trical.calibrate(y, sensor="accel").verdict != "good", path.name  # nor good by default
 
 
 # ---------------------------------------------------------------------------- command line
@@ -262,7 +267,13 @@ def test_time_column_gives_the_rate(tmp_path):
 
 
 def test_motion_warning_without_static(tmp_path):
+    # every row: the robust fit (the default, asked for by the moves' heavy tails) leaves the moving
+    # readings out and says so, naming motion and --static; a plain fit measures the motion itself
     r = run_trical("calibrate", MPU_BUNDLED, "--sensor", "accel")
+    assert r.returncode == 0
+    assert "warning: outliers: the robust fit gave" in r.stderr and "taken in motion" in r.stderr
+    assert "--static" in r.stderr
+    r = run_trical("calibrate", MPU_BUNDLED, "--sensor", "accel", "--no-robust")
     assert r.returncode == 0
     assert "warning: motion: the accelerometer moved while recording" in r.stderr and "--static" in r.stderr
     # a log of still poses: no warning

@@ -32,11 +32,12 @@ def fresh_error(cal, T, h, sigma):
 
 
 def test_memory_is_bounded_and_the_default_is_the_firmware_s():
-    """The default keeps what a firmware's 4 KiB holds in float (256 readings), in double here."""
+    """The default keeps what a firmware's 4 KiB holds in float (238 readings: 512 bytes of state, then
+    12 bytes a reading, its cell and its 16-bit key), in double here."""
     sc = trical.StreamCalibrator("mag")
-    assert sc.capacity == trical.StreamCalibrator.DEFAULT_CAPACITY == 256
-    assert sc.memory_bytes == _trical.stream_bytes(256)
-    assert _trical.STREAM_DEFAULT_BYTES == 4096 and 12 * 256 < 4096
+    assert sc.capacity == trical.StreamCalibrator.DEFAULT_CAPACITY == 238
+    assert sc.memory_bytes == _trical.stream_bytes(238)
+    assert _trical.STREAM_DEFAULT_BYTES == 4096 and 512 + 15 * 238 <= 4096 < 512 + 15 * 239
     for bad in (True, 2.5, "300", 2 ** 64, 19):
         with pytest.raises(ValueError):
             trical.StreamCalibrator("mag", capacity=bad)

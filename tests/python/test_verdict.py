@@ -285,9 +285,15 @@ def test_outliers_are_flagged_and_clean_data_are_not():
     bad[idx] += 0.5 * rng.standard_normal((60, 3))
     cal = trical.calibrate(bad, sensor="mag", force=True)
     assert "outliers" in codes(cal) and cal.verdict != "good"
+    # by default the heavy tails brought the robust fit: the moved readings have weight 0, said so (not
+    # all 60: a reading moved along the sphere's surface changes |reading| little and keeps its weight)
+    assert cal.robust and 40 <= cal.rejected <= 65
     message = [r.message for r in cal.reasons if r.code == "outliers"][0]
-    assert "--robust" in message  # the remedy, where the method has it
-    quartic = trical.calibrate(bad, sensor="mag", method="quartic", force=True)
+    assert "gave" in message and "weight 0" in message and "--robust" not in message
+    plain = trical.calibrate(bad, sensor="mag", force=True, robust=False)
+    message = [r.message for r in plain.reasons if r.code == "outliers"][0]
+    assert "heavy-tailed" in message and "--robust" in message  # the remedy, where the method has it
+    quartic = trical.calibrate(bad, sensor="mag", method="quartic", force=True, robust=False)
     assert all("--robust" not in r.message for r in quartic.reasons)
 
 
@@ -298,11 +304,14 @@ def test_clipping_at_int16_rails():
     fine = np.round(y * 30000)
     assert "clipping" not in codes(trical.calibrate(fine, sensor="accel"))
     clipped = np.clip(np.round(y * 34000), -32768, 32767)  # a few % beyond the rails
-    cal = trical.calibrate(clipped, sensor="accel", force=True)
+    cal = trical.calibrate(clipped, sensor="accel", force=True, robust=False)
     assert "clipping" in codes(cal) and cal.clipped > 0 and cal.verdict != "good"
     assert "--robust" in [r.message for r in cal.reasons if r.code == "clipping"][0]
-    robust = trical.calibrate(clipped, sensor="accel", robust=True, force=True)
-    assert all("--robust" not in r.message for r in robust.reasons)
+    for robust in (True, None):  # forced, and by default (the rails ask for it)
+        kw = {} if robust is None else {"robust": robust}
+        cal = trical.calibrate(clipped, sensor="accel", force=True, **kw)
+        assert cal.robust and "clipping" in codes(cal) and cal.verdict != "good"
+        assert all("--robust" not in r.message for r in cal.reasons)
 
 
 @pytest.mark.parametrize("counts", [30, 100, 300])

@@ -1,0 +1,246 @@
+/**
+ * @file consistency.c
+ * @brief Does one calibration explain the whole log (DESIGN.md, reason `inconsistent`), and how
+ *        correlated in time its residuals are (the standard errors' effective number of readings).
+ *
+ * A log of one sensor state is explained by one calibration everywhere in it. A hard-iron step (a
+ * motor switched on), an offset drifting with temperature, a gain step, a ferrous object near the
+ * sensor for a while, or two boards' logs in one file are not: each part of the log wants a
+ * calibration of its own. The readings, in time order, are cut into S equal parts (settings
+ * consistency_parts, fewer when a part would hold fewer than TRICAL_CONSISTENCY_PER_PART readings a
+ * parameter of the correction). With the final calibration in the symmetric gauge,
+ * u_k = H z_k - v (= M (y_k - b) of the symmetric form) and r_k = |u_k| - 1. A part's own calibration
+ * differs from the whole log's by a small correction of the calibrated output,
+ *
+ *     u' = (I + diag(d)) u - c,      x = [d, c]    (d: a gain per calibrated axis; c: an offset, in
+ *                                                   units of the field; the offset model: one gain),
+ *
+ * the changes a sensor's state makes. To first order r' = r + a_k . x with
+ * a_k = [n_1 u_1, n_2 u_2, n_3 u_3, -n] (n = u / |u|). The whole log's own least-squares correction
+ * x_0 = -(A + lambda I)^-1 g (A = sum a a^T, g = sum a r) is 0 where the solver converged; a part's
+ * is x_0 + d_s, d_s = -(A_s + lambda_s I)^-1 g_s with the part's sums about x_0 (residuals
+ * r + a . x_0), and it lowers the part's sum of squared residuals by Q_s = -g_s^T d_s (a solver
+ * that stopped short of the minimum does not make every part disagree). The ridge
+ * lambda_s = TRICAL_CONSISTENCY_RIDGE n_s leaves out what a part does not determine: where its
+ * readings all point one way (a device at rest), a gain and an offset along that way trade against
+ * each other through the readings' noise, and an unridged fit would explain that noise.
+ *
+ * Under one sensor state with white noise of variance sigma^2, Q_s / sigma^2 is about chi^2 with m
+ * degrees of freedom (m the correction's parameters; fewer where the ridge shrinks); noise correlated
+ * in time (lag-1 autocorrelation rho) inflates it by f = (1 + rho) / (1 - rho). A part disagrees when
+ * Q_s / (sigma^2 f) exceeds the chi^2_m quantile at 1 - 1e-3 / S (Bonferroni over the parts), with
+ * sigma^2 = (SSR - sum Q_s) / (n - S m) and rho measured on the residuals after each part's own
+ * correction (so that the disagreement itself does not count as correlated noise; an estimate below
+ * twice white noise's 1 / sqrt(n) is taken as 0). Its size is sqrt(max(0, Q_s - m sigma^2 f) / n_s):
+ * how much better (RMS of |calibrated| / field - 1) the part's own calibration fits it than the whole
+ * log's, less what noise alone gives.
+ *
+ * Readings that repeat the reading before exactly (a logger faster than its sensor) count once, and
+ * readings of zero robust weight (weights.c) not at all. Three passes over the readings: the count
+ * and the log's sums, the parts' sums, the residuals after the parts' corrections. No memory per
+ * reading; the parts' corrections (S x 6 reals) are on the stack.
+ */
+#include "trical_internal.h"
+
+#include <string.h>
+
+#define CONSISTENCY_M 6 /* gains and offsets (the offset model: 4) */
+#define CONSISTENCY_TRI (CONSISTENCY_M * (CONSISTENCY_M + 1) / 2)
+
+/* chi^2 quantiles at 1 - 1e-3 / S, S = 1 .. 8, for 4 and 6 degrees of freedom (scipy.stats.chi2.isf). */
+static const trical_real chi2_4[TRICAL_CONSISTENCY_MAX_PARTS] = {
+    (trical_real)18.467, (trical_real)19.997, (trical_real)20.888, (trical_real)21.517,
+    (trical_real)22.005, (trical_real)22.402, (trical_real)22.738, (trical_real)23.028};
+static const trical_real chi2_6[TRICAL_CONSISTENCY_MAX_PARTS] = {
+    (trical_real)22.458, (trical_real)24.103, (trical_real)25.056, (trical_real)25.730,
+    (trical_real)26.250, (trical_real)26.674, (trical_real)27.031, (trical_real)27.341};
+
+/* Reading k's residual r = |H z - v| - 1, its derivatives a (m of them) for the correction x and, when
+ * dir is not NULL, its calibrated direction u / |u|. Returns its weight (the robust weight: valid^2),
+ * 0 for a reading of zero weight (r, a and dir set all the same), and -1 for one that says nothing
+ * (an exact repeat of the reading before, or u = 0). Only readings of nonzero weight count. */
+static trical_real consistency_reading(const trical_problem *p, const trical_estimate *e, int m, size_t k,
+                                       trical_real *r, trical_real a[CONSISTENCY_M], trical_real dir[3]) {
+    if (trical_problem_repeat(p, k)) return -1;
+    trical_real z[3], u[3];
+    trical_problem_scaled(p, k, z);
+    const trical_real root = TRICAL_WEIGHTED(p) ? trical_weights_reading(p, p->samples + 3 * k, z) : 1;
+    trical_mat3_vec(e->H, z, u);
+    for (int i = 0; i < 3; i++) u[i] -= e->v[i];
+    const trical_real norm = TRICAL_SQRT(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    if (!(norm > 0)) return -1;
+    *r = norm - 1;
+    const trical_real inv = 1 / norm;
+    if (m == CONSISTENCY_M) {
+        for (int i = 0; i < 3; i++) a[i] = u[i] * u[i] * inv; /* n_i u_i */
+    } else {
+        a[0] = norm; /* one gain: n . u */
+    }
+    for (int i = 0; i < 3; i++) a[m - 3 + i] = -u[i] * inv;
+    if (dir)
+        for (int i = 0; i < 3; i++) dir[i] = u[i] * inv;
+    return root * root;
+}
+
+/* The least-squares correction x = -(A + lambda I)^-1 g of readings whose sums are A (packed, destroyed)
+ * and g, lambda = TRICAL_CONSISTENCY_RIDGE times their weight: 0 where A is singular. */
+static void correction(trical_real A[CONSISTENCY_TRI], const trical_real g[CONSISTENCY_M], int m, trical_real weight,
+                       trical_real x[CONSISTENCY_M]) {
+    const trical_real lambda = (trical_real)TRICAL_CONSISTENCY_RIDGE * weight;
+    for (int i = 0; i < m; i++) A[trical_tri(m, i, i)] += lambda;
+    if (trical_cholesky_solve(A, m, g, x) != TRICAL_OK) memset(x, 0, CONSISTENCY_M * sizeof *x);
+    for (int i = 0; i < m; i++) x[i] = -x[i];
+}
+
+/* The part (0 .. parts - 1) of the j-th (0-based) of count readings that count. */
+static int part_of(size_t j, size_t count, int parts) { return (int)(j * (size_t)parts / count); }
+
+trical_real trical_parts_residual(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
+                                  size_t k, size_t *j, trical_real *residual, trical_real direction[3]) {
+    trical_real a[CONSISTENCY_M], res;
+    const trical_real w = consistency_reading(p, e, parts->m, k, &res, a, direction);
+    if (w < 0) return w;
+    /* a reading of zero weight: in the part of the next one that counts */
+    const size_t j_part = *j < parts->count ? *j : parts->count - 1;
+    const trical_real *x = parts->x[part_of(j_part, parts->count, parts->parts)];
+    for (int i = 0; i < parts->m; i++) res += a[i] * x[i];
+    *residual = res;
+    if (w > 0) ++*j;
+    return w;
+}
+
+void trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
+                                trical_result *r, trical_parts *out) {
+    const int m = p->model == TRICAL_MODEL_OFFSET ? 4 : CONSISTENCY_M;
+    trical_real a[CONSISTENCY_M], res;
+    out->parts = 1; /* until the parts' corrections are known: none */
+    out->m = m;
+    out->count = 1;
+    memset(out->x, 0, sizeof out->x);
+    r->consistency = 0;
+    r->consistency_part = 0;
+    r->consistency_parts = 0;
+    memset(r->consistency_offset, 0, sizeof r->consistency_offset);
+    memset(r->consistency_gain, 0, sizeof r->consistency_gain);
+    r->autocorrelation = 0;
+
+    /* Pass 1: the readings that count, and the whole log's own correction x_0 (zero where the fit
+     * converged; where it did not, the parts are judged against the log's best fit, not against a
+     * point the solver merely stopped at). */
+    size_t count = 0;
+    trical_real A[CONSISTENCY_TRI], g[CONSISTENCY_M], wsum = 0, x0[CONSISTENCY_M];
+    memset(A, 0, sizeof A);
+    memset(g, 0, sizeof g);
+    for (size_t k = 0; k < p->n; k++) {
+        const trical_real w = consistency_reading(p, e, m, k, &res, a, NULL);
+        if (!(w > 0)) continue;
+        count++;
+        wsum += w;
+        for (int i = 0, t = 0; i < m; i++) {
+            g[i] += w * a[i] * res;
+            for (int c = i; c < m; c++, t++) A[t] += w * a[i] * a[c];
+        }
+    }
+    r->unique_samples = count;
+    out->count = count > 0 ? count : 1;
+    if (count < 3) return;
+    correction(A, g, m, wsum, x0);
+    int parts = s->consistency_parts;
+    const size_t per_part = (size_t)TRICAL_CONSISTENCY_PER_PART * (size_t)m;
+    if ((size_t)parts > count / per_part) parts = (int)(count / per_part);
+    const int checked = parts >= 2;
+    if (!checked) parts = 1; /* the autocorrelation alone, about the log's own correction */
+
+    /* Pass 2: each part's sums about x_0, and at its end its own correction x_s = x_0 + d_s. */
+    trical_real (*x)[CONSISTENCY_M] = out->x, Q[TRICAL_CONSISTENCY_MAX_PARTS];
+    size_t part_n[TRICAL_CONSISTENCY_MAX_PARTS];
+    trical_real ssr = 0, Qsum = 0;
+    memcpy(x[0], x0, sizeof x0);
+    {
+        size_t j = 0, in_part = 0;
+        int part = 0;
+        memset(A, 0, sizeof A);
+        memset(g, 0, sizeof g);
+        wsum = 0;
+        for (size_t k = 0; k < p->n && checked; k++) {
+            const trical_real w = consistency_reading(p, e, m, k, &res, a, NULL);
+            if (!(w > 0)) continue;
+            for (int i = 0; i < m; i++) res += a[i] * x0[i]; /* after the log's own correction */
+            ssr += w * res * res;
+            for (int i = 0, t = 0; i < m; i++) {
+                g[i] += w * a[i] * res;
+                for (int c = i; c < m; c++, t++) A[t] += w * a[i] * a[c];
+            }
+            wsum += w;
+            in_part++;
+            if (++j < count && part_of(j, count, parts) == part) continue;
+            /* The part ends: d_s = -(A + lambda I)^-1 g, Q_s = -g^T d_s. */
+            trical_real d[CONSISTENCY_M];
+            correction(A, g, m, wsum, d);
+            Q[part] = 0;
+            for (int i = 0; i < m; i++) {
+                Q[part] -= g[i] * d[i];
+                x[part][i] = x0[i] + d[i];
+            }
+            part_n[part] = in_part;
+            Qsum += Q[part];
+            memset(A, 0, sizeof A);
+            memset(g, 0, sizeof g);
+            wsum = 0;
+            in_part = 0;
+            part++;
+        }
+    }
+    out->parts = parts;
+
+    /* Pass 3: the lag-1 autocorrelation of the residuals after the parts' own corrections. */
+    trical_real lag = 0, sq = 0, prev = 0;
+    size_t j = 0;
+    for (size_t k = 0; k < p->n; k++) {
+        trical_real resid;
+        if (!(trical_parts_residual(p, e, out, k, &j, &resid, NULL) > 0)) continue;
+        if (j > 1) lag += resid * prev;
+        sq += resid * resid;
+        prev = resid;
+    }
+    /* White noise gives rho about 0 +- 1 / sqrt(count): an estimate below twice that is taken as 0
+     * (a few dozen readings in random order would otherwise widen their errors by chance). */
+    trical_real rho = sq > 0 ? lag / sq : 0;
+    rho = rho > 2 / TRICAL_SQRT((trical_real)count) ? rho : 0;
+    rho = rho < (trical_real)TRICAL_CONSISTENCY_RHO_MAX ? rho : (trical_real)TRICAL_CONSISTENCY_RHO_MAX;
+    r->autocorrelation = rho;
+    if (!checked) return;
+    r->consistency_parts = parts;
+
+    const trical_real inflation = (1 + rho) / (1 - rho);
+    const size_t dof = count > (size_t)(parts * m) ? count - (size_t)(parts * m) : 1;
+    /* Residuals below sqrt(eps) are rounding (weights.c's floor): noise-free readings agree. */
+    trical_real sigma2 = (ssr - Qsum > 0 ? ssr - Qsum : 0) / (trical_real)dof;
+    sigma2 = sigma2 > TRICAL_EPS ? sigma2 : TRICAL_EPS;
+    const trical_real critical = (m == CONSISTENCY_M ? chi2_6 : chi2_4)[parts - 1];
+    trical_real worst = 0;
+    int worst_part = -1;
+    for (int part = 0; part < parts; part++) {
+        const trical_real noise = sigma2 * inflation;
+        if (!(Q[part] > critical * noise)) continue; /* within what noise gives */
+        const trical_real excess = Q[part] - (trical_real)m * noise;
+        const trical_real size = TRICAL_SQRT((excess > 0 ? excess : 0) / (trical_real)part_n[part]);
+        if (size > worst) {
+            worst = size;
+            worst_part = part;
+        }
+    }
+    if (worst_part < 0) return;
+    r->consistency = worst;
+    r->consistency_part = worst_part;
+    /* The part's own offset against the log's, in input units (u' = u - c moves b by s H^-1 c), and
+     * its gains 1 + d against the log's. */
+    trical_real d[CONSISTENCY_M];
+    for (int i = 0; i < m; i++) d[i] = x[worst_part][i] - x0[i];
+    trical_real Hinv[3][3], c[3] = {d[m - 3], d[m - 2], d[m - 1]};
+    if (trical_mat3_inverse(e->H, Hinv) == TRICAL_OK) {
+        trical_mat3_vec(Hinv, c, r->consistency_offset);
+        for (int i = 0; i < 3; i++) r->consistency_offset[i] *= p->scale;
+    }
+    for (int i = 0; i < 3; i++) r->consistency_gain[i] = m == CONSISTENCY_M ? d[i] : d[0];
+}
