@@ -295,6 +295,10 @@ typedef struct {
     trical_real center[3];          /**< rough offset removed before scaling, input units */
     size_t samples;                 /**< N */
     trical_real magnitude_rms_before; /**< RMS of |y| / mean|y| - 1 (dimensionless) */
+    int before_comparable;            /**< 1 when magnitude_rms_before says how wrong the raw readings are (their
+                                           offset at most twice the field); 0 for a raw ADC's offset many times
+                                           the field, whose |y| hardly varies however the sensor turns (the
+                                           verdict then does not compare after with before) */
     trical_real magnitude_rms_after;  /**< RMS of |M (y - b)| - 1 (dimensionless; robust: over the readings kept) */
     trical_real condition_number;     /**< sigma_max(M) / sigma_min(M) */
     trical_real singular_ratio;       /**< sigma_min(H) at the solution over sigma_min(H) at the start */

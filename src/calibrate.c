@@ -317,16 +317,18 @@ static trical_status calibrate_model(trical_problem *p, const trical_settings *s
     }
     /* Robust auto: where the plain fit shows outliers, a collapse or rails, or was refused or failed.
      * The robust fit is kept where its outcome is better, or as good where the plain fit showed what
-     * the readings it leaves out cause and it left some out (a refusal both share is the plain fit's:
-     * its reasons are about every reading; a robust fit that rejected nothing is the plain one, its
-     * rounds spent). */
-    const int evidence = (r->reasons & ROBUST_EVIDENCE) != 0;
+     * the readings it leaves out cause and it changed that: it left some out, or it did not collapse
+     * where the plain fit did (its trimmed start avoided the degenerate minimum). A refusal both share
+     * is otherwise the plain fit's (its reasons are about every reading), and a robust fit that
+     * rejected nothing is the plain one, its rounds spent. */
+    const int evidence = (r->reasons & ROBUST_EVIDENCE) != 0, collapsed = (r->reasons & TRICAL_REASON_COLLAPSED) != 0;
     if (s->robust == TRICAL_ROBUST_AUTO && robust_capable(s->method) && (evidence || outcome(st, r) >= 2)) {
         const int before = outcome(st, r);
         st = fit_model(p, s, 1, from_fit, full_rms, workspace, workspace_bytes, trace, r);
         if (st == TRICAL_ERROR_CANCELLED) return st;
         const int after = outcome(st, r);
-        if (after > before || (after == before && (!evidence || r->rejected == 0)))
+        const int changed = r->rejected > 0 || (collapsed && !(r->reasons & TRICAL_REASON_COLLAPSED));
+        if (after > before || (after == before && !(evidence && changed)))
             st = fit_model(p, s, 0, from_fit, full_rms, workspace, workspace_bytes, trace, r);
     }
     return st;

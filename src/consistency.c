@@ -29,9 +29,10 @@
  * degrees of freedom (m the correction's parameters; fewer where the ridge shrinks); noise correlated
  * in time (lag-1 autocorrelation rho) inflates it by f = (1 + rho) / (1 - rho). A part disagrees when
  * Q_s / (sigma^2 f) exceeds the chi^2_m quantile at 1 - 1e-3 / S (Bonferroni over the parts), with
- * sigma^2 = (SSR - sum Q_s) / (n - S m) and rho measured on the residuals after each part's own
- * correction (so that the disagreement itself does not count as correlated noise; an estimate below
- * twice white noise's 1 / sqrt(n) is taken as 0). Its size is sqrt(max(0, Q_s - m sigma^2 f) / n_s):
+ * sigma^2 and rho those of the median part, measured on its residuals after its own correction (so
+ * that the disagreement itself does not count as correlated noise, and a part that holds a change of
+ * state, which no correction fits, does not pass its misfit off as noise; an estimate of rho below
+ * 2.5 times white noise's 1 / sqrt(n) is taken as 0). Its size is sqrt(max(0, Q_s - m sigma^2 f) / n_s):
  * how much better (RMS of |calibrated| / field - 1) the part's own calibration fits it than the whole
  * log's, less what noise alone gives.
  *
@@ -90,6 +91,17 @@ static void correction(trical_real A[CONSISTENCY_TRI], const trical_real g[CONSI
     for (int i = 0; i < m; i++) A[trical_tri(m, i, i)] += lambda;
     if (trical_cholesky_solve(A, m, g, x) != TRICAL_OK) memset(x, 0, CONSISTENCY_M * sizeof *x);
     for (int i = 0; i < m; i++) x[i] = -x[i];
+}
+
+/* The median of n values (n <= TRICAL_CONSISTENCY_MAX_PARTS; x is reordered). */
+static trical_real median(trical_real *x, int n) {
+    for (int i = 1; i < n; i++)
+        for (int k = i; k > 0 && x[k - 1] > x[k]; k--) {
+            const trical_real t = x[k];
+            x[k] = x[k - 1];
+            x[k - 1] = t;
+        }
+    return n % 2 ? x[n / 2] : (x[n / 2 - 1] + x[n / 2]) / 2;
 }
 
 /* The part (0 .. parts - 1) of the j-th (0-based) of count readings that count. */
@@ -153,12 +165,13 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
 
     /* Pass 2: each part's sums about x_0, and at its end its own correction x_s = x_0 + d_s. */
     trical_real (*x)[CONSISTENCY_M] = out->x, Q[TRICAL_CONSISTENCY_MAX_PARTS];
+    trical_real noise[TRICAL_CONSISTENCY_MAX_PARTS]; /* each part's residual variance after its correction */
     size_t part_n[TRICAL_CONSISTENCY_MAX_PARTS];
-    trical_real ssr = 0, Qsum = 0;
     memcpy(x[0], x0, sizeof x0);
     {
         size_t j = 0, in_part = 0;
         int part = 0;
+        trical_real ssr = 0;
         memset(A, 0, sizeof A);
         memset(g, 0, sizeof g);
         wsum = 0;
@@ -183,47 +196,53 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
                 x[part][i] = x0[i] + d[i];
             }
             part_n[part] = in_part;
-            Qsum += Q[part];
+            noise[part] = (ssr - Q[part] > 0 ? ssr - Q[part] : 0) /
+                          (trical_real)(in_part > (size_t)m ? in_part - (size_t)m : 1);
             memset(A, 0, sizeof A);
             memset(g, 0, sizeof g);
-            wsum = 0;
+            wsum = ssr = 0;
             in_part = 0;
             part++;
         }
     }
     out->parts = parts;
 
-    /* Pass 3: the lag-1 autocorrelation of the residuals after the parts' own corrections. */
-    trical_real lag = 0, sq = 0, prev = 0;
+    /* Pass 3: each part's lag-1 autocorrelation of the residuals after its own correction. */
+    trical_real lag[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, sq[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, prev = 0;
     size_t j = 0;
     for (size_t k = 0; k < p->n; k++) {
         trical_real resid;
+        const size_t before = j;
         if (!(trical_parts_residual(p, e, out, k, &j, &resid, NULL) > 0)) continue;
-        if (j > 1) lag += resid * prev;
-        sq += resid * resid;
+        const int part = part_of(before, count, parts);
+        if (before > 0 && part_of(before - 1, count, parts) == part) lag[part] += resid * prev;
+        sq[part] += resid * resid;
         prev = resid;
     }
-    /* White noise gives rho about 0 +- 1 / sqrt(count): an estimate below twice that is taken as 0
-     * (a few dozen readings in random order would otherwise widen their errors by chance). */
-    trical_real rho = sq > 0 ? lag / sq : 0;
-    rho = rho > 2 / TRICAL_SQRT((trical_real)count) ? rho : 0;
+    /* The noise is the median part's (a part that holds a change of state, and so still misfits
+     * after its correction, would otherwise pass its misfit off as correlated noise and hide every
+     * disagreement). White noise gives rho about 0 +- 1 / sqrt(count): an estimate below 2.5 times
+     * that is taken as 0 (a few dozen readings in random order would otherwise widen their errors
+     * by chance). */
+    for (int part = 0; part < parts; part++) lag[part] = sq[part] > 0 ? lag[part] / sq[part] : 0;
+    trical_real rho = median(lag, parts);
+    rho = rho > (trical_real)2.5 / TRICAL_SQRT((trical_real)count) ? rho : 0;
     rho = rho < (trical_real)TRICAL_CONSISTENCY_RHO_MAX ? rho : (trical_real)TRICAL_CONSISTENCY_RHO_MAX;
     r->autocorrelation = rho;
     if (!checked) return;
     r->consistency_parts = parts;
 
     const trical_real inflation = (1 + rho) / (1 - rho);
-    const size_t dof = count > (size_t)(parts * m) ? count - (size_t)(parts * m) : 1;
     /* Residuals below sqrt(eps) are rounding (weights.c's floor): noise-free readings agree. */
-    trical_real sigma2 = (ssr - Qsum > 0 ? ssr - Qsum : 0) / (trical_real)dof;
+    trical_real sigma2 = median(noise, parts);
     sigma2 = sigma2 > TRICAL_EPS ? sigma2 : TRICAL_EPS;
     const trical_real critical = (m == CONSISTENCY_M ? chi2_6 : chi2_4)[parts - 1];
     trical_real worst = 0;
     int worst_part = -1;
     for (int part = 0; part < parts; part++) {
-        const trical_real noise = sigma2 * inflation;
-        if (!(Q[part] > critical * noise)) continue; /* within what noise gives */
-        const trical_real excess = Q[part] - (trical_real)m * noise;
+        const trical_real floor = sigma2 * inflation;
+        if (!(Q[part] > critical * floor)) continue; /* within what noise gives */
+        const trical_real excess = Q[part] - (trical_real)m * floor;
         const trical_real size = TRICAL_SQRT((excess > 0 ? excess : 0) / (trical_real)part_n[part]);
         if (size > worst) {
             worst = size;

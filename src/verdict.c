@@ -50,6 +50,9 @@ int trical_collapsed(const trical_settings *s, const trical_result *r) {
 void trical_verdict_judge(const trical_settings *s, const trical_problem *p, const trical_real M[3][3],
                           const trical_real b[3], trical_result *r) {
     r->reasons = r->refusing = 0;
+    const trical_real offset = TRICAL_SQRT(r->offset[0] * r->offset[0] + r->offset[1] * r->offset[1] +
+                                           r->offset[2] * r->offset[2]);
+    r->before_comparable = offset <= TRICAL_RAW_OFFSET_LIMIT * r->field_magnitude;
     if (r->direction_spread < s->min_spread || r->coverage_gap_deg > s->coverage_refuse_deg)
         add(r, TRICAL_REASON_COVERAGE, 1);
     else if (r->coverage_gap_deg > s->coverage_gap_deg)
@@ -91,11 +94,9 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
         add(r, TRICAL_REASON_UNDETERMINED, 0); /* fewer than 2 readings a parameter: the fit cannot be
                                                   checked against the noise (residual variance from < p dof) */
     }
-    const trical_real offset = TRICAL_SQRT(r->offset[0] * r->offset[0] + r->offset[1] * r->offset[1] +
-                                           r->offset[2] * r->offset[2]);
     const trical_real coarse = TRICAL_QUANTIZATION_ALLOWANCE * r->quantization;
     const trical_real residual_limit = s->max_residual > coarse ? s->max_residual : coarse;
-    if ((r->magnitude_rms_after > r->magnitude_rms_before && offset <= TRICAL_RAW_OFFSET_LIMIT * r->field_magnitude) ||
+    if ((r->magnitude_rms_after > r->magnitude_rms_before && r->before_comparable) ||
         !(r->magnitude_rms_after <= residual_limit))
         add(r, TRICAL_REASON_WORSE_THAN_RAW, 1);
     if (!r->converged) add(r, TRICAL_REASON_NOT_CONVERGED, 0);
@@ -105,8 +106,11 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
     /* Heavy tails among the readings judged, or readings the robust fit gave weight 0. */
     if (r->residual_kurtosis > s->outlier_kurtosis || r->rejected > 0) add(r, TRICAL_REASON_OUTLIERS, 0);
     if (r->clipped > 0 || r->clipping_bias > s->clipping_bias) add(r, TRICAL_REASON_CLIPPING, 0);
-    if (r->motion > s->motion_threshold && r->motion_rms > s->motion_min) add(r, TRICAL_REASON_MOTION, 0);
-    if (r->consistency > s->consistency_flag)
+    /* An accelerometer that moved reads differently at one direction from one moment to the next, and
+     * so from one part of the log to another: motion is then the cause, and inconsistent is not said. */
+    if (r->motion > s->motion_threshold && r->motion_rms > s->motion_min)
+        add(r, TRICAL_REASON_MOTION, 0);
+    else if (r->consistency > s->consistency_flag)
         add(r, TRICAL_REASON_INCONSISTENT, r->consistency > s->consistency_refuse);
     r->verdict = r->refusing ? TRICAL_VERDICT_REFUSED : r->reasons ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD;
 }

@@ -345,6 +345,7 @@ static PyObject *result_to_dict(const trical_result *r, trical_status status, co
         put(d, "center", tuple_of_reals(r->center, 3)) < 0 ||
         put(d, "samples", PyLong_FromSize_t(r->samples)) < 0 ||
         put(d, "magnitude_rms_before", PyFloat_FromDouble((double)r->magnitude_rms_before)) < 0 ||
+        put(d, "before_comparable", PyBool_FromLong(r->before_comparable)) < 0 ||
         put(d, "magnitude_rms_after", PyFloat_FromDouble((double)r->magnitude_rms_after)) < 0 ||
         put(d, "condition_number", PyFloat_FromDouble((double)r->condition_number)) < 0 ||
         put(d, "singular_ratio", PyFloat_FromDouble((double)r->singular_ratio)) < 0 ||

@@ -524,6 +524,7 @@ def _result(r: Dict[str, Any], sensor: str, canonical: str, field: float, input_
         "rejected": int(r["rejected"]),
         "robust": bool(r["robust"]),
         "consistency": _consistency(r),
+        "before_comparable": bool(r["before_comparable"]),
         "robust_cut": float(r["robust_cut"]),
         "rail_value": tuple(float(x) for x in r["rail_value"]),
         "clipped": int(r["clipped"]),
@@ -635,6 +636,10 @@ class Calibration:
         Readings given zero weight (0: all were used); readings at an axis' extreme value.
     robust : bool
         True when the robust fit was used (robust=True, or the default and the evidence asked for it).
+    before_comparable : bool or None
+        True when metrics.magnitude_rms_before says how wrong the raw readings were (their offset at
+        most twice the field); False for a raw ADC whose offset is many times the field (|raw| then
+        hardly varies as the sensor turns: the verdict does not compare after with before).
     consistency : mapping or None
         What the time-consistency test found (parts, part, first_reading, last_reading,
         disagreement, offset, gain); None when it did not run (too few readings, or no time order).
@@ -676,6 +681,7 @@ class Calibration:
     clipped: int = 0
     robust: bool = False
     consistency: Optional[Mapping[str, Any]] = None
+    before_comparable: Optional[bool] = None
     robust_cut: float = 0.0
     rail_value: Optional[Tuple[float, ...]] = None
 
@@ -760,9 +766,13 @@ class Calibration:
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
             set_(self, name, int(v))
-        if not isinstance(self.robust, (bool, np.bool_)):
-            raise ValueError(f"robust must be true or false, got {self.robust!r}")
-        set_(self, "robust", bool(self.robust))
+        for name in ("robust", "before_comparable"):
+            v = getattr(self, name)
+            if v is None and name == "before_comparable":
+                continue
+            if not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"{name} must be true or false, got {v!r}")
+            set_(self, name, bool(v))
         if self.consistency is not None:
             if not isinstance(self.consistency, Mapping):
                 raise ValueError(f"consistency must be a mapping or None, got {self.consistency!r}")

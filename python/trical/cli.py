@@ -287,6 +287,40 @@ def _with_se(values: np.ndarray, se: Optional[np.ndarray], indent: str) -> List[
     return [indent + "  ".join(t.rjust(width) for t in row) for row in texts]
 
 
+def _fit_lines(cal: Calibration) -> List[str]:
+    """What the whole-log judgment measured (C: consistency.c, motion.c, weights.c), as summary lines:
+    the robust fit's rejections, the parts of the log compared in time order, the accelerometer's
+    motion."""
+    m = cal.metrics
+    lines = []
+    n = int(m.get("samples") or 0)
+    unique = m.get("unique_samples")
+    repeats = n - cal.rejected - int(unique) if unique is not None else 0
+    if repeats > 0.01 * n:  # a few are chance (a coarse sensor at rest)
+        lines.append(f"  repeats: {repeats} readings repeat the one before exactly and count once (a logger "
+                     "faster than its sensor)")
+    if cal.robust:
+        lines.append(f"  robust: {cal.rejected} readings ({100 * cal.rejected / max(n, 1):.2g} %) given weight 0; "
+                     "the calibration is the others'")
+    cons = cal.consistency
+    rho = float(m.get("autocorrelation", 0.0))
+    corr = (f"; residuals correlated in time (lag 1: {rho:.2f}), the standard errors widened "
+            f"{np.sqrt((1 + rho) / (1 - rho)):.2g}x" if rho > 0 else "")
+    if cons is None:
+        lines.append("  time:   the parts of the log were not compared (too few readings, or no time order)" + corr)
+    elif cons["disagreement"] == 0:
+        lines.append(f"  time:   {cons['parts']} parts of the log in time order agree within their noise" + corr)
+    else:
+        lines.append(f"  time:   readings {cons['first_reading'] + 1}-{cons['last_reading'] + 1} fit a calibration of "
+                     f"their own {100 * cons['disagreement']:.2g} % of the field better (of {cons['parts']} parts)"
+                     + corr)
+    if cal.sensor == "accel" and float(m.get("noise", 0.0)) > 0:
+        lines.append(f"  motion: |calibrated| varies {100 * float(m['motion_rms']):.2g} % of the field beyond its "
+                     f"{100 * float(m['noise']):.2g} % noise among readings of one direction "
+                     f"({float(m['motion']):.3g}x the noise)")
+    return lines
+
+
 def format_summary(cal: Calibration, samples: Optional[Samples] = None) -> str:
     """The human summary that ``trical calibrate`` prints: the verdict and its reasons first,
     then M and b with one standard error, the fitted field, coverage, errors, the solver."""
@@ -334,9 +368,13 @@ def format_summary(cal: Calibration, samples: Optional[Samples] = None) -> str:
         missing = cov["missing"] or "every cell holds a reading"
         lines.append(f"  coverage: {100 * cov['fraction']:.0f} % of {cov['cells']} equal-area cells of the sphere; "
                      f"{missing}")
+    lines += _fit_lines(cal)
     before = 100.0 * float(m.get("magnitude_rms_before", float("nan")))
     after = 100.0 * float(m.get("magnitude_rms_after", float("nan")))
-    if after > 0 and before / after >= 1.05:
+    if cal.before_comparable is False:
+        ratio = (" (before is not comparable: the offset is many times the field, so |raw| hardly varies as "
+                 "the sensor turns; the verdict does not compare them)")
+    elif after > 0 and before / after >= 1.05:
         ratio = f", {before / after:.3g}x smaller"
     elif after > 0 and before / after > 0.95:
         ratio = ", about the same"

@@ -42,7 +42,7 @@ def to_dict(cal: "Calibration") -> Dict[str, Any]:
     Keys: format, version, sensor, method, canonical, matrix (row-major), offset, field,
     converged, iterations, metrics; and extras whose meaning never changes: input_unit,
     output_unit, model, verdict, reasons, coverage, uncertainty, field_magnitude, rejected,
-    clipped, robust, consistency, stop_reason, solver (initial_estimate, final_cost, prescale_scale,
+    clipped, robust, consistency, before_comparable, stop_reason, solver (initial_estimate, final_cost, prescale_scale,
     prescale_center: the scaling used while solving, not the calibration), settings,
     trical_version (those that are known). Every key is documented in the README.
     Non-finite numbers are written as null.
@@ -87,6 +87,8 @@ def to_dict(cal: "Calibration") -> Dict[str, Any]:
     d["rejected"] = cal.rejected
     d["clipped"] = cal.clipped
     d["robust"] = cal.robust
+    if cal.before_comparable is not None:
+        d["before_comparable"] = cal.before_comparable
     if cal.consistency is not None:
         cons = dict(cal.consistency)
         cons["offset"] = [num(x) for x in cons["offset"]]
@@ -227,6 +229,7 @@ def fields_from_dict(d: Any) -> Dict[str, Any]:
         "rejected": d.get("rejected", 0),
         "clipped": d.get("clipped", 0),
         "robust": d.get("robust", False),
+        "before_comparable": d.get("before_comparable"),
         "consistency": d.get("consistency"),
     }
 

@@ -134,11 +134,13 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
             share = 100 * r["rejected"] / max(r["samples"], 1)
             what = (f"the robust fit gave {r['rejected']} readings ({share:.2g} %) weight 0 and calibrated from the "
                     "others" + (f"; among those, {tails}" if tails else ""))
-            cause = ("readings taken in motion (their acceleration adds to gravity: --static calibrates from the "
-                     "still intervals), a bump, a glitch" if sensor == "accel" else
-                     "iron or a magnet nearby, a current switched on for a while, a glitch")
-            return (f"{what}: some readings are disturbed ({cause}); the calibration holds for the others, and "
-                    "rejected_mask() (Python) marks the ones left out")
+            if sensor == "accel":
+                return (f"{what}: some readings are disturbed (taken in motion, whose acceleration adds to gravity; "
+                        "a bump; a glitch): the calibration holds for the others; --static calibrates from the still "
+                        "intervals, and rejected_mask() (Python) marks the readings left out")
+            return (f"{what}: some readings are disturbed (iron or a magnet nearby, a current switched on for a while, "
+                    "a glitch): the calibration holds for the others; rejected_mask() (Python) marks the readings "
+                    "left out")
         return (f"{tails}: some readings are disturbed (iron or a magnet nearby, a bump during a pose); remove them "
                 "or record again" + _robust_hint(r, "them"))
     if code == "clipping":

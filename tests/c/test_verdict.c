@@ -80,7 +80,9 @@ static void cap_readings(tk_rng *r, const tk_sensor *s, const double axis[3], do
  * length (1 + cos a) / 2, so from a 10-degree cone direction_spread = (1 - cos a) / 2 = 0.008,
  * far below min_spread 0.05, if the calibration keeps them there; and what little the readings
  * span leaves the parameters undetermined: refused, for coverage or undetermined (which of
- * them depends on where the solver ends; measured: both, with collapsed for gn). The near
+ * them depends on where the solver ends; measured: both), or where gn collapses for that alone
+ * (its message names too few orientations; the start's directions about a sphere fitted to the
+ * cone need not point one way). The near
  * miss, a 120-degree cap (three quarters of the sphere), determines the full model: not
  * refused, though the 60-degree hole it leaves may be reported (coverage_gap_deg 70 is the
  * threshold; measured gap 50 degrees, verdict good). */
@@ -102,7 +104,7 @@ static void test_blob(void) {
             cap_readings(&r, &s, axis, 10, 0.01, 600, y);
             TK_CHECK_STATUS(judge(sensor ? "mag, 10-degree cone" : "accel, 10-degree cone", y, 600, &st, &res),
                             TRICAL_ERROR_REFUSED);
-            TK_CHECK(res.refusing & (TRICAL_REASON_COVERAGE | TRICAL_REASON_UNDETERMINED));
+            TK_CHECK(res.refusing & (TRICAL_REASON_COVERAGE | TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED));
             cap_readings(&r, &s, axis, 120, 0.01, 600, y);
             judge(sensor ? "mag, 120-degree cap" : "accel, 120-degree cap", y, 600, &st, &res);
             TK_CHECK_MSG(res.refusing == 0, "120-degree cap refused (0x%x)", res.refusing);
