@@ -146,6 +146,7 @@ static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical
                                                  trical_result *r) {
     p->robust_cut = 0; /* weights off: a larger model tried before may have left its own */
     p->kept = p->n;
+    robust = TRICAL_WITH_ROBUST && robust; /* a constant 0 without it: the weights are not linked */
     r->model = p->model;
     r->robust = robust;
     r->initial_estimate = TRICAL_INIT_IDENTITY;
@@ -236,7 +237,8 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     r->quantization = quantization_rms(p, r->matrix);
     r->clipped = trical_clipping_confirmed(p, r);
     trical_parts parts;
-    trical_consistency_measure(p, e, s, r, &parts); /* also the autocorrelation and the readings that count */
+    const int at_minimum = s->method == TRICAL_METHOD_GN && r->converged && !TRICAL_WEIGHTED(p);
+    trical_consistency_measure(p, e, s, at_minimum, r, &parts); /* also the autocorrelation and the readings that count */
     r->relative_se = r->reading_se = (trical_real)INFINITY;
     if (!report->has_normal) report->normal_cost = trical_gn_normal(p, e, report->normal); /* not from gn */
     if (trical_uncertainty(p, e, p->model, s->canonical, report->normal, report->normal_cost, r->uncertainty_matrix,

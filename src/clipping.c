@@ -124,10 +124,11 @@ size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r
 void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
                             trical_result *r) {
     trical_real sum[6] = {0}, sq[6] = {0}, all_sum = 0, all_sq = 0;
-    size_t count[6] = {0}, all = 0, j = 0;
+    size_t count[6] = {0}, all = 0;
+    trical_parts_cursor at = {0, 0};
     for (size_t k = 0; k < p->n; k++) {
         trical_real res, u[3];
-        if (!(trical_parts_residual(p, e, parts, k, &j, &res, u) > 0)) continue;
+        if (!(trical_parts_residual(p, e, parts, k, &at, &res, u) > 0)) continue;
         all_sum += res;
         all_sq += res * res;
         all++;

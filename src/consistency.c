@@ -60,8 +60,8 @@ static const trical_real chi2_6[TRICAL_CONSISTENCY_MAX_PARTS] = {
  * dir is not NULL, its calibrated direction u / |u|. Returns its weight (the robust weight: valid^2),
  * 0 for a reading of zero weight (r, a and dir set all the same), and -1 for one that says nothing
  * (an exact repeat of the reading before, or u = 0). Only readings of nonzero weight count. */
-static trical_real consistency_reading(const trical_problem *p, const trical_estimate *e, int m, size_t k,
-                                       trical_real *r, trical_real a[CONSISTENCY_M], trical_real dir[3]) {
+TRICAL_PASS_BODY trical_real consistency_reading(const trical_problem *p, const trical_estimate *e, int m, size_t k,
+                                                trical_real *r, trical_real a[CONSISTENCY_M], trical_real dir[3]) {
     if (trical_problem_repeat(p, k)) return -1;
     trical_real z[3], u[3];
     trical_problem_scaled(p, k, z);
@@ -93,6 +93,16 @@ static void correction(trical_real A[CONSISTENCY_TRI], const trical_real g[CONSI
     for (int i = 0; i < m; i++) x[i] = -x[i];
 }
 
+/* A += w a a^T (packed), g += w a r: a reading's part of a least-squares correction's sums. */
+static inline void accumulate(trical_real A[CONSISTENCY_TRI], trical_real g[CONSISTENCY_M], const trical_real a[CONSISTENCY_M],
+                              trical_real w, trical_real r, int m) {
+    for (int i = 0, t = 0; i < m; i++) {
+        const trical_real wa = w * a[i];
+        g[i] += wa * r;
+        for (int c = i; c < m; c++, t++) A[t] += wa * a[c];
+    }
+}
+
 /* The median of n values (n <= TRICAL_CONSISTENCY_MAX_PARTS; x is reordered). */
 static trical_real median(trical_real *x, int n) {
     for (int i = 1; i < n; i++)
@@ -104,30 +114,25 @@ static trical_real median(trical_real *x, int n) {
     return n % 2 ? x[n / 2] : (x[n / 2 - 1] + x[n / 2]) / 2;
 }
 
-/* The part (0 .. parts - 1) of the j-th (0-based) of count readings that count. */
-static int part_of(size_t j, size_t count, int parts) { return (int)(j * (size_t)parts / count); }
-
 trical_real trical_parts_residual(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
-                                  size_t k, size_t *j, trical_real *residual, trical_real direction[3]) {
+                                  size_t k, trical_parts_cursor *at, trical_real *residual, trical_real direction[3]) {
     trical_real a[CONSISTENCY_M], res;
     const trical_real w = consistency_reading(p, e, parts->m, k, &res, a, direction);
     if (w < 0) return w;
-    /* a reading of zero weight: in the part of the next one that counts */
-    const size_t j_part = *j < parts->count ? *j : parts->count - 1;
-    const trical_real *x = parts->x[part_of(j_part, parts->count, parts->parts)];
+    const trical_real *x = parts->x[at->part]; /* a reading of zero weight: the part of the next that counts */
     for (int i = 0; i < parts->m; i++) res += a[i] * x[i];
     *residual = res;
-    if (w > 0) ++*j;
+    if (w > 0 && ++at->counted == parts->end[at->part] && at->part + 1 < parts->parts) at->part++;
     return w;
 }
 
 void trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
-                                trical_result *r, trical_parts *out) {
+                                int at_minimum, trical_result *r, trical_parts *out) {
     const int m = p->model == TRICAL_MODEL_OFFSET ? 4 : CONSISTENCY_M;
     trical_real a[CONSISTENCY_M], res;
     out->parts = 1; /* until the parts' corrections are known: none */
     out->m = m;
-    out->count = 1;
+    out->end[0] = (size_t)-1;
     memset(out->x, 0, sizeof out->x);
     r->consistency = 0;
     r->consistency_part = 0;
@@ -136,32 +141,35 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
     memset(r->consistency_gain, 0, sizeof r->consistency_gain);
     r->autocorrelation = 0;
 
-    /* Pass 1: the readings that count, and the whole log's own correction x_0 (zero where the fit
-     * converged; where it did not, the parts are judged against the log's best fit, not against a
-     * point the solver merely stopped at). */
-    size_t count = 0;
+    /* Pass 1: the readings that count, and the whole log's own correction x_0. At the minimum of
+     * sum r^2 (gn converged, every reading weighing 1) x_0 is 0 and the count is the readings that
+     * are no repeat: no pass. Elsewhere (ml's minimum is another cost's, a descent stopped short of
+     * it, robust weights) the parts are judged against the log's best fit, not against a point the
+     * solver stopped at. */
+    size_t count = p->unique;
     trical_real A[CONSISTENCY_TRI], g[CONSISTENCY_M], wsum = 0, x0[CONSISTENCY_M];
-    memset(A, 0, sizeof A);
-    memset(g, 0, sizeof g);
-    for (size_t k = 0; k < p->n; k++) {
-        const trical_real w = consistency_reading(p, e, m, k, &res, a, NULL);
-        if (!(w > 0)) continue;
-        count++;
-        wsum += w;
-        for (int i = 0, t = 0; i < m; i++) {
-            g[i] += w * a[i] * res;
-            for (int c = i; c < m; c++, t++) A[t] += w * a[i] * a[c];
+    memset(x0, 0, sizeof x0);
+    if (!at_minimum) {
+        count = 0;
+        memset(A, 0, sizeof A);
+        memset(g, 0, sizeof g);
+        for (size_t k = 0; k < p->n; k++) {
+            const trical_real w = consistency_reading(p, e, m, k, &res, a, NULL);
+            if (!(w > 0)) continue;
+            count++;
+            wsum += w;
+            accumulate(A, g, a, w, res, m);
         }
+        if (count >= 3) correction(A, g, m, wsum, x0);
     }
     r->unique_samples = count;
-    out->count = count > 0 ? count : 1;
     if (count < 3) return;
-    correction(A, g, m, wsum, x0);
     int parts = s->consistency_parts;
     const size_t per_part = (size_t)TRICAL_CONSISTENCY_PER_PART * (size_t)m;
     if ((size_t)parts > count / per_part) parts = (int)(count / per_part);
     const int checked = parts >= 2;
     if (!checked) parts = 1; /* the autocorrelation alone, about the log's own correction */
+    for (int part = 0; part < parts; part++) out->end[part] = (size_t)(part + 1) * count / (size_t)parts;
 
     /* Pass 2: each part's sums about x_0, and at its end its own correction x_s = x_0 + d_s. */
     trical_real (*x)[CONSISTENCY_M] = out->x, Q[TRICAL_CONSISTENCY_MAX_PARTS];
@@ -169,7 +177,7 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
     size_t part_n[TRICAL_CONSISTENCY_MAX_PARTS];
     memcpy(x[0], x0, sizeof x0);
     {
-        size_t j = 0, in_part = 0;
+        size_t in_part = 0;
         int part = 0;
         trical_real ssr = 0;
         memset(A, 0, sizeof A);
@@ -180,13 +188,9 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
             if (!(w > 0)) continue;
             for (int i = 0; i < m; i++) res += a[i] * x0[i]; /* after the log's own correction */
             ssr += w * res * res;
-            for (int i = 0, t = 0; i < m; i++) {
-                g[i] += w * a[i] * res;
-                for (int c = i; c < m; c++, t++) A[t] += w * a[i] * a[c];
-            }
+            accumulate(A, g, a, w, res, m);
             wsum += w;
-            in_part++;
-            if (++j < count && part_of(j, count, parts) == part) continue;
+            if (++in_part < out->end[part] - (part > 0 ? out->end[part - 1] : 0)) continue;
             /* The part ends: d_s = -(A + lambda I)^-1 g, Q_s = -g^T d_s. */
             trical_real d[CONSISTENCY_M];
             correction(A, g, m, wsum, d);
@@ -209,13 +213,12 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
 
     /* Pass 3: each part's lag-1 autocorrelation of the residuals after its own correction. */
     trical_real lag[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, sq[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, prev = 0;
-    size_t j = 0;
+    trical_parts_cursor at = {0, 0};
     for (size_t k = 0; k < p->n; k++) {
         trical_real resid;
-        const size_t before = j;
-        if (!(trical_parts_residual(p, e, out, k, &j, &resid, NULL) > 0)) continue;
-        const int part = part_of(before, count, parts);
-        if (before > 0 && part_of(before - 1, count, parts) == part) lag[part] += resid * prev;
+        const int part = at.part, first = at.counted == (part > 0 ? out->end[part - 1] : 0);
+        if (!(trical_parts_residual(p, e, out, k, &at, &resid, NULL) > 0)) continue;
+        if (!first) lag[part] += resid * prev; /* pairs within a part */
         sq[part] += resid * resid;
         prev = resid;
     }

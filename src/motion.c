@@ -44,10 +44,10 @@ void trical_motion_measure(const trical_problem *p, const trical_estimate *e, co
     memset(cell_n, 0, sizeof cell_n);
     trical_real block_sum = 0, block_sq = 0, quietest = (trical_real)INFINITY, first = 0;
     size_t in_block = 0;
-    size_t counted = 0;
+    trical_parts_cursor at = {0, 0};
     for (size_t k = 0; k < p->n; k++) {
         trical_real res, u[3];
-        if (!(trical_parts_residual(p, e, parts, k, &counted, &res, u) > 0)) continue;
+        if (!(trical_parts_residual(p, e, parts, k, &at, &res, u) > 0)) continue;
         const int cell = trical_coverage_cell(u);
         cell_n[cell]++; /* residuals are near 0: plain sums keep their digits */
         cell_sum[cell] += res;

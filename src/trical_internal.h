@@ -400,29 +400,37 @@ void trical_coverage_measure_kept(const trical_problem *p, const trical_real M[3
 typedef struct {
     int parts;       /**< parts (1: the whole log, and no correction) */
     int m;           /**< the correction's parameters (6; the offset model 4) */
-    size_t count;    /**< readings that count (not a repeat, nonzero weight) */
+    size_t end[TRICAL_CONSISTENCY_MAX_PARTS]; /**< each part's end: readings that count before it ends */
     trical_real x[TRICAL_CONSISTENCY_MAX_PARTS][6];
 } trical_parts;
+
+/** Where a pass over the readings is among the parts: the readings that counted so far, and their part. */
+typedef struct {
+    size_t counted;
+    int part;
+} trical_parts_cursor;
 
 /**
  * Whether one calibration explains every part of the log in time order, and the residuals'
  * autocorrelation (consistency.c), for the scaled estimate e in the symmetric gauge: sets
  * r->consistency, _part, _parts, _offset, _gain, r->autocorrelation and r->unique_samples, and
  * into parts the corrections each part wants (none when the log was not cut into parts).
+ * at_minimum: e minimises sum (|H z - v| - 1)^2 over unweighted readings (gn converged), which
+ * saves a pass.
  */
 void trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
-                                trical_result *r, trical_parts *parts);
+                                int at_minimum, trical_result *r, trical_parts *parts);
 
 /**
  * Reading k's residual |H z - v| - 1 after its part's own correction, and its calibrated direction
  * (NULL: not wanted), for the measures that should not take a change of the sensor's state between
  * parts for motion or a rail. Returns the reading's weight (> 0: it counts), 0 for a reading of
  * zero robust weight (residual and direction set all the same), -1 for one that says nothing (an
- * exact repeat of the reading before); *j counts the readings that counted so far (0 before the
- * first), and must run over the readings in order.
+ * exact repeat of the reading before). The cursor (zeroed before the first reading) must run over
+ * the readings in order.
  */
 trical_real trical_parts_residual(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
-                                  size_t k, size_t *j, trical_real *residual, trical_real direction[3]);
+                                  size_t k, trical_parts_cursor *at, trical_real *residual, trical_real direction[3]);
 
 /**
  * The accelerometer's motion (motion.c): the spread of the calibrated magnitude among readings of one

@@ -118,7 +118,7 @@ for entry in "${boards[@]}"; do
             failed=1
         fi
     done
-    if grep -q ' trical_static_log_motion$' <<<"$(arm-none-eabi-nm "$build/$board-budget/trical_budget_300.elf")"; then
+    if grep -q ' trical_motion_measure$' <<<"$(arm-none-eabi-nm "$build/$board-budget/trical_budget_300.elf")"; then
         echo "FAIL: $board: the motion measure is in the magnetometer's budget image (TRICAL_WITH_MOTION OFF)" >&2
         failed=1
     fi
