@@ -36,6 +36,10 @@
  * how much better (RMS of |calibrated| / field - 1) the part's own calibration fits it than the whole
  * log's, less what noise alone gives.
  *
+ * A part is judged only where other parts visit most of the directions it visits (the coverage
+ * cells, TRICAL_CONSISTENCY_OVERLAP of them): where it alone visits them, a misfit that depends on
+ * the direction (a smaller model's, a nonlinearity) cannot be told from a change in time.
+ *
  * Readings that repeat the reading before exactly (a logger faster than its sensor) count once, and
  * readings of zero robust weight (weights.c) not at all. Three passes over the readings: the count
  * and the log's sums, the parts' sums, the residuals after the parts' corrections. No memory per
@@ -43,6 +47,7 @@
  */
 #include "trical_internal.h"
 
+#include <stdint.h>
 #include <string.h>
 
 #define CONSISTENCY_M 6 /* gains and offsets (the offset model: 4) */
@@ -101,6 +106,30 @@ static inline void accumulate(trical_real A[CONSISTENCY_TRI], trical_real g[CONS
         g[i] += wa * r;
         for (int c = i; c < m; c++, t++) A[t] += wa * a[c];
     }
+}
+
+#define CELL_WORDS ((TRICAL_COVERAGE_CELLS + 31) / 32)
+
+static int bits(uint32_t x) {
+    int n = 0;
+    for (; x; x &= x - 1) n++;
+    return n;
+}
+
+/* 1 when at least TRICAL_CONSISTENCY_OVERLAP of the cells part's directions hit are hit by other
+ * parts too: a part that alone visits its directions (one turn of a yaw-only log, each part an arc)
+ * differs from the others by direction as much as by time, and a misfit that depends on the
+ * direction (a smaller model's, a nonlinearity) would pass for a change of state. */
+static int revisited(const uint32_t cells[][CELL_WORDS], int parts, int part) {
+    int own = 0, shared = 0;
+    for (int w = 0; w < CELL_WORDS; w++) {
+        uint32_t others = 0;
+        for (int q = 0; q < parts; q++)
+            if (q != part) others |= cells[q][w];
+        own += bits(cells[part][w]);
+        shared += bits(cells[part][w] & others);
+    }
+    return own > 0 && (trical_real)shared >= (trical_real)TRICAL_CONSISTENCY_OVERLAP * (trical_real)own;
 }
 
 /* The median of n values (n <= TRICAL_CONSISTENCY_MAX_PARTS; x is reordered). */
@@ -175,6 +204,8 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
     trical_real (*x)[CONSISTENCY_M] = out->x, Q[TRICAL_CONSISTENCY_MAX_PARTS];
     trical_real noise[TRICAL_CONSISTENCY_MAX_PARTS]; /* each part's residual variance after its correction */
     size_t part_n[TRICAL_CONSISTENCY_MAX_PARTS];
+    uint32_t cells[TRICAL_CONSISTENCY_MAX_PARTS][CELL_WORDS]; /* the cells each part's directions hit */
+    memset(cells, 0, sizeof cells);
     memcpy(x[0], x0, sizeof x0);
     {
         size_t in_part = 0;
@@ -184,8 +215,11 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
         memset(g, 0, sizeof g);
         wsum = 0;
         for (size_t k = 0; k < p->n && checked; k++) {
-            const trical_real w = consistency_reading(p, e, m, k, &res, a, NULL);
+            trical_real dir[3];
+            const trical_real w = consistency_reading(p, e, m, k, &res, a, dir);
             if (!(w > 0)) continue;
+            const int cell = trical_coverage_cell(dir);
+            cells[part][cell / 32] |= (uint32_t)1 << (cell % 32);
             for (int i = 0; i < m; i++) res += a[i] * x0[i]; /* after the log's own correction */
             ssr += w * res * res;
             accumulate(A, g, a, w, res, m);
@@ -245,6 +279,7 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
     for (int part = 0; part < parts; part++) {
         const trical_real floor = sigma2 * inflation;
         if (!(Q[part] > critical * floor)) continue; /* within what noise gives */
+        if (!revisited(cells, parts, part)) continue; /* time and direction cannot be told apart */
         const trical_real excess = Q[part] - (trical_real)m * floor;
         const trical_real size = TRICAL_SQRT((excess > 0 ? excess : 0) / (trical_real)part_n[part]);
         if (size > worst) {

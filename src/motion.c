@@ -13,7 +13,8 @@
  * the sensor's noise, the standard deviation of the calibrated magnitude in the quietest block of
  * `window` consecutive readings (about 0.5 s: too short for a hand to move it much, and at least the
  * spread the quantisation step alone gives: result.quantization). Blocks without any spread (a stuck
- * sensor) say nothing of the noise.
+ * sensor) say nothing of the noise; without a block that has one (fewer readings than a block),
+ * there is no measure.
  *
  *     motion = spread / noise                        (about 1 for a sensor that only turned)
  *     motion_rms = sqrt(max(0, spread^2 - noise^2))  (fraction of the field)
@@ -69,9 +70,9 @@ void trical_motion_measure(const trical_problem *p, const trical_estimate *e, co
         within += v > 0 ? v : 0;
         dof += cell_n[j] - 1;
     }
-    if (dof == 0) return;
+    if (dof == 0 || !isfinite(quietest)) return; /* no block with a spread: no noise to judge against */
     within /= (trical_real)dof;
-    trical_real noise2 = isfinite(quietest) ? quietest : 0;
+    trical_real noise2 = quietest;
     noise2 = noise2 > r->quantization * r->quantization ? noise2 : r->quantization * r->quantization;
     if (!(noise2 > 0)) return;
     r->noise = TRICAL_SQRT(noise2);

@@ -395,6 +395,8 @@ void trical_coverage_measure_kept(const trical_problem *p, const trical_real M[3
 #define TRICAL_CONSISTENCY_PER_PART 10
 #define TRICAL_CONSISTENCY_RIDGE 1e-2
 #define TRICAL_CONSISTENCY_RHO_MAX 0.95
+/* A part is judged where other parts visit at least this share of the cells it visits. */
+#define TRICAL_CONSISTENCY_OVERLAP 0.5
 
 /** The corrections each part of the log wants (consistency.c): x_s = [gains, offset], m of them. */
 typedef struct {

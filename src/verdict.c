@@ -107,10 +107,13 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
     if (r->residual_kurtosis > s->outlier_kurtosis || r->rejected > 0) add(r, TRICAL_REASON_OUTLIERS, 0);
     if (r->clipped > 0 || r->clipping_bias > s->clipping_bias) add(r, TRICAL_REASON_CLIPPING, 0);
     /* An accelerometer that moved reads differently at one direction from one moment to the next, and
-     * so from one part of the log to another: motion is then the cause, and inconsistent is not said. */
+     * so from one part of the log to another: motion is then the cause, and inconsistent is not said.
+     * Nor where the readings do not determine the calibration (refused for coverage, planar or
+     * undetermined): its parts then differ by the freedom the readings leave it. */
+    const unsigned undetermined = TRICAL_REASON_COVERAGE | TRICAL_REASON_PLANAR | TRICAL_REASON_UNDETERMINED;
     if (r->motion > s->motion_threshold && r->motion_rms > s->motion_min)
         add(r, TRICAL_REASON_MOTION, 0);
-    else if (r->consistency > s->consistency_flag)
+    else if (r->consistency > s->consistency_flag && !(r->refusing & undetermined))
         add(r, TRICAL_REASON_INCONSISTENT, r->consistency > s->consistency_refuse);
     r->verdict = r->refusing ? TRICAL_VERDICT_REFUSED : r->reasons ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD;
 }
