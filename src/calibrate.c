@@ -187,7 +187,10 @@ static trical_real quantization_rms(const trical_problem *p, const trical_real M
     trical_real sum = 0;
     for (int i = 0; i < 3; i++) {
         const trical_real widest = (p->hi[i] - p->lo[i]) * (trical_real)0.02, q = p->step[i] < widest ? p->step[i] : widest;
-        sum += q * q * (M[0][i] * M[0][i] + M[1][i] * M[1][i] + M[2][i] * M[2][i]);
+        for (int k = 0; k < 3; k++) { /* q M, of order one, squared: no overflow for readings of 1e30 in float */
+            const trical_real t = q * M[k][i];
+            sum += t * t;
+        }
     }
     return TRICAL_SQRT(sum / 36);
 }

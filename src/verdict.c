@@ -50,9 +50,9 @@ int trical_collapsed(const trical_settings *s, const trical_result *r) {
 void trical_verdict_judge(const trical_settings *s, const trical_problem *p, const trical_real M[3][3],
                           const trical_real b[3], trical_result *r) {
     r->reasons = r->refusing = 0;
-    const trical_real offset = TRICAL_SQRT(r->offset[0] * r->offset[0] + r->offset[1] * r->offset[1] +
-                                           r->offset[2] * r->offset[2]);
-    r->before_comparable = offset <= TRICAL_RAW_OFFSET_LIMIT * r->field_magnitude;
+    trical_real offset2 = 0; /* |b| / field_magnitude, squared: of order one whatever the units */
+    for (int i = 0; i < 3; i++) offset2 += (r->offset[i] / r->field_magnitude) * (r->offset[i] / r->field_magnitude);
+    r->before_comparable = offset2 <= TRICAL_RAW_OFFSET_LIMIT * TRICAL_RAW_OFFSET_LIMIT;
     if (r->direction_spread < s->min_spread || r->coverage_gap_deg > s->coverage_refuse_deg)
         add(r, TRICAL_REASON_COVERAGE, 1);
     else if (r->coverage_gap_deg > s->coverage_gap_deg)

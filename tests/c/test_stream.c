@@ -149,9 +149,9 @@ static void test_settled(void) {
     TK_CHECK_STATUS(trical_calibrate(readings, 2000, &st, NULL, 0, NULL, &a), TRICAL_OK);
     b = a;
     TK_CHECK(trical_stream_settled(&a, &b, &st, 2));
-    b.offset[1] += 1.9 * b.uncertainty_offset[1];
+    b.offset[1] += (trical_real)1.9 * b.uncertainty_offset[1];
     TK_CHECK(trical_stream_settled(&a, &b, &st, 2));
-    b.offset[1] += 1.2 * b.uncertainty_offset[1];
+    b.offset[1] += (trical_real)1.2 * b.uncertainty_offset[1];
     TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
     b = a;
     b.matrix[0][2] -= 3 * b.uncertainty_matrix[0][2];

@@ -211,12 +211,13 @@ static void test_repeats(void) {
     TK_CHECK_INT(thrice.verdict, once.verdict);
     TK_CHECK_INT(thrice.reasons, once.reasons);
     TK_CHECK(thrice.clipped == once.clipped);
+    const double rounding = TK_DOUBLE_BUILD ? 1e-9 : 1e-4; /* the same minimum, summed in another order */
     for (int i = 0; i < 3; i++) {
-        TK_CHECK_CLOSE(thrice.offset[i], once.offset[i], 1e-9 * s.units);
+        TK_CHECK_CLOSE(thrice.offset[i], once.offset[i], rounding * s.units);
         TK_CHECK_CLOSE(thrice.uncertainty_offset[i], once.uncertainty_offset[i],
-                       1e-6 * (double)once.uncertainty_offset[i]);
+                       1e3 * rounding * (double)once.uncertainty_offset[i]);
     }
-    TK_CHECK_CLOSE(thrice.reading_se, once.reading_se, 1e-6 * (double)once.reading_se);
+    TK_CHECK_CLOSE(thrice.reading_se, once.reading_se, 1e3 * rounding * (double)once.reading_se);
 }
 
 /* ------------------------------------------------------------ few readings */
@@ -238,9 +239,10 @@ static void test_few_readings(void) {
     show("accel, six pose means, diagonal", &res);
     TK_CHECK_INT(res.verdict, TRICAL_VERDICT_USABLE);
     TK_CHECK_INT(res.reasons, TRICAL_REASON_UNCHECKED);
+    const double exact = TK_DOUBLE_BUILD ? 1e-9 : 1e-5; /* to rounding */
     for (int i = 0; i < 3; i++) {
-        TK_CHECK_CLOSE(res.matrix[i][i], 1 / (units * g[i]), 1e-9 / units);
-        TK_CHECK_CLOSE(res.offset[i], units * h[i], 1e-6 * units);
+        TK_CHECK_CLOSE(res.matrix[i][i], 1 / (units * g[i]), exact / units);
+        TK_CHECK_CLOSE(res.offset[i], units * h[i], 1e3 * exact * units);
     }
     st.model = TRICAL_MODEL_AUTO;
     TK_CHECK_STATUS(calibrate(poses, 6, &st, &res), TRICAL_OK);
@@ -284,9 +286,13 @@ static void test_motion(void) {
     }
     calibrate(y, N, &st, &res);
     show("accel, moved by a hand (0.1 g)", &res);
-    TK_CHECK(res.reasons & TRICAL_REASON_MOTION);
     TK_CHECK(res.verdict != TRICAL_VERDICT_GOOD);
+#if TRICAL_WITH_MOTION
+    TK_CHECK(res.reasons & TRICAL_REASON_MOTION);
     TK_CHECK(res.motion_rms > st.motion_min);
+#else
+    TK_CHECK(res.motion == 0 && !(res.reasons & TRICAL_REASON_MOTION)); /* not measured */
+#endif
 }
 
 /* An analog stage at its rail on +x at 85 % of the extent, the ADC's noise after it (no two readings
@@ -374,6 +380,11 @@ static void test_robust_auto(void) {
         tk_unit(&r, d);
         for (int i = 0; i < 3; i++) y[3 * k + i] += (trical_real)(0.5 * s.units * d[i]);
     }
+#if !TRICAL_WITH_ROBUST
+    calibrate(y, N, &st, &spiked); /* auto without robust estimation: the plain fit */
+    TK_CHECK(!spiked.robust && spiked.verdict != TRICAL_VERDICT_GOOD);
+    return;
+#endif
     TK_CHECK_STATUS(calibrate(y, N, &st, &spiked), TRICAL_OK);
     show("mag, 2 % spikes, default", &spiked);
     TK_CHECK(spiked.robust);

@@ -326,10 +326,12 @@ static void test_outliers(void) {
         TK_CHECK(res.reasons & TRICAL_REASON_OUTLIERS);
         TK_CHECK(!(res.refusing & TRICAL_REASON_OUTLIERS));
         TK_CHECK_INT(res.verdict, TRICAL_VERDICT_USABLE);
+#if TRICAL_WITH_ROBUST
         TK_CHECK(res.robust);
         TK_CHECK_MSG(res.rejected >= n / 50 - 2 && res.rejected <= n / 50 + 5, "rejected %zu of the %zu moved",
                      res.rejected, n / 50);
         TK_CHECK_LE(res.residual_kurtosis, 4);
+#endif
         st.robust = TRICAL_ROBUST_OFF;
         judge("mag, 2 % of readings moved, --no-robust", y2, n, &st, &res);
         TK_CHECK(res.reasons & TRICAL_REASON_OUTLIERS);
