@@ -1161,7 +1161,7 @@ static PyObject *py_static_detect(PyObject *self, PyObject *args) {
 
 /* ------------------------------------------------------------ reading text logs */
 
-/* Byte classes of the reader (python/trical/io.py): the classes a token is made of last. */
+/* Byte classes of the reader (python/trical/table.py): the classes a token is made of last. */
 enum { B_OTHER, B_SPACE, B_NL, B_SIGN, B_DIGIT, B_DOT, B_E, B_WORD };
 
 static unsigned char byte_class(unsigned char c) {
@@ -1182,8 +1182,9 @@ PyDoc_STRVAR(scan_text_doc,
              "line's shape, the lines joined by b'\\n' as in data: a number -> b'0', a word -> b'a',\n"
              "a number with letters in it (12.5x) -> b'x', a run of blanks -> one b' ', other\n"
              "bytes kept. A token is a run of digits, dots and letters; a sign belongs to it when\n"
-             "it leads a number (-5, +.5: not after a digit, dot or letter) or is an exponent's\n"
-             "(1e-5); an e/E between a mantissa and an exponent is the number's. numbers: data\n"
+             "it leads a number (-5, +.5: not after a digit, dot or letter) or a word (+X, -Z: the\n"
+             "token is a word) or is an exponent's (1e-5); an e/E between a mantissa and an\n"
+             "exponent is the number's. numbers: data\n"
              "with every byte that is not part of a number (and every newline) made a space.");
 
 static PyObject *py_scan_text(PyObject *self, PyObject *arg) {
@@ -1209,12 +1210,13 @@ static PyObject *py_scan_text(PyObject *self, PyObject *arg) {
 #define CLS(j) ((j) >= 0 && (j) < n ? byte_class(b[j]) : (unsigned char)B_NL)
     for (Py_ssize_t i = 0; i < n; i++) {
         const unsigned char c = byte_class(b[i]);
-        int tok = c >= B_DIGIT, exp_e = 0;
+        int tok = c >= B_DIGIT, exp_e = 0, sign_word = 0;
         if (c == B_SIGN) {
             const unsigned char p1 = CLS(i - 1), p2 = CLS(i - 2), n1 = CLS(i + 1), n2 = CLS(i + 2);
             const int lead = p1 < B_DIGIT && (n1 == B_DIGIT || (n1 == B_DOT && n2 == B_DIGIT));
             const int expo = p1 == B_E && (p2 == B_DIGIT || p2 == B_DOT) && n1 == B_DIGIT;
-            tok = lead || expo;
+            sign_word = p1 < B_DIGIT && (n1 == B_WORD || n1 == B_E); /* a label such as +X or -Z */
+            tok = lead || expo || sign_word;
         } else if (c == B_E) {
             const unsigned char p1 = CLS(i - 1), n1 = CLS(i + 1), n2 = CLS(i + 2);
             exp_e = (p1 == B_DIGIT || p1 == B_DOT) && (n1 == B_DIGIT || (n1 == B_SIGN && n2 == B_DIGIT));
@@ -1230,7 +1232,7 @@ static PyObject *py_scan_text(PyObject *self, PyObject *arg) {
             if (tok_start < 0) {
                 tok_start = i;
                 tok_out = len;
-                tok_number = c == B_DIGIT || c == B_DOT || c == B_SIGN;
+                tok_number = c == B_DIGIT || c == B_DOT || (c == B_SIGN && !sign_word);
                 tok_glued = 0;
                 out[len++] = tok_number ? '0' : 'a';
             }
