@@ -49,6 +49,8 @@ from typing import TYPE_CHECKING, List, Optional, Tuple
 
 import numpy as np
 
+from .units import implausible_field
+
 if TYPE_CHECKING:  # pragma: no cover
     from .calibration import Calibration
 
@@ -90,6 +92,13 @@ def _scale(cal: "Calibration", target: str, input_unit: Optional[str]) -> float:
             f"the readings' unit is {unit!r}: the autopilot applies these parameters to readings in "
             f"{target}, so the unit must be one of {', '.join(table)} (give it with --input-unit, or "
             f"calibrate with --units)")
+    if cal.field_magnitude is not None:
+        why = implausible_field(table[unit] * cal.field_magnitude, target, cal.sensor)
+        if why is not None:
+            raise ExportError(
+                f"the fitted field is {cal.field_magnitude:.4g} {unit} ({why}): the readings are not in {unit}, "
+                f"and the autopilot would apply these offsets to readings in {target}; calibrate with the "
+                f"readings' true unit (--units)")
     return table[unit]
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from . import _trical, persistence
 from .export import c_header
 from .persistence import FORMAT, FORMAT_VERSION
-from .units import DEFAULT_INPUT_UNIT, DEFAULT_OUTPUT_UNIT, UNITS, plausible_field
+from .units import DEFAULT_INPUT_UNIT, DEFAULT_OUTPUT_UNIT, UNITS, input_unit_of, plausible_field
 from .verdict import REASONS, VERDICTS, Reason, gap_words, reasons_of
 
 __all__ = [
@@ -336,6 +336,7 @@ def calibrate(
     units: Optional[str] = None,
     force: bool = False,
     progress: Optional[Callable[[int, int], Any]] = None,
+    input_columns: Optional[Mapping[str, Any]] = None,
     **settings: Any,
 ) -> "Calibration":
     """Calibrate a 3-axis accelerometer or magnetometer from raw readings.
@@ -358,7 +359,8 @@ def calibrate(
     input_unit, output_unit : str, optional
         Names of the raw readings' unit and of the output's unit, recorded in the result, its
         JSON and C header. Defaults: "input units", and "field" when field == 1 (the output is
-        in multiples of the field), else "output units".
+        in multiples of the field), else "output units". An input_unit of :data:`UNITS` (uT,
+        g, ...) checks the fitted field as ``units`` does.
     trace : bool or int
         Record the cost per iteration (``cost_trace``, ``cost_other_trace``): True records up
         to max_iterations + 1 entries (at most 10,000,001), an int that many.
@@ -367,8 +369,12 @@ def calibrate(
         axis and b), "offset" (one radius and b), or "auto" (default): the largest of these
         that the data determine (six static poses get "diagonal").
     units : one of :data:`UNITS`, optional
-        The raw readings' unit: recorded as input_unit (unless that is given) and used to
-        check the fitted field magnitude (reason ``field_implausible``).
+        The raw readings' unit: recorded as input_unit and used to check the fitted field
+        magnitude (reason ``field_implausible``); with input_unit, the two must agree.
+    input_columns : mapping, optional
+        Which input columns the readings came from (:meth:`trical.columns.Columns.mapping`:
+        ``{"columns": [{"axis": "x", "index": 4, "name": "x"}, ...], "chosen_by": ...}``),
+        recorded in the result (``input_columns``), its JSON (key "input") and C header.
     force : bool
         Return a calibration the data do not support (verdict "refused") instead of raising
         :class:`RefusedError`.
@@ -409,11 +415,9 @@ def calibrate(
     canonical = _check_choice(canonical, "canonical", CANONICAL_FORMS)
     model = _check_choice(model, "model", MODELS)
     field = _check_field(field)
-    field_range = (0.0, 0.0)
-    if units is not None:
-        field_range = plausible_field(units, sensor)
-        input_unit = units if input_unit is None else input_unit
-    input_unit = _check_unit(input_unit, "input_unit", DEFAULT_INPUT_UNIT)
+    input_unit = _check_unit(input_unit_of(units, input_unit), "input_unit", DEFAULT_INPUT_UNIT)
+    input_columns = persistence.check_input_columns(input_columns)
+    field_range = plausible_field(input_unit, sensor) if input_unit in UNITS else (0.0, 0.0)
     output_unit = _check_unit(output_unit, "output_unit", DEFAULT_OUTPUT_UNIT if field == 1.0 else _OTHER_OUTPUT_UNIT)
     for name in settings:
         if name not in _C_SETTING_OF:
@@ -462,7 +466,7 @@ def calibrate(
         # A setting of the wrong type or out of the int range: name it as the caller spelled it.
         raise type(e)(str(e).replace("setting 'lambda'", "setting 'lambda_'")) from None
 
-    cal = _result(r, sensor, canonical, field, input_unit, output_unit, capacity, elapsed)
+    cal = _result(r, sensor, canonical, field, input_unit, output_unit, capacity, elapsed, input_columns)
     if cal.verdict == "refused" and not force:
         raise RefusedError("calibration refused: " + "; ".join(x.message for x in cal.reasons if x.refuses),
                            cal, cal.reasons)
@@ -470,7 +474,7 @@ def calibrate(
 
 
 def _result(r: Dict[str, Any], sensor: str, canonical: str, field: float, input_unit: str, output_unit: str,
-            capacity: int, elapsed: Optional[float]) -> "Calibration":
+            capacity: int, elapsed: Optional[float], input_columns: Optional[Mapping[str, Any]]) -> "Calibration":
     """The Calibration of the binding's result dict r."""
     cost_trace = cost_other_trace = None
     if capacity > 0:
@@ -527,6 +531,7 @@ def _result(r: Dict[str, Any], sensor: str, canonical: str, field: float, input_
         "robust_cut": float(r["robust_cut"]),
         "rail_value": tuple(float(x) for x in r["rail_value"]),
         "clipped": int(r["clipped"]),
+        "input_columns": input_columns,
     })
 
 
@@ -638,6 +643,9 @@ class Calibration:
     consistency : mapping or None
         What the time-consistency test found (parts, part, first_reading, last_reading,
         disagreement, offset, gain); None when it did not run (too few readings, or no time order).
+    input_columns : mapping or None
+        The input columns that became x, y and z (``{"columns": [{"axis": "x", "index": 4,
+        "name": "x"}, ...], "chosen_by": "names"}``; the parameters file's "input"), when known.
     robust_cut, rail_value
         What the robust solver rejected: |M (raw - b)| - 1 beyond robust_cut (0: not robust), and
         readings at the rails (6 values, axis by axis: lowest, highest; inf: none); see
@@ -678,6 +686,7 @@ class Calibration:
     consistency: Optional[Mapping[str, Any]] = None
     robust_cut: float = 0.0
     rail_value: Optional[Tuple[float, ...]] = None
+    input_columns: Optional[Mapping[str, Any]] = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -767,6 +776,7 @@ class Calibration:
             if not isinstance(self.consistency, Mapping):
                 raise ValueError(f"consistency must be a mapping or None, got {self.consistency!r}")
             set_(self, "consistency", types.MappingProxyType(dict(self.consistency)))
+        set_(self, "input_columns", persistence.check_input_columns(self.input_columns))
         set_(self, "cost_trace", _optional_trace(self.cost_trace, "cost_trace"))
         set_(self, "cost_other_trace", _optional_trace(self.cost_other_trace, "cost_other_trace"))
 

@@ -64,6 +64,19 @@ def _row(values: Iterable[float]) -> str:
     return "{" + ", ".join(out) + "}"
 
 
+def _input_text(cal: "Calibration", p: str) -> str:
+    """The comment lines that say which input columns raw[0], raw[1], raw[2] are, or ''."""
+    if cal.input_columns is None:
+        return ""
+    cols = cal.input_columns["columns"]
+    which = ", ".join(f"raw[{k}] = {c['axis']}: column {_comment_text(c['name']) + ' ' if c['name'] is not None else ''}"
+                      f"#{c['index']}" for k, c in enumerate(cols))
+    order = "" if [c["index"] for c in cols] == sorted(c["index"] for c in cols) else (
+        " (not the file's order: put in x, y, z order by their names)")
+    return (f" * Input: {which} of the log{order};\n"
+            f" * the firmware passes its readings to {p}_offset and {p}_matrix in this order.\n")
+
+
 def c_header(cal: "Calibration", prefix: str = "trical_mag") -> str:
     """The C header text of a calibration (see the module docstring)."""
     if not isinstance(prefix, str) or not _IDENTIFIER.match(prefix):
@@ -95,6 +108,7 @@ def c_header(cal: "Calibration", prefix: str = "trical_mag") -> str:
         f" * Units: raw readings and {p}_offset in {iu}; {p}_matrix in 1/({iu}),\n"
         f" * so that |{p}_matrix (raw - {p}_offset)| = 1 on the calibration sphere;\n"
         f" * {p}_field and the calibrated output in {ou}.\n"
+        f"{_input_text(cal, p)}"
         f" *\n"
         f" * Apply:  out[i] = field * sum_j matrix[i][j] * (raw[j] - offset[j]), in C:\n"
         f" *   for (int i = 0; i < 3; i++) out[i] = {p}_field * ({p}_matrix[i][0] * (raw[0] - {p}_offset[0])"

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import types
 from typing import TYPE_CHECKING, Any, Callable, Dict, Mapping, Optional, TypeVar, Union
 
 from . import _trical
@@ -22,8 +23,8 @@ from .verdict import Reason
 if TYPE_CHECKING:  # pragma: no cover
     from .calibration import Calibration
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "fields_from_dict", "from_dict", "load", "save", "to_dict", "to_json",
-           "write_text"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "check_input_columns", "fields_from_dict", "from_dict", "load", "save",
+           "to_dict", "to_json", "write_text"]
 
 #: The ``format`` value of a parameters file, and the only version this trical reads and writes.
 FORMAT = "trical-calibration"
@@ -41,7 +42,7 @@ def to_dict(cal: "Calibration") -> Dict[str, Any]:
 
     Keys: format, version, sensor, method, canonical, matrix (row-major), offset, field,
     converged, iterations, metrics; and extras whose meaning never changes: input_unit,
-    output_unit, model, verdict, reasons, coverage, uncertainty, field_magnitude, rejected,
+    output_unit, input (the input columns that became x, y, z), model, verdict, reasons, coverage, uncertainty, field_magnitude, rejected,
     clipped, robust, consistency, stop_reason, solver (initial_estimate, final_cost, prescale_scale,
     prescale_center: the scaling used while solving, not the calibration), settings,
     trical_version (those that are known). Every key is documented in the README.
@@ -71,6 +72,9 @@ def to_dict(cal: "Calibration") -> Dict[str, Any]:
         "input_unit": cal.input_unit,
         "output_unit": cal.output_unit,
     }
+    if cal.input_columns is not None:
+        d["input"] = {"columns": [dict(c) for c in cal.input_columns["columns"]],
+                      "chosen_by": cal.input_columns["chosen_by"]}
     d["model"] = cal.model
     if cal.verdict is not None:
         d["verdict"] = cal.verdict
@@ -228,7 +232,32 @@ def fields_from_dict(d: Any) -> Dict[str, Any]:
         "clipped": d.get("clipped", 0),
         "robust": d.get("robust", False),
         "consistency": d.get("consistency"),
+        "input_columns": d.get("input"),
     }
+
+
+def check_input_columns(value: Any) -> Optional[Mapping[str, Any]]:
+    """The input columns of a calibration (key "input") checked, read-only: {"columns": three
+    {"axis", "index", "name"} for x, y, z in that order (index an integer >= 0, each once; name a
+    string, or null without a header), "chosen_by": a string}; None for None. ValueError
+    otherwise."""
+    if value is None:
+        return None
+    columns = value.get("columns") if isinstance(value, Mapping) else None
+    if not (isinstance(columns, (list, tuple)) and len(columns) == 3 and isinstance(value.get("chosen_by"), str)):
+        raise ValueError(f"'input' must be an object with 'columns' (3 objects) and 'chosen_by' (a string), got {value!r}")
+    out = []
+    for axis, c in zip("xyz", columns):
+        index = c.get("index") if isinstance(c, Mapping) else None
+        name = c.get("name") if isinstance(c, Mapping) else None
+        if (not isinstance(c, Mapping) or c.get("axis") != axis or isinstance(index, bool) or not isinstance(index, int)
+                or index < 0 or not (name is None or isinstance(name, str))):
+            raise ValueError(f"'input' column {axis} must be {{\"axis\": \"{axis}\", \"index\": an integer >= 0, "
+                             f"\"name\": a string or null}}, got {c!r}")
+        out.append(types.MappingProxyType({"axis": axis, "index": index, "name": name}))
+    if len({c["index"] for c in out}) != 3:
+        raise ValueError(f"'input' names the same column twice: {[c['index'] for c in out]}")
+    return types.MappingProxyType({"columns": tuple(out), "chosen_by": value["chosen_by"]})
 
 
 def from_dict(d: Any, make: Callable[..., _T]) -> _T:

@@ -28,8 +28,8 @@ def directions(rng, n):
 def mag_cal(unit="uT", field=48.0, canonical="symmetric", seed=0):
     rng = np.random.default_rng(seed)
     T = field * (np.eye(3) + 0.08 * rng.standard_normal((3, 3)))
-    h = rng.uniform(-60, 60, 3)
-    y = directions(rng, 2000) @ T.T + h + 0.2 * rng.standard_normal((2000, 3))
+    h = rng.uniform(-60, 60, 3) * field / 48.0
+    y = directions(rng, 2000) @ T.T + h + 0.2 * field / 48.0 * rng.standard_normal((2000, 3))
     return trical.calibrate(y, sensor="mag", input_unit=unit, canonical=canonical), y
 
 
@@ -54,9 +54,9 @@ def parse(text, prefix=""):
     return values
 
 
-@pytest.mark.parametrize("unit,scale", [("uT", 10.0), ("gauss", 1000.0), ("0.1 uT", 1.0)])
-def test_ardupilot_formula_reproduces_apply(unit, scale):
-    cal, y = mag_cal(unit)
+@pytest.mark.parametrize("unit,scale,field", [("uT", 10.0, 48.0), ("gauss", 1000.0, 0.48), ("0.1 uT", 1.0, 480.0)])
+def test_ardupilot_formula_reproduces_apply(unit, scale, field):
+    cal, y = mag_cal(unit, field)
     text, loss = autopilot.params_text(cal, "ardupilot")
     assert loss is None
     p = parse(text)
