@@ -84,7 +84,7 @@ def main():
 
     shared = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared", "data")
     if os.path.isdir(shared):
-        from trical.io import read_samples
+        from trical.io import read_readings
 
         print("\n| recording | sensor | verdict | model | reasons | reading_se | kurtosis | before -> after |")
         print("|---|---|---|---|---|---|---|---|")
@@ -97,7 +97,7 @@ def main():
                 ("suarez_mpu6050_multipos/reference_calibrated_accel_avg_data.csv", "accel", None, "m/s^2"),
                 ("suarez_qmc5883l_mag/filtered_raw_data.csv", "mag", None, None),
                 ("suarez_qmc5883l_mag/noisy_raw_data.csv", "mag", None, None)):
-            y = read_samples(os.path.join(shared, rel), cols).data
+            y = read_readings(os.path.join(shared, rel), cols).data
             cal = trical.calibrate(y, sensor=kind, units=units, force=True)
             m = cal.metrics
             print(f"| {rel} | {kind} | {cal.verdict} | {cal.model} | {', '.join(r.code for r in cal.reasons) or '-'} "

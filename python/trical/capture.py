@@ -6,7 +6,7 @@ sphere is covered.
     cap.feed(b"Raw:1,2,8192,0,0,0,310,-45,402\\n")   # bytes as they come; returns readings added
     cap.view()                                       # the current frame (text)
 
-The lines are read by :class:`trical.io.LineReader`, the file reader's rules line by line
+The lines are read by :class:`trical.live.LineReader`, the file reader's rules line by line
 (MotionCal's ``Raw:``/``Uni:`` lines included); lines that are not data are counted. The map
 bins the held readings' calibrated directions (the current calibration of the stream's subset)
 into the C core's 106 equal-area cells (``_trical.coverage_cells``): one text row per band of
@@ -22,7 +22,6 @@ import time
 from typing import Any, Dict, List, Optional
 
 import numpy as np
-import serial
 
 try:  # POSIX terminals; elsewhere the keys are not silenced (Ctrl-C still stops)
     import termios
@@ -31,7 +30,8 @@ except ImportError:  # pragma: no cover (Windows)
 
 from . import _trical
 from .calibration import Calibration, CalibrationError, InputError
-from .io import MOTIONCAL_UNITS, LineReader
+from .live import LineReader
+from .table import MOTIONCAL_UNITS
 from .stream import StreamCalibrator
 
 __all__ = ["Capture", "coverage_map", "open_source", "Disconnected", "EndOfInput", "HIDE_CURSOR", "SHOW_CURSOR"]
@@ -88,38 +88,23 @@ class Capture:
         self.calibration: Optional[Calibration] = None
         self.problem: Optional[str] = None   # why the live calibration is not there
         self.history: List[Any] = []         # (readings seen, calibration) of the updates, for settled()
-        self._partial = b""
         self._added_since = 0
 
     def feed(self, chunk: bytes) -> int:
         """Bytes as they arrived; complete lines go through the reader into the stream."""
         self.bytes += len(chunk)
-        data = self._partial + chunk
-        lines = data.split(b"\n")
-        self._partial = lines.pop()
-        added = 0
-        for line in lines:
-            y = self.reader.feed(line)
-            if y.shape[0]:
-                self.stream.add(y)
-                added += y.shape[0]
-        self._added_since += added
-        return added
+        y = self.reader.feed_bytes(chunk)
+        if y.shape[0]:
+            self.stream.add(y)
+        self._added_since += y.shape[0]
+        return int(y.shape[0])
 
     def finish(self) -> int:
-        """The end of the input: the last line without its newline, and what is still pending."""
-        added = 0
-        if self._partial.strip():
-            y = self.reader.feed(self._partial)
-            self._partial = b""
-            if y.shape[0]:
-                self.stream.add(y)
-                added += y.shape[0]
+        """The end of the input: the last line without its line end, and what is still pending."""
         y = self.reader.finish()
         if y.shape[0]:
             self.stream.add(y)
-            added += y.shape[0]
-        return added
+        return int(y.shape[0])
 
     def update(self) -> Optional[Calibration]:
         """Calibrate the stream's subset again when readings came in (force: the verdict, even
@@ -246,10 +231,17 @@ class _FdSource:
 
 
 class _SerialSource:
-    """A serial port through pyserial."""
+    """A serial port through pyserial (the extra ``trical[capture]``), imported when a port is
+    opened: reading standard input needs none."""
 
     def __init__(self, port: str, baud: int):
         self.label = port
+        try:
+            import serial
+        except ImportError:
+            raise OSError(f"{port}: reading a serial port needs pyserial: pip install 'trical[capture]' "
+                          f"(or pipe the port into --port -)") from None
+        self.errors = (serial.SerialException, OSError)
         try:
             self.port = serial.Serial(port, baud, timeout=0)
         except (serial.SerialException, OSError, ValueError) as exc:
@@ -261,7 +253,7 @@ class _SerialSource:
             if not ready:
                 return b""
             data = self.port.read(self.port.in_waiting or 1)
-        except (serial.SerialException, OSError) as exc:
+        except self.errors as exc:
             raise Disconnected(f"{self.label}: {' '.join(str(exc).split())}") from None
         if not data:
             raise Disconnected(f"{self.label}: the device disconnected")

@@ -7,6 +7,7 @@ Output files are written only on success, each through a temporary file renamed 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -26,8 +27,12 @@ from .calibration import (DEFAULT_METHODS, METHODS, MODELS, UNITS, Calibration, 
 from . import autopilot
 from . import capture as capture_mod
 from . import report as report_mod
-from .io import InputFileError, Samples, read_samples
+from .columns import ColumnQuestion
+from .io import Readings, read_readings
 from .static import detect_static
+from .table import InputFileError
+from .timebase import stated_rate
+from .units import input_unit_of
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
@@ -150,11 +155,19 @@ def check_distinct(inputs: Dict[str, Optional[str]], outputs: Dict[str, Optional
         seen.append((what, path))
 
 
-def load_samples(path: str, columns: Optional[str], *, sensor: Optional[str] = None) -> Samples:
+def load_samples(path: str, columns: Optional[str], *, sensor: Optional[str] = None, rate: Optional[float] = None,
+                 calibration: Optional[Calibration] = None, params: str = "") -> Readings:
+    """read_readings with its errors as exit status 2; --rate overrides the file's rate; with a
+    calibration (apply), its input columns unless --columns; the file's doubts as warnings."""
     try:
-        samples = read_samples(path, columns, sensor=sensor)
+        samples = read_readings(path, columns, sensor=sensor, params=params,
+                                mapping=None if calibration is None else calibration.input_columns)
     except InputFileError as exc:
         raise CLIError(EXIT_INPUT, str(exc)) from None
+    if rate is not None:
+        samples = dataclasses.replace(samples, timing=stated_rate(rate, samples.timing))
+    for w in samples.warnings:
+        click.echo(f"trical: warning: {w}", err=True)
     return samples
 
 
@@ -167,7 +180,7 @@ def header_prefix(prefix: Optional[str], sensor: str) -> str:
     return prefix
 
 
-def _check_enough(samples: Samples) -> None:
+def _check_enough(samples: Readings) -> None:
     need = _trical.MIN_SAMPLES
     n = samples.data.shape[0]
     if n < need:
@@ -179,7 +192,7 @@ def _check_enough(samples: Samples) -> None:
 
 # ---------------------------------------------------------------------------- calibration
 
-def run_calibration(samples: Samples, sensor: str, method: Optional[str], *, force: bool = False,
+def run_calibration(samples: Readings, sensor: str, method: Optional[str], *, force: bool = False,
                     require: str = "usable", **kwargs) -> Calibration:
     """trical.calibrate with its exceptions turned into CLIError (exit 3).
 
@@ -189,7 +202,8 @@ def run_calibration(samples: Samples, sensor: str, method: Optional[str], *, for
     _check_enough(samples)
     bar = ProgressBar()
     try:
-        cal = api_calibrate(samples.data, sensor=sensor, method=method, force=force, progress=bar, **kwargs)
+        cal = api_calibrate(samples.data, sensor=sensor, method=method, force=force, progress=bar,
+                            input_columns=samples.columns.mapping(), **kwargs)
     except RefusedError as exc:
         bar.clear()
         click.echo(format_summary(exc.calibration, samples))
@@ -244,7 +258,7 @@ def warn_reasons(cal: Calibration) -> None:
         click.echo(f"trical: warning: {x.code}: {x.message}", err=True)
 
 
-def columns_note(samples: Samples) -> str:
+def columns_note(samples: Readings) -> str:
     """' (columns used: ...; other columns with --columns)' for failure messages: the data may
     be fine and the columns wrong."""
     t = samples.table
@@ -287,7 +301,7 @@ def _with_se(values: np.ndarray, se: Optional[np.ndarray], indent: str) -> List[
     return [indent + "  ".join(t.rjust(width) for t in row) for row in texts]
 
 
-def format_summary(cal: Calibration, samples: Optional[Samples] = None) -> str:
+def format_summary(cal: Calibration, samples: Optional[Readings] = None) -> str:
     """The human summary that ``trical calibrate`` prints: the verdict and its reasons first,
     then M and b with one standard error, the fitted field, coverage, errors, the solver."""
     unit_in_many, unit_out = unit_labels(cal)
@@ -542,14 +556,15 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     _check_writable(header, "--header")
     check_distinct({"INPUT": input}, {"--output": output, "--header": header})
     prefix = header_prefix(prefix, sensor)
-    samples = load_samples(input, columns, sensor=sensor)
+    check_units(units, input_unit)
+    samples = load_samples(input, columns, sensor=sensor, rate=rate)
     static_note = ""
     if static:
-        samples, static_note = still_readings(samples, rate, window, min_duration)
+        samples, static_note = still_readings(samples, window, min_duration)
     # --static: the still intervals' readings, whose motion the detector has judged already
     cal = run_calibration(samples, sensor, method, force=force, require=require, model=model, units=units,
                           field=field, canonical=canonical, input_unit=input_unit, output_unit=output_unit,
-                          motion_window=0 if static else motion_window(samples, rate, window),
+                          motion_window=0 if static else motion_window(samples, window),
                           **({} if robust is None else {"robust": robust}))
     files: Dict[str, Union[str, bytes]] = {}
     if output is not None and output != "-":
@@ -572,6 +587,14 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     if cal.verdict == "refused":  # --force: written, and still not a success
         raise CLIError(EXIT_CALIBRATION, "calibration refused (written anyway: --force): "
                        + "; ".join(x.message for x in cal.reasons if x.refuses))
+
+
+def check_units(units: Optional[str], input_unit: Optional[str]) -> None:
+    """--units and --input-unit together: a usage error unless they agree."""
+    try:
+        input_unit_of(units, input_unit)
+    except ValueError as exc:
+        raise click.UsageError(_one_line(exc)) from None
 
 
 def calibration_json(cal) -> str:
@@ -617,7 +640,7 @@ def apply(params, input, columns, output):
         raise CLIError(EXIT_INPUT, f"{params}: {_one_line(exc)}") from None
     _check_writable(output, "--output")
     check_distinct({"PARAMS.json": params, "INPUT": input}, {"--output": output})
-    samples = load_samples(input, columns, sensor=cal.sensor)
+    samples = load_samples(input, columns, sensor=cal.sensor, calibration=cal, params=params)
     out = np.asarray(cal.apply(samples.data), dtype=np.float64)
     text = calibrated_csv(cal, samples, out, params)
     if output is None or output == "-":
@@ -630,12 +653,13 @@ def apply(params, input, columns, output):
         write_atomic(output, text)
 
 
-def calibrated_csv(cal, samples: Samples, out: np.ndarray, params: str = "") -> str:
+def calibrated_csv(cal, samples: Readings, out: np.ndarray, params: str = "") -> str:
     _, unit_out = unit_labels(cal)
     names = [f"{n}_cal [{unit_out}]" for n in samples.names]
     head = (f"# trical apply: calibrated = field * M @ (raw - b), {field_text(cal)}, "
             f"sensor {cal.sensor}, method {cal.method}"
-            + (f", from {params}" if params else "") + f"; input {samples.source}")
+            + (f", from {params}" if params else "") + f"; input {samples.source}, columns "
+            + f"{samples.columns.describe()} as x, y, z")
     parts = [head, ",".join(names)]
     r = float.__repr__
     parts.extend(f"{r(float(a))},{r(float(b))},{r(float(c))}" for a, b, c in out)
@@ -703,10 +727,14 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
     """
     if os.path.exists(output_dir) and not os.path.isdir(output_dir):
         raise CLIError(EXIT_INPUT, f"--output-dir {output_dir}: exists and is not a folder")
+    missing = report_mod.missing_matplotlib()
+    if missing:
+        raise CLIError(EXIT_INPUT, missing)
+    check_units(units, input_unit)
     samples = load_samples(input, columns, sensor=sensor)
     cal = run_calibration(samples, sensor, method, force=force, model=model, units=units, field=field,
                           canonical=canonical, input_unit=input_unit, output_unit=output_unit,
-                          motion_window=motion_window(samples, None, 0.5),
+                          motion_window=motion_window(samples, 0.5),
                           **({} if robust is None else {"robust": robust}))
     try:
         rep = report_mod.build_report(samples, cal, sensor=sensor, canonical=canonical,
@@ -735,10 +763,8 @@ def report(input, sensor, columns, output_dir, method, field, canonical, input_u
 
 # ---------------------------------------------------------------------------- static poses
 
-def log_rate(samples: Samples, rate: Optional[float]) -> float:
-    """--rate, else the rate of the file's time column; exit 2 when neither is there."""
-    if rate is not None:
-        return float(rate)
+def log_rate(samples: Readings) -> float:
+    """The log's rate (--rate, a time column or a preamble line); exit 2 when there is none."""
     if samples.rate is not None:
         return float(samples.rate)
     raise CLIError(EXIT_INPUT, f"{samples.source}: the sampling rate is needed to find still "
@@ -747,9 +773,9 @@ def log_rate(samples: Samples, rate: Optional[float]) -> float:
                                "--rate HZ")
 
 
-def find_poses(samples: Samples, rate: Optional[float], window: float, min_duration: float):
+def find_poses(samples: Readings, window: float, min_duration: float):
     """trical.detect_static on the file's readings (and its gyro columns, when named)."""
-    hz = log_rate(samples, rate)
+    hz = log_rate(samples)
     try:
         return detect_static(samples.data, hz, samples.gyro, window=window,
                                     min_duration=min_duration)
@@ -757,21 +783,19 @@ def find_poses(samples: Samples, rate: Optional[float], window: float, min_durat
         raise CLIError(EXIT_INPUT, f"{samples.source}: {_one_line(exc)}") from None
 
 
-def still_readings(samples: Samples, rate: Optional[float], window: float,
-                   min_duration: float) -> Tuple[Samples, str]:
+def still_readings(samples: Readings, window: float, min_duration: float) -> Tuple[Readings, str]:
     """The readings of the still intervals only, and a line for the summary."""
-    poses = find_poses(samples, rate, window, min_duration)
+    poses = find_poses(samples, window, min_duration)
     if len(poses) == 0:
         raise CLIError(EXIT_CALIBRATION,
                        f"calibration refused: no still interval of at least {min_duration:g} s in "
                        f"{samples.source} (the sensor never rested; --min-duration shorter, or "
                        f"record poses held for a few seconds){columns_note(samples)}")
     keep = poses.mask()
-    still = Samples(np.ascontiguousarray(samples.data[keep]), samples.names, samples.indices,
-                    samples.source, samples.line_numbers[keep], samples.table,
-                    None if samples.gyro is None else samples.gyro[keep], samples.gyro_indices,
-                    None if samples.time is None else samples.time[keep], samples.time_index,
-                    samples.rate, samples.rate_line)
+    still = dataclasses.replace(samples, data=np.ascontiguousarray(samples.data[keep]),
+                                line_numbers=samples.line_numbers[keep],
+                                gyro=None if samples.gyro is None else samples.gyro[keep],
+                                time=None if samples.time is None else samples.time[keep])
     gyro = "" if samples.gyro is None else " and gyro"
     note = (f"  static: {len(poses)} still interval{'s' if len(poses) != 1 else ''}, "
             f"{poses.still_samples} of {poses.samples} readings (accelerometer{gyro} variance, "
@@ -780,16 +804,16 @@ def still_readings(samples: Samples, rate: Optional[float], window: float,
     return still, note
 
 
-def motion_window(samples: Samples, rate: Optional[float], window: float) -> int:
+def motion_window(samples: Readings, window: float) -> int:
     """Readings per block of the C core's motion measure (reason ``motion``): window seconds at the
     log's rate (--rate, a time column or a preamble line); 50 readings (0.5 s at 100 Hz) without
     one: the measure compares blocks of the same log with each other, so their length matters
     little."""
-    hz = rate if rate is not None else samples.rate
+    hz = samples.rate
     return 50 if hz is None else max(2, int(round(window * float(hz))))
 
 
-def poses_csv(poses, samples: Samples) -> str:
+def poses_csv(poses, samples: Readings) -> str:
     """The still intervals as CSV: x,y,z first, so that the file is itself calibration input."""
     unit = "input units"
     head = (f"# trical poses: still intervals of {samples.source} (columns {', '.join(samples.names)}); "
@@ -806,7 +830,7 @@ def poses_csv(poses, samples: Samples) -> str:
     return "\n".join(rows) + "\n"
 
 
-def format_poses(poses, samples: Samples) -> str:
+def format_poses(poses, samples: Readings) -> str:
     gyro = "" if samples.gyro is None else ", gyro " + ", ".join(
         samples.table.column_label(j) for j in samples.gyro_indices)
     lines = [f"trical: {len(poses)} still interval{'s' if len(poses) != 1 else ''} in "
@@ -859,8 +883,8 @@ def poses(input, sensor, columns, rate, window, min_duration, output):
     """
     _check_writable(output, "--output")
     check_distinct({"INPUT": input}, {"--output": output})
-    samples = load_samples(input, columns, sensor=sensor)
-    found = find_poses(samples, rate, window, min_duration)
+    samples = load_samples(input, columns, sensor=sensor, rate=rate)
+    found = find_poses(samples, window, min_duration)
     if output is not None and output != "-":
         write_atomic(output, poses_csv(found, samples))
     if output == "-":
@@ -979,6 +1003,7 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     if os.path.lexists(log_path):  # an earlier capture's log: a recording, not to be truncated
         raise CLIError(EXIT_INPUT, f"--log {log_path}: exists (an earlier recording?); give a new name")
     check_distinct({"--log": log_path}, {"--output": output, "--header": header})
+    check_units(units, input_unit)
     kwargs = dict(method=method, model=model, units=units, field=field, canonical=canonical,
                   input_unit=input_unit, output_unit=output_unit)
     try:
@@ -996,6 +1021,7 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
                err=True)
     keys = sys.stdin.fileno() if port != "-" and sys.stdin.isatty() else None
     saved_tty = capture_mod.quiet_keys(keys)
+    question: Optional[ColumnQuestion] = None
     try:
         with open(log_path, "wb") as log_file:
             if show:
@@ -1004,6 +1030,8 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
                 stop = _run_capture(source, cap, log_file, duration, until, show, keys)
             except KeyboardInterrupt:
                 stop = "Ctrl-C"
+            except ColumnQuestion as exc:
+                question = exc
             except InputFileError as exc:
                 stop = f"unreadable input ({_one_line(exc)})"
             log_file.flush()
@@ -1017,6 +1045,8 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
             sys.stdout.write(capture_mod.SHOW_CURSOR)
             sys.stdout.flush()
     try:
+        if question is not None:
+            raise question
         cap.finish()
     except InputFileError as exc:
         raise CLIError(EXIT_INPUT, f"{_one_line(exc)}; the log {log_path} holds every line") from None
@@ -1036,7 +1066,7 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
         click.echo(note)
         raise CLIError(EXIT_INPUT, f"{cap.stream.seen} readings captured; at least {_trical.MIN_SAMPLES} "
                                    f"are needed (the log {log_path} holds every line received)")
-    kwargs = cap.motioncal_unit()
+    kwargs = dict(cap.motioncal_unit(), input_columns=r.mapping())
     try:
         cal = cap.stream.calibrate(force=force, **kwargs)
     except RefusedError as exc:

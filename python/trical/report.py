@@ -24,19 +24,21 @@ on at most ``descent_samples`` readings taken evenly through the file (the figur
 
 from __future__ import annotations
 
+import importlib.util
 import io as _io
 import time
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional
+from typing import TYPE_CHECKING, Any, Dict, List, Optional
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from . import _trical
 from .calibration import CalibrationError, InputError, calibrate
 
-__all__ = ["Report", "build_report", "subsample_indices", "FIGURES", "PAPER_FIGURES"]
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+__all__ = ["Report", "build_report", "subsample_indices", "missing_matplotlib", "FIGURES", "PAPER_FIGURES"]
 
 #: the figure files, in the order they are described
 FIGURES = ("magnitude.png", "projections.png", "coverage.png", "residuals.png")
@@ -52,6 +54,21 @@ _PAPER = "#1f77b4"
 _QUARTIC = "#d62728"
 _BEFORE = "#ff7f0e"
 _AFTER = "#2ca02c"
+
+
+def missing_matplotlib() -> Optional[str]:
+    """What to install when matplotlib (the extra ``trical[report]``) is missing, else None.
+    matplotlib is imported when the first figure is made: the other commands start without it."""
+    if importlib.util.find_spec("matplotlib") is None:
+        return "trical report draws its figures with matplotlib, which is not installed: pip install 'trical[report]'"
+    return None
+
+
+def _figure(**kwargs: Any) -> "Figure":
+    """A matplotlib Figure with the constrained layout (not registered with pyplot)."""
+    from matplotlib.figure import Figure
+
+    return Figure(layout="constrained", **kwargs)
 
 
 def subsample_indices(n: int, most: int) -> np.ndarray:
@@ -90,12 +107,14 @@ class DescentRun:
 
 @dataclass
 class Report:
-    figures: Dict[str, Figure]
+    figures: Dict[str, "Figure"]
     summary_text: str
     warnings: List[str] = field(default_factory=list)
 
     def render(self, dpi: int = 100) -> Dict[str, bytes]:
         """Every file of the report as bytes: the PNG figures and summary.txt."""
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
         out: Dict[str, bytes] = {}
         for name, fig in self.figures.items():
             buf = _io.BytesIO()
@@ -152,8 +171,8 @@ def _failed_panel(ax, run: DescentRun) -> None:
             ha="center", va="center", wrap=True, fontsize=9, color=_QUARTIC)
 
 
-def _convergence_figure(run: DescentRun, sensor: str, samples, n_used: int) -> Figure:
-    fig = Figure(figsize=(8, 5), layout="constrained")
+def _convergence_figure(run: DescentRun, sensor: str, samples, n_used: int) -> "Figure":
+    fig = _figure(figsize=(8, 5))
     ax = fig.add_subplot()
     n = samples.data.shape[0]
     sub = (f"all {n} readings" if n_used == n else
@@ -182,8 +201,8 @@ def _convergence_figure(run: DescentRun, sensor: str, samples, n_used: int) -> F
 
 
 def _comparison_figure(paper: DescentRun, quartic: DescentRun, sensor: str, samples,
-                       n_used: int) -> Figure:
-    fig = Figure(figsize=(11, 4.8), layout="constrained")
+                       n_used: int) -> "Figure":
+    fig = _figure(figsize=(11, 4.8))
     ax_it, ax_t = fig.subplots(1, 2, sharey=True)
     n = samples.data.shape[0]
     sub = (f"all {n} readings" if n_used == n else f"{n_used} of {n} readings, evenly spaced")
@@ -236,14 +255,14 @@ def _comparison_figure(paper: DescentRun, quartic: DescentRun, sensor: str, samp
     return fig
 
 
-def _magnitude_figure(cal, samples, sensor: str) -> Figure:
+def _magnitude_figure(cal, samples, sensor: str) -> "Figure":
     y = samples.data
     mag = np.linalg.norm(y, axis=1)
     before = mag / mag.mean()
     after = np.linalg.norm(np.asarray(cal.apply(y), dtype=float), axis=1) / float(cal.field)
     rms_b = float(np.sqrt(np.mean((before - 1.0) ** 2)))
     rms_a = float(np.sqrt(np.mean((after - 1.0) ** 2)))
-    fig = Figure(figsize=(9, 4.6), layout="constrained")
+    fig = _figure(figsize=(9, 4.6))
     ax = fig.add_subplot()
     fig.suptitle(f"Normalized magnitude before and after calibration (method {cal.method}), "
                  f"{_SENSOR[sensor]} data (Figs. 4, 5)\n{_source_line(samples)}; "
@@ -262,7 +281,7 @@ def _magnitude_figure(cal, samples, sensor: str) -> Figure:
     return fig
 
 
-def _projections_figure(cal, samples, sensor: str) -> Figure:
+def _projections_figure(cal, samples, sensor: str) -> "Figure":
     y = samples.data
     # "Before" uses no fitted calibration: the cloud is moved to the middle of each axis'
     # range, (max + min) / 2, and divided by the mean distance from that point, so that
@@ -276,7 +295,7 @@ def _projections_figure(cal, samples, sensor: str) -> Figure:
              f"; {len(idx)} of {y.shape[0]} readings drawn, evenly spaced")
     lim = 1.15 * max(1.0, float(np.abs(before).max()), float(np.abs(after).max()))
     lim = min(lim, 3.0)  # wild outliers fall off the panel rather than shrinking the cloud
-    fig = Figure(figsize=(10.5, 7.6), layout="constrained")
+    fig = _figure(figsize=(10.5, 7.6))
     axes = fig.subplots(2, 3)
     names = samples.names
     fig.suptitle(f"Point cloud before and after calibration (method {cal.method}), "
@@ -316,7 +335,7 @@ def _projections_figure(cal, samples, sensor: str) -> Figure:
     return fig
 
 
-def _coverage_figure(cal, samples, sensor: str) -> Figure:
+def _coverage_figure(cal, samples, sensor: str) -> "Figure":
     """The calibrated directions on a longitude / sin(latitude) map (equal-area: every cell of
     the core's 106-cell partition has the same area here), cells with a reading shaded."""
     out = np.asarray(cal.apply(samples.data), dtype=float)
@@ -330,7 +349,7 @@ def _coverage_figure(cal, samples, sensor: str) -> Figure:
     R = np.sqrt(1 - Z * Z)
     grid = np.ascontiguousarray(np.stack([R * np.cos(L), R * np.sin(L), Z], axis=-1).reshape(-1, 3))
     cells = np.frombuffer(_trical.coverage_cells(grid), dtype=np.uint8).reshape(Z.shape)
-    fig = Figure(figsize=(10.5, 5.6), layout="constrained")
+    fig = _figure(figsize=(10.5, 5.6))
     ax = fig.subplots()
     ax.pcolormesh(np.degrees(lon), z, hit[cells].astype(float), cmap="Greens", vmin=-0.2, vmax=2.5,
                   shading="auto")
@@ -360,13 +379,13 @@ def _coverage_figure(cal, samples, sensor: str) -> Figure:
     return fig
 
 
-def _residuals_figure(cal, samples, sensor: str) -> Figure:
+def _residuals_figure(cal, samples, sensor: str) -> "Figure":
     """Histogram of |calibrated| / field - 1 against the normal of the same RMS (log scale):
     outliers show as a heavy tail."""
     r = np.linalg.norm(np.asarray(cal.apply(samples.data), dtype=float), axis=1) / float(cal.field) - 1
     out = cal.rejected_mask(samples.data)  # what the robust solver gave weight 0 (C: trical_rejected)
     rms = float(np.sqrt(np.mean(r[~out] ** 2))) if (~out).any() else 0.0
-    fig = Figure(figsize=(9, 5), layout="constrained")
+    fig = _figure(figsize=(9, 5))
     ax = fig.subplots()
     lim = max(6 * rms, float(np.abs(r).max()), 1e-9)  # noise-free data: a narrow, not empty, range
     bins = np.linspace(-lim, lim, 121)
@@ -399,7 +418,7 @@ def build_report(samples, cal, *, sensor: str, canonical: str = "symmetric",
     paper=True also run paper and quartic on (a subsample of) the readings for the paper's
     convergence figures (Figs. 1-3).
 
-    ``samples`` is a :class:`trical.io.Samples`; ``cal`` the calibration of all readings by
+    ``samples`` is a :class:`trical.io.Readings`; ``cal`` the calibration of all readings by
     the method of the user's choice (every figure but the paper's shows it).
     """
     data = samples.data

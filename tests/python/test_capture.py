@@ -199,7 +199,7 @@ def test_stdin_pipe(tmp_path):
 def test_line_reader_reads_as_the_file_reader(path, sensor):
     """Fed line by line, the live reader returns exactly the readings read_readings finds in the
     file (the same reader: the layout learned by it, every line classified by the same scan)."""
-    from trical.io import LineReader
+    from trical.live import LineReader
     full = os.path.join(ROOT, path)
     ref = trical.read_readings(full, sensor=sensor)
     reader = LineReader(sensor=sensor)

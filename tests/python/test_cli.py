@@ -12,7 +12,7 @@ import pytest
 
 import trical
 from conftest import EXAMPLES_DATA, run_trical, synthetic
-from trical.io import read_samples
+from trical.io import read_readings
 
 MAG_EXAMPLE = EXAMPLES_DATA / "suarez_qmc5883l_mag" / "filtered_raw_data.csv"
 ACC_EXAMPLE = EXAMPLES_DATA / "ckexplorer_acc" / "acc_log.csv"
@@ -281,7 +281,7 @@ def test_apply_equals_calibration_apply(mag_csv, tmp_path):
     names, out = read_apply_output(r.stdout)
     assert names == ["mx_cal [uT]", "my_cal [uT]", "mz_cal [uT]"]
     cal = trical.Calibration.load(params)
-    expected = cal.apply(read_samples(str(mag_csv)).data)
+    expected = cal.apply(read_readings(str(mag_csv)).data)
     np.testing.assert_array_equal(out, expected)  # bit for bit: values are written in full
     assert abs(np.linalg.norm(out, axis=1).mean() - 48) < 0.5
 
@@ -292,14 +292,14 @@ def test_apply_to_a_file_and_read_back(mag_csv, tmp_path):
     out_csv = tmp_path / "cal.csv"
     r = run_trical("apply", params, mag_csv, "--output", out_csv)
     assert r.returncode == 0 and r.stdout == "", r.stderr
-    back = read_samples(str(out_csv))  # the output is itself a readable input
+    back = read_readings(str(out_csv))  # the output is itself a readable input
     assert back.names == ("mx_cal [field]", "my_cal [field]", "mz_cal [field]")
     cal = trical.Calibration.load(params)
-    np.testing.assert_array_equal(back.data, cal.apply(read_samples(str(mag_csv)).data))
+    np.testing.assert_array_equal(back.data, cal.apply(read_readings(str(mag_csv)).data))
 
 
 def test_apply_with_columns_and_stdin(tmp_path, mag_csv):
-    y = read_samples(str(mag_csv)).data
+    y = read_readings(str(mag_csv)).data
     data = np.column_stack([np.arange(len(y)), y, np.ones(len(y))])
     other = write_csv(tmp_path / "other.csv", data, header="t,bx,by,bz,flag")
     params = tmp_path / "p.json"

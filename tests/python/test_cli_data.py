@@ -19,7 +19,7 @@ import pytest
 
 import trical
 from conftest import run_trical
-from trical.io import read_samples
+from trical.io import read_readings
 
 
 def calibrate_file(tmp_path, path, sensor, columns=None, *extra):
@@ -107,7 +107,7 @@ def test_imucal_annotated(shared_data, tmp_path):
     cal, before, after, out = calibrate_file(tmp_path, path, "accel", "acc_x,acc_y,acc_z")
     assert "acc_x (#2), acc_y (#3), acc_z (#4)" in out
     assert after < before
-    s = read_samples(str(path), "acc_x,acc_y,acc_z")
+    s = read_readings(str(path), "acc_x,acc_y,acc_z")
     labels = np.array(s.table.column_text(0))
     static = np.isin(labels, IMUCAL_STATIC)
     assert static.sum() == 5596  # PROVENANCE.md
@@ -144,7 +144,7 @@ def test_suarez_mpu6050_multipos(shared_data, tmp_path):
     cal, before, after, out = calibrate_file(tmp_path, path, "accel")
     assert "ax (#0), ay (#1), az (#2)" in out and "10245 readings" in out  # preamble skipped
     assert after < before / 1.5
-    y = read_samples(str(path)).data
+    y = read_readings(str(path)).data
     starts, ends = np.loadtxt(path.parent / "reference_static_intervals.csv", delimiter=",").astype(int)
     means = np.array([y[a:b + 1].mean(axis=0) for a, b in zip(starts, ends)])
     assert rms_before(means) > 0.05
@@ -157,7 +157,7 @@ def test_mpu6050_static_poses_get_the_diagonal_model(shared_data, tmp_path):
     forced, it is refused as undetermined), so auto takes the diagonal model, says why, and the
     error falls more than 5x with either solver."""
     path = shared_data / "suarez_mpu6050_multipos" / "example_data_calibration.csv"
-    y = read_samples(str(path)).data
+    y = read_readings(str(path)).data
     starts, ends = np.loadtxt(path.parent / "reference_static_intervals.csv", delimiter=",").astype(int)
     static = tmp_path / "static.csv"
     np.savetxt(static, np.concatenate([y[a:b + 1] for a, b in zip(starts, ends)]), delimiter=",",
@@ -181,7 +181,7 @@ def test_suarez_qmc5883l(shared_data, tmp_path, name):
     path = shared_data / "suarez_qmc5883l_mag" / name
     cal, before, after, out = calibrate_file(tmp_path, path, "mag")
     assert "mx (#0), my (#1), mz (#2)" in out
-    y = read_samples(str(path)).data
+    y = read_readings(str(path)).data
     floor = noise_floor(cal, y)
     if name.startswith("noisy"):
         assert after < 0.75 * before

@@ -161,11 +161,11 @@ def test_binary_and_endless_input_end_early(tmp_path):
 
 
 def test_the_input_limit_is_enforced_as_it_arrives(monkeypatch, tmp_path):
-    from trical import io
+    from trical import table
     p = write_csv(tmp_path / "a.csv", np.ones((1000, 3)))
-    monkeypatch.setattr(io, "MAX_INPUT_BYTES", 1000)
-    with pytest.raises(io.InputFileError, match="MiB of text"):
-        io.read_samples(str(p))
+    monkeypatch.setattr(table, "MAX_INPUT_BYTES", 1000)
+    with pytest.raises(table.InputFileError, match="MiB of text"):
+        trical.read_readings(str(p))
 
 
 @pytest.mark.parametrize("args,needle", [

@@ -6,7 +6,9 @@ import sys
 import numpy as np
 import pytest
 
-from trical.io import InputFileError, parse_columns, read_samples, read_table
+from trical.columns import ColumnQuestion, parse_columns
+from trical.io import read_readings
+from trical.table import InputFileError, read_table
 
 
 def write(tmp_path, text, name="data.csv"):
@@ -22,7 +24,7 @@ def rows(n, fmt="{},{},{}", start=0):
 # ---------------------------------------------------------------------------- formats
 
 def test_plain_csv_with_header(tmp_path):
-    s = read_samples(write(tmp_path, "ax,ay,az\n" + rows(5)))
+    s = read_readings(write(tmp_path, "ax,ay,az\n" + rows(5)))
     assert s.names == ("ax", "ay", "az")
     assert s.indices == (0, 1, 2)
     np.testing.assert_array_equal(s.data[1], [1.5, -1, 2])
@@ -36,7 +38,7 @@ def test_preamble_lines_are_skipped(tmp_path):
     t = read_table(write(tmp_path, text))
     assert t.names == ["ax", "ay", "az", "gx", "gy", "gz"]
     assert t.skipped == [1, 2, 3, 4]
-    s = read_samples(write(tmp_path, text), "gx,gy,gz")
+    s = read_readings(write(tmp_path, text), "gx,gy,gz")
     np.testing.assert_array_equal(s.data, np.tile([1.0, 2, 3], (4, 1)))
     assert s.line_numbers[0] == 6
 
@@ -44,33 +46,33 @@ def test_preamble_lines_are_skipped(tmp_path):
 def test_preamble_with_the_data_field_count(tmp_path):
     # a 3-field preamble line before a 3-column header: still preamble
     text = "Fs,50.00,Hz\nmx,my,mz\n" + rows(6)
-    s = read_samples(write(tmp_path, text))
+    s = read_readings(write(tmp_path, text))
     assert s.names == ("mx", "my", "mz")
     assert s.data.shape == (6, 3)
 
 
 def test_comments_and_blank_lines(tmp_path):
     text = "# recorded 2024-01-01\n\nx y z\n# a comment inside\n" + rows(3, "{} {} {}") + "\n\n"
-    s = read_samples(write(tmp_path, text))
+    s = read_readings(write(tmp_path, text))
     assert s.names == ("x", "y", "z")
     assert s.data.shape == (3, 3)
     assert s.table.delimiter is None
 
 
 def test_whitespace_and_tabs(tmp_path):
-    s = read_samples(write(tmp_path, rows(4, "  {}\t {}   {}  ")))
+    s = read_readings(write(tmp_path, rows(4, "  {}\t {}   {}  ")))
     assert s.data.shape == (4, 3)
-    s = read_samples(write(tmp_path, "a\tb\tc\n" + rows(4, "{}\t{}\t{}")))
+    s = read_readings(write(tmp_path, "a\tb\tc\n" + rows(4, "{}\t{}\t{}")))
     assert s.names == ("a", "b", "c")
 
 
 def test_semicolons_and_trailing_separator(tmp_path):
-    s = read_samples(write(tmp_path, "a;b;c;\n" + rows(3, "{};{};{};")))
+    s = read_readings(write(tmp_path, "a;b;c;\n" + rows(3, "{};{};{};")))
     assert s.names == ("a", "b", "c") and s.data.shape == (3, 3)
 
 
 def test_no_header_names_are_indices(tmp_path):
-    s = read_samples(write(tmp_path, rows(5, "{},{},{},7")), "1,2,3")
+    s = read_readings(write(tmp_path, rows(5, "{},{},{},7")), "1,2,3")
     assert s.table.names is None
     assert s.names == ("1", "2", "3")
     np.testing.assert_array_equal(s.data[:, 2], 7.0)
@@ -82,35 +84,35 @@ def test_label_column_is_ignored(tmp_path):
     text += "".join(f"x_p,{i},{i}.5,-{i},{2 * i}\n" for i in range(6))
     t = read_table(write(tmp_path, text))
     assert t.numeric == [1, 2, 3, 4]
-    s = read_samples(write(tmp_path, text))  # default: the first three numeric columns that
+    s = read_readings(write(tmp_path, text))  # default: the first three numeric columns that
     assert s.names == ("acc_x", "acc_y", "acc_z")  # are not a counter (named "samples")
-    s = read_samples(write(tmp_path, text), "acc_x,acc_y,acc_z")
+    s = read_readings(write(tmp_path, text), "acc_x,acc_y,acc_z")
     assert s.indices == (2, 3, 4)
 
 
 def test_columns_by_name_case_insensitive_and_by_index(tmp_path):
     path = write(tmp_path, "Ax,Ay,Az,Mx,My,Mz\n" + rows(3, "{},{},{},4,5,6"))
-    assert read_samples(path, "mx,my,mz").indices == (3, 4, 5)
-    assert read_samples(path, "3,4,5").indices == (3, 4, 5)
-    assert read_samples(path, ["Mz", 0, "1"]).indices == (5, 0, 1)  # any order, mixed
+    assert read_readings(path, "mx,my,mz").indices == (3, 4, 5)
+    assert read_readings(path, "3,4,5").indices == (3, 4, 5)
+    assert read_readings(path, ["Mz", 0, "1"]).indices == (5, 0, 1)  # any order, mixed
 
 
 def test_stdin(monkeypatch):
     data = ("mx,my,mz\n" + rows(4)).encode()
     monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
-    s = read_samples("-")
+    s = read_readings("-")
     assert s.source == "<stdin>" and s.data.shape == (4, 3)
 
 
 def test_utf8_bom_and_crlf(tmp_path):
     path = tmp_path / "bom.csv"
     path.write_bytes(b"\xef\xbb\xbfx,y,z\r\n1,2,3\r\n4,5,6\r\n")
-    s = read_samples(str(path))
+    s = read_readings(str(path))
     assert s.names == ("x", "y", "z") and s.data.tolist() == [[1, 2, 3], [4, 5, 6]]
 
 
 def test_scientific_notation(tmp_path):
-    s = read_samples(write(tmp_path, "-5.2e-01,2.6E+00,9.78e0\n1e3,-2e-3,+4\n"))
+    s = read_readings(write(tmp_path, "-5.2e-01,2.6E+00,9.78e0\n1e3,-2e-3,+4\n"))
     np.testing.assert_array_equal(s.data, [[-0.52, 2.6, 9.78], [1000, -0.002, 4]])
 
 
@@ -124,26 +126,26 @@ def message(excinfo):
 
 def test_missing_file(tmp_path):
     with pytest.raises(InputFileError) as e:
-        read_samples(str(tmp_path / "nope.csv"))
+        read_readings(str(tmp_path / "nope.csv"))
     assert "no such file" in message(e) and "nope.csv" in message(e)
 
 
 def test_directory(tmp_path):
     with pytest.raises(InputFileError) as e:
-        read_samples(str(tmp_path))
+        read_readings(str(tmp_path))
     assert "directory" in message(e)
 
 
 @pytest.mark.parametrize("text", ["", "\n\n  \n", "# only a comment\n"])
 def test_empty(tmp_path, text):
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, text))
+        read_readings(write(tmp_path, text))
     assert "empty" in message(e)
 
 
 def test_header_only(tmp_path):
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, "mx,my,mz\n"))
+        read_readings(write(tmp_path, "mx,my,mz\n"))
     assert "no numeric data rows" in message(e)
 
 
@@ -151,38 +153,38 @@ def test_binary(tmp_path):
     path = tmp_path / "b.bin"
     path.write_bytes(bytes(range(256)))
     with pytest.raises(InputFileError) as e:
-        read_samples(str(path))
+        read_readings(str(path))
     assert "not a text file" in message(e)
 
 
 def test_two_columns(tmp_path):
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, "a,b\n1,2\n3,4\n"))
+        read_readings(write(tmp_path, "a,b\n1,2\n3,4\n"))
     assert "2 numeric columns (a, b); 3 are needed" in message(e)
 
 
 def test_two_numeric_columns_and_a_label(tmp_path):
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, "name,a,b\nx,1,2\ny,3,4\n"))
+        read_readings(write(tmp_path, "name,a,b\nx,1,2\ny,3,4\n"))
     assert "2 numeric columns (a, b)" in message(e)
 
 
 def test_unknown_column_lists_the_available_ones(tmp_path):
     path = write(tmp_path, "ax,ay,az,gx\n" + rows(3, "{},{},{},0"))
     with pytest.raises(InputFileError) as e:
-        read_samples(path, "mx,my,mz")
+        read_readings(path, "mx,my,mz")
     assert "no column named 'mx'; available: ax, ay, az, gx" in message(e)
 
 
 def test_unknown_column_without_header(tmp_path):
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, rows(3)), "x,y,z")
+        read_readings(write(tmp_path, rows(3)), "x,y,z")
     assert "no header row" in message(e) and "0-2" in message(e)
 
 
 def test_index_out_of_range(tmp_path):
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, rows(3)), "0,1,7")
+        read_readings(write(tmp_path, rows(3)), "0,1,7")
     assert "column index 7 is out of range" in message(e) and "3 columns" in message(e)
 
 
@@ -195,59 +197,59 @@ def test_columns_needs_three(spec):
 
 def test_same_column_twice(tmp_path):
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, "a,b,c\n" + rows(3)), "a,b,a")
+        read_readings(write(tmp_path, "a,b,c\n" + rows(3)), "a,b,a")
     assert "same column twice" in message(e)
 
 
 def test_text_where_a_number_should_be(tmp_path):
     text = "mx,my,mz\n" + rows(10) + "1.0,oops,3\n" + rows(10)
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, text))
+        read_readings(write(tmp_path, text))
     assert "line 12: 'oops' is not a number (column my)" in message(e)
 
 
 def test_damaged_first_row_is_not_taken_for_a_header(tmp_path):
     text = "x,y,z\nabc,2,3\n" + rows(3)
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, text))
+        read_readings(write(tmp_path, text))
     assert "line 2: 'abc' is not a number (column x)" in message(e)
 
 
 def test_empty_field(tmp_path):
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, "a,b,c\n1,2,3\n4,,6\n7,8,9\n"))
+        read_readings(write(tmp_path, "a,b,c\n1,2,3\n4,,6\n7,8,9\n"))
     assert "line 3: empty field (column b)" in message(e)
 
 
 def test_a_line_cut_short_is_skipped_and_reported(tmp_path):
     """A serial capture whose cable was pulled mid-line, or whose buffer overran once."""
-    s = read_samples(write(tmp_path, "a,b,c\n" + rows(5) + "1,2"))  # the last line, no newline
+    s = read_readings(write(tmp_path, "a,b,c\n" + rows(5) + "1,2"))  # the last line, no newline
     assert s.data.shape == (5, 3) and s.table.cut == [7] and 7 in s.table.skipped
     assert "1 of them data rows cut short (line 7)" in s.describe_reading()
     text = "a,b,c\n" + rows(150) + "1,2\n" + rows(100) + "4,5,6,7\n" + rows(50)
-    s = read_samples(write(tmp_path, text))
+    s = read_readings(write(tmp_path, text))
     assert s.data.shape == (300, 3) and s.table.cut == [152, 253]
 
 
 def test_many_lines_cut_short_are_an_error(tmp_path):
     """More than 1 % of the data rows: damage, not a pulled cable."""
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, "a,b,c\n" + rows(5) + "1,2\n" + rows(2) + "3\n"))
+        read_readings(write(tmp_path, "a,b,c\n" + rows(5) + "1,2\n" + rows(2) + "3\n"))
     assert "line 7: 2 fields where the data rows have 3" in message(e) and "2 such lines" in message(e)
     with pytest.raises(InputFileError):
-        read_samples(write(tmp_path, "a,b,c\n" + "".join(rows(50) + "1,2\n" for _ in range(4))))
+        read_readings(write(tmp_path, "a,b,c\n" + "".join(rows(50) + "1,2\n" for _ in range(4))))
 
 
 @pytest.mark.parametrize("bad", ["nan", "NaN", "inf", "-Infinity"])
 def test_nonfinite(tmp_path, bad):
     text = "a,b,c\n" + rows(4) + f"1,{bad},3\n" + rows(4)
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, text))
+        read_readings(write(tmp_path, text))
     assert f"line 6: {bad} in column b" in message(e) and "finite" in message(e)
 
 
 def test_nonfinite_in_an_unused_column_is_fine(tmp_path):
-    s = read_samples(write(tmp_path, "a,b,c,d\n1,2,3,nan\n4,5,6,7\n"), "a,b,c")
+    s = read_readings(write(tmp_path, "a,b,c,d\n1,2,3,nan\n4,5,6,7\n"), "a,b,c")
     assert s.data.shape == (2, 3)
 
 
@@ -255,13 +257,13 @@ def test_first_error_in_file_order(tmp_path):
     # the error reported is the earliest line, whichever column it is in
     text = "a,b,c\n" + rows(3) + "1,2,x\n" + "y,2,3\n"
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, text))
+        read_readings(write(tmp_path, text))
     assert "line 5:" in message(e)
 
 
 # ---------------------------------------------------------------------------- real logs
 
-from trical.io import sensor_columns  # noqa: E402
+from trical.columns import sensor_columns  # noqa: E402
 
 import trical  # noqa: E402
 
@@ -321,8 +323,11 @@ def test_python_tuple_rows(tmp_path):
     # print((accel, mag)) in a Python logger: used to be refused as "2 numeric columns"
     rows_ = [((i, -i, 2 * i + 0.5), (100 + i, -200, 300.25)) for i in range(6)]
     path = write(tmp_path, "# accel then mag\n" + "".join(f"{r}\n" for r in rows_))
-    r = trical.read_readings(path)
-    assert r.table.layout == "tuple" and r.table.ncols == 6 and r.table.names is None
+    t = read_table(path)
+    assert t.layout == "tuple" and t.ncols == 6 and t.names is None
+    with pytest.raises(ColumnQuestion):  # two triples, nothing names them: which?
+        trical.read_readings(path)
+    r = trical.read_readings(path, "0,1,2")
     np.testing.assert_array_equal(r.data, [a for a, _ in rows_])
     m = trical.read_readings(path, "3,4,5")
     np.testing.assert_array_equal(m.data, [b for _, b in rows_])
@@ -359,14 +364,14 @@ def test_key_value_with_exponents(tmp_path):
 def test_mostly_not_data_is_refused(tmp_path):
     text = "Welcome to the logger\nPress a key\n1,2,3\nThe sensor is warming up\nPlease wait\nok\n"
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, text))
+        read_readings(write(tmp_path, text))
     assert "mostly not sensor data: 1 of 6 lines are data rows like line 3" in message(e)
     assert "line 4 is not: 'The sensor is warming up'" in message(e)
 
 
 def test_short_line_before_the_data_is_preamble(tmp_path):
     # a capture that starts mid-line: the first, partial row is skipped, not an error
-    s = read_samples(write(tmp_path, "23,-10\n" + rows(5)))
+    s = read_readings(write(tmp_path, "23,-10\n" + rows(5)))
     assert s.data.shape == (5, 3) and s.table.skipped == [1]
 
 
@@ -386,7 +391,8 @@ def test_sensor_columns_by_name(tmp_path, header, sensor, expected):
 
 def test_sensor_columns_need_all_three_once():
     assert sensor_columns(["ax", "ay"], "accel") is None
-    assert sensor_columns(["ax", "ay", "az", "acc_x"], "accel") is None  # x twice
+    assert sensor_columns(["ax", "ay", "az", "ax"], "accel") is None  # x twice
+    assert sensor_columns(["ax", "ay", "az", "acc_x"], "accel") == [0, 1, 2]  # acc_x alone is no triple
     assert sensor_columns(["gyr_x", "gyr_y", "gyr_z"], "gyro") == [0, 1, 2]
     assert sensor_columns(None, "mag") is None
 
@@ -410,18 +416,18 @@ def test_time_column(tmp_path, name, step, rate):
     assert r.names == ("ax", "ay", "az")  # the time column is not a default axis
     assert r.time_index == 0 and r.rate == pytest.approx(rate)
     np.testing.assert_allclose(r.time, np.arange(10) / rate, atol=1e-9)
-    assert f"time column {name}, {rate:.4g} Hz" in r.describe_reading()
+    assert f"rate {rate:.4g} Hz from time column {name} (" in r.describe_reading()
 
 
-def test_many_unnamed_columns_are_named_in_the_summary(tmp_path):
-    r = trical.read_readings(write(tmp_path, rows(5, "{},{},{},1,2,3,4,5,6")))
+def test_four_or_five_unnamed_columns_are_named_in_the_summary(tmp_path):
+    r = trical.read_readings(write(tmp_path, rows(5, "{},{},{},1,2")))
     assert r.indices == (0, 1, 2)
-    assert "of 9 numeric columns" in r.describe_columns() and "--columns" in r.describe_columns()
+    assert "of 5 numeric columns" in r.describe_columns() and "--columns" in r.describe_columns()
 
 
 def test_a_failure_names_the_columns_used(tmp_path):
-    # nine unnamed columns: accel (one pose), gyro, mag; the default takes the accelerometer's,
-    # which cannot give a magnetometer calibration: the message says which columns were used
+    # the columns given are the accelerometer's (one pose), which cannot give a magnetometer
+    # calibration: the message says which columns were used
     from conftest import run_trical, synthetic
 
     mag, _, _ = synthetic(n=300, sensor="mag", sigma=0.002, seed=3)
@@ -430,7 +436,7 @@ def test_a_failure_names_the_columns_used(tmp_path):
     gyr = rng.normal(size=(300, 3))
     path = tmp_path / "nine.csv"
     np.savetxt(path, np.column_stack([acc, gyr, mag]), delimiter=",")
-    res = run_trical("calibrate", path, "--sensor", "mag")
+    res = run_trical("calibrate", path, "--sensor", "mag", "--columns", "0,1,2")
     assert res.returncode == 3
     assert "columns used: 0, 1, 2 of the numeric columns 0, 1, 2, 3, 4, 5, 6, 7, 8" in res.stderr
     assert "--columns" in res.stderr
@@ -442,7 +448,7 @@ def test_a_token_that_only_looks_like_a_number(tmp_path):
     # 1.2.3 is one token in the shape of a number; numpy's parser stops at it and the rows are
     # read one by one to say where
     with pytest.raises(InputFileError) as e:
-        read_samples(write(tmp_path, "a,b,c\n" + rows(4) + "1.2.3,4,5\n" + rows(3)))
+        read_readings(write(tmp_path, "a,b,c\n" + rows(4) + "1.2.3,4,5\n" + rows(3)))
     assert "line 6: '1.2.3' is not a number (column a)" in message(e)
 
 
@@ -457,8 +463,8 @@ def test_read_readings_is_the_public_reader():
                                         ("ODR = 50", 50.0), ("sampling_frequency 25", 25.0)])
 def test_rate_from_the_preamble(tmp_path, line, rate):
     r = trical.read_readings(write(tmp_path, f"{line}\nax,ay,az\n" + rows(5)))
-    assert r.rate == rate and r.rate_line == 1
-    assert f"{rate:.4g} Hz from line 1" in r.describe_reading()
+    assert r.rate == rate and r.timing.source == f"line 1 ({line})"
+    assert f"rate {rate:.4g} Hz from line 1 ({line})" in r.describe_reading()
 
 
 def test_no_rate_from_other_preamble(tmp_path):

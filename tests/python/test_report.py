@@ -66,13 +66,13 @@ def test_report_when_the_calibration_fails(tmp_path):
 
 def test_report_in_process_small(tmp_path):
     # the figures are plain matplotlib Figures (no pyplot state) and render to PNG bytes
-    from trical.io import read_samples
+    from trical.io import read_readings
     from trical.report import build_report
 
     y, _, _ = synthetic(n=120, sensor="mag", sigma=0.01, seed=8)
     path = tmp_path / "m.csv"
     path.write_text("mx,my,mz\n" + "\n".join(",".join(repr(float(v)) for v in row) for row in y) + "\n")
-    s = read_samples(str(path))
+    s = read_readings(str(path))
     cal = trical.calibrate(s.data, sensor="mag")
     rep = build_report(s, cal, sensor="mag", descent_samples=50, paper=True)
     files = rep.render(dpi=40)
@@ -96,13 +96,13 @@ def test_subsample_indices():
 def test_figures_when_a_descent_fails(tmp_path):
     # paper or quartic may fail on poorly covered data while the main calibration succeeds:
     # the figures then say so in the panel instead of failing the report
-    from trical.io import read_samples
+    from trical.io import read_readings
     from trical.report import DescentRun, Report, _comparison_figure, _convergence_figure
 
     y, _, _ = synthetic(n=60, sensor="accel", sigma=0.01, seed=9)
     path = tmp_path / "a.csv"
     path.write_text("ax,ay,az\n" + "\n".join(",".join(repr(float(v)) for v in row) for row in y) + "\n")
-    s = read_samples(str(path))
+    s = read_readings(str(path))
     failed = DescentRun("paper", error="the solution collapsed")
     ok = DescentRun("quartic", cal=trical.calibrate(s.data, sensor="accel", method="quartic", trace=True))
     figs = {"convergence.png": _convergence_figure(failed, "accel", s, 60),

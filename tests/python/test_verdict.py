@@ -86,10 +86,10 @@ def test_raw_adc_accelerometer_is_calibrated():
 def test_mpu6050_static_means_shifted_by_half_a_g(shared_data):
     """The MPU-6050's ten static means and the same shifted by +0.5 g on every axis calibrate
     alike: offsets differ by the shift, matrices agree to rounding."""
-    from trical.io import read_samples
+    from trical.io import read_readings
 
     path = shared_data / "suarez_mpu6050_multipos" / "example_data_calibration.csv"
-    y = read_samples(str(path)).data
+    y = read_readings(str(path)).data
     starts, ends = np.loadtxt(path.parent / "reference_static_intervals.csv", delimiter=",").astype(int)
     means = np.array([y[a:b + 1].mean(axis=0) for a, b in zip(starts, ends)])
     shift = 0.5 * 16384  # +-2 g range: 16384 counts per g

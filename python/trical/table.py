@@ -1,0 +1,709 @@
+"""Text logs as tables of numbers: :func:`read_table` and :func:`table_from_bytes`.
+
+What is read:
+
+- **Data rows** are the lines that share the file's most common *shape*: the line with every
+  number replaced by ``0``, every word by ``a`` and runs of spaces collapsed (the binding's
+  ``scan_text``, one pass in C). So CSV (``,`` ``;``), whitespace- or tab-separated columns,
+  Python tuple prints (``((ax, ay, az), (mx, my, mz))``), bracketed lists (``[1, 2, 3]``) and
+  ``key value`` rows (``Mx 144 My -270 Mz 415``, ``ax=0.1 ay=0.2 az=9.8``) are all read. A text
+  label column (imucal's ``part``, a pose table's ``+X UP``) is carried along and ignored: a
+  field of words counts as one word whatever its words and signs.
+- **Labelled prints** (``Raw:1,2,3``, ``Cal2:1.01,0.02,...``): the label is part of a line's
+  shape, so the lines of another label (a MotionCal sketch's ``Cal1:`` and ``Cal2:`` lines
+  between its ``Raw:`` readings) are skipped and counted by their label (``labels``).
+- **MotionCal lines** (``Raw:ax,ay,az,gx,gy,gz,mx,my,mz`` and ``Uni:``, PJRC MotionCal's serial
+  format): one kind is read (``Raw:`` when present), its nine columns named ax .. mz; the other
+  kind's lines (the same readings in other units) are skipped and counted.
+- **A decimal comma** (a European spreadsheet's CSV: ``;`` or tabs between fields, ``1,25`` for
+  1.25, ``.`` between groups of thousands as in ``16.384,5``) is read as such (``decimal``).
+  Thousands separators that are also the field separator (``16,384.25,-1,022.75``) are refused
+  with that cause: the fields cannot be told apart.
+- **ROS echoes** (``rostopic echo`` and ``ros2 topic echo``: ``key: value`` records between
+  ``---`` lines) are read one row per record (:mod:`trical.records`), columns named by their
+  path (``magnetic_field.x``, ``header.stamp [s]``).
+- **Other lines** (preamble such as ``Fs,100``, prompts such as ``>>> Type key when ready...``,
+  banners, ``---`` separators, repeated headers, ``#`` comments) are skipped anywhere in the
+  file and counted (``skipped``, their line numbers). Blank lines are skipped too. A UTF-8 or
+  UTF-16 byte-order mark and CRLF or CR line ends are accepted.
+- **Damaged lines**: a line holding binary bytes (NUL, 0xFF, ...: a serial line's noise at
+  connect or at a baud mismatch) or longer than :data:`MAX_LINE_BYTES` is skipped and counted
+  (``garbled``); a file is refused as binary only when such bytes are a real share of it (a
+  quarter of its lines, or 5 % of its bytes).
+- **A line that looks like a damaged data row** is an error with its line number: a row with
+  the data's field count in which some fields are numbers and a needed one is not
+  (``1.0,oops,3``, ``4,,6``, ``nan``). A row of numbers with a different count after the
+  first data row (a line cut short: a pulled cable, a serial buffer overrun) is skipped and
+  reported (``cut``) while such rows are at most 1 % of the data rows; more of them are an
+  error with the first one's line number.
+- **A file that is mostly not data** (fewer data rows than other lines) is refused, naming the
+  first line that is not data.
+- **The header**: the line just before the first data row names the columns when it has their
+  count (``ax,ay,az``, ``acc_x [m/s^2]``: units in brackets are part of the name).
+
+Every problem is an :class:`InputFileError` whose message is one line naming the file and,
+where there is one, the line number.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import stat
+import sys
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+
+from . import _trical
+from .records import records_as_rows
+
+__all__ = ["InputFileError", "Table", "read_table", "table_from_bytes", "MAX_INPUT_BYTES", "MAX_LINE_BYTES",
+           "MOTIONCAL_NAMES", "MOTIONCAL_UNITS", "motioncal_label", "other_motioncal_kind", "has_binary",
+           "decode_line", "NUMBER_RE"]
+
+
+class InputFileError(ValueError):
+    """A file that cannot be read as sensor data; the message is one line."""
+
+
+#: Most bytes of text read from one input: 10^7 readings of up to 100 characters a line. More
+#: is refused as it arrives (endless input such as ``yes 1,2,3 | trical calibrate -``).
+MAX_INPUT_BYTES = 1 << 30
+#: Longest line that can be a reading (bytes); a longer one (a stream without line breaks) is
+#: skipped and counted as damaged, so that time and memory stay linear in the input.
+MAX_LINE_BYTES = 1 << 16
+#: Bytes read at a time from a pipe; each piece is checked for binary data (/dev/zero is
+#: refused after the first piece).
+_CHUNK_BYTES = 1 << 20
+
+#: bytes that are not text: the C0 controls but tab, line feed, vertical tab, form feed,
+#: carriage return and escape (a terminal's colours), DEL, and 0xFE, 0xFF (never in UTF-8)
+_BINARY = np.zeros(256, dtype=bool)
+_BINARY[[*range(0, 9), *range(14, 27), *range(28, 32), 0x7F, 0xFE, 0xFF]] = True
+_BINARY_CLASS = re.compile(rb"[\x00-\x08\x0e-\x1a\x1c-\x1f\x7f\xfe\xff]")
+
+NUMBER_RE = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:nan|inf(?:inity)?)\b", re.IGNORECASE)
+
+
+def has_binary(line: bytes) -> bool:
+    """A line holding bytes that are not text (see the module docs)."""
+    return _BINARY_CLASS.search(line) is not None
+
+
+def decode_line(line: bytes) -> str:
+    """A line's text: UTF-8, else Latin-1 (every byte a character)."""
+    try:
+        return line.decode("utf-8")
+    except UnicodeDecodeError:
+        return line.decode("latin-1")
+
+
+# ---------------------------------------------------------------------------- the table
+
+@dataclass
+class Table:
+    """The data rows of a file as numbers, with where they came from."""
+
+    source: str                       # the path as given, or "<stdin>"
+    names: Optional[List[str]]        # column names from the header row, or None
+    values: np.ndarray                # (rows, columns) float64; NaN where a field is not a number
+    line_numbers: np.ndarray          # (rows,) 1-based line number of each row
+    numeric: List[int]                # the columns that hold numbers
+    delimiter: Optional[str]          # ",", ";", "\t", None (whitespace); None also for other layouts
+    layout: str = "columns"           # "columns", "key-value" or "tuple"
+    skipped: List[int] = field(default_factory=list)  # line numbers of the non-data lines skipped
+    blank: int = 0                    # blank lines
+    header_line: Optional[int] = None  # line number of the header row
+    damaged: Dict[int, str] = field(default_factory=dict)  # row -> its text, rows with a field that is not a number
+    lines: Optional[Any] = field(default=None, repr=False)  # the text's lines (bytes), 0-based
+    cut: List[int] = field(default_factory=list)  # of the skipped: line numbers of data rows cut short
+    key: bytes = b""                  # what every data row's shape is (row_values compares with it)
+    decimal: str = "."                # the decimal point: "." or "," (a European spreadsheet)
+    garbled: Dict[int, str] = field(default_factory=dict)  # line number -> why: binary bytes, too long
+    labels: Counter = field(default_factory=Counter)  # label -> skipped lines printed with it ("Cal2")
+    records: Optional[str] = None     # "ROS echo" when the rows are records between "---" lines
+
+    @property
+    def ncols(self) -> int:
+        return int(self.values.shape[1])
+
+    @property
+    def rows(self) -> int:
+        return int(self.values.shape[0])
+
+    def column_label(self, index: int) -> str:
+        if self.names is not None:
+            return self.names[index]
+        return str(index)
+
+    def line_text(self, number: int) -> str:
+        """The text of line ``number`` (1-based), stripped."""
+        return decode_line(self.lines[number - 1]).strip()
+
+    def fields(self, row: int) -> List[str]:
+        """The texts of the fields of one data row, one per column."""
+        text = self.line_text(int(self.line_numbers[row])) if self.lines is not None else ""
+        if self.layout == "columns":
+            return _split(text, self.delimiter)
+        return NUMBER_RE.findall(text)
+
+    def column_text(self, index: int) -> List[str]:
+        """The texts of one column, one per row (a label column such as imucal's ``part``)."""
+        if self.layout != "columns":
+            return [f"{v:.17g}" for v in self.values[:, index]]
+        return [_split(self.line_text(k), self.delimiter)[index] for k in self.line_numbers.tolist()]
+
+    def row_values(self, line: bytes) -> Optional[np.ndarray]:
+        """One more line read as a data row of this table: its (ncols,) values (NaN where a
+        field is not a number), or None when its shape is not the data rows' (the live reader
+        classifies each line with it)."""
+        values = np.full(self.ncols, np.nan)
+        if self.decimal == ",":
+            if not all(_THOUSANDS_DOT.fullmatch(token) for token in _DOTTED.findall(line)):
+                return values  # a '.' that is not between thousands: damaged
+            line = _decimal_point(line)
+        shape = _trical.scan_text(line + b"\n")[0].split(b"\n")[0]
+        label = _LABEL_RE.match(line)
+        if _match_key(label.group(1) if label else b"", shape, self.layout) != self.key:
+            return None
+        text = decode_line(line).strip()
+        if self.layout == "columns":
+            fields = _split(text, self.delimiter)
+            for j in self.numeric:
+                values[j] = _number(fields[j]) if j < len(fields) else np.nan
+        else:
+            for j, text in zip(self.numeric, NUMBER_RE.findall(text)):
+                values[j] = _number(text)
+        return values
+
+    def skipped_summary(self) -> str:
+        """'skipped 38 non-data lines (15 Cal2: lines; lines 1-4, 4017, ...)', and the damaged
+        lines; '' when there were none."""
+        parts = []
+        n = len(self.skipped)
+        if n:
+            shown = ", ".join(str(k) for k in self.skipped[:5]) + (", ..." if n > 5 else "")
+            named = ", ".join(f"{c} {label}:" for label, c in sorted(self.labels.items(), key=lambda x: -x[1]))
+            text = (f"skipped {n} non-data line{'s' if n != 1 else ''} ({named + ' lines; ' if named else ''}"
+                    f"line{'s' if n != 1 else ''} {shown})")
+            if self.cut:
+                c = len(self.cut)
+                shown = ", ".join(str(k) for k in self.cut[:5]) + (", ..." if c > 5 else "")
+                text += f", {c} of them data rows cut short (line{'s' if c != 1 else ''} {shown})"
+            parts.append(text)
+        if self.garbled:
+            g = sorted(self.garbled)
+            why = ", ".join(sorted(set(self.garbled.values())))
+            shown = ", ".join(str(k) for k in g[:5]) + (", ..." if len(g) > 5 else "")
+            parts.append(f"{len(g)} damaged line{'s' if len(g) != 1 else ''} skipped ({why}: "
+                         f"line{'s' if len(g) != 1 else ''} {shown})")
+        return "; ".join(parts)
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        return float("nan")
+
+
+# ---------------------------------------------------------------------------- bytes
+
+def _too_long(label: str) -> InputFileError:
+    return InputFileError(f"{label}: more than {MAX_INPUT_BYTES >> 20} MiB of text: not a log of readings "
+                          "(endless input?); split it or keep every n-th line")
+
+
+def _binary_lines(label: str, b: np.ndarray, offset: int = 0) -> np.ndarray:
+    """The indices of the lines of b (bytes as uint8; lines end at LF or CR, the last may be
+    unended) that hold binary bytes; refuses binary data: such lines more than a quarter of
+    the lines, or binary bytes more than 5 % of the bytes (offset: of b's first byte, for the
+    message)."""
+    pos = np.flatnonzero(_BINARY[b])
+    if pos.size == 0:
+        return pos
+    ends = np.flatnonzero((b == 10) | (b == 13))
+    lines = ends.size + (0 if ends.size and ends[-1] == b.size - 1 else 1)
+    hit = np.unique(np.searchsorted(ends, pos))
+    if 4 * hit.size > lines or 20 * pos.size > b.size:
+        raise InputFileError(
+            f"{label}: not a text file (binary data: {hit.size} of {lines} line{'s' if lines != 1 else ''} hold "
+            f"bytes that are not text, such as {int(b[pos[0]]):#04x} at byte {offset + int(pos[0])})")
+    return hit
+
+
+def _read_stream(fh: Any, label: str) -> bytes:
+    """Everything fh holds, read piece by piece: binary data and more than MAX_INPUT_BYTES are
+    refused as they arrive, so that binary or endless input ends early in bounded memory."""
+    pieces: List[bytes] = []
+    total = 0
+    while True:
+        piece = fh.read(_CHUNK_BYTES)
+        if not piece:
+            break
+        _binary_lines(label, np.frombuffer(piece, dtype=np.uint8), total)
+        total += len(piece)
+        if total > MAX_INPUT_BYTES:
+            raise _too_long(label)
+        pieces.append(piece)
+    return b"".join(pieces)
+
+
+def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
+    """The bytes of a file, or of standard input for "-"; (label, data)."""
+    if str(source) == "-":
+        label = "<stdin>"
+        if sys.stdin is None:
+            raise InputFileError(f"{label}: standard input is closed")
+        try:
+            stream = getattr(sys.stdin, "buffer", None)  # a text stream without one (a test's StringIO)
+            data = _read_stream(stream, label) if stream is not None else sys.stdin.read().encode("utf-8")
+        except InputFileError:
+            raise
+        except (OSError, ValueError) as exc:
+            raise InputFileError(f"{label}: cannot read standard input ({exc})") from None
+    else:
+        label = str(source)
+        if not os.path.exists(label):
+            raise InputFileError(f"{label}: no such file")
+        if os.path.isdir(label):
+            raise InputFileError(f"{label}: is a directory, not a data file")
+        try:
+            with open(label, "rb") as fh:
+                info = os.fstat(fh.fileno())
+                if stat.S_ISREG(info.st_mode):
+                    if info.st_size > MAX_INPUT_BYTES:
+                        raise _too_long(label)
+                    head = fh.read(65536)  # binary is refused before the rest is read
+                    _binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+                    data = head + fh.read()  # sized from fstat (read(n) would allocate n bytes)
+                    if len(data) > MAX_INPUT_BYTES:  # grew while read
+                        raise _too_long(label)
+                else:  # a FIFO or a device (/dev/zero): piece by piece
+                    data = _read_stream(fh, label)
+        except OSError as exc:
+            raise InputFileError(f"{label}: cannot read ({exc.strerror or exc})") from None
+    return label, data
+
+
+def _utf16(data: bytes) -> bytes:
+    """UTF-16 text with its byte-order mark (PowerShell's ``>``) as UTF-8; other data as it is
+    (a serial log that starts with 0xFF 0xFE noise stays bytes: its decoded text is not text)."""
+    if not data.startswith((b"\xff\xfe", b"\xfe\xff")) or len(data) % 2:
+        return data
+    try:
+        text = data.decode("utf-16")
+    except UnicodeDecodeError:
+        return data
+    if sum(ch < "\x80" for ch in text[:4096]) < 0.9 * min(len(text), 4096):
+        return data
+    return text.encode("utf-8")
+
+
+def _text(label: str, data: bytes) -> Tuple[bytes, Dict[int, str]]:
+    """data as the reader scans it: UTF-16 as UTF-8, no byte-order mark, LF line ends (CRLF and
+    CR made LF), a final newline; the lines holding binary bytes or longer than MAX_LINE_BYTES
+    emptied and returned as {line number: why}. Binary data is refused."""
+    data = _utf16(data)
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    if b"\r" in data:
+        data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+    if not data.endswith(b"\n"):
+        data += b"\n"
+    b = np.frombuffer(data, dtype=np.uint8)
+    ends = np.flatnonzero(b == 10)
+    garbled: Dict[int, str] = {int(i) + 1: "binary bytes" for i in _binary_lines(label, b)}
+    lengths = np.diff(ends, prepend=-1) - 1
+    for i in np.flatnonzero(lengths > MAX_LINE_BYTES).tolist():
+        garbled[i + 1] = f"longer than {MAX_LINE_BYTES} bytes"
+    if garbled:
+        drop = np.zeros(ends.size, dtype=bool)
+        drop[np.array(list(garbled), dtype=np.intp) - 1] = True
+        keep = ~np.repeat(drop, lengths + 1)
+        keep[ends] = True
+        data = b[keep].tobytes()
+    return data, garbled
+
+
+# ---------------------------------------------------------------------------- shapes
+
+#: a labelled print: "Raw:", "Cal2:", "X: " before a number
+_LABEL_RE = re.compile(rb"[ \t]*([A-Za-z][A-Za-z0-9_]*)[ \t]*:(?=[ \t]*[-+.0-9])")
+_LABELS_RE = re.compile(rb"(?m)^" + _LABEL_RE.pattern)
+
+
+def _row_key(shape: bytes) -> bytes:
+    """What data rows of one kind share: the shape without its outer blanks, and in delimited
+    rows each field stripped, a field of words (a label: ``+X UP``, ``level``) one word."""
+    s = shape.strip()
+    for delim in (b",", b";", b"\t"):
+        if delim in s:
+            fields = [f.strip() for f in s.split(delim)]
+            return delim.join(b"a" if b"a" in f and b"0" not in f and b"x" not in f else f for f in fields)
+    return s
+
+
+def _match_key(label: bytes, shape: bytes, layout: str) -> bytes:
+    """The key a line of this shape (and label) matches the data rows with: its row key, without
+    any blanks in key-value and tuple rows (whose spacing varies with the numbers)."""
+    key = _row_key(shape)
+    if layout != "columns":
+        key = key.replace(b" ", b"")
+    return label + b"\x00" + key
+
+
+class _Lines:
+    """The lines of the data (without their newline), cut on demand."""
+
+    def __init__(self, data: bytes, ends: np.ndarray):
+        self.data = data
+        self.ends = ends
+
+    def __len__(self) -> int:
+        return int(self.ends.size)
+
+    def __getitem__(self, i: int) -> bytes:
+        lo = int(self.ends[i - 1]) + 1 if i > 0 else 0
+        return self.data[lo:int(self.ends[i])]
+
+
+def _split(line: str, delimiter: Optional[str]) -> List[str]:
+    if delimiter is None:
+        return line.split()
+    fields = [f.strip() for f in line.split(delimiter)]
+    while len(fields) > 1 and fields[-1] == "":  # a trailing separator ("1,2,3,")
+        fields.pop()
+    return fields
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _columns_layout(key: bytes) -> Optional[Tuple[Optional[str], List[bytes], str]]:
+    """(delimiter, field kinds, decimal point) when the row key is delimited columns of one
+    token each; numbers written with a decimal comma (``0,0`` between ``;``, tabs or blanks)
+    are one field."""
+    for delim, name in ((b",", ","), (b";", ";"), (b"\t", "\t")):
+        if delim in key:
+            fields = [f.strip() for f in key.split(delim)]
+            while len(fields) > 1 and fields[-1] == b"":
+                fields.pop()
+            if all(f in (b"0", b"a", b"x", b"") for f in fields):
+                return name, fields, "."
+            break
+    if b"0,0" in key:  # a European spreadsheet: 1,25;-3,5
+        for delim, name in ((b";", ";"), (b"\t", "\t"), (None, None)):
+            if delim is None or delim in key:
+                fields = key.split(delim) if delim is not None else key.split()
+                fields = [f.strip() for f in fields]
+                while len(fields) > 1 and fields[-1] == b"":
+                    fields.pop()
+                if all(f in (b"0", b"a", b"x", b"", b"0,0") for f in fields):
+                    return name, [b"0" if f == b"0,0" else f for f in fields], ","
+                return None
+    fields = key.split()
+    if fields and all(f in (b"0", b"a", b"x") for f in fields):
+        return None, fields, "."
+    return None
+
+
+_THOUSANDS_DOT = re.compile(rb"[-+]?\d{1,3}(?:\.\d{3})+(?:,\d+)?")
+_DOTTED = re.compile(rb"[-+]?[\d.]*\.[\d.]*(?:,\d+)?")
+_THOUSANDS_COMMA = re.compile(r"(?<![\d.])[-+]?\d{1,3}(?:,\d{3})+\.\d+")
+
+
+def _decimal_point(text: bytes) -> bytes:
+    """Numbers of a decimal-comma file in the C locale: 16.384,5 -> 16384.5."""
+    return text.replace(b".", b"").replace(b",", b".")
+
+
+def _decimal_comma_text(label: str, data: bytes, lines: _Lines, convert: np.ndarray, line_ends: np.ndarray) -> bytes:
+    """data with the numbers of the lines ``convert`` (a mask over the lines) in the C locale:
+    ',' the decimal point, '.' only between groups of thousands (removed); a '.' anywhere else
+    in those lines is refused: the numbers cannot be read one way."""
+    arr = np.frombuffer(data, dtype=np.uint8)
+    in_rows = np.repeat(convert, np.diff(line_ends, prepend=-1))
+    dots = np.flatnonzero(in_rows & (arr == ord(".")))
+    if dots.size:
+        for i in np.unique(np.searchsorted(line_ends, dots)).tolist():
+            text = decode_line(lines[i])
+            us = _THOUSANDS_COMMA.search(text)
+            if us:  # 1,234.5: ',' between thousands, not a decimal comma
+                raise InputFileError(
+                    f"{label}, line {i + 1}: the numbers have thousands separators ({us.group(0)!r}): "
+                    f"save the file without thousands separators")
+            for token in _DOTTED.findall(lines[i]):
+                if not _THOUSANDS_DOT.fullmatch(token):
+                    raise InputFileError(
+                        f"{label}, line {i + 1}: {token.decode()!r} has a '.' in a file whose decimal point is ',' "
+                        f"(1,25 for 1.25): a '.' can only separate groups of three digits (16.384,5); "
+                        f"save the file with one decimal point")
+    out = arr.copy()
+    out[in_rows & (arr == ord(","))] = ord(".")
+    return out[~(in_rows & (arr == ord(".")))].tobytes()
+
+
+
+def _thousands_separators(label: str, lines: _Lines, candidates: List[int]) -> None:
+    """Refuse, with that cause, numbers with thousands separators in a file whose fields ','
+    separates as well (16,384.25,-1,022.75): the fields cannot be told apart."""
+    hits = [(i, m.group(0)) for i in candidates[:200] for m in [_THOUSANDS_COMMA.search(decode_line(lines[i]))] if m]
+    if len(hits) * 2 >= min(len(candidates), 200):
+        i, example = hits[0]
+        raise InputFileError(
+            f"{label}, line {i + 1}: the numbers have thousands separators ({example!r}) and ',' also separates "
+            f"the fields, so the fields cannot be told apart: save the file without thousands separators")
+
+
+# ---------------------------------------------------------------------------- reading
+
+def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
+    """Read a file (or "-" for standard input) into its data rows. See the module docs."""
+    return table_from_bytes(*_read_bytes(source))
+
+
+def table_from_bytes(label: str, data: bytes) -> Table:
+    """:func:`read_table` on text already read (``label`` names it in messages)."""
+    data, garbled = _text(label, data)
+    rows_text = records_as_rows(data)
+    if rows_text is not None:
+        table = _table(label, rows_text, garbled, ".")
+        table.records = "ROS echo"
+        return table
+    return _table(label, data, garbled, ".")
+
+
+def _table(label: str, data: bytes, garbled: Dict[int, str], decimal: str) -> Table:
+    """The table of normalised text (LF line ends, a final newline); decimal "," when the
+    numbers were made C-locale numbers already."""
+    motioncal = motioncal_label(data)
+    labels: Counter = Counter()
+    other_kind = 0
+    if motioncal is not None:  # the other kind's lines become comments: skipped and counted
+        data, other_kind = _MOTIONCAL_OTHER[motioncal].subn(b"#", data)
+        if other_kind:
+            labels[("Uni" if motioncal == b"Raw" else "Raw")] = other_kind
+    b = np.frombuffer(data, dtype=np.uint8)
+    # One pass in C (the binding's scan_text): every line's shape, and the bytes of the numbers.
+    shapes_blob, number_text = _trical.scan_text(data)
+    shapes = shapes_blob.split(b"\n")[:-1]  # the data ends with a newline
+    line_ends = np.flatnonzero(b == 10)
+    lines = _Lines(data, line_ends)
+    nlines = len(lines)
+    # A labelled print's label is part of its key: "Cal2:" lines are not "Raw:" readings.
+    line_label: Dict[int, bytes] = {}
+    if b":" in shapes_blob:
+        found = list(_LABELS_RE.finditer(data))
+        if found:
+            at = np.searchsorted(line_ends, np.fromiter((m.start() for m in found), dtype=np.int64, count=len(found)))
+            line_label = {int(i): m.group(1) for i, m in zip(at.tolist(), found)}
+    keyed = list(shapes)
+    for i, name in line_label.items():
+        keyed[i] = name + b"\x00" + shapes[i]
+    counts = Counter(keyed)
+    parts = {s: (s.split(b"\x00", 1) if b"\x00" in s else (b"", s)) for s in counts}
+    stripped = {s: parts[s][1].strip() for s in counts}
+    totals: Counter = Counter()
+    for s, k in counts.items():
+        totals[(parts[s][0], _row_key(parts[s][1]))] += k
+    blank = sum(k for s, k in counts.items() if stripped[s] == b"")
+    comment = sum(k for s, k in counts.items() if stripped[s].startswith(b"#"))
+    if blank + comment == nlines:
+        if garbled:
+            first = min(garbled)
+            raise InputFileError(f"{label}: no data rows: every line is damaged (line {first}: {garbled[first]})")
+        raise InputFileError(f"{label}: empty file (no data rows)")
+    candidates = [(k, key.count(b"0"), (name, key)) for (name, key), k in totals.items()
+                  if b"0" in key and not key.startswith(b"#")]
+    if not candidates:
+        raise InputFileError(f"{label}: no numeric data rows (only text lines)")
+    _, _, (data_label, best) = max(candidates)
+    layout_cols = _columns_layout(best)
+    toks = re.findall(rb"[0ax]", best)
+    half = len(toks) // 2
+    if (layout_cols is not None and layout_cols[0] is None and len(toks) % 2 == 0
+            and toks[0::2] == [b"a"] * half and toks[1::2] == [b"0"] * half):
+        layout_cols = None  # "Mx 144 My -270 Mz 415": key-value, not columns
+    if layout_cols is not None:
+        layout, (delimiter, kinds, point) = "columns", layout_cols
+    else:
+        delimiter, point = None, "."
+        kinds = [k for k in toks if k == b"0"]
+        layout = ("key-value" if len(toks) % 2 == 0 and toks[0::2] == [b"a"] * half
+                  and toks[1::2] == [b"0"] * half else "tuple")
+    key = _match_key(data_label, best, layout)
+    match = {s: _match_key(parts[s][0], parts[s][1], layout) == key for s in counts}
+    ids = {s: k for k, s in enumerate(counts)}
+    is_variant = np.array([match[s] for s in counts], dtype=bool)
+    is_data = is_variant[np.fromiter(map(ids.__getitem__, keyed), dtype=np.intp, count=nlines)]
+    if point == "," and decimal == ".":
+        # Read again with the numbers in the C locale: the data rows, and every line of numbers
+        # only or with a decimal comma in it (damaged and cut rows), keep their line numbers.
+        convert = is_data | np.fromiter((stripped[s] != b"" and (b"0,0" in stripped[s] or not re.search(rb"[ax]", stripped[s]))
+                                         for s in keyed), dtype=bool, count=nlines)
+        return _table(label, _decimal_comma_text(label, data, lines, convert, line_ends), garbled, ",")
+    data_rows = np.flatnonzero(is_data)
+    ncols = len(kinds)
+    numeric = [j for j, k in enumerate(kinds) if k == b"0"]
+    first = int(data_rows[0])
+
+    # Lines that are not data rows: damaged data rows (errors or rows with a bad field) or
+    # non-data lines (skipped).
+    damaged_rows: Dict[int, List[str]] = {}  # line index -> fields
+    skipped: List[int] = []
+    cut: List[Tuple[int, str]] = []  # (line number, what is wrong): data rows cut short
+    header_index: Optional[int] = None
+    other = np.flatnonzero(~is_data)
+    for i in other.tolist():
+        s = stripped[keyed[i]]
+        if s == b"":
+            continue
+        if s.startswith(b"#"):
+            skipped.append(i + 1)
+            continue
+        if i in line_label and line_label[i] != data_label:
+            labels[decode_line(line_label[i])] += 1
+            skipped.append(i + 1)
+            continue
+        text = decode_line(lines[i]).strip()
+        if layout == "columns":
+            fields = _split(text, delimiter)
+            if len(fields) == ncols:
+                parsed = sum(_is_number(fields[j]) for j in numeric)
+                if parsed * 2 >= len(numeric) and parsed > 0:
+                    damaged_rows[i] = fields
+                    continue
+            elif b"0" in s and b"a" not in s and b"x" not in s and i > first:
+                cut.append((i + 1, f"{len(fields)} field{'s' if len(fields) != 1 else ''} where the data rows "
+                                   f"have {ncols} (is the line cut short or is it a second header?)"))
+        elif b"a" not in s and b"x" not in s and b"0" in s and i > first and s.count(b"0") != ncols:
+            k = s.count(b"0")
+            cut.append((i + 1, f"{k} number{'s' if k != 1 else ''} where the data rows have {ncols} "
+                               "(is the line cut short?)"))
+        skipped.append(i + 1)
+    if len(cut) > max(1, data_rows.size // 100):  # damage, not a pulled cable
+        if delimiter == ",":
+            _thousands_separators(label, lines, [line - 1 for line, _ in cut] + data_rows[:100].tolist())
+        line, what = cut[0]
+        raise InputFileError(f"{label}, line {line}: {what}; {len(cut)} such lines")
+
+    # The header: the last line before the first row (data or damaged) that is not blank or
+    # a comment.
+    names: Optional[List[str]] = None
+    first_row = min(first, min(damaged_rows)) if damaged_rows else first
+    i = next((i for i in range(first_row - 1, -1, -1) if stripped[keyed[i]] != b""
+              and not stripped[keyed[i]].startswith(b"#")), None)
+    if i is not None:
+        text = decode_line(lines[i]).strip()
+        if layout == "columns":
+            if delimiter is None:
+                text = re.sub(r"\s*[\[(<{][^\])>}]*[\])>}]", "", text)
+            fields = _split(text, delimiter)
+            if len(fields) == ncols and not any(_is_number(fields[j]) for j in numeric):
+                names = [f if f else str(j) for j, f in enumerate(fields)]
+                header_index = i
+            elif delimiter == "," and not any(_is_number(f) for f in fields):  # a header of fewer fields
+                _thousands_separators(label, lines, data_rows[:200].tolist())
+    if layout == "key-value":
+        words = re.findall(r"(?<![\w.])[A-Za-z_\u0080-\uffff][\w\u0080-\uffff]*", decode_line(lines[first]))
+        keys = [w for w in words if not _is_number(w)]
+        if len(keys) == ncols and len(set(keys)) == ncols:
+            names = keys
+    if header_index is not None:
+        skipped = [k for k in skipped if k != header_index + 1]
+
+    rows = data_rows.astype(np.int64)
+    if damaged_rows:
+        rows = np.sort(np.concatenate([rows, np.fromiter(damaged_rows, dtype=np.int64)]))
+    total = nlines - blank - (1 if header_index is not None else 0) - other_kind
+    if 2 * rows.size < total:
+        after = [k for k in skipped if k > first + 1]
+        bad = after[0] if after else skipped[0]
+        raise InputFileError(
+            f"{label}: mostly not sensor data: {rows.size} of {total} lines are data rows like line "
+            f"{first + 1}; line {bad} is not: {decode_line(lines[bad - 1]).strip()[:60]!r}")
+
+    values = np.full((rows.size, ncols), np.nan)
+    # The numbers of the data rows, parsed in C: every byte that is not part of a number
+    # (and every byte of the other lines) becomes a space.
+    not_data = np.flatnonzero(~is_data)
+    if not_data.size < 10000:
+        buf = bytearray(number_text)
+        for i in not_data.tolist():
+            lo, hi = (int(line_ends[i - 1]) + 1 if i > 0 else 0), int(line_ends[i])
+            buf[lo:hi] = b" " * (hi - lo)
+        buf = bytes(buf)
+    else:
+        arr = np.frombuffer(number_text, dtype=np.uint8).copy()
+        arr[~np.repeat(is_data, np.diff(line_ends, prepend=-1))] = ord(" ")
+        buf = arr.tobytes()
+    k0 = len(numeric)
+    try:
+        flat = np.fromstring(buf, dtype=np.float64, sep=" ") if k0 else np.zeros(0)  # text mode: not deprecated
+    except ValueError:  # a token that looked like a number is not one (numpy >= 2 raises)
+        flat = np.zeros(0)
+    is_data_row = is_data[rows]
+    if flat.size == data_rows.size * k0:
+        values[np.ix_(is_data_row, numeric)] = flat.reshape(data_rows.size, k0)
+    else:  # a token that looked like a number is not one (1.2.3): find it, line by line
+        for r in np.flatnonzero(is_data_row).tolist():
+            i = int(rows[r])
+            toks = NUMBER_RE.findall(decode_line(lines[i])) if layout != "columns" else None
+            fields = _split(decode_line(lines[i]).strip(), delimiter) if layout == "columns" else toks
+            for col, j in enumerate(numeric):
+                text = fields[j] if layout == "columns" else fields[col]
+                try:
+                    values[r, j] = float(text)
+                except (ValueError, IndexError):
+                    damaged_rows[i] = fields if layout == "columns" else toks
+    damaged: Dict[int, str] = {}
+    for r in np.flatnonzero(~is_data_row).tolist():
+        i = int(rows[r])
+        fields = damaged_rows[i]
+        damaged[r] = decode_line(lines[i])
+        for j in numeric:
+            try:
+                values[r, j] = float(fields[j])
+            except (ValueError, IndexError):
+                pass
+    if motioncal is not None and names is None and ncols == len(MOTIONCAL_NAMES):
+        names = list(MOTIONCAL_NAMES)
+    return Table(label, names, values, rows + 1, numeric, delimiter, layout, skipped, blank,
+                 None if header_index is None else header_index + 1, damaged, lines, [line for line, _ in cut],
+                 key, decimal, garbled, labels)
+
+
+# ---------------------------------------------------------------------------- MotionCal
+
+#: The nine values of a MotionCal line (PJRC MotionCal; Adafruit's calibration sketches):
+#: ``Raw:`` integers, accelerometer 8192 per g, gyro 16 per degree/s, magnetometer 10 per uT;
+#: ``Uni:`` the same readings in m/s^2, rad/s and uT.
+MOTIONCAL_NAMES = ("ax", "ay", "az", "gx", "gy", "gz", "mx", "my", "mz")
+#: unit of the magnetometer and accelerometer columns of each MotionCal line kind
+MOTIONCAL_UNITS = {"Raw": {"mag": "0.1 uT", "accel": "1/8192 g"}, "Uni": {"mag": "uT", "accel": "m/s^2"}}
+_MOTIONCAL_LINE = re.compile(rb"(?m)^[ \t]*(Raw|Uni):")
+_MOTIONCAL_OTHER = {b"Raw": re.compile(rb"(?m)^(?=[ \t]*Uni:)"), b"Uni": re.compile(rb"(?m)^(?=[ \t]*Raw:)")}
+
+
+def motioncal_label(data: bytes) -> Optional[bytes]:
+    """b"Raw" when the text holds MotionCal ``Raw:`` lines (the ones MotionCal reads), else
+    b"Uni" when it holds ``Uni:`` lines, else None. The other kind repeats the same readings
+    in other units, so its lines are skipped (as comments), not mixed in."""
+    kinds = set(_MOTIONCAL_LINE.findall(data))
+    if b"Raw" in kinds:
+        return b"Raw"
+    return b"Uni" if kinds else None
+
+
+def other_motioncal_kind(line: bytes, kind: bytes) -> bool:
+    """A MotionCal line of the kind not read, when ``kind`` (b"Raw" or b"Uni") is read."""
+    return _MOTIONCAL_OTHER[kind].match(line) is not None
