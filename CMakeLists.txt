@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.15)
+cmake_minimum_required(VERSION 3.20)  # ctest --test-dir
 project(trical VERSION 0.1.0 LANGUAGES C)
 
 # The version lives in project() above and in trical.h; refuse to build when they disagree.

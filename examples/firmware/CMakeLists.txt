@@ -6,7 +6,7 @@
 #             -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake -DTRICAL_ARM_CPU=cortex-m4f \
 #             -DTRICAL_REAL=float -DEXAMPLE_BOARD=mps2-an386
 #   host:   cmake -S examples/firmware -B build/fw-host -DEXAMPLE_BOARD=host (double: the reference)
-cmake_minimum_required(VERSION 3.15)
+cmake_minimum_required(VERSION 3.20)  # the library's minimum (../../CMakeLists.txt)
 project(trical_firmware LANGUAGES C)
 
 set(EXAMPLE_BOARD "host" CACHE STRING "host, mps2-an386 (Cortex-M4F) or microbit (Cortex-M0)")

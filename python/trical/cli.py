@@ -479,7 +479,9 @@ CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
 
 @click.group(context_settings=CONTEXT, invoke_without_command=False, no_args_is_help=True)
-@click.version_option(package_name="trical", prog_name="trical", message="%(prog)s %(version)s")
+# The package's version is the C core's (pyproject.toml reads CMakeLists.txt's project()): given
+# here, it needs no lookup of the installed metadata.
+@click.version_option(version=_trical.VERSION, prog_name="trical", message="%(prog)s %(version)s")
 def cli():
     """Calibrate 3-axis accelerometers and magnetometers from raw readings
     (Papafotis & Sotiriadis 2019): calibrated = field * M @ (raw - b).
