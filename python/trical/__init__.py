@@ -13,9 +13,10 @@ The numbers come from the C99 core (include/trical.h) through the thin binding t
 from . import _trical
 from .calibration import *  # noqa: F401,F403 (the API; its names are calibration.__all__)
 from .calibration import __all__ as _api
-from .io import InputFileError, Readings, read_readings
+from .io import Readings, read_readings
 from .static import StaticPoses, detect_static
 from .stream import StreamCalibrator
+from .table import InputFileError
 
 #: The version of the package and of the C core it was built with (CMakeLists.txt, trical.h).
 __version__ = _trical.VERSION

@@ -239,8 +239,8 @@ class _SerialSource:
         try:
             import serial
         except ImportError:
-            raise OSError(f"{port}: reading a serial port needs pyserial: pip install 'trical[capture]' "
-                          f"(or pipe the port into --port -)") from None
+            raise OSError(f"{port}: reading a serial port needs pyserial: pip install 'trical[capture]' (in the "
+                          f"repository: pip install '.[capture]'), or pipe the port into --port -") from None
         self.errors = (serial.SerialException, OSError)
         try:
             self.port = serial.Serial(port, baud, timeout=0)

@@ -398,9 +398,11 @@ def _method_option(help_extra: str = ""):
 
 _columns_option = click.option(
     "--columns", metavar="X,Y,Z", default=None,
-    help="The three columns holding x, y, z: names from the header row or 0-based indices, "
-         "comma-separated. Default: the first three numeric columns. "
-         "Example: --columns mx,my,mz  or  --columns 3,4,5")
+    help="The three columns holding x, y, z, in that order: names from the header row or 0-based "
+         "indices, comma-separated. Default: the columns the header names for the sensor (mx, mag_x, "
+         "magX, x, x_mean, ...), put in x, y, z order by their names; without names the first three "
+         "of three to five numeric columns, and for six or more a question (exit 2) that lists the "
+         "candidates. Example: --columns mx,my,mz  or  --columns 3,4,5")
 _sensor_option = click.option(
     "--sensor", type=click.Choice(["accel", "mag"]), required=True,
     help="accel (accelerometer: starts from M = I) or mag (magnetometer: starts from the "
@@ -455,8 +457,8 @@ _require_option = click.option(
 _rate_option = click.option(
     "--rate", type=float, default=None, metavar="HZ", callback=_parse_field,
     help="Sampling rate of the log in readings per second, for --static and 'poses' (default: "
-         "from a time column such as t, time, timestamp, time_ms, or a preamble line such as "
-         "'Fs,100'). Example: --rate 100")
+         "from a time column such as t, time, timestamp, time_ms, its unit from its name, values or "
+         "steps, or a preamble line such as 'Fs,100'; the summary says which). Example: --rate 100")
 _window_option = click.option(
     "--window", type=float, default=0.5, show_default=True, metavar="S", callback=_parse_field,
     help="Static-pose detection: seconds per block; each block is judged still or moving by "
@@ -1046,9 +1048,9 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
         if show:
             sys.stdout.write(capture_mod.SHOW_CURSOR)
             sys.stdout.flush()
+    if question is not None:  # more lines would not tell: ask now
+        raise CLIError(EXIT_INPUT, f"{_one_line(question)}; the log {log_path} holds every line")
     try:
-        if question is not None:
-            raise question
         cap.finish()
     except InputFileError as exc:
         raise CLIError(EXIT_INPUT, f"{_one_line(exc)}; the log {log_path} holds every line") from None

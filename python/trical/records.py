@@ -32,7 +32,6 @@ _KEYED = re.compile(rb"(?m)^ *[A-Za-z_][A-Za-z0-9_]*:(?:[ \t].*)?$")
 _ITEM = re.compile(rb"(?m)^ *- ")
 _BLANK = re.compile(rb"(?m)^[ \t]*$")
 _LINE = re.compile(rb"( *)([A-Za-z_][A-Za-z0-9_]*):[ \t]*(.*?)[ \t]*")
-_NUMBER = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:nan|inf)", re.IGNORECASE)
 #: (seconds, nanoseconds) leaf names of a stamp: ROS 1's time, ROS 2's builtin_interfaces/Time
 _STAMPS = ((b"secs", b"nsecs"), (b"sec", b"nanosec"))
 
@@ -41,6 +40,8 @@ def records_as_rows(data: bytes) -> Optional[bytes]:
     """The CSV text of an echo's records (see the module docs), or None when data is not an
     echo: at least two ``---`` lines, and nine in ten of its other lines ``key: value`` lines
     or list items."""
+    if data.count(b"---") < 2:  # (bytes.count: a quick pass before the regular expressions)
+        return None
     separators = len(_SEPARATOR.findall(data))
     if separators < 2:
         return None
@@ -84,8 +85,11 @@ def _leaves(record: List[bytes]) -> List[Tuple[bytes, bytes]]:
         if value == b"":
             stack.append((indent, key))
             continue
-        if _NUMBER.fullmatch(value):
-            leaves.append((b".".join([k for _, k in stack] + [key]), value))
+        try:
+            float(value)
+        except ValueError:  # a string (frame_id), a list (a covariance)
+            continue
+        leaves.append((b".".join([k for _, k in stack] + [key]), value))
     merged: List[Tuple[bytes, bytes]] = []
     for path, value in leaves:
         head, _, leaf = path.rpartition(b".")

@@ -60,7 +60,8 @@ def missing_matplotlib() -> Optional[str]:
     """What to install when matplotlib (the extra ``trical[report]``) is missing, else None.
     matplotlib is imported when the first figure is made: the other commands start without it."""
     if importlib.util.find_spec("matplotlib") is None:
-        return "trical report draws its figures with matplotlib, which is not installed: pip install 'trical[report]'"
+        return ("trical report draws its figures with matplotlib, which is not installed: pip install "
+                "'trical[report]' (in the repository: pip install '.[report]')")
     return None
 
 

@@ -698,6 +698,8 @@ def motioncal_label(data: bytes) -> Optional[bytes]:
     """b"Raw" when the text holds MotionCal ``Raw:`` lines (the ones MotionCal reads), else
     b"Uni" when it holds ``Uni:`` lines, else None. The other kind repeats the same readings
     in other units, so its lines are skipped (as comments), not mixed in."""
+    if b"Raw:" not in data and b"Uni:" not in data:  # (a quick pass before the regular expression)
+        return None
     kinds = set(_MOTIONCAL_LINE.findall(data))
     if b"Raw" in kinds:
         return b"Raw"

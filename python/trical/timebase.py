@@ -3,10 +3,12 @@
 A time column is found by its name (t, time, timestamp, stamp, time_ms, micros, ``t [s]``,
 ``header.stamp [s]``, ...). Its unit (s, ms, us, ns) is the name's when it says; else the
 values': stamps since the Unix epoch (2001-2100) in seconds, milliseconds, microseconds or
-nanoseconds; else the steps': the unit that puts the rate nearest the middle of what sensors
-log (0.5 Hz-10 kHz, on a log scale). The rate is one over the median time per reading over
-windows of :data:`WINDOW` readings, so that readings stamped in bursts (a USB packet of
-several, stamped on arrival) or a pause now and then give the rate the readings came at.
+nanoseconds, when the rate they give is one sensors log (a microsecond counter 20 minutes
+after a reset is no epoch); else the steps': the unit that puts the rate nearest the middle of
+what sensors log (0.5 Hz-10 kHz, on a log scale). The rate is one over the median time per
+reading over windows of :data:`WINDOW` readings, so that readings stamped in bursts (a USB
+packet of several, stamped on arrival) or a pause now and then give the rate the readings came
+at.
 
 :class:`Timing` says where the rate came from and warns when the spacing is uneven (the
 10th-90th percentile range of the single steps more than half the time per reading) or the
@@ -15,6 +17,7 @@ rate is outside 0.5 Hz-10 kHz.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass
@@ -73,7 +76,8 @@ def time_column(table: "Table") -> Optional[int]:
     return next((j for j in table.numeric if time_name(table.names[j])[0]), None)
 
 
-def _ms(seconds: float) -> str:
+def _duration(seconds: float) -> str:
+    """'13 ms', '2.5 s', '500 us'."""
     if seconds >= 1:
         return f"{seconds:.3g} s"
     if seconds >= 1e-3:
@@ -101,12 +105,13 @@ class Timing:
             steps = ""
             if self.steps is not None:
                 lo, hi = self.steps
-                steps = f"; steps {_ms(lo)}" if hi - lo <= 0.02 * hi else f"; steps {_ms(lo)}-{_ms(hi)}"
+                steps = f"; steps {_duration(lo)}" if hi - lo <= 0.02 * hi else f"; steps {_duration(lo)}-{_duration(hi)}"
             text += f" ({self.unit}{how}{steps})"
         return text
 
     @property
     def uneven(self) -> bool:
+        """The 10th-90th percentile range of the single steps is wider than half the time per reading."""
         return self.step is not None and self.steps is not None and self.steps[1] - self.steps[0] > 0.5 * self.step
 
 
@@ -134,9 +139,10 @@ def column_timing(table: "Table", column: int) -> Tuple[Optional[np.ndarray], Op
         return None, None, (f"the time stamps of column {name} do not advance over {k} readings: not used for the rate",)
     unit = time_name(name)[1]
     unit_from = "name"
-    if unit is None:
+    if unit is None:  # stamps since the epoch, when the rate they give is one sensors log
         t0 = abs(float(t[0]))
-        unit = next((u for u, s in TIME_UNITS.items() if _EPOCH[0] <= t0 * s <= _EPOCH[1]), None)
+        unit = next((u for u, s in TIME_UNITS.items() if _EPOCH[0] <= t0 * s <= _EPOCH[1]
+                     and RATE_RANGE[0] <= 1.0 / (per * s) <= RATE_RANGE[1]), None)
         unit_from = "epoch"
     if unit is None:  # the unit that puts the rate nearest the middle of RATE_RANGE (log scale)
         middle = 0.5 * (math.log10(RATE_RANGE[0]) + math.log10(RATE_RANGE[1]))
@@ -146,14 +152,13 @@ def column_timing(table: "Table", column: int) -> Tuple[Optional[np.ndarray], Op
     lo, hi = (float(v) * scale for v in np.percentile(steps, [10, 90]))
     timing = Timing(1.0 / (per * scale), f"time column {name}", unit, unit_from, per * scale, (lo, hi))
     warnings = _range_warning(timing.rate, timing.source,
-                              "check the time column's unit (the file's values, not its name, said "
-                              f"{unit})" if unit_from != "name" else "is the unit in its name right?")
+                              "is the unit in its name right?" if unit_from == "name" else
+                              f"check the time column's unit (taken as {unit} from its steps)")
     if timing.uneven:
         warnings += (f"the readings are unevenly spaced (time column {name}: 10 % of the steps are below "
-                     f"{_ms(lo)}, 10 % above {_ms(hi)}): the rate {timing.rate:.4g} Hz is the median over "
-                     f"{k} readings; --rate overrides it",)
-    return (t - t[0]) * scale, Timing(timing.rate, timing.source, unit, unit_from, timing.step, timing.steps,
-                                      warnings), ()
+                     f"{_duration(lo)}, 10 % above {_duration(hi)}): the rate {timing.rate:.4g} Hz is the median "
+                     f"over {k} readings; --rate overrides it",)
+    return (t - t[0]) * scale, dataclasses.replace(timing, warnings=warnings), ()
 
 
 #: a preamble line that states the sampling rate: "Fs,100", "Sample rate: 204.8 Hz", "ODR = 50"
