@@ -15,7 +15,7 @@ import os
 import numpy as np
 
 import trical
-from trical.io import read_samples
+from trical.io import read_readings
 
 SHARED = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared", "data")
 
@@ -41,7 +41,7 @@ def main():
           "lag-1 rho | motion (x noise / beyond) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for rel, kind, cols, units, rate in RECORDINGS:
-        y = read_samples(os.path.join(SHARED, rel), cols).data
+        y = read_readings(os.path.join(SHARED, rel), cols).data
         kw = {"motion_window": int(rate / 2)} if rate else {}
         cal = trical.calibrate(y, sensor=kind, units=units, force=True, **kw)
         m = cal.metrics
@@ -54,7 +54,7 @@ def main():
     print("\n| recording | sensor | quarter: its own calibration / the whole log's, on the other three quarters |")
     print("|---|---|---|")
     for rel, kind, cols, units, rate in RECORDINGS:
-        y = read_samples(os.path.join(SHARED, rel), cols).data
+        y = read_readings(os.path.join(SHARED, rel), cols).data
         if len(y) < 400:
             continue
         kw = {"motion_window": int(rate / 2)} if rate else {}
