@@ -76,6 +76,8 @@ def to_dict(cal: "Calibration") -> Dict[str, Any]:
     if cal.input_columns is not None:
         d["input"] = {"columns": [dict(c) for c in cal.input_columns["columns"]],
                       "chosen_by": cal.input_columns["chosen_by"]}
+        if cal.input_columns.get("log") is not None:
+            d["input"]["log"] = dict(cal.input_columns["log"])
     d["model"] = cal.model
     if cal.verdict is not None:
         d["verdict"] = cal.verdict
@@ -261,7 +263,14 @@ def check_input_columns(value: Any) -> Optional[Mapping[str, Any]]:
         out.append(types.MappingProxyType({"axis": axis, "index": index, "name": name}))
     if len({c["index"] for c in out}) != 3:
         raise ValueError(f"'input' names the same column twice: {[c['index'] for c in out]}")
-    return types.MappingProxyType({"columns": tuple(out), "chosen_by": value["chosen_by"]})
+    checked: Dict[str, Any] = {"columns": tuple(out), "chosen_by": value["chosen_by"]}
+    log = value.get("log")
+    if log is not None:  # the flight log the readings came from (trical.flightlog)
+        if not (isinstance(log, Mapping) and all(isinstance(k, str) and (v is None or isinstance(v, (str, int, float)))
+                                                 for k, v in log.items())):
+            raise ValueError(f"'input' 'log' must be an object of names to strings or numbers, got {log!r}")
+        checked["log"] = types.MappingProxyType(dict(log))
+    return types.MappingProxyType(checked)
 
 
 def from_dict(d: Any, make: Callable[..., _T]) -> _T:
