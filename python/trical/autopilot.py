@@ -219,7 +219,7 @@ def rotation(spec: Union[str, int]) -> Tuple[int, str, np.ndarray]:
 
 # ---------------------------------------------------------------------------- shared rules
 
-def _scale(cal: "Calibration", target: str, input_unit: Optional[str]) -> float:
+def unit_scale(cal: "Calibration", target: str, input_unit: Optional[str]) -> float:
     """The autopilot's unit per input unit, from the calibration's input_unit (or input_unit
     where the calibration names no physical unit); refuses an implausible field in it."""
     table = UNIT_SCALE[target]
@@ -362,7 +362,7 @@ def ardupilot_export(cal: "Calibration", input_unit: Optional[str] = None,
             rotation(orientation)
             notes.append("ArduPilot applies AHRS_ORIENTATION after INS_ACCOFFS/INS_ACCSCAL (in the sensor's frame): "
                          "the orientation does not change them")
-        c = _scale(cal, "m/s^2", input_unit)
+        c = unit_scale(cal, "m/s^2", input_unit)
         diag, loss = diagonal_accel(cal, "ArduPilot", "INS_ACCSCAL", lossy)
         ofs = c * np.asarray(cal.offset, dtype=float)
         scale = STANDARD_GRAVITY * diag / c
@@ -376,7 +376,7 @@ def ardupilot_export(cal: "Calibration", input_unit: Optional[str] = None,
         return Export("ardupilot", "accel", _vector(names["offset"], ofs) + _vector(names["scale"], scale),
                       "acc = (raw_m/s^2 - INS_ACCOFFS) .* INS_ACCSCAL (per axis), then AHRS_ORIENTATION",
                       notes, warnings, loss)
-    c = _scale(cal, "mG", input_unit)
+    c = unit_scale(cal, "mG", input_unit)
     r = _ardupilot_orientation(cal, orientation, instance, vehicle, notes)
     mat = field_magnitude(cal) * (r @ symmetric_matrix(cal, "ArduPilot") @ r.T)
     mat = 0.5 * (mat + mat.T)
@@ -458,7 +458,7 @@ def px4_export(cal: "Calibration", input_unit: Optional[str] = None, instance: i
     held_is = "the vehicle's current values (--params)" if held is not None else "PX4's defaults (what it holds after a boot)"
     b = np.asarray(cal.offset, dtype=float)
     if cal.sensor == "mag":
-        c = _scale(cal, "gauss", input_unit)
+        c = unit_scale(cal, "gauss", input_unit)
         rf = field_magnitude(cal)
         s = rf * symmetric_matrix(cal, "PX4")
         off = c * b
@@ -481,7 +481,7 @@ def px4_export(cal: "Calibration", input_unit: Optional[str] = None, instance: i
                    "[YODIAG ZODIAG ZSCALE]], then CAL_MAG_ROT / board rotation")
         loss = None
     else:
-        c = _scale(cal, "m/s^2", input_unit)
+        c = unit_scale(cal, "m/s^2", input_unit)
         diag, loss = diagonal_accel(cal, "PX4", f"{p}*SCALE", lossy)
         off = c * b
         scale = STANDARD_GRAVITY * diag / c

@@ -259,6 +259,14 @@ class _SerialSource:
             raise Disconnected(f"{self.label}: the device disconnected")
         return data
 
+    def write(self, data: bytes) -> None:
+        """Bytes to the device (trical send, capture --send); Disconnected when it has gone."""
+        try:
+            self.port.write(data)
+            self.port.flush()
+        except self.errors as exc:
+            raise Disconnected(f"{self.label}: {' '.join(str(exc).split())}") from None
+
     def close(self) -> None:
         try:
             self.port.close()

@@ -28,6 +28,7 @@ from . import autopilot
 from . import paramfiles
 from . import capture as capture_mod
 from . import report as report_mod
+from . import send as send_mod
 from .columns import ColumnQuestion
 from .io import Readings, read_readings
 from .static import detect_static
@@ -1018,8 +1019,12 @@ def _run_capture(source, cap, log_file, duration: Optional[float], until: Option
               help="Also write a C header. Example: --header mag_cal.h")
 @click.option("--prefix", metavar="NAME", default=None,
               help="Prefix of the names in the C header (default: trical_<sensor>). Example: --prefix mag_cal")
+@click.option("--send", "send_to_board", is_flag=True, default=False,
+              help="When the calibration is good, send it to the board on --port as 'trical send' does "
+                   "(MotionCal's packet) and check its echo; a calibration that is not good is not sent "
+                   "(exit 3). Example: --until good --send")
 def capture(port, baud, sensor, columns, log, duration, until, capacity, method, model, units, field,
-            canonical, input_unit, output_unit, force, require, output, header, prefix):
+            canonical, input_unit, output_unit, force, require, output, header, prefix, send_to_board):
     """Capture readings live from a serial port or standard input, show how much of the sphere
     is covered, and calibrate when you stop.
 
@@ -1040,6 +1045,9 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     """
     _check_writable(output, "--output")
     _check_writable(header, "--header")
+    if send_to_board and (port == "-" or sensor != "mag"):
+        raise click.UsageError("--send needs the board's serial port (not '-') and --sensor mag (MotionCal's packet "
+                               "carries a magnetometer calibration)")
     prefix = header_prefix(prefix, sensor)
     log_path = _capture_log_path(log)
     _check_writable(log_path, "--log")
@@ -1138,6 +1146,11 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     if cal.verdict == "refused":
         raise CLIError(EXIT_CALIBRATION, "calibration refused (written anyway: --force): "
                        + "; ".join(x.message for x in cal.reasons if x.refuses))
+    if send_to_board:
+        if cal.verdict != "good":
+            raise CLIError(EXIT_CALIBRATION, f"not sent (--send): the calibration is {cal.verdict}, not good: "
+                           + "; ".join(x.message for x in cal.reasons) + f" (the log {log_path} is kept)")
+        send_calibration(cal, port, baud, what="the capture's calibration")
 
 
 # ---------------------------------------------------------------------------- export
@@ -1261,6 +1274,104 @@ def export(params, fmt, output, input_unit, orientation, vehicle_file, device_id
             click.echo(f"trical: warning: {w}", err=True)
     if fmt != "json" and cal.verdict == "refused":  # --force: written, and still not a success
         raise CLIError(EXIT_CALIBRATION, f"{params}: exported a calibration whose verdict is refused (--force)")
+
+
+# ---------------------------------------------------------------------------- send
+
+def send_calibration(cal: Calibration, port: str, baud: int, *, accel: Optional[Calibration] = None,
+                     input_unit: Optional[str] = None, lossy: bool = False, timeout: float = 10.0,
+                     what: str = "PARAMS.json") -> None:
+    """MotionCal's calibration packet to the board on port, and its Cal1:/Cal2: echo checked
+    (trical.send): exit 3 when the packet cannot hold the calibration or the board does not
+    confirm it."""
+    try:
+        pkt = send_mod.packet(cal, accel, input_unit=input_unit, lossy=lossy)
+    except autopilot.InputUnitError as exc:
+        raise CLIError(EXIT_INPUT, f"--input-unit: {_one_line(exc)}") from None
+    except autopilot.ExportError as exc:
+        raise CLIError(EXIT_CALIBRATION, f"{what}: cannot send: {_one_line(exc)}") from None
+    try:
+        source = capture_mod.open_source(port, baud)
+    except OSError as exc:
+        raise CLIError(EXIT_INPUT, _one_line(exc)) from None
+    click.echo(f"trical: sending the calibration to {port} (MotionCal's 68-byte packet) and waiting for the "
+               f"board's Cal1:/Cal2: echo (at most {timeout:g} s)", err=True)
+    try:
+        result = send_mod.exchange(source.write, source.read, pkt, timeout=timeout)
+    except send_mod.SendError as exc:
+        raise CLIError(EXIT_CALIBRATION, f"{port}: {_one_line(exc)}") from None
+    except capture_mod.Disconnected as exc:
+        raise CLIError(EXIT_CALIBRATION, f"{port}: the board went away before it confirmed ({_one_line(exc)})") from None
+    finally:
+        source.close()
+    cal1, cal2 = pkt.expected()
+    click.echo(f"  sent:    hard iron {', '.join('%.6g' % v for v in cal1[6:9])} uT, field {cal1[9]:.6g} uT, soft iron "
+               f"{', '.join('%.6g' % v for v in cal2)} (row by row), accelerometer zero-g "
+               f"{', '.join('%.6g' % v for v in cal1[0:3])} m/s^2")
+    click.echo(f"  stored:  the board echoed the same values ({result.sends} packet{'s' if result.sends != 1 else ''}, "
+               f"{result.seconds:.1f} s): {result.lines[0]} / {result.lines[1]}")
+    for note in pkt.notes:
+        click.echo(f"trical: note: {note}", err=True)
+    if pkt.loss:
+        click.echo(f"trical: warning: {pkt.loss}", err=True)
+
+
+@cli.command(context_settings=CONTEXT)
+@click.argument("params", metavar="PARAMS.json")
+@click.option("--port", required=True, metavar="PORT",
+              help="The board's serial port (pyserial). Example: --port /dev/ttyACM0")
+@click.option("--baud", type=click.IntRange(min=50), default=115200, show_default=True,
+              help="Serial speed in bits per second. Example: --baud 9600")
+@click.option("--accel", "accel_file", metavar="ACC.json", default=None,
+              help="Also send an accelerometer calibration's zero-g offsets (the packet holds no scale: with "
+                   "--lossy, its cost stated). Without it the zero-g offsets are sent as 0, as MotionCal sends "
+                   "them. Example: --accel acc.json")
+@click.option("--input-unit", metavar="U", default=None,
+              help="The unit of the raw readings when the calibration does not say (uT, mG, gauss, nT, "
+                   "'0.1 uT'): the board applies the packet to readings in uT. Example: --input-unit uT")
+@click.option("--lossy", is_flag=True, default=False,
+              help="Send what the packet can hold of a calibration it cannot hold whole (the symmetric part of "
+                   "an upper-triangular M; an accelerometer's offsets without its scale), the cost stated. "
+                   "Example: --lossy")
+@click.option("--timeout", type=float, default=10.0, show_default=True, metavar="S", callback=_parse_field,
+              help="Seconds to wait for the board's Cal1:/Cal2: echo (the packet is sent again every 2 s "
+                   "meanwhile). Example: --timeout 20")
+@click.option("--force", is_flag=True, default=False,
+              help="Send a calibration whose verdict is refused all the same; the exit status is 3 all the "
+                   "same. Example: --force")
+def send(params, port, baud, accel_file, input_unit, lossy, timeout, force):
+    """Send the magnetometer calibration in PARAMS.json to a board as MotionCal's "Send
+    Calibration" does, and check that the board stored it.
+
+    The board runs a MotionCal calibration sketch (Adafruit_Sensor_Calibration's, PJRC's): it
+    receives the 68-byte packet (hard iron in uT, the field, the 6 soft-iron terms, the
+    accelerometer and gyroscope zeros; CRC-16), stores it, and prints its stored values as
+    Cal1:/Cal2: lines. trical waits for those and compares them with what it sent: exit 0 when
+    they agree, 3 when they differ or nothing answers.
+
+    \b
+    Examples:
+      trical send mag.json --port /dev/ttyACM0
+      trical send mag.json --port /dev/ttyUSB0 --baud 9600 --accel acc.json --lossy
+    """
+    if port == "-":
+        raise click.UsageError("--port must be the board's serial port (the packet goes to it and the answer comes "
+                               "from it), not '-'")
+    cal = load_calibration(params)
+    acc = None if accel_file is None else load_calibration(accel_file)
+    for what, c in ((params, cal), (accel_file, acc)):
+        if c is None:
+            continue
+        try:
+            check_invertible(c.matrix)
+        except ValueError as exc:
+            raise CLIError(EXIT_INPUT, f"{what}: {_one_line(exc)}") from None
+        if c.verdict == "refused" and not force:
+            raise CLIError(EXIT_CALIBRATION, f"{what}: the calibration's verdict is refused (it was saved with "
+                                             "--force): the readings do not support it; --force sends it anyway")
+    send_calibration(cal, port, baud, accel=acc, input_unit=input_unit, lossy=lossy, timeout=timeout, what=params)
+    if any(c is not None and c.verdict == "refused" for c in (cal, acc)):
+        raise CLIError(EXIT_CALIBRATION, f"{params}: sent a calibration whose verdict is refused (--force)")
 
 
 # ---------------------------------------------------------------------------- entry point
