@@ -345,13 +345,16 @@ def _ardupilot_orientation(cal: "Calibration", orientation: Optional[Union[str, 
 
 
 def ardupilot_export(cal: "Calibration", input_unit: Optional[str] = None,
-                     orientation: Optional[Union[str, int]] = None, instance: int = 0, lossy: bool = False,
-                     vehicle: Optional[Mapping[str, float]] = None) -> Export:
+                     orientation: Optional[Union[str, int]] = None, instance: Optional[int] = None,
+                     lossy: bool = False, vehicle: Optional[Mapping[str, float]] = None) -> Export:
     """ArduPilot's compass (COMPASS_OFS/DIA/ODI/SCALE of compass ``instance`` 0-2) or
     accelerometer (INS_ACCOFFS/ACCSCAL) parameters, with its pre-arm checks as warnings.
 
     ``orientation``: ArduPilot's rotation (number or name) of the compass; ``vehicle``: the
     vehicle's parameters (read from a parameter file), for the orientation, COMPASS_OFFS_MAX."""
+    log = log_source(cal)
+    if instance is None:  # the log's compass, else the first
+        instance = int(log["instance"]) if log is not None and log.get("autopilot") == "ardupilot" else 0  # type: ignore[arg-type]
     if not 0 <= instance <= 2:
         raise InputUnitError(f"ArduPilot has compasses and accelerometers 0-2 (--instance), not {instance}")
     names = _ardupilot_names(cal.sensor, instance)
@@ -424,20 +427,23 @@ def _px4_threshold(what: str, new: np.ndarray, held: np.ndarray, lost: float, na
             f"{100 * lost:.2g} % of the field")
 
 
-def px4_export(cal: "Calibration", input_unit: Optional[str] = None, instance: int = 0,
+def px4_export(cal: "Calibration", input_unit: Optional[str] = None, instance: Optional[int] = None,
                device_id: Optional[int] = None, lossy: bool = False,
                vehicle: Optional[Mapping[str, float]] = None) -> Export:
     """PX4's CAL_MAG<instance>_* or CAL_ACC<instance>_* (instance 0-3), with CAL_*_ID when the
     device id is known (``device_id``, the vehicle's parameters, or the flight log the readings
     came from), and PX4's thresholds as warnings (against the vehicle's current values when
     given, else against PX4's defaults, what it holds after a boot)."""
+    log = log_source(cal)
+    if instance is None:  # the slot the log's parameters held the sensor in, else the first
+        slot = log.get("calibration_slot") if log is not None and log.get("autopilot") == "px4" else None
+        instance = 0 if slot is None else int(slot)  # type: ignore[arg-type]
     if not 0 <= instance <= 3:
         raise InputUnitError(f"PX4 has calibration slots 0-3 (CAL_MAG0..3, --instance), not {instance}")
     kind = "MAG" if cal.sensor == "mag" else "ACC"
     p = f"CAL_{kind}{instance}_"
     notes: List[str] = []
     warnings: List[str] = []
-    log = log_source(cal)
     source = "--device-id"
     if device_id is None and vehicle is not None and vehicle.get(f"{p}ID"):
         device_id, source = int(vehicle[f"{p}ID"]), "--params"

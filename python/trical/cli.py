@@ -27,6 +27,7 @@ from .calibration import (DEFAULT_METHODS, METHODS, MODELS, UNITS, Calibration, 
 from . import autopilot
 from . import paramfiles
 from . import capture as capture_mod
+from . import flightlog
 from . import report as report_mod
 from . import send as send_mod
 from .columns import ColumnQuestion
@@ -205,7 +206,7 @@ def run_calibration(samples: Readings, sensor: str, method: Optional[str], *, fo
     bar = ProgressBar()
     try:
         cal = api_calibrate(samples.data, sensor=sensor, method=method, force=force, progress=bar,
-                            input_columns=samples.columns.mapping(), **kwargs)
+                            input_columns=samples.input_mapping(), **kwargs)
     except RefusedError as exc:
         bar.clear()
         click.echo(format_summary(exc.calibration, samples))
@@ -567,8 +568,11 @@ def cli():
 @_rate_option
 @_window_option
 @_min_duration_option
+@click.option("--instance", type=click.IntRange(0, 9), default=None, metavar="K",
+              help="A flight log (ArduPilot DataFlash .bin, PX4 ULog .ulg): which compass or accelerometer "
+                   "instance to read, when it logs several. Example: --instance 1")
 def calibrate(input, sensor, method, model, columns, units, field, canonical, input_unit, output_unit,
-              force, require, robust, output, header, prefix, static, rate, window, min_duration):
+              force, require, robust, output, header, prefix, static, rate, window, min_duration, instance):
     """Calibrate from the raw readings in INPUT, judge the result and print a summary.
 
     INPUT is a CSV or whitespace-separated text file ('-' reads standard input). Lines starting
@@ -601,7 +605,12 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     check_distinct({"INPUT": input}, {"--output": output, "--header": header})
     prefix = header_prefix(prefix, sensor)
     check_units(units, input_unit)
-    samples = load_samples(input, columns, sensor=sensor, rate=rate)
+    if flightlog.kind_of(input) is not None:
+        samples, units = flight_log_samples(input, sensor, instance, columns, units, input_unit, rate)
+    elif instance is not None:
+        raise click.UsageError("--instance is for flight logs (ArduPilot DataFlash .bin, PX4 ULog .ulg)")
+    else:
+        samples = load_samples(input, columns, sensor=sensor, rate=rate)
     static_note = ""
     if static:
         samples, static_note = still_readings(samples, window, min_duration)
@@ -631,6 +640,27 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     if cal.verdict == "refused":  # --force: written, and still not a success
         raise CLIError(EXIT_CALIBRATION, "calibration refused (written anyway: --force): "
                        + "; ".join(x.message for x in cal.reasons if x.refuses))
+
+
+def flight_log_samples(path: str, sensor: str, instance: Optional[int], columns: Optional[str],
+                       units: Optional[str], input_unit: Optional[str], rate: Optional[float]) -> Tuple[Readings, str]:
+    """A flight log's readings before the autopilot's calibration (trical.flightlog), and their
+    unit (the log's: --units or --input-unit must agree with it)."""
+    if columns is not None:
+        raise click.UsageError("--columns is not for a flight log: its messages name the axes")
+    try:
+        samples = flightlog.read_flight_log(path, sensor, instance)
+    except InputFileError as exc:
+        raise CLIError(EXIT_INPUT, _one_line(exc)) from None
+    unit = samples.log["unit"]
+    given = units or input_unit
+    if given is not None and given != unit:
+        raise click.UsageError(f"{path} logs its readings in {unit}, not {given}: leave --units/--input-unit out")
+    if rate is not None:
+        samples = dataclasses.replace(samples, timing=stated_rate(rate, samples.timing))
+    for w in samples.warnings:
+        click.echo(f"trical: warning: {w}", err=True)
+    return samples, unit
 
 
 def check_units(units: Optional[str], input_unit: Optional[str]) -> None:
@@ -1181,9 +1211,10 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
               help="px4: the sensor's device id, written as CAL_MAG0_ID (CAL_ACC0_ID); PX4 applies the "
                    "calibration only to the sensor with this id ('param show CAL_MAG0_ID' in the MAVLink "
                    "console shows it). Example: --device-id 396825")
-@click.option("--instance", type=click.IntRange(0, 3), default=0, show_default=True,
+@click.option("--instance", type=click.IntRange(0, 3), default=None, metavar="K",
               help="Which of the autopilot's sensors: px4 CAL_MAG<K>_* (0-3), ardupilot compass or "
-                   "accelerometer K+1 (0-2: COMPASS_OFS_*, COMPASS_OFS2_*, ...). Example: --instance 1")
+                   "accelerometer K+1 (0-2: COMPASS_OFS_*, COMPASS_OFS2_*, ...). Default: the flight log's "
+                   "(a calibration from one), else 0. Example: --instance 1")
 @click.option("--system-id", type=click.IntRange(1, 255), default=1, show_default=True,
               help="*-qgc: the vehicle's MAVLink system id (QGroundControl loads a .params file only onto "
                    "the vehicle with that id). Example: --system-id 2")

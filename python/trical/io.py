@@ -53,6 +53,15 @@ class Readings:
     time_index: Optional[int] = None
     timing: Optional[Timing] = None            # the rate and its source
     notes: List[str] = field(default_factory=list)  # what is doubtful about the file besides its timing
+    log: Optional[Mapping[str, Any]] = None    # a flight log's provenance (trical.flightlog), else None
+
+    def input_mapping(self) -> Mapping[str, Any]:
+        """What the parameters file records as "input": the columns, and the flight log they came
+        from when they did."""
+        mapping = dict(self.columns.mapping())
+        if self.log is not None:
+            mapping["log"] = dict(self.log)
+        return mapping
 
     @property
     def names(self) -> Tuple[str, str, str]:

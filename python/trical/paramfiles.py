@@ -211,7 +211,7 @@ def read_params_file(path: str) -> Dict[str, float]:
 # ---------------------------------------------------------------------------- export
 
 def export_file(cal: "Calibration", fmt: str, source: str = "", input_unit: Optional[str] = None,
-                lossy: bool = False, orientation: Optional[str] = None, instance: int = 0,
+                lossy: bool = False, orientation: Optional[str] = None, instance: Optional[int] = None,
                 device_id: Optional[int] = None, vehicle: Optional[Mapping[str, float]] = None,
                 system_id: int = 1) -> Tuple[str, Export]:
     """(file text, the export) of a calibration in --format ``fmt`` (:data:`FORMATS`): the
