@@ -72,6 +72,8 @@ NOT_RUN = {
     "cmake -S . -B build": "builds the C library and its tests: tests/run.sh does",
     "apt-get install gcc-arm-none-eabi": "installs a cross toolchain; .ci/run runs examples/firmware/run-qemu.sh",
     "trical capture --port /dev/ttyUSB0": "needs a serial device; tests/python/test_capture.py plays one on a pty",
+    "trical send mag.json --port /dev/ttyACM0": "needs a board; tests/python/test_send.py emulates one on a pty",
+    "trical calibrate FLIGHT.bin": "needs a flight log; tests/python/test_flightlog.py writes small ones",
     "pip install .[test]": "the solver benchmark: about 21 minutes",
 }
 
