@@ -9,8 +9,11 @@
 #include "readings.h"
 #include "trical.h"
 
+/* The result is caller-owned memory like the readings' buffer (memory_bytes counts it): static, so
+ * that the stack holds only what the call itself needs. */
+static trical_result cal;
+
 int main(void) {
-    trical_result cal;
     size_t memory_bytes = 0;
     uint32_t instructions = 0, stack_bytes = 0;
     board_probe probe;
@@ -21,6 +24,8 @@ int main(void) {
     console_uint("budget.readings", (unsigned long)example_mag_count);
     console_uint("budget.status_code", (unsigned long)status);
     console_uint("budget.iterations", (unsigned long)cal.iterations);
+    console_uint("budget.reasons", (unsigned long)cal.reasons);
+    console_uint("budget.refusing", (unsigned long)cal.refusing);
     console_uint("budget.measured", measured == 0 ? 1ul : 0ul);
     console_uint("budget.instructions", (unsigned long)instructions);
     console_uint("budget.stack_bytes", (unsigned long)stack_bytes);

@@ -144,8 +144,13 @@ for entry in "${boards[@]}"; do
         n=${image##*_budget_}
         n=${n%.elf}
         out="$build/$board-budget/budget_$n.txt"
-        run "$board" "$image" "$out" || { failed=1; continue; }
         value() { sed -n "s/^budget\.$1 = //p" "$out"; }
+        if ! run "$board" "$image" "$out"; then
+            [ -f "$out" ] && [ "$(value measured)" = 0 ] &&
+                echo "FAIL: budget on $board with $n readings: not measured (its stack overflowed, or the instruction counter wrapped)" >&2
+            failed=1
+            continue
+        fi
         if [ "$(value status_code)" != 0 ] || [ "$(value measured)" != 1 ]; then
             echo "FAIL: budget on $board with $n readings: status $(value status_code), measured $(value measured)" >&2
             failed=1
