@@ -12,7 +12,8 @@
  * one step's worth of readings at its extreme, the band two steps' worth; a rail holds
  * every reading beyond it. A continuous distribution has few readings at exactly its
  * extreme. One pass over the readings (the ranges and the steps come from problem.c's
- * first pass).
+ * first pass), and one more to count the readings where more than one rail holds a pile (a reading
+ * at two rails, an axis' and another's, is one clipped reading).
  *
  * Where the step is as large as the readings' noise, a pile is not yet a rail: a few
  * readings gather at an extreme by chance, and a static pose along an axis piles its
@@ -50,6 +51,29 @@ static trical_real step(const trical_problem *p, int i) {
     return p->step[i] < widest ? p->step[i] : widest;
 }
 
+/* The readings (exact repeats counted once) with a value at a rail marked in on[axis][0: lowest,
+ * 1: highest]: each once, whatever the number of its axes at a rail. With a single rail marked that
+ * is the rail's count (rail); with more, one pass. */
+static size_t readings_at(const trical_problem *p, const size_t rail[3][2], const int on[3][2]) {
+    size_t marked = 0, single = 0;
+    for (int i = 0; i < 3; i++)
+        for (int s = 0; s < 2; s++)
+            if (on[i][s]) {
+                marked++;
+                single = rail[i][s];
+            }
+    if (marked <= 1) return single;
+    size_t count = 0;
+    for (size_t k = 0; k < p->n; k++) {
+        if (trical_problem_repeat(p, k)) continue;
+        const trical_real *y = p->samples + 3 * k;
+        int at = 0;
+        for (int i = 0; i < 3; i++) at |= (on[i][0] && y[i] == p->lo[i]) || (on[i][1] && y[i] == p->hi[i]);
+        count += (size_t)at;
+    }
+    return count;
+}
+
 size_t trical_clipping_rails(const trical_problem *p, size_t rail[3][2]) {
     const trical_real *lo = p->lo, *hi = p->hi;
     size_t at[3][2] = {{0}}, near[3][2] = {{0}};
@@ -79,13 +103,13 @@ size_t trical_clipping_rails(const trical_problem *p, size_t rail[3][2]) {
             }
         }
     }
-    size_t clipped = 0;
+    int on[3][2];
     for (int i = 0; i < 3; i++)
         for (int s = 0; s < 2; s++) {
             rail[i][s] = band[i] > 0 && at[i][s] >= TRICAL_CLIP_MIN && at[i][s] > near[i][s] ? at[i][s] : 0;
-            clipped += rail[i][s];
+            on[i][s] = rail[i][s] > 0;
         }
-    return clipped;
+    return readings_at(p, rail, on);
 }
 
 /* A coarse axis' rail must lie inside the fitted ellipsoid's extent (a marker beyond it) by more
@@ -97,22 +121,26 @@ size_t trical_clipping_rails(const trical_problem *p, size_t rail[3][2]) {
 #define TRICAL_CLIP_COARSE ((trical_real)0.25)
 
 size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r) {
-    trical_real Minv[3][3];
-    if (trical_mat3_inverse(r->matrix, Minv) != TRICAL_OK) return 0;
-    size_t clipped = 0;
+    /* M^-1 = scale (scale M)^-1: scale M has entries near 1, whatever the input units (M's own
+     * determinant underflows for readings of 1e110 units). */
+    trical_real C[3][3], Cinv[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) C[i][j] = r->matrix[i][j] * p->scale;
+    if (trical_mat3_inverse(C, Cinv) != TRICAL_OK) return 0;
+    int on[3][2];
     for (int i = 0; i < 3; i++) {
         /* The ellipsoid |M (y - b)| = 1 spans b_i -+ |row i of M^-1| along axis i. */
         const trical_real extent =
-            TRICAL_SQRT(Minv[i][0] * Minv[i][0] + Minv[i][1] * Minv[i][1] + Minv[i][2] * Minv[i][2]);
+            p->scale * TRICAL_SQRT(Cinv[i][0] * Cinv[i][0] + Cinv[i][1] * Cinv[i][1] + Cinv[i][2] * Cinv[i][2]);
         const trical_real sigma = r->residual_rms * extent, q = step(p, i);
         const trical_real margin = sigma + q;
         const trical_real lo_inside = p->lo[i] - (r->offset[i] - extent); /* < 0: beyond the ellipsoid */
         const trical_real hi_inside = (r->offset[i] + extent) - p->hi[i];
         const int fine = q < TRICAL_CLIP_COARSE * sigma; /* a pile is a rail or a marker */
-        clipped += fine || TRICAL_FABS(lo_inside) > margin ? p->rail[i][0] : 0;
-        clipped += fine || TRICAL_FABS(hi_inside) > margin ? p->rail[i][1] : 0;
+        on[i][0] = p->rail[i][0] > 0 && (fine || TRICAL_FABS(lo_inside) > margin);
+        on[i][1] = p->rail[i][1] > 0 && (fine || TRICAL_FABS(hi_inside) > margin);
     }
-    return clipped;
+    return readings_at(p, p->rail, on);
 }
 
 /* Readings within 25 degrees of an axis' extreme (cos 25 degrees), at least this many, an inward

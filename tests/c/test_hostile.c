@@ -14,6 +14,9 @@
  *  - Float summation at large N: offset 20000 counts, field 300 counts, N = 4e6 readings in the
  *    float build (2e5 in double): the offset within 1 count (plain float sums were 116 counts off,
  *    and ellipsoid / gn failed at 4e6).
+ *  - clipped counts readings, not (reading, axis) pairs: an int16 accelerometer clipped at 0.66 g
+ *    on every axis, where many clipped readings sit at two rails or three (issue 25, defect 3:
+ *    clipped exceeded N).
  */
 #include "testkit.h"
 
@@ -176,6 +179,40 @@ static void test_large_n_summation(void) {
     free(y);
 }
 
+static void test_clipped_counts_readings(void) {
+    enum { N = 2000 };
+    static trical_real y[3 * N];
+    tk_rng r;
+    tk_sensor sensor;
+    tk_rng_seed(&r, 25);
+    tk_sensor_accel(&r, 16384.0, &sensor);
+    tk_readings(&r, &sensor, &tk_full_sphere, 0.002, N, NULL, y, NULL);
+    const double rail = 0.66 * 16384;
+    size_t readings = 0, pairs = 0;
+    for (size_t k = 0; k < N; k++) {
+        int at = 0;
+        for (int i = 0; i < 3; i++) {
+            double v = floor((double)y[3 * k + i] + 0.5);
+            v = v > rail ? rail : v < -rail ? -rail : v;
+            y[3 * k + i] = (trical_real)v;
+            at += fabs(v) == rail;
+        }
+        readings += at > 0;
+        pairs += (size_t)at;
+    }
+    TK_CHECK(pairs > readings + N / 20); /* many clipped readings at more than one rail */
+    const trical_method methods[2] = {TRICAL_METHOD_GN, TRICAL_METHOD_ELLIPSOID}; /* no workspace */
+    for (int m = 0; m < 2; m++) {
+        trical_settings s = trical_settings_default(TRICAL_SENSOR_ACCEL, methods[m]);
+        trical_result res;
+        const trical_status st = trical_calibrate(y, N, &s, NULL, 0, NULL, &res);
+        TK_CHECK_MSG(st == TRICAL_OK || st == TRICAL_ERROR_REFUSED, "%s: %s", trical_method_name(methods[m]), trical_status_str(st));
+        TK_CHECK(res.reasons & TRICAL_REASON_CLIPPING);
+        TK_CHECK_MSG(res.clipped == readings, "%s: clipped %zu, %zu readings at a rail (%zu pairs) of %d",
+                     trical_method_name(methods[m]), res.clipped, readings, pairs, N);
+    }
+}
+
 int main(void) {
     make_small();
     test_workspace_overflow();
@@ -183,5 +220,6 @@ int main(void) {
     test_progress();
     test_huge_scale();
     test_large_n_summation();
+    test_clipped_counts_readings();
     return tk_finish("test_hostile");
 }

@@ -243,7 +243,7 @@ static void test_six_poses(void) {
  * leave 2 g of headroom, so the scale here is 34500 counts per g (the rails at 0.95 g: a
  * uniform direction's axis component exceeds 0.95 with probability 2.5 %, per rail).
  * Rounded and clipped to [-32768, 32767]: readings pile up at the rails, reason clipping
- * (usable at best), clipped = the readings at a piled-up rail, summed over the axes. The same
+ * (usable at best), clipped = the readings at a piled-up rail (here none is at two). The same
  * readings rounded but not clipped: none (a rounded continuous distribution has one or two
  * readings at its extreme, not a pile). */
 static void test_clipping(void) {
