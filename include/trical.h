@@ -80,8 +80,20 @@ typedef enum {
     TRICAL_ERROR_NUMERICAL,           /**< the solver produced a non-finite value */
     TRICAL_ERROR_REFUSED,             /**< a calibration was computed, but the data do not support it: the
                                            result is filled in, verdict TRICAL_VERDICT_REFUSED, reasons say why */
-    TRICAL_ERROR_CANCELLED            /**< the settings' progress callback returned non-zero: no calibration */
+    TRICAL_ERROR_CANCELLED,           /**< the settings' progress callback returned non-zero: no calibration */
+    TRICAL_ERROR_OUT_OF_RANGE         /**< the readings' largest value is beyond TRICAL_RANGE_EXP binary orders of
+                                           magnitude from 1 (2^1000, about 1e301 units and 1e-301, in double): their
+                                           calibration would not be representable; give them in other units */
 } trical_status;
+
+/** Readings are calibrated when their largest |value| lies within 2^-TRICAL_RANGE_EXP .. 2^TRICAL_RANGE_EXP
+ *  (double 1000, float 104): within that, M (about 1 / field) and b (about the field) and the sums of the
+ *  passes, taken on readings scaled by a power of 4, stay finite and normal. */
+#if defined(TRICAL_USE_FLOAT)
+#define TRICAL_RANGE_EXP 104
+#else
+#define TRICAL_RANGE_EXP 1000
+#endif
 
 /** Which sensor the readings come from: selects the initial estimate. */
 typedef enum {
@@ -550,8 +562,9 @@ typedef struct {
     size_t intervals;           /**< still intervals found (also those beyond the caller's capacity) */
     size_t still_samples;       /**< readings in them */
     size_t blocks;              /**< blocks judged */
-    trical_real accel_floor;    /**< the accelerometer noise floor used, (input units)^2 */
-    trical_real gyro_floor;     /**< the gyro noise floor used, (gyro units)^2 (0 without gyro) */
+    trical_real accel_floor;    /**< the accelerometer noise floor used, (input units)^2 (infinite where the
+                                     square is beyond trical_real's range: readings of 1e155 units and more) */
+    trical_real gyro_floor;     /**< the gyro noise floor used, (gyro units)^2 (0 without gyro; infinite likewise) */
     trical_real motion;         /**< trical_static_motion() of the whole log (dimensionless) */
 } trical_static_report;
 
@@ -579,9 +592,11 @@ typedef struct {
     size_t run_start, run_count;          /* the run's readings kept so far */
     trical_real run_shift[3], run_sum[3], run_sq[3];
     trical_real run_max, run_gmax;        /* largest block variances in the run (pending included) */
-    trical_real last_mean[3];             /* mean of the last still block, input units */
-    trical_real floor, gfloor, mfloor;    /* noise floors: fixed, or the quietest block so far (0: none yet) */
+    trical_real last_mean[3];             /* mean of the last still block, scaled */
+    trical_real floor, gfloor, mfloor;    /* noise floors, scaled: fixed, or the quietest block so far (0: none yet) */
     int learn, glearn;
+    trical_real scale, gscale;            /* powers of 2 the readings and the gyro readings are summed in */
+    int scaled;                           /* bit 0: scale known, bit 1: gscale known (the first nonzero value) */
     size_t blocks;                        /* blocks judged */
     trical_real mvar_sum;                 /* sum of the blocks' variances of |reading| */
 } trical_static_state;
@@ -628,7 +643,7 @@ trical_real trical_static_motion(const trical_static_state *state);
  * Floors that are 0 in the settings are first learned from the whole log (the quietest
  * block), then every block is judged against them. Writes at most `capacity` intervals;
  * report (optional) says how many there were and what was measured.
- * Fails with TRICAL_ERROR_NONFINITE_INPUT on a NaN or infinite value.
+ * A NaN or infinite value makes its block moving (as trical_static_push).
  */
 trical_status trical_static_detect(const trical_real *readings, const trical_real *gyro, size_t n,
                                    const trical_static_settings *settings, trical_static_interval *intervals,

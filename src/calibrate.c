@@ -186,7 +186,9 @@ static trical_real quantization_rms(const trical_problem *p, const trical_real M
     trical_real sum = 0;
     for (int i = 0; i < 3; i++) {
         const trical_real widest = (p->hi[i] - p->lo[i]) * (trical_real)0.02, q = p->step[i] < widest ? p->step[i] : widest;
-        sum += q * q * (M[0][i] * M[0][i] + M[1][i] * M[1][i] + M[2][i] * M[2][i]);
+        /* q M[j][i] first: a step in the field's units (q^2 and M^2 overflow and underflow for
+         * readings beyond 1e154 or below 1e-154 units). */
+        for (int j = 0; j < 3; j++) sum += (q * M[j][i]) * (q * M[j][i]);
     }
     return TRICAL_SQRT(sum / 36);
 }
@@ -252,13 +254,16 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
         const trical_real rho = r->autocorrelation, inflation = (1 + rho) / (1 - rho);
         const trical_real n_eff = (trical_real)unique / inflation;
         const trical_real widen = TRICAL_SQRT((trical_real)(kept - (size_t)params) / (trical_real)(unique - (size_t)params) * inflation);
+        /* |se of M| / |M| from scale M and scale se: entries near 1 (M's own squares underflow for
+         * readings of 1e154 units, and overflow below 1e-154). */
         trical_real m2 = 0, se2 = 0, b_se = 0;
         for (int i = 0; i < 3; i++) {
             r->uncertainty_offset[i] *= widen;
             for (int j = 0; j < 3; j++) {
                 r->uncertainty_matrix[i][j] *= widen;
-                m2 += r->matrix[i][j] * r->matrix[i][j];
-                se2 += r->uncertainty_matrix[i][j] * r->uncertainty_matrix[i][j];
+                const trical_real m = r->matrix[i][j] * p->scale, se = r->uncertainty_matrix[i][j] * p->scale;
+                m2 += m * m;
+                se2 += se * se;
             }
             b_se = r->uncertainty_offset[i] > b_se ? r->uncertainty_offset[i] : b_se;
         }

@@ -66,6 +66,20 @@ static trical_real axis_ranges(trical_problem *p, const trical_real *samples, si
     return s;
 }
 
+/* 1 when the largest |coordinate| m lies within 2^-TRICAL_RANGE_EXP .. 2^TRICAL_RANGE_EXP (trical.h). */
+static int in_range(const trical_problem *p) {
+    trical_real m = 0, lo = 1, hi = 1;
+    for (int i = 0; i < 3; i++) {
+        m = TRICAL_FABS(p->lo[i]) > m ? TRICAL_FABS(p->lo[i]) : m;
+        m = TRICAL_FABS(p->hi[i]) > m ? TRICAL_FABS(p->hi[i]) : m;
+    }
+    for (int k = 0; k < TRICAL_RANGE_EXP; k++) {
+        lo /= 2;
+        hi *= 2;
+    }
+    return m >= lo && m <= hi;
+}
+
 /* First pass: sum d and sum |y| / s, d = (y - y0) / s (y0 the first reading; y / s = d + y0 / s,
  * to rounding: the "before" metric needs no more). */
 TRICAL_PASS static void raw_sums(const trical_real *samples, size_t n, trical_real inv_s, trical_real sum[3],
@@ -144,6 +158,7 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
     p->model = TRICAL_MODEL_FULL;
     const trical_real s = axis_ranges(p, samples, n);
     if (!(s > 0)) return TRICAL_ERROR_NONFINITE_INPUT;
+    if (!in_range(p)) return TRICAL_ERROR_OUT_OF_RANGE; /* 1 / s or M would overflow, b or the sums lose digits */
     const trical_real inv_s = 1 / s, inv_n = 1 / (trical_real)n;
     trical_real sum[3], norm;
     raw_sums(samples, n, inv_s, sum, &norm);

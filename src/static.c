@@ -16,6 +16,11 @@
  *     S1' = S1 + n d,   S2' = S2 + 2 d S1 + n d^2,   d = shift_block - shift_run.
  * Variances are sample variances (n - 1), per axis, summed over the three axes:
  * (input units)^2.
+ *
+ * Every sum is of readings divided by a power of 2 near the first nonzero reading's largest
+ * |value| (the gyro's by its own): the same bits as the readings' own sums, and no square
+ * overflows or underflows for readings of 1e200 or 1e-200 units. Floors, means and spreads are
+ * scaled back where they leave the detector.
  */
 #include "trical_internal.h"
 
@@ -40,6 +45,17 @@ trical_static_settings trical_static_settings_default(size_t window) {
 
 static int finite_positive(trical_real x) { return isfinite(x) && x > 0; }
 
+/* The power of 2 at or above the largest |value| of v (finite), 0 when v is all zeros. */
+static trical_real power_of_2(const trical_real v[3]) {
+    trical_real m = 0;
+    for (int i = 0; i < 3; i++) m = TRICAL_FABS(v[i]) > m ? TRICAL_FABS(v[i]) : m;
+    if (m == 0) return 0;
+    trical_real s = 1;
+    while (s < m) s *= 2;
+    while (s / 2 >= m) s /= 2;
+    return s;
+}
+
 static int settings_valid(const trical_static_settings *s) {
     return s->window >= 2 && s->min_samples >= 1 && s->edge_blocks <= TRICAL_STATIC_MAX_EDGE &&
            finite_positive(s->accel_factor) && s->accel_factor > 1 && finite_positive(s->gyro_factor) &&
@@ -63,10 +79,12 @@ trical_status trical_static_init(trical_static_state *state, const trical_static
     memset(state, 0, sizeof *state);
     state->settings = *settings;
     state->has_gyro = has_gyro ? 1 : 0;
-    state->floor = settings->accel_floor;
+    state->floor = settings->accel_floor; /* (input units)^2 until the scale is known (push) */
     state->gfloor = settings->gyro_floor;
     state->learn = settings->accel_floor == 0;
     state->glearn = settings->gyro_floor == 0;
+    state->scale = state->gscale = 1;
+    state->scaled = 0;
     run_reset(state);
     return TRICAL_OK;
 }
@@ -96,7 +114,7 @@ static void run_merge(trical_static_state *st, const trical_static_block *b) {
         for (int i = 0; i < 3; i++) st->run_shift[i] = b->shift[i];
     }
     for (int i = 0; i < 3; i++) {
-        const trical_real d = b->shift[i] - st->run_shift[i];
+        const trical_real d = b->shift[i] / st->scale - st->run_shift[i] / st->scale;
         st->run_sq[i] += b->sq[i] + 2 * d * b->sum[i] + rn * d * d;
         st->run_sum[i] += b->sum[i] + rn * d;
     }
@@ -113,9 +131,9 @@ static int run_close(trical_static_state *st, trical_static_interval *out) {
             out->start = st->run_start;
             out->count = n;
             for (int i = 0; i < 3; i++) {
-                out->mean[i] = st->run_shift[i] + st->run_sum[i] / rn;
+                out->mean[i] = st->run_shift[i] + st->scale * (st->run_sum[i] / rn);
                 trical_real v = n > 1 ? (st->run_sq[i] - st->run_sum[i] * st->run_sum[i] / rn) / (rn - 1) : 0;
-                out->spread[i] = v > 0 ? TRICAL_SQRT(v) : 0;
+                out->spread[i] = v > 0 ? st->scale * TRICAL_SQRT(v) : 0;
             }
         }
         emitted = 1;
@@ -138,7 +156,7 @@ static int block_judge(trical_static_state *st, trical_static_interval *out) {
     /* Noisier than max_noise of its own magnitude: never still, never the floor. */
     trical_real mean[3], m2 = 0;
     for (int i = 0; i < 3; i++) {
-        mean[i] = b->shift[i] + b->sum[i] / (trical_real)b->count;
+        mean[i] = b->shift[i] / st->scale + b->sum[i] / (trical_real)b->count;
         m2 += mean[i] * mean[i];
     }
     if (va > 3 * s->max_noise * s->max_noise * m2) return run_close(st, out);
@@ -178,6 +196,27 @@ static int block_judge(trical_static_state *st, trical_static_interval *out) {
     return emitted;
 }
 
+/* The scales, from the first nonzero finite reading (and gyro reading): until then every value
+ * pushed is 0, and so is every sum, in any scale. A floor given in the settings is converted then. */
+static void learn_scales(trical_static_state *st, const trical_real reading[3], const trical_real *gyro) {
+    if (!(st->scaled & 1)) {
+        const trical_real s = power_of_2(reading);
+        if (s > 0) {
+            st->scale = s;
+            st->scaled |= 1;
+            if (!st->learn) st->floor = st->floor / s / s;
+        }
+    }
+    if (gyro && !(st->scaled & 2)) {
+        const trical_real s = power_of_2(gyro);
+        if (s > 0) {
+            st->gscale = s;
+            st->scaled |= 2;
+            if (!st->glearn) st->gfloor = st->gfloor / s / s;
+        }
+    }
+}
+
 int trical_static_push(trical_static_state *state, const trical_real reading[3], const trical_real *gyro,
                        trical_static_interval *out) {
     if (!state || !reading) return 0;
@@ -185,8 +224,15 @@ int trical_static_push(trical_static_state *state, const trical_real reading[3],
     const int use_gyro = state->has_gyro && gyro;
     int finite = isfinite(reading[0]) && isfinite(reading[1]) && isfinite(reading[2]);
     if (state->has_gyro) finite = finite && use_gyro && isfinite(gyro[0]) && isfinite(gyro[1]) && isfinite(gyro[2]);
-    const trical_real mag =
-        finite ? TRICAL_SQRT(reading[0] * reading[0] + reading[1] * reading[1] + reading[2] * reading[2]) : 0;
+    if (finite) learn_scales(state, reading, use_gyro ? gyro : NULL);
+    const trical_real s = state->scale, gs = state->gscale;
+    trical_real y[3] = {0, 0, 0}, g[3] = {0, 0, 0}; /* scaled */
+    if (finite)
+        for (int i = 0; i < 3; i++) {
+            y[i] = reading[i] / s;
+            g[i] = use_gyro ? gyro[i] / gs : 0;
+        }
+    const trical_real mag = TRICAL_SQRT(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
     if (b->count == 0) {
         memset(b, 0, sizeof *b);
         b->start = state->index;
@@ -204,11 +250,11 @@ int trical_static_push(trical_static_state *state, const trical_real reading[3],
         b->nonfinite = 1;
     } else if (!b->nonfinite) {
         for (int i = 0; i < 3; i++) {
-            const trical_real d = reading[i] - b->shift[i];
+            const trical_real d = y[i] - b->shift[i] / s;
             b->sum[i] += d;
             b->sq[i] += d * d;
             if (use_gyro) {
-                const trical_real e = gyro[i] - b->gshift[i];
+                const trical_real e = g[i] - b->gshift[i] / gs;
                 b->gsum[i] += e;
                 b->gsq[i] += e * e;
             }
@@ -242,21 +288,24 @@ trical_status trical_static_detect(const trical_real *readings, const trical_rea
                                    size_t capacity, trical_static_report *report) {
     if (!settings || (n > 0 && !readings) || (capacity > 0 && !intervals)) return TRICAL_ERROR_NULL_ARGUMENT;
     if (!settings_valid(settings)) return TRICAL_ERROR_INVALID_SETTINGS;
-    for (size_t k = 0; k < 3 * n; k++)
-        if (!isfinite(readings[k]) || (gyro && !isfinite(gyro[k]))) return TRICAL_ERROR_NONFINITE_INPUT;
     const int has_gyro = gyro != NULL;
     trical_static_state st;
-    trical_static_settings fixed = *settings;
     /* Pass 1: the floors (the quietest block of the whole log) and the motion measure. */
     trical_status status = trical_static_init(&st, settings, has_gyro);
     if (status != TRICAL_OK) return status;
     for (size_t k = 0; k < n; k++) trical_static_push(&st, readings + 3 * k, has_gyro ? gyro + 3 * k : NULL, NULL);
     const trical_real motion = trical_static_motion(&st);
-    if (fixed.accel_floor == 0) fixed.accel_floor = st.floor;
-    if (fixed.gyro_floor == 0) fixed.gyro_floor = st.gfloor;
-    /* Pass 2: every block judged against those floors. */
-    status = trical_static_init(&st, &fixed, has_gyro);
+    const trical_static_state learned = st;
+    /* Pass 2: every block judged against those floors (in pass 1's scales: the same readings). */
+    status = trical_static_init(&st, settings, has_gyro);
     if (status != TRICAL_OK) return status;
+    st.scale = learned.scale;
+    st.gscale = learned.gscale;
+    st.scaled = learned.scaled;
+    st.floor = learned.floor;
+    st.gfloor = learned.gfloor;
+    st.learn = learned.floor == 0;
+    st.glearn = learned.gfloor == 0;
     size_t found = 0, still = 0;
     trical_static_interval iv;
     for (size_t k = 0; k <= n; k++) {
@@ -271,8 +320,8 @@ trical_status trical_static_detect(const trical_real *readings, const trical_rea
         report->intervals = found;
         report->still_samples = still;
         report->blocks = st.blocks;
-        report->accel_floor = st.floor;
-        report->gyro_floor = has_gyro ? st.gfloor : 0;
+        report->accel_floor = st.floor * st.scale * st.scale;
+        report->gyro_floor = has_gyro ? st.gfloor * st.gscale * st.gscale : 0;
         report->motion = motion;
     }
     return TRICAL_OK;

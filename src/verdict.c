@@ -28,6 +28,9 @@
  * sensor turns, and the "before" error says nothing about the raw directions. */
 #define TRICAL_RAW_OFFSET_LIMIT 2
 
+/* Magnitude errors (RMS of |M (y - b)| - 1) below this are rounding. */
+#define TRICAL_ROUNDING_RMS (64 * TRICAL_EPS)
+
 /* A parameter whose standard error times sqrt(N) exceeds 1 is determined by each reading no
  * better than pure noise would determine it (six static poses give 0.8-1.0, a 10-degree blob
  * 0.9-2): undetermined however the directions are spread. Clustered directions use the lower
@@ -91,11 +94,15 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
         add(r, TRICAL_REASON_UNDETERMINED, 0); /* fewer than 2 readings a parameter: the fit cannot be
                                                   checked against the noise (residual variance from < p dof) */
     }
-    const trical_real offset = TRICAL_SQRT(r->offset[0] * r->offset[0] + r->offset[1] * r->offset[1] +
-                                           r->offset[2] * r->offset[2]);
+    /* |b|^2 in units of the field (b's own squares overflow for readings of 1e154 units). */
+    trical_real offset2 = 0;
+    for (int i = 0; i < 3; i++) offset2 += (r->offset[i] / r->field_magnitude) * (r->offset[i] / r->field_magnitude);
     const trical_real coarse = TRICAL_QUANTIZATION_ALLOWANCE * r->quantization;
     const trical_real residual_limit = s->max_residual > coarse ? s->max_residual : coarse;
-    if ((r->magnitude_rms_after > r->magnitude_rms_before && offset <= TRICAL_RAW_OFFSET_LIMIT * r->field_magnitude) ||
+    /* Worse than raw by more than rounding: a noise-free sphere's errors, before and after, are a
+     * few ulps each, in either order. */
+    if ((r->magnitude_rms_after > r->magnitude_rms_before + TRICAL_ROUNDING_RMS &&
+         offset2 <= TRICAL_RAW_OFFSET_LIMIT * TRICAL_RAW_OFFSET_LIMIT) ||
         !(r->magnitude_rms_after <= residual_limit))
         add(r, TRICAL_REASON_WORSE_THAN_RAW, 1);
     if (!r->converged) add(r, TRICAL_REASON_NOT_CONVERGED, 0);

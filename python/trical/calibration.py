@@ -206,6 +206,13 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, model: s
         )
     if status == t.STATUS_ERROR_NONFINITE_INPUT:
         return InputError("a reading is NaN or infinite: remove or repair such readings and try again", status)
+    if status == t.STATUS_ERROR_OUT_OF_RANGE:
+        return InputError(
+            f"the readings' largest value is beyond 2^{t.RANGE_EXP} or below 2^-{t.RANGE_EXP} units (about "
+            f"1e{int(t.RANGE_EXP * 0.30103)} and 1e-{int(t.RANGE_EXP * 0.30103)}): their calibration would not be "
+            "representable; give the readings in other units (a unit mix-up, or a wrong column?)",
+            status,
+        )
     if status == t.STATUS_ERROR_DEGENERATE_INPUT:
         return InputError(
             "the readings lie in a plane or on a line (a sphere fit is undetermined): " + _ROTATE,

@@ -17,6 +17,9 @@
  *  - clipped counts readings, not (reading, axis) pairs: an int16 accelerometer clipped at 0.66 g
  *    on every axis, where many clipped readings sit at two rails or three (issue 25, defect 3:
  *    clipped exceeded N).
+ *  - Readings beyond 2^TRICAL_RANGE_EXP or below 2^-TRICAL_RANGE_EXP units (denormals): their
+ *    calibration is not representable, TRICAL_ERROR_OUT_OF_RANGE (issue 25, defect 9: 1e-310 was
+ *    called planar).
  */
 #include "testkit.h"
 
@@ -213,6 +216,28 @@ static void test_clipped_counts_readings(void) {
     }
 }
 
+static void test_out_of_range(void) {
+    trical_settings s = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    trical_result res;
+    static trical_real y[3 * N_SMALL];
+    /* 2^RANGE_EXP, and 2^-RANGE_EXP: the edges calibrate; beyond them, the status says why. */
+    trical_real edge = 1;
+    for (int k = 0; k < TRICAL_RANGE_EXP; k++) edge *= 2;
+    double peak = 0;
+    for (size_t i = 0; i < 3 * N_SMALL; i++) peak = fmax(peak, fabs((double)small[i]));
+    const trical_real factors[4] = {edge / (trical_real)(2 * peak), 1 / edge / (trical_real)(peak / 2),
+                                    2 * edge / (trical_real)peak, 1 / edge / (trical_real)(4 * peak)};
+    for (int f = 0; f < 4; f++) {
+        for (size_t i = 0; i < 3 * N_SMALL; i++) y[i] = small[i] * factors[f];
+        const trical_status st = trical_calibrate(y, N_SMALL, &s, work, sizeof work, NULL, &res);
+        if (f < 2)
+            TK_CHECK_MSG(st == TRICAL_OK, "x %g: %s", (double)factors[f], trical_status_str(st));
+        else
+            TK_CHECK_STATUS(st, TRICAL_ERROR_OUT_OF_RANGE);
+        TK_CHECK(f < 2 ? res.verdict == TRICAL_VERDICT_GOOD : res.verdict == TRICAL_VERDICT_REFUSED);
+    }
+}
+
 int main(void) {
     make_small();
     test_workspace_overflow();
@@ -221,5 +246,6 @@ int main(void) {
     test_huge_scale();
     test_large_n_summation();
     test_clipped_counts_readings();
+    test_out_of_range();
     return tk_finish("test_hostile");
 }

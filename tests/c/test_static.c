@@ -149,6 +149,45 @@ static void test_batch_and_stream(void) {
     TK_CHECK_INT(rep.intervals, POSES);
 }
 
+/* Extreme units: the log times 2^600 or 2^-600 (exact) gives the same intervals, the means and
+ * spreads times the same factor bit for bit; times 1e200 or 1e-200 the same intervals (the sums'
+ * squares would overflow and underflow in input units). */
+static void test_extreme_units(void) {
+    tk_rng r;
+    tk_rng_seed(&r, 7);
+    make_log(&r, 0.3);
+    trical_static_settings s = trical_static_settings_default(RATE / 2);
+    s.min_samples = RATE;
+    trical_static_report rep, ref;
+    static trical_static_interval want[64];
+    static trical_real scaled[3 * LOG_N], gscaled[3 * LOG_N];
+    TK_CHECK_STATUS(trical_static_detect(acc, gyr, LOG_N, &s, want, 64, &ref), TRICAL_OK);
+    const double factors[4] = {0x1p600, 0x1p-600, 1e200, 1e-200};
+    for (int f = 0; f < (TRICAL_RANGE_EXP >= 600 ? 4 : 0); f++) {
+        const trical_real k = (trical_real)factors[f];
+        for (size_t i = 0; i < 3 * LOG_N; i++) {
+            scaled[i] = acc[i] * k;
+            gscaled[i] = gyr[i] * k;
+        }
+        TK_CHECK_STATUS(trical_static_detect(scaled, gscaled, LOG_N, &s, found, 64, &rep), TRICAL_OK);
+        TK_CHECK_MSG(rep.intervals == ref.intervals, "x %g: %zu intervals, %zu at x 1", factors[f], rep.intervals,
+                     ref.intervals);
+        for (size_t p = 0; p < rep.intervals && p < ref.intervals; p++) {
+            TK_CHECK_INT(found[p].start, want[p].start);
+            TK_CHECK_INT(found[p].count, want[p].count);
+            for (int i = 0; i < 3; i++) {
+                if (f < 2) {
+                    TK_CHECK(found[p].mean[i] == want[p].mean[i] * k && found[p].spread[i] == want[p].spread[i] * k);
+                } else {
+                    TK_CHECK_CLOSE(found[p].mean[i] / k, want[p].mean[i], 1e-9 * COUNTS);
+                    TK_CHECK_CLOSE(found[p].spread[i] / k, want[p].spread[i], 1e-9 * COUNTS);
+                }
+            }
+        }
+        TK_CHECK_CLOSE(rep.motion, ref.motion, 1e-9 * ref.motion);
+    }
+}
+
 /* Poses without moves between them, joined exactly at a block boundary (a log pasted from
  * pieces, as imucal's is): the jump in the mean starts a new interval. */
 static void test_jump_between_blocks(void) {
@@ -261,13 +300,12 @@ static void test_bad_input(void) {
         TK_CHECK_STATUS(trical_static_detect(acc, NULL, 100, &bad[i], found, 64, &rep),
                         TRICAL_ERROR_INVALID_SETTINGS);
     }
-    /* NaN: the batch refuses; the stream takes its block for moving (a still run ends there) */
+    /* NaN: the stream and the batch take its block for moving (a still run ends there) */
     tk_rng r;
     tk_rng_seed(&r, 19);
     const size_t n = 10 * 50;
     for (size_t k = 0; k < 3 * n; k++) acc[k] = (trical_real)((k % 3 == 2 ? COUNTS : 0) + SIGMA * tk_gauss(&r));
     acc[3 * 260 + 1] = (trical_real)NAN;
-    TK_CHECK_STATUS(trical_static_detect(acc, NULL, n, &s, found, 64, &rep), TRICAL_ERROR_NONFINITE_INPUT);
     s.min_samples = 100;
     TK_CHECK_STATUS(trical_static_init(&st, &s, 0), TRICAL_OK);
     size_t got = 0;
@@ -279,6 +317,10 @@ static void test_bad_input(void) {
         TK_CHECK_INT(found[0].start + found[0].count, 250); /* up to the block holding the NaN */
         TK_CHECK_INT(found[1].start, 300);
     }
+    TK_CHECK_STATUS(trical_static_detect(acc, NULL, n, &s, found, 64, &rep), TRICAL_OK);
+    TK_CHECK_INT(rep.intervals, 2);
+    TK_CHECK_INT(found[0].start + found[0].count, 250);
+    TK_CHECK_INT(found[1].start, 300);
     /* fewer readings than a block: nothing found, no error */
     TK_CHECK_STATUS(trical_static_detect(acc, NULL, 20, &s, found, 64, &rep), TRICAL_OK);
     TK_CHECK_INT(rep.intervals, 0);
@@ -356,5 +398,6 @@ int main(void) {
     test_bad_input();
     test_edge_blocks();
     test_never_still();
+    test_extreme_units();
     return tk_finish("test_static");
 }

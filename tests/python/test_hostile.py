@@ -337,3 +337,65 @@ def test_arbitrary_finite_input_never_crashes(y, method, sensor, model):
     except (trical.InputError, trical.CalibrationError):
         return
     assert c.verdict in ("good", "usable", "refused")
+
+
+# ---------------------------------------------------------------- extreme units (the C core)
+
+_ELLIPSOID = synthetic(n=400, sigma=0.005, seed=11)[0] / 48.0
+
+
+@pytest.mark.parametrize("k", [1e-300, 1e-200, 1e-160, 1e153, 1e160, 1e200, 1e300])
+@pytest.mark.parametrize("method", ["ellipsoid", "gn", "ml"])
+def test_extreme_units_are_judged_as_unit_ones(k, method):
+    """Readings times 1e-300 .. 1e300: the verdict and reasons of the readings in units near 1, and
+    the same calibration up to the factor (the quantisation's and the standard errors' squares
+    overflowed beyond 1e154 and underflowed below 1e-154: worse_than_raw, or undetermined)."""
+    ref = trical.calibrate(_ELLIPSOID, method=method, force=True)
+    c = trical.calibrate(_ELLIPSOID * k, method=method, force=True)
+    assert (c.verdict, [x.code for x in c.reasons]) == (ref.verdict, [x.code for x in ref.reasons])
+    assert ref.verdict == "good"
+    assert np.allclose(c.matrix * k, ref.matrix, rtol=1e-6) and np.allclose(c.offset / k, ref.offset, atol=1e-6)
+    assert np.allclose(c.uncertainty_matrix * k, ref.uncertainty_matrix, rtol=1e-4)
+
+
+@pytest.mark.parametrize("k", [1.0, 1e153, 1e-153])
+@pytest.mark.parametrize("sensor", ["mag", "accel"])
+def test_a_noise_free_sphere_is_good(k, sensor):
+    """Errors of a few ulps, before and after, in either order: not worse than raw."""
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(400, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    for method in trical.METHODS:
+        c = trical.calibrate(d * k, sensor=sensor, method=method, force=True)
+        assert c.verdict == "good", (method, [x.code for x in c.reasons])
+
+
+@pytest.mark.parametrize("k", [1e-310, 1e-305, 1e305])
+def test_readings_beyond_the_range_say_so(k):
+    """A sphere of radius 1e-310 (denormals: 1 / scale overflows, and so would M) was called planar."""
+    with pytest.raises(trical.InputError, match="not be representable"):
+        trical.calibrate(_ELLIPSOID * k, method="gn")
+
+
+def test_clipped_counts_readings():
+    """An accelerometer clipped at 0.66 g on every axis: many readings sit at two rails; clipped
+    counts each reading once (it counted (reading, axis) pairs and exceeded N)."""
+    y = synthetic(n=2000, sensor="accel", sigma=0.002, seed=25)[0]
+    rail = 0.66 * 16384
+    y = np.clip(np.round(y), -rail, rail)
+    at = np.abs(y) == rail
+    c = trical.calibrate(y, sensor="accel", method="gn", force=True)
+    assert at.sum() > at.any(axis=1).sum() + 100
+    assert c.clipped == at.any(axis=1).sum() <= len(y)
+
+
+@pytest.mark.parametrize("k", [1e-200, 1e200, 2.0 ** 600])
+def test_static_poses_at_extreme_units(k):
+    from test_static import synthetic_log
+    acc, gyr, truth, _ = synthetic_log()
+    ref = trical.detect_static(acc, 100.0, gyr)
+    got = trical.detect_static(acc * k, 100.0, gyr * k)
+    assert len(ref) == len(truth) and len(got) == len(ref)
+    assert np.array_equal(got.start, ref.start) and np.array_equal(got.counts, ref.counts)
+    assert np.allclose(got.means / k, ref.means, rtol=1e-12) and np.allclose(got.spreads / k, ref.spreads, rtol=1e-9)
+    assert got.motion == pytest.approx(ref.motion, rel=1e-9)
