@@ -248,5 +248,6 @@ trical_status trical_problem_unscale(const trical_problem *p, const trical_estim
         b[i] = p->center[i] + p->scale * w[i];
         for (int j = 0; j < 3; j++) M[i][j] = C[i][j] * p->inv_scale;
     }
-    return TRICAL_OK;
+    /* An ellipsoid far beyond the readings (wild readings near the range's edge): b overflows. */
+    return trical_all_finite(&M[0][0], 9) && trical_all_finite(b, 3) ? TRICAL_OK : TRICAL_ERROR_NUMERICAL;
 }

@@ -17,10 +17,11 @@
  * Variances are sample variances (n - 1), per axis, summed over the three axes:
  * (input units)^2.
  *
- * Every sum is of readings divided by a power of 2 near the first nonzero reading's largest
- * |value| (the gyro's by its own): the same bits as the readings' own sums, and no square
- * overflows or underflows for readings of 1e200 or 1e-200 units. Floors, means and spreads are
- * scaled back where they leave the detector.
+ * Every sum is of readings divided by a power of 2 (the gyro's by its own): the same bits as the
+ * readings' own sums, and no square overflows or underflows for readings of 1e200 or 1e-200 units.
+ * The batch form takes the power at or above the log's largest |value|; trical_static_push alone
+ * the one of the first nonzero reading, and a reading it scales beyond the real type's range is
+ * taken for non-finite. Floors, means and spreads are scaled back where they leave the detector.
  */
 #include "trical_internal.h"
 
@@ -45,14 +46,15 @@ trical_static_settings trical_static_settings_default(size_t window) {
 
 static int finite_positive(trical_real x) { return isfinite(x) && x > 0; }
 
-/* The power of 2 at or above the largest |value| of v (finite), 0 when v is all zeros. */
-static trical_real power_of_2(const trical_real v[3]) {
+/* The power of 2 at or below the largest finite |value| m of v[0 .. n - 1] (m / s in [1, 2): none
+ * above the largest real is a power of 2), 0 when there is none but 0. */
+static trical_real power_of_2(const trical_real *v, size_t n) {
     trical_real m = 0;
-    for (int i = 0; i < 3; i++) m = TRICAL_FABS(v[i]) > m ? TRICAL_FABS(v[i]) : m;
+    for (size_t i = 0; i < n; i++) m = isfinite(v[i]) && TRICAL_FABS(v[i]) > m ? TRICAL_FABS(v[i]) : m;
     if (m == 0) return 0;
     trical_real s = 1;
-    while (s < m) s *= 2;
-    while (s / 2 >= m) s /= 2;
+    while (s <= m / 2) s *= 2;
+    while (s > m) s /= 2;
     return s;
 }
 
@@ -146,11 +148,12 @@ static int run_close(trical_static_state *st, trical_static_interval *out) {
 static int block_judge(trical_static_state *st, trical_static_interval *out) {
     const trical_static_block *b = &st->block;
     const trical_static_settings *s = &st->settings;
-    if (b->nonfinite) return run_close(st, out);
-    st->blocks++;
     const trical_real va = variance3(b->sum, b->sq, b->count);
     const trical_real vg = st->has_gyro ? variance3(b->gsum, b->gsq, b->count) : 0;
     const trical_real vm = variance1(b->msum, b->msq, b->count);
+    /* A sum beyond the real type's range (readings far beyond the scale) is a non-finite block. */
+    if (b->nonfinite || !isfinite(va) || !isfinite(vg) || !isfinite(vm)) return run_close(st, out);
+    st->blocks++;
     st->mvar_sum += vm;
     if (vm > 0 && (st->mfloor == 0 || vm < st->mfloor)) st->mfloor = vm;
     /* Noisier than max_noise of its own magnitude: never still, never the floor. */
@@ -196,25 +199,25 @@ static int block_judge(trical_static_state *st, trical_static_interval *out) {
     return emitted;
 }
 
-/* The scales, from the first nonzero finite reading (and gyro reading): until then every value
- * pushed is 0, and so is every sum, in any scale. A floor given in the settings is converted then. */
+/* Sets the readings' scale (gyro 0) or the gyro's (gyro 1) to the power of 2 s, and a floor given
+ * in the settings to its scaled value. */
+static void set_scale(trical_static_state *st, int gyro, trical_real s) {
+    if (gyro) {
+        st->gscale = s;
+        if (!st->glearn) st->gfloor = st->gfloor / s / s;
+    } else {
+        st->scale = s;
+        if (!st->learn) st->floor = st->floor / s / s;
+    }
+    st->scaled |= 1 << gyro;
+}
+
+/* The scales, from the first nonzero finite reading (and gyro reading), where none was set: until
+ * then every value pushed is 0, and so is every sum, in any scale. */
 static void learn_scales(trical_static_state *st, const trical_real reading[3], const trical_real *gyro) {
-    if (!(st->scaled & 1)) {
-        const trical_real s = power_of_2(reading);
-        if (s > 0) {
-            st->scale = s;
-            st->scaled |= 1;
-            if (!st->learn) st->floor = st->floor / s / s;
-        }
-    }
-    if (gyro && !(st->scaled & 2)) {
-        const trical_real s = power_of_2(gyro);
-        if (s > 0) {
-            st->gscale = s;
-            st->scaled |= 2;
-            if (!st->glearn) st->gfloor = st->gfloor / s / s;
-        }
-    }
+    trical_real s;
+    if (!(st->scaled & 1) && (s = power_of_2(reading, 3)) > 0) set_scale(st, 0, s);
+    if (gyro && !(st->scaled & 2) && (s = power_of_2(gyro, 3)) > 0) set_scale(st, 1, s);
 }
 
 int trical_static_push(trical_static_state *state, const trical_real reading[3], const trical_real *gyro,
@@ -231,6 +234,7 @@ int trical_static_push(trical_static_state *state, const trical_real reading[3],
         for (int i = 0; i < 3; i++) {
             y[i] = reading[i] / s;
             g[i] = use_gyro ? gyro[i] / gs : 0;
+            finite = finite && isfinite(y[i]) && isfinite(g[i]);
         }
     const trical_real mag = TRICAL_SQRT(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
     if (b->count == 0) {
@@ -280,7 +284,8 @@ int trical_static_finish(trical_static_state *state, trical_static_interval *out
 trical_real trical_static_motion(const trical_static_state *state) {
     if (!state || state->blocks == 0) return 0;
     if (state->mfloor == 0) return 1; /* every block's magnitude constant: nothing moved */
-    return TRICAL_SQRT(state->mvar_sum / (trical_real)state->blocks / state->mfloor);
+    /* Two roots: the quotient overflows for a denormal floor. */
+    return TRICAL_SQRT(state->mvar_sum / (trical_real)state->blocks) / TRICAL_SQRT(state->mfloor);
 }
 
 trical_status trical_static_detect(const trical_real *readings, const trical_real *gyro, size_t n,
@@ -290,9 +295,13 @@ trical_status trical_static_detect(const trical_real *readings, const trical_rea
     if (!settings_valid(settings)) return TRICAL_ERROR_INVALID_SETTINGS;
     const int has_gyro = gyro != NULL;
     trical_static_state st;
-    /* Pass 1: the floors (the quietest block of the whole log) and the motion measure. */
+    /* Pass 1: the floors (the quietest block of the whole log) and the motion measure, the sums in
+     * units of the log's largest values (none overflows). */
     trical_status status = trical_static_init(&st, settings, has_gyro);
     if (status != TRICAL_OK) return status;
+    const trical_real scale = power_of_2(readings, 3 * n), gscale = has_gyro ? power_of_2(gyro, 3 * n) : 0;
+    if (scale > 0) set_scale(&st, 0, scale);
+    if (gscale > 0) set_scale(&st, 1, gscale);
     for (size_t k = 0; k < n; k++) trical_static_push(&st, readings + 3 * k, has_gyro ? gyro + 3 * k : NULL, NULL);
     const trical_real motion = trical_static_motion(&st);
     const trical_static_state learned = st;
