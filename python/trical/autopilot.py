@@ -49,10 +49,12 @@ from typing import TYPE_CHECKING, List, Optional, Tuple
 
 import numpy as np
 
+from .export import line_text
+
 if TYPE_CHECKING:  # pragma: no cover
     from .calibration import Calibration
 
-__all__ = ["ExportError", "STANDARD_GRAVITY", "UNIT_SCALE", "ardupilot_params", "px4_params", "params_text"]
+__all__ = ["ExportError", "InputUnitError", "RangeError", "STANDARD_GRAVITY", "UNIT_SCALE", "ardupilot_params", "px4_params", "params_text"]
 
 STANDARD_GRAVITY = 9.80665  # m/s^2 (PX4's CONSTANTS_ONE_G)
 
@@ -72,6 +74,23 @@ class ExportError(ValueError):
 class InputUnitError(ExportError):
     """The input_unit given is not one the format knows, or contradicts the calibration's (the
     caller's usage: the CLI exits 2)."""
+
+
+class RangeError(ExportError):
+    """A parameter beyond the range of the float the autopilot stores it in (a calibration file
+    with absurd values: the CLI exits 2)."""
+
+
+#: The largest float32, the type of ArduPilot's and PX4's parameters.
+FLOAT_MAX = float(np.finfo(np.float32).max)
+
+
+def _in_range(params: List[Tuple[str, float]]) -> List[Tuple[str, float]]:
+    for name, value in params:
+        if not abs(value) <= FLOAT_MAX:
+            raise RangeError(f"{name} would be {value:.9g}, beyond the autopilot's float parameters "
+                             f"({FLOAT_MAX:.3g}): the calibration's matrix or offset is not a sensor's")
+    return params
 
 
 def _scale(cal: "Calibration", target: str, input_unit: Optional[str]) -> float:
@@ -158,16 +177,18 @@ def params_text(cal: "Calibration", fmt: str, input_unit: Optional[str] = None, 
     """(file text, loss or None): ArduPilot a .parm file (NAME VALUE, '#' comments: Mission
     Planner and MAVProxy load it), PX4 an nsh script of 'param set NAME VALUE' lines."""
     unit = input_unit or cal.input_unit
-    head = [f"# trical {cal.trical_version or ''} {cal.sensor} calibration".replace("  ", " ")
-            + (f" from {source}" if source else "")
-            + f", verdict {cal.verdict}, readings in {unit}"]
+    version = f" {line_text(cal.trical_version)}" if cal.trical_version else ""
+    head = [f"# trical{version} {cal.sensor} calibration"
+            + (f" from {line_text(source)}" if source else "")
+            + f", verdict {cal.verdict}, readings in {line_text(unit)}"]
     if fmt == "ardupilot":
-        params, loss = ardupilot_params(cal, input_unit), None
+        params, loss = _in_range(ardupilot_params(cal, input_unit)), None
         head.append("# ArduPilot applies: mag = mat * (raw_mG + COMPASS_OFS), "
                     "mat = [[DIA_X ODI_X ODI_Y] [ODI_X DIA_Y ODI_Z] [ODI_Y ODI_Z DIA_Z]]")
         lines = [f"{name} {value:.9g}" for name, value in params]
     elif fmt == "px4":
         params, loss = px4_params(cal, input_unit, lossy=lossy)
+        params = _in_range(params)
         if cal.sensor == "mag":
             head.append("# PX4 applies: mag = S * (raw_gauss - OFF), "
                         "S = [[XSCALE XODIAG YODIAG] [XODIAG YSCALE ZODIAG] [YODIAG ZODIAG ZSCALE]]")

@@ -808,19 +808,26 @@ class Calibration:
 
         raw: (N, 3) readings in ``input_unit`` (or one reading of shape (3,)); returns a new
         float64 array of the same shape, in ``output_unit``. Refuses other shapes, non-numbers
-        and NaN/infinite values with a ValueError.
+        and NaN/infinite values with a ValueError, and so readings whose calibrated values are
+        beyond float64's range (a matrix or offset no sensor has).
         """
         y = _as_readings(raw, "raw", allow_single=True)
         if y.ndim == 1:
             return self.apply(y[np.newaxis, :])[0]
         # Element by element in trical_apply()'s order (no BLAS): every reading gets the same
         # bits whatever the batch it comes in, and the same bits as the C core.
-        d = y - self.offset
-        m = self.matrix
-        out = np.empty_like(d)
-        for i in range(3):
-            out[:, i] = m[i, 0] * d[:, 0] + m[i, 1] * d[:, 1] + m[i, 2] * d[:, 2]
-        out *= self.field
+        with np.errstate(over="ignore", invalid="ignore"):
+            d = y - self.offset
+            m = self.matrix
+            out = np.empty_like(d)
+            for i in range(3):
+                out[:, i] = m[i, 0] * d[:, 0] + m[i, 1] * d[:, 1] + m[i, 2] * d[:, 2]
+            out *= self.field
+        finite = np.isfinite(out).all(axis=1)
+        if not finite.all():
+            row = int(np.flatnonzero(~finite)[0])
+            raise ValueError(f"the calibrated value of reading {row} (0-based) is beyond float64's range: "
+                             "the calibration's matrix, offset or field is not a sensor's")
         return out
 
     def rejected_mask(self, raw: Any) -> np.ndarray:

@@ -24,7 +24,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from .calibration import Calibration
 
-__all__ = ["c_header", "c_float"]
+__all__ = ["c_header", "c_float", "line_text"]
 
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
@@ -41,10 +41,17 @@ def c_float(x: float) -> str:
     return s + "f"
 
 
+def line_text(s: object) -> str:
+    """str(s) as one line of printable text, for a comment or a field of a generated file (C
+    header, .parm, PX4 script, CSV): every character that is not printable (a newline, a
+    carriage return, a tab, another control character, a Unicode line or paragraph separator) is
+    written as its Python escape (\\n, \\x1b, \\u2028), so that no text becomes a line of its own."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in str(s))
+
+
 def _comment_text(s: object) -> str:
     """s made safe inside a /* */ comment: one line, no comment delimiters."""
-    text = " ".join(str(s).split())
-    return text.replace("*/", "* /").replace("/*", "/ *")
+    return line_text(s).replace("*/", "* /").replace("/*", "/ *")
 
 
 def _row(values: Iterable[float]) -> str:

@@ -155,7 +155,8 @@ def test_cli_export(tmp_path):
     assert r.returncode == 0 and "dropped" in r.stderr and "LOSSY" in r.stdout
     r = trical_cli("export", str(tmp_path / "missing.json"), "--format", "px4")
     assert r.returncode == 2
-    refused = trical.Calibration.from_dict({**cal.to_dict(), "verdict": "refused"})
+    refused = trical.Calibration.from_dict({**cal.to_dict(), "verdict": "refused", "reasons": [
+        {"code": "coverage", "message": "the directions point one way", "refuses": True}]})
     refused.save(tmp_path / "refused.json")
     for fmt in ("px4", "ardupilot", "c"):  # what a device applies: not from a refused calibration
         r = trical_cli("export", str(tmp_path / "refused.json"), "--format", fmt, "--output", str(tmp_path / "x"))

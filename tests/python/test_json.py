@@ -73,7 +73,7 @@ def test_floats_round_trip_exactly():
               np.nextafter(1.0, 2.0), 9.80665]
     for v in values:
         assert json.loads(json.dumps(v)) == v
-    m = np.array([[1 / 3, 1e-300, -2.0**-1074], [np.nextafter(1.0, 2.0), 0.1, 7.0], [1e300, -0.0, 2 / 3]])
+    m = np.array([[1 / 3, 1e-300, -2.0**-1074], [np.nextafter(1.0, 2.0), 7.1, -0.0], [5e-324, 0.1, 2 / 3]])
     c = trical.Calibration(sensor="accel", method="gn", canonical="symmetric", matrix=m, offset=[0.1, 0.2, 0.3],
                            field=9.80665)
     back = trical.Calibration.from_dict(json.loads(c.to_json()))
