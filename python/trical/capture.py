@@ -87,7 +87,7 @@ class Capture:
         self.started = time.monotonic()
         self.calibration: Optional[Calibration] = None
         self.problem: Optional[str] = None   # why the live calibration is not there
-        self.history: List[Any] = []         # (readings seen, calibration) of the updates, for settled()
+        self.history: List[Any] = []         # (readings seen, calibration) of some updates, for settled()
         self._partial = b""
         self._added_since = 0
 
@@ -134,7 +134,7 @@ class Capture:
         try:
             self.calibration = self.stream.calibrate(force=True, **self.kwargs)
             self.problem = None
-            self.history.append((self.stream.seen, self.calibration))
+            self._remember(self.stream.seen, self.calibration)
         except (InputError, CalibrationError) as exc:
             self.calibration = None
             self.problem = " ".join(str(exc).split())
@@ -142,6 +142,22 @@ class Capture:
 
     #: settled() compares the calibration with the one of SETTLE_SHARE as many readings seen
     SETTLE_SHARE = 0.75
+    #: the updates remembered for it are at least this factor apart in readings seen
+    SETTLE_SPACING = 1.01
+
+    def _remember(self, seen: int, cal: Calibration) -> None:
+        """Keep (seen, cal) for settled(), in bounded memory however long the capture runs: the
+        update before it goes when it is within SETTLE_SPACING of the one before that (settled()
+        then compares with one of at most 1 % fewer readings than SETTLE_SHARE), and the updates
+        before the latest of SETTLE_SHARE as many readings are never compared again (about 30
+        are kept)."""
+        h = self.history
+        h.append((seen, cal))
+        if len(h) >= 3 and h[-2][0] < self.SETTLE_SPACING * h[-3][0]:
+            del h[-2]
+        earlier = [i for i, (n, _) in enumerate(h) if n <= self.SETTLE_SHARE * seen]
+        if earlier:
+            del h[:earlier[-1]]
 
     def settled(self) -> bool:
         """The settle rule of --until good: the live calibration is good, and the one made when
@@ -152,10 +168,7 @@ class Capture:
             return False
         seen = self.history[-1][0]
         earlier = [c for n, c in self.history if n <= self.SETTLE_SHARE * seen]
-        if not earlier:
-            return False
-        del self.history[:len(earlier) - 1]  # older ones are never compared again
-        return StreamCalibrator.settled(earlier[-1], cal)
+        return bool(earlier) and StreamCalibrator.settled(earlier[-1], cal)
 
     def motioncal_unit(self) -> Dict[str, Any]:
         """MotionCal lines say their unit (Raw: 0.1 uT and 1/8192 g, Uni: uT and m/s^2): it

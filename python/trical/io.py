@@ -53,9 +53,9 @@ import os
 import re
 import stat
 import sys
-from collections import Counter
+from collections import Counter, deque
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Deque, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -662,12 +662,19 @@ class LineReader:
     """The file reader's rules applied to lines as they arrive (a serial port, a pipe).
 
     The data's layout is learned by :func:`table_from_bytes` from the first lines that hold
-    numbers (``learn`` of them; fewer when they already agree); from then on each line is a
+    numbers (``learn`` of them; fewer when they already agree; up to 10 times as many when some
+    are garbage, then the lines are unreadable); until then at most the last 10 x ``learn``
+    lines (and MAX_PENDING_BYTES) are held, the older ones counted as skipped: a banner or
+    prompts that never end hold no more memory than that, and the data lines that follow them
+    soon outnumber what is left of them; from then on each line is a
     data row when its shape (the same C scan as for files) has the data rows' key, and every
     other line is counted, never fatal: ``skipped`` (prompts, banners, the other MotionCal
     kind), ``damaged`` (a data row with a field that is not a finite number). :meth:`feed`
     returns the readings of the line (or of the learned block), an (k, 3) array.
     """
+
+    #: bytes held while the layout is not learned yet
+    MAX_PENDING_BYTES = 1 << 20
 
     def __init__(self, columns: Union[None, str, Sequence[Union[str, int]]] = None,
                  sensor: Optional[str] = None, learn: int = 20, label: str = "<serial>"):
@@ -676,13 +683,15 @@ class LineReader:
         self.learn = learn
         self.label = label
         self.lines = 0          # lines fed
+        self._learn_limit = 10 * learn  # lines held, and numeric lines that never form a table: unreadable
         self.readings = 0       # readings returned
         self.skipped = 0        # non-data lines (not counting blank ones)
         self.damaged = 0        # data-shaped lines with a field that is not a finite number
         self.other_kind = 0     # of the skipped: MotionCal lines of the kind not read (Uni: beside Raw:)
         self.table: Optional[Table] = None   # the learned block
         self.names: Optional[Tuple[str, str, str]] = None
-        self._pending: List[bytes] = []
+        self._pending: Deque[bytes] = deque()
+        self._pending_bytes = 0
         self._numeric_lines = 0
         self._key: Optional[bytes] = None
         self._pick: List[int] = []
@@ -703,8 +712,14 @@ class LineReader:
         self.lines += 1
         if self.table is None:
             self._pending.append(line)
-            if b"\x00" not in line and re.search(rb"\d", line):
+            self._pending_bytes += len(line) + 1
+            if _numeric_line(line):
                 self._numeric_lines += 1
+            while len(self._pending) > self._learn_limit or self._pending_bytes > self.MAX_PENDING_BYTES:
+                old = self._pending.popleft()
+                self._pending_bytes -= len(old) + 1
+                self._numeric_lines -= _numeric_line(old)
+                self.skipped += 1
             if self._numeric_lines >= self.learn:
                 return self._learn()
             return np.zeros((0, 3))
@@ -722,9 +737,9 @@ class LineReader:
             table = table_from_bytes(self.label, text)
             indices = column_indices(table, self.columns, self.sensor)
         except InputFileError:
-            if final or self._numeric_lines >= 10 * self.learn:
+            if final or self._numeric_lines >= self._learn_limit:
                 raise
-            self.learn *= 2  # garbage among the first lines: wait for more
+            self.learn = min(2 * self.learn, self._learn_limit)  # garbage among the first lines: wait for more
             return np.zeros((0, 3))
         self.table = table
         self.names = tuple(table.column_label(j) for j in indices)  # type: ignore[assignment]
@@ -741,7 +756,8 @@ class LineReader:
         bad = ~np.isfinite(data).all(axis=1)
         self.damaged += int(bad.sum())
         data = data[~bad]
-        self._pending = []
+        self._pending.clear()
+        self._pending_bytes = 0
         self.readings += data.shape[0]
         return np.ascontiguousarray(data, dtype=np.float64)
 
@@ -767,6 +783,11 @@ class LineReader:
             return none
         self.readings += 1
         return y.reshape(1, 3)
+
+
+def _numeric_line(line: bytes) -> bool:
+    """A line LineReader learns from: one with a digit and no NUL byte."""
+    return b"\x00" not in line and re.search(rb"\d", line) is not None
 
 
 def _shape(line: bytes) -> bytes:
