@@ -924,10 +924,8 @@ def read_readings(source: Union[str, "os.PathLike[str]"],
                    table.source, table.line_numbers, table)
     if sensor == "accel":
         g = sensor_columns(table.names, "gyro")
-        if g is not None and not set(g) & set(indices):
-            values = table.values[:, g]
-            if np.isfinite(values).all():
-                out.gyro, out.gyro_indices = np.ascontiguousarray(values), tuple(g)  # type: ignore[assignment]
+        if g is not None and not set(g) & set(indices):  # a damaged (NaN) gyro field: its block is moving
+            out.gyro, out.gyro_indices = np.ascontiguousarray(table.values[:, g]), tuple(g)  # type: ignore[assignment]
     tcol = table.time_column
     if tcol is not None and tcol not in indices:
         t = table.values[:, tcol]

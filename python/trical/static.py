@@ -17,6 +17,7 @@ inside blocks, in units of the quietest block's (1 for a log of still poses); ab
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from typing import Optional
 
@@ -83,7 +84,7 @@ def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
     """The still intervals of a continuous log of (N, 3) readings sampled at ``rate`` Hz.
 
     ``gyro``: the gyroscope's (N, 3) readings of the same instants (optional; a pose must then
-    be still in both). ``window``: block length in seconds (0.5); ``min_duration``: shortest
+    be still in both; a NaN or infinite gyro value makes its block moving). ``window``: block length in seconds (0.5); ``min_duration``: shortest
     pose kept, in seconds (1.0). ``accel_factor`` / ``gyro_factor``: how many times the
     quietest block's variance a still block may have (defaults from the C core: 4 and 1000).
     ``edge_blocks``: still blocks dropped at each end of a pose. ``accel_floor`` /
@@ -92,17 +93,24 @@ def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
     fraction of its mean magnitude is never still (default 0.1). Raises ValueError for bad
     arguments.
     """
+    for name, value in (("rate", rate), ("window", window), ("min_duration", min_duration)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ValueError(f"{name} must be a number, got {value!r}")
     if not (np.isfinite(rate) and rate > 0):
         raise ValueError(f"rate must be a positive number of readings per second (Hz), got {rate!r}")
     if not (np.isfinite(window) and window > 0 and np.isfinite(min_duration) and min_duration >= 0):
         raise ValueError("window must be > 0 and min_duration >= 0 (seconds)")
     acc = _as_readings(readings, "readings")  # shape, type and finiteness, as calibrate() checks them
-    gyr = None if gyro is None else _as_readings(gyro, "gyro")
+    # A gyro reading that is NaN (a damaged field) makes its block moving (C: static.c).
+    gyr = None if gyro is None else _as_readings(gyro, "gyro", check_finite=False)
     if gyr is not None and gyr.shape[0] != acc.shape[0]:
         raise ValueError(f"gyro has {gyr.shape[0]} readings, readings {acc.shape[0]}")
-    block = max(2, int(round(window * rate)))
+    # In readings, at most one more than the log holds: a block (or a pose) longer than the log
+    # never fills, however long (window * rate may be 1e300, or overflow to inf).
+    longest = acc.shape[0] + 1
+    block = max(2, int(round(min(window * rate, longest))))
     settings = _trical.static_default_settings(block)
-    settings["min_samples"] = max(1, int(round(min_duration * rate)))
+    settings["min_samples"] = max(1, int(round(min(min_duration * rate, longest))))
     settings["edge_blocks"] = int(edge_blocks)
     settings["accel_floor"] = float(accel_floor)
     settings["gyro_floor"] = float(gyro_floor)
