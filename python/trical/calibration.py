@@ -885,17 +885,3 @@ class Calibration:
 
 
 _CALIBRATION_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Calibration)}
-
-
-def check_invertible(m: Any) -> None:
-    """A ValueError when M is not finite or is singular (trical apply checks the file it reads):
-    applying it would write zeros or inf, and a calibration trical computed has sigma_min /
-    sigma_max far above 1e-12 (an axis 10^12 times less sensitive than another is not a sensor)."""
-    with np.errstate(all="ignore"):
-        a = np.array(m, dtype=np.float64)
-    if not np.isfinite(a).all():
-        raise ValueError("'matrix' holds a value that is not a finite number")
-    sv = np.linalg.svd(a, compute_uv=False)
-    if not sv[-1] > 1e-12 * sv[0]:
-        raise ValueError(f"'matrix' is singular (singular values {', '.join('%.3g' % x for x in sv)}): "
-                         "not a calibration")

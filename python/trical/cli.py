@@ -2,11 +2,14 @@
 
 Exit status (DESIGN.md): 0 success; 2 bad usage or unreadable/invalid input (one line on
 stderr, no traceback); 3 the calibration failed or was refused (the reason on stderr).
-Output files are written only on success, each through a temporary file renamed into place.
+Outputs are written only on success, every one whole or none (write_all_atomic), never onto an
+input whatever path names it (check_distinct).
 """
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 import os
 import re
@@ -22,10 +25,11 @@ import numpy as np
 
 from . import _trical
 from .calibration import (DEFAULT_METHODS, METHODS, MODELS, UNITS, Calibration, CalibrationError,
-                          InputError, RefusedError, calibrate as api_calibrate, check_invertible)
+                          InputError, RefusedError, calibrate as api_calibrate)
 from . import autopilot
 from . import capture as capture_mod
 from . import report as report_mod
+from .export import line_text
 from .io import InputFileError, Samples, read_samples
 from .static import detect_static
 
@@ -52,53 +56,97 @@ def _one_line(text: object) -> str:
 # ---------------------------------------------------------------------------- files
 
 def write_atomic(path: str, data: Union[str, bytes]) -> None:
-    """Write one file through a temporary file in the same folder and os.replace()."""
+    """Write one output (see :func:`write_all_atomic`)."""
     write_all_atomic({path: data})
 
 
+def _open_descriptor(path: str) -> Optional[int]:
+    """1 or 2 when path names this process's standard output or error (/dev/stdout, /dev/fd/1,
+    /proc/self/fd/2, a link to them, or the file or pipe they are), else None."""
+    try:
+        info = os.stat(path)
+    except OSError:
+        return None
+    for fd in (1, 2):
+        try:
+            std = os.fstat(fd)
+        except OSError:
+            continue
+        if (info.st_dev, info.st_ino) == (std.st_dev, std.st_ino) and not stat.S_ISREG(info.st_mode):
+            return fd
+    return None
+
+
+def to_stdout(path: Optional[str]) -> bool:
+    """True when the output path is standard output ('-', /dev/stdout, ...): the summary then
+    goes to standard error."""
+    return path == "-" or (path is not None and _open_descriptor(path) == 1)
+
+
+def _write_stream(fd: int, raw: bytes) -> None:
+    """raw to standard output (fd 1) or error (2), through Python's stream of it."""
+    stream = sys.stdout if fd == 1 else sys.stderr
+    if stream is None:
+        raise CLIError(EXIT_INPUT, f"standard {'output' if fd == 1 else 'error'} is closed: nothing written")
+    stream.flush()
+    stream.buffer.write(raw)
+    stream.flush()
+
+
 def write_all_atomic(files: Dict[str, Union[str, bytes]]) -> None:
-    """Write several files so that none is half-written: each goes to a temporary file in
-    its folder first, and only when all of them are written are they renamed into place."""
+    """Write every output whole or none: each regular file goes to a temporary file in its
+    folder first; then the outputs that are streams ('-' standard output, a pipe, a device such
+    as /dev/stdout or /dev/full) are written; only when all of that succeeded are the temporary
+    files renamed into place. A failure leaves no file changed (a stream already written to
+    keeps what it received). A symbolic link keeps pointing where it did: its target is replaced,
+    keeping its mode; a new file gets the umask's."""
     staged: List[Tuple[str, str]] = []
-    direct: List[Tuple[str, bytes]] = []
+    streams: List[Tuple[str, bytes]] = []
     try:
         for given, data in files.items():
-            # A symbolic link keeps pointing where it did: its target is replaced. A FIFO or a
-            # device (/dev/stdout) is written into, not replaced by a regular file.
-            path = os.path.realpath(given)
+            raw = data.encode("utf-8") if isinstance(data, str) else data
+            if given == "-":
+                streams.append((given, raw))
+                continue
             try:
-                info: Optional[os.stat_result] = os.stat(path)
+                info: Optional[os.stat_result] = os.stat(given)
             except OSError:
                 info = None
             if info is not None and not stat.S_ISREG(info.st_mode):
-                direct.append((path, data.encode("utf-8") if isinstance(data, str) else data))
+                streams.append((given, raw))
                 continue
-            folder = os.path.dirname(os.path.abspath(path))
+            path = os.path.realpath(given)
+            folder = os.path.dirname(path)
             if not os.path.isdir(folder):
-                raise CLIError(EXIT_INPUT, f"{path}: the folder {folder} does not exist")
-            raw = data.encode("utf-8") if isinstance(data, str) else data
+                raise CLIError(EXIT_INPUT, f"{given}: the folder {folder} does not exist")
             try:
                 fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".",
                                            suffix=".tmp", dir=folder)
             except OSError as exc:
-                raise CLIError(EXIT_INPUT, f"{path}: cannot write ({exc.strerror or exc})") from None
+                raise CLIError(EXIT_INPUT, f"{given}: cannot write ({exc.strerror or exc})") from None
             staged.append((tmp, path))
             try:
                 with os.fdopen(fd, "wb") as fh:
                     fh.write(raw)
-                # A file replaced keeps its mode; a new one gets the umask's.
                 os.chmod(tmp, stat.S_IMODE(info.st_mode) if info is not None else 0o666 & ~_umask())
             except OSError as exc:
-                raise CLIError(EXIT_INPUT, f"{path}: cannot write ({exc.strerror or exc})") from None
+                raise CLIError(EXIT_INPUT, f"{given}: cannot write ({exc.strerror or exc})") from None
+        for given, raw in streams:
+            fd = 1 if given == "-" else _open_descriptor(given)
+            try:
+                if fd is not None:
+                    _write_stream(fd, raw)
+                else:
+                    with open(given, "wb") as fh:
+                        fh.write(raw)
+            except BrokenPipeError:  # a reader that stopped early (| head): main() exits 0
+                raise
+            except OSError as exc:
+                what = "standard output" if given == "-" else given
+                raise CLIError(EXIT_INPUT, f"{what}: cannot write ({exc.strerror or exc})") from None
         for tmp, path in staged:
             try:
                 os.replace(tmp, path)
-            except OSError as exc:
-                raise CLIError(EXIT_INPUT, f"{path}: cannot write ({exc.strerror or exc})") from None
-        for path, raw in direct:
-            try:
-                with open(path, "wb") as fh:
-                    fh.write(raw)
             except OSError as exc:
                 raise CLIError(EXIT_INPUT, f"{path}: cannot write ({exc.strerror or exc})") from None
     finally:
@@ -120,34 +168,51 @@ def _check_writable(path: Optional[str], what: str) -> None:
     """Fail before the (possibly long) calibration when an output cannot be written."""
     if path is None or path == "-":
         return
-    folder = os.path.dirname(os.path.abspath(path))
+    try:
+        info: Optional[os.stat_result] = os.stat(path)
+    except OSError:
+        info = None
+    if info is not None and stat.S_ISDIR(info.st_mode):
+        raise CLIError(EXIT_INPUT, f"{what} {path}: is a directory")
+    if info is not None and not stat.S_ISREG(info.st_mode):  # a pipe or a device: written into
+        if not os.access(path, os.W_OK):
+            raise CLIError(EXIT_INPUT, f"{what} {path}: not writable")
+        return
+    folder = os.path.dirname(os.path.realpath(path))  # a link's target is replaced in its folder
     if not os.path.isdir(folder):
         raise CLIError(EXIT_INPUT, f"{what} {path}: the folder {folder} does not exist")
-    if os.path.isdir(path):
-        raise CLIError(EXIT_INPUT, f"{what} {path}: is a directory")
     if not os.access(folder, os.W_OK):
         raise CLIError(EXIT_INPUT, f"{what} {path}: the folder {folder} is not writable")
 
 
-def _same_file(a: str, b: str) -> bool:
+def _identity(path: str, fd: int) -> Tuple[object, ...]:
+    """What path names, links followed ('-': descriptor fd): ("file", device, inode) for a file or
+    a pipe, ("device",) for a terminal or another device (reading from one and writing to it
+    destroys nothing), ("new", its real path) for a path that does not exist yet."""
     try:
-        return os.path.samefile(a, b)
-    except OSError:  # one does not exist (yet): the same path then
-        return os.path.realpath(a) == os.path.realpath(b)
+        info = os.fstat(fd) if path == "-" else os.stat(path)
+    except OSError:
+        return ("new", os.path.realpath(path)) if path != "-" else ("device",)
+    if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode):
+        return ("device",)
+    return ("file", info.st_dev, info.st_ino)
 
 
 def check_distinct(inputs: Dict[str, Optional[str]], outputs: Dict[str, Optional[str]]) -> None:
-    """Exit 2 when an output is an input or another output (it would destroy data): what ->
-    path, '-' and None skipped."""
-    seen: List[Tuple[str, str]] = [(w, p) for w, p in inputs.items() if p not in (None, "-")]
+    """Exit 2 when an output is an input or another output, whatever path names it (a link, a
+    hard link, /dev/stdin, /dev/fd/N, /proc/self/fd/N; '-' is standard input among the inputs,
+    standard output among the outputs): writing it would destroy data. what -> path, None skipped."""
+    seen = [(w, p, _identity(p, 0)) for w, p in inputs.items() if p is not None]
     for what, path in outputs.items():
-        if path in (None, "-"):
+        if path is None:
             continue
-        for other, other_path in seen:
-            if _same_file(path, other_path):
-                raise CLIError(EXIT_INPUT, f"{what} {path} is the same file as {other} {other_path}: "
+        ident = _identity(path, 1)
+        for other, other_path, other_ident in seen:
+            if ident == other_ident and ident != ("device",):
+                shown = "(standard input)" if other_path == "-" else other_path
+                raise CLIError(EXIT_INPUT, f"{what} {path} is the same file as {other} {shown}: "
                                            "it would be overwritten; give another name")
-        seen.append((what, path))
+        seen.append((what, path, ident))
 
 
 def load_samples(path: str, columns: Optional[str], *, sensor: Optional[str] = None) -> Samples:
@@ -165,6 +230,15 @@ def header_prefix(prefix: Optional[str], sensor: str) -> str:
         raise click.BadParameter("must be a C identifier (letters, digits and _, not starting "
                                  f"with a digit), got {prefix!r}", param_hint="'--prefix'")
     return prefix
+
+
+def c_header_text(cal: Calibration, prefix: str, what: str) -> str:
+    """cal's C header; exit 2 (the message starting with what) when a value does not fit a C float
+    (--field 1e39, a parameters file's offset of 1e39)."""
+    try:
+        return cal.to_c_header(prefix)
+    except ValueError as exc:
+        raise CLIError(EXIT_INPUT, f"{what}: {_one_line(exc)}") from None
 
 
 def _check_enough(samples: Samples) -> None:
@@ -552,22 +626,18 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
                           motion_window=0 if static else motion_window(samples, rate, window),
                           **({} if robust is None else {"robust": robust}))
     files: Dict[str, Union[str, bytes]] = {}
-    if output is not None and output != "-":
-        files[output] = calibration_json(cal)
+    if output is not None:
+        files[output] = calibration_json(cal)  # '-': on stdout, the summary on stderr
     if header is not None:
-        try:
-            files[header] = cal.to_c_header(prefix)
-        except ValueError as exc:  # a value a C float cannot hold (--field 1e39)
-            raise CLIError(EXIT_INPUT, f"--header {header}: {_one_line(exc)}") from None
+        files[header] = c_header_text(cal, prefix, f"--header {header}")
     write_all_atomic(files)
-    to_stdout = output == "-"  # the JSON on stdout, the summary on stderr
-    click.echo(format_summary(cal, samples), err=to_stdout)
+    err = to_stdout(output)
+    click.echo(format_summary(cal, samples), err=err)
     if static_note:
-        click.echo(static_note, err=to_stdout)
+        click.echo(static_note, err=err)
     for path in files:
-        click.echo(f"  wrote {path}", err=to_stdout)
-    if to_stdout:
-        click.echo(calibration_json(cal), nl=False)
+        if path != "-":
+            click.echo(f"  wrote {path}", err=err)
     warn_reasons(cal)
     if cal.verdict == "refused":  # --force: written, and still not a success
         raise CLIError(EXIT_CALIBRATION, "calibration refused (written anyway: --force): "
@@ -586,7 +656,7 @@ def load_calibration(path: str):
         raise CLIError(EXIT_INPUT, f"{path}: no such file")
     try:
         return Calibration.load(path)
-    except (OSError, ValueError, KeyError, TypeError, OverflowError, RecursionError) as exc:
+    except (OSError, ValueError) as exc:
         raise CLIError(EXIT_INPUT, f"{path}: not a trical calibration file ({_one_line(exc)})") from None
 
 
@@ -611,32 +681,29 @@ def apply(params, input, columns, output):
       trical apply acc.json examples/data/ckexplorer_acc/acc_log.csv --columns ax,ay,az --output acc_ms2.csv
     """
     cal = load_calibration(params)
-    try:
-        check_invertible(cal.matrix)
-    except ValueError as exc:
-        raise CLIError(EXIT_INPUT, f"{params}: {_one_line(exc)}") from None
     _check_writable(output, "--output")
-    check_distinct({"PARAMS.json": params, "INPUT": input}, {"--output": output})
+    check_distinct({"PARAMS.json": params, "INPUT": input}, {"--output": "-" if output is None else output})
     samples = load_samples(input, columns, sensor=cal.sensor)
-    out = np.asarray(cal.apply(samples.data), dtype=np.float64)
+    try:
+        out = np.asarray(cal.apply(samples.data), dtype=np.float64)
+    except ValueError as exc:
+        raise CLIError(EXIT_INPUT, f"{params} applied to {samples.source}: {_one_line(exc)}") from None
     text = calibrated_csv(cal, samples, out, params)
-    if output is None or output == "-":
-        try:
-            sys.stdout.write(text)
-            sys.stdout.flush()
-        except BrokenPipeError:  # e.g. | head
-            _silence_stdout()
-    else:
-        write_atomic(output, text)
+    write_atomic("-" if output is None else output, text)
 
 
 def calibrated_csv(cal, samples: Samples, out: np.ndarray, params: str = "") -> str:
+    """The calibrated readings as CSV: a comment line, the header row, one row per reading. Every
+    text from the files (names, units, paths) is one line (line_text), a name quoted where it holds
+    a comma or a quote."""
     _, unit_out = unit_labels(cal)
-    names = [f"{n}_cal [{unit_out}]" for n in samples.names]
-    head = (f"# trical apply: calibrated = field * M @ (raw - b), {field_text(cal)}, "
-            f"sensor {cal.sensor}, method {cal.method}"
-            + (f", from {params}" if params else "") + f"; input {samples.source}")
-    parts = [head, ",".join(names)]
+    names = [line_text(f"{n}_cal [{unit_out}]") for n in samples.names]
+    head = line_text(f"# trical apply: calibrated = field * M @ (raw - b), {field_text(cal)}, "
+                     f"sensor {cal.sensor}, method {cal.method}"
+                     + (f", from {params}" if params else "") + f"; input {samples.source}")
+    row = io.StringIO()
+    csv.writer(row, lineterminator="").writerow(names)
+    parts = [head, row.getvalue()]
     r = float.__repr__
     parts.extend(f"{r(float(a))},{r(float(b))},{r(float(c))}" for a, b, c in out)
     return "\n".join(parts) + "\n"
@@ -786,15 +853,17 @@ def motion_window(samples: Samples, rate: Optional[float], window: float) -> int
     one: the measure compares blocks of the same log with each other, so their length matters
     little."""
     hz = rate if rate is not None else samples.rate
-    return 50 if hz is None else max(2, int(round(window * float(hz))))
+    # At most one more than the readings: a block longer than the log never fills (window * hz
+    # may be 1e300, or overflow to inf).
+    return 50 if hz is None else max(2, int(round(min(window * float(hz), samples.data.shape[0] + 1))))
 
 
 def poses_csv(poses, samples: Samples) -> str:
     """The still intervals as CSV: x,y,z first, so that the file is itself calibration input."""
     unit = "input units"
-    head = (f"# trical poses: still intervals of {samples.source} (columns {', '.join(samples.names)}); "
-            f"x,y,z = mean reading [{unit}], spread = per-axis standard deviation [{unit}], "
-            f"start/end = reading index (end exclusive) and seconds at {poses.rate:.6g} Hz")
+    head = line_text(f"# trical poses: still intervals of {samples.source} (columns {', '.join(samples.names)}); "
+                     f"x,y,z = mean reading [{unit}], spread = per-axis standard deviation [{unit}], "
+                     f"start/end = reading index (end exclusive) and seconds at {poses.rate:.6g} Hz")
     rows = [head, "x,y,z,samples,spread_x,spread_y,spread_z,start_s,end_s,start,end"]
     r = float.__repr__
     for k in range(len(poses)):
@@ -841,7 +910,10 @@ def format_poses(poses, samples: Samples) -> str:
 @_min_duration_option
 @click.option("--output", "-o", metavar="POSES.csv", default=None,
               help="Write the still intervals as CSV (x,y,z = the mean reading first, so that "
-                   "'trical calibrate POSES.csv' calibrates from the means). Example: --output poses.csv")
+                   "'trical calibrate POSES.csv --sensor accel' calibrates from the means: 6 poses fit "
+                   "the diagonal model exactly, and nothing checks them (usable, reason unchecked); "
+                   "the full model needs 9; a few more than the model's parameters let the fit be "
+                   "checked). Example: --output poses.csv")
 def poses(input, sensor, columns, rate, window, min_duration, output):
     """List the still intervals of a continuous log: start, end, samples, mean, spread.
 
@@ -861,15 +933,11 @@ def poses(input, sensor, columns, rate, window, min_duration, output):
     check_distinct({"INPUT": input}, {"--output": output})
     samples = load_samples(input, columns, sensor=sensor)
     found = find_poses(samples, rate, window, min_duration)
+    if output is not None:
+        write_atomic(output, poses_csv(found, samples))  # '-': on stdout, the summary on stderr
+    click.echo(format_poses(found, samples), err=to_stdout(output))
     if output is not None and output != "-":
-        write_atomic(output, poses_csv(found, samples))
-    if output == "-":
-        click.echo(format_poses(found, samples), err=True)
-        click.echo(poses_csv(found, samples), nl=False)
-    else:
-        click.echo(format_poses(found, samples))
-        if output is not None:
-            click.echo(f"  wrote {output}")
+        click.echo(f"  wrote {output}")
 
 
 # ---------------------------------------------------------------------------- live capture
@@ -938,7 +1006,8 @@ def _run_capture(source, cap, log_file, duration: Optional[float], until: Option
               help="Stop by itself once the live verdict is good and the calibration has settled (it "
                    "moved by at most two standard errors over the last quarter of the readings). "
                    "Example: --until good")
-@click.option("--capacity", type=click.IntRange(min=_trical.STREAM_MIN_CAPACITY), default=1024,
+@click.option("--capacity", type=click.IntRange(min=_trical.STREAM_MIN_CAPACITY, max=_trical.STREAM_MAX_CAPACITY),
+              default=1024,
               show_default=True,
               help="Readings the stream calibrator keeps (a spatially even subset of all readings); "
                    "the calibration is made from them. Example: --capacity 256")
@@ -978,7 +1047,7 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     _check_writable(log_path, "--log")
     if os.path.lexists(log_path):  # an earlier capture's log: a recording, not to be truncated
         raise CLIError(EXIT_INPUT, f"--log {log_path}: exists (an earlier recording?); give a new name")
-    check_distinct({"--log": log_path}, {"--output": output, "--header": header})
+    check_distinct({"--port": port, "--log": log_path}, {"--output": output, "--header": header})
     kwargs = dict(method=method, model=model, units=units, field=field, canonical=canonical,
                   input_unit=input_unit, output_unit=output_unit)
     try:
@@ -986,15 +1055,16 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
                                   label=port if port != "-" else "<stdin>")
     except InputFileError as exc:
         raise CLIError(EXIT_INPUT, str(exc)) from None
+    if port == "-" and sys.stdin is None:
+        raise CLIError(EXIT_INPUT, "--port -: standard input is closed")
     try:
         source = capture_mod.open_source(port, baud)
     except OSError as exc:
         raise CLIError(EXIT_INPUT, _one_line(exc)) from None
-    show = sys.stdout.isatty()
+    show = sys.stdout is not None and sys.stdout.isatty()
+    keys = sys.stdin.fileno() if port != "-" and sys.stdin is not None and sys.stdin.isatty() else None
     click.echo(f"trical: capturing from {cap.label} into {log_path}"
-               + (" (Enter or Ctrl-C stops)" if port != "-" and sys.stdin.isatty() else " (Ctrl-C stops)"),
-               err=True)
-    keys = sys.stdin.fileno() if port != "-" and sys.stdin.isatty() else None
+               + (" (Enter or Ctrl-C stops)" if keys is not None else " (Ctrl-C stops)"), err=True)
     saved_tty = capture_mod.quiet_keys(keys)
     try:
         with open(log_path, "wb") as log_file:
@@ -1055,12 +1125,14 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     if output is not None:
         files[output] = calibration_json(cal)
     if header is not None:
-        files[header] = cal.to_c_header(prefix)
+        files[header] = c_header_text(cal, prefix, f"--header {header}")
     write_all_atomic(files)
-    click.echo(format_summary(cal))
-    click.echo(note)
+    err = to_stdout(output) or to_stdout(header)
+    click.echo(format_summary(cal), err=err)
+    click.echo(note, err=err)
     for path in files:
-        click.echo(f"  wrote {path}")
+        if path != "-":
+            click.echo(f"  wrote {path}", err=err)
     warn_reasons(cal)
     if cal.verdict == "refused":
         raise CLIError(EXIT_CALIBRATION, "calibration refused (written anyway: --force): "
@@ -1108,32 +1180,26 @@ def export(params, fmt, output, input_unit, lossy, prefix, force):
     """
     cal = load_calibration(params)
     _check_writable(output, "--output")
-    check_distinct({"PARAMS.json": params}, {"--output": output})
-    if fmt != "json":  # what a firmware or an autopilot will apply
-        try:
-            check_invertible(cal.matrix)
-        except ValueError as exc:
-            raise CLIError(EXIT_INPUT, f"{params}: {_one_line(exc)}") from None
-        if cal.verdict == "refused" and not force:
-            raise CLIError(EXIT_CALIBRATION, f"{params}: the calibration's verdict is refused (it was saved with "
-                                             "--force): the readings do not support it; --force exports it anyway")
+    check_distinct({"PARAMS.json": params}, {"--output": "-" if output is None else output})
+    if fmt != "json" and cal.verdict == "refused" and not force:  # what a firmware or an autopilot will apply
+        raise CLIError(EXIT_CALIBRATION, f"{params}: the calibration's verdict is refused (it was saved with "
+                                         "--force): the readings do not support it; --force exports it anyway")
     loss = None
     if fmt == "json":
         text = calibration_json(cal)
     elif fmt == "c":
-        text = cal.to_c_header(header_prefix(prefix, cal.sensor))
+        text = c_header_text(cal, header_prefix(prefix, cal.sensor), f"{params}: cannot export as c")
     else:
         try:
             text, loss = autopilot.params_text(cal, fmt, input_unit=input_unit, lossy=lossy, source=params)
         except autopilot.InputUnitError as exc:
             raise CLIError(EXIT_INPUT, f"--input-unit: {_one_line(exc)}") from None
+        except autopilot.RangeError as exc:
+            raise CLIError(EXIT_INPUT, f"{params}: cannot export as {fmt}: {_one_line(exc)}") from None
         except autopilot.ExportError as exc:
             raise CLIError(EXIT_CALIBRATION, f"{params}: cannot export as {fmt}: {_one_line(exc)}") from None
-    if output is None or output == "-":
-        sys.stdout.write(text)
-        sys.stdout.flush()
-    else:
-        write_atomic(output, text)
+    write_atomic("-" if output is None else output, text)
+    if output is not None and output != "-":
         click.echo(f"trical: wrote {output} ({fmt})", err=True)
     if loss:
         click.echo(f"trical: warning: {loss}", err=True)

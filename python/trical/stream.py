@@ -42,11 +42,10 @@ class StreamCalibrator:
             capacity = None if isinstance(given, (bool, np.bool_)) else operator.index(given)
         except TypeError:
             capacity = None
-        if capacity is None or capacity < _trical.STREAM_MIN_CAPACITY:
-            raise ValueError(f"capacity must be an integer >= {_trical.STREAM_MIN_CAPACITY}, got {given!r}")
-        size = _trical.stream_bytes(capacity) if capacity < 2 ** 62 else 0  # the binding takes a size_t
-        if size == 0:
-            raise ValueError(f"capacity {capacity} is too large")
+        if capacity is None or not _trical.STREAM_MIN_CAPACITY <= capacity <= _trical.STREAM_MAX_CAPACITY:
+            raise ValueError(f"capacity must be an integer from {_trical.STREAM_MIN_CAPACITY} to "
+                             f"{_trical.STREAM_MAX_CAPACITY}, got {given!r}")
+        size = _trical.stream_bytes(capacity)
         self._memory = bytearray(size)
         self.capacity = _trical.stream_init(self._memory)
 

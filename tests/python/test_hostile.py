@@ -399,3 +399,116 @@ def test_static_poses_at_extreme_units(k):
     assert np.array_equal(got.start, ref.start) and np.array_equal(got.counts, ref.counts)
     assert np.allclose(got.means / k, ref.means, rtol=1e-12) and np.allclose(got.spreads / k, ref.spreads, rtol=1e-9)
     assert got.motion == pytest.approx(ref.motion, rel=1e-9)
+
+
+# ---------------------------------------------------------------- static poses, capture
+
+def test_one_nan_gyro_field_makes_one_block_moving(tmp_path):
+    """One NaN gyro field dropped every gyro column from pose detection: the yaw turn that only the
+    gyro sees merged two poses into one. Now the NaN's block is moving, and the rest of the gyro counts."""
+    from test_static import synthetic_log
+    acc, gyr, truth, _ = synthetic_log()
+    with_gyro = trical.detect_static(acc, 100.0, gyr)
+    gyr = gyr.copy()
+    gyr[truth[2][0] + 120, 1] = np.nan  # inside the third pose
+    got = trical.detect_static(acc, 100.0, gyr)
+    assert len(got) == len(with_gyro) + 1  # the third pose cut in two at the NaN's block
+    lines = ["ax,ay,az,gx,gy,gz"] + [",".join("%.6g" % v for v in np.concatenate([a, g])) for a, g in zip(acc, gyr)]
+    log = tmp_path / "log.csv"
+    log.write_text("\n".join(lines).replace("nan", "") + "\n")
+    r = run_trical("poses", log, "--rate", "100")
+    assert r.returncode == 0 and "gyro gx, gy, gz" in r.stdout, r.stderr
+    assert f"{len(got)} still intervals" in r.stdout
+
+
+@pytest.mark.parametrize("args", [{"rate": 1e20}, {"rate": 1e300}, {"window": 1e300}, {"min_duration": 1e300},
+                                  {"rate": 1e300, "window": 1e300}])
+def test_detect_static_with_huge_numbers_finds_no_pose(args):
+    """OverflowError (int of inf, or a size_t overflow); not the documented ValueError, and a block or
+    a pose longer than the log simply never fills."""
+    from test_static import synthetic_log
+    acc, _, _, _ = synthetic_log(poses=2)
+    kwargs = {"rate": 100.0, **args}
+    assert len(trical.detect_static(acc, **kwargs)) == 0
+
+
+@pytest.mark.parametrize("bad", ["100", None, True])
+def test_detect_static_refuses_non_numbers_with_value_error(bad):
+    from test_static import synthetic_log
+    with pytest.raises(ValueError, match="rate must be a number"):
+        trical.detect_static(synthetic_log(poses=2)[0], bad)
+
+
+@pytest.mark.parametrize("args", [["--rate", "1e20"], ["--rate", "100", "--window", "1e300"],
+                                  ["--rate", "100", "--min-duration", "1e300"]])
+def test_poses_and_static_calibration_with_huge_numbers(tmp_path, args):
+    from test_static import synthetic_log
+    acc = synthetic_log(poses=2)[0]
+    log = write_csv(tmp_path / "log.csv", acc, header="ax,ay,az")
+    r = run_trical("poses", log, *args)
+    assert r.returncode == 0 and "0 still intervals" in r.stdout, r.stderr
+    one_line_error(run_trical("calibrate", log, "--sensor", "accel", "--static", *args), 3, "no still interval")
+    assert run_trical("calibrate", log, "--sensor", "accel", *args).returncode in (0, 3)
+
+
+def test_a_time_column_of_1e25_hz(tmp_path):
+    from test_static import synthetic_log
+    acc = synthetic_log(poses=2)[0]
+    t = np.arange(len(acc)) * 1e-25
+    log = write_csv(tmp_path / "log.csv", np.column_stack([t, acc]), header="t,ax,ay,az", fmt="%.17g")
+    r = run_trical("poses", log)
+    assert r.returncode == 0 and "0 still intervals" in r.stdout, r.stderr
+    r = run_trical("calibrate", log, "--sensor", "accel")
+    assert r.returncode in (0, 3) and "Traceback" not in r.stderr and "internal error" not in r.stderr
+
+
+def test_capture_memory_is_bounded_by_lines_that_never_form_a_table():
+    """100 MB of lines that never form a table held 2.29 GB: at most 10 x learn lines (and
+    MAX_PENDING_BYTES) are held until the layout is learned, the older counted as not data; the
+    data lines after them are read."""
+    from trical.capture import Capture
+    from trical.io import LineReader
+    cap = Capture("mag")
+    chunk = b"connecting to the sensor, please wait\n" * 1000
+    for _ in range(100):
+        cap.feed(chunk)
+    r = cap.reader
+    assert len(r._pending) <= 10 * r.learn and r._pending_bytes <= LineReader.MAX_PENDING_BYTES
+    assert r.skipped == r.lines - len(r._pending) and r.lines == 100_000
+    good = "".join(f"{x:.4f},{y:.4f},{z:.4f}\n" for x, y, z in synthetic(n=300, sigma=0.005, seed=4)[0])
+    cap.feed(good.encode())
+    cap.finish()
+    assert cap.stream.seen == 300
+
+
+def test_capture_gives_up_on_numbers_that_never_form_a_table():
+    """Numeric lines of ever-changing shape: the reader waited for twice as many each time (its
+    limit grew with them), holding every line; now after 10 x learn of them the input is unreadable."""
+    from trical.capture import Capture
+    from trical.io import InputFileError
+    cap = Capture("mag")
+    with pytest.raises(InputFileError, match="not sensor data"):
+        for i in range(10_000):
+            cap.feed(("x%d %s\n" % (i, ",".join(str(j) for j in range(i % 7 + 1)))).encode())
+    assert i < 300
+
+
+def test_poses_help_says_what_calibrate_does_with_six():
+    r = run_trical("poses", "--help")
+    text = " ".join(r.stdout.split())
+    assert r.returncode == 0 and "6 poses fit the diagonal model exactly" in text and "unchecked" in text
+
+
+def test_capture_history_stays_bounded():
+    """The updates remembered for --until good grew by one a quarter second for as long as a capture
+    ran without --until: now about 30, however many updates."""
+    from trical.capture import Capture
+    cap = Capture("mag", capacity=100)
+    y = synthetic(n=4000, sigma=0.005, seed=5)[0]
+    lines = [f"{a:.5f},{b:.5f},{c:.5f}\n".encode() for a, b, c in y]
+    for k in range(0, len(lines), 10):
+        cap.feed(b"".join(lines[k:k + 10]))
+        cap.update()
+    assert cap.stream.seen == 4000 and len(cap.history) <= 40
+    seen = [n for n, _ in cap.history]
+    assert seen[0] <= cap.SETTLE_SHARE * seen[-1] and seen == sorted(seen)

@@ -119,6 +119,6 @@ def test_deterministic_and_refuses_bad_readings():
 
 def test_capacity_is_bounded_by_the_cells_counters():
     """Per-cell counts are 16 bits: capacities above 65535 are refused, not wrapped."""
-    with pytest.raises(ValueError, match="too large"):
+    with pytest.raises(ValueError, match="from 20 to 65535"):
         trical.StreamCalibrator("mag", capacity=70000)
     assert trical.StreamCalibrator("mag", capacity=65535).capacity == 65535
