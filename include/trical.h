@@ -563,7 +563,7 @@ typedef struct {
     size_t still_samples;       /**< readings in them */
     size_t blocks;              /**< blocks judged */
     trical_real accel_floor;    /**< the accelerometer noise floor used, (input units)^2 (infinite where the
-                                     square is beyond trical_real's range: readings of 1e155 units and more) */
+                                     square is beyond trical_real's range: a noise of 1e155 units and more) */
     trical_real gyro_floor;     /**< the gyro noise floor used, (gyro units)^2 (0 without gyro; infinite likewise) */
     trical_real motion;         /**< trical_static_motion() of the whole log (dimensionless) */
 } trical_static_report;

@@ -19,7 +19,7 @@
  *
  * Every sum is of readings divided by a power of 2 (the gyro's by its own): the same bits as the
  * readings' own sums, and no square overflows or underflows for readings of 1e200 or 1e-200 units.
- * The batch form takes the power at or above the log's largest |value|; trical_static_push alone
+ * The batch form takes the power at or below the log's largest |value|; trical_static_push alone
  * the one of the first nonzero reading, and a reading it scales beyond the real type's range is
  * taken for non-finite. Floors, means and spreads are scaled back where they leave the detector.
  */
@@ -303,18 +303,18 @@ trical_status trical_static_detect(const trical_real *readings, const trical_rea
     if (scale > 0) set_scale(&st, 0, scale);
     if (gscale > 0) set_scale(&st, 1, gscale);
     for (size_t k = 0; k < n; k++) trical_static_push(&st, readings + 3 * k, has_gyro ? gyro + 3 * k : NULL, NULL);
-    const trical_real motion = trical_static_motion(&st);
-    const trical_static_state learned = st;
-    /* Pass 2: every block judged against those floors (in pass 1's scales: the same readings). */
+    const trical_real motion = trical_static_motion(&st), floor = st.floor, gfloor = st.gfloor;
+    const int scaled = st.scaled;
+    /* Pass 2: every block judged against those floors (scaled: in pass 1's scales). */
     status = trical_static_init(&st, settings, has_gyro);
     if (status != TRICAL_OK) return status;
-    st.scale = learned.scale;
-    st.gscale = learned.gscale;
-    st.scaled = learned.scaled;
-    st.floor = learned.floor;
-    st.gfloor = learned.gfloor;
-    st.learn = learned.floor == 0;
-    st.glearn = learned.gfloor == 0;
+    st.scale = scale > 0 ? scale : 1;
+    st.gscale = gscale > 0 ? gscale : 1;
+    st.scaled = scaled;
+    st.floor = floor;
+    st.gfloor = gfloor;
+    st.learn = floor == 0;
+    st.glearn = gfloor == 0;
     size_t found = 0, still = 0;
     trical_static_interval iv;
     for (size_t k = 0; k <= n; k++) {

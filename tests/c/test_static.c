@@ -95,12 +95,18 @@ static void check_found(const char *what, const trical_static_interval *iv, size
     }
 }
 
-static void test_batch_and_stream(void) {
+/* The log of seed 7 with 0.3 g pushes, and the settings the tests below detect it with. */
+static trical_static_settings seven_log(void) {
     tk_rng r;
     tk_rng_seed(&r, 7);
     make_log(&r, 0.3);
     trical_static_settings s = trical_static_settings_default(RATE / 2);
     s.min_samples = RATE;
+    return s;
+}
+
+static void test_batch_and_stream(void) {
+    trical_static_settings s = seven_log();
     trical_static_report rep;
     for (int with_gyro = 0; with_gyro < 2; with_gyro++) {
         TK_CHECK_STATUS(trical_static_detect(acc, with_gyro ? gyr : NULL, LOG_N, &s, found, 64, &rep), TRICAL_OK);
@@ -153,11 +159,7 @@ static void test_batch_and_stream(void) {
  * spreads times the same factor bit for bit; times 1e200 or 1e-200 the same intervals (the sums'
  * squares would overflow and underflow in input units). */
 static void test_extreme_units(void) {
-    tk_rng r;
-    tk_rng_seed(&r, 7);
-    make_log(&r, 0.3);
-    trical_static_settings s = trical_static_settings_default(RATE / 2);
-    s.min_samples = RATE;
+    trical_static_settings s = seven_log();
     trical_static_report rep, ref;
     static trical_static_interval want[64];
     static trical_real scaled[3 * LOG_N], gscaled[3 * LOG_N];
