@@ -87,10 +87,10 @@ typedef enum {
 } trical_status;
 
 /** Readings are calibrated when their largest |value| lies within 2^-TRICAL_RANGE_EXP .. 2^TRICAL_RANGE_EXP
- *  (double 1000, float 104): within that, M (about 1 / field) and b (about the field) and the sums of the
+ *  (double 1000, float 120): within that, M (about 1 / field) and b (about the field) and the sums of the
  *  passes, taken on readings scaled by a power of 4, stay finite and normal. */
 #if defined(TRICAL_USE_FLOAT)
-#define TRICAL_RANGE_EXP 104
+#define TRICAL_RANGE_EXP 120
 #else
 #define TRICAL_RANGE_EXP 1000
 #endif

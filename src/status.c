@@ -26,7 +26,7 @@ const char *trical_status_str(trical_status status) {
     case TRICAL_ERROR_CANCELLED: return "cancelled by the progress callback";
     case TRICAL_ERROR_OUT_OF_RANGE:
 #if defined(TRICAL_USE_FLOAT)
-        return "the readings' largest value is above 2^104 or below 2^-104 units: their calibration is not representable";
+        return "the readings' largest value is above 2^120 or below 2^-120 units: their calibration is not representable";
 #else
         return "the readings' largest value is above 2^1000 or below 2^-1000 units: their calibration is not representable";
 #endif

@@ -147,8 +147,10 @@ static void fuzz_static(const trical_real *y, const trical_real *gyro, size_t n,
     trical_static_interval iv[FUZZ_INTERVALS], again[FUZZ_INTERVALS];
     trical_static_report report, report_again;
     part = gyro ? "the static detector, with gyro" : "the static detector";
-    memset(iv, 0, sizeof iv);
+    memset(iv, 0, sizeof iv); /* and the padding bytes memcmp compares */
     memset(again, 0, sizeof again);
+    memset(&report, 0, sizeof report);
+    memset(&report_again, 0, sizeof report_again);
     REQUIRE(trical_static_detect(y, gyro, n, &ss, iv, FUZZ_INTERVALS, &report) == TRICAL_OK);
     REQUIRE(report.still_samples <= n && report.intervals <= report.blocks && report.blocks <= n / window);
     REQUIRE(isfinite(report.motion) && report.motion >= 0);
