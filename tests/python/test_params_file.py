@@ -7,7 +7,6 @@ beyond the range of what is written refused.
 
 import json
 import math
-import os
 
 import numpy as np
 import pytest
