@@ -28,6 +28,9 @@
  * sensor turns, and the "before" error says nothing about the raw directions. */
 #define TRICAL_RAW_OFFSET_LIMIT 2
 
+/* Magnitude errors (RMS of |M (y - b)| - 1) below this are rounding. */
+#define TRICAL_ROUNDING_RMS (64 * TRICAL_EPS)
+
 /* A parameter whose standard error times sqrt(N) exceeds 1 is determined by each reading no
  * better than pure noise would determine it (six static poses give 0.8-1.0, a 10-degree blob
  * 0.9-2): undetermined however the directions are spread. Clustered directions use the lower
@@ -96,7 +99,9 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
     }
     const trical_real coarse = TRICAL_QUANTIZATION_ALLOWANCE * r->quantization;
     const trical_real residual_limit = s->max_residual > coarse ? s->max_residual : coarse;
-    if ((r->magnitude_rms_after > r->magnitude_rms_before && r->before_comparable) ||
+    /* Worse than raw by more than rounding: a noise-free sphere's errors, before and after, are a
+     * few ulps each, in either order. */
+    if ((r->magnitude_rms_after > r->magnitude_rms_before + TRICAL_ROUNDING_RMS && r->before_comparable) ||
         !(r->magnitude_rms_after <= residual_limit))
         add(r, TRICAL_REASON_WORSE_THAN_RAW, 1);
     if (!r->converged) add(r, TRICAL_REASON_NOT_CONVERGED, 0);

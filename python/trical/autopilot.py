@@ -83,7 +83,7 @@ from .units import implausible_field
 if TYPE_CHECKING:  # pragma: no cover
     from .calibration import Calibration
 
-__all__ = ["ExportError", "InputUnitError", "OrientationError", "Export", "Param", "STANDARD_GRAVITY",
+__all__ = ["ExportError", "InputUnitError", "OrientationError", "RangeError", "Export", "Param", "STANDARD_GRAVITY",
            "UNIT_SCALE", "ROTATIONS", "MAV_PARAM_TYPE", "rotation", "ardupilot_export", "px4_export",
            "ARDUPILOT_OFFSETS_MAX", "ARDUPILOT_FIELD_RANGE", "PX4_THRESHOLDS"]
 
@@ -137,6 +137,11 @@ class ExportError(ValueError):
 class InputUnitError(ExportError):
     """The input_unit given is not one the format knows, or contradicts the calibration's (the
     caller's usage: the CLI exits 2)."""
+
+
+class RangeError(ExportError):
+    """A parameter beyond the range of the float32 the autopilot stores it in (a calibration file
+    with absurd values: usage, the CLI exits 2)."""
 
 
 class OrientationError(InputUnitError):

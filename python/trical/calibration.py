@@ -206,6 +206,13 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, model: s
         )
     if status == t.STATUS_ERROR_NONFINITE_INPUT:
         return InputError("a reading is NaN or infinite: remove or repair such readings and try again", status)
+    if status == t.STATUS_ERROR_OUT_OF_RANGE:
+        return InputError(
+            f"the readings' largest value is beyond 2^{t.RANGE_EXP} or below 2^-{t.RANGE_EXP} units (about "
+            f"1e{int(t.RANGE_EXP * 0.30103)} and 1e-{int(t.RANGE_EXP * 0.30103)}): their calibration would not be "
+            "representable; give the readings in other units (a unit mix-up, or a wrong column?)",
+            status,
+        )
     if status == t.STATUS_ERROR_DEGENERATE_INPUT:
         return InputError(
             "the readings lie in a plane or on a line (a sphere fit is undetermined): " + _ROTATE,
@@ -821,19 +828,26 @@ class Calibration:
 
         raw: (N, 3) readings in ``input_unit`` (or one reading of shape (3,)); returns a new
         float64 array of the same shape, in ``output_unit``. Refuses other shapes, non-numbers
-        and NaN/infinite values with a ValueError.
+        and NaN/infinite values with a ValueError, and so readings whose calibrated values are
+        beyond float64's range (a matrix or offset no sensor has).
         """
         y = _as_readings(raw, "raw", allow_single=True)
         if y.ndim == 1:
             return self.apply(y[np.newaxis, :])[0]
         # Element by element in trical_apply()'s order (no BLAS): every reading gets the same
         # bits whatever the batch it comes in, and the same bits as the C core.
-        d = y - self.offset
-        m = self.matrix
-        out = np.empty_like(d)
-        for i in range(3):
-            out[:, i] = m[i, 0] * d[:, 0] + m[i, 1] * d[:, 1] + m[i, 2] * d[:, 2]
-        out *= self.field
+        with np.errstate(over="ignore", invalid="ignore"):
+            d = y - self.offset
+            m = self.matrix
+            out = np.empty_like(d)
+            for i in range(3):
+                out[:, i] = m[i, 0] * d[:, 0] + m[i, 1] * d[:, 1] + m[i, 2] * d[:, 2]
+            out *= self.field
+        finite = np.isfinite(out).all(axis=1)
+        if not finite.all():
+            row = int(np.flatnonzero(~finite)[0])
+            raise ValueError(f"the calibrated value of reading {row} (0-based) is beyond float64's range: "
+                             "the calibration's matrix, offset or field is not a sensor's")
         return out
 
     def rejected_mask(self, raw: Any) -> np.ndarray:
@@ -891,17 +905,3 @@ class Calibration:
 
 
 _CALIBRATION_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Calibration)}
-
-
-def check_invertible(m: Any) -> None:
-    """A ValueError when M is not finite or is singular (trical apply checks the file it reads):
-    applying it would write zeros or inf, and a calibration trical computed has sigma_min /
-    sigma_max far above 1e-12 (an axis 10^12 times less sensitive than another is not a sensor)."""
-    with np.errstate(all="ignore"):
-        a = np.array(m, dtype=np.float64)
-    if not np.isfinite(a).all():
-        raise ValueError("'matrix' holds a value that is not a finite number")
-    sv = np.linalg.svd(a, compute_uv=False)
-    if not sv[-1] > 1e-12 * sv[0]:
-        raise ValueError(f"'matrix' is singular (singular values {', '.join('%.3g' % x for x in sv)}): "
-                         "not a calibration")

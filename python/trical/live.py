@@ -2,7 +2,11 @@
 :class:`LineReader`.
 
 The data's layout is learned by :func:`trical.table.table_from_bytes` from the first lines
-that hold numbers (``learn`` of them; more when they do not agree yet); from then on each line
+that hold numbers (``learn`` of them; up to 10 times as many when some are garbage, then the
+lines are unreadable). Until then at most the last 10 x ``learn`` lines (and
+:data:`LineReader.MAX_PENDING_BYTES`) are held, the older ones counted as skipped: a banner or
+prompts that never end hold no more memory than that, and the data lines that follow them soon
+outnumber what is left of them. From then on each line
 is a data row when its shape (the same C scan as for files) has the data rows' key
 (:meth:`trical.table.Table.row_values`), and every other line is counted, never fatal:
 ``skipped`` (prompts, banners, the other MotionCal kind, another label's print such as
@@ -17,7 +21,8 @@ ended: time and memory stay linear in the input.
 from __future__ import annotations
 
 import re
-from typing import Any, Dict, List, Optional, Tuple
+from collections import deque
+from typing import Any, Deque, Dict, Optional, Tuple
 
 import numpy as np
 
@@ -34,6 +39,9 @@ class LineReader:
     """Lines in, readings out: :meth:`feed_bytes` (chunks as they arrive) or :meth:`feed`
     (one line); each returns a (k, 3) array of readings, k >= 0."""
 
+    #: bytes of lines held while the layout is not learned yet
+    MAX_PENDING_BYTES = 1 << 20
+
     def __init__(self, columns: ColumnSpec = None, sensor: Optional[str] = None, learn: int = 20,
                  label: str = "<serial>"):
         self.columns = parse_columns(columns)
@@ -41,13 +49,15 @@ class LineReader:
         self.learn = learn
         self.label = label
         self.lines = 0          # lines fed (blank ones too)
+        self._learn_limit = 10 * learn  # lines held, and numeric lines that never form a table: unreadable
         self.readings = 0       # readings returned
         self.skipped = 0        # non-data lines (not counting blank ones)
         self.damaged = 0        # data rows with a field that is not a finite number, binary or overlong lines
         self.other_kind = 0     # of the skipped: MotionCal lines of the kind not read (Uni: beside Raw:)
         self.table: Optional[Table] = None   # the learned block
         self.chosen: Optional[Columns] = None
-        self._pending: List[bytes] = []
+        self._pending: Deque[bytes] = deque()
+        self._pending_bytes = 0
         self._numeric_lines = 0
         self._motioncal: Optional[bytes] = None
         self._partial = b""         # the line that has not ended yet (at most MAX_LINE_BYTES)
@@ -110,8 +120,13 @@ class LineReader:
             return np.zeros((0, 3))
         if self.table is None:
             self._pending.append(line)
-            if re.search(rb"\d", line):
-                self._numeric_lines += 1
+            self._pending_bytes += len(line) + 1
+            self._numeric_lines += _numeric(line)
+            while len(self._pending) > self._learn_limit or self._pending_bytes > self.MAX_PENDING_BYTES:
+                old = self._pending.popleft()
+                self._pending_bytes -= len(old) + 1
+                self._numeric_lines -= _numeric(old)
+                self.skipped += 1
             if self._numeric_lines >= self.learn:
                 return self._learn()
             return np.zeros((0, 3))
@@ -147,9 +162,9 @@ class LineReader:
         except ColumnQuestion:
             raise  # more lines would not tell which columns are meant
         except InputFileError:
-            if final or self._numeric_lines >= 10 * self.learn:
+            if final or self._numeric_lines >= self._learn_limit:
                 raise
-            self.learn *= 2  # garbage among the first lines: wait for more
+            self.learn = min(2 * self.learn, self._learn_limit)  # garbage among the first lines: wait for more
             return np.zeros((0, 3))
         self.table = table
         self.chosen = chosen
@@ -162,7 +177,8 @@ class LineReader:
         bad = ~np.isfinite(data).all(axis=1)
         self.damaged += int(bad.sum())
         data = data[~bad]
-        self._pending = []
+        self._pending.clear()
+        self._pending_bytes = 0
         self.readings += data.shape[0]
         return np.ascontiguousarray(data, dtype=np.float64)
 
@@ -188,3 +204,8 @@ class LineReader:
     def mapping(self) -> Optional[Dict[str, Any]]:
         """The input columns the readings came from (the parameters file's "input"), once learned."""
         return None if self.chosen is None else self.chosen.mapping()
+
+
+def _numeric(line: bytes) -> int:
+    """1 for a line LineReader learns from (one with a digit), else 0."""
+    return 1 if re.search(rb"\d", line) else 0

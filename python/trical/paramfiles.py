@@ -41,7 +41,8 @@ from typing import TYPE_CHECKING, Dict, List, Mapping, Optional, Tuple
 
 import numpy as np
 
-from .autopilot import Export, Param, ardupilot_export, px4_export
+from .autopilot import Export, Param, RangeError, ardupilot_export, px4_export
+from .export import line_text
 
 if TYPE_CHECKING:  # pragma: no cover
     from .calibration import Calibration
@@ -55,6 +56,7 @@ FORMATS = {
     "px4": ("px4", "shell"), "px4-shell": ("px4", "shell"), "px4-qgc": ("px4", "qgc"),
 }
 
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
 _INTEGER_TYPES = {1, 2, 3, 4, 5, 6, 7, 8}  # MAV_PARAM_TYPE UINT8 .. INT64
 _STACK = {"ardupilot": "ArduPilot", "px4": "PX4 Pro"}
 
@@ -68,15 +70,16 @@ def value_text(p: Param) -> str:
     with 9 significant digits (reads back as that float32 exactly)."""
     if p.type in _INTEGER_TYPES:
         return str(int(p.value))
-    f = float(np.float32(p.value))
-    if not np.isfinite(f):
-        raise ValueError(f"{p.name}: {p.value!r} does not fit in a float32 parameter")
-    return "%.9g" % f
+    if not abs(float(p.value)) <= _FLOAT32_MAX:
+        raise RangeError(f"{p.name} would be {p.value:.9g}, beyond the autopilot's float32 parameters: the "
+                         "calibration's matrix or offset is not a sensor's")
+    return "%.9g" % float(np.float32(p.value))
 
 
 def _comment(text: str) -> str:
     # One line; Mission Planner once showed any line containing "NOTE:" in a message box.
-    return "# " + " ".join(text.split()).replace("NOTE:", "note:")
+    # Every text (the version, file names, units) one line: what is not printable is escaped.
+    return "# " + line_text(text).replace("NOTE:", "note:")
 
 
 def write(export: Export, layout: str, head: List[str], system_id: int = 1, component_id: int = 1) -> str:
@@ -218,11 +221,12 @@ def export_file(cal: "Calibration", fmt: str, source: str = "", input_unit: Opti
     autopilot's parameters (:func:`trical.autopilot.ardupilot_export` / ``px4_export``) in the
     file layout a ground station loads."""
     pilot, layout = FORMATS[fmt]
-    if pilot == "ardupilot":
-        exp = ardupilot_export(cal, input_unit, orientation=orientation, instance=instance, lossy=lossy,
-                               vehicle=vehicle)
-    else:
-        exp = px4_export(cal, input_unit, instance=instance, device_id=device_id, lossy=lossy, vehicle=vehicle)
+    with np.errstate(over="ignore", invalid="ignore"):  # a huge matrix: value_text says which value
+        if pilot == "ardupilot":
+            exp = ardupilot_export(cal, input_unit, orientation=orientation, instance=instance, lossy=lossy,
+                                   vehicle=vehicle)
+        else:
+            exp = px4_export(cal, input_unit, instance=instance, device_id=device_id, lossy=lossy, vehicle=vehicle)
     unit = input_unit or cal.input_unit
     head = [f"trical {cal.trical_version or ''} {cal.sensor} calibration".replace("  ", " ")
             + (f" from {source}" if source else "") + f", verdict {cal.verdict}, readings in {unit}"]

@@ -14,6 +14,12 @@
  *  - Float summation at large N: offset 20000 counts, field 300 counts, N = 4e6 readings in the
  *    float build (2e5 in double): the offset within 1 count (plain float sums were 116 counts off,
  *    and ellipsoid / gn failed at 4e6).
+ *  - clipped counts readings, not (reading, axis) pairs: an int16 accelerometer clipped at 0.66 g
+ *    on every axis, where many clipped readings sit at two rails or three (issue 25, defect 3:
+ *    clipped exceeded N).
+ *  - Readings beyond 2^TRICAL_RANGE_EXP or below 2^-TRICAL_RANGE_EXP units (denormals): their
+ *    calibration is not representable, TRICAL_ERROR_OUT_OF_RANGE (issue 25, defect 9: 1e-310 was
+ *    called planar).
  */
 #include "testkit.h"
 
@@ -176,6 +182,62 @@ static void test_large_n_summation(void) {
     free(y);
 }
 
+static void test_clipped_counts_readings(void) {
+    enum { N = 2000 };
+    static trical_real y[3 * N];
+    tk_rng r;
+    tk_sensor sensor;
+    tk_rng_seed(&r, 25);
+    tk_sensor_accel(&r, 16384.0, &sensor);
+    tk_readings(&r, &sensor, &tk_full_sphere, 0.002, N, NULL, y, NULL);
+    const double rail = 0.66 * 16384;
+    size_t readings = 0, pairs = 0;
+    for (size_t k = 0; k < N; k++) {
+        int at = 0;
+        for (int i = 0; i < 3; i++) {
+            double v = floor((double)y[3 * k + i] + 0.5);
+            v = v > rail ? rail : v < -rail ? -rail : v;
+            y[3 * k + i] = (trical_real)v;
+            at += fabs(v) == rail;
+        }
+        readings += at > 0;
+        pairs += (size_t)at;
+    }
+    TK_CHECK(pairs > readings + N / 20); /* many clipped readings at more than one rail */
+    const trical_method methods[2] = {TRICAL_METHOD_GN, TRICAL_METHOD_ELLIPSOID}; /* no workspace */
+    for (int m = 0; m < 2; m++) {
+        trical_settings s = trical_settings_default(TRICAL_SENSOR_ACCEL, methods[m]);
+        trical_result res;
+        const trical_status st = trical_calibrate(y, N, &s, NULL, 0, NULL, &res);
+        TK_CHECK_MSG(st == TRICAL_OK || st == TRICAL_ERROR_REFUSED, "%s: %s", trical_method_name(methods[m]), trical_status_str(st));
+        TK_CHECK(res.reasons & TRICAL_REASON_CLIPPING);
+        TK_CHECK_MSG(res.clipped == readings, "%s: clipped %zu, %zu readings at a rail (%zu pairs) of %d",
+                     trical_method_name(methods[m]), res.clipped, readings, pairs, N);
+    }
+}
+
+static void test_out_of_range(void) {
+    trical_settings s = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+    trical_result res;
+    static trical_real y[3 * N_SMALL];
+    /* 2^RANGE_EXP, and 2^-RANGE_EXP: the edges calibrate; beyond them, the status says why. */
+    trical_real edge = 1;
+    for (int k = 0; k < TRICAL_RANGE_EXP; k++) edge *= 2;
+    double peak = 0;
+    for (size_t i = 0; i < 3 * N_SMALL; i++) peak = fmax(peak, fabs((double)small[i]));
+    const trical_real factors[4] = {edge / (trical_real)(2 * peak), 1 / edge / (trical_real)(peak / 2),
+                                    2 * edge / (trical_real)peak, 1 / edge / (trical_real)(4 * peak)};
+    for (int f = 0; f < 4; f++) {
+        for (size_t i = 0; i < 3 * N_SMALL; i++) y[i] = small[i] * factors[f];
+        const trical_status st = trical_calibrate(y, N_SMALL, &s, work, sizeof work, NULL, &res);
+        if (f < 2)
+            TK_CHECK_MSG(st == TRICAL_OK, "x %g: %s", (double)factors[f], trical_status_str(st));
+        else
+            TK_CHECK_STATUS(st, TRICAL_ERROR_OUT_OF_RANGE);
+        TK_CHECK(f < 2 ? res.verdict == TRICAL_VERDICT_GOOD : res.verdict == TRICAL_VERDICT_REFUSED);
+    }
+}
+
 int main(void) {
     make_small();
     test_workspace_overflow();
@@ -183,5 +245,7 @@ int main(void) {
     test_progress();
     test_huge_scale();
     test_large_n_summation();
+    test_clipped_counts_readings();
+    test_out_of_range();
     return tk_finish("test_hostile");
 }

@@ -150,7 +150,8 @@ def test_send_usage(tmp_path):
     assert r.returncode == 2
     r = run_send("/dev/does-not-exist", tmp_path / "mag.json")
     assert r.returncode == 2 and "cannot open" in r.stderr and len(r.stderr.strip().splitlines()) == 1
-    refused = trical.Calibration.from_dict({**cal.to_dict(), "verdict": "refused"})
+    refusing = [{"code": "coverage", "message": "the directions point one way", "refuses": True}]
+    refused = trical.Calibration.from_dict({**cal.to_dict(), "verdict": "refused", "reasons": refusing})
     refused.save(tmp_path / "refused.json")
     r = run_send("/dev/does-not-exist", tmp_path / "refused.json")
     assert r.returncode == 3 and "refused" in r.stderr
