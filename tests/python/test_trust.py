@@ -138,5 +138,6 @@ def test_the_settle_rule():
     assert trical.StreamCalibrator.settled(a, a)
     moved = trical.Calibration.from_dict({**a.to_dict(), "offset": list(a.offset + 3 * a.uncertainty_offset)})
     assert not trical.StreamCalibrator.settled(a, moved)
-    refused = trical.Calibration.from_dict({**a.to_dict(), "verdict": "refused"})
+    refusing = [{"code": "coverage", "message": "the directions point one way", "refuses": True}]
+    refused = trical.Calibration.from_dict({**a.to_dict(), "verdict": "refused", "reasons": refusing})
     assert not trical.StreamCalibrator.settled(a, refused) and not trical.StreamCalibrator.settled(refused, a)
