@@ -11,15 +11,47 @@ The numbers come from the C99 core (include/trical.h) through the thin binding t
 """
 
 from . import _trical
-from .calibration import *  # noqa: F401,F403 (the API; its names are calibration.__all__)
-from .calibration import __all__ as _api
+from .calibration import DEFAULT_METHOD, DEFAULT_METHODS, DEFAULT_MODEL, METHODS, SETTINGS, calibrate
+from .errors import CalibrationError, InputError, RefusedError
 from .io import Readings, read_readings
+from .persistence import FORMAT, FORMAT_VERSION
+from .result import CANONICAL_FORMS, MODELS, SENSORS, Calibration
 from .static import StaticPoses, detect_static
 from .stream import StreamCalibrator
 from .table import InputFileError
+from .units import DEFAULT_INPUT_UNIT, DEFAULT_OUTPUT_UNIT, UNITS
+from .verdict import REASONS, VERDICTS, Reason
 
 #: The version of the package and of the C core it was built with (CMakeLists.txt, trical.h).
 __version__ = _trical.VERSION
 
-__all__ = [*_api, "StreamCalibrator", "InputFileError", "Readings", "read_readings", "StaticPoses",
-           "detect_static", "__version__"]
+__all__ = [
+    "CANONICAL_FORMS",
+    "Calibration",
+    "CalibrationError",
+    "DEFAULT_INPUT_UNIT",
+    "DEFAULT_METHOD",
+    "DEFAULT_METHODS",
+    "DEFAULT_MODEL",
+    "DEFAULT_OUTPUT_UNIT",
+    "FORMAT",
+    "FORMAT_VERSION",
+    "InputError",
+    "METHODS",
+    "MODELS",
+    "REASONS",
+    "Reason",
+    "RefusedError",
+    "SENSORS",
+    "SETTINGS",
+    "UNITS",
+    "VERDICTS",
+    "calibrate",
+    "StreamCalibrator",
+    "InputFileError",
+    "Readings",
+    "read_readings",
+    "StaticPoses",
+    "detect_static",
+    "__version__",
+]

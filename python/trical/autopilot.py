@@ -81,7 +81,7 @@ import numpy as np
 from .units import implausible_field
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .calibration import Calibration
+    from .result import Calibration
 
 __all__ = ["ExportError", "InputUnitError", "OrientationError", "RangeError", "Export", "Param", "STANDARD_GRAVITY",
            "UNIT_SCALE", "ROTATIONS", "MAV_PARAM_TYPE", "rotation", "ardupilot_export", "px4_export",

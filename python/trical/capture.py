@@ -29,7 +29,8 @@ except ImportError:  # pragma: no cover (Windows)
     termios = None
 
 from . import _trical
-from .calibration import Calibration, CalibrationError, InputError
+from .errors import CalibrationError, InputError
+from .result import Calibration
 from .live import LineReader
 from .table import MOTIONCAL_UNITS
 from .stream import StreamCalibrator

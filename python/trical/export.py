@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Iterable
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .calibration import Calibration
+    from .result import Calibration
 
 __all__ = ["c_header", "c_float", "line_text"]
 

@@ -45,7 +45,7 @@ from .autopilot import Export, Param, RangeError, ardupilot_export, px4_export
 from .export import line_text
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .calibration import Calibration
+    from .result import Calibration
 
 __all__ = ["FORMATS", "ParamFileError", "value_text", "write", "read_parm", "read_qgc", "read_shell",
            "read_text", "read_params_file", "export_file"]

@@ -5,7 +5,7 @@ This module works on plain data, beside :class:`trical.Calibration` rather than 
 checks a file's content and turns it into the keyword arguments of the calibration's
 constructor, and :func:`from_dict` / :func:`load` call the constructor they are given with them
 (``Calibration.from_dict`` and ``Calibration.load`` pass the class), so that this module never
-imports :mod:`trical.calibration`.
+imports :mod:`trical.result`.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from .units import DEFAULT_INPUT_UNIT, DEFAULT_OUTPUT_UNIT
 from .verdict import REASONS, Reason
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .calibration import Calibration
+    from .result import Calibration
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "MAX_FILE_BYTES", "check_input_columns", "fields_from_dict", "from_dict",
            "load", "save", "to_dict", "to_json", "write_text"]
@@ -504,7 +504,7 @@ def _check_verdict(verdict: Any, reasons: tuple) -> None:
 
 
 def _consistency(c: Any, samples: Optional[int]) -> Optional[Dict[str, Any]]:
-    """What the time-consistency test found (calibration._consistency's keys), checked."""
+    """What the time-consistency test found (the keys of calibrate()'s consistency), checked."""
     if c is None:
         return None
     keys = ("parts", "part", "first_reading", "last_reading", "disagreement", "offset", "gain")

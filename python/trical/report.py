@@ -33,7 +33,8 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional
 import numpy as np
 
 from . import _trical
-from .calibration import CalibrationError, InputError, calibrate
+from .calibration import calibrate
+from .errors import CalibrationError, InputError
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure

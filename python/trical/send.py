@@ -40,7 +40,7 @@ import numpy as np
 from .autopilot import STANDARD_GRAVITY, ExportError, field_magnitude, unit_scale
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .calibration import Calibration
+    from .result import Calibration
 
 __all__ = ["SIGNATURE", "PACKET_SIZE", "SOFTIRON_FROM_PACKET", "SAVE_FAILED", "SendError", "Packet", "Result",
            "crc16", "packet", "board_echo", "parse_echo", "exchange"]

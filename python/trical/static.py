@@ -24,7 +24,7 @@ from typing import Optional
 import numpy as np
 
 from . import _trical
-from .calibration import _as_readings
+from .checks import as_readings
 
 __all__ = ["StaticPoses", "detect_static"]
 
@@ -100,9 +100,9 @@ def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
         raise ValueError(f"rate must be a positive number of readings per second (Hz), got {rate!r}")
     if not (np.isfinite(window) and window > 0 and np.isfinite(min_duration) and min_duration >= 0):
         raise ValueError("window must be > 0 and min_duration >= 0 (seconds)")
-    acc = _as_readings(readings, "readings")  # shape, type and finiteness, as calibrate() checks them
+    acc = as_readings(readings, "readings")  # shape, type and finiteness, as calibrate() checks them
     # A gyro reading that is NaN (a damaged field) makes its block moving (C: static.c).
-    gyr = None if gyro is None else _as_readings(gyro, "gyro", check_finite=False)
+    gyr = None if gyro is None else as_readings(gyro, "gyro", check_finite=False)
     if gyr is not None and gyr.shape[0] != acc.shape[0]:
         raise ValueError(f"gyro has {gyr.shape[0]} readings, readings {acc.shape[0]}")
     # In readings, at most one more than the log holds: a block (or a pose) longer than the log

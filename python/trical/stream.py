@@ -17,7 +17,10 @@ from typing import Any, Mapping, Optional
 import numpy as np
 
 from . import _trical
-from .calibration import CANONICAL_FORMS, MODELS, SENSORS, VERDICTS, Calibration, _as_readings, _check_choice, calibrate
+from .calibration import calibrate
+from .checks import as_readings, check_choice
+from .result import CANONICAL_FORMS, MODELS, SENSORS, Calibration
+from .verdict import VERDICTS
 
 __all__ = ["StreamCalibrator"]
 
@@ -36,7 +39,7 @@ class StreamCalibrator:
     DEFAULT_CAPACITY = (_trical.STREAM_DEFAULT_BYTES - _trical.STREAM_STATE_BYTES) // (3 * 4 + 3)
 
     def __init__(self, sensor: str = "mag", capacity: Optional[int] = None):
-        self.sensor = _check_choice(sensor, "sensor", SENSORS)
+        self.sensor = check_choice(sensor, "sensor", SENSORS)
         given = self.DEFAULT_CAPACITY if capacity is None else capacity
         try:  # int and numpy integers; not bool, float or str
             capacity = None if isinstance(given, (bool, np.bool_)) else operator.index(given)
@@ -57,7 +60,7 @@ class StreamCalibrator:
     def add(self, readings: Any) -> "StreamCalibrator":
         """Add one reading (3,) or several (N, 3), in input units. NaN or infinite values raise a
         ValueError naming the first such row (the readings before it are kept)."""
-        y = _as_readings(readings, "readings", allow_single=True, check_finite=False)
+        y = as_readings(readings, "readings", allow_single=True, check_finite=False)
         _trical.stream_add(self._memory, np.ascontiguousarray(y.reshape(-1, 3)))
         return self
 

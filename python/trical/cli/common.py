@@ -13,7 +13,9 @@ from typing import Optional
 import click
 
 from .. import _trical
-from ..calibration import Calibration, CalibrationError, InputError, RefusedError, calibrate
+from ..calibration import calibrate
+from ..errors import CalibrationError, InputError, RefusedError
+from ..result import Calibration
 from ..io import Readings, read_readings
 from ..table import InputFileError
 from ..timebase import stated_rate

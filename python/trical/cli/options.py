@@ -6,7 +6,9 @@ import math
 
 import click
 
-from ..calibration import DEFAULT_METHODS, METHODS, MODELS, UNITS
+from ..calibration import DEFAULT_METHODS, METHODS
+from ..result import MODELS
+from ..units import UNITS
 
 
 def positive_number(ctx, param, value):

@@ -10,7 +10,7 @@ import click
 from .. import autopilot
 from .. import capture as capture_mod
 from .. import send as send_mod
-from ..calibration import Calibration
+from ..result import Calibration
 from .common import EXIT_CALIBRATION, EXIT_INPUT, CLIError, load_calibration, one_line
 from .options import CONTEXT, positive_number
 

@@ -7,7 +7,7 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from ..calibration import Calibration
+from ..result import Calibration
 from ..io import Readings
 
 SENSOR_NAMES = {"accel": "accelerometer", "mag": "magnetometer"}
