@@ -49,7 +49,7 @@ def cell(cov: str, n: int, seeds: int):
     for seed in range(seeds):
         rng = np.random.default_rng([12, n, seed, list(COVERAGES).index(cov)])
         sensor = make_sensor("mag", rng)
-        y = readings(sensor, directions(n, rng, COVERAGES[cov]), SIGMA, rng)
+        y = readings(sensor, directions(rng, n, COVERAGES[cov]), SIGMA, rng)
         cal, t = best_times(y, budget)
         for m in ("gn", "ml"):
             e_m, _ = calibration_error(cal[m].matrix, cal[m].offset, sensor)

@@ -77,9 +77,9 @@ def main(argv=None):
                 for seed in range(args.seeds):
                     rng = np.random.default_rng(1000 * seed + 7)
                     sensor = make_sensor(kind, rng)
-                    y = readings(sensor, directions(args.n, rng), 0.01, rng)
+                    y = readings(sensor, directions(rng, args.n), 0.01, rng)
                     y = contaminate(y, sensor, frac, rng)
-                    fd = directions(FRESH, rng)
+                    fd = directions(rng, FRESH)
                     fresh = readings(sensor, fd, 0.01, rng)
                     floor = noise_floor(sensor, fd, 0.01)
                     for robust in (0, 1):

@@ -86,9 +86,9 @@ def accuracy_grid(sizes, seeds, descent_caps, noises=(0.001, 0.01), coverages=tu
                     for seed in range(seeds[n]):
                         rng = np.random.default_rng([n, seed, int(sigma * 1e4), list(COVERAGES).index(cov), int(kind == "mag")])
                         sensor = make_sensor(kind, rng)
-                        dirs = directions(n, rng, COVERAGES[cov])
+                        dirs = directions(rng, n, COVERAGES[cov])
                         y = readings(sensor, dirs, sigma, rng)
-                        fresh_dirs = directions(FRESH, rng, COVERAGES[cov])
+                        fresh_dirs = directions(rng, FRESH, COVERAGES[cov])
                         fresh = readings(sensor, fresh_dirs, sigma, rng)
                         floor = noise_floor(sensor, fresh_dirs, sigma)
                         for s in SOLVERS:
@@ -136,7 +136,7 @@ def fig3_claim(n=300, datasets=5, sigma=0.01):
         for d in range(datasets):
             rng = np.random.default_rng([77, d, int(kind == "mag")])
             sensor = make_sensor(kind, rng)
-            y = readings(sensor, directions(n, rng), sigma, rng)
+            y = readings(sensor, directions(rng, n), sigma, rng)
             cals = {m: trical.calibrate(y, sensor=kind, method=m, trace=True) for m in ("paper", "quartic")}
             # J and J0 along each run: paper's own trace is J, quartic's own is J0.
             curves = {("paper", "J"): cals["paper"].cost_trace, ("paper", "J0"): cals["paper"].cost_other_trace,
@@ -163,7 +163,7 @@ def large_n(n=1_000_000, sigma=0.01):
     for kind in ("accel", "mag"):
         rng = np.random.default_rng([n, int(kind == "mag")])
         sensor = make_sensor(kind, rng)
-        y = readings(sensor, directions(n, rng), sigma, rng)
+        y = readings(sensor, directions(rng, n), sigma, rng)
         per_solver = {}
         for s in FAST:
             r = run_solver(s, y, kind, 100000)

@@ -27,7 +27,7 @@ from trical import _trical  # noqa: E402
 
 def fresh(cal, sensor, sigma):
     rng = np.random.default_rng(12345)
-    n = syn.directions(20000, rng)
+    n = syn.directions(rng, 20000)
     e = sigma * rng.standard_normal(n.shape)
     y = n @ sensor.T.T + sensor.h + e
     floor = np.sqrt(np.mean((np.linalg.norm((n @ sensor.T.T + e) @ sensor.M_true.T, axis=1) - 1) ** 2))
@@ -50,7 +50,7 @@ def main():
             rng = np.random.default_rng(seed)
             s = syn.make_sensor("mag", rng)
             k = int(dwell * 5000)
-            n = np.vstack([syn.directions(k, rng, 25) @ syn.random_rotation(rng).T, syn.directions(5000 - k, rng)])
+            n = np.vstack([syn.directions(rng, k, 25) @ syn.random_rotation(rng).T, syn.directions(rng, 5000 - k)])
             n = n[rng.permutation(5000)] if dwell == 0 else n  # the dwelling comes first
             y = syn.readings(s, n, sigma, rng)
             if drift:  # the offset moves linearly over the recording: fresh readings are of its middle

@@ -22,14 +22,13 @@ import numpy as np
 import trical
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from synthetic import six_poses  # noqa: E402
+from synthetic import directions, six_poses  # noqa: E402
 
 SEEDS = 20
 
 
 def sphere_readings(rng: np.random.Generator, n: int, r: float, sigma: float, rail: float = 0.0) -> np.ndarray:
-    v = rng.normal(size=(n, 3))
-    v /= np.linalg.norm(v, axis=1)[:, None]
+    v = directions(rng, n)
     A = np.eye(3) + 0.05 * rng.normal(size=(3, 3))
     b = 0.2 * r * rng.normal(size=3)
     y = v @ (A * r).T + b + rng.normal(scale=sigma, size=(n, 3))

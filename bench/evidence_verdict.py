@@ -58,7 +58,7 @@ def main():
     print("|---|---|---|---|---|---|---|---|---|")
 
     def cap(deg, N, sigma):
-        return lambda rng, s: syn.readings(s, syn.directions(N, rng, deg), sigma, rng) * 1000
+        return lambda rng, s: syn.readings(s, syn.directions(rng, N, deg), sigma, rng) * 1000
 
     for kind in ("accel", "mag"):
         for deg in (180, 120, 90, 60):
@@ -76,7 +76,7 @@ def main():
         family(f"mag yaw only, wobble {wob} deg", "mag", make, n)
     for frac in (0.005, 0.02, 0.05):
         def make(rng, s, frac=frac):
-            y = syn.readings(s, syn.directions(3000, rng), 0.01, rng)
+            y = syn.readings(s, syn.directions(rng, 3000), 0.01, rng)
             idx = rng.choice(len(y), int(frac * len(y)), replace=False)
             y[idx] += 0.5 * rng.standard_normal((len(idx), 3))
             return y

@@ -22,6 +22,8 @@ from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from synthetic import directions  # bench/synthetic.py
+
 RATE_HZ = 50.0
 G_TILT_FIELD = np.array([0.0, 0.0, 1.0])
 
@@ -72,8 +74,7 @@ def true_error(M: np.ndarray, b: np.ndarray, state: State) -> float:
         E = M @ state.T - Q
         return float(np.sqrt(np.sum(E * E) / 3 + np.sum((M @ (state.h - b)) ** 2)))
     if _SPHERE is None:
-        d = np.random.default_rng(12345).standard_normal((4000, 3))
-        _SPHERE = d / np.linalg.norm(d, axis=1)[:, None]
+        _SPHERE = directions(np.random.default_rng(12345), 4000)
     out = (state.f(_SPHERE @ state.T.T) + state.h - b) @ M.T
     return float(np.sqrt(np.mean(np.sum((out - _SPHERE @ Q.T) ** 2, axis=1))))
 

@@ -24,6 +24,9 @@ import time
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from synthetic import directions  # noqa: E402
+
 
 def first_line_seconds(args):
     """Seconds from starting ``python -m trical ARGS`` to its first line on standard output."""
@@ -52,9 +55,7 @@ def main():
     ap.add_argument("--runs", type=int, default=9)
     args = ap.parse_args()
     rng = np.random.default_rng(0)
-    d = rng.standard_normal((300, 3))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    y = d @ np.diag([48.0, 44.0, 52.0]) + [12.5, -31.0, 7.25] + 0.2 * rng.standard_normal((300, 3))
+    y = directions(rng, 300) @ np.diag([48.0, 44.0, 52.0]) + [12.5, -31.0, 7.25] + 0.2 * rng.standard_normal((300, 3))
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "mag.csv")
         np.savetxt(path, y, delimiter=",", header="mx,my,mz", comments="", fmt="%.4f")

@@ -49,8 +49,10 @@ def make_sensor(kind: str, rng: np.random.Generator) -> Sensor:
     return Sensor(kind, T, h)
 
 
-def directions(n: int, rng: np.random.Generator, cap_deg: float = 180.0) -> np.ndarray:
-    """n unit vectors uniform on the cap of half-angle cap_deg about +z (180: the sphere)."""
+def directions(rng: np.random.Generator, n: int, cap_deg: float = 180.0) -> np.ndarray:
+    """n unit vectors, (n, 3), uniform on the cap of half-angle cap_deg degrees about +z (180: the
+    whole sphere): z uniform in [cos(cap_deg), 1] and the longitude uniform (equal bands of z hold
+    equal areas). The one generator of directions of the benchmarks and the tests."""
     zmin = np.cos(np.radians(cap_deg))
     z = rng.uniform(zmin, 1.0, n)
     phi = rng.uniform(0, 2 * np.pi, n)

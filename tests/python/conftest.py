@@ -1,26 +1,22 @@
 """Shared helpers of the Python tests: synthetic readings with known truth.
 
 Helpers (plain functions, import them with ``from conftest import ...``) come first; other
-test files may append fixtures below.
+test files may append fixtures below. bench/ is put on the import path here: its synthetic.py
+holds the one generator of directions (``from synthetic import directions``) and the sensors
+the benchmarks and the tests share.
 """
+
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-
-def unit_directions(rng, n, zmin=None):
-    """n directions uniform on the sphere (or on the cap z >= zmin)."""
-    out = []
-    while sum(len(o) for o in out) < n:
-        d = rng.normal(size=(2 * n, 3))
-        d /= np.linalg.norm(d, axis=1)[:, None]
-        if zmin is not None:
-            d = d[d[:, 2] >= zmin]
-        out.append(d)
-    return np.concatenate(out)[:n]
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+from synthetic import directions  # noqa: E402
 
 
-def synthetic(n=300, sensor="mag", sigma=0.0, seed=0, zmin=None):
+def synthetic(n=300, sensor="mag", sigma=0.0, seed=0, cap_deg=180.0):
     """Readings y = T n + h + sigma * field * e with a fixed seed, and the truth.
 
     T is symmetric positive definite, so the symmetric canonical M is exactly T^-1.
@@ -36,7 +32,7 @@ def synthetic(n=300, sensor="mag", sigma=0.0, seed=0, zmin=None):
         A = np.array([[1.02, 0.01, -0.005], [0.01, 0.98, 0.012], [-0.005, 0.012, 1.01]])
         h = np.array([150.0, -220.0, 310.0])
     T = field * A
-    d = unit_directions(rng, n, zmin)
+    d = directions(rng, n, cap_deg)
     y = d @ T.T + h + sigma * field * rng.normal(size=(n, 3))
     return y, np.linalg.inv(T), h
 

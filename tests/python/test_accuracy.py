@@ -4,17 +4,12 @@ The reference is scipy.optimize.least_squares on the `gn` cost, written with num
 only (bench/reference.py shares no code with trical). Accuracy is judged the way a user
 sees it: the RMS of |calibrated| - 1 on fresh readings of the same synthetic sensor.
 """
-import sys
-
 import numpy as np
 import pytest
 
 import trical
-from conftest import REPO
-
-sys.path.insert(0, str(REPO / "bench"))
-from reference import reference_fit  # noqa: E402
-from synthetic import calibration_error, directions, make_sensor, noise_floor, readings  # noqa: E402
+from reference import reference_fit  # bench/ (on the path: conftest.py)
+from synthetic import calibration_error, directions, make_sensor, noise_floor, readings
 
 SIGMA = 0.01
 N = 300
@@ -30,8 +25,8 @@ def fresh_rms(M, b, fresh):
 def scenario(kind, cap_deg, seed):
     rng = np.random.default_rng([2024, seed, int(cap_deg), kind == "mag"])
     sensor = make_sensor(kind, rng)
-    y = readings(sensor, directions(N, rng, cap_deg), SIGMA, rng)
-    fresh_dirs = directions(FRESH, rng, cap_deg)
+    y = readings(sensor, directions(rng, N, cap_deg), SIGMA, rng)
+    fresh_dirs = directions(rng, FRESH, cap_deg)
     return sensor, y, readings(sensor, fresh_dirs, SIGMA, rng), noise_floor(sensor, fresh_dirs, SIGMA)
 
 
@@ -100,7 +95,7 @@ def test_ml_beats_gn_on_a_90_degree_cap():
     for seed in SEEDS:
         rng = np.random.default_rng([90, seed])
         sensor = make_sensor("mag", rng)
-        y = readings(sensor, directions(2000, rng, 90.0), SIGMA, rng)
+        y = readings(sensor, directions(rng, 2000, 90.0), SIGMA, rng)
         for method in err:
             cal = trical.calibrate(y, sensor="mag", method=method)
             err[method].append(calibration_error(cal.matrix, cal.offset, sensor)[0])

@@ -10,25 +10,13 @@ import pytest
 
 import trical
 from trical import _trical
-from conftest import synthetic, unit_directions, upper_factor
+from conftest import synthetic, upper_factor
+from synthetic import directions
 
 # Noise-free recovery, relative to the largest entry of the truth. What the C core reaches on
 # these data: ~2e-10 for the gradient-descent methods (stopped by the gradient tolerance), ~1e-12
 # for the others; the bounds leave a margin of about 50x.
 RECOVERY_TOLERANCE = {"paper": 1e-8, "quartic": 1e-8, "ellipsoid": 1e-10, "gn": 1e-10, "ml": 1e-10}
-
-
-def available(method):
-    """False when the C core in this build has no solver for the method (refused as a setting)."""
-    y, _, _ = synthetic(n=50, seed=1)
-    try:
-        trical.calibrate(y, method=method)
-    except trical.InputError as e:
-        if e.status == _trical.STATUS_ERROR_INVALID_SETTINGS:
-            return False
-    except trical.CalibrationError:
-        pass
-    return True
 
 
 def rel_err(a, b):
@@ -72,8 +60,6 @@ def test_version_matches_package_metadata():
 @pytest.mark.parametrize("sensor", ["mag", "accel"])
 @pytest.mark.parametrize("method", trical.METHODS)
 def test_recovers_truth_noise_free(method, sensor):
-    if not available(method):
-        pytest.skip(f"method {method!r} has no solver in this build of the C core")
     y, M, b = synthetic(n=300, sensor=sensor, seed=3)
     cal = trical.calibrate(y, sensor=sensor, method=method)
     tol = RECOVERY_TOLERANCE[method]
@@ -87,8 +73,6 @@ def test_recovers_truth_noise_free(method, sensor):
 
 @pytest.mark.parametrize("method", trical.METHODS)
 def test_upper_triangular_canonical(method):
-    if not available(method):
-        pytest.skip(f"method {method!r} has no solver in this build of the C core")
     y, M, b = synthetic(n=300, sensor="accel", seed=4)
     cal = trical.calibrate(y, sensor="accel", method=method, canonical="upper_triangular")
     assert cal.canonical == "upper_triangular"
@@ -308,7 +292,7 @@ def test_too_few_readings():
 
 def test_planar_readings():
     rng = np.random.default_rng(0)
-    d = unit_directions(rng, 60)
+    d = directions(rng, 60)
     d[:, 2] = 0.3  # every reading in one plane
     with pytest.raises(trical.InputError, match="lie in a plane or on a line.*rotate the sensor") as e:
         trical.calibrate(d, sensor="accel")
@@ -319,7 +303,7 @@ def test_narrow_cone_is_refused_with_advice():
     """A cone of half-angle 37 degrees (the old collapse case): gn's full model collapses or is
     undetermined, and auto's smaller models cannot be trusted either: refused, with the
     calibration and its reasons on the exception; force=True returns it instead."""
-    y, _, _ = synthetic(n=80, sigma=0.002, seed=12, zmin=0.8)
+    y, _, _ = synthetic(n=80, sigma=0.002, seed=12, cap_deg=36.87)
     with pytest.raises(trical.RefusedError, match="calibration refused") as e:
         trical.calibrate(y, method="gn", model="full")
     assert e.value.status == _trical.STATUS_ERROR_REFUSED

@@ -17,6 +17,7 @@ import pytest
 
 import trical
 from conftest import synthetic
+from synthetic import directions
 from trical.capture import coverage_map
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -216,8 +217,7 @@ def test_the_map_is_the_cores_partition():
     up = coverage_map(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]))
     assert set(up[0]) == {"#"} and set(up[-1]) == {"#"} and set("".join(up[1:-1])) == {"."}
     rng = np.random.default_rng(0)
-    v = rng.standard_normal((20000, 3))
-    assert set("".join(coverage_map(v / np.linalg.norm(v, axis=1, keepdims=True)))) == {"#"}
+    assert set("".join(coverage_map(directions(rng, 20000)))) == {"#"}
 
 
 def test_terminal_view_under_a_pty(tmp_path):

@@ -19,6 +19,7 @@ a rotation applied the wrong way or a unit factor makes errors of order 1.
 """
 
 import json
+import math
 import re
 import subprocess
 import sys
@@ -28,16 +29,12 @@ import numpy as np
 import pytest
 
 import trical
+from synthetic import directions
 from trical import autopilot, paramfiles
 
 TOL = 2e-6
 GOLDEN = Path(__file__).parent / "golden"
 f32 = np.float32
-
-
-def directions(rng, n):
-    v = rng.standard_normal((n, 3))
-    return v / np.linalg.norm(v, axis=1, keepdims=True)
 
 
 def mag_cal(unit="uT", field=48.0, canonical="symmetric", seed=0, offset=60.0):
@@ -234,7 +231,9 @@ def test_px4_accel_diagonal_is_exact_and_full_is_refused_or_lossy():
     with pytest.raises(autopilot.ExportError, match="off-diagonal"):
         text_of(full, "px4")
     text, exp = text_of(full, "px4", lossy=True)
-    bound = float(exp.loss.split("up to ")[1].split(" %")[0]) / 100
+    printed = exp.loss.split("up to ")[1].split(" %")[0]
+    # printed to 3 significant digits: the worst case is within half its last digit
+    bound = (float(printed) + 0.5 * 10.0 ** (math.floor(math.log10(float(printed))) - 2)) / 100
     p = read(text, "px4")
     off = np.array([p[f"CAL_ACC0_{a}OFF"] for a in "XYZ"])
     sc = np.array([p[f"CAL_ACC0_{a}SCALE"] for a in "XYZ"])

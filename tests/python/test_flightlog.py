@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import trical
+from synthetic import directions
 from trical import autopilot, flightlog, paramfiles
 from flightlogs import dataflash_log, ulog
 from test_export import ardupilot_correct_field
@@ -28,8 +29,7 @@ def truth(n=1500, field=480.0, seed=0, noise=1.5):
     rng = np.random.default_rng(seed)
     T = field * (np.eye(3) + np.array([[0.06, 0.02, -0.01], [0.02, -0.04, 0.03], [-0.01, 0.03, 0.02]]))
     h = np.array([120.0, -80.0, 200.0])
-    v = rng.standard_normal((n, 3))
-    d = v / np.linalg.norm(v, axis=1, keepdims=True)
+    d = directions(rng, n)
     return d @ T.T + h + noise * rng.standard_normal((n, 3)), d, T, h
 
 
@@ -181,8 +181,7 @@ def test_px4_ulog_end_to_end(tmp_path):
 
 def test_px4_ulog_accelerometer_and_instances(tmp_path):
     rng = np.random.default_rng(4)
-    v = rng.standard_normal((600, 3))
-    acc = 9.80665 * (v / np.linalg.norm(v, axis=1, keepdims=True)) @ np.diag([1.01, 0.99, 1.02]) + [0.1, -0.2, 0.15]
+    acc = 9.80665 * directions(rng, 600) @ np.diag([1.01, 0.99, 1.02]) + [0.1, -0.2, 0.15]
     path = tmp_path / "acc.ulg"
     ulog(path, "sensor_accel", acc + 0.005 * rng.standard_normal(acc.shape), 1310988, {"CAL_ACC0_ID": 0},
          multi_id=1)

@@ -24,6 +24,7 @@ import trical
 from trical import _trical
 from trical.export import c_header
 from conftest import run_trical, synthetic
+from synthetic import directions
 from test_cli import mag_csv, one_line_error, write_csv  # noqa: F401 (fixture)
 
 
@@ -363,8 +364,7 @@ def test_extreme_units_are_judged_as_unit_ones(k, method):
 def test_a_noise_free_sphere_is_good(k, sensor):
     """Errors of a few ulps, before and after, in either order: not worse than raw."""
     rng = np.random.default_rng(0)
-    d = rng.normal(size=(400, 3))
-    d /= np.linalg.norm(d, axis=1)[:, None]
+    d = directions(rng, 400)
     for method in trical.METHODS:
         c = trical.calibrate(d * k, sensor=sensor, method=method, force=True)
         assert c.verdict == "good", (method, [x.code for x in c.reasons])

@@ -320,7 +320,7 @@ def test_serial_monitor_capture_bom_crlf(tmp_path):
 
 
 def test_python_tuple_rows(tmp_path):
-    # print((accel, mag)) in a Python logger: used to be refused as "2 numeric columns"
+    # print((accel, mag)) in a Python logger: rows of two tuples, six numbers, not "2 numeric columns"
     rows_ = [((i, -i, 2 * i + 0.5), (100 + i, -200, 300.25)) for i in range(6)]
     path = write(tmp_path, "# accel then mag\n" + "".join(f"{r}\n" for r in rows_))
     t = read_table(path)

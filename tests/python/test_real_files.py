@@ -148,7 +148,7 @@ def test_the_input_mapping_is_validated_on_load(tmp_path):
     d["input"] = {"columns": [], "chosen_by": "names"}
     with pytest.raises(ValueError, match="'input' must be"):
         trical.Calibration.from_dict(d)
-    del d["input"]  # an older file: no mapping
+    del d["input"]  # the key is optional: no mapping
     assert trical.Calibration.from_dict(d).input_columns is None
 
 

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import trical
+from synthetic import directions
 from trical import send
 from board import Board, Sketch, print_float
 
@@ -25,8 +26,7 @@ def mag_cal(unit="uT", canonical="symmetric", seed=0, field=48.0):
     rng = np.random.default_rng(seed)
     T = field * (np.eye(3) + 0.08 * rng.standard_normal((3, 3)))
     h = rng.uniform(-40, 40, 3) * field / 48.0
-    v = rng.standard_normal((2000, 3))
-    y = (v / np.linalg.norm(v, axis=1, keepdims=True)) @ T.T + h + 0.002 * field * rng.standard_normal((2000, 3))
+    y = directions(rng, 2000) @ T.T + h + 0.002 * field * rng.standard_normal((2000, 3))
     return trical.calibrate(y, sensor="mag", input_unit=unit, canonical=canonical), y
 
 

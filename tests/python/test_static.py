@@ -15,6 +15,7 @@ import pytest
 
 import trical
 from conftest import EXAMPLES_DATA, run_trical
+from synthetic import directions
 
 RATE = 100.0
 COUNTS = 16384.0
@@ -28,8 +29,7 @@ def synthetic_log(seed=3, poses=6, pose_s=3.0, move_s=1.5, push_g=0.3):
     rng = np.random.default_rng(seed)
     dirs = []
     while len(dirs) < poses:
-        d = rng.normal(size=3)
-        d /= np.linalg.norm(d)
+        d = directions(rng, 1)[0]
         if not dirs or d @ dirs[-1] < 0.7:
             dirs.append(d)
     n_pose, n_move = int(pose_s * RATE), int(move_s * RATE)
@@ -287,9 +287,8 @@ def test_motion_warning_without_static(tmp_path):
 
 def test_static_with_no_still_interval_is_refused(tmp_path):
     rng = np.random.default_rng(1)
-    d = rng.normal(size=(2000, 3))
     path = tmp_path / "tumbling.csv"
-    np.savetxt(path, COUNTS * d / np.linalg.norm(d, axis=1)[:, None], delimiter=",",
+    np.savetxt(path, COUNTS * directions(rng, 2000), delimiter=",",
                header="ax,ay,az", comments="")
     r = run_trical("calibrate", path, "--sensor", "accel", "--static", "--rate", 100)
     assert r.returncode == 3 and "no still interval" in r.stderr and "--columns" in r.stderr

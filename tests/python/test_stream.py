@@ -5,14 +5,8 @@ import numpy as np
 import pytest
 
 import trical
+from synthetic import directions
 from trical import _trical
-
-
-def directions(rng, n, cap_deg=180.0):
-    z = rng.uniform(np.cos(np.radians(cap_deg)), 1, n)
-    phi = rng.uniform(0, 2 * np.pi, n)
-    s = np.sqrt(1 - z * z)
-    return np.column_stack([s * np.cos(phi), s * np.sin(phi), z])
 
 
 def sensor(rng):

@@ -8,6 +8,7 @@ import pytest
 
 import trical
 from conftest import run_trical
+from synthetic import directions
 
 
 def write_csv(path, data, header):
@@ -113,8 +114,7 @@ def test_the_stream_keeps_the_whole_recording(tmp_path):
     (inconsistent), as the whole recording's does, not just its end."""
     rng = np.random.default_rng(4)
     n = 30000
-    d = rng.normal(size=(n, 3))
-    d /= np.linalg.norm(d, axis=1)[:, None]
+    d = directions(rng, n)
     y = (d + 0.005 * rng.normal(size=d.shape)) @ SENSOR_T.T + SENSOR_H
     y[:, 0] += np.linspace(0, 0.2 * 48.0, n)
     s = trical.StreamCalibrator("mag")
@@ -131,12 +131,12 @@ def test_the_settle_rule():
     """StreamCalibrator.settled (C: trical_stream_settled): a calibration against itself, a refused
     one, and one moved by three of its standard errors."""
     rng = np.random.default_rng(6)
-    d = rng.normal(size=(2000, 3))
-    d /= np.linalg.norm(d, axis=1)[:, None]
+    d = directions(rng, 2000)
     y = (d + 0.005 * rng.normal(size=d.shape)) @ SENSOR_T.T + SENSOR_H
     a = trical.calibrate(y, sensor="mag")
     assert trical.StreamCalibrator.settled(a, a)
     moved = trical.Calibration.from_dict({**a.to_dict(), "offset": list(a.offset + 3 * a.uncertainty_offset)})
     assert not trical.StreamCalibrator.settled(a, moved)
-    refused = trical.Calibration.from_dict({**a.to_dict(), "verdict": "refused"})
+    refusing = {"code": "coverage", "message": "the readings cover too little of the sphere", "refuses": True}
+    refused = trical.Calibration.from_dict({**a.to_dict(), "verdict": "refused", "reasons": [refusing]})
     assert not trical.StreamCalibrator.settled(a, refused) and not trical.StreamCalibrator.settled(refused, a)

@@ -6,8 +6,6 @@ z-score test compares the reported standard errors with the spread over seeded r
 """
 
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,21 +13,12 @@ import pytest
 import trical
 from conftest import run_trical
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
-from synthetic import six_poses, yaw_only  # noqa: E402  (the generators the evidence script uses)
+from synthetic import directions, six_poses, yaw_only  # bench/synthetic.py, the evidence script's generators
 
 
 def polar(A):
     U, s, Vt = np.linalg.svd(A)
     return Vt.T @ np.diag(s) @ Vt
-
-
-def cap_dirs(rng, n, cap_deg=180.0):
-    """n directions uniform on the cap of half-angle cap_deg about +z (180: the sphere)."""
-    z = rng.uniform(np.cos(np.radians(cap_deg)), 1, n)
-    phi = rng.uniform(0, 2 * np.pi, n)
-    s = np.sqrt(1 - z * z)
-    return np.column_stack([s * np.cos(phi), s * np.sin(phi), z])
 
 
 def sensor_truth(rng, kind):
@@ -62,7 +51,7 @@ def test_translation_invariance(sensor, method):
     rng = np.random.default_rng(3)
     T, h = sensor_truth(rng, sensor)
     n = 60 if method in ("paper", "quartic") else 400
-    y = readings(rng, T, h, cap_dirs(rng, n), 0.005) * 1000
+    y = readings(rng, T, h, directions(rng, n), 0.005) * 1000
     c = np.array([14000.0, -9000.0, 5000.0])
     kw = dict(sensor=sensor, method=method, model="full", force=True)
     a = trical.calibrate(y, **kw)
@@ -77,7 +66,7 @@ def test_raw_adc_accelerometer_is_calibrated():
     """Offset 14x the field, readings in counts (an unsigned ADC): calibrated, not refused."""
     rng = np.random.default_rng(9)
     T, h = sensor_truth(rng, "accel")
-    y = np.round(readings(rng, T, h, cap_dirs(rng, 300), 0.005) * 1000 + 14000)
+    y = np.round(readings(rng, T, h, directions(rng, 300), 0.005) * 1000 + 14000)
     cal = trical.calibrate(y, sensor="accel")
     assert cal.verdict == "good" and cal.model == "full", cal.reasons
     assert cal.metrics["magnitude_rms_after"] < 0.007  # noise 0.5 % (+ rounding of 1 count)
@@ -117,7 +106,7 @@ def test_standard_errors_match_the_spread(sensor, method, cap):
     z = []
     for k in range(200):
         rng = np.random.default_rng(k)
-        y = readings(rng, T, h, cap_dirs(rng, 300, cap), 0.01)
+        y = readings(rng, T, h, directions(rng, 300, cap), 0.01)
         cal = trical.calibrate(y, sensor=sensor, method=method, model="full", force=True)
         z.append(np.concatenate([((cal.matrix - M_true) / cal.uncertainty_matrix).ravel(),
                                  (cal.offset - h) / cal.uncertainty_offset]))
@@ -146,7 +135,7 @@ def test_standard_errors_equal_a_propagation_written_here(sensor, canonical):
     equal to rounding and the differences' error: 1e-5 relative."""
     rng = np.random.default_rng(7)
     T, h = sensor_truth(rng, sensor)
-    y = readings(rng, T, h, cap_dirs(rng, 300, 120), 0.01)
+    y = readings(rng, T, h, directions(rng, 300, 120), 0.01)
     cal = trical.calibrate(y, sensor=sensor, method="gn", model="full", canonical=canonical, force=True)
     A = cal.matrix if canonical == "symmetric" else _sym_sqrt(cal.matrix.T @ cal.matrix)
     b = cal.offset
@@ -210,7 +199,7 @@ def test_reduced_models_recover_their_truth(model, method):
     rng = np.random.default_rng(11)
     T = np.diag([1.1, 0.9, 1.0]) if model == "diagonal" else 1.05 * np.eye(3)
     h = np.array([0.4, -0.2, 0.1])
-    y = readings(rng, T, h, cap_dirs(rng, 2000), 0.01)
+    y = readings(rng, T, h, directions(rng, 2000), 0.01)
     cal = trical.calibrate(y, sensor="mag", method=method, model=model)
     assert cal.model == model
     # 2000 readings at 1 %: standard errors ~ 0.01 * sqrt(5 / 2000) = 5e-4; 6 se
@@ -224,11 +213,11 @@ def test_reduced_models_recover_their_truth(model, method):
 def test_blob_is_refused_and_a_120_degree_cap_is_not():
     rng = np.random.default_rng(1)
     T, h = sensor_truth(rng, "mag")
-    blob = readings(rng, T, h, cap_dirs(rng, 2000, 10), 0.01)
+    blob = readings(rng, T, h, directions(rng, 2000, 10), 0.01)
     with pytest.raises(trical.RefusedError) as e:
         trical.calibrate(blob, sensor="mag")
     assert {r.code for r in e.value.reasons if r.refuses} & {"undetermined", "coverage", "collapsed"}
-    cap = readings(rng, T, h, cap_dirs(rng, 2000, 120), 0.01)
+    cap = readings(rng, T, h, directions(rng, 2000, 120), 0.01)
     cal = trical.calibrate(cap, sensor="mag")
     assert cal.verdict != "refused" and cal.model == "full"
 
@@ -244,7 +233,7 @@ def test_nothing_refused_on_caps_of_120_degrees_and_full_spheres():
         for cap in (120, 180):
             n = int(rng.choice([30, 100, 300, 3000]))
             sigma = float(rng.choice([0.001, 0.005, 0.01, 0.02]))
-            y = readings(rng, T, h, cap_dirs(rng, n, cap), sigma) * 1000
+            y = readings(rng, T, h, directions(rng, n, cap), sigma) * 1000
             cal = trical.calibrate(y, sensor=sensor, force=True)
             if cal.verdict == "refused":
                 refused.append((seed, sensor, cap, n, sigma, [r.code for r in cal.reasons]))
@@ -269,7 +258,7 @@ def test_sliding_log_is_refused():
     the calibration that once came out 56x worse than raw is refused."""
     rng = np.random.default_rng(4)
     T, h = sensor_truth(rng, "mag")
-    y = readings(rng, T, np.array([2.0, -1.0, 0.5]), cap_dirs(rng, 3000, 3), 0.01) * 400
+    y = readings(rng, T, np.array([2.0, -1.0, 0.5]), directions(rng, 3000, 3), 0.01) * 400
     for method in ("ml", "gn"):
         with pytest.raises(trical.RefusedError):
             trical.calibrate(y, sensor="mag", method=method)
@@ -278,7 +267,7 @@ def test_sliding_log_is_refused():
 def test_outliers_are_flagged_and_clean_data_are_not():
     rng = np.random.default_rng(5)
     T, h = sensor_truth(rng, "mag")
-    y = readings(rng, T, h, cap_dirs(rng, 3000), 0.01)
+    y = readings(rng, T, h, directions(rng, 3000), 0.01)
     assert "outliers" not in codes(trical.calibrate(y, sensor="mag"))
     bad = y.copy()
     idx = rng.choice(len(y), 60, replace=False)  # 2 %, moved by half the field
@@ -300,7 +289,7 @@ def test_outliers_are_flagged_and_clean_data_are_not():
 def test_clipping_at_int16_rails():
     rng = np.random.default_rng(7)
     T, h = sensor_truth(rng, "accel")
-    y = readings(rng, T, h, cap_dirs(rng, 3000), 0.005)
+    y = readings(rng, T, h, directions(rng, 3000), 0.005)
     fine = np.round(y * 30000)
     assert "clipping" not in codes(trical.calibrate(fine, sensor="accel"))
     clipped = np.clip(np.round(y * 34000), -32768, 32767)  # a few % beyond the rails
@@ -323,7 +312,7 @@ def test_a_coarse_sensor_is_not_clipping(counts):
     rng = np.random.default_rng(counts)
     for seed in range(5):
         T, h = sensor_truth(rng, "mag")
-        y = np.round(readings(rng, T, h, cap_dirs(rng, 3000), 0.5 / counts) * counts)
+        y = np.round(readings(rng, T, h, directions(rng, 3000), 0.5 / counts) * counts)
         cal = trical.calibrate(y, sensor="mag")
         assert cal.clipped == 0 and "clipping" not in codes(cal), (seed, cal.reasons)
     T, h = sensor_truth(rng, "accel")
@@ -338,7 +327,7 @@ def test_the_rails_of_a_coarse_sensor_are_clipping():
     rng = np.random.default_rng(11)
     for seed in range(5):
         T, h = sensor_truth(rng, "mag")
-        y = readings(rng, T, h, cap_dirs(rng, 3000), 0.005) * 100
+        y = readings(rng, T, h, directions(rng, 3000), 0.005) * 100
         extent = np.linalg.norm(T, axis=1) * 100
         lo, hi = np.round(100 * h - 0.95 * extent), np.round(100 * h + 0.95 * extent)
         cal = trical.calibrate(np.clip(np.round(y), lo, hi), sensor="mag", force=True)
@@ -346,16 +335,14 @@ def test_the_rails_of_a_coarse_sensor_are_clipping():
 
 
 def static_poses(rng, T, h, k, per=300, sigma=0.002):
-    d = rng.standard_normal((k, 3))
-    d /= np.linalg.norm(d, axis=1)[:, None]
-    return np.repeat(d, per, axis=0) @ T.T + h + sigma * rng.standard_normal((k * per, 3))
+    return np.repeat(directions(rng, k), per, axis=0) @ T.T + h + sigma * rng.standard_normal((k * per, 3))
 
 
 def test_fewer_static_poses_than_parameters_never_give_the_full_model():
     """Eight still poses are eight constraints for the full model's nine parameters: what fits them
     is undetermined, however small the noise makes its standard errors (a pose: directions within
-    5 degrees). The oracle: the full model never leaves (before: good and 5 % off over the sphere
-    in 1 of 20 sets). Twelve poses determine it: good or usable, never refused for it."""
+    5 degrees). The oracle: from seven or eight poses a full model comes out refused, never good or
+    usable. Twelve poses determine it: the full model, good or usable, never refused."""
     rng = np.random.default_rng(31)
     for seed in range(10):
         T, h = sensor_truth(rng, "accel")
@@ -363,13 +350,13 @@ def test_fewer_static_poses_than_parameters_never_give_the_full_model():
             cal = trical.calibrate(static_poses(rng, T, h, k), sensor="accel", force=True)
             assert cal.model != "full" or cal.verdict == "refused", (seed, k, cal.verdict)
         cal = trical.calibrate(static_poses(rng, T, h, 12), sensor="accel", force=True)
-        assert cal.model == "full" or cal.verdict != "refused", (seed, cal.reasons)
+        assert cal.model == "full" and cal.verdict != "refused", (seed, cal.model, cal.reasons)
 
 
 def test_an_accelerometer_log_on_part_of_the_sphere_is_pointed_to_ml():
     rng = np.random.default_rng(22)
     T, h = sensor_truth(rng, "accel")
-    y = readings(rng, T, h, cap_dirs(rng, 1000, 75), 0.01)
+    y = readings(rng, T, h, directions(rng, 1000, 75), 0.01)
     message = [r.message for r in trical.calibrate(y, sensor="accel", method="gn", force=True).reasons
                if r.code == "coverage"][0]
     assert "--method ml" in message
@@ -379,7 +366,7 @@ def test_an_accelerometer_log_on_part_of_the_sphere_is_pointed_to_ml():
 def test_units_mismatch_is_flagged():
     rng = np.random.default_rng(8)
     T, h = sensor_truth(rng, "mag")
-    y = readings(rng, T, h, cap_dirs(rng, 2000), 0.01)
+    y = readings(rng, T, h, directions(rng, 2000), 0.01)
     ok = trical.calibrate(y * 48, sensor="mag", units="uT")  # 48 uT: plausible
     assert "field_implausible" not in codes(ok) and ok.input_unit == "uT"
     bad = trical.calibrate(y * 480, sensor="mag", units="uT")  # the readings were in mG
@@ -392,7 +379,7 @@ def test_units_mismatch_is_flagged():
 def test_not_converged_is_usable_not_good():
     rng = np.random.default_rng(9)
     T, h = sensor_truth(rng, "mag")
-    y = readings(rng, T, h, cap_dirs(rng, 500), 0.01)
+    y = readings(rng, T, h, directions(rng, 500), 0.01)
     cal = trical.calibrate(y, sensor="mag", method="paper", max_iterations=3, force=True)
     assert not cal.converged and "not_converged" in codes(cal) and cal.verdict != "good"
 
@@ -404,7 +391,7 @@ def test_cli_refused_exits_3_and_writes_nothing_unless_forced(tmp_path):
     rng = np.random.default_rng(10)
     T, h = sensor_truth(rng, "mag")
     path = tmp_path / "blob.csv"
-    np.savetxt(path, readings(rng, T, h, cap_dirs(rng, 2000, 10), 0.01) * 400, delimiter=",")
+    np.savetxt(path, readings(rng, T, h, directions(rng, 2000, 10), 0.01) * 400, delimiter=",")
     out, header = tmp_path / "p.json", tmp_path / "p.h"
     r = run_trical("calibrate", path, "--sensor", "mag", "--output", out, "--header", header)
     assert r.returncode == 3 and "Traceback" not in r.stderr
@@ -420,7 +407,7 @@ def test_cli_require_good_and_usable_warnings(tmp_path):
     rng = np.random.default_rng(12)
     T, h = sensor_truth(rng, "accel")
     path = tmp_path / "hemi.csv"
-    np.savetxt(path, readings(rng, T, h, cap_dirs(rng, 2000, 90), 0.005), delimiter=",")
+    np.savetxt(path, readings(rng, T, h, directions(rng, 2000, 90), 0.005), delimiter=",")
     r = run_trical("calibrate", path, "--sensor", "accel", "--output", tmp_path / "a.json")
     assert r.returncode == 0 and "verdict: USABLE" in r.stdout
     assert "warning: coverage: no readings within" in r.stderr and "pointing up" in r.stderr
@@ -431,7 +418,7 @@ def test_cli_require_good_and_usable_warnings(tmp_path):
 def test_json_carries_the_judgment(tmp_path):
     rng = np.random.default_rng(13)
     T, h = sensor_truth(rng, "mag")
-    cal = trical.calibrate(readings(rng, T, h, cap_dirs(rng, 1000, 90), 0.01), sensor="mag", units="gauss")
+    cal = trical.calibrate(readings(rng, T, h, directions(rng, 1000, 90), 0.01), sensor="mag", units="gauss")
     path = tmp_path / "c.json"
     cal.save(path)
     d = json.loads(path.read_text())
