@@ -4,6 +4,7 @@ import dataclasses
 import importlib.metadata
 import threading
 import types
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -45,6 +46,11 @@ def test_module_surface():
     }
     assert trical.MODELS == ("full", "diagonal", "offset", "auto") and trical.DEFAULT_MODEL == "auto"
     assert issubclass(trical.RefusedError, trical.CalibrationError)
+
+
+def test_the_package_says_it_is_typed():
+    # PEP 561: the installed package carries py.typed (pyproject's wheel.packages copies it)
+    assert (Path(trical.__file__).parent / "py.typed").is_file()
 
 
 def test_version_matches_package_metadata():
