@@ -19,17 +19,15 @@ from __future__ import annotations
 
 import numbers
 import time
-import types
 from typing import Any, Callable, Dict, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
 from . import _trical, persistence
-from .checks import as_readings, check_choice, check_field, check_finite_rows, check_unit, read_only
+from .checks import as_readings, check_choice, check_field, check_finite_rows, check_unit
 from .errors import CalibrationError, InputError, RefusedError
-from .result import CANONICAL_FORMS, METRIC_KEYS, MODELS, SENSORS, Calibration
+from .result import CANONICAL_FORMS, MODELS, SENSORS, Calibration
 from .units import DEFAULT_INPUT_UNIT, DEFAULT_OUTPUT_UNIT, UNITS, input_unit_of, plausible_field
-from .verdict import VERDICTS, gap_words, reasons_of
 
 __all__ = ["DEFAULT_METHOD", "DEFAULT_METHODS", "DEFAULT_MODEL", "METHODS", "SETTINGS", "calibrate"]
 
@@ -55,12 +53,6 @@ _SENSOR_CODES = {"accel": _trical.SENSOR_ACCEL, "mag": _trical.SENSOR_MAG}
 _CANONICAL_CODES = {
     "symmetric": _trical.CANONICAL_SYMMETRIC,
     "upper_triangular": _trical.CANONICAL_UPPER_TRIANGULAR,
-}
-
-_INITIAL_ESTIMATES = {
-    _trical.INIT_IDENTITY: "identity",
-    _trical.INIT_ELLIPSOID: "ellipsoid",
-    _trical.INIT_SPHERE: "sphere",
 }
 
 _OTHER_OUTPUT_UNIT = "output units"  # field != 1 and no output_unit given
@@ -306,99 +298,9 @@ def calibrate(
         # A setting of the wrong type or out of the int range: name it as the caller spelled it.
         raise type(e)(str(e).replace("setting 'lambda'", "setting 'lambda_'")) from None
 
-    cal = _result(r, sensor, canonical, field, input_unit, output_unit, capacity, elapsed, input_columns)
+    cal = Calibration.from_core(r, sensor, canonical, field, input_unit, output_unit, capacity, elapsed,
+                                input_columns)
     if cal.verdict == "refused" and not force:
         raise RefusedError("calibration refused: " + "; ".join(x.message for x in cal.reasons if x.refuses),
                            cal, cal.reasons)
     return cal
-
-
-def _result(r: Dict[str, Any], sensor: str, canonical: str, field: float, input_unit: str, output_unit: str,
-            capacity: int, elapsed: Optional[float], input_columns: Optional[Mapping[str, Any]]) -> "Calibration":
-    """The Calibration of the binding's result dict r."""
-    cost_trace = cost_other_trace = None
-    if capacity > 0:
-        cost_trace = read_only(np.frombuffer(r["trace_cost"], dtype=np.float64).copy())
-        other = np.frombuffer(r["trace_cost_other"], dtype=np.float64).copy()
-        # Solvers without a second cost (gn, ml) fill it with NaN: say so with None.
-        cost_other_trace = None if other.size and np.isnan(other).all() else read_only(other)
-    used = dict(r["settings"])
-    for name in ("sensor", "method", "canonical"):
-        del used[name]
-    used["model"] = MODELS[used["model"]]  # the model asked for ("auto"); the result's model is what it chose
-    # (10, 3), one copy: matrix, offset, center, uncertainty of matrix, of offset
-    rows = read_only(np.array(r["matrix"] + (r["offset"], r["center"]) + r["uncertainty_matrix"]
-                               + (r["uncertainty_offset"],), dtype=np.float64))
-    return Calibration._from_core({
-        "sensor": sensor,
-        "method": _trical.method_name(r["method"]),
-        "canonical": canonical,
-        "matrix": rows[:3],
-        "offset": rows[3],
-        "field": field,
-        "input_unit": input_unit,
-        "output_unit": output_unit,
-        "converged": bool(r["converged"]),
-        "iterations": int(r["iterations"]),
-        "stop_reason": _trical.stop_reason_name(r["stop_reason"]),
-        "final_cost": float(r["final_cost"]),
-        "initial_estimate": _INITIAL_ESTIMATES.get(r["initial_estimate"], "unknown"),
-        "metrics": types.MappingProxyType({k: r[k] for k in METRIC_KEYS}),
-        "scale": float(r["scale"]),
-        "center": rows[4],
-        "settings": types.MappingProxyType(used),
-        "cost_trace": cost_trace,
-        "cost_other_trace": cost_other_trace,
-        "elapsed_s": elapsed,
-        "trical_version": _trical.VERSION,
-        "model": _trical.model_name(r["model"]),
-        "verdict": VERDICTS[r["verdict"]],
-        "reasons": reasons_of(r, sensor, input_unit),
-        "field_magnitude": float(r["field_magnitude"]),
-        "uncertainty_matrix": rows[5:8],
-        "uncertainty_offset": rows[8],
-        "coverage": types.MappingProxyType({
-            "fraction": float(r["coverage_fraction"]),
-            "cells": int(_trical.COVERAGE_CELLS),
-            "cells_hit": int(r["coverage_cells_hit"]),
-            "gap_deg": float(r["coverage_gap_deg"]),
-            "gap_direction": tuple(float(x) for x in r["coverage_gap_direction"]),
-            "missing": _missing_words(r),
-        }),
-        "rejected": int(r["rejected"]),
-        "robust": bool(r["robust"]),
-        "consistency": _consistency(r),
-        "before_comparable": bool(r["before_comparable"]),
-        "robust_cut": float(r["robust_cut"]),
-        "rail_value": tuple(float(x) for x in r["rail_value"]),
-        "clipped": int(r["clipped"]),
-        "input_columns": input_columns,
-    })
-
-
-def _consistency(r: Mapping[str, Any]) -> Optional[Mapping[str, Any]]:
-    """What the time-consistency test found (C: consistency.c), or None when it did not run: the
-    parts compared, the one that disagrees most (0-based; its readings first_reading ..
-    last_reading, 0-based over the readings given), how much better it fits a calibration of its
-    own (disagreement, a fraction of the field; 0 when no part disagrees), and that calibration's
-    offset minus the whole log's (input units) and gains (per calibrated axis, minus 1)."""
-    parts = int(r["consistency_parts"])
-    if parts == 0:
-        return None
-    part, n = int(r["consistency_part"]), int(r["samples"])
-    return types.MappingProxyType({
-        "parts": parts,
-        "part": part,
-        "first_reading": part * n // parts,
-        "last_reading": (part + 1) * n // parts - 1,
-        "disagreement": float(r["consistency"]),
-        "offset": tuple(float(x) for x in r["consistency_offset"]),
-        "gain": tuple(float(x) for x in r["consistency_gain"]),
-    })
-
-
-def _missing_words(r: Mapping[str, Any]) -> Optional[str]:
-    """The largest empty region in words, or None when every cell holds a reading."""
-    if r["coverage_cells_hit"] >= _trical.COVERAGE_CELLS:
-        return None
-    return gap_words(r)

@@ -30,10 +30,10 @@ except ImportError:  # pragma: no cover (Windows)
 
 from . import _trical
 from .errors import CalibrationError, InputError
-from .result import Calibration
 from .live import LineReader
-from .table import MOTIONCAL_UNITS
+from .result import Calibration
 from .stream import StreamCalibrator
+from .table import MOTIONCAL_UNITS
 
 __all__ = ["Capture", "coverage_map", "open_source", "Disconnected", "EndOfInput", "HIDE_CURSOR", "SHOW_CURSOR"]
 

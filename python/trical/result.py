@@ -1,9 +1,12 @@
 """The result of a calibration, :class:`Calibration`: ``calibrated = field * matrix @ (raw - offset)``
-and how it was found; its constructor checks every field (one rule per field, :data:`_CHECKS`).
+and how it was found.
 
-Made by :func:`trical.calibrate` or read from a parameters file (:mod:`trical.persistence`,
-which checks the file's JSON types and hands the values to this constructor); written as a
-parameters file (:mod:`trical.persistence`) or a C header (:mod:`trical.export`).
+Its constructor checks every field (one check per field, ``_CHECKS``); :meth:`Calibration.from_core`
+makes one from the C core's result (the binding's dict) for :func:`trical.calibrate`. A parameters
+file is read by :mod:`trical.persistence`, which checks the file's JSON (types, shapes, counts,
+the verdict against its reasons, naming the keys) and hands the values to the constructor;
+a Calibration is written as a parameters file (:mod:`trical.persistence`) or a C header
+(:mod:`trical.export`).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from . import _trical, persistence
 from .checks import as_readings, check_choice, check_field, check_unit, read_only
 from .export import c_header
 from .units import DEFAULT_INPUT_UNIT, DEFAULT_OUTPUT_UNIT
-from .verdict import REASONS, VERDICTS, Reason
+from .verdict import REASONS, VERDICTS, Reason, gap_words, reasons_of
 
 __all__ = ["Calibration", "CANONICAL_FORMS", "COUNT_METRICS", "METRIC_KEYS", "MODELS", "SENSORS"]
 
@@ -234,6 +237,43 @@ _CHECKS: Dict[str, Callable[[Any, str], Any]] = {
 }
 
 
+# ------------------------------------------------------------- the C core's result
+
+_INITIAL_ESTIMATES = {
+    _trical.INIT_IDENTITY: "identity",
+    _trical.INIT_ELLIPSOID: "ellipsoid",
+    _trical.INIT_SPHERE: "sphere",
+}
+
+
+def _consistency(r: Mapping[str, Any]) -> Optional[Mapping[str, Any]]:
+    """What the time-consistency test found (C: consistency.c), or None when it did not run: the
+    parts compared, the one that disagrees most (0-based; its readings first_reading ..
+    last_reading, 0-based over the readings given), how much better it fits a calibration of its
+    own (disagreement, a fraction of the field; 0 when no part disagrees), and that calibration's
+    offset minus the whole log's (input units) and gains (per calibrated axis, minus 1)."""
+    parts = int(r["consistency_parts"])
+    if parts == 0:
+        return None
+    part, n = int(r["consistency_part"]), int(r["samples"])
+    return types.MappingProxyType({
+        "parts": parts,
+        "part": part,
+        "first_reading": part * n // parts,
+        "last_reading": (part + 1) * n // parts - 1,
+        "disagreement": float(r["consistency"]),
+        "offset": tuple(float(x) for x in r["consistency_offset"]),
+        "gain": tuple(float(x) for x in r["consistency_gain"]),
+    })
+
+
+def _missing_words(r: Mapping[str, Any]) -> Optional[str]:
+    """The largest empty region in words, or None when every cell holds a reading."""
+    if r["coverage_cells_hit"] >= _trical.COVERAGE_CELLS:
+        return None
+    return gap_words(r)
+
+
 # ---------------------------------------------------------------------- the result
 
 
@@ -348,10 +388,9 @@ class Calibration:
             object.__setattr__(self, name, check(getattr(self, name), name))
 
     @classmethod
-    def _from_core(cls, values: Dict[str, Any]) -> "Calibration":
-        """calibrate()'s result, from values already in the form __post_init__ gives them
-        (read-only float64 arrays, mapping proxies, plain numbers): its checks cost more than
-        the C call on a few hundred readings. test_api checks that both ways agree."""
+    def _unchecked(cls, values: Dict[str, Any]) -> "Calibration":
+        """A Calibration of values already in the form the checks give them (read-only float64
+        arrays, mapping proxies, plain numbers), made without them (:meth:`from_core`)."""
         unknown = values.keys() - _CALIBRATION_DEFAULTS.keys()
         if unknown:
             raise TypeError(f"unknown Calibration fields: {', '.join(sorted(unknown))}")
@@ -360,6 +399,73 @@ class Calibration:
         fields.update(_CALIBRATION_DEFAULTS)
         fields.update(values)
         return self
+
+    @classmethod
+    def from_core(cls, r: Dict[str, Any], sensor: str, canonical: str, field: float, input_unit: str, output_unit: str,
+                  capacity: int, elapsed: Optional[float], input_columns: Optional[Mapping[str, Any]]) -> "Calibration":
+        """The Calibration of the binding's result dict r (``_trical.calibrate``), with what
+        :func:`trical.calibrate` checked (sensor, canonical, field, units, input_columns), the trace
+        capacity and the wall time. Its values are made in the form the constructor's checks give
+        them, so it skips those checks: they would add about 40 % to calibrate() on a few hundred
+        readings (test_api checks that both ways agree)."""
+        cost_trace = cost_other_trace = None
+        if capacity > 0:
+            cost_trace = read_only(np.frombuffer(r["trace_cost"], dtype=np.float64).copy())
+            other = np.frombuffer(r["trace_cost_other"], dtype=np.float64).copy()
+            # Solvers without a second cost (gn, ml) fill it with NaN: say so with None.
+            cost_other_trace = None if other.size and np.isnan(other).all() else read_only(other)
+        used = dict(r["settings"])
+        for name in ("sensor", "method", "canonical"):
+            del used[name]
+        used["model"] = MODELS[used["model"]]  # the model asked for ("auto"); the result's model is what it chose
+        # (10, 3), one copy: matrix, offset, center, uncertainty of matrix, of offset
+        rows = read_only(np.array(r["matrix"] + (r["offset"], r["center"]) + r["uncertainty_matrix"]
+                                   + (r["uncertainty_offset"],), dtype=np.float64))
+        return cls._unchecked({
+            "sensor": sensor,
+            "method": _trical.method_name(r["method"]),
+            "canonical": canonical,
+            "matrix": rows[:3],
+            "offset": rows[3],
+            "field": field,
+            "input_unit": input_unit,
+            "output_unit": output_unit,
+            "converged": bool(r["converged"]),
+            "iterations": int(r["iterations"]),
+            "stop_reason": _trical.stop_reason_name(r["stop_reason"]),
+            "final_cost": float(r["final_cost"]),
+            "initial_estimate": _INITIAL_ESTIMATES.get(r["initial_estimate"], "unknown"),
+            "metrics": types.MappingProxyType({k: r[k] for k in METRIC_KEYS}),
+            "scale": float(r["scale"]),
+            "center": rows[4],
+            "settings": types.MappingProxyType(used),
+            "cost_trace": cost_trace,
+            "cost_other_trace": cost_other_trace,
+            "elapsed_s": elapsed,
+            "trical_version": _trical.VERSION,
+            "model": _trical.model_name(r["model"]),
+            "verdict": VERDICTS[r["verdict"]],
+            "reasons": reasons_of(r, sensor, input_unit),
+            "field_magnitude": float(r["field_magnitude"]),
+            "uncertainty_matrix": rows[5:8],
+            "uncertainty_offset": rows[8],
+            "coverage": types.MappingProxyType({
+                "fraction": float(r["coverage_fraction"]),
+                "cells": int(_trical.COVERAGE_CELLS),
+                "cells_hit": int(r["coverage_cells_hit"]),
+                "gap_deg": float(r["coverage_gap_deg"]),
+                "gap_direction": tuple(float(x) for x in r["coverage_gap_direction"]),
+                "missing": _missing_words(r),
+            }),
+            "rejected": int(r["rejected"]),
+            "robust": bool(r["robust"]),
+            "consistency": _consistency(r),
+            "before_comparable": bool(r["before_comparable"]),
+            "robust_cut": float(r["robust_cut"]),
+            "rail_value": tuple(float(x) for x in r["rail_value"]),
+            "clipped": int(r["clipped"]),
+            "input_columns": input_columns,
+        })
 
     def __repr__(self) -> str:
         m = self.metrics

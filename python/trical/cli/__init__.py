@@ -45,10 +45,13 @@ def cli():
     """
 
 
-
-for _command in (calibrate.calibrate, apply.apply, report.report, poses.poses, capture.capture, export.export,
-                 send.send):
-    cli.add_command(_command)
+cli.add_command(calibrate.calibrate)
+cli.add_command(apply.apply)
+cli.add_command(report.report)
+cli.add_command(poses.poses)
+cli.add_command(capture.capture)
+cli.add_command(export.export)
+cli.add_command(send.send)
 
 
 def _usage_message(exc: click.exceptions.UsageError) -> str:

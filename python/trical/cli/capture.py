@@ -14,8 +14,8 @@ import click
 
 from .. import _trical
 from .. import capture as capture_mod
-from ..errors import CalibrationError, InputError, RefusedError
 from ..columns import ColumnQuestion
+from ..errors import CalibrationError, InputError, RefusedError
 from ..table import InputFileError
 from .common import (EXIT_CALIBRATION, EXIT_INPUT, CLIError, c_header_text, check_units, header_prefix, one_line,
                      warn_reasons)

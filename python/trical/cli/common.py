@@ -15,8 +15,8 @@ import click
 from .. import _trical
 from ..calibration import calibrate
 from ..errors import CalibrationError, InputError, RefusedError
-from ..result import Calibration
 from ..io import Readings, read_readings
+from ..result import Calibration
 from ..table import InputFileError
 from ..timebase import stated_rate
 from ..units import input_unit_of
@@ -26,6 +26,7 @@ EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_INPUT = 2
 EXIT_CALIBRATION = 3
+
 
 class CLIError(Exception):
     """An error with its exit status and a one-line message."""
@@ -37,6 +38,7 @@ class CLIError(Exception):
 
 
 def one_line(text: object) -> str:
+    """text on one line (its runs of white space, newlines too, as one space)."""
     return " ".join(str(text).split())
 
 

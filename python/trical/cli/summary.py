@@ -7,8 +7,8 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from ..result import Calibration
 from ..io import Readings
+from ..result import Calibration
 
 SENSOR_NAMES = {"accel": "accelerometer", "mag": "magnetometer"}
 
