@@ -29,10 +29,11 @@ except ImportError:  # pragma: no cover (Windows)
     termios = None
 
 from . import _trical
-from .calibration import Calibration, CalibrationError, InputError
+from .errors import CalibrationError, InputError
 from .live import LineReader
-from .table import MOTIONCAL_UNITS
+from .result import Calibration
 from .stream import StreamCalibrator
+from .table import MOTIONCAL_UNITS
 
 __all__ = ["Capture", "coverage_map", "open_source", "Disconnected", "EndOfInput", "HIDE_CURSOR", "SHOW_CURSOR"]
 
