@@ -159,6 +159,43 @@ typedef enum {
 /** Number of reasons (bits 0 .. TRICAL_REASON_COUNT - 1). */
 #define TRICAL_REASON_COUNT 12
 
+/**
+ * Which test of a reason fired (trical_result.cause[k] for reason bit k; trical_cause_name() gives
+ * the stable code). cause_value[k] is the number the test compared, cause_limit[k] what it was
+ * compared with (units in each line).
+ */
+typedef enum {
+    TRICAL_CAUSE_NONE = 0,            /**< the reason does not apply */
+    TRICAL_CAUSE_SPREAD,              /**< coverage: direction_spread below min_spread (refuses) */
+    TRICAL_CAUSE_GAP_REFUSE,          /**< coverage: coverage_gap_deg above coverage_refuse_deg, degrees (refuses) */
+    TRICAL_CAUSE_GAP,                 /**< coverage: coverage_gap_deg above coverage_gap_deg, degrees */
+    TRICAL_CAUSE_RING,                /**< planar: planar_ratio below the setting planar_ratio, the directions a ring */
+    TRICAL_CAUSE_SHRANK,              /**< collapsed: singular_ratio below collapse_ratio */
+    TRICAL_CAUSE_GREW,                /**< collapsed: growth_ratio above 1 / collapse_ratio */
+    TRICAL_CAUSE_EXACT,               /**< unchecked: readings (unique) at most the model's parameters */
+    TRICAL_CAUSE_RELATIVE_SE,         /**< undetermined: relative_se above max_relative_se (infinite: singular) */
+    TRICAL_CAUSE_READING_SE,          /**< undetermined: reading_se above its limit (max_reading_se where the
+                                           directions are clustered, 1 otherwise) */
+    TRICAL_CAUSE_POSES,               /**< undetermined: fewer static poses (coverage_poses) than parameters */
+    TRICAL_CAUSE_MISFIT,              /**< undetermined: misfit_ratio above max_misfit_ratio (refuses under AUTO:
+                                           the full model was undetermined) */
+    TRICAL_CAUSE_FEW_READINGS,        /**< undetermined: fewer than 2 readings (unique) a parameter */
+    TRICAL_CAUSE_WORSE_THAN_BEFORE,   /**< worse_than_raw: magnitude_rms_after above magnitude_rms_before */
+    TRICAL_CAUSE_RESIDUAL_LIMIT,      /**< worse_than_raw: magnitude_rms_after above max_residual (or 3 quantisation
+                                           steps, the larger) */
+    TRICAL_CAUSE_STOPPED,             /**< not_converged: iterations taken, against max_iterations */
+    TRICAL_CAUSE_FIELD_LOW,           /**< field_implausible: field_magnitude below field_min, input units */
+    TRICAL_CAUSE_FIELD_HIGH,          /**< field_implausible: field_magnitude above field_max, input units */
+    TRICAL_CAUSE_KURTOSIS,            /**< outliers: residual_kurtosis above outlier_kurtosis */
+    TRICAL_CAUSE_REJECTED,            /**< outliers: readings the robust fit gave weight 0, against none */
+    TRICAL_CAUSE_PILE,                /**< clipping: readings at a rail (clipped), against none */
+    TRICAL_CAUSE_INWARD,              /**< clipping: clipping_bias above the setting clipping_bias, fraction of the field */
+    TRICAL_CAUSE_MOTION,              /**< motion: motion above motion_threshold (and motion_rms above motion_min) */
+    TRICAL_CAUSE_PARTS,               /**< inconsistent: consistency above consistency_flag (refuses above
+                                           consistency_refuse, then the limit), fraction of the field */
+    TRICAL_CAUSE_COUNT
+} trical_cause;
+
 /** settings.robust: the robust fit never (0), always (1), or when the evidence asks for it (the default). */
 #define TRICAL_ROBUST_OFF 0
 #define TRICAL_ROBUST_ON 1
@@ -322,6 +359,9 @@ typedef struct {
     trical_verdict verdict;
     unsigned reasons;                 /**< trical_reason bits that apply */
     unsigned refusing;                /**< the subset of reasons that refuse (verdict REFUSED when not 0) */
+    trical_cause cause[TRICAL_REASON_COUNT]; /**< for reason bit k, the test that fired (NONE where it does not apply) */
+    trical_real cause_value[TRICAL_REASON_COUNT]; /**< the number that test compared (its unit: trical_cause) */
+    trical_real cause_limit[TRICAL_REASON_COUNT]; /**< the limit it was compared with */
     trical_real field_magnitude;      /**< the fitted field: mean semi-axis of the ellipsoid M^-1 (input units) */
     trical_real uncertainty_matrix[3][3]; /**< one standard error of each entry of matrix (its units) */
     trical_real uncertainty_offset[3];    /**< one standard error of each entry of offset (input units) */
@@ -442,6 +482,9 @@ int trical_model_parameters(trical_model model);
 
 /** The contract code of one reason bit ("coverage", ...), or NULL when not exactly one known bit. */
 const char *trical_reason_name(trical_reason reason);
+
+/** The stable code of a cause ("gap", "poses", ...), or NULL when out of range. */
+const char *trical_cause_name(trical_cause cause);
 
 /** The name of a verdict ("good", "usable", "refused"), or NULL when out of range. */
 const char *trical_verdict_name(trical_verdict verdict);

@@ -347,6 +347,9 @@ static trical_status finished(trical_status st, trical_result *r) {
     if (st != TRICAL_OK && st != TRICAL_ERROR_REFUSED) {
         r->verdict = TRICAL_VERDICT_REFUSED;
         r->reasons = r->refusing = 0;
+        memset(r->cause, 0, sizeof r->cause);
+        memset(r->cause_value, 0, sizeof r->cause_value);
+        memset(r->cause_limit, 0, sizeof r->cause_limit);
     }
     return st;
 }
@@ -410,7 +413,8 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
      * asked for is judged the same way: the full model is fitted first, for its residual only. */
     const unsigned undetermined = TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED | TRICAL_REASON_PLANAR;
     trical_real full_rms = 0;
-    unsigned refused_before = 0;
+    int refused_before = 0; /* a larger model was refused as planar: its advice (tilt) is the useful one */
+    trical_real planar_before = 0;
     if (!automatic && p.unique < (size_t)trical_model_parameters(TRICAL_MODEL_FULL))
         first = s->model; /* too few readings for the full model's reference */
     for (p.model = first;; p.model = (trical_model)(automatic ? p.model + 1 : s->model)) {
@@ -425,12 +429,13 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
         const int failed = st == TRICAL_ERROR_SINGULAR || st == TRICAL_ERROR_NUMERICAL ||
                            st == TRICAL_ERROR_NOT_ELLIPSOID ||
                            (st == TRICAL_ERROR_REFUSED && (result->refusing & undetermined));
-        if (st == TRICAL_ERROR_REFUSED && refused_before) {
-            result->reasons |= refused_before;
-            result->refusing |= refused_before;
-        }
+        if (st == TRICAL_ERROR_REFUSED && refused_before && !(result->reasons & TRICAL_REASON_PLANAR))
+            trical_verdict_add(result, TRICAL_REASON_PLANAR, 1, TRICAL_CAUSE_RING, planar_before, s->planar_ratio);
         if (!automatic || p.model == TRICAL_MODEL_OFFSET || !failed) return finished(st, result);
-        if (st == TRICAL_ERROR_REFUSED) refused_before |= result->refusing & TRICAL_REASON_PLANAR;
+        if (st == TRICAL_ERROR_REFUSED && (result->refusing & TRICAL_REASON_PLANAR)) {
+            refused_before = 1;
+            planar_before = result->planar_ratio;
+        }
     }
 }
 

@@ -87,6 +87,16 @@ static const char *const reason_names[TRICAL_REASON_COUNT] = {
     "coverage", "planar", "undetermined", "worse_than_raw", "not_converged",
     "collapsed", "field_implausible", "outliers", "clipping", "motion", "inconsistent", "unchecked"};
 
+static const char *const cause_names[TRICAL_CAUSE_COUNT] = {
+    "none", "spread", "gap_refuse", "gap", "ring", "shrank", "grew", "exact", "relative_se", "reading_se",
+    "poses", "misfit", "few_readings", "worse_than_before", "residual_limit", "stopped", "field_low",
+    "field_high", "kurtosis", "rejected", "pile", "inward", "motion", "parts"};
+
+const char *trical_cause_name(trical_cause cause) {
+    if ((unsigned)cause >= (unsigned)TRICAL_CAUSE_COUNT) return NULL;
+    return cause_names[cause];
+}
+
 const char *trical_reason_name(trical_reason reason) {
     for (int i = 0; i < TRICAL_REASON_COUNT; i++)
         if ((unsigned)reason == 1u << i) return reason_names[i];

@@ -453,6 +453,10 @@ void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, c
 /** 1 when r's singular values moved from their start beyond s's collapse_ratio (the degenerate minimum). */
 int trical_collapsed(const trical_settings *s, const trical_result *r);
 
+/* Reason `reason` applies (refusing when refuses) because test `cause` compared value with limit. */
+void trical_verdict_add(trical_result *r, trical_reason reason, int refuses, trical_cause cause, trical_real value,
+                        trical_real limit);
+
 /** Sets r->reasons, r->refusing and r->verdict from r's measurements and s's thresholds (verdict.c);
  *  (M, b) the calibration r's directions were measured with (the start's, for a collapsed fit). */
 void trical_verdict_judge(const trical_settings *s, const trical_problem *p, const trical_real M[3][3],

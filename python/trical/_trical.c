@@ -314,6 +314,22 @@ static PyObject *tuple_of_reals(const trical_real *x, Py_ssize_t n) {
 }
 
 
+/* Each reason bit's cause as its stable code (trical_cause_name), a tuple of TRICAL_REASON_COUNT. */
+static PyObject *cause_names(const trical_cause *cause) {
+    PyObject *t = PyTuple_New(TRICAL_REASON_COUNT);
+    if (!t) return NULL;
+    for (Py_ssize_t i = 0; i < TRICAL_REASON_COUNT; i++) {
+        const char *name = trical_cause_name(cause[i]);
+        PyObject *u = PyUnicode_FromString(name ? name : "none");
+        if (!u) {
+            Py_DECREF(t);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(t, i, u);
+    }
+    return t;
+}
+
 /* A 3x3 matrix as a tuple of three row tuples (NULL with an exception on failure). */
 static PyObject *matrix_tuple(const trical_real m[3][3]) {
     PyObject *rows = PyTuple_New(3);
@@ -355,6 +371,9 @@ static PyObject *result_to_dict(const trical_result *r, trical_status status, co
         put(d, "verdict", PyLong_FromLong((long)r->verdict)) < 0 ||
         put(d, "reasons", PyLong_FromUnsignedLong(r->reasons)) < 0 ||
         put(d, "refusing", PyLong_FromUnsignedLong(r->refusing)) < 0 ||
+        put(d, "cause", cause_names(r->cause)) < 0 ||
+        put(d, "cause_value", tuple_of_reals(r->cause_value, TRICAL_REASON_COUNT)) < 0 ||
+        put(d, "cause_limit", tuple_of_reals(r->cause_limit, TRICAL_REASON_COUNT)) < 0 ||
         put(d, "field_magnitude", PyFloat_FromDouble((double)r->field_magnitude)) < 0 ||
         put(d, "uncertainty_matrix", matrix_tuple(r->uncertainty_matrix)) < 0 ||
         put(d, "uncertainty_offset", tuple_of_reals(r->uncertainty_offset, 3)) < 0 ||

@@ -67,12 +67,18 @@ def _robust_hint(r: Mapping[str, Any], what: str) -> str:
     return f", or calibrate with robust estimation (--robust; robust=True in Python), which gives {what} weight 0"
 
 
-def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: str) -> str:
+def _message(code: str, cause: str, value: float, limit: float, refuses: bool, r: Mapping[str, Any], sensor: str,
+             unit: str) -> str:
+    """The words for reason ``code``, which test ``cause`` fired by comparing ``value`` with ``limit``
+    (the C core's record: trical_result.cause, cause_value, cause_limit)."""
+    model = _trical.model_name(r["model"])
     if code == "coverage":
-        if refuses:
-            return (f"the calibrated directions point (nearly) one way (no readings within {r['coverage_gap_deg']:.0f} "
-                    "degrees of the opposite side): rotate the device through as many different orientations as "
-                    "you can (ideally the whole sphere) and record again")
+        if cause in ("spread", "gap_refuse"):
+            why = (f"their spread is {value:.2g}, below {limit:.2g}: 0 is one direction, 1 a balanced sphere"
+                   if cause == "spread" else
+                   f"no readings within {value:.0f} degrees of the opposite side; beyond {limit:.0f} degrees is refused")
+            return (f"the calibrated directions point (nearly) one way ({why}): rotate the device through as many "
+                    "different orientations as you can (ideally the whole sphere) and record again")
         ml = ("; for a continuous log, --method ml (method='ml') is the one to trust on part of the sphere: "
               "gn's fit drifts there (README, \"Methods\")"
               if sensor == "accel" and _trical.method_name(r["method"]) == "gn" else "")
@@ -83,53 +89,64 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
         about = f"its {axis} axis" if not axis.startswith("between") else f"an axis {axis}"
         return (f"the directions lie near one plane: the device was turned only about {about}; "
                 "also tilt it (nose up and down, roll it on its side) and record again")
-    if code == "undetermined" and not refuses and r["misfit_ratio"] > r["settings"]["max_misfit_ratio"]:
-        return (f"the {_trical.model_name(r['model'])} model leaves {r['misfit_ratio']:.3g}x the full model's "
-                "magnitude error: the sensor has errors this model lacks (cross-coupling, or a scale per axis), "
-                "and they stay in the output; --model full (model='full') corrects them")
-    if code == "undetermined" and not refuses:
-        return (f"only {r['unique_samples']} readings for the {_trical.model_name(r['model'])} model's parameters: too "
-                "few to check the fit against the noise (its standard errors rest on few residuals); record more readings")
     if code == "unchecked":
-        return (f"{r['unique_samples']} readings for the {_trical.model_name(r['model'])} model's "
-                f"{r['unique_samples']} parameters: the fit is exact, and nothing redundant checks it (its standard "
-                "errors rest on no residual); record more readings or poses to have it checked")
-    if code == "undetermined" and r["misfit_ratio"] > r["settings"]["max_misfit_ratio"]:
-        return (f"the readings do not determine the full model, and the {_trical.model_name(r['model'])} model "
-                f"leaves {r['misfit_ratio']:.3g}x its magnitude error (the data need the parameters it lacks): "
-                "record more orientations")
+        return (f"{value:.0f} readings for the {model} model's {limit:.0f} parameters: the fit is exact, and nothing "
+                "redundant checks it (its standard errors rest on no residual); record more readings or poses to "
+                "have it checked")
     if code == "undetermined":
-        model = _trical.model_name(r["model"])
         smaller = {"full": " or choose a smaller model (--model diagonal or offset)",
                    "diagonal": " or choose the offset model (--model offset)"}.get(model, "")
-        if not np.isfinite(r["relative_se"]):
-            return f"the readings do not determine the {model} model (its normal equations are singular): record more orientations{smaller}"
-        return (f"the readings do not determine the {model} model: its largest standard error is "
-                f"{100 * r['relative_se']:.2g} % (of |M| for the matrix, of the field for the offset; "
-                f"{r['reading_se']:.2g} per reading, where pure noise gives about 1): record more orientations{smaller}")
-    if code == "worse_than_raw" and r["magnitude_rms_after"] > r["settings"]["max_residual"]:
-        return (f"the magnitude error after calibration is {100 * r['magnitude_rms_after']:.3g} % of the field, "
-                f"above {100 * r['settings']['max_residual']:.3g} %: the readings do not lie on an ellipsoid (a sensor "
-                "that did not turn, the wrong columns, motion, or several sensors mixed); check the input and record again")
+        if cause == "misfit" and not refuses:
+            return (f"the {model} model leaves {value:.3g}x the full model's magnitude error (more than "
+                    f"{limit:.3g}x): the sensor has errors this model lacks (cross-coupling, or a scale per axis), "
+                    "and they stay in the output; --model full (model='full') corrects them")
+        if cause == "misfit":
+            return (f"the readings do not determine the full model, and the {model} model leaves {value:.3g}x its "
+                    f"magnitude error (more than {limit:.3g}x: the data need the parameters it lacks): record more "
+                    "orientations")
+        if cause == "few_readings":
+            return (f"only {value:.0f} readings for the {model} model's parameters (fewer than {limit:.0f}, two a "
+                    "parameter): too few to check the fit against the noise (its standard errors rest on few "
+                    "residuals); record more readings")
+        if cause == "poses":
+            return (f"{value:.0f} static poses for the {model} model's {limit:.0f} parameters: each pose fixes one "
+                    f"constraint, so they cannot determine it whatever their noise; hold at least {limit:.0f} "
+                    f"different poses (twice as many checks them){smaller}")
+        if cause == "relative_se" and not np.isfinite(value):
+            return (f"the readings do not determine the {model} model (its normal equations are singular): record "
+                    f"more orientations{smaller}")
+        if cause == "relative_se":
+            return (f"the readings do not determine the {model} model: its largest standard error is "
+                    f"{100 * value:.2g} % (of |M| for the matrix, of the field for the offset; above {100 * limit:.2g} %): "
+                    f"record more orientations{smaller}")
+        return (f"the readings do not determine the {model} model: its largest standard error is {value:.2g} per "
+                f"reading (above {limit:.2g}; pure noise gives about 1, the directions say too little): record more "
+                f"orientations{smaller}")
+    if code == "worse_than_raw" and cause == "residual_limit":
+        return (f"the magnitude error after calibration is {100 * value:.3g} % of the field, above {100 * limit:.3g} %: "
+                "the readings do not lie on an ellipsoid (a sensor that did not turn, the wrong columns, motion, or "
+                "several sensors mixed); check the input and record again")
     if code == "worse_than_raw":
-        return (f"the magnitude error after calibration ({100 * r['magnitude_rms_after']:.3g} %) is larger than "
-                f"before ({100 * r['magnitude_rms_before']:.3g} %): this calibration makes the readings worse; "
-                "record again through many more orientations")
+        return (f"the magnitude error after calibration ({100 * value:.3g} %) is larger than before "
+                f"({100 * limit:.3g} %): this calibration makes the readings worse; record again through many more "
+                "orientations")
     if code == "not_converged":
-        return (f"the solver stopped ({_trical.stop_reason_name(r['stop_reason'])}) after {r['iterations']} "
-                "iterations without converging: the result may be poor; try --method gn or ml, or record more orientations")
+        return (f"the solver stopped ({_trical.stop_reason_name(r['stop_reason'])}) after {value:.0f} iterations "
+                f"(of at most {limit:.0f}) without converging: the result may be poor; try --method gn or ml, or "
+                "record more orientations")
     if code == "collapsed":
-        return (f"the solution collapsed toward a degenerate minimum (the matrix's singular values moved by "
-                f"{r['singular_ratio']:.2g}x and {r['growth_ratio']:.2g}x from the start): the readings cover "
-                "too few orientations, or gross outliers (zero rows, overflow values) pull the fit; record again "
-                "through many more" + _robust_hint(r, "outliers"))
+        moved = (f"smallest singular value shrank to {value:.2g}x its start, below {limit:.2g}x" if cause == "shrank"
+                 else f"largest singular value grew to {value:.2g}x its start, above {limit:.2g}x")
+        return (f"the solution collapsed toward a degenerate minimum (the matrix's {moved}): "
+                "the readings cover too few orientations, or gross outliers (zero rows, overflow values) pull the fit; "
+                "record again through many more" + _robust_hint(r, "outliers"))
     if code == "field_implausible":
         lo, hi = r["settings"]["field_min"], r["settings"]["field_max"]
-        return (f"the fitted field is {r['field_magnitude']:.4g} {unit}, outside the {lo:g}-{hi:g} {unit} plausible "
-                f"in {unit}: check --units (are the readings in another unit?)")
+        return (f"the fitted field is {value:.4g} {unit}, {'below' if cause == 'field_low' else 'above'} the "
+                f"{lo:g}-{hi:g} {unit} plausible in {unit}: check --units (are the readings in another unit?)")
     if code == "outliers":
-        tails = (f"the residuals are heavy-tailed (kurtosis {r['residual_kurtosis']:.3g}; normal noise gives 3)"
-                 if r["residual_kurtosis"] > r["settings"]["outlier_kurtosis"] else "")
+        tails = (f"the residuals are heavy-tailed (kurtosis {value:.3g}, above {limit:.3g}; normal noise gives 3)"
+                 if cause == "kurtosis" else "")
         if r["rejected"] > 0:
             share = 100 * r["rejected"] / max(r["samples"], 1)
             what = (f"the robust fit gave {r['rejected']} readings ({share:.2g} %) weight 0 and calibrated from the "
@@ -143,22 +160,19 @@ def _message(code: str, refuses: bool, r: Mapping[str, Any], sensor: str, unit: 
                     "left out")
         return (f"{tails}: some readings are disturbed (iron or a magnet nearby, a bump during a pose); remove them "
                 "or record again" + _robust_hint(r, "them"))
+    if code == "clipping" and cause == "pile":
+        return (f"{value:.0f} readings sit at an axis' extreme value (the ADC's rails or an overflow marker): use a "
+                "larger measuring range, or remove those readings" + _robust_hint(r, "them"))
     if code == "clipping":
-        piles = (f"{r['clipped']} readings sit at an axis' extreme value (the ADC's rails or an overflow marker)"
-                 if r["clipped"] > 0 else "")
-        inward = ""
-        if r["clipping_bias"] > r["settings"]["clipping_bias"]:
-            axis = ("+x", "-x", "+y", "-y", "+z", "-z")[r["clipping_axis"]]
-            inward = (f"the readings near {axis} stop short of the fitted ellipsoid by {100 * r['clipping_bias']:.2g} % "
-                      "of the field on average (an axis at its analog rail, or a compressing amplifier)")
-        what = "; ".join(x for x in (piles, inward) if x)
-        return f"{what}: use a larger measuring range, or remove those readings" + (
-            _robust_hint(r, "them") if piles else "")
+        axis = ("+x", "-x", "+y", "-y", "+z", "-z")[r["clipping_axis"]]
+        return (f"the readings near {axis} stop short of the fitted ellipsoid by {100 * value:.2g} % of the field on "
+                f"average (above {100 * limit:.2g} %: an axis at its analog rail, or a compressing amplifier): use a "
+                "larger measuring range, or remove those readings")
     if code == "motion":
         return (f"the accelerometer moved while recording: among readings of the same direction its calibrated "
                 f"magnitude varies by {100 * r['motion_rms']:.2g} % of the field beyond its noise "
-                f"({r['motion']:.3g}x the {100 * r['noise']:.2g} % of its quietest block; limits "
-                f"{r['settings']['motion_threshold']:g}x and {100 * r['settings']['motion_min']:g} %), and readings "
+                f"({value:.3g}x the {100 * r['noise']:.2g} % of its quietest block; limits "
+                f"{limit:g}x and {100 * r['settings']['motion_min']:g} %), and readings "
                 "taken in motion hold the motion's acceleration as well as gravity: calibrate from the still "
                 "intervals with --static ('trical poses' lists them), or trical.detect_static()")
     if code == "inconsistent":
@@ -190,5 +204,6 @@ def reasons_of(r: Mapping[str, Any], sensor: str, unit: str) -> Tuple[Reason, ..
     for i, code in enumerate(REASONS):
         if r["reasons"] >> i & 1:
             refuses = bool(r["refusing"] >> i & 1)
-            out.append(Reason(code, _message(code, refuses, r, sensor, unit), refuses))
+            message = _message(code, r["cause"][i], r["cause_value"][i], r["cause_limit"][i], refuses, r, sensor, unit)
+            out.append(Reason(code, message, refuses))
     return tuple(out)

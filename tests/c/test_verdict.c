@@ -64,7 +64,23 @@ static trical_status judge(const char *what, const trical_real *data, size_t n, 
                                : res->reasons ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD);
     TK_CHECK_INT(s == TRICAL_ERROR_REFUSED, res->verdict == TRICAL_VERDICT_REFUSED);
     TK_CHECK(res->model != TRICAL_MODEL_AUTO);
+    /* Every reason that applies names the test that fired; none other names one. */
+    for (int k = 0; k < TRICAL_REASON_COUNT; k++)
+        TK_CHECK_MSG((res->cause[k] != TRICAL_CAUSE_NONE) == ((res->reasons >> k & 1u) != 0), "%s: reason %s, cause %s",
+                     what, trical_reason_name((trical_reason)(1u << k)), trical_cause_name(res->cause[k]));
     return s;
+}
+
+/* The cause, value and limit the core recorded for one reason. */
+static void check_cause(const trical_result *res, trical_reason reason, trical_cause cause, trical_real value,
+                        trical_real limit) {
+    int k = 0;
+    while ((1u << k) != (unsigned)reason) k++;
+    TK_CHECK_MSG(res->cause[k] == cause, "reason %s: cause %s, expected %s", trical_reason_name(reason),
+                 trical_cause_name(res->cause[k]), trical_cause_name(cause));
+    TK_CHECK_MSG(res->cause_value[k] == value && res->cause_limit[k] == limit, "reason %s: %g against %g, expected %g against %g",
+                 trical_reason_name(reason), (double)res->cause_value[k], (double)res->cause_limit[k], (double)value,
+                 (double)limit);
 }
 
 /* n readings units (T (n_k + sigma g) + h) with n_k uniform on the cap of half-angle deg about axis. */
@@ -182,6 +198,7 @@ static void test_planar(void) {
         TK_CHECK_STATUS(judge("mag, yaw, equator, 3-degree wobble", y, 800, &st, &res), TRICAL_ERROR_REFUSED);
         TK_CHECK(res.refusing & TRICAL_REASON_PLANAR);
         TK_CHECK_LE(res.planar_ratio, st.planar_ratio);
+        check_cause(&res, TRICAL_REASON_PLANAR, TRICAL_CAUSE_RING, res.planar_ratio, st.planar_ratio);
         yaw_readings(0, &r, &s, 45, 0.005, 800, y);
         judge("mag, yaw, equator, 45-degree wobble", y, 800, &st, &res);
         TK_CHECK_MSG(!(res.reasons & TRICAL_REASON_PLANAR), "45-degree wobble called planar (ratio %.3g)",
@@ -231,6 +248,7 @@ static void test_six_poses(void) {
         st.model = TRICAL_MODEL_FULL;
         TK_CHECK_STATUS(judge("accel, six poses, model full", y, n, &st, &res), TRICAL_ERROR_REFUSED);
         TK_CHECK(res.refusing & TRICAL_REASON_UNDETERMINED);
+        check_cause(&res, TRICAL_REASON_UNDETERMINED, TRICAL_CAUSE_POSES, 6, 9); /* one constraint a pose */
         st.model = TRICAL_MODEL_AUTO;
         TK_CHECK_STATUS(judge("accel, six poses, model auto", y, n, &st, &res), TRICAL_OK);
         TK_CHECK_INT(res.model, TRICAL_MODEL_DIAGONAL);

@@ -80,6 +80,9 @@ static void check_result(trical_status st, const trical_result *r, const trical_
     } else {
         REQUIRE(r->verdict == TRICAL_VERDICT_REFUSED && r->reasons == 0 && r->refusing == 0);
     }
+    for (int k = 0; k < TRICAL_REASON_COUNT; k++) /* a reason names its test; no other does */
+        REQUIRE((r->cause[k] != TRICAL_CAUSE_NONE) == ((r->reasons >> k & 1u) != 0) &&
+                (unsigned)r->cause[k] < (unsigned)TRICAL_CAUSE_COUNT);
     if (st == TRICAL_ERROR_INVALID_SETTINGS) return;
     REQUIRE(r->samples == n);
     REQUIRE(r->clipped <= n && r->rejected <= n && r->unique_samples <= n);

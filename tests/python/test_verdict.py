@@ -196,6 +196,9 @@ def test_six_poses_auto_takes_diagonal_and_full_is_undetermined():
         trical.calibrate(y, sensor="accel", model="full")
     assert "undetermined" in {r.code for r in e.value.reasons if r.refuses}
     assert e.value.calibration.metrics["reading_se"] > 0.7
+    # The core's record says which test fired (one constraint a pose), and the message quotes it.
+    message = next(r.message for r in e.value.reasons if r.code == "undetermined")
+    assert message.startswith("6 static poses for the full model's 9 parameters"), message
     cal = trical.calibrate(y, sensor="accel")
     assert cal.model == "diagonal" and cal.verdict == "good", cal.reasons
     # 1200 readings at 0.3 % noise: se of a scale ~ 0.003 / sqrt(200): 5 se = 1e-3
