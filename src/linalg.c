@@ -8,6 +8,51 @@
 
 #include <string.h>
 
+#if defined(TRICAL_USE_FLOAT) && TRICAL_SOFT_SQRT
+/* sqrt(x) rounded to nearest, as IEEE 754 requires of sqrtf, from integer operations only: the
+ * square root of the significand digit by digit (one bit a step, 25 of them: 24 and the rounding
+ * bit), then round half up on that bit, or up when the remainder is not zero (a square root is
+ * never exactly half way). NaN for x < 0 (no errno), x for 0, +inf and NaN. */
+float trical_sqrtf(float x) {
+    uint32_t ix;
+    memcpy(&ix, &x, sizeof ix);
+    if ((ix & 0x7f800000u) == 0x7f800000u) return x * x + x; /* inf: inf; NaN: NaN; -inf: NaN */
+    if ((ix & 0x7fffffffu) == 0) return x;                  /* +-0 */
+    if (ix & 0x80000000u) return (x - x) / (x - x);         /* negative: NaN */
+    int32_t e = (int32_t)(ix >> 23);
+    uint32_t m = ix & 0x007fffffu;
+    if (e == 0) { /* subnormal: normalise */
+        while (!(m & 0x00800000u)) {
+            m <<= 1;
+            e--;
+        }
+        e++;
+        m &= 0x007fffffu;
+    }
+    e -= 127;
+    m |= 0x00800000u; /* x = m 2^(e - 23), m in [2^23, 2^24) */
+    if (e & 1) m <<= 1; /* an even exponent: x = m 2^(e - 1 - 23) */
+    e = (e - (e & 1)) / 2;
+    m <<= 1;
+    uint32_t q = 0, s = 0, bit = 0x01000000u; /* 2^24: the root's 25 bits, the last one for rounding */
+    while (bit) {
+        const uint32_t t = s + bit;
+        if (t <= m) {
+            s = t + bit;
+            m -= t;
+            q += bit;
+        }
+        m <<= 1;
+        bit >>= 1;
+    }
+    if (m != 0) q += q & 1u; /* a nonzero remainder beyond the rounding bit: round up on it */
+    const uint32_t out = (q >> 1) + 0x3f000000u + ((uint32_t)e << 23);
+    float r;
+    memcpy(&r, &out, sizeof r);
+    return r;
+}
+#endif
+
 void trical_mat3_identity(trical_real a[3][3]) {
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) a[i][j] = (trical_real)(i == j);

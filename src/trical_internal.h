@@ -14,7 +14,24 @@
 
 #if defined(TRICAL_USE_FLOAT)
 #define TRICAL_EPS FLT_EPSILON
+/* A core without a floating-point unit (Cortex-M0/M0+, soft float): the C library's sqrtf sets
+ * errno for a negative argument, and newlib's errno brings a 1 KB reentrancy block into RAM;
+ * trical_sqrtf (linalg.c) is the same correctly rounded square root without errno. With an FPU
+ * (-fno-math-errno, cmake/arm-none-eabi.cmake) sqrtf is one instruction. TRICAL_SOFT_SQRT=0 or 1
+ * overrides the choice. */
+#ifndef TRICAL_SOFT_SQRT
+#if defined(__arm__) && !defined(__ARM_FP)
+#define TRICAL_SOFT_SQRT 1
+#else
+#define TRICAL_SOFT_SQRT 0
+#endif
+#endif
+#if TRICAL_SOFT_SQRT
+float trical_sqrtf(float x);
+#define TRICAL_SQRT trical_sqrtf
+#else
 #define TRICAL_SQRT sqrtf
+#endif
 #define TRICAL_FABS fabsf
 #else
 #define TRICAL_EPS DBL_EPSILON

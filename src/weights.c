@@ -78,21 +78,34 @@ static trical_real abs_residual(const trical_problem *p, const trical_estimate *
     return TRICAL_FABS(TRICAL_SQRT(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) - 1);
 }
 
+/* v 2^ex, exactly (products by powers of two; no libm beyond sqrt and fabs: ldexp is not used). */
+static trical_real times_pow2(trical_real v, int ex) {
+    for (; ex >= 8; ex -= 8) v *= 256;
+    for (; ex <= -8; ex += 8) v /= 256;
+    for (; ex > 0; ex--) v *= 2;
+    for (; ex < 0; ex++) v /= 2;
+    return v;
+}
+
 /* The coarse bin of a >= 0, and its edges. */
 static int coarse_bin(trical_real a) {
-    if (!(a >= (trical_real)ldexp(1, -WEIGHTS_LOW_EXP))) return 0;
-    if (!(a < (trical_real)ldexp(1, WEIGHTS_OCTAVES - WEIGHTS_LOW_EXP))) return WEIGHTS_COARSE - 1;
-    int ex;
-    const double m = frexp((double)a, &ex); /* a = m 2^ex, m in [0.5, 1) */
-    int sub = (int)((m - 0.5) * 2 * WEIGHTS_SUB);
+    if (!(a >= times_pow2(1, -WEIGHTS_LOW_EXP))) return 0;
+    if (!(a < times_pow2(1, WEIGHTS_OCTAVES - WEIGHTS_LOW_EXP))) return WEIGHTS_COARSE - 1;
+    /* a = m 2^ex, m in [0.5, 1) (frexp's split, by exact products: a is within 2^-44 .. 2^4) */
+    trical_real m = a;
+    int ex = 0;
+    for (; m < (trical_real)1 / 256; ex -= 8) m *= 256;
+    for (; m < (trical_real)0.5; ex--) m *= 2;
+    for (; m >= 1; ex++) m /= 2;
+    int sub = (int)((m - (trical_real)0.5) * (2 * WEIGHTS_SUB));
     sub = sub < WEIGHTS_SUB ? sub : WEIGHTS_SUB - 1;
     return 1 + (ex - 1 + WEIGHTS_LOW_EXP) * WEIGHTS_SUB + sub;
 }
 
 static void coarse_edges(int bin, trical_real *lo, trical_real *hi) {
     const int ex = (bin - 1) / WEIGHTS_SUB + 1 - WEIGHTS_LOW_EXP, sub = (bin - 1) % WEIGHTS_SUB;
-    *lo = (trical_real)ldexp(0.5 + (double)sub / (2 * WEIGHTS_SUB), ex);
-    *hi = (trical_real)ldexp(0.5 + (double)(sub + 1) / (2 * WEIGHTS_SUB), ex);
+    *lo = times_pow2((trical_real)0.5 + (trical_real)sub / (2 * WEIGHTS_SUB), ex);
+    *hi = times_pow2((trical_real)0.5 + (trical_real)(sub + 1) / (2 * WEIGHTS_SUB), ex);
 }
 
 /* The quantile (its rank: numerator / WEIGHTS_QUANTILE_DEN of them) of |r| at e over the readings
@@ -117,7 +130,7 @@ static trical_real quantile_abs_residual(const trical_problem *p, const trical_e
     int bin = 0;
     while (below + coarse[bin] < rank) below += coarse[bin++];
     if (bin == 0) return 0;                                                  /* below 2^-44: a perfect fit */
-    if (bin == WEIGHTS_COARSE - 1) return (trical_real)ldexp(1, WEIGHTS_OCTAVES - WEIGHTS_LOW_EXP); /* no fit */
+    if (bin == WEIGHTS_COARSE - 1) return times_pow2(1, WEIGHTS_OCTAVES - WEIGHTS_LOW_EXP); /* no fit */
     trical_real lo, hi;
     coarse_edges(bin, &lo, &hi);
     const trical_real width = (hi - lo) / WEIGHTS_FINE;

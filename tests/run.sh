@@ -22,10 +22,11 @@ run_c() {
 }
 
 run_c double -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=double
-# The float build also takes the one-lane summation, leaves out robust estimation and the motion
+# The float build also takes the one-lane summation and the square root of a core without an FPU
+# (trical_sqrtf, TRICAL_SOFT_SQRT), leaves out robust estimation and the motion
 # measure (the microcontroller's settings: examples/firmware), and the unrolling (a firmware
 # short of flash: README, "On a microcontroller").
-run_c float -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=float "-DCMAKE_C_FLAGS=-DTRICAL_LANES=1 -DTRICAL_UNROLL=" \
+run_c float -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=float "-DCMAKE_C_FLAGS=-DTRICAL_LANES=1 -DTRICAL_UNROLL= -DTRICAL_SOFT_SQRT=1" \
     -DTRICAL_WITH_ROBUST=OFF -DTRICAL_WITH_MOTION=OFF
 # The sanitizer build also takes the plain code path (no AVX variants, -O0).
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \

@@ -98,7 +98,11 @@ def compare(host_path, device_path, readings_path):
     host, device = parse(host_path), parse(device_path)
     data = readings(readings_path)
     ok = True
-    for sensor in ("mag", "accel"):
+    sensors = [s for s in ("mag", "accel") if s + ".status_code" in host]  # the budget programs: mag only
+    if not sensors:
+        print(f"MISMATCH: {host_path} holds no calibration")
+        ok = False
+    for sensor in sensors:
         hs, ds = host.get(sensor + ".status_code"), device.get(sensor + ".status_code")
         if hs is None or hs != ds:
             print(f"MISMATCH {sensor}: status host {hs} device {ds}")
@@ -139,8 +143,10 @@ def compare(host_path, device_path, readings_path):
 
 
 def flash(map_path):
-    """text + rodata + data of the members of libtrical.a kept in the image, and data + bss."""
-    text = data = bss = 0
+    """text + rodata + data of the members of libtrical.a kept in the image, and data + bss; and
+    the data + bss of the C runtime's members (libc, libm, libgcc: newlib's errno block, which a
+    libm function that sets errno brings) as runtime_ram_bytes."""
+    text = data = bss = runtime_ram = 0
     section = None
     pending = None
     started = False
@@ -161,6 +167,8 @@ def flash(map_path):
                 continue
             where, size = m.group(4), int(m.group(3), 16)
             pending = None
+            if re.search(r"/lib(c|m|g|gcc|c_nano|m_nano)\.a\(", where) and section in (".data", ".bss"):
+                runtime_ram += size
             if "libtrical.a(" not in where:
                 continue
             if section == ".text":
@@ -169,7 +177,7 @@ def flash(map_path):
                 data += size
             elif section == ".bss":
                 bss += size
-    print(f"flash_bytes={text + data} ram_bytes={data + bss}")
+    print(f"flash_bytes={text + data} ram_bytes={data + bss} runtime_ram_bytes={runtime_ram}")
 
 
 if __name__ == "__main__":

@@ -125,6 +125,22 @@ for entry in "${boards[@]}"; do
 done
 [ "$failed" -eq 0 ] && echo "ok: gn's solver is in the images; paper, quartic, ml, the ellipsoid method, the descent and the robust weights are not, nor the motion measure in the magnetometer's"
 
+echo "== what the library needs from the C runtime: sqrt and fabs of libm only"
+for entry in "${boards[@]}"; do
+    read -r board cpu <<<"$entry"
+    # Undefined symbols of libtrical.a's objects, less those the archive defines itself; allowed:
+    # sqrt/fabs (float and double forms), mem*/strcmp and the compiler's helpers (__aeabi_*, __*).
+    needs=$(arm-none-eabi-nm -u "$build/$board/trical/libtrical.a" | awk 'NF == 2 { print $2 }' | sort -u)
+    defined=$(arm-none-eabi-nm --defined-only "$build/$board/trical/libtrical.a" | awk 'NF == 3 { print $3 }' | sort -u)
+    extra=$(comm -23 <(echo "$needs") <(echo "$defined") | grep -vE '^(sqrtf?|fabsf?|memcpy|memset|memmove|strcmp|__.*)$' || true)
+    if [ -n "$extra" ]; then
+        echo "FAIL: $board: libtrical.a needs $(echo $extra) from the C runtime (only sqrt and fabs of libm are allowed)" >&2
+        failed=1
+    else
+        echo "ok: $board: $(comm -23 <(echo "$needs") <(echo "$defined") | grep -vE '^__' | tr '\n' ' ')"
+    fi
+done
+
 "$build/host/trical_example" >"$build/host/example.txt"
 for entry in "${boards[@]}"; do
     read -r board cpu <<<"$entry"
@@ -138,6 +154,7 @@ done
 echo "== the on-device path (ellipsoid start + gn), magnetometer readings: measured"
 printf '%-12s %-14s %8s %12s %12s %13s %12s\n' board cpu readings instructions stack_bytes memory_bytes flash_bytes
 last=""
+batch_checks=()
 for entry in "${boards[@]}"; do
     read -r board cpu <<<"$entry"
     for image in $(ls "$build/$board-budget"/trical_budget_*.elf | sort -t_ -k3 -n); do
@@ -156,9 +173,23 @@ for entry in "${boards[@]}"; do
             failed=1
             continue
         fi
+        # The batch path's calibration against the host's (double) on the same readings.
+        "$build/host/trical_budget_$n" >"$build/host/budget_$n.txt"
+        if ! compared=$(python3 "$here/check.py" compare "$build/host/budget_$n.txt" "$out" "$build/host/readings_$n.c"); then
+            echo "FAIL: budget on $board with $n readings: the batch path differs from the host's" >&2
+            echo "$compared" >&2
+            failed=1
+            continue
+        fi
+        batch_checks+=("$board $n: $(sed -n 's/^mag: the device //p' <<<"$compared")")
         sizes=$(python3 "$here/check.py" flash "$build/$board-budget/trical_budget_$n.map")
         flash=$(sed -n 's/.*flash_bytes=\([0-9]*\).*/\1/p' <<<"$sizes")
-        static_ram=$(sed -n 's/.*ram_bytes=\([0-9]*\).*/\1/p' <<<"$sizes")
+        static_ram=$(sed -n 's/.* ram_bytes=\([0-9]*\).*/\1/p' <<<"$sizes")
+        runtime_ram=$(sed -n 's/.*runtime_ram_bytes=\([0-9]*\).*/\1/p' <<<"$sizes")
+        if [ "$runtime_ram" != 0 ]; then
+            echo "FAIL: $board: the C runtime brings $runtime_ram bytes of RAM into the budget image (newlib's errno block?)" >&2
+            failed=1
+        fi
         printf '%-12s %-14s %8s %12s %12s %13s %12s\n' "$board" "$cpu" "$n" "$(value instructions)" \
             "$(value stack_bytes)" "$(value memory_bytes)" "$flash"
         if [ "$board" = mps2-an386 ] && [ "$n" = 300 ]; then
@@ -166,6 +197,8 @@ for entry in "${boards[@]}"; do
         fi
     done
 done
+echo "== the batch path (budget programs) against the host's double build: verdict, model, reasons, M and b"
+for line in "${batch_checks[@]}"; do echo "$line"; done
 if [ "$mode" = --profile ]; then
     # One instruction per translation block (-singlestep), every block logged (-d exec,nochain)
     # with the function it is in: the instructions of each function, its callees not included,

@@ -306,6 +306,38 @@ static void test_finite(void) {
     TK_CHECK(!trical_all_finite(x, 4));
 }
 
+/* trical_sqrtf, the square root of a core without an FPU (the float build here forces it with
+ * TRICAL_SOFT_SQRT=1): the same bits as the C library's correctly rounded sqrtf on the special
+ * values, the subnormals, every float of [1, 4) (both exponent parities) and 2^22 floats spread
+ * over the whole range (an exhaustive check of all 2^32 found no difference when it was written). */
+static void test_soft_sqrt(void) {
+#if defined(TRICAL_USE_FLOAT) && TRICAL_SOFT_SQRT
+    static const float special[] = {0.0f, -0.0f, 1.0f, 4.0f, 2.0f, FLT_MIN, FLT_MAX, 1.4e-45f /* the smallest subnormal */, INFINITY};
+    for (size_t k = 0; k < sizeof special / sizeof *special; k++) {
+        const float a = sqrtf(special[k]), b = trical_sqrtf(special[k]);
+        TK_CHECK_MSG(memcmp(&a, &b, sizeof a) == 0, "sqrt(%a): %a, libm %a", (double)special[k], (double)b, (double)a);
+    }
+    TK_CHECK(isnan(trical_sqrtf(-1.0f)) && isnan(trical_sqrtf(NAN)) && isnan(trical_sqrtf(-INFINITY)));
+    long mismatches = 0;
+    for (uint64_t i = 0; i < ((uint64_t)1 << 24); i++) { /* [1, 4): 2^24 floats */
+        const uint32_t u = 0x3f800000u + (uint32_t)i;
+        float x, a, b;
+        memcpy(&x, &u, sizeof x);
+        a = sqrtf(x);
+        b = trical_sqrtf(x);
+        mismatches += memcmp(&a, &b, sizeof a) != 0;
+    }
+    for (uint32_t u = 1; u < 0x7f800000u; u += 509) { /* subnormals to the largest, 2^22 of them */
+        float x, a, b;
+        memcpy(&x, &u, sizeof x);
+        a = sqrtf(x);
+        b = trical_sqrtf(x);
+        mismatches += memcmp(&a, &b, sizeof a) != 0;
+    }
+    TK_CHECK_MSG(mismatches == 0, "trical_sqrtf differs from sqrtf on %ld floats", mismatches);
+#endif
+}
+
 int main(void) {
     test_products();
     test_inverse();
@@ -315,5 +347,6 @@ int main(void) {
     test_cholesky();
     test_params_invert();
     test_finite();
+    test_soft_sqrt();
     return tk_finish("test_linalg");
 }
