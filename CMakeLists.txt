@@ -107,9 +107,11 @@ endif()
 # ---- Python extension (pip install .) --------------------------------------------
 if(TRICAL_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
-  Python_add_library(_trical MODULE WITH_SOABI python/trical/_trical.c)
+  # The binding: one C file per wrapped concern (python/binding/*.c), one extension module.
+  file(GLOB TRICAL_BINDING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/binding/*.c)
+  Python_add_library(_trical MODULE WITH_SOABI ${TRICAL_BINDING_SOURCES})
   target_link_libraries(_trical PRIVATE trical)
-  target_include_directories(_trical PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_include_directories(_trical PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/python/binding)
   target_compile_options(_trical PRIVATE ${TRICAL_WARNINGS})
   install(TARGETS _trical DESTINATION trical)
 endif()

@@ -1,0 +1,331 @@
+/**
+ * @file calibrate.c
+ * @brief calibrate(), default_settings(), workspace_size(), rejected(): trical_calibrate() with the GIL
+ *        released, its result as a dict.
+ */
+#include "binding.h"
+
+/* -------------------------------------------------------------- result */
+
+static PyObject *result_to_dict(binding_state *st, const trical_result *r, trical_status status,
+                                const trical_settings *s, const trical_trace *trace) {
+    PyObject *d = PyDict_New();
+    if (!d) return NULL;
+    if (PUT(d, matrix, binding_matrix_tuple(r->matrix)) < 0 || PUT(d, offset, binding_tuple_of_reals(r->offset, 3)) < 0 ||
+        PUT(d, method, PyLong_FromLong((long)r->method)) < 0 ||
+        PUT(d, canonical, PyLong_FromLong((long)r->canonical)) < 0 ||
+        PUT(d, initial_estimate, PyLong_FromLong((long)r->initial_estimate)) < 0 ||
+        PUT(d, stop_reason, PyLong_FromLong((long)r->stop_reason)) < 0 ||
+        PUT(d, converged, PyBool_FromLong(r->converged)) < 0 ||
+        PUT(d, iterations, PyLong_FromLong(r->iterations)) < 0 ||
+        PUT(d, final_cost, PyFloat_FromDouble((double)r->final_cost)) < 0 ||
+        PUT(d, scale, PyFloat_FromDouble((double)r->scale)) < 0 ||
+        PUT(d, center, binding_tuple_of_reals(r->center, 3)) < 0 ||
+        PUT(d, samples, PyLong_FromSize_t(r->samples)) < 0 ||
+        PUT(d, magnitude_rms_before, PyFloat_FromDouble((double)r->magnitude_rms_before)) < 0 ||
+        PUT(d, before_comparable, PyBool_FromLong(r->before_comparable)) < 0 ||
+        PUT(d, magnitude_rms_after, PyFloat_FromDouble((double)r->magnitude_rms_after)) < 0 ||
+        PUT(d, condition_number, PyFloat_FromDouble((double)r->condition_number)) < 0 ||
+        PUT(d, singular_ratio, PyFloat_FromDouble((double)r->singular_ratio)) < 0 ||
+        PUT(d, direction_spread, PyFloat_FromDouble((double)r->direction_spread)) < 0 ||
+        PUT(d, growth_ratio, PyFloat_FromDouble((double)r->growth_ratio)) < 0 ||
+        PUT(d, model, PyLong_FromLong((long)r->model)) < 0 ||
+        PUT(d, verdict, PyLong_FromLong((long)r->verdict)) < 0 ||
+        PUT(d, reasons, PyLong_FromUnsignedLong(r->reasons)) < 0 ||
+        PUT(d, refusing, PyLong_FromUnsignedLong(r->refusing)) < 0 ||
+        PUT(d, field_magnitude, PyFloat_FromDouble((double)r->field_magnitude)) < 0 ||
+        PUT(d, uncertainty_matrix, binding_matrix_tuple(r->uncertainty_matrix)) < 0 ||
+        PUT(d, uncertainty_offset, binding_tuple_of_reals(r->uncertainty_offset, 3)) < 0 ||
+        PUT(d, relative_se, PyFloat_FromDouble((double)r->relative_se)) < 0 ||
+        PUT(d, reading_se, PyFloat_FromDouble((double)r->reading_se)) < 0 ||
+        PUT(d, residual_rms, PyFloat_FromDouble((double)r->residual_rms)) < 0 ||
+        PUT(d, residual_kurtosis, PyFloat_FromDouble((double)r->residual_kurtosis)) < 0 ||
+        PUT(d, misfit_ratio, PyFloat_FromDouble((double)r->misfit_ratio)) < 0 ||
+        PUT(d, motion, PyFloat_FromDouble((double)r->motion)) < 0 ||
+        PUT(d, coverage_cells_hit, PyLong_FromLong((long)r->coverage_cells_hit)) < 0 ||
+        PUT(d, coverage_fraction, PyFloat_FromDouble((double)r->coverage_fraction)) < 0 ||
+        PUT(d, coverage_gap_deg, PyFloat_FromDouble((double)r->coverage_gap_deg)) < 0 ||
+        PUT(d, coverage_gap_direction, binding_tuple_of_reals(r->coverage_gap_direction, 3)) < 0 ||
+        PUT(d, planar_ratio, PyFloat_FromDouble((double)r->planar_ratio)) < 0 ||
+        PUT(d, planar_normal, binding_tuple_of_reals(r->planar_normal, 3)) < 0 ||
+        PUT(d, clipped, PyLong_FromSize_t(r->clipped)) < 0 ||
+        PUT(d, rejected, PyLong_FromSize_t(r->rejected)) < 0 ||
+        PUT(d, robust_cut, PyFloat_FromDouble((double)r->robust_cut)) < 0 ||
+        PUT(d, rail_value, binding_tuple_of_reals(&r->rail_value[0][0], 6)) < 0 ||
+        PUT(d, robust, PyBool_FromLong(r->robust)) < 0 ||
+        PUT(d, unique_samples, PyLong_FromSize_t(r->unique_samples)) < 0 ||
+        PUT(d, autocorrelation, PyFloat_FromDouble((double)r->autocorrelation)) < 0 ||
+        PUT(d, consistency, PyFloat_FromDouble((double)r->consistency)) < 0 ||
+        PUT(d, consistency_part, PyLong_FromLong((long)r->consistency_part)) < 0 ||
+        PUT(d, consistency_parts, PyLong_FromLong((long)r->consistency_parts)) < 0 ||
+        PUT(d, consistency_offset, binding_tuple_of_reals(r->consistency_offset, 3)) < 0 ||
+        PUT(d, consistency_gain, binding_tuple_of_reals(r->consistency_gain, 3)) < 0 ||
+        PUT(d, noise, PyFloat_FromDouble((double)r->noise)) < 0 ||
+        PUT(d, motion_rms, PyFloat_FromDouble((double)r->motion_rms)) < 0 ||
+        PUT(d, quantization, PyFloat_FromDouble((double)r->quantization)) < 0 ||
+        PUT(d, clipping_bias, PyFloat_FromDouble((double)r->clipping_bias)) < 0 ||
+        PUT(d, clipping_axis, PyLong_FromLong((long)r->clipping_axis)) < 0 ||
+        PUT(d, status, PyLong_FromLong((long)status)) < 0 || PUT(d, settings, binding_settings_to_dict(st, s)) < 0)
+        goto fail;
+    size_t length = trace ? trace->length : 0;
+    if (trace && length > trace->capacity) length = trace->capacity;
+    Py_ssize_t bytes = (Py_ssize_t)(length * sizeof(double));
+    if (PUT(d, trace_length, PyLong_FromSize_t(length)) < 0 ||
+        PUT(d, trace_cost, PyBytes_FromStringAndSize(trace ? (const char *)trace->cost : "", bytes)) < 0 ||
+        PUT(d, trace_cost_other, PyBytes_FromStringAndSize(trace ? (const char *)trace->cost_other : "", bytes)) <
+            0)
+        goto fail;
+    return d;
+fail:
+    Py_DECREF(d);
+    return NULL;
+}
+
+
+/* The progress callback of trical_calibrate() (trical.h) while the GIL is released: every
+ * `every` iterations (about PROGRESS_READINGS readings of work, a few milliseconds) it takes
+ * the GIL, runs the pending signal handlers (Ctrl-C: KeyboardInterrupt) and the caller's
+ * progress callable; an exception cancels the calibration and is raised by calibrate(). */
+#define PROGRESS_READINGS 100000
+typedef struct {
+    PyThreadState *save;
+    PyObject *callable; /* Py_None: none */
+    int every;
+    int failed;
+} progress_state;
+
+static int progress_call(void *context, int iteration, int max_iterations) {
+    progress_state *ps = context;
+    if (iteration % ps->every != 0 && iteration != 1) return 0;
+    PyEval_RestoreThread(ps->save);
+    int failed = PyErr_CheckSignals() < 0;
+    if (!failed && ps->callable != Py_None) {
+        PyObject *r = PyObject_CallFunction(ps->callable, "ii", iteration, max_iterations);
+        failed = r == NULL;
+        Py_XDECREF(r);
+    }
+    ps->failed = failed;
+    ps->save = PyEval_SaveThread();
+    return failed;
+}
+
+PyDoc_STRVAR(calibrate_doc,
+             "calibrate(samples, settings, trace_capacity) -> dict\n"
+             "\n"
+             "Run trical_calibrate() on samples, a C-contiguous (N, 3) buffer of doubles\n"
+             "(format 'd'), with settings a dict keyed by trical_settings field names\n"
+             "(missing keys take trical_settings_default(sensor, method); sensor and method\n"
+             "default to SENSOR_MAG and METHOD_GN). trace_capacity (>= 0) is the number of\n"
+             "per-iteration costs to record. progress (optional) is called as\n"
+             "progress(iteration, max_iterations) every few milliseconds of solving; what it\n"
+             "raises (and KeyboardInterrupt on Ctrl-C) cancels the calibration and is raised.\n"
+             "\n"
+             "Returns a dict keyed by the trical_result field names, plus 'status',\n"
+             "'settings' (the settings used, as default_settings() returns them),\n"
+             "'trace_length', and 'trace_cost' / 'trace_cost_other' (bytes holding\n"
+             "trace_length native doubles each). Raises Error(status, message) when the\n"
+             "status is not STATUS_OK; the partial result dict is its 'result' attribute.");
+
+static PyObject *py_calibrate(PyObject *self, PyObject *args, PyObject *kwargs) {
+    static char *keywords[] = {"samples", "settings", "trace_capacity", "progress", NULL};
+    PyObject *samples_obj, *settings_obj, *progress_obj = Py_None;
+    Py_ssize_t trace_capacity = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|nO:calibrate", keywords, &samples_obj, &settings_obj,
+                                     &trace_capacity, &progress_obj))
+        return NULL;
+    if (progress_obj != Py_None && !PyCallable_Check(progress_obj)) {
+        PyErr_Format(PyExc_TypeError, "progress must be callable or None, not %.100s", Py_TYPE(progress_obj)->tp_name);
+        return NULL;
+    }
+    if (trace_capacity < 0) {
+        PyErr_Format(PyExc_ValueError, "trace_capacity must be >= 0, got %zd", trace_capacity);
+        return NULL;
+    }
+    if ((size_t)trace_capacity > (size_t)PY_SSIZE_T_MAX / sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "trace_capacity %zd is too large", trace_capacity);
+        return NULL;
+    }
+    trical_settings settings;
+    if (binding_settings_from_dict(settings_obj, &settings) < 0) return NULL;
+
+    Py_buffer view;
+    if (PyObject_GetBuffer(samples_obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError,
+                     "samples must be a C-contiguous buffer of doubles of shape (N, 3) "
+                     "(for example numpy.ascontiguousarray(x, dtype=numpy.float64)), not %.100s",
+                     Py_TYPE(samples_obj)->tp_name);
+        return NULL;
+    }
+    if (!binding_double_format(view.format) || view.itemsize != (Py_ssize_t)sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "samples must hold doubles (buffer format 'd'), got format '%s'",
+                     view.format ? view.format : "B");
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    if (view.ndim != 2 || view.shape[1] != 3) {
+        if (view.ndim == 2)
+            PyErr_Format(PyExc_ValueError, "samples must have shape (N, 3), got (%zd, %zd)", view.shape[0],
+                         view.shape[1]);
+        else
+            PyErr_Format(PyExc_ValueError, "samples must have shape (N, 3), got %d dimension(s)", view.ndim);
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    const size_t n = (size_t)view.shape[0];
+    /* The readings are copied, with the GIL held, into memory of our own (aligned for doubles):
+     * another thread that writes or resizes the caller's array while the C core runs, or a
+     * misaligned view, cannot reach the core. */
+    trical_real *samples = binding_readings_copy(&view);
+    PyBuffer_Release(&view);
+    if (!samples) return NULL;
+
+    const size_t workspace_bytes = trical_workspace_size(n, settings.method);
+    void *workspace = NULL;
+    trical_real *cost = NULL, *cost_other = NULL;
+    if (workspace_bytes == (size_t)-1) {
+        PyMem_Free(samples);
+        PyErr_Format(PyExc_MemoryError, "%zu readings need a workspace larger than memory can address", n);
+        return NULL;
+    }
+    if (workspace_bytes > 0 && !(workspace = PyMem_Malloc(workspace_bytes))) goto nomem;
+    if (trace_capacity > 0) {
+        cost = PyMem_Malloc((size_t)trace_capacity * sizeof(double));
+        cost_other = PyMem_Malloc((size_t)trace_capacity * sizeof(double));
+        if (!cost || !cost_other) goto nomem;
+    }
+    trical_trace trace = {cost, cost_other, (size_t)trace_capacity, 0};
+    trical_result result;
+    memset(&result, 0, sizeof result);
+    trical_status status;
+    progress_state progress = {NULL, progress_obj, 0, 0};
+    progress.every = n >= PROGRESS_READINGS ? 1 : (int)(PROGRESS_READINGS / (n > 0 ? n : 1));
+    settings.progress = progress_call;
+    settings.progress_context = &progress;
+    progress.save = PyEval_SaveThread();
+    status = trical_calibrate(samples, n, &settings, workspace, workspace_bytes,
+                              trace_capacity > 0 ? &trace : NULL, &result);
+    PyEval_RestoreThread(progress.save);
+    PyMem_Free(samples);
+    PyMem_Free(workspace);
+    if (progress.failed) { /* KeyboardInterrupt, or what the progress callable raised */
+        PyMem_Free(cost);
+        PyMem_Free(cost_other);
+        return NULL;
+    }
+
+    binding_state *st = binding_state_of(self);
+    PyObject *out = result_to_dict(st, &result, status, &settings, trace_capacity > 0 ? &trace : NULL);
+    PyMem_Free(cost);
+    PyMem_Free(cost_other);
+    if (!out) return NULL;
+    if (status == TRICAL_OK) return out;
+
+    PyObject *exc = binding_error(st, status);
+    if (exc) {
+        PyObject *code = PyLong_FromLong((long)status);
+        if (!code || PyObject_SetAttrString(exc, "status", code) < 0 || PyObject_SetAttrString(exc, "result", out) < 0)
+            Py_CLEAR(exc);
+        Py_XDECREF(code);
+    }
+    Py_DECREF(out);
+    if (exc) {
+        PyErr_SetObject(st->error, exc);
+        Py_DECREF(exc);
+    }
+    return NULL;
+
+nomem:
+    PyMem_Free(samples);
+    PyMem_Free(workspace);
+    PyMem_Free(cost);
+    PyMem_Free(cost_other);
+    return PyErr_NoMemory();
+}
+
+PyDoc_STRVAR(default_settings_doc, "default_settings(sensor, method) -> dict\n"
+                                   "\n"
+                                   "trical_settings_default(sensor, method) as a dict keyed by the\n"
+                                   "trical_settings field names.");
+
+static PyObject *py_default_settings(PyObject *self, PyObject *args) {
+    PyObject *sensor_obj, *method_obj;
+    if (!PyArg_ParseTuple(args, "OO:default_settings", &sensor_obj, &method_obj)) return NULL;
+    return binding_default_settings(self, sensor_obj, method_obj);
+}
+
+PyDoc_STRVAR(workspace_size_doc, "workspace_size(n, method) -> int: trical_workspace_size(n, method) in bytes.");
+
+static PyObject *py_workspace_size(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_ssize_t n;
+    int method;
+    if (!PyArg_ParseTuple(args, "ni:workspace_size", &n, &method)) return NULL;
+    if (n < 0) {
+        PyErr_SetString(PyExc_ValueError, "n must be >= 0");
+        return NULL;
+    }
+    return PyLong_FromSize_t(trical_workspace_size((size_t)n, (trical_method)method));
+}
+
+PyDoc_STRVAR(rejected_doc, "rejected(samples, matrix, offset, robust_cut, rail_value) -> bytes: trical_rejected()\n"
+                            "for a calibration given by its row-major matrix (9), offset (3), robust_cut and rail\n"
+                            "values (6, axis by axis: lowest, highest); one byte (1: rejected) per row of samples,\n"
+                            "a C-contiguous (N, 3) buffer of doubles.");
+
+static PyObject *py_rejected(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *samples_obj, *matrix_obj, *offset_obj, *rails_obj;
+    double cut;
+    if (!PyArg_ParseTuple(args, "OOOdO:rejected", &samples_obj, &matrix_obj, &offset_obj, &cut, &rails_obj)) return NULL;
+    trical_result r;
+    memset(&r, 0, sizeof r);
+    r.robust_cut = cut;
+    PyObject *objs[3] = {matrix_obj, offset_obj, rails_obj};
+    trical_real *dst[3] = {&r.matrix[0][0], r.offset, &r.rail_value[0][0]};
+    const Py_ssize_t len[3] = {9, 3, 6};
+    for (int a = 0; a < 3; a++) {
+        PyObject *seq = PySequence_Fast(objs[a], "matrix, offset and rail_value must be sequences of numbers");
+        if (!seq) return NULL;
+        if (PySequence_Fast_GET_SIZE(seq) != len[a]) {
+            Py_DECREF(seq);
+            return PyErr_Format(PyExc_ValueError, "expected %zd numbers", len[a]);
+        }
+        for (Py_ssize_t i = 0; i < len[a]; i++) {
+            dst[a][i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(seq, i));
+            if (PyErr_Occurred()) {
+                Py_DECREF(seq);
+                return NULL;
+            }
+        }
+        Py_DECREF(seq);
+    }
+    Py_buffer view;
+    if (PyObject_GetBuffer(samples_obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+    if (!binding_double_format(view.format) || view.ndim != 2 || view.shape[1] != 3) {
+        PyBuffer_Release(&view);
+        PyErr_SetString(PyExc_ValueError, "samples must be a C-contiguous (N, 3) buffer of doubles");
+        return NULL;
+    }
+    PyObject *out = PyBytes_FromStringAndSize(NULL, view.shape[0]);
+    if (out) {
+        /* row by row through an aligned copy: a misaligned view is read safely */
+        const char *base = view.buf;
+        unsigned char *mask = (unsigned char *)PyBytes_AS_STRING(out);
+        for (Py_ssize_t k = 0; k < view.shape[0]; k++) {
+            trical_real y[3];
+            memcpy(y, base + 3 * sizeof(double) * (size_t)k, sizeof y);
+            trical_rejected(&r, y, 1, mask + k);
+        }
+    }
+    PyBuffer_Release(&view);
+    return out;
+}
+
+PyMethodDef binding_calibrate_methods[] = {
+    {"calibrate", (PyCFunction)(void (*)(void))py_calibrate, METH_VARARGS | METH_KEYWORDS, calibrate_doc},
+    {"default_settings", py_default_settings, METH_VARARGS, default_settings_doc},
+    {"workspace_size", py_workspace_size, METH_VARARGS, workspace_size_doc},
+    {"rejected", py_rejected, METH_VARARGS, rejected_doc},
+    {NULL, NULL, 0, NULL},
+};
