@@ -110,7 +110,7 @@ static int progress_call(void *context, int iteration, int max_iterations) {
 }
 
 PyDoc_STRVAR(calibrate_doc,
-             "calibrate(samples, settings, trace_capacity) -> dict\n"
+             "calibrate(samples, settings, trace_capacity=0, progress=None) -> dict\n"
              "\n"
              "Run trical_calibrate() on samples, a C-contiguous (N, 3) buffer of doubles\n"
              "(format 'd'), with settings a dict keyed by trical_settings field names\n"
