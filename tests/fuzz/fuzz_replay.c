@@ -1,8 +1,9 @@
 /**
  * @file fuzz_replay.c
- * @brief Runs the fuzz harness (fuzz_calibrate.c) on every file given, without libFuzzer:
- *        the corpus and every crash found are regression inputs of the ordinary test builds
- *        (ctest fuzz_corpus, under ASan/UBSan in the sanitize build).
+ * @brief Runs a fuzz harness (fuzz_calibrate.c or fuzz_scan.c, whichever it is linked with) on
+ *        every file given, without libFuzzer: the corpora and every crash found are regression
+ *        inputs of the ordinary test builds (ctest fuzz_corpus and fuzz_scan_corpus, under
+ *        ASan/UBSan in the sanitize build).
  */
 #include <stdint.h>
 #include <stdio.h>
