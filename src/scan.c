@@ -15,16 +15,44 @@
 /* Byte classes, in this order: the classes from B_DIGIT up are the bytes a token is made of. */
 enum { B_OTHER, B_SPACE, B_NL, B_SIGN, B_DIGIT, B_DOT, B_E, B_WORD };
 
-static unsigned char byte_class(unsigned char c) {
-    if (c >= '0' && c <= '9') return B_DIGIT;
-    if (c == '.') return B_DOT;
-    if (c == '+' || c == '-') return B_SIGN;
-    if (c == 'e' || c == 'E') return B_E;
-    if ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_' || c >= 128) return B_WORD;
-    if (c == ' ' || c == '\t' || c == 0x0b || c == 0x0c) return B_SPACE;
-    if (c == '\n') return B_NL;
-    return B_OTHER;
-}
+/* The class of every byte: digits, '.', '+' '-', 'e' 'E', letters ('a'-'z', 'A'-'Z', '_' and every
+ * byte >= 128), blanks (space, tab, VT, FF), LF, and the others. */
+#define DG B_DIGIT
+#define DT B_DOT
+#define SG B_SIGN
+#define EE B_E
+#define WD B_WORD
+#define SP B_SPACE
+#define NL B_NL
+#define OT B_OTHER
+static const unsigned char byte_classes[256] = {
+    OT, OT, OT, OT, OT, OT, OT, OT, OT, SP, NL, SP, SP, OT, OT, OT, /* 0x00 */
+    OT, OT, OT, OT, OT, OT, OT, OT, OT, OT, OT, OT, OT, OT, OT, OT, /* 0x10 */
+    SP, OT, OT, OT, OT, OT, OT, OT, OT, OT, OT, SG, OT, SG, DT, OT, /* 0x20 */
+    DG, DG, DG, DG, DG, DG, DG, DG, DG, DG, OT, OT, OT, OT, OT, OT, /* 0x30 */
+    OT, WD, WD, WD, WD, EE, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, /* 0x40 */
+    WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, OT, OT, OT, OT, WD, /* 0x50 */
+    OT, WD, WD, WD, WD, EE, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, /* 0x60 */
+    WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, OT, OT, OT, OT, OT, /* 0x70 */
+    WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, /* 0x80 */
+    WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, /* 0x90 */
+    WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, /* 0xa0 */
+    WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, /* 0xb0 */
+    WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, /* 0xc0 */
+    WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, /* 0xd0 */
+    WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, /* 0xe0 */
+    WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, WD, /* 0xf0 */
+};
+#undef DG
+#undef DT
+#undef SG
+#undef EE
+#undef WD
+#undef SP
+#undef NL
+#undef OT
+
+static unsigned char byte_class(unsigned char c) { return byte_classes[c]; }
 
 /* The class of the byte k before / after position i (an LF outside the text). */
 static unsigned char class_before(const unsigned char *b, size_t i, size_t k) {
