@@ -10,8 +10,6 @@
 
 /* ------------------------------------------------------------ module state */
 
-static struct PyModuleDef module;
-
 binding_state *binding_state_of(PyObject *m) { return (binding_state *)PyModule_GetState(m); }
 
 int binding_put(PyObject *d, PyObject *key, PyObject *value) {
@@ -27,6 +25,7 @@ PyObject *binding_error(binding_state *st, trical_status status) {
 
 static int module_traverse(PyObject *m, visitproc visit, void *arg) {
     binding_state *st = binding_state_of(m);
+    if (!st) return 0;
     Py_VISIT(st->error);
     Py_VISIT(st->setting_keys);
     for (int i = 0; i < KEY_COUNT; i++) Py_VISIT(st->keys[i]);
@@ -35,6 +34,7 @@ static int module_traverse(PyObject *m, visitproc visit, void *arg) {
 
 static int module_clear(PyObject *m) {
     binding_state *st = binding_state_of(m);
+    if (!st) return 0;
     Py_CLEAR(st->error);
     Py_CLEAR(st->setting_keys);
     for (int i = 0; i < KEY_COUNT; i++) Py_CLEAR(st->keys[i]);
