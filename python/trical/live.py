@@ -63,6 +63,7 @@ class LineReader:
         self._partial = b""         # the line that has not ended yet (at most MAX_LINE_BYTES)
         self._overlong = False      # the line that has not ended is longer than that: dropped
         self._after_cr = False      # the last chunk ended with CR: an LF first is its CR LF
+        self.bytes = 0              # bytes fed
 
     @property
     def learned(self) -> bool:
@@ -79,7 +80,14 @@ class LineReader:
         return None if self._motioncal is None else self._motioncal.decode()
 
     def feed_bytes(self, chunk: bytes) -> np.ndarray:
-        """Bytes as they arrived -> the readings of the lines they complete, shape (k, 3)."""
+        """Bytes as they arrived -> the readings of the lines they complete, shape (k, 3).
+        InputFileError when MAX_PENDING_BYTES have come before the layout is learned and at
+        least 9 lines in 10 were binary or overlong, or none ended (/dev/zero, /dev/urandom, a
+        binary protocol)."""
+        self.bytes += len(chunk)
+        if self.table is None and self.bytes > self.MAX_PENDING_BYTES and 10 * (self.lines - self.damaged) <= self.lines:
+            raise InputFileError(f"{self.label}: {self.bytes} bytes, and {self.damaged} of their {self.lines} lines "
+                                 "binary or overlong: not a text of sensor readings (binary data, or no line ends)")
         if self._after_cr and chunk.startswith(b"\n"):
             chunk = chunk[1:]
         self._after_cr = chunk.endswith(b"\r")

@@ -229,5 +229,5 @@ def export_file(cal: "Calibration", fmt: str, source: str = "", input_unit: Opti
             exp = px4_export(cal, input_unit, instance=instance, device_id=device_id, lossy=lossy, vehicle=vehicle)
     unit = input_unit or cal.input_unit
     head = [f"trical {cal.trical_version or ''} {cal.sensor} calibration".replace("  ", " ")
-            + (f" from {source}" if source else "") + f", verdict {cal.verdict}, readings in {unit}"]
+            + (f" from {source}" if source else "") + f", verdict {cal.verdict or 'not recorded'}, readings in {unit}"]
     return write(exp, layout, head, system_id=system_id), exp

@@ -354,6 +354,10 @@ def _number(x: Any, name: str, *, null: bool = False, positive: bool = False,
     return f
 
 
+#: A count no recording reaches (the C core's size_t on a 64-bit machine holds up to 2^64 - 1).
+_MAX_COUNT = 2**63
+
+
 def _count(x: Any, name: str, samples: Optional[int] = None, *, null: bool = False) -> Optional[int]:
     """x as an integer >= 0 (and at most samples, the readings, when known), or a ValueError."""
     if x is None and null:
@@ -363,6 +367,8 @@ def _count(x: Any, name: str, samples: Optional[int] = None, *, null: bool = Fal
                          f"got {_short(x)}")
     if samples is not None and x > samples:
         raise ValueError(f"parameters file: {name!r} is {x}, more than the {samples} readings")
+    if x > _MAX_COUNT:
+        raise ValueError(f"parameters file: {name!r} is {_short(x)}, beyond any count of readings (2^63)")
     return x
 
 

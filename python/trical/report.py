@@ -375,7 +375,7 @@ def _coverage_figure(cal, samples, sensor: str) -> "Figure":
     what = ("the direction the sensor's axes saw 'up'" if sensor == "accel"
             else "the field's direction in the sensor's frame")
     fig.suptitle(f"Coverage: {100 * cov.get('fraction', 0):.0f} % of the {cov.get('cells', 106)} equal-area cells "
-                 f"hold a reading (shaded); verdict {cal.verdict}, model {cal.model}\n"
+                 f"hold a reading (shaded); verdict {cal.verdict or 'not recorded'}, model {cal.model}\n"
                  f"{_source_line(samples)}\nEach point is {what}; an even, complete shading "
                  "determines every parameter.", fontsize=9.5)
     return fig

@@ -591,7 +591,7 @@ def _table(label: str, data: bytes, garbled: Dict[int, str], decimal: str) -> Ta
                                "(is the line cut short?)"))
         skipped.append(i + 1)
     if len(cut) > max(1, data_rows.size // 100):  # damage, not a pulled cable
-        if delimiter == ",":
+        if delimiter in (",", None):  # None: also quoted fields ("30,356.00","31,375.10")
             _thousands_separators(label, lines, [line - 1 for line, _ in cut] + data_rows[:100].tolist())
         line, what = cut[0]
         raise InputFileError(f"{label}, line {line}: {what}; {len(cut)} such lines")

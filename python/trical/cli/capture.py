@@ -158,6 +158,7 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
     click.echo(f"trical: capturing from {cap.label} into {log_path}"
                + (" (Enter or Ctrl-C stops)" if keys is not None else " (Ctrl-C stops)"), err=True)
     saved_tty = capture_mod.quiet_keys(keys)
+    unreadable: Optional[str] = None  # why the input stopped being read, when it did
     question: Optional[ColumnQuestion] = None
     try:
         with open(log_path, "wb") as log_file:
@@ -170,7 +171,8 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
             except ColumnQuestion as exc:
                 question = exc
             except InputFileError as exc:
-                stop = f"unreadable input ({one_line(exc)})"
+                unreadable = one_line(exc)
+                stop = f"unreadable input ({unreadable})"
             log_file.flush()
             os.fsync(log_file.fileno())
     except OSError as exc:
@@ -201,6 +203,8 @@ def capture(port, baud, sensor, columns, log, duration, until, capacity, method,
         click.echo(f"trical: warning: {stop}: the log {log_path} is kept; calibrating what was read", err=True)
     if cap.stream.count < _trical.MIN_SAMPLES:
         click.echo(note)
+        if unreadable is not None:  # the cause, not its consequence
+            raise CLIError(EXIT_INPUT, f"{unreadable}; the log {log_path} holds every line received")
         raise CLIError(EXIT_INPUT, f"{cap.stream.seen} readings captured; at least {_trical.MIN_SAMPLES} "
                                    f"are needed (the log {log_path} holds every line received)")
     kwargs = dict(cap.motioncal_unit(), input_columns=r.mapping())

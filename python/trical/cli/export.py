@@ -88,6 +88,9 @@ def export(params, fmt, output, input_unit, orientation, vehicle_file, device_id
             raise click.UsageError(f"{option} is not for --format {fmt} ({why})")
     if system_id != 1 and layout != "qgc":
         raise click.UsageError(f"--system-id is for the QGroundControl formats (*-qgc), not --format {fmt}")
+    if fmt != "json" and cal.verdict is None:
+        click.echo(f"trical: warning: {params} records no verdict: whether its readings support this calibration "
+                   "is unknown (calibrate again with this trical to have it judged)", err=True)
     if fmt != "json" and cal.verdict == "refused" and not force:  # what a firmware or an autopilot will apply
         raise CLIError(EXIT_CALIBRATION, f"{params}: the calibration's verdict is refused (it was saved with "
                                          "--force): the readings do not support it; --force exports it anyway")
