@@ -18,7 +18,7 @@
  * Parameters q = [H11 H22 H33 H12 H13 H23 v1 v2 v3]. With w = H z - v and
  * u = w / |w|: dr/dHii = u_i z_i, dr/dHij = u_i z_j + u_j z_i, dr/dv = -u.
  */
-#include "trical_internal.h"
+#include "lm.h"
 
 #include <string.h>
 
@@ -98,14 +98,6 @@ trical_real trical_gn_normal(const trical_problem *p, const trical_estimate *e, 
     return F;
 }
 
-/* F(q) - |r + J delta|^2 = -(2 delta^T J^T r + delta^T J^T J delta). */
-static trical_real gn_model_decrease(const trical_real JtJ[TRICAL_NORMAL_TRI], const trical_real Jtr[GN_P],
-                                     const trical_real delta[GN_P]) {
-    trical_real sum = 0;
-    for (int i = 0; i < GN_P; i++) sum += delta[i] * Jtr[i];
-    return -(2 * sum + trical_tri_quadratic(JtJ, GN_P, delta));
-}
-
 /* q of the symmetric gauge of any initial estimate, in the model's subspace. */
 static trical_status gn_from_estimate(const trical_estimate *e_in, trical_model model, trical_real q[GN_P]) {
     trical_estimate e = *e_in;
@@ -120,106 +112,85 @@ static size_t gn_workspace(size_t n) {
     return 0;
 }
 
-static trical_status gn_solve(const trical_problem *p, const trical_settings *s, trical_estimate *estimate,
-                              void *work, size_t work_bytes, trical_trace *trace, trical_solver_report *report) {
-    (void)work;
-    (void)work_bytes;
-    /* J^T J lives in the report: at the solution the uncertainty takes it from there. */
-    trical_real q[GN_P], *JtJ = report->normal, Jtr[GN_P];
-    trical_status st = gn_from_estimate(estimate, p->model, q);
-    if (st != TRICAL_OK) return st;
-    const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
-    /* The length of a Gauss-Newton step delta in standard errors: with Cov(q) = sigma^2 (J^T J)^-1
-     * and sigma^2 estimated by F / (N - p) (p the model's parameters), (delta^T J^T J delta / sigma^2)^(1/2), where
-     * delta^T J^T J delta is the step's model decrease. Noise-free data (sigma -> 0) still run
-     * to working precision. */
-    const int params = trical_model_parameters(p->model);
-    /* No readings beyond the parameters (six pose means for the diagonal model): no noise to measure
-     * a step against, and the fit is exact: the rule is off. */
-    const trical_real settled_limit =
-        p->n > (size_t)params ? s->step_tolerance * s->step_tolerance / (trical_real)(p->n - (size_t)params) : 0; /* x F */
-    /* pass: the lanes of a pass's normal equations, and (while no pass runs) the damped system,
+/* gn's state for the driver (lm.h): the point q, J^T J (in the report: at the solution the
+ * uncertainty takes it from there), rhs = -J^T r, and the trial point. */
+typedef struct {
+    const trical_problem *p;
+    trical_real q[GN_P], *JtJ, rhs[GN_P], trial[GN_P];
+    /* The lanes of a pass's normal equations, and (while no pass runs) the damped system,
      * factored in place: one buffer for both. */
     union {
         trical_normal ne;
         trical_real A[TRICAL_NORMAL_TRI];
     } pass;
-    trical_real F = trical_gn_pass(p, q, &pass.ne);
-    trical_normal_sum(&pass.ne, JtJ, Jtr);
-    trical_real mu = GN_MU_START;
+} gn_state;
+
+/* The sums of the pass in g->pass.ne, added into J^T J and rhs. */
+static void gn_sums(gn_state *g) {
+    trical_normal_sum(&g->pass.ne, g->JtJ, g->rhs);
+    for (int i = 0; i < GN_P; i++) g->rhs[i] = -g->rhs[i];
+}
+
+static trical_real gn_gradient(void *ctx) {
+    const gn_state *g = ctx;
+    return TRICAL_SQRT(4 * trical_model_gradient2(g->p->model, g->rhs)); /* grad F = 2 J^T r, in the model */
+}
+
+/* Marquardt's scaling by diag(J^T J). */
+static trical_status gn_step(void *ctx, trical_real mu, trical_real delta[GN_P]) {
+    gn_state *g = ctx;
+    return trical_lm_step(g->p->model, g->JtJ, g->rhs, mu, g->pass.A, delta);
+}
+
+/* F(q) - |r + J delta|^2 = -(2 delta^T J^T r + delta^T J^T J delta). */
+static trical_real gn_decrease(void *ctx, const trical_real delta[GN_P]) {
+    const gn_state *g = ctx;
+    return trical_lm_decrease(g->JtJ, g->rhs, 0, delta);
+}
+
+static trical_status gn_trial(void *ctx, const trical_real delta[GN_P], trical_real *cost) {
+    gn_state *g = ctx;
+    for (int i = 0; i < GN_P; i++) g->trial[i] = g->q[i] + delta[i];
+    *cost = trical_gn_pass(g->p, g->trial, &g->pass.ne);
+    return TRICAL_OK;
+}
+
+static void gn_accept(void *ctx, const trical_real delta[GN_P]) {
+    gn_state *g = ctx;
+    (void)delta;
+    memcpy(g->q, g->trial, sizeof g->q);
+    gn_sums(g);
+}
+
+static const trical_lm_pass gn_lm = {GN_MU_START * (trical_real)1e-6, GN_MU_MAX, 1, gn_gradient, gn_step,
+                                     gn_decrease, gn_trial, gn_accept, NULL, NULL};
+
+static trical_status gn_solve(const trical_problem *p, const trical_settings *s, trical_estimate *estimate,
+                              void *work, size_t work_bytes, trical_trace *trace, trical_solver_report *report) {
+    (void)work;
+    (void)work_bytes;
+    gn_state g;
+    g.p = p;
+    g.JtJ = report->normal;
+    trical_status st = gn_from_estimate(estimate, p->model, g.q);
+    if (st != TRICAL_OK) return st;
+    /* The settled rule: the length of a Gauss-Newton step delta in standard errors, with
+     * Cov(q) = sigma^2 (J^T J)^-1 and sigma^2 estimated by F / (N - p) (p the model's parameters),
+     * is (delta^T J^T J delta / sigma^2)^(1/2), where delta^T J^T J delta is the step's model
+     * decrease. Noise-free data (sigma -> 0) still run to working precision. No readings beyond
+     * the parameters (six pose means for the diagonal model): no noise to measure a step
+     * against, and the fit is exact: the rule is off. */
+    const int params = trical_model_parameters(p->model);
+    const trical_real settled_limit =
+        p->n > (size_t)params ? s->step_tolerance * s->step_tolerance / (trical_real)(p->n - (size_t)params) : 0; /* x F */
+    const trical_real F = trical_gn_pass(p, g.q, &g.pass.ne);
+    gn_sums(&g);
     if (trace) trace->length = 0;
     trical_trace_push(trace, F, (trical_real)NAN);
-    report->iterations = 0;
-    report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
-    for (int it = 1; it <= s->max_iterations; it++) {
-        if (trical_cancelled(s, it)) { report->stop_reason = TRICAL_STOP_CANCELLED; break; }
-        const trical_real g2 = 4 * trical_model_gradient2(p->model, Jtr); /* grad F = 2 J^T r, in the model */
-        if (TRICAL_SQRT(g2) <= gradient_limit) {
-            report->stop_reason = TRICAL_STOP_GRADIENT;
-            break;
-        }
-        /* Damp until a step decreases F (Marquardt's scaling by diag(J^T J)). */
-        int accepted = 0;
-        trical_stop_reason settled = TRICAL_STOP_MAX_ITERATIONS; /* not settled */
-        trical_real step[GN_P], F_trial = F; /* step: delta, then q + delta */
-        for (int attempt = 0; mu <= GN_MU_MAX; attempt++) {
-            trical_real *delta = step;
-            memcpy(pass.A, JtJ, sizeof pass.A);
-            for (int i = 0; i < GN_P; i++) {
-                pass.A[trical_tri(GN_P, i, i)] += mu * JtJ[trical_tri(GN_P, i, i)];
-                delta[i] = -Jtr[i];
-            }
-            if (trical_model_solve(p->model, pass.A, delta, delta) == TRICAL_OK) {
-                /* The model's decrease |r|^2 - |r + J delta|^2 of the least damped try of an
-                 * iteration (a Newton-decrement stop): when it is only rounding, or the step
-                 * is a small fraction of q's standard error, q stays and the pass is saved. */
-                if (attempt == 0) {
-                    const trical_real decrease = gn_model_decrease(JtJ, Jtr, delta);
-                    if (decrease <= s->relative_tolerance * F) {
-                        settled = TRICAL_STOP_RELATIVE_DECREASE;
-                        break;
-                    }
-                    if (decrease <= settled_limit * F) {
-                        settled = TRICAL_STOP_SETTLED;
-                        break;
-                    }
-                }
-                for (int i = 0; i < GN_P; i++) step[i] = q[i] + delta[i];
-                F_trial = trical_gn_pass(p, step, &pass.ne);
-                if (F_trial <= F) {
-                    accepted = 1;
-                    break;
-                }
-                /* F rose by rounding only: it is at its minimum to working precision, and
-                 * more damping would only spend passes to confirm it. */
-                if (F_trial - F <= s->relative_tolerance * F) break;
-            }
-            mu *= 10;
-        }
-        if (!accepted) {
-            if (settled != TRICAL_STOP_MAX_ITERATIONS)
-                report->stop_reason = settled;
-            else
-                report->stop_reason = mu <= GN_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
-            break;
-        }
-        mu = mu / 10 > GN_MU_START * (trical_real)1e-6 ? mu / 10 : GN_MU_START * (trical_real)1e-6;
-        trical_real F_prev = F;
-        memcpy(q, step, sizeof q);
-        trical_normal_sum(&pass.ne, JtJ, Jtr);
-        F = F_trial;
-        report->iterations = it;
-        trical_trace_push(trace, F, (trical_real)NAN);
-        if (F_prev - F <= s->relative_tolerance * F_prev) {
-            report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
-            break;
-        }
-    }
-    report->final_cost = F;
-    report->converged = trical_stop_converged(report->stop_reason);
+    trical_lm_run(&gn_lm, &g, p, s, F, GN_MU_START, settled_limit, 1, trace, report);
     report->has_normal = 1; /* J^T J and F are those of q: the uncertainty needs no pass of its own */
-    report->normal_cost = F;
-    trical_estimate_from_q(q, estimate);
+    report->normal_cost = report->final_cost;
+    trical_estimate_from_q(g.q, estimate);
     return TRICAL_OK;
 }
 

@@ -68,9 +68,9 @@
  * (trical_solver_gn.solve); then T = H^-1, h = H^-1 v, and the first pass (with
  * dq = 0) takes n_k = normalize(H z_k - v) and moves it by two Gauss-Newton steps
  * for that (T, h). Exception: gn's cost has the degenerate minimum H -> 0
- * (NOTES.md) and C has not; when gn collapsed toward it (sigma_min(H) below
- * collapse_ratio times its value at the initial estimate, the test calibrate.c
- * applies afterwards), ml starts from the initial estimate instead (gn's
+ * (NOTES.md) and C has not; when gn collapsed (the verdict's two-sided test,
+ * trical_collapse_test: sigma_min(H) below collapse_ratio times its value at the
+ * initial estimate, or sigma_max(H) above 1 / collapse_ratio times it), ml starts from the initial estimate instead (gn's
  * iterations still count), more damped (mu 1e-3 instead of 1e-6). On poorly
  * covered magnetometer data (90-degree caps, strong soft iron) that turns a
  * collapse into a calibration. The result is H = T^-1, v = T^-1 h (symmetric H).
@@ -103,7 +103,7 @@
  * are used). Everything else is O(1) on the stack (about 75 TRICAL_LANES reals
  * for the lanes of a pass).
  */
-#include "trical_internal.h"
+#include "lm.h"
 
 #include <string.h>
 
@@ -372,23 +372,6 @@ static trical_status ml_points_at(const trical_real q[ML_P], const trical_real d
     return trical_mat3_inverse(pt->Tt, pt->Tti);
 }
 
-/* The one place the damped 9x9 Schur system is formed and solved: (S + mu diag(S)) dq = rhs,
- * in the model's subspace (trical_model_solve). */
-static trical_status ml_step(const ml_sums *at, trical_model model, trical_real mu, trical_real dq[ML_P]) {
-    trical_real A[TRICAL_NORMAL_TRI];
-    memcpy(A, at->S, sizeof A);
-    for (int a = 0; a < ML_P; a++) A[trical_tri(ML_P, a, a)] += mu * at->S[trical_tri(ML_P, a, a)];
-    return trical_model_solve(model, A, at->rhs, dq);
-}
-
-/* The decrease of C the Gauss-Newton model predicts for the step dq (directions moved by
- * their d_k): sum (|r|^2 - (u . r)^2) + 2 dq^T rhs - dq^T S dq. */
-static trical_real ml_model_decrease(const ml_sums *at, const trical_real dq[ML_P]) {
-    trical_real sum = 0;
-    for (int a = 0; a < ML_P; a++) sum += dq[a] * at->rhs[a];
-    return at->direction_decrease + 2 * sum - trical_tri_quadratic(at->S, ML_P, dq);
-}
-
 /* An upper bound of |grad C| at the point of the sums (T its matrix, n readings), from the
  * sums alone, over the model's parameters p (q = B p) and the directions. grad C = 2 J^T r;
  * with r = u (u . r) + P r: over q, sum J_q^T r = -rhs + sum J_q^T P r, and
@@ -408,6 +391,73 @@ static trical_real ml_gradient_bound(const ml_sums *at, trical_model model, cons
     return 2 * TRICAL_SQRT(gq * gq + T2 * dec);
 }
 
+/* ml's state for the driver (lm.h): the point q with its directions dirs and sums at, the trial's
+ * directions trial and sums next (the direction buffers swap on acceptance), and pt, the points
+ * of the last pass. */
+typedef struct {
+    const trical_problem *p;
+    trical_real q[ML_P], *dirs, *trial;
+    ml_points pt;
+    ml_sums at, next;
+} ml_state;
+
+static trical_real ml_gradient(void *ctx) {
+    const ml_state *m = ctx;
+    trical_real T[3][3];
+    ml_matrix(m->q, T);
+    return ml_gradient_bound(&m->at, m->p->model, T, m->p->n);
+}
+
+/* The damped 9x9 Schur system (S + mu diag(S)) dq = rhs; S and rhs do not depend on mu, so a
+ * try is a 9x9 solve and a pass. */
+static trical_status ml_step(void *ctx, trical_real mu, trical_real dq[ML_P]) {
+    const ml_state *m = ctx;
+    trical_real A[TRICAL_NORMAL_TRI];
+    return trical_lm_step(m->p->model, m->at.S, m->at.rhs, mu, A, dq);
+}
+
+/* The decrease of C the Gauss-Newton model predicts for the step dq (directions moved by
+ * their d_k): sum (|r|^2 - (u . r)^2) + 2 dq^T rhs - dq^T S dq. */
+static trical_real ml_decrease(void *ctx, const trical_real dq[ML_P]) {
+    const ml_state *m = ctx;
+    return trical_lm_decrease(m->at.S, m->at.rhs, m->at.direction_decrease, dq);
+}
+
+static trical_status ml_trial(void *ctx, const trical_real dq[ML_P], trical_real *cost) {
+    ml_state *m = ctx;
+    const trical_status st = ml_points_at(m->q, dq, &m->pt);
+    if (st != TRICAL_OK) return st;
+    ml_pass(m->p, &m->pt, m->dirs, m->trial, &m->next);
+    *cost = m->next.cost;
+    return TRICAL_OK;
+}
+
+static void ml_move(void *ctx, const trical_real dq[ML_P]) {
+    ml_state *m = ctx;
+    for (int a = 0; a < ML_P; a++) m->q[a] += dq[a];
+}
+
+static void ml_accept(void *ctx, const trical_real dq[ML_P]) {
+    ml_state *m = ctx;
+    trical_real *swap = m->dirs;
+    ml_move(ctx, dq);
+    m->dirs = m->trial;
+    m->trial = swap;
+    m->at = m->next;
+}
+
+/* The last step's pass: C alone (ml_pass_cost). */
+static trical_status ml_last(void *ctx, const trical_real dq[ML_P], trical_real *cost) {
+    ml_state *m = ctx;
+    const trical_status st = ml_points_at(m->q, dq, &m->pt);
+    if (st != TRICAL_OK) return st;
+    *cost = ml_pass_cost(m->p, &m->pt, m->dirs);
+    return TRICAL_OK;
+}
+
+static const trical_lm_pass ml_lm = {ML_MU_MIN, ML_MU_MAX, 0, ml_gradient, ml_step, ml_decrease,
+                                     ml_trial, ml_accept, ml_last, ml_move};
+
 static size_t ml_workspace(size_t n) {
     size_t own = 6 * n * sizeof(trical_real);
     size_t gn = trical_solver_gn.workspace_size(n);
@@ -423,12 +473,12 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     const int gn_iterations = report->iterations;
     report->has_normal = 0; /* gn's normal equations are not those of ml's solution */
     /* gn's cost has the degenerate minimum H -> 0 (NOTES.md), C has not: when gn
-     * collapsed (calibrate.c's test), ml starts from the initial estimate instead,
+     * collapsed (verdict.c's test), ml starts from the initial estimate instead,
      * in the symmetric gauge. */
     trical_real sv_start[3], sv_gn[3];
     trical_mat3_singular_values(start.H, sv_start);
     trical_mat3_singular_values(estimate->H, sv_gn);
-    const int collapsed = !(sv_gn[0] >= s->collapse_ratio * sv_start[0]);
+    const int collapsed = trical_collapse_test(s, sv_gn[0] / sv_start[0], sv_gn[2] / sv_start[2]);
     if (collapsed) {
         *estimate = start;
         st = trical_model_estimate(p->model, estimate);
@@ -437,7 +487,7 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
 
     /* Phase 2 start: T = H^-1 (symmetric, gn's gauge), h = H^-1 v; the start pass takes the
      * directions normalize(H z_k - v) and moves them by two steps for that (T, h). */
-    trical_real H[3][3], T[3][3], hv[3], q[ML_P];
+    trical_real H[3][3], T[3][3], hv[3];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) H[i][j] = (trical_real)0.5 * (estimate->H[i][j] + estimate->H[j][i]);
     st = trical_mat3_inverse(H, T);
@@ -445,108 +495,27 @@ static trical_status ml_solve(const trical_problem *p, const trical_settings *s,
     trical_mat3_vec(T, estimate->v, hv);
     const trical_real q0[ML_P] = {T[0][0], T[1][1], T[2][2], T[0][1], T[0][2], T[1][2], hv[0], hv[1], hv[2]};
     static const trical_real no_step[ML_P] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-    memcpy(q, q0, sizeof q);
-    trical_real *dirs = work, *trial = dirs + 3 * p->n;
-    ml_points pt;
-    ml_sums at, next;
-    st = ml_points_at(q, no_step, &pt);
+    ml_state m;
+    m.p = p;
+    m.dirs = work;
+    m.trial = m.dirs + 3 * p->n;
+    memcpy(m.q, q0, sizeof m.q);
+    st = ml_points_at(m.q, no_step, &m.pt);
     if (st != TRICAL_OK) return st;
-    ml_pass_start(p, &pt, dirs, &at);
-    trical_real C = at.cost;
+    ml_pass_start(p, &m.pt, m.dirs, &m.at);
+    const trical_real C = m.at.cost;
     if (trace && trace->length == (size_t)gn_iterations + 1) {
         trace->length--; /* entry g: C at the ml start instead of gn's F there */
         trical_trace_push(trace, C, (trical_real)NAN);
     }
-
-    const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
-    trical_real mu = collapsed ? ML_MU_FAR : ML_MU_START;
-    report->iterations = gn_iterations;
-    report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
-    trical_real last_decrease = 0; /* C's decrease in the last accepted step */
-    for (int it = gn_iterations + 1; it <= s->max_iterations; it++) {
-        if (trical_cancelled(s, it)) { report->stop_reason = TRICAL_STOP_CANCELLED; break; }
-        ml_matrix(q, T);
-        if (ml_gradient_bound(&at, p->model, T, p->n) <= gradient_limit) {
-            report->stop_reason = TRICAL_STOP_GRADIENT;
-            break;
-        }
-        /* Damp until a step decreases C; S and rhs do not depend on mu, so a try is a 9x9
-         * solve and a pass. */
-        int accepted = 0, predicted_none = 0, last_step = 0;
-        trical_real dq[ML_P], predicted = 0;
-        for (int attempt = 0; mu <= ML_MU_MAX; attempt++) {
-            if (ml_step(&at, p->model, mu, dq) == TRICAL_OK) {
-                if (attempt == 0) {
-                    /* The least damped try of an iteration. When the model's decrease is only
-                     * rounding, C is at its minimum to working precision: the pass is saved. */
-                    predicted = ml_model_decrease(&at, dq);
-                    if (predicted <= s->relative_tolerance * C) {
-                        predicted_none = 1;
-                        break;
-                    }
-                    /* The decreases of consecutive steps fall by a ratio that the last two
-                     * show: this step's predicted decrease over the last one's. When the step
-                     * after this one would then decrease C by rounding only, this is the
-                     * last: its pass evaluates C alone (ml_pass_cost). */
-                    if (predicted <= last_decrease &&
-                        predicted * predicted <= s->relative_tolerance * C * last_decrease) {
-                        last_step = 1;
-                        break;
-                    }
-                }
-                st = ml_points_at(q, dq, &pt);
-                if (st == TRICAL_OK) {
-                    ml_pass(p, &pt, dirs, trial, &next);
-                    if (next.cost <= C) {
-                        accepted = 1;
-                        break;
-                    }
-                    /* C rose by rounding only: at its minimum to working precision (as in gn). */
-                    if (next.cost - C <= s->relative_tolerance * C) break;
-                }
-            }
-            mu *= 10;
-        }
-        if (last_step) {
-            report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
-            if (ml_points_at(q, dq, &pt) != TRICAL_OK) break; /* q stays */
-            const trical_real C_last = ml_pass_cost(p, &pt, dirs);
-            if (!(C_last <= C)) break; /* not a decrease after all: q stays */
-            for (int a = 0; a < ML_P; a++) q[a] += dq[a];
-            C = C_last;
-            report->iterations = it;
-            trical_trace_push(trace, C, (trical_real)NAN);
-            break;
-        }
-        if (!accepted) {
-            report->stop_reason =
-                predicted_none || mu <= ML_MU_MAX ? TRICAL_STOP_RELATIVE_DECREASE : TRICAL_STOP_STALLED;
-            break;
-        }
-        mu = mu / 10 > ML_MU_MIN ? mu / 10 : ML_MU_MIN;
-        trical_real C_prev = C, *swap = dirs;
-        for (int a = 0; a < ML_P; a++) q[a] += dq[a];
-        dirs = trial;
-        trial = swap;
-        at = next;
-        C = at.cost;
-        last_decrease = C_prev - C;
-        report->iterations = it;
-        trical_trace_push(trace, C, (trical_real)NAN);
-        if (last_decrease <= s->relative_tolerance * C_prev) {
-            report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
-            break;
-        }
-    }
-    report->final_cost = C;
-    report->converged = trical_stop_converged(report->stop_reason);
+    trical_lm_run(&ml_lm, &m, p, s, C, collapsed ? ML_MU_FAR : ML_MU_START, 0, gn_iterations + 1, trace, report);
 
     /* H = T^-1, v = T^-1 h. */
-    ml_matrix(q, T);
+    ml_matrix(m.q, T);
     st = trical_mat3_inverse(T, H);
     if (st != TRICAL_OK) return st;
     memcpy(estimate->H, H, sizeof H);
-    trical_mat3_vec(H, q + 6, estimate->v);
+    trical_mat3_vec(H, m.q + 6, estimate->v);
     return TRICAL_OK;
 }
 

@@ -450,7 +450,12 @@ void trical_motion_measure(const trical_problem *p, const trical_estimate *e, co
 void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
                             trical_result *r);
 
-/** 1 when r's singular values moved from their start beyond s's collapse_ratio (the degenerate minimum). */
+/** The collapse test (the degenerate minimum), two-sided: 1 when the smallest singular value of H
+ *  shrank below collapse_ratio times its value at the start (singular_ratio), or the largest grew
+ *  beyond 1 / collapse_ratio times its value there (growth_ratio). */
+int trical_collapse_test(const trical_settings *s, trical_real singular_ratio, trical_real growth_ratio);
+
+/** trical_collapse_test() on r's singular_ratio and growth_ratio. */
 int trical_collapsed(const trical_settings *s, const trical_result *r);
 
 /** Sets r->reasons, r->refusing and r->verdict from r's measurements and s's thresholds (verdict.c);

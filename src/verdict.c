@@ -46,8 +46,12 @@ static void add(trical_result *r, trical_reason reason, int refuses) {
  * (result.quantization: a uniform error of a step on each axis). */
 #define TRICAL_QUANTIZATION_ALLOWANCE 3
 
+int trical_collapse_test(const trical_settings *s, trical_real singular_ratio, trical_real growth_ratio) {
+    return !(singular_ratio >= s->collapse_ratio) || !(growth_ratio * s->collapse_ratio <= 1);
+}
+
 int trical_collapsed(const trical_settings *s, const trical_result *r) {
-    return !(r->singular_ratio >= s->collapse_ratio) || !(r->growth_ratio * s->collapse_ratio <= 1);
+    return trical_collapse_test(s, r->singular_ratio, r->growth_ratio);
 }
 
 void trical_verdict_judge(const trical_settings *s, const trical_problem *p, const trical_real M[3][3],
