@@ -385,6 +385,42 @@ typedef struct {
  */
 trical_settings trical_settings_default(trical_sensor sensor, trical_method method);
 
+/** The method trical_calibrate() and the bindings use when none is given: TRICAL_METHOD_ML for
+ *  TRICAL_SENSOR_MAG, TRICAL_METHOD_GN for TRICAL_SENSOR_ACCEL. */
+trical_method trical_default_method(trical_sensor sensor);
+
+/** 1 when settings.robust = TRICAL_ROBUST_ON is allowed with this method in this build (a
+ *  least-squares solver: ellipsoid, gn, ml; robust estimation built in); else 0. */
+int trical_method_robust(trical_method method);
+
+/** How a setting is stored (trical_setting.kind). */
+typedef enum {
+    TRICAL_SETTING_REAL = 0, /**< trical_real */
+    TRICAL_SETTING_INT = 1,  /**< int */
+    TRICAL_SETTING_SIZE = 2, /**< size_t */
+    TRICAL_SETTING_ENUM = 3  /**< an enum or code (sensor, method, canonical, model; robust, an int) */
+} trical_setting_kind;
+
+#define TRICAL_SETTING_LO_OPEN 1u /**< trical_setting.bounds: lo < x (else lo <= x) */
+#define TRICAL_SETTING_HI_OPEN 2u /**< trical_setting.bounds: x < hi (else x <= hi) */
+
+/** One field of trical_settings and the range trical_calibrate() accepts for it. */
+typedef struct {
+    const char *name;         /**< the field's name */
+    size_t offset;            /**< offsetof(trical_settings, name) */
+    trical_setting_kind kind; /**< how it is stored */
+    size_t size;              /**< sizeof the field (an enum: sizeof(int), or 1 with -fshort-enums) */
+    unsigned bounds;          /**< TRICAL_SETTING_LO_OPEN, TRICAL_SETTING_HI_OPEN */
+    trical_real lo, hi;       /**< the range; hi INFINITY with an open bound: any finite value */
+    const char *rule;         /**< a further condition, in words (NULL: none) */
+} trical_setting;
+
+/** The settings with a value (every field but progress and progress_context), in field order. */
+size_t trical_setting_count(void);
+
+/** Setting index (< trical_setting_count()) into *info: 1, or 0 for an index beyond the last. */
+int trical_setting_info(size_t index, trical_setting *info);
+
 /**
  * Bytes of workspace trical_calibrate() needs for n readings with this method
  * (0 when none is needed). Returns 0 also for n == 0, and SIZE_MAX when the size does not
@@ -398,7 +434,7 @@ size_t trical_workspace_size(size_t n, trical_method method);
  *
  * @param samples   n readings, row-major (x0 y0 z0 x1 y1 z1 ...), input units
  * @param n         number of readings (>= TRICAL_MIN_SAMPLES)
- * @param settings  settings; NULL means trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML)
+ * @param settings  settings; NULL means trical_settings_default(TRICAL_SENSOR_MAG, trical_default_method(TRICAL_SENSOR_MAG))
  * @param workspace at least trical_workspace_size(n, method) bytes, aligned for trical_real (NULL if 0)
  * @param workspace_bytes size of workspace
  * @param trace     optional per-iteration costs (NULL for none)

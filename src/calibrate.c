@@ -10,129 +10,12 @@
 #include <stdint.h>
 #include <string.h>
 
-trical_settings trical_settings_default(trical_sensor sensor, trical_method method) {
-    trical_settings s;
-    s.sensor = sensor;
-    s.method = method;
-    s.canonical = TRICAL_CANONICAL_SYMMETRIC;
-    s.model = TRICAL_MODEL_AUTO;
-    s.lambda = 1;
-    s.initial_step = 1;
-    s.armijo_alpha = (trical_real)0.3;
-    s.backtrack_beta = (trical_real)0.5;
-    /* Gradient descent needs ~N iterations (NOTES.md); the second-order solvers converge in
-     * a handful, so many more means a valley the data do not determine. */
-    s.max_iterations = (method == TRICAL_METHOD_PAPER || method == TRICAL_METHOD_QUARTIC) ? 100000 : 200;
-    s.max_backtracks = 60;
-    /* A decrease below ~100 ulps of J is rounding, not progress. */
-    s.relative_tolerance = 100 * TRICAL_EPS;
-    /* |grad| per sqrt(sample) at which the parameters are settled to ~1e-9 (double) / ~1e-4 (float). */
-    s.gradient_tolerance = (trical_real)(TRICAL_EPS > (trical_real)1e-10 ? 1e-5 : 1e-10);
-    /* A thousandth of a standard error: nothing the data can tell apart (1e-6 of the variance). */
-    s.step_tolerance = (trical_real)1e-3;
-    s.collapse_ratio = (trical_real)0.25;
-    s.min_spread = (trical_real)0.05;
-    /* The judgment's thresholds: README, "Judging a calibration", has the evidence. */
-    s.coverage_gap_deg = 70;
-    s.coverage_refuse_deg = 150;
-    s.planar_ratio = (trical_real)0.05;
-    s.max_relative_se = (trical_real)0.05;
-    s.max_reading_se = (trical_real)0.7;
-    s.max_residual = (trical_real)0.1;
-    s.max_misfit_ratio = (trical_real)1.1;
-    s.outlier_kurtosis = 10;
-    s.motion_window = 50; /* 0.5 s at 100 Hz; the CLI and Python set it from the sampling rate */
-    s.motion_threshold = 2;
-    s.motion_min = (trical_real)0.01;
-    s.field_min = 0;
-    s.field_max = 0;
-    s.progress = NULL;
-    s.progress_context = NULL;
-    /* Robust estimation (weights.c) where the evidence asks for it: README "Robustness". */
-    s.robust = TRICAL_WITH_ROBUST ? TRICAL_ROBUST_AUTO : TRICAL_ROBUST_OFF;
-    s.robust_constant = (trical_real)4.685;
-    s.consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS;
-    s.consistency_flag = (trical_real)0.005;
-    s.consistency_refuse = (trical_real)0.05;
-    s.clipping_bias = (trical_real)0.005;
-    return s;
-}
-
 size_t trical_workspace_size(size_t n, trical_method method) {
     const trical_solver *solver = trical_solver_find(method);
     if (!solver || n == 0) return 0;
     if (n > TRICAL_WORKSPACE_MAX_READINGS) /* (48 + 12 n) reals would wrap around */
         return solver->workspace_size(TRICAL_MIN_SAMPLES) > 0 ? SIZE_MAX : 0;
     return solver->workspace_size(n);
-}
-
-/* The range of every real setting: lo < x (or lo <= x) and x < hi (or x <= hi); an open upper
- * bound of INFINITY asks for a finite value (NaN fails every comparison). The tolerances have
- * upper bounds: a stop rule that loose would call any point converged. */
-#define R(x) ((trical_real)(x))
-enum { CLOSED = 0, LO_OPEN = 1, HI_OPEN = 2, OPEN = 3 };
-static const struct {
-    unsigned short offset;  /* offsetof the field */
-    unsigned char bounds;   /* which bounds are open */
-    trical_real lo, hi;
-} real_ranges[] = {
-    {offsetof(trical_settings, lambda), OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, initial_step), OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, armijo_alpha), OPEN, 0, R(0.5)},
-    {offsetof(trical_settings, backtrack_beta), OPEN, 0, 1},
-    {offsetof(trical_settings, relative_tolerance), CLOSED, 0, R(1e-2)},
-    {offsetof(trical_settings, gradient_tolerance), CLOSED, 0, R(1e-2)},
-    {offsetof(trical_settings, step_tolerance), CLOSED, 0, 1},
-    {offsetof(trical_settings, collapse_ratio), HI_OPEN, 0, 1},
-    {offsetof(trical_settings, min_spread), HI_OPEN, 0, 1},
-    {offsetof(trical_settings, coverage_gap_deg), LO_OPEN, 0, 180},
-    {offsetof(trical_settings, coverage_refuse_deg), LO_OPEN, 0, 180},
-    {offsetof(trical_settings, planar_ratio), HI_OPEN, 0, 1},
-    {offsetof(trical_settings, max_relative_se), OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, max_reading_se), OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, max_residual), OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, max_misfit_ratio), HI_OPEN, 1, R(INFINITY)},
-    {offsetof(trical_settings, outlier_kurtosis), OPEN, 3, R(INFINITY)},
-    {offsetof(trical_settings, motion_threshold), OPEN, 1, R(INFINITY)},
-    {offsetof(trical_settings, motion_min), HI_OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, consistency_flag), OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, consistency_refuse), OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, clipping_bias), OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, field_min), HI_OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, field_max), HI_OPEN, 0, R(INFINITY)},
-    {offsetof(trical_settings, robust_constant), CLOSED, 2, 100},
-};
-#undef R
-typedef char trical_settings_offsets_fit[sizeof(trical_settings) <= 65535 ? 1 : -1];
-
-/* Robust estimation needs a least-squares solver (weights.c): not the descent methods, and not a
- * library built without it. */
-static int robust_capable(trical_method method) {
-    return TRICAL_WITH_ROBUST && method != TRICAL_METHOD_PAPER && method != TRICAL_METHOD_QUARTIC;
-}
-
-static trical_status check_settings(const trical_settings *s) {
-    for (size_t i = 0; i < sizeof real_ranges / sizeof real_ranges[0]; i++) {
-        trical_real x;
-        memcpy(&x, (const unsigned char *)s + real_ranges[i].offset, sizeof x);
-        const trical_real lo = real_ranges[i].lo, hi = real_ranges[i].hi;
-        const unsigned bounds = real_ranges[i].bounds;
-        if (!((bounds & LO_OPEN) ? x > lo : x >= lo) || !((bounds & HI_OPEN) ? x < hi : x <= hi))
-            return TRICAL_ERROR_INVALID_SETTINGS;
-    }
-    int ok = (s->sensor == TRICAL_SENSOR_ACCEL || s->sensor == TRICAL_SENSOR_MAG) &&
-             trical_solver_find(s->method) != NULL &&
-             (s->canonical == TRICAL_CANONICAL_SYMMETRIC || s->canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR) &&
-             (s->model == TRICAL_MODEL_FULL || s->model == TRICAL_MODEL_DIAGONAL || s->model == TRICAL_MODEL_OFFSET ||
-              s->model == TRICAL_MODEL_AUTO) &&
-             s->max_iterations >= 1 && s->max_iterations < 0x7fffffff && s->max_backtracks >= 1 &&
-             (s->field_max == 0 || s->field_max >= s->field_min) &&
-             (s->robust == TRICAL_ROBUST_OFF || s->robust == TRICAL_ROBUST_AUTO ||
-              (s->robust == TRICAL_ROBUST_ON && robust_capable(s->method))) &&
-             (s->consistency_parts == 0 ||
-              (s->consistency_parts >= 2 && s->consistency_parts <= TRICAL_CONSISTENCY_MAX_PARTS)) &&
-             s->consistency_refuse >= s->consistency_flag;
-    return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }
 
 /* One model's estimate: the initial estimate (paper sec. III) in the model's subspace (model.c),
@@ -329,7 +212,8 @@ static trical_status calibrate_model(trical_problem *p, const trical_settings *s
      * is otherwise the plain fit's (its reasons are about every reading), and a robust fit that
      * rejected nothing is the plain one, its rounds spent. */
     const int evidence = (r->reasons & ROBUST_EVIDENCE) != 0, collapsed = (r->reasons & TRICAL_REASON_COLLAPSED) != 0;
-    if (s->robust == TRICAL_ROBUST_AUTO && robust_capable(s->method) && (evidence || outcome(st, r) >= 2)) {
+    const int capable = TRICAL_WITH_ROBUST && trical_method_robust(s->method); /* a constant 0 without it */
+    if (s->robust == TRICAL_ROBUST_AUTO && capable && (evidence || outcome(st, r) >= 2)) {
         const int before = outcome(st, r);
         st = fit_model(p, s, 1, from_fit, full_rms, workspace, workspace_bytes, trace, r);
         if (st == TRICAL_ERROR_CANCELLED) return st;
@@ -356,7 +240,7 @@ static trical_status finished(trical_status st, trical_result *r) {
 static TRICAL_NOINLINE trical_status calibrate_defaults(const trical_real *samples, size_t n, void *workspace,
                                                         size_t workspace_bytes, trical_trace *trace,
                                                         trical_result *result) {
-    const trical_settings defaults = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
+    const trical_settings defaults = trical_settings_default(TRICAL_SENSOR_MAG, trical_default_method(TRICAL_SENSOR_MAG));
     return trical_calibrate(samples, n, &defaults, workspace, workspace_bytes, trace, result);
 }
 
@@ -370,7 +254,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     if (!samples) return TRICAL_ERROR_NULL_ARGUMENT;
     if (!settings) return calibrate_defaults(samples, n, workspace, workspace_bytes, trace, result);
     const trical_settings *s = settings; /* not copied: the stack of a microcontroller is small */
-    trical_status st = check_settings(s);
+    trical_status st = trical_settings_check(s);
     if (st != TRICAL_OK) return st;
     result->method = s->method;
     result->canonical = s->canonical;

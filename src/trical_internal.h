@@ -527,6 +527,10 @@ static inline void trical_trace_push(trical_trace *trace, trical_real cost, tric
     trace->length++;
 }
 
+/** TRICAL_OK when every setting is in its range and meets its rule (settings.c), else
+ *  TRICAL_ERROR_INVALID_SETTINGS. */
+trical_status trical_settings_check(const trical_settings *s);
+
 /** The solver of a method, or NULL. */
 const trical_solver *trical_solver_find(trical_method method);
 

@@ -27,61 +27,26 @@ static PyObject *TricalError; /* trical._trical.Error(status_code, message) */
 
 /* ------------------------------------------------------------ settings */
 
-typedef enum {
-    FIELD_ENUM,
-    FIELD_INT,    /* an int >= 1 */
-    FIELD_COUNT,  /* an int >= 0 */
-    FIELD_SIZE,
-    FIELD_REAL,
-    FIELD_ROBUST  /* TRICAL_ROBUST_OFF/ON/AUTO: also False and True */
-} field_kind;
+/* The settings' table of the C core (settings.c: name, offset, kind, range, rule), read once at
+ * import (load_settings). */
+#define SETTINGS_MAX 64
+static trical_setting settings_fields[SETTINGS_MAX];
+static size_t SETTINGS_COUNT;
+typedef trical_setting settings_field;
+typedef char trical_enums_are_int[sizeof(trical_sensor) == sizeof(int) && sizeof(trical_method) == sizeof(int) &&
+                                          sizeof(trical_canonical) == sizeof(int) && sizeof(trical_model) == sizeof(int)
+                                      ? 1
+                                      : -1];
 
-typedef struct {
-    const char *name;
-    field_kind kind;
-    size_t offset;
-} settings_field;
-
-#define SETTING(name, kind) {#name, kind, offsetof(trical_settings, name)}
-
-static const settings_field settings_fields[] = {
-    SETTING(sensor, FIELD_ENUM),
-    SETTING(method, FIELD_ENUM),
-    SETTING(canonical, FIELD_ENUM),
-    SETTING(model, FIELD_ENUM),
-    SETTING(lambda, FIELD_REAL),
-    SETTING(initial_step, FIELD_REAL),
-    SETTING(armijo_alpha, FIELD_REAL),
-    SETTING(backtrack_beta, FIELD_REAL),
-    SETTING(max_iterations, FIELD_INT),
-    SETTING(max_backtracks, FIELD_INT),
-    SETTING(relative_tolerance, FIELD_REAL),
-    SETTING(gradient_tolerance, FIELD_REAL),
-    SETTING(step_tolerance, FIELD_REAL),
-    SETTING(collapse_ratio, FIELD_REAL),
-    SETTING(min_spread, FIELD_REAL),
-    SETTING(coverage_gap_deg, FIELD_REAL),
-    SETTING(coverage_refuse_deg, FIELD_REAL),
-    SETTING(planar_ratio, FIELD_REAL),
-    SETTING(max_relative_se, FIELD_REAL),
-    SETTING(max_reading_se, FIELD_REAL),
-    SETTING(max_residual, FIELD_REAL),
-    SETTING(max_misfit_ratio, FIELD_REAL),
-    SETTING(outlier_kurtosis, FIELD_REAL),
-    SETTING(motion_window, FIELD_SIZE),
-    SETTING(motion_threshold, FIELD_REAL),
-    SETTING(motion_min, FIELD_REAL),
-    SETTING(field_min, FIELD_REAL),
-    SETTING(field_max, FIELD_REAL),
-    SETTING(robust, FIELD_ROBUST),
-    SETTING(robust_constant, FIELD_REAL),
-    SETTING(consistency_parts, FIELD_COUNT),
-    SETTING(consistency_flag, FIELD_REAL),
-    SETTING(consistency_refuse, FIELD_REAL),
-    SETTING(clipping_bias, FIELD_REAL),
-};
-
-#define SETTINGS_COUNT (sizeof settings_fields / sizeof settings_fields[0])
+static int load_settings(void) {
+    SETTINGS_COUNT = trical_setting_count();
+    if (SETTINGS_COUNT > SETTINGS_MAX) {
+        PyErr_SetString(PyExc_SystemError, "the C core has more settings than the binding's table holds");
+        return -1;
+    }
+    for (size_t i = 0; i < SETTINGS_COUNT; i++) trical_setting_info(i, &settings_fields[i]);
+    return 0;
+}
 
 static const settings_field *find_setting(const char *name) {
     for (size_t i = 0; i < SETTINGS_COUNT; i++)
@@ -130,7 +95,7 @@ static int int_from_object(PyObject *value, const char *name, long lo, long hi, 
 
 static int set_field(trical_settings *s, const settings_field *f, PyObject *value) {
     char *base = (char *)s + f->offset;
-    if (f->kind == FIELD_REAL) {
+    if (f->kind == TRICAL_SETTING_REAL) {
         double d = -1.0;
         if (!PyBool_Check(value) && !PyUnicode_Check(value) && !PyBytes_Check(value)) d = PyFloat_AsDouble(value);
         if (d == -1.0 && (PyErr_Occurred() || PyBool_Check(value) || PyUnicode_Check(value) || PyBytes_Check(value))) {
@@ -143,58 +108,27 @@ static int set_field(trical_settings *s, const settings_field *f, PyObject *valu
         *(trical_real *)(void *)base = (trical_real)d;
         return 0;
     }
-    long lo = 0, hi = 0, v = 0;
-    if (f->kind == FIELD_ROBUST) { /* off (0, False), on (1, True) or auto (2) */
-        if (PyBool_Check(value))
-            v = value == Py_True ? TRICAL_ROBUST_ON : TRICAL_ROBUST_OFF;
-        else if (int_from_object(value, f->name, TRICAL_ROBUST_OFF, TRICAL_ROBUST_AUTO, &v) < 0)
-            return -1;
-        *(int *)(void *)base = (int)v;
-        return 0;
-    }
-    if (f->kind == FIELD_COUNT) {
-        if (int_from_object(value, f->name, 0, 2147483647L, &v) < 0) return -1;
-        *(int *)(void *)base = (int)v;
-        return 0;
-    }
-    if (f->kind == FIELD_SIZE) { /* a count that may be 0 */
-        if (int_from_object(value, f->name, 0, 2147483647L, &v) < 0) return -1;
-        *(size_t *)(void *)base = (size_t)v;
-        return 0;
-    }
-    if (f->kind == FIELD_INT) {
-        lo = 1;
-        hi = 2147483647L;
-    } else if (strcmp(f->name, "sensor") == 0) {
-        lo = TRICAL_SENSOR_ACCEL;
-        hi = TRICAL_SENSOR_MAG;
-    } else if (strcmp(f->name, "method") == 0) {
-        lo = 0;
-        hi = TRICAL_METHOD_COUNT - 1;
-    } else if (strcmp(f->name, "model") == 0) {
-        lo = 0;
-        hi = TRICAL_MODEL_COUNT - 1;
+    /* An int or an enum: an enum within its range, an int or size from its lower bound (the upper
+     * bound is the core's to test, as for the reals); robust also as False and True. */
+    const int is_enum = f->kind == TRICAL_SETTING_ENUM;
+    long v = 0;
+    if (strcmp(f->name, "robust") == 0 && PyBool_Check(value))
+        v = value == Py_True ? TRICAL_ROBUST_ON : TRICAL_ROBUST_OFF;
+    else if (int_from_object(value, f->name, (long)f->lo, is_enum ? (long)f->hi : 2147483647L, &v) < 0)
+        return -1;
+    if (f->kind == TRICAL_SETTING_SIZE) {
+        const size_t x = (size_t)v;
+        memcpy(base, &x, sizeof x);
     } else {
-        lo = TRICAL_CANONICAL_SYMMETRIC;
-        hi = TRICAL_CANONICAL_UPPER_TRIANGULAR;
+        const int x = (int)v; /* int and the enums, int-sized in a hosted build */
+        memcpy(base, &x, sizeof x);
     }
-    if (int_from_object(value, f->name, lo, hi, &v) < 0) return -1;
-    if (f->kind == FIELD_INT)
-        *(int *)(void *)base = (int)v;
-    else if (strcmp(f->name, "sensor") == 0)
-        s->sensor = (trical_sensor)v;
-    else if (strcmp(f->name, "method") == 0)
-        s->method = (trical_method)v;
-    else if (strcmp(f->name, "model") == 0)
-        s->model = (trical_model)v;
-    else
-        s->canonical = (trical_canonical)v;
     return 0;
 }
 
 /*
- * Settings from a dict: the defaults of its sensor and method (MAG and GN
- * when absent), then every other key on top. Unknown keys are a TypeError,
+ * Settings from a dict: the defaults of its sensor and method (MAG and
+ * trical_default_method(sensor) when absent), then every other key on top. Unknown keys are a TypeError,
  * like an unexpected keyword argument.
  */
 static int settings_from_dict(PyObject *dict, trical_settings *s) {
@@ -223,10 +157,10 @@ static int settings_from_dict(PyObject *dict, trical_settings *s) {
     trical_settings probe;
     memset(&probe, 0, sizeof probe);
     probe.sensor = TRICAL_SENSOR_MAG;
-    probe.method = TRICAL_METHOD_GN;
     const char *first[2] = {"sensor", "method"};
     for (int i = 0; i < 2; i++) {
         PyObject *v = PyDict_GetItemString(dict, first[i]); /* borrowed */
+        if (i == 1 && !v) probe.method = trical_default_method(probe.sensor);
         if (v && set_field(&probe, find_setting(first[i]), v) < 0) return -1;
     }
     *s = trical_settings_default(probe.sensor, probe.method);
@@ -275,20 +209,19 @@ static PyObject *settings_to_dict(const trical_settings *s) {
         const settings_field *f = &settings_fields[i];
         const char *base = (const char *)s + f->offset;
         PyObject *v;
-        if (f->kind == FIELD_REAL)
-            v = PyFloat_FromDouble((double)*(const trical_real *)(const void *)base);
-        else if (f->kind == FIELD_INT || f->kind == FIELD_COUNT || f->kind == FIELD_ROBUST)
-            v = PyLong_FromLong(*(const int *)(const void *)base);
-        else if (f->kind == FIELD_SIZE)
-            v = PyLong_FromSize_t(*(const size_t *)(const void *)base);
-        else if (strcmp(f->name, "sensor") == 0)
-            v = PyLong_FromLong((long)s->sensor);
-        else if (strcmp(f->name, "method") == 0)
-            v = PyLong_FromLong((long)s->method);
-        else if (strcmp(f->name, "model") == 0)
-            v = PyLong_FromLong((long)s->model);
-        else
-            v = PyLong_FromLong((long)s->canonical);
+        if (f->kind == TRICAL_SETTING_REAL) {
+            trical_real x;
+            memcpy(&x, base, sizeof x);
+            v = PyFloat_FromDouble((double)x);
+        } else if (f->kind == TRICAL_SETTING_SIZE) {
+            size_t x;
+            memcpy(&x, base, sizeof x);
+            v = PyLong_FromSize_t(x);
+        } else {
+            int x;
+            memcpy(&x, base, sizeof x);
+            v = PyLong_FromLong(x);
+        }
         if (put(d, f->name, v) < 0) {
             Py_DECREF(d);
             return NULL;
@@ -678,6 +611,55 @@ static PyObject *py_method_available(PyObject *self, PyObject *arg) {
     long v = PyLong_AsLong(arg);
     if (v == -1 && PyErr_Occurred()) return NULL;
     return PyBool_FromLong(v >= 0 && v < TRICAL_METHOD_COUNT && trical_solver_find((trical_method)v) != NULL);
+}
+
+PyDoc_STRVAR(method_robust_doc, "method_robust(method) -> bool: trical_method_robust(): robust=True (on) is "
+                                 "allowed with the method in this build.");
+
+static PyObject *py_method_robust(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    return PyBool_FromLong(v >= 0 && v < TRICAL_METHOD_COUNT && trical_method_robust((trical_method)v));
+}
+
+PyDoc_STRVAR(default_method_doc, "default_method(sensor) -> int: trical_default_method(sensor), the method "
+                                 "used when none is given.");
+
+static PyObject *py_default_method(PyObject *self, PyObject *arg) {
+    (void)self;
+    long v = PyLong_AsLong(arg);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    if (v != TRICAL_SENSOR_ACCEL && v != TRICAL_SENSOR_MAG) {
+        PyErr_Format(PyExc_ValueError, "sensor must be SENSOR_ACCEL or SENSOR_MAG, got %ld", v);
+        return NULL;
+    }
+    return PyLong_FromLong((long)trical_default_method((trical_sensor)v));
+}
+
+PyDoc_STRVAR(setting_ranges_doc,
+             "setting_ranges() -> tuple of (name, kind, lo, lo_open, hi, hi_open, rule): the C core's table of\n"
+             "the settings (trical_setting_info), in field order; kind 'real', 'int', 'size' or 'enum';\n"
+             "rule a further condition in words, or None.");
+
+static PyObject *py_setting_ranges(PyObject *self, PyObject *unused) {
+    (void)self;
+    (void)unused;
+    static const char *const kinds[] = {"real", "int", "size", "enum"};
+    PyObject *out = PyTuple_New((Py_ssize_t)SETTINGS_COUNT);
+    if (!out) return NULL;
+    for (size_t i = 0; i < SETTINGS_COUNT; i++) {
+        const trical_setting *f = &settings_fields[i];
+        PyObject *row = Py_BuildValue("(ssdOdOz)", f->name, kinds[f->kind], (double)f->lo,
+                                      (f->bounds & TRICAL_SETTING_LO_OPEN) ? Py_True : Py_False, (double)f->hi,
+                                      (f->bounds & TRICAL_SETTING_HI_OPEN) ? Py_True : Py_False, f->rule);
+        if (!row) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(out, (Py_ssize_t)i, row);
+    }
+    return out;
 }
 
 PyDoc_STRVAR(method_name_doc, "method_name(method) -> str or None: the contract name of a method code.");
@@ -1272,6 +1254,9 @@ static PyMethodDef methods[] = {
     {"model_name", py_model_name, METH_O, model_name_doc},
     {"model_parameters", py_model_parameters, METH_O, model_parameters_doc},
     {"method_available", py_method_available, METH_O, method_available_doc},
+    {"method_robust", py_method_robust, METH_O, method_robust_doc},
+    {"default_method", py_default_method, METH_O, default_method_doc},
+    {"setting_ranges", py_setting_ranges, METH_NOARGS, setting_ranges_doc},
     {"rejected", py_rejected, METH_VARARGS, rejected_doc},
     {"coverage_cells", py_coverage_cells, METH_O, coverage_cells_doc},
     {"stream_init", py_stream_init, METH_O, stream_init_doc},
@@ -1298,6 +1283,7 @@ static struct PyModuleDef module = {
     if (PyModule_AddIntConstant(m, name, (long)(value)) < 0) goto fail
 
 PyMODINIT_FUNC PyInit__trical(void) {
+    if (load_settings() < 0) return NULL;
     PyObject *m = PyModule_Create(&module);
     if (!m) return NULL;
     TricalError = PyErr_NewExceptionWithDoc("trical._trical.Error",

@@ -66,7 +66,11 @@ METHODS: Tuple[str, ...] = tuple(_trical.method_name(i) for i in range(_trical.M
 #: maximum likelihood for magnetometers (continuous rotation, often partial coverage, where it
 #: is the most accurate), Levenberg-Marquardt on the exact-constraint cost for accelerometers
 #: (a few static poses, where the ML estimate is poorly determined and drifts).
-DEFAULT_METHODS: Dict[str, str] = {"accel": "gn", "mag": "ml"}
+#: One rule, the C core's (``trical_default_method``).
+DEFAULT_METHODS: Dict[str, str] = {
+    name: METHODS[_trical.default_method(code)]
+    for name, code in (("accel", _trical.SENSOR_ACCEL), ("mag", _trical.SENSOR_MAG))
+}
 
 #: The default method of the default sensor ("mag").
 DEFAULT_METHOD = DEFAULT_METHODS["mag"]
@@ -104,19 +108,44 @@ _C_SETTING_OF = {
 }
 SETTINGS: Tuple[str, ...] = tuple(_C_SETTING_OF)
 
-# What each setting accepts (trical.h); quoted when the C core refuses a setting.
-_SETTING_RANGES = (
-    "lambda_ > 0, initial_step > 0, armijo_alpha in (0, 0.5), backtrack_beta in (0, 1), "
-    "max_iterations >= 1, max_backtracks >= 1, relative_tolerance >= 0, gradient_tolerance >= 0, "
-    "relative_tolerance in [0, 0.01], gradient_tolerance in [0, 0.01], step_tolerance in [0, 1], "
-    "collapse_ratio in [0, 1), min_spread in [0, 1), coverage_gap_deg in (0, 180], "
-    "coverage_refuse_deg in (0, 180], planar_ratio in [0, 1), "
-    "max_relative_se > 0, max_reading_se > 0, max_residual > 0, max_misfit_ratio >= 1, outlier_kurtosis > 3, "
-    "motion_window >= 0, motion_threshold > 1, motion_min >= 0, "
-    "field_min >= 0, field_max = 0 or >= field_min, "
-    "robust False, True or 2 (auto; True not for paper, quartic), robust_constant in [2, 100], "
-    "consistency_parts 0 or 2..8, consistency_flag > 0, consistency_refuse >= consistency_flag, clipping_bias > 0"
-)
+# What each setting accepts: the C core's table (trical_setting_info), keyed by the Python names;
+# quoted when the C core refuses a setting. sensor, method, canonical and model are choices,
+# checked by name here.
+_SETTING_RANGE_OF = {
+    ("lambda_" if row[0] == "lambda" else row[0]): row
+    for row in _trical.setting_ranges()
+    if row[0] not in ("sensor", "method", "canonical", "model")
+}
+
+
+def _number(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() else f"{x:g}"
+
+
+def _range_text(name: str) -> str:
+    """One setting's range as the C core's table gives it: ``lambda_ > 0``, ``armijo_alpha in (0, 0.5)``."""
+    _, _, lo, lo_open, hi, hi_open, rule = _SETTING_RANGE_OF[name]
+    if hi == float("inf"):
+        text = f"{name} {'>' if lo_open else '>='} {_number(lo)}"
+    else:
+        text = f"{name} in {'(' if lo_open else '['}{_number(lo)}, {_number(hi)}{')' if hi_open else ']'}"
+    return f"{text} ({rule})" if rule else text
+
+
+def _in_range(name: str, value: object) -> bool:
+    """Whether a setting's value is within its range (the table's; its rule is the C core's to test)."""
+    _, _, lo, lo_open, hi, hi_open, _ = _SETTING_RANGE_OF[name]
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+    return (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
+
+
+_SETTING_RANGES = ", ".join(_range_text(name) for name in _SETTING_RANGE_OF)
+
+#: The methods that take robust=True (``trical_method_robust``: the least-squares solvers in this build).
+_ROBUST_METHODS: Tuple[str, ...] = tuple(m for i, m in enumerate(METHODS) if _trical.method_robust(i))
 
 # The longest cost trace trace=True records (entries of 8 bytes, two arrays).
 _MAX_TRACE = 10_000_001
@@ -225,12 +254,15 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, model: s
                 f"use another method (for example {DEFAULT_METHOD!r})",
                 status,
             )
-        if overrides.get("robust") and method in ("paper", "quartic"):
+        if overrides.get("robust") == 1 and method not in _ROBUST_METHODS:
             # a combination of options, not a value out of range: the caller's usage (CLI: exit 2)
-            return ValueError(f"robust estimation is not available for method {method!r} (gradient descent): "
-                              "use method 'gn', 'ml' or 'ellipsoid' with robust")
+            return ValueError(f"robust estimation is not available for method {method!r}: use method "
+                              + ", ".join(repr(m) for m in _ROBUST_METHODS) + " with robust")
         given = ", ".join(f"{k}={v!r}" for k, v in overrides.items())
-        return InputError(f"a setting is out of its range ({given}); the ranges are: {_SETTING_RANGES}", status)
+        outside = [_range_text(k) for k, v in overrides.items() if k in _SETTING_RANGE_OF and not _in_range(k, v)]
+        which = f": {'; '.join(outside)}" if outside else ""
+        return InputError(f"a setting is out of its range ({given}){which}; the ranges are: {_SETTING_RANGES}",
+                          status)
     if status == t.STATUS_ERROR_NOT_ELLIPSOID:
         return CalibrationError(
             "the algebraic fit of these readings is not an ellipsoid (too little orientation coverage, "

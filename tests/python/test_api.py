@@ -471,7 +471,9 @@ def test_binding_calibrate_dict():
     assert len(r["matrix"]) == 3 and all(len(row) == 3 for row in r["matrix"])
     assert _trical.stop_reason_name(r["stop_reason"]) in ("relative_decrease", "gradient", "max_iterations")
     r0 = _trical.calibrate(y, {}, 0)
-    assert r0["method"] == _trical.METHOD_GN and r0["trace_length"] == 0 and r0["trace_cost"] == b""
+    # no method: the core's default for the sensor (trical_default_method; mag: ml)
+    assert r0["method"] == _trical.default_method(_trical.SENSOR_MAG) == _trical.METHOD_ML
+    assert r0["trace_length"] == 0 and r0["trace_cost"] == b""
 
 
 def test_binding_refuses_bad_arguments():

@@ -1,0 +1,209 @@
+/**
+ * @file settings.c
+ * @brief The settings' one table: defaults (trical_settings_default), the range of every value
+ *        (trical_setting_info, which the Python binding reads at import), the check
+ *        trical_calibrate() applies (trical_settings_check), and what each method can do
+ *        (trical_default_method, trical_method_robust).
+ */
+#include "trical_internal.h"
+
+#include <stddef.h>
+#include <string.h>
+
+/* The defaults but sensor and method (and the descent methods' iteration cap). */
+static const trical_settings defaults = {
+    .sensor = TRICAL_SENSOR_MAG,
+    .method = TRICAL_METHOD_ML,
+    .canonical = TRICAL_CANONICAL_SYMMETRIC,
+    .model = TRICAL_MODEL_AUTO,
+    .lambda = 1,
+    .initial_step = 1,
+    .armijo_alpha = (trical_real)0.3,
+    .backtrack_beta = (trical_real)0.5,
+    .max_iterations = 200, /* paper and quartic: 100000 (trical_settings_default) */
+    .max_backtracks = 60,
+    /* A decrease below ~100 ulps of J is rounding, not progress. */
+    .relative_tolerance = 100 * TRICAL_EPS,
+    /* |grad| per sqrt(sample) at which the parameters are settled to ~1e-9 (double) / ~1e-4 (float). */
+    .gradient_tolerance = (trical_real)(TRICAL_EPS > (trical_real)1e-10 ? 1e-5 : 1e-10),
+    /* A thousandth of a standard error: nothing the data can tell apart (1e-6 of the variance). */
+    .step_tolerance = (trical_real)1e-3,
+    .collapse_ratio = (trical_real)0.25,
+    .min_spread = (trical_real)0.05,
+    /* The judgment's thresholds: README, "Judging a calibration", has the evidence. */
+    .coverage_gap_deg = 70,
+    .coverage_refuse_deg = 150,
+    .planar_ratio = (trical_real)0.05,
+    .max_relative_se = (trical_real)0.05,
+    .max_reading_se = (trical_real)0.7,
+    .max_residual = (trical_real)0.1,
+    .max_misfit_ratio = (trical_real)1.1,
+    .outlier_kurtosis = 10,
+    .motion_window = 50, /* 0.5 s at 100 Hz; the CLI and Python set it from the sampling rate */
+    .motion_threshold = 2,
+    .motion_min = (trical_real)0.01,
+    .field_min = 0,
+    .field_max = 0,
+    .progress = NULL,
+    .progress_context = NULL,
+    /* Robust estimation (weights.c) where the evidence asks for it: README "Robustness". */
+    .robust = TRICAL_WITH_ROBUST ? TRICAL_ROBUST_AUTO : TRICAL_ROBUST_OFF,
+    .robust_constant = (trical_real)4.685,
+    .consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS,
+    .consistency_flag = (trical_real)0.005,
+    .consistency_refuse = (trical_real)0.05,
+    .clipping_bias = (trical_real)0.005,
+};
+
+trical_settings trical_settings_default(trical_sensor sensor, trical_method method) {
+    trical_settings s = defaults;
+    s.sensor = sensor;
+    s.method = method;
+    /* Gradient descent needs ~N iterations (NOTES.md); the second-order solvers converge in
+     * a handful, so many more means a valley the data do not determine. */
+    if (method == TRICAL_METHOD_PAPER || method == TRICAL_METHOD_QUARTIC) s.max_iterations = 100000;
+    return s;
+}
+
+trical_method trical_default_method(trical_sensor sensor) {
+    /* Maximum likelihood for magnetometers (continuous rotation, often partial coverage, where it is
+     * the most accurate); gn for accelerometers (a few static poses, where the ML estimate is poorly
+     * determined): README, BENCHMARKS.md. */
+    return sensor == TRICAL_SENSOR_ACCEL ? TRICAL_METHOD_GN : TRICAL_METHOD_ML;
+}
+
+/* Robust estimation needs a least-squares solver (weights.c): not the descent methods, and not a
+ * library built without it. */
+static int robust_capable(trical_method method) {
+    return TRICAL_WITH_ROBUST && method != TRICAL_METHOD_PAPER && method != TRICAL_METHOD_QUARTIC;
+}
+
+int trical_method_robust(trical_method method) { return trical_solver_find(method) != NULL && robust_capable(method); }
+
+/* The bounds of the ranges: V_x indexes x in bound_values. */
+enum { V0, V_HALF, V1, V2, V3, V_METHODS, V_MODELS, V_PARTS, V100, V180, V_TOL, V_INT_MAX, V_INF, V_COUNT };
+static const trical_real bound_values[V_COUNT] = {
+    0, (trical_real)0.5, 1, 2, 3, TRICAL_METHOD_COUNT - 1, TRICAL_MODEL_COUNT - 1, TRICAL_CONSISTENCY_MAX_PARTS,
+    100, 180, (trical_real)1e-2, (trical_real)2147483647, (trical_real)INFINITY};
+typedef char trical_codes_from_0[TRICAL_SENSOR_ACCEL == 0 && TRICAL_SENSOR_MAG == 1 && TRICAL_CANONICAL_SYMMETRIC == 0 &&
+                                         TRICAL_CANONICAL_UPPER_TRIANGULAR == 1 && TRICAL_ROBUST_OFF == 0 &&
+                                         TRICAL_ROBUST_AUTO == 2 && V_COUNT <= 16
+                                     ? 1
+                                     : -1];
+
+/* Every setting with a value: X(field, kind, bounds, lo, hi, rule). The range is lo < x (or lo <= x)
+ * and x < hi (or x <= hi); an open upper bound of INFINITY asks for a finite value (NaN fails every
+ * comparison). rule: a further condition trical_settings_check() tests, in words. The tolerances
+ * have upper bounds: a stop rule that loose would call any point converged. */
+#define TRICAL_SETTINGS_TABLE(X) \
+    X(sensor, ENUM, CLOSED, V0, V1, NULL)                                                                         \
+    X(method, ENUM, CLOSED, V0, V_METHODS, "a method this build holds")                                           \
+    X(canonical, ENUM, CLOSED, V0, V1, NULL)                                                                      \
+    X(model, ENUM, CLOSED, V0, V_MODELS, NULL)                                                                    \
+    X(lambda, REAL, OPEN, V0, V_INF, NULL)                                                                        \
+    X(initial_step, REAL, OPEN, V0, V_INF, NULL)                                                                  \
+    X(armijo_alpha, REAL, OPEN, V0, V_HALF, NULL)                                                                 \
+    X(backtrack_beta, REAL, OPEN, V0, V1, NULL)                                                                   \
+    X(max_iterations, INT, HI_OPEN, V1, V_INT_MAX, NULL)                                                          \
+    X(max_backtracks, INT, HI_OPEN, V1, V_INF, NULL)                                                              \
+    X(relative_tolerance, REAL, CLOSED, V0, V_TOL, NULL)                                                          \
+    X(gradient_tolerance, REAL, CLOSED, V0, V_TOL, NULL)                                                          \
+    X(step_tolerance, REAL, CLOSED, V0, V1, NULL)                                                                 \
+    X(collapse_ratio, REAL, HI_OPEN, V0, V1, NULL)                                                                \
+    X(min_spread, REAL, HI_OPEN, V0, V1, NULL)                                                                    \
+    X(coverage_gap_deg, REAL, LO_OPEN, V0, V180, NULL)                                                            \
+    X(coverage_refuse_deg, REAL, LO_OPEN, V0, V180, NULL)                                                         \
+    X(planar_ratio, REAL, HI_OPEN, V0, V1, NULL)                                                                  \
+    X(max_relative_se, REAL, OPEN, V0, V_INF, NULL)                                                               \
+    X(max_reading_se, REAL, OPEN, V0, V_INF, NULL)                                                                \
+    X(max_residual, REAL, OPEN, V0, V_INF, NULL)                                                                  \
+    X(max_misfit_ratio, REAL, HI_OPEN, V1, V_INF, NULL)                                                           \
+    X(outlier_kurtosis, REAL, OPEN, V3, V_INF, NULL)                                                              \
+    X(motion_window, SIZE, HI_OPEN, V0, V_INF, NULL)                                                              \
+    X(motion_threshold, REAL, OPEN, V1, V_INF, NULL)                                                              \
+    X(motion_min, REAL, HI_OPEN, V0, V_INF, NULL)                                                                 \
+    X(field_min, REAL, HI_OPEN, V0, V_INF, NULL)                                                                  \
+    X(field_max, REAL, HI_OPEN, V0, V_INF, "0 or at least field_min")                                             \
+    X(robust, ENUM, CLOSED, V0, V2, "0 off, 1 on (least-squares methods only: ellipsoid, gn, ml), 2 auto")        \
+    X(robust_constant, REAL, CLOSED, V2, V100, NULL)                                                              \
+    X(consistency_parts, INT, CLOSED, V0, V_PARTS, "0 or at least 2")                                             \
+    X(consistency_flag, REAL, OPEN, V0, V_INF, NULL)                                                              \
+    X(consistency_refuse, REAL, OPEN, V0, V_INF, "at least consistency_flag")                                     \
+    X(clipping_bias, REAL, OPEN, V0, V_INF, NULL)
+
+enum { CLOSED = 0, LO_OPEN = TRICAL_SETTING_LO_OPEN, HI_OPEN = TRICAL_SETTING_HI_OPEN, OPEN = LO_OPEN | HI_OPEN };
+enum { REAL = TRICAL_SETTING_REAL, INT = TRICAL_SETTING_INT, SIZE = TRICAL_SETTING_SIZE, ENUM = TRICAL_SETTING_ENUM };
+
+/* What the check needs, apart from the names and rules (trical_setting_info only: a firmware that
+ * does not call it links neither), in four bytes a setting: form = kind | bounds << 2 | (1 for a
+ * one-byte enum, -fshort-enums) << 4, range = lo | hi << 4. */
+static const struct {
+    unsigned short offset;
+    unsigned char form, range;
+} ranges[] = {
+#define RANGE(field, kind, bounds, lo, hi, rule)                                                                   \
+    {offsetof(trical_settings, field), (unsigned char)(kind | bounds << 2 | (sizeof(((trical_settings *)0)->field) == 1) << 4), \
+     (unsigned char)(lo | hi << 4)},
+    TRICAL_SETTINGS_TABLE(RANGE)
+#undef RANGE
+};
+typedef char trical_settings_offsets_fit[sizeof(trical_settings) <= 65535 ? 1 : -1];
+
+#define SETTINGS_COUNT (sizeof ranges / sizeof ranges[0])
+#define KIND(i) (ranges[i].form & 3u)
+#define BOUNDS(i) ((ranges[i].form >> 2) & 3u)
+#define BYTE_SIZED(i) ((ranges[i].form >> 4) & 1u)
+#define LO(i) bound_values[ranges[i].range & 15u]
+#define HI(i) bound_values[ranges[i].range >> 4]
+
+size_t trical_setting_count(void) { return SETTINGS_COUNT; }
+
+int trical_setting_info(size_t index, trical_setting *info) {
+    static const char *const names[] = {
+#define NAME(field, kind, bounds, lo, hi, rule) #field,
+        TRICAL_SETTINGS_TABLE(NAME)
+#undef NAME
+    };
+    static const char *const rules[] = {
+#define RULE(field, kind, bounds, lo, hi, rule) rule,
+        TRICAL_SETTINGS_TABLE(RULE)
+#undef RULE
+    };
+    if (index >= SETTINGS_COUNT || !info) return 0;
+    info->name = names[index];
+    info->offset = ranges[index].offset;
+    info->kind = (trical_setting_kind)KIND(index);
+    info->size = BYTE_SIZED(index) ? 1 : KIND(index) == REAL ? sizeof(trical_real)
+                                       : KIND(index) == SIZE ? sizeof(size_t) : sizeof(int);
+    info->bounds = BOUNDS(index);
+    info->lo = LO(index);
+    info->hi = HI(index);
+    info->rule = rules[index];
+    return 1;
+}
+
+/* The value of setting i as a real (enums and ints exactly: they are small or tested against a
+ * bound that rounds the same way). The field is read as its own type (the offset is its own):
+ * an enum is int-sized, or one byte with -fshort-enums. */
+typedef char trical_enums_fit[sizeof(trical_sensor) == sizeof(int) || sizeof(trical_sensor) == 1 ? 1 : -1];
+static trical_real setting_value(const trical_settings *s, size_t i) {
+    const void *at = (const unsigned char *)s + ranges[i].offset;
+    if (KIND(i) == REAL) return *(const trical_real *)at;
+    if (KIND(i) == SIZE) return (trical_real)(*(const size_t *)at);
+    if (BYTE_SIZED(i)) return *(const unsigned char *)at;
+    return (trical_real)(*(const int *)at);
+}
+
+trical_status trical_settings_check(const trical_settings *s) {
+    for (size_t i = 0; i < SETTINGS_COUNT; i++) {
+        const trical_real x = setting_value(s, i), lo = LO(i), hi = HI(i);
+        const unsigned bounds = BOUNDS(i);
+        const int inside = ((bounds & LO_OPEN) ? x > lo : x >= lo) && ((bounds & HI_OPEN) ? x < hi : x <= hi);
+        if (!inside) return TRICAL_ERROR_INVALID_SETTINGS;
+    }
+    /* The rules. */
+    const int ok = trical_solver_find(s->method) != NULL && (s->field_max == 0 || s->field_max >= s->field_min) &&
+                   (s->robust != TRICAL_ROBUST_ON || robust_capable(s->method)) && s->consistency_parts != 1 &&
+                   s->consistency_refuse >= s->consistency_flag;
+    return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
+}
