@@ -81,10 +81,10 @@ static int robust_capable(trical_method method) {
 int trical_method_robust(trical_method method) { return trical_solver_find(method) != NULL && robust_capable(method); }
 
 /* The bounds of the ranges: V_x indexes x in bound_values. */
-enum { V0, V_HALF, V1, V2, V3, V_METHODS, V_MODELS, V_PARTS, V100, V180, V_TOL, V_INT_MAX, V_INF, V_COUNT };
+enum { V0, V_HALF, V1, V2, V3, V_METHODS, V_MODELS, V_PARTS, V100, V180, V_TOL, V_INF, V_COUNT };
 static const trical_real bound_values[V_COUNT] = {
     0, (trical_real)0.5, 1, 2, 3, TRICAL_METHOD_COUNT - 1, TRICAL_MODEL_COUNT - 1, TRICAL_CONSISTENCY_MAX_PARTS,
-    100, 180, (trical_real)1e-2, (trical_real)2147483647, (trical_real)INFINITY};
+    100, 180, (trical_real)1e-2, (trical_real)INFINITY};
 typedef char trical_codes_from_0[TRICAL_SENSOR_ACCEL == 0 && TRICAL_SENSOR_MAG == 1 && TRICAL_CANONICAL_SYMMETRIC == 0 &&
                                          TRICAL_CANONICAL_UPPER_TRIANGULAR == 1 && TRICAL_ROBUST_OFF == 0 &&
                                          TRICAL_ROBUST_AUTO == 2 && V_COUNT <= 16
@@ -104,7 +104,7 @@ typedef char trical_codes_from_0[TRICAL_SENSOR_ACCEL == 0 && TRICAL_SENSOR_MAG =
     X(initial_step, REAL, OPEN, V0, V_INF, NULL)                                                                  \
     X(armijo_alpha, REAL, OPEN, V0, V_HALF, NULL)                                                                 \
     X(backtrack_beta, REAL, OPEN, V0, V1, NULL)                                                                   \
-    X(max_iterations, INT, HI_OPEN, V1, V_INT_MAX, NULL)                                                          \
+    X(max_iterations, INT, HI_OPEN, V1, V_INF, "below 2147483647 (INT_MAX)")                                      \
     X(max_backtracks, INT, HI_OPEN, V1, V_INF, NULL)                                                              \
     X(relative_tolerance, REAL, CLOSED, V0, V_TOL, NULL)                                                          \
     X(gradient_tolerance, REAL, CLOSED, V0, V_TOL, NULL)                                                          \
@@ -202,7 +202,8 @@ trical_status trical_settings_check(const trical_settings *s) {
         if (!inside) return TRICAL_ERROR_INVALID_SETTINGS;
     }
     /* The rules. */
-    const int ok = trical_solver_find(s->method) != NULL && (s->field_max == 0 || s->field_max >= s->field_min) &&
+    const int ok = s->max_iterations < 0x7fffffff && trical_solver_find(s->method) != NULL &&
+                   (s->field_max == 0 || s->field_max >= s->field_min) &&
                    (s->robust != TRICAL_ROBUST_ON || robust_capable(s->method)) && s->consistency_parts != 1 &&
                    s->consistency_refuse >= s->consistency_flag;
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
