@@ -26,7 +26,7 @@ option(TRICAL_BUILD_PYTHON "Build the Python extension (set by pip / scikit-buil
 foreach(method PAPER QUARTIC ELLIPSOID GN ML)
   option(TRICAL_WITH_${method} "Build the solver of this method into the library" ON)
 endforeach()
-# Optional parts of the pipeline (src/trical_internal.h): a firmware that does not use them
+# Optional parts of the pipeline (src/config.h): a firmware that does not use them
 # sets them OFF and links neither their code nor the tests for them in every pass.
 option(TRICAL_WITH_ROBUST "Robust estimation (settings.robust; src/weights.c)" ON)
 option(TRICAL_WITH_MOTION "The accelerometer log's motion measure in trical_calibrate (reason motion; src/motion.c)" ON)

@@ -4,7 +4,14 @@
  *        smaller ones while the data do not determine it) initial estimate, solve,
  *        unscale to the canonical form, coverage, uncertainty, verdict.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "problem.h"
+#include "model.h"
+#include "judge.h"
+#include "settings.h"
+#include "solver.h"
+#include "weights.h"
 
 #include <stddef.h>
 #include <stdint.h>

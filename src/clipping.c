@@ -38,7 +38,10 @@
  * Readings that repeat the reading before exactly count once (a logger faster than its sensor
  * would otherwise make a pile of any value).
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "problem.h"
+#include "judge.h"
 
 #define TRICAL_CLIP_MIN 3
 /* The band spans two steps of a quantised sensor (the values extreme + 1 and + 2 steps). */

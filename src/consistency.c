@@ -45,7 +45,10 @@
  * and the log's sums, the parts' sums, the residuals after the parts' corrections. No memory per
  * reading; the parts' corrections (S x 6 reals) are on the stack.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "problem.h"
+#include "judge.h"
 
 #include <stdint.h>
 #include <string.h>

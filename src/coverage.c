@@ -12,7 +12,10 @@
  * z[b] = 1 - 2 (cells in bands 0..b) / 106; cell j of a band spans longitudes
  * [2 pi j / n, 2 pi (j + 1) / n) measured from +x toward +y.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "problem.h"
+#include "judge.h"
 
 #include <string.h>
 

@@ -9,7 +9,11 @@
  * from min(t0, t_last / beta); the loop stops on the relative decrease of J,
  * on the gradient norm, or at the iteration cap, and says which.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "problem.h"
+#include "model.h"
+#include "solver.h"
+#include "descent.h"
 
 #include <string.h>
 

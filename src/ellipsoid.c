@@ -18,7 +18,12 @@
  * ellipsoid). The fit is then redone about the mean, and kept where the first centre lies outside
  * the ellipsoid it finds (the failure that explains an indefinite quadric).
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "normal.h"
+#include "problem.h"
+#include "model.h"
+#include "solver.h"
 
 #include <string.h>
 

@@ -4,7 +4,9 @@
  *        inverse, symmetric eigen-decomposition, polar and triangular factors,
  *        and a Cholesky solve for the normal equations (m <= 12).
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "normal.h"
 
 #include <string.h>
 

@@ -20,7 +20,12 @@
 #ifndef TRICAL_LM_H
 #define TRICAL_LM_H
 
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "normal.h"
+#include "problem.h"
+#include "model.h"
+#include "solver.h"
 
 #include <string.h>
 

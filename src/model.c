@@ -17,7 +17,10 @@
  * P^T A P = R^T R: its square root's columns come one at a time, without a 9x9 inverse. The
  * descent solvers (paper, quartic) project their gradient onto the same subspace.
  */
-#include "trical_internal.h"
+#include "linalg.h"
+#include "normal.h"
+#include "problem.h"
+#include "model.h"
 
 #include <string.h>
 

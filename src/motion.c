@@ -30,7 +30,9 @@
  * handling leaves the handling out: reason outliers, and the calibration is the poses'). One
  * pass; the cells' sums (3 numbers a cell) are on the stack.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "problem.h"
+#include "judge.h"
 
 #include <string.h>
 

@@ -12,7 +12,9 @@
  *   dJ0/dh   = -2 sum_k e_k
  *   dJ0/dn_k = -2 T^T e_k + 4 lambda (|n_k|^2 - 1) n_k              (erratum 2)
  */
-#include "trical_internal.h"
+#include "linalg.h"
+#include "problem.h"
+#include "descent.h"
 
 #include <string.h>
 

@@ -6,7 +6,10 @@
  *        readings (the largest coordinate, the sums, the central sums) give the scaling,
  *        the planarity check and the "before" metric.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "normal.h"
+#include "problem.h"
 
 #include <string.h>
 

@@ -5,7 +5,9 @@
  *        trical_calibrate() applies (trical_settings_check), and what each method can do
  *        (trical_default_method, trical_method_robust).
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "settings.h"
+#include "solver.h"
 
 #include <stddef.h>
 #include <string.h>

@@ -18,6 +18,13 @@
  * Parameters q = [H11 H22 H33 H12 H13 H23 v1 v2 v3]. With w = H z - v and
  * u = w / |w|: dr/dHii = u_i z_i, dr/dHij = u_i z_j + u_j z_i, dr/dv = -u.
  */
+#include "config.h"
+#include "linalg.h"
+#include "normal.h"
+#include "problem.h"
+#include "model.h"
+#include "solver.h"
+#include "test_hooks.h"
 #include "lm.h"
 
 #include <string.h>

@@ -103,6 +103,14 @@
  * are used). Everything else is O(1) on the stack (about 75 TRICAL_LANES reals
  * for the lanes of a pass).
  */
+#include "config.h"
+#include "linalg.h"
+#include "normal.h"
+#include "problem.h"
+#include "model.h"
+#include "judge.h"
+#include "solver.h"
+#include "test_hooks.h"
 #include "lm.h"
 
 #include <string.h>

@@ -3,7 +3,9 @@
  * @brief Method `paper`: Algorithm 1 on J(x) of eq. 11 over
  *        x = [vec(H), v, n_1..n_N], n_k initialized to the scaled readings (step 2).
  */
-#include "trical_internal.h"
+#include "problem.h"
+#include "solver.h"
+#include "descent.h"
 
 #include <string.h>
 

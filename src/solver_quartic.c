@@ -3,7 +3,9 @@
  * @brief Method `quartic`: the paper's baseline, Algorithm 1 on J0(x) of eq. 7
  *        over x = [vec(T), h, n_1..n_N], returning H = T^-1, v = T^-1 h.
  */
-#include "trical_internal.h"
+#include "problem.h"
+#include "solver.h"
+#include "descent.h"
 
 #include <string.h>
 

@@ -9,7 +9,7 @@
  * as TRICAL_ERROR_INVALID_SETTINGS, and trical_workspace_size() returns 0 for it. ml
  * calls gn's solve, so TRICAL_WITH_ML links solver_gn.c too.
  */
-#include "trical_internal.h"
+#include "solver.h"
 
 #ifndef TRICAL_WITH_PAPER
 #define TRICAL_WITH_PAPER 1

@@ -23,7 +23,7 @@
  * the one of the first nonzero reading, and a reading it scales beyond the real type's range is
  * taken for non-finite. Floors, means and spreads are scaled back where they leave the detector.
  */
-#include "trical_internal.h"
+#include "config.h"
 
 #include <string.h>
 

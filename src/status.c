@@ -2,7 +2,7 @@
  * @file status.c
  * @brief Names and messages: status codes, method names, stop reasons.
  */
-#include "trical_internal.h"
+#include "trical.h"
 
 #include <string.h>
 

@@ -28,7 +28,10 @@
  * held are a time-ordered log. Thinning of first-come kind, as devices use today, keeps whatever
  * the user dwelt on first; keeping the newest forgets the start of the recording.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "problem.h"
+#include "judge.h"
 
 #include <stdint.h>
 #include <string.h>

@@ -22,7 +22,12 @@
  * (s the problem's scale, c its centre). Accumulated in the scaled problem's units (M s and
  * b / s are of order 1), so that float does not overflow on readings of 1e30.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "normal.h"
+#include "problem.h"
+#include "model.h"
+#include "judge.h"
 
 #include <string.h>
 

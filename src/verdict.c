@@ -16,7 +16,9 @@
  * (coverage_measure_kept): outliers then judges what the weights left, and the readings given
  * weight 0 are counted in `rejected` instead.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "problem.h"
+#include "judge.h"
 
 /* Flat directions are a ring (a device turned about one axis), not a cap, when the
  * squared distances from their mean within the plane vary little: mean(rho^2)^2 /

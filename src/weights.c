@@ -8,7 +8,7 @@
  * No memory per reading. The weights are not stored: the problem carries a reference estimate
  * (H_ref, v_ref) and a cut c, and every pass that loads its readings through
  * trical_problem_block() computes reading k's weight from its residual
- * r_k = |H_ref z_k - v_ref| - 1 (trical_weights_reading(), trical_internal.h) and puts its
+ * r_k = |H_ref z_k - v_ref| - 1 (trical_weights_reading(), problem.h) and puts its
  * root into the lane's `valid`, which every pass already multiplies into its residuals (gn's
  * |H z - v| - 1, ml's z - T n - h) and the ellipsoid fit into its moments (squared). A
  * weighted solve is therefore the unweighted solver, unchanged, on the problem with weights on.
@@ -41,7 +41,12 @@
  * there is no robust scale to speak of (measured: 25 clean readings lost 0-6 to their own fit):
  * the solve is then plain least squares and nothing is rejected.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "problem.h"
+#include "model.h"
+#include "solver.h"
+#include "weights.h"
 
 #include <string.h>
 

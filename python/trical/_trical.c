@@ -14,7 +14,8 @@
 #include <string.h>
 
 #include "trical.h"
-#include "trical_internal.h" /* trical_coverage_cell: the coverage figure draws the core's cells */
+#include "judge.h"  /* trical_coverage_cell: the coverage figure draws the core's cells */
+#include "solver.h" /* trical_solver_find: which methods this build holds */
 
 #if defined(TRICAL_USE_FLOAT)
 #error "the Python extension needs the double build of the C core (TRICAL_REAL=double)"

@@ -21,6 +21,8 @@
  *     direction (one cell, gap near 180 degrees), a 60-degree cap (gap near 120 degrees).
  */
 #include "testkit.h"
+#include "config.h"
+#include "judge.h"
 
 #include <math.h>
 #include <stdio.h>

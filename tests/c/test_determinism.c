@@ -11,6 +11,8 @@
  * the same binary on the same input must give the same bits.
  */
 #include "testkit.h"
+#include "solver.h"
+#include "descent.h"
 
 #include <stdio.h>
 #include <string.h>

@@ -15,6 +15,8 @@
  *  trip where there is a parser), stop-reason names and the workspace size query.
  */
 #include "testkit.h"
+#include "linalg.h"
+#include "descent.h"
 
 #include <math.h>
 #include <stdint.h>

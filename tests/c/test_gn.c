@@ -17,6 +17,9 @@
  * off; that the check sees it is checked too.
  */
 #include "testkit.h"
+#include "config.h"
+#include "linalg.h"
+#include "test_hooks.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -22,6 +22,9 @@
  *  itself checked below on the printed dJ/dn_k and on a transposed dJ/dH.
  */
 #include "testkit.h"
+#include "config.h"
+#include "problem.h"
+#include "descent.h"
 
 #include <math.h>
 #include <stdio.h>

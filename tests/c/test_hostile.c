@@ -22,6 +22,8 @@
  *    called planar).
  */
 #include "testkit.h"
+#include "solver.h"
+#include "descent.h"
 
 #include <limits.h>
 #include <math.h>

@@ -26,6 +26,10 @@
  *     14 times the field) moved back to a small offset. TRANSLATION_TOL below.
  */
 #include "testkit.h"
+#include "config.h"
+#include "problem.h"
+#include "solver.h"
+#include "descent.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -13,6 +13,9 @@
  * the squared condition number, c eps kappa^2.
  */
 #include "testkit.h"
+#include "config.h"
+#include "linalg.h"
+#include "descent.h"
 
 #include <math.h>
 #include <string.h>

@@ -23,6 +23,9 @@
  * cbrt(eps) (d): about 1e-9 (double), 1e-3 (float) on O(1) derivatives.
  */
 #include "testkit.h"
+#include "config.h"
+#include "linalg.h"
+#include "test_hooks.h"
 
 #include <math.h>
 #include <stdio.h>

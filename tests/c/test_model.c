@@ -27,6 +27,11 @@
  * 6e-5 event; one fixed seed).
  */
 #include "testkit.h"
+#include "config.h"
+#include "linalg.h"
+#include "normal.h"
+#include "model.h"
+#include "descent.h"
 
 #include <math.h>
 #include <stdio.h>

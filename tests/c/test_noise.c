@@ -24,6 +24,8 @@
  * 1 + sigma), and the raw data, is checked too.
  */
 #include "testkit.h"
+#include "config.h"
+#include "descent.h"
 
 #include <math.h>
 #include <stdio.h>

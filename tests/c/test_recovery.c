@@ -23,6 +23,8 @@
  * magnetometer |b_true| = 3 fields and the test is relative to |b_true|.
  */
 #include "testkit.h"
+#include "linalg.h"
+#include "descent.h"
 
 #include <math.h>
 #include <stdio.h>

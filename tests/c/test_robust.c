@@ -19,6 +19,7 @@
  *     invalid settings; two robust runs give the same bits.
  */
 #include "testkit.h"
+#include "config.h"
 
 #include <math.h>
 #include <stdio.h>

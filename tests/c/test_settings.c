@@ -6,6 +6,7 @@
  *        refuses; the default method and the robust-capable methods.
  */
 #include "testkit.h"
+#include "config.h"
 
 #include <math.h>
 #include <stddef.h>

@@ -19,6 +19,7 @@
  *    (its relative standard error is 1 / sqrt(2 (n - 1)) <= 7 %; 3 of those).
  */
 #include "testkit.h"
+#include "config.h"
 
 #include <math.h>
 #include <stdio.h>

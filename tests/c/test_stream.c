@@ -7,6 +7,7 @@
  */
 #include "testkit.h"
 
+#include <math.h>
 #include <string.h>
 
 enum { N = 6000, CAPACITY = 256 };

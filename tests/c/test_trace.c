@@ -13,6 +13,8 @@
  *  - a trace does not change the result.
  */
 #include "testkit.h"
+#include "problem.h"
+#include "descent.h"
 
 #include <math.h>
 #include <stdio.h>

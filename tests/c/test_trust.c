@@ -9,6 +9,7 @@
  *        the noise allows. bench/evidence_trust.py measures the same over seeded families.
  */
 #include "testkit.h"
+#include "config.h"
 
 #include <math.h>
 #include <stdio.h>

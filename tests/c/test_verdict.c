@@ -23,6 +23,8 @@
  * and the status is TRICAL_ERROR_REFUSED exactly when the verdict is refused.
  */
 #include "testkit.h"
+#include "config.h"
+#include "descent.h"
 
 #include <math.h>
 #include <stdio.h>

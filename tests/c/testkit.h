@@ -15,7 +15,6 @@
 #define TRICAL_TESTKIT_H
 
 #include "trical.h"
-#include "trical_internal.h"
 
 #include <stddef.h>
 #include <stdint.h>

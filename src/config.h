@@ -1,0 +1,84 @@
+/**
+ * @file config.h
+ * @brief The build's configuration: trical_real's epsilon and functions, the optional parts
+ *        (TRICAL_WITH_*), and the pass attributes (lanes, dispatch, unrolling, inlining).
+ *        Private to the C core and its tests; not installed.
+ */
+#ifndef TRICAL_CONFIG_H
+#define TRICAL_CONFIG_H
+
+#include "trical.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdint.h>
+
+#if defined(TRICAL_USE_FLOAT)
+#define TRICAL_EPS FLT_EPSILON
+#define TRICAL_SQRT sqrtf
+#define TRICAL_FABS fabsf
+#else
+#define TRICAL_EPS DBL_EPSILON
+#define TRICAL_SQRT sqrt
+#define TRICAL_FABS fabs
+#endif
+
+/* ------------------------------------------------------- optional parts */
+
+/* Parts of the pipeline a firmware may leave out (CMake options of the same names; 1 by default):
+ *   TRICAL_WITH_ROBUST  robust estimation (weights.c); without it settings.robust = 1 is
+ *                       TRICAL_ERROR_INVALID_SETTINGS, and no pass tests for weights
+ *   TRICAL_WITH_MOTION  the accelerometer log's motion measure (static.c) in trical_calibrate;
+ *                       without it result.motion is 0 and the reason `motion` is never given
+ *                       (the static detector itself is still there for the firmware that calls it)
+ * Each is tested as a constant, so the compiler drops what it guards and the linker the files
+ * only it calls. */
+#ifndef TRICAL_WITH_ROBUST
+#define TRICAL_WITH_ROBUST 1
+#endif
+#ifndef TRICAL_WITH_MOTION
+#define TRICAL_WITH_MOTION 1
+#endif
+
+/* Passes over the readings go in blocks of TRICAL_LANES (trical.h), reading k0 + l in lane l. */
+#if TRICAL_LANES < 1
+#error "TRICAL_LANES must be at least 1"
+#endif
+
+/* A pass over the readings: also compiled for AVX2 and AVX-512, the variant picked when the
+ * library loads, where CMake found target_clones (TRICAL_DISPATCH). Same bits in every variant. */
+#if defined(TRICAL_HAVE_TARGET_CLONES)
+#define TRICAL_PASS __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define TRICAL_PASS
+#endif
+
+/* A function kept out of line, so that its stack frame is live only while it runs (calibrate.c:
+ * the estimate's and the judgment's locals are not on the stack at once). */
+#if defined(__GNUC__)
+#define TRICAL_NOINLINE __attribute__((noinline))
+#else
+#define TRICAL_NOINLINE
+#endif
+
+/* A short loop of a pass, unrolled by GCC even at -Os: on a one-lane microcontroller build its
+ * body then runs without loop overhead (measured under QEMU: a third fewer instructions for gn's
+ * normal-equation update, and the blocks' and the coverage sums' three axes). A firmware short
+ * of flash builds with -DTRICAL_UNROLL= (empty): 1.1 KB less, 40 % more instructions (README). */
+#if !defined(TRICAL_UNROLL)
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define TRICAL_UNROLL _Pragma("GCC unroll 9")
+#else
+#define TRICAL_UNROLL
+#endif
+#endif
+
+/* The body of a pass shared by several TRICAL_PASS functions: inlined into each (and so
+ * compiled for each of their instruction sets), not called. */
+#if defined(__GNUC__)
+#define TRICAL_PASS_BODY static inline __attribute__((always_inline))
+#else
+#define TRICAL_PASS_BODY static inline
+#endif
+
+#endif /* TRICAL_CONFIG_H */
