@@ -1,13 +1,13 @@
 cmake_minimum_required(VERSION 3.20)  # ctest --test-dir
 project(trical VERSION 0.1.0 LANGUAGES C)
 
-# The version lives in project() above and in trical.h; refuse to build when they disagree.
+# The version lives in project() above and in trical_types.h; refuse to build when they disagree.
 foreach(part MAJOR MINOR PATCH)
-  file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/trical.h line REGEX "#define TRICAL_VERSION_${part} ")
+  file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/trical_types.h line REGEX "#define TRICAL_VERSION_${part} ")
   string(REGEX REPLACE ".*TRICAL_VERSION_${part} +([0-9]+).*" "\\1" TRICAL_HEADER_${part} "${line}")
 endforeach()
 if(NOT "${TRICAL_HEADER_MAJOR}.${TRICAL_HEADER_MINOR}.${TRICAL_HEADER_PATCH}" STREQUAL PROJECT_VERSION)
-  message(FATAL_ERROR "trical.h says version ${TRICAL_HEADER_MAJOR}.${TRICAL_HEADER_MINOR}."
+  message(FATAL_ERROR "trical_types.h says version ${TRICAL_HEADER_MAJOR}.${TRICAL_HEADER_MINOR}."
                       "${TRICAL_HEADER_PATCH}, CMakeLists.txt says ${PROJECT_VERSION}")
 endif()
 
