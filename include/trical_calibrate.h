@@ -12,81 +12,57 @@ extern "C" {
 #endif
 
 /**
- * Settings of a calibration. Start from trical_settings_default() and change
- * what you need. All quantities refer to the data after scaling to unit field
- * magnitude, so they mean the same for counts, g or uT.
+ * Settings of a calibration. Start from trical_settings_default() and change what you need; the
+ * range of each is also in trical_setting_info(). Quantities refer to the data scaled to unit field
+ * magnitude unless a unit is given, so they mean the same for counts, g or uT. The judgment's
+ * thresholds (verdict.c) name the reason they give; the README, "Judging a calibration", gives the
+ * evidence for each default.
+ *
+ * robust: TRICAL_ROBUST_ON weighs each reading by iteratively reweighted least squares with Tukey's
+ * biweight on |M (y - b)| - 1, from a trimmed start, readings at the ADC rails weighing 0;
+ * TRICAL_ROBUST_OFF weighs every reading 1; TRICAL_ROBUST_AUTO fits plainly, then robustly where
+ * the judgment sees outliers, a collapse, rails or a refusal, and keeps the robust fit unless its
+ * verdict is worse (result.robust says which). ON needs trical_method_robust(); AUTO is OFF
+ * where that is 0. The trace then holds the last reweighting round's solve; iterations and the cap
+ * count every round's.
  */
 typedef struct {
-    trical_sensor sensor;
-    trical_method method;
-    trical_canonical canonical;
-    trical_model model;             /**< which parameters are estimated (default TRICAL_MODEL_AUTO) */
-    trical_real lambda;             /**< penalty weight lambda of eqs. 7 and 11 (dimensionless, > 0) */
-    trical_real initial_step;       /**< t of Algorithm 1, step 3: first trial step (dimensionless, > 0) */
-    trical_real armijo_alpha;       /**< a of Algorithm 1, step 5, in (0, 0.5) */
-    trical_real backtrack_beta;     /**< b of Algorithm 1, step 5, in (0, 1) */
-    int max_iterations;             /**< iteration cap (>= 1) */
-    int max_backtracks;             /**< line-search halvings before declaring a stall (>= 1) */
-    trical_real relative_tolerance; /**< stop when the cost decreases (gn: would decrease, by its model) by less than this fraction (>= 0) */
-    trical_real gradient_tolerance; /**< stop when |grad| <= this * sqrt(N) (>= 0) */
-    trical_real step_tolerance;     /**< gn: stop when the next step would move the parameters by less than this many standard errors (>= 0; 0: off) */
-    trical_real collapse_ratio;     /**< reason collapsed (refuses) when sigma_min(M) falls below this times its start,
-                                         or sigma_max(M) rises above its start over this, in [0, 1) */
-    trical_real min_spread;         /**< reason coverage (refuses) when the calibrated unit directions' mean is longer
-                                         than 1 - min_spread (they point one way), in [0, 1) */
-    /* Judging the calibration (verdict.c); the README gives the evidence for each default. */
-    trical_real coverage_gap_deg;   /**< reason coverage when the largest empty cap of directions has a radius above
-                                         this (degrees, in (0, 180]) */
-    trical_real coverage_refuse_deg; /**< reason coverage refuses when that radius is above this (degrees, in
-                                          (0, 180]): the readings lie within a small cap */
-    trical_real planar_ratio;       /**< reason planar (refuses) when the smallest over the largest eigenvalue of the
-                                         calibrated directions' scatter is below this, in [0, 1) */
-    trical_real max_relative_se;    /**< reason undetermined (refuses) when a standard error of M (per |M|) or of b
-                                         (per field_magnitude) is above this (dimensionless, > 0) */
-    trical_real max_reading_se;     /**< reason undetermined (refuses) when that largest standard error times sqrt(N)
-                                         (what one reading determines; pure noise gives about 1) is above this (> 0),
-                                         for directions in fewer than two cells a parameter (static poses) */
-    trical_real max_residual;       /**< reason worse_than_raw (refuses) when the RMS of |M (y - b)| - 1 is above this
-                                         (dimensionless, > 0): worse than a raw MEMS sensor's own error; or above
-                                         3 times result.quantization, for a sensor coarser than that */
-    trical_real max_misfit_ratio;   /**< reason undetermined for a smaller model whose residual RMS is above this times
-                                         the full model's (>= 1): the data need the parameters it lacks. Refuses under
-                                         AUTO; a model asked for is usable at best */
-    trical_real outlier_kurtosis;   /**< reason outliers when the residuals' kurtosis is above this (normal: 3; > 3) */
-    size_t motion_window;           /**< accelerometer: readings per block of the noise estimate of the motion
-                                         measure (0.5 s of readings; 0: no motion measure) */
-    trical_real motion_threshold;   /**< reason motion when the calibrated magnitude's spread among readings of one
-                                         direction is above this times the sensor's noise (> 1) ... */
-    trical_real motion_min;         /**< ... and that spread beyond the noise is above this (fraction of the field,
-                                         >= 0) */
-    trical_real field_min;          /**< reason field_implausible when field_magnitude < field_min (input units; 0: off) */
-    trical_real field_max;          /**< reason field_implausible when field_magnitude > field_max (input units; 0: off) */
-    trical_progress_fn progress;    /**< called per iteration, non-zero cancels (NULL by default: none) */
-    void *progress_context;         /**< passed to progress unchanged (NULL by default) */
-    /* Robust estimation (weights.c; DESIGN.md, README "Robustness"). */
-    int robust;                     /**< TRICAL_ROBUST_ON: a weight per reading, by iteratively reweighted least
-                                         squares with Tukey's biweight on the magnitude residual |M (y - b)| - 1, from
-                                         a trimmed start; readings at the ADC rails get weight 0. TRICAL_ROBUST_OFF:
-                                         every reading weighs 1. TRICAL_ROBUST_AUTO (default): the plain fit, then
-                                         the robust one where the judgment sees outliers, a collapse, rails or a
-                                         refusal, kept unless its verdict is worse (result.robust says which). Paper
-                                         and quartic, and a library built with TRICAL_WITH_ROBUST=0, refuse ON and
-                                         take AUTO as OFF. The trace then holds the last reweighting round's solve;
-                                         iterations and the cap count every round's */
-    trical_real robust_constant;    /**< the biweight's cut: weight 0 beyond this many robust standard deviations
-                                         (1.4826 times the median |residual|), dimensionless, in [2, 100]; 4.685 gives
-                                         95 % efficiency on normal residuals */
-    /* The whole log (consistency.c): one calibration must explain every part of it. */
-    int consistency_parts;          /**< parts in time order the log is cut into (0: not checked, for readings with
-                                         no time order such as pose means; 2 .. TRICAL_CONSISTENCY_MAX_PARTS) */
-    trical_real consistency_flag;   /**< reason inconsistent when a part's own calibration fits it better, beyond
-                                         its noise, by more than this (RMS of |M (y - b)| - 1, fraction of the field,
-                                         > 0) */
-    trical_real consistency_refuse; /**< reason inconsistent refuses above this (fraction of the field,
-                                         >= consistency_flag) */
-    trical_real clipping_bias;      /**< reason clipping when the readings near an axis' extreme lie inside the
-                                         fitted ellipsoid by more than this on average (fraction of the field, > 0):
-                                         an analog stage at its rail, or compressing */
+    trical_sensor sensor;           /**< the sensor: the initial estimate and the default method */
+    trical_method method;           /**< the solver; one this build holds (trical_solver_find) */
+    trical_canonical canonical;     /**< the form of M: symmetric or upper triangular */
+    trical_model model;             /**< the parameters estimated; default TRICAL_MODEL_AUTO */
+    trical_real lambda;             /**< paper, quartic: penalty weight of eqs. 7 and 11; > 0 */
+    trical_real initial_step;       /**< paper, quartic: first trial step t (Algorithm 1, step 3); > 0 */
+    trical_real armijo_alpha;       /**< paper, quartic: Armijo constant a (Algorithm 1, step 5); in (0, 0.5) */
+    trical_real backtrack_beta;     /**< paper, quartic: backtracking factor b (Algorithm 1, step 5); in (0, 1) */
+    int max_iterations;             /**< iteration cap, all phases and rounds; in [1, INT_MAX) */
+    int max_backtracks;             /**< paper, quartic: halvings of a line search before a stall; >= 1 */
+    trical_real relative_tolerance; /**< stop when the cost decreases (or its model would) by at most this fraction; in [0, 0.01] */
+    trical_real gradient_tolerance; /**< stop when |grad| <= this * sqrt(N); in [0, 0.01] */
+    trical_real step_tolerance;     /**< gn: stop when the next step is below this many standard errors; in [0, 1], 0 off */
+    trical_real collapse_ratio;     /**< collapsed: sigma_min(M) below this times its start, or sigma_max above its start over this; in [0, 1) */
+    trical_real min_spread;         /**< coverage refuses: |mean unit direction| above 1 - this; in [0, 1) */
+    trical_real coverage_gap_deg;   /**< coverage: largest empty cap's radius above this; degrees, in (0, 180] */
+    trical_real coverage_refuse_deg; /**< coverage refuses: that radius above this; degrees, in (0, 180] */
+    trical_real planar_ratio;       /**< planar refuses: smallest / largest eigenvalue of the directions' scatter below this; in [0, 1) */
+    trical_real max_relative_se;    /**< undetermined refuses: a standard error of M (per |M|) or b (per field) above this; > 0 */
+    trical_real max_reading_se;     /**< undetermined refuses, directions in fewer than two cells a parameter: that se * sqrt(N) above this; > 0 */
+    trical_real max_residual;       /**< worse_than_raw refuses: RMS of |M (y - b)| - 1 above this, and above 3 result.quantization; > 0 */
+    trical_real max_misfit_ratio;   /**< undetermined, a smaller model: its residual RMS above this times the full model's (refuses under AUTO); >= 1 */
+    trical_real outlier_kurtosis;   /**< outliers: the residuals' kurtosis above this (normal: 3); > 3 */
+    size_t motion_window;           /**< accelerometer: readings a block of the motion measure's noise estimate (0.5 s); 0 off */
+    trical_real motion_threshold;   /**< motion: the magnitude's spread within a direction above this times the noise; > 1 */
+    trical_real motion_min;         /**< motion: and that spread beyond the noise above this; fraction of the field, >= 0 */
+    trical_real field_min;          /**< field_implausible: field_magnitude below this; input units, >= 0, 0 off */
+    trical_real field_max;          /**< field_implausible: field_magnitude above this; input units, 0 off or >= field_min */
+    trical_progress_fn progress;    /**< called per iteration, non-zero cancels; NULL: none */
+    void *progress_context;         /**< passed to progress unchanged */
+    int robust;                     /**< TRICAL_ROBUST_OFF, _ON or _AUTO (default; see above) */
+    trical_real robust_constant;    /**< the biweight's cut in robust standard deviations (4.685: 95 % efficiency); in [2, 100] */
+    int consistency_parts;          /**< parts in time order the log is cut into; 0 off, or 2 .. TRICAL_CONSISTENCY_MAX_PARTS */
+    trical_real consistency_flag;   /**< inconsistent: a part's own calibration fits better by above this; fraction of the field, > 0 */
+    trical_real consistency_refuse; /**< inconsistent refuses above this; fraction of the field, >= consistency_flag */
+    trical_real clipping_bias;      /**< clipping: readings near an axis' extreme inside the ellipsoid by above this; fraction of the field, > 0 */
 } trical_settings;
 
 /**
@@ -104,10 +80,10 @@ typedef struct {
 typedef struct {
     trical_real matrix[3][3];       /**< M, row-major: calibrated = field * M (y - b); (field units)/(input units) per field */
     trical_real offset[3];          /**< b, in input units */
-    trical_method method;
-    trical_canonical canonical;
-    trical_init initial_estimate;
-    trical_stop_reason stop_reason;
+    trical_method method;           /**< the solver used */
+    trical_canonical canonical;     /**< the form of matrix */
+    trical_init initial_estimate;   /**< where the solver started */
+    trical_stop_reason stop_reason; /**< what stopped the solver */
     int converged;                  /**< 1 when a tolerance stopped the solver (not the cap, not a stall) */
     int iterations;                 /**< iterations taken (0 for the closed form) */
     trical_real final_cost;         /**< the solver's cost at the solution, on scaled data (dimensionless) */
@@ -115,19 +91,16 @@ typedef struct {
     trical_real center[3];          /**< rough offset removed before scaling, input units */
     size_t samples;                 /**< N */
     trical_real magnitude_rms_before; /**< RMS of |y| / mean|y| - 1 (dimensionless) */
-    int before_comparable;            /**< 1 when magnitude_rms_before says how wrong the raw readings are (their
-                                           offset at most twice the field); 0 for a raw ADC's offset many times
-                                           the field, whose |y| hardly varies however the sensor turns (the
-                                           verdict then does not compare after with before) */
+    int before_comparable;            /**< 1 when magnitude_rms_before measures the raw error (offset at most twice the field), else 0 */
     trical_real magnitude_rms_after;  /**< RMS of |M (y - b)| - 1 (dimensionless; robust: over the readings kept) */
     trical_real condition_number;     /**< sigma_max(M) / sigma_min(M) */
     trical_real singular_ratio;       /**< sigma_min(H) at the solution over sigma_min(H) at the start */
     trical_real growth_ratio;         /**< sigma_max(H) at the solution over sigma_max(H) at the start */
-    trical_real direction_spread;     /**< 1 - |mean of unit calibrated directions|: 0 = one direction, 1 = balanced */
+    trical_real direction_spread;     /**< 1 - |mean unit calibrated direction|: 0 one direction, 1 balanced */
 
     /* Judging it (DESIGN.md "Judging a calibration"): computed from the final calibration. */
     trical_model model;               /**< the model estimated (never AUTO: what AUTO chose) */
-    trical_verdict verdict;
+    trical_verdict verdict;           /**< good, usable or refused */
     unsigned reasons;                 /**< trical_reason bits that apply */
     unsigned refusing;                /**< the subset of reasons that refuse (verdict REFUSED when not 0) */
     trical_real field_magnitude;      /**< the fitted field: mean semi-axis of the ellipsoid M^-1 (input units) */
@@ -137,54 +110,32 @@ typedef struct {
     trical_real reading_se;           /**< relative_se * sqrt(N): what one reading determines (pure noise: ~1) */
     trical_real residual_rms;         /**< RMS of |M (y - b)| - 1 (= magnitude_rms_after) */
     trical_real residual_kurtosis;    /**< mean r^4 / (mean r^2)^2 of those residuals (normal: 3) */
-    trical_real misfit_ratio;         /**< residual_rms over the full model's (1 for the full model, or when the
-                                           full model collapsed or failed) */
-    trical_real motion;               /**< accelerometer: the spread (standard deviation) of the calibrated magnitude
-                                           among readings of one direction (a coverage cell) over the sensor's noise
-                                           (dimensionless; about 1 for a sensor that only turned; 0: not measured,
-                                           also in a library built with TRICAL_WITH_MOTION=0) */
+    trical_real misfit_ratio;         /**< residual_rms over the full model's; 1 for the full model, or when it collapsed or failed */
+    trical_real motion;               /**< accelerometer: the magnitude's spread within a direction over the noise; about 1 when only turned, 0 not measured */
     int coverage_cells_hit;           /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit */
-    int coverage_poses;               /**< static poses: groups of calibrated directions within 5 degrees
-                                           (counted below 18 cells hit, else coverage_cells_hit) */
+    int coverage_poses;               /**< static poses: groups of directions within 5 degrees (below 18 cells hit), else coverage_cells_hit */
     trical_real coverage_fraction;    /**< coverage_cells_hit / TRICAL_COVERAGE_CELLS */
-    trical_real coverage_gap_deg;     /**< the largest empty region: from the emptiest cell's centre to the nearest hit
-                                           cell's centre (degrees, in steps of about 20: the cells' size) */
-    trical_real coverage_gap_direction[3]; /**< its centre, a unit vector in the calibrated frame (the sensor's axes
-                                                after calibration) */
+    trical_real coverage_gap_deg;     /**< the largest empty region, emptiest cell's centre to the nearest hit cell's; degrees, steps of about 20 */
+    trical_real coverage_gap_direction[3]; /**< its centre, a unit vector in the calibrated frame */
     trical_real planar_ratio;         /**< smallest over largest eigenvalue of the unit directions' scatter */
     trical_real planar_normal[3];     /**< the eigenvector of the smallest: the axis the device was not turned about */
-    size_t clipped;                   /**< readings at a rail: an axis' extreme value where they pile up (on a
-                                           coarse axis: and which the fitted ellipsoid reaches beyond, or a
-                                           marker beyond it; the piles alone when no model could be fitted) */
-    size_t rejected;                  /**< readings given zero weight by the robust solver (0: every reading was used);
-                                           robust, coverage and the residuals' statistics are over the others */
-    trical_real robust_cut;           /**< robust: weight 0 where |M (y - b)| - 1 is beyond this (dimensionless; 0:
-                                           not robust); trical_rejected() marks those readings */
-    int robust;                       /**< 1: the robust fit was used (settings robust 1, or auto and the evidence
-                                           asked for it), else 0 */
-    size_t unique_samples;            /**< readings that count: not an exact repeat of the reading before, and of
-                                           nonzero weight (the standard errors' and the verdict's N) */
-    trical_real autocorrelation;      /**< lag-1 autocorrelation of the residuals in time order, after each part's
-                                           own correction (consistency.c): the standard errors are widened by
-                                           sqrt((1 + rho) / (1 - rho)), in [0, 0.95] */
-    trical_real consistency;          /**< how much better, beyond its noise, the part that disagrees most fits a
-                                           calibration of its own (RMS of |M (y - b)| - 1, fraction of the field;
-                                           0: no part disagrees) */
+    size_t clipped;                   /**< readings at a rail: piled at an axis' extreme (a coarse axis: that the fitted ellipsoid reaches beyond) */
+    size_t rejected;                  /**< readings the robust solver gave zero weight; coverage and the residuals' statistics are over the others */
+    trical_real robust_cut;           /**< robust: weight 0 where |M (y - b)| - 1 is beyond this (trical_rejected() marks them); 0 not robust */
+    int robust;                       /**< 1 when the robust fit was used (settings robust ON, or AUTO and the evidence asked), else 0 */
+    size_t unique_samples;            /**< readings that count (no exact repeat of the one before, nonzero weight): the N of the se and verdict */
+    trical_real autocorrelation;      /**< lag-1 autocorrelation of the residuals in time order; widens the se by sqrt((1 + rho) / (1 - rho)); in [0, 0.95] */
+    trical_real consistency;          /**< how much better the most disagreeing part fits a calibration of its own; fraction of the field, 0 none */
     int consistency_part;             /**< that part, 0-based in time order (readings part * N / parts on) */
     int consistency_parts;            /**< parts compared (0: not checked: too few readings, or settings 0) */
     trical_real consistency_offset[3]; /**< that part's own offset minus the whole log's (input units) */
     trical_real consistency_gain[3];  /**< that part's own gain per calibrated axis over the whole log's, minus 1 */
-    trical_real noise;                /**< accelerometer: the sensor's noise, the standard deviation of the
-                                           calibrated magnitude in the quietest block (fraction of the field) */
-    trical_real motion_rms;           /**< accelerometer: the calibrated magnitude's spread among readings of one
-                                           direction beyond that noise (fraction of the field) */
-    trical_real quantization;         /**< RMS of |M (y - b)| - 1 the sensor's quantisation step alone gives (fraction
-                                           of the field; 0 for a fine sensor) */
-    trical_real clipping_bias;        /**< the largest significant inward bias of the readings near an axis' extreme
-                                           (fraction of the field; 0: none) */
+    trical_real noise;                /**< accelerometer: the calibrated magnitude's standard deviation in the quietest block; fraction of the field */
+    trical_real motion_rms;           /**< accelerometer: the magnitude's spread within a direction beyond the noise; fraction of the field */
+    trical_real quantization;         /**< RMS of |M (y - b)| - 1 the quantisation step alone gives; fraction of the field, 0 for a fine sensor */
+    trical_real clipping_bias;        /**< the largest significant inward bias near an axis' extreme; fraction of the field, 0 none */
     int clipping_axis;                /**< that extreme: 0 +x, 1 -x, 2 +y, 3 -y, 4 +z, 5 -z */
-    trical_real rail_value[3][2];     /**< each axis' extremes (lowest, highest reading) where readings pile up,
-                                           input units; INFINITY where there is none (robust: weight 0 there) */
+    trical_real rail_value[3][2];     /**< each axis' lowest and highest reading where readings pile up; input units, INFINITY where none */
 } trical_result;
 
 /**

@@ -59,7 +59,7 @@ typedef enum {
     TRICAL_ERROR_WORKSPACE_MISALIGNED, /**< workspace not aligned for trical_real */
     TRICAL_ERROR_DEGENERATE_INPUT,    /**< readings lie in a plane or on a line (a sphere fit is undetermined) */
     TRICAL_ERROR_NOT_ELLIPSOID,       /**< the algebraic fit is not an ellipsoid (not positive definite) */
-    TRICAL_ERROR_COLLAPSED,           /**< no longer returned: a collapse is now the refusing reason TRICAL_REASON_COLLAPSED */
+    TRICAL_ERROR_COLLAPSED,           /**< not returned (a collapse is the refusing reason TRICAL_REASON_COLLAPSED); the code keeps its number */
     TRICAL_ERROR_SINGULAR,            /**< a matrix the solver must invert became singular */
     TRICAL_ERROR_NUMERICAL,           /**< the solver produced a non-finite value */
     TRICAL_ERROR_REFUSED,             /**< a calibration was computed, but the data do not support it: the

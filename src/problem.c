@@ -20,7 +20,7 @@
 /* Sums in float keep their accuracy over millions of readings: the lanes' partial sums are
  * flushed into totals every TRICAL_FLUSH blocks (blocked summation: the error grows with
  * TRICAL_FLUSH + n / TRICAL_FLUSH instead of n), and the readings are shifted by the first one
- * (a raw ADC's offset many times the field no longer eats the digits of the mean). */
+ * (so that a raw ADC's offset many times the field does not eat the digits of the mean). */
 #define TRICAL_FLUSH 512
 
 static void flush(trical_real *acc, trical_real *total, int count) {

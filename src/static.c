@@ -163,7 +163,7 @@ static int block_judge(trical_static_state *st, trical_static_interval *out) {
         m2 += mean[i] * mean[i];
     }
     if (va > 3 * s->max_noise * s->max_noise * m2) return run_close(st, out);
-    /* A lower floor (a quieter block than any before): the run in progress may no longer be
+    /* A lower floor (a quieter block than any before): the run in progress may not be
      * still by it. Zero-variance blocks (a stuck or clipped sensor) never set the floor. */
     int lowered = 0;
     if (st->learn && va > 0 && (st->floor == 0 || va < st->floor)) {

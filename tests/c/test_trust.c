@@ -4,7 +4,7 @@
  *        (reason inconsistent), the residuals' autocorrelation widens the standard errors, motion
  *        is measured on calibrated magnitudes, rails without a pile are seen, exact repeats count
  *        once, the fewest readings are the model's parameters, robust estimation comes when the
- *        evidence asks for it, and solvers that fail on clean data no longer refuse it (strong
+ *        evidence asks for it, and solvers that fail on clean data do not refuse it (strong
  *        soft iron, unequal accelerometer gains). Synthetic truth throughout; each bound says what
  *        the noise allows. bench/evidence_trust.py measures the same over seeded families.
  */
