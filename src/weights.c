@@ -23,10 +23,10 @@
  *
  * Start. The algebraic ellipsoid fit breaks with a few percent of gross outliers (it refuses
  * "not an ellipsoid", or fits them). Concentration steps, as in least trimmed squares
- * (Rousseeuw & Van Driessen 2006): from the initial estimate, keep the half of the readings
- * with the smallest |r| (weight 1, the others 0), refit on them, repeat WEIGHTS_START_STEPS
- * times. Each step cannot increase the trimmed sum of squares of an exact refit, and the half
- * tolerates up to half the readings being outliers. Deterministic: no random subsets. The fit
+ * (Rousseeuw & Van Driessen 2006): from the initial estimate, keep the three quarters of the
+ * readings with the smallest |r| (WEIGHTS_START_KEEP; weight 1, the others 0), refit on them,
+ * repeat WEIGHTS_START_STEPS times. Each step cannot increase the trimmed sum of squares of an
+ * exact refit, and three quarters tolerate up to a quarter of the readings being outliers. Deterministic: no random subsets. The fit
  * is the model's ellipsoid fit for a magnetometer (whose initial estimate it is) and gn for an
  * accelerometer (whose static poses may not determine the algebraic fit), or gn where the fit on
  * the kept readings is not an ellipsoid; a step that fails or collapses (gn's H -> 0) ends the

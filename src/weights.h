@@ -10,8 +10,8 @@
 
 /**
  * The robust start (weights.c): from the initial estimate e (on every reading), concentration
- * steps of the model's ellipsoid fit (magnetometer) or of gn (accelerometer) on the half of
- * the readings (rails excluded) with the smallest |residual| at the previous step.
+ * steps of the model's ellipsoid fit (magnetometer) or of gn (accelerometer) on the three
+ * quarters of the readings (rails excluded) with the smallest |residual| at the previous step.
  * *p is calibrate.c's problem (its weights off on entry, reset per model tried); its weights
  * are off on return.
  */

@@ -4,9 +4,11 @@
  *        the cost trace, for every method and both sensors.
  *
  * The runs differ in everything that must not matter: the result structs and the trace
- * arrays are pre-filled with different garbage (so a field or padding byte the library
- * forgets to write shows up), and so is the workspace (so a read of workspace memory
- * before it is written shows up: the library must not depend on its initial contents).
+ * arrays are pre-filled with different garbage (trical_calibrate zeroes the result first:
+ * without that a padding byte or field it forgets to write would differ), so is the
+ * workspace (a read of workspace memory before it is written shows up), and so is the stack
+ * below the caller's frame (a read of an uninitialised local shows up: trical_calibrate's
+ * zeroing cannot hide that). The comparison is shown to see a change of one reading by a few ulps.
  * No tolerance: the library has no global state and is built without FMA contraction, so
  * the same binary on the same input must give the same bits.
  */
@@ -24,6 +26,12 @@ static trical_real samples[3 * N_SAMPLES];
 static trical_real workspace[2][4 * TRICAL_X_SIZE(N_SAMPLES)];
 static trical_real cost[2][TRACE_CAP], other[2][TRACE_CAP];
 
+/* Fills the stack below this frame with byte: the next call's locals start as that garbage. */
+static void paint_stack(unsigned char byte) {
+    volatile unsigned char area[64 * 1024];
+    for (size_t i = 0; i < sizeof area; i++) area[i] = byte;
+}
+
 static void run_twice(const char *what, trical_sensor sensor, trical_method method, trical_canonical canonical) {
     trical_result res[2];
     trical_trace tr[2];
@@ -40,6 +48,7 @@ static void run_twice(const char *what, trical_sensor sensor, trical_method meth
         tr[run].cost_other = other[run];
         tr[run].capacity = TRACE_CAP;
         tr[run].length = (size_t)run * 12345; /* the library sets it */
+        paint_stack(fill[run] ^ 0x3C);
         st[run] = trical_calibrate(samples, N_SAMPLES, &s, workspace[run], sizeof workspace[run], &tr[run], &res[run]);
     }
     TK_CHECK_MSG(st[0] == st[1], "%s %s: statuses differ (%d, %d)", what, trical_method_name(method), st[0], st[1]);
@@ -58,6 +67,19 @@ static void run_twice(const char *what, trical_sensor sensor, trical_method meth
     printf("  %-13s %-9s %-5s status %d, %d iterations, trace %zu entries: %s\n", what, trical_method_name(method),
            canonical == TRICAL_CANONICAL_SYMMETRIC ? "sym" : "upper", st[0], res[0].iterations, tr[0].length,
            memcmp(&res[0], &res[1], sizeof res[0]) == 0 ? "identical" : "DIFFERENT");
+}
+
+/* The comparison can fail: one reading a few ulps away changes the result's bytes. */
+static void test_sensitive(trical_method method) {
+    trical_result res[2];
+    const trical_settings s = trical_settings_default(TRICAL_SENSOR_MAG, method);
+    for (int run = 0; run < 2; run++) {
+        if (run) samples[0] += samples[0] * 4 * TRICAL_EPS + TRICAL_EPS; /* a few ulps */
+        memset(&res[run], 0, sizeof res[run]);
+        trical_calibrate(samples, N_SAMPLES, &s, workspace[run], sizeof workspace[run], NULL, &res[run]);
+    }
+    TK_CHECK_MSG(memcmp(&res[0], &res[1], sizeof res[0]) != 0, "%s: a changed reading left the result's bytes alike",
+                 trical_method_name(method));
 }
 
 int main(void) {
@@ -79,5 +101,7 @@ int main(void) {
         run_twice(sensor ? "magnetometer" : "accelerometer", sensor ? TRICAL_SENSOR_MAG : TRICAL_SENSOR_ACCEL,
                   TRICAL_METHOD_PAPER, TRICAL_CANONICAL_SYMMETRIC);
     }
+    for (int m = 0; m < TRICAL_METHOD_COUNT; m++)
+        if (trical_solver_find((trical_method)m)) test_sensitive((trical_method)m);
     return tk_finish("test_determinism");
 }
