@@ -1,13 +1,13 @@
 cmake_minimum_required(VERSION 3.20)  # ctest --test-dir
 project(trical VERSION 0.1.0 LANGUAGES C)
 
-# The version lives in project() above and in trical.h; refuse to build when they disagree.
+# The version lives in project() above and in trical_types.h; refuse to build when they disagree.
 foreach(part MAJOR MINOR PATCH)
-  file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/trical.h line REGEX "#define TRICAL_VERSION_${part} ")
+  file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/trical_types.h line REGEX "#define TRICAL_VERSION_${part} ")
   string(REGEX REPLACE ".*TRICAL_VERSION_${part} +([0-9]+).*" "\\1" TRICAL_HEADER_${part} "${line}")
 endforeach()
 if(NOT "${TRICAL_HEADER_MAJOR}.${TRICAL_HEADER_MINOR}.${TRICAL_HEADER_PATCH}" STREQUAL PROJECT_VERSION)
-  message(FATAL_ERROR "trical.h says version ${TRICAL_HEADER_MAJOR}.${TRICAL_HEADER_MINOR}."
+  message(FATAL_ERROR "trical_types.h says version ${TRICAL_HEADER_MAJOR}.${TRICAL_HEADER_MINOR}."
                       "${TRICAL_HEADER_PATCH}, CMakeLists.txt says ${PROJECT_VERSION}")
 endif()
 
@@ -26,7 +26,7 @@ option(TRICAL_BUILD_PYTHON "Build the Python extension (set by pip / scikit-buil
 foreach(method PAPER QUARTIC ELLIPSOID GN ML)
   option(TRICAL_WITH_${method} "Build the solver of this method into the library" ON)
 endforeach()
-# Optional parts of the pipeline (src/trical_internal.h): a firmware that does not use them
+# Optional parts of the pipeline (src/config.h): a firmware that does not use them
 # sets them OFF and links neither their code nor the tests for them in every pass.
 option(TRICAL_WITH_ROBUST "Robust estimation (settings.robust; src/weights.c)" ON)
 option(TRICAL_WITH_MOTION "The accelerometer log's motion measure in trical_calibrate (reason motion; src/motion.c)" ON)

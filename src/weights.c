@@ -8,7 +8,7 @@
  * No memory per reading. The weights are not stored: the problem carries a reference estimate
  * (H_ref, v_ref) and a cut c, and every pass that loads its readings through
  * trical_problem_block() computes reading k's weight from its residual
- * r_k = |H_ref z_k - v_ref| - 1 (trical_weights_reading(), trical_internal.h) and puts its
+ * r_k = |H_ref z_k - v_ref| - 1 (trical_weights_reading(), problem.h) and puts its
  * root into the lane's `valid`, which every pass already multiplies into its residuals (gn's
  * |H z - v| - 1, ml's z - T n - h) and the ellipsoid fit into its moments (squared). A
  * weighted solve is therefore the unweighted solver, unchanged, on the problem with weights on.
@@ -23,10 +23,10 @@
  *
  * Start. The algebraic ellipsoid fit breaks with a few percent of gross outliers (it refuses
  * "not an ellipsoid", or fits them). Concentration steps, as in least trimmed squares
- * (Rousseeuw & Van Driessen 2006): from the initial estimate, keep the half of the readings
- * with the smallest |r| (weight 1, the others 0), refit on them, repeat WEIGHTS_START_STEPS
- * times. Each step cannot increase the trimmed sum of squares of an exact refit, and the half
- * tolerates up to half the readings being outliers. Deterministic: no random subsets. The fit
+ * (Rousseeuw & Van Driessen 2006): from the initial estimate, keep the three quarters of the
+ * readings with the smallest |r| (WEIGHTS_START_KEEP; weight 1, the others 0), refit on them,
+ * repeat WEIGHTS_START_STEPS times. Each step cannot increase the trimmed sum of squares of an
+ * exact refit, and three quarters tolerate up to a quarter of the readings being outliers. Deterministic: no random subsets. The fit
  * is the model's ellipsoid fit for a magnetometer (whose initial estimate it is) and gn for an
  * accelerometer (whose static poses may not determine the algebraic fit), or gn where the fit on
  * the kept readings is not an ellipsoid; a step that fails or collapses (gn's H -> 0) ends the
@@ -41,7 +41,12 @@
  * there is no robust scale to speak of (measured: 25 clean readings lost 0-6 to their own fit):
  * the solve is then plain least squares and nothing is rejected.
  */
-#include "trical_internal.h"
+#include "config.h"
+#include "linalg.h"
+#include "problem.h"
+#include "model.h"
+#include "solver.h"
+#include "weights.h"
 
 #include <string.h>
 

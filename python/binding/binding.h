@@ -76,6 +76,8 @@ PyObject *binding_tuple_of_reals(const trical_real *x, Py_ssize_t n);
 PyObject *binding_matrix_tuple(const trical_real m[3][3]);
 
 /* ---- the settings of trical_calibrate (settings.c) */
+/* The C core's table of the settings into the binding's (once, at import); -1 with an exception. */
+int binding_load_settings(void);
 /* Settings from a dict: the defaults of its sensor and method, then every key on top. -1 on failure. */
 int binding_settings_from_dict(PyObject *dict, trical_settings *s);
 /* The settings as a dict keyed by the trical_settings field names. */
@@ -88,6 +90,7 @@ PyObject *binding_default_settings(PyObject *module, PyObject *sensor, PyObject 
 /* ---- each file's functions, added to the module at import (NULL-terminated) */
 extern PyMethodDef binding_calibrate_methods[]; /* calibrate.c */
 extern PyMethodDef binding_names_methods[];     /* names.c */
+extern PyMethodDef binding_settings_methods[];  /* settings.c */
 extern PyMethodDef binding_coverage_methods[];  /* coverage.c */
 extern PyMethodDef binding_stream_methods[];    /* stream.c */
 extern PyMethodDef binding_static_methods[];    /* static.c */

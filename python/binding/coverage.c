@@ -4,7 +4,7 @@
  */
 #include "binding.h"
 
-#include "trical_internal.h" /* trical_coverage_cell: the coverage figure draws the core's cells */
+#include "judge.h" /* trical_coverage_cell: the coverage figure draws the core's cells */
 
 PyDoc_STRVAR(coverage_cells_doc,
              "coverage_cells(directions) -> bytes: the cell (0 .. COVERAGE_CELLS - 1) of the core's\n"

@@ -123,12 +123,14 @@ static struct PyModuleDef module = {
     if (PyModule_AddIntConstant(m, name, (long)(value)) < 0) goto fail
 
 PyMODINIT_FUNC PyInit__trical(void) {
+    if (binding_load_settings() < 0) return NULL;
     PyObject *m = PyModule_Create(&module);
     if (!m) return NULL;
     binding_state *st = binding_state_of(m);
     memset(st, 0, sizeof *st);
-    PyMethodDef *tables[] = {binding_calibrate_methods, binding_names_methods, binding_coverage_methods,
-                             binding_stream_methods,    binding_static_methods, binding_scan_methods};
+    PyMethodDef *tables[] = {binding_calibrate_methods, binding_settings_methods, binding_names_methods,
+                             binding_coverage_methods,  binding_stream_methods,   binding_static_methods,
+                             binding_scan_methods};
     for (size_t i = 0; i < sizeof tables / sizeof tables[0]; i++)
         if (PyModule_AddFunctions(m, tables[i]) < 0) goto fail;
     static const char *const key_names[KEY_COUNT] = {

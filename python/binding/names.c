@@ -4,7 +4,7 @@
  *        and which methods this build holds.
  */
 #include "binding.h"
-#include "trical_internal.h" /* trical_solver_find: which solvers this build holds */
+#include "solver.h" /* trical_solver_find: which solvers this build holds */
 
 PyDoc_STRVAR(method_available_doc, "method_available(method) -> bool: the method's solver is in this build "
                                    "(TRICAL_WITH_<METHOD>).");

@@ -1,0 +1,226 @@
+/**
+ * @file trical_calibrate.h
+ * @brief Calibration of a batch of readings: the settings, the result, trical_calibrate() and what goes with it.
+ */
+#ifndef TRICAL_TRICAL_CALIBRATE_H
+#define TRICAL_TRICAL_CALIBRATE_H
+
+#include "trical_types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/**
+ * Settings of a calibration. Start from trical_settings_default() and change what you need; the
+ * range of each is also in trical_setting_info(). Quantities refer to the data scaled to unit field
+ * magnitude unless a unit is given, so they mean the same for counts, g or uT. The judgment's
+ * thresholds (verdict.c) name the reason they give; the README, "Judging a calibration", gives the
+ * evidence for each default.
+ *
+ * robust: TRICAL_ROBUST_ON weighs each reading by iteratively reweighted least squares with Tukey's
+ * biweight on |M (y - b)| - 1, from a trimmed start, readings at the ADC rails weighing 0;
+ * TRICAL_ROBUST_OFF weighs every reading 1; TRICAL_ROBUST_AUTO fits plainly, then robustly where
+ * the judgment sees outliers, a collapse, rails or a refusal, and keeps the robust fit unless its
+ * verdict is worse (result.robust says which). ON needs trical_method_robust(); AUTO is OFF
+ * where that is 0. The trace then holds the last reweighting round's solve; iterations and the cap
+ * count every round's.
+ */
+typedef struct {
+    trical_sensor sensor;           /**< the sensor: the initial estimate and the default method */
+    trical_method method;           /**< the solver; one this build holds (trical_solver_find) */
+    trical_canonical canonical;     /**< the form of M: symmetric or upper triangular */
+    trical_model model;             /**< the parameters estimated; default TRICAL_MODEL_AUTO */
+    trical_real lambda;             /**< paper, quartic: penalty weight of eqs. 7 and 11; > 0 */
+    trical_real initial_step;       /**< paper, quartic: first trial step t (Algorithm 1, step 3); > 0 */
+    trical_real armijo_alpha;       /**< paper, quartic: Armijo constant a (Algorithm 1, step 5); in (0, 0.5) */
+    trical_real backtrack_beta;     /**< paper, quartic: backtracking factor b (Algorithm 1, step 5); in (0, 1) */
+    int max_iterations;             /**< iteration cap, all phases and rounds; in [1, INT_MAX) */
+    int max_backtracks;             /**< paper, quartic: halvings of a line search before a stall; >= 1 */
+    trical_real relative_tolerance; /**< stop when the cost decreases (or its model would) by at most this fraction; in [0, 0.01] */
+    trical_real gradient_tolerance; /**< stop when |grad| <= this * sqrt(N); in [0, 0.01] */
+    trical_real step_tolerance;     /**< gn: stop when the next step is below this many standard errors; in [0, 1], 0 off */
+    trical_real collapse_ratio;     /**< collapsed: sigma_min(M) below this times its start, or sigma_max above its start over this; in [0, 1) */
+    trical_real min_spread;         /**< coverage refuses: |mean unit direction| above 1 - this; in [0, 1) */
+    trical_real coverage_gap_deg;   /**< coverage: largest empty cap's radius above this; degrees, in (0, 180] */
+    trical_real coverage_refuse_deg; /**< coverage refuses: that radius above this; degrees, in (0, 180] */
+    trical_real planar_ratio;       /**< planar refuses: smallest / largest eigenvalue of the directions' scatter below this; in [0, 1) */
+    trical_real max_relative_se;    /**< undetermined refuses: a standard error of M (per |M|) or b (per field) above this; > 0 */
+    trical_real max_reading_se;     /**< undetermined refuses, directions in fewer than two cells a parameter: that se * sqrt(N) above this; > 0 */
+    trical_real max_residual;       /**< worse_than_raw refuses: RMS of |M (y - b)| - 1 above this, and above 3 result.quantization; > 0 */
+    trical_real max_misfit_ratio;   /**< undetermined, a smaller model: its residual RMS above this times the full model's (refuses under AUTO); >= 1 */
+    trical_real outlier_kurtosis;   /**< outliers: the residuals' kurtosis above this (normal: 3); > 3 */
+    size_t motion_window;           /**< accelerometer: readings a block of the motion measure's noise estimate (0.5 s); 0 off */
+    trical_real motion_threshold;   /**< motion: the magnitude's spread within a direction above this times the noise; > 1 */
+    trical_real motion_min;         /**< motion: and that spread beyond the noise above this; fraction of the field, >= 0 */
+    trical_real field_min;          /**< field_implausible: field_magnitude below this; input units, >= 0, 0 off */
+    trical_real field_max;          /**< field_implausible: field_magnitude above this; input units, 0 off or >= field_min */
+    trical_progress_fn progress;    /**< called per iteration, non-zero cancels; NULL: none */
+    void *progress_context;         /**< passed to progress unchanged */
+    int robust;                     /**< TRICAL_ROBUST_OFF, _ON or _AUTO (default; see above) */
+    trical_real robust_constant;    /**< the biweight's cut in robust standard deviations (4.685: 95 % efficiency); in [2, 100] */
+    int consistency_parts;          /**< parts in time order the log is cut into; 0 off, or 2 .. TRICAL_CONSISTENCY_MAX_PARTS */
+    trical_real consistency_flag;   /**< inconsistent: a part's own calibration fits better by above this; fraction of the field, > 0 */
+    trical_real consistency_refuse; /**< inconsistent refuses above this; fraction of the field, >= consistency_flag */
+    trical_real clipping_bias;      /**< clipping: readings near an axis' extreme inside the ellipsoid by above this; fraction of the field, > 0 */
+} trical_settings;
+
+/**
+ * Optional per-iteration record, for convergence plots (paper Figs. 1-3).
+ * Entry 0 is the initial point, entry k the point after iteration k.
+ */
+typedef struct {
+    trical_real *cost;       /**< the solver's own cost (J for paper, J0 for quartic), or NULL */
+    trical_real *cost_other; /**< the other penalty (J0 for paper, J for quartic) at the same iterate, or NULL */
+    size_t capacity;         /**< entries available in each non-NULL array */
+    size_t length;           /**< set by the solver: entries written */
+} trical_trace;
+
+/** The calibration and what a user needs to judge it. */
+typedef struct {
+    trical_real matrix[3][3];       /**< M, row-major: calibrated = field * M (y - b); (field units)/(input units) per field */
+    trical_real offset[3];          /**< b, in input units */
+    trical_method method;           /**< the solver used */
+    trical_canonical canonical;     /**< the form of matrix */
+    trical_init initial_estimate;   /**< where the solver started */
+    trical_stop_reason stop_reason; /**< what stopped the solver */
+    int converged;                  /**< 1 when a tolerance stopped the solver (not the cap, not a stall) */
+    int iterations;                 /**< iterations taken (0 for the closed form) */
+    trical_real final_cost;         /**< the solver's cost at the solution, on scaled data (dimensionless) */
+    trical_real scale;              /**< input units per unit field used for scaling */
+    trical_real center[3];          /**< rough offset removed before scaling, input units */
+    size_t samples;                 /**< N */
+    trical_real magnitude_rms_before; /**< RMS of |y| / mean|y| - 1 (dimensionless) */
+    int before_comparable;            /**< 1 when magnitude_rms_before measures the raw error (offset at most twice the field), else 0 */
+    trical_real magnitude_rms_after;  /**< RMS of |M (y - b)| - 1 (dimensionless; robust: over the readings kept) */
+    trical_real condition_number;     /**< sigma_max(M) / sigma_min(M) */
+    trical_real singular_ratio;       /**< sigma_min(H) at the solution over sigma_min(H) at the start */
+    trical_real growth_ratio;         /**< sigma_max(H) at the solution over sigma_max(H) at the start */
+    trical_real direction_spread;     /**< 1 - |mean unit calibrated direction|: 0 one direction, 1 balanced */
+
+    /* Judging it (DESIGN.md "Judging a calibration"): computed from the final calibration. */
+    trical_model model;               /**< the model estimated (never AUTO: what AUTO chose) */
+    trical_verdict verdict;           /**< good, usable or refused */
+    unsigned reasons;                 /**< trical_reason bits that apply */
+    unsigned refusing;                /**< the subset of reasons that refuse (verdict REFUSED when not 0) */
+    trical_cause cause[TRICAL_REASON_COUNT];      /**< reason bit k: the test that fired (NONE: k does not apply) */
+    trical_real cause_value[TRICAL_REASON_COUNT]; /**< the number that test compared (unit: trical_cause) */
+    trical_real cause_limit[TRICAL_REASON_COUNT]; /**< the limit it was compared with (same unit) */
+    trical_real field_magnitude;      /**< the fitted field: mean semi-axis of the ellipsoid M^-1 (input units) */
+    trical_real uncertainty_matrix[3][3]; /**< one standard error of each entry of matrix (its units) */
+    trical_real uncertainty_offset[3];    /**< one standard error of each entry of offset (input units) */
+    trical_real relative_se;          /**< the largest of |se(M)|/|M| (Frobenius) and se(b_i)/field_magnitude */
+    trical_real reading_se;           /**< relative_se * sqrt(N): what one reading determines (pure noise: ~1) */
+    trical_real residual_rms;         /**< RMS of |M (y - b)| - 1 (= magnitude_rms_after) */
+    trical_real residual_kurtosis;    /**< mean r^4 / (mean r^2)^2 of those residuals (normal: 3) */
+    trical_real misfit_ratio;         /**< residual_rms over the full model's; 1 for the full model, or when it collapsed or failed */
+    trical_real motion;               /**< accelerometer: the magnitude's spread within a direction over the noise; about 1 when only turned, 0 not measured */
+    int coverage_cells_hit;           /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit */
+    int coverage_poses;               /**< static poses: groups of directions within 5 degrees (below 18 cells hit), else coverage_cells_hit */
+    trical_real coverage_fraction;    /**< coverage_cells_hit / TRICAL_COVERAGE_CELLS */
+    trical_real coverage_gap_deg;     /**< the largest empty region, emptiest cell's centre to the nearest hit cell's; degrees, steps of about 20 */
+    trical_real coverage_gap_direction[3]; /**< its centre, a unit vector in the calibrated frame */
+    trical_real planar_ratio;         /**< smallest over largest eigenvalue of the unit directions' scatter */
+    trical_real planar_normal[3];     /**< the eigenvector of the smallest: the axis the device was not turned about */
+    size_t clipped;                   /**< readings at a rail: piled at an axis' extreme (a coarse axis: that the fitted ellipsoid reaches beyond) */
+    size_t rejected;                  /**< readings the robust solver gave zero weight; coverage and the residuals' statistics are over the others */
+    trical_real robust_cut;           /**< robust: weight 0 where |M (y - b)| - 1 is beyond this (trical_rejected() marks them); 0 not robust */
+    int robust;                       /**< 1 when the robust fit was used (settings robust ON, or AUTO and the evidence asked), else 0 */
+    size_t unique_samples;            /**< readings that count (no exact repeat of the one before, nonzero weight): the N of the se and verdict */
+    trical_real autocorrelation;      /**< lag-1 autocorrelation of the residuals in time order; widens the se by sqrt((1 + rho) / (1 - rho)); in [0, 0.95] */
+    trical_real consistency;          /**< how much better the most disagreeing part fits a calibration of its own; fraction of the field, 0 none */
+    int consistency_part;             /**< that part, 0-based in time order (readings part * N / parts on) */
+    int consistency_parts;            /**< parts compared (0: not checked: too few readings, or settings 0) */
+    trical_real consistency_offset[3]; /**< that part's own offset minus the whole log's (input units) */
+    trical_real consistency_gain[3];  /**< that part's own gain per calibrated axis over the whole log's, minus 1 */
+    trical_real noise;                /**< accelerometer: the calibrated magnitude's standard deviation in the quietest block; fraction of the field */
+    trical_real motion_rms;           /**< accelerometer: the magnitude's spread within a direction beyond the noise; fraction of the field */
+    trical_real quantization;         /**< RMS of |M (y - b)| - 1 the quantisation step alone gives; fraction of the field, 0 for a fine sensor */
+    trical_real clipping_bias;        /**< the largest significant inward bias near an axis' extreme; fraction of the field, 0 none */
+    int clipping_axis;                /**< that extreme: 0 +x, 1 -x, 2 +y, 3 -y, 4 +z, 5 -z */
+    trical_real rail_value[3][2];     /**< each axis' lowest and highest reading where readings pile up; input units, INFINITY where none */
+} trical_result;
+
+/**
+ * Defaults: canonical symmetric, lambda 1, t 1, a 0.3, b 0.5, tolerances for trical_real,
+ * and an iteration cap of 100000 for paper/quartic, 200 for gn/ml.
+ */
+trical_settings trical_settings_default(trical_sensor sensor, trical_method method);
+
+/** The method trical_calibrate() and the bindings use when none is given: TRICAL_METHOD_ML for
+ *  TRICAL_SENSOR_MAG, TRICAL_METHOD_GN for TRICAL_SENSOR_ACCEL. */
+trical_method trical_default_method(trical_sensor sensor);
+
+/** 1 when settings.robust = TRICAL_ROBUST_ON is allowed with this method in this build (a
+ *  least-squares solver: ellipsoid, gn, ml; robust estimation built in); else 0. */
+int trical_method_robust(trical_method method);
+
+/** How a setting is stored (trical_setting.kind). */
+typedef enum {
+    TRICAL_SETTING_REAL = 0, /**< trical_real */
+    TRICAL_SETTING_INT = 1,  /**< int */
+    TRICAL_SETTING_SIZE = 2, /**< size_t */
+    TRICAL_SETTING_ENUM = 3  /**< an enum or code (sensor, method, canonical, model; robust, an int) */
+} trical_setting_kind;
+
+#define TRICAL_SETTING_LO_OPEN 1u /**< trical_setting.bounds: lo < x (else lo <= x) */
+#define TRICAL_SETTING_HI_OPEN 2u /**< trical_setting.bounds: x < hi (else x <= hi) */
+
+/** One field of trical_settings and the range trical_calibrate() accepts for it. */
+typedef struct {
+    const char *name;         /**< the field's name */
+    size_t offset;            /**< offsetof(trical_settings, name) */
+    trical_setting_kind kind; /**< how it is stored */
+    size_t size;              /**< sizeof the field (an enum: sizeof(int), or 1 with -fshort-enums) */
+    unsigned bounds;          /**< TRICAL_SETTING_LO_OPEN, TRICAL_SETTING_HI_OPEN */
+    trical_real lo, hi;       /**< the range; hi INFINITY with an open bound: any finite value */
+    const char *rule;         /**< a further condition, in words (NULL: none) */
+} trical_setting;
+
+/** The settings with a value (every field but progress and progress_context), in field order. */
+size_t trical_setting_count(void);
+
+/** Setting index (< trical_setting_count()) into *info: 1, or 0 for an index beyond the last. */
+int trical_setting_info(size_t index, trical_setting *info);
+
+/**
+ * Bytes of workspace trical_calibrate() needs for n readings with this method
+ * (0 when none is needed). Returns 0 also for n == 0, and SIZE_MAX when the size does not
+ * fit in a size_t (no buffer is that large: trical_calibrate() then refuses with
+ * TRICAL_ERROR_WORKSPACE_TOO_SMALL).
+ */
+size_t trical_workspace_size(size_t n, trical_method method);
+
+/**
+ * Calibrate from n raw readings.
+ *
+ * @param samples   n readings, row-major (x0 y0 z0 x1 y1 z1 ...), input units
+ * @param n         number of readings (>= TRICAL_MIN_SAMPLES)
+ * @param settings  settings; NULL means trical_settings_default(TRICAL_SENSOR_MAG, trical_default_method(TRICAL_SENSOR_MAG))
+ * @param workspace at least trical_workspace_size(n, method) bytes, aligned for trical_real (NULL if 0)
+ * @param workspace_bytes size of workspace
+ * @param trace     optional per-iteration costs (NULL for none)
+ * @param result    receives the calibration; on failure its metrics describe the start point
+ * @return TRICAL_OK or the reason it failed
+ */
+trical_status trical_calibrate(const trical_real *samples, size_t n, const trical_settings *settings,
+                               void *workspace, size_t workspace_bytes, trical_trace *trace,
+                               trical_result *result);
+
+/** out = field * M (raw - b), for one reading (out may alias raw). */
+void trical_apply(const trical_result *calibration, trical_real field, const trical_real raw[3],
+                  trical_real out[3]);
+
+/**
+ * Marks the readings the robust solver gave zero weight (robust_cut > 0; else none): rejected[k] = 1
+ * for reading k at a rail of the calibration (rail_value) or whose |M (y - b)| - 1 lies beyond
+ * robust_cut, else 0. n readings, row-major; rejected holds n bytes.
+ */
+void trical_rejected(const trical_result *calibration, const trical_real *samples, size_t n,
+                     unsigned char *rejected);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TRICAL_TRICAL_CALIBRATE_H */
