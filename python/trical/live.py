@@ -64,6 +64,7 @@ class LineReader:
         self._overlong = False      # the line that has not ended is longer than that: dropped
         self._after_cr = False      # the last chunk ended with CR: an LF first is its CR LF
         self.bytes = 0              # bytes fed
+        self._binary = False        # binary bytes came before the layout was learned
 
     @property
     def learned(self) -> bool:
@@ -81,11 +82,14 @@ class LineReader:
 
     def feed_bytes(self, chunk: bytes) -> np.ndarray:
         """Bytes as they arrived -> the readings of the lines they complete, shape (k, 3).
-        InputFileError when MAX_PENDING_BYTES have come before the layout is learned and at
-        least 9 lines in 10 were binary or overlong, or none ended (/dev/zero, /dev/urandom, a
-        binary protocol)."""
+        InputFileError when MAX_PENDING_BYTES have come before the layout is learned, binary bytes
+        among them, and at least 9 lines in 10 were binary or overlong, or none ended (/dev/zero,
+        /dev/urandom, a binary protocol; a text line that does not end is only held in part)."""
         self.bytes += len(chunk)
-        if self.table is None and self.bytes > self.MAX_PENDING_BYTES and 10 * (self.lines - self.damaged) <= self.lines:
+        if self.table is None and not self._binary:
+            self._binary = has_binary(chunk)
+        if (self.table is None and self._binary and self.bytes > self.MAX_PENDING_BYTES
+                and 10 * (self.lines - self.damaged) <= self.lines):
             raise InputFileError(f"{self.label}: {self.bytes} bytes, and {self.damaged} of their {self.lines} lines "
                                  "binary or overlong: not a text of sensor readings (binary data, or no line ends)")
         if self._after_cr and chunk.startswith(b"\n"):
