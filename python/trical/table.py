@@ -47,10 +47,13 @@ where there is one, the line number.
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import os
 import re
 import stat
 import sys
+import tempfile
 from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Tuple, Union
@@ -289,6 +292,268 @@ def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
     return label, data
 
 
+# ---------------------------------------------------------------------------- streaming
+
+#: Bytes of a regular file read at a time by :func:`read_table` (after its first 64 KiB): the
+#: reader holds a few such pieces at a time, never the input, until it knows the input has
+#: numbers (a file of text lines or of one endless line is refused without being held).
+_BLOCK_BYTES = 1 << 22
+#: a line of a shape that is neither blank nor a comment (shapes: blanks collapsed to one ' ')
+_TEXT_LINE = re.compile(rb"(?m)^ ?[^ \n#]")
+
+
+def _raw_pieces(label: str, fh: Any, regular: bool) -> Any:
+    """The bytes of fh piece by piece, with :func:`_read_bytes`'s guards as they arrive: a
+    regular file's size and its first 64 KiB's binary bytes; a pipe's every 1 MiB piece's
+    binary bytes; more than MAX_INPUT_BYTES."""
+    total = 0
+    if regular:
+        if os.fstat(fh.fileno()).st_size > MAX_INPUT_BYTES:
+            raise _too_long(label)
+        head = fh.read(65536)
+        _binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+        total = len(head)
+        yield head
+    while True:
+        piece = fh.read(_BLOCK_BYTES if regular else _CHUNK_BYTES)
+        if not piece:
+            return
+        if not regular:
+            _binary_lines(label, np.frombuffer(piece, dtype=np.uint8), total)
+        total += len(piece)
+        if total > MAX_INPUT_BYTES:
+            raise _too_long(label)
+        yield piece
+
+
+class _Normalized:
+    """What :func:`_text` makes of bytes that arrive piece by piece (UTF-8 only: UTF-16 input
+    is read whole): :meth:`feed` returns the complete lines so far, each line holding binary
+    bytes or longer than MAX_LINE_BYTES emptied (and put in ``garbled``); of a line in
+    progress at most MAX_LINE_BYTES are held; :meth:`finish` ends the text and :meth:`check`
+    refuses binary data by :func:`_binary_lines`'s rule over the whole text."""
+
+    def __init__(self, label: str):
+        self.label = label
+        self.garbled: Dict[int, str] = {}
+        self.lines = 0        # lines ended
+        self.size = 0         # bytes of the text (garbled lines whole)
+        self.binary = 0       # binary bytes
+        self.hit = 0          # lines holding binary bytes
+        self.first_binary: Optional[Tuple[int, int]] = None  # (byte, offset) of the first binary byte
+        self._head: Optional[bytes] = b""  # the first bytes until there are three (a byte-order mark)
+        self._cr = False      # the last piece ended with CR (CRLF split between pieces?)
+        self._carry: List[bytes] = []  # the line in progress, while it is not too long
+        self._carry_len = 0
+        self._carry_bin = False
+
+    def feed(self, piece: bytes) -> bytes:
+        if self._head is not None:
+            self._head += piece
+            if len(self._head) < 3:
+                return b""
+            piece, self._head = self._head, None
+            if piece.startswith(b"\xef\xbb\xbf"):
+                piece = piece[3:]
+        return self._normal(piece, False)
+
+    def finish(self) -> bytes:
+        out = b""
+        if self._head is not None:
+            piece, self._head = self._head, None
+            out = self._normal(piece, True)
+        elif self._cr:
+            out = self._normal(b"", True)
+        if self._carry_len or self.size == 0:  # an unended last line, or no text: a final newline
+            out += self._lines(b"\n")
+        return out
+
+    def check(self) -> None:
+        if self.binary and (4 * self.hit > self.lines or 20 * self.binary > self.size):
+            value, offset = self.first_binary  # type: ignore[misc]
+            raise InputFileError(
+                f"{self.label}: not a text file (binary data: {self.hit} of {self.lines} "
+                f"line{'s' if self.lines != 1 else ''} hold bytes that are not text, such as {value:#04x} at byte {offset})")
+
+    def _normal(self, piece: bytes, last: bool) -> bytes:
+        if self._cr:
+            piece = b"\r" + piece
+            self._cr = False
+        if not last and piece.endswith(b"\r"):
+            piece = piece[:-1]
+            self._cr = True
+        if b"\r" in piece:
+            piece = piece.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+        return self._lines(piece) if piece else b""
+
+    def _extend(self, segment: bytes, binary: bool) -> None:
+        self._carry_bin = self._carry_bin or binary
+        self._carry_len += len(segment)
+        if self._carry_len > MAX_LINE_BYTES:
+            self._carry = []  # too long: counted, not held
+        else:
+            self._carry.append(segment)
+
+    def _end_line(self) -> bytes:
+        self.lines += 1
+        bad = self._carry_bin or self._carry_len > MAX_LINE_BYTES
+        if self._carry_bin:
+            self.hit += 1
+            self.garbled[self.lines] = "binary bytes"
+        if self._carry_len > MAX_LINE_BYTES:
+            self.garbled[self.lines] = f"longer than {MAX_LINE_BYTES} bytes"
+        line = b"" if bad else b"".join(self._carry)
+        self._carry, self._carry_len, self._carry_bin = [], 0, False
+        return line + b"\n"
+
+    def _lines(self, piece: bytes) -> bytes:
+        arr = np.frombuffer(piece, dtype=np.uint8)
+        pos = np.flatnonzero(_BINARY[arr])
+        if pos.size:
+            if self.first_binary is None:
+                self.first_binary = (int(arr[pos[0]]), self.size + int(pos[0]))
+            self.binary += int(pos.size)
+        self.size += len(piece)
+        ends = np.flatnonzero(arr == 10)
+        if ends.size == 0:
+            self._extend(piece, bool(pos.size))
+            return b""
+        e0, hi = int(ends[0]), int(ends[-1]) + 1
+        self._extend(piece[:e0], bool(pos.size) and int(pos[0]) < e0)
+        out = [self._end_line()]
+        if hi > e0 + 1:  # the lines that begin and end in this piece
+            lo = e0 + 1
+            block, ends = arr[lo:hi], ends[1:] - lo
+            bpos = pos[(pos >= lo) & (pos < hi)] - lo
+            n0 = self.lines + 1
+            lengths = np.diff(ends, prepend=-1) - 1
+            hit = np.unique(np.searchsorted(ends, bpos)) if bpos.size else bpos
+            long = np.flatnonzero(lengths > MAX_LINE_BYTES)
+            self.hit += int(hit.size)
+            for i in hit.tolist():
+                self.garbled[n0 + i] = "binary bytes"
+            for i in long.tolist():
+                self.garbled[n0 + i] = f"longer than {MAX_LINE_BYTES} bytes"
+            self.lines += int(ends.size)
+            if hit.size or long.size:
+                drop = np.zeros(ends.size, dtype=bool)
+                drop[hit] = True
+                drop[long] = True
+                keep = ~np.repeat(drop, lengths + 1)
+                keep[ends] = True
+                out.append(block[keep].tobytes())
+            else:
+                out.append(piece[lo:hi])
+        if hi < len(piece):
+            self._extend(piece[hi:], bool(pos.size) and int(pos[-1]) >= hi)
+        return b"".join(out) if len(out) > 1 else out[0]
+
+
+class _TextOnly:
+    """Pass 1's question, block by block of the text: does any line hold a number? When none
+    does, the file is refused as :func:`_table` refuses it (only text lines, every line damaged,
+    empty), without holding it; ROS echoes and MotionCal lines (whose lines the reader
+    rewrites) are read whole instead."""
+
+    def __init__(self) -> None:
+        self.number = False     # a line holds a number: the text is read whole (pass 2)
+        self.text_line = False  # a line that is not blank nor a comment
+        self.dashes = 0         # "---" (two or more: maybe a ROS echo)
+        self.motioncal = False  # "Raw:" or "Uni:"
+
+    def update(self, text: bytes) -> None:
+        if self.number or not text:
+            return
+        shapes = _trical.scan_text(text)[0]
+        if b"0" in shapes:
+            self.number = True
+            return
+        self.dashes += text.count(b"---")
+        self.motioncal = self.motioncal or b"Raw:" in text or b"Uni:" in text
+        self.text_line = self.text_line or _TEXT_LINE.search(shapes) is not None
+
+    def refuse(self, label: str, garbled: Dict[int, str]) -> None:
+        """Raise what _table raises on a text without numbers (unless it may be rewritten)."""
+        if self.number or self.dashes >= 2 or self.motioncal:
+            return
+        if self.text_line:
+            raise InputFileError(f"{label}: no numeric data rows (only text lines)")
+        if garbled:
+            first = min(garbled)
+            raise InputFileError(f"{label}: no data rows: every line is damaged (line {first}: {garbled[first]})")
+        raise InputFileError(f"{label}: empty file (no data rows)")
+
+
+def _two_passes(label: str, fh: Any, regular: bool) -> Tuple[bytes, Dict[int, str]]:
+    """:func:`_text` of what fh holds, read piece by piece: pass 1 holds no more than a few
+    pieces and refuses a text without numbers; pass 2 (when a number is seen) reads it again
+    (a regular file from its start; standard input or a pipe from a temporary file that pass 1
+    wrote, then on) and keeps the text."""
+    pieces = _raw_pieces(label, fh, regular)
+    first = next(pieces, b"")
+    if first.startswith((b"\xff\xfe", b"\xfe\xff")):  # UTF-16 (or noise like it): read whole, as before
+        return _text(label, first + b"".join(pieces))
+    with tempfile.TemporaryFile() if not regular else _no_spool() as spool:
+        norm, scan = _Normalized(label), _TextOnly()
+        piece: Optional[bytes] = first
+        while piece is not None:
+            if spool is not None:
+                spool.write(piece)
+            scan.update(norm.feed(piece))
+            if scan.number:
+                break
+            piece = next(pieces, None)
+        else:
+            scan.update(norm.finish())
+            norm.check()
+            scan.refuse(label, norm.garbled)
+        # pass 2: the text, kept
+        if regular:
+            fh.seek(0)
+            again = _raw_pieces(label, fh, True)
+        else:
+            spool.seek(0)
+            again = itertools.chain(iter(lambda: spool.read(_BLOCK_BYTES), b""), pieces)
+        norm = _Normalized(label)
+        out = [norm.feed(piece) for piece in again]
+        out.append(norm.finish())
+        norm.check()
+    return b"".join(out), norm.garbled
+
+
+@contextlib.contextmanager
+def _no_spool() -> Any:
+    yield None
+
+
+def _read_text(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes, Dict[int, str]]:
+    """(label, :func:`_text` of :func:`_read_bytes`'s data) in memory bounded by what is kept:
+    (:func:`_two_passes`)."""
+    if str(source) == "-":
+        label = "<stdin>"
+        if sys.stdin is None:
+            raise InputFileError(f"{label}: standard input is closed")
+        try:
+            stream = getattr(sys.stdin, "buffer", None)  # a text stream without one (a test's StringIO)
+            if stream is None:
+                return (label, *_text(label, sys.stdin.read().encode("utf-8")))
+            return (label, *_two_passes(label, stream, False))
+        except InputFileError:
+            raise
+        except (OSError, ValueError) as exc:
+            raise InputFileError(f"{label}: cannot read standard input ({exc})") from None
+    label = str(source)
+    if not os.path.exists(label):
+        raise InputFileError(f"{label}: no such file")
+    if os.path.isdir(label):
+        raise InputFileError(f"{label}: is a directory, not a data file")
+    try:
+        with open(label, "rb") as fh:
+            return (label, *_two_passes(label, fh, stat.S_ISREG(os.fstat(fh.fileno()).st_mode)))
+    except OSError as exc:
+        raise InputFileError(f"{label}: cannot read ({exc.strerror or exc})") from None
+
+
 def _utf16(data: bytes) -> bytes:
     """UTF-16 text with its byte-order mark (PowerShell's ``>``) as UTF-8; other data as it is
     (a serial log that starts with 0xFF 0xFE noise stays bytes: its decoded text is not text)."""
@@ -468,12 +733,16 @@ def _thousands_separators(label: str, lines: _Lines, candidates: List[int]) -> N
 
 def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
     """Read a file (or "-" for standard input) into its data rows. See the module docs."""
-    return table_from_bytes(*_read_bytes(source))
+    return _table_of_text(*_read_text(source))
 
 
 def table_from_bytes(label: str, data: bytes) -> Table:
     """:func:`read_table` on text already read (``label`` names it in messages)."""
-    data, garbled = _text(label, data)
+    return _table_of_text(label, *_text(label, data))
+
+
+def _table_of_text(label: str, data: bytes, garbled: Dict[int, str]) -> Table:
+    """The table of :func:`_text`'s text and damaged lines."""
     rows_text = records_as_rows(data)
     if rows_text is not None:
         table = _table(label, rows_text, garbled, ".")

@@ -1,0 +1,172 @@
+"""The batch reader reads piece by piece (issue 25: memory bounded by what is kept).
+
+:func:`trical.table.read_table` streams its input (:func:`trical.table._two_passes`); the
+whole-text reader it replaced is still there (``table_from_bytes(*_read_bytes(path))``), and
+every table and message of the streaming reader must be that reader's: on the example data, on
+every synthetic log of :mod:`logshapes`, and on a few thousand generated texts read whole and
+in small pieces (lines, CRLF pairs and byte-order marks cut between pieces). The peak memory
+on a file of one endless line and on a file of text lines is measured in a subprocess.
+"""
+
+import glob
+import inspect
+import io
+import os
+import random
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import logshapes
+from trical import table as tb
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+EXAMPLES = os.path.join(HERE, "..", "..", "examples", "data")
+
+
+def outcome(fn):
+    """A table as comparable values, or the message of the InputFileError raised."""
+    try:
+        t = fn()
+    except tb.InputFileError as exc:
+        return ("error", str(exc))
+    lines = [t.lines[i] for i in range(len(t.lines))] if t.lines is not None else None
+    return ("table", t.source, t.names, t.values.shape, t.values.tobytes(), t.line_numbers.tolist(), t.numeric,
+            t.delimiter, t.layout, t.skipped, t.blank, t.header_line, t.damaged, lines, t.cut, t.key, t.decimal,
+            dict(t.garbled), dict(t.labels), t.records)
+
+
+def old_read(path):
+    return outcome(lambda: tb.table_from_bytes(*tb._read_bytes(path)))
+
+
+def new_read(path):
+    return outcome(lambda: tb.read_table(path))
+
+
+def via_stdin(monkeypatch, data, reader):
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
+    return reader("-")
+
+
+# ---------------------------------------------------------------------------- generated texts
+
+_PIECES = [
+    b"1,2,3", b"-1.5,2e3,+.5", b"ax,ay,az", b"mx my mz", b"144 -270 415", b"Mx 144 My -270 Mz 415",
+    b"ax=0.1 ay=0.2 az=9.8", b"((1, 2, 3), (4, 5, 6))", b"[1, 2, 3]", b"Raw:1,2,3,4,5,6,7,8,9",
+    b"Uni:0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9", b"Cal2:1.01,0.02,0.03", b"---", b"x: 2.2e-05", b"  y: -4.1",
+    b"header:", b"  stamp:", b"    secs: 16", b"    nsecs: 20", b"# comment", b"", b"   ", b"Fs,100",
+    b">>> Type key when ready...", b"1,25;-3,5;16.384,5", b"1,25;2,5;3,75", b"16,384.25,-1,022.75",
+    b"\"30,356.00\",\"31,375.10\",\"1.0\"", b"1.0,oops,3", b"4,,6", b"nan,nan,nan", b"1,2", b"1,2,3,4",
+    b"1.2.3,4,5", b"\x00\x01garbage", b"\xff\xfe", b"caf\xc3\xa9 1 2 3", b"\xe9t\xe9 1,2,3", b"+X UP,1,2,3",
+    b"1\t2\t3", b"a\tb\tc", b"12ab,3,4", b"inf,1,2", b"\x1b[32m1,2,3\x1b[0m", b"hello world this is not data",
+]
+_ENDS = [b"\n"] * 8 + [b"\r\n", b"\r", b"\n\r"]
+
+
+def generated(seed):
+    """A text made of pieces of the layouts the reader knows, its damage and its noise."""
+    rng = random.Random(seed)
+    lines = []
+    kind = rng.random()
+    if kind < 0.5:  # mostly one data layout, with noise
+        row = rng.choice(_PIECES[:12] + [b"1,25;2,5;3,75", b"16,384.25,-1,022.75", b"1\t2\t3"])
+        for _ in range(rng.randrange(0, 60)):
+            lines.append(row if rng.random() < 0.8 else rng.choice(_PIECES))
+    else:
+        lines = [rng.choice(_PIECES) for _ in range(rng.randrange(0, 40))]
+    if rng.random() < 0.05:
+        lines.insert(rng.randrange(len(lines) + 1), b"1" * rng.choice([65535, 65536, 65537, 70000]))
+    if rng.random() < 0.05:
+        lines.insert(rng.randrange(len(lines) + 1), bytes(rng.randrange(256) for _ in range(rng.randrange(1, 30))))
+    text = b"".join(line + rng.choice(_ENDS) for line in lines)
+    if rng.random() < 0.3 and text:
+        text = text[:-rng.randrange(1, 3)]  # no final line end, or a CR of a CRLF left
+    if rng.random() < 0.1:
+        text = b"\xef\xbb\xbf" + text
+    if rng.random() < 0.02:
+        text = text.decode("latin-1").encode("utf-16")
+    return text
+
+
+@pytest.mark.parametrize("block", [1, 3, 1 << 22])
+def test_generated_texts_read_as_before(tmp_path, monkeypatch, block):
+    """2000 texts, as files and on standard input, in pieces of 1 and 3 bytes and whole."""
+    monkeypatch.setattr(tb, "_BLOCK_BYTES", block)
+    monkeypatch.setattr(tb, "_CHUNK_BYTES", block if block > 1 else 2)
+    path = str(tmp_path / "t.txt")
+    kinds = set()
+    for seed in range(2000 if block != 1 else 400):
+        data = generated(seed)
+        with open(path, "wb") as fh:
+            fh.write(data)
+        old, new = old_read(path), new_read(path)
+        assert new == old, (seed, data[:200])
+        kinds.add(old[0] if old[0] == "table" else old[1].split(":", 1)[-1][:30])
+        assert via_stdin(monkeypatch, data, new_read) == via_stdin(monkeypatch, data, old_read), seed
+    assert "table" in kinds and len(kinds) > 10  # the texts reach many of the reader's outcomes
+
+
+def test_example_data_and_synthetic_logs_read_as_before(tmp_path, monkeypatch):
+    files = [f for f in glob.glob(os.path.join(EXAMPLES, "**", "*"), recursive=True) if os.path.isfile(f)]
+    for name, fn in inspect.getmembers(logshapes, inspect.isfunction):
+        if fn.__module__ != "logshapes" or name.startswith("_") or name in ("mag_and_accel", "csv_lines"):
+            continue
+        folder = tmp_path / name
+        folder.mkdir()
+        files.append(fn(str(folder)))
+        if "thousands" in inspect.signature(fn).parameters:
+            files.append(fn(str(folder), thousands=True, name="thousands_too.csv"))
+    assert len(files) > 20
+    for block in (1 << 22, 1000):
+        monkeypatch.setattr(tb, "_BLOCK_BYTES", block)
+        for f in files:
+            assert new_read(f) == old_read(f), f
+
+
+def test_text_without_numbers_is_refused_in_pieces(tmp_path):
+    """No number anywhere: refused by pass 1 with the whole-text reader's message."""
+    cases = {b"hello world\n" * 5: "no numeric data rows", b"# a\n\n# b\n": "empty file",
+             b"1" * 70000: "every line is damaged (line 1: longer than 65536 bytes)",
+             b"# x\n" + b"2" * 70000 + b"\n\n": "every line is damaged (line 2: longer"}
+    for data, message in cases.items():
+        path = tmp_path / "t.txt"
+        path.write_bytes(data)
+        assert new_read(str(path)) == old_read(str(path))
+        assert message in new_read(str(path))[1]
+
+
+# ---------------------------------------------------------------------------- memory
+
+_PEAK = """
+import resource, sys
+from trical import table
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+try:
+    table.read_table(sys.argv[1])
+except table.InputFileError as exc:
+    print(exc, file=sys.stderr)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before)
+"""
+
+
+@pytest.mark.parametrize("shape", ["one endless line", "text lines"])
+def test_memory_is_bounded_by_what_is_kept(tmp_path, shape):
+    """30 MB that keep nothing (both are refused): the reader's peak memory above what the
+    import holds stays below 32 MiB (eight of its 4 MiB pieces: a piece, its text, its shapes
+    and numbers from the scanner, numpy's masks), whatever the size. The whole-text reader
+    held the input several times: 90 MB above the import on the endless line, 150 MB on the
+    text lines."""
+    path = tmp_path / "big.txt"
+    with open(path, "wb") as fh:
+        if shape == "one endless line":
+            fh.write(b"1" * 30_000_000)
+        else:
+            fh.write(b"hello world this is not data at all\n" * 830_000)
+    out = subprocess.run([sys.executable, "-c", _PEAK, str(path)], capture_output=True, text=True, check=True)
+    grown_kib = int(out.stdout.split()[-1])
+    assert ("no data rows: every line is damaged" if shape == "one endless line" else
+            "no numeric data rows (only text lines)") in out.stderr
+    assert grown_kib < 32 * 1024, f"{grown_kib} KiB above the import"
