@@ -41,6 +41,11 @@ What is read:
 - **The header**: the line just before the first data row names the columns when it has their
   count (``ax,ay,az``, ``acc_x [m/s^2]``: units in brackets are part of the name).
 
+- **Memory**: :func:`read_table` reads its input piece by piece (:func:`_two_passes`): a text
+  without a number in it is refused holding a few pieces, never the text, and a line longer
+  than :data:`MAX_LINE_BYTES` is never held; a text with numbers is read again and kept (a
+  pipe's from a temporary file), and read as :func:`table_from_bytes` reads it.
+
 Every problem is an :class:`InputFileError` whose message is one line naming the file and,
 where there is one, the line number.
 """
