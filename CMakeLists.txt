@@ -77,7 +77,7 @@ foreach(part PAPER QUARTIC ELLIPSOID GN ML ROBUST MOTION)
   endif()
 endforeach()
 if(TRICAL_REAL STREQUAL "float")
-  target_compile_definitions(trical PUBLIC TRICAL_REAL=float TRICAL_USE_FLOAT=1)
+  target_compile_definitions(trical PUBLIC TRICAL_REAL=float) # TRICAL_USE_FLOAT follows (trical_types.h)
 endif()
 # The passes over the readings in three instruction sets, chosen when the library loads
 # (GCC/Clang target_clones, via ifunc: x86-64 Linux). The lanes are explicit and nothing is

@@ -15,6 +15,22 @@ extern "C" {
 #define TRICAL_REAL double
 #endif
 
+/* TRICAL_REAL is the one precision switch: float also makes every tolerance, threshold and the
+ * square root float's (TRICAL_USE_FLOAT, derived here; defining it yourself is not needed). */
+#define TRICAL_PRECISION_float 1
+#define TRICAL_PRECISION_double 2
+#define TRICAL_CAT_(a, b) a##b
+#define TRICAL_CAT(a, b) TRICAL_CAT_(a, b)
+#if TRICAL_CAT(TRICAL_PRECISION_, TRICAL_REAL) == 1
+#ifndef TRICAL_USE_FLOAT
+#define TRICAL_USE_FLOAT 1
+#endif
+#elif TRICAL_CAT(TRICAL_PRECISION_, TRICAL_REAL) != 2
+#error "TRICAL_REAL must be float or double"
+#elif defined(TRICAL_USE_FLOAT)
+#error "TRICAL_USE_FLOAT is for TRICAL_REAL=float only (and follows from it)"
+#endif
+
 /** The scalar type of every computation and every buffer. */
 typedef TRICAL_REAL trical_real;
 

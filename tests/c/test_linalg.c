@@ -341,6 +341,18 @@ static void test_soft_sqrt(void) {
 #endif
 }
 
+/* TRICAL_REAL alone sets the precision: the float build (CMake defines only TRICAL_REAL=float)
+ * takes float's epsilon and square root, the double build double's. */
+static void test_precision(void) {
+    TK_CHECK_MSG((sizeof(trical_real) == sizeof(float)) == ((double)TRICAL_EPS == (double)FLT_EPSILON),
+                 "trical_real has %zu bytes, TRICAL_EPS %g", sizeof(trical_real), (double)TRICAL_EPS);
+#if defined(TRICAL_USE_FLOAT)
+    TK_CHECK(sizeof(trical_real) == sizeof(float));
+#else
+    TK_CHECK(sizeof(trical_real) == sizeof(double));
+#endif
+}
+
 int main(void) {
     test_products();
     test_inverse();
@@ -351,5 +363,6 @@ int main(void) {
     test_params_invert();
     test_finite();
     test_soft_sqrt();
+    test_precision();
     return tk_finish("test_linalg");
 }
