@@ -31,13 +31,18 @@ def test_quoted_fields_with_thousands_separators_name_them(tmp_path):
         assert r.returncode == 2 and len(errors) == 1 and "thousands separators" in errors[0], r.stderr
 
 
-@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom"])
-def test_capture_of_an_endless_binary_input_stops_with_its_cause(tmp_path, device):
-    """Before: it never stopped (the log grew by 1.5 GB a minute); now it stops after 1 MiB."""
+@pytest.mark.parametrize("kind", ["zeros", "random"])
+def test_capture_of_an_endless_binary_input_stops_with_its_cause(tmp_path, kind):
+    """Before: on /dev/zero or /dev/urandom it never stopped (the log grew by 1.5 GB a minute); now
+    it stops after 1 MiB. 8 MiB of seeded bytes stand for the endless device (from /dev/urandom,
+    short printable lines now and then formed a table of their own: a flaky test)."""
     log = tmp_path / "cap.log"
-    with open(device, "rb") as source:
+    data = bytes(8 << 20) if kind == "zeros" else np.random.default_rng(11).bytes(8 << 20)
+    source = tmp_path / "binary.bin"
+    source.write_bytes(data)
+    with open(source, "rb") as stdin:
         r = subprocess.run([sys.executable, "-m", "trical", "capture", "--port", "-", "--log", str(log)],
-                           stdin=source, capture_output=True, text=True, timeout=120)
+                           stdin=stdin, capture_output=True, text=True, timeout=120)
     errors = [x for x in r.stderr.splitlines() if x.startswith("trical: error:")]
     assert r.returncode == 2 and len(errors) == 1, r.stderr
     assert "binary" in errors[0] or "not sensor data" in errors[0], errors[0]
