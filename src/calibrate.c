@@ -134,35 +134,8 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     r->relative_se = r->reading_se = (trical_real)INFINITY;
     if (!report->has_normal) report->normal_cost = trical_gn_normal(p, e, report->normal); /* not from gn */
     if (trical_uncertainty(p, e, p->model, s->canonical, report->normal, report->normal_cost, r->uncertainty_matrix,
-                           r->uncertainty_offset) == TRICAL_OK) {
-        /* The effective number of readings: exact repeats count once (uncertainty.c took the residual
-         * variance over kept - p degrees of freedom of repeated readings: unique - p of them carry
-         * it), and residuals correlated in time (lag-1 autocorrelation rho, a filtered sensor) carry
-         * (1 - rho) / (1 + rho) of a reading's information each (AR(1): the directions change slowly
-         * along a log). */
-        const int params = trical_model_parameters(p->model);
-        const size_t unique = r->unique_samples > (size_t)params ? r->unique_samples : (size_t)params + 1;
-        const size_t kept = p->kept > (size_t)params ? p->kept : (size_t)params + 1;
-        const trical_real rho = r->autocorrelation, inflation = (1 + rho) / (1 - rho);
-        const trical_real n_eff = (trical_real)unique / inflation;
-        const trical_real widen = TRICAL_SQRT((trical_real)(kept - (size_t)params) / (trical_real)(unique - (size_t)params) * inflation);
-        /* |se of M| / |M| from scale M and scale se: entries near 1 (M's own squares underflow for
-         * readings of 1e154 units, and overflow below 1e-154). */
-        trical_real m2 = 0, se2 = 0, b_se = 0;
-        for (int i = 0; i < 3; i++) {
-            r->uncertainty_offset[i] *= widen;
-            for (int j = 0; j < 3; j++) {
-                r->uncertainty_matrix[i][j] *= widen;
-                const trical_real m = r->matrix[i][j] * p->scale, se = r->uncertainty_matrix[i][j] * p->scale;
-                m2 += m * m;
-                se2 += se * se;
-            }
-            b_se = r->uncertainty_offset[i] > b_se ? r->uncertainty_offset[i] : b_se;
-        }
-        const trical_real m_rel = TRICAL_SQRT(se2 / m2), b_rel = b_se / r->field_magnitude;
-        r->relative_se = m_rel > b_rel ? m_rel : b_rel;
-        r->reading_se = r->relative_se * TRICAL_SQRT(n_eff);
-    }
+                           r->uncertainty_offset) == TRICAL_OK)
+        trical_uncertainty_summary(p, r); /* widened for repeats and correlation; relative_se, reading_se */
     trical_clipping_inward(p, e, &parts, r);
     if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) trical_motion_measure(p, e, &parts, s->motion_window, r);
     trical_verdict_judge(s, p, dir_M, dir_b, r);
@@ -288,46 +261,48 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
         result->rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
         result->rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
     }
-    /* The fewest readings: the model's parameters (AUTO: the largest model they allow), exact
-     * repeats counted once. */
-    const int automatic = s->model == TRICAL_MODEL_AUTO;
-    trical_model first = TRICAL_MODEL_FULL;
-    if (automatic)
-        while (first < TRICAL_MODEL_OFFSET && p.unique < (size_t)trical_model_parameters(first)) first++;
-    if (p.unique < (size_t)trical_model_parameters(automatic ? first : s->model)) return TRICAL_ERROR_TOO_FEW_SAMPLES;
+    /* The models tried, in order: models_tried[s->model], up to TRICAL_MODEL_AUTO. AUTO: the largest
+     * model the data determine, full -> diagonal -> offset; the next is tried when a model is
+     * undetermined, planar or collapsed, or its solver failed. A smaller model asked for: the full
+     * model first, for its residual only, then that model. The first ones are skipped while the
+     * readings are fewer than their parameters (exact repeats counted once); the last left needs them. */
+    static const unsigned char models_tried[TRICAL_MODEL_COUNT][4] = {
+        [TRICAL_MODEL_FULL] = {TRICAL_MODEL_FULL, TRICAL_MODEL_AUTO},
+        [TRICAL_MODEL_DIAGONAL] = {TRICAL_MODEL_FULL, TRICAL_MODEL_DIAGONAL, TRICAL_MODEL_AUTO},
+        [TRICAL_MODEL_OFFSET] = {TRICAL_MODEL_FULL, TRICAL_MODEL_OFFSET, TRICAL_MODEL_AUTO},
+        [TRICAL_MODEL_AUTO] = {TRICAL_MODEL_FULL, TRICAL_MODEL_DIAGONAL, TRICAL_MODEL_OFFSET, TRICAL_MODEL_AUTO},
+    };
+    const unsigned char *model = models_tried[s->model];
+    while (model[1] != TRICAL_MODEL_AUTO && p.unique < (size_t)trical_model_parameters((trical_model)*model)) model++;
+    if (p.unique < (size_t)trical_model_parameters((trical_model)*model)) return TRICAL_ERROR_TOO_FEW_SAMPLES;
 
-    /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is
-     * tried when a model is undetermined, planar or collapsed, or its solver failed. */
     /* A smaller model is taken only when it fits about as well as the full one (max_misfit_ratio):
      * otherwise the data need the parameters it lacks. A refusal also keeps `planar` from a
-     * larger model tried (its advice, tilt the device, is then the useful one). A smaller model
-     * asked for is judged the same way: the full model is fitted first, for its residual only. */
+     * larger model tried (its advice, tilt the device, is then the useful one). */
     const unsigned undetermined = TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED | TRICAL_REASON_PLANAR;
     trical_real full_rms = 0;
-    int refused_before = 0; /* a larger model was refused as planar: its advice (tilt) is the useful one */
-    trical_real planar_before = 0;
-    if (!automatic && p.unique < (size_t)trical_model_parameters(TRICAL_MODEL_FULL))
-        first = s->model; /* too few readings for the full model's reference */
-    for (p.model = first;; p.model = (trical_model)(automatic ? p.model + 1 : s->model)) {
+    trical_real planar_before = -1; /* >= 0: a larger model was refused as planar, with this planar_ratio */
+    for (; *model != TRICAL_MODEL_AUTO; model++) {
+        const int last = model[1] == TRICAL_MODEL_AUTO;
+        p.model = (trical_model)*model;
         st = calibrate_model(&p, s, full_rms, workspace, workspace_bytes, trace, result);
         if (p.model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
             !(result->refusing & TRICAL_REASON_COLLAPSED) && !result->robust)
             full_rms = result->residual_rms; /* the smaller models' reference: every reading's (not a robust fit's few) */
-        if (!automatic && p.model != s->model) { /* the full model, for the smaller one asked for */
+        if (s->model != TRICAL_MODEL_AUTO && !last) { /* the full model, for the smaller one asked for */
             if (st == TRICAL_ERROR_CANCELLED) return finished(st, result);
             continue;
         }
         const int failed = st == TRICAL_ERROR_SINGULAR || st == TRICAL_ERROR_NUMERICAL ||
                            st == TRICAL_ERROR_NOT_ELLIPSOID ||
                            (st == TRICAL_ERROR_REFUSED && (result->refusing & undetermined));
-        if (st == TRICAL_ERROR_REFUSED && refused_before && !(result->reasons & TRICAL_REASON_PLANAR))
+        if (st == TRICAL_ERROR_REFUSED && planar_before >= 0 && !(result->reasons & TRICAL_REASON_PLANAR))
             trical_verdict_add(result, TRICAL_REASON_PLANAR, 1, TRICAL_CAUSE_RING, planar_before, s->planar_ratio);
-        if (!automatic || p.model == TRICAL_MODEL_OFFSET || !failed) return finished(st, result);
-        if (st == TRICAL_ERROR_REFUSED && (result->refusing & TRICAL_REASON_PLANAR)) {
-            refused_before = 1;
-            planar_before = result->planar_ratio;
-        }
+        if (last || !failed) return finished(st, result);
+        if (st == TRICAL_ERROR_REFUSED && (result->refusing & TRICAL_REASON_PLANAR))
+            planar_before = result->planar_ratio; /* its advice (tilt) is then the useful one */
     }
+    return finished(st, result); /* not reached: the last model returns */
 }
 
 void trical_apply(const trical_result *c, trical_real field, const trical_real raw[3], trical_real out[3]) {

@@ -61,6 +61,14 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
                                  trical_real se_matrix[3][3], trical_real se_offset[3]);
 
 /**
+ * The standard errors' summary (uncertainty.c), after trical_uncertainty() filled r's
+ * uncertainty_matrix and uncertainty_offset: widens them for exact repeats (r->unique_samples of
+ * p->kept readings count) and for residuals correlated in time (r->autocorrelation), then sets
+ * r->relative_se (needs r->matrix, r->field_magnitude) and r->reading_se.
+ */
+void trical_uncertainty_summary(const trical_problem *p, trical_result *r);
+
+/**
  * Readings piled up at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none
  * pile up. rail[i][0] (rail[i][1]) is set to the readings of axis i's minimum (maximum) when it is
  * such a pile, else 0.
