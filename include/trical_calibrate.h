@@ -11,26 +11,8 @@
 extern "C" {
 #endif
 
-/**
- * Settings of a calibration. Start from trical_settings_default() and change what you need; the
- * range of each is also in trical_setting_info(). Quantities refer to the data scaled to unit field
- * magnitude unless a unit is given, so they mean the same for counts, g or uT. The judgment's
- * thresholds (verdict.c) name the reason they give; the README, "Judging a calibration", gives the
- * evidence for each default.
- *
- * robust: TRICAL_ROBUST_ON weighs each reading by iteratively reweighted least squares with Tukey's
- * biweight on |M (y - b)| - 1, from a trimmed start, readings at the ADC rails weighing 0;
- * TRICAL_ROBUST_OFF weighs every reading 1; TRICAL_ROBUST_AUTO fits plainly, then robustly where
- * the judgment sees outliers, a collapse, rails or a refusal, and keeps the robust fit unless its
- * verdict is worse (result.robust says which). ON needs trical_method_robust(); AUTO is OFF
- * where that is 0. The trace then holds the last reweighting round's solve; iterations and the cap
- * count every round's.
- */
+/** The solver's settings (trical_settings.solver): its step, line search and stop rules. */
 typedef struct {
-    trical_sensor sensor;           /**< the sensor: the initial estimate and the default method */
-    trical_method method;           /**< the solver; one this build holds (trical_solver_find) */
-    trical_canonical canonical;     /**< the form of M: symmetric or upper triangular */
-    trical_model model;             /**< the parameters estimated; default TRICAL_MODEL_AUTO */
     trical_real lambda;             /**< paper, quartic: penalty weight of eqs. 7 and 11; > 0 */
     trical_real initial_step;       /**< paper, quartic: first trial step t (Algorithm 1, step 3); > 0 */
     trical_real armijo_alpha;       /**< paper, quartic: Armijo constant a (Algorithm 1, step 5); in (0, 0.5) */
@@ -40,6 +22,10 @@ typedef struct {
     trical_real relative_tolerance; /**< stop when the cost decreases (or its model would) by at most this fraction; in [0, 0.01] */
     trical_real gradient_tolerance; /**< stop when |grad| <= this * sqrt(N); in [0, 0.01] */
     trical_real step_tolerance;     /**< gn: stop when the next step is below this many standard errors; in [0, 1], 0 off */
+} trical_solver_settings;
+
+/** The judgment's thresholds (trical_settings.judgment; verdict.c): each names the reason it gives. */
+typedef struct {
     trical_real collapse_ratio;     /**< collapsed: sigma_min(M) below this times its start, or sigma_max above its start over this; in [0, 1) */
     trical_real min_spread;         /**< coverage refuses: |mean unit direction| above 1 - this; in [0, 1) */
     trical_real coverage_gap_deg;   /**< coverage: largest empty cap's radius above this; degrees, in (0, 180] */
@@ -55,14 +41,45 @@ typedef struct {
     trical_real motion_min;         /**< motion: and that spread beyond the noise above this; fraction of the field, >= 0 */
     trical_real field_min;          /**< field_implausible: field_magnitude below this; input units, >= 0, 0 off */
     trical_real field_max;          /**< field_implausible: field_magnitude above this; input units, 0 off or >= field_min */
-    trical_progress_fn progress;    /**< called per iteration, non-zero cancels; NULL: none */
-    void *progress_context;         /**< passed to progress unchanged */
-    int robust;                     /**< TRICAL_ROBUST_OFF, _ON or _AUTO (default; see above) */
-    trical_real robust_constant;    /**< the biweight's cut in robust standard deviations (4.685: 95 % efficiency); in [2, 100] */
     int consistency_parts;          /**< parts in time order the log is cut into; 0 off, or 2 .. TRICAL_CONSISTENCY_MAX_PARTS */
     trical_real consistency_flag;   /**< inconsistent: a part's own calibration fits better by above this; fraction of the field, > 0 */
     trical_real consistency_refuse; /**< inconsistent refuses above this; fraction of the field, >= consistency_flag */
     trical_real clipping_bias;      /**< clipping: readings near an axis' extreme inside the ellipsoid by above this; fraction of the field, > 0 */
+} trical_judgment_settings;
+
+/**
+ * Robust estimation (trical_settings.robust; weights.c). mode TRICAL_ROBUST_ON weighs each reading
+ * by iteratively reweighted least squares with Tukey's biweight on |M (y - b)| - 1, from a trimmed
+ * start, readings at the ADC rails weighing 0; TRICAL_ROBUST_OFF weighs every reading 1;
+ * TRICAL_ROBUST_AUTO fits plainly, then robustly where the judgment sees outliers, a collapse,
+ * rails or a refusal, and keeps the robust fit unless its verdict is worse (result.robust says
+ * which). ON needs trical_method_robust(); AUTO is OFF where that is 0. The trace then holds the
+ * last reweighting round's solve; iterations and the cap count every round's.
+ */
+typedef struct {
+    int mode;             /**< TRICAL_ROBUST_OFF, _ON or _AUTO (default; see above) */
+    trical_real constant; /**< the biweight's cut in robust standard deviations (4.685: 95 % efficiency); in [2, 100] */
+} trical_robust_settings;
+
+/**
+ * Settings of a calibration. Start from trical_settings_default() and change what you need; the
+ * range of each is also in trical_setting_info() (under its flat name, the Python key: solver.lambda
+ * is "lambda", robust.mode "robust", robust.constant "robust_constant"). Quantities refer to the data
+ * scaled to unit field magnitude unless a unit is given, so they mean the same for counts, g or uT.
+ * What the calibration is (sensor, method, canonical, model) is at the top; then three groups: how
+ * the solver runs, how its result is judged (the README, "Judging a calibration", gives the evidence
+ * for each default), and robust estimation.
+ */
+typedef struct {
+    trical_sensor sensor;             /**< the sensor: the initial estimate and the default method */
+    trical_method method;             /**< the solver; one this build holds (trical_solver_find) */
+    trical_canonical canonical;       /**< the form of M: symmetric or upper triangular */
+    trical_model model;               /**< the parameters estimated; default TRICAL_MODEL_AUTO */
+    trical_solver_settings solver;    /**< the solver's step, line search and stop rules */
+    trical_judgment_settings judgment; /**< the verdict's thresholds */
+    trical_robust_settings robust;    /**< robust estimation: mode and the biweight's constant */
+    trical_progress_fn progress;      /**< called per iteration, non-zero cancels; NULL: none */
+    void *progress_context;           /**< passed to progress unchanged */
 } trical_settings;
 
 /**
@@ -151,7 +168,7 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
  *  TRICAL_SENSOR_MAG, TRICAL_METHOD_GN for TRICAL_SENSOR_ACCEL. */
 trical_method trical_default_method(trical_sensor sensor);
 
-/** 1 when settings.robust = TRICAL_ROBUST_ON is allowed with this method in this build (a
+/** 1 when settings.robust.mode = TRICAL_ROBUST_ON is allowed with this method in this build (a
  *  least-squares solver: ellipsoid, gn, ml; robust estimation built in); else 0. */
 int trical_method_robust(trical_method method);
 

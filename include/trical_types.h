@@ -180,7 +180,7 @@ typedef enum {
     TRICAL_CAUSE_COUNT
 } trical_cause;
 
-/** settings.robust: the robust fit never (0), always (1), or when the evidence asks for it (the default). */
+/** settings.robust.mode: the robust fit never (0), always (1), or when the evidence asks for it (the default). */
 #define TRICAL_ROBUST_OFF 0
 #define TRICAL_ROBUST_ON 1
 #define TRICAL_ROBUST_AUTO 2

@@ -137,7 +137,7 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
                            r->uncertainty_offset) == TRICAL_OK)
         trical_uncertainty_summary(p, r); /* widened for repeats and correlation; relative_se, reading_se */
     trical_clipping_inward(p, e, &parts, r);
-    if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) trical_motion_measure(p, e, &parts, s->motion_window, r);
+    if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) trical_motion_measure(p, e, &parts, s->judgment.motion_window, r);
     trical_verdict_judge(s, p, dir_M, dir_b, r);
     return r->verdict == TRICAL_VERDICT_REFUSED ? TRICAL_ERROR_REFUSED : TRICAL_OK;
 }
@@ -172,7 +172,7 @@ static int outcome(trical_status st, const trical_result *r) {
 static trical_status calibrate_model(trical_problem *p, const trical_settings *s, trical_real full_rms,
                                      void *workspace, size_t workspace_bytes, trical_trace *trace,
                                      trical_result *r) {
-    int robust = s->robust == TRICAL_ROBUST_ON, from_fit = 0;
+    int robust = s->robust.mode == TRICAL_ROBUST_ON, from_fit = 0;
     trical_status st = fit_model(p, s, robust, from_fit, full_rms, workspace, workspace_bytes, trace, r);
     if (st == TRICAL_ERROR_CANCELLED) return st;
     if (s->sensor == TRICAL_SENSOR_ACCEL &&
@@ -193,7 +193,7 @@ static trical_status calibrate_model(trical_problem *p, const trical_settings *s
      * rejected nothing is the plain one, its rounds spent. */
     const int evidence = (r->reasons & ROBUST_EVIDENCE) != 0, collapsed = (r->reasons & TRICAL_REASON_COLLAPSED) != 0;
     const int capable = TRICAL_WITH_ROBUST && trical_method_robust(s->method); /* a constant 0 without it */
-    if (s->robust == TRICAL_ROBUST_AUTO && capable && (evidence || outcome(st, r) >= 2)) {
+    if (s->robust.mode == TRICAL_ROBUST_AUTO && capable && (evidence || outcome(st, r) >= 2)) {
         const int before = outcome(st, r);
         st = fit_model(p, s, 1, from_fit, full_rms, workspace, workspace_bytes, trace, r);
         if (st == TRICAL_ERROR_CANCELLED) return st;
@@ -297,7 +297,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
                            st == TRICAL_ERROR_NOT_ELLIPSOID ||
                            (st == TRICAL_ERROR_REFUSED && (result->refusing & undetermined));
         if (st == TRICAL_ERROR_REFUSED && planar_before >= 0 && !(result->reasons & TRICAL_REASON_PLANAR))
-            trical_verdict_add(result, TRICAL_REASON_PLANAR, 1, TRICAL_CAUSE_RING, planar_before, s->planar_ratio);
+            trical_verdict_add(result, TRICAL_REASON_PLANAR, 1, TRICAL_CAUSE_RING, planar_before, s->judgment.planar_ratio);
         if (last || !failed) return finished(st, result);
         if (st == TRICAL_ERROR_REFUSED && (result->refusing & TRICAL_REASON_PLANAR))
             planar_before = result->planar_ratio; /* its advice (tilt) is then the useful one */

@@ -43,7 +43,7 @@ float trical_sqrtf(float x);
 /* ------------------------------------------------------- optional parts */
 
 /* Parts of the pipeline a firmware may leave out (CMake options of the same names; 1 by default):
- *   TRICAL_WITH_ROBUST  robust estimation (weights.c); without it settings.robust = 1 is
+ *   TRICAL_WITH_ROBUST  robust estimation (weights.c); without it settings.robust.mode = 1 is
  *                       TRICAL_ERROR_INVALID_SETTINGS, and no pass tests for weights
  *   TRICAL_WITH_MOTION  the accelerometer log's motion measure (static.c) in trical_calibrate;
  *                       without it result.motion is 0 and the reason `motion` is never given

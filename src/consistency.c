@@ -196,7 +196,7 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
     }
     r->unique_samples = count;
     if (count < 3) return;
-    int parts = s->consistency_parts;
+    int parts = s->judgment.consistency_parts;
     const size_t per_part = (size_t)TRICAL_CONSISTENCY_PER_PART * (size_t)m;
     if ((size_t)parts > count / per_part) parts = (int)(count / per_part);
     const int checked = parts >= 2;

@@ -29,7 +29,7 @@ static void record(const trical_problem *p, const trical_settings *s, trical_cos
     if (!trace || trace->length >= trace->capacity) return;
     trical_real q[12], value = (trical_real)NAN;
     if (trace->cost_other && other && trical_params_invert(x, q) == TRICAL_OK)
-        value = other(p, s->lambda, q, x + 12, NULL);
+        value = other(p, s->solver.lambda, q, x + 12, NULL);
     trical_trace_push(trace, cost, value);
 }
 
@@ -37,16 +37,16 @@ void trical_descent(const trical_problem *p, const trical_settings *s, trical_co
                     trical_real *x, trical_real *work, trical_trace *trace, trical_solver_report *report) {
     const size_t m = TRICAL_X_SIZE(p->n);
     trical_real *g = work, *x_trial = work + m, *g_trial = work + 2 * m;
-    const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
-    trical_real J = cost(p, s->lambda, x, x + 12, g);
+    const trical_real gradient_limit = s->solver.gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
+    trical_real J = cost(p, s->solver.lambda, x, x + 12, g);
     trical_model_project_gradient(p->model, g); /* the matrix moves within the model (model.c) */
-    trical_real t = s->initial_step;
+    trical_real t = s->solver.initial_step;
     if (trace) trace->length = 0;
     record(p, s, other, x, J, trace);
 
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
     report->iterations = 0;
-    for (int it = 1; it <= s->max_iterations; it++) {
+    for (int it = 1; it <= s->solver.max_iterations; it++) {
         if (trical_cancelled(s, it)) { report->stop_reason = TRICAL_STOP_CANCELLED; break; }
         trical_real g2 = dot(g, g, m);
         if (TRICAL_SQRT(g2) <= gradient_limit) {
@@ -56,15 +56,15 @@ void trical_descent(const trical_problem *p, const trical_settings *s, trical_co
         /* Step 5: backtrack until the Armijo condition J(x - t g) <= J(x) - a t |g|^2 holds. */
         trical_real J_trial = 0;
         int accepted = 0;
-        for (int b = 0; b <= s->max_backtracks; b++) {
+        for (int b = 0; b <= s->solver.max_backtracks; b++) {
             for (size_t i = 0; i < m; i++) x_trial[i] = x[i] - t * g[i];
-            J_trial = cost(p, s->lambda, x_trial, x_trial + 12, g_trial);
+            J_trial = cost(p, s->solver.lambda, x_trial, x_trial + 12, g_trial);
             trical_model_project_gradient(p->model, g_trial);
-            if (J_trial <= J - s->armijo_alpha * t * g2) {
+            if (J_trial <= J - s->solver.armijo_alpha * t * g2) {
                 accepted = 1;
                 break;
             }
-            t *= s->backtrack_beta;
+            t *= s->solver.backtrack_beta;
         }
         if (!accepted) {
             report->stop_reason = TRICAL_STOP_STALLED;
@@ -77,8 +77,8 @@ void trical_descent(const trical_problem *p, const trical_settings *s, trical_co
         J = J_trial;
         report->iterations = it;
         record(p, s, other, x, J, trace);
-        t = t / s->backtrack_beta < s->initial_step ? t / s->backtrack_beta : s->initial_step;
-        if (J_prev - J <= s->relative_tolerance * J_prev) {
+        t = t / s->solver.backtrack_beta < s->solver.initial_step ? t / s->solver.backtrack_beta : s->solver.initial_step;
+        if (J_prev - J <= s->solver.relative_tolerance * J_prev) {
             report->stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
             break;
         }

@@ -65,12 +65,12 @@ TRICAL_LM_INLINE void trical_lm_run(const trical_lm_pass *pass, void *ctx, const
                                     const trical_settings *s, trical_real F, trical_real mu,
                                     trical_real settled_limit, int first, trical_trace *trace,
                                     trical_solver_report *report) {
-    const trical_real gradient_limit = s->gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
-    const trical_real rel = s->relative_tolerance;
+    const trical_real gradient_limit = s->solver.gradient_tolerance * TRICAL_SQRT((trical_real)p->n);
+    const trical_real rel = s->solver.relative_tolerance;
     trical_real last_decrease = 0; /* F's decrease in the last accepted step */
     report->iterations = first - 1;
     report->stop_reason = TRICAL_STOP_MAX_ITERATIONS;
-    for (int it = first; it <= s->max_iterations; it++) {
+    for (int it = first; it <= s->solver.max_iterations; it++) {
         if (trical_cancelled(s, it)) { report->stop_reason = TRICAL_STOP_CANCELLED; break; }
         if (pass->gradient(ctx) <= gradient_limit) {
             report->stop_reason = TRICAL_STOP_GRADIENT;

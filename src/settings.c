@@ -18,43 +18,43 @@ static const trical_settings defaults = {
     .method = TRICAL_METHOD_ML,
     .canonical = TRICAL_CANONICAL_SYMMETRIC,
     .model = TRICAL_MODEL_AUTO,
-    .lambda = 1,
-    .initial_step = 1,
-    .armijo_alpha = (trical_real)0.3,
-    .backtrack_beta = (trical_real)0.5,
-    .max_iterations = 200, /* paper and quartic: 100000 (trical_settings_default) */
-    .max_backtracks = 60,
+    .solver.lambda = 1,
+    .solver.initial_step = 1,
+    .solver.armijo_alpha = (trical_real)0.3,
+    .solver.backtrack_beta = (trical_real)0.5,
+    .solver.max_iterations = 200, /* paper and quartic: 100000 (trical_settings_default) */
+    .solver.max_backtracks = 60,
     /* A decrease below ~100 ulps of J is rounding, not progress. */
-    .relative_tolerance = 100 * TRICAL_EPS,
+    .solver.relative_tolerance = 100 * TRICAL_EPS,
     /* |grad| per sqrt(sample) at which the parameters are settled to ~1e-9 (double) / ~1e-4 (float). */
-    .gradient_tolerance = (trical_real)(TRICAL_EPS > (trical_real)1e-10 ? 1e-5 : 1e-10),
+    .solver.gradient_tolerance = (trical_real)(TRICAL_EPS > (trical_real)1e-10 ? 1e-5 : 1e-10),
     /* A thousandth of a standard error: nothing the data can tell apart (1e-6 of the variance). */
-    .step_tolerance = (trical_real)1e-3,
-    .collapse_ratio = (trical_real)0.25,
-    .min_spread = (trical_real)0.05,
+    .solver.step_tolerance = (trical_real)1e-3,
     /* The judgment's thresholds: README, "Judging a calibration", has the evidence. */
-    .coverage_gap_deg = 70,
-    .coverage_refuse_deg = 150,
-    .planar_ratio = (trical_real)0.05,
-    .max_relative_se = (trical_real)0.05,
-    .max_reading_se = (trical_real)0.7,
-    .max_residual = (trical_real)0.1,
-    .max_misfit_ratio = (trical_real)1.1,
-    .outlier_kurtosis = 10,
-    .motion_window = 50, /* 0.5 s at 100 Hz; the CLI and Python set it from the sampling rate */
-    .motion_threshold = 2,
-    .motion_min = (trical_real)0.01,
-    .field_min = 0,
-    .field_max = 0,
+    .judgment.collapse_ratio = (trical_real)0.25,
+    .judgment.min_spread = (trical_real)0.05,
+    .judgment.coverage_gap_deg = 70,
+    .judgment.coverage_refuse_deg = 150,
+    .judgment.planar_ratio = (trical_real)0.05,
+    .judgment.max_relative_se = (trical_real)0.05,
+    .judgment.max_reading_se = (trical_real)0.7,
+    .judgment.max_residual = (trical_real)0.1,
+    .judgment.max_misfit_ratio = (trical_real)1.1,
+    .judgment.outlier_kurtosis = 10,
+    .judgment.motion_window = 50, /* 0.5 s at 100 Hz; the CLI and Python set it from the sampling rate */
+    .judgment.motion_threshold = 2,
+    .judgment.motion_min = (trical_real)0.01,
+    .judgment.field_min = 0,
+    .judgment.field_max = 0,
+    .judgment.consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS,
+    .judgment.consistency_flag = (trical_real)0.005,
+    .judgment.consistency_refuse = (trical_real)0.05,
+    .judgment.clipping_bias = (trical_real)0.005,
+    /* Robust estimation (weights.c) where the evidence asks for it: README "Robustness". */
+    .robust.mode = TRICAL_WITH_ROBUST ? TRICAL_ROBUST_AUTO : TRICAL_ROBUST_OFF,
+    .robust.constant = (trical_real)4.685,
     .progress = NULL,
     .progress_context = NULL,
-    /* Robust estimation (weights.c) where the evidence asks for it: README "Robustness". */
-    .robust = TRICAL_WITH_ROBUST ? TRICAL_ROBUST_AUTO : TRICAL_ROBUST_OFF,
-    .robust_constant = (trical_real)4.685,
-    .consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS,
-    .consistency_flag = (trical_real)0.005,
-    .consistency_refuse = (trical_real)0.05,
-    .clipping_bias = (trical_real)0.005,
 };
 
 trical_settings trical_settings_default(trical_sensor sensor, trical_method method) {
@@ -63,7 +63,7 @@ trical_settings trical_settings_default(trical_sensor sensor, trical_method meth
     s.method = method;
     /* Gradient descent needs ~N iterations (NOTES.md); the second-order solvers converge in
      * a handful, so many more means a valley the data do not determine. */
-    if (method == TRICAL_METHOD_PAPER || method == TRICAL_METHOD_QUARTIC) s.max_iterations = 100000;
+    if (method == TRICAL_METHOD_PAPER || method == TRICAL_METHOD_QUARTIC) s.solver.max_iterations = 100000;
     return s;
 }
 
@@ -93,45 +93,47 @@ typedef char trical_codes_from_0[TRICAL_SENSOR_ACCEL == 0 && TRICAL_SENSOR_MAG =
                                      ? 1
                                      : -1];
 
-/* Every setting with a value: X(field, kind, bounds, lo, hi, rule). The range is lo < x (or lo <= x)
+/* Every setting with a value, in the order of the Python keys (the binding's dict, the JSON):
+ * X(name, field, kind, bounds, lo, hi, rule), name the flat key, field the member of
+ * trical_settings (solver.lambda: offsetof takes the nested member). The range is lo < x (or lo <= x)
  * and x < hi (or x <= hi); an open upper bound of INFINITY asks for a finite value (NaN fails every
  * comparison). rule: a further condition trical_settings_check() tests, in words. The tolerances
  * have upper bounds: a stop rule that loose would call any point converged. */
-#define TRICAL_SETTINGS_TABLE(X) \
-    X(sensor, ENUM, CLOSED, V0, V1, NULL)                                                                         \
-    X(method, ENUM, CLOSED, V0, V_METHODS, "a method this build holds")                                           \
-    X(canonical, ENUM, CLOSED, V0, V1, NULL)                                                                      \
-    X(model, ENUM, CLOSED, V0, V_MODELS, NULL)                                                                    \
-    X(lambda, REAL, OPEN, V0, V_INF, NULL)                                                                        \
-    X(initial_step, REAL, OPEN, V0, V_INF, NULL)                                                                  \
-    X(armijo_alpha, REAL, OPEN, V0, V_HALF, NULL)                                                                 \
-    X(backtrack_beta, REAL, OPEN, V0, V1, NULL)                                                                   \
-    X(max_iterations, INT, HI_OPEN, V1, V_INF, "below 2147483647 (INT_MAX)")                                      \
-    X(max_backtracks, INT, HI_OPEN, V1, V_INF, NULL)                                                              \
-    X(relative_tolerance, REAL, CLOSED, V0, V_TOL, NULL)                                                          \
-    X(gradient_tolerance, REAL, CLOSED, V0, V_TOL, NULL)                                                          \
-    X(step_tolerance, REAL, CLOSED, V0, V1, NULL)                                                                 \
-    X(collapse_ratio, REAL, HI_OPEN, V0, V1, NULL)                                                                \
-    X(min_spread, REAL, HI_OPEN, V0, V1, NULL)                                                                    \
-    X(coverage_gap_deg, REAL, LO_OPEN, V0, V180, NULL)                                                            \
-    X(coverage_refuse_deg, REAL, LO_OPEN, V0, V180, NULL)                                                         \
-    X(planar_ratio, REAL, HI_OPEN, V0, V1, NULL)                                                                  \
-    X(max_relative_se, REAL, OPEN, V0, V_INF, NULL)                                                               \
-    X(max_reading_se, REAL, OPEN, V0, V_INF, NULL)                                                                \
-    X(max_residual, REAL, OPEN, V0, V_INF, NULL)                                                                  \
-    X(max_misfit_ratio, REAL, HI_OPEN, V1, V_INF, NULL)                                                           \
-    X(outlier_kurtosis, REAL, OPEN, V3, V_INF, NULL)                                                              \
-    X(motion_window, SIZE, HI_OPEN, V0, V_INF, NULL)                                                              \
-    X(motion_threshold, REAL, OPEN, V1, V_INF, NULL)                                                              \
-    X(motion_min, REAL, HI_OPEN, V0, V_INF, NULL)                                                                 \
-    X(field_min, REAL, HI_OPEN, V0, V_INF, NULL)                                                                  \
-    X(field_max, REAL, HI_OPEN, V0, V_INF, "0 or at least field_min")                                             \
-    X(robust, ENUM, CLOSED, V0, V2, "0 off, 1 on (least-squares methods only: ellipsoid, gn, ml), 2 auto")        \
-    X(robust_constant, REAL, CLOSED, V2, V100, NULL)                                                              \
-    X(consistency_parts, INT, CLOSED, V0, V_PARTS, "0 or at least 2")                                             \
-    X(consistency_flag, REAL, OPEN, V0, V_INF, NULL)                                                              \
-    X(consistency_refuse, REAL, OPEN, V0, V_INF, "at least consistency_flag")                                     \
-    X(clipping_bias, REAL, OPEN, V0, V_INF, NULL)
+#define TRICAL_SETTINGS_TABLE(X)                                                                                       \
+    X(sensor, sensor, ENUM, CLOSED, V0, V1, NULL)                                                                      \
+    X(method, method, ENUM, CLOSED, V0, V_METHODS, "a method this build holds")                                        \
+    X(canonical, canonical, ENUM, CLOSED, V0, V1, NULL)                                                                \
+    X(model, model, ENUM, CLOSED, V0, V_MODELS, NULL)                                                                  \
+    X(lambda, solver.lambda, REAL, OPEN, V0, V_INF, NULL)                                                              \
+    X(initial_step, solver.initial_step, REAL, OPEN, V0, V_INF, NULL)                                                  \
+    X(armijo_alpha, solver.armijo_alpha, REAL, OPEN, V0, V_HALF, NULL)                                                 \
+    X(backtrack_beta, solver.backtrack_beta, REAL, OPEN, V0, V1, NULL)                                                 \
+    X(max_iterations, solver.max_iterations, INT, HI_OPEN, V1, V_INF, "below 2147483647 (INT_MAX)")                    \
+    X(max_backtracks, solver.max_backtracks, INT, HI_OPEN, V1, V_INF, NULL)                                            \
+    X(relative_tolerance, solver.relative_tolerance, REAL, CLOSED, V0, V_TOL, NULL)                                    \
+    X(gradient_tolerance, solver.gradient_tolerance, REAL, CLOSED, V0, V_TOL, NULL)                                    \
+    X(step_tolerance, solver.step_tolerance, REAL, CLOSED, V0, V1, NULL)                                               \
+    X(collapse_ratio, judgment.collapse_ratio, REAL, HI_OPEN, V0, V1, NULL)                                            \
+    X(min_spread, judgment.min_spread, REAL, HI_OPEN, V0, V1, NULL)                                                    \
+    X(coverage_gap_deg, judgment.coverage_gap_deg, REAL, LO_OPEN, V0, V180, NULL)                                      \
+    X(coverage_refuse_deg, judgment.coverage_refuse_deg, REAL, LO_OPEN, V0, V180, NULL)                                \
+    X(planar_ratio, judgment.planar_ratio, REAL, HI_OPEN, V0, V1, NULL)                                                \
+    X(max_relative_se, judgment.max_relative_se, REAL, OPEN, V0, V_INF, NULL)                                          \
+    X(max_reading_se, judgment.max_reading_se, REAL, OPEN, V0, V_INF, NULL)                                            \
+    X(max_residual, judgment.max_residual, REAL, OPEN, V0, V_INF, NULL)                                                \
+    X(max_misfit_ratio, judgment.max_misfit_ratio, REAL, HI_OPEN, V1, V_INF, NULL)                                     \
+    X(outlier_kurtosis, judgment.outlier_kurtosis, REAL, OPEN, V3, V_INF, NULL)                                        \
+    X(motion_window, judgment.motion_window, SIZE, HI_OPEN, V0, V_INF, NULL)                                           \
+    X(motion_threshold, judgment.motion_threshold, REAL, OPEN, V1, V_INF, NULL)                                        \
+    X(motion_min, judgment.motion_min, REAL, HI_OPEN, V0, V_INF, NULL)                                                 \
+    X(field_min, judgment.field_min, REAL, HI_OPEN, V0, V_INF, NULL)                                                   \
+    X(field_max, judgment.field_max, REAL, HI_OPEN, V0, V_INF, "0 or at least field_min")                              \
+    X(robust, robust.mode, ENUM, CLOSED, V0, V2, "0 off, 1 on (least-squares methods only: ellipsoid, gn, ml), 2 auto") \
+    X(robust_constant, robust.constant, REAL, CLOSED, V2, V100, NULL)                                                  \
+    X(consistency_parts, judgment.consistency_parts, INT, CLOSED, V0, V_PARTS, "0 or at least 2")                      \
+    X(consistency_flag, judgment.consistency_flag, REAL, OPEN, V0, V_INF, NULL)                                        \
+    X(consistency_refuse, judgment.consistency_refuse, REAL, OPEN, V0, V_INF, "at least consistency_flag")             \
+    X(clipping_bias, judgment.clipping_bias, REAL, OPEN, V0, V_INF, NULL)
 
 enum { CLOSED = 0, LO_OPEN = TRICAL_SETTING_LO_OPEN, HI_OPEN = TRICAL_SETTING_HI_OPEN, OPEN = LO_OPEN | HI_OPEN };
 enum { REAL = TRICAL_SETTING_REAL, INT = TRICAL_SETTING_INT, SIZE = TRICAL_SETTING_SIZE, ENUM = TRICAL_SETTING_ENUM };
@@ -143,7 +145,7 @@ static const struct {
     unsigned short offset;
     unsigned char form, range;
 } ranges[] = {
-#define RANGE(field, kind, bounds, lo, hi, rule)                                                                   \
+#define RANGE(name, field, kind, bounds, lo, hi, rule)                                                             \
     {offsetof(trical_settings, field), (unsigned char)(kind | bounds << 2 | (sizeof(((trical_settings *)0)->field) == 1) << 4), \
      (unsigned char)(lo | hi << 4)},
     TRICAL_SETTINGS_TABLE(RANGE)
@@ -162,12 +164,12 @@ size_t trical_setting_count(void) { return SETTINGS_COUNT; }
 
 int trical_setting_info(size_t index, trical_setting *info) {
     static const char *const names[] = {
-#define NAME(field, kind, bounds, lo, hi, rule) #field,
+#define NAME(name, field, kind, bounds, lo, hi, rule) #name,
         TRICAL_SETTINGS_TABLE(NAME)
 #undef NAME
     };
     static const char *const rules[] = {
-#define RULE(field, kind, bounds, lo, hi, rule) rule,
+#define RULE(name, field, kind, bounds, lo, hi, rule) rule,
         TRICAL_SETTINGS_TABLE(RULE)
 #undef RULE
     };
@@ -204,9 +206,10 @@ trical_status trical_settings_check(const trical_settings *s) {
         if (!inside) return TRICAL_ERROR_INVALID_SETTINGS;
     }
     /* The rules. */
-    const int ok = s->max_iterations < 0x7fffffff && trical_solver_find(s->method) != NULL &&
-                   (s->field_max == 0 || s->field_max >= s->field_min) &&
-                   (s->robust != TRICAL_ROBUST_ON || robust_capable(s->method)) && s->consistency_parts != 1 &&
-                   s->consistency_refuse >= s->consistency_flag;
+    const trical_judgment_settings *j = &s->judgment;
+    const int ok = s->solver.max_iterations < 0x7fffffff && trical_solver_find(s->method) != NULL &&
+                   (j->field_max == 0 || j->field_max >= j->field_min) &&
+                   (s->robust.mode != TRICAL_ROBUST_ON || robust_capable(s->method)) && j->consistency_parts != 1 &&
+                   j->consistency_refuse >= j->consistency_flag;
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }

@@ -19,7 +19,7 @@ static inline int trical_stop_converged(trical_stop_reason reason) {
  *  caller cancels. A solver's loop calls it first thing in an iteration and, on 1, stops with
  *  stop reason TRICAL_STOP_CANCELLED (calibrate.c turns that into TRICAL_ERROR_CANCELLED). */
 static inline int trical_cancelled(const trical_settings *s, int iteration) {
-    return s->progress != NULL && s->progress(s->progress_context, iteration, s->max_iterations) != 0;
+    return s->progress != NULL && s->progress(s->progress_context, iteration, s->solver.max_iterations) != 0;
 }
 
 /** Most readings trical_workspace_size() sizes a workspace for: every solver's workspace is at

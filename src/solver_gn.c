@@ -189,7 +189,7 @@ static trical_status gn_solve(const trical_problem *p, const trical_settings *s,
      * against, and the fit is exact: the rule is off. */
     const int params = trical_model_parameters(p->model);
     const trical_real settled_limit =
-        p->n > (size_t)params ? s->step_tolerance * s->step_tolerance / (trical_real)(p->n - (size_t)params) : 0; /* x F */
+        p->n > (size_t)params ? s->solver.step_tolerance * s->solver.step_tolerance / (trical_real)(p->n - (size_t)params) : 0; /* x F */
     const trical_real F = trical_gn_pass(p, g.q, &g.pass.ne);
     gn_sums(&g);
     if (trace) trace->length = 0;

@@ -188,7 +188,7 @@ static void concentrate(trical_problem *p, const trical_settings *s, trical_esti
         if (by_gn) { /* an accelerometer, or kept readings that are not an ellipsoid */
             next = *e;
             trical_settings gs = *s;
-            gs.max_iterations = 20; /* a start, not the solution */
+            gs.solver.max_iterations = 20; /* a start, not the solution */
             trical_solver_report report;
             memset(&report, 0, sizeof report);
             st = trical_solver_gn.solve(p, &gs, &next, NULL, 0, NULL, &report);
@@ -201,7 +201,7 @@ static void concentrate(trical_problem *p, const trical_settings *s, trical_esti
         trical_real sv0[3], sv1[3];
         trical_mat3_singular_values(e->H, sv0);
         trical_mat3_singular_values(next.H, sv1);
-        if (by_gn && !(sv1[0] >= s->collapse_ratio * sv0[0])) break;
+        if (by_gn && !(sv1[0] >= s->judgment.collapse_ratio * sv0[0])) break;
         *e = next;
     }
 }
@@ -287,7 +287,7 @@ trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, 
     trical_settings rs = *s;
     int iterations = 0;
     trical_status st = TRICAL_OK;
-    for (int round = 0; round < WEIGHTS_MAX_ROUNDS && iterations < s->max_iterations; round++) {
+    for (int round = 0; round < WEIGHTS_MAX_ROUNDS && iterations < s->solver.max_iterations; round++) {
         size_t count;
         trical_real sigma = WEIGHTS_MAD_SCALE * median_abs_residual(p, e, &count);
         /* A fit of p parameters shrinks its N residuals by about sqrt((N - p) / N): undone, so that
@@ -306,11 +306,11 @@ trical_status trical_weights_solve(trical_problem *p, const trical_settings *s, 
             for (int i = 0; i < 3; i++) local.center[i] = p->center[i] + p->scale * centre[i];
             e->v[0] = e->v[1] = e->v[2] = 0;
         }
-        set_reference(&local, e, s->robust_constant * sigma, 0);
+        set_reference(&local, e, s->robust.constant * sigma, 0);
         trical_solver_report rr;
         memset(&rr, 0, sizeof rr);
         rr.stop_reason = TRICAL_STOP_CLOSED_FORM;
-        rs.max_iterations = s->max_iterations - iterations; /* the cap holds for the rounds together */
+        rs.solver.max_iterations = s->solver.max_iterations - iterations; /* the cap holds for the rounds together */
         st = solver->solve(&local, &rs, e, work, work_bytes, trace, &rr);
         trical_real d[3], Hd[3];
         for (int i = 0; i < 3; i++) d[i] = (p->center[i] - local.center[i]) * p->inv_scale;

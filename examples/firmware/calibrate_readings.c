@@ -34,7 +34,7 @@ trical_status example_stream_calibrate(trical_sensor sensor, const float (*readi
     }
     trical_stream_coverage(stream, coverage, NULL, NULL); /* known at every step; reported at the end */
     trical_settings settings = trical_settings_default(sensor, TRICAL_METHOD_GN);
-    settings.gradient_tolerance = 0; /* as example_calibrate(), below */
+    settings.solver.gradient_tolerance = 0; /* as example_calibrate(), below */
     return trical_stream_calibrate(stream, &settings, NULL, 0, result);
 }
 
@@ -56,7 +56,7 @@ trical_status example_calibrate(trical_sensor sensor, const float (*readings)[3]
      * accelerometer's static means it stopped 1.4 standard errors short of the optimum, which
      * run-qemu.sh's comparison with the host caught; with it off the two agree to 0.02 of a
      * tenth of a standard error. */
-    settings.gradient_tolerance = 0;
+    settings.solver.gradient_tolerance = 0;
     *memory_bytes = 3 * n * sizeof(trical_real) + need + sizeof settings + sizeof *result;
     return trical_calibrate(buffer, n, &settings, workspace, sizeof workspace, NULL, result);
 }

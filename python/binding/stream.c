@@ -152,7 +152,7 @@ static PyObject *py_stream_settled(PyObject *self, PyObject *args) {
     trical_result a, b;
     if (settle_fields(a_obj, &a) < 0 || settle_fields(b_obj, &b) < 0) return NULL;
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
-    st.coverage_gap_deg = (trical_real)gap;
+    st.judgment.coverage_gap_deg = (trical_real)gap;
     return PyBool_FromLong(trical_stream_settled(&a, &b, &st, (trical_real)tolerance));
 }
 

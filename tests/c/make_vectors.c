@@ -135,9 +135,9 @@ static void make_samples(const vector_case *c, double *y) {
 static trical_settings case_settings(const vector_case *c, trical_method method) {
     trical_settings s = trical_settings_default(c->sensor, method);
     s.canonical = c->canonical;
-    if (c->lambda > 0) s.lambda = c->lambda;
-    if (c->initial_step > 0) s.initial_step = c->initial_step;
-    if (c->max_iterations > 0) s.max_iterations = c->max_iterations;
+    if (c->lambda > 0) s.solver.lambda = c->lambda;
+    if (c->initial_step > 0) s.solver.initial_step = c->initial_step;
+    if (c->max_iterations > 0) s.solver.max_iterations = c->max_iterations;
     return s;
 }
 

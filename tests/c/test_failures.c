@@ -133,75 +133,75 @@ static void test_settings(void) {
         BAD(method, (trical_method)-1);
         BAD(canonical, (trical_canonical)2);
         BAD(canonical, (trical_canonical)-1);
-        BAD(lambda, 0);
-        BAD(lambda, -1);
-        BAD(lambda, nan);
-        BAD(lambda, inf);
-        BAD(initial_step, 0);
-        BAD(initial_step, -1);
-        BAD(initial_step, nan);
-        BAD(initial_step, inf);
-        BAD(armijo_alpha, 0);
-        BAD(armijo_alpha, (trical_real)0.5);
-        BAD(armijo_alpha, nan);
-        BAD(backtrack_beta, 0);
-        BAD(backtrack_beta, 1);
-        BAD(backtrack_beta, nan);
-        BAD(max_iterations, 0);
-        BAD(max_iterations, -5);
-        BAD(max_backtracks, 0);
-        BAD(relative_tolerance, -1);
-        BAD(relative_tolerance, nan);
-        BAD(relative_tolerance, inf);
-        BAD(gradient_tolerance, -1);
-        BAD(gradient_tolerance, nan);
-        BAD(gradient_tolerance, inf);
-        BAD(step_tolerance, -1);
-        BAD(step_tolerance, nan);
-        BAD(step_tolerance, inf);
-        BAD(collapse_ratio, -(trical_real)0.1);
-        BAD(collapse_ratio, 1);
-        BAD(collapse_ratio, nan);
-        BAD(min_spread, -(trical_real)0.1);
-        BAD(min_spread, 1);
-        BAD(min_spread, nan);
+        BAD(solver.lambda, 0);
+        BAD(solver.lambda, -1);
+        BAD(solver.lambda, nan);
+        BAD(solver.lambda, inf);
+        BAD(solver.initial_step, 0);
+        BAD(solver.initial_step, -1);
+        BAD(solver.initial_step, nan);
+        BAD(solver.initial_step, inf);
+        BAD(solver.armijo_alpha, 0);
+        BAD(solver.armijo_alpha, (trical_real)0.5);
+        BAD(solver.armijo_alpha, nan);
+        BAD(solver.backtrack_beta, 0);
+        BAD(solver.backtrack_beta, 1);
+        BAD(solver.backtrack_beta, nan);
+        BAD(solver.max_iterations, 0);
+        BAD(solver.max_iterations, -5);
+        BAD(solver.max_backtracks, 0);
+        BAD(solver.relative_tolerance, -1);
+        BAD(solver.relative_tolerance, nan);
+        BAD(solver.relative_tolerance, inf);
+        BAD(solver.gradient_tolerance, -1);
+        BAD(solver.gradient_tolerance, nan);
+        BAD(solver.gradient_tolerance, inf);
+        BAD(solver.step_tolerance, -1);
+        BAD(solver.step_tolerance, nan);
+        BAD(solver.step_tolerance, inf);
+        BAD(judgment.collapse_ratio, -(trical_real)0.1);
+        BAD(judgment.collapse_ratio, 1);
+        BAD(judgment.collapse_ratio, nan);
+        BAD(judgment.min_spread, -(trical_real)0.1);
+        BAD(judgment.min_spread, 1);
+        BAD(judgment.min_spread, nan);
         BAD(model, (trical_model)TRICAL_MODEL_COUNT);
         BAD(model, (trical_model)-1);
         /* The tolerances' upper bounds: a stop rule that loose would call any point converged. */
-        BAD(relative_tolerance, (trical_real)2e-2);
-        BAD(gradient_tolerance, (trical_real)2e-2);
-        BAD(step_tolerance, (trical_real)1.5);
+        BAD(solver.relative_tolerance, (trical_real)2e-2);
+        BAD(solver.gradient_tolerance, (trical_real)2e-2);
+        BAD(solver.step_tolerance, (trical_real)1.5);
         /* The judgment's thresholds. */
-        BAD(coverage_gap_deg, 0);
-        BAD(coverage_gap_deg, -1);
-        BAD(coverage_gap_deg, (trical_real)180.5);
-        BAD(coverage_gap_deg, nan);
-        BAD(planar_ratio, -(trical_real)0.1);
-        BAD(planar_ratio, 1);
-        BAD(planar_ratio, nan);
-        BAD(max_relative_se, 0);
-        BAD(max_relative_se, -1);
-        BAD(max_relative_se, nan);
-        BAD(max_relative_se, inf);
-        BAD(max_reading_se, 0);
-        BAD(max_reading_se, nan);
-        BAD(max_reading_se, inf);
-        BAD(outlier_kurtosis, 3);
-        BAD(outlier_kurtosis, nan);
-        BAD(outlier_kurtosis, inf);
-        BAD(field_min, -1);
-        BAD(field_min, nan);
-        BAD(field_min, inf);
-        BAD(field_max, -1);
-        BAD(field_max, nan);
-        BAD(field_max, inf);
+        BAD(judgment.coverage_gap_deg, 0);
+        BAD(judgment.coverage_gap_deg, -1);
+        BAD(judgment.coverage_gap_deg, (trical_real)180.5);
+        BAD(judgment.coverage_gap_deg, nan);
+        BAD(judgment.planar_ratio, -(trical_real)0.1);
+        BAD(judgment.planar_ratio, 1);
+        BAD(judgment.planar_ratio, nan);
+        BAD(judgment.max_relative_se, 0);
+        BAD(judgment.max_relative_se, -1);
+        BAD(judgment.max_relative_se, nan);
+        BAD(judgment.max_relative_se, inf);
+        BAD(judgment.max_reading_se, 0);
+        BAD(judgment.max_reading_se, nan);
+        BAD(judgment.max_reading_se, inf);
+        BAD(judgment.outlier_kurtosis, 3);
+        BAD(judgment.outlier_kurtosis, nan);
+        BAD(judgment.outlier_kurtosis, inf);
+        BAD(judgment.field_min, -1);
+        BAD(judgment.field_min, nan);
+        BAD(judgment.field_min, inf);
+        BAD(judgment.field_max, -1);
+        BAD(judgment.field_max, nan);
+        BAD(judgment.field_max, inf);
         s = d; /* an empty range: field_max below field_min */
-        s.field_min = 2;
-        s.field_max = 1;
+        s.judgment.field_min = 2;
+        s.judgment.field_max = 1;
         TK_CHECK_STATUS(cal(good_accel, N_SAMPLES, &s, &res), TRICAL_ERROR_INVALID_SETTINGS);
         /* The documented boundaries that are inside the ranges (short runs: max_iterations 50). */
         s = d;
-        s.max_iterations = 50;
+        s.solver.max_iterations = 50;
         TK_CHECK(cal(good_accel, N_SAMPLES, &s, &res) == TRICAL_OK);
         TK_CHECK_INT(res.converged, issue_methods[m] == TRICAL_METHOD_ELLIPSOID || res.iterations < 50);
         const trical_settings d50 = s;
@@ -214,31 +214,31 @@ static void test_settings(void) {
         TK_CHECK_MSG(cal(good_accel, N_SAMPLES, &s, &res) != TRICAL_ERROR_INVALID_SETTINGS,                   \
                      "%s: valid %s = %s refused", trical_method_name(issue_methods[m]), #field, #value);      \
     } while (0)
-        GOOD50(relative_tolerance, 0);
-        GOOD50(gradient_tolerance, 0);
-        GOOD50(step_tolerance, 0);
-        GOOD50(collapse_ratio, 0);
-        GOOD50(min_spread, 0);
-        GOOD50(max_iterations, 1);
-        GOOD50(max_backtracks, 1);
-        GOOD50(armijo_alpha, (trical_real)0.49);
-        GOOD50(backtrack_beta, (trical_real)0.99);
+        GOOD50(solver.relative_tolerance, 0);
+        GOOD50(solver.gradient_tolerance, 0);
+        GOOD50(solver.step_tolerance, 0);
+        GOOD50(judgment.collapse_ratio, 0);
+        GOOD50(judgment.min_spread, 0);
+        GOOD50(solver.max_iterations, 1);
+        GOOD50(solver.max_backtracks, 1);
+        GOOD50(solver.armijo_alpha, (trical_real)0.49);
+        GOOD50(solver.backtrack_beta, (trical_real)0.99);
         GOOD50(canonical, TRICAL_CANONICAL_UPPER_TRIANGULAR);
-        GOOD50(relative_tolerance, (trical_real)1e-2);
-        GOOD50(gradient_tolerance, (trical_real)1e-2);
-        GOOD50(step_tolerance, 1);
+        GOOD50(solver.relative_tolerance, (trical_real)1e-2);
+        GOOD50(solver.gradient_tolerance, (trical_real)1e-2);
+        GOOD50(solver.step_tolerance, 1);
         GOOD50(model, TRICAL_MODEL_FULL);
         GOOD50(model, TRICAL_MODEL_DIAGONAL);
         GOOD50(model, TRICAL_MODEL_OFFSET);
-        GOOD50(coverage_gap_deg, 180);
-        GOOD50(coverage_gap_deg, (trical_real)0.5);
-        GOOD50(planar_ratio, 0);
-        GOOD50(planar_ratio, (trical_real)0.99);
-        GOOD50(outlier_kurtosis, (trical_real)3.5);
-        GOOD50(field_min, 1);
-        GOOD50(field_max, 1);
+        GOOD50(judgment.coverage_gap_deg, 180);
+        GOOD50(judgment.coverage_gap_deg, (trical_real)0.5);
+        GOOD50(judgment.planar_ratio, 0);
+        GOOD50(judgment.planar_ratio, (trical_real)0.99);
+        GOOD50(judgment.outlier_kurtosis, (trical_real)3.5);
+        GOOD50(judgment.field_min, 1);
+        GOOD50(judgment.field_max, 1);
         s = d50; /* a range of one value is not empty */
-        s.field_min = s.field_max = 1;
+        s.judgment.field_min = s.judgment.field_max = 1;
         TK_CHECK(cal(good_accel, N_SAMPLES, &s, &res) != TRICAL_ERROR_INVALID_SETTINGS);
 #undef GOOD50
     }
@@ -271,7 +271,7 @@ static void test_degenerate(void) {
         TK_CHECK(matrix_finite(&res)); /* the result is filled in */
         TK_CHECK(res.refusing & (TRICAL_REASON_COVERAGE | TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED));
         /* Directions that point one way are refused for coverage, whatever else applies. */
-        if (res.direction_spread < st.min_spread) TK_CHECK(res.refusing & TRICAL_REASON_COVERAGE);
+        if (res.direction_spread < st.judgment.min_spread) TK_CHECK(res.refusing & TRICAL_REASON_COVERAGE);
         /* A collapse says only that, and what the readings show with the initial estimate (their
          * coverage and flatness, which for a ball of noise about the sphere fit's centre point
          * everywhere): the collapse's own directions are not facts about the readings. */
@@ -399,7 +399,7 @@ static void test_collapsed(void) {
             TK_CHECK_STATUS(cal(bad, 24, &st, &res), TRICAL_ERROR_REFUSED);
             TK_CHECK(res.refusing & TRICAL_REASON_COLLAPSED);
             TK_CHECK_INT(res.verdict, TRICAL_VERDICT_REFUSED);
-            TK_CHECK_LE(res.singular_ratio, st.collapse_ratio);
+            TK_CHECK_LE(res.singular_ratio, st.judgment.collapse_ratio);
             TK_CHECK(res.iterations > 0);
             TK_CHECK(matrix_finite(&res));
             printf("  paper, 24 readings in a 35-degree cone, 3 %% noise (seed %d, model auto -> %s): refused (0x%03x) "
@@ -416,11 +416,11 @@ static void test_collapsed(void) {
         st.model = TRICAL_MODEL_FULL;
         TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_REFUSED);
         TK_CHECK(res.refusing & TRICAL_REASON_COLLAPSED);
-        TK_CHECK_LE(res.singular_ratio, st.collapse_ratio);
+        TK_CHECK_LE(res.singular_ratio, st.judgment.collapse_ratio);
         printf("  gn, 100 readings in a 60-degree cone, 1 %% noise (seed %d): refused (0x%03x) after %d iterations, "
                "sigma_min(H) ratio %.2e\n",
                (int)seed, res.refusing, res.iterations, (double)res.singular_ratio);
-        st.collapse_ratio = 0;
+        st.judgment.collapse_ratio = 0;
         TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_REFUSED);
         TK_CHECK(!(res.reasons & TRICAL_REASON_COLLAPSED));
         TK_CHECK(res.refusing & TRICAL_REASON_UNDETERMINED);
@@ -435,7 +435,7 @@ static void test_collapsed(void) {
         TK_CHECK_INT(res.model, TRICAL_MODEL_OFFSET);
         TK_CHECK_INT(res.verdict, TRICAL_VERDICT_USABLE);
         TK_CHECK_INT(res.reasons, TRICAL_REASON_COVERAGE);
-        TK_CHECK(res.singular_ratio >= st.collapse_ratio);
+        TK_CHECK(res.singular_ratio >= st.judgment.collapse_ratio);
     }
 }
 

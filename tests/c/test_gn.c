@@ -173,7 +173,7 @@ static void test_noisy(void) {
     const double sigma = sqrt(F / (double)(n - 9));
     double worst = 0;
     for (int a = 0; a < 9; a++) worst = fmax(worst, fabs(g[a]) / (sqrt(A[a]) * sigma));
-    const double bound = 1.1 * fmax(1e-3, sqrt((double)st.relative_tolerance * (double)(n - 9)));
+    const double bound = 1.1 * fmax(1e-3, sqrt((double)st.solver.relative_tolerance * (double)(n - 9)));
     printf("  gn noisy mag (N %zu, 1%%): F %.6g (final_cost %.6g), %d iterations, stop %s, gradient <= %.3g of its "
            "scale (bound %.3g)\n",
            n, F, (double)res.final_cost, res.iterations, trical_stop_reason_name(res.stop_reason), worst, bound);
@@ -205,12 +205,12 @@ static void test_settled_stop_is_not_early(void) {
                 tk_sensor_accel(&r, 16384.0, &s);
             tk_readings(&r, &s, &tk_full_sphere, 0.01, sizes[i], NULL, y, NULL);
             trical_settings st = trical_settings_default(sensor, TRICAL_METHOD_GN);
-            const double bound = 2 * fmax((double)st.relative_tolerance, 1e-6 / (double)(sizes[i] - 9));
+            const double bound = 2 * fmax((double)st.solver.relative_tolerance, 1e-6 / (double)(sizes[i] - 9));
             trical_result def, full;
             TK_CHECK_STATUS(trical_calibrate(y, sizes[i], &st, NULL, 0, NULL, &def), TRICAL_OK);
-            st.relative_tolerance = 0;
-            st.gradient_tolerance = 0;
-            st.step_tolerance = 0;
+            st.solver.relative_tolerance = 0;
+            st.solver.gradient_tolerance = 0;
+            st.solver.step_tolerance = 0;
             TK_CHECK_STATUS(trical_calibrate(y, sizes[i], &st, NULL, 0, NULL, &full), TRICAL_OK);
             const double excess = ((double)def.final_cost - (double)full.final_cost) / (double)full.final_cost;
             settled += def.stop_reason == TRICAL_STOP_SETTLED;

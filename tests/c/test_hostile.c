@@ -70,10 +70,10 @@ static void test_workspace_overflow(void) {
 static void test_iteration_cap(void) {
     trical_settings s = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
     trical_result res;
-    s.max_iterations = INT_MAX;
+    s.solver.max_iterations = INT_MAX;
     TK_CHECK_STATUS(trical_calibrate(small, N_SMALL, &s, work, sizeof work, NULL, &res),
                     TRICAL_ERROR_INVALID_SETTINGS);
-    s.max_iterations = INT_MAX - 1; /* the largest cap: gn converges long before it */
+    s.solver.max_iterations = INT_MAX - 1; /* the largest cap: gn converges long before it */
     TK_CHECK_STATUS(trical_calibrate(small, N_SMALL, &s, work, sizeof work, NULL, &res), TRICAL_OK);
 }
 
@@ -113,7 +113,7 @@ static void test_progress(void) {
          * relative decrease break inside it) or, for ml, one past it. */
         TK_CHECK_MSG(c.in_order && c.calls >= 1 && c.last >= plain.iterations && c.last <= plain.iterations + 1,
                      "%s: %d calls, last %d, %d iterations", name, c.calls, c.last, plain.iterations);
-        TK_CHECK_INT(c.cap, s.max_iterations);
+        TK_CHECK_INT(c.cap, s.solver.max_iterations);
 
         if (plain.iterations < 3) continue;
         counter k = {0, 0, 0, 3, 1};

@@ -237,7 +237,7 @@ static void test_one_step(void) {
     trical_result gn, ml;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, NULL, &gn), TRICAL_OK);
     st.method = TRICAL_METHOD_ML;
-    st.max_iterations = gn.iterations + 1;
+    st.solver.max_iterations = gn.iterations + 1;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, 6 * n * sizeof *work, NULL, &ml), TRICAL_OK);
     TK_CHECK_INT(ml.iterations, gn.iterations + 1);
     /* gn's solution on the scaled data: H = matrix * scale, H^-1 v = (offset - center) / scale. */
@@ -520,7 +520,7 @@ static void test_gn_collapse(void) {
     tk_sensor_mag(&r, 50.0, 2.0, &s);
     raw_readings(&r, &s, TK_PI / 2, 0.01, n, y);
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
-    st.robust = TRICAL_ROBUST_OFF; /* gn's own collapse (robust auto refits it, and counts its rounds) */
+    st.robust.mode = TRICAL_ROBUST_OFF; /* gn's own collapse (robust auto refits it, and counts its rounds) */
     trical_result gn, ml;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, NULL, &gn), TRICAL_ERROR_REFUSED);
     TK_CHECK(gn.refusing & TRICAL_REASON_COLLAPSED);
@@ -581,7 +581,7 @@ static void test_report(void) {
     TK_CHECK(memcmp(&ml, &ml2, sizeof ml) == 0);
 
     /* The cap applies to the total: at g, ml takes no step of its own. */
-    st.max_iterations = g;
+    st.solver.max_iterations = g;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, wbytes, NULL, &ml2), TRICAL_OK);
     TK_CHECK_INT(ml2.iterations, g);
     TK_CHECK_INT(ml2.stop_reason, TRICAL_STOP_MAX_ITERATIONS);
@@ -590,12 +590,12 @@ static void test_report(void) {
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) gn_matrix[i][j] = (double)gn.matrix[i][j];
     TK_CHECK_LE(tk_mat_rel_err(ml2.matrix, gn_matrix), 64 * (double)TRICAL_EPS); /* only T = H^-1 and back */
-    st.max_iterations = g + 1;
+    st.solver.max_iterations = g + 1;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, wbytes, NULL, &ml2), TRICAL_OK);
     TK_CHECK_INT(ml2.iterations, g + 1);
 
     /* Workspace contract. */
-    st.max_iterations = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML).max_iterations;
+    st.solver.max_iterations = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML).solver.max_iterations;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, wbytes - 1, NULL, &ml2), TRICAL_ERROR_WORKSPACE_TOO_SMALL);
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, NULL, &ml2), TRICAL_ERROR_NULL_ARGUMENT);
     trical_method m;

@@ -51,7 +51,7 @@ static trical_status run(const trical_real *data, size_t n, trical_sensor sensor
                          trical_model model, trical_result *res) {
     trical_settings st = trical_settings_default(sensor, method);
     st.model = model;
-    if (method == TRICAL_METHOD_PAPER) st.max_iterations = 1000000; /* raised cap: see N_PAPER */
+    if (method == TRICAL_METHOD_PAPER) st.solver.max_iterations = 1000000; /* raised cap: see N_PAPER */
     return trical_calibrate(data, n, &st, workspace, sizeof workspace, NULL, res);
 }
 

@@ -101,8 +101,8 @@ int main(void) {
                  * (double), ~6e-4 (float: there the minimum itself is resolved only to about
                  * that). */
                 trical_settings st = trical_settings_default(which, method);
-                st.relative_tolerance = 0;
-                st.gradient_tolerance = 0;
+                st.solver.relative_tolerance = 0;
+                st.solver.gradient_tolerance = 0;
                 TK_CHECK_STATUS(trical_calibrate(samples, N_SAMPLES, &st, workspace, sizeof workspace, NULL, &b), TRICAL_OK);
                 double Mb[3][3];
                 for (int i = 0; i < 3; i++)

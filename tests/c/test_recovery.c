@@ -71,7 +71,7 @@ static void recover(const char *what, trical_sensor sensor, const tk_sensor *s, 
         TK_CHECK_INT(res.iterations, 0);
     } else {
         TK_CHECK(res.stop_reason == TRICAL_STOP_GRADIENT || res.stop_reason == TRICAL_STOP_RELATIVE_DECREASE);
-        TK_CHECK(res.iterations <= st.max_iterations);
+        TK_CHECK(res.iterations <= st.solver.max_iterations);
     }
     /* On exact data the calibrated magnitudes are 1 to the tolerance, the raw ones are not. */
     TK_CHECK_LE(res.magnitude_rms_after, tol);

@@ -35,7 +35,7 @@ static size_t outliers;
 static trical_status run(const trical_real *y, trical_sensor sensor, trical_method method, int robust,
                          trical_result *res) {
     trical_settings st = trical_settings_default(sensor, method);
-    st.robust = robust;
+    st.robust.mode = robust;
     TK_CHECK_LE(trical_workspace_size(N, method), sizeof workspace);
     return trical_calibrate(y, N, &st, workspace, sizeof workspace, NULL, res);
 }
@@ -114,7 +114,7 @@ int main(void) {
      * invalid, plain least squares still runs. */
     trical_result a;
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
-    st.robust = 1;
+    st.robust.mode = 1;
     TK_CHECK_STATUS(trical_calibrate(clean, N, &st, workspace, sizeof workspace, NULL, &a),
                     TRICAL_ERROR_INVALID_SETTINGS);
     (void)run;
@@ -137,37 +137,37 @@ int main(void) {
     /* Settings. */
     trical_result a, b;
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_PAPER);
-    st.robust = 1;
+    st.robust.mode = 1;
     TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),
                     TRICAL_ERROR_INVALID_SETTINGS);
     st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_QUARTIC);
-    st.robust = 1;
+    st.robust.mode = 1;
     TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),
                     TRICAL_ERROR_INVALID_SETTINGS);
     st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_PAPER);
-    st.robust = TRICAL_ROBUST_AUTO; /* the descent methods take auto as off */
+    st.robust.mode = TRICAL_ROBUST_AUTO; /* the descent methods take auto as off */
     TK_CHECK(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a) != TRICAL_ERROR_INVALID_SETTINGS);
     TK_CHECK(!a.robust && a.rejected == 0);
     st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
-    st.robust = 3;
+    st.robust.mode = 3;
     TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),
                     TRICAL_ERROR_INVALID_SETTINGS);
-    st.robust = -1;
+    st.robust.mode = -1;
     TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),
                     TRICAL_ERROR_INVALID_SETTINGS);
-    st.robust = 1;
-    st.robust_constant = (trical_real)1.5;
+    st.robust.mode = 1;
+    st.robust.constant = (trical_real)1.5;
     TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),
                     TRICAL_ERROR_INVALID_SETTINGS);
-    st.robust_constant = 101;
+    st.robust.constant = 101;
     TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),
                     TRICAL_ERROR_INVALID_SETTINGS);
-    TK_CHECK_INT(trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN).robust,
+    TK_CHECK_INT(trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN).robust.mode,
                  TRICAL_WITH_ROBUST ? TRICAL_ROBUST_AUTO : TRICAL_ROBUST_OFF);
 
     /* The same bits twice. */
     st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_ML);
-    st.robust = 1;
+    st.robust.mode = 1;
     trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a);
     trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &b);
     TK_CHECK(memcmp(&a, &b, sizeof a) == 0);

@@ -1,8 +1,8 @@
 /**
  * @file test_settings.c
  * @brief The settings' table (settings.c) against the struct: it walks trical_settings field by
- *        field, so a field the table misses (or one it lists twice, out of order, with another
- *        size) fails; every default is within its range; each range's bounds are where the check
+ *        field (the groups' too), so a field the table misses (or one it lists twice, or with
+ *        another size) fails; every default is within its range; each range's bounds are where the check
  *        refuses; the default method and the robust-capable methods.
  */
 #include "testkit.h"
@@ -15,15 +15,27 @@
 static size_t round_up(size_t at, size_t align) { return (at + align - 1) / align * align; }
 
 /* Every byte of trical_settings belongs to a table entry, to progress or progress_context, or to
- * the padding before a field aligned to its size (and at the end, to the largest field's). */
+ * the padding before a field aligned to its size, before a group (solver, judgment, robust) aligned
+ * to its largest field's, and at the end, to the largest field's. The table is in the order of the
+ * Python keys; the walk takes its entries in the order of their offsets. */
+#define WALK_MAX 64
 static void test_walk(void) {
     const size_t count = trical_setting_count();
-    TK_CHECK(count >= 1);
-    size_t at = 0, largest = sizeof(void *);
-    int pointers = 0;
-    for (size_t i = 0; i < count; i++) {
+    TK_CHECK(count >= 1 && count <= WALK_MAX);
+    trical_setting by_offset[WALK_MAX];
+    for (size_t i = 0; i < count && i < WALK_MAX; i++) {
         trical_setting f;
         TK_CHECK(trical_setting_info(i, &f) == 1);
+        size_t k = i;
+        for (; k > 0 && by_offset[k - 1].offset > f.offset; k--) by_offset[k] = by_offset[k - 1];
+        by_offset[k] = f;
+    }
+    size_t group_align = sizeof(trical_real);
+    if (sizeof(size_t) > group_align) group_align = sizeof(size_t);
+    size_t at = 0, largest = sizeof(void *);
+    int pointers = 0;
+    for (size_t i = 0; i < count && i < WALK_MAX; i++) {
+        const trical_setting f = by_offset[i];
         /* progress and progress_context come where the walk reaches them */
         while (pointers < 2) {
             const size_t ptr_at = pointers == 0 ? offsetof(trical_settings, progress)
@@ -35,14 +47,17 @@ static void test_walk(void) {
         }
         const size_t size = f.size;
         if (size > largest) largest = size;
-        TK_CHECK_MSG(f.offset == round_up(at, size), "setting %s at %zu: a field the table misses before it (%zu)",
-                     f.name, f.offset, at);
+        TK_CHECK_MSG(f.offset == round_up(at, size) || f.offset == round_up(at, group_align),
+                     "setting %s at %zu: a field the table misses before it (%zu)", f.name, f.offset, at);
         at = f.offset + size;
-        for (size_t j = 0; j < i; j++) {
-            trical_setting g;
-            trical_setting_info(j, &g);
-            TK_CHECK_MSG(strcmp(f.name, g.name) != 0, "setting %s listed twice", f.name);
-        }
+        for (size_t j = 0; j < i; j++)
+            TK_CHECK_MSG(strcmp(f.name, by_offset[j].name) != 0, "setting %s listed twice", f.name);
+    }
+    while (pointers < 2) { /* progress and progress_context after the last setting */
+        const size_t ptr_at = pointers == 0 ? offsetof(trical_settings, progress) : offsetof(trical_settings, progress_context);
+        TK_CHECK_MSG(ptr_at == round_up(at, sizeof(void *)), "a field before progress pointer %d", pointers);
+        at = ptr_at + sizeof(void *);
+        pointers++;
     }
     TK_CHECK_INT(pointers, 2);
     TK_CHECK_MSG(round_up(at, largest) == sizeof(trical_settings), "a field the table misses after the last (%zu of %zu)",

@@ -377,13 +377,13 @@ static void test_calibrate_motion(void) {
     tk_rng_seed(&r, 7);
     make_log(&r, 0.3);
     trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_GN);
-    st.robust = TRICAL_ROBUST_OFF;
-    st.motion_window = RATE / 2;
+    st.robust.mode = TRICAL_ROBUST_OFF;
+    st.judgment.motion_window = RATE / 2;
     trical_result res;
     const trical_status status = trical_calibrate(acc, LOG_N, &st, NULL, 0, NULL, &res);
     TK_CHECK_MSG(status == TRICAL_OK || status == TRICAL_ERROR_REFUSED, "%s", trical_status_str(status));
 #if TRICAL_WITH_MOTION
-    TK_CHECK_MSG(res.motion > st.motion_threshold, "motion %g in the calibration of a moving log", (double)res.motion);
+    TK_CHECK_MSG(res.motion > st.judgment.motion_threshold, "motion %g in the calibration of a moving log", (double)res.motion);
     TK_CHECK(res.reasons & TRICAL_REASON_MOTION);
 #else
     TK_CHECK(res.motion == 0);

@@ -161,7 +161,7 @@ static void test_settled(void) {
     b.verdict = TRICAL_VERDICT_REFUSED;
     TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
     b = a;
-    b.coverage_gap_deg = st.coverage_gap_deg + 1;
+    b.coverage_gap_deg = st.judgment.coverage_gap_deg + 1;
     TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
     TK_CHECK(!trical_stream_settled(NULL, &b, &st, 2));
     trical_stream_coverage(NULL, NULL, NULL, NULL); /* NULL is no stream: nothing to read */

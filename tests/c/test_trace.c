@@ -73,7 +73,7 @@ static void test_full(trical_method method) {
     for (size_t k = 0; k < N_SAMPLES; k++) trical_problem_scaled(&p, k, n0 + 3 * k);
     const trical_real id[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
     trical_settings s = trical_settings_default(TRICAL_SENSOR_ACCEL, method);
-    trical_real j = trical_cost_j(&p, s.lambda, id, n0, NULL), j0 = trical_cost_j0(&p, s.lambda, id, n0, NULL);
+    trical_real j = trical_cost_j(&p, s.solver.lambda, id, n0, NULL), j0 = trical_cost_j0(&p, s.solver.lambda, id, n0, NULL);
     if (method == TRICAL_METHOD_PAPER) {
         TK_CHECK(cost[0] == j);
         TK_CHECK(other[0] == j0);

@@ -60,7 +60,7 @@ static void test_hard_iron_step(void) {
     for (size_t k = 2 * N / 5; k < N; k++)
         for (int i = 0; i < 3; i++) y[3 * k + i] += (trical_real)(0.2 * s.units * step[i]);
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
-    st.robust = TRICAL_ROBUST_OFF;
+    st.robust.mode = TRICAL_ROBUST_OFF;
     trical_result res;
     TK_CHECK_STATUS(calibrate(y, N, &st, &res), TRICAL_ERROR_REFUSED);
     show("mag, hard-iron step 20 % at 40 %, plain", &res);
@@ -70,7 +70,7 @@ static void test_hard_iron_step(void) {
     const double moved = tk_norm3((double[3]){(double)res.consistency_offset[0], (double)res.consistency_offset[1],
                                               (double)res.consistency_offset[2]}) / (double)res.field_magnitude;
     TK_CHECK_MSG(moved > 0.7 * 0.12 && moved < 1.3 * 0.12, "the part's offset moved %.3g of the field", moved);
-    st.robust = TRICAL_ROBUST_AUTO;
+    st.robust.mode = TRICAL_ROBUST_AUTO;
     calibrate(y, N, &st, &res);
     show("mag, hard-iron step 20 % at 40 %, default", &res);
     TK_CHECK(res.verdict != TRICAL_VERDICT_GOOD);
@@ -112,20 +112,20 @@ static void test_not_checked(void) {
     tk_readings(&r, &s, &tk_full_sphere, 0.005, 400, NULL, y, NULL);
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
     trical_result res;
-    st.consistency_parts = 0;
+    st.judgment.consistency_parts = 0;
     TK_CHECK_STATUS(calibrate(y, 400, &st, &res), TRICAL_OK);
     TK_CHECK_INT(res.consistency_parts, 0);
-    st.consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS;
+    st.judgment.consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS;
     TK_CHECK_STATUS(calibrate(y, 119, &st, &res), TRICAL_OK);
     TK_CHECK_INT(res.consistency_parts, 0);
     TK_CHECK_STATUS(calibrate(y, 400, &st, &res), TRICAL_OK);
     TK_CHECK_INT(res.consistency_parts, 400 / 60);
-    st.consistency_parts = 1;
+    st.judgment.consistency_parts = 1;
     TK_CHECK_STATUS(calibrate(y, 400, &st, &res), TRICAL_ERROR_INVALID_SETTINGS);
-    st.consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS + 1;
+    st.judgment.consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS + 1;
     TK_CHECK_STATUS(calibrate(y, 400, &st, &res), TRICAL_ERROR_INVALID_SETTINGS);
     st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_PAPER);
-    st.max_iterations = 7;
+    st.solver.max_iterations = 7;
     static trical_real work[12 * 400 + 64];
     trical_calibrate(y, 400, &st, work, sizeof work, NULL, &res);
     show("mag, paper stopped after 7 iterations", &res);
@@ -271,12 +271,12 @@ static void test_motion(void) {
     tk_sensor_accel(&r, 16384.0, &s);
     tk_readings(&r, &s, &tk_full_sphere, 0.003, N, NULL, y, NULL);
     trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_GN);
-    st.motion_window = 25;
+    st.judgment.motion_window = 25;
     trical_result res;
     TK_CHECK_STATUS(calibrate(y, N, &st, &res), TRICAL_OK);
     show("accel, turned only", &res);
     TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
-    TK_CHECK_LE(res.motion, st.motion_threshold);
+    TK_CHECK_LE(res.motion, st.judgment.motion_threshold);
     double a[3] = {0, 0, 0};
     const double c = exp(-1.0 / 100);
     for (size_t k = 0; k < N; k++) {
@@ -290,7 +290,7 @@ static void test_motion(void) {
     TK_CHECK(res.verdict != TRICAL_VERDICT_GOOD);
 #if TRICAL_WITH_MOTION
     TK_CHECK(res.reasons & TRICAL_REASON_MOTION);
-    TK_CHECK(res.motion_rms > st.motion_min);
+    TK_CHECK(res.motion_rms > st.judgment.motion_min);
 #else
     TK_CHECK(res.motion == 0 && !(res.reasons & TRICAL_REASON_MOTION)); /* not measured */
 #endif
@@ -311,14 +311,14 @@ static void test_rail_without_pile(void) {
         for (int i = 0; i < 3; i++) y[3 * k + i] += (trical_real)(0.003 * s.units * tk_gauss(&r));
     }
     trical_settings st = trical_settings_default(TRICAL_SENSOR_ACCEL, TRICAL_METHOD_GN);
-    st.robust = TRICAL_ROBUST_OFF;
+    st.robust.mode = TRICAL_ROBUST_OFF;
     trical_result res;
     calibrate(y, N, &st, &res);
     show("accel, analog rail at 85 % of +x", &res);
     TK_CHECK(res.reasons & TRICAL_REASON_CLIPPING);
     TK_CHECK(res.clipped == 0);
     TK_CHECK_INT(res.clipping_axis, 0);
-    TK_CHECK(res.clipping_bias > st.clipping_bias);
+    TK_CHECK(res.clipping_bias > st.judgment.clipping_bias);
 }
 
 /* ------------------------------------------------------------ solvers that failed */

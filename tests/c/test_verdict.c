@@ -199,13 +199,13 @@ static void test_planar(void) {
         yaw_readings(0, &r, &s, 3, 0.005, 800, y);
         TK_CHECK_STATUS(judge("mag, yaw, equator, 3-degree wobble", y, 800, &st, &res), TRICAL_ERROR_REFUSED);
         TK_CHECK(res.refusing & TRICAL_REASON_PLANAR);
-        TK_CHECK_LE(res.planar_ratio, st.planar_ratio);
-        check_cause(&res, TRICAL_REASON_PLANAR, TRICAL_CAUSE_RING, res.planar_ratio, st.planar_ratio);
+        TK_CHECK_LE(res.planar_ratio, st.judgment.planar_ratio);
+        check_cause(&res, TRICAL_REASON_PLANAR, TRICAL_CAUSE_RING, res.planar_ratio, st.judgment.planar_ratio);
         yaw_readings(0, &r, &s, 45, 0.005, 800, y);
         judge("mag, yaw, equator, 45-degree wobble", y, 800, &st, &res);
         TK_CHECK_MSG(!(res.reasons & TRICAL_REASON_PLANAR), "45-degree wobble called planar (ratio %.3g)",
                      (double)res.planar_ratio);
-        TK_CHECK(res.planar_ratio > st.planar_ratio);
+        TK_CHECK(res.planar_ratio > st.judgment.planar_ratio);
 
         yaw_readings(60, &r, &s, 3, 0.005, 800, y);
         TK_CHECK_STATUS(judge("mag, yaw, inclined 60, 3-degree wobble", y, 800, &st, &res), TRICAL_ERROR_REFUSED);
@@ -352,12 +352,12 @@ static void test_outliers(void) {
                      res.rejected, n / 50);
         TK_CHECK_LE(res.residual_kurtosis, 4);
 #endif
-        st.robust = TRICAL_ROBUST_OFF;
+        st.robust.mode = TRICAL_ROBUST_OFF;
         judge("mag, 2 % of readings moved, --no-robust", y2, n, &st, &res);
         TK_CHECK(res.reasons & TRICAL_REASON_OUTLIERS);
         TK_CHECK(!res.robust && res.rejected == 0);
-        TK_CHECK(res.residual_kurtosis > st.outlier_kurtosis);
-        st.robust = TRICAL_ROBUST_AUTO;
+        TK_CHECK(res.residual_kurtosis > st.judgment.outlier_kurtosis);
+        st.robust.mode = TRICAL_ROBUST_AUTO;
         TK_CHECK_STATUS(judge("mag, clean", y, n, &st, &res), TRICAL_OK);
         TK_CHECK(!(res.reasons & TRICAL_REASON_OUTLIERS));
         TK_CHECK_CLOSE(res.residual_kurtosis, 3, 0.5); /* normal, to its sampling error (sd ~ sqrt(24 / N) = 0.15) */
@@ -393,8 +393,8 @@ static void test_field(void) {
         {0.98 * F, 0},
         {0, 1.02 * F}};
     for (int k = 0; k < 6; k++) {
-        st.field_min = (trical_real)ranges[k][0];
-        st.field_max = (trical_real)ranges[k][1];
+        st.judgment.field_min = (trical_real)ranges[k][0];
+        st.judgment.field_max = (trical_real)ranges[k][1];
         char what[64];
         snprintf(what, sizeof what, "mag, field range [%.2f, %.2f]", ranges[k][0], ranges[k][1]);
         const trical_status rc = judge(what, y, n, &st, &res);
@@ -418,13 +418,13 @@ static void test_not_converged(void) {
     tk_readings(&r, &s, &tk_full_sphere, 0.01, n, NULL, y, NULL);
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
     trical_result res;
-    st.max_iterations = 1;
+    st.solver.max_iterations = 1;
     judge("mag, ml, max_iterations 1", y, n, &st, &res);
     TK_CHECK(!res.converged);
     TK_CHECK_INT(res.stop_reason, TRICAL_STOP_MAX_ITERATIONS);
     TK_CHECK(res.reasons & TRICAL_REASON_NOT_CONVERGED);
     TK_CHECK(!(res.refusing & TRICAL_REASON_NOT_CONVERGED));
-    st.max_iterations = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML).max_iterations;
+    st.solver.max_iterations = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML).solver.max_iterations;
     TK_CHECK_STATUS(judge("mag, ml, default cap", y, n, &st, &res), TRICAL_OK);
     TK_CHECK(res.converged);
     TK_CHECK(!(res.reasons & TRICAL_REASON_NOT_CONVERGED));
@@ -433,8 +433,8 @@ static void test_not_converged(void) {
      * no decrease at the start (the ellipsoid fit, already close), stops STALLED after 0
      * iterations: not converged, reason not_converged, though the calibration is good. */
     st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_PAPER);
-    st.initial_step = (trical_real)1e6;
-    st.max_backtracks = 1;
+    st.solver.initial_step = (trical_real)1e6;
+    st.solver.max_backtracks = 1;
     TK_CHECK_STATUS(judge("mag, paper, stalled", y, n, &st, &res), TRICAL_OK);
     TK_CHECK_INT(res.stop_reason, TRICAL_STOP_STALLED);
     TK_CHECK(!res.converged);

@@ -185,9 +185,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     trical_settings s = trical_settings_default((trical_sensor)(data[1] % 2), method);
     s.model = (trical_model)(data[2] % TRICAL_MODEL_COUNT);
     s.canonical = (trical_canonical)(data[3] % 2);
-    s.lambda = (trical_real)(1 << (data[4] % 8)) / 16;
-    s.robust = (data[4] >> 3) % 3; /* off, on, auto */
-    s.max_iterations = (method == TRICAL_METHOD_PAPER || method == TRICAL_METHOD_QUARTIC) ? 200 : 20;
+    s.solver.lambda = (trical_real)(1 << (data[4] % 8)) / 16;
+    s.robust.mode = (data[4] >> 3) % 3; /* off, on, auto */
+    s.solver.max_iterations = (method == TRICAL_METHOD_PAPER || method == TRICAL_METHOD_QUARTIC) ? 200 : 20;
     calibrate_twice(y, n, &s);
     fuzz_stream(y, n, &s);
     /* The static detector: alone, and with the readings one reading on as the gyro. */

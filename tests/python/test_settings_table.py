@@ -1,7 +1,7 @@
 """The settings' one table: the C core's (trical_setting_info), read by the binding at import.
 
 Every key of the binding's settings dict has a range entry and every entry a key; the table names
-every field of trical_settings in include/trical.h (so a field added there and missed in
+every field of trical_settings and of its groups in include/trical_calibrate.h (so a field added there and missed in
 settings.c fails here as well as in tests/c/test_settings.c); the default method is C's rule.
 """
 import pathlib
@@ -16,20 +16,36 @@ from trical import calibration
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
+# The groups of trical_settings: a member's Python key is its name, but for these.
+GROUP_KEYS = {("robust", "mode"): "robust", ("robust", "constant"): "robust_constant"}
+
+
+def struct_fields(text, name):
+    """(type, field) of the typedef struct `name` in text, in order."""
+    body = re.search(r"typedef struct \{([^{}]*?)\} " + name + ";", text, re.S)
+    assert body, f"{name} not found in include/*.h"
+    code = re.sub(r"/\*.*?\*/", "", body.group(1), flags=re.S)
+    fields = []
+    for line in code.splitlines():
+        m = re.match(r"\s*([A-Za-z_][A-Za-z_0-9 *]*?)[ *]([A-Za-z_][A-Za-z_0-9]*)\s*(\[[^\]]*\])?\s*;", line)
+        if m:
+            fields.append((m.group(1).strip(), m.group(2)))
+    return fields
+
+
 def header_fields():
-    """The field names of trical_settings, in order, from the public headers (None: not in this tree)."""
+    """The Python keys of trical_settings' fields, its groups' (solver, judgment, robust) expanded,
+    in the struct's order, from the public headers (None: not in this tree)."""
     include = ROOT / "include"
     if not include.is_dir():
         return None
     text = "\n".join(p.read_text() for p in sorted(include.glob("*.h")))
-    body = re.search(r"typedef struct \{(.*?)\} trical_settings;", text, re.S)
-    assert body, "trical_settings not found in include/*.h"
-    code = re.sub(r"/\*.*?\*/", "", body.group(1), flags=re.S)
     fields = []
-    for line in code.splitlines():
-        m = re.match(r"\s*[A-Za-z_][A-Za-z_0-9 *]*?[ *]([A-Za-z_][A-Za-z_0-9]*)\s*(\[[^\]]*\])?\s*;", line)
-        if m:
-            fields.append(m.group(1))
+    for type_, field in struct_fields(text, "trical_settings"):
+        if type_.endswith("_settings"):
+            fields += [GROUP_KEYS.get((field, member), member) for _, member in struct_fields(text, type_)]
+        else:
+            fields.append(field)
     return fields
 
 
@@ -51,7 +67,9 @@ def test_table_names_every_struct_field():
     if fields is None:
         pytest.skip("include/ is not in this tree (an installed package without its sources)")
     values = [f for f in fields if f not in ("progress", "progress_context")]
-    assert values == [row[0] for row in _trical.setting_ranges()]
+    names = [row[0] for row in _trical.setting_ranges()]  # the Python keys' order, not the struct's
+    assert len(values) == len(set(values))
+    assert sorted(values) == sorted(names)
 
 
 def test_python_settings_are_the_table():
