@@ -33,7 +33,7 @@ typedef struct {
     trical_real planar_ratio;       /**< planar refuses: smallest / largest eigenvalue of the directions' scatter below this; in [0, 1) */
     trical_real max_relative_se;    /**< undetermined refuses: a standard error of M (per |M|) or b (per field) above this; > 0 */
     trical_real max_reading_se;     /**< undetermined refuses, directions in fewer than two cells a parameter: that se * sqrt(N) above this; > 0 */
-    trical_real max_residual;       /**< worse_than_raw refuses: RMS of |M (y - b)| - 1 above this, and above 3 result.quantization; > 0 */
+    trical_real max_residual;       /**< worse_than_raw refuses: RMS of |M (y - b)| - 1 above this, and above 3 result.residuals.quantization; > 0 */
     trical_real max_misfit_ratio;   /**< undetermined, a smaller model: its residual RMS above this times the full model's (refuses under AUTO); >= 1 */
     trical_real outlier_kurtosis;   /**< outliers: the residuals' kurtosis above this (normal: 3); > 3 */
     size_t motion_window;           /**< accelerometer: readings a block of the motion measure's noise estimate (0.5 s); 0 off */
@@ -52,7 +52,7 @@ typedef struct {
  * by iteratively reweighted least squares with Tukey's biweight on |M (y - b)| - 1, from a trimmed
  * start, readings at the ADC rails weighing 0; TRICAL_ROBUST_OFF weighs every reading 1;
  * TRICAL_ROBUST_AUTO fits plainly, then robustly where the judgment sees outliers, a collapse,
- * rails or a refusal, and keeps the robust fit unless its verdict is worse (result.robust says
+ * rails or a refusal, and keeps the robust fit unless its verdict is worse (result.robust.used says
  * which). ON needs trical_method_robust(); AUTO is OFF where that is 0. The trace then holds the
  * last reweighting round's solve; iterations and the cap count every round's.
  */
@@ -93,10 +93,8 @@ typedef struct {
     size_t length;           /**< set by the solver: entries written */
 } trical_trace;
 
-/** The calibration and what a user needs to judge it. */
+/** How the solver ran (trical_result.report). */
 typedef struct {
-    trical_real matrix[3][3];       /**< M, row-major: calibrated = field * M (y - b); (field units)/(input units) per field */
-    trical_real offset[3];          /**< b, in input units */
     trical_method method;           /**< the solver used */
     trical_canonical canonical;     /**< the form of matrix */
     trical_init initial_estimate;   /**< where the solver started */
@@ -106,56 +104,101 @@ typedef struct {
     trical_real final_cost;         /**< the solver's cost at the solution, on scaled data (dimensionless) */
     trical_real scale;              /**< input units per unit field used for scaling */
     trical_real center[3];          /**< rough offset removed before scaling, input units */
-    size_t samples;                 /**< N */
+    trical_real condition_number;   /**< sigma_max(M) / sigma_min(M) */
+    trical_real singular_ratio;     /**< sigma_min(H) at the solution over sigma_min(H) at the start */
+    trical_real growth_ratio;       /**< sigma_max(H) at the solution over sigma_max(H) at the start */
+} trical_result_report;
+
+/** How well the calibration fits the readings (trical_result.residuals): r = |M (y - b)| - 1. */
+typedef struct {
     trical_real magnitude_rms_before; /**< RMS of |y| / mean|y| - 1 (dimensionless) */
     int before_comparable;            /**< 1 when magnitude_rms_before measures the raw error (offset at most twice the field), else 0 */
-    trical_real magnitude_rms_after;  /**< RMS of |M (y - b)| - 1 (dimensionless; robust: over the readings kept) */
-    trical_real condition_number;     /**< sigma_max(M) / sigma_min(M) */
-    trical_real singular_ratio;       /**< sigma_min(H) at the solution over sigma_min(H) at the start */
-    trical_real growth_ratio;         /**< sigma_max(H) at the solution over sigma_max(H) at the start */
-    trical_real direction_spread;     /**< 1 - |mean unit calibrated direction|: 0 one direction, 1 balanced */
+    trical_real magnitude_rms_after;  /**< RMS of r (dimensionless; robust: over the readings kept) */
+    trical_real rms;                  /**< RMS of r (= magnitude_rms_after); fraction of the field */
+    trical_real kurtosis;             /**< mean r^4 / (mean r^2)^2 (normal: 3) */
+    trical_real misfit_ratio;         /**< rms over the full model's; 1 for the full model, or when it collapsed or failed */
+    trical_real quantization;         /**< RMS of r the quantisation step alone gives; fraction of the field, 0 for a fine sensor */
+} trical_result_residuals;
 
-    /* Judging it (DESIGN.md "Judging a calibration"): computed from the final calibration. */
-    trical_model model;               /**< the model estimated (never AUTO: what AUTO chose) */
-    trical_verdict verdict;           /**< good, usable or refused */
-    unsigned reasons;                 /**< trical_reason bits that apply */
-    unsigned refusing;                /**< the subset of reasons that refuse (verdict REFUSED when not 0) */
+/** Where the calibrated directions point (trical_result.coverage). */
+typedef struct {
+    int cells_hit;                 /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit; in [0, TRICAL_COVERAGE_CELLS] */
+    int poses;                     /**< static poses: groups of directions within 5 degrees (below 18 cells hit), else cells_hit */
+    trical_real fraction;          /**< cells_hit / TRICAL_COVERAGE_CELLS; in [0, 1] */
+    trical_real gap_deg;           /**< the largest empty region, emptiest cell's centre to the nearest hit cell's; degrees, steps of about 20 */
+    trical_real gap_direction[3];  /**< its centre, a unit vector in the calibrated frame */
+    trical_real planar_ratio;      /**< smallest over largest eigenvalue of the unit directions' scatter; in [0, 1] */
+    trical_real planar_normal[3];  /**< the eigenvector of the smallest: the axis the device was not turned about */
+    trical_real direction_spread;  /**< 1 - |mean unit calibrated direction|: 0 one direction, 1 balanced */
+} trical_result_coverage;
+
+/** How well the readings determine the calibration (trical_result.uncertainty; uncertainty.c). */
+typedef struct {
+    trical_real matrix[3][3];    /**< one standard error of each entry of M (its units) */
+    trical_real offset[3];       /**< one standard error of each entry of b (input units) */
+    trical_real relative_se;     /**< the largest of |se(M)|/|M| (Frobenius) and se(b_i)/field_magnitude */
+    trical_real reading_se;      /**< relative_se * sqrt(N): what one reading determines (pure noise: ~1) */
+    trical_real autocorrelation; /**< lag-1 autocorrelation of the residuals in time order; widens the se by sqrt((1 + rho) / (1 - rho)); in [0, 0.95] */
+    size_t unique_samples;       /**< readings that count (no exact repeat of the one before, nonzero weight): the N of the se and verdict */
+} trical_result_uncertainty;
+
+/** Robust estimation (trical_result.robust; weights.c). */
+typedef struct {
+    int used;         /**< 1 when the robust fit was used (settings robust.mode ON, or AUTO and the evidence asked), else 0 */
+    size_t rejected;  /**< readings the robust solver gave zero weight; coverage and the residuals' statistics are over the others */
+    trical_real cut;  /**< weight 0 where r is beyond this (trical_rejected() marks them); fraction of the field, 0 not robust */
+} trical_result_robust;
+
+/** Readings at the ADC's rails (trical_result.clipping; clipping.c). */
+typedef struct {
+    size_t clipped;             /**< readings at a rail: piled at an axis' extreme (a coarse axis: that the fitted ellipsoid reaches beyond) */
+    trical_real bias;           /**< the largest significant inward bias near an axis' extreme; fraction of the field, 0 none */
+    int axis;                   /**< that extreme: 0 +x, 1 -x, 2 +y, 3 -y, 4 +z, 5 -z */
+    trical_real rail_value[3][2]; /**< each axis' lowest and highest reading where readings pile up; input units, INFINITY where none */
+} trical_result_clipping;
+
+/** An accelerometer moved while it was read (trical_result.motion; motion.c); 0 not measured. */
+typedef struct {
+    trical_real ratio; /**< the magnitude's spread within a direction over the noise; about 1 when only turned */
+    trical_real noise; /**< the calibrated magnitude's standard deviation in the quietest block; fraction of the field */
+    trical_real rms;   /**< the magnitude's spread within a direction beyond the noise; fraction of the field */
+} trical_result_motion;
+
+/** The log's parts in time order against the whole (trical_result.consistency; consistency.c). */
+typedef struct {
+    trical_real misfit;   /**< how much better the most disagreeing part fits a calibration of its own; fraction of the field, 0 none */
+    int part;             /**< that part, 0-based in time order (readings part * N / parts on) */
+    int parts;            /**< parts compared (0: not checked: too few readings, or settings 0) */
+    trical_real offset[3]; /**< that part's own offset minus the whole log's (input units) */
+    trical_real gain[3];  /**< that part's own gain per calibrated axis over the whole log's, minus 1 */
+} trical_result_consistency;
+
+/**
+ * The calibration and what a user needs to judge it. At the top what a user applies and the
+ * verdict with its reasons; then one group per measurement the judgment takes (DESIGN.md "Judging
+ * a calibration"; computed from the final calibration). The Python dict and the JSON have the
+ * flat names of before (docs/c-api-changes.md lists them).
+ */
+typedef struct {
+    trical_real matrix[3][3];    /**< M, row-major: calibrated = field * M (y - b); (field units)/(input units) per field */
+    trical_real offset[3];       /**< b, in input units */
+    trical_real field_magnitude; /**< the fitted field: mean semi-axis of the ellipsoid M^-1 (input units) */
+    size_t samples;              /**< N */
+    trical_model model;          /**< the model estimated (never AUTO: what AUTO chose) */
+    trical_verdict verdict;      /**< good, usable or refused */
+    unsigned reasons;            /**< trical_reason bits that apply */
+    unsigned refusing;           /**< the subset of reasons that refuse (verdict REFUSED when not 0) */
     trical_cause cause[TRICAL_REASON_COUNT];      /**< reason bit k: the test that fired (NONE: k does not apply) */
     trical_real cause_value[TRICAL_REASON_COUNT]; /**< the number that test compared (unit: trical_cause) */
     trical_real cause_limit[TRICAL_REASON_COUNT]; /**< the limit it was compared with (same unit) */
-    trical_real field_magnitude;      /**< the fitted field: mean semi-axis of the ellipsoid M^-1 (input units) */
-    trical_real uncertainty_matrix[3][3]; /**< one standard error of each entry of matrix (its units) */
-    trical_real uncertainty_offset[3];    /**< one standard error of each entry of offset (input units) */
-    trical_real relative_se;          /**< the largest of |se(M)|/|M| (Frobenius) and se(b_i)/field_magnitude */
-    trical_real reading_se;           /**< relative_se * sqrt(N): what one reading determines (pure noise: ~1) */
-    trical_real residual_rms;         /**< RMS of |M (y - b)| - 1 (= magnitude_rms_after) */
-    trical_real residual_kurtosis;    /**< mean r^4 / (mean r^2)^2 of those residuals (normal: 3) */
-    trical_real misfit_ratio;         /**< residual_rms over the full model's; 1 for the full model, or when it collapsed or failed */
-    trical_real motion;               /**< accelerometer: the magnitude's spread within a direction over the noise; about 1 when only turned, 0 not measured */
-    int coverage_cells_hit;           /**< cells of the TRICAL_COVERAGE_CELLS equal-area cells hit */
-    int coverage_poses;               /**< static poses: groups of directions within 5 degrees (below 18 cells hit), else coverage_cells_hit */
-    trical_real coverage_fraction;    /**< coverage_cells_hit / TRICAL_COVERAGE_CELLS */
-    trical_real coverage_gap_deg;     /**< the largest empty region, emptiest cell's centre to the nearest hit cell's; degrees, steps of about 20 */
-    trical_real coverage_gap_direction[3]; /**< its centre, a unit vector in the calibrated frame */
-    trical_real planar_ratio;         /**< smallest over largest eigenvalue of the unit directions' scatter */
-    trical_real planar_normal[3];     /**< the eigenvector of the smallest: the axis the device was not turned about */
-    size_t clipped;                   /**< readings at a rail: piled at an axis' extreme (a coarse axis: that the fitted ellipsoid reaches beyond) */
-    size_t rejected;                  /**< readings the robust solver gave zero weight; coverage and the residuals' statistics are over the others */
-    trical_real robust_cut;           /**< robust: weight 0 where |M (y - b)| - 1 is beyond this (trical_rejected() marks them); 0 not robust */
-    int robust;                       /**< 1 when the robust fit was used (settings robust ON, or AUTO and the evidence asked), else 0 */
-    size_t unique_samples;            /**< readings that count (no exact repeat of the one before, nonzero weight): the N of the se and verdict */
-    trical_real autocorrelation;      /**< lag-1 autocorrelation of the residuals in time order; widens the se by sqrt((1 + rho) / (1 - rho)); in [0, 0.95] */
-    trical_real consistency;          /**< how much better the most disagreeing part fits a calibration of its own; fraction of the field, 0 none */
-    int consistency_part;             /**< that part, 0-based in time order (readings part * N / parts on) */
-    int consistency_parts;            /**< parts compared (0: not checked: too few readings, or settings 0) */
-    trical_real consistency_offset[3]; /**< that part's own offset minus the whole log's (input units) */
-    trical_real consistency_gain[3];  /**< that part's own gain per calibrated axis over the whole log's, minus 1 */
-    trical_real noise;                /**< accelerometer: the calibrated magnitude's standard deviation in the quietest block; fraction of the field */
-    trical_real motion_rms;           /**< accelerometer: the magnitude's spread within a direction beyond the noise; fraction of the field */
-    trical_real quantization;         /**< RMS of |M (y - b)| - 1 the quantisation step alone gives; fraction of the field, 0 for a fine sensor */
-    trical_real clipping_bias;        /**< the largest significant inward bias near an axis' extreme; fraction of the field, 0 none */
-    int clipping_axis;                /**< that extreme: 0 +x, 1 -x, 2 +y, 3 -y, 4 +z, 5 -z */
-    trical_real rail_value[3][2];     /**< each axis' lowest and highest reading where readings pile up; input units, INFINITY where none */
+    trical_result_report report;           /**< how the solver ran */
+    trical_result_residuals residuals;     /**< how well it fits the readings */
+    trical_result_coverage coverage;       /**< where the calibrated directions point */
+    trical_result_uncertainty uncertainty; /**< the standard errors */
+    trical_result_robust robust;           /**< robust estimation */
+    trical_result_clipping clipping;       /**< readings at the rails */
+    trical_result_motion motion;           /**< accelerometer: movement while read */
+    trical_result_consistency consistency; /**< the log's parts against the whole */
 } trical_result;
 
 /**
@@ -229,9 +272,9 @@ void trical_apply(const trical_result *calibration, trical_real field, const tri
                   trical_real out[3]);
 
 /**
- * Marks the readings the robust solver gave zero weight (robust_cut > 0; else none): rejected[k] = 1
- * for reading k at a rail of the calibration (rail_value) or whose |M (y - b)| - 1 lies beyond
- * robust_cut, else 0. n readings, row-major; rejected holds n bytes.
+ * Marks the readings the robust solver gave zero weight (robust.cut > 0; else none): rejected[k] = 1
+ * for reading k at a rail of the calibration (clipping.rail_value) or whose |M (y - b)| - 1 lies beyond
+ * robust.cut, else 0. n readings, row-major; rejected holds n bytes.
  */
 void trical_rejected(const trical_result *calibration, const trical_real *samples, size_t n,
                      unsigned char *rejected);

@@ -75,7 +75,7 @@ trical_status trical_stream_calibrate(const trical_stream *stream, const trical_
  * calibration differs from the earlier one (say, of the readings held some seconds before) by at
  * most tolerance of the later one's standard errors in every entry of the matrix and the offset,
  * both are calibrations (verdict not refused) of one model, and the later one's coverage leaves
- * no part of the sphere empty beyond its settings' coverage_gap_deg; else 0. NULL: 0.
+ * no part of the sphere empty beyond its settings' judgment.coverage_gap_deg; else 0. NULL: 0.
  */
 int trical_stream_settled(const trical_result *earlier, const trical_result *later, const trical_settings *settings,
                           trical_real tolerance);

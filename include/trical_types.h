@@ -151,8 +151,8 @@ typedef enum {
 typedef enum {
     TRICAL_CAUSE_NONE = 0,            /**< the reason does not apply */
     TRICAL_CAUSE_SPREAD,              /**< coverage: direction_spread below min_spread (refuses) */
-    TRICAL_CAUSE_GAP_REFUSE,          /**< coverage: coverage_gap_deg above coverage_refuse_deg, degrees (refuses) */
-    TRICAL_CAUSE_GAP,                 /**< coverage: coverage_gap_deg above coverage_gap_deg, degrees */
+    TRICAL_CAUSE_GAP_REFUSE,          /**< coverage: coverage.gap_deg above judgment.coverage_refuse_deg, degrees (refuses) */
+    TRICAL_CAUSE_GAP,                 /**< coverage: coverage.gap_deg above judgment.coverage_gap_deg, degrees */
     TRICAL_CAUSE_RING,                /**< planar: planar_ratio below the setting planar_ratio, the directions a ring */
     TRICAL_CAUSE_SHRANK,              /**< collapsed: singular_ratio below collapse_ratio */
     TRICAL_CAUSE_GREW,                /**< collapsed: growth_ratio above 1 / collapse_ratio */
@@ -185,7 +185,7 @@ typedef enum {
 #define TRICAL_ROBUST_ON 1
 #define TRICAL_ROBUST_AUTO 2
 
-/** Most parts the consistency test cuts a log into (settings consistency_parts). */
+/** Most parts the consistency test cuts a log into (settings judgment.consistency_parts). */
 #define TRICAL_CONSISTENCY_MAX_PARTS 8
 
 /** Cells of the equal-area partition of the sphere that coverage is measured on. */
@@ -217,7 +217,7 @@ typedef enum {
 
 /**
  * Progress and cancel callback (trical_settings.progress): called once per iteration of every
- * iterative solver, before the iteration, with its number (1-based, counted as result.iterations
+ * iterative solver, before the iteration, with its number (1-based, counted as result.report.iterations
  * counts) and the cap (settings max_iterations). Return 0 to go on, non-zero to cancel: the
  * calibration then stops with TRICAL_ERROR_CANCELLED. It must not change the readings or the
  * workspace; it does not change results (a callback that returns 0 gives the same bits as none).

@@ -38,11 +38,11 @@ static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical
     p->kept = p->n;
     robust = TRICAL_WITH_ROBUST && robust; /* a constant 0 without it: the weights are not linked */
     r->model = p->model;
-    r->robust = robust;
-    r->initial_estimate = TRICAL_INIT_IDENTITY;
+    r->robust.used = robust;
+    r->report.initial_estimate = TRICAL_INIT_IDENTITY;
     if (s->sensor == TRICAL_SENSOR_MAG || from_fit)
-        r->initial_estimate = trical_ellipsoid_fit(p, p->model, e) == TRICAL_OK ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_SPHERE;
-    if (r->initial_estimate != TRICAL_INIT_ELLIPSOID) trical_estimate_identity(e);
+        r->report.initial_estimate = trical_ellipsoid_fit(p, p->model, e) == TRICAL_OK ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_SPHERE;
+    if (r->report.initial_estimate != TRICAL_INIT_ELLIPSOID) trical_estimate_identity(e);
     trical_status st = trical_model_estimate(p->model, e);
     if (st != TRICAL_OK) return st;
     if (robust) trical_weights_start(p, s, e);
@@ -56,12 +56,12 @@ static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical
         st = trical_weights_solve(p, s, solver, e, workspace, workspace_bytes, trace, report);
     else
         st = solver->solve(p, s, e, workspace, workspace_bytes, trace, report);
-    r->rejected = p->n - p->kept;
-    r->robust_cut = robust ? p->robust_cut : 0;
-    r->iterations = report->iterations;
-    r->converged = report->converged;
-    r->stop_reason = report->stop_reason;
-    r->final_cost = report->final_cost;
+    r->robust.rejected = p->n - p->kept;
+    r->robust.cut = robust ? p->robust_cut : 0;
+    r->report.iterations = report->iterations;
+    r->report.converged = report->converged;
+    r->report.stop_reason = report->stop_reason;
+    r->report.final_cost = report->final_cost;
     if (st != TRICAL_OK) return st;
     if (report->stop_reason == TRICAL_STOP_CANCELLED) return TRICAL_ERROR_CANCELLED;
     if (!trical_all_finite(&e->H[0][0], 9) || !trical_all_finite(e->v, 3)) return TRICAL_ERROR_NUMERICAL;
@@ -94,18 +94,18 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     /* The degenerate minima (NOTES.md): H shrinks toward 0 (J, F), or grows (ml). */
     trical_real sv[3];
     trical_mat3_singular_values(e->H, sv); /* M = R H / s has the same condition number */
-    r->singular_ratio = sv[0] / sv_start[0];
-    r->growth_ratio = sv[2] / sv_start[2];
-    r->condition_number = sv[2] / sv[0];
+    r->report.singular_ratio = sv[0] / sv_start[0];
+    r->report.growth_ratio = sv[2] / sv_start[2];
+    r->report.condition_number = sv[2] / sv[0];
     r->field_magnitude = p->scale * (1 / sv[0] + 1 / sv[1] + 1 / sv[2]) / 3;
 
     trical_status st = trical_problem_unscale(p, e, s->canonical, r->matrix, r->offset);
     if (st != TRICAL_OK) return st;
     trical_coverage c;
     trical_coverage_measure_kept(p, r->matrix, r->offset, &c); /* every reading when not robust */
-    r->misfit_ratio = full_rms > 0 ? c.residual_rms / full_rms : 1;
-    r->magnitude_rms_after = r->residual_rms = c.residual_rms;
-    r->residual_kurtosis = c.residual_kurtosis;
+    r->residuals.misfit_ratio = full_rms > 0 ? c.residual_rms / full_rms : 1;
+    r->residuals.magnitude_rms_after = r->residuals.rms = c.residual_rms;
+    r->residuals.kurtosis = c.residual_kurtosis;
     /* Collapsed (verdict.c): its calibrated directions describe the collapse, not the readings; the
      * directions the initial estimate gives them (the start, which has no such minimum) say whether
      * they cover the sphere, or lie in a plane. */
@@ -117,24 +117,24 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
         dir_M = (const trical_real(*)[3])start_M;
         dir_b = start_b;
     }
-    r->direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
-    r->coverage_cells_hit = c.cells_hit;
-    r->coverage_poses = c.poses;
-    r->coverage_fraction = (trical_real)c.cells_hit / TRICAL_COVERAGE_CELLS;
-    r->coverage_gap_deg = c.gap_deg;
-    memcpy(r->coverage_gap_direction, c.gap_direction, sizeof c.gap_direction);
-    r->planar_ratio = c.planar_ratio;
-    memcpy(r->planar_normal, c.planar_normal, sizeof c.planar_normal);
+    r->coverage.direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
+    r->coverage.cells_hit = c.cells_hit;
+    r->coverage.poses = c.poses;
+    r->coverage.fraction = (trical_real)c.cells_hit / TRICAL_COVERAGE_CELLS;
+    r->coverage.gap_deg = c.gap_deg;
+    memcpy(r->coverage.gap_direction, c.gap_direction, sizeof c.gap_direction);
+    r->coverage.planar_ratio = c.planar_ratio;
+    memcpy(r->coverage.planar_normal, c.planar_normal, sizeof c.planar_normal);
 
-    r->quantization = quantization_rms(p, r->matrix);
-    r->clipped = trical_clipping_confirmed(p, r);
+    r->residuals.quantization = quantization_rms(p, r->matrix);
+    r->clipping.clipped = trical_clipping_confirmed(p, r);
     trical_parts parts;
-    const int at_minimum = s->method == TRICAL_METHOD_GN && r->converged && !TRICAL_WEIGHTED(p);
+    const int at_minimum = s->method == TRICAL_METHOD_GN && r->report.converged && !TRICAL_WEIGHTED(p);
     trical_consistency_measure(p, e, s, at_minimum, r, &parts); /* also the autocorrelation and the readings that count */
-    r->relative_se = r->reading_se = (trical_real)INFINITY;
+    r->uncertainty.relative_se = r->uncertainty.reading_se = (trical_real)INFINITY;
     if (!report->has_normal) report->normal_cost = trical_gn_normal(p, e, report->normal); /* not from gn */
-    if (trical_uncertainty(p, e, p->model, s->canonical, report->normal, report->normal_cost, r->uncertainty_matrix,
-                           r->uncertainty_offset) == TRICAL_OK)
+    if (trical_uncertainty(p, e, p->model, s->canonical, report->normal, report->normal_cost, r->uncertainty.matrix,
+                           r->uncertainty.offset) == TRICAL_OK)
         trical_uncertainty_summary(p, r); /* widened for repeats and correlation; relative_se, reading_se */
     trical_clipping_inward(p, e, &parts, r);
     if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) trical_motion_measure(p, e, &parts, s->judgment.motion_window, r);
@@ -180,7 +180,7 @@ static trical_status calibrate_model(trical_problem *p, const trical_settings *s
         const int before = outcome(st, r);
         st = fit_model(p, s, robust, 1, full_rms, workspace, workspace_bytes, trace, r);
         if (st == TRICAL_ERROR_CANCELLED) return st;
-        if (r->initial_estimate == TRICAL_INIT_ELLIPSOID && outcome(st, r) < before)
+        if (r->report.initial_estimate == TRICAL_INIT_ELLIPSOID && outcome(st, r) < before)
             from_fit = 1;
         else
             st = fit_model(p, s, robust, 0, full_rms, workspace, workspace_bytes, trace, r);
@@ -198,7 +198,7 @@ static trical_status calibrate_model(trical_problem *p, const trical_settings *s
         st = fit_model(p, s, 1, from_fit, full_rms, workspace, workspace_bytes, trace, r);
         if (st == TRICAL_ERROR_CANCELLED) return st;
         const int after = outcome(st, r);
-        const int changed = r->rejected > 0 || (collapsed && !(r->reasons & TRICAL_REASON_COLLAPSED));
+        const int changed = r->robust.rejected > 0 || (collapsed && !(r->reasons & TRICAL_REASON_COLLAPSED));
         if (after > before || (after == before && !(evidence && changed)))
             st = fit_model(p, s, 0, from_fit, full_rms, workspace, workspace_bytes, trace, r);
     }
@@ -239,8 +239,8 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     const trical_settings *s = settings; /* not copied: the stack of a microcontroller is small */
     trical_status st = trical_settings_check(s);
     if (st != TRICAL_OK) return st;
-    result->method = s->method;
-    result->canonical = s->canonical;
+    result->report.method = s->method;
+    result->report.canonical = s->canonical;
     result->samples = n;
     if (n < TRICAL_MIN_SAMPLES) return TRICAL_ERROR_TOO_FEW_SAMPLES;
     size_t need = trical_workspace_size(n, s->method);
@@ -253,13 +253,13 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     trical_problem p;
     st = trical_problem_init(&p, samples, n);
     if (st != TRICAL_OK) return st;
-    result->magnitude_rms_before = p.raw_magnitude_rms;
-    result->scale = p.scale;
-    memcpy(result->center, p.center, sizeof p.center);
-    result->clipped = trical_clipping_rails(&p, p.rail); /* the piles robust weights exclude; judged after the fit */
+    result->residuals.magnitude_rms_before = p.raw_magnitude_rms;
+    result->report.scale = p.scale;
+    memcpy(result->report.center, p.center, sizeof p.center);
+    result->clipping.clipped = trical_clipping_rails(&p, p.rail); /* the piles robust weights exclude; judged after the fit */
     for (int i = 0; i < 3; i++) {
-        result->rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
-        result->rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
+        result->clipping.rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
+        result->clipping.rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
     }
     /* The models tried, in order: models_tried[s->model], up to TRICAL_MODEL_AUTO. AUTO: the largest
      * model the data determine, full -> diagonal -> offset; the next is tried when a model is
@@ -287,8 +287,8 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
         p.model = (trical_model)*model;
         st = calibrate_model(&p, s, full_rms, workspace, workspace_bytes, trace, result);
         if (p.model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
-            !(result->refusing & TRICAL_REASON_COLLAPSED) && !result->robust)
-            full_rms = result->residual_rms; /* the smaller models' reference: every reading's (not a robust fit's few) */
+            !(result->refusing & TRICAL_REASON_COLLAPSED) && !result->robust.used)
+            full_rms = result->residuals.rms; /* the smaller models' reference: every reading's (not a robust fit's few) */
         if (s->model != TRICAL_MODEL_AUTO && !last) { /* the full model, for the smaller one asked for */
             if (st == TRICAL_ERROR_CANCELLED) return finished(st, result);
             continue;
@@ -300,7 +300,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
             trical_verdict_add(result, TRICAL_REASON_PLANAR, 1, TRICAL_CAUSE_RING, planar_before, s->judgment.planar_ratio);
         if (last || !failed) return finished(st, result);
         if (st == TRICAL_ERROR_REFUSED && (result->refusing & TRICAL_REASON_PLANAR))
-            planar_before = result->planar_ratio; /* its advice (tilt) is then the useful one */
+            planar_before = result->coverage.planar_ratio; /* its advice (tilt) is then the useful one */
     }
     return finished(st, result); /* not reached: the last model returns */
 }

@@ -135,7 +135,7 @@ size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r
         /* The ellipsoid |M (y - b)| = 1 spans b_i -+ |row i of M^-1| along axis i. */
         const trical_real extent =
             p->scale * TRICAL_SQRT(Cinv[i][0] * Cinv[i][0] + Cinv[i][1] * Cinv[i][1] + Cinv[i][2] * Cinv[i][2]);
-        const trical_real sigma = r->residual_rms * extent, q = step(p, i);
+        const trical_real sigma = r->residuals.rms * extent, q = step(p, i);
         const trical_real margin = sigma + q;
         const trical_real lo_inside = p->lo[i] - (r->offset[i] - extent); /* < 0: beyond the ellipsoid */
         const trical_real hi_inside = (r->offset[i] + extent) - p->hi[i];
@@ -171,8 +171,8 @@ void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, c
             count[side]++;
         }
     }
-    r->clipping_bias = 0;
-    r->clipping_axis = 0;
+    r->clipping.bias = 0;
+    r->clipping.axis = 0;
     for (int side = 0; side < 6; side++) {
         const size_t rest = all - count[side];
         if (count[side] < TRICAL_CLIP_CAP_MIN || rest < TRICAL_CLIP_CAP_MIN) continue;
@@ -183,9 +183,9 @@ void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, c
         const trical_real floor = TRICAL_EPS; /* residuals below sqrt(eps) are rounding */
         const trical_real se = TRICAL_SQRT((var > floor ? var : floor) / n + (var_rest > floor ? var_rest : floor) / nr);
         const trical_real bias = mean_rest - mean;
-        if (bias > TRICAL_CLIP_Z * se && bias > r->clipping_bias) {
-            r->clipping_bias = bias;
-            r->clipping_axis = side;
+        if (bias > TRICAL_CLIP_Z * se && bias > r->clipping.bias) {
+            r->clipping.bias = bias;
+            r->clipping.axis = side;
         }
     }
 }

@@ -166,12 +166,12 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
     out->m = m;
     out->end[0] = (size_t)-1;
     memset(out->x, 0, sizeof out->x);
-    r->consistency = 0;
-    r->consistency_part = 0;
-    r->consistency_parts = 0;
-    memset(r->consistency_offset, 0, sizeof r->consistency_offset);
-    memset(r->consistency_gain, 0, sizeof r->consistency_gain);
-    r->autocorrelation = 0;
+    r->consistency.misfit = 0;
+    r->consistency.part = 0;
+    r->consistency.parts = 0;
+    memset(r->consistency.offset, 0, sizeof r->consistency.offset);
+    memset(r->consistency.gain, 0, sizeof r->consistency.gain);
+    r->uncertainty.autocorrelation = 0;
 
     /* Pass 1: the readings that count, and the whole log's own correction x_0. At the minimum of
      * sum r^2 (gn converged, every reading weighing 1) x_0 is 0 and the count is the readings that
@@ -194,7 +194,7 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
         }
         if (count >= 3) correction(A, g, m, wsum, x0);
     }
-    r->unique_samples = count;
+    r->uncertainty.unique_samples = count;
     if (count < 3) return;
     int parts = s->judgment.consistency_parts;
     const size_t per_part = (size_t)TRICAL_CONSISTENCY_PER_PART * (size_t)m;
@@ -268,9 +268,9 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
     trical_real rho = median(lag, parts);
     rho = rho > (trical_real)2.5 / TRICAL_SQRT((trical_real)count) ? rho : 0;
     rho = rho < (trical_real)TRICAL_CONSISTENCY_RHO_MAX ? rho : (trical_real)TRICAL_CONSISTENCY_RHO_MAX;
-    r->autocorrelation = rho;
+    r->uncertainty.autocorrelation = rho;
     if (!checked) return;
-    r->consistency_parts = parts;
+    r->consistency.parts = parts;
 
     const trical_real inflation = (1 + rho) / (1 - rho);
     /* Residuals below sqrt(eps) are rounding (weights.c's floor): noise-free readings agree. */
@@ -291,16 +291,16 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
         }
     }
     if (worst_part < 0) return;
-    r->consistency = worst;
-    r->consistency_part = worst_part;
+    r->consistency.misfit = worst;
+    r->consistency.part = worst_part;
     /* The part's own offset against the log's, in input units (u' = u - c moves b by s H^-1 c), and
      * its gains 1 + d against the log's. */
     trical_real d[CONSISTENCY_M];
     for (int i = 0; i < m; i++) d[i] = x[worst_part][i] - x0[i];
     trical_real Hinv[3][3], c[3] = {d[m - 3], d[m - 2], d[m - 1]};
     if (trical_mat3_inverse(e->H, Hinv) == TRICAL_OK) {
-        trical_mat3_vec(Hinv, c, r->consistency_offset);
-        for (int i = 0; i < 3; i++) r->consistency_offset[i] *= p->scale;
+        trical_mat3_vec(Hinv, c, r->consistency.offset);
+        for (int i = 0; i < 3; i++) r->consistency.offset[i] *= p->scale;
     }
-    for (int i = 0; i < 3; i++) r->consistency_gain[i] = m == CONSISTENCY_M ? d[i] : d[0];
+    for (int i = 0; i < 3; i++) r->consistency.gain[i] = m == CONSISTENCY_M ? d[i] : d[0];
 }

@@ -38,7 +38,7 @@
 
 void trical_motion_measure(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
                            size_t window, trical_result *r) {
-    r->motion = r->motion_rms = r->noise = 0;
+    r->motion.ratio = r->motion.rms = r->motion.noise = 0;
     if (window < 2) return;
     trical_real cell_sum[TRICAL_COVERAGE_CELLS], cell_sq[TRICAL_COVERAGE_CELLS];
     size_t cell_n[TRICAL_COVERAGE_CELLS];
@@ -75,9 +75,9 @@ void trical_motion_measure(const trical_problem *p, const trical_estimate *e, co
     if (dof == 0 || !isfinite(quietest)) return; /* no block with a spread: no noise to judge against */
     within /= (trical_real)dof;
     trical_real noise2 = quietest;
-    noise2 = noise2 > r->quantization * r->quantization ? noise2 : r->quantization * r->quantization;
+    noise2 = noise2 > r->residuals.quantization * r->residuals.quantization ? noise2 : r->residuals.quantization * r->residuals.quantization;
     if (!(noise2 > 0)) return;
-    r->noise = TRICAL_SQRT(noise2);
-    r->motion = TRICAL_SQRT(within / noise2);
-    r->motion_rms = within > noise2 ? TRICAL_SQRT(within - noise2) : 0;
+    r->motion.noise = TRICAL_SQRT(noise2);
+    r->motion.ratio = TRICAL_SQRT(within / noise2);
+    r->motion.rms = within > noise2 ? TRICAL_SQRT(within - noise2) : 0;
 }

@@ -253,12 +253,12 @@ trical_status trical_stream_calibrate(const trical_stream *s, const trical_setti
 int trical_stream_settled(const trical_result *a, const trical_result *b, const trical_settings *settings,
                           trical_real tolerance) {
     if (!a || !b || !settings || a->verdict == TRICAL_VERDICT_REFUSED || b->verdict == TRICAL_VERDICT_REFUSED ||
-        a->model != b->model || a->canonical != b->canonical || !(b->coverage_gap_deg <= settings->judgment.coverage_gap_deg))
+        a->model != b->model || a->report.canonical != b->report.canonical || !(b->coverage.gap_deg <= settings->judgment.coverage_gap_deg))
         return 0;
     for (int i = 0; i < 3; i++) {
-        if (!(TRICAL_FABS(b->offset[i] - a->offset[i]) <= tolerance * b->uncertainty_offset[i])) return 0;
+        if (!(TRICAL_FABS(b->offset[i] - a->offset[i]) <= tolerance * b->uncertainty.offset[i])) return 0;
         for (int j = 0; j < 3; j++)
-            if (!(TRICAL_FABS(b->matrix[i][j] - a->matrix[i][j]) <= tolerance * b->uncertainty_matrix[i][j])) return 0;
+            if (!(TRICAL_FABS(b->matrix[i][j] - a->matrix[i][j]) <= tolerance * b->uncertainty.matrix[i][j])) return 0;
     }
     return 1;
 }

@@ -108,25 +108,25 @@ void trical_uncertainty_summary(const trical_problem *p, trical_result *r) {
      * (1 - rho) / (1 + rho) of a reading's information each (AR(1): the directions change slowly
      * along a log). */
     const int params = trical_model_parameters(p->model);
-    const size_t unique = r->unique_samples > (size_t)params ? r->unique_samples : (size_t)params + 1;
+    const size_t unique = r->uncertainty.unique_samples > (size_t)params ? r->uncertainty.unique_samples : (size_t)params + 1;
     const size_t kept = p->kept > (size_t)params ? p->kept : (size_t)params + 1;
-    const trical_real rho = r->autocorrelation, inflation = (1 + rho) / (1 - rho);
+    const trical_real rho = r->uncertainty.autocorrelation, inflation = (1 + rho) / (1 - rho);
     const trical_real n_eff = (trical_real)unique / inflation;
     const trical_real widen = TRICAL_SQRT((trical_real)(kept - (size_t)params) / (trical_real)(unique - (size_t)params) * inflation);
     /* |se of M| / |M| from scale M and scale se: entries near 1 (M's own squares underflow for
      * readings of 1e154 units, and overflow below 1e-154). */
     trical_real m2 = 0, se2 = 0, b_se = 0;
     for (int i = 0; i < 3; i++) {
-        r->uncertainty_offset[i] *= widen;
+        r->uncertainty.offset[i] *= widen;
         for (int j = 0; j < 3; j++) {
-            r->uncertainty_matrix[i][j] *= widen;
-            const trical_real m = r->matrix[i][j] * p->scale, se = r->uncertainty_matrix[i][j] * p->scale;
+            r->uncertainty.matrix[i][j] *= widen;
+            const trical_real m = r->matrix[i][j] * p->scale, se = r->uncertainty.matrix[i][j] * p->scale;
             m2 += m * m;
             se2 += se * se;
         }
-        b_se = r->uncertainty_offset[i] > b_se ? r->uncertainty_offset[i] : b_se;
+        b_se = r->uncertainty.offset[i] > b_se ? r->uncertainty.offset[i] : b_se;
     }
     const trical_real m_rel = TRICAL_SQRT(se2 / m2), b_rel = b_se / r->field_magnitude;
-    r->relative_se = m_rel > b_rel ? m_rel : b_rel;
-    r->reading_se = r->relative_se * TRICAL_SQRT(n_eff);
+    r->uncertainty.relative_se = m_rel > b_rel ? m_rel : b_rel;
+    r->uncertainty.reading_se = r->uncertainty.relative_se * TRICAL_SQRT(n_eff);
 }

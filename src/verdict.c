@@ -61,7 +61,7 @@ int trical_collapse_test(const trical_settings *s, trical_real singular_ratio, t
 }
 
 int trical_collapsed(const trical_settings *s, const trical_result *r) {
-    return trical_collapse_test(s, r->singular_ratio, r->growth_ratio);
+    return trical_collapse_test(s, r->report.singular_ratio, r->report.growth_ratio);
 }
 
 void trical_verdict_judge(const trical_settings *s, const trical_problem *p, const trical_real M[3][3],
@@ -72,26 +72,26 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
     memset(r->cause_limit, 0, sizeof r->cause_limit);
     trical_real offset2 = 0; /* |b| / field_magnitude, squared: of order one whatever the units */
     for (int i = 0; i < 3; i++) offset2 += (r->offset[i] / r->field_magnitude) * (r->offset[i] / r->field_magnitude);
-    r->before_comparable = offset2 <= TRICAL_RAW_OFFSET_LIMIT * TRICAL_RAW_OFFSET_LIMIT;
-    if (r->direction_spread < s->judgment.min_spread)
-        trical_verdict_add(r, TRICAL_REASON_COVERAGE, 1, TRICAL_CAUSE_SPREAD, r->direction_spread, s->judgment.min_spread);
-    else if (r->coverage_gap_deg > s->judgment.coverage_refuse_deg)
-        trical_verdict_add(r, TRICAL_REASON_COVERAGE, 1, TRICAL_CAUSE_GAP_REFUSE, r->coverage_gap_deg, s->judgment.coverage_refuse_deg);
-    else if (r->coverage_gap_deg > s->judgment.coverage_gap_deg)
-        trical_verdict_add(r, TRICAL_REASON_COVERAGE, 0, TRICAL_CAUSE_GAP, r->coverage_gap_deg, s->judgment.coverage_gap_deg);
-    if (r->planar_ratio < s->judgment.planar_ratio &&
-        trical_coverage_ring(p->samples, p->n, M, b, r->planar_normal) > TRICAL_RING_RATIO)
-        trical_verdict_add(r, TRICAL_REASON_PLANAR, 1, TRICAL_CAUSE_RING, r->planar_ratio, s->judgment.planar_ratio);
+    r->residuals.before_comparable = offset2 <= TRICAL_RAW_OFFSET_LIMIT * TRICAL_RAW_OFFSET_LIMIT;
+    if (r->coverage.direction_spread < s->judgment.min_spread)
+        trical_verdict_add(r, TRICAL_REASON_COVERAGE, 1, TRICAL_CAUSE_SPREAD, r->coverage.direction_spread, s->judgment.min_spread);
+    else if (r->coverage.gap_deg > s->judgment.coverage_refuse_deg)
+        trical_verdict_add(r, TRICAL_REASON_COVERAGE, 1, TRICAL_CAUSE_GAP_REFUSE, r->coverage.gap_deg, s->judgment.coverage_refuse_deg);
+    else if (r->coverage.gap_deg > s->judgment.coverage_gap_deg)
+        trical_verdict_add(r, TRICAL_REASON_COVERAGE, 0, TRICAL_CAUSE_GAP, r->coverage.gap_deg, s->judgment.coverage_gap_deg);
+    if (r->coverage.planar_ratio < s->judgment.planar_ratio &&
+        trical_coverage_ring(p->samples, p->n, M, b, r->coverage.planar_normal) > TRICAL_RING_RATIO)
+        trical_verdict_add(r, TRICAL_REASON_PLANAR, 1, TRICAL_CAUSE_RING, r->coverage.planar_ratio, s->judgment.planar_ratio);
     /* The degenerate minimum (NOTES.md): the residuals and standard errors of a collapsed fit describe
      * the collapse, not the readings (a full sphere with a few spikes collapses as a cap does), so
      * only the collapse is said, with what the readings show of themselves: their coverage and
      * flatness, measured with the initial estimate (calibrate.c), and the rails' piles. */
     if (trical_collapsed(s, r)) {
-        if (!(r->singular_ratio >= s->judgment.collapse_ratio))
-            trical_verdict_add(r, TRICAL_REASON_COLLAPSED, 1, TRICAL_CAUSE_SHRANK, r->singular_ratio, s->judgment.collapse_ratio);
+        if (!(r->report.singular_ratio >= s->judgment.collapse_ratio))
+            trical_verdict_add(r, TRICAL_REASON_COLLAPSED, 1, TRICAL_CAUSE_SHRANK, r->report.singular_ratio, s->judgment.collapse_ratio);
         else
-            trical_verdict_add(r, TRICAL_REASON_COLLAPSED, 1, TRICAL_CAUSE_GREW, r->growth_ratio, 1 / s->judgment.collapse_ratio);
-        if (r->clipped > 0) trical_verdict_add(r, TRICAL_REASON_CLIPPING, 0, TRICAL_CAUSE_PILE, (trical_real)r->clipped, 0);
+            trical_verdict_add(r, TRICAL_REASON_COLLAPSED, 1, TRICAL_CAUSE_GREW, r->report.growth_ratio, 1 / s->judgment.collapse_ratio);
+        if (r->clipping.clipped > 0) trical_verdict_add(r, TRICAL_REASON_CLIPPING, 0, TRICAL_CAUSE_PILE, (trical_real)r->clipping.clipped, 0);
         r->verdict = TRICAL_VERDICT_REFUSED;
         return;
     }
@@ -100,66 +100,66 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
      * grows with the noise: it applies where the directions fill fewer than two cells a
      * parameter. */
     const int params = trical_model_parameters(r->model);
-    const size_t n = r->unique_samples;
-    const int clustered = r->coverage_cells_hit < 2 * params;
+    const size_t n = r->uncertainty.unique_samples;
+    const int clustered = r->coverage.cells_hit < 2 * params;
     const trical_real reading_limit = clustered ? s->judgment.max_reading_se : TRICAL_NOISE_ONLY_SE;
     if (n <= (size_t)params) {
         /* As many readings as parameters (six pose means for the diagonal model): the fit is exact,
          * and nothing redundant can check it (its standard errors rest on no residual). */
         trical_verdict_add(r, TRICAL_REASON_UNCHECKED, 0, TRICAL_CAUSE_EXACT, (trical_real)n, (trical_real)params);
-    } else if (clustered && r->coverage_poses < params) {
+    } else if (clustered && r->coverage.poses < params) {
         /* Static poses give one constraint each (|M (y - b)| = 1 at the pose): fewer poses than
          * parameters leave the model undetermined, whatever their noise says. */
-        trical_verdict_add(r, TRICAL_REASON_UNDETERMINED, 1, TRICAL_CAUSE_POSES, (trical_real)r->coverage_poses, (trical_real)params);
-    } else if (!(r->relative_se <= s->judgment.max_relative_se)) {
-        trical_verdict_add(r, TRICAL_REASON_UNDETERMINED, 1, TRICAL_CAUSE_RELATIVE_SE, r->relative_se, s->judgment.max_relative_se);
-    } else if (!(r->reading_se <= reading_limit)) {
-        trical_verdict_add(r, TRICAL_REASON_UNDETERMINED, 1, TRICAL_CAUSE_READING_SE, r->reading_se, reading_limit);
-    } else if (r->misfit_ratio > s->judgment.max_misfit_ratio) {
+        trical_verdict_add(r, TRICAL_REASON_UNDETERMINED, 1, TRICAL_CAUSE_POSES, (trical_real)r->coverage.poses, (trical_real)params);
+    } else if (!(r->uncertainty.relative_se <= s->judgment.max_relative_se)) {
+        trical_verdict_add(r, TRICAL_REASON_UNDETERMINED, 1, TRICAL_CAUSE_RELATIVE_SE, r->uncertainty.relative_se, s->judgment.max_relative_se);
+    } else if (!(r->uncertainty.reading_se <= reading_limit)) {
+        trical_verdict_add(r, TRICAL_REASON_UNDETERMINED, 1, TRICAL_CAUSE_READING_SE, r->uncertainty.reading_se, reading_limit);
+    } else if (r->residuals.misfit_ratio > s->judgment.max_misfit_ratio) {
         /* Under AUTO the full model was undetermined and this one lacks parameters the data need:
          * refused; a smaller model asked for: the data show what it lacks. */
-        trical_verdict_add(r, TRICAL_REASON_UNDETERMINED, s->model == TRICAL_MODEL_AUTO, TRICAL_CAUSE_MISFIT, r->misfit_ratio,
+        trical_verdict_add(r, TRICAL_REASON_UNDETERMINED, s->model == TRICAL_MODEL_AUTO, TRICAL_CAUSE_MISFIT, r->residuals.misfit_ratio,
             s->judgment.max_misfit_ratio);
     } else if (n < 2 * (size_t)params) {
         /* Fewer than 2 readings a parameter: the fit cannot be checked against the noise (residual
          * variance from < p degrees of freedom). */
         trical_verdict_add(r, TRICAL_REASON_UNDETERMINED, 0, TRICAL_CAUSE_FEW_READINGS, (trical_real)n, (trical_real)(2 * params));
     }
-    const trical_real coarse = TRICAL_QUANTIZATION_ALLOWANCE * r->quantization;
+    const trical_real coarse = TRICAL_QUANTIZATION_ALLOWANCE * r->residuals.quantization;
     const trical_real residual_limit = s->judgment.max_residual > coarse ? s->judgment.max_residual : coarse;
     /* Worse than raw by more than rounding: a noise-free sphere's errors, before and after, are a
      * few ulps each, in either order. */
-    if (!(r->magnitude_rms_after <= residual_limit))
-        trical_verdict_add(r, TRICAL_REASON_WORSE_THAN_RAW, 1, TRICAL_CAUSE_RESIDUAL_LIMIT, r->magnitude_rms_after, residual_limit);
-    else if (r->magnitude_rms_after > r->magnitude_rms_before + TRICAL_ROUNDING_RMS && r->before_comparable)
-        trical_verdict_add(r, TRICAL_REASON_WORSE_THAN_RAW, 1, TRICAL_CAUSE_WORSE_THAN_BEFORE, r->magnitude_rms_after,
-            r->magnitude_rms_before);
-    if (!r->converged)
-        trical_verdict_add(r, TRICAL_REASON_NOT_CONVERGED, 0, TRICAL_CAUSE_STOPPED, (trical_real)r->iterations,
+    if (!(r->residuals.magnitude_rms_after <= residual_limit))
+        trical_verdict_add(r, TRICAL_REASON_WORSE_THAN_RAW, 1, TRICAL_CAUSE_RESIDUAL_LIMIT, r->residuals.magnitude_rms_after, residual_limit);
+    else if (r->residuals.magnitude_rms_after > r->residuals.magnitude_rms_before + TRICAL_ROUNDING_RMS && r->residuals.before_comparable)
+        trical_verdict_add(r, TRICAL_REASON_WORSE_THAN_RAW, 1, TRICAL_CAUSE_WORSE_THAN_BEFORE, r->residuals.magnitude_rms_after,
+            r->residuals.magnitude_rms_before);
+    if (!r->report.converged)
+        trical_verdict_add(r, TRICAL_REASON_NOT_CONVERGED, 0, TRICAL_CAUSE_STOPPED, (trical_real)r->report.iterations,
             (trical_real)s->solver.max_iterations);
     if (s->judgment.field_min > 0 && r->field_magnitude < s->judgment.field_min)
         trical_verdict_add(r, TRICAL_REASON_FIELD_IMPLAUSIBLE, 0, TRICAL_CAUSE_FIELD_LOW, r->field_magnitude, s->judgment.field_min);
     else if (s->judgment.field_max > 0 && r->field_magnitude > s->judgment.field_max)
         trical_verdict_add(r, TRICAL_REASON_FIELD_IMPLAUSIBLE, 0, TRICAL_CAUSE_FIELD_HIGH, r->field_magnitude, s->judgment.field_max);
     /* Heavy tails among the readings judged, or readings the robust fit gave weight 0. */
-    if (r->residual_kurtosis > s->judgment.outlier_kurtosis)
-        trical_verdict_add(r, TRICAL_REASON_OUTLIERS, 0, TRICAL_CAUSE_KURTOSIS, r->residual_kurtosis, s->judgment.outlier_kurtosis);
-    else if (r->rejected > 0)
-        trical_verdict_add(r, TRICAL_REASON_OUTLIERS, 0, TRICAL_CAUSE_REJECTED, (trical_real)r->rejected, 0);
-    if (r->clipped > 0)
-        trical_verdict_add(r, TRICAL_REASON_CLIPPING, 0, TRICAL_CAUSE_PILE, (trical_real)r->clipped, 0);
-    else if (r->clipping_bias > s->judgment.clipping_bias)
-        trical_verdict_add(r, TRICAL_REASON_CLIPPING, 0, TRICAL_CAUSE_INWARD, r->clipping_bias, s->judgment.clipping_bias);
+    if (r->residuals.kurtosis > s->judgment.outlier_kurtosis)
+        trical_verdict_add(r, TRICAL_REASON_OUTLIERS, 0, TRICAL_CAUSE_KURTOSIS, r->residuals.kurtosis, s->judgment.outlier_kurtosis);
+    else if (r->robust.rejected > 0)
+        trical_verdict_add(r, TRICAL_REASON_OUTLIERS, 0, TRICAL_CAUSE_REJECTED, (trical_real)r->robust.rejected, 0);
+    if (r->clipping.clipped > 0)
+        trical_verdict_add(r, TRICAL_REASON_CLIPPING, 0, TRICAL_CAUSE_PILE, (trical_real)r->clipping.clipped, 0);
+    else if (r->clipping.bias > s->judgment.clipping_bias)
+        trical_verdict_add(r, TRICAL_REASON_CLIPPING, 0, TRICAL_CAUSE_INWARD, r->clipping.bias, s->judgment.clipping_bias);
     /* An accelerometer that moved reads differently at one direction from one moment to the next, and
      * so from one part of the log to another: motion is then the cause, and inconsistent is not said.
      * Nor where the readings do not determine the calibration (refused for coverage, planar or
      * undetermined): its parts then differ by the freedom the readings leave it. */
     const unsigned undetermined = TRICAL_REASON_COVERAGE | TRICAL_REASON_PLANAR | TRICAL_REASON_UNDETERMINED;
-    if (r->motion > s->judgment.motion_threshold && r->motion_rms > s->judgment.motion_min)
-        trical_verdict_add(r, TRICAL_REASON_MOTION, 0, TRICAL_CAUSE_MOTION, r->motion, s->judgment.motion_threshold);
-    else if (r->consistency > s->judgment.consistency_flag && !(r->refusing & undetermined)) {
-        const int refuses = r->consistency > s->judgment.consistency_refuse;
-        trical_verdict_add(r, TRICAL_REASON_INCONSISTENT, refuses, TRICAL_CAUSE_PARTS, r->consistency,
+    if (r->motion.ratio > s->judgment.motion_threshold && r->motion.rms > s->judgment.motion_min)
+        trical_verdict_add(r, TRICAL_REASON_MOTION, 0, TRICAL_CAUSE_MOTION, r->motion.ratio, s->judgment.motion_threshold);
+    else if (r->consistency.misfit > s->judgment.consistency_flag && !(r->refusing & undetermined)) {
+        const int refuses = r->consistency.misfit > s->judgment.consistency_refuse;
+        trical_verdict_add(r, TRICAL_REASON_INCONSISTENT, refuses, TRICAL_CAUSE_PARTS, r->consistency.misfit,
             refuses ? s->judgment.consistency_refuse : s->judgment.consistency_flag);
     }
     r->verdict = r->refusing ? TRICAL_VERDICT_REFUSED : r->reasons ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD;

@@ -345,12 +345,12 @@ void trical_rejected(const trical_result *r, const trical_real *samples, size_t 
     for (size_t k = 0; k < n; k++) {
         const trical_real *y = samples + 3 * k;
         int out = 0;
-        if (r->robust_cut > 0) { /* the solution's weights (set_reference): 0 at a rail or beyond the cut */
-            for (int i = 0; i < 3; i++) out |= y[i] == r->rail_value[i][0] || y[i] == r->rail_value[i][1];
+        if (r->robust.cut > 0) { /* the solution's weights (set_reference): 0 at a rail or beyond the cut */
+            for (int i = 0; i < 3; i++) out |= y[i] == r->clipping.rail_value[i][0] || y[i] == r->clipping.rail_value[i][1];
             const trical_real d[3] = {y[0] - r->offset[0], y[1] - r->offset[1], y[2] - r->offset[2]};
             trical_real m[3];
             trical_mat3_vec(r->matrix, d, m);
-            out |= !(TRICAL_FABS(TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) - 1) < r->robust_cut);
+            out |= !(TRICAL_FABS(TRICAL_SQRT(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) - 1) < r->robust.cut);
         }
         rejected[k] = (unsigned char)out;
     }

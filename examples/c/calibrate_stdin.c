@@ -50,8 +50,8 @@ int main(int argc, char **argv) {
         fprintf(stderr, "calibration failed: %s\n", trical_status_str(status));
         return 3;
     }
-    printf("method %s, %zu readings, %d iterations, %s (%s)\n", trical_method_name(method), n, cal.iterations,
-           cal.converged ? "converged" : "NOT converged", trical_stop_reason_name(cal.stop_reason));
+    printf("method %s, %zu readings, %d iterations, %s (%s)\n", trical_method_name(method), n, cal.report.iterations,
+           cal.report.converged ? "converged" : "NOT converged", trical_stop_reason_name(cal.report.stop_reason));
     printf("matrix M (unit field per input unit):\n");
     for (int i = 0; i < 3; i++)
         printf("  %14.8g %14.8g %14.8g\n", (double)cal.matrix[i][0], (double)cal.matrix[i][1],
@@ -59,7 +59,7 @@ int main(int argc, char **argv) {
     printf("offset b (input units): %.8g %.8g %.8g\n", (double)cal.offset[0], (double)cal.offset[1],
            (double)cal.offset[2]);
     printf("magnitude error (RMS of |M (y - b)| - 1): before %.3f %%, after %.3f %%\n",
-           100 * (double)cal.magnitude_rms_before, 100 * (double)cal.magnitude_rms_after);
+           100 * (double)cal.residuals.magnitude_rms_before, 100 * (double)cal.residuals.magnitude_rms_after);
     trical_real out[3];
     trical_apply(&cal, 1, readings, out);
     printf("first reading calibrated: %.6f %.6f %.6f\n", (double)out[0], (double)out[1], (double)out[2]);

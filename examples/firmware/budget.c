@@ -23,7 +23,7 @@ int main(void) {
     console_text("board", board_name);
     console_uint("budget.readings", (unsigned long)example_mag_count);
     console_uint("budget.status_code", (unsigned long)status);
-    console_uint("budget.iterations", (unsigned long)cal.iterations);
+    console_uint("budget.iterations", (unsigned long)cal.report.iterations);
     console_uint("budget.measured", measured == 0 ? 1ul : 0ul);
     console_uint("budget.instructions", (unsigned long)instructions);
     console_uint("budget.stack_bytes", (unsigned long)stack_bytes);
@@ -34,7 +34,7 @@ int main(void) {
     if (status == TRICAL_OK || status == TRICAL_ERROR_REFUSED) {
         console_reals("mag.matrix", &cal.matrix[0][0], 9);
         console_reals("mag.offset", cal.offset, 3);
-        console_uint("mag.iterations", (unsigned long)cal.iterations);
+        console_uint("mag.iterations", (unsigned long)cal.report.iterations);
         console_uint("mag.verdict", (unsigned long)cal.verdict);
         console_uint("mag.model", (unsigned long)cal.model);
         console_uint("mag.reasons", (unsigned long)cal.reasons);

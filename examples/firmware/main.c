@@ -48,9 +48,9 @@ static void report(const char *sensor_name, trical_sensor sensor, const float (*
     if (status != TRICAL_OK && status != TRICAL_ERROR_REFUSED) return;
     console_reals(KEY("matrix"), &cal.matrix[0][0], 9);
     console_reals(KEY("offset"), cal.offset, 3);
-    console_uint(KEY("iterations"), (unsigned long)cal.iterations);
-    console_text(KEY("stop"), trical_stop_reason_name(cal.stop_reason));
-    console_uint(KEY("converged"), (unsigned long)cal.converged);
+    console_uint(KEY("iterations"), (unsigned long)cal.report.iterations);
+    console_text(KEY("stop"), trical_stop_reason_name(cal.report.stop_reason));
+    console_uint(KEY("converged"), (unsigned long)cal.report.converged);
     /* The verdict the device reached, and each reason that applies. */
     console_text(KEY("verdict"), trical_verdict_name(cal.verdict));
     console_text(KEY("model"), trical_model_name(cal.model));
@@ -65,8 +65,8 @@ static void report(const char *sensor_name, trical_sensor sensor, const float (*
     console_text(KEY("reasons"), reasons[0] ? reasons : "none");
     console_reals(KEY("coverage_fraction"), &coverage, 1);
     console_reals(KEY("field_magnitude"), &cal.field_magnitude, 1);
-    console_reals(KEY("magnitude_rms_before"), &cal.magnitude_rms_before, 1);
-    console_reals(KEY("magnitude_rms_after"), &cal.magnitude_rms_after, 1);
+    console_reals(KEY("magnitude_rms_before"), &cal.residuals.magnitude_rms_before, 1);
+    console_reals(KEY("magnitude_rms_after"), &cal.residuals.magnitude_rms_after, 1);
     console_uint(KEY("memory_bytes"), (unsigned long)memory_bytes);
 #undef KEY
 }

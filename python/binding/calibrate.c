@@ -28,23 +28,23 @@ static PyObject *result_to_dict(binding_state *st, const trical_result *r, trica
     PyObject *d = PyDict_New();
     if (!d) return NULL;
     if (PUT(d, matrix, binding_matrix_tuple(r->matrix)) < 0 || PUT(d, offset, binding_tuple_of_reals(r->offset, 3)) < 0 ||
-        PUT(d, method, PyLong_FromLong((long)r->method)) < 0 ||
-        PUT(d, canonical, PyLong_FromLong((long)r->canonical)) < 0 ||
-        PUT(d, initial_estimate, PyLong_FromLong((long)r->initial_estimate)) < 0 ||
-        PUT(d, stop_reason, PyLong_FromLong((long)r->stop_reason)) < 0 ||
-        PUT(d, converged, PyBool_FromLong(r->converged)) < 0 ||
-        PUT(d, iterations, PyLong_FromLong(r->iterations)) < 0 ||
-        PUT(d, final_cost, PyFloat_FromDouble((double)r->final_cost)) < 0 ||
-        PUT(d, scale, PyFloat_FromDouble((double)r->scale)) < 0 ||
-        PUT(d, center, binding_tuple_of_reals(r->center, 3)) < 0 ||
+        PUT(d, method, PyLong_FromLong((long)r->report.method)) < 0 ||
+        PUT(d, canonical, PyLong_FromLong((long)r->report.canonical)) < 0 ||
+        PUT(d, initial_estimate, PyLong_FromLong((long)r->report.initial_estimate)) < 0 ||
+        PUT(d, stop_reason, PyLong_FromLong((long)r->report.stop_reason)) < 0 ||
+        PUT(d, converged, PyBool_FromLong(r->report.converged)) < 0 ||
+        PUT(d, iterations, PyLong_FromLong(r->report.iterations)) < 0 ||
+        PUT(d, final_cost, PyFloat_FromDouble((double)r->report.final_cost)) < 0 ||
+        PUT(d, scale, PyFloat_FromDouble((double)r->report.scale)) < 0 ||
+        PUT(d, center, binding_tuple_of_reals(r->report.center, 3)) < 0 ||
         PUT(d, samples, PyLong_FromSize_t(r->samples)) < 0 ||
-        PUT(d, magnitude_rms_before, PyFloat_FromDouble((double)r->magnitude_rms_before)) < 0 ||
-        PUT(d, before_comparable, PyBool_FromLong(r->before_comparable)) < 0 ||
-        PUT(d, magnitude_rms_after, PyFloat_FromDouble((double)r->magnitude_rms_after)) < 0 ||
-        PUT(d, condition_number, PyFloat_FromDouble((double)r->condition_number)) < 0 ||
-        PUT(d, singular_ratio, PyFloat_FromDouble((double)r->singular_ratio)) < 0 ||
-        PUT(d, direction_spread, PyFloat_FromDouble((double)r->direction_spread)) < 0 ||
-        PUT(d, growth_ratio, PyFloat_FromDouble((double)r->growth_ratio)) < 0 ||
+        PUT(d, magnitude_rms_before, PyFloat_FromDouble((double)r->residuals.magnitude_rms_before)) < 0 ||
+        PUT(d, before_comparable, PyBool_FromLong(r->residuals.before_comparable)) < 0 ||
+        PUT(d, magnitude_rms_after, PyFloat_FromDouble((double)r->residuals.magnitude_rms_after)) < 0 ||
+        PUT(d, condition_number, PyFloat_FromDouble((double)r->report.condition_number)) < 0 ||
+        PUT(d, singular_ratio, PyFloat_FromDouble((double)r->report.singular_ratio)) < 0 ||
+        PUT(d, direction_spread, PyFloat_FromDouble((double)r->coverage.direction_spread)) < 0 ||
+        PUT(d, growth_ratio, PyFloat_FromDouble((double)r->report.growth_ratio)) < 0 ||
         PUT(d, model, PyLong_FromLong((long)r->model)) < 0 ||
         PUT(d, verdict, PyLong_FromLong((long)r->verdict)) < 0 ||
         PUT(d, reasons, PyLong_FromUnsignedLong(r->reasons)) < 0 ||
@@ -53,37 +53,37 @@ static PyObject *result_to_dict(binding_state *st, const trical_result *r, trica
         PUT(d, cause_value, binding_tuple_of_reals(r->cause_value, TRICAL_REASON_COUNT)) < 0 ||
         PUT(d, cause_limit, binding_tuple_of_reals(r->cause_limit, TRICAL_REASON_COUNT)) < 0 ||
         PUT(d, field_magnitude, PyFloat_FromDouble((double)r->field_magnitude)) < 0 ||
-        PUT(d, uncertainty_matrix, binding_matrix_tuple(r->uncertainty_matrix)) < 0 ||
-        PUT(d, uncertainty_offset, binding_tuple_of_reals(r->uncertainty_offset, 3)) < 0 ||
-        PUT(d, relative_se, PyFloat_FromDouble((double)r->relative_se)) < 0 ||
-        PUT(d, reading_se, PyFloat_FromDouble((double)r->reading_se)) < 0 ||
-        PUT(d, residual_rms, PyFloat_FromDouble((double)r->residual_rms)) < 0 ||
-        PUT(d, residual_kurtosis, PyFloat_FromDouble((double)r->residual_kurtosis)) < 0 ||
-        PUT(d, misfit_ratio, PyFloat_FromDouble((double)r->misfit_ratio)) < 0 ||
-        PUT(d, motion, PyFloat_FromDouble((double)r->motion)) < 0 ||
-        PUT(d, coverage_cells_hit, PyLong_FromLong((long)r->coverage_cells_hit)) < 0 ||
-        PUT(d, coverage_fraction, PyFloat_FromDouble((double)r->coverage_fraction)) < 0 ||
-        PUT(d, coverage_gap_deg, PyFloat_FromDouble((double)r->coverage_gap_deg)) < 0 ||
-        PUT(d, coverage_gap_direction, binding_tuple_of_reals(r->coverage_gap_direction, 3)) < 0 ||
-        PUT(d, planar_ratio, PyFloat_FromDouble((double)r->planar_ratio)) < 0 ||
-        PUT(d, planar_normal, binding_tuple_of_reals(r->planar_normal, 3)) < 0 ||
-        PUT(d, clipped, PyLong_FromSize_t(r->clipped)) < 0 ||
-        PUT(d, rejected, PyLong_FromSize_t(r->rejected)) < 0 ||
-        PUT(d, robust_cut, PyFloat_FromDouble((double)r->robust_cut)) < 0 ||
-        PUT(d, rail_value, binding_tuple_of_reals(&r->rail_value[0][0], 6)) < 0 ||
-        PUT(d, robust, PyBool_FromLong(r->robust)) < 0 ||
-        PUT(d, unique_samples, PyLong_FromSize_t(r->unique_samples)) < 0 ||
-        PUT(d, autocorrelation, PyFloat_FromDouble((double)r->autocorrelation)) < 0 ||
-        PUT(d, consistency, PyFloat_FromDouble((double)r->consistency)) < 0 ||
-        PUT(d, consistency_part, PyLong_FromLong((long)r->consistency_part)) < 0 ||
-        PUT(d, consistency_parts, PyLong_FromLong((long)r->consistency_parts)) < 0 ||
-        PUT(d, consistency_offset, binding_tuple_of_reals(r->consistency_offset, 3)) < 0 ||
-        PUT(d, consistency_gain, binding_tuple_of_reals(r->consistency_gain, 3)) < 0 ||
-        PUT(d, noise, PyFloat_FromDouble((double)r->noise)) < 0 ||
-        PUT(d, motion_rms, PyFloat_FromDouble((double)r->motion_rms)) < 0 ||
-        PUT(d, quantization, PyFloat_FromDouble((double)r->quantization)) < 0 ||
-        PUT(d, clipping_bias, PyFloat_FromDouble((double)r->clipping_bias)) < 0 ||
-        PUT(d, clipping_axis, PyLong_FromLong((long)r->clipping_axis)) < 0 ||
+        PUT(d, uncertainty_matrix, binding_matrix_tuple(r->uncertainty.matrix)) < 0 ||
+        PUT(d, uncertainty_offset, binding_tuple_of_reals(r->uncertainty.offset, 3)) < 0 ||
+        PUT(d, relative_se, PyFloat_FromDouble((double)r->uncertainty.relative_se)) < 0 ||
+        PUT(d, reading_se, PyFloat_FromDouble((double)r->uncertainty.reading_se)) < 0 ||
+        PUT(d, residual_rms, PyFloat_FromDouble((double)r->residuals.rms)) < 0 ||
+        PUT(d, residual_kurtosis, PyFloat_FromDouble((double)r->residuals.kurtosis)) < 0 ||
+        PUT(d, misfit_ratio, PyFloat_FromDouble((double)r->residuals.misfit_ratio)) < 0 ||
+        PUT(d, motion, PyFloat_FromDouble((double)r->motion.ratio)) < 0 ||
+        PUT(d, coverage_cells_hit, PyLong_FromLong((long)r->coverage.cells_hit)) < 0 ||
+        PUT(d, coverage_fraction, PyFloat_FromDouble((double)r->coverage.fraction)) < 0 ||
+        PUT(d, coverage_gap_deg, PyFloat_FromDouble((double)r->coverage.gap_deg)) < 0 ||
+        PUT(d, coverage_gap_direction, binding_tuple_of_reals(r->coverage.gap_direction, 3)) < 0 ||
+        PUT(d, planar_ratio, PyFloat_FromDouble((double)r->coverage.planar_ratio)) < 0 ||
+        PUT(d, planar_normal, binding_tuple_of_reals(r->coverage.planar_normal, 3)) < 0 ||
+        PUT(d, clipped, PyLong_FromSize_t(r->clipping.clipped)) < 0 ||
+        PUT(d, rejected, PyLong_FromSize_t(r->robust.rejected)) < 0 ||
+        PUT(d, robust_cut, PyFloat_FromDouble((double)r->robust.cut)) < 0 ||
+        PUT(d, rail_value, binding_tuple_of_reals(&r->clipping.rail_value[0][0], 6)) < 0 ||
+        PUT(d, robust, PyBool_FromLong(r->robust.used)) < 0 ||
+        PUT(d, unique_samples, PyLong_FromSize_t(r->uncertainty.unique_samples)) < 0 ||
+        PUT(d, autocorrelation, PyFloat_FromDouble((double)r->uncertainty.autocorrelation)) < 0 ||
+        PUT(d, consistency, PyFloat_FromDouble((double)r->consistency.misfit)) < 0 ||
+        PUT(d, consistency_part, PyLong_FromLong((long)r->consistency.part)) < 0 ||
+        PUT(d, consistency_parts, PyLong_FromLong((long)r->consistency.parts)) < 0 ||
+        PUT(d, consistency_offset, binding_tuple_of_reals(r->consistency.offset, 3)) < 0 ||
+        PUT(d, consistency_gain, binding_tuple_of_reals(r->consistency.gain, 3)) < 0 ||
+        PUT(d, noise, PyFloat_FromDouble((double)r->motion.noise)) < 0 ||
+        PUT(d, motion_rms, PyFloat_FromDouble((double)r->motion.rms)) < 0 ||
+        PUT(d, quantization, PyFloat_FromDouble((double)r->residuals.quantization)) < 0 ||
+        PUT(d, clipping_bias, PyFloat_FromDouble((double)r->clipping.bias)) < 0 ||
+        PUT(d, clipping_axis, PyLong_FromLong((long)r->clipping.axis)) < 0 ||
         PUT(d, status, PyLong_FromLong((long)status)) < 0 || PUT(d, settings, binding_settings_to_dict(st, s)) < 0)
         goto fail;
     size_t length = trace ? trace->length : 0;
@@ -299,9 +299,9 @@ static PyObject *py_rejected(PyObject *self, PyObject *args) {
     if (!PyArg_ParseTuple(args, "OOOdO:rejected", &samples_obj, &matrix_obj, &offset_obj, &cut, &rails_obj)) return NULL;
     trical_result r;
     memset(&r, 0, sizeof r);
-    r.robust_cut = cut;
+    r.robust.cut = cut;
     PyObject *objs[3] = {matrix_obj, offset_obj, rails_obj};
-    trical_real *dst[3] = {&r.matrix[0][0], r.offset, &r.rail_value[0][0]};
+    trical_real *dst[3] = {&r.matrix[0][0], r.offset, &r.clipping.rail_value[0][0]};
     const Py_ssize_t len[3] = {9, 3, 6};
     for (int a = 0; a < 3; a++) {
         PyObject *seq = PySequence_Fast(objs[a], "matrix, offset and rail_value must be sequences of numbers");

@@ -114,13 +114,13 @@ static int settle_fields(PyObject *d, trical_result *r) {
         int bad = !row || !srow || !oi || !soi;
         if (!bad) {
             r->offset[i] = (trical_real)PyFloat_AsDouble(oi);
-            r->uncertainty_offset[i] = (trical_real)PyFloat_AsDouble(soi);
+            r->uncertainty.offset[i] = (trical_real)PyFloat_AsDouble(soi);
             for (int j = 0; j < 3 && !bad; j++) {
                 PyObject *x = PySequence_GetItem(row, j), *sx = PySequence_GetItem(srow, j);
                 bad = !x || !sx;
                 if (!bad) {
                     r->matrix[i][j] = (trical_real)PyFloat_AsDouble(x);
-                    r->uncertainty_matrix[i][j] = (trical_real)PyFloat_AsDouble(sx);
+                    r->uncertainty.matrix[i][j] = (trical_real)PyFloat_AsDouble(sx);
                 }
                 Py_XDECREF(x);
                 Py_XDECREF(sx);
@@ -134,8 +134,8 @@ static int settle_fields(PyObject *d, trical_result *r) {
     }
     r->verdict = (trical_verdict)PyLong_AsLong(v);
     r->model = (trical_model)PyLong_AsLong(mo);
-    r->canonical = (trical_canonical)PyLong_AsLong(c);
-    r->coverage_gap_deg = (trical_real)PyFloat_AsDouble(g);
+    r->report.canonical = (trical_canonical)PyLong_AsLong(c);
+    r->coverage.gap_deg = (trical_real)PyFloat_AsDouble(g);
     return PyErr_Occurred() ? -1 : 0;
 }
 

@@ -225,12 +225,12 @@ static int write_case(FILE *f, const vector_case *c) {
             write_matrix(f, r.matrix);
             fprintf(f, ",\n      \"offset\": ");
             write_row(f, r.offset);
-            fprintf(f, ",\n      \"iterations\": %d,\n", r.iterations);
-            fprintf(f, "      \"converged\": %s,\n", r.converged ? "true" : "false");
-            fprintf(f, "      \"stop_reason\": \"%s\",\n", trical_stop_reason_name(r.stop_reason));
-            fprintf(f, "      \"final_cost\": %.17g,\n", r.final_cost);
-            fprintf(f, "      \"magnitude_rms_before\": %.17g,\n", r.magnitude_rms_before);
-            fprintf(f, "      \"magnitude_rms_after\": %.17g,\n", r.magnitude_rms_after);
+            fprintf(f, ",\n      \"iterations\": %d,\n", r.report.iterations);
+            fprintf(f, "      \"converged\": %s,\n", r.report.converged ? "true" : "false");
+            fprintf(f, "      \"stop_reason\": \"%s\",\n", trical_stop_reason_name(r.report.stop_reason));
+            fprintf(f, "      \"final_cost\": %.17g,\n", r.report.final_cost);
+            fprintf(f, "      \"magnitude_rms_before\": %.17g,\n", r.residuals.magnitude_rms_before);
+            fprintf(f, "      \"magnitude_rms_after\": %.17g,\n", r.residuals.magnitude_rms_after);
             fprintf(f, "      \"model\": \"%s\",\n", trical_model_name(r.model));
             fprintf(f, "      \"verdict\": \"%s\",\n", trical_verdict_name(r.verdict));
             fprintf(f, "      \"reasons\": ");
@@ -239,11 +239,11 @@ static int write_case(FILE *f, const vector_case *c) {
             write_reasons(f, r.refusing);
             fprintf(f, ",\n      \"field_magnitude\": %.17g,\n", r.field_magnitude);
             fprintf(f, "      \"uncertainty_matrix\": ");
-            write_matrix(f, r.uncertainty_matrix);
+            write_matrix(f, r.uncertainty.matrix);
             fprintf(f, ",\n      \"uncertainty_offset\": ");
-            write_row(f, r.uncertainty_offset);
-            fprintf(f, ",\n      \"coverage_fraction\": %.17g,\n", r.coverage_fraction);
-            fprintf(f, "      \"coverage_gap_deg\": %.17g", r.coverage_gap_deg);
+            write_row(f, r.uncertainty.offset);
+            fprintf(f, ",\n      \"coverage_fraction\": %.17g,\n", r.coverage.fraction);
+            fprintf(f, "      \"coverage_gap_deg\": %.17g", r.coverage.gap_deg);
         }
         fprintf(f, "\n    }%s\n", m + 1 < TRICAL_METHOD_COUNT ? "," : "");
     }

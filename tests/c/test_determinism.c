@@ -61,11 +61,11 @@ static void run_twice(const char *what, trical_sensor sensor, trical_method meth
     TK_CHECK(memcmp(other[0], other[1], len * sizeof other[0][0]) == 0);
     /* Not vacuous: the solvers ran and (iterative ones) recorded something. */
     if (st[0] == TRICAL_OK && method != TRICAL_METHOD_ELLIPSOID) {
-        TK_CHECK(res[0].iterations > 0 || sensor == TRICAL_SENSOR_MAG);
+        TK_CHECK(res[0].report.iterations > 0 || sensor == TRICAL_SENSOR_MAG);
         TK_CHECK(tr[0].length >= 1);
     }
     printf("  %-13s %-9s %-5s status %d, %d iterations, trace %zu entries: %s\n", what, trical_method_name(method),
-           canonical == TRICAL_CANONICAL_SYMMETRIC ? "sym" : "upper", st[0], res[0].iterations, tr[0].length,
+           canonical == TRICAL_CANONICAL_SYMMETRIC ? "sym" : "upper", st[0], res[0].report.iterations, tr[0].length,
            memcmp(&res[0], &res[1], sizeof res[0]) == 0 ? "identical" : "DIFFERENT");
 }
 

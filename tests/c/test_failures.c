@@ -57,8 +57,8 @@ static void test_null_and_sizes(void) {
     size_t need_default = trical_workspace_size(N_SAMPLES, TRICAL_METHOD_ML);
     TK_CHECK_STATUS(trical_calibrate(good_mag, N_SAMPLES, NULL, need_default ? workspace : NULL, need_default, NULL, &res),
                     TRICAL_OK);
-    TK_CHECK_INT(res.method, TRICAL_METHOD_ML);
-    TK_CHECK_INT(res.initial_estimate, TRICAL_INIT_ELLIPSOID);
+    TK_CHECK_INT(res.report.method, TRICAL_METHOD_ML);
+    TK_CHECK_INT(res.report.initial_estimate, TRICAL_INIT_ELLIPSOID);
 
     /* Too few samples: 0 and TRICAL_MIN_SAMPLES - 1 fail, TRICAL_MIN_SAMPLES does not (with good data). */
     for (int m = 0; m < 4; m++) {
@@ -203,7 +203,7 @@ static void test_settings(void) {
         s = d;
         s.solver.max_iterations = 50;
         TK_CHECK(cal(good_accel, N_SAMPLES, &s, &res) == TRICAL_OK);
-        TK_CHECK_INT(res.converged, issue_methods[m] == TRICAL_METHOD_ELLIPSOID || res.iterations < 50);
+        TK_CHECK_INT(res.report.converged, issue_methods[m] == TRICAL_METHOD_ELLIPSOID || res.report.iterations < 50);
         const trical_settings d50 = s;
 #undef BAD
 #undef GOOD
@@ -265,13 +265,13 @@ static void test_degenerate(void) {
         TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_REFUSED);
         printf("  one pose, %-9s: refused (0x%03x), model %s, direction_spread %.3g, reading_se %.3g, field %.3g g\n",
                trical_method_name(issue_methods[m]), res.refusing, trical_model_name(res.model),
-               (double)res.direction_spread, (double)res.reading_se, (double)res.field_magnitude);
+               (double)res.coverage.direction_spread, (double)res.uncertainty.reading_se, (double)res.field_magnitude);
         TK_CHECK_INT(res.verdict, TRICAL_VERDICT_REFUSED);
         TK_CHECK(res.refusing != 0 && (res.refusing & ~res.reasons) == 0);
         TK_CHECK(matrix_finite(&res)); /* the result is filled in */
         TK_CHECK(res.refusing & (TRICAL_REASON_COVERAGE | TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED));
         /* Directions that point one way are refused for coverage, whatever else applies. */
-        if (res.direction_spread < st.judgment.min_spread) TK_CHECK(res.refusing & TRICAL_REASON_COVERAGE);
+        if (res.coverage.direction_spread < st.judgment.min_spread) TK_CHECK(res.refusing & TRICAL_REASON_COVERAGE);
         /* A collapse says only that, and what the readings show with the initial estimate (their
          * coverage and flatness, which for a ball of noise about the sphere fit's centre point
          * everywhere): the collapse's own directions are not facts about the readings. */
@@ -351,7 +351,7 @@ static void test_not_ellipsoid(void) {
     st.model = TRICAL_MODEL_FULL;
     trical_status sgn = cal(bad, 200, &st, &res);
     TK_CHECK(sgn != TRICAL_ERROR_NOT_ELLIPSOID);
-    TK_CHECK_INT(res.initial_estimate, TRICAL_INIT_SPHERE);
+    TK_CHECK_INT(res.report.initial_estimate, TRICAL_INIT_SPHERE);
     TK_CHECK(matrix_finite(&res));
 
     /* The near miss: the ellipsoid x^2 + y^2 + z^2 / 4 = 1 sampled the same way is accepted. */
@@ -399,12 +399,12 @@ static void test_collapsed(void) {
             TK_CHECK_STATUS(cal(bad, 24, &st, &res), TRICAL_ERROR_REFUSED);
             TK_CHECK(res.refusing & TRICAL_REASON_COLLAPSED);
             TK_CHECK_INT(res.verdict, TRICAL_VERDICT_REFUSED);
-            TK_CHECK_LE(res.singular_ratio, st.judgment.collapse_ratio);
-            TK_CHECK(res.iterations > 0);
+            TK_CHECK_LE(res.report.singular_ratio, st.judgment.collapse_ratio);
+            TK_CHECK(res.report.iterations > 0);
             TK_CHECK(matrix_finite(&res));
             printf("  paper, 24 readings in a 35-degree cone, 3 %% noise (seed %d, model auto -> %s): refused (0x%03x) "
                    "after %d iterations, sigma_min(H) ratio %.3g\n",
-                   (int)seed, trical_model_name(res.model), res.refusing, res.iterations, (double)res.singular_ratio);
+                   (int)seed, trical_model_name(res.model), res.refusing, res.report.iterations, (double)res.report.singular_ratio);
         }
     }
     for (uint64_t seed = 1; seed <= 3; seed++) {
@@ -416,10 +416,10 @@ static void test_collapsed(void) {
         st.model = TRICAL_MODEL_FULL;
         TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_REFUSED);
         TK_CHECK(res.refusing & TRICAL_REASON_COLLAPSED);
-        TK_CHECK_LE(res.singular_ratio, st.judgment.collapse_ratio);
+        TK_CHECK_LE(res.report.singular_ratio, st.judgment.collapse_ratio);
         printf("  gn, 100 readings in a 60-degree cone, 1 %% noise (seed %d): refused (0x%03x) after %d iterations, "
                "sigma_min(H) ratio %.2e\n",
-               (int)seed, res.refusing, res.iterations, (double)res.singular_ratio);
+               (int)seed, res.refusing, res.report.iterations, (double)res.report.singular_ratio);
         st.judgment.collapse_ratio = 0;
         TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_REFUSED);
         TK_CHECK(!(res.reasons & TRICAL_REASON_COLLAPSED));
@@ -435,7 +435,7 @@ static void test_collapsed(void) {
         TK_CHECK_INT(res.model, TRICAL_MODEL_OFFSET);
         TK_CHECK_INT(res.verdict, TRICAL_VERDICT_USABLE);
         TK_CHECK_INT(res.reasons, TRICAL_REASON_COVERAGE);
-        TK_CHECK(res.singular_ratio >= st.judgment.collapse_ratio);
+        TK_CHECK(res.report.singular_ratio >= st.judgment.collapse_ratio);
     }
 }
 

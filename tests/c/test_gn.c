@@ -126,10 +126,10 @@ static void test_noise_free(void) {
             printf("  gn noise-free %s, %s: |M - M_true| / |M_true| = %.3g, |b - b_true| / field = %.3g, "
                    "%d iterations (%s)\n",
                    sensor ? "mag (axis ratio 2, hard iron 3)" : "accel", cover ? "90-degree cap" : "full sphere", em,
-                   eb, res.iterations, trical_stop_reason_name(res.stop_reason));
+                   eb, res.report.iterations, trical_stop_reason_name(res.report.stop_reason));
             TK_CHECK_LE(em, tol);
             TK_CHECK_LE(eb, tol);
-            TK_CHECK(res.converged);
+            TK_CHECK(res.report.converged);
             TK_CHECK_INT(res.model, TRICAL_MODEL_FULL); /* exact data determine all 9 parameters */
         }
 }
@@ -149,10 +149,10 @@ static void test_noisy(void) {
     trical_trace tr = {cost, NULL, 64, 0};
     trical_result res;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, &tr, &res), TRICAL_OK);
-    TK_CHECK(res.converged);
-    TK_CHECK_INT(tr.length, res.iterations + 1);
+    TK_CHECK(res.report.converged);
+    TK_CHECK_INT(tr.length, res.report.iterations + 1);
     for (size_t i = 1; i < tr.length; i++) TK_CHECK_LE(cost[i], cost[i - 1]);
-    TK_CHECK_CLOSE(cost[tr.length - 1], res.final_cost, 0);
+    TK_CHECK_CLOSE(cost[tr.length - 1], res.report.final_cost, 0);
     /* F in raw units: n = M (y - b) = M y - v with v = M b; same F as on the scaled data. */
     trical_real q[9] = {res.matrix[0][0], res.matrix[1][1], res.matrix[2][2], res.matrix[0][1],
                         res.matrix[0][2], res.matrix[1][2], 0, 0, 0};
@@ -176,9 +176,9 @@ static void test_noisy(void) {
     const double bound = 1.1 * fmax(1e-3, sqrt((double)st.solver.relative_tolerance * (double)(n - 9)));
     printf("  gn noisy mag (N %zu, 1%%): F %.6g (final_cost %.6g), %d iterations, stop %s, gradient <= %.3g of its "
            "scale (bound %.3g)\n",
-           n, F, (double)res.final_cost, res.iterations, trical_stop_reason_name(res.stop_reason), worst, bound);
+           n, F, (double)res.report.final_cost, res.report.iterations, trical_stop_reason_name(res.report.stop_reason), worst, bound);
     TK_CHECK_LE(worst, bound);
-    TK_CHECK_CLOSE(F, res.final_cost, (TK_DOUBLE_BUILD ? 1e-9 : 1e-3) * F);
+    TK_CHECK_CLOSE(F, res.report.final_cost, (TK_DOUBLE_BUILD ? 1e-9 : 1e-3) * F);
     free(y);
 }
 
@@ -212,11 +212,11 @@ static void test_settled_stop_is_not_early(void) {
             st.solver.gradient_tolerance = 0;
             st.solver.step_tolerance = 0;
             TK_CHECK_STATUS(trical_calibrate(y, sizes[i], &st, NULL, 0, NULL, &full), TRICAL_OK);
-            const double excess = ((double)def.final_cost - (double)full.final_cost) / (double)full.final_cost;
-            settled += def.stop_reason == TRICAL_STOP_SETTLED;
+            const double excess = ((double)def.report.final_cost - (double)full.report.final_cost) / (double)full.report.final_cost;
+            settled += def.report.stop_reason == TRICAL_STOP_SETTLED;
             worst = fmax(worst, excess);
             TK_CHECK_MSG(excess <= bound, "%s N %zu: default stop at F %.17g, iterating on reaches %.17g",
-                         which ? "mag" : "accel", sizes[i], (double)def.final_cost, (double)full.final_cost);
+                         which ? "mag" : "accel", sizes[i], (double)def.report.final_cost, (double)full.report.final_cost);
         }
     printf("  gn default stop vs iterating to the end: F higher by at most %.3g relative (%d settled)\n", worst,
            settled);

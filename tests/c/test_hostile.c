@@ -107,22 +107,22 @@ static void test_progress(void) {
         TK_CHECK_STATUS(trical_calibrate(small, N_SMALL, &s, work, sizeof work, NULL, &watched), st);
         TK_CHECK_MSG(memcmp(plain.matrix, watched.matrix, sizeof plain.matrix) == 0 &&
                          memcmp(plain.offset, watched.offset, sizeof plain.offset) == 0 &&
-                         plain.iterations == watched.iterations,
+                         plain.report.iterations == watched.report.iterations,
                      "%s: a callback that returns 0 changed the result", name);
         /* Called before each iteration: the last call is the iteration that stopped (gradient or
          * relative decrease break inside it) or, for ml, one past it. */
-        TK_CHECK_MSG(c.in_order && c.calls >= 1 && c.last >= plain.iterations && c.last <= plain.iterations + 1,
-                     "%s: %d calls, last %d, %d iterations", name, c.calls, c.last, plain.iterations);
+        TK_CHECK_MSG(c.in_order && c.calls >= 1 && c.last >= plain.report.iterations && c.last <= plain.report.iterations + 1,
+                     "%s: %d calls, last %d, %d iterations", name, c.calls, c.last, plain.report.iterations);
         TK_CHECK_INT(c.cap, s.solver.max_iterations);
 
-        if (plain.iterations < 3) continue;
+        if (plain.report.iterations < 3) continue;
         counter k = {0, 0, 0, 3, 1};
         s.progress_context = &k;
         TK_CHECK_STATUS(trical_calibrate(small, N_SMALL, &s, work, sizeof work, NULL, &cancelled),
                         TRICAL_ERROR_CANCELLED);
-        TK_CHECK_INT(cancelled.stop_reason, TRICAL_STOP_CANCELLED);
-        TK_CHECK_INT(cancelled.iterations, 2);
-        TK_CHECK_INT(cancelled.converged, 0);
+        TK_CHECK_INT(cancelled.report.stop_reason, TRICAL_STOP_CANCELLED);
+        TK_CHECK_INT(cancelled.report.iterations, 2);
+        TK_CHECK_INT(cancelled.report.converged, 0);
         TK_CHECK_INT(k.last, 3); /* stopped there: no further model tried (AUTO would) */
     }
     TK_CHECK(strcmp(trical_stop_reason_name(TRICAL_STOP_CANCELLED), "cancelled") == 0);
@@ -142,7 +142,7 @@ static void test_huge_scale(void) {
         TK_CHECK_STATUS(trical_calibrate(small, N_SMALL, &s, work, sizeof work, NULL, &a), TRICAL_OK);
         const trical_status st = trical_calibrate(big, N_SMALL, &s, work, sizeof work, NULL, &b);
         TK_CHECK_MSG(st == TRICAL_OK, "%s x %g: %s (reasons %x, rms %g, se %g)", trical_method_name(methods[i]), factor,
-                     trical_status_str(st), b.refusing, (double)b.residual_rms, (double)b.relative_se);
+                     trical_status_str(st), b.refusing, (double)b.residuals.rms, (double)b.uncertainty.relative_se);
         /* Same calibration up to the factor: rounding of the scaled problem, a few ulps of the
          * solver's tolerance (1e-6 relative is 1000x the double noise of the fit, and 10x float's). */
         double tol = sizeof(trical_real) == sizeof(double) ? 1e-6 : 1e-3;
@@ -213,8 +213,8 @@ static void test_clipped_counts_readings(void) {
         const trical_status st = trical_calibrate(y, N, &s, NULL, 0, NULL, &res);
         TK_CHECK_MSG(st == TRICAL_OK || st == TRICAL_ERROR_REFUSED, "%s: %s", trical_method_name(methods[m]), trical_status_str(st));
         TK_CHECK(res.reasons & TRICAL_REASON_CLIPPING);
-        TK_CHECK_MSG(res.clipped == readings, "%s: clipped %zu, %zu readings at a rail (%zu pairs) of %d",
-                     trical_method_name(methods[m]), res.clipped, readings, pairs, N);
+        TK_CHECK_MSG(res.clipping.clipped == readings, "%s: clipped %zu, %zu readings at a rail (%zu pairs) of %d",
+                     trical_method_name(methods[m]), res.clipping.clipped, readings, pairs, N);
     }
 }
 

@@ -124,18 +124,18 @@ static void test_units(void) {
                 printf("  %-13s %-9s x %-6g: max |c M - M_ref| / |M| = %.2e, |b/c - b_ref| = %.2e (tol %.0e), "
                        "iterations %d vs %d\n",
                        sensor ? "magnetometer" : "accelerometer", trical_method_name(methods[m]), c, dm, db, tol,
-                       res.iterations, ref.iterations);
+                       res.report.iterations, ref.report.iterations);
                 TK_CHECK_LE(dm, tol);
                 TK_CHECK_LE(db, tol);
                 if (exact) {
-                    TK_CHECK_INT(res.iterations, ref.iterations);
-                    TK_CHECK(res.final_cost == ref.final_cost);
+                    TK_CHECK_INT(res.report.iterations, ref.report.iterations);
+                    TK_CHECK(res.report.final_cost == ref.report.final_cost);
                 }
                 /* The dimensionless metrics do not depend on the units either. */
-                TK_CHECK_CLOSE(res.magnitude_rms_after, ref.magnitude_rms_after,
+                TK_CHECK_CLOSE(res.residuals.magnitude_rms_after, ref.residuals.magnitude_rms_after,
                                exact ? 0 : 10 * tol + 16 * EPS);
-                TK_CHECK_CLOSE(res.condition_number, ref.condition_number,
-                               (exact ? 0 : 10 * tol + 16 * EPS) * (double)ref.condition_number);
+                TK_CHECK_CLOSE(res.report.condition_number, ref.report.condition_number,
+                               (exact ? 0 : 10 * tol + 16 * EPS) * (double)ref.report.condition_number);
             }
         }
     }
@@ -176,8 +176,8 @@ static void test_canonical(void) {
                 trical_result sym, up;
                 TK_CHECK_STATUS(calibrate(base, which, methods[m], TRICAL_CANONICAL_SYMMETRIC, &sym), TRICAL_OK);
                 TK_CHECK_STATUS(calibrate(base, which, methods[m], TRICAL_CANONICAL_UPPER_TRIANGULAR, &up), TRICAL_OK);
-                TK_CHECK_INT(sym.canonical, TRICAL_CANONICAL_SYMMETRIC);
-                TK_CHECK_INT(up.canonical, TRICAL_CANONICAL_UPPER_TRIANGULAR);
+                TK_CHECK_INT(sym.report.canonical, TRICAL_CANONICAL_SYMMETRIC);
+                TK_CHECK_INT(up.report.canonical, TRICAL_CANONICAL_UPPER_TRIANGULAR);
                 double mmax = 0;
                 for (int i = 0; i < 3; i++)
                     for (int j = 0; j < 3; j++)
@@ -194,7 +194,7 @@ static void test_canonical(void) {
                 }
                 /* The same offset, and the same calibration up to a rotation: Mu^T Mu = Ms^T Ms. */
                 for (int i = 0; i < 3; i++) TK_CHECK(up.offset[i] == sym.offset[i]);
-                const double kappa = (double)sym.condition_number;
+                const double kappa = (double)sym.report.condition_number;
                 for (int i = 0; i < 3; i++)
                     for (int j = 0; j < 3; j++) {
                         double gu = 0, gs = 0;
@@ -347,8 +347,8 @@ static void test_translation(void) {
             const double tol = method == TRICAL_METHOD_ELLIPSOID ? 256 * EPS * mag_ratio : sqrt(100 * EPS);
             printf("  %-17s %-9s y + c: |dM|/|M| = %.2e, |b(y + c) - b(y) - c| / field = %.2e (tol %.1e), "
                    "model %s, %d vs %d iterations\n",
-                   what, trical_method_name(method), dm, dbn, tol, trical_model_name(b.model), b.iterations,
-                   a.iterations);
+                   what, trical_method_name(method), dm, dbn, tol, trical_model_name(b.model), b.report.iterations,
+                   a.report.iterations);
             TK_CHECK_LE(dm, tol);
             TK_CHECK_LE(dbn, tol);
             /* Full-sphere data with cross-coupling: AUTO keeps the full model, in both frames. */
@@ -358,9 +358,9 @@ static void test_translation(void) {
             TK_CHECK_INT(b.reasons, a.reasons);
             /* The dimensionless judgment does not move either (coverage is a count of cells:
              * equal unless a direction sits within ~tol of a cell edge). */
-            TK_CHECK_CLOSE(b.magnitude_rms_after, a.magnitude_rms_after, 10 * tol + 16 * EPS);
+            TK_CHECK_CLOSE(b.residuals.magnitude_rms_after, a.residuals.magnitude_rms_after, 10 * tol + 16 * EPS);
             TK_CHECK_CLOSE(b.field_magnitude, a.field_magnitude, 10 * tol * (double)a.field_magnitude);
-            TK_CHECK_INT(b.coverage_cells_hit, a.coverage_cells_hit);
+            TK_CHECK_INT(b.coverage.cells_hit, a.coverage.cells_hit);
         }
     }
 }

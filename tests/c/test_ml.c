@@ -237,16 +237,16 @@ static void test_one_step(void) {
     trical_result gn, ml;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, NULL, &gn), TRICAL_OK);
     st.method = TRICAL_METHOD_ML;
-    st.solver.max_iterations = gn.iterations + 1;
+    st.solver.max_iterations = gn.report.iterations + 1;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, 6 * n * sizeof *work, NULL, &ml), TRICAL_OK);
-    TK_CHECK_INT(ml.iterations, gn.iterations + 1);
+    TK_CHECK_INT(ml.report.iterations, gn.report.iterations + 1);
     /* gn's solution on the scaled data: H = matrix * scale, H^-1 v = (offset - center) / scale. */
-    const double sc = (double)gn.scale;
+    const double sc = (double)gn.report.scale;
     double H[3][3], T[3][3], h[3];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) H[i][j] = 0.5 * ((double)gn.matrix[i][j] + (double)gn.matrix[j][i]) * sc;
     tk_mat_inverse(H, T);
-    for (int i = 0; i < 3; i++) h[i] = ((double)gn.offset[i] - (double)gn.center[i]) / sc;
+    for (int i = 0; i < 3; i++) h[i] = ((double)gn.offset[i] - (double)gn.report.center[i]) / sc;
     trical_real q[9] = {(trical_real)T[0][0], (trical_real)T[1][1], (trical_real)T[2][2],
                         (trical_real)T[0][1], (trical_real)T[0][2], (trical_real)T[1][2],
                         (trical_real)h[0],    (trical_real)h[1],    (trical_real)h[2]};
@@ -255,7 +255,7 @@ static void test_one_step(void) {
         trical_real z[3], nk[3], rr[3], Jq[3][9], Jd[3][2];
         double w[3], zd[3];
         for (int i = 0; i < 3; i++) {
-            z[i] = (trical_real)(((double)y[3 * k + i] - (double)gn.center[i]) / sc);
+            z[i] = (trical_real)(((double)y[3 * k + i] - (double)gn.report.center[i]) / sc);
             zd[i] = (double)z[i] - h[i];
         }
         tk_mat_vec(H, zd, w); /* H z - v = H (z - h) */
@@ -314,9 +314,9 @@ static void test_one_step(void) {
         for (int j = 0; j < 3; j++) M[i][j] = (double)ml.matrix[i][j] * sc;
     tk_mat_inverse(M, Tm);
     const double qm[9] = {Tm[0][0], Tm[1][1], Tm[2][2], Tm[0][1], Tm[0][2], Tm[1][2],
-                          ((double)ml.offset[0] - (double)ml.center[0]) / sc,
-                          ((double)ml.offset[1] - (double)ml.center[1]) / sc,
-                          ((double)ml.offset[2] - (double)ml.center[2]) / sc};
+                          ((double)ml.offset[0] - (double)ml.report.center[0]) / sc,
+                          ((double)ml.offset[1] - (double)ml.report.center[1]) / sc,
+                          ((double)ml.offset[2] - (double)ml.report.center[2]) / sc};
     memcpy(q_ml, qm, sizeof qm);
     double diff = 0, size = 0, step = 0;
     for (int a = 0; a < 9; a++) {
@@ -364,13 +364,13 @@ static void test_noise_free(void) {
                 printf("  ml noise-free %s, %s, %s: |M - M_true| / |M_true| = %.3g, |b - b_true| / field = %.3g, "
                        "%d iterations (%s)\n",
                        sensor ? "mag (axis ratio 2, hard iron 3)" : "accel", cover ? "90-degree cap" : "full sphere",
-                       canonical ? "upper" : "symmetric", em, eb, res.iterations,
-                       trical_stop_reason_name(res.stop_reason));
+                       canonical ? "upper" : "symmetric", em, eb, res.report.iterations,
+                       trical_stop_reason_name(res.report.stop_reason));
                 TK_CHECK_LE(em, tol);
                 TK_CHECK_LE(eb, tol);
-                TK_CHECK(res.converged);
+                TK_CHECK(res.report.converged);
                 TK_CHECK_INT(res.model, TRICAL_MODEL_FULL); /* exact data determine all 9 parameters */
-                TK_CHECK_LE(res.final_cost, TK_DOUBLE_BUILD ? 1e-20 : 1e-8);
+                TK_CHECK_LE(res.report.final_cost, TK_DOUBLE_BUILD ? 1e-20 : 1e-8);
             }
         }
 }
@@ -392,7 +392,7 @@ static void test_optimality(void) {
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, 6 * n * sizeof *work, NULL, &ml), TRICAL_OK);
     st.method = TRICAL_METHOD_GN;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, NULL, &gn), TRICAL_OK);
-    TK_CHECK(ml.converged);
+    TK_CHECK(ml.report.converged);
     trical_real q[9];
     double g[9], gabs[9], worst = 0;
     ml_params(&ml, q);
@@ -410,10 +410,10 @@ static void test_optimality(void) {
                                (trical_real)(s.units * s.h[0]), (trical_real)(s.units * s.h[1]),
                                (trical_real)(s.units * s.h[2])};
     double C_true = profile_cost(qt, y, n, g, gabs);
-    double C_final = (double)ml.final_cost * (double)ml.scale * (double)ml.scale;
+    double C_final = (double)ml.report.final_cost * (double)ml.report.scale * (double)ml.report.scale;
     printf("  ml noisy (N %zu, 1%%, 120-degree cap): profile cost %.8g (final_cost * scale^2 %.8g), at gn %.8g, at "
            "truth %.8g; |grad| / sum |terms| <= %.3g; %d iterations\n",
-           n, C_ml, C_final, C_gn, C_true, worst, ml.iterations);
+           n, C_ml, C_final, C_gn, C_true, worst, ml.report.iterations);
     TK_CHECK_LE(worst, TK_DOUBLE_BUILD ? 1e-7 : 1e-2);
     TK_CHECK_CLOSE(C_final, C_ml, (TK_DOUBLE_BUILD ? 1e-9 : 1e-3) * C_ml);
     TK_CHECK_LE(C_ml, C_gn);
@@ -441,17 +441,17 @@ static void test_final_cost(void) {
         trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
         trical_result ml;
         TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, 6 * n * sizeof *work, NULL, &ml), TRICAL_OK);
-        TK_CHECK(ml.converged);
+        TK_CHECK(ml.report.converged);
         trical_real q[9];
         double g[9], gabs[9];
         ml_params(&ml, q);
         const double C = profile_cost(q, y, n, g, gabs);
-        const double C_final = (double)ml.final_cost * (double)ml.scale * (double)ml.scale;
+        const double C_final = (double)ml.report.final_cost * (double)ml.report.scale * (double)ml.report.scale;
         const double tol = ((double)n + 200) * (double)TRICAL_EPS;
         printf("  final_cost, %s: %.15g, profile cost at the result %.15g (relative difference %.3g, %d iterations, "
                "%s)\n",
-               cover ? "90-degree cap" : "full sphere", C_final, C, fabs(C_final - C) / C, ml.iterations,
-               trical_stop_reason_name(ml.stop_reason));
+               cover ? "90-degree cap" : "full sphere", C_final, C, fabs(C_final - C) / C, ml.report.iterations,
+               trical_stop_reason_name(ml.report.stop_reason));
         TK_CHECK_CLOSE(C_final, C, tol * C);
     }
     free(y);
@@ -532,13 +532,13 @@ static void test_gn_collapse(void) {
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, 6 * n * sizeof *work, NULL, &ml), TRICAL_OK);
     TK_CHECK_INT(ml.model, TRICAL_MODEL_FULL);
     TK_CHECK(!(ml.reasons & TRICAL_REASON_COLLAPSED));
-    TK_CHECK(ml.converged);
-    TK_CHECK(ml.iterations > gn.iterations);
+    TK_CHECK(ml.report.converged);
+    TK_CHECK(ml.report.iterations > gn.report.iterations);
     double em, eb;
     calibration_error(&ml, &s, &em, &eb);
     printf("  gn collapsed (%d iterations); ml from the initial estimate: %d iterations in total, matrix error %.3g, "
            "offset error %.3g\n",
-           gn.iterations, ml.iterations, em, eb);
+           gn.report.iterations, ml.report.iterations, em, eb);
     TK_CHECK_LE(em, 0.03);
     TK_CHECK_LE(eb, 0.03);
     free(y);
@@ -565,15 +565,15 @@ static void test_report(void) {
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, NULL, 0, &gtr, &gn), TRICAL_OK);
     st.method = TRICAL_METHOD_ML;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, wbytes, &mtr, &ml), TRICAL_OK);
-    const int g = gn.iterations;
-    printf("  report: gn %d iterations; ml %d in total (%d of its own), stop %s\n", g, ml.iterations,
-           ml.iterations - g, trical_stop_reason_name(ml.stop_reason));
-    TK_CHECK(ml.iterations > g);
-    TK_CHECK(ml.converged);
-    TK_CHECK_INT(mtr.length, ml.iterations + 1);
+    const int g = gn.report.iterations;
+    printf("  report: gn %d iterations; ml %d in total (%d of its own), stop %s\n", g, ml.report.iterations,
+           ml.report.iterations - g, trical_stop_reason_name(ml.report.stop_reason));
+    TK_CHECK(ml.report.iterations > g);
+    TK_CHECK(ml.report.converged);
+    TK_CHECK_INT(mtr.length, ml.report.iterations + 1);
     for (int i = 0; i < g; i++) TK_CHECK_CLOSE(mcost[i], gcost[i], 0);
     for (size_t i = (size_t)g + 1; i < mtr.length; i++) TK_CHECK_LE(mcost[i], mcost[i - 1]);
-    TK_CHECK_CLOSE(mcost[mtr.length - 1], ml.final_cost, 0);
+    TK_CHECK_CLOSE(mcost[mtr.length - 1], ml.report.final_cost, 0);
     for (size_t i = 0; i < mtr.length; i++) TK_CHECK(isnan((double)mother[i]));
 
     /* Deterministic: the same call gives the same bits. */
@@ -583,16 +583,16 @@ static void test_report(void) {
     /* The cap applies to the total: at g, ml takes no step of its own. */
     st.solver.max_iterations = g;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, wbytes, NULL, &ml2), TRICAL_OK);
-    TK_CHECK_INT(ml2.iterations, g);
-    TK_CHECK_INT(ml2.stop_reason, TRICAL_STOP_MAX_ITERATIONS);
-    TK_CHECK(!ml2.converged);
+    TK_CHECK_INT(ml2.report.iterations, g);
+    TK_CHECK_INT(ml2.report.stop_reason, TRICAL_STOP_MAX_ITERATIONS);
+    TK_CHECK(!ml2.report.converged);
     double gn_matrix[3][3];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) gn_matrix[i][j] = (double)gn.matrix[i][j];
     TK_CHECK_LE(tk_mat_rel_err(ml2.matrix, gn_matrix), 64 * (double)TRICAL_EPS); /* only T = H^-1 and back */
     st.solver.max_iterations = g + 1;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, work, wbytes, NULL, &ml2), TRICAL_OK);
-    TK_CHECK_INT(ml2.iterations, g + 1);
+    TK_CHECK_INT(ml2.report.iterations, g + 1);
 
     /* Workspace contract. */
     st.solver.max_iterations = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML).solver.max_iterations;

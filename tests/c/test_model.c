@@ -84,7 +84,7 @@ static void check_shape(const trical_result *res, trical_model model, const char
             if (i != j) {
                 TK_CHECK_MSG(res->matrix[i][j] == 0, "%s: M[%d][%d] = %g in a %s model", what, i, j,
                              (double)res->matrix[i][j], trical_model_name(model));
-                TK_CHECK(res->uncertainty_matrix[i][j] == 0);
+                TK_CHECK(res->uncertainty.matrix[i][j] == 0);
             }
     if (model == TRICAL_MODEL_OFFSET) {
         /* One radius: the three diagonal entries equal to rounding. */
@@ -109,10 +109,10 @@ static void recover(const char *what, trical_model model, const tk_sensor *s, tr
         for (int i = 0; i < 3; i++) db[i] = ((double)res.offset[i] - b[i]) / s->units;
         const double em = tk_mat_rel_err(res.matrix, M), eb = tk_norm3(db), tol = tk_recovery_tolerance(solvers[m]);
         printf("  %-9s %-9s noise-free N %3zu: |dM|/|M| = %.2e, |db|/field = %.2e (tol %.0e), %d iterations\n", what,
-               trical_method_name(solvers[m]), n, em, eb, tol, res.iterations);
+               trical_method_name(solvers[m]), n, em, eb, tol, res.report.iterations);
         TK_CHECK_LE(em, tol);
         TK_CHECK_LE(eb, tol);
-        TK_CHECK(res.converged);
+        TK_CHECK(res.report.converged);
         check_shape(&res, model, what);
     }
     /* Noisy: within 4 standard errors, and the standard errors the noise predicts. */
@@ -135,8 +135,8 @@ static void recover(const char *what, trical_model model, const tk_sensor *s, tr
              * along axis i, T_ii sigma (the offset's se scales with it; sphere: |T e_i| = r). */
             const double t_ii = tk_norm3((const double[3]){s->T[i][0], s->T[i][1], s->T[i][2]});
             const double eb = fabs((double)res.offset[i] - b[i]) / (s->units * t_ii);
-            const double rse_m = (double)res.uncertainty_matrix[i][i] / M[i][i];
-            const double rse_b = (double)res.uncertainty_offset[i] / (s->units * t_ii);
+            const double rse_m = (double)res.uncertainty.matrix[i][i] / M[i][i];
+            const double rse_b = (double)res.uncertainty.offset[i] / (s->units * t_ii);
             worst_err = fmax(worst_err, fmax(em / (se_m * scale_n), eb / (se_b * scale_n)));
             worst_se = fmax(worst_se, fmax(fabs(rse_m / (se_m * scale_n) - 1), fabs(rse_b / (se_b * scale_n) - 1)));
             TK_CHECK_MSG(em <= 4 * se_m * scale_n, "%s %s: M[%d][%d] off by %.3g relative (4 se = %.3g)", what,
@@ -170,7 +170,7 @@ static void test_full_vs_diagonal(void) {
         TK_CHECK_STATUS(run(y, N_SAMPLES, TRICAL_SENSOR_MAG, method, TRICAL_MODEL_AUTO, &autom), TRICAL_OK);
         printf("  cross-coupled sensor, %-9s: residual RMS full %.5f (floor %.5f), diagonal %.5f (verdict %s, reasons 0x%x), "
                "auto picks %s\n",
-               trical_method_name(method), (double)full.magnitude_rms_after, floor9, (double)diag.magnitude_rms_after,
+               trical_method_name(method), (double)full.residuals.magnitude_rms_after, floor9, (double)diag.residuals.magnitude_rms_after,
                trical_verdict_name(diag.verdict), diag.reasons, trical_model_name(autom.model));
         TK_CHECK(sd == TRICAL_OK || sd == TRICAL_ERROR_REFUSED); /* a diagonal calibration is computed */
         TK_CHECK_INT(full.model, TRICAL_MODEL_FULL);
@@ -178,10 +178,10 @@ static void test_full_vs_diagonal(void) {
         TK_CHECK_INT(autom.model, TRICAL_MODEL_FULL);
         /* Full: the noise (within 10 %: the RMS of 300 residuals has a 4 % sampling error;
          * the algebraic fit is not least squares in these residuals: a few % above). */
-        TK_CHECK_CLOSE(full.magnitude_rms_after, floor9, 0.10 * floor9);
+        TK_CHECK_CLOSE(full.residuals.magnitude_rms_after, floor9, 0.10 * floor9);
         /* Diagonal cannot represent the cross-coupling: its residual holds the misfit too,
          * which for an axis ratio of 2 rotated at random is many times the noise. */
-        TK_CHECK_LE(3 * full.magnitude_rms_after, diag.magnitude_rms_after);
+        TK_CHECK_LE(3 * full.residuals.magnitude_rms_after, diag.residuals.magnitude_rms_after);
     }
 }
 

@@ -56,8 +56,8 @@ static double fresh_ratio(const char *what, trical_sensor sensor, const tk_senso
     double rms = tk_fresh_rms(&fr, &res, s, SIGMA, N_FRESH);
     double ratio = rms / floor_rms();
     printf("  %-13s %-9s fresh RMS %.5f = %.4f x sigma sqrt(1 + 9/N)   (fit RMS %.5f, %d iterations, %s)\n", what,
-           trical_method_name(method), rms, ratio, (double)res.magnitude_rms_after, res.iterations,
-           trical_stop_reason_name(res.stop_reason));
+           trical_method_name(method), rms, ratio, (double)res.residuals.magnitude_rms_after, res.report.iterations,
+           trical_stop_reason_name(res.report.stop_reason));
     TK_CHECK_MSG(fabs(ratio - 1) <= band, "%s %s: fresh RMS %.5f is %.1f %% off sigma sqrt(1 + 9/N) = %.5f (band %.0f %%)",
                  what, trical_method_name(method), rms, 100 * (ratio - 1), floor_rms(), 100 * band);
     if (out) *out = res;
@@ -109,9 +109,9 @@ int main(void) {
                     for (int j = 0; j < 3; j++) Mb[i][j] = (double)b.matrix[i][j];
                 double d = tk_mat_rel_err(a.matrix, Mb), tol = sqrt(100 * (double)TRICAL_EPS);
                 printf("  %-13s %-9s default stop after %d iterations vs run on to %d: |dM|/|M| = %.2e (tol %.1e)\n",
-                       what, trical_method_name(method), a.iterations, b.iterations, d, tol);
+                       what, trical_method_name(method), a.report.iterations, b.report.iterations, d, tol);
                 TK_CHECK_LE(d, tol);
-                TK_CHECK(b.iterations >= a.iterations);
+                TK_CHECK(b.report.iterations >= a.report.iterations);
             }
 
             /* The band discriminates: M off by a factor 1 + sigma gives RMS ~ sqrt(2) sigma. */
@@ -123,7 +123,7 @@ int main(void) {
             double bad = tk_fresh_rms(&fr, &off, &s, SIGMA, N_FRESH) / floor_rms();
             TK_CHECK_MSG(fabs(bad - 1) > 0.25, "%s: a calibration off by 1 %% passed the band (ratio %.3f)", what, bad);
             /* And so are the raw data (their magnitude spread, scaled by the mean magnitude). */
-            double raw = (double)gn.magnitude_rms_before / floor_rms();
+            double raw = (double)gn.residuals.magnitude_rms_before / floor_rms();
             printf("  %-13s raw data: %.4f x sigma sqrt(1 + 9/N); calibration off by 1 %%: %.4f\n", what, raw, bad);
             TK_CHECK_MSG(fabs(raw - 1) > 0.25, "%s: the raw data passed the band (ratio %.3f)", what, raw);
         }

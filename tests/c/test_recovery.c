@@ -50,32 +50,32 @@ static void recover(const char *what, trical_sensor sensor, const tk_sensor *s, 
     double em = tk_mat_rel_err(res.matrix, M), eb = tk_norm3(db) / bscale;
     double tol = tk_recovery_tolerance(method);
     printf("  %-13s %-9s %s: |dM|/|M| = %.2e, |db|/max(|b|, field) = %.2e (tol %.0e), %d iterations, stop %s\n", what,
-           trical_method_name(method), trical_status_str(rc), em, eb, tol, res.iterations,
-           trical_stop_reason_name(res.stop_reason));
+           trical_method_name(method), trical_status_str(rc), em, eb, tol, res.report.iterations,
+           trical_stop_reason_name(res.report.stop_reason));
     TK_CHECK_MSG(em <= tol, "%s %s: matrix error %.3g > %.3g", what, trical_method_name(method), em, tol);
     TK_CHECK_MSG(eb <= tol, "%s %s: offset error %.3g > %.3g", what, trical_method_name(method), eb, tol);
 
     /* What the result says about itself. */
-    TK_CHECK_INT(res.method, method);
-    TK_CHECK_INT(res.canonical, TRICAL_CANONICAL_SYMMETRIC);
+    TK_CHECK_INT(res.report.method, method);
+    TK_CHECK_INT(res.report.canonical, TRICAL_CANONICAL_SYMMETRIC);
     TK_CHECK_INT(res.samples, N_SAMPLES);
-    TK_CHECK_INT(res.converged, 1);
+    TK_CHECK_INT(res.report.converged, 1);
     /* A full 9-parameter truth on a full sphere: AUTO keeps the full model, and nothing is wrong. */
     TK_CHECK_INT(res.model, TRICAL_MODEL_FULL);
     TK_CHECK_MSG(res.refusing == 0, "%s %s: refused (0x%x)", what, trical_method_name(method), res.refusing);
     TK_CHECK_MSG(res.reasons == 0, "%s %s: reasons 0x%x", what, trical_method_name(method), res.reasons);
     TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
-    TK_CHECK_INT(res.initial_estimate, sensor == TRICAL_SENSOR_MAG ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_IDENTITY);
+    TK_CHECK_INT(res.report.initial_estimate, sensor == TRICAL_SENSOR_MAG ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_IDENTITY);
     if (method == TRICAL_METHOD_ELLIPSOID) {
-        TK_CHECK_INT(res.stop_reason, TRICAL_STOP_CLOSED_FORM);
-        TK_CHECK_INT(res.iterations, 0);
+        TK_CHECK_INT(res.report.stop_reason, TRICAL_STOP_CLOSED_FORM);
+        TK_CHECK_INT(res.report.iterations, 0);
     } else {
-        TK_CHECK(res.stop_reason == TRICAL_STOP_GRADIENT || res.stop_reason == TRICAL_STOP_RELATIVE_DECREASE);
-        TK_CHECK(res.iterations <= st.solver.max_iterations);
+        TK_CHECK(res.report.stop_reason == TRICAL_STOP_GRADIENT || res.report.stop_reason == TRICAL_STOP_RELATIVE_DECREASE);
+        TK_CHECK(res.report.iterations <= st.solver.max_iterations);
     }
     /* On exact data the calibrated magnitudes are 1 to the tolerance, the raw ones are not. */
-    TK_CHECK_LE(res.magnitude_rms_after, tol);
-    TK_CHECK(res.magnitude_rms_before > 100 * tol);
+    TK_CHECK_LE(res.residuals.magnitude_rms_after, tol);
+    TK_CHECK(res.residuals.magnitude_rms_before > 100 * tol);
     /* cond(M_true): the singular values of T^-1 are 1 / those of T. */
     double sv_ratio;
     {
@@ -85,9 +85,9 @@ static void recover(const char *what, trical_sensor sensor, const tk_sensor *s, 
         trical_mat3_singular_values(Mr, sv);
         sv_ratio = (double)sv[2] / (double)sv[0];
     }
-    TK_CHECK_CLOSE(res.condition_number, sv_ratio, 10 * tol * sv_ratio);
-    TK_CHECK(res.final_cost >= 0 && res.final_cost <= 1e3 * tol * tol * N_SAMPLES);
-    TK_CHECK(res.direction_spread > 0.9); /* full sphere: the mean unit direction is ~0 */
+    TK_CHECK_CLOSE(res.report.condition_number, sv_ratio, 10 * tol * sv_ratio);
+    TK_CHECK(res.report.final_cost >= 0 && res.report.final_cost <= 1e3 * tol * tol * N_SAMPLES);
+    TK_CHECK(res.coverage.direction_spread > 0.9); /* full sphere: the mean unit direction is ~0 */
 }
 
 int main(void) {

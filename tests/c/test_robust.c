@@ -45,10 +45,10 @@ static double worst_se(const trical_result *r, const double M[3][3], const doubl
     double worst = 0;
     for (int i = 0; i < 3; i++) {
         for (int j = 0; j < 3; j++) {
-            const double d = fabs((double)r->matrix[i][j] - M[i][j]) / (double)r->uncertainty_matrix[i][j];
+            const double d = fabs((double)r->matrix[i][j] - M[i][j]) / (double)r->uncertainty.matrix[i][j];
             worst = d > worst ? d : worst;
         }
-        const double d = fabs((double)r->offset[i] - b[i]) / (double)r->uncertainty_offset[i];
+        const double d = fabs((double)r->offset[i] - b[i]) / (double)r->uncertainty.offset[i];
         worst = d > worst ? d : worst;
     }
     return worst;
@@ -87,18 +87,18 @@ static void check_sensor(const char *what, trical_sensor sensor, const tk_sensor
         }
         const double clean_gap = worst_se(&robust, Mp, bp);
         printf("  %s %-9s clean: rejected %zu, robust - plain <= %.2f se\n", what, trical_method_name(methods[m]),
-               robust.rejected, clean_gap);
-        TK_CHECK_LE(robust.rejected, 2);
+               robust.robust.rejected, clean_gap);
+        TK_CHECK_LE(robust.robust.rejected, 2);
         TK_CHECK_LE(clean_gap, 1.0);
 
         const trical_status st = run(dirty, sensor, methods[m], 1, &robust);
         TK_CHECK_STATUS(st, TRICAL_OK);
         const double err = worst_se(&robust, M, b);
         printf("  %s %-9s 5 %% outliers (%zu): rejected %zu, %s, truth within %.2f se\n", what,
-               trical_method_name(methods[m]), outliers, robust.rejected, trical_verdict_name(robust.verdict), err);
+               trical_method_name(methods[m]), outliers, robust.robust.rejected, trical_verdict_name(robust.verdict), err);
         TK_CHECK_LE(err, 4.0);
-        TK_CHECK_LE(outliers, robust.rejected);
-        TK_CHECK_LE(robust.rejected, outliers + N / 100);
+        TK_CHECK_LE(outliers, robust.robust.rejected);
+        TK_CHECK_LE(robust.robust.rejected, outliers + N / 100);
         TK_CHECK(robust.verdict != TRICAL_VERDICT_REFUSED);
     }
     trical_result plain;
@@ -147,7 +147,7 @@ int main(void) {
     st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_PAPER);
     st.robust.mode = TRICAL_ROBUST_AUTO; /* the descent methods take auto as off */
     TK_CHECK(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a) != TRICAL_ERROR_INVALID_SETTINGS);
-    TK_CHECK(!a.robust && a.rejected == 0);
+    TK_CHECK(!a.robust.used && a.robust.rejected == 0);
     st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
     st.robust.mode = 3;
     TK_CHECK_STATUS(trical_calibrate(dirty, N, &st, workspace, sizeof workspace, NULL, &a),

@@ -383,10 +383,10 @@ static void test_calibrate_motion(void) {
     const trical_status status = trical_calibrate(acc, LOG_N, &st, NULL, 0, NULL, &res);
     TK_CHECK_MSG(status == TRICAL_OK || status == TRICAL_ERROR_REFUSED, "%s", trical_status_str(status));
 #if TRICAL_WITH_MOTION
-    TK_CHECK_MSG(res.motion > st.judgment.motion_threshold, "motion %g in the calibration of a moving log", (double)res.motion);
+    TK_CHECK_MSG(res.motion.ratio > st.judgment.motion_threshold, "motion %g in the calibration of a moving log", (double)res.motion.ratio);
     TK_CHECK(res.reasons & TRICAL_REASON_MOTION);
 #else
-    TK_CHECK(res.motion == 0);
+    TK_CHECK(res.motion.ratio == 0);
     TK_CHECK(!(res.reasons & TRICAL_REASON_MOTION));
 #endif
 }

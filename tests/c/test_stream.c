@@ -150,18 +150,18 @@ static void test_settled(void) {
     TK_CHECK_STATUS(trical_calibrate(readings, 2000, &st, NULL, 0, NULL, &a), TRICAL_OK);
     b = a;
     TK_CHECK(trical_stream_settled(&a, &b, &st, 2));
-    b.offset[1] += (trical_real)1.9 * b.uncertainty_offset[1];
+    b.offset[1] += (trical_real)1.9 * b.uncertainty.offset[1];
     TK_CHECK(trical_stream_settled(&a, &b, &st, 2));
-    b.offset[1] += (trical_real)1.2 * b.uncertainty_offset[1];
+    b.offset[1] += (trical_real)1.2 * b.uncertainty.offset[1];
     TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
     b = a;
-    b.matrix[0][2] -= 3 * b.uncertainty_matrix[0][2];
+    b.matrix[0][2] -= 3 * b.uncertainty.matrix[0][2];
     TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
     b = a;
     b.verdict = TRICAL_VERDICT_REFUSED;
     TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
     b = a;
-    b.coverage_gap_deg = st.judgment.coverage_gap_deg + 1;
+    b.coverage.gap_deg = st.judgment.coverage_gap_deg + 1;
     TK_CHECK(!trical_stream_settled(&a, &b, &st, 2));
     TK_CHECK(!trical_stream_settled(NULL, &b, &st, 2));
     trical_stream_coverage(NULL, NULL, NULL, NULL); /* NULL is no stream: nothing to read */

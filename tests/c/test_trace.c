@@ -49,16 +49,16 @@ static void test_full(trical_method method) {
     fill(other, CAP + 8);
     TK_CHECK_STATUS(run(method, cost, other, CAP, &tr, &res), TRICAL_OK);
     const char *name = trical_method_name(method);
-    printf("  %-9s %d iterations, trace length %zu, cost %.6g -> %.6g\n", name, res.iterations, tr.length,
+    printf("  %-9s %d iterations, trace length %zu, cost %.6g -> %.6g\n", name, res.report.iterations, tr.length,
            (double)cost[0], tr.length ? (double)cost[tr.length - 1] : 0.0);
     if (method == TRICAL_METHOD_ELLIPSOID) {
         TK_CHECK_INT(tr.length, 0);
         TK_CHECK(cost[0] == GUARD && other[0] == GUARD);
         return;
     }
-    TK_CHECK(res.iterations > 1);
-    TK_CHECK_INT(tr.length, res.iterations + 1);
-    TK_CHECK(tr.length >= 1 && cost[tr.length - 1] == res.final_cost);
+    TK_CHECK(res.report.iterations > 1);
+    TK_CHECK_INT(tr.length, res.report.iterations + 1);
+    TK_CHECK(tr.length >= 1 && cost[tr.length - 1] == res.report.final_cost);
     TK_CHECK(cost[tr.length] == GUARD && other[tr.length] == GUARD);
     int decreasing = 1;
     for (size_t i = 1; i < tr.length; i++)
@@ -97,7 +97,7 @@ static void test_full(trical_method method) {
     TK_CHECK(memcmp(&plain, &res, sizeof res) == 0);
 
     /* A capacity smaller than the iterations: the first entries, nothing past them. */
-    const size_t full = res.iterations + 1, small = full > 5 ? 5 : full - 1;
+    const size_t full = res.report.iterations + 1, small = full > 5 ? 5 : full - 1;
     TK_CHECK(small >= 1 && small < full);
     fill(cost2, CAP + 8);
     fill(other2, CAP + 8);
@@ -115,7 +115,7 @@ static void test_full(trical_method method) {
     TK_CHECK(cost2[0] == GUARD);
     fill(other2, CAP + 8);
     TK_CHECK_STATUS(run(method, NULL, other2, CAP, &tr, &plain), TRICAL_OK);
-    TK_CHECK_INT(tr.length, res.iterations + 1);
+    TK_CHECK_INT(tr.length, res.report.iterations + 1);
     TK_CHECK(memcmp(other2, other, tr.length * sizeof other[0]) == 0);
     fill(cost2, CAP + 8);
     TK_CHECK_STATUS(run(method, cost2, NULL, 1, &tr, &plain), TRICAL_OK);

@@ -38,8 +38,8 @@ static const char *reasons(unsigned bits) {
 static void show(const char *what, const trical_result *r) {
     printf("  %-46s %-7s %-8s reasons %-28s consistency %.3g (part %d of %d) rho %.2f motion %.2f/%.3g clip %.3g\n",
            what, trical_verdict_name(r->verdict), trical_model_name(r->model), reasons(r->reasons),
-           (double)r->consistency, r->consistency_part, r->consistency_parts, (double)r->autocorrelation,
-           (double)r->motion, (double)r->motion_rms, (double)r->clipping_bias);
+           (double)r->consistency.misfit, r->consistency.part, r->consistency.parts, (double)r->uncertainty.autocorrelation,
+           (double)r->motion.ratio, (double)r->motion.rms, (double)r->clipping.bias);
 }
 
 /* ------------------------------------------------------------ consistency */
@@ -65,10 +65,10 @@ static void test_hard_iron_step(void) {
     TK_CHECK_STATUS(calibrate(y, N, &st, &res), TRICAL_ERROR_REFUSED);
     show("mag, hard-iron step 20 % at 40 %, plain", &res);
     TK_CHECK(res.refusing & TRICAL_REASON_INCONSISTENT);
-    TK_CHECK_INT(res.consistency_parts, TRICAL_CONSISTENCY_MAX_PARTS);
-    TK_CHECK_MSG(res.consistency_part < 3, "part %d: the step is after 40 %% of the log", res.consistency_part);
-    const double moved = tk_norm3((double[3]){(double)res.consistency_offset[0], (double)res.consistency_offset[1],
-                                              (double)res.consistency_offset[2]}) / (double)res.field_magnitude;
+    TK_CHECK_INT(res.consistency.parts, TRICAL_CONSISTENCY_MAX_PARTS);
+    TK_CHECK_MSG(res.consistency.part < 3, "part %d: the step is after 40 %% of the log", res.consistency.part);
+    const double moved = tk_norm3((double[3]){(double)res.consistency.offset[0], (double)res.consistency.offset[1],
+                                              (double)res.consistency.offset[2]}) / (double)res.field_magnitude;
     TK_CHECK_MSG(moved > 0.7 * 0.12 && moved < 1.3 * 0.12, "the part's offset moved %.3g of the field", moved);
     st.robust.mode = TRICAL_ROBUST_AUTO;
     calibrate(y, N, &st, &res);
@@ -89,15 +89,15 @@ static void test_drift(void) {
     TK_CHECK_STATUS(calibrate(y, N, &st, &res), TRICAL_OK);
     show("accel, clean", &res);
     TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
-    TK_CHECK(res.consistency == 0);
-    TK_CHECK_INT(res.consistency_parts, TRICAL_CONSISTENCY_MAX_PARTS);
+    TK_CHECK(res.consistency.misfit == 0);
+    TK_CHECK_INT(res.consistency.parts, TRICAL_CONSISTENCY_MAX_PARTS);
     for (size_t k = 0; k < N; k++) y[3 * k + 1] += (trical_real)(0.06 * s.units * ((double)k / N - 0.5));
     calibrate(y, N, &st, &res);
     show("accel, offset drifting 6 %", &res);
     TK_CHECK(res.reasons & TRICAL_REASON_INCONSISTENT);
     TK_CHECK(res.verdict != TRICAL_VERDICT_GOOD);
-    TK_CHECK_MSG(res.consistency_part == 0 || res.consistency_part == TRICAL_CONSISTENCY_MAX_PARTS - 1,
-                 "part %d: a drift disagrees most at its ends", res.consistency_part);
+    TK_CHECK_MSG(res.consistency.part == 0 || res.consistency.part == TRICAL_CONSISTENCY_MAX_PARTS - 1,
+                 "part %d: a drift disagrees most at its ends", res.consistency.part);
 }
 
 /* Readings with no time order (pose means), consistency_parts 0: not checked; fewer than
@@ -114,12 +114,12 @@ static void test_not_checked(void) {
     trical_result res;
     st.judgment.consistency_parts = 0;
     TK_CHECK_STATUS(calibrate(y, 400, &st, &res), TRICAL_OK);
-    TK_CHECK_INT(res.consistency_parts, 0);
+    TK_CHECK_INT(res.consistency.parts, 0);
     st.judgment.consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS;
     TK_CHECK_STATUS(calibrate(y, 119, &st, &res), TRICAL_OK);
-    TK_CHECK_INT(res.consistency_parts, 0);
+    TK_CHECK_INT(res.consistency.parts, 0);
     TK_CHECK_STATUS(calibrate(y, 400, &st, &res), TRICAL_OK);
-    TK_CHECK_INT(res.consistency_parts, 400 / 60);
+    TK_CHECK_INT(res.consistency.parts, 400 / 60);
     st.judgment.consistency_parts = 1;
     TK_CHECK_STATUS(calibrate(y, 400, &st, &res), TRICAL_ERROR_INVALID_SETTINGS);
     st.judgment.consistency_parts = TRICAL_CONSISTENCY_MAX_PARTS + 1;
@@ -183,11 +183,11 @@ static void test_autocorrelation(void) {
     TK_CHECK_STATUS(calibrate(y2, N, &st, &white), TRICAL_OK);
     show("mag, AR(1) noise 0.6", &ar);
     show("mag, white noise", &white);
-    TK_CHECK_CLOSE(ar.autocorrelation, rho, 0.1);
-    TK_CHECK(white.autocorrelation == 0);
+    TK_CHECK_CLOSE(ar.uncertainty.autocorrelation, rho, 0.1);
+    TK_CHECK(white.uncertainty.autocorrelation == 0);
     TK_CHECK_INT(ar.verdict, TRICAL_VERDICT_GOOD);
     for (int i = 0; i < 3; i++) {
-        const double ratio = (double)ar.uncertainty_offset[i] / (double)white.uncertainty_offset[i];
+        const double ratio = (double)ar.uncertainty.offset[i] / (double)white.uncertainty.offset[i];
         TK_CHECK_MSG(ratio > 2 * 0.75 && ratio < 2 * 1.25, "offset %d: standard error %.3g times white noise's", i, ratio);
     }
 }
@@ -208,17 +208,17 @@ static void test_repeats(void) {
     trical_result once, thrice;
     TK_CHECK_STATUS(calibrate(y, n, &st, &once), TRICAL_OK);
     TK_CHECK_STATUS(calibrate(y2, 3 * n, &st, &thrice), TRICAL_OK);
-    TK_CHECK_INT(thrice.unique_samples, n);
+    TK_CHECK_INT(thrice.uncertainty.unique_samples, n);
     TK_CHECK_INT(thrice.verdict, once.verdict);
     TK_CHECK_INT(thrice.reasons, once.reasons);
-    TK_CHECK(thrice.clipped == once.clipped);
+    TK_CHECK(thrice.clipping.clipped == once.clipping.clipped);
     const double rounding = TK_DOUBLE_BUILD ? 1e-9 : 1e-4; /* the same minimum, summed in another order */
     for (int i = 0; i < 3; i++) {
         TK_CHECK_CLOSE(thrice.offset[i], once.offset[i], rounding * s.units);
-        TK_CHECK_CLOSE(thrice.uncertainty_offset[i], once.uncertainty_offset[i],
-                       1e3 * rounding * (double)once.uncertainty_offset[i]);
+        TK_CHECK_CLOSE(thrice.uncertainty.offset[i], once.uncertainty.offset[i],
+                       1e3 * rounding * (double)once.uncertainty.offset[i]);
     }
-    TK_CHECK_CLOSE(thrice.reading_se, once.reading_se, 1e3 * rounding * (double)once.reading_se);
+    TK_CHECK_CLOSE(thrice.uncertainty.reading_se, once.uncertainty.reading_se, 1e3 * rounding * (double)once.uncertainty.reading_se);
 }
 
 /* ------------------------------------------------------------ few readings */
@@ -276,7 +276,7 @@ static void test_motion(void) {
     TK_CHECK_STATUS(calibrate(y, N, &st, &res), TRICAL_OK);
     show("accel, turned only", &res);
     TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
-    TK_CHECK_LE(res.motion, st.judgment.motion_threshold);
+    TK_CHECK_LE(res.motion.ratio, st.judgment.motion_threshold);
     double a[3] = {0, 0, 0};
     const double c = exp(-1.0 / 100);
     for (size_t k = 0; k < N; k++) {
@@ -290,9 +290,9 @@ static void test_motion(void) {
     TK_CHECK(res.verdict != TRICAL_VERDICT_GOOD);
 #if TRICAL_WITH_MOTION
     TK_CHECK(res.reasons & TRICAL_REASON_MOTION);
-    TK_CHECK(res.motion_rms > st.judgment.motion_min);
+    TK_CHECK(res.motion.rms > st.judgment.motion_min);
 #else
-    TK_CHECK(res.motion == 0 && !(res.reasons & TRICAL_REASON_MOTION)); /* not measured */
+    TK_CHECK(res.motion.ratio == 0 && !(res.reasons & TRICAL_REASON_MOTION)); /* not measured */
 #endif
 }
 
@@ -316,9 +316,9 @@ static void test_rail_without_pile(void) {
     calibrate(y, N, &st, &res);
     show("accel, analog rail at 85 % of +x", &res);
     TK_CHECK(res.reasons & TRICAL_REASON_CLIPPING);
-    TK_CHECK(res.clipped == 0);
-    TK_CHECK_INT(res.clipping_axis, 0);
-    TK_CHECK(res.clipping_bias > st.judgment.clipping_bias);
+    TK_CHECK(res.clipping.clipped == 0);
+    TK_CHECK_INT(res.clipping.axis, 0);
+    TK_CHECK(res.clipping.bias > st.judgment.clipping_bias);
 }
 
 /* ------------------------------------------------------------ solvers that failed */
@@ -374,7 +374,7 @@ static void test_robust_auto(void) {
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
     trical_result clean, spiked;
     TK_CHECK_STATUS(calibrate(y, N, &st, &clean), TRICAL_OK);
-    TK_CHECK(!clean.robust && clean.rejected == 0);
+    TK_CHECK(!clean.robust.used && clean.robust.rejected == 0);
     TK_CHECK_INT(clean.verdict, TRICAL_VERDICT_GOOD);
     for (size_t k = 0; k < N; k += 50) {
         double d[3];
@@ -383,12 +383,12 @@ static void test_robust_auto(void) {
     }
 #if !TRICAL_WITH_ROBUST
     calibrate(y, N, &st, &spiked); /* auto without robust estimation: the plain fit */
-    TK_CHECK(!spiked.robust && spiked.verdict != TRICAL_VERDICT_GOOD);
+    TK_CHECK(!spiked.robust.used && spiked.verdict != TRICAL_VERDICT_GOOD);
     return;
 #endif
     TK_CHECK_STATUS(calibrate(y, N, &st, &spiked), TRICAL_OK);
     show("mag, 2 % spikes, default", &spiked);
-    TK_CHECK(spiked.robust);
+    TK_CHECK(spiked.robust.used);
     TK_CHECK_INT(spiked.verdict, TRICAL_VERDICT_USABLE);
     TK_CHECK_INT(spiked.reasons, TRICAL_REASON_OUTLIERS);
     TK_CHECK_INT(spiked.model, TRICAL_MODEL_FULL);

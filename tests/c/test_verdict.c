@@ -56,8 +56,8 @@ static trical_status judge(const char *what, const trical_real *data, size_t n, 
     printf("  %-44s %-9s %-7s model %-8s reasons %s (refusing %s) gap %.0f deg, planar %.3g, reading_se %.3g, "
            "kurtosis %.3g, clipped %zu, field %.4g\n",
            what, trical_method_name(st->method), trical_verdict_name(res->verdict), trical_model_name(res->model),
-           bits(res->reasons, a, sizeof a), bits(res->refusing, b, sizeof b), (double)res->coverage_gap_deg,
-           (double)res->planar_ratio, (double)res->reading_se, (double)res->residual_kurtosis, res->clipped,
+           bits(res->reasons, a, sizeof a), bits(res->refusing, b, sizeof b), (double)res->coverage.gap_deg,
+           (double)res->coverage.planar_ratio, (double)res->uncertainty.reading_se, (double)res->residuals.kurtosis, res->clipping.clipped,
            (double)res->field_magnitude);
     TK_CHECK_MSG(s == TRICAL_OK || s == TRICAL_ERROR_REFUSED, "%s: %s", what, trical_status_str(s));
     TK_CHECK((res->refusing & ~res->reasons) == 0);
@@ -199,13 +199,13 @@ static void test_planar(void) {
         yaw_readings(0, &r, &s, 3, 0.005, 800, y);
         TK_CHECK_STATUS(judge("mag, yaw, equator, 3-degree wobble", y, 800, &st, &res), TRICAL_ERROR_REFUSED);
         TK_CHECK(res.refusing & TRICAL_REASON_PLANAR);
-        TK_CHECK_LE(res.planar_ratio, st.judgment.planar_ratio);
-        check_cause(&res, TRICAL_REASON_PLANAR, TRICAL_CAUSE_RING, res.planar_ratio, st.judgment.planar_ratio);
+        TK_CHECK_LE(res.coverage.planar_ratio, st.judgment.planar_ratio);
+        check_cause(&res, TRICAL_REASON_PLANAR, TRICAL_CAUSE_RING, res.coverage.planar_ratio, st.judgment.planar_ratio);
         yaw_readings(0, &r, &s, 45, 0.005, 800, y);
         judge("mag, yaw, equator, 45-degree wobble", y, 800, &st, &res);
         TK_CHECK_MSG(!(res.reasons & TRICAL_REASON_PLANAR), "45-degree wobble called planar (ratio %.3g)",
-                     (double)res.planar_ratio);
-        TK_CHECK(res.planar_ratio > st.judgment.planar_ratio);
+                     (double)res.coverage.planar_ratio);
+        TK_CHECK(res.coverage.planar_ratio > st.judgment.planar_ratio);
 
         yaw_readings(60, &r, &s, 3, 0.005, 800, y);
         TK_CHECK_STATUS(judge("mag, yaw, inclined 60, 3-degree wobble", y, 800, &st, &res), TRICAL_ERROR_REFUSED);
@@ -311,10 +311,10 @@ static void test_clipping(void) {
         TK_CHECK(res.reasons & TRICAL_REASON_CLIPPING);
         TK_CHECK(!(res.refusing & TRICAL_REASON_CLIPPING)); /* reported, not refusing */
         TK_CHECK(res.verdict != TRICAL_VERDICT_GOOD);
-        TK_CHECK_INT(res.clipped, at_rail);
+        TK_CHECK_INT(res.clipping.clipped, at_rail);
         judge("accel int16, rounded, not clipped", y2, n, &st, &res);
         TK_CHECK(!(res.reasons & TRICAL_REASON_CLIPPING));
-        TK_CHECK_INT(res.clipped, 0);
+        TK_CHECK_INT(res.clipping.clipped, 0);
     }
 }
 
@@ -347,20 +347,20 @@ static void test_outliers(void) {
         TK_CHECK(!(res.refusing & TRICAL_REASON_OUTLIERS));
         TK_CHECK_INT(res.verdict, TRICAL_VERDICT_USABLE);
 #if TRICAL_WITH_ROBUST
-        TK_CHECK(res.robust);
-        TK_CHECK_MSG(res.rejected >= n / 50 - 2 && res.rejected <= n / 50 + 5, "rejected %zu of the %zu moved",
-                     res.rejected, n / 50);
-        TK_CHECK_LE(res.residual_kurtosis, 4);
+        TK_CHECK(res.robust.used);
+        TK_CHECK_MSG(res.robust.rejected >= n / 50 - 2 && res.robust.rejected <= n / 50 + 5, "rejected %zu of the %zu moved",
+                     res.robust.rejected, n / 50);
+        TK_CHECK_LE(res.residuals.kurtosis, 4);
 #endif
         st.robust.mode = TRICAL_ROBUST_OFF;
         judge("mag, 2 % of readings moved, --no-robust", y2, n, &st, &res);
         TK_CHECK(res.reasons & TRICAL_REASON_OUTLIERS);
-        TK_CHECK(!res.robust && res.rejected == 0);
-        TK_CHECK(res.residual_kurtosis > st.judgment.outlier_kurtosis);
+        TK_CHECK(!res.robust.used && res.robust.rejected == 0);
+        TK_CHECK(res.residuals.kurtosis > st.judgment.outlier_kurtosis);
         st.robust.mode = TRICAL_ROBUST_AUTO;
         TK_CHECK_STATUS(judge("mag, clean", y, n, &st, &res), TRICAL_OK);
         TK_CHECK(!(res.reasons & TRICAL_REASON_OUTLIERS));
-        TK_CHECK_CLOSE(res.residual_kurtosis, 3, 0.5); /* normal, to its sampling error (sd ~ sqrt(24 / N) = 0.15) */
+        TK_CHECK_CLOSE(res.residuals.kurtosis, 3, 0.5); /* normal, to its sampling error (sd ~ sqrt(24 / N) = 0.15) */
         TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
     }
 }
@@ -420,13 +420,13 @@ static void test_not_converged(void) {
     trical_result res;
     st.solver.max_iterations = 1;
     judge("mag, ml, max_iterations 1", y, n, &st, &res);
-    TK_CHECK(!res.converged);
-    TK_CHECK_INT(res.stop_reason, TRICAL_STOP_MAX_ITERATIONS);
+    TK_CHECK(!res.report.converged);
+    TK_CHECK_INT(res.report.stop_reason, TRICAL_STOP_MAX_ITERATIONS);
     TK_CHECK(res.reasons & TRICAL_REASON_NOT_CONVERGED);
     TK_CHECK(!(res.refusing & TRICAL_REASON_NOT_CONVERGED));
     st.solver.max_iterations = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML).solver.max_iterations;
     TK_CHECK_STATUS(judge("mag, ml, default cap", y, n, &st, &res), TRICAL_OK);
-    TK_CHECK(res.converged);
+    TK_CHECK(res.report.converged);
     TK_CHECK(!(res.reasons & TRICAL_REASON_NOT_CONVERGED));
     TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
     /* A stall is not convergence either: paper with a first step of 1e6 and one halving finds
@@ -436,8 +436,8 @@ static void test_not_converged(void) {
     st.solver.initial_step = (trical_real)1e6;
     st.solver.max_backtracks = 1;
     TK_CHECK_STATUS(judge("mag, paper, stalled", y, n, &st, &res), TRICAL_OK);
-    TK_CHECK_INT(res.stop_reason, TRICAL_STOP_STALLED);
-    TK_CHECK(!res.converged);
+    TK_CHECK_INT(res.report.stop_reason, TRICAL_STOP_STALLED);
+    TK_CHECK(!res.report.converged);
     TK_CHECK_INT(res.reasons, TRICAL_REASON_NOT_CONVERGED);
 }
 

@@ -85,17 +85,17 @@ static void check_result(trical_status st, const trical_result *r, const trical_
                 (unsigned)r->cause[k] < (unsigned)TRICAL_CAUSE_COUNT);
     if (st == TRICAL_ERROR_INVALID_SETTINGS) return;
     REQUIRE(r->samples == n);
-    REQUIRE(r->clipped <= n && r->rejected <= n && r->unique_samples <= n);
-    REQUIRE(r->coverage_cells_hit >= 0 && r->coverage_cells_hit <= TRICAL_COVERAGE_CELLS);
-    REQUIRE(r->iterations >= 0);
+    REQUIRE(r->clipping.clipped <= n && r->robust.rejected <= n && r->uncertainty.unique_samples <= n);
+    REQUIRE(r->coverage.cells_hit >= 0 && r->coverage.cells_hit <= TRICAL_COVERAGE_CELLS);
+    REQUIRE(r->report.iterations >= 0);
     if (st != TRICAL_OK && st != TRICAL_ERROR_REFUSED) return;
     REQUIRE(finite(&r->matrix[0][0], 9) && finite(r->offset, 3));
     /* A collapse (refused) may leave an axis of the ellipsoid infinite. */
     REQUIRE(r->field_magnitude > 0 && (st == TRICAL_ERROR_REFUSED || isfinite(r->field_magnitude)));
-    REQUIRE(isfinite(r->magnitude_rms_before) && r->magnitude_rms_before >= 0);
-    REQUIRE(isfinite(r->magnitude_rms_after) && r->magnitude_rms_after >= 0);
-    REQUIRE(r->coverage_fraction >= 0 && r->coverage_fraction <= 1);
-    REQUIRE(not_negative(&r->uncertainty_matrix[0][0], 9) && not_negative(r->uncertainty_offset, 3));
+    REQUIRE(isfinite(r->residuals.magnitude_rms_before) && r->residuals.magnitude_rms_before >= 0);
+    REQUIRE(isfinite(r->residuals.magnitude_rms_after) && r->residuals.magnitude_rms_after >= 0);
+    REQUIRE(r->coverage.fraction >= 0 && r->coverage.fraction <= 1);
+    REQUIRE(not_negative(&r->uncertainty.matrix[0][0], 9) && not_negative(r->uncertainty.offset, 3));
     for (size_t k = 0; k < n; k++) {
         trical_real out[3];
         trical_apply(r, 1, y + 3 * k, out);
