@@ -176,8 +176,9 @@ typedef struct {
 /**
  * The calibration and what a user needs to judge it. At the top what a user applies and the
  * verdict with its reasons; then one group per measurement the judgment takes (DESIGN.md "Judging
- * a calibration"; computed from the final calibration). The Python dict and the JSON have the
- * flat names of before (docs/c-api-changes.md lists them).
+ * a calibration"; computed from the final calibration) and how the solver ran; last, for each
+ * reason, the test that fired and the numbers it compared. The Python dict and the JSON have the
+ * flat names (docs/c-api-changes.md lists them).
  */
 typedef struct {
     trical_real matrix[3][3];    /**< M, row-major: calibrated = field * M (y - b); (field units)/(input units) per field */
@@ -188,17 +189,18 @@ typedef struct {
     trical_verdict verdict;      /**< good, usable or refused */
     unsigned reasons;            /**< trical_reason bits that apply */
     unsigned refusing;           /**< the subset of reasons that refuse (verdict REFUSED when not 0) */
-    trical_cause cause[TRICAL_REASON_COUNT];      /**< reason bit k: the test that fired (NONE: k does not apply) */
-    trical_real cause_value[TRICAL_REASON_COUNT]; /**< the number that test compared (unit: trical_cause) */
-    trical_real cause_limit[TRICAL_REASON_COUNT]; /**< the limit it was compared with (same unit) */
-    trical_result_report report;           /**< how the solver ran */
     trical_result_residuals residuals;     /**< how well it fits the readings */
     trical_result_coverage coverage;       /**< where the calibrated directions point */
     trical_result_uncertainty uncertainty; /**< the standard errors */
+    trical_result_report report;           /**< how the solver ran */
     trical_result_robust robust;           /**< robust estimation */
     trical_result_clipping clipping;       /**< readings at the rails */
     trical_result_motion motion;           /**< accelerometer: movement while read */
     trical_result_consistency consistency; /**< the log's parts against the whole */
+    /* Per reason bit k (below the groups: the firmware's code reads the groups at short offsets). */
+    trical_cause cause[TRICAL_REASON_COUNT];      /**< reason bit k: the test that fired (NONE: k does not apply) */
+    trical_real cause_value[TRICAL_REASON_COUNT]; /**< the number that test compared (unit: trical_cause) */
+    trical_real cause_limit[TRICAL_REASON_COUNT]; /**< the limit it was compared with (same unit) */
 } trical_result;
 
 /**
