@@ -230,8 +230,8 @@ typedef enum {
 
 /** One field of trical_settings and the range trical_calibrate() accepts for it. */
 typedef struct {
-    const char *name;         /**< the field's name */
-    size_t offset;            /**< offsetof(trical_settings, name) */
+    const char *name;         /**< the setting's name, the Python key: its member's (robust.mode: "robust", robust.constant: "robust_constant") */
+    size_t offset;            /**< offsetof(trical_settings, its member), e.g. judgment.max_residual */
     trical_setting_kind kind; /**< how it is stored */
     size_t size;              /**< sizeof the field (an enum: sizeof(int), or 1 with -fshort-enums) */
     unsigned bounds;          /**< TRICAL_SETTING_LO_OPEN, TRICAL_SETTING_HI_OPEN */
@@ -239,7 +239,7 @@ typedef struct {
     const char *rule;         /**< a further condition, in words (NULL: none) */
 } trical_setting;
 
-/** The settings with a value (every field but progress and progress_context), in field order. */
+/** The settings with a value (every field but progress and progress_context), in the Python keys' order. */
 size_t trical_setting_count(void);
 
 /** Setting index (< trical_setting_count()) into *info: 1, or 0 for an index beyond the last. */
