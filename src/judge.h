@@ -53,20 +53,15 @@ trical_real trical_coverage_ring(const trical_real *samples, size_t n, const tri
 trical_real trical_acos_deg(trical_real x);
 
 /**
- * Standard errors of M and b (input units) of the symmetric scaled estimate e (uncertainty.c),
- * from gn's normal equations JtJ (packed; destroyed) and cost F at e.
+ * The standard errors of r (uncertainty.c): one of each entry of M and b (r->uncertainty.matrix,
+ * .offset; input units) of the symmetric scaled estimate e in p->model, from gn's normal equations
+ * JtJ (packed; destroyed) and cost F at e, widened for exact repeats (r->uncertainty.unique_samples
+ * of p->kept readings count) and for residuals correlated in time (r->uncertainty.autocorrelation);
+ * then their summary relative_se and reading_se (from r->matrix and r->field_magnitude; INFINITY
+ * when the standard errors fail, with that status).
  */
-trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_model model,
-                                 trical_canonical canonical, trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F,
-                                 trical_real se_matrix[3][3], trical_real se_offset[3]);
-
-/**
- * The standard errors' summary (uncertainty.c), after trical_uncertainty() filled r's
- * uncertainty_matrix and uncertainty_offset: widens them for exact repeats (r->unique_samples of
- * p->kept readings count) and for residuals correlated in time (r->autocorrelation), then sets
- * r->relative_se (needs r->matrix, r->field_magnitude) and r->reading_se.
- */
-void trical_uncertainty_summary(const trical_problem *p, trical_result *r);
+trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_canonical canonical,
+                                 trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F, trical_result *r);
 
 /**
  * Readings piled up at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none

@@ -1,7 +1,8 @@
 /**
  * @file uncertainty.c
  * @brief One standard error of every entry of M and b (DESIGN.md, "Judging a
- *        calibration"), from the Jacobian at the solution and the residual variance.
+ *        calibration"), from the Jacobian at the solution and the residual variance, and their
+ *        summary (the effective number of readings, relative_se, reading_se).
  *
  * Whatever the solver, the estimate is judged on gn's residuals r_k = |H z_k - v| - 1
  * (eq. 10 with n_k eliminated; the radial part of eq. 6's residual), linearised at the
@@ -47,10 +48,43 @@ static TRICAL_NOINLINE void upper_step(const trical_real Q[3][3], const trical_r
     trical_mat3_mul(U, R, dM);
 }
 
-trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_model model,
-                                 trical_canonical canonical, trical_real JtJ[TRICAL_NORMAL_TRI],
-                                 trical_real F, trical_real se_matrix[3][3], trical_real se_offset[3]) {
+/* The summary, after the standard errors (below): widened for exact repeats and for residuals
+ * correlated in time, then relative_se and reading_se. */
+static void summary(const trical_problem *p, trical_result *r) {
+    /* The effective number of readings: exact repeats count once (trical_uncertainty took the residual
+     * variance over kept - p degrees of freedom of repeated readings: unique - p of them carry
+     * it), and residuals correlated in time (lag-1 autocorrelation rho, a filtered sensor) carry
+     * (1 - rho) / (1 + rho) of a reading's information each (AR(1): the directions change slowly
+     * along a log). */
+    const int params = trical_model_parameters(p->model);
+    const size_t unique = r->uncertainty.unique_samples > (size_t)params ? r->uncertainty.unique_samples : (size_t)params + 1;
+    const size_t kept = p->kept > (size_t)params ? p->kept : (size_t)params + 1;
+    const trical_real rho = r->uncertainty.autocorrelation, inflation = (1 + rho) / (1 - rho);
+    const trical_real n_eff = (trical_real)unique / inflation;
+    const trical_real widen = TRICAL_SQRT((trical_real)(kept - (size_t)params) / (trical_real)(unique - (size_t)params) * inflation);
+    /* |se of M| / |M| from scale M and scale se: entries near 1 (M's own squares underflow for
+     * readings of 1e154 units, and overflow below 1e-154). */
+    trical_real m2 = 0, se2 = 0, b_se = 0;
+    for (int i = 0; i < 3; i++) {
+        r->uncertainty.offset[i] *= widen;
+        for (int j = 0; j < 3; j++) {
+            r->uncertainty.matrix[i][j] *= widen;
+            const trical_real m = r->matrix[i][j] * p->scale, se = r->uncertainty.matrix[i][j] * p->scale;
+            m2 += m * m;
+            se2 += se * se;
+        }
+        b_se = r->uncertainty.offset[i] > b_se ? r->uncertainty.offset[i] : b_se;
+    }
+    const trical_real m_rel = TRICAL_SQRT(se2 / m2), b_rel = b_se / r->field_magnitude;
+    r->uncertainty.relative_se = m_rel > b_rel ? m_rel : b_rel;
+    r->uncertainty.reading_se = r->uncertainty.relative_se * TRICAL_SQRT(n_eff);
+}
+
+trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_canonical canonical,
+                                 trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F, trical_result *r) {
     enum { P = TRICAL_NORMAL_P };
+    const trical_model model = p->model;
+    r->uncertainty.relative_se = r->uncertainty.reading_se = (trical_real)INFINITY;
     const int params = trical_model_parameters(model);
     /* Weighted (weights.c): F and J^T J carry the weights, and the kept readings are the data. */
     const size_t kept = p->kept > (size_t)params ? p->kept : (size_t)params + 1;
@@ -94,39 +128,10 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
     for (int k = 0; k < 12; k++) {
         const trical_real se = TRICAL_SQRT(se2[k] * sigma2) * (k < 9 ? p->inv_scale : p->scale);
         if (k < 9)
-            se_matrix[k / 3][k % 3] = se;
+            r->uncertainty.matrix[k / 3][k % 3] = se;
         else
-            se_offset[k - 9] = se;
+            r->uncertainty.offset[k - 9] = se;
     }
+    summary(p, r);
     return TRICAL_OK;
-}
-
-void trical_uncertainty_summary(const trical_problem *p, trical_result *r) {
-    /* The effective number of readings: exact repeats count once (trical_uncertainty took the residual
-     * variance over kept - p degrees of freedom of repeated readings: unique - p of them carry
-     * it), and residuals correlated in time (lag-1 autocorrelation rho, a filtered sensor) carry
-     * (1 - rho) / (1 + rho) of a reading's information each (AR(1): the directions change slowly
-     * along a log). */
-    const int params = trical_model_parameters(p->model);
-    const size_t unique = r->uncertainty.unique_samples > (size_t)params ? r->uncertainty.unique_samples : (size_t)params + 1;
-    const size_t kept = p->kept > (size_t)params ? p->kept : (size_t)params + 1;
-    const trical_real rho = r->uncertainty.autocorrelation, inflation = (1 + rho) / (1 - rho);
-    const trical_real n_eff = (trical_real)unique / inflation;
-    const trical_real widen = TRICAL_SQRT((trical_real)(kept - (size_t)params) / (trical_real)(unique - (size_t)params) * inflation);
-    /* |se of M| / |M| from scale M and scale se: entries near 1 (M's own squares underflow for
-     * readings of 1e154 units, and overflow below 1e-154). */
-    trical_real m2 = 0, se2 = 0, b_se = 0;
-    for (int i = 0; i < 3; i++) {
-        r->uncertainty.offset[i] *= widen;
-        for (int j = 0; j < 3; j++) {
-            r->uncertainty.matrix[i][j] *= widen;
-            const trical_real m = r->matrix[i][j] * p->scale, se = r->uncertainty.matrix[i][j] * p->scale;
-            m2 += m * m;
-            se2 += se * se;
-        }
-        b_se = r->uncertainty.offset[i] > b_se ? r->uncertainty.offset[i] : b_se;
-    }
-    const trical_real m_rel = TRICAL_SQRT(se2 / m2), b_rel = b_se / r->field_magnitude;
-    r->uncertainty.relative_se = m_rel > b_rel ? m_rel : b_rel;
-    r->uncertainty.reading_se = r->uncertainty.relative_se * TRICAL_SQRT(n_eff);
 }
