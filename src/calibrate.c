@@ -38,11 +38,11 @@ static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical
     p->kept = p->n;
     robust = TRICAL_WITH_ROBUST && robust; /* a constant 0 without it: the weights are not linked */
     r->model = p->model;
-    r->robust = robust;
-    r->initial_estimate = TRICAL_INIT_IDENTITY;
+    r->robust.used = robust;
+    r->report.initial_estimate = TRICAL_INIT_IDENTITY;
     if (s->sensor == TRICAL_SENSOR_MAG || from_fit)
-        r->initial_estimate = trical_ellipsoid_fit(p, p->model, e) == TRICAL_OK ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_SPHERE;
-    if (r->initial_estimate != TRICAL_INIT_ELLIPSOID) trical_estimate_identity(e);
+        r->report.initial_estimate = trical_ellipsoid_fit(p, p->model, e) == TRICAL_OK ? TRICAL_INIT_ELLIPSOID : TRICAL_INIT_SPHERE;
+    if (r->report.initial_estimate != TRICAL_INIT_ELLIPSOID) trical_estimate_identity(e);
     trical_status st = trical_model_estimate(p->model, e);
     if (st != TRICAL_OK) return st;
     if (robust) trical_weights_start(p, s, e);
@@ -56,12 +56,12 @@ static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical
         st = trical_weights_solve(p, s, solver, e, workspace, workspace_bytes, trace, report);
     else
         st = solver->solve(p, s, e, workspace, workspace_bytes, trace, report);
-    r->rejected = p->n - p->kept;
-    r->robust_cut = robust ? p->robust_cut : 0;
-    r->iterations = report->iterations;
-    r->converged = report->converged;
-    r->stop_reason = report->stop_reason;
-    r->final_cost = report->final_cost;
+    r->robust.rejected = p->n - p->kept;
+    r->robust.cut = robust ? p->robust_cut : 0;
+    r->report.iterations = report->iterations;
+    r->report.converged = report->converged;
+    r->report.stop_reason = report->stop_reason;
+    r->report.final_cost = report->final_cost;
     if (st != TRICAL_OK) return st;
     if (report->stop_reason == TRICAL_STOP_CANCELLED) return TRICAL_ERROR_CANCELLED;
     if (!trical_all_finite(&e->H[0][0], 9) || !trical_all_finite(e->v, 3)) return TRICAL_ERROR_NUMERICAL;
@@ -94,18 +94,18 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     /* The degenerate minima (NOTES.md): H shrinks toward 0 (J, F), or grows (ml). */
     trical_real sv[3];
     trical_mat3_singular_values(e->H, sv); /* M = R H / s has the same condition number */
-    r->singular_ratio = sv[0] / sv_start[0];
-    r->growth_ratio = sv[2] / sv_start[2];
-    r->condition_number = sv[2] / sv[0];
+    r->report.singular_ratio = sv[0] / sv_start[0];
+    r->report.growth_ratio = sv[2] / sv_start[2];
+    r->report.condition_number = sv[2] / sv[0];
     r->field_magnitude = p->scale * (1 / sv[0] + 1 / sv[1] + 1 / sv[2]) / 3;
 
     trical_status st = trical_problem_unscale(p, e, s->canonical, r->matrix, r->offset);
     if (st != TRICAL_OK) return st;
     trical_coverage c;
     trical_coverage_measure_kept(p, r->matrix, r->offset, &c); /* every reading when not robust */
-    r->misfit_ratio = full_rms > 0 ? c.residual_rms / full_rms : 1;
-    r->magnitude_rms_after = r->residual_rms = c.residual_rms;
-    r->residual_kurtosis = c.residual_kurtosis;
+    r->residuals.misfit_ratio = full_rms > 0 ? c.residual_rms / full_rms : 1;
+    r->residuals.magnitude_rms_after = r->residuals.rms = c.residual_rms;
+    r->residuals.kurtosis = c.residual_kurtosis;
     /* Collapsed (verdict.c): its calibrated directions describe the collapse, not the readings; the
      * directions the initial estimate gives them (the start, which has no such minimum) say whether
      * they cover the sphere, or lie in a plane. */
@@ -117,54 +117,24 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
         dir_M = (const trical_real(*)[3])start_M;
         dir_b = start_b;
     }
-    r->direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
-    r->coverage_cells_hit = c.cells_hit;
-    r->coverage_poses = c.poses;
-    r->coverage_fraction = (trical_real)c.cells_hit / TRICAL_COVERAGE_CELLS;
-    r->coverage_gap_deg = c.gap_deg;
-    memcpy(r->coverage_gap_direction, c.gap_direction, sizeof c.gap_direction);
-    r->planar_ratio = c.planar_ratio;
-    memcpy(r->planar_normal, c.planar_normal, sizeof c.planar_normal);
+    r->coverage.direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
+    r->coverage.cells_hit = c.cells_hit;
+    r->coverage.poses = c.poses;
+    r->coverage.fraction = (trical_real)c.cells_hit / TRICAL_COVERAGE_CELLS;
+    r->coverage.gap_deg = c.gap_deg;
+    memcpy(r->coverage.gap_direction, c.gap_direction, sizeof c.gap_direction);
+    r->coverage.planar_ratio = c.planar_ratio;
+    memcpy(r->coverage.planar_normal, c.planar_normal, sizeof c.planar_normal);
 
-    r->quantization = quantization_rms(p, r->matrix);
-    r->clipped = trical_clipping_confirmed(p, r);
+    r->residuals.quantization = quantization_rms(p, r->matrix);
+    r->clipping.clipped = trical_clipping_confirmed(p, r);
     trical_parts parts;
-    const int at_minimum = s->method == TRICAL_METHOD_GN && r->converged && !TRICAL_WEIGHTED(p);
+    const int at_minimum = s->method == TRICAL_METHOD_GN && r->report.converged && !TRICAL_WEIGHTED(p);
     trical_consistency_measure(p, e, s, at_minimum, r, &parts); /* also the autocorrelation and the readings that count */
-    r->relative_se = r->reading_se = (trical_real)INFINITY;
     if (!report->has_normal) report->normal_cost = trical_gn_normal(p, e, report->normal); /* not from gn */
-    if (trical_uncertainty(p, e, p->model, s->canonical, report->normal, report->normal_cost, r->uncertainty_matrix,
-                           r->uncertainty_offset) == TRICAL_OK) {
-        /* The effective number of readings: exact repeats count once (uncertainty.c took the residual
-         * variance over kept - p degrees of freedom of repeated readings: unique - p of them carry
-         * it), and residuals correlated in time (lag-1 autocorrelation rho, a filtered sensor) carry
-         * (1 - rho) / (1 + rho) of a reading's information each (AR(1): the directions change slowly
-         * along a log). */
-        const int params = trical_model_parameters(p->model);
-        const size_t unique = r->unique_samples > (size_t)params ? r->unique_samples : (size_t)params + 1;
-        const size_t kept = p->kept > (size_t)params ? p->kept : (size_t)params + 1;
-        const trical_real rho = r->autocorrelation, inflation = (1 + rho) / (1 - rho);
-        const trical_real n_eff = (trical_real)unique / inflation;
-        const trical_real widen = TRICAL_SQRT((trical_real)(kept - (size_t)params) / (trical_real)(unique - (size_t)params) * inflation);
-        /* |se of M| / |M| from scale M and scale se: entries near 1 (M's own squares underflow for
-         * readings of 1e154 units, and overflow below 1e-154). */
-        trical_real m2 = 0, se2 = 0, b_se = 0;
-        for (int i = 0; i < 3; i++) {
-            r->uncertainty_offset[i] *= widen;
-            for (int j = 0; j < 3; j++) {
-                r->uncertainty_matrix[i][j] *= widen;
-                const trical_real m = r->matrix[i][j] * p->scale, se = r->uncertainty_matrix[i][j] * p->scale;
-                m2 += m * m;
-                se2 += se * se;
-            }
-            b_se = r->uncertainty_offset[i] > b_se ? r->uncertainty_offset[i] : b_se;
-        }
-        const trical_real m_rel = TRICAL_SQRT(se2 / m2), b_rel = b_se / r->field_magnitude;
-        r->relative_se = m_rel > b_rel ? m_rel : b_rel;
-        r->reading_se = r->relative_se * TRICAL_SQRT(n_eff);
-    }
+    trical_uncertainty(p, e, s->canonical, report->normal, report->normal_cost, r); /* and relative_se, reading_se */
     trical_clipping_inward(p, e, &parts, r);
-    if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) trical_motion_measure(p, e, &parts, s->motion_window, r);
+    if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) trical_motion_measure(p, e, &parts, s->judgment.motion_window, r);
     trical_verdict_judge(s, p, dir_M, dir_b, r);
     return r->verdict == TRICAL_VERDICT_REFUSED ? TRICAL_ERROR_REFUSED : TRICAL_OK;
 }
@@ -199,7 +169,7 @@ static int outcome(trical_status st, const trical_result *r) {
 static trical_status calibrate_model(trical_problem *p, const trical_settings *s, trical_real full_rms,
                                      void *workspace, size_t workspace_bytes, trical_trace *trace,
                                      trical_result *r) {
-    int robust = s->robust == TRICAL_ROBUST_ON, from_fit = 0;
+    int robust = s->robust.mode == TRICAL_ROBUST_ON, from_fit = 0;
     trical_status st = fit_model(p, s, robust, from_fit, full_rms, workspace, workspace_bytes, trace, r);
     if (st == TRICAL_ERROR_CANCELLED) return st;
     if (s->sensor == TRICAL_SENSOR_ACCEL &&
@@ -207,7 +177,7 @@ static trical_status calibrate_model(trical_problem *p, const trical_settings *s
         const int before = outcome(st, r);
         st = fit_model(p, s, robust, 1, full_rms, workspace, workspace_bytes, trace, r);
         if (st == TRICAL_ERROR_CANCELLED) return st;
-        if (r->initial_estimate == TRICAL_INIT_ELLIPSOID && outcome(st, r) < before)
+        if (r->report.initial_estimate == TRICAL_INIT_ELLIPSOID && outcome(st, r) < before)
             from_fit = 1;
         else
             st = fit_model(p, s, robust, 0, full_rms, workspace, workspace_bytes, trace, r);
@@ -220,12 +190,12 @@ static trical_status calibrate_model(trical_problem *p, const trical_settings *s
      * rejected nothing is the plain one, its rounds spent. */
     const int evidence = (r->reasons & ROBUST_EVIDENCE) != 0, collapsed = (r->reasons & TRICAL_REASON_COLLAPSED) != 0;
     const int capable = TRICAL_WITH_ROBUST && trical_method_robust(s->method); /* a constant 0 without it */
-    if (s->robust == TRICAL_ROBUST_AUTO && capable && (evidence || outcome(st, r) >= 2)) {
+    if (s->robust.mode == TRICAL_ROBUST_AUTO && capable && (evidence || outcome(st, r) >= 2)) {
         const int before = outcome(st, r);
         st = fit_model(p, s, 1, from_fit, full_rms, workspace, workspace_bytes, trace, r);
         if (st == TRICAL_ERROR_CANCELLED) return st;
         const int after = outcome(st, r);
-        const int changed = r->rejected > 0 || (collapsed && !(r->reasons & TRICAL_REASON_COLLAPSED));
+        const int changed = r->robust.rejected > 0 || (collapsed && !(r->reasons & TRICAL_REASON_COLLAPSED));
         if (after > before || (after == before && !(evidence && changed)))
             st = fit_model(p, s, 0, from_fit, full_rms, workspace, workspace_bytes, trace, r);
     }
@@ -266,8 +236,8 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     const trical_settings *s = settings; /* not copied: the stack of a microcontroller is small */
     trical_status st = trical_settings_check(s);
     if (st != TRICAL_OK) return st;
-    result->method = s->method;
-    result->canonical = s->canonical;
+    result->report.method = s->method;
+    result->report.canonical = s->canonical;
     result->samples = n;
     if (n < TRICAL_MIN_SAMPLES) return TRICAL_ERROR_TOO_FEW_SAMPLES;
     size_t need = trical_workspace_size(n, s->method);
@@ -280,54 +250,56 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     trical_problem p;
     st = trical_problem_init(&p, samples, n);
     if (st != TRICAL_OK) return st;
-    result->magnitude_rms_before = p.raw_magnitude_rms;
-    result->scale = p.scale;
-    memcpy(result->center, p.center, sizeof p.center);
-    result->clipped = trical_clipping_rails(&p, p.rail); /* the piles robust weights exclude; judged after the fit */
+    result->residuals.magnitude_rms_before = p.raw_magnitude_rms;
+    result->report.scale = p.scale;
+    memcpy(result->report.center, p.center, sizeof p.center);
+    result->clipping.clipped = trical_clipping_rails(&p, p.rail); /* the piles robust weights exclude; judged after the fit */
     for (int i = 0; i < 3; i++) {
-        result->rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
-        result->rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
+        result->clipping.rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
+        result->clipping.rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
     }
-    /* The fewest readings: the model's parameters (AUTO: the largest model they allow), exact
-     * repeats counted once. */
-    const int automatic = s->model == TRICAL_MODEL_AUTO;
-    trical_model first = TRICAL_MODEL_FULL;
-    if (automatic)
-        while (first < TRICAL_MODEL_OFFSET && p.unique < (size_t)trical_model_parameters(first)) first++;
-    if (p.unique < (size_t)trical_model_parameters(automatic ? first : s->model)) return TRICAL_ERROR_TOO_FEW_SAMPLES;
+    /* The models tried, in order: models_tried[s->model], up to TRICAL_MODEL_AUTO. AUTO: the largest
+     * model the data determine, full -> diagonal -> offset; the next is tried when a model is
+     * undetermined, planar or collapsed, or its solver failed. A smaller model asked for: the full
+     * model first, for its residual only, then that model. The first ones are skipped while the
+     * readings are fewer than their parameters (exact repeats counted once); the last left needs them. */
+    static const unsigned char models_tried[TRICAL_MODEL_COUNT][4] = {
+        [TRICAL_MODEL_FULL] = {TRICAL_MODEL_FULL, TRICAL_MODEL_AUTO},
+        [TRICAL_MODEL_DIAGONAL] = {TRICAL_MODEL_FULL, TRICAL_MODEL_DIAGONAL, TRICAL_MODEL_AUTO},
+        [TRICAL_MODEL_OFFSET] = {TRICAL_MODEL_FULL, TRICAL_MODEL_OFFSET, TRICAL_MODEL_AUTO},
+        [TRICAL_MODEL_AUTO] = {TRICAL_MODEL_FULL, TRICAL_MODEL_DIAGONAL, TRICAL_MODEL_OFFSET, TRICAL_MODEL_AUTO},
+    };
+    const unsigned char *model = models_tried[s->model];
+    while (model[1] != TRICAL_MODEL_AUTO && p.unique < (size_t)trical_model_parameters((trical_model)*model)) model++;
+    if (p.unique < (size_t)trical_model_parameters((trical_model)*model)) return TRICAL_ERROR_TOO_FEW_SAMPLES;
 
-    /* AUTO: the largest model the data determine, full -> diagonal -> offset. The next is
-     * tried when a model is undetermined, planar or collapsed, or its solver failed. */
     /* A smaller model is taken only when it fits about as well as the full one (max_misfit_ratio):
      * otherwise the data need the parameters it lacks. A refusal also keeps `planar` from a
-     * larger model tried (its advice, tilt the device, is then the useful one). A smaller model
-     * asked for is judged the same way: the full model is fitted first, for its residual only. */
+     * larger model tried (its advice, tilt the device, is then the useful one). */
     const unsigned undetermined = TRICAL_REASON_UNDETERMINED | TRICAL_REASON_COLLAPSED | TRICAL_REASON_PLANAR;
     trical_real full_rms = 0;
-    int refused_before = 0; /* a larger model was refused as planar: its advice (tilt) is the useful one */
-    trical_real planar_before = 0;
-    if (!automatic && p.unique < (size_t)trical_model_parameters(TRICAL_MODEL_FULL))
-        first = s->model; /* too few readings for the full model's reference */
-    for (p.model = first;; p.model = (trical_model)(automatic ? p.model + 1 : s->model)) {
+    trical_real planar_before = -1; /* >= 0: a larger model was refused as planar, with this planar_ratio */
+    for (; *model != TRICAL_MODEL_AUTO; model++) {
+        const int last = model[1] == TRICAL_MODEL_AUTO;
+        p.model = (trical_model)*model;
         st = calibrate_model(&p, s, full_rms, workspace, workspace_bytes, trace, result);
         if (p.model == TRICAL_MODEL_FULL && (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) &&
-            !(result->refusing & TRICAL_REASON_COLLAPSED) && !result->robust)
-            full_rms = result->residual_rms; /* the smaller models' reference: every reading's (not a robust fit's few) */
-        if (!automatic && p.model != s->model) { /* the full model, for the smaller one asked for */
+            !(result->refusing & TRICAL_REASON_COLLAPSED) && !result->robust.used)
+            full_rms = result->residuals.rms; /* the smaller models' reference: every reading's (not a robust fit's few) */
+        if (s->model != TRICAL_MODEL_AUTO && !last) { /* the full model, for the smaller one asked for */
             if (st == TRICAL_ERROR_CANCELLED) return finished(st, result);
             continue;
         }
         const int failed = st == TRICAL_ERROR_SINGULAR || st == TRICAL_ERROR_NUMERICAL ||
                            st == TRICAL_ERROR_NOT_ELLIPSOID ||
                            (st == TRICAL_ERROR_REFUSED && (result->refusing & undetermined));
-        if (st == TRICAL_ERROR_REFUSED && refused_before && !(result->reasons & TRICAL_REASON_PLANAR))
-            trical_verdict_add(result, TRICAL_REASON_PLANAR, 1, TRICAL_CAUSE_RING, planar_before, s->planar_ratio);
-        if (!automatic || p.model == TRICAL_MODEL_OFFSET || !failed) return finished(st, result);
-        if (st == TRICAL_ERROR_REFUSED && (result->refusing & TRICAL_REASON_PLANAR)) {
-            refused_before = 1;
-            planar_before = result->planar_ratio;
-        }
+        if (st == TRICAL_ERROR_REFUSED && planar_before >= 0 && !(result->reasons & TRICAL_REASON_PLANAR))
+            trical_verdict_add(result, TRICAL_REASON_PLANAR, 1, TRICAL_CAUSE_RING, planar_before, s->judgment.planar_ratio);
+        if (last || !failed) return finished(st, result);
+        if (st == TRICAL_ERROR_REFUSED && (result->refusing & TRICAL_REASON_PLANAR))
+            planar_before = result->coverage.planar_ratio; /* its advice (tilt) is then the useful one */
     }
+    return finished(st, result); /* not reached: the last model returns */
 }
 
 void trical_apply(const trical_result *c, trical_real field, const trical_real raw[3], trical_real out[3]) {
