@@ -73,3 +73,14 @@ def test_a_file_without_a_verdict_says_so_in_the_export(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "verdict None" not in r.stdout and "verdict not recorded" in r.stdout
     assert "records no verdict" in r.stderr
+
+
+def test_a_newline_in_a_file_name_stays_on_its_summary_line(tmp_path):
+    """Before: the input's name broke the summary's 'input:' line in two."""
+    y = synthetic(n=300, sigma=0.002, seed=7)[0] * 50
+    log = tmp_path / "a\nb.csv"
+    np.savetxt(log, y, delimiter=",", header="mx,my,mz", comments="")
+    r = run_trical("calibrate", log, "--sensor", "mag", "--units", "uT")
+    assert r.returncode == 0, r.stderr
+    line = next(x for x in r.stdout.splitlines() if x.startswith("  input:"))
+    assert "a\\nb.csv, columns mx" in line, line

@@ -7,6 +7,7 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
+from ..export import line_text
 from ..io import Readings
 from ..result import Calibration
 
@@ -141,5 +142,5 @@ def format_summary(cal: Calibration, samples: Optional[Readings] = None) -> str:
     lines.append(f"  solver: {converged} after {cal.iterations} iteration"
                  f"{'s' if cal.iterations != 1 else ''} (stop: {cal.stop_reason}); "
                  f"condition number of M {float(m.get('condition_number', float('nan'))):.4g}")
-    return "\n".join(lines)
+    return "\n".join(line_text(x) for x in lines)  # a file name's or a unit's newline stays on its line
 
