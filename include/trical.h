@@ -19,8 +19,8 @@
  * building the library and when including this header.
  *
  * This header is the umbrella over one header per part: trical_types.h (the scalar and the
- * codes), trical_calibrate.h (a batch of readings), trical_stream.h (readings one at a time)
- * and trical_static.h (static-pose detection).
+ * codes), trical_calibrate.h (a batch of readings), trical_stream.h (readings one at a time),
+ * trical_static.h (static-pose detection) and trical_fit.h (the ellipsoid fit alone, unjudged).
  */
 #ifndef TRICAL_H
 #define TRICAL_H
@@ -29,5 +29,6 @@
 #include "trical_calibrate.h"
 #include "trical_stream.h"
 #include "trical_static.h"
+#include "trical_fit.h"
 
 #endif /* TRICAL_H */

@@ -197,6 +197,25 @@ for entry in "${boards[@]}"; do
         fi
     done
 done
+echo "== the fit alone, unjudged (trical_fit_unjudged, 300 readings): NOT a judged calibration, nothing says whether to trust it"
+printf '%-12s %-14s %12s %12s %12s\n' board cpu instructions stack_bytes flash_bytes
+for entry in "${boards[@]}"; do
+    read -r board cpu <<<"$entry"
+    image="$build/$board-budget/trical_fit_unjudged_300.elf"
+    out="$build/$board-budget/fit_unjudged_300.txt"
+    fit() { sed -n "s/^fit\.$1 = //p" "$out"; }
+    if ! run "$board" "$image" "$out" || [ "$(fit status_code)" != 0 ] || [ "$(fit measured)" != 1 ]; then
+        echo "FAIL: the unjudged fit on $board" >&2
+        failed=1
+        continue
+    fi
+    if arm-none-eabi-nm "$image" | grep -qE ' trical_(calibrate|verdict_judge|uncertainty)$'; then
+        echo "FAIL: $board: the unjudged fit's image links the judgment" >&2
+        failed=1
+    fi
+    fit_flash=$(python3 "$here/check.py" flash "$build/$board-budget/trical_fit_unjudged_300.map" | sed -n 's/.*flash_bytes=\([0-9]*\).*/\1/p')
+    printf '%-12s %-14s %12s %12s %12s\n' "$board" "$cpu" "$(fit instructions)" "$(fit stack_bytes)" "$fit_flash"
+done
 echo "== the batch path (budget programs) against the host's double build: verdict, model, reasons, M and b"
 for line in "${batch_checks[@]}"; do echo "$line"; done
 if [ "$mode" = --profile ]; then
