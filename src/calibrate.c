@@ -161,7 +161,7 @@ static int outcome(trical_status st, const trical_result *r) {
 /* Reasons that readings the robust fit leaves out can cause: heavy tails, a collapse, rails. */
 #define ROBUST_EVIDENCE (TRICAL_REASON_OUTLIERS | TRICAL_REASON_COLLAPSED | TRICAL_REASON_CLIPPING)
 
-/* One model (p->model): the plain fit (or the robust one, settings robust on); then, for an
+/* One model (p->model): the plain fit (or the robust one, settings robust.mode on); then, for an
  * accelerometer whose fit from H = I failed or collapsed (axes' gains several times apart put the
  * identity far from the solution), the same from the algebraic fit; then, robust auto, the robust
  * fit where the evidence asks for it. A second fit is kept only where its outcome is no worse;

@@ -57,7 +57,7 @@ typedef struct {
 #endif
 
 /**
- * Runs iterations first .. s->max_iterations from the current point of ctx (cost F, damping mu).
+ * Runs iterations first .. s->solver.max_iterations from the current point of ctx (cost F, damping mu).
  * Sets report's iterations (first - 1 when none is accepted), stop_reason, final_cost and
  * converged; pushes F after each accepted step onto trace.
  */

@@ -17,7 +17,7 @@
  * Robust scale: sigma = 1.4826 median_k |r_k| (the MAD about 0, the residuals' centre at a
  * fit; 1.4826 makes it the standard deviation of normal residuals), the median found without
  * memory by two passes of histograms (median_abs_residual). Weight w(u) = (1 - u^2)^2 for
- * |u| < 1, 0 beyond, u = r / (robust_constant sigma): Tukey's biweight, redescending, so that a
+ * |u| < 1, 0 beyond, u = r / (robust.constant sigma): Tukey's biweight, redescending, so that a
  * gross outlier weighs exactly 0 (it is counted in `rejected`); 4.685 gives 95 % of least
  * squares' efficiency on normal residuals.
  *
