@@ -207,10 +207,7 @@ static trical_status calibrate_model(trical_problem *p, const trical_settings *s
 static trical_status finished(trical_status st, trical_result *r) {
     if (st != TRICAL_OK && st != TRICAL_ERROR_REFUSED) {
         r->verdict = TRICAL_VERDICT_REFUSED;
-        r->reasons = r->refusing = 0;
-        memset(r->cause, 0, sizeof r->cause);
-        memset(r->cause_value, 0, sizeof r->cause_value);
-        memset(r->cause_limit, 0, sizeof r->cause_limit);
+        trical_verdict_clear(r);
     }
     return st;
 }

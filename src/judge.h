@@ -144,6 +144,9 @@ int trical_collapse_test(const trical_settings *s, trical_real singular_ratio, t
 /** trical_collapse_test() on r's singular_ratio and growth_ratio. */
 int trical_collapsed(const trical_settings *s, const trical_result *r);
 
+/** No reason applies, and none refuses: reasons, refusing and every reason's cause record zeroed. */
+void trical_verdict_clear(trical_result *r);
+
 /** Reason `reason` applies (refusing when refuses) because test `cause` compared value with limit. */
 void trical_verdict_add(trical_result *r, trical_reason reason, int refuses, trical_cause cause, trical_real value,
                         trical_real limit);

@@ -64,12 +64,16 @@ int trical_collapsed(const trical_settings *s, const trical_result *r) {
     return trical_collapse_test(s, r->report.singular_ratio, r->report.growth_ratio);
 }
 
-void trical_verdict_judge(const trical_settings *s, const trical_problem *p, const trical_real M[3][3],
-                          const trical_real b[3], trical_result *r) {
+void trical_verdict_clear(trical_result *r) {
     r->reasons = r->refusing = 0;
     memset(r->cause, 0, sizeof r->cause);
     memset(r->cause_value, 0, sizeof r->cause_value);
     memset(r->cause_limit, 0, sizeof r->cause_limit);
+}
+
+void trical_verdict_judge(const trical_settings *s, const trical_problem *p, const trical_real M[3][3],
+                          const trical_real b[3], trical_result *r) {
+    trical_verdict_clear(r);
     trical_real offset2 = 0; /* |b| / field_magnitude, squared: of order one whatever the units */
     for (int i = 0; i < 3; i++) offset2 += (r->offset[i] / r->field_magnitude) * (r->offset[i] / r->field_magnitude);
     r->residuals.before_comparable = offset2 <= TRICAL_RAW_OFFSET_LIMIT * TRICAL_RAW_OFFSET_LIMIT;

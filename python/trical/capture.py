@@ -84,7 +84,6 @@ class Capture:
         self.reader = LineReader(columns, sensor=sensor, label=label)
         self.stream = StreamCalibrator(sensor, capacity=capacity)
         self.kwargs = dict(calibrate_kwargs or {})
-        self.bytes = 0
         self.started = time.monotonic()
         self.calibration: Optional[Calibration] = None
         self.problem: Optional[str] = None   # why the live calibration is not there
@@ -93,7 +92,6 @@ class Capture:
 
     def feed(self, chunk: bytes) -> int:
         """Bytes as they arrived; complete lines go through the reader into the stream."""
-        self.bytes += len(chunk)
         y = self.reader.feed_bytes(chunk)
         if y.shape[0]:
             self.stream.add(y)

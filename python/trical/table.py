@@ -243,60 +243,6 @@ def _binary_lines(label: str, b: np.ndarray, offset: int = 0) -> np.ndarray:
     return hit
 
 
-def _read_stream(fh: Any, label: str) -> bytes:
-    """Everything fh holds, read piece by piece: binary data and more than MAX_INPUT_BYTES are
-    refused as they arrive, so that binary or endless input ends early in bounded memory."""
-    pieces: List[bytes] = []
-    total = 0
-    while True:
-        piece = fh.read(_CHUNK_BYTES)
-        if not piece:
-            break
-        _binary_lines(label, np.frombuffer(piece, dtype=np.uint8), total)
-        total += len(piece)
-        if total > MAX_INPUT_BYTES:
-            raise _too_long(label)
-        pieces.append(piece)
-    return b"".join(pieces)
-
-
-def _read_bytes(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes]:
-    """The bytes of a file, or of standard input for "-"; (label, data)."""
-    if str(source) == "-":
-        label = "<stdin>"
-        if sys.stdin is None:
-            raise InputFileError(f"{label}: standard input is closed")
-        try:
-            stream = getattr(sys.stdin, "buffer", None)  # a text stream without one (a test's StringIO)
-            data = _read_stream(stream, label) if stream is not None else sys.stdin.read().encode("utf-8")
-        except InputFileError:
-            raise
-        except (OSError, ValueError) as exc:
-            raise InputFileError(f"{label}: cannot read standard input ({exc})") from None
-    else:
-        label = str(source)
-        if not os.path.exists(label):
-            raise InputFileError(f"{label}: no such file")
-        if os.path.isdir(label):
-            raise InputFileError(f"{label}: is a directory, not a data file")
-        try:
-            with open(label, "rb") as fh:
-                info = os.fstat(fh.fileno())
-                if stat.S_ISREG(info.st_mode):
-                    if info.st_size > MAX_INPUT_BYTES:
-                        raise _too_long(label)
-                    head = fh.read(65536)  # binary is refused before the rest is read
-                    _binary_lines(label, np.frombuffer(head, dtype=np.uint8))
-                    data = head + fh.read()  # sized from fstat (read(n) would allocate n bytes)
-                    if len(data) > MAX_INPUT_BYTES:  # grew while read
-                        raise _too_long(label)
-                else:  # a FIFO or a device (/dev/zero): piece by piece
-                    data = _read_stream(fh, label)
-        except OSError as exc:
-            raise InputFileError(f"{label}: cannot read ({exc.strerror or exc})") from None
-    return label, data
-
-
 # ---------------------------------------------------------------------------- streaming
 
 #: Bytes of a regular file read at a time by :func:`read_table` (after its first 64 KiB): the
@@ -308,7 +254,7 @@ _TEXT_LINE = re.compile(rb"(?m)^ ?[^ \n#]")
 
 
 def _raw_pieces(label: str, fh: Any, regular: bool) -> Any:
-    """The bytes of fh piece by piece, with :func:`_read_bytes`'s guards as they arrive: a
+    """The bytes of fh piece by piece, with the reader's guards as they arrive: a
     regular file's size and its first 64 KiB's binary bytes; a pipe's every 1 MiB piece's
     binary bytes; more than MAX_INPUT_BYTES."""
     total = 0
@@ -532,8 +478,8 @@ def _no_spool() -> Any:
 
 
 def _read_text(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes, Dict[int, str]]:
-    """(label, :func:`_text` of :func:`_read_bytes`'s data) in memory bounded by what is kept:
-    (:func:`_two_passes`)."""
+    """(label, :func:`_text` of the file's or standard input's bytes) in memory bounded by what is
+    kept (:func:`_two_passes`)."""
     if str(source) == "-":
         label = "<stdin>"
         if sys.stdin is None:

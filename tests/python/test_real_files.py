@@ -16,16 +16,7 @@ from trical.capture import Capture
 from trical.columns import ColumnQuestion
 from trical.live import LineReader
 from trical.table import MAX_LINE_BYTES, InputFileError, read_table
-
-
-def one_line_error(result, code, *needles):
-    assert result.returncode == code, (result.returncode, result.stdout, result.stderr)
-    assert "Traceback" not in result.stderr
-    err = result.stderr.strip()
-    assert err and len(err.splitlines()) == 1, result.stderr
-    for needle in needles:
-        assert needle in err, (needle, err)
-    return err
+from test_cli import one_line_error
 
 
 def warnings_of(result):

@@ -1,7 +1,7 @@
 """The batch reader reads piece by piece (issue 25: memory bounded by what is kept).
 
 :func:`trical.table.read_table` streams its input (:func:`trical.table._two_passes`); the
-whole-text reader it replaced is still there (``table_from_bytes(*_read_bytes(path))``), and
+whole-text reader it replaced is kept here as the oracle (``table_from_bytes(*_read_bytes(path))``), and
 every table and message of the streaming reader must be that reader's: on the example data, on
 every synthetic log of :mod:`logshapes`, and on a few thousand generated texts read whole and
 in small pieces (lines, CRLF pairs and byte-order marks cut between pieces). The peak memory
@@ -13,6 +13,7 @@ import inspect
 import io
 import os
 import random
+import stat
 import subprocess
 import sys
 
@@ -38,8 +39,63 @@ def outcome(fn):
             dict(t.garbled), dict(t.labels), t.records)
 
 
+def _read_stream(fh, label):
+    """Everything fh holds, read piece by piece: binary data and more than tb.MAX_INPUT_BYTES are
+    refused as they arrive, so that binary or endless input ends early in bounded memory."""
+    pieces = []
+    total = 0
+    while True:
+        piece = fh.read(tb._CHUNK_BYTES)
+        if not piece:
+            break
+        tb._binary_lines(label, np.frombuffer(piece, dtype=np.uint8), total)
+        total += len(piece)
+        if total > tb.MAX_INPUT_BYTES:
+            raise tb._too_long(label)
+        pieces.append(piece)
+    return b"".join(pieces)
+
+
+def _read_bytes(source):
+    """The bytes of a file, or of standard input for "-"; (label, data): the whole-text reader
+    read_table had before it streamed, with the same guards (the oracle of these tests)."""
+    if str(source) == "-":
+        label = "<stdin>"
+        if sys.stdin is None:
+            raise tb.InputFileError(f"{label}: standard input is closed")
+        try:
+            stream = getattr(sys.stdin, "buffer", None)  # a text stream without one (a test's StringIO)
+            data = _read_stream(stream, label) if stream is not None else sys.stdin.read().encode("utf-8")
+        except tb.InputFileError:
+            raise
+        except (OSError, ValueError) as exc:
+            raise tb.InputFileError(f"{label}: cannot read standard input ({exc})") from None
+    else:
+        label = str(source)
+        if not os.path.exists(label):
+            raise tb.InputFileError(f"{label}: no such file")
+        if os.path.isdir(label):
+            raise tb.InputFileError(f"{label}: is a directory, not a data file")
+        try:
+            with open(label, "rb") as fh:
+                info = os.fstat(fh.fileno())
+                if stat.S_ISREG(info.st_mode):
+                    if info.st_size > tb.MAX_INPUT_BYTES:
+                        raise tb._too_long(label)
+                    head = fh.read(65536)  # binary is refused before the rest is read
+                    tb._binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+                    data = head + fh.read()  # sized from fstat (read(n) would allocate n bytes)
+                    if len(data) > tb.MAX_INPUT_BYTES:  # grew while read
+                        raise tb._too_long(label)
+                else:  # a FIFO or a device (/dev/zero): piece by piece
+                    data = _read_stream(fh, label)
+        except OSError as exc:
+            raise tb.InputFileError(f"{label}: cannot read ({exc.strerror or exc})") from None
+    return label, data
+
+
 def old_read(path):
-    return outcome(lambda: tb.table_from_bytes(*tb._read_bytes(path)))
+    return outcome(lambda: tb.table_from_bytes(*_read_bytes(path)))
 
 
 def new_read(path):
