@@ -30,6 +30,11 @@ endforeach()
 # sets them OFF and links neither their code nor the tests for them in every pass.
 option(TRICAL_WITH_ROBUST "Robust estimation (settings.robust; src/weights.c)" ON)
 option(TRICAL_WITH_MOTION "The accelerometer log's motion measure in trical_calibrate (reason motion; src/motion.c)" ON)
+option(TRICAL_WITH_UPPER_TRIANGULAR "The upper-triangular canonical form (settings canonical = 1)" ON)
+option(TRICAL_WITH_SMALL_MODELS "The diagonal and offset models (settings model; without them auto is the full model)" ON)
+option(TRICAL_WITH_CLIPPING "The reason clipping (src/clipping.c)" ON)
+option(TRICAL_WITH_SETTINGS_CHECK "trical_calibrate checks every setting's range and rule (without it: only what memory safety needs)" ON)
+option(TRICAL_WITH_TRACE "The cost trace (trical_calibrate's trace argument)" ON)
 option(TRICAL_DISPATCH "Compile the passes over the readings for AVX2 and AVX-512 too, picked at load time (where the compiler supports target_clones)" ON)
 
 set(CMAKE_C_STANDARD 99)
@@ -63,11 +68,12 @@ target_compile_options(trical PRIVATE ${TRICAL_WARNINGS})
 if(NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")
   set_target_properties(trical PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()
-# The solvers' options are the library's business (PRIVATE); ROBUST and MOTION are PUBLIC: what
-# the library accepts (settings.robust) and reports (result.motion) depends on them.
-foreach(part PAPER QUARTIC ELLIPSOID GN ML ROBUST MOTION)
+# The solvers' options are the library's business (PRIVATE); the parts' are PUBLIC: what the
+# library accepts (settings.robust, canonical, model) and reports (result.motion, clipping) depends
+# on them.
+foreach(part PAPER QUARTIC ELLIPSOID GN ML ROBUST MOTION UPPER_TRIANGULAR SMALL_MODELS CLIPPING SETTINGS_CHECK TRACE)
   set(scope PRIVATE)
-  if(part MATCHES "^(ROBUST|MOTION)$")
+  if(NOT part MATCHES "^(PAPER|QUARTIC|ELLIPSOID|GN|ML)$")
     set(scope PUBLIC)
   endif()
   if(TRICAL_WITH_${part})

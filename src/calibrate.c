@@ -127,13 +127,13 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     memcpy(r->coverage.planar_normal, c.planar_normal, sizeof c.planar_normal);
 
     r->residuals.quantization = quantization_rms(p, r->matrix);
-    r->clipping.clipped = trical_clipping_confirmed(p, r);
+    r->clipping.clipped = TRICAL_WITH_CLIPPING ? trical_clipping_confirmed(p, r) : 0;
     trical_parts parts;
     const int at_minimum = s->method == TRICAL_METHOD_GN && r->report.converged && !TRICAL_WEIGHTED(p);
     trical_consistency_measure(p, e, s, at_minimum, r, &parts); /* also the autocorrelation and the readings that count */
     if (!report->has_normal) report->normal_cost = trical_gn_normal(p, e, report->normal); /* not from gn */
     trical_uncertainty(p, e, s->canonical, report->normal, report->normal_cost, r); /* and relative_se, reading_se */
-    trical_clipping_inward(p, e, &parts, r);
+    if (TRICAL_WITH_CLIPPING) trical_clipping_inward(p, e, &parts, r);
     if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) trical_motion_measure(p, e, &parts, s->judgment.motion_window, r);
     trical_verdict_judge(s, p, dir_M, dir_b, r);
     return r->verdict == TRICAL_VERDICT_REFUSED ? TRICAL_ERROR_REFUSED : TRICAL_OK;
@@ -250,7 +250,8 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     result->residuals.magnitude_rms_before = p.raw_magnitude_rms;
     result->report.scale = p.scale;
     memcpy(result->report.center, p.center, sizeof p.center);
-    result->clipping.clipped = trical_clipping_rails(&p, p.rail); /* the piles robust weights exclude; judged after the fit */
+    /* The piles robust weights exclude; judged after the fit. */
+    result->clipping.clipped = TRICAL_WITH_CLIPPING ? trical_clipping_rails(&p, p.rail) : 0;
     for (int i = 0; i < 3; i++) {
         result->clipping.rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
         result->clipping.rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
@@ -266,7 +267,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
         [TRICAL_MODEL_OFFSET] = {TRICAL_MODEL_FULL, TRICAL_MODEL_OFFSET, TRICAL_MODEL_AUTO},
         [TRICAL_MODEL_AUTO] = {TRICAL_MODEL_FULL, TRICAL_MODEL_DIAGONAL, TRICAL_MODEL_OFFSET, TRICAL_MODEL_AUTO},
     };
-    const unsigned char *model = models_tried[s->model];
+    const unsigned char *model = models_tried[TRICAL_MODEL_HELD(s->model)]; /* auto is full without the small models */
     while (model[1] != TRICAL_MODEL_AUTO && p.unique < (size_t)trical_model_parameters((trical_model)*model)) model++;
     if (p.unique < (size_t)trical_model_parameters((trical_model)*model)) return TRICAL_ERROR_TOO_FEW_SAMPLES;
 

@@ -42,12 +42,27 @@ float trical_sqrtf(float x);
 
 /* ------------------------------------------------------- optional parts */
 
-/* Parts of the pipeline a firmware may leave out (CMake options of the same names; 1 by default):
+/* Parts of the pipeline a firmware may leave out (CMake options of the same names; 1 by default).
+ * What each saves on the Cortex-M4F, in bytes and instructions, is in docs/c-and-firmware.md
+ * ("Compile-time options"), measured by examples/firmware/run-qemu.sh --options.
  *   TRICAL_WITH_ROBUST  robust estimation (weights.c); without it settings.robust.mode = 1 is
  *                       TRICAL_ERROR_INVALID_SETTINGS, and no pass tests for weights
  *   TRICAL_WITH_MOTION  the accelerometer log's motion measure (static.c) in trical_calibrate;
  *                       without it result.motion is 0 and the reason `motion` is never given
  *                       (the static detector itself is still there for the firmware that calls it)
+ *   TRICAL_WITH_UPPER_TRIANGULAR  the upper-triangular canonical form; without it settings
+ *                       canonical = 1 is TRICAL_ERROR_INVALID_SETTINGS (the symmetric form only)
+ *   TRICAL_WITH_SMALL_MODELS  the diagonal and offset models; without it settings model is full
+ *                       or auto (= full: a log that does not determine the full model is refused
+ *                       as undetermined, where auto would have taken a smaller model)
+ *   TRICAL_WITH_CLIPPING  the reason `clipping` (clipping.c: readings piled at a rail, the inward
+ *                       bias of a rail without a pile); without it result.clipping is 0 and a
+ *                       clipped log reads good where it would read usable (clipping never refuses)
+ *   TRICAL_WITH_SETTINGS_CHECK  trical_calibrate checks every setting's range and rule; without it
+ *                       only what memory safety needs (the enumerations, the method held, the
+ *                       number of parts, robust.mode): the firmware passes settings made by
+ *                       trical_settings_default and changed knowingly
+ *   TRICAL_WITH_TRACE   the cost trace (trical_calibrate's trace argument); without it it stays empty
  * Each is tested as a constant, so the compiler drops what it guards and the linker the files
  * only it calls. */
 #ifndef TRICAL_WITH_ROBUST
@@ -56,6 +71,26 @@ float trical_sqrtf(float x);
 #ifndef TRICAL_WITH_MOTION
 #define TRICAL_WITH_MOTION 1
 #endif
+#ifndef TRICAL_WITH_UPPER_TRIANGULAR
+#define TRICAL_WITH_UPPER_TRIANGULAR 1
+#endif
+#ifndef TRICAL_WITH_SMALL_MODELS
+#define TRICAL_WITH_SMALL_MODELS 1
+#endif
+#ifndef TRICAL_WITH_CLIPPING
+#define TRICAL_WITH_CLIPPING 1
+#endif
+#ifndef TRICAL_WITH_SETTINGS_CHECK
+#define TRICAL_WITH_SETTINGS_CHECK 1
+#endif
+#ifndef TRICAL_WITH_TRACE
+#define TRICAL_WITH_TRACE 1
+#endif
+
+/** The model a computation uses: model itself, or the full model in a build without the small ones
+ *  (TRICAL_WITH_SMALL_MODELS 0, where settings model is full or auto): a constant there, so that the
+ *  diagonal and offset models' branches are not compiled. */
+#define TRICAL_MODEL_HELD(model) (TRICAL_WITH_SMALL_MODELS ? (model) : TRICAL_MODEL_FULL)
 
 /* Passes over the readings go in blocks of TRICAL_LANES (trical.h), reading k0 + l in lane l. */
 #if TRICAL_LANES < 1

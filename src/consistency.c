@@ -104,9 +104,11 @@ static void correction(trical_real A[CONSISTENCY_TRI], const trical_real g[CONSI
 /* A += w a a^T (packed), g += w a r: a reading's part of a least-squares correction's sums. */
 static inline void accumulate(trical_real A[CONSISTENCY_TRI], trical_real g[CONSISTENCY_M], const trical_real a[CONSISTENCY_M],
                               trical_real w, trical_real r, int m) {
+    TRICAL_UNROLL
     for (int i = 0, t = 0; i < m; i++) {
         const trical_real wa = w * a[i];
         g[i] += wa * r;
+        TRICAL_UNROLL
         for (int c = i; c < m; c++, t++) A[t] += wa * a[c];
     }
 }
@@ -160,7 +162,7 @@ trical_real trical_parts_residual(const trical_problem *p, const trical_estimate
 
 void trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
                                 int at_minimum, trical_result *r, trical_parts *out) {
-    const int m = p->model == TRICAL_MODEL_OFFSET ? 4 : CONSISTENCY_M;
+    const int m = TRICAL_MODEL_HELD(p->model) == TRICAL_MODEL_OFFSET ? 4 : CONSISTENCY_M;
     trical_real a[CONSISTENCY_M], res;
     out->parts = 1; /* until the parts' corrections are known: none */
     out->m = m;

@@ -10,6 +10,12 @@
 
 #include <string.h>
 
+#if TRICAL_LANES == 1
+void trical_mat3_vec(const trical_real a[3][3], const trical_real x[3], trical_real out[3]) {
+    trical_mat3_vec_inline(a, x, out);
+}
+#endif
+
 #if defined(TRICAL_USE_FLOAT) && TRICAL_SOFT_SQRT
 /* sqrt(x) rounded to nearest, as IEEE 754 requires of sqrtf, from integer operations only: the
  * square root of the significand digit by digit (one bit a step, 25 of them: 24 and the rounding

@@ -7,12 +7,19 @@
 #define TRICAL_LINALG_H
 
 #include "config.h"
-#include "config.h"
 
 void trical_mat3_identity(trical_real a[3][3]);
 void trical_mat3_mul(const trical_real a[3][3], const trical_real b[3][3], trical_real out[3][3]);
-/** out = a x (out may alias x). Inline: the passes over the readings call it per reading. */
-static inline void trical_mat3_vec(const trical_real a[3][3], const trical_real x[3], trical_real out[3]) {
+/** out = a x (out may alias x). With lanes (TRICAL_LANES > 1, a target with vector instructions) it
+ *  is inlined into the passes over the readings that the compiler vectorises; a one-lane build (a
+ *  microcontroller's, short of flash) calls one copy (linalg.c), not one per file (-Os keeps a copy
+ *  in each). */
+#if TRICAL_LANES > 1
+#define trical_mat3_vec trical_mat3_vec_inline
+#else
+void trical_mat3_vec(const trical_real a[3][3], const trical_real x[3], trical_real out[3]);
+#endif
+static inline void trical_mat3_vec_inline(const trical_real a[3][3], const trical_real x[3], trical_real out[3]) {
     trical_real t0 = a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2];
     trical_real t1 = a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2];
     trical_real t2 = a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2];

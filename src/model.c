@@ -25,6 +25,7 @@
 #include <string.h>
 
 int trical_model_parameters(trical_model model) {
+    model = TRICAL_MODEL_HELD(model);
     return model == TRICAL_MODEL_DIAGONAL ? 6 : model == TRICAL_MODEL_OFFSET ? 4 : 9;
 }
 
@@ -62,6 +63,7 @@ static void model_expand(trical_model model, const trical_real dp[], int m, tric
 }
 
 trical_status trical_model_factorize(trical_model model, trical_real A[TRICAL_NORMAL_TRI], trical_model_factor *f) {
+    model = TRICAL_MODEL_HELD(model);
     const int m = f->m = trical_model_parameters(model);
     /* P^T A P, packed m x m, in place over A (full: P = I, A itself). Entry (i, j) sums entries
      * of A at packed indices no smaller than its own (every column of P starts at or after
@@ -86,6 +88,7 @@ trical_status trical_model_factorize(trical_model model, trical_real A[TRICAL_NO
 
 void trical_model_step(const trical_model_factor *f, trical_model model, const trical_real g[TRICAL_NORMAL_P],
                        trical_real dq[TRICAL_NORMAL_P]) {
+    model = TRICAL_MODEL_HELD(model);
     trical_real dp[TRICAL_NORMAL_P];
     for (int j = 0; j < f->m; j++) dp[j] = model_reduce_vector(model, g, j);
     trical_cholesky_apply(f->R, f->inv, f->m, dp, dp);
@@ -93,6 +96,7 @@ void trical_model_step(const trical_model_factor *f, trical_model model, const t
 }
 
 void trical_model_root_column(const trical_model_factor *f, trical_model model, int c, trical_real s[TRICAL_NORMAL_P]) {
+    model = TRICAL_MODEL_HELD(model);
     trical_real e[TRICAL_NORMAL_P] = {0};
     e[c] = 1;
     trical_cholesky_upper_solve(f->R, f->inv, f->m, e, e);
@@ -101,6 +105,7 @@ void trical_model_root_column(const trical_model_factor *f, trical_model model, 
 
 trical_status trical_model_solve(trical_model model, trical_real A[TRICAL_NORMAL_TRI], const trical_real g[TRICAL_NORMAL_P],
                                  trical_real dq[TRICAL_NORMAL_P]) {
+    model = TRICAL_MODEL_HELD(model);
     trical_model_factor f;
     const trical_status st = trical_model_factorize(model, A, &f);
     if (st != TRICAL_OK) return st;
@@ -109,11 +114,13 @@ trical_status trical_model_solve(trical_model model, trical_real A[TRICAL_NORMAL
 }
 
 void trical_model_project(trical_model model, trical_real q[TRICAL_NORMAL_P]) {
+    model = TRICAL_MODEL_HELD(model);
     if (model == TRICAL_MODEL_DIAGONAL || model == TRICAL_MODEL_OFFSET) q[3] = q[4] = q[5] = 0;
     if (model == TRICAL_MODEL_OFFSET) q[0] = q[1] = q[2] = (q[0] + q[1] + q[2]) / 3;
 }
 
 trical_status trical_model_estimate(trical_model model, trical_estimate *e) {
+    model = TRICAL_MODEL_HELD(model);
     trical_status st = trical_estimate_symmetrize(e);
     if (st != TRICAL_OK || (model != TRICAL_MODEL_DIAGONAL && model != TRICAL_MODEL_OFFSET)) return st;
     /* Keep the centre o = H^-1 v of the start: v = H' o for the projected H'. */
@@ -130,6 +137,7 @@ trical_status trical_model_estimate(trical_model model, trical_estimate *e) {
 }
 
 void trical_model_project_gradient(trical_model model, trical_real g[9]) {
+    model = TRICAL_MODEL_HELD(model);
     if (model != TRICAL_MODEL_DIAGONAL && model != TRICAL_MODEL_OFFSET) return;
     /* Row-major 3x3: the off-diagonal entries 1, 2, 3, 5, 6, 7. */
     g[1] = g[2] = g[3] = g[5] = g[6] = g[7] = 0;
@@ -155,6 +163,7 @@ void trical_estimate_to_q(const trical_estimate *e, trical_real q[TRICAL_NORMAL_
 }
 
 trical_real trical_model_gradient2(trical_model model, const trical_real g[TRICAL_NORMAL_P]) {
+    model = TRICAL_MODEL_HELD(model);
     trical_real sum = 0;
     for (int j = 0, m = trical_model_parameters(model); j < m; j++) {
         const trical_real gj = model_reduce_vector(model, g, j);

@@ -241,7 +241,7 @@ trical_status trical_problem_unscale(const trical_problem *p, const trical_estim
      * near 1) and then scaled: on M itself, readings of 1e150 units make M^T M and det M underflow.
      * A symmetric positive definite H (gn's and ml's gauge) is its own polar factor. */
     trical_real C[3][3];
-    if (canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR)
+    if (TRICAL_WITH_UPPER_TRIANGULAR && canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR)
         trical_mat3_upper(e->H, C);
     else if (trical_mat3_is_spd(e->H))
         memcpy(C, e->H, sizeof C);

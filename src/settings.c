@@ -84,6 +84,8 @@ int trical_method_robust(trical_method method) { return trical_solver_find(metho
 
 /* The bounds of the ranges: V_x indexes x in bound_values. */
 enum { V0, V_HALF, V1, V2, V3, V_METHODS, V_MODELS, V_PARTS, V100, V180, V_TOL, V_INF, V_COUNT };
+/* The canonical forms this build holds: the symmetric (0) only, without TRICAL_WITH_UPPER_TRIANGULAR. */
+#define V_CANONICAL (TRICAL_WITH_UPPER_TRIANGULAR ? V1 : V0)
 static const trical_real bound_values[V_COUNT] = {
     0, (trical_real)0.5, 1, 2, 3, TRICAL_METHOD_COUNT - 1, TRICAL_MODEL_COUNT - 1, TRICAL_CONSISTENCY_MAX_PARTS,
     100, 180, (trical_real)1e-2, (trical_real)INFINITY};
@@ -102,8 +104,8 @@ typedef char trical_codes_from_0[TRICAL_SENSOR_ACCEL == 0 && TRICAL_SENSOR_MAG =
 #define TRICAL_SETTINGS_TABLE(X)                                                                                       \
     X(sensor, sensor, ENUM, CLOSED, V0, V1, NULL)                                                                      \
     X(method, method, ENUM, CLOSED, V0, V_METHODS, "a method this build holds")                                        \
-    X(canonical, canonical, ENUM, CLOSED, V0, V1, NULL)                                                                \
-    X(model, model, ENUM, CLOSED, V0, V_MODELS, NULL)                                                                  \
+    X(canonical, canonical, ENUM, CLOSED, V0, V_CANONICAL, "a canonical form this build holds")                        \
+    X(model, model, ENUM, CLOSED, V0, V_MODELS, "a model this build holds")                                            \
     X(lambda, solver.lambda, REAL, OPEN, V0, V_INF, NULL)                                                              \
     X(initial_step, solver.initial_step, REAL, OPEN, V0, V_INF, NULL)                                                  \
     X(armijo_alpha, solver.armijo_alpha, REAL, OPEN, V0, V_HALF, NULL)                                                 \
@@ -198,7 +200,23 @@ static trical_real setting_value(const trical_settings *s, size_t i) {
     return (trical_real)(*(const int *)at);
 }
 
+/* The models this build holds: all, or (TRICAL_WITH_SMALL_MODELS 0) the full one and auto (= full). */
+static int model_held(trical_model model) {
+    return TRICAL_WITH_SMALL_MODELS || model == TRICAL_MODEL_FULL || model == TRICAL_MODEL_AUTO;
+}
+
+/* What memory safety needs of the settings (TRICAL_WITH_SETTINGS_CHECK 0): the enumerations that
+ * index tables, a method this build holds, the parts' arrays, robust.mode. */
+static int memory_safe(const trical_settings *s) {
+    return (unsigned)s->sensor <= TRICAL_SENSOR_MAG && trical_solver_find(s->method) != NULL &&
+           (unsigned)s->canonical <= (TRICAL_WITH_UPPER_TRIANGULAR ? 1u : 0u) && (unsigned)s->model < TRICAL_MODEL_COUNT &&
+           model_held(s->model) && (unsigned)s->robust.mode <= TRICAL_ROBUST_AUTO &&
+           (s->robust.mode != TRICAL_ROBUST_ON || robust_capable(s->method)) && s->judgment.consistency_parts >= 0 &&
+           s->judgment.consistency_parts <= TRICAL_CONSISTENCY_MAX_PARTS && s->judgment.consistency_parts != 1;
+}
+
 trical_status trical_settings_check(const trical_settings *s) {
+    if (!TRICAL_WITH_SETTINGS_CHECK) return memory_safe(s) ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
     for (size_t i = 0; i < SETTINGS_COUNT; i++) {
         const trical_real x = setting_value(s, i), lo = LO(i), hi = HI(i);
         const unsigned bounds = BOUNDS(i);
@@ -207,7 +225,7 @@ trical_status trical_settings_check(const trical_settings *s) {
     }
     /* The rules. */
     const trical_judgment_settings *j = &s->judgment;
-    const int ok = s->solver.max_iterations < 0x7fffffff && trical_solver_find(s->method) != NULL &&
+    const int ok = s->solver.max_iterations < 0x7fffffff && trical_solver_find(s->method) != NULL && model_held(s->model) &&
                    (j->field_max == 0 || j->field_max >= j->field_min) &&
                    (s->robust.mode != TRICAL_ROBUST_ON || robust_capable(s->method)) && j->consistency_parts != 1 &&
                    j->consistency_refuse >= j->consistency_flag;

@@ -68,7 +68,7 @@ static inline void trical_sym_gradient(const trical_real a[3], const trical_real
 
 /** Append one entry (cost, and other for cost_other) to an optional trace; no-op when full or NULL. */
 static inline void trical_trace_push(trical_trace *trace, trical_real cost, trical_real other) {
-    if (!trace || trace->length >= trace->capacity) return;
+    if (!TRICAL_WITH_TRACE || !trace || trace->length >= trace->capacity) return;
     if (trace->cost) trace->cost[trace->length] = cost;
     if (trace->cost_other) trace->cost_other[trace->length] = other;
     trace->length++;

@@ -100,7 +100,7 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
     st = trical_mat3_inverse(e->H, Hinv);
     if (st != TRICAL_OK) return st;
     trical_mat3_vec(Hinv, e->v, o);
-    if (canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR) {
+    if (TRICAL_WITH_UPPER_TRIANGULAR && canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR) {
         trical_mat3_upper(e->H, R);
         st = trical_mat3_inverse(R, Rinv);
         if (st != TRICAL_OK) return st;
@@ -118,7 +118,7 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
         trical_mat3_vec(d.H, o, dHo);
         for (int i = 0; i < 3; i++) w[i] = d.v[i] - dHo[i];
         trical_mat3_vec(Hinv, w, w); /* db / s */
-        if (canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR)
+        if (TRICAL_WITH_UPPER_TRIANGULAR && canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR)
             upper_step(Q, R, Rinv, d.H, dM);
         else
             memcpy(dM, d.H, sizeof dM);

@@ -18,8 +18,9 @@ run_c() {
     echo "== C core: $name"
     cmake -S "$root" -B "$build/$name" "${generator[@]}" "$@" >/dev/null
     cmake --build "$build/$name" -j "$jobs"
-    ctest --test-dir "$build/$name" --output-on-failure -j "$jobs"
+    ctest --test-dir "$build/$name" --output-on-failure -j "$jobs" ${ctest_only:+-R "$ctest_only"}
 }
+ctest_only=""
 
 run_c double -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=double
 # The float build also takes the one-lane summation and the square root of a core without an FPU
@@ -31,6 +32,15 @@ run_c float -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=float "-DCMAKE_C_FLAGS=-DTR
 # The sanitizer build also takes the plain code path (no AVX variants, -O0).
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     run_c sanitize -DCMAKE_BUILD_TYPE=Debug -DTRICAL_SANITIZE=ON -DTRICAL_DISPATCH=OFF
+
+# The judged firmware's parts left out (src/config.h, docs/c-and-firmware.md "Compile-time
+# options"), under the sanitizers: test_options checks what such a build accepts and reports; the
+# tests that do not use a part left out run too, and the fuzzers' corpora (settings unchecked but
+# for memory safety).
+ctest_only="^(test_options|test_noise|test_recovery|test_coverage|test_stream|test_fit_unjudged|test_linalg|fuzz_corpus|fuzz_scan_corpus)$" \
+    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    run_c judged -DCMAKE_BUILD_TYPE=Debug -DTRICAL_SANITIZE=ON -DTRICAL_DISPATCH=OFF -DTRICAL_WITH_UPPER_TRIANGULAR=OFF \
+    -DTRICAL_WITH_SMALL_MODELS=OFF -DTRICAL_WITH_CLIPPING=OFF -DTRICAL_WITH_SETTINGS_CHECK=OFF -DTRICAL_WITH_TRACE=OFF
 
 echo "== C core: the same bits from the optimised, vector-dispatched build and the plain -O0 one"
 for name in double sanitize; do

@@ -36,6 +36,22 @@ set(EXAMPLE_MOTION ON CACHE BOOL "Link the accelerometer's motion measure (TRICA
 set(EXAMPLE_SMALL_STACK OFF CACHE BOOL "The micro:bit's budget programs: a 2.5 KB stack, room for 1000 readings")
 set(TRICAL_WITH_ROBUST OFF CACHE BOOL "" FORCE)
 set(TRICAL_WITH_MOTION ${EXAMPLE_MOTION} CACHE BOOL "" FORCE)
+# The parts of the library left out (src/config.h, docs/c-and-firmware.md "Compile-time options"):
+# run-qemu.sh's budget programs, the judged build, leave out UPPER_TRIANGULAR SMALL_MODELS CLIPPING
+# SETTINGS_CHECK TRACE; the host reference and the example keep every part.
+set(EXAMPLE_LEAVE_OUT "" CACHE STRING "Parts of the library to leave out: TRICAL_WITH_<part> OFF for each")
+foreach(part UPPER_TRIANGULAR SMALL_MODELS CLIPPING SETTINGS_CHECK TRACE)
+  if(part IN_LIST EXAMPLE_LEAVE_OUT)
+    set(TRICAL_WITH_${part} OFF CACHE BOOL "" FORCE)
+  else()
+    set(TRICAL_WITH_${part} ON CACHE BOOL "" FORCE)
+  endif()
+endforeach()
+foreach(part IN LISTS EXAMPLE_LEAVE_OUT)
+  if(NOT part MATCHES "^(UPPER_TRIANGULAR|SMALL_MODELS|CLIPPING|SETTINGS_CHECK|TRACE)$")
+    message(FATAL_ERROR "EXAMPLE_LEAVE_OUT: '${part}' is not a part the library may leave out")
+  endif()
+endforeach()
 get_filename_component(TRICAL_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
 add_subdirectory(${TRICAL_ROOT} trical)
 

@@ -23,14 +23,16 @@
 #   examples/firmware/run-qemu.sh               build in build/firmware, run, check, measure
 #   examples/firmware/run-qemu.sh --profile     also the instructions by function (QEMU's exec log)
 #   examples/firmware/run-qemu.sh --solvers     only the flash of each solver linked alone
+#   examples/firmware/run-qemu.sh --options     only what each compile-time option saves (M4F, 300
+#                                               readings; docs/c-and-firmware.md "Compile-time options")
 #   TRICAL_FIRMWARE_BUILD_DIR=DIR ...           elsewhere
 #   QEMU_TIME_LIMIT=SECONDS ...                 per run (default 120)
 set -euo pipefail
 mode=${1:-}
 case "$mode" in
-"" | --profile | --solvers) ;;
+"" | --profile | --solvers | --options) ;;
 *)
-    echo "usage: run-qemu.sh [--profile | --solvers]" >&2
+    echo "usage: run-qemu.sh [--profile | --solvers | --options]" >&2
     exit 2
     ;;
 esac
@@ -74,6 +76,31 @@ if [ "$mode" = --solvers ]; then
     exit 0
 fi
 
+# The judged build's parts left out (examples/firmware/CMakeLists.txt EXAMPLE_LEAVE_OUT): what a
+# firmware may leave out and keep every refusing reason (docs/c-and-firmware.md).
+judged="UPPER_TRIANGULAR;SMALL_MODELS;CLIPPING;SETTINGS_CHECK;TRACE"
+
+if [ "$mode" = --options ]; then
+    echo "== the judged on-device path (ellipsoid start + gn, 300 magnetometer readings, M4F) with parts left out"
+    printf '%-58s %12s %12s %12s\n' left_out flash_bytes instructions stack_bytes
+    for leave in "" UPPER_TRIANGULAR SMALL_MODELS CLIPPING SETTINGS_CHECK TRACE "$judged"; do
+        name=${leave//;/+}
+        dir="$build/options/${name:-none}"
+        configure "$dir" mps2-an386 cortex-m4f -DEXAMPLE_METHOD=gn -DEXAMPLE_MOTION=OFF -DEXAMPLE_BUDGET_READINGS=300 \
+            "-DEXAMPLE_LEAVE_OUT=$leave"
+        cmake --build "$dir" -j 2 --target trical_budget_300 >/dev/null
+        out="$dir/budget_300.txt"
+        rm -f "$out"
+        timeout "$limit" qemu-system-arm -M mps2-an386 -display none -monitor none -serial none \
+            -chardev "file,id=console,path=$out" -semihosting-config enable=on,target=native,chardev=console \
+            -icount shift=0 -kernel "$dir/trical_budget_300.elf" || { echo "FAIL: $dir" >&2; exit 1; }
+        flash=$(python3 "$here/check.py" flash "$dir/trical_budget_300.map" | sed -n 's/.*flash_bytes=\([0-9]*\).*/\1/p')
+        printf '%-58s %12s %12s %12s\n' "${name:-(none)}" "$flash" "$(sed -n 's/^budget\.instructions = //p' "$out")" \
+            "$(sed -n 's/^budget\.stack_bytes = //p' "$out")"
+    done
+    exit 0
+fi
+
 echo "== build: host (double, the reference)"
 env -u CFLAGS cmake -S "$here" -B "$build/host" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DEXAMPLE_BOARD=host >/dev/null
 cmake --build "$build/host" -j 2 >/dev/null
@@ -82,8 +109,10 @@ for entry in "${boards[@]}"; do
     echo "== build: $board ($cpu, float, -Os, -Wall -Wextra -Wconversion -Wdouble-promotion -Werror)"
     configure "$build/$board" "$board" "$cpu" -DEXAMPLE_METHOD=gn
     cmake --build "$build/$board" -j 2 --target trical_example >/dev/null
-    # The budget programs: a magnetometer's firmware, without the accelerometer's motion measure.
-    configure "$build/$board-budget" "$board" "$cpu" -DEXAMPLE_METHOD=gn -DEXAMPLE_MOTION=OFF -DEXAMPLE_SMALL_STACK=ON
+    # The budget programs: a magnetometer's judged firmware, without the accelerometer's motion measure and
+    # with the parts the judged build leaves out.
+    configure "$build/$board-budget" "$board" "$cpu" -DEXAMPLE_METHOD=gn -DEXAMPLE_MOTION=OFF -DEXAMPLE_SMALL_STACK=ON \
+        "-DEXAMPLE_LEAVE_OUT=$judged"
     cmake --build "$build/$board-budget" -j 2 >/dev/null
 done
 
