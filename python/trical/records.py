@@ -25,7 +25,7 @@ from __future__ import annotations
 import re
 from typing import List, Optional, Tuple
 
-__all__ = ["records_as_rows"]
+__all__ = ["records_as_rows", "echo_counts", "is_echo", "separator_lines"]
 
 _SEPARATOR = re.compile(rb"(?m)^---[ \t]*$")
 _KEYED = re.compile(rb"(?m)^ *[A-Za-z_][A-Za-z0-9_]*:(?:[ \t].*)?$")
@@ -40,16 +40,9 @@ def records_as_rows(data: bytes) -> Optional[bytes]:
     """The CSV text of an echo's records (see the module docs), or None when data is not an
     echo: at least two ``---`` lines, and nine in ten of its other lines ``key: value`` lines
     or list items."""
-    if data.count(b"---") < 2:  # (bytes.count: a quick pass before the regular expressions)
-        return None
-    separators = len(_SEPARATOR.findall(data))
-    if separators < 2:
+    if data.count(b"---") < 2 or not is_echo(echo_counts(data)):  # (bytes.count: a quick pass first)
         return None
     lines = data.split(b"\n")[:-1]  # data ends with a newline
-    structured = len(_KEYED.findall(data)) + len(_ITEM.findall(data))
-    blank = len(_BLANK.findall(data)) - 1  # the empty match after the final newline
-    if structured < 0.9 * (len(lines) - blank - separators):
-        return None
     out = [b""] * len(lines)
     names: Optional[List[bytes]] = None
     ends = [i for i, line in enumerate(lines) if line.rstrip(b" \t") == b"---"] + [len(lines)]
@@ -68,6 +61,28 @@ def records_as_rows(data: bytes) -> Optional[bytes]:
         else:
             out[first + 1] = b"# a record with other fields"
     return b"\n".join(out) + b"\n"
+
+
+def echo_counts(data: bytes) -> Tuple[int, int, int, int]:
+    """What tells an echo (:func:`is_echo`) in a text that ends with a newline: its ``---``
+    lines, its ``key: value`` lines and list items, its blank lines and its lines; the counts
+    of the pieces of a text cut between lines add up to the text's."""
+    separators = separator_lines(data)
+    structured = len(_KEYED.findall(data)) + len(_ITEM.findall(data))
+    blank = len(_BLANK.findall(data)) - 1  # the empty match after the final newline
+    return separators, structured, blank, data.count(b"\n")
+
+
+def separator_lines(data: bytes) -> int:
+    """The ``---`` lines of a text."""
+    return len(_SEPARATOR.findall(data)) if b"---" in data else 0
+
+
+def is_echo(counts: Tuple[int, int, int, int]) -> bool:
+    """:func:`echo_counts` of an echo: at least two ``---`` lines, and nine in ten of the other
+    lines that are not blank ``key: value`` lines or list items."""
+    separators, structured, blank, lines = counts
+    return separators >= 2 and structured >= 0.9 * (lines - blank - separators)
 
 
 def _leaves(record: List[bytes]) -> List[Tuple[bytes, bytes]]:

@@ -41,10 +41,12 @@ What is read:
 - **The header**: the line just before the first data row names the columns when it has their
   count (``ax,ay,az``, ``acc_x [m/s^2]``: units in brackets are part of the name).
 
-- **Memory**: :func:`read_table` reads its input piece by piece (:func:`_two_passes`): a text
-  without a number in it is refused holding a few pieces, never the text, and a line longer
-  than :data:`MAX_LINE_BYTES` is never held; a text with numbers is read again and kept (a
-  pipe's from a temporary file), and read as :func:`table_from_bytes` reads it.
+- **Memory**: :func:`read_table` reads its input piece by piece into a temporary file
+  (:func:`_spooled`): a text without a number in it is refused as it is read, and a line longer
+  than :data:`MAX_LINE_BYTES` is never held; a text with numbers is read from there block by
+  block, twice (:func:`_table`: the shapes counted, then the rows read), keeping the rows'
+  numbers and the text of only the lines a message may quote (``Table.lines``), so that memory
+  is a fixed multiple of the readings kept, not of the text (docs/reading-logs.md, "Memory").
 
 Every problem is an :class:`InputFileError` whose message is one line naming the file and,
 where there is one, the line number.
@@ -52,7 +54,7 @@ where there is one, the line number.
 
 from __future__ import annotations
 
-import contextlib
+import array
 import itertools
 import os
 import re
@@ -61,12 +63,12 @@ import sys
 import tempfile
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, Iterator, List, Optional, Set, Tuple, Union
 
 import numpy as np
 
 from . import _trical
-from .records import records_as_rows
+from .records import echo_counts, is_echo, records_as_rows, separator_lines
 
 __all__ = ["InputFileError", "Table", "read_table", "table_from_bytes", "MAX_INPUT_BYTES", "MAX_LINE_BYTES",
            "MOTIONCAL_NAMES", "MOTIONCAL_UNITS", "motioncal_label", "other_motioncal_kind", "has_binary",
@@ -126,13 +128,14 @@ class Table:
     blank: int = 0                    # blank lines
     header_line: Optional[int] = None  # line number of the header row
     damaged: Dict[int, str] = field(default_factory=dict)  # row -> its text, rows with a field that is not a number
-    lines: Optional[Any] = field(default=None, repr=False)  # the text's lines (bytes), 0-based
+    lines: Optional[Dict[int, bytes]] = field(default=None, repr=False)  # line number -> text, of the lines kept to quote
     cut: List[int] = field(default_factory=list)  # of the skipped: line numbers of data rows cut short
     key: bytes = b""                  # what every data row's shape is (row_values compares with it)
     decimal: str = "."                # the decimal point: "." or "," (a European spreadsheet)
     garbled: Dict[int, str] = field(default_factory=dict)  # line number -> why: binary bytes, too long
     labels: Counter = field(default_factory=Counter)  # label -> skipped lines printed with it ("Cal2")
     records: Optional[str] = None     # "ROS echo" when the rows are records between "---" lines
+    text_columns: Dict[int, List[str]] = field(default_factory=dict, repr=False)  # column -> texts, of the label columns
 
     @property
     def ncols(self) -> int:
@@ -148,21 +151,35 @@ class Table:
         return str(index)
 
     def line_text(self, number: int) -> str:
-        """The text of line ``number`` (1-based), stripped."""
-        return decode_line(self.lines[number - 1]).strip()
+        """The text of line ``number`` (1-based), stripped: a line the table keeps (``lines``:
+        the preamble, the header, the first lines skipped, the first row of each column that
+        is not a finite number, ...)."""
+        return decode_line(self.lines[number]).strip()  # type: ignore[index]
 
     def fields(self, row: int) -> List[str]:
-        """The texts of the fields of one data row, one per column."""
-        text = self.line_text(int(self.line_numbers[row])) if self.lines is not None else ""
+        """The texts of the fields of one data row, one per column: a damaged row, or the first
+        row of a column that is not a finite number (the rows a message quotes)."""
+        if row in self.damaged:
+            text = self.damaged[row].strip()
+        else:
+            text = self.line_text(int(self.line_numbers[row])) if self.lines is not None else ""
         if self.layout == "columns":
             return _split(text, self.delimiter)
         return NUMBER_RE.findall(text)
 
     def column_text(self, index: int) -> List[str]:
-        """The texts of one column, one per row (a label column such as imucal's ``part``)."""
-        if self.layout != "columns":
-            return [f"{v:.17g}" for v in self.values[:, index]]
-        return [_split(self.line_text(k), self.delimiter)[index] for k in self.line_numbers.tolist()]
+        """The texts of one column, one per row: a label column's (imucal's ``part``) as written,
+        a column of numbers' as the numbers read."""
+        if index in self.text_columns:
+            return list(self.text_columns[index])
+        return [f"{v:.17g}" for v in self.values[:, index]]
+
+    def preamble(self) -> List[Tuple[int, str]]:
+        """(line number, text) of the lines skipped before the first row that are kept: all but
+        comments, up to their first MiB (a rate stated there: :func:`trical.timebase.preamble_timing`)."""
+        first = int(self.line_numbers[0]) if self.rows else 0
+        return [(k, self.line_text(k)) for k in itertools.takewhile(lambda k: k < first, self.skipped)
+                if self.lines is not None and k in self.lines]
 
     def row_values(self, line: bytes) -> Optional[np.ndarray]:
         """One more line read as a data row of this table: its (ncols,) values (NaN where a
@@ -245,10 +262,10 @@ def _binary_lines(label: str, b: np.ndarray, offset: int = 0) -> np.ndarray:
 
 # ---------------------------------------------------------------------------- streaming
 
-#: Bytes of a regular file read at a time by :func:`read_table` (after its first 64 KiB): the
-#: reader holds a few such pieces at a time, never the input, until it knows the input has
-#: numbers (a file of text lines or of one endless line is refused without being held).
-_BLOCK_BYTES = 1 << 22
+#: Bytes of a regular file read at a time by :func:`read_table` (after its first 64 KiB), and of
+#: the spooled text read again (:class:`_Text`): the reader holds a few such pieces at a time,
+#: never the input.
+_BLOCK_BYTES = 1 << 20
 #: a line of a shape that is neither blank nor a comment (shapes: blanks collapsed to one ' ')
 _TEXT_LINE = re.compile(rb"(?m)^ ?[^ \n#]")
 
@@ -435,51 +452,92 @@ class _TextOnly:
         raise InputFileError(f"{label}: empty file (no data rows)")
 
 
-def _two_passes(label: str, fh: Any, regular: bool) -> Tuple[bytes, Dict[int, str]]:
-    """:func:`_text` of what fh holds, read piece by piece: pass 1 holds no more than a few
-    pieces and refuses a text without numbers; pass 2 (when a number is seen) reads it again
-    (a regular file from its start; standard input or a pipe from a temporary file that pass 1
-    wrote, then on) and keeps the text."""
+class _Text:
+    """A normalised text (:func:`_text`: LF line ends, a final newline) in blocks of whole
+    lines, read as many times as the reader needs: held in memory (``data``), or spooled to a
+    temporary file (``spool``: :func:`_spooled`). ``motioncal``: :func:`motioncal_label` of the
+    text; ``separators``: its ``---`` lines (a ROS echo has two or more)."""
+
+    def __init__(self, data: Optional[bytes], spool: Any = None, motioncal: Optional[bytes] = None,
+                 separators: int = 0):
+        self.data = data
+        self.spool = spool
+        self.motioncal = motioncal if data is None else motioncal_label(data)
+        self.separators = separators
+
+    def blocks(self) -> Iterator[bytes]:
+        """The text in blocks of whole lines (one block when held)."""
+        if self.spool is None:
+            yield self.data  # type: ignore[misc]
+            return
+        self.spool.seek(0)
+        carry: List[bytes] = []
+        while True:
+            piece = self.spool.read(_BLOCK_BYTES)
+            if not piece:
+                return
+            cut = piece.rfind(b"\n") + 1
+            if cut == 0:
+                carry.append(piece)
+                continue
+            carry.append(piece[:cut])
+            yield b"".join(carry)
+            carry = [piece[cut:]] if cut < len(piece) else []
+
+    def echo_rows(self) -> Optional[bytes]:
+        """:func:`records_as_rows` of the text: a ROS echo's rows (its text read whole), or None."""
+        if self.spool is None:
+            return records_as_rows(self.data)  # type: ignore[arg-type]
+        if self.separators < 2:
+            return None
+        counts = [echo_counts(block) for block in self.blocks()]
+        if not is_echo(tuple(sum(c) for c in zip(*counts))):  # type: ignore[arg-type]
+            return None
+        return records_as_rows(b"".join(self.blocks()))
+
+    def close(self) -> None:
+        if self.spool is not None:
+            self.spool.close()
+
+
+def _spooled(label: str, fh: Any, regular: bool) -> Tuple[_Text, Dict[int, str]]:
+    """:func:`_text` of what fh holds, read piece by piece into a temporary file (the reader's
+    later passes read it from there): a text without numbers is refused as it is read
+    (:class:`_TextOnly`); UTF-16 text is read whole."""
     pieces = _raw_pieces(label, fh, regular)
     first = next(pieces, b"")
     if first.startswith((b"\xff\xfe", b"\xfe\xff")):  # UTF-16 (or noise like it): read whole, as before
-        return _text(label, first + b"".join(pieces))
-    with tempfile.TemporaryFile() if not regular else _no_spool() as spool:
+        data, garbled = _text(label, first + b"".join(pieces))
+        return _Text(data), garbled
+    spool = tempfile.TemporaryFile()
+    try:
         norm, scan = _Normalized(label), _TextOnly()
-        piece: Optional[bytes] = first
-        while piece is not None:
-            if spool is not None:
-                spool.write(piece)
-            scan.update(norm.feed(piece))
-            if scan.number:
-                break
-            piece = next(pieces, None)
-        else:
-            scan.update(norm.finish())
-            norm.check()
-            scan.refuse(label, norm.garbled)
-        # pass 2: the text, kept
-        if regular:
-            fh.seek(0)
-            again = _raw_pieces(label, fh, True)
-        else:
-            spool.seek(0)
-            again = itertools.chain(iter(lambda: spool.read(_BLOCK_BYTES), b""), pieces)
-        norm = _Normalized(label)
-        out = [norm.feed(piece) for piece in again]
-        out.append(norm.finish())
+        kinds: Set[bytes] = set()
+        separators = 0
+        for out in _normalized(norm, itertools.chain((first,), pieces)):
+            scan.update(out)
+            if b"Raw:" in out or b"Uni:" in out:
+                kinds.update(_MOTIONCAL_LINE.findall(out))
+            separators += separator_lines(out)
+            spool.write(out)
         norm.check()
-    return b"".join(out), norm.garbled
+        scan.refuse(label, norm.garbled)
+    except BaseException:
+        spool.close()
+        raise
+    return _Text(None, spool, _motioncal_kind(kinds), separators), norm.garbled
 
 
-@contextlib.contextmanager
-def _no_spool() -> Any:
-    yield None
+def _normalized(norm: _Normalized, pieces: Iterator[bytes]) -> Iterator[bytes]:
+    """The complete lines of the pieces, normalised, and the end of the text."""
+    for piece in pieces:
+        yield norm.feed(piece)
+    yield norm.finish()
 
 
-def _read_text(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes, Dict[int, str]]:
-    """(label, :func:`_text` of the file's or standard input's bytes) in memory bounded by what is
-    kept (:func:`_two_passes`)."""
+def _read_text(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, _Text, Dict[int, str]]:
+    """(label, the :class:`_Text` of the file's or standard input's bytes, its damaged lines),
+    read piece by piece (:func:`_spooled`); the caller closes the text."""
     if str(source) == "-":
         label = "<stdin>"
         if sys.stdin is None:
@@ -487,8 +545,9 @@ def _read_text(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes, Dict
         try:
             stream = getattr(sys.stdin, "buffer", None)  # a text stream without one (a test's StringIO)
             if stream is None:
-                return (label, *_text(label, sys.stdin.read().encode("utf-8")))
-            return (label, *_two_passes(label, stream, False))
+                data, garbled = _text(label, sys.stdin.read().encode("utf-8"))
+                return label, _Text(data), garbled
+            return (label, *_spooled(label, stream, False))
         except InputFileError:
             raise
         except (OSError, ValueError) as exc:
@@ -500,7 +559,7 @@ def _read_text(source: Union[str, "os.PathLike[str]"]) -> Tuple[str, bytes, Dict
         raise InputFileError(f"{label}: is a directory, not a data file")
     try:
         with open(label, "rb") as fh:
-            return (label, *_two_passes(label, fh, stat.S_ISREG(os.fstat(fh.fileno()).st_mode)))
+            return (label, *_spooled(label, fh, stat.S_ISREG(os.fstat(fh.fileno()).st_mode)))
     except OSError as exc:
         raise InputFileError(f"{label}: cannot read ({exc.strerror or exc})") from None
 
@@ -642,10 +701,12 @@ def _decimal_point(text: bytes) -> bytes:
     return text.replace(b".", b"").replace(b",", b".")
 
 
-def _decimal_comma_text(label: str, data: bytes, lines: _Lines, convert: np.ndarray, line_ends: np.ndarray) -> bytes:
+def _decimal_comma_text(label: str, data: bytes, lines: _Lines, convert: np.ndarray, line_ends: np.ndarray,
+                        base: int) -> bytes:
     """data with the numbers of the lines ``convert`` (a mask over the lines) in the C locale:
     ',' the decimal point, '.' only between groups of thousands (removed); a '.' anywhere else
-    in those lines is refused: the numbers cannot be read one way."""
+    in those lines is refused: the numbers cannot be read one way (base: the index of data's
+    first line in the text, for the message)."""
     arr = np.frombuffer(data, dtype=np.uint8)
     in_rows = np.repeat(convert, np.diff(line_ends, prepend=-1))
     dots = np.flatnonzero(in_rows & (arr == ord(".")))
@@ -655,12 +716,12 @@ def _decimal_comma_text(label: str, data: bytes, lines: _Lines, convert: np.ndar
             us = _THOUSANDS_COMMA.search(text)
             if us:  # 1,234.5: ',' between thousands, not a decimal comma
                 raise InputFileError(
-                    f"{label}, line {i + 1}: the numbers have thousands separators ({us.group(0)!r}): "
+                    f"{label}, line {base + i + 1}: the numbers have thousands separators ({us.group(0)!r}): "
                     f"save the file without thousands separators")
             for token in _DOTTED.findall(lines[i]):
                 if not _THOUSANDS_DOT.fullmatch(token):
                     raise InputFileError(
-                        f"{label}, line {i + 1}: {token.decode()!r} has a '.' in a file whose decimal point is ',' "
+                        f"{label}, line {base + i + 1}: {token.decode()!r} has a '.' in a file whose decimal point is ',' "
                         f"(1,25 for 1.25): a '.' can only separate groups of three digits (16.384,5); "
                         f"save the file with one decimal point")
     out = arr.copy()
@@ -669,11 +730,12 @@ def _decimal_comma_text(label: str, data: bytes, lines: _Lines, convert: np.ndar
 
 
 
-def _thousands_separators(label: str, lines: _Lines, candidates: List[int]) -> None:
+def _thousands_separators(label: str, lines: List[Tuple[int, bytes]]) -> None:
     """Refuse, with that cause, numbers with thousands separators in a file whose fields ','
-    separates as well (16,384.25,-1,022.75): the fields cannot be told apart."""
-    hits = [(i, m.group(0)) for i in candidates[:200] for m in [_THOUSANDS_COMMA.search(decode_line(lines[i]))] if m]
-    if len(hits) * 2 >= min(len(candidates), 200):
+    separates as well (16,384.25,-1,022.75): the fields cannot be told apart. lines: (index,
+    text) of the data rows and rows cut short to look at."""
+    hits = [(i, m.group(0)) for i, line in lines[:200] for m in [_THOUSANDS_COMMA.search(decode_line(line))] if m]
+    if len(hits) * 2 >= min(len(lines), 200):
         i, example = hits[0]
         raise InputFileError(
             f"{label}, line {i + 1}: the numbers have thousands separators ({example!r}) and ',' also separates "
@@ -684,52 +746,99 @@ def _thousands_separators(label: str, lines: _Lines, candidates: List[int]) -> N
 
 def read_table(source: Union[str, "os.PathLike[str]"]) -> Table:
     """Read a file (or "-" for standard input) into its data rows. See the module docs."""
-    return _table_of_text(*_read_text(source))
+    label, text, garbled = _read_text(source)
+    try:
+        return _table_of_text(label, text, garbled)
+    finally:
+        text.close()
 
 
 def table_from_bytes(label: str, data: bytes) -> Table:
     """:func:`read_table` on text already read (``label`` names it in messages)."""
-    return _table_of_text(label, *_text(label, data))
+    normal, garbled = _text(label, data)
+    return _table_of_text(label, _Text(normal), garbled)
 
 
-def _table_of_text(label: str, data: bytes, garbled: Dict[int, str]) -> Table:
+def _table_of_text(label: str, text: _Text, garbled: Dict[int, str]) -> Table:
     """The table of :func:`_text`'s text and damaged lines."""
-    rows_text = records_as_rows(data)
+    rows_text = text.echo_rows()
     if rows_text is not None:
-        table = _table(label, rows_text, garbled, ".")
+        table = _table(label, _Text(rows_text), garbled, ".")
         table.records = "ROS echo"
         return table
-    return _table(label, data, garbled, ".")
+    return _table(label, text, garbled, ".")
 
 
-def _table(label: str, data: bytes, garbled: Dict[int, str], decimal: str) -> Table:
-    """The table of normalised text (LF line ends, a final newline); decimal "," when the
-    numbers were made C-locale numbers already."""
-    motioncal = motioncal_label(data)
+#: Bytes of text of the lines before the first data row that a table keeps (the preamble a
+#: rate is read from: :meth:`Table.preamble`); comments are not kept.
+_HEAD_BYTES = 1 << 20
+#: Data rows and rows cut short whose text is kept to tell thousands separators (their first ones)
+_SAMPLE_ROWS = 200
+
+
+class _Block:
+    """One block of whole lines as the reader sees it: the other MotionCal kind's lines made
+    comments (``other_kind`` of them), every line's shape and keyed shape (a labelled print's
+    label before its shape), the text of the numbers (the binding's ``scan_text``)."""
+
+    def __init__(self, data: bytes, motioncal: Optional[bytes]):
+        self.other_kind = 0
+        if motioncal is not None:
+            data, self.other_kind = _MOTIONCAL_OTHER[motioncal].subn(b"#", data)
+        self.data = data
+        shapes_blob, self.number_text = _trical.scan_text(data)
+        self.shapes = shapes_blob.split(b"\n")[:-1]  # the data ends with a newline
+        self.ends = np.flatnonzero(np.frombuffer(data, dtype=np.uint8) == 10)
+        self.lines = _Lines(data, self.ends)
+        self.line_label: Dict[int, bytes] = {}
+        if b":" in shapes_blob:
+            found = list(_LABELS_RE.finditer(data))
+            if found:
+                at = np.searchsorted(self.ends, np.fromiter((m.start() for m in found), dtype=np.int64, count=len(found)))
+                self.line_label = {int(i): m.group(1) for i, m in zip(at.tolist(), found)}
+        self.keyed = list(self.shapes)
+        for i, name in self.line_label.items():
+            self.keyed[i] = name + b"\x00" + self.shapes[i]
+
+
+def _blocks(text: _Text) -> Iterator[Tuple[int, _Block]]:
+    """(index of its first line, the block) of each block of the text."""
+    base = 0
+    for data in text.blocks():
+        block = _Block(data, text.motioncal)
+        yield base, block
+        base += len(block.keyed)
+
+
+class _Converted(_Text):
+    """A decimal-comma text with its numbers in the C locale (:func:`_decimal_comma_text`),
+    block by block: the lines ``convert`` says, by their keyed shape."""
+
+    def __init__(self, label: str, text: _Text, convert: Dict[bytes, bool]):
+        super().__init__(None, None, text.motioncal)
+        self.label, self.text, self.convert = label, text, convert
+
+    def blocks(self) -> Iterator[bytes]:
+        for base, block in _blocks(self.text):
+            convert = np.fromiter(map(self.convert.__getitem__, block.keyed), dtype=bool, count=len(block.keyed))
+            yield _decimal_comma_text(self.label, block.data, block.lines, convert, block.ends, base)
+
+
+def _table(label: str, text: _Text, garbled: Dict[int, str], decimal: str) -> Table:
+    """The table of a normalised text; decimal "," when the numbers were made C-locale
+    numbers already. Two passes over the text's blocks: the shapes are counted (which is the
+    data rows' shape), then the rows are read; what is kept is the rows' numbers and the text
+    of the few lines a message or the preamble may quote (``Table.lines``)."""
+    motioncal = text.motioncal
     labels: Counter = Counter()
-    other_kind = 0
-    if motioncal is not None:  # the other kind's lines become comments: skipped and counted
-        data, other_kind = _MOTIONCAL_OTHER[motioncal].subn(b"#", data)
-        if other_kind:
-            labels[("Uni" if motioncal == b"Raw" else "Raw")] = other_kind
-    b = np.frombuffer(data, dtype=np.uint8)
-    # One pass in C (the binding's scan_text): every line's shape, and the bytes of the numbers.
-    shapes_blob, number_text = _trical.scan_text(data)
-    shapes = shapes_blob.split(b"\n")[:-1]  # the data ends with a newline
-    line_ends = np.flatnonzero(b == 10)
-    lines = _Lines(data, line_ends)
-    nlines = len(lines)
-    # A labelled print's label is part of its key: "Cal2:" lines are not "Raw:" readings.
-    line_label: Dict[int, bytes] = {}
-    if b":" in shapes_blob:
-        found = list(_LABELS_RE.finditer(data))
-        if found:
-            at = np.searchsorted(line_ends, np.fromiter((m.start() for m in found), dtype=np.int64, count=len(found)))
-            line_label = {int(i): m.group(1) for i, m in zip(at.tolist(), found)}
-    keyed = list(shapes)
-    for i, name in line_label.items():
-        keyed[i] = name + b"\x00" + shapes[i]
-    counts = Counter(keyed)
+    counts: Counter = Counter()
+    nlines = other_kind = 0
+    for _, block in _blocks(text):
+        counts.update(block.keyed)
+        nlines += len(block.keyed)
+        other_kind += block.other_kind
+    if other_kind:  # the other kind's lines became comments: skipped and counted
+        labels[("Uni" if motioncal == b"Raw" else "Raw")] = other_kind
     parts = {s: (s.split(b"\x00", 1) if b"\x00" in s else (b"", s)) for s in counts}
     stripped = {s: parts[s][1].strip() for s in counts}
     totals: Counter = Counter()
@@ -762,144 +871,243 @@ def _table(label: str, data: bytes, garbled: Dict[int, str], decimal: str) -> Ta
                   and toks[1::2] == [b"0"] * half else "tuple")
     key = _match_key(data_label, best, layout)
     match = {s: _match_key(parts[s][0], parts[s][1], layout) == key for s in counts}
-    ids = {s: k for k, s in enumerate(counts)}
-    is_variant = np.array([match[s] for s in counts], dtype=bool)
-    is_data = is_variant[np.fromiter(map(ids.__getitem__, keyed), dtype=np.intp, count=nlines)]
     if point == "," and decimal == ".":
         # Read again with the numbers in the C locale: the data rows, and every line of numbers
         # only or with a decimal comma in it (damaged and cut rows), keep their line numbers.
-        convert = is_data | np.fromiter((stripped[s] != b"" and (b"0,0" in stripped[s] or not re.search(rb"[ax]", stripped[s]))
-                                         for s in keyed), dtype=bool, count=nlines)
-        return _table(label, _decimal_comma_text(label, data, lines, convert, line_ends), garbled, ",")
-    data_rows = np.flatnonzero(is_data)
-    ncols = len(kinds)
-    numeric = [j for j, k in enumerate(kinds) if k == b"0"]
-    first = int(data_rows[0])
+        convert = {s: match[s] or (stripped[s] != b"" and (b"0,0" in stripped[s] or not re.search(rb"[ax]", stripped[s])))
+                   for s in counts}
+        return _table(label, _Converted(label, text, convert), garbled, ",")
+    rows = _Rows(label, [k == b"0" for k in kinds], layout, delimiter, data_label, match, stripped, labels,
+                 sum(k for s, k in counts.items() if match[s]), nlines - blank, other_kind)
+    for base, block in _blocks(text):
+        rows.read(base, block)
+    return rows.table(key, decimal, garbled, blank, motioncal is not None)
 
-    # Lines that are not data rows: damaged data rows (errors or rows with a bad field) or
-    # non-data lines (skipped).
-    damaged_rows: Dict[int, List[str]] = {}  # line index -> fields
-    skipped: List[int] = []
-    cut: List[Tuple[int, str]] = []  # (line number, what is wrong): data rows cut short
-    header_index: Optional[int] = None
-    other = np.flatnonzero(~is_data)
-    for i in other.tolist():
-        s = stripped[keyed[i]]
-        if s == b"":
-            continue
-        if s.startswith(b"#"):
-            skipped.append(i + 1)
-            continue
-        if i in line_label and line_label[i] != data_label:
-            labels[decode_line(line_label[i])] += 1
-            skipped.append(i + 1)
-            continue
-        text = decode_line(lines[i]).strip()
-        if layout == "columns":
-            fields = _split(text, delimiter)
-            if len(fields) == ncols:
-                parsed = sum(_is_number(fields[j]) for j in numeric)
-                if parsed * 2 >= len(numeric) and parsed > 0:
-                    damaged_rows[i] = fields
-                    continue
-            elif b"0" in s and b"a" not in s and b"x" not in s and i > first:
-                cut.append((i + 1, f"{len(fields)} field{'s' if len(fields) != 1 else ''} where the data rows "
-                                   f"have {ncols} (is the line cut short or is it a second header?)"))
-        elif b"a" not in s and b"x" not in s and b"0" in s and i > first and s.count(b"0") != ncols:
-            k = s.count(b"0")
-            cut.append((i + 1, f"{k} number{'s' if k != 1 else ''} where the data rows have {ncols} "
-                               "(is the line cut short?)"))
-        skipped.append(i + 1)
-    if len(cut) > max(1, data_rows.size // 100):  # damage, not a pulled cable
-        if delimiter in (",", None):  # None: also quoted fields ("30,356.00","31,375.10")
-            _thousands_separators(label, lines, [line - 1 for line, _ in cut] + data_rows[:100].tolist())
-        line, what = cut[0]
-        raise InputFileError(f"{label}, line {line}: {what}; {len(cut)} such lines")
 
-    # The header: the last line before the first row (data or damaged) that is not blank or
-    # a comment.
-    names: Optional[List[str]] = None
-    first_row = min(first, min(damaged_rows)) if damaged_rows else first
-    i = next((i for i in range(first_row - 1, -1, -1) if stripped[keyed[i]] != b""
-              and not stripped[keyed[i]].startswith(b"#")), None)
-    if i is not None:
-        text = decode_line(lines[i]).strip()
-        if layout == "columns":
-            if delimiter is None:
-                text = re.sub(r"\s*[\[(<{][^\])>}]*[\])>}]", "", text)
-            fields = _split(text, delimiter)
-            if len(fields) == ncols and not any(_is_number(fields[j]) for j in numeric):
-                names = [f if f else str(j) for j, f in enumerate(fields)]
-                header_index = i
-            elif delimiter == "," and not any(_is_number(f) for f in fields):  # a header of fewer fields
-                _thousands_separators(label, lines, data_rows[:200].tolist())
-    if layout == "key-value":
-        words = re.findall(r"(?<![\w.])[A-Za-z_\u0080-\uffff][\w\u0080-\uffff]*", decode_line(lines[first]))
-        keys = [w for w in words if not _is_number(w)]
-        if len(keys) == ncols and len(set(keys)) == ncols:
-            names = keys
-    if header_index is not None:
-        skipped = [k for k in skipped if k != header_index + 1]
+class _Rows:
+    """The second pass of :func:`_table`: the rows of the blocks, in order, with what is kept
+    of the other lines (their line numbers; the text of the few that a message may quote)."""
 
-    rows = data_rows.astype(np.int64)
-    if damaged_rows:
-        rows = np.sort(np.concatenate([rows, np.fromiter(damaged_rows, dtype=np.int64)]))
-    total = nlines - blank - (1 if header_index is not None else 0) - other_kind
-    if 2 * rows.size < total:
-        after = [k for k in skipped if k > first + 1]
-        bad = after[0] if after else skipped[0]
-        raise InputFileError(
-            f"{label}: mostly not sensor data: {rows.size} of {total} lines are data rows like line "
-            f"{first + 1}; line {bad} is not: {decode_line(lines[bad - 1]).strip()[:60]!r}")
+    def __init__(self, label: str, numeric_kinds: List[bool], layout: str, delimiter: Optional[str],
+                 data_label: bytes, match: Dict[bytes, bool], stripped: Dict[bytes, bytes], labels: Counter,
+                 ndata: int, lines: int, other_kind: int):
+        """lines: the lines that are not blank; other_kind: of them, the other MotionCal kind's."""
+        self.label, self.layout, self.delimiter, self.data_label = label, layout, delimiter, data_label
+        self.match, self.stripped, self.labels, self.ndata = match, stripped, labels, ndata
+        self.total = lines - other_kind  # the lines a data row is counted among (less the header)
+        # rows (data or damaged) are at most lines - (skipped - 1) and must be half of total - 1
+        self.possible, self.hopeless_at = lines + 1, (lines - 1 - other_kind) / 2
+        self.ncols = len(numeric_kinds)
+        self.numeric = [j for j, k in enumerate(numeric_kinds) if k]
+        self.text_columns: Dict[int, List[str]] = ({j: [] for j, k in enumerate(numeric_kinds) if not k}
+                                                   if layout == "columns" else {})
+        self.first: Optional[int] = None       # index of the first data row
+        self.first_row: Optional[int] = None   # of the first row, data or damaged
+        self.header: Optional[int] = None      # the last line before it that is not blank nor a comment
+        self.head_bytes = 0
+        self.skipped = array.array("q")  # their line numbers (8 bytes each)
+        self.nskipped = 0
+        self.after: Optional[int] = None       # the first skipped line after the first data row
+        self.cut: List[Tuple[int, str]] = []
+        self.ncut = 0
+        self.cut_texts: List[Tuple[int, bytes]] = []
+        self.row_texts: List[Tuple[int, bytes]] = []  # the first data rows
+        self.quoted: Dict[int, bytes] = {}     # line number -> text
+        self.nonfinite: Set[int] = set()       # columns with a row that is not a finite number kept
+        self.values: List[np.ndarray] = []
+        self.line_numbers: List[np.ndarray] = []
+        self.damaged: Dict[int, str] = {}
+        self.nrows = 0
+        self.header_text = b""
 
-    values = np.full((rows.size, ncols), np.nan)
-    # The numbers of the data rows, parsed in C: every byte that is not part of a number
-    # (and every byte of the other lines) becomes a space.
-    not_data = np.flatnonzero(~is_data)
-    if not_data.size < 10000:
-        buf = bytearray(number_text)
-        for i in not_data.tolist():
-            lo, hi = (int(line_ends[i - 1]) + 1 if i > 0 else 0), int(line_ends[i])
-            buf[lo:hi] = b" " * (hi - lo)
-        buf = bytes(buf)
-    else:
-        arr = np.frombuffer(number_text, dtype=np.uint8).copy()
-        arr[~np.repeat(is_data, np.diff(line_ends, prepend=-1))] = ord(" ")
-        buf = arr.tobytes()
-    k0 = len(numeric)
-    try:
-        flat = np.fromstring(buf, dtype=np.float64, sep=" ") if k0 else np.zeros(0)  # text mode: not deprecated
-    except ValueError:  # a token that looked like a number is not one (numpy >= 2 raises)
-        flat = np.zeros(0)
-    is_data_row = is_data[rows]
-    if flat.size == data_rows.size * k0:
-        values[np.ix_(is_data_row, numeric)] = flat.reshape(data_rows.size, k0)
-    else:  # a token that looked like a number is not one (1.2.3): find it, line by line
-        for r in np.flatnonzero(is_data_row).tolist():
+    @property
+    def hopeless(self) -> bool:
+        """So many lines skipped that the rows cannot be half of the lines: refused (nothing
+        more is kept)."""
+        return self.possible - self.nskipped < self.hopeless_at
+
+    def _skip(self, i: int, s: bytes, line: bytes) -> None:
+        self.nskipped += 1
+        if not self.hopeless:
+            self.skipped.append(i + 1)
+        if self.nskipped <= 2:
+            self.quoted[i + 1] = line
+        if self.first is not None and i > self.first and self.after is None:
+            self.after = i + 1
+            self.quoted[i + 1] = line
+        if self.first_row is None and not s.startswith(b"#") and self.head_bytes + len(line) <= _HEAD_BYTES:
+            self.head_bytes += len(line)
+            self.quoted[i + 1] = line
+
+    def read(self, base: int, block: _Block) -> None:
+        layout, delimiter, ncols, numeric = self.layout, self.delimiter, self.ncols, self.numeric
+        lines, keyed = block.lines, block.keyed
+        n = len(keyed)
+        is_data = np.fromiter(map(self.match.__getitem__, keyed), dtype=bool, count=n)
+        data_rows = np.flatnonzero(is_data)
+        if self.first is None and data_rows.size:
+            self.first = base + int(data_rows[0])
+        first = self.first
+        damaged_rows: Dict[int, List[str]] = {}  # line index in the block -> fields
+        for i in np.flatnonzero(~is_data).tolist():
+            s = self.stripped[keyed[i]]
+            if s == b"":
+                continue
+            g = base + i
+            if self.first_row is None and data_rows.size and i > data_rows[0]:
+                self.first_row = base + int(data_rows[0])
+            line = lines[i]
+            if s.startswith(b"#"):
+                self._skip(g, s, line)
+                continue
+            if i in block.line_label and block.line_label[i] != self.data_label:
+                self.labels[decode_line(block.line_label[i])] += 1
+                self._header(g, line)
+                self._skip(g, s, line)
+                continue
+            text = decode_line(line).strip()
+            if layout == "columns":
+                fields = _split(text, delimiter)
+                if len(fields) == ncols:
+                    parsed = sum(_is_number(fields[j]) for j in numeric)
+                    if parsed * 2 >= len(numeric) and parsed > 0:
+                        damaged_rows[i] = fields
+                        if self.first_row is None:
+                            self.first_row = g
+                        continue
+                elif b"0" in s and b"a" not in s and b"x" not in s and first is not None and g > first:
+                    self._cut(g, line, f"{len(fields)} field{'s' if len(fields) != 1 else ''} where the data rows "
+                                       f"have {ncols} (is the line cut short or is it a second header?)")
+            elif b"a" not in s and b"x" not in s and b"0" in s and first is not None and g > first and s.count(b"0") != ncols:
+                k = s.count(b"0")
+                self._cut(g, line, f"{k} number{'s' if k != 1 else ''} where the data rows have {ncols} "
+                                   "(is the line cut short?)")
+            self._header(g, line)
+            self._skip(g, s, line)
+        if self.first_row is None and data_rows.size:
+            self.first_row = base + int(data_rows[0])
+        for i in data_rows[:max(0, _SAMPLE_ROWS - len(self.row_texts))].tolist():
+            self.row_texts.append((base + i, lines[i]))
+        if not self.hopeless:
+            self._values(base, block, is_data, data_rows, damaged_rows)
+        else:
+            self.nrows += int(data_rows.size) + len(damaged_rows)
+
+    def _header(self, g: int, line: bytes) -> None:
+        """A line that is not blank nor a comment: the header while no row came yet."""
+        if self.first_row is None:
+            self.header, self.header_text = g, line
+
+    def _cut(self, g: int, line: bytes, what: str) -> None:
+        self.ncut += 1
+        if len(self.cut) <= max(1, self.ndata // 100):
+            self.cut.append((g + 1, what))
+        if len(self.cut_texts) < _SAMPLE_ROWS:
+            self.cut_texts.append((g, line))
+
+    def _values(self, base: int, block: _Block, is_data: np.ndarray, data_rows: np.ndarray,
+                damaged_rows: Dict[int, List[str]]) -> None:
+        """The numbers of the block's rows, parsed in C: every byte that is not part of a number
+        (and every byte of the other lines) becomes a space."""
+        layout, delimiter, numeric, lines = self.layout, self.delimiter, self.numeric, block.lines
+        rows = data_rows.astype(np.int64)
+        if damaged_rows:
+            rows = np.sort(np.concatenate([rows, np.fromiter(damaged_rows, dtype=np.int64)]))
+        values = np.full((rows.size, self.ncols), np.nan)
+        arr = np.frombuffer(block.number_text, dtype=np.uint8).copy()
+        arr[~np.repeat(is_data, np.diff(block.ends, prepend=-1))] = ord(" ")
+        k0 = len(numeric)
+        try:
+            flat = np.fromstring(arr.tobytes(), dtype=np.float64, sep=" ") if k0 else np.zeros(0)  # text mode: not deprecated
+        except ValueError:  # a token that looked like a number is not one (numpy >= 2 raises)
+            flat = np.zeros(0)
+        del arr
+        is_data_row = is_data[rows]
+        if flat.size == data_rows.size * k0:
+            values[np.ix_(is_data_row, numeric)] = flat.reshape(data_rows.size, k0)
+        else:  # a token that looked like a number is not one (1.2.3): find it, line by line
+            for r in np.flatnonzero(is_data_row).tolist():
+                text = decode_line(lines[int(rows[r])])
+                fields = _split(text.strip(), delimiter) if layout == "columns" else NUMBER_RE.findall(text)
+                for col, j in enumerate(numeric):
+                    try:
+                        values[r, j] = float(fields[j] if layout == "columns" else fields[col])
+                    except (ValueError, IndexError):
+                        pass
+        for r in np.flatnonzero(~is_data_row).tolist():
             i = int(rows[r])
-            toks = NUMBER_RE.findall(decode_line(lines[i])) if layout != "columns" else None
-            fields = _split(decode_line(lines[i]).strip(), delimiter) if layout == "columns" else toks
-            for col, j in enumerate(numeric):
-                text = fields[j] if layout == "columns" else fields[col]
+            fields = damaged_rows[i]
+            self.damaged[self.nrows + r] = decode_line(lines[i])
+            for j in numeric:
                 try:
-                    values[r, j] = float(text)
+                    values[r, j] = float(fields[j])
                 except (ValueError, IndexError):
-                    damaged_rows[i] = fields if layout == "columns" else toks
-    damaged: Dict[int, str] = {}
-    for r in np.flatnonzero(~is_data_row).tolist():
-        i = int(rows[r])
-        fields = damaged_rows[i]
-        damaged[r] = decode_line(lines[i])
-        for j in numeric:
-            try:
-                values[r, j] = float(fields[j])
-            except (ValueError, IndexError):
-                pass
-    if motioncal is not None and names is None and ncols == len(MOTIONCAL_NAMES):
-        names = list(MOTIONCAL_NAMES)
-    return Table(label, names, values, rows + 1, numeric, delimiter, layout, skipped, blank,
-                 None if header_index is None else header_index + 1, damaged, lines, [line for line, _ in cut],
-                 key, decimal, garbled, labels)
+                    pass
+        for j in set(numeric) - self.nonfinite:  # the first row of each column that is not a finite number
+            bad = np.flatnonzero(~np.isfinite(values[:, j]))
+            if bad.size:
+                self.nonfinite.add(j)
+                self.quoted[base + int(rows[bad[0]]) + 1] = lines[int(rows[bad[0]])]
+        if self.text_columns:
+            seen: Dict[str, str] = {}
+            for i in rows.tolist():
+                fields = _split(decode_line(lines[i]).strip(), delimiter)
+                for j, texts in self.text_columns.items():
+                    f = fields[j] if j < len(fields) else ""
+                    texts.append(seen.setdefault(f, f))
+        self.values.append(values)
+        self.line_numbers.append(rows + base + 1)
+        self.nrows += int(rows.size)
+
+    def table(self, key: bytes, decimal: str, garbled: Dict[int, str], blank: int, motioncal: bool) -> Table:
+        """The table read, or the error of a file that is not one (the checks that need every line)."""
+        label, layout, delimiter, ncols, numeric = self.label, self.layout, self.delimiter, self.ncols, self.numeric
+        first, total = self.first, self.total
+        assert first is not None
+        if self.ncut > max(1, self.ndata // 100):  # damage, not a pulled cable
+            if delimiter in (",", None):  # None: also quoted fields ("30,356.00","31,375.10")
+                _thousands_separators(label, (self.cut_texts + self.row_texts[:100])[:_SAMPLE_ROWS])
+            line, what = self.cut[0]
+            raise InputFileError(f"{label}, line {line}: {what}; {self.ncut} such lines")
+        # The header: the last line before the first row (data or damaged) that is not blank or
+        # a comment.
+        names: Optional[List[str]] = None
+        header_index: Optional[int] = None
+        if self.header is not None:
+            text = decode_line(self.header_text).strip()
+            if layout == "columns":
+                if delimiter is None:
+                    text = re.sub(r"\s*[\[(<{][^\])>}]*[\])>}]", "", text)
+                fields = _split(text, delimiter)
+                if len(fields) == ncols and not any(_is_number(fields[j]) for j in numeric):
+                    names = [f if f else str(j) for j, f in enumerate(fields)]
+                    header_index = self.header
+                elif delimiter == "," and not any(_is_number(f) for f in fields):  # a header of fewer fields
+                    _thousands_separators(label, self.row_texts)
+        if layout == "key-value":
+            words = re.findall(r"(?<![\w.])[A-Za-z_\u0080-\uffff][\w\u0080-\uffff]*", decode_line(self.row_texts[0][1]))
+            keys = [w for w in words if not _is_number(w)]
+            if len(keys) == ncols and len(set(keys)) == ncols:
+                names = keys
+        skipped = self.skipped.tolist()
+        self.skipped = array.array("q")
+        if header_index is not None:
+            skipped = [k for k in skipped if k != header_index + 1]
+            total -= 1
+            self.quoted[header_index + 1] = self.header_text
+        if 2 * self.nrows < total:
+            bad = self.after if self.after is not None else skipped[0]
+            raise InputFileError(
+                f"{label}: mostly not sensor data: {self.nrows} of {total} lines are data rows like line "
+                f"{first + 1}; line {bad} is not: {decode_line(self.quoted[bad]).strip()[:60]!r}")
+        if motioncal and names is None and ncols == len(MOTIONCAL_NAMES):
+            names = list(MOTIONCAL_NAMES)
+        values = np.concatenate(self.values) if len(self.values) > 1 else self.values[0]
+        self.values = []
+        line_numbers = np.concatenate(self.line_numbers) if len(self.line_numbers) > 1 else self.line_numbers[0]
+        return Table(label, names, values, line_numbers, numeric, delimiter, layout, skipped, blank,
+                     None if header_index is None else header_index + 1, self.damaged, self.quoted,
+                     [line for line, _ in self.cut], key, decimal, garbled, self.labels, text_columns=self.text_columns)
 
 
 # ---------------------------------------------------------------------------- MotionCal
@@ -920,7 +1128,11 @@ def motioncal_label(data: bytes) -> Optional[bytes]:
     in other units, so its lines are skipped (as comments), not mixed in."""
     if b"Raw:" not in data and b"Uni:" not in data:  # (a quick pass before the regular expression)
         return None
-    kinds = set(_MOTIONCAL_LINE.findall(data))
+    return _motioncal_kind(set(_MOTIONCAL_LINE.findall(data)))
+
+
+def _motioncal_kind(kinds: Set[bytes]) -> Optional[bytes]:
+    """The kind read of the MotionCal line kinds a text holds."""
     if b"Raw" in kinds:
         return b"Raw"
     return b"Uni" if kinds else None

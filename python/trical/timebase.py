@@ -171,11 +171,7 @@ def preamble_timing(table: "Table") -> Optional[Timing]:
     204.8 Hz", "ODR = 50"), or None."""
     if table.lines is None or table.rows == 0:
         return None
-    first = int(table.line_numbers[0])
-    for k in table.skipped:
-        if k >= first:
-            break
-        text = table.line_text(k)
+    for k, text in table.preamble():
         m = _RATE_RE.match(text)
         if m:
             value = float(m.group(1))

@@ -33,10 +33,10 @@ def outcome(fn):
         t = fn()
     except tb.InputFileError as exc:
         return ("error", str(exc))
-    lines = [t.lines[i] for i in range(len(t.lines))] if t.lines is not None else None
+    lines = dict(t.lines) if t.lines is not None else None  # the lines kept to quote (no longer every line)
     return ("table", t.source, t.names, t.values.shape, t.values.tobytes(), t.line_numbers.tolist(), t.numeric,
             t.delimiter, t.layout, t.skipped, t.blank, t.header_line, t.damaged, lines, t.cut, t.key, t.decimal,
-            dict(t.garbled), dict(t.labels), t.records)
+            dict(t.garbled), dict(t.labels), t.records, t.text_columns)
 
 
 def _read_stream(fh, label):
@@ -226,3 +226,30 @@ def test_memory_is_bounded_by_what_is_kept(tmp_path, shape):
     assert ("no data rows: every line is damaged" if shape == "one endless line" else
             "no numeric data rows (only text lines)") in out.stderr
     assert grown_kib < 32 * 1024, f"{grown_kib} KiB above the import"
+
+
+def test_memory_is_a_multiple_of_the_readings_kept(tmp_path):
+    """A file of 60 000 readings among as many long comment lines and twice as many blank lines
+    (11 MB): the read's peak allocation stays below 8 times the readings' bytes (float64 x 3
+    columns: the values, their line numbers, the values while their blocks are joined, the
+    skipped lines' numbers, which an accepted file has at most as many as rows) plus 32 MiB for
+    the blocks in hand (1 MiB of text each: its shapes, numbers and masks), however long or
+    many the other lines are. The whole-text reader held every line: about 8 times the text."""
+    import tracemalloc
+
+    rng = np.random.default_rng(5)
+    rows = rng.normal(size=(60_000, 3)) * 400
+    comment = b"# " + b"a comment that is long, as a logger's banner or a status line can be " * 2 + b"\n"
+    with open(tmp_path / "log.csv", "wb") as fh:
+        fh.write(b"mx,my,mz\n")
+        fh.write(b"".join(b"%.3f,%.3f,%.3f\n%s\n\n" % (x, y, z, comment) for x, y, z in rows.tolist()))
+    tracemalloc.start()
+    try:
+        t = tb.read_table(str(tmp_path / "log.csv"))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert t.rows == 60_000 and len(t.skipped) == 60_000 and t.blank == 120_000
+    assert np.array_equal(t.values, np.round(rows, 3))
+    readings = t.values.nbytes
+    assert peak < 8 * readings + (32 << 20), f"{peak >> 20} MiB at the peak for {readings >> 20} MiB of readings"
