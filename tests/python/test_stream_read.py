@@ -1,7 +1,8 @@
 """The batch reader reads piece by piece (issue 25: memory bounded by what is kept).
 
-:func:`trical.table.read_table` streams its input (:func:`trical.table._two_passes`); the
-whole-text reader it replaced is kept here as the oracle (``table_from_bytes(*_read_bytes(path))``), and
+:func:`trical.table.read_table` spools its input (:func:`trical.table._spooled`) and reads it
+block by block (:func:`trical.table._table`); the whole-text reading of
+``table_from_bytes(*_read_bytes(path))`` (one block) is the oracle here, and
 every table and message of the streaming reader must be that reader's: on the example data, on
 every synthetic log of :mod:`logshapes`, and on a few thousand generated texts read whole and
 in small pieces (lines, CRLF pairs and byte-order marks cut between pieces). The peak memory
