@@ -30,6 +30,7 @@ endforeach()
 # sets them OFF and links neither their code nor the tests for them in every pass.
 option(TRICAL_WITH_ROBUST "Robust estimation (settings.robust; src/weights.c)" ON)
 option(TRICAL_WITH_MOTION "The accelerometer log's motion measure in trical_calibrate (reason motion; src/motion.c)" ON)
+option(TRICAL_WITH_HEADING "The magnetometer's expected heading error in trical_calibrate (result.heading, reason heading; src/heading.c)" ON)
 option(TRICAL_DISPATCH "Compile the passes over the readings for AVX2 and AVX-512 too, picked at load time (where the compiler supports target_clones)" ON)
 
 set(CMAKE_C_STANDARD 99)
@@ -63,11 +64,11 @@ target_compile_options(trical PRIVATE ${TRICAL_WARNINGS})
 if(NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")
   set_target_properties(trical PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()
-# The solvers' options are the library's business (PRIVATE); ROBUST and MOTION are PUBLIC: what
-# the library accepts (settings.robust) and reports (result.motion) depends on them.
-foreach(part PAPER QUARTIC ELLIPSOID GN ML ROBUST MOTION)
+# The solvers' options are the library's business (PRIVATE); ROBUST, MOTION and HEADING are PUBLIC:
+# what the library accepts (settings.robust) and reports (result.motion, result.heading) depends on them.
+foreach(part PAPER QUARTIC ELLIPSOID GN ML ROBUST MOTION HEADING)
   set(scope PRIVATE)
-  if(part MATCHES "^(ROBUST|MOTION)$")
+  if(part MATCHES "^(ROBUST|MOTION|HEADING)$")
     set(scope PUBLIC)
   endif()
   if(TRICAL_WITH_${part})

@@ -45,6 +45,9 @@ typedef struct {
     trical_real consistency_flag;   /**< inconsistent: a part's own calibration fits better by above this; fraction of the field, > 0 */
     trical_real consistency_refuse; /**< inconsistent refuses above this; fraction of the field, >= consistency_flag */
     trical_real clipping_bias;      /**< clipping: readings near an axis' extreme inside the ellipsoid by above this; fraction of the field, > 0 */
+    trical_real heading_dip_deg;    /**< magnetometer: the field's dip (inclination) assumed for result.heading, no accelerometer
+                                         measuring it; degrees, in [0, 90) (60: mid-latitudes) */
+    trical_real max_heading_error_deg; /**< heading (usable at best): result.heading.rms_deg above this; degrees, > 0 */
 } trical_judgment_settings;
 
 /**
@@ -174,6 +177,22 @@ typedef struct {
 } trical_result_consistency;
 
 /**
+ * The expected tilt-compensated heading error of a magnetometer calibration (trical_result.heading;
+ * heading.c), over attitudes uniform over every orientation, at the dip dip_deg; 0 with dip_source
+ * TRICAL_DIP_NONE for an accelerometer (no heading) or a build without TRICAL_WITH_HEADING. The
+ * rotation between the magnetometer and the attitude reference (misalignment) is not included.
+ */
+typedef struct {
+    trical_real rms_deg;         /**< RMS over attitudes of one reading's heading error; degrees */
+    trical_real worst_deg;       /**< the largest RMS heading error at one attitude (a grid of 106 field directions, the
+                                      worst heading at each); degrees */
+    trical_real calibration_deg; /**< rms_deg's share from the calibration's standard errors (M and b); degrees */
+    trical_real misfit_deg;      /**< rms_deg's share from the residual misfit (a reading's noise); degrees */
+    trical_real dip_deg;         /**< the dip the errors were divided by the horizontal field at; degrees */
+    trical_dip_source dip_source; /**< where dip_deg comes from: assumed (the setting) or measured */
+} trical_result_heading;
+
+/**
  * The calibration and what a user needs to judge it. At the top what a user applies and the
  * verdict with its reasons; then one group per measurement the judgment takes (DESIGN.md "Judging
  * a calibration"; computed from the final calibration) and how the solver ran; last, for each
@@ -197,6 +216,7 @@ typedef struct {
     trical_result_clipping clipping;       /**< readings at the rails */
     trical_result_motion motion;           /**< accelerometer: movement while read */
     trical_result_consistency consistency; /**< the log's parts against the whole */
+    trical_result_heading heading;         /**< magnetometer: the expected heading error */
     /* Per reason bit k (below the groups: the firmware's code reads the groups at short offsets). */
     trical_cause cause[TRICAL_REASON_COUNT];      /**< reason bit k: the test that fired (NONE: k does not apply) */
     trical_real cause_value[TRICAL_REASON_COUNT]; /**< the number that test compared (unit: trical_cause) */

@@ -152,12 +152,14 @@ typedef enum {
                                                   its noise): use static-pose detection */
     TRICAL_REASON_INCONSISTENT = 1 << 10,    /**< parts of the log (in time order) want calibrations of their own: the
                                                   readings are not one sensor state (consistency.c) */
-    TRICAL_REASON_UNCHECKED = 1 << 11        /**< no reading beyond the model's parameters: nothing redundant can check the
+    TRICAL_REASON_UNCHECKED = 1 << 11,       /**< no reading beyond the model's parameters: nothing redundant can check the
                                                   result (six pose means for the diagonal model) */
+    TRICAL_REASON_HEADING = 1 << 12          /**< magnetometer: the expected tilt-compensated heading error (result.heading.rms_deg)
+                                                  is above max_heading_error_deg (heading.c) */
 } trical_reason;
 
 /** Number of reasons (bits 0 .. TRICAL_REASON_COUNT - 1). */
-#define TRICAL_REASON_COUNT 12
+#define TRICAL_REASON_COUNT 13
 
 /**
  * Which test of a reason fired (trical_result.cause[k] for reason bit k; trical_cause_name() gives
@@ -193,8 +195,19 @@ typedef enum {
     TRICAL_CAUSE_MOTION,              /**< motion: motion above motion_threshold (and motion_rms above motion_min) */
     TRICAL_CAUSE_PARTS,               /**< inconsistent: consistency above consistency_flag (refuses above
                                            consistency_refuse, then the limit), fraction of the field */
+    TRICAL_CAUSE_HEADING_CALIBRATION, /**< heading: heading.rms_deg above max_heading_error_deg, degrees; the
+                                           calibration's standard errors are the larger share */
+    TRICAL_CAUSE_HEADING_MISFIT,      /**< heading: the same, the residual misfit (noise, what the model lacks)
+                                           the larger share */
     TRICAL_CAUSE_COUNT
 } trical_cause;
+
+/** Where result.heading's dip angle comes from (trical_result_heading.dip_source). */
+typedef enum {
+    TRICAL_DIP_NONE = 0,     /**< no heading estimate (an accelerometer, or built without TRICAL_WITH_HEADING) */
+    TRICAL_DIP_ASSUMED = 1,  /**< the setting judgment.heading_dip_deg (no accelerometer measured it) */
+    TRICAL_DIP_MEASURED = 2  /**< measured by a joint accelerometer-magnetometer calibration */
+} trical_dip_source;
 
 /** settings.robust.mode: the robust fit never (0), always (1), or when the evidence asks for it (the default). */
 #define TRICAL_ROBUST_OFF 0

@@ -132,7 +132,7 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     const int at_minimum = s->method == TRICAL_METHOD_GN && r->report.converged && !TRICAL_WEIGHTED(p);
     trical_consistency_measure(p, e, s, at_minimum, r, &parts); /* also the autocorrelation and the readings that count */
     if (!report->has_normal) report->normal_cost = trical_gn_normal(p, e, report->normal); /* not from gn */
-    trical_uncertainty(p, e, s->canonical, report->normal, report->normal_cost, r); /* and relative_se, reading_se */
+    trical_uncertainty(p, e, s, report->normal, report->normal_cost, r); /* and relative_se, reading_se */
     trical_clipping_inward(p, e, &parts, r);
     if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) trical_motion_measure(p, e, &parts, s->judgment.motion_window, r);
     trical_verdict_judge(s, p, dir_M, dir_b, r);

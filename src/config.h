@@ -48,6 +48,9 @@ float trical_sqrtf(float x);
  *   TRICAL_WITH_MOTION  the accelerometer log's motion measure (static.c) in trical_calibrate;
  *                       without it result.motion is 0 and the reason `motion` is never given
  *                       (the static detector itself is still there for the firmware that calls it)
+ *   TRICAL_WITH_HEADING the magnetometer's expected heading error (heading.c) in trical_calibrate;
+ *                       without it result.heading is 0 (dip_source TRICAL_DIP_NONE) and the reason
+ *                       `heading` is never given
  * Each is tested as a constant, so the compiler drops what it guards and the linker the files
  * only it calls. */
 #ifndef TRICAL_WITH_ROBUST
@@ -55,6 +58,9 @@ float trical_sqrtf(float x);
 #endif
 #ifndef TRICAL_WITH_MOTION
 #define TRICAL_WITH_MOTION 1
+#endif
+#ifndef TRICAL_WITH_HEADING
+#define TRICAL_WITH_HEADING 1
 #endif
 
 /* Passes over the readings go in blocks of TRICAL_LANES (trical.h), reading k0 + l in lane l. */

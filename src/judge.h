@@ -9,6 +9,7 @@
 
 #include "normal.h"
 #include "problem.h"
+#include "model.h"
 
 /* Static poses hit fewer cells than twice the parameters (verdict.c): up to 2 x 9. */
 #define TRICAL_COVERAGE_POSES_MAX 18
@@ -60,8 +61,22 @@ trical_real trical_acos_deg(trical_real x);
  * then their summary relative_se and reading_se (from r->matrix and r->field_magnitude; INFINITY
  * when the standard errors fail, with that status).
  */
-trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_canonical canonical,
+trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
                                  trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F, trical_result *r);
+
+/** result.heading zeroed: no estimate (dip_source TRICAL_DIP_NONE). */
+void trical_heading_clear(trical_result_heading *h);
+
+/**
+ * The expected tilt-compensated heading error (heading.c) of the scaled symmetric estimate e whose
+ * model's normal equations f factors: calibration_variance the estimate's residual variance (widened
+ * as its standard errors are) that scales S S^T, misfit_variance one reading's (both per field
+ * squared), at the dip dip_deg (degrees) from dip_source. Fills h (zeroed first); H singular: its status.
+ * A joint accelerometer-magnetometer calibration passes its measured dip (TRICAL_DIP_MEASURED).
+ */
+trical_status trical_heading_measure(const trical_model_factor *f, trical_model model, const trical_estimate *e,
+                                     trical_real calibration_variance, trical_real misfit_variance,
+                                     trical_real dip_deg, trical_dip_source dip_source, trical_result_heading *h);
 
 /**
  * Readings piled up at an axis' extreme value (clipping.c; one pass, with p's ranges); 0 when none

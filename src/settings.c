@@ -50,6 +50,10 @@ static const trical_settings defaults = {
     .judgment.consistency_flag = (trical_real)0.005,
     .judgment.consistency_refuse = (trical_real)0.05,
     .judgment.clipping_bias = (trical_real)0.005,
+    /* The dip of mid-latitudes (Europe, North America, East Asia: 50-70 degrees); the heading's
+     * error grows as 1 / cos(dip). A compass 5 degrees off (RMS) is a poor one: README "Heading". */
+    .judgment.heading_dip_deg = 60,
+    .judgment.max_heading_error_deg = 5,
     /* Robust estimation (weights.c) where the evidence asks for it: README "Robustness". */
     .robust.mode = TRICAL_WITH_ROBUST ? TRICAL_ROBUST_AUTO : TRICAL_ROBUST_OFF,
     .robust.constant = (trical_real)4.685,
@@ -83,10 +87,10 @@ static int robust_capable(trical_method method) {
 int trical_method_robust(trical_method method) { return trical_solver_find(method) != NULL && robust_capable(method); }
 
 /* The bounds of the ranges: V_x indexes x in bound_values. */
-enum { V0, V_HALF, V1, V2, V3, V_METHODS, V_MODELS, V_PARTS, V100, V180, V_TOL, V_INF, V_COUNT };
+enum { V0, V_HALF, V1, V2, V3, V_METHODS, V_MODELS, V_PARTS, V90, V100, V180, V_TOL, V_INF, V_COUNT };
 static const trical_real bound_values[V_COUNT] = {
     0, (trical_real)0.5, 1, 2, 3, TRICAL_METHOD_COUNT - 1, TRICAL_MODEL_COUNT - 1, TRICAL_CONSISTENCY_MAX_PARTS,
-    100, 180, (trical_real)1e-2, (trical_real)INFINITY};
+    90, 100, 180, (trical_real)1e-2, (trical_real)INFINITY};
 typedef char trical_codes_from_0[TRICAL_SENSOR_ACCEL == 0 && TRICAL_SENSOR_MAG == 1 && TRICAL_CANONICAL_SYMMETRIC == 0 &&
                                          TRICAL_CANONICAL_UPPER_TRIANGULAR == 1 && TRICAL_ROBUST_OFF == 0 &&
                                          TRICAL_ROBUST_AUTO == 2 && V_COUNT <= 16
@@ -133,7 +137,9 @@ typedef char trical_codes_from_0[TRICAL_SENSOR_ACCEL == 0 && TRICAL_SENSOR_MAG =
     X(consistency_parts, judgment.consistency_parts, INT, CLOSED, V0, V_PARTS, "0 or at least 2")                      \
     X(consistency_flag, judgment.consistency_flag, REAL, OPEN, V0, V_INF, NULL)                                        \
     X(consistency_refuse, judgment.consistency_refuse, REAL, OPEN, V0, V_INF, "at least consistency_flag")             \
-    X(clipping_bias, judgment.clipping_bias, REAL, OPEN, V0, V_INF, NULL)
+    X(clipping_bias, judgment.clipping_bias, REAL, OPEN, V0, V_INF, NULL)                                              \
+    X(heading_dip_deg, judgment.heading_dip_deg, REAL, HI_OPEN, V0, V90, NULL)                                         \
+    X(max_heading_error_deg, judgment.max_heading_error_deg, REAL, OPEN, V0, V_INF, NULL)
 
 enum { CLOSED = 0, LO_OPEN = TRICAL_SETTING_LO_OPEN, HI_OPEN = TRICAL_SETTING_HI_OPEN, OPEN = LO_OPEN | HI_OPEN };
 enum { REAL = TRICAL_SETTING_REAL, INT = TRICAL_SETTING_INT, SIZE = TRICAL_SETTING_SIZE, ENUM = TRICAL_SETTING_ENUM };

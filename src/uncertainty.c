@@ -48,20 +48,26 @@ static TRICAL_NOINLINE void upper_step(const trical_real Q[3][3], const trical_r
     trical_mat3_mul(U, R, dM);
 }
 
-/* The summary, after the standard errors (below): widened for exact repeats and for residuals
- * correlated in time, then relative_se and reading_se. */
-static void summary(const trical_problem *p, trical_result *r) {
-    /* The effective number of readings: exact repeats count once (trical_uncertainty took the residual
-     * variance over kept - p degrees of freedom of repeated readings: unique - p of them carry
-     * it), and residuals correlated in time (lag-1 autocorrelation rho, a filtered sensor) carry
-     * (1 - rho) / (1 + rho) of a reading's information each (AR(1): the directions change slowly
-     * along a log). */
+/* How much the standard errors widen for exact repeats and residuals correlated in time: the
+ * effective number of readings. Exact repeats count once (trical_uncertainty took the residual
+ * variance over kept - p degrees of freedom of repeated readings: unique - p of them carry it),
+ * and residuals correlated in time (lag-1 autocorrelation rho, a filtered sensor) carry
+ * (1 - rho) / (1 + rho) of a reading's information each (AR(1): the directions change slowly
+ * along a log). Returns the factor (a ratio of standard errors); *n_eff the effective readings. */
+static trical_real widening(const trical_problem *p, const trical_result *r, trical_real *n_eff) {
     const int params = trical_model_parameters(p->model);
     const size_t unique = r->uncertainty.unique_samples > (size_t)params ? r->uncertainty.unique_samples : (size_t)params + 1;
     const size_t kept = p->kept > (size_t)params ? p->kept : (size_t)params + 1;
     const trical_real rho = r->uncertainty.autocorrelation, inflation = (1 + rho) / (1 - rho);
-    const trical_real n_eff = (trical_real)unique / inflation;
-    const trical_real widen = TRICAL_SQRT((trical_real)(kept - (size_t)params) / (trical_real)(unique - (size_t)params) * inflation);
+    *n_eff = (trical_real)unique / inflation;
+    return TRICAL_SQRT((trical_real)(kept - (size_t)params) / (trical_real)(unique - (size_t)params) * inflation);
+}
+
+/* The summary, after the standard errors (below): widened (widening), then relative_se and
+ * reading_se. */
+static void summary(const trical_problem *p, trical_result *r) {
+    trical_real n_eff;
+    const trical_real widen = widening(p, r, &n_eff);
     /* |se of M| / |M| from scale M and scale se: entries near 1 (M's own squares underflow for
      * readings of 1e154 units, and overflow below 1e-154). */
     trical_real m2 = 0, se2 = 0, b_se = 0;
@@ -80,9 +86,11 @@ static void summary(const trical_problem *p, trical_result *r) {
     r->uncertainty.reading_se = r->uncertainty.relative_se * TRICAL_SQRT(n_eff);
 }
 
-trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, trical_canonical canonical,
+trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, const trical_settings *settings,
                                  trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F, trical_result *r) {
     enum { P = TRICAL_NORMAL_P };
+    const trical_canonical canonical = settings->canonical;
+    trical_heading_clear(&r->heading);
     const trical_model model = p->model;
     r->uncertainty.relative_se = r->uncertainty.reading_se = (trical_real)INFINITY;
     const int params = trical_model_parameters(model);
@@ -133,5 +141,13 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
             r->uncertainty.offset[k - 9] = se;
     }
     summary(p, r);
+    /* The heading's error (heading.c) from the same factor: the covariance widened as the standard
+     * errors are, and one reading's residual variance. */
+    if (TRICAL_WITH_HEADING && settings->sensor == TRICAL_SENSOR_MAG) {
+        trical_real n_eff;
+        const trical_real widen = widening(p, r, &n_eff);
+        trical_heading_measure(&f, model, e, sigma2 * widen * widen, sigma2, settings->judgment.heading_dip_deg,
+                               TRICAL_DIP_ASSUMED, &r->heading);
+    }
     return TRICAL_OK;
 }

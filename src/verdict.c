@@ -11,7 +11,7 @@
  * consistency_refuse. The others (coverage of part of the sphere, undetermined when there are
  * fewer than two readings per parameter, unchecked when there are no more readings than
  * parameters, not_converged, field_implausible, outliers, clipping, motion, inconsistent below
- * consistency_refuse) make it usable at best.
+ * consistency_refuse, heading) make it usable at best.
  * With the robust solver (weights.c) the measurements are those of the readings kept
  * (coverage_measure_kept): outliers then judges what the weights left, and the readings given
  * weight 0 are counted in `rejected` instead.
@@ -166,5 +166,13 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
         trical_verdict_add(r, TRICAL_REASON_INCONSISTENT, refuses, TRICAL_CAUSE_PARTS, r->consistency.misfit,
             refuses ? s->judgment.consistency_refuse : s->judgment.consistency_flag);
     }
+    /* The expected heading error (heading.c) beyond what a compass wants: usable at best (the data
+     * support the calibration; the compass it makes is poor). Its cause names the larger share: the
+     * calibration's standard errors (more readings, more directions help) or the residual misfit (a
+     * reading's noise, or distortion the model lacks: filtering, or moving away from iron, helps). */
+    if (r->heading.dip_source != TRICAL_DIP_NONE && r->heading.rms_deg > s->judgment.max_heading_error_deg)
+        trical_verdict_add(r, TRICAL_REASON_HEADING, 0,
+            r->heading.calibration_deg >= r->heading.misfit_deg ? TRICAL_CAUSE_HEADING_CALIBRATION : TRICAL_CAUSE_HEADING_MISFIT,
+            r->heading.rms_deg, s->judgment.max_heading_error_deg);
     r->verdict = r->refusing ? TRICAL_VERDICT_REFUSED : r->reasons ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD;
 }

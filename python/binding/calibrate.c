@@ -84,6 +84,12 @@ static PyObject *result_to_dict(binding_state *st, const trical_result *r, trica
         PUT(d, quantization, PyFloat_FromDouble((double)r->residuals.quantization)) < 0 ||
         PUT(d, clipping_bias, PyFloat_FromDouble((double)r->clipping.bias)) < 0 ||
         PUT(d, clipping_axis, PyLong_FromLong((long)r->clipping.axis)) < 0 ||
+        PUT(d, heading_rms_deg, PyFloat_FromDouble((double)r->heading.rms_deg)) < 0 ||
+        PUT(d, heading_worst_deg, PyFloat_FromDouble((double)r->heading.worst_deg)) < 0 ||
+        PUT(d, heading_calibration_deg, PyFloat_FromDouble((double)r->heading.calibration_deg)) < 0 ||
+        PUT(d, heading_misfit_deg, PyFloat_FromDouble((double)r->heading.misfit_deg)) < 0 ||
+        PUT(d, heading_dip_deg, PyFloat_FromDouble((double)r->heading.dip_deg)) < 0 ||
+        PUT(d, heading_dip_source, PyLong_FromLong((long)r->heading.dip_source)) < 0 ||
         PUT(d, status, PyLong_FromLong((long)status)) < 0 || PUT(d, settings, binding_settings_to_dict(st, s)) < 0)
         goto fail;
     size_t length = trace ? trace->length : 0;
