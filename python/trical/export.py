@@ -21,6 +21,8 @@ from typing import TYPE_CHECKING, Iterable
 
 import numpy as np
 
+from .verdict import heading_words
+
 if TYPE_CHECKING:  # pragma: no cover
     from .result import Calibration
 
@@ -100,6 +102,8 @@ def c_header(cal: "Calibration", prefix: str = "trical_mag") -> str:
             f" * RMS of |calibrated| / field - 1: {100 * m['magnitude_rms_before']:.3g}% before, "
             f"{100 * m['magnitude_rms_after']:.3g}% after, over {m.get('samples', '?')} readings\n"
         )
+    if cal.heading is not None:
+        quality += f" * expected tilt-compensated heading error: {_comment_text(heading_words(cal.heading))}\n"
     iterations = f"{cal.iterations} iteration{'s' if cal.iterations != 1 else ''}"
     stop = f", stopped by {_comment_text(cal.stop_reason)}" if cal.stop_reason else ""
     version = f" {_comment_text(cal.trical_version)}" if cal.trical_version else ""

@@ -45,7 +45,7 @@ def to_dict(cal: "Calibration") -> Dict[str, Any]:
     Keys: format, version, sensor, method, canonical, matrix (row-major), offset, field,
     converged, iterations, metrics; and extras whose meaning never changes: input_unit,
     output_unit, input (the input columns that became x, y, z), model, verdict, reasons, coverage,
-    uncertainty, field_magnitude, rejected, clipped, robust, consistency, before_comparable,
+    uncertainty, field_magnitude, rejected, clipped, robust, consistency, heading, before_comparable,
     stop_reason, solver (initial_estimate, final_cost, prescale_scale,
     prescale_center: the scaling used while solving, not the calibration), settings,
     trical_version (those that are known). Every key is documented in the README.
@@ -103,6 +103,8 @@ def to_dict(cal: "Calibration") -> Dict[str, Any]:
         cons["offset"] = [num(x) for x in cons["offset"]]
         cons["gain"] = [num(x) for x in cons["gain"]]
         d["consistency"] = cons
+    if cal.heading is not None:
+        d["heading"] = {k: num(v) if isinstance(v, float) else v for k, v in cal.heading.items()}
     if cal.stop_reason is not None:
         d["stop_reason"] = cal.stop_reason
     solver: Dict[str, Any] = {}
@@ -234,6 +236,7 @@ def fields_from_dict(d: Any) -> Dict[str, Any]:
         "robust": _flag(d.get("robust", False), "robust"),
         "before_comparable": None if d.get("before_comparable") is None else _flag(d["before_comparable"], "before_comparable"),
         "consistency": _consistency(d.get("consistency"), samples),
+        "heading": _heading(d.get("heading")),
         "input_columns": check_input_columns(d.get("input")),
     }
 
@@ -526,3 +529,21 @@ def _consistency(c: Any, samples: Optional[int]) -> Optional[Dict[str, Any]]:
             "disagreement": _number(c["disagreement"], "consistency.disagreement", minimum=0.0),
             "offset": tuple(_vector(c["offset"], "consistency.offset", null=True)),
             "gain": tuple(_vector(c["gain"], "consistency.gain", null=True))}
+
+
+_HEADING_KEYS = ("rms_deg", "worst_deg", "calibration_deg", "misfit_deg", "dip_deg", "dip_source")
+
+
+def _heading(h: Any) -> Optional[Dict[str, Any]]:
+    """The expected heading error (the keys of calibrate()'s heading), checked."""
+    if h is None:
+        return None
+    if not (isinstance(h, Mapping) and all(k in h for k in _HEADING_KEYS)):
+        raise ValueError(f"parameters file: 'heading' must be null or an object with {', '.join(_HEADING_KEYS)}")
+    if h["dip_source"] not in ("assumed", "measured"):
+        raise ValueError(f"parameters file: 'heading.dip_source' must be \"assumed\" or \"measured\", got "
+                         f"{_short(h['dip_source'])}")
+    out = {**h, "dip_deg": _number(h["dip_deg"], "heading.dip_deg", minimum=0.0, maximum=90.0)}
+    for k in ("rms_deg", "worst_deg", "calibration_deg", "misfit_deg"):
+        out[k] = _number(h[k], f"heading.{k}", null=True, minimum=0.0)
+    return out

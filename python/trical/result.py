@@ -25,7 +25,7 @@ from . import _trical, persistence
 from .checks import as_readings, check_choice, check_field, check_unit, read_only
 from .export import c_header
 from .units import DEFAULT_INPUT_UNIT, DEFAULT_OUTPUT_UNIT
-from .verdict import REASONS, VERDICTS, Reason, gap_words, reasons_of
+from .verdict import DIP_SOURCES, REASONS, VERDICTS, Reason, gap_words, reasons_of
 
 __all__ = ["Calibration", "CANONICAL_FORMS", "COUNT_METRICS", "METRIC_KEYS", "MODELS", "SENSORS"]
 
@@ -230,6 +230,7 @@ _CHECKS: Dict[str, Callable[[Any, str], Any]] = {
     "clipped": _count,
     "robust": _flag,
     "consistency": _optional(_mapping),
+    "heading": _optional(_mapping),
     "before_comparable": _optional(_flag),
     "robust_cut": _number,
     "rail_value": _optional(_rails),
@@ -264,6 +265,23 @@ def _consistency(r: Mapping[str, Any]) -> Optional[Mapping[str, Any]]:
         "disagreement": float(r["consistency"]),
         "offset": tuple(float(x) for x in r["consistency_offset"]),
         "gain": tuple(float(x) for x in r["consistency_gain"]),
+    })
+
+
+def _heading(r: Mapping[str, Any]) -> Optional[Mapping[str, Any]]:
+    """The expected tilt-compensated heading error (C: heading.c), or None where there is none (an
+    accelerometer; a core built without it): rms_deg, worst_deg, calibration_deg, misfit_deg,
+    dip_deg (degrees) and dip_source ("assumed": the setting heading_dip_deg; "measured")."""
+    source = DIP_SOURCES[r["heading_dip_source"]]
+    if source == "none":
+        return None
+    return types.MappingProxyType({
+        "rms_deg": float(r["heading_rms_deg"]),
+        "worst_deg": float(r["heading_worst_deg"]),
+        "calibration_deg": float(r["heading_calibration_deg"]),
+        "misfit_deg": float(r["heading_misfit_deg"]),
+        "dip_deg": float(r["heading_dip_deg"]),
+        "dip_source": source,
     })
 
 
@@ -337,6 +355,10 @@ class Calibration:
     consistency : mapping or None
         What the time-consistency test found (parts, part, first_reading, last_reading,
         disagreement, offset, gain); None when it did not run (too few readings, or no time order).
+    heading : mapping or None
+        A magnetometer's expected tilt-compensated heading error over attitudes (README, "Heading"):
+        rms_deg, worst_deg, calibration_deg (the standard errors' share), misfit_deg (one reading's
+        misfit), dip_deg and dip_source ("assumed": settings heading_dip_deg); None for an accelerometer.
     input_columns : mapping or None
         The input columns that became x, y and z (``{"columns": [{"axis": "x", "index": 4,
         "name": "x"}, ...], "chosen_by": "names"}``; the parameters file's "input"), when known.
@@ -378,6 +400,7 @@ class Calibration:
     clipped: int = 0
     robust: bool = False
     consistency: Optional[Mapping[str, Any]] = None
+    heading: Optional[Mapping[str, Any]] = None
     before_comparable: Optional[bool] = None
     robust_cut: float = 0.0
     rail_value: Optional[Tuple[float, ...]] = None
@@ -460,6 +483,7 @@ class Calibration:
             "rejected": int(r["rejected"]),
             "robust": bool(r["robust"]),
             "consistency": _consistency(r),
+            "heading": _heading(r),
             "before_comparable": bool(r["before_comparable"]),
             "robust_cut": float(r["robust_cut"]),
             "rail_value": tuple(float(x) for x in r["rail_value"]),

@@ -11,13 +11,16 @@ import numpy as np
 
 from . import _trical
 
-__all__ = ["REASONS", "VERDICTS", "Reason", "direction_words", "gap_words", "reasons_of"]
+__all__ = ["DIP_SOURCES", "REASONS", "VERDICTS", "Reason", "direction_words", "gap_words", "heading_words", "reasons_of"]
 
 #: The stable reason codes, in the C core's bit order.
 REASONS: Tuple[str, ...] = tuple(_trical.reason_name(1 << i) for i in range(_trical.REASON_COUNT))
 
 #: Verdict names by C code.
 VERDICTS: Tuple[str, ...] = tuple(_trical.verdict_name(i) for i in range(3))
+
+#: Where a heading estimate's dip comes from, by C code (trical_dip_source; "none": no estimate).
+DIP_SOURCES = {_trical.DIP_NONE: "none", _trical.DIP_ASSUMED: "assumed", _trical.DIP_MEASURED: "measured"}
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,17 @@ def direction_words(v: Sequence[float]) -> str:
 def gap_words(r: Mapping[str, Any]) -> str:
     """The largest empty region of a result (the binding's keys) in words."""
     return f"no readings within {r['coverage_gap_deg']:.0f} degrees of {direction_words(r['coverage_gap_direction'])}"
+
+
+def heading_words(heading: Mapping[str, Any]) -> str:
+    """A calibration's expected heading error (its ``heading`` mapping) in words: '+-0.8 degrees RMS,
+    2.1 worst, at an assumed dip of 60 degrees (...)'."""
+    if heading["dip_source"] == "measured":
+        dip = f"at the recording's dip of {heading['dip_deg']:.0f} degrees"
+    else:
+        dip = (f"at an assumed dip of {heading['dip_deg']:.0f} degrees (setting heading_dip_deg; no accelerometer "
+               "measured it)")
+    return f"+-{heading['rms_deg']:.2g} degrees RMS, {heading['worst_deg']:.2g} worst, {dip}"
 
 
 def _turn(sensor: str, direction: str) -> str:
@@ -177,6 +191,17 @@ def _message(code: str, cause: str, value: float, limit: float, refuses: bool, r
                 "intervals with --static ('trical poses' lists them), or trical.detect_static()")
     if code == "inconsistent":
         return _inconsistent(refuses, r, unit)
+    if code == "heading":
+        dip = (f"an assumed dip of {r['heading_dip_deg']:.0f} degrees (--heading-dip sets it)"
+               if DIP_SOURCES[r["heading_dip_source"]] == "assumed" else f"the dip of {r['heading_dip_deg']:.0f} degrees")
+        head = (f"a tilt-compensated compass from this calibration is expected to be {value:.2g} degrees off (RMS over "
+                f"attitudes, at {dip}; above {limit:.2g} degrees): ")
+        if cause == "heading_calibration":
+            return (head + f"{r['heading_calibration_deg']:.2g} degrees of it come from what the readings leave "
+                    "undetermined; record more readings through more orientations")
+        return (head + f"{r['heading_misfit_deg']:.2g} degrees of it are one reading's misfit (the sensor's noise, or a "
+                "distortion the ellipsoid model lacks): average several readings per heading, or keep the sensor "
+                "away from iron and currents")
     return code  # pragma: no cover (every code has a message above)
 
 

@@ -48,11 +48,16 @@ from .summary import format_summary
 @rate_option
 @window_option
 @min_duration_option
+@click.option("--heading-dip", "heading_dip", type=click.FloatRange(0, 90, max_open=True), default=None, metavar="DEG",
+              help="A magnetometer: the magnetic field's dip (inclination) where the device is used, in degrees, "
+                   "for the expected heading error (default 60, mid-latitudes; the summary says it is assumed). "
+                   "Example: --heading-dip 64")
 @click.option("--instance", type=click.IntRange(0, 9), default=None, metavar="K",
               help="A flight log (ArduPilot DataFlash .bin, PX4 ULog .ulg): which compass or accelerometer "
                    "instance to read, when it logs several. Example: --instance 1")
 def calibrate(input, sensor, method, model, columns, units, field, canonical, input_unit, output_unit,
-              force, require, robust, output, header, prefix, static, rate, window, min_duration, instance):
+              force, require, robust, output, header, prefix, static, rate, window, min_duration, heading_dip,
+              instance):
     """Calibrate from the raw readings in INPUT, judge the result and print a summary.
 
     INPUT is a CSV or whitespace-separated text file ('-' reads standard input). Lines starting
@@ -98,7 +103,8 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     cal = run_calibration(samples, sensor, method, force=force, require=require, model=model, units=units,
                           field=field, canonical=canonical, input_unit=input_unit, output_unit=output_unit,
                           motion_window=0 if static else motion_window(samples, window),
-                          **({} if robust is None else {"robust": robust}))
+                          **({} if robust is None else {"robust": robust}),
+                          **({} if heading_dip is None else {"heading_dip_deg": heading_dip}))
     files: Dict[str, Union[str, bytes]] = {}
     if output is not None:
         files[output] = cal.to_json()  # '-': on stdout, the summary on stderr

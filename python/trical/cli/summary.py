@@ -10,6 +10,7 @@ import numpy as np
 from ..export import line_text
 from ..io import Readings
 from ..result import Calibration
+from ..verdict import heading_words
 
 SENSOR_NAMES = {"accel": "accelerometer", "mag": "magnetometer"}
 
@@ -123,6 +124,10 @@ def format_summary(cal: Calibration, samples: Optional[Readings] = None) -> str:
         lines.append(f"  coverage: {100 * cov['fraction']:.0f} % of {cov['cells']} equal-area cells of the sphere; "
                      f"{missing}")
     lines += _fit_lines(cal)
+    if cal.heading is not None:
+        lacks = ("" if cal.model == "full" else f"; not counting the errors the {cal.model} model lacks "
+                 "(above), which can be larger")
+        lines.append(f"  heading: {heading_words(cal.heading)}{lacks}")
     before = 100.0 * float(m.get("magnitude_rms_before", float("nan")))
     after = 100.0 * float(m.get("magnitude_rms_after", float("nan")))
     if cal.before_comparable is False:
