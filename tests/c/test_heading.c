@@ -44,7 +44,8 @@ static void test_hand_cases(void) {
     trical_estimate e;
     trical_result_heading h;
     unit_sphere(&e);
-    const double s = 0.01, big = 1e12, tol = 1e-4; /* big: a parameter known exactly */
+    const double s = 0.01, big = 1 / (1e-4 * s * s), tol = 1e-4; /* big: a parameter known to 1 % of s (float: the
+                                                                  factor's pivots within 1e4 of each other) */
 
     /* A pure offset error of 0.01 field on each axis: 0.01 / cos(60 deg) rad = 1.146 degrees. */
     const double offset_only[TRICAL_NORMAL_P] = {big, big, big, big, big, big, 1 / (s * s), 1 / (s * s), 1 / (s * s)};
@@ -70,17 +71,17 @@ static void test_hand_cases(void) {
     TK_CHECK_STATUS(trical_heading_measure(&f, TRICAL_MODEL_FULL, &e, 1, 0, 0, TRICAL_DIP_ASSUMED, &h), TRICAL_OK);
     const double rms = s / sqrt(15.0) * DEG, worst = s / 2 * DEG;
     TK_CHECK_MSG(fabs(h.rms_deg - rms) < 0.01 * rms, "scale error: rms %.5g degrees, want %.5g", (double)h.rms_deg, rms);
-    TK_CHECK_MSG(h.worst_deg <= worst * (1 + 1e-6) && h.worst_deg > 0.95 * worst,
+    TK_CHECK_MSG(h.worst_deg <= worst * (1 + 1e-3) && h.worst_deg > 0.95 * worst,
                  "scale error: worst %.5g degrees, want at most %.5g and near it", (double)h.worst_deg, worst);
 
     /* The misfit alone (the parameters exact): sigma / cos(dip) at every attitude. */
     const double exact[TRICAL_NORMAL_P] = {big, big, big, big, big, big, big, big, big};
     diagonal_factor(exact, A, &f);
-    TK_CHECK_STATUS(trical_heading_measure(&f, TRICAL_MODEL_FULL, &e, 1, s * s, 60, TRICAL_DIP_ASSUMED, &h), TRICAL_OK);
+    TK_CHECK_STATUS(trical_heading_measure(&f, TRICAL_MODEL_FULL, &e, 1, (trical_real)(s * s), 60, TRICAL_DIP_ASSUMED, &h), TRICAL_OK);
     TK_CHECK_CLOSE(h.rms_deg, 2 * s * DEG, tol * DEG);
     TK_CHECK_CLOSE(h.worst_deg, 2 * s * DEG, tol * DEG);
     TK_CHECK_CLOSE(h.misfit_deg, 2 * s * DEG, tol * DEG);
-    TK_CHECK(h.calibration_deg < 1e-3);
+    TK_CHECK(h.calibration_deg < 0.05); /* the known parameters' 1 % */
 
     /* An offset on an ellipsoid: the reading that calibrates to n is H^-1 (n + v); an offset error is
      * still the same error at every attitude, whatever H and v. */
@@ -122,7 +123,7 @@ static void test_calibrate(void) {
 
     st.judgment.heading_dip_deg = 0;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, workspace, sizeof workspace, NULL, &res), TRICAL_OK);
-    TK_CHECK_CLOSE(res.heading.rms_deg, rms60 / 2, 1e-9 * rms60);
+    TK_CHECK_CLOSE(res.heading.rms_deg, rms60 / 2, 100 * TRICAL_EPS * rms60);
 
     st.judgment.heading_dip_deg = 60;
     st.judgment.max_heading_error_deg = (trical_real)(0.5 * rms60);
@@ -131,8 +132,8 @@ static void test_calibrate(void) {
     TK_CHECK(!(res.refusing & TRICAL_REASON_HEADING));
     TK_CHECK_INT(res.verdict, TRICAL_VERDICT_USABLE);
     TK_CHECK_INT(res.cause[12], TRICAL_CAUSE_HEADING_MISFIT);
-    TK_CHECK_CLOSE(res.cause_value[12], rms60, 1e-9 * rms60);
-    TK_CHECK_CLOSE(res.cause_limit[12], 0.5 * rms60, 1e-9 * rms60);
+    TK_CHECK_CLOSE(res.cause_value[12], rms60, 100 * TRICAL_EPS * rms60);
+    TK_CHECK_CLOSE(res.cause_limit[12], 0.5 * rms60, 100 * TRICAL_EPS * rms60);
 
     /* Out of range: a dip of 90 degrees has no horizontal field. */
     st.judgment.heading_dip_deg = 90;
