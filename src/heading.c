@@ -92,12 +92,10 @@ static void plane_basis(const trical_real n[3], trical_real u1[3], trical_real u
     u2[2] = n[0] * u1[1] - n[1] * u1[0];
 }
 
-void trical_heading_clear(trical_result_heading *h) { memset(h, 0, sizeof *h); }
-
 trical_status trical_heading_measure(const trical_model_factor *f, trical_model model, const trical_estimate *e,
                                      trical_real calibration_variance, trical_real misfit_variance,
                                      trical_real dip_deg, trical_dip_source dip_source, trical_result_heading *h) {
-    trical_heading_clear(h);
+    memset(h, 0, sizeof *h);
     trical_real Hinv[3][3];
     const trical_status st = trical_mat3_inverse(e->H, Hinv);
     if (st != TRICAL_OK) return st;

@@ -64,9 +64,6 @@ trical_real trical_acos_deg(trical_real x);
 trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
                                  trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F, trical_result *r);
 
-/** result.heading zeroed: no estimate (dip_source TRICAL_DIP_NONE). */
-void trical_heading_clear(trical_result_heading *h);
-
 /**
  * The expected tilt-compensated heading error (heading.c) of the scaled symmetric estimate e whose
  * model's normal equations f factors: calibration_variance the estimate's residual variance (widened

@@ -90,7 +90,7 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
                                  trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F, trical_result *r) {
     enum { P = TRICAL_NORMAL_P };
     const trical_canonical canonical = settings->canonical;
-    trical_heading_clear(&r->heading);
+    memset(&r->heading, 0, sizeof r->heading); /* no estimate (TRICAL_DIP_NONE) unless one is made below */
     const trical_model model = p->model;
     r->uncertainty.relative_se = r->uncertainty.reading_se = (trical_real)INFINITY;
     const int params = trical_model_parameters(model);

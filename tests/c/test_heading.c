@@ -111,6 +111,14 @@ static void test_calibrate(void) {
     TK_CHECK(trical_workspace_size(n, TRICAL_METHOD_ML) <= sizeof workspace);
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, workspace, sizeof workspace, NULL, &res), TRICAL_OK);
     TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
+#if !TRICAL_WITH_HEADING
+    /* Compiled out: no estimate, and no reason however low the limit. */
+    TK_CHECK_INT(res.heading.dip_source, TRICAL_DIP_NONE);
+    st.judgment.max_heading_error_deg = (trical_real)1e-6;
+    TK_CHECK_STATUS(trical_calibrate(y, n, &st, workspace, sizeof workspace, NULL, &res), TRICAL_OK);
+    TK_CHECK(!(res.reasons & TRICAL_REASON_HEADING));
+    TK_CHECK(res.heading.rms_deg == 0);
+#else
     TK_CHECK_INT(res.heading.dip_source, TRICAL_DIP_ASSUMED);
     TK_CHECK(res.heading.dip_deg == 60);
     /* The misfit's share: the per-reading noise, 0.01 / cos(60 deg) = 1.15 degrees, to the residual's spread. */
@@ -138,6 +146,7 @@ static void test_calibrate(void) {
     /* Out of range: a dip of 90 degrees has no horizontal field. */
     st.judgment.heading_dip_deg = 90;
     TK_CHECK_STATUS(trical_calibrate(y, n, &st, workspace, sizeof workspace, NULL, &res), TRICAL_ERROR_INVALID_SETTINGS);
+#endif
 
     /* An accelerometer has no heading. */
     tk_sensor a;
