@@ -59,7 +59,9 @@ trical_real trical_acos_deg(trical_real x);
  * JtJ (packed; destroyed) and cost F at e, widened for exact repeats (r->uncertainty.unique_samples
  * of p->kept readings count) and for residuals correlated in time (r->uncertainty.autocorrelation);
  * then their summary relative_se and reading_se (from r->matrix and r->field_magnitude; INFINITY
- * when the standard errors fail, with that status).
+ * when the standard errors fail, with that status); for a magnetometer (s->sensor) also r->heading
+ * at s->judgment.heading_dip_deg, assumed (heading.c; zeroed when the standard errors fail or
+ * TRICAL_WITH_HEADING is 0). s->canonical is the form of r->matrix.
  */
 trical_status trical_uncertainty(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
                                  trical_real JtJ[TRICAL_NORMAL_TRI], trical_real F, trical_result *r);
