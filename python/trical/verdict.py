@@ -192,7 +192,7 @@ def _message(code: str, cause: str, value: float, limit: float, refuses: bool, r
     if code == "inconsistent":
         return _inconsistent(refuses, r, unit)
     if code == "heading":
-        dip = (f"an assumed dip of {r['heading_dip_deg']:.0f} degrees (--heading-dip sets it)"
+        dip = (f"an assumed dip of {r['heading_dip_deg']:.0f} degrees (--heading-dip; heading_dip_deg= in Python)"
                if DIP_SOURCES[r["heading_dip_source"]] == "assumed" else f"the dip of {r['heading_dip_deg']:.0f} degrees")
         head = (f"a tilt-compensated compass from this calibration is expected to be {value:.2g} degrees off (RMS over "
                 f"attitudes, at {dip}; above {limit:.2g} degrees): ")
