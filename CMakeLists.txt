@@ -35,6 +35,7 @@ option(TRICAL_WITH_SMALL_MODELS "The diagonal and offset models (settings model;
 option(TRICAL_WITH_CLIPPING "The reason clipping (src/clipping.c)" ON)
 option(TRICAL_WITH_SETTINGS_CHECK "trical_calibrate checks every setting's range and rule (without it: only what memory safety needs)" ON)
 option(TRICAL_WITH_TRACE "The cost trace (trical_calibrate's trace argument)" ON)
+option(TRICAL_WITH_HEADING "The magnetometer's expected heading error in trical_calibrate (result.heading, reason heading; src/heading.c)" ON)
 option(TRICAL_DISPATCH "Compile the passes over the readings for AVX2 and AVX-512 too, picked at load time (where the compiler supports target_clones)" ON)
 
 set(CMAKE_C_STANDARD 99)
@@ -69,9 +70,9 @@ if(NOT CMAKE_SYSTEM_NAME STREQUAL "Generic")
   set_target_properties(trical PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()
 # The solvers' options are the library's business (PRIVATE); the parts' are PUBLIC: what the
-# library accepts (settings.robust, canonical, model) and reports (result.motion, clipping) depends
+# library accepts (settings.robust, canonical, model) and reports (result.motion, clipping, heading) depends
 # on them.
-foreach(part PAPER QUARTIC ELLIPSOID GN ML ROBUST MOTION UPPER_TRIANGULAR SMALL_MODELS CLIPPING SETTINGS_CHECK TRACE)
+foreach(part PAPER QUARTIC ELLIPSOID GN ML ROBUST MOTION HEADING UPPER_TRIANGULAR SMALL_MODELS CLIPPING SETTINGS_CHECK TRACE)
   set(scope PRIVATE)
   if(NOT part MATCHES "^(PAPER|QUARTIC|ELLIPSOID|GN|ML)$")
     set(scope PUBLIC)

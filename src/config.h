@@ -63,6 +63,9 @@ float trical_sqrtf(float x);
  *                       number of parts, robust.mode): the firmware passes settings made by
  *                       trical_settings_default and changed knowingly
  *   TRICAL_WITH_TRACE   the cost trace (trical_calibrate's trace argument); without it it stays empty
+ *   TRICAL_WITH_HEADING the magnetometer's expected heading error (heading.c) in trical_calibrate;
+ *                       without it result.heading is 0 (dip_source TRICAL_DIP_NONE) and the reason
+ *                       `heading` is never given
  * Each is tested as a constant, so the compiler drops what it guards and the linker the files
  * only it calls. */
 #ifndef TRICAL_WITH_ROBUST
@@ -91,6 +94,9 @@ float trical_sqrtf(float x);
  *  (TRICAL_WITH_SMALL_MODELS 0, where settings model is full or auto): a constant there, so that the
  *  diagonal and offset models' branches are not compiled. */
 #define TRICAL_MODEL_HELD(model) (TRICAL_WITH_SMALL_MODELS ? (model) : TRICAL_MODEL_FULL)
+#ifndef TRICAL_WITH_HEADING
+#define TRICAL_WITH_HEADING 1
+#endif
 
 /* Passes over the readings go in blocks of TRICAL_LANES (trical.h), reading k0 + l in lane l. */
 #if TRICAL_LANES < 1
