@@ -106,3 +106,82 @@ def yaw_only(rng: np.random.Generator, n: int, wobble_deg: float, inclination_de
         Ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
         out.append((Rz @ Rx @ Ry).T @ f)
     return np.array(out)
+
+
+def rotation_about(axis: np.ndarray, deg: float) -> np.ndarray:
+    """The rotation of deg degrees about the unit vector axis (Rodrigues)."""
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    t = np.radians(deg)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(t) * K + (1 - np.cos(t)) * K @ K
+
+
+@dataclasses.dataclass(frozen=True)
+class PairedLog:
+    """A log of an accelerometer and a magnetometer on one board, with its truth."""
+
+    accel: np.ndarray      # (N, 3) raw accelerometer readings
+    mag: np.ndarray        # (N, 3) raw magnetometer readings, the same instants
+    rate: float            # Hz
+    accel_sensor: Sensor
+    mag_sensor: Sensor
+    mounting: np.ndarray   # R: the magnetometer's true field direction in the accelerometer's frame is R h_mag
+    dip_deg: float
+    still: np.ndarray      # (N,) True where the board was held still
+
+
+def paired_log(rng: np.random.Generator, poses: int, misalignment_deg: float, dip_deg: float = 60.0,
+               sigma_accel: float = 0.003, sigma_mag: float = 0.005, rate: float = 100.0, hold_s: float = 1.5,
+               move_s: float = 1.0, shake: float = 0.3) -> PairedLog:
+    """`poses` still attitudes at random, each held hold_s seconds, joined by moves of move_s
+    seconds (the attitude interpolated, the accelerometer reading `shake` g of dynamic acceleration
+    that rises and falls over the move). The world is x north, z up; the field dips dip_deg. The
+    accelerometer reads up (1 g) at rest; the magnetometer, turned misalignment_deg about a random
+    axis from the accelerometer (mounting R), reads R^T of the field's direction in the board."""
+    accel_sensor, mag_sensor = make_sensor("accel", rng), make_sensor("mag", rng)
+    mounting = rotation_about(rng.standard_normal(3), misalignment_deg)
+    dip = np.radians(dip_deg)
+    up_w, field_w = np.array([0.0, 0.0, 1.0]), np.array([np.cos(dip), 0.0, -np.sin(dip)])
+    attitudes = [random_rotation(rng) for _ in range(poses)]  # board -> world
+    hold, move = int(round(hold_s * rate)), int(round(move_s * rate))
+    g, f, still = [], [], []
+    for k, W in enumerate(attitudes):
+        for _ in range(hold):
+            g.append(W.T @ up_w)
+            f.append(W.T @ field_w)
+            still.append(True)
+        if k + 1 == len(attitudes):
+            break
+        # The move to the next attitude: along the rotation between them, with a bump of acceleration.
+        D = attitudes[k + 1] @ W.T
+        angle = np.degrees(np.arccos(np.clip((np.trace(D) - 1) / 2, -1, 1)))
+        axis = np.array([D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]])
+        axis = axis if np.linalg.norm(axis) > 1e-9 else np.array([1.0, 0.0, 0.0])
+        push = rng.standard_normal(3)
+        for j in range(1, move + 1):
+            s = j / (move + 1)
+            Ws = rotation_about(axis, angle * s) @ W
+            dyn = shake * np.sin(np.pi * s) * push / np.linalg.norm(push)
+            g.append(Ws.T @ (up_w + dyn))
+            f.append(Ws.T @ field_w)
+            still.append(False)
+    g, f = np.array(g), np.array(f)
+    h_mag = f @ mounting  # rows: (R^T f)^T
+    accel = g @ accel_sensor.T.T + accel_sensor.h + sigma_accel * rng.standard_normal(g.shape)
+    mag = h_mag @ mag_sensor.T.T + mag_sensor.h + sigma_mag * rng.standard_normal(g.shape)
+    return PairedLog(accel, mag, rate, accel_sensor, mag_sensor, mounting, float(dip_deg), np.array(still))
+
+
+def polar_rotation(M: np.ndarray) -> np.ndarray:
+    """U of M = U P (P symmetric positive definite): what the symmetric canonical form leaves out."""
+    u, _, vt = np.linalg.svd(M)
+    return u @ vt
+
+
+def calibrated_mounting(log: PairedLog) -> np.ndarray:
+    """The rotation between the two calibrated frames that a perfect calibration of each sensor in
+    the symmetric canonical form gives: M_true = U P, calibrated = P (y - b) = U^T (true direction), so
+    R_cal = U_a^T R U_m."""
+    Ua = polar_rotation(log.accel_sensor.M_true)
+    Um = polar_rotation(log.mag_sensor.M_true)
+    return Ua.T @ log.mounting @ Um

@@ -20,7 +20,8 @@
  *
  * This header is the umbrella over one header per part: trical_types.h (the scalar and the
  * codes), trical_calibrate.h (a batch of readings), trical_stream.h (readings one at a time),
- * trical_static.h (static-pose detection) and trical_fit.h (the ellipsoid fit alone, unjudged).
+ * trical_static.h (static-pose detection), trical_fit.h (the ellipsoid fit alone, unjudged) and
+ * trical_align.h (the magnetometer aligned to the accelerometer).
  */
 #ifndef TRICAL_H
 #define TRICAL_H
@@ -30,5 +31,6 @@
 #include "trical_stream.h"
 #include "trical_static.h"
 #include "trical_fit.h"
+#include "trical_align.h"
 
 #endif /* TRICAL_H */

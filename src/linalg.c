@@ -336,3 +336,25 @@ void trical_normal_sum(const trical_normal *ne, trical_real A[TRICAL_NORMAL_TRI]
     for (int i = 0; i < TRICAL_NORMAL_P; i++) b[i] = trical_lanes_sum(ne->dr[i]);
     for (int t = 0; t < TRICAL_NORMAL_TRI; t++) A[t] = trical_lanes_sum(ne->dd[t]);
 }
+
+/* atan(z) for |z| <= 1: two half-angle steps, atan z = 2 atan(z / (1 + sqrt(1 + z^2))), take |z| to
+ * at most tan(pi / 16) = 0.199, where the series z - z^3 / 3 + z^5 / 5 - ... to z^23 errs by less
+ * than 0.199^25 / 25 (1e-19): double's rounding. */
+static trical_real atan_unit(trical_real z) {
+    for (int i = 0; i < 2; i++) z = z / (1 + TRICAL_SQRT(1 + z * z));
+    const trical_real z2 = z * z;
+    trical_real sum = 0;
+    for (int k = 11; k >= 0; k--) sum = (k % 2 ? -1 : 1) / (trical_real)(2 * k + 1) + z2 * sum;
+    return 4 * z * sum;
+}
+
+trical_real trical_atan2(trical_real y, trical_real x) {
+    const trical_real pi = (trical_real)3.14159265358979323846;
+    /* tan(t / 2) = y / (r + x) = (r - x) / y, t = atan2(y, x), r = |(x, y)|: the first for x > 0, where
+     * it is at most 1 in size, and t = sign(y) pi - 2 atan(y / (r - x)) otherwise. */
+    if (y == 0) return x < 0 ? pi : 0;
+    const trical_real ax = TRICAL_FABS(x), ay = TRICAL_FABS(y), big = ax > ay ? ax : ay;
+    const trical_real u = x / big, v = y / big, r = TRICAL_SQRT(u * u + v * v); /* scaled: no overflow */
+    if (u > 0) return 2 * atan_unit(v / (r + u));
+    return (v > 0 ? pi : -pi) - 2 * atan_unit(v / (r - u));
+}

@@ -95,5 +95,10 @@ extern PyMethodDef binding_coverage_methods[];  /* coverage.c */
 extern PyMethodDef binding_stream_methods[];    /* stream.c */
 extern PyMethodDef binding_static_methods[];    /* static.c */
 extern PyMethodDef binding_scan_methods[];      /* scan.c */
+extern PyMethodDef binding_align_methods[];     /* align.c */
+
+/* ---- static-pose detection (static.c) */
+/* The static detector's settings from a dict holding every field; -1 with an exception. */
+int binding_static_settings_from_dict(PyObject *dict, trical_static_settings *s);
 
 #endif /* TRICAL_BINDING_H */

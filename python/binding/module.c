@@ -130,7 +130,7 @@ PyMODINIT_FUNC PyInit__trical(void) {
     memset(st, 0, sizeof *st);
     PyMethodDef *tables[] = {binding_calibrate_methods, binding_settings_methods, binding_names_methods,
                              binding_coverage_methods,  binding_stream_methods,   binding_static_methods,
-                             binding_scan_methods};
+                             binding_scan_methods,      binding_align_methods};
     for (size_t i = 0; i < sizeof tables / sizeof tables[0]; i++)
         if (PyModule_AddFunctions(m, tables[i]) < 0) goto fail;
     static const char *const key_names[KEY_COUNT] = {

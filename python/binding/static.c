@@ -40,7 +40,7 @@ static PyObject *static_settings_to_dict(const trical_static_settings *s) {
 }
 
 /* Settings from a dict holding every field (static_default_settings() plus changes). */
-static int static_settings_from_dict(PyObject *dict, trical_static_settings *s) {
+int binding_static_settings_from_dict(PyObject *dict, trical_static_settings *s) {
     if (!PyDict_Check(dict)) {
         PyErr_Format(PyExc_TypeError, "settings must be a dict, not %.100s", Py_TYPE(dict)->tp_name);
         return -1;
@@ -106,7 +106,7 @@ static PyObject *py_static_detect(PyObject *self, PyObject *args) {
     PyObject *readings_obj, *gyro_obj, *settings_obj;
     if (!PyArg_ParseTuple(args, "OOO:static_detect", &readings_obj, &gyro_obj, &settings_obj)) return NULL;
     trical_static_settings settings;
-    if (static_settings_from_dict(settings_obj, &settings) < 0) return NULL;
+    if (binding_static_settings_from_dict(settings_obj, &settings) < 0) return NULL;
     Py_buffer view, gview;
     if (binding_readings_buffer(readings_obj, &view, "readings") < 0) return NULL;
     const int has_gyro = gyro_obj != Py_None;

@@ -11,6 +11,7 @@ The numbers come from the C99 core (include/trical.h) through the thin binding t
 """
 
 from . import _trical
+from .align import Alignment, align
 from .calibration import DEFAULT_METHOD, DEFAULT_METHODS, DEFAULT_MODEL, METHODS, SETTINGS, calibrate
 from .errors import CalibrationError, InputError, RefusedError
 from .io import Readings, read_readings
@@ -26,6 +27,7 @@ from .verdict import REASONS, VERDICTS, Reason
 __version__ = _trical.VERSION
 
 __all__ = [
+    "Alignment",
     "CANONICAL_FORMS",
     "Calibration",
     "CalibrationError",
@@ -46,6 +48,7 @@ __all__ = [
     "SETTINGS",
     "UNITS",
     "VERDICTS",
+    "align",
     "calibrate",
     "StreamCalibrator",
     "InputFileError",

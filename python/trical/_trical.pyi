@@ -124,3 +124,15 @@ def static_detect(
     readings: _Readings, gyro: Optional[_Readings], settings: Mapping[str, Union[int, float]], /
 ) -> Tuple[List[Tuple[int, int, _Vector3, _Vector3]], Dict[str, Union[int, float]]]: ...
 def scan_text(data: ReadableBuffer, /) -> Tuple[bytes, bytes]: ...
+def align_default_settings(window: int, /) -> Dict[str, Union[int, float]]: ...
+def align(
+    accel: _Readings,
+    mag: _Readings,
+    accel_calibration: _Readings,
+    mag_calibration: _Readings,
+    still: Mapping[str, Union[int, float]],
+    min_poses: int,
+    max_angle_se_deg: float,
+    max_iterations: int,
+    /,
+) -> Dict[str, Any]: ...

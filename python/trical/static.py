@@ -93,33 +93,15 @@ def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
     fraction of its mean magnitude is never still (default 0.1). Raises ValueError for bad
     arguments.
     """
-    for name, value in (("rate", rate), ("window", window), ("min_duration", min_duration)):
-        if isinstance(value, bool) or not isinstance(value, numbers.Real):
-            raise ValueError(f"{name} must be a number, got {value!r}")
-    if not (np.isfinite(rate) and rate > 0):
-        raise ValueError(f"rate must be a positive number of readings per second (Hz), got {rate!r}")
-    if not (np.isfinite(window) and window > 0 and np.isfinite(min_duration) and min_duration >= 0):
-        raise ValueError("window must be > 0 and min_duration >= 0 (seconds)")
     acc = as_readings(readings, "readings")  # shape, type and finiteness, as calibrate() checks them
     # A gyro reading that is NaN (a damaged field) makes its block moving (C: static.c).
     gyr = None if gyro is None else as_readings(gyro, "gyro", check_finite=False)
     if gyr is not None and gyr.shape[0] != acc.shape[0]:
         raise ValueError(f"gyro has {gyr.shape[0]} readings, readings {acc.shape[0]}")
-    # In readings, at most one more than the log holds: a block (or a pose) longer than the log
-    # never fills, however long (window * rate may be 1e300, or overflow to inf).
-    longest = acc.shape[0] + 1
-    block = max(2, int(round(min(window * rate, longest))))
-    settings = _trical.static_default_settings(block)
-    settings["min_samples"] = max(1, int(round(min(min_duration * rate, longest))))
-    settings["edge_blocks"] = int(edge_blocks)
-    settings["accel_floor"] = float(accel_floor)
-    settings["gyro_floor"] = float(gyro_floor)
-    if accel_factor is not None:
-        settings["accel_factor"] = float(accel_factor)
-    if gyro_factor is not None:
-        settings["gyro_factor"] = float(gyro_factor)
-    if max_noise is not None:
-        settings["max_noise"] = float(max_noise)
+    settings = static_settings(acc.shape[0], rate, window=window, min_duration=min_duration,
+                               accel_factor=accel_factor, gyro_factor=gyro_factor, edge_blocks=edge_blocks,
+                               accel_floor=accel_floor, gyro_floor=gyro_floor, max_noise=max_noise)
+    block = settings["window"]
     try:
         intervals, report = _trical.static_detect(acc, gyr, settings)
     except _trical.Error as exc:
@@ -133,3 +115,35 @@ def detect_static(readings, rate: float, gyro=None, *, window: float = 0.5,
                        rate=float(rate), window=block, accel_floor=float(report["accel_floor"]),
                        gyro_floor=float(report["gyro_floor"]), motion=float(report["motion"]),
                        motion_threshold=float(settings["motion_threshold"]), samples=int(acc.shape[0]))
+
+
+def static_settings(n: int, rate: float, *, window: float = 0.5, min_duration: float = 1.0,
+                    accel_factor: Optional[float] = None, gyro_factor: Optional[float] = None,
+                    edge_blocks: int = 0, accel_floor: float = 0.0, gyro_floor: float = 0.0,
+                    max_noise: Optional[float] = None) -> dict:
+    """The C detector's settings (``_trical.static_default_settings`` with the changes) for a log
+    of ``n`` readings at ``rate`` Hz, the arguments in seconds as :func:`detect_static` takes them.
+    Raises ValueError for bad arguments."""
+    for name, value in (("rate", rate), ("window", window), ("min_duration", min_duration)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ValueError(f"{name} must be a number, got {value!r}")
+    if not (np.isfinite(rate) and rate > 0):
+        raise ValueError(f"rate must be a positive number of readings per second (Hz), got {rate!r}")
+    if not (np.isfinite(window) and window > 0 and np.isfinite(min_duration) and min_duration >= 0):
+        raise ValueError("window must be > 0 and min_duration >= 0 (seconds)")
+    # In readings, at most one more than the log holds: a block (or a pose) longer than the log
+    # never fills, however long (window * rate may be 1e300, or overflow to inf).
+    longest = n + 1
+    block = max(2, int(round(min(window * rate, longest))))
+    settings = _trical.static_default_settings(block)
+    settings["min_samples"] = max(1, int(round(min(min_duration * rate, longest))))
+    settings["edge_blocks"] = int(edge_blocks)
+    settings["accel_floor"] = float(accel_floor)
+    settings["gyro_floor"] = float(gyro_floor)
+    if accel_factor is not None:
+        settings["accel_factor"] = float(accel_factor)
+    if gyro_factor is not None:
+        settings["gyro_factor"] = float(gyro_factor)
+    if max_noise is not None:
+        settings["max_noise"] = float(max_noise)
+    return settings

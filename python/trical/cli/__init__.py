@@ -1,4 +1,4 @@
-"""The ``trical`` command: calibrate, apply, poses, capture, report, export, send.
+"""The ``trical`` command: calibrate, apply, poses, capture, report, export, send, align.
 
 Exit status (DESIGN.md): 0 success; 2 bad usage or unreadable/invalid input (one line on
 stderr, no traceback); 3 the calibration failed or was refused (the reason on stderr).
@@ -18,7 +18,7 @@ from typing import Optional, Sequence
 import click
 
 from .. import _trical
-from . import apply, calibrate, capture, export, poses, report, send
+from . import align, apply, calibrate, capture, export, poses, report, send
 from .common import EXIT_INPUT, EXIT_INTERNAL, EXIT_OK, CLIError, one_line
 from .options import CONTEXT
 
@@ -52,6 +52,7 @@ cli.add_command(poses.poses)
 cli.add_command(capture.capture)
 cli.add_command(export.export)
 cli.add_command(send.send)
+cli.add_command(align.align_command, name="align")
 
 
 def _usage_message(exc: click.exceptions.UsageError) -> str:
