@@ -48,6 +48,7 @@ typedef struct {
     trical_real heading_dip_deg;    /**< magnetometer: the field's dip (inclination) assumed for result.heading, no accelerometer
                                          measuring it; degrees, in [0, 90) (60: mid-latitudes) */
     trical_real max_heading_error_deg; /**< heading (usable at best): result.heading.rms_deg above this; degrees, > 0 */
+    int heading_dip_measured;       /**< 1: heading_dip_deg was measured (trical_align's dip, |dip_deg|), 0: assumed */
 } trical_judgment_settings;
 
 /**

@@ -141,7 +141,8 @@ typedef char trical_codes_from_0[TRICAL_SENSOR_ACCEL == 0 && TRICAL_SENSOR_MAG =
     X(consistency_refuse, judgment.consistency_refuse, REAL, OPEN, V0, V_INF, "at least consistency_flag")             \
     X(clipping_bias, judgment.clipping_bias, REAL, OPEN, V0, V_INF, NULL)                                              \
     X(heading_dip_deg, judgment.heading_dip_deg, REAL, HI_OPEN, V0, V90, NULL)                                         \
-    X(max_heading_error_deg, judgment.max_heading_error_deg, REAL, OPEN, V0, V_INF, NULL)
+    X(max_heading_error_deg, judgment.max_heading_error_deg, REAL, OPEN, V0, V_INF, NULL)                             \
+    X(heading_dip_measured, judgment.heading_dip_measured, INT, CLOSED, V0, V1, "0 assumed, 1 measured (trical_align)")
 
 enum { CLOSED = 0, LO_OPEN = TRICAL_SETTING_LO_OPEN, HI_OPEN = TRICAL_SETTING_HI_OPEN, OPEN = LO_OPEN | HI_OPEN };
 enum { REAL = TRICAL_SETTING_REAL, INT = TRICAL_SETTING_INT, SIZE = TRICAL_SETTING_SIZE, ENUM = TRICAL_SETTING_ENUM };

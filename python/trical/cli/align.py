@@ -112,6 +112,9 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
         a = align(accel.data, mag.data, acc_cal, mag_cal, hz, window=window, min_duration=min_duration)
     except (InputError, CalibrationError) as exc:
         raise CLIError(EXIT_CALIBRATION, f"alignment refused: {one_line(exc)}") from None
+    if a.determined:  # the magnetometer's expected heading error at the dip the log measured, not an assumed one
+        mag_cal = run_calibration(mag, "mag", method, force=force, motion_window=0, heading_dip_deg=abs(a.dip_deg),
+                                  heading_dip_measured=1)
     files: Dict[str, Union[str, bytes]] = {}
     if a.determined or force:
         if output is not None:
