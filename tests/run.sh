@@ -37,10 +37,11 @@ ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
 # options"), under the sanitizers: test_options checks what such a build accepts and reports; the
 # tests that do not use a part left out run too, and the fuzzers' corpora (settings unchecked but
 # for memory safety).
-ctest_only="^(test_options|test_noise|test_recovery|test_coverage|test_stream|test_fit_unjudged|test_linalg|fuzz_corpus|fuzz_scan_corpus)$" \
+ctest_only="^(test_options|test_heading|test_align|test_noise|test_recovery|test_coverage|test_stream|test_fit_unjudged|test_linalg|fuzz_corpus|fuzz_scan_corpus)$" \
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     run_c judged -DCMAKE_BUILD_TYPE=Debug -DTRICAL_SANITIZE=ON -DTRICAL_DISPATCH=OFF -DTRICAL_WITH_UPPER_TRIANGULAR=OFF \
-    -DTRICAL_WITH_SMALL_MODELS=OFF -DTRICAL_WITH_CLIPPING=OFF -DTRICAL_WITH_SETTINGS_CHECK=OFF -DTRICAL_WITH_TRACE=OFF
+    -DTRICAL_WITH_SMALL_MODELS=OFF -DTRICAL_WITH_CLIPPING=OFF -DTRICAL_WITH_SETTINGS_CHECK=OFF -DTRICAL_WITH_TRACE=OFF \
+    -DTRICAL_WITH_HEADING=OFF
 
 echo "== C core: the same bits from the optimised, vector-dispatched build and the plain -O0 one"
 for name in double sanitize; do

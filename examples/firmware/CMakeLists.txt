@@ -38,9 +38,9 @@ set(TRICAL_WITH_ROBUST OFF CACHE BOOL "" FORCE)
 set(TRICAL_WITH_MOTION ${EXAMPLE_MOTION} CACHE BOOL "" FORCE)
 # The parts of the library left out (src/config.h, docs/c-and-firmware.md "Compile-time options"):
 # run-qemu.sh's budget programs, the judged build, leave out UPPER_TRIANGULAR SMALL_MODELS CLIPPING
-# SETTINGS_CHECK TRACE; the host reference and the example keep every part.
+# SETTINGS_CHECK TRACE HEADING; the host reference and the example keep every part.
 set(EXAMPLE_LEAVE_OUT "" CACHE STRING "Parts of the library to leave out: TRICAL_WITH_<part> OFF for each")
-foreach(part UPPER_TRIANGULAR SMALL_MODELS CLIPPING SETTINGS_CHECK TRACE)
+foreach(part UPPER_TRIANGULAR SMALL_MODELS CLIPPING SETTINGS_CHECK TRACE HEADING)
   if(part IN_LIST EXAMPLE_LEAVE_OUT)
     set(TRICAL_WITH_${part} OFF CACHE BOOL "" FORCE)
   else()
@@ -48,7 +48,7 @@ foreach(part UPPER_TRIANGULAR SMALL_MODELS CLIPPING SETTINGS_CHECK TRACE)
   endif()
 endforeach()
 foreach(part IN LISTS EXAMPLE_LEAVE_OUT)
-  if(NOT part MATCHES "^(UPPER_TRIANGULAR|SMALL_MODELS|CLIPPING|SETTINGS_CHECK|TRACE)$")
+  if(NOT part MATCHES "^(UPPER_TRIANGULAR|SMALL_MODELS|CLIPPING|SETTINGS_CHECK|TRACE|HEADING)$")
     message(FATAL_ERROR "EXAMPLE_LEAVE_OUT: '${part}' is not a part the library may leave out")
   endif()
 endforeach()

@@ -78,12 +78,12 @@ fi
 
 # The judged build's parts left out (examples/firmware/CMakeLists.txt EXAMPLE_LEAVE_OUT): what a
 # firmware may leave out and keep every refusing reason (docs/c-and-firmware.md).
-judged="UPPER_TRIANGULAR;SMALL_MODELS;CLIPPING;SETTINGS_CHECK;TRACE"
+judged="UPPER_TRIANGULAR;SMALL_MODELS;CLIPPING;SETTINGS_CHECK;TRACE;HEADING"
 
 if [ "$mode" = --options ]; then
     echo "== the judged on-device path (ellipsoid start + gn, 300 magnetometer readings, M4F) with parts left out"
     printf '%-58s %12s %12s %12s\n' left_out flash_bytes instructions stack_bytes
-    for leave in "" UPPER_TRIANGULAR SMALL_MODELS CLIPPING SETTINGS_CHECK TRACE "$judged"; do
+    for leave in "" UPPER_TRIANGULAR SMALL_MODELS CLIPPING SETTINGS_CHECK TRACE HEADING "$judged"; do
         name=${leave//;/+}
         dir="$build/options/${name:-none}"
         configure "$dir" mps2-an386 cortex-m4f -DEXAMPLE_METHOD=gn -DEXAMPLE_MOTION=OFF -DEXAMPLE_BUDGET_READINGS=300 \

@@ -52,8 +52,7 @@ static PyObject *py_align_default_settings(PyObject *self, PyObject *args) {
 }
 
 PyDoc_STRVAR(align_doc,
-             "align(accel, mag, accel_calibration, mag_calibration, still, min_poses, max_angle_se_deg,\n"
-             "      max_iterations) -> dict\n"
+             "align(accel, mag, accel_calibration, mag_calibration, still, min_poses, max_angle_se_deg, max_iterations) -> dict\n"
              "\n"
              "trical_align(): accel and mag are (N, 3) C-contiguous doubles of raw readings taken together,\n"
              "each calibration a (4, 3) array [M; b], still the static detector's settings dict. Returns a\n"

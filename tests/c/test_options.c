@@ -39,6 +39,10 @@ int main(void) {
     TK_CHECK_INT(r.model, TRICAL_MODEL_FULL);
     TK_CHECK_INT(r.reasons, 0);
 
+    /* The heading: estimated with the option (the dip assumed), not without it. */
+    TK_CHECK_INT(r.heading.dip_source, TRICAL_WITH_HEADING ? TRICAL_DIP_ASSUMED : TRICAL_DIP_NONE);
+    TK_CHECK(TRICAL_WITH_HEADING ? r.heading.rms_deg > 0 : r.heading.rms_deg == 0);
+
     /* The upper-triangular form: accepted with the option, an invalid setting without it. */
     trical_settings s = gn;
     s.canonical = TRICAL_CANONICAL_UPPER_TRIANGULAR;
@@ -107,8 +111,8 @@ int main(void) {
         TK_CHECK(!(r.reasons & TRICAL_REASON_CLIPPING));
         TK_CHECK(r.clipping.clipped == 0 && r.clipping.bias == 0);
     }
-    printf("test_options: upper_triangular %d, small_models %d, clipping %d, settings_check %d, trace %d\n",
+    printf("test_options: upper_triangular %d, small_models %d, clipping %d, settings_check %d, trace %d, heading %d\n",
            TRICAL_WITH_UPPER_TRIANGULAR, TRICAL_WITH_SMALL_MODELS, TRICAL_WITH_CLIPPING, TRICAL_WITH_SETTINGS_CHECK,
-           TRICAL_WITH_TRACE);
+           TRICAL_WITH_TRACE, TRICAL_WITH_HEADING);
     return tk_finish("test_options");
 }

@@ -108,7 +108,12 @@ def test_estimate_within_1_5x_of_the_true_heading_error(monte_carlo):
           f"{'cal-only 1.5x':>13s} {'cal median':>10s} {'cal share':>9s} {'refused':>7s} {'worst/rms':>9s}")
     hits = total = judged_hits = judged = 0
     groups = {}
+    unestimated = 0
     for name, sigma, cal, true_total, true_cal in monte_carlo:
+        if cal.heading is None:  # auto fell back to a smaller model: no estimate, said so (never the full model)
+            assert cal.model != "full"
+            unestimated += 1
+            continue
         groups.setdefault((name, sigma), []).append((cal, true_total, true_cal))
     for (name, sigma), sets in groups.items():
         ok = [within(c.heading["rms_deg"], t) for c, t, _ in sets]
@@ -124,11 +129,12 @@ def test_estimate_within_1_5x_of_the_true_heading_error(monte_carlo):
         total += len(sets)
         judged_hits += sum(k for k, (c, _, _) in zip(ok, sets) if c.verdict != "refused")
         judged += sum(c.verdict != "refused" for c, _, _ in sets)
-    print(f"all sets: {hits}/{total} within 1.5x ({hits / total:.1%}); not refused: {judged_hits}/{judged} "
-          f"({judged_hits / judged:.1%})")
-    # A refused calibration's estimate is not one to use (the data do not support the calibration: a
-    # 60-degree cap with 3 % noise, where auto falls back to a smaller model whose missing parameters
-    # are a bias no standard error holds): the criterion is over the calibrations trical gives.
+    print(f"sets with an estimate: {hits}/{total} within 1.5x ({hits / total:.1%}); not refused: {judged_hits}/{judged} "
+          f"({judged_hits / judged:.1%}); {unestimated} without an estimate (auto fell back to a smaller model)")
+    # A refused calibration's estimate is not one to use (the data do not support the calibration),
+    # and where auto fell back to a smaller model (a 60-degree cap with 3 % noise) there is none: the
+    # soft iron it lacks is a bias no standard error holds. The criterion is over the estimates
+    # trical gives with the calibrations it gives.
     assert judged_hits / judged >= 0.9
 
 

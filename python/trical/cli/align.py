@@ -86,8 +86,8 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
     (too few poses, or all one way up), unless --force.
 
     \b
-    Example:
-      trical align imu_log.csv --rate 100 --output joint.json --header imu_cal.h
+    Examples (run in the repository; the file is bundled in examples/data/):
+      trical align examples/data/synthetic_imu/imu_log.csv --output joint.json --header imu_cal.h
     """
     if input == "-":
         raise click.UsageError("INPUT must be a file: align reads it for each sensor's columns")
