@@ -25,7 +25,7 @@ from __future__ import annotations
 import re
 from typing import List, Optional, Tuple
 
-__all__ = ["records_as_rows", "echo_counts", "is_echo", "separator_lines"]
+__all__ = ["RecordRows", "records_as_rows", "echo_counts", "is_echo", "separator_lines"]
 
 _SEPARATOR = re.compile(rb"(?m)^---[ \t]*$")
 _KEYED = re.compile(rb"(?m)^ *[A-Za-z_][A-Za-z0-9_]*:(?:[ \t].*)?$")
@@ -42,25 +42,52 @@ def records_as_rows(data: bytes) -> Optional[bytes]:
     or list items."""
     if data.count(b"---") < 2 or not is_echo(echo_counts(data)):  # (bytes.count: a quick pass first)
         return None
-    lines = data.split(b"\n")[:-1]  # data ends with a newline
-    out = [b""] * len(lines)
-    names: Optional[List[bytes]] = None
-    ends = [i for i, line in enumerate(lines) if line.rstrip(b" \t") == b"---"] + [len(lines)]
-    for first, last in zip([0] + [i + 1 for i in ends[:-1]], ends):
-        record = lines[first:last]
-        if not any(line.strip() for line in record):
-            continue
-        leaves = _leaves(record)
-        if names is None and len(record) >= 2 and leaves:
-            names = [name for name, _ in leaves]
-            out[first] = b",".join(names)
-        if len(record) < 2:
-            continue
-        if names is not None and [name for name, _ in leaves] == names:
-            out[first + 1] = b",".join(value for _, value in leaves)
-        else:
-            out[first + 1] = b"# a record with other fields"
-    return b"\n".join(out) + b"\n"
+    rows = RecordRows()
+    return rows.feed(data) + rows.finish()
+
+
+class RecordRows:
+    """:func:`records_as_rows` of an echo given in blocks of whole lines (the caller has told it
+    is one: :func:`is_echo` of the blocks' :func:`echo_counts` added up): :meth:`feed` returns
+    the rows of the records a block completes, a line for each of their lines, and keeps the lines
+    of the record it ends inside for the next; :meth:`finish` the last record's. What it holds is
+    one record's lines, not the text."""
+
+    def __init__(self) -> None:
+        self.names: Optional[List[bytes]] = None  # the first record's leaves: the header
+        self.carry: List[bytes] = []              # the lines of the record not ended yet
+
+    def feed(self, block: bytes) -> bytes:
+        lines = self.carry + block.split(b"\n")[:-1]  # a block ends with a newline
+        ends = [i for i, line in enumerate(lines) if line.rstrip(b" \t") == b"---"]
+        if not ends:
+            self.carry = lines
+            return b""
+        self.carry = lines[ends[-1] + 1:]
+        return self._rows(lines[:ends[-1] + 1], ends)
+
+    def finish(self) -> bytes:
+        lines, self.carry = self.carry, []
+        return self._rows(lines, [])
+
+    def _rows(self, lines: List[bytes], ends: List[int]) -> bytes:
+        """The rows of the records of lines, ended at the separators ends (and at the end)."""
+        out = [b""] * len(lines)
+        for first, last in zip([0] + [i + 1 for i in ends], ends + [len(lines)]):
+            record = lines[first:last]
+            if not any(line.strip() for line in record):
+                continue
+            leaves = _leaves(record)
+            if self.names is None and len(record) >= 2 and leaves:
+                self.names = [name for name, _ in leaves]
+                out[first] = b",".join(self.names)
+            if len(record) < 2:
+                continue
+            if self.names is not None and [name for name, _ in leaves] == self.names:
+                out[first + 1] = b",".join(value for _, value in leaves)
+            else:
+                out[first + 1] = b"# a record with other fields"
+        return b"".join(line + b"\n" for line in out)
 
 
 def echo_counts(data: bytes) -> Tuple[int, int, int, int]:

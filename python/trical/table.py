@@ -68,7 +68,7 @@ from typing import Any, Dict, Iterator, List, Optional, Set, Tuple, Union
 import numpy as np
 
 from . import _trical
-from .records import echo_counts, is_echo, records_as_rows, separator_lines
+from .records import RecordRows, echo_counts, is_echo, records_as_rows, separator_lines
 
 __all__ = ["InputFileError", "Table", "read_table", "table_from_bytes", "MAX_INPUT_BYTES", "MAX_LINE_BYTES",
            "MOTIONCAL_NAMES", "MOTIONCAL_UNITS", "motioncal_label", "other_motioncal_kind", "has_binary",
@@ -484,16 +484,27 @@ class _Text:
             yield b"".join(carry)
             carry = [piece[cut:]] if cut < len(piece) else []
 
-    def echo_rows(self) -> Optional[bytes]:
-        """:func:`records_as_rows` of the text: a ROS echo's rows (its text read whole), or None."""
+    def echo_rows(self) -> Optional["_Text"]:
+        """The text of :func:`records_as_rows` of this one: a ROS echo's rows (held, or spooled
+        block by block: :class:`RecordRows`), or None."""
         if self.spool is None:
-            return records_as_rows(self.data)  # type: ignore[arg-type]
+            rows = records_as_rows(self.data)  # type: ignore[arg-type]
+            return None if rows is None else _Text(rows)
         if self.separators < 2:
             return None
         counts = [echo_counts(block) for block in self.blocks()]
         if not is_echo(tuple(sum(c) for c in zip(*counts))):  # type: ignore[arg-type]
             return None
-        return records_as_rows(b"".join(self.blocks()))
+        spool = tempfile.TemporaryFile()
+        try:
+            rows = RecordRows()
+            for block in self.blocks():
+                spool.write(rows.feed(block))
+            spool.write(rows.finish())
+        except BaseException:
+            spool.close()
+            raise
+        return _Text(None, spool)  # an echo's rows are no MotionCal print
 
     def close(self) -> None:
         if self.spool is not None:
@@ -763,7 +774,10 @@ def _table_of_text(label: str, text: _Text, garbled: Dict[int, str]) -> Table:
     """The table of :func:`_text`'s text and damaged lines."""
     rows_text = text.echo_rows()
     if rows_text is not None:
-        table = _table(label, _Text(rows_text), garbled, ".")
+        try:
+            table = _table(label, rows_text, garbled, ".")
+        finally:
+            rows_text.close()
         table.records = "ROS echo"
         return table
     return _table(label, text, garbled, ".")

@@ -254,3 +254,31 @@ def test_memory_is_a_multiple_of_the_readings_kept(tmp_path):
     assert np.array_equal(t.values, np.round(rows, 3))
     readings = t.values.nbytes
     assert peak < 8 * readings + (32 << 20), f"{peak >> 20} MiB at the peak for {readings >> 20} MiB of readings"
+
+
+def test_an_echo_is_read_block_by_block(tmp_path):
+    """A ROS echo of 30 000 records (12 lines each: 11 MB) is turned into rows block by block
+    (records.RecordRows, through a spooled text), not whole: the read's peak allocation stays below
+    8 times the readings' bytes (5 columns: the stamp, seq, x, y, z) plus 32 MiB for the blocks in
+    hand, as for any text. Read whole (the text and its rows at once) it was about 80 MiB. The
+    rows are the same as the whole-text conversion's (records_as_rows)."""
+    import tracemalloc
+
+    from logshapes import rostopic_echo_mag
+    from trical.records import records_as_rows
+
+    path, tesla = rostopic_echo_mag(tmp_path, n=30_000)
+    tracemalloc.start()
+    try:
+        t = tb.read_table(str(path))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert t.records == "ROS echo" and t.rows == 30_000
+    readings = t.values.nbytes
+    assert peak < 8 * readings + (32 << 20), f"{peak >> 20} MiB at the peak for {readings >> 20} MiB of readings"
+    with open(path, "rb") as fh:
+        raw = fh.read()
+    assert records_as_rows(raw) is not None
+    whole = tb.table_from_bytes(str(path), raw)  # held whole: records_as_rows of the text
+    assert np.array_equal(t.values, whole.values) and t.names == whole.names
