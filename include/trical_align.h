@@ -46,8 +46,18 @@ trical_align_settings trical_align_settings_default(size_t window);
 typedef enum {
     TRICAL_ALIGN_DETERMINED = 0, /**< it is */
     TRICAL_ALIGN_FEW_POSES = 1,  /**< fewer still poses than settings min_poses */
-    TRICAL_ALIGN_UNCERTAIN = 2   /**< angle_se_deg above settings max_angle_se_deg: the poses' directions say too little */
+    TRICAL_ALIGN_UNCERTAIN = 2,  /**< angle_se_deg above settings max_angle_se_deg: the poses' directions say too little */
+    TRICAL_ALIGN_PARALLEL = 3    /**< the field within TRICAL_ALIGN_MAX_DIP_DEG of gravity's line (|dip| above it): a
+                                      rotation about gravity leaves g . R h unchanged to first order, and the
+                                      standard errors, a linearisation, mean nothing (the same sensor's columns
+                                      given twice, or a place near a magnetic pole) */
 } trical_align_cause;
+
+/** Beyond this |dip| (degrees) the rotation is not determined (TRICAL_ALIGN_PARALLEL). */
+#define TRICAL_ALIGN_MAX_DIP_DEG 85
+
+/** The stable name of a cause ("determined", "few_poses", "uncertain", "parallel"), NULL for another value. */
+const char *trical_align_cause_name(trical_align_cause cause);
 
 /** What trical_align() finds. */
 typedef struct {
@@ -64,7 +74,8 @@ typedef struct {
     size_t poses;                    /**< still poses used */
     size_t still_samples;            /**< readings in them */
     int iterations;                  /**< Gauss-Newton steps taken */
-    int determined;                  /**< 1: at least min_poses poses and angle_se_deg <= max_angle_se_deg */
+    int determined;                  /**< 1: at least min_poses poses, angle_se_deg <= max_angle_se_deg and
+                                          |dip_deg| <= TRICAL_ALIGN_MAX_DIP_DEG */
     trical_align_cause cause;        /**< why not, when not determined */
 } trical_alignment;
 
@@ -79,7 +90,8 @@ size_t trical_align_workspace_size(size_t n, const trical_align_settings *settin
  * intervals of accel, each averaged for both sensors, then calibrated. TRICAL_OK with
  * out->determined 0 when there are too few poses or they leave the rotation undetermined (their
  * standard errors say how far); TRICAL_ERROR_TOO_FEW_SAMPLES below 5 poses (nothing to check the
- * four parameters); TRICAL_ERROR_SINGULAR when the poses' up directions leave a rotation free.
+ * four parameters); TRICAL_ERROR_SINGULAR when the poses' up directions leave a rotation free;
+ * TRICAL_ERROR_NUMERICAL when a calibration takes a pose to the zero vector (no direction).
  */
 trical_status trical_align(const trical_real *accel, const trical_real *mag, size_t n, const trical_result *accel_cal,
                            const trical_result *mag_cal, const trical_align_settings *settings, void *workspace,

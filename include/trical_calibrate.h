@@ -191,6 +191,8 @@ typedef struct {
     trical_real misfit_deg;      /**< rms_deg's share from the residual misfit (a reading's noise); degrees */
     trical_real dip_deg;         /**< the dip the errors were divided by the horizontal field at; degrees */
     trical_dip_source dip_source; /**< where dip_deg comes from: assumed (the setting) or measured */
+    int unbounded;               /**< 1: no estimate (dip_source TRICAL_DIP_NONE) for a magnetometer: auto fell back to a
+                                      smaller model, whose missing parameters (soft iron) the readings do not bound */
 } trical_result_heading;
 
 /**

@@ -199,6 +199,8 @@ typedef enum {
                                            calibration's standard errors are the larger share */
     TRICAL_CAUSE_HEADING_MISFIT,      /**< heading: the same, the residual misfit (noise, what the model lacks)
                                            the larger share */
+    TRICAL_CAUSE_HEADING_UNBOUNDED,   /**< heading: no estimate (heading.unbounded): the smaller model auto fell
+                                           back to leaves out parameters the readings do not bound */
     TRICAL_CAUSE_COUNT
 } trical_cause;
 

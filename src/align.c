@@ -32,7 +32,6 @@
 
 #define ALIGN_P 4 /* phi (3), mu */
 #define ALIGN_TRI (ALIGN_P * (ALIGN_P + 1) / 2)
-#define RAD_TO_DEG ((trical_real)57.295779513082320876798)
 
 trical_align_settings trical_align_settings_default(size_t window) {
     trical_align_settings s;
@@ -70,19 +69,28 @@ static void rotate_by(const trical_real phi[3], const trical_real R0[3][3], tric
     trical_mat3_mul(Q, R0, out);
 }
 
+/* x / |x| into u, scaled by its largest component first (no overflow of the squares for vectors
+ * of 1e154, or 1e19 in float); 0 for the zero vector. */
+static int unit(const trical_real *x, trical_real u[3]) {
+    trical_real big = 0;
+    for (int i = 0; i < 3; i++) big = TRICAL_FABS(x[i]) > big ? TRICAL_FABS(x[i]) : big;
+    if (!(big > 0)) return 0;
+    const trical_real s[3] = {x[0] / big, x[1] / big, x[2] / big};
+    const trical_real n = TRICAL_SQRT(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+    for (int i = 0; i < 3; i++) u[i] = s[i] / n;
+    return 1;
+}
+
 /* Pose k's unit vectors and weight (1 without weights). 0 when one of its vectors is 0. */
 static int pose(const trical_real *up, const trical_real *field, const trical_real *weight, size_t k, trical_real g[3],
                 trical_real h[3], trical_real *w) {
-    const trical_real *a = up + 3 * k, *b = field + 3 * k;
-    const trical_real na = TRICAL_SQRT(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-    const trical_real nb = TRICAL_SQRT(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
-    if (!(na > 0) || !(nb > 0)) return 0;
-    for (int i = 0; i < 3; i++) {
-        g[i] = a[i] / na;
-        h[i] = b[i] / nb;
-    }
     *w = weight ? weight[k] : 1;
-    return 1;
+    return unit(up + 3 * k, g) && unit(field + 3 * k, h);
+}
+
+const char *trical_align_cause_name(trical_align_cause cause) {
+    static const char *const names[] = {"determined", "few_poses", "uncertain", "parallel"};
+    return (unsigned)cause < sizeof names / sizeof names[0] ? names[cause] : NULL;
 }
 
 typedef struct {
@@ -190,7 +198,7 @@ static trical_status align_fit(const trical_real *up, const trical_real *field, 
         trical_real g[3], h[3], w;
         if (!trical_all_finite(up + 3 * k, 3) || !trical_all_finite(field + 3 * k, 3)) return TRICAL_ERROR_NONFINITE_INPUT;
         if (weight && !(weight[k] > 0 && weight[k] < (trical_real)INFINITY)) return TRICAL_ERROR_NONFINITE_INPUT;
-        if (!pose(up, field, weight, k, g, h, &w)) return TRICAL_ERROR_NONFINITE_INPUT; /* a zero vector: no direction */
+        if (!pose(up, field, weight, k, g, h, &w)) return TRICAL_ERROR_NUMERICAL; /* a zero vector: no direction */
         P.wmean += w / (trical_real)poses;
     }
     out->up_spread = up_spread(&P);
@@ -250,7 +258,7 @@ static trical_status align_fit(const trical_real *up, const trical_real *field, 
     *wsum_out = wsum;
     /* R's angle: atan2(|R - R^T| / 2, (tr R - 1) / 2). */
     const trical_real vx = R[2][1] - R[1][2], vy = R[0][2] - R[2][0], vz = R[1][0] - R[0][1];
-    out->angle_deg = trical_atan2(TRICAL_SQRT(vx * vx + vy * vy + vz * vz) / 2, (R[0][0] + R[1][1] + R[2][2] - 1) / 2) * RAD_TO_DEG;
+    out->angle_deg = trical_atan2(TRICAL_SQRT(vx * vx + vy * vy + vz * vz) / 2, (R[0][0] + R[1][1] + R[2][2] - 1) / 2) * TRICAL_DEG_PER_RAD;
     return TRICAL_OK;
 }
 
@@ -275,17 +283,19 @@ static trical_status set_errors(const trical_real A[ALIGN_TRI], trical_real F, t
     }
     trical_real total = 0;
     for (int i = 0; i < 3; i++) {
-        out->rotation_se_deg[i] = TRICAL_SQRT(var[i] > 0 ? var[i] : 0) * RAD_TO_DEG;
+        out->rotation_se_deg[i] = TRICAL_SQRT(var[i] > 0 ? var[i] : 0) * TRICAL_DEG_PER_RAD;
         total += out->rotation_se_deg[i] * out->rotation_se_deg[i];
     }
     out->angle_se_deg = TRICAL_SQRT(total);
     const trical_real m = mu < -1 ? -1 : mu > 1 ? 1 : mu, c = TRICAL_SQRT(1 - m * m);
-    out->dip_deg = trical_atan2(-m, c) * RAD_TO_DEG;
-    out->dip_se_deg = c > 0 ? TRICAL_SQRT(var[3] > 0 ? var[3] : 0) / c * RAD_TO_DEG : (trical_real)INFINITY;
+    out->dip_deg = trical_atan2(-m, c) * TRICAL_DEG_PER_RAD;
+    out->dip_se_deg = c > 0 ? TRICAL_SQRT(var[3] > 0 ? var[3] : 0) / c * TRICAL_DEG_PER_RAD : (trical_real)INFINITY;
     /* The misfit as an angle: e = cos(angle) - mu, so the angle errs by e / sin(angle) = e / c. */
-    out->misfit_deg = c > 0 ? TRICAL_SQRT(F / wsum) / c * RAD_TO_DEG : (trical_real)INFINITY;
-    out->cause = poses < s->min_poses ? TRICAL_ALIGN_FEW_POSES
-                 : !(out->angle_se_deg <= s->max_angle_se_deg) ? TRICAL_ALIGN_UNCERTAIN : TRICAL_ALIGN_DETERMINED;
+    out->misfit_deg = c > 0 ? TRICAL_SQRT(F / wsum) / c * TRICAL_DEG_PER_RAD : (trical_real)INFINITY;
+    out->cause = poses < s->min_poses                                            ? TRICAL_ALIGN_FEW_POSES
+                 : !(TRICAL_FABS(out->dip_deg) <= (trical_real)TRICAL_ALIGN_MAX_DIP_DEG) ? TRICAL_ALIGN_PARALLEL
+                 : !(out->angle_se_deg <= s->max_angle_se_deg)                         ? TRICAL_ALIGN_UNCERTAIN
+                                                                                       : TRICAL_ALIGN_DETERMINED;
     out->determined = out->cause == TRICAL_ALIGN_DETERMINED;
     return TRICAL_OK;
 }
@@ -339,9 +349,8 @@ trical_status trical_align(const trical_real *accel, const trical_real *mag, siz
             trical_apply(accel_cal, 1, accel + 3 * k, g);
             trical_apply(mag_cal, 1, mag + 3 * k, h);
             trical_mat3_vec(out->rotation, h, u);
-            const trical_real ng = TRICAL_SQRT(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-            const trical_real nu = TRICAL_SQRT(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-            const trical_real d = ng > 0 && nu > 0 ? (g[0] * u[0] + g[1] * u[1] + g[2] * u[2]) / (ng * nu) : 0;
+            trical_real gu[3], uu[3];
+            const trical_real d = unit(g, gu) && unit(u, uu) ? gu[0] * uu[0] + gu[1] * uu[1] + gu[2] * uu[2] : 0;
             if (k == iv[i].start) first = d; /* about the first: the sums keep their digits */
             sum += d - first;
             sq += (d - first) * (d - first);

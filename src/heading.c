@@ -61,8 +61,6 @@
 
 #include <string.h>
 
-#define DEG_PER_RAD ((trical_real)57.295779513082320876798)
-#define RAD_PER_DEG ((trical_real)0.017453292519943295769237)
 
 /* cos x for x in [0, pi / 2] without libm (DESIGN.md: no libm beyond sqrt): the Taylor series to
  * x^18, |error| < (pi / 2)^20 / 20! = 3e-15. */
@@ -99,6 +97,13 @@ trical_status trical_heading_measure(const trical_model_factor *f, trical_model 
     trical_real Hinv[3][3];
     const trical_status st = trical_mat3_inverse(e->H, Hinv);
     if (st != TRICAL_OK) return st;
+    /* The covariance root's columns as steps of the estimate (dH, dv): the same at every attitude. */
+    trical_estimate steps[TRICAL_NORMAL_P];
+    for (int col = 0; col < f->m; col++) {
+        trical_real s[TRICAL_NORMAL_P];
+        trical_model_root_column(f, model, col, s);
+        trical_estimate_from_q(s, &steps[col]);
+    }
     trical_real mean = 0, worst = 0; /* of u^T C(n) u / s2: over the attitudes, the largest at one */
     for (int cell = 0; cell < TRICAL_COVERAGE_CELLS; cell++) {
         trical_real n[3], z[3], u1[3], u2[3], w[3];
@@ -108,12 +113,9 @@ trical_status trical_heading_measure(const trical_model_factor *f, trical_model 
         plane_basis(n, u1, u2);
         trical_real a = 0, b = 0, c = 0; /* C(n)'s block in the plane perpendicular to n, per s2 */
         for (int col = 0; col < f->m; col++) {
-            trical_real s[TRICAL_NORMAL_P], err[3];
-            trical_estimate d;
-            trical_model_root_column(f, model, col, s);
-            trical_estimate_from_q(s, &d);
-            trical_mat3_vec(d.H, z, err);
-            for (int i = 0; i < 3; i++) err[i] -= d.v[i];
+            trical_real err[3];
+            trical_mat3_vec(steps[col].H, z, err);
+            for (int i = 0; i < 3; i++) err[i] -= steps[col].v[i];
             const trical_real p1 = u1[0] * err[0] + u1[1] * err[1] + u1[2] * err[2];
             const trical_real p2 = u2[0] * err[0] + u2[1] * err[1] + u2[2] * err[2];
             a += p1 * p1;
@@ -126,8 +128,8 @@ trical_status trical_heading_measure(const trical_model_factor *f, trical_model 
         worst = top > worst ? top : worst;
     }
     mean /= TRICAL_COVERAGE_CELLS;
-    const trical_real horizontal = cos_small(dip_deg * RAD_PER_DEG); /* H / F */
-    const trical_real to_deg = DEG_PER_RAD / horizontal;
+    const trical_real horizontal = cos_small(dip_deg / TRICAL_DEG_PER_RAD); /* H / F */
+    const trical_real to_deg = TRICAL_DEG_PER_RAD / horizontal;
     h->calibration_deg = TRICAL_SQRT(calibration_variance * mean) * to_deg;
     h->misfit_deg = TRICAL_SQRT(misfit_variance) * to_deg;
     h->rms_deg = TRICAL_SQRT(calibration_variance * mean + misfit_variance) * to_deg;

@@ -70,6 +70,9 @@ void trical_cholesky_upper_solve(const trical_real *R, const trical_real inv[], 
 /** Factor and apply: solves A x = b (A packed, destroyed: it receives R). x may alias b. */
 trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b, trical_real *x);
 
+/** Degrees per radian. */
+#define TRICAL_DEG_PER_RAD ((trical_real)57.295779513082320876798)
+
 /** atan2(y, x) in radians, in (-pi, pi], to rounding, from sqrt alone (no libm beyond it): 0 for (0, 0). */
 trical_real trical_atan2(trical_real y, trical_real x);
 

@@ -92,7 +92,7 @@ static const char *const cause_names[TRICAL_CAUSE_COUNT] = {
     "none", "spread", "gap_refuse", "gap", "ring", "shrank", "grew", "exact", "relative_se", "reading_se",
     "poses", "misfit", "few_readings", "worse_than_before", "residual_limit", "stopped", "field_low",
     "field_high", "kurtosis", "rejected", "pile", "inward", "motion", "parts",
-    "heading_calibration", "heading_misfit"};
+    "heading_calibration", "heading_misfit", "heading_unbounded"};
 
 const char *trical_cause_name(trical_cause cause) {
     if ((unsigned)cause >= (unsigned)TRICAL_CAUSE_COUNT) return NULL;

@@ -33,13 +33,14 @@ run_c float -DCMAKE_BUILD_TYPE=Release -DTRICAL_REAL=float "-DCMAKE_C_FLAGS=-DTR
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     run_c sanitize -DCMAKE_BUILD_TYPE=Debug -DTRICAL_SANITIZE=ON -DTRICAL_DISPATCH=OFF
 
-# The judged firmware's parts left out (src/config.h, docs/c-and-firmware.md "Compile-time
-# options"), under the sanitizers: test_options checks what such a build accepts and reports; the
-# tests that do not use a part left out run too, and the fuzzers' corpora (settings unchecked but
-# for memory safety).
+# The judged firmware's build (robust estimation, the motion measure and the parts of
+# src/config.h's "Compile-time options" left out: docs/c-and-firmware.md), under the sanitizers:
+# test_options checks what such a build accepts and reports; the tests that do not use a part
+# left out run too, and the fuzzers' corpora (settings unchecked but for memory safety).
 ctest_only="^(test_options|test_heading|test_align|test_noise|test_recovery|test_coverage|test_stream|test_fit_unjudged|test_linalg|fuzz_corpus|fuzz_scan_corpus)$" \
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    run_c judged -DCMAKE_BUILD_TYPE=Debug -DTRICAL_SANITIZE=ON -DTRICAL_DISPATCH=OFF -DTRICAL_WITH_UPPER_TRIANGULAR=OFF \
+    run_c judged -DCMAKE_BUILD_TYPE=Debug -DTRICAL_SANITIZE=ON -DTRICAL_DISPATCH=OFF -DTRICAL_WITH_ROBUST=OFF \
+    -DTRICAL_WITH_MOTION=OFF -DTRICAL_WITH_UPPER_TRIANGULAR=OFF \
     -DTRICAL_WITH_SMALL_MODELS=OFF -DTRICAL_WITH_CLIPPING=OFF -DTRICAL_WITH_SETTINGS_CHECK=OFF -DTRICAL_WITH_TRACE=OFF \
     -DTRICAL_WITH_HEADING=OFF
 

@@ -25,12 +25,12 @@ static int calibration_from(PyObject *obj, const char *what, trical_result *r) {
 }
 
 static PyObject *alignment_dict(const trical_alignment *a) {
-    return Py_BuildValue("{s:N,s:d,s:N,s:d,s:d,s:d,s:d,s:d,s:n,s:n,s:i,s:O,s:i}", "rotation", binding_matrix_tuple(a->rotation),
+    return Py_BuildValue("{s:N,s:d,s:N,s:d,s:d,s:d,s:d,s:d,s:n,s:n,s:i,s:O,s:s}", "rotation", binding_matrix_tuple(a->rotation),
                          "angle_deg", a->angle_deg, "rotation_se_deg", binding_tuple_of_reals(a->rotation_se_deg, 3),
                          "angle_se_deg", a->angle_se_deg, "dip_deg", a->dip_deg, "dip_se_deg", a->dip_se_deg,
                          "misfit_deg", a->misfit_deg, "up_spread", a->up_spread, "poses", (Py_ssize_t)a->poses,
                          "still_samples", (Py_ssize_t)a->still_samples, "iterations", a->iterations, "determined",
-                         a->determined ? Py_True : Py_False, "cause", (int)a->cause);
+                         a->determined ? Py_True : Py_False, "cause", trical_align_cause_name(a->cause));
 }
 
 PyDoc_STRVAR(align_default_settings_doc, "align_default_settings(window) -> dict\n"

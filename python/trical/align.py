@@ -28,9 +28,6 @@ from .static import static_settings
 
 __all__ = ["Alignment", "align"]
 
-#: trical_align_cause: why an alignment is not determined
-CAUSES = ("determined", "few_poses", "uncertain")
-
 
 @dataclass(frozen=True)
 class Alignment:
@@ -49,7 +46,7 @@ class Alignment:
     min_poses: int                            # the setting: fewest poses
     max_angle_se_deg: float                   # the setting: the largest standard error a determined rotation has
     determined: bool                          # enough poses, and the rotation known to max_angle_se_deg
-    cause: str                                # "determined", "few_poses" or "uncertain"
+    cause: str                                # "determined", "few_poses", "uncertain" or "parallel" (C's names)
 
     @property
     def message(self) -> str:
@@ -59,6 +56,10 @@ class Alignment:
                     f"second in more orientations (faces up and down, edges up)")
         head = (f"the magnetometer is turned {self.angle_deg:.2f} +- {self.angle_se_deg:.2f} degrees from the "
                 f"accelerometer; dip {self.dip_deg:.2f} +- {self.dip_se_deg:.2f} degrees, from {self.poses} still poses")
+        if self.cause == "parallel":
+            return (head + ": not determined (the field lies within 5 degrees of gravity's line, where a rotation "
+                    "about it changes nothing the poses show: the same sensor's columns given twice, or a place "
+                    "near a magnetic pole)")
         if self.cause == "uncertain":
             return (head + f": not determined (its standard error is above {self.max_angle_se_deg:g} degrees; "
                     f"the poses point too few ways: hold the device still with other faces up)")
@@ -115,6 +116,9 @@ def align(accel, mag, accel_cal: Calibration, mag_cal: Calibration, rate: float,
         if status == _trical.STATUS_ERROR_SINGULAR:
             raise CalibrationError("the still poses all point one way up: the rotation about it is free; hold the "
                                    "device still with other faces up", status) from None
+        if status == _trical.STATUS_ERROR_NUMERICAL:
+            raise CalibrationError("a calibration takes a still pose to the zero vector (no direction): check the "
+                                   "calibrations given", status) from None
         if status == _trical.STATUS_ERROR_INVALID_SETTINGS:
             raise InputError(f"alignment settings out of range ({settings})", status) from None
         raise CalibrationError(f"alignment: {message}", status) from None
@@ -123,4 +127,4 @@ def align(accel, mag, accel_cal: Calibration, mag_cal: Calibration, rate: float,
                      dip_deg=d["dip_deg"], dip_se_deg=d["dip_se_deg"], misfit_deg=d["misfit_deg"],
                      up_spread=d["up_spread"], poses=d["poses"], still_samples=d["still_samples"],
                      min_poses=settings["min_poses"], max_angle_se_deg=settings["max_angle_se_deg"],
-                     determined=d["determined"], cause=CAUSES[d["cause"]])
+                     determined=d["determined"], cause=d["cause"])

@@ -26,6 +26,7 @@ there is one, the line number.
 from __future__ import annotations
 
 import os
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -54,6 +55,12 @@ class Readings:
     timing: Optional[Timing] = None            # the rate and its source
     notes: List[str] = field(default_factory=list)  # what is doubtful about the file besides its timing
     log: Optional[Mapping[str, Any]] = None    # a flight log's provenance (trical.flightlog), else None
+
+    def subset(self, keep: np.ndarray) -> "Readings":
+        """These readings at ``keep`` (a mask or indices), with their line numbers, gyro and time."""
+        return dataclasses.replace(self, data=np.ascontiguousarray(self.data[keep]), line_numbers=self.line_numbers[keep],
+                                   gyro=None if self.gyro is None else self.gyro[keep],
+                                   time=None if self.time is None else self.time[keep])
 
     def input_mapping(self) -> Mapping[str, Any]:
         """What the parameters file records as "input": the columns, and the flight log they came

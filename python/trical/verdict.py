@@ -191,6 +191,10 @@ def _message(code: str, cause: str, value: float, limit: float, refuses: bool, r
                 "intervals with --static ('trical poses' lists them), or trical.detect_static()")
     if code == "inconsistent":
         return _inconsistent(refuses, r, unit)
+    if code == "heading" and cause == "heading_unbounded":
+        return (f"the expected heading error is not estimated: auto fell back to the {model} model, which leaves "
+                "out the soft iron these readings cannot determine, and its error on a compass's heading is not "
+                "bounded by them; record more orientations for the full model")
     if code == "heading":
         dip = (f"an assumed dip of {r['heading_dip_deg']:.0f} degrees (--heading-dip; heading_dip_deg= in Python)"
                if DIP_SOURCES[r["heading_dip_source"]] == "assumed" else f"the dip of {r['heading_dip_deg']:.0f} degrees")

@@ -129,6 +129,76 @@ int main(void) {
     TK_CHECK_MSG(rms_dip > 0.8 && rms_dip < 1.2, "dip z RMS %.3f", rms_dip);
     TK_CHECK_MSG(within2 >= SEEDS * 90 / 100, "within 2 standard errors in %d of %d", within2, SEEDS);
 
+    /* The field along gravity's line (dip 89.5 degrees): a rotation about it changes nothing the poses
+     * show, and the linearised standard errors mean nothing: not determined (parallel). */
+    {
+        double R[3][3];
+        tk_rng_seed(&rng, 77);
+        small_rotation(&rng, 2.0, R);
+        poses(&rng, R, 89.5, 0.002, up, field);
+        trical_alignment a;
+        TK_CHECK_INT(trical_align_poses(up, field, NULL, POSES, &s, &a), TRICAL_OK);
+        TK_CHECK_INT(a.cause, TRICAL_ALIGN_PARALLEL);
+        TK_CHECK(!a.determined);
+        TK_CHECK(strcmp(trical_align_cause_name(a.cause), "parallel") == 0 && trical_align_cause_name((trical_align_cause)9) == NULL);
+    }
+
+    /* trical_align() on a raw log: 12 poses held 60 readings each, joined by 20 readings of motion,
+     * the calibrations the identity; the workspace's contract (the size asked for, one byte less,
+     * misaligned, none), and the rotation found through the still detection. */
+    {
+        enum { HOLD = 60, MOVE = 20, NP = 12, N = NP * (HOLD + MOVE) };
+        static trical_real accel[3 * N], mag[3 * N], pup[3 * NP], pfield[3 * NP];
+        static double work_mem[N * 8]; /* aligned for size_t and trical_real */
+        double R[3][3];
+        tk_rng_seed(&rng, 99);
+        small_rotation(&rng, 3.0, R);
+        for (int k = 0; k < NP; k++) {
+            trical_real *pu = pup + 3 * k, *pf = pfield + 3 * k;
+            poses(&rng, R, 60, 0, up, field); /* one fresh attitude: the first of the set */
+            memcpy(pu, up, 3 * sizeof *pu);
+            memcpy(pf, field, 3 * sizeof *pf);
+            for (int j = 0; j < HOLD + MOVE; j++) {
+                const int at = k * (HOLD + MOVE) + j;
+                const double shake = j < HOLD ? 0 : 0.3;
+                for (int i = 0; i < 3; i++) {
+                    accel[3 * at + i] = (trical_real)((double)pu[i] + 0.002 * tk_gauss(&rng) + shake * tk_gauss(&rng));
+                    mag[3 * at + i] = (trical_real)((double)pf[i] + 0.002 * tk_gauss(&rng));
+                }
+            }
+        }
+        trical_result identity;
+        memset(&identity, 0, sizeof identity);
+        trical_mat3_identity(identity.matrix);
+        trical_align_settings ls = trical_align_settings_default(20);
+        ls.still.min_samples = 40;
+        const size_t need = trical_align_workspace_size(N, &ls);
+        TK_CHECK(need > 0 && need <= sizeof work_mem);
+        trical_alignment a;
+        TK_CHECK_INT(trical_align(accel, mag, N, &identity, &identity, &ls, work_mem, need - 1, &a), TRICAL_ERROR_WORKSPACE_TOO_SMALL);
+        TK_CHECK_INT(trical_align(accel, mag, N, &identity, &identity, &ls, (char *)work_mem + 4, need, &a),
+                     TRICAL_ERROR_WORKSPACE_MISALIGNED);
+        TK_CHECK_INT(trical_align(accel, mag, N, &identity, &identity, &ls, NULL, need, &a), TRICAL_ERROR_NULL_ARGUMENT);
+        TK_CHECK_INT(trical_align(accel, mag, 0, &identity, &identity, &ls, work_mem, sizeof work_mem, &a),
+                     TRICAL_ERROR_TOO_FEW_SAMPLES);
+        TK_CHECK_INT(trical_align(accel, mag, N, &identity, &identity, &ls, work_mem, need, &a), TRICAL_OK);
+        TK_CHECK_MSG(a.poses == NP, "%zu poses of %d", a.poses, (int)NP);
+        double e[3];
+        rotation_error(a.rotation, R, e);
+        for (int i = 0; i < 3; i++)
+            TK_CHECK_MSG(fabs(e[i]) * 180 / PI < 4 * (double)a.rotation_se_deg[i] + 1e-3, "axis %d off by %.4f degrees (se %.4f)", i,
+                         fabs(e[i]) * 180 / PI, (double)a.rotation_se_deg[i]);
+        TK_CHECK(a.determined && a.still_samples >= (size_t)(NP * 40));
+        /* the same from the poses' own means: the detection found them */
+        trical_alignment b;
+        TK_CHECK_INT(trical_align_poses(pup, pfield, NULL, NP, &s, &b), TRICAL_OK);
+        TK_CHECK(fabs((double)a.angle_deg - (double)b.angle_deg) < 0.05);
+        /* a calibration that takes every pose to zero: no direction */
+        trical_result zero;
+        memset(&zero, 0, sizeof zero);
+        TK_CHECK_INT(trical_align(accel, mag, N, &identity, &zero, &ls, work_mem, need, &a), TRICAL_ERROR_NUMERICAL);
+    }
+
     /* Refusals: fewer than 5 poses; every pose up the same way (the rotation about it is free). */
     trical_alignment a;
     TK_CHECK_INT(trical_align_poses(up, field, NULL, 4, &s, &a), TRICAL_ERROR_TOO_FEW_SAMPLES);

@@ -112,6 +112,8 @@ def test_estimate_within_1_5x_of_the_true_heading_error(monte_carlo):
     for name, sigma, cal, true_total, true_cal in monte_carlo:
         if cal.heading is None:  # auto fell back to a smaller model: no estimate, said so (never the full model)
             assert cal.model != "full"
+            assert any(x.code == "heading" and "not estimated" in x.message for x in cal.reasons)
+            assert cal.verdict != "good"
             unestimated += 1
             continue
         groups.setdefault((name, sigma), []).append((cal, true_total, true_cal))

@@ -4,7 +4,7 @@ the rotation between their calibrated frames and the dip (trical.align), from th
 from __future__ import annotations
 
 import json
-from typing import Dict, Union
+from typing import Dict, Tuple, Union
 
 import click
 import numpy as np
@@ -25,14 +25,21 @@ from .summary import format_summary
 JOINT_FORMAT = "trical-alignment"
 
 
-def paired(accel: Readings, mag: Readings) -> Readings:
-    """The magnetometer's readings of the accelerometer's lines (a line damaged in one sensor's
-    columns drops from both): exit 2 when they are not the same lines."""
-    if accel.data.shape[0] == mag.data.shape[0] and np.array_equal(accel.line_numbers, mag.line_numbers):
-        return mag
-    raise CLIError(EXIT_INPUT, f"{accel.source}: the accelerometer's columns give {accel.data.shape[0]} readings, the "
-                               f"magnetometer's {mag.data.shape[0]}, not on the same lines: align needs both sensors "
-                               f"on every line")
+def paired(accel: Readings, mag: Readings) -> Tuple[Readings, Readings]:
+    """The two sensors' readings of the lines both have (a line damaged in one sensor's columns
+    drops from both, with a warning); exit 2 when fewer than half the lines are shared."""
+    if np.array_equal(accel.line_numbers, mag.line_numbers):
+        return accel, mag
+    shared, ia, im = np.intersect1d(accel.line_numbers, mag.line_numbers, assume_unique=True, return_indices=True)
+    most = max(accel.data.shape[0], mag.data.shape[0])
+    if 2 * shared.size < most:
+        raise CLIError(EXIT_INPUT, f"{accel.source}: the accelerometer's columns give {accel.data.shape[0]} readings, "
+                                   f"the magnetometer's {mag.data.shape[0]}, on only {shared.size} common lines: "
+                                   f"align needs both sensors on the same lines")
+    dropped = most - shared.size
+    click.echo(f"trical: warning: {accel.source}: {dropped} line{' holds' if dropped == 1 else 's hold'} one sensor's "
+               f"readings only (a field damaged in the other's columns): left out of both", err=True)
+    return accel.subset(ia), mag.subset(im)
 
 
 def alignment_lines(a: Alignment) -> str:
@@ -97,13 +104,20 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
     check_writable(header, "--header")
     check_distinct({"INPUT": input, "--accel-params": accel_params}, {"--output": output, "--header": header})
     prefix = header_prefix(prefix, "imu")
-    accel = load_samples(input, accel_columns, sensor="accel", rate=rate)
-    mag = paired(accel, load_samples(input, mag_columns, sensor="mag", rate=rate))
+    accel, mag = paired(load_samples(input, accel_columns, sensor="accel", rate=rate),
+                        load_samples(input, mag_columns, sensor="mag", rate=rate))
+    if set(accel.indices) & set(mag.indices):
+        raise CLIError(EXIT_INPUT, f"{input}: the accelerometer's columns ({accel.describe_columns()}) and the "
+                                   f"magnetometer's ({mag.describe_columns()}) share a column: choose each sensor's "
+                                   f"with --accel-columns and --mag-columns")
     hz = log_rate(accel)
     if accel_params is not None:
         acc_cal, still, static_note = load_calibration(accel_params), None, f"trical: accelerometer calibration from {accel_params}"
         if acc_cal.sensor != "accel":
             raise CLIError(EXIT_INPUT, f"{accel_params}: a calibration of the {acc_cal.sensor}, not of the accelerometer")
+        if acc_cal.verdict == "refused" and not force:
+            raise CLIError(EXIT_CALIBRATION, f"{accel_params}: its calibration was refused (verdict refused): "
+                                             "calibrate the accelerometer again, or --force")
     else:
         still, static_note = still_readings(accel, window, min_duration)
         acc_cal = run_calibration(still, "accel", None, force=force, motion_window=0)
@@ -132,6 +146,13 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
     click.echo(static_note, err=err)
     click.echo(format_summary(mag_cal, mag), err=err)
     click.echo(alignment_lines(a), err=err)
+    if a.determined:
+        click.echo(f"  the heading above leaves out the rotation's own standard error ({a.angle_se_deg:.2g} deg), "
+                   "an error of the reference it is levelled with", err=err)
+    if a.dip_deg < 0:
+        click.echo(f"trical: warning: the field points up at the still poses (dip {a.dip_deg:.1f} degrees): the "
+                   "southern magnetic hemisphere, or a magnetometer axis inverted (a left-handed mounting: check the "
+                   "signs of its axes), or an accelerometer that reads -1 g up at rest", err=True)
     for path in files:
         if path != "-":
             click.echo(f"  wrote {path}", err=err)
@@ -140,5 +161,5 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
     if not a.determined:
         raise CLIError(EXIT_CALIBRATION, f"alignment not determined{' (written anyway: --force)' if force else ''}: "
                                          f"{a.message}")
-    if "refused" in (acc_cal.verdict, mag_cal.verdict):  # --force: written, and still not a success
+    if "refused" in (acc_cal.verdict, mag_cal.verdict):  # only with --force: written, and still not a success
         raise CLIError(EXIT_CALIBRATION, "a calibration was refused (written anyway: --force)")

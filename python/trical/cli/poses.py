@@ -3,11 +3,9 @@ written as CSV; the still readings that ``trical calibrate --static`` calibrates
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Tuple
 
 import click
-import numpy as np
 
 from ..export import line_text
 from ..io import Readings
@@ -46,10 +44,7 @@ def still_readings(samples: Readings, window: float, min_duration: float) -> Tup
                        f"{samples.source} (the sensor never rested; --min-duration shorter, or "
                        f"record poses held for a few seconds){columns_note(samples)}")
     keep = poses.mask()
-    still = dataclasses.replace(samples, data=np.ascontiguousarray(samples.data[keep]),
-                                line_numbers=samples.line_numbers[keep],
-                                gyro=None if samples.gyro is None else samples.gyro[keep],
-                                time=None if samples.time is None else samples.time[keep])
+    still = samples.subset(keep)
     gyro = "" if samples.gyro is None else " and gyro"
     note = (f"  static: {len(poses)} still interval{'s' if len(poses) != 1 else ''}, "
             f"{poses.still_samples} of {poses.samples} readings (accelerometer{gyro} variance, "

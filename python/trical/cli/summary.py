@@ -128,10 +128,7 @@ def format_summary(cal: Calibration, samples: Optional[Readings] = None) -> str:
         lacks = ("" if cal.model == "full" else f"; not counting the errors the {cal.model} model lacks "
                  "(above), which can be larger")
         lines.append(f"  heading: {heading_words(cal.heading)}{lacks}")
-    elif cal.sensor == "mag" and cal.model != "full":  # the C core gives none where auto fell back
-        lines.append(f"  heading: not estimated: the {cal.model} model leaves out the soft iron these readings "
-                     "cannot determine, and its error on the heading is not bounded by them (record more "
-                     "orientations for the full model)")
+
     before = 100.0 * float(m.get("magnitude_rms_before", float("nan")))
     after = 100.0 * float(m.get("magnitude_rms_after", float("nan")))
     if cal.before_comparable is False:
