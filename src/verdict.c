@@ -170,11 +170,11 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
      * support the calibration; the compass it makes is poor). Its cause names the larger share: the
      * calibration's standard errors (more readings, more directions help) or the residual misfit (a
      * reading's noise, or distortion the model lacks: filtering, or moving away from iron, helps). */
-    if (r->heading.dip_source != TRICAL_DIP_NONE && r->heading.rms_deg > s->judgment.max_heading_error_deg)
+    if (TRICAL_WITH_HEADING && r->heading.dip_source != TRICAL_DIP_NONE && r->heading.rms_deg > s->judgment.max_heading_error_deg)
         trical_verdict_add(r, TRICAL_REASON_HEADING, 0,
             r->heading.calibration_deg >= r->heading.misfit_deg ? TRICAL_CAUSE_HEADING_CALIBRATION : TRICAL_CAUSE_HEADING_MISFIT,
             r->heading.rms_deg, s->judgment.max_heading_error_deg);
-    else if (r->heading.unbounded) /* no estimate (uncertainty.c): the smaller model's missing soft iron */
+    else if (TRICAL_WITH_HEADING && r->heading.unbounded) /* no estimate (uncertainty.c): the smaller model's soft iron */
         trical_verdict_add(r, TRICAL_REASON_HEADING, 0, TRICAL_CAUSE_HEADING_UNBOUNDED, 0, 0);
     r->verdict = r->refusing ? TRICAL_VERDICT_REFUSED : r->reasons ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD;
 }
