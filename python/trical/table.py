@@ -85,8 +85,8 @@ MAX_INPUT_BYTES = 1 << 30
 #: Longest line that can be a reading (bytes); a longer one (a stream without line breaks) is
 #: skipped and counted as damaged, so that time and memory stay linear in the input.
 MAX_LINE_BYTES = 1 << 16
-#: Bytes read at a time from a pipe; each piece is checked for binary data (/dev/zero is
-#: refused after the first piece).
+#: Bytes read at a time from a pipe (its first 64 KiB are checked for binary data as a file's
+#: are: /dev/zero is refused there).
 _CHUNK_BYTES = 1 << 20
 
 #: bytes that are not text: the C0 controls but tab, line feed, vertical tab, form feed,
@@ -271,23 +271,26 @@ _TEXT_LINE = re.compile(rb"(?m)^ ?[^ \n#]")
 
 
 def _raw_pieces(label: str, fh: Any, regular: bool) -> Any:
-    """The bytes of fh piece by piece, with the reader's guards as they arrive: a
-    regular file's size and its first 64 KiB's binary bytes; a pipe's every 1 MiB piece's
-    binary bytes; more than MAX_INPUT_BYTES."""
-    total = 0
-    if regular:
-        if os.fstat(fh.fileno()).st_size > MAX_INPUT_BYTES:
-            raise _too_long(label)
-        head = fh.read(65536)
-        _binary_lines(label, np.frombuffer(head, dtype=np.uint8))
-        total = len(head)
+    """The bytes of fh piece by piece, with the reader's guards as they arrive: a regular file's
+    size; the first 64 KiB's binary bytes (a file's or a pipe's alike: the same bytes are judged
+    the same way however they come; the rest by the whole text's rule, _Normalized.check); more
+    than MAX_INPUT_BYTES."""
+    if regular and os.fstat(fh.fileno()).st_size > MAX_INPUT_BYTES:
+        raise _too_long(label)
+    head = fh.read(65536)
+    while not regular and head and len(head) < 65536:  # a pipe gives what it has: the same 64 KiB
+        more = fh.read(65536 - len(head))
+        if not more:
+            break
+        head += more
+    _binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+    total = len(head)
+    if head:
         yield head
     while True:
         piece = fh.read(_BLOCK_BYTES if regular else _CHUNK_BYTES)
         if not piece:
             return
-        if not regular:
-            _binary_lines(label, np.frombuffer(piece, dtype=np.uint8), total)
         total += len(piece)
         if total > MAX_INPUT_BYTES:
             raise _too_long(label)

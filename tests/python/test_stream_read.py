@@ -41,15 +41,22 @@ def outcome(fn):
 
 
 def _read_stream(fh, label):
-    """Everything fh holds, read piece by piece: binary data and more than tb.MAX_INPUT_BYTES are
-    refused as they arrive, so that binary or endless input ends early in bounded memory."""
-    pieces = []
-    total = 0
+    """Everything fh holds, read piece by piece: its first 64 KiB checked for binary data as a
+    file's are (before, every piece was, so that the same bytes read differently through a pipe)
+    and more than tb.MAX_INPUT_BYTES refused as they arrive."""
+    head = b""
+    while len(head) < 65536:
+        more = fh.read(65536 - len(head))
+        if not more:
+            break
+        head += more
+    tb._binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+    pieces = [head]
+    total = len(head)
     while True:
         piece = fh.read(tb._CHUNK_BYTES)
         if not piece:
             break
-        tb._binary_lines(label, np.frombuffer(piece, dtype=np.uint8), total)
         total += len(piece)
         if total > tb.MAX_INPUT_BYTES:
             raise tb._too_long(label)
@@ -282,3 +289,29 @@ def test_an_echo_is_read_block_by_block(tmp_path):
     assert records_as_rows(raw) is not None
     whole = tb.table_from_bytes(str(path), raw)  # held whole: records_as_rows of the text
     assert np.array_equal(t.values, whole.values) and t.names == whole.names
+
+
+def test_a_pipe_and_a_file_of_the_same_bytes_read_the_same(tmp_path):
+    """2 MiB of readings with a burst of 80 KB of binary noise in the second MiB (a serial line's
+    glitch): from a file and through a pipe the outcome is the same, the noise's lines garbled and
+    the readings kept. Before, a pipe's every 1 MiB piece was judged for binary data alone, and
+    this one was refused as not text."""
+    import subprocess
+    import sys
+
+    rng = np.random.default_rng(8)
+    rows = rng.normal(size=(90_000, 3)) * 400
+    text = b"mx,my,mz\n" + b"".join(b"%.3f,%.3f,%.3f\n" % tuple(r) for r in rows.tolist())
+    cut = text.index(b"\n", 1_300_000) + 1
+    noise = bytes(rng.integers(0, 32, 80_000, dtype=np.uint8)) + b"\n"
+    data = text[:cut] + noise + text[cut:]
+    (tmp_path / "glitch.csv").write_bytes(data)
+    code = ("import sys, trical.table as tb\n"
+            "t = tb.read_table(sys.argv[1])\n"
+            "print(t.rows, len(t.garbled))\n")
+    from_file = subprocess.run([sys.executable, "-c", code, str(tmp_path / "glitch.csv")], capture_output=True, text=True)
+    from_pipe = subprocess.run([sys.executable, "-c", code, "-"], input=data, capture_output=True)
+    assert from_file.returncode == 0, from_file.stderr
+    assert from_pipe.returncode == 0, from_pipe.stderr
+    assert from_file.stdout == from_pipe.stdout.decode()
+    assert from_file.stdout.split()[0] == "90000"
