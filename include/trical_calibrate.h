@@ -48,7 +48,16 @@ typedef struct {
     trical_real heading_dip_deg;    /**< magnetometer: the field's dip (inclination) assumed for result.heading, no accelerometer
                                          measuring it; degrees, in [0, 90) (60: mid-latitudes) */
     trical_real max_heading_error_deg; /**< heading (usable at best): result.heading.rms_deg above this; degrees, > 0 */
-    int heading_dip_measured;       /**< 1: heading_dip_deg was measured (trical_align's dip, |dip_deg|), 0: assumed */
+    trical_dip_source heading_dip_source; /**< where heading_dip_deg comes from: TRICAL_DIP_ASSUMED (default), _MEASURED
+                                         (trical_align's |dip_deg|) or _MODEL (the Earth's field model at the place) */
+    trical_real field_expected;     /**< field_mismatch: the field expected at the place (the Earth's field model's strength),
+                                         input units; 0 off (readings in counts: no physical unit to compare in) */
+    trical_real field_tolerance;    /**< field_mismatch: field_magnitude further than this from field_expected; input units,
+                                         > 0 where field_expected is */
+    trical_real dip_expected_deg;   /**< field_mismatch: the dip (inclination) expected at the place, degrees in [-90, 90],
+                                         compared (as |dip|) with a measured heading_dip_deg only */
+    trical_real dip_tolerance_deg;  /**< field_mismatch: a measured dip further than this from |dip_expected_deg|; degrees,
+                                         0 off */
 } trical_judgment_settings;
 
 /**

@@ -154,12 +154,14 @@ typedef enum {
                                                   readings are not one sensor state (consistency.c) */
     TRICAL_REASON_UNCHECKED = 1 << 11,       /**< no reading beyond the model's parameters: nothing redundant can check the
                                                   result (six pose means for the diagonal model) */
-    TRICAL_REASON_HEADING = 1 << 12          /**< magnetometer: the expected tilt-compensated heading error (result.heading.rms_deg)
+    TRICAL_REASON_HEADING = 1 << 12,         /**< magnetometer: the expected tilt-compensated heading error (result.heading.rms_deg)
                                                   is above max_heading_error_deg (heading.c) */
+    TRICAL_REASON_FIELD_MISMATCH = 1 << 13   /**< the fitted field, or the measured dip, disagrees with the field expected at the
+                                                  place (settings field_expected, dip_expected_deg: the Earth's field model) */
 } trical_reason;
 
 /** Number of reasons (bits 0 .. TRICAL_REASON_COUNT - 1). */
-#define TRICAL_REASON_COUNT 13
+#define TRICAL_REASON_COUNT 14
 
 /**
  * Which test of a reason fired (trical_result.cause[k] for reason bit k; trical_cause_name() gives
@@ -199,6 +201,10 @@ typedef enum {
                                            calibration's standard errors are the larger share */
     TRICAL_CAUSE_HEADING_MISFIT,      /**< heading: the same, the residual misfit (noise, what the model lacks)
                                            the larger share */
+    TRICAL_CAUSE_FIELD_STRENGTH,      /**< field_mismatch: field_magnitude minus field_expected (input units), beyond
+                                           +- field_tolerance (the limit, input units) */
+    TRICAL_CAUSE_DIP,                 /**< field_mismatch: the measured dip (heading_dip_deg) minus |dip_expected_deg|,
+                                           degrees, beyond +- dip_tolerance_deg (the limit) */
     TRICAL_CAUSE_COUNT
 } trical_cause;
 
@@ -206,7 +212,8 @@ typedef enum {
 typedef enum {
     TRICAL_DIP_NONE = 0,     /**< no heading estimate (an accelerometer, or built without TRICAL_WITH_HEADING) */
     TRICAL_DIP_ASSUMED = 1,  /**< the setting judgment.heading_dip_deg (no accelerometer measured it) */
-    TRICAL_DIP_MEASURED = 2  /**< measured by a joint accelerometer-magnetometer calibration */
+    TRICAL_DIP_MEASURED = 2, /**< measured by a joint accelerometer-magnetometer calibration */
+    TRICAL_DIP_MODEL = 3     /**< the Earth's field model's inclination at the place and date (WMM) */
 } trical_dip_source;
 
 /** settings.robust.mode: the robust fit never (0), always (1), or when the evidence asks for it (the default). */

@@ -54,6 +54,12 @@ static const trical_settings defaults = {
      * error grows as 1 / cos(dip). A compass 5 degrees off (RMS) is a poor one: README "Heading". */
     .judgment.heading_dip_deg = 60,
     .judgment.max_heading_error_deg = 5,
+    .judgment.heading_dip_source = TRICAL_DIP_ASSUMED,
+    /* No place given: nothing expected (the CLI and Python set them from the Earth's field model). */
+    .judgment.field_expected = 0,
+    .judgment.field_tolerance = 0,
+    .judgment.dip_expected_deg = 0,
+    .judgment.dip_tolerance_deg = 0,
     /* Robust estimation (weights.c) where the evidence asks for it: README "Robustness". */
     .robust.mode = TRICAL_WITH_ROBUST ? TRICAL_ROBUST_AUTO : TRICAL_ROBUST_OFF,
     .robust.constant = (trical_real)4.685,
@@ -87,12 +93,12 @@ static int robust_capable(trical_method method) {
 int trical_method_robust(trical_method method) { return trical_solver_find(method) != NULL && robust_capable(method); }
 
 /* The bounds of the ranges: V_x indexes x in bound_values. */
-enum { V0, V_HALF, V1, V2, V3, V_METHODS, V_MODELS, V_PARTS, V90, V100, V180, V_TOL, V_INF, V_COUNT };
+enum { V0, V_HALF, V1, V2, V3, V_METHODS, V_MODELS, V_PARTS, V90, V100, V180, V_TOL, V_INF, V_MINUS90, V_COUNT };
 /* The canonical forms this build holds: the symmetric (0) only, without TRICAL_WITH_UPPER_TRIANGULAR. */
 #define V_CANONICAL (TRICAL_WITH_UPPER_TRIANGULAR ? V1 : V0)
 static const trical_real bound_values[V_COUNT] = {
     0, (trical_real)0.5, 1, 2, 3, TRICAL_METHOD_COUNT - 1, TRICAL_MODEL_COUNT - 1, TRICAL_CONSISTENCY_MAX_PARTS,
-    90, 100, 180, (trical_real)1e-2, (trical_real)INFINITY};
+    90, 100, 180, (trical_real)1e-2, (trical_real)INFINITY, -90};
 typedef char trical_codes_from_0[TRICAL_SENSOR_ACCEL == 0 && TRICAL_SENSOR_MAG == 1 && TRICAL_CANONICAL_SYMMETRIC == 0 &&
                                          TRICAL_CANONICAL_UPPER_TRIANGULAR == 1 && TRICAL_ROBUST_OFF == 0 &&
                                          TRICAL_ROBUST_AUTO == 2 && V_COUNT <= 16
@@ -142,7 +148,11 @@ typedef char trical_codes_from_0[TRICAL_SENSOR_ACCEL == 0 && TRICAL_SENSOR_MAG =
     X(clipping_bias, judgment.clipping_bias, REAL, OPEN, V0, V_INF, NULL)                                              \
     X(heading_dip_deg, judgment.heading_dip_deg, REAL, HI_OPEN, V0, V90, NULL)                                         \
     X(max_heading_error_deg, judgment.max_heading_error_deg, REAL, OPEN, V0, V_INF, NULL)                             \
-    X(heading_dip_measured, judgment.heading_dip_measured, INT, CLOSED, V0, V1, "0 assumed, 1 measured (trical_align)")
+    X(heading_dip_source, judgment.heading_dip_source, ENUM, CLOSED, V1, V3, "1 assumed, 2 measured (trical_align), 3 the field model") \
+    X(field_expected, judgment.field_expected, REAL, HI_OPEN, V0, V_INF, "0 off")                                     \
+    X(field_tolerance, judgment.field_tolerance, REAL, HI_OPEN, V0, V_INF, "above 0 where field_expected is")         \
+    X(dip_expected_deg, judgment.dip_expected_deg, REAL, CLOSED, V_MINUS90, V90, NULL)                                \
+    X(dip_tolerance_deg, judgment.dip_tolerance_deg, REAL, HI_OPEN, V0, V_INF, "0 off")
 
 enum { CLOSED = 0, LO_OPEN = TRICAL_SETTING_LO_OPEN, HI_OPEN = TRICAL_SETTING_HI_OPEN, OPEN = LO_OPEN | HI_OPEN };
 enum { REAL = TRICAL_SETTING_REAL, INT = TRICAL_SETTING_INT, SIZE = TRICAL_SETTING_SIZE, ENUM = TRICAL_SETTING_ENUM };
@@ -235,6 +245,6 @@ trical_status trical_settings_check(const trical_settings *s) {
     const int ok = s->solver.max_iterations < 0x7fffffff && trical_solver_find(s->method) != NULL && model_held(s->model) &&
                    (j->field_max == 0 || j->field_max >= j->field_min) &&
                    (s->robust.mode != TRICAL_ROBUST_ON || robust_capable(s->method)) && j->consistency_parts != 1 &&
-                   j->consistency_refuse >= j->consistency_flag;
+                   j->consistency_refuse >= j->consistency_flag && (j->field_expected == 0 || j->field_tolerance > 0);
     return ok ? TRICAL_OK : TRICAL_ERROR_INVALID_SETTINGS;
 }

@@ -86,13 +86,13 @@ trical_status trical_model_from_name(const char *name, trical_model *model) {
 static const char *const reason_names[TRICAL_REASON_COUNT] = {
     "coverage", "planar", "undetermined", "worse_than_raw", "not_converged",
     "collapsed", "field_implausible", "outliers", "clipping", "motion", "inconsistent", "unchecked",
-    "heading"};
+    "heading", "field_mismatch"};
 
 static const char *const cause_names[TRICAL_CAUSE_COUNT] = {
     "none", "spread", "gap_refuse", "gap", "ring", "shrank", "grew", "exact", "relative_se", "reading_se",
     "poses", "misfit", "few_readings", "worse_than_before", "residual_limit", "stopped", "field_low",
     "field_high", "kurtosis", "rejected", "pile", "inward", "motion", "parts",
-    "heading_calibration", "heading_misfit"};
+    "heading_calibration", "heading_misfit", "field_strength", "dip"};
 
 const char *trical_cause_name(trical_cause cause) {
     if ((unsigned)cause >= (unsigned)TRICAL_CAUSE_COUNT) return NULL;

@@ -152,7 +152,7 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
         trical_real n_eff;
         const trical_real widen = widening(p, r, &n_eff);
         trical_heading_measure(&f, model, e, sigma2 * widen * widen, sigma2, settings->judgment.heading_dip_deg,
-                               settings->judgment.heading_dip_measured ? TRICAL_DIP_MEASURED : TRICAL_DIP_ASSUMED, &r->heading);
+                               settings->judgment.heading_dip_source, &r->heading);
     }
     return TRICAL_OK;
 }

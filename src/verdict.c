@@ -11,7 +11,7 @@
  * consistency_refuse. The others (coverage of part of the sphere, undetermined when there are
  * fewer than two readings per parameter, unchecked when there are no more readings than
  * parameters, not_converged, field_implausible, outliers, clipping, motion, inconsistent below
- * consistency_refuse, heading) make it usable at best.
+ * consistency_refuse, heading, field_mismatch) make it usable at best.
  * With the robust solver (weights.c) the measurements are those of the readings kept
  * (coverage_measure_kept): outliers then judges what the weights left, and the readings given
  * weight 0 are counted in `rejected` instead.
@@ -174,5 +174,32 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
         trical_verdict_add(r, TRICAL_REASON_HEADING, 0,
             r->heading.calibration_deg >= r->heading.misfit_deg ? TRICAL_CAUSE_HEADING_CALIBRATION : TRICAL_CAUSE_HEADING_MISFIT,
             r->heading.rms_deg, s->judgment.max_heading_error_deg);
+    /* The field expected at the place (settings field_expected, dip_expected_deg: the Earth's field
+     * model, e.g. the WMM, set by the caller from a location and date). The fitted field
+     * (field_magnitude, the ellipsoid's mean semi-axis, input units) is the local field's strength as
+     * the sensor's gain reads it; a measured dip (trical_align's, passed as heading_dip_deg with
+     * heading_dip_source measured) is the angle of the field below the horizontal. Either further from
+     * the expectation than its tolerance (physical units: input units, degrees):
+     *
+     *     |field_magnitude - field_expected| > field_tolerance,   | dip - |dip_expected| | > dip_tolerance
+     *
+     * says a disturbed place (iron, steel in a building, a vehicle's field that does not turn with the
+     * sensor), a wrong unit (readings in gauss declared as uT: a factor 100), a sensor gain far from its
+     * datasheet, or (the dip) a calibration of either sensor that is off. Usable at best, not refusing:
+     * the readings still support the calibration of the sensor's own errors (they fit the ellipsoid,
+     * which the other reasons judge), but not as good: what it calibrates to is not the place's field,
+     * and a compass there points by a field that is not the Earth's. Only the strength is compared when
+     * no dip was measured (a magnetometer alone). */
+    if (s->judgment.field_expected > 0) {
+        const trical_real off = r->field_magnitude - s->judgment.field_expected;
+        if (!(TRICAL_FABS(off) <= s->judgment.field_tolerance))
+            trical_verdict_add(r, TRICAL_REASON_FIELD_MISMATCH, 0, TRICAL_CAUSE_FIELD_STRENGTH, off, s->judgment.field_tolerance);
+    }
+    if (!(r->reasons & TRICAL_REASON_FIELD_MISMATCH) && s->judgment.dip_tolerance_deg > 0 &&
+        s->judgment.heading_dip_source == TRICAL_DIP_MEASURED) {
+        const trical_real off = s->judgment.heading_dip_deg - TRICAL_FABS(s->judgment.dip_expected_deg);
+        if (TRICAL_FABS(off) > s->judgment.dip_tolerance_deg)
+            trical_verdict_add(r, TRICAL_REASON_FIELD_MISMATCH, 0, TRICAL_CAUSE_DIP, off, s->judgment.dip_tolerance_deg);
+    }
     r->verdict = r->refusing ? TRICAL_VERDICT_REFUSED : r->reasons ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD;
 }

@@ -500,13 +500,13 @@ static void test_names(void) {
     static const char *const reason_codes[TRICAL_REASON_COUNT] = {
         "coverage", "planar", "undetermined", "worse_than_raw", "not_converged",
         "collapsed", "field_implausible", "outliers", "clipping", "motion", "inconsistent", "unchecked",
-        "heading"};
+        "heading", "field_mismatch"};
     const trical_reason reason_bits[TRICAL_REASON_COUNT] = {
         TRICAL_REASON_COVERAGE,      TRICAL_REASON_PLANAR,          TRICAL_REASON_UNDETERMINED,
         TRICAL_REASON_WORSE_THAN_RAW, TRICAL_REASON_NOT_CONVERGED,  TRICAL_REASON_COLLAPSED,
         TRICAL_REASON_FIELD_IMPLAUSIBLE, TRICAL_REASON_OUTLIERS,    TRICAL_REASON_CLIPPING,
         TRICAL_REASON_MOTION,        TRICAL_REASON_INCONSISTENT,    TRICAL_REASON_UNCHECKED,
-        TRICAL_REASON_HEADING};
+        TRICAL_REASON_HEADING,       TRICAL_REASON_FIELD_MISMATCH};
     for (int i = 0; i < TRICAL_REASON_COUNT; i++) {
         TK_CHECK_INT(reason_bits[i], 1 << i);
         const char *code = trical_reason_name(reason_bits[i]);

@@ -17,6 +17,9 @@
  *  - outliers: 2 % of the readings moved by half the field; near miss: the clean readings.
  *  - field_implausible: field_min / field_max around the fitted field; near miss: a range
  *    that holds it.
+ *  - field_mismatch: field_expected 10 % away from the fitted field (tolerance 5 %, either side), and a
+ *    readings' unit 100 times the declared one; near miss: within the tolerance; the dip only when
+ *    measured (heading_dip_source), 6 degrees off against 5 (fires), 4 off (not).
  *  - not_converged: ml with max_iterations = 1, and paper stalled; near miss: the default cap.
  * Collapsed is triggered in test_failures.c (test_collapsed). And always: the verdict follows
  * from the bits (refused iff a refusing bit, good iff none), refusing is a subset of reasons,
@@ -365,6 +368,64 @@ static void test_outliers(void) {
     }
 }
 
+/* ------------------------------------------------------- field_mismatch */
+
+/* The field expected at the place (the Earth's field model): the fitted field (48 x 1.0333 input
+ * units, its se ~5e-4 of it) against field_expected +- field_tolerance, either side; readings 100
+ * times the declared unit (gauss declared as uT) fire it too, and a measured dip further than
+ * dip_tolerance_deg from |dip_expected_deg| does. An assumed or model dip is never compared (it is
+ * no measurement). Usable at best, never refusing (verdict.c). The readings are test_field's (in y). */
+static void test_field_mismatch(size_t n) {
+    trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
+    trical_result res;
+    TK_CHECK_STATUS(judge("mag, nothing expected", y, n, &st, &res), TRICAL_OK);
+    TK_CHECK_INT(res.verdict, TRICAL_VERDICT_GOOD);
+    const trical_real F = res.field_magnitude;
+    const double expected[5] = {1.1, 0.9, 1.04, 0.96, 1.0}; /* x F: beyond the 5 % tolerance, then within */
+    for (int k = 0; k < 5; k++) {
+        st.judgment.field_expected = (trical_real)expected[k] * F;
+        st.judgment.field_tolerance = (trical_real)0.05 * F;
+        char what[64];
+        snprintf(what, sizeof what, "mag, field expected %.2f x fitted", expected[k]);
+        TK_CHECK_STATUS(judge(what, y, n, &st, &res), TRICAL_OK);
+        TK_CHECK_INT(!!(res.reasons & TRICAL_REASON_FIELD_MISMATCH), k < 2);
+        TK_CHECK(!(res.refusing & TRICAL_REASON_FIELD_MISMATCH));
+        TK_CHECK_INT(res.verdict, k < 2 ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD);
+        if (k < 2)
+            check_cause(&res, TRICAL_REASON_FIELD_MISMATCH, TRICAL_CAUSE_FIELD_STRENGTH, F - st.judgment.field_expected,
+                        st.judgment.field_tolerance);
+    }
+    /* The wrong unit: the same readings in a unit 100 times larger than the declared one. */
+    for (size_t i = 0; i < 3 * n; i++) y2[i] = y[i] / 100;
+    st.judgment.field_expected = F;
+    st.judgment.field_tolerance = (trical_real)0.3 * F;
+    TK_CHECK_STATUS(judge("mag, readings in a unit 100x the declared", y2, n, &st, &res), TRICAL_OK);
+    TK_CHECK(res.reasons & TRICAL_REASON_FIELD_MISMATCH);
+    TK_CHECK_STATUS(judge("mag, readings in the declared unit", y, n, &st, &res), TRICAL_OK);
+    TK_CHECK(!(res.reasons & TRICAL_REASON_FIELD_MISMATCH));
+    /* Invalid: an expected field without a tolerance. */
+    st.judgment.field_tolerance = 0;
+    TK_CHECK_STATUS(trical_calibrate(y, n, &st, workspace, sizeof workspace, NULL, &res), TRICAL_ERROR_INVALID_SETTINGS);
+    st.judgment.field_expected = 0;
+    /* The dip: compared only when measured. */
+    const trical_dip_source sources[3] = {TRICAL_DIP_MEASURED, TRICAL_DIP_ASSUMED, TRICAL_DIP_MODEL};
+    const double dips[2] = {6, 4}; /* degrees from the expected 64, against a tolerance of 5 */
+    for (int k = 0; k < 3; k++)
+        for (int d = 0; d < 2; d++) {
+            st.judgment.heading_dip_source = sources[k];
+            st.judgment.heading_dip_deg = (trical_real)(64 + dips[d]);
+            st.judgment.dip_expected_deg = -64; /* the southern hemisphere: compared as |dip| */
+            st.judgment.dip_tolerance_deg = 5;
+            char what[64];
+            snprintf(what, sizeof what, "mag, dip source %d, %.0f degrees off", (int)sources[k], dips[d]);
+            TK_CHECK_STATUS(judge(what, y, n, &st, &res), TRICAL_OK);
+            const int fires = k == 0 && d == 0;
+            TK_CHECK_INT(!!(res.reasons & TRICAL_REASON_FIELD_MISMATCH), fires);
+            TK_CHECK_INT(res.heading.dip_source, sources[k]);
+            if (fires) check_cause(&res, TRICAL_REASON_FIELD_MISMATCH, TRICAL_CAUSE_DIP, (trical_real)dips[d], 5);
+        }
+}
+
 /* ---------------------------------------------------- field_implausible */
 
 /* The fitted field of a full-sphere magnetometer (48 per field) is 48 to the noise (~1e-3).
@@ -403,6 +464,7 @@ static void test_field(void) {
         TK_CHECK_STATUS(rc, TRICAL_OK);
         TK_CHECK_INT(res.verdict, k < 3 ? TRICAL_VERDICT_USABLE : TRICAL_VERDICT_GOOD);
     }
+    test_field_mismatch(n);
 }
 
 /* -------------------------------------------------------- not_converged */
