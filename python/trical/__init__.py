@@ -14,6 +14,7 @@ from . import _trical
 from .align import Alignment, align
 from .calibration import DEFAULT_METHOD, DEFAULT_METHODS, DEFAULT_MODEL, METHODS, SETTINGS, calibrate
 from .errors import CalibrationError, InputError, RefusedError
+from .fieldmodel import FieldModelError, LocalField, local_field
 from .io import Readings, read_readings
 from .persistence import FORMAT, FORMAT_VERSION
 from .result import CANONICAL_FORMS, MODELS, SENSORS, Calibration
@@ -39,6 +40,9 @@ __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
     "InputError",
+    "FieldModelError",
+    "LocalField",
+    "local_field",
     "METHODS",
     "MODELS",
     "REASONS",

@@ -540,8 +540,8 @@ def _heading(h: Any) -> Optional[Dict[str, Any]]:
         return None
     if not (isinstance(h, Mapping) and all(k in h for k in _HEADING_KEYS)):
         raise ValueError(f"parameters file: 'heading' must be null or an object with {', '.join(_HEADING_KEYS)}")
-    if h["dip_source"] not in ("assumed", "measured"):
-        raise ValueError(f"parameters file: 'heading.dip_source' must be \"assumed\" or \"measured\", got "
+    if h["dip_source"] not in ("assumed", "measured", "model"):
+        raise ValueError(f"parameters file: 'heading.dip_source' must be \"assumed\", \"measured\" or \"model\", got "
                          f"{_short(h['dip_source'])}")
     out = {**h, "dip_deg": _number(h["dip_deg"], "heading.dip_deg", minimum=0.0, maximum=90.0)}
     for k in ("rms_deg", "worst_deg", "calibration_deg", "misfit_deg"):

@@ -271,7 +271,8 @@ def _consistency(r: Mapping[str, Any]) -> Optional[Mapping[str, Any]]:
 def _heading(r: Mapping[str, Any]) -> Optional[Mapping[str, Any]]:
     """The expected tilt-compensated heading error (C: heading.c), or None where there is none (an
     accelerometer; a core built without it): rms_deg, worst_deg, calibration_deg, misfit_deg,
-    dip_deg (degrees) and dip_source ("assumed": the setting heading_dip_deg; "measured")."""
+    dip_deg (degrees) and dip_source ("assumed": the setting heading_dip_deg; "measured"; "model": the
+    Earth's field model's inclination at the place)."""
     source = DIP_SOURCES[r["heading_dip_source"]]
     if source == "none":
         return None

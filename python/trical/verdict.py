@@ -10,6 +10,7 @@ from typing import Any, Mapping, Sequence, Tuple
 import numpy as np
 
 from . import _trical
+from .fieldmodel import NANOTESLA_PER_UNIT
 
 __all__ = ["DIP_SOURCES", "REASONS", "VERDICTS", "Reason", "direction_words", "gap_words", "heading_words", "reasons_of"]
 
@@ -20,7 +21,8 @@ REASONS: Tuple[str, ...] = tuple(_trical.reason_name(1 << i) for i in range(_tri
 VERDICTS: Tuple[str, ...] = tuple(_trical.verdict_name(i) for i in range(3))
 
 #: Where a heading estimate's dip comes from, by C code (trical_dip_source; "none": no estimate).
-DIP_SOURCES = {_trical.DIP_NONE: "none", _trical.DIP_ASSUMED: "assumed", _trical.DIP_MEASURED: "measured"}
+DIP_SOURCES = {_trical.DIP_NONE: "none", _trical.DIP_ASSUMED: "assumed", _trical.DIP_MEASURED: "measured",
+               _trical.DIP_MODEL: "model"}
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,8 @@ def heading_words(heading: Mapping[str, Any]) -> str:
     2.1 worst, at an assumed dip of 60 degrees (...)'."""
     if heading["dip_source"] == "measured":
         dip = f"at the recording's dip of {heading['dip_deg']:.0f} degrees"
+    elif heading["dip_source"] == "model":
+        dip = f"at the field model's dip of {heading['dip_deg']:.0f} degrees at the place (--location)"
     else:
         dip = (f"at an assumed dip of {heading['dip_deg']:.0f} degrees (setting heading_dip_deg; no accelerometer "
                "measured it)")
@@ -192,8 +196,10 @@ def _message(code: str, cause: str, value: float, limit: float, refuses: bool, r
     if code == "inconsistent":
         return _inconsistent(refuses, r, unit)
     if code == "heading":
+        source = DIP_SOURCES[r["heading_dip_source"]]
         dip = (f"an assumed dip of {r['heading_dip_deg']:.0f} degrees (--heading-dip; heading_dip_deg= in Python)"
-               if DIP_SOURCES[r["heading_dip_source"]] == "assumed" else f"the dip of {r['heading_dip_deg']:.0f} degrees")
+               if source == "assumed" else f"the field model's dip of {r['heading_dip_deg']:.0f} degrees at the place"
+               if source == "model" else f"the dip of {r['heading_dip_deg']:.0f} degrees")
         head = (f"a tilt-compensated compass from this calibration is expected to be {value:.2g} degrees off (RMS over "
                 f"attitudes, at {dip}; above {limit:.2g} degrees): ")
         if cause == "heading_calibration":
@@ -202,6 +208,8 @@ def _message(code: str, cause: str, value: float, limit: float, refuses: bool, r
         return (head + f"{r['heading_misfit_deg']:.2g} degrees of it are one reading's misfit (the sensor's noise, or a "
                 "distortion the ellipsoid model lacks): average several readings per heading, or keep the sensor "
                 "away from iron and currents")
+    if code == "field_mismatch":
+        return _field_mismatch(cause, value, limit, r, unit)
     return code  # pragma: no cover (every code has a message above)
 
 
@@ -221,6 +229,34 @@ def _inconsistent(refuses: bool, r: Mapping[str, Any], unit: str) -> str:
             f"with {change}: the sensor's state changed during the recording (a current switched on, iron or a magnet "
             "moved near it, a temperature drift, two recordings in one file); record again without the change, or "
             "calibrate the readings of one state alone")
+
+
+def _field_mismatch(cause: str, value: float, limit: float, r: Mapping[str, Any], unit: str) -> str:
+    """The message of reason field_mismatch: how far the fitted field (or the measured dip) is from the
+    Earth's field model at the place, and what that suggests (a unit, a disturbed place)."""
+    settings = r["settings"]
+    if cause == "dip":
+        return (f"the field's dip measured with the accelerometer is {settings['heading_dip_deg']:.1f} degrees, the "
+                f"field model's at the place {abs(settings['dip_expected_deg']):.1f} ({value:+.1f} degrees, beyond "
+                f"+-{limit:.2g}): the field here is not the Earth's (iron or steel nearby, inside a building or a "
+                "vehicle), or the accelerometer's or magnetometer's calibration is off; a compass here points by the "
+                "local field: calibrate and use it away from iron, or check both calibrations")
+    expected = settings["field_expected"]
+    fitted = expected + value
+    head = (f"the fitted field is {fitted:.4g} {unit}, the field model's at the place {expected:.4g} {unit} "
+            f"({value:+.3g} {unit}, beyond +-{limit:.3g} {unit})")
+    ratio = fitted / expected if expected > 0 else 0.0
+    # A ratio near a power of ten is a unit mix-up: readings in gauss declared as uT read 1/100 of the
+    # field, so the readings' unit is the declared one over the ratio (nT per unit: NANOTESLA_PER_UNIT).
+    per = NANOTESLA_PER_UNIT.get(unit)
+    likely = [u for u, n in NANOTESLA_PER_UNIT.items() if per is not None and ratio > 0 and
+              abs(np.log10(n * ratio / per)) < 0.15 and u != unit]
+    if likely:
+        return (f"{head}: {ratio:.3g} times the expected: the readings are likely in {likely[0]}, not {unit} "
+                f"(--units {likely[0]})")
+    return (f"{head}: the field here is disturbed (iron or steel nearby, inside a building or a vehicle), or the "
+            "sensor's gain is far from its datasheet; the calibration corrects the sensor, but its output is not "
+            "the Earth's field: calibrate and use it away from iron, and check --units")
 
 
 def reasons_of(r: Mapping[str, Any], sensor: str, unit: str) -> Tuple[Reason, ...]:

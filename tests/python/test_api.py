@@ -42,7 +42,8 @@ def test_module_surface():
         "coverage_gap_deg", "coverage_refuse_deg", "planar_ratio", "max_relative_se", "max_reading_se",
         "max_residual", "max_misfit_ratio", "outlier_kurtosis", "motion_window", "motion_threshold", "motion_min",
         "field_min", "field_max", "robust", "robust_constant", "consistency_parts", "consistency_flag",
-        "consistency_refuse", "clipping_bias", "heading_dip_deg", "max_heading_error_deg", "heading_dip_measured",
+        "consistency_refuse", "clipping_bias", "heading_dip_deg", "max_heading_error_deg", "heading_dip_source",
+        "field_expected", "field_tolerance", "dip_expected_deg", "dip_tolerance_deg",
     }
     assert trical.MODELS == ("full", "diagonal", "offset", "auto") and trical.DEFAULT_MODEL == "auto"
     assert issubclass(trical.RefusedError, trical.CalibrationError)
@@ -437,7 +438,8 @@ def test_binding_default_settings():
         "max_relative_se", "max_reading_se", "max_residual", "max_misfit_ratio", "outlier_kurtosis",
         "motion_window", "motion_threshold", "motion_min", "field_min", "field_max", "robust", "robust_constant",
         "consistency_parts", "consistency_flag", "consistency_refuse", "clipping_bias",
-        "heading_dip_deg", "max_heading_error_deg", "heading_dip_measured",
+        "heading_dip_deg", "max_heading_error_deg", "heading_dip_source",
+        "field_expected", "field_tolerance", "dip_expected_deg", "dip_tolerance_deg",
     ]
     assert (s["sensor"], s["method"], s["canonical"]) == (1, 0, 0)
     assert (s["lambda"], s["initial_step"], s["armijo_alpha"], s["backtrack_beta"]) == (1.0, 1.0, 0.3, 0.5)

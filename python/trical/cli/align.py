@@ -9,15 +9,17 @@ from typing import Dict, Union
 import click
 import numpy as np
 
+from .._trical import DIP_MEASURED
 from ..align import Alignment, align
 from ..errors import CalibrationError, InputError
 from ..export import joint_c_header
 from ..io import Readings
 from ..persistence import FORMAT_VERSION
-from .common import (EXIT_CALIBRATION, EXIT_INPUT, CLIError, header_prefix, load_calibration, load_samples, one_line,
-                     run_calibration, warn_reasons)
+from .common import (EXIT_CALIBRATION, EXIT_INPUT, CLIError, header_prefix, load_calibration, load_samples,
+                     local_output, located_field, one_line, run_calibration, warn_reasons)
 from .files import check_distinct, check_writable, to_stdout, write_all_atomic
-from .options import CONTEXT, force_option, method_option, min_duration_option, rate_option, window_option
+from .options import (CONTEXT, field_model_options, force_option, method_option, min_duration_option, rate_option,
+                      window_option)
 from .poses import log_rate, still_readings
 from .summary import format_summary
 
@@ -69,9 +71,10 @@ def alignment_lines(a: Alignment) -> str:
               help="Also write a C header with both calibrations and the rotation. Example: --header imu_cal.h")
 @click.option("--prefix", metavar="NAME", default=None,
               help="Prefix of the names in the C header (default: trical_imu). Example: --prefix imu_cal")
+@field_model_options
 @force_option
 def align_command(input, accel_columns, mag_columns, accel_params, method, rate, window, min_duration, output, header,
-                  prefix, force):
+                  prefix, location, date, local_field, force):
     """Calibrate an accelerometer and a magnetometer logged together in INPUT, then find the
     rotation between their calibrated frames and the field's dip.
 
@@ -97,6 +100,8 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
     check_writable(header, "--header")
     check_distinct({"INPUT": input, "--accel-params": accel_params}, {"--output": output, "--header": header})
     prefix = header_prefix(prefix, "imu")
+    local = located_field(location, date, local_field, "mag")
+    scaled = local_output(local, local_field, 1.0, None)
     accel = load_samples(input, accel_columns, sensor="accel", rate=rate)
     mag = paired(accel, load_samples(input, mag_columns, sensor="mag", rate=rate))
     hz = log_rate(accel)
@@ -107,14 +112,17 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
     else:
         still, static_note = still_readings(accel, window, min_duration)
         acc_cal = run_calibration(still, "accel", None, force=force, motion_window=0)
-    mag_cal = run_calibration(mag, "mag", method, force=force, motion_window=0)
+    mag_cal = run_calibration(mag, "mag", method, force=force, motion_window=0, **scaled,
+                              **({} if local is None else local.settings(None)))
     try:
         a = align(accel.data, mag.data, acc_cal, mag_cal, hz, window=window, min_duration=min_duration)
     except (InputError, CalibrationError) as exc:
         raise CLIError(EXIT_CALIBRATION, f"alignment refused: {one_line(exc)}") from None
-    if a.determined:  # the magnetometer's expected heading error at the dip the log measured, not an assumed one
-        mag_cal = run_calibration(mag, "mag", method, force=force, motion_window=0, heading_dip_deg=abs(a.dip_deg),
-                                  heading_dip_measured=1)
+    if a.determined:  # the magnetometer's expected heading error at the dip the log measured, not an assumed one;
+        # with --location, that dip checked against the field model's (reason field_mismatch)
+        measured = ({"heading_dip_deg": abs(a.dip_deg), "heading_dip_source": DIP_MEASURED} if local is None else
+                    local.settings(None, measured_dip_deg=a.dip_deg))
+        mag_cal = run_calibration(mag, "mag", method, force=force, motion_window=0, **scaled, **measured)
     files: Dict[str, Union[str, bytes]] = {}
     if a.determined or force:
         if output is not None:
@@ -132,6 +140,8 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
     click.echo(static_note, err=err)
     click.echo(format_summary(mag_cal, mag), err=err)
     click.echo(alignment_lines(a), err=err)
+    if local is not None:
+        click.echo(f"  field model: {local.words()}; the measured dip compared with its dip", err=err)
     for path in files:
         if path != "-":
             click.echo(f"  wrote {path}", err=err)

@@ -12,11 +12,12 @@ from .. import flightlog
 from ..io import Readings
 from ..table import InputFileError
 from ..timebase import stated_rate
+from ..units import input_unit_of
 from .common import (EXIT_CALIBRATION, EXIT_INPUT, CLIError, c_header_text, check_units, header_prefix, load_samples,
-                     motion_window, one_line, run_calibration, warn_reasons)
+                     local_output, located_field, motion_window, one_line, run_calibration, warn_reasons)
 from .files import check_distinct, check_writable, to_stdout, write_all_atomic
-from .options import (CONTEXT, calibration_options, columns_option, method_option, min_duration_option, model_option,
-                      rate_option, robust_option, sensor_option, window_option)
+from .options import (CONTEXT, calibration_options, columns_option, field_model_options, method_option,
+                      min_duration_option, model_option, rate_option, robust_option, sensor_option, window_option)
 from .poses import still_readings
 from .summary import format_summary
 
@@ -52,12 +53,13 @@ from .summary import format_summary
               help="A magnetometer: the magnetic field's dip (inclination) where the device is used, in degrees, "
                    "for the expected heading error (default 60, mid-latitudes; the summary says it is assumed). "
                    "Example: --heading-dip 64")
+@field_model_options
 @click.option("--instance", type=click.IntRange(0, 9), default=None, metavar="K",
               help="A flight log (ArduPilot DataFlash .bin, PX4 ULog .ulg): which compass or accelerometer "
                    "instance to read, when it logs several. Example: --instance 1")
 def calibrate(input, sensor, method, model, columns, units, field, canonical, input_unit, output_unit,
               force, require, robust, output, header, prefix, static, rate, window, min_duration, heading_dip,
-              instance):
+              location, date, local_field, instance):
     """Calibrate from the raw readings in INPUT, judge the result and print a summary.
 
     INPUT is a CSV or whitespace-separated text file ('-' reads standard input). Lines starting
@@ -90,6 +92,9 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     check_distinct({"INPUT": input}, {"--output": output, "--header": header})
     prefix = header_prefix(prefix, sensor)
     check_units(units, input_unit)
+    local = located_field(location, date, local_field, sensor)
+    if local is not None and heading_dip is not None:
+        raise click.UsageError("--heading-dip and --location both give the dip: give one")
     if flightlog.kind_of(input) is not None:
         samples, units = flight_log_samples(input, sensor, instance, columns, units, input_unit, rate)
     elif instance is not None:
@@ -100,11 +105,13 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     if static:
         samples, static_note = still_readings(samples, window, min_duration)
     # --static: the still intervals' readings, whose motion the detector has judged already
+    expected = {} if local is None else local.settings(input_unit_of(units, input_unit))
     cal = run_calibration(samples, sensor, method, force=force, require=require, model=model, units=units,
-                          field=field, canonical=canonical, input_unit=input_unit, output_unit=output_unit,
+                          canonical=canonical, input_unit=input_unit,
+                          **local_output(local, local_field, field, output_unit),
                           motion_window=0 if static else motion_window(samples, window),
                           **({} if robust is None else {"robust": robust}),
-                          **({} if heading_dip is None else {"heading_dip_deg": heading_dip}))
+                          **({} if heading_dip is None else {"heading_dip_deg": heading_dip}), **expected)
     files: Dict[str, Union[str, bytes]] = {}
     if output is not None:
         files[output] = cal.to_json()  # '-': on stdout, the summary on stderr
@@ -115,6 +122,10 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     click.echo(format_summary(cal, samples), err=err)
     if static_note:
         click.echo(static_note, err=err)
+    if local is not None:
+        compared = ("the fitted field compared with its strength" if "field_expected" in expected else
+                    "the strength not compared (readings in no magnetic unit: --units uT, gauss, mG or nT)")
+        click.echo(f"  field model: {local.words()}; {compared}; the heading estimate at its dip", err=err)
     for path in files:
         if path != "-":
             click.echo(f"  wrote {path}", err=err)

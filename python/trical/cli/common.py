@@ -4,17 +4,19 @@ a parameters file), running and judging a calibration, and the C header's prefix
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import os
 import re
 import sys
 import time
-from typing import Optional
+from typing import Any, Dict, Optional
 
 import click
 
 from .. import _trical
 from ..calibration import calibrate
 from ..errors import CalibrationError, InputError, RefusedError
+from ..fieldmodel import FieldModelError, LocalField, local_field, parse_location
 from ..io import Readings, read_readings
 from ..result import Calibration
 from ..table import InputFileError
@@ -94,6 +96,42 @@ def check_units(units: Optional[str], input_unit: Optional[str]) -> None:
     except ValueError as exc:
         raise click.UsageError(one_line(exc)) from None
 
+
+
+def located_field(location: Optional[str], date: Optional[str], scale: bool, sensor: str) -> Optional[LocalField]:
+    """--location and --date as the field model's field there (None without --location); usage errors
+    for --date or --local-field alone, or an accelerometer; exit 2 (one line) without the extra."""
+    if location is None:
+        if date is not None or scale:
+            raise click.UsageError(f"{'--date' if date is not None else '--local-field'} needs --location")
+        return None
+    if sensor != "mag":
+        raise click.UsageError("--location is for a magnetometer (--sensor mag): the field model is the Earth's "
+                               "magnetic field")
+    try:
+        lat, lon, alt = parse_location(location)
+    except ValueError as exc:
+        raise click.BadParameter(one_line(exc), param_hint="'--location'") from None
+    day = None
+    if date is not None:
+        try:
+            day = datetime.date.fromisoformat(date)
+        except ValueError:
+            raise click.BadParameter(f"expected a date YYYY-MM-DD, got {date!r}", param_hint="'--date'") from None
+    try:
+        return local_field(lat, lon, alt, day)
+    except FieldModelError as exc:
+        raise CLIError(EXIT_INPUT, f"--location: {one_line(exc)}") from None
+
+
+def local_output(local: Optional[LocalField], scale: bool, field: float, output_unit: Optional[str]) -> Dict[str, Any]:
+    """calibrate()'s field and output_unit: --local-field's (the model's strength in uT), else as given."""
+    if not scale or local is None:
+        return {"field": field, "output_unit": output_unit}
+    if field != 1.0 or output_unit not in (None, "uT"):
+        raise click.UsageError("--local-field sets --field (the model's strength) and --output-unit uT: give "
+                               "either, not both")
+    return {"field": local.strength_nT / 1000, "output_unit": "uT"}
 
 
 def load_calibration(path: str):

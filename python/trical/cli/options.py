@@ -111,6 +111,30 @@ min_duration_option = click.option(
     help="Static-pose detection: the shortest still interval kept, in seconds. "
          "Example: --min-duration 2")
 
+location_option = click.option(
+    "--location", metavar="LAT,LON[,ALT_M]", default=None,
+    help="A magnetometer: where it is used (geodetic latitude and longitude in degrees, altitude in metres "
+         "above the WGS 84 ellipsoid, default 0): the Earth's field model (WMM, the extra trical[field]) gives "
+         "the expected strength, dip and declination; a fitted field (in --units uT, gauss, mG, nT) or a "
+         "measured dip that disagrees is reason field_mismatch, and the heading estimate takes the model's "
+         "dip. Example: --location 52.0,4.37,10")
+date_option = click.option(
+    "--date", "date", metavar="YYYY-MM-DD", default=None,
+    help="With --location: the date of the recording, for the field model (default: today). "
+         "Example: --date 2026-03-14")
+local_field_option = click.option(
+    "--local-field", "local_field", is_flag=True, default=False,
+    help="With --location: scale the calibrated output to the field model's strength there, in uT "
+         "(--field and --output-unit uT from the model). Example: --local-field")
+
+
+def field_model_options(f):
+    """--location, --date, --local-field (calibrate, align)."""
+    for option in reversed((location_option, date_option, local_field_option)):
+        f = option(f)
+    return f
+
+
 def calibration_options(f):
     """--units, --field, --canonical, --input-unit, --output-unit, --force, --require (calibrate, capture)."""
     for option in reversed((units_option, field_option, canonical_option, input_unit_option,
