@@ -373,7 +373,8 @@ static void test_outliers(void) {
 /* The field expected at the place (the Earth's field model): the fitted field (48 x 1.0333 input
  * units, its se ~5e-4 of it) against field_expected +- field_tolerance, either side; readings 100
  * times the declared unit (gauss declared as uT) fire it too, and a measured dip further than
- * dip_tolerance_deg from dip_expected_deg (signed: the other sign is an inverted axis) does. An assumed or model dip is never compared (it is
+ * dip_tolerance_deg from dip_expected_deg (signed: the other sign is an inverted axis) does. An
+ * assumed or model dip is never compared (it is
  * no measurement). Usable at best, never refusing (verdict.c). The readings are test_field's (in y). */
 static void test_field_mismatch(size_t n) {
     trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_ML);
