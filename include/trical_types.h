@@ -81,9 +81,12 @@ typedef enum {
     TRICAL_ERROR_REFUSED,             /**< a calibration was computed, but the data do not support it: the
                                            result is filled in, verdict TRICAL_VERDICT_REFUSED, reasons say why */
     TRICAL_ERROR_CANCELLED,           /**< the settings' progress callback returned non-zero: no calibration */
-    TRICAL_ERROR_OUT_OF_RANGE         /**< the readings' largest value is beyond TRICAL_RANGE_EXP binary orders of
+    TRICAL_ERROR_OUT_OF_RANGE,        /**< the readings' largest value is beyond TRICAL_RANGE_EXP binary orders of
                                            magnitude from 1 (2^1000, about 1e301 units and 1e-301, in double): their
                                            calibration would not be representable; give them in other units */
+    TRICAL_ERROR_FAR_READINGS         /**< a few readings lie so far from the rest (a spike, a corrupted line) that
+                                           the others look flat: the sphere fit is undetermined because of them, not
+                                           of the readings' directions (problem.c) */
 } trical_status;
 
 /** Readings are calibrated when their largest |value| lies within 2^-TRICAL_RANGE_EXP .. 2^TRICAL_RANGE_EXP

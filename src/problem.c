@@ -149,6 +149,34 @@ TRICAL_PASS static void central_sums(const trical_real *samples, size_t n, const
     *deviation2 = trical_lanes_sum(total[9]);
 }
 
+/* Readings holding more than this share of the scatter each are far from the rest. */
+#define TRICAL_FAR_SHARE 10
+/* Why the readings' scatter is flat or their sphere fit undetermined: TRICAL_ERROR_FAR_READINGS when
+ * at most 1 % of them (and 3 at least) each hold more than 1 / TRICAL_FAR_SHARE of the scatter's trace
+ * and together most of it (a spike of 1e6 among readings of 300, or a corrupted line of 1e300: the
+ * rest then look like a point), TRICAL_ERROR_DEGENERATE_INPUT otherwise (the directions are flat).
+ * One pass, on the failure path only. */
+static trical_status degenerate_cause(const trical_real *samples, size_t n, const trical_real mean[3], trical_real inv_s,
+                                      const trical_real C[3][3]) {
+    const trical_real trace = C[0][0] + C[1][1] + C[2][2];
+    if (!(trace > 0)) return TRICAL_ERROR_DEGENERATE_INPUT;
+    size_t far = 0;
+    trical_real held = 0;
+    for (size_t k = 0; k < n; k++) {
+        trical_real d2 = 0;
+        for (int i = 0; i < 3; i++) {
+            const trical_real d = (samples[3 * k + i] - mean[i]) * inv_s;
+            d2 += d * d;
+        }
+        if (TRICAL_FAR_SHARE * d2 > trace) {
+            far++;
+            held += d2;
+        }
+    }
+    const size_t few = n / 100 > 3 ? n / 100 : 3;
+    return far > 0 && far <= few && 2 * held > trace ? TRICAL_ERROR_FAR_READINGS : TRICAL_ERROR_DEGENERATE_INPUT;
+}
+
 trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n) {
     p->samples = samples;
     p->n = n;
@@ -174,7 +202,7 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
     p->raw_magnitude_rms = mean_norm > 0 ? TRICAL_SQRT(deviation2 * inv_n) : 0;
     trical_real w[3], V[3][3];
     trical_sym3_eigen(C, w, V);
-    if (!(w[0] > TRICAL_PLANAR_RATIO * w[2])) return TRICAL_ERROR_DEGENERATE_INPUT;
+    if (!(w[0] > TRICAL_PLANAR_RATIO * w[2])) return degenerate_cause(samples, n, mean, inv_s, C);
 
     /* Sphere fit |d|^2 = 2 a.d + k in d = y - mean, linear in (a, k), for every sensor: raw ADC
      * accelerometers have offsets many times the field (NOTES.md, "Small-bias starts"), and the
@@ -183,9 +211,9 @@ trical_status trical_problem_init(trical_problem *p, const trical_real *samples,
     trical_real A[6] = {C[0][0], C[0][1], C[0][2], C[1][1], C[1][2], C[2][2]}; /* packed (linalg) */
     const trical_real rhs[3] = {m3[0] / 2, m3[1] / 2, m3[2] / 2};
     trical_real a[3];
-    if (trical_cholesky_solve(A, 3, rhs, a) != TRICAL_OK) return TRICAL_ERROR_DEGENERATE_INPUT;
+    if (trical_cholesky_solve(A, 3, rhs, a) != TRICAL_OK) return degenerate_cause(samples, n, mean, inv_s, C);
     const trical_real r2 = (C[0][0] + C[1][1] + C[2][2]) * inv_n + a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    if (!(r2 > 0)) return TRICAL_ERROR_DEGENERATE_INPUT;
+    if (!(r2 > 0)) return degenerate_cause(samples, n, mean, inv_s, C);
     for (int i = 0; i < 3; i++) p->center[i] = mean[i] + s * a[i];
     memcpy(p->mean, mean, sizeof p->mean);
     p->scale = s * TRICAL_SQRT(r2);

@@ -24,6 +24,8 @@ const char *trical_status_str(trical_status status) {
     case TRICAL_ERROR_NUMERICAL: return "the solver produced a non-finite value";
     case TRICAL_ERROR_REFUSED: return "the readings do not support this calibration (see the result's reasons)";
     case TRICAL_ERROR_CANCELLED: return "cancelled by the progress callback";
+    case TRICAL_ERROR_FAR_READINGS:
+        return "a few readings lie so far from the rest that the others look flat (spikes or corrupted lines)";
     case TRICAL_ERROR_OUT_OF_RANGE:
 #if defined(TRICAL_USE_FLOAT)
         return "the readings' largest value is above 2^120 or below 2^-120 units: their calibration is not representable";

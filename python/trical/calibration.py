@@ -119,8 +119,22 @@ _MAX_TRACE = 10_000_001
 _ROTATE = "rotate the sensor slowly through as many different directions as you can (ideally the whole sphere) and record again"
 
 
+def _far_words(data: np.ndarray) -> str:
+    """Which reading lies farthest from the rest (for the message of TRICAL_ERROR_FAR_READINGS, which
+    the C core decided): its number, values and distance from the median over the median distance."""
+    center = np.median(data, axis=0)
+    offsets = data - center
+    scale = float(np.max(np.abs(offsets))) or 1.0  # scaled first: a reading of 1e300 squared overflows
+    distance = np.linalg.norm(offsets / scale, axis=1) * scale
+    k = int(np.argmax(distance))
+    typical = float(np.median(distance))
+    ratio = f", {distance[k] / typical:.3g} times the median reading's distance from the median" if typical > 0 else ""
+    values = ", ".join(f"{v:.6g}" for v in data[k])
+    return f"reading {k + 1} of {data.shape[0]} is ({values}){ratio}"
+
+
 def _error_for_status(status: int, c_message: str, n: int, method: str, model: str,
-                      overrides: Mapping[str, Any]) -> Exception:
+                      overrides: Mapping[str, Any], data: np.ndarray) -> Exception:
     """The Python exception for a C status other than TRICAL_OK."""
     t = _trical
     if status == t.STATUS_ERROR_TOO_FEW_SAMPLES:
@@ -138,6 +152,12 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, model: s
             f"the readings' largest value is beyond 2^{t.RANGE_EXP} or below 2^-{t.RANGE_EXP} units (about "
             f"1e{int(t.RANGE_EXP * 0.30103)} and 1e-{int(t.RANGE_EXP * 0.30103)}): their calibration would not be "
             "representable; give the readings in other units (a unit mix-up, or a wrong column?)",
+            status,
+        )
+    if status == t.STATUS_ERROR_FAR_READINGS:
+        return InputError(
+            "a few readings lie so far from the rest (spikes, corrupted lines) that the others look flat and no "
+            f"sphere fits them: {_far_words(data)}; remove such readings (or repair the lines) and calibrate again",
             status,
         )
     if status == t.STATUS_ERROR_DEGENERATE_INPUT:
@@ -324,7 +344,7 @@ def calibrate(
         if e.status == _trical.STATUS_ERROR_NONFINITE_INPUT:
             check_finite_rows(data, "samples")  # names the rows
         if e.status != _trical.STATUS_ERROR_REFUSED:
-            raise _error_for_status(e.status, e.args[1], data.shape[0], method, model, settings) from None
+            raise _error_for_status(e.status, e.args[1], data.shape[0], method, model, settings, data) from None
         r, elapsed = e.result, None
     except (TypeError, ValueError) as e:
         # A setting of the wrong type or out of the int range: name it as the caller spelled it.

@@ -307,6 +307,31 @@ static void test_degenerate(void) {
                 TK_CHECK_STATUS(cal(bad, 100, &st, &res), TRICAL_ERROR_DEGENERATE_INPUT);
             }
         }
+    /* A full sphere of 300 counts with one reading of 1e6 on an axis (a spike), or 1e300 (a
+     * corrupted line): the rest look like a point beside it, and the cause is that reading, not the
+     * directions: FAR_READINGS; the same sphere without it calibrates. With a tenth of the readings
+     * that far it is a degenerate log again (they are the data). */
+    {
+        static trical_real sphere[3 * 500];
+        for (size_t k = 0; k < 500; k++) {
+            double n[3], y[3];
+            tk_unit(&r, n);
+            tk_mat_vec(s.T, n, y);
+            for (int i = 0; i < 3; i++) sphere[3 * k + i] = (trical_real)(300 * (y[i] + s.h[i]) + tk_gauss(&r));
+        }
+        trical_settings st = trical_settings_default(TRICAL_SENSOR_MAG, TRICAL_METHOD_GN);
+        TK_CHECK_STATUS(cal(sphere, 500, &st, &res), TRICAL_OK);
+        const double spikes[2] = {1e6, TRICAL_EPS < 1e-10 ? 1e300 : 1e30};
+        for (int j = 0; j < 2; j++) {
+            const trical_real keep = sphere[300];
+            sphere[300] = (trical_real)spikes[j];
+            TK_CHECK_STATUS(cal(sphere, 500, &st, &res), TRICAL_ERROR_FAR_READINGS);
+            sphere[300] = keep;
+        }
+        for (size_t k = 0; k < 500; k += 10) sphere[3 * k] = (trical_real)1e6;
+        const trical_status many = cal(sphere, 500, &st, &res);
+        TK_CHECK_MSG(many != TRICAL_ERROR_FAR_READINGS, "50 of 500 readings far away are the data: status %d", (int)many);
+    }
     /* Identical readings (zero spread), for both sensors. */
     for (size_t k = 0; k < 100; k++) {
         bad[3 * k] = 100;

@@ -11,7 +11,7 @@ import pytest
 
 import trical
 from trical import _trical
-from conftest import synthetic, upper_factor
+from conftest import run_trical, synthetic, upper_factor
 from synthetic import directions
 
 # Noise-free recovery, relative to the largest entry of the truth. What the C core reaches on
@@ -304,6 +304,22 @@ def test_planar_readings():
     with pytest.raises(trical.InputError, match="lie in a plane or on a line.*rotate the sensor") as e:
         trical.calibrate(d, sensor="accel")
     assert e.value.status == _trical.STATUS_ERROR_DEGENERATE_INPUT
+
+
+@pytest.mark.parametrize("spike", [1e6, 1e300])
+def test_a_spike_is_named_not_taken_for_a_plane(spike, tmp_path):
+    """A full sphere with one corrupted reading far beyond it (1e6 or 1e300 on an axis, against a
+    field of 300): refused naming that reading (FAR_READINGS), not as readings in a plane, which they
+    were before; in the CLI exit 3 with the reading's number."""
+    rng = np.random.default_rng(1)
+    y = directions(rng, 500) * 300 + np.array([50.0, -20.0, 10.0]) + rng.normal(size=(500, 3))
+    y[100, 0] = spike
+    with pytest.raises(trical.InputError, match="lie so far from the rest.*reading 101 of 500") as e:
+        trical.calibrate(y, sensor="mag")
+    assert e.value.status == _trical.STATUS_ERROR_FAR_READINGS
+    np.savetxt(tmp_path / "spike.csv", y, delimiter=",", header="mx,my,mz", comments="")
+    r = run_trical("calibrate", tmp_path / "spike.csv", "--sensor", "mag")
+    assert r.returncode == 3 and "reading 101 of 500" in r.stderr and "plane" not in r.stderr
 
 
 def test_narrow_cone_is_refused_with_advice():
