@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The whole test suite: the C core in its three builds (double, float, and
-# double under AddressSanitizer + UndefinedBehaviorSanitizer), then the Python
-# package (installed with its test extras) under pytest.
+# The whole test suite: the C core in its four builds (double, float, double
+# under AddressSanitizer + UndefinedBehaviorSanitizer, and the judged firmware's
+# configuration under them too), then the Python package (installed with its
+# test extras) under pytest.
 #
 #   bash tests/run.sh            everything
 #   TRICAL_SKIP_PYTHON=1 ...     C only
