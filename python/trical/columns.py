@@ -197,8 +197,9 @@ class Columns:
         return text
 
 
-def parse_columns(spec: ColumnSpec) -> Optional[List[Union[str, int]]]:
-    """Turn "ax,ay,az" / "2,3,4" / ["ax", 3, "az"] into a list of three names or indices."""
+def parse_columns(spec: ColumnSpec, option: str = "--columns") -> Optional[List[Union[str, int]]]:
+    """Turn "ax,ay,az" / "2,3,4" / ["ax", 3, "az"] into a list of three names or indices (``option``:
+    what the messages call the choice: the CLI's option)."""
     if spec is None:
         return None
     if isinstance(spec, str):
@@ -207,7 +208,7 @@ def parse_columns(spec: ColumnSpec) -> Optional[List[Union[str, int]]]:
         items = list(spec)
     if len(items) != 3 or any(isinstance(i, str) and not i for i in items):
         raise InputFileError(
-            f"--columns needs exactly three column names or 0-based indices separated by commas "
+            f"{option} needs exactly three column names or 0-based indices separated by commas "
             f"(e.g. mx,my,mz or 0,1,2), got {spec!r}")
     return items
 
@@ -262,17 +263,18 @@ def _magnitudes(table: Table, indices: Sequence[int]) -> str:
     return f"mean |reading| {mean:.4g}{spread}"
 
 
-def _question(table: Table, sensor: Optional[str], options: List[Tuple[int, int, int]], why: str) -> ColumnQuestion:
+def _question(table: Table, sensor: Optional[str], options: List[Tuple[int, int, int]], why: str,
+              option: str = "--columns") -> ColumnQuestion:
     who = f"the {_SENSOR_NAMES[sensor]}'s" if sensor is not None else "the sensor's"
     listed = "; ".join(
-        f"{', '.join(table.column_label(j) for j in t)} ({_magnitudes(table, t)}): --columns "
+        f"{', '.join(table.column_label(j) for j in t)} ({_magnitudes(table, t)}): {option} "
         + ",".join(table.column_label(j) if table.names is not None and "," not in table.column_label(j)
                    else str(j) for j in t)
         for t in options)
     return ColumnQuestion(f"{table.source}: {why}: which are {who} x, y, z? {listed}")
 
 
-def _by_position(table: Table, sensor: Optional[str]) -> Columns:
+def _by_position(table: Table, sensor: Optional[str], option: str = "--columns") -> Columns:
     skip = {j for j in table.numeric
             if (table.names is not None and is_counter_or_time(table.names[j])) or only_increases(table.values[:, j])}
     cols = [j for j in table.numeric if j not in skip]
@@ -285,44 +287,48 @@ def _by_position(table: Table, sensor: Optional[str]) -> Columns:
     if len(cols) >= 6:
         named = "no header row names them" if table.names is None else "the header does not name them as axes"
         options = [tuple(cols[k:k + 3]) for k in range(0, len(cols) - 2, 3)]
-        raise _question(table, sensor, options, f"{len(cols)} numeric columns and {named}")  # type: ignore[arg-type]
+        raise _question(table, sensor, options, f"{len(cols)} numeric columns and {named}", option)  # type: ignore[arg-type]
     indices = tuple(cols[:3])
     return Columns(indices, None if table.names is None else tuple(table.names[j] for j in indices),  # type: ignore[arg-type]
                    "position")
 
 
-def choose_columns(table: Table, columns: ColumnSpec = None, sensor: Optional[str] = None) -> Columns:
+def choose_columns(table: Table, columns: ColumnSpec = None, sensor: Optional[str] = None,
+                   option: str = "--columns") -> Columns:
     """The three columns of x, y, z (see the module docs): ``columns`` resolved, else by the
     header's names for ``sensor`` ("accel", "mag" or None: either), else by position.
-    Raises :class:`InputFileError` (a :class:`ColumnQuestion` when it cannot tell)."""
+    Raises :class:`InputFileError` (a :class:`ColumnQuestion` when it cannot tell); ``option`` is
+    what its messages call the choice of columns (the command's option: ``trical align`` has one
+    a sensor)."""
     if sensor is not None and sensor not in ("accel", "mag"):
         raise InputFileError(f"sensor must be 'accel' or 'mag', got {sensor!r}")
-    items = parse_columns(columns)
+    items = parse_columns(columns, option)
     names = table.names
     if items is not None:
         indices = [_resolve(table, it) for it in items]
         if len(set(indices)) != 3:
             raise InputFileError(
-                f"{table.source}: --columns names the same column twice "
+                f"{table.source}: {option} names the same column twice "
                 f"({', '.join(table.column_label(j) for j in indices)})")
         return Columns(tuple(indices), None if names is None else tuple(names[j] for j in indices),  # type: ignore[arg-type]
                        "columns")
     if names is None:
-        return _by_position(table, sensor)
+        return _by_position(table, sensor, option)
     found = [t for t in triples(names) if all(j in table.numeric for j in t.indices)]
     best = _best(found, sensor)
     if len(best) == 1:
         t = best[0]
         return Columns(t.indices, tuple(names[j] for j in t.indices), "names")  # type: ignore[arg-type]
     if len(best) > 1:
-        raise _question(table, sensor, [t.indices for t in best], f"the header names {len(best)} triples of axes")
+        raise _question(table, sensor, [t.indices for t in best], f"the header names {len(best)} triples of axes", option)
     others = [t for t in found if t.sensor is not None and t.sensor != sensor and _rank(t) < 2]
     if others and sensor is not None:
         listed = "; ".join(f"{_SENSOR_NAMES[t.sensor]}: {', '.join(names[j] for j in t.indices)}" for t in others)
         raise InputFileError(
-            f"{table.source}: the header names no {_SENSOR_NAMES[sensor]} columns ({listed}): is --sensor "
-            f"right? --columns chooses columns whatever their names")
-    return _by_position(table, sensor)
+            f"{table.source}: the header names no {_SENSOR_NAMES[sensor]} columns ({listed}): "
+            + ("is --sensor right? " if option == "--columns" else "")
+            + f"{option} chooses columns whatever their names")
+    return _by_position(table, sensor, option)
 
 
 def recorded_columns(table: Table, mapping: Mapping[str, Any], params: str) -> Columns:

@@ -150,7 +150,7 @@ def _take(table: Table, indices: Sequence[int]) -> np.ndarray:
 
 def read_readings(source: Union[str, "os.PathLike[str]"], columns: ColumnSpec = None, sensor: Optional[str] = None,
                   table: Optional[Table] = None, mapping: Optional[Mapping[str, Any]] = None,
-                  params: str = "the calibration") -> Readings:
+                  params: str = "the calibration", option: str = "--columns") -> Readings:
     """Read a sensor log (a path, or "-" for standard input) as an (N, 3) array of finite floats.
 
     ``columns``: three names or 0-based indices (a "x,y,z" string or a sequence), taken in the
@@ -162,14 +162,15 @@ def read_readings(source: Union[str, "os.PathLike[str]"], columns: ColumnSpec = 
     when ``columns`` is None (``params`` names the calibration in messages). With
     ``sensor="accel"``, gyro columns named in the header come along as ``.gyro``; a time column
     gives ``.time`` (seconds) and ``.timing``. Raises :class:`InputFileError` with a one-line
-    message (the file, the line, the column). See :mod:`trical.table` for the formats.
+    message (the file, the line, the column; ``option`` names the choice of columns there). See
+    :mod:`trical.table` for the formats.
     """
     if table is None:
         table = read_table(source)
     if columns is None and mapping is not None:
         chosen = recorded_columns(table, mapping, params)
     else:
-        chosen = choose_columns(table, columns, sensor)
+        chosen = choose_columns(table, columns, sensor, option)
     indices = chosen.indices
     data = _take(table, indices)
     out = Readings(data, chosen, table.source, table.line_numbers, table)

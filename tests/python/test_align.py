@@ -164,3 +164,12 @@ def test_the_pairing_keeps_the_lines_both_sensors_have(tmp_path, capsys):
     assert "1 line holds one sensor's readings only" in capsys.readouterr().err
     with pytest.raises(CLIError, match="on only"):
         paired(acc, mag.subset(np.arange(mag.data.shape[0]) < 100))
+
+
+def test_cli_align_messages_name_its_own_options(tmp_path):
+    """The reader's messages name --accel-columns / --mag-columns in `trical align`, not --columns."""
+    (tmp_path / "acc_only.csv").write_text("ax,ay,az\n" + "".join(f"{k},{k + 1},{k * 2}\n" for k in range(50)))
+    r = run_trical("align", tmp_path / "acc_only.csv", "--rate", "100")
+    assert r.returncode == 2 and "--mag-columns chooses columns" in r.stderr and "--sensor" not in r.stderr
+    r = run_trical("align", tmp_path / "acc_only.csv", "--rate", "100", "--accel-columns", "ax,ay")
+    assert r.returncode == 2 and "--accel-columns needs exactly three" in r.stderr

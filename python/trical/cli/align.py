@@ -109,8 +109,8 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
     prefix = header_prefix(prefix, "imu")
     local = located_field(location, date, local_field, "mag")
     scaled = local_output(local, local_field, 1.0, None)
-    accel, mag = paired(load_samples(input, accel_columns, sensor="accel", rate=rate),
-                        load_samples(input, mag_columns, sensor="mag", rate=rate))
+    accel, mag = paired(load_samples(input, accel_columns, sensor="accel", rate=rate, option="--accel-columns"),
+                        load_samples(input, mag_columns, sensor="mag", rate=rate, option="--mag-columns"))
     if set(accel.indices) & set(mag.indices):
         raise CLIError(EXIT_INPUT, f"{input}: the accelerometer's columns ({accel.describe_columns()}) and the "
                                    f"magnetometer's ({mag.describe_columns()}) share a column: choose each sensor's "

@@ -46,12 +46,13 @@ def one_line(text: object) -> str:
 
 
 def load_samples(path: str, columns: Optional[str], *, sensor: Optional[str] = None, rate: Optional[float] = None,
-                 calibration: Optional[Calibration] = None, params: str = "") -> Readings:
+                 calibration: Optional[Calibration] = None, params: str = "", option: str = "--columns") -> Readings:
     """read_readings with its errors as exit status 2; --rate overrides the file's rate; with a
-    calibration (apply), its input columns unless --columns; the file's doubts as warnings."""
+    calibration (apply), its input columns unless --columns (``option``: the command's name for it);
+    the file's doubts as warnings."""
     try:
         samples = read_readings(path, columns, sensor=sensor, params=params,
-                                mapping=None if calibration is None else calibration.input_columns)
+                                mapping=None if calibration is None else calibration.input_columns, option=option)
     except InputFileError as exc:
         raise CLIError(EXIT_INPUT, str(exc)) from None
     if rate is not None:
