@@ -390,6 +390,19 @@ def mostly_still(kind: str, turning: float = 0.03, n: int = 20000, sigma: float 
     return make
 
 
+def few_readings(kind: str, n: int, sigma: float = 0.005) -> Callable:
+    """A clean log of only n readings in directions spread at random over the sphere (a slow
+    logger, or a log thinned out): the full model's 9 parameters from a few dozen readings."""
+    def make(rng):
+        f = _field(kind)
+        s = scaled((mag_sensor if kind == "mag" else accel_sensor)(rng), f)
+        u = rng.normal(size=(n, 3))
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        y = readings(s, u, noise(rng, n, sigma * f))
+        return Log(kind, y, [s], y, False, field=f)
+    return make
+
+
 def coarse(kind: str, counts: Tuple[float, float], n: int = 2000, sigma: float = 0.002) -> Callable:
     """A clean log quantised to `counts` per unit field (rounded to integers)."""
     def make(rng):
@@ -476,6 +489,9 @@ FAMILIES = [
     ("accel unequal gains 4-8x", unequal_gains((4.0, 8.0))),
     ("mag mostly still (3 % turning)", mostly_still("mag")),
     ("accel mostly still (3 % turning)", mostly_still("accel")),
+    ("mag few readings (30)", few_readings("mag", 30)),
+    ("accel few readings (30)", few_readings("accel", 30)),
+    ("mag few readings (60)", few_readings("mag", 60)),
     ("mag coarse 4-30 counts", coarse("mag", (4.0, 30.0))),
     ("accel coarse 4-30 counts", coarse("accel", (4.0, 30.0))),
     ("mag repeats x2-5", repeats("mag", (2, 5))),

@@ -167,26 +167,11 @@ static trical_real up_spread(const align_poses *P) {
     return w3[2] > 0 ? (w3[0] > 0 ? w3[0] : 0) / w3[2] : 0;
 }
 
-static trical_status set_errors(const trical_real A[ALIGN_TRI], trical_real F, trical_real mu, trical_real wsum,
-                                trical_real floor, const trical_align_settings *s, trical_alignment *out);
-
 /* The fit of R and mu to the poses (their unit vectors checked), into out (its standard errors from
  * the residual variance alone: set_errors() below), leaving J^T W J in A and the cost in *cost. */
 static trical_status align_fit(const trical_real *up, const trical_real *field, const trical_real *weight, size_t poses,
                                const trical_align_settings *s, trical_alignment *out, trical_real A[ALIGN_TRI],
-                               trical_real *cost, trical_real *mu_out, trical_real *wsum_out);
-
-trical_status trical_align_poses(const trical_real *up, const trical_real *field, const trical_real *weight,
-                                 size_t poses, const trical_align_settings *s, trical_alignment *out) {
-    trical_real A[ALIGN_TRI], F, mu, wsum;
-    if (!out) return TRICAL_ERROR_NULL_ARGUMENT;
-    const trical_status st = align_fit(up, field, weight, poses, s, out, A, &F, &mu, &wsum);
-    return st != TRICAL_OK ? st : set_errors(A, F, mu, wsum, 0, s, out);
-}
-
-static trical_status align_fit(const trical_real *up, const trical_real *field, const trical_real *weight, size_t poses,
-                               const trical_align_settings *s, trical_alignment *out, trical_real A[ALIGN_TRI],
-                               trical_real *cost, trical_real *mu_out, trical_real *wsum_out) {
+                               trical_real *cost, trical_real *mu_out) {
     memset(out, 0, sizeof *out);
     trical_mat3_identity(out->rotation);
     if (!up || !field || !s) return TRICAL_ERROR_NULL_ARGUMENT;
@@ -251,11 +236,8 @@ static trical_status align_fit(const trical_real *up, const trical_real *field, 
     out->iterations = it;
     memcpy(out->rotation, R, sizeof R);
 
-    trical_real wsum = 0;
-    for (size_t k = 0; k < poses; k++) wsum += (weight ? weight[k] : 1) / P.wmean;
     *cost = F;
     *mu_out = mu;
-    *wsum_out = wsum;
     /* R's angle: atan2(|R - R^T| / 2, (tr R - 1) / 2). */
     const trical_real vx = R[2][1] - R[1][2], vy = R[0][2] - R[2][0], vz = R[1][0] - R[0][1];
     out->angle_deg = trical_atan2(TRICAL_SQRT(vx * vx + vy * vy + vz * vz) / 2, (R[0][0] + R[1][1] + R[2][2] - 1) / 2) * TRICAL_DEG_PER_RAD;
@@ -269,8 +251,8 @@ static trical_status align_fit(const trical_real *up, const trical_real *field, 
  * way by 30-50 %; the noise floor, from hundreds of readings, keeps an unlucky small one from
  * claiming a precision the readings do not have, and F / (P - 4) still speaks where the poses
  * disagree by more than noise (the calibrations' own errors). */
-static trical_status set_errors(const trical_real A[ALIGN_TRI], trical_real F, trical_real mu, trical_real wsum,
-                                trical_real floor, const trical_align_settings *s, trical_alignment *out) {
+static trical_status set_errors(const trical_real A[ALIGN_TRI], trical_real F, trical_real mu, trical_real floor,
+                                const trical_align_settings *s, trical_alignment *out) {
     const size_t poses = out->poses;
     const trical_real s2_fit = F / (trical_real)(poses - ALIGN_P), s2 = s2_fit > floor ? s2_fit : floor;
     trical_real var[ALIGN_P];
@@ -290,14 +272,23 @@ static trical_status set_errors(const trical_real A[ALIGN_TRI], trical_real F, t
     const trical_real m = mu < -1 ? -1 : mu > 1 ? 1 : mu, c = TRICAL_SQRT(1 - m * m);
     out->dip_deg = trical_atan2(-m, c) * TRICAL_DEG_PER_RAD;
     out->dip_se_deg = c > 0 ? TRICAL_SQRT(var[3] > 0 ? var[3] : 0) / c * TRICAL_DEG_PER_RAD : (trical_real)INFINITY;
-    /* The misfit as an angle: e = cos(angle) - mu, so the angle errs by e / sin(angle) = e / c. */
-    out->misfit_deg = c > 0 ? TRICAL_SQRT(F / wsum) / c * TRICAL_DEG_PER_RAD : (trical_real)INFINITY;
+    /* The misfit as an angle: e = cos(angle) - mu, so the angle errs by e / sin(angle) = e / c (F is
+     * per unit weight, the weights' mean 1: F / P is the mean square). */
+    out->misfit_deg = c > 0 ? TRICAL_SQRT(F / (trical_real)poses) / c * TRICAL_DEG_PER_RAD : (trical_real)INFINITY;
     out->cause = poses < s->min_poses                                            ? TRICAL_ALIGN_FEW_POSES
                  : !(TRICAL_FABS(out->dip_deg) <= (trical_real)TRICAL_ALIGN_MAX_DIP_DEG) ? TRICAL_ALIGN_PARALLEL
                  : !(out->angle_se_deg <= s->max_angle_se_deg)                         ? TRICAL_ALIGN_UNCERTAIN
                                                                                        : TRICAL_ALIGN_DETERMINED;
     out->determined = out->cause == TRICAL_ALIGN_DETERMINED;
     return TRICAL_OK;
+}
+
+trical_status trical_align_poses(const trical_real *up, const trical_real *field, const trical_real *weight,
+                                 size_t poses, const trical_align_settings *s, trical_alignment *out) {
+    trical_real A[ALIGN_TRI], F, mu;
+    if (!out) return TRICAL_ERROR_NULL_ARGUMENT;
+    const trical_status st = align_fit(up, field, weight, poses, s, out, A, &F, &mu);
+    return st != TRICAL_OK ? st : set_errors(A, F, mu, 0, s, out);
 }
 
 trical_status trical_align(const trical_real *accel, const trical_real *mag, size_t n, const trical_result *accel_cal,
@@ -333,8 +324,8 @@ trical_status trical_align(const trical_real *accel, const trical_real *mag, siz
         trical_apply(mag_cal, 1, m, field + 3 * i);
         weight[i] = (trical_real)iv[i].count;
     }
-    trical_real A[ALIGN_TRI], F, mu, wsum;
-    st = align_fit(up, field, weight, poses, s, out, A, &F, &mu, &wsum);
+    trical_real A[ALIGN_TRI], F, mu;
+    st = align_fit(up, field, weight, poses, s, out, A, &F, &mu);
     out->still_samples = report.still_samples;
     if (st != TRICAL_OK) return st;
     /* The noise floor of a pose of unit weight: the readings' g . R h about their pose's mean, pooled
@@ -361,5 +352,5 @@ trical_status trical_align(const trical_real *accel, const trical_real *mag, siz
         counts += c;
     }
     const trical_real floor = dof > 0 && ss > 0 ? ss / (trical_real)dof / (counts / (trical_real)poses) : 0;
-    return set_errors(A, F, mu, wsum, floor, s, out);
+    return set_errors(A, F, mu, floor, s, out);
 }

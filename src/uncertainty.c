@@ -147,13 +147,15 @@ trical_status trical_uncertainty(const trical_problem *p, const trical_estimate 
      * iron it lacks is what the readings cannot bound, and no standard error holds its share (on a
      * 60-degree cap at 3 % noise the estimate was a third of the true error). Asked for by name, the
      * smaller model is the user's claim about the sensor, and its own errors are estimated. */
-    const int estimable = model == TRICAL_MODEL_FULL || settings->model == model;
-    if (TRICAL_WITH_HEADING && settings->sensor == TRICAL_SENSOR_MAG && !estimable) r->heading.unbounded = 1;
-    if (TRICAL_WITH_HEADING && settings->sensor == TRICAL_SENSOR_MAG && estimable) {
-        trical_real n_eff;
-        const trical_real widen = widening(p, r, &n_eff);
-        trical_heading_measure(&f, model, e, sigma2 * widen * widen, sigma2, settings->judgment.heading_dip_deg,
-                               settings->judgment.heading_dip_source, &r->heading);
+    if (TRICAL_WITH_HEADING && settings->sensor == TRICAL_SENSOR_MAG) {
+        if (model != TRICAL_MODEL_FULL && settings->model != model) {
+            r->heading.unbounded = 1;
+        } else {
+            trical_real n_eff;
+            const trical_real widen = widening(p, r, &n_eff);
+            trical_heading_measure(&f, model, e, sigma2 * widen * widen, sigma2, settings->judgment.heading_dip_deg,
+                                   settings->judgment.heading_dip_source, &r->heading);
+        }
     }
     return TRICAL_OK;
 }

@@ -23,7 +23,7 @@ from typing import Any, Dict, Optional, Tuple, Union
 from . import _trical
 
 __all__ = ["DIP_TOLERANCE_DEG", "FIELD_TOLERANCE", "NANOTESLA_PER_UNIT", "LocalField", "FieldModelError",
-           "decimal_year", "local_field", "parse_location"]
+           "decimal_year", "heading_dip", "local_field", "parse_location"]
 
 #: nT in one of each magnetic unit of ``--units`` (trical.units.UNITS): only these are compared in strength.
 NANOTESLA_PER_UNIT: Dict[str, float] = {"nT": 1.0, "uT": 1000.0, "mG": 100.0, "gauss": 100000.0}
@@ -45,6 +45,12 @@ _EXTRA = "pip install 'trical[field]'"
 class FieldModelError(ValueError):
     """The field model cannot answer: the extra is not installed, the date is outside the model's
     life span, or the place is not on the Earth."""
+
+
+def heading_dip(dip_deg: float, source: int) -> Dict[str, Any]:
+    """The settings of the heading estimate's dip (heading_dip_deg, heading_dip_source) for a dip of
+    either sign: its size, inside the setting's range [0, 90)."""
+    return {"heading_dip_deg": min(abs(float(dip_deg)), 89.9), "heading_dip_source": source}
 
 
 @dataclass(frozen=True)
@@ -81,10 +87,10 @@ class LocalField:
         if strength is not None:
             out.update(field_expected=strength, field_tolerance=FIELD_TOLERANCE * strength)
         if measured_dip_deg is None:
-            out.update(heading_dip_deg=min(abs(self.inclination_deg), 89.9), heading_dip_source=_trical.DIP_MODEL)
+            out.update(heading_dip(self.inclination_deg, _trical.DIP_MODEL))
         else:
-            out.update(heading_dip_deg=min(abs(measured_dip_deg), 89.9), heading_dip_source=_trical.DIP_MEASURED,
-                       dip_measured_deg=float(measured_dip_deg), dip_tolerance_deg=DIP_TOLERANCE_DEG)
+            out.update(heading_dip(measured_dip_deg, _trical.DIP_MEASURED), dip_measured_deg=float(measured_dip_deg),
+                       dip_tolerance_deg=DIP_TOLERANCE_DEG)
         return out
 
     def to_dict(self) -> Dict[str, Any]:

@@ -13,6 +13,7 @@ from .._trical import DIP_MEASURED
 from ..align import Alignment, align
 from ..errors import CalibrationError, InputError
 from ..export import joint_c_header
+from ..fieldmodel import heading_dip
 from ..io import Readings
 from ..persistence import FORMAT_VERSION
 from .common import (EXIT_CALIBRATION, EXIT_INPUT, CLIError, header_prefix, load_calibration, load_samples,
@@ -134,7 +135,7 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
         raise CLIError(EXIT_CALIBRATION, f"alignment refused: {one_line(exc)}") from None
     if a.determined:  # the magnetometer's expected heading error at the dip the log measured, not an assumed one;
         # with --location, that dip checked against the field model's (reason field_mismatch)
-        measured = ({"heading_dip_deg": abs(a.dip_deg), "heading_dip_source": DIP_MEASURED} if local is None else
+        measured = (heading_dip(a.dip_deg, DIP_MEASURED) if local is None else
                     local.settings(None, measured_dip_deg=a.dip_deg))
         mag_cal = run_calibration(mag, "mag", method, force=force, motion_window=0, **scaled, **measured)
     files: Dict[str, Union[str, bytes]] = {}
