@@ -185,3 +185,69 @@ def calibrated_mounting(log: PairedLog) -> np.ndarray:
     Ua = polar_rotation(log.accel_sensor.M_true)
     Um = polar_rotation(log.mag_sensor.M_true)
     return Ua.T @ log.mounting @ Um
+
+
+@dataclasses.dataclass(frozen=True)
+class VehicleLog:
+    """A magnetometer on a vehicle that turns about the vertical, tilted a little, with the up direction
+    an accelerometer reads at each reading, and its truth."""
+
+    mag: np.ndarray        # (N, 3) raw magnetometer readings
+    up: np.ndarray         # (N, 3) the accelerometer's readings (1 g up, noisy), the board's axes
+    attitudes: np.ndarray  # (N, 3, 3) board -> world (x north, z up)
+    sensor: Sensor
+    dip_deg: float
+    mounting: np.ndarray   # R: the magnetometer reads R^T of the field in the board
+
+
+def symmetric_sensor(rng: np.random.Generator) -> Sensor:
+    """A magnetometer as make_sensor("mag") with T symmetric: no rotation that the symmetric canonical
+    form leaves out (so that a heading error is the calibration's, not the gauge's)."""
+    s = make_sensor("mag", rng)
+    T = (s.T + s.T.T) / 2
+    return Sensor("mag", T / np.cbrt(np.linalg.det(T)), s.h)
+
+
+def vehicle_attitudes(rng: np.random.Generator, n: int, tilt_deg: float, turns: float = 2.0) -> np.ndarray:
+    """n attitudes (board -> world) of a vehicle turning `turns` times about the vertical at a steady
+    rate with a little jitter, rolling and pitching slowly by up to tilt_deg (two sines of random
+    phase and frequency)."""
+    k = np.arange(n)
+    psi = 2 * np.pi * turns * k / n + rng.normal(0, 0.02, n)
+    phase, freq = rng.uniform(0, 2 * np.pi, 2), rng.uniform(1.5, 4.0, 2)
+    roll = np.radians(tilt_deg) * np.sin(2 * np.pi * freq[0] * k / n + phase[0])
+    pitch = np.radians(tilt_deg) * np.sin(2 * np.pi * freq[1] * k / n + phase[1])
+    z, x, y = np.array([0.0, 0, 1]), np.array([1.0, 0, 0]), np.array([0.0, 1, 0])
+    return np.array([rotation_about(z, np.degrees(psi[i])) @ rotation_about(x, np.degrees(roll[i]))
+                     @ rotation_about(y, np.degrees(pitch[i])) for i in range(n)])
+
+
+def field_in_board(attitudes: np.ndarray, dip_deg: float) -> np.ndarray:
+    """The field's unit direction in the board's frame at each attitude; the field dips dip_deg (x north)."""
+    dip = np.radians(dip_deg)
+    return np.einsum("nji,j->ni", attitudes, np.array([np.cos(dip), 0.0, -np.sin(dip)]))
+
+
+def vehicle_log(rng: np.random.Generator, sensor: Sensor, n: int, tilt_deg: float, dip_deg: float = 64.0,
+                sigma: float = 0.005, sigma_up: float = 0.003, turns: float = 2.0,
+                misalignment_deg: float = 0.0) -> VehicleLog:
+    """A yaw-only log of `sensor` (vehicle_attitudes), its readings' noise sigma (per unit field), the
+    accelerometer's sigma_up (per g); the magnetometer turned misalignment_deg about a random axis from
+    the accelerometer (the board's frame, whose up `up` is): it reads R^T of the field in the board."""
+    att = vehicle_attitudes(rng, n, tilt_deg, turns)
+    mounting = rotation_about(rng.standard_normal(3), misalignment_deg)
+    mag = readings(sensor, field_in_board(att, dip_deg) @ mounting, sigma, rng)
+    up = att[:, 2, :] + sigma_up * rng.standard_normal((n, 3))  # world z in the board: row 2 of W
+    return VehicleLog(mag, up, att, sensor, float(dip_deg), mounting)
+
+
+def heading_errors(M: np.ndarray, b: np.ndarray, sensor: Sensor, attitudes: np.ndarray, dip_deg: float,
+                   mounting: np.ndarray = np.eye(3)) -> np.ndarray:
+    """The tilt-compensated heading error (degrees) of the calibration (M, b) at each attitude (board ->
+    world), noise-free readings of a magnetometer mounted turned by `mounting` (vehicle_log), the true
+    up direction levelling it: the heading of the calibrated field's horizontal part in the world frame,
+    against north."""
+    raw = (field_in_board(attitudes, dip_deg) @ mounting) @ sensor.T.T + sensor.h
+    m = (raw - b) @ M.T
+    world = np.einsum("nij,nj->ni", attitudes, m)
+    return np.degrees(np.arctan2(world[:, 1], world[:, 0]))

@@ -21,7 +21,8 @@
  * This header is the umbrella over one header per part: trical_types.h (the scalar and the
  * codes), trical_calibrate.h (a batch of readings), trical_stream.h (readings one at a time),
  * trical_static.h (static-pose detection), trical_fit.h (the ellipsoid fit alone, unjudged) and
- * trical_align.h (the magnetometer aligned to the accelerometer).
+ * trical_align.h (the magnetometer aligned to the accelerometer) and trical_yaw.h (a vehicle turned
+ * about its vertical only).
  */
 #ifndef TRICAL_H
 #define TRICAL_H
@@ -32,5 +33,6 @@
 #include "trical_static.h"
 #include "trical_fit.h"
 #include "trical_align.h"
+#include "trical_yaw.h"
 
 #endif /* TRICAL_H */

@@ -207,6 +207,17 @@ typedef struct {
                                       smaller model, whose missing parameters (soft iron) the readings do not bound */
 } trical_result_heading;
 
+/** The yaw model's own measures (trical_result.yaw; yaw.c, trical_yaw.h); all 0 for the other models. */
+typedef struct {
+    trical_real dip_deg;     /**< the field's dip the model was fitted with, signed (positive: the field points down); degrees */
+    trical_real tilt_deg;    /**< the largest angle between a reading's up direction and their mean (up); degrees */
+    trical_real tilt_rms_deg; /**< the RMS of that angle less the accelerometer's noise (from successive readings); degrees */
+    int vertical_calibrated; /**< 1: the log's tilts show the vertical axis' gain and coupling (tilt_rms_deg at least
+                                  TRICAL_YAW_TILTED_DEG and a significant fit), fitted; 0: taken from the horizontal block */
+    trical_real arc_gap_deg; /**< the widest range of headings no reading has (36 sectors of 10 degrees); degrees, 0 .. 360 */
+    trical_real up[3];       /**< the readings' mean up direction, a unit vector in the magnetometer's frame: the vertical */
+} trical_result_yaw;
+
 /**
  * The calibration and what a user needs to judge it. At the top what a user applies and the
  * verdict with its reasons; then one group per measurement the judgment takes (DESIGN.md "Judging
@@ -232,6 +243,7 @@ typedef struct {
     trical_result_motion motion;           /**< accelerometer: movement while read */
     trical_result_consistency consistency; /**< the log's parts against the whole */
     trical_result_heading heading;         /**< magnetometer: the expected heading error */
+    trical_result_yaw yaw;                 /**< the yaw model: the dip, the tilts and the headings of its log */
     /* Per reason bit k (below the groups: the firmware's code reads the groups at short offsets). */
     trical_cause cause[TRICAL_REASON_COUNT];      /**< reason bit k: the test that fired (NONE: k does not apply) */
     trical_real cause_value[TRICAL_REASON_COUNT]; /**< the number that test compared (unit: trical_cause) */

@@ -124,11 +124,19 @@ typedef enum {
     TRICAL_MODEL_FULL = 0,     /**< M symmetric (scale, cross-coupling, soft iron) and b: 9 parameters */
     TRICAL_MODEL_DIAGONAL = 1, /**< M diagonal (a scale per axis) and b: 6 parameters */
     TRICAL_MODEL_OFFSET = 2,   /**< M = I / r (one radius r) and b: 4 parameters */
-    TRICAL_MODEL_AUTO = 3      /**< the largest of full, diagonal, offset that the data determine */
+    TRICAL_MODEL_AUTO = 3,     /**< the largest of full, diagonal, offset that the data determine (trical_calibrate_yaw():
+                                    the yaw model for a yaw-only log) */
+    TRICAL_MODEL_YAW = 4       /**< a vehicle turned about its vertical only (trical_yaw.h): M in the frame of the
+                                    vertical (its horizontal block symmetric) and b, what tilts do not show held
+                                    near a prior: 11 parameters */
 } trical_model;
 
-/** Number of models, AUTO included. */
-#define TRICAL_MODEL_COUNT 4
+/** Number of models, AUTO and YAW included. */
+#define TRICAL_MODEL_COUNT 5
+
+/** The yaw model's parameters (trical_yaw.h): the 2 x 2 symmetric horizontal block (3), the vertical-horizontal
+ *  coupling (2), b (3), the vertical row's departure from symmetry (2) and the vertical gain (1). */
+#define TRICAL_YAW_PARAMETERS 11
 
 /** What the data say of a calibration (DESIGN.md, "Judging a calibration"). */
 typedef enum {
@@ -159,12 +167,14 @@ typedef enum {
                                                   result (six pose means for the diagonal model) */
     TRICAL_REASON_HEADING = 1 << 12,         /**< magnetometer: the expected tilt-compensated heading error (result.heading.rms_deg)
                                                   is above max_heading_error_deg (heading.c) */
-    TRICAL_REASON_FIELD_MISMATCH = 1 << 13   /**< the fitted field, or the measured dip, disagrees with the field expected at the
+    TRICAL_REASON_FIELD_MISMATCH = 1 << 13,  /**< the fitted field, or the measured dip, disagrees with the field expected at the
                                                   place (settings field_expected, dip_expected_deg: the Earth's field model) */
+    TRICAL_REASON_YAW_ONLY = 1 << 14         /**< the yaw model (trical_yaw.h): calibrated for attitudes near the log's, not
+                                                  for the device tumbled (the vertical gain is the horizontal's) */
 } trical_reason;
 
 /** Number of reasons (bits 0 .. TRICAL_REASON_COUNT - 1). */
-#define TRICAL_REASON_COUNT 14
+#define TRICAL_REASON_COUNT 15
 
 /**
  * Which test of a reason fired (trical_result.cause[k] for reason bit k; trical_cause_name() gives
@@ -210,6 +220,10 @@ typedef enum {
                                            +- field_tolerance (the limit, input units) */
     TRICAL_CAUSE_DIP,                 /**< field_mismatch: the measured dip (heading_dip_deg) minus |dip_expected_deg|,
                                            degrees, beyond +- dip_tolerance_deg (the limit) */
+    TRICAL_CAUSE_YAW_ARC,             /**< coverage, the yaw model: result.yaw.arc_gap_deg (headings of no reading) above
+                                           coverage_gap_deg (refuses above coverage_refuse_deg, then the limit), degrees */
+    TRICAL_CAUSE_YAW_TILT,            /**< yaw_only: the yaw model, valid near the log's attitudes: result.yaw.tilt_deg (the
+                                           value, degrees) against TRICAL_YAW_MAX_TILT_DEG (the limit, an RMS) */
     TRICAL_CAUSE_COUNT
 } trical_cause;
 

@@ -70,10 +70,7 @@ static TRICAL_NOINLINE trical_status solve_model(trical_problem *p, const trical
     return trical_estimate_symmetrize(e);
 }
 
-/* The RMS of |M (y - b)| - 1 that the quantisation step alone gives: a uniform error of a step on
- * each axis i (variance step_i^2 / 12), mapped by column i of M, and a third of it radial on average
- * over the directions. */
-static trical_real quantization_rms(const trical_problem *p, const trical_real M[3][3]) {
+trical_real trical_quantization_rms(const trical_problem *p, const trical_real M[3][3]) {
     trical_real sum = 0;
     for (int i = 0; i < 3; i++) {
         const trical_real widest = (p->hi[i] - p->lo[i]) * (trical_real)0.02, q = p->step[i] < widest ? p->step[i] : widest;
@@ -126,7 +123,7 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
     r->coverage.planar_ratio = c.planar_ratio;
     memcpy(r->coverage.planar_normal, c.planar_normal, sizeof c.planar_normal);
 
-    r->residuals.quantization = quantization_rms(p, r->matrix);
+    r->residuals.quantization = trical_quantization_rms(p, r->matrix);
     r->clipping.clipped = TRICAL_WITH_CLIPPING ? trical_clipping_confirmed(p, r) : 0;
     trical_parts parts;
     const int at_minimum = s->method == TRICAL_METHOD_GN && r->report.converged && !TRICAL_WEIGHTED(p);
@@ -233,6 +230,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     const trical_settings *s = settings; /* not copied: the stack of a microcontroller is small */
     trical_status st = trical_settings_check(s);
     if (st != TRICAL_OK) return st;
+    if (s->model == TRICAL_MODEL_YAW) return TRICAL_ERROR_INVALID_SETTINGS; /* it needs the up directions: trical_calibrate_yaw() */
     result->report.method = s->method;
     result->report.canonical = s->canonical;
     result->samples = n;

@@ -113,7 +113,6 @@ static inline void accumulate(trical_real A[CONSISTENCY_TRI], trical_real g[CONS
     }
 }
 
-#define CELL_WORDS ((TRICAL_COVERAGE_CELLS + 31) / 32)
 
 static int bits(uint32_t x) {
     int n = 0;
@@ -125,9 +124,9 @@ static int bits(uint32_t x) {
  * parts too: a part that alone visits its directions (one turn of a yaw-only log, each part an arc)
  * differs from the others by direction as much as by time, and a misfit that depends on the
  * direction (a smaller model's, a nonlinearity) would pass for a change of state. */
-static int revisited(const uint32_t cells[][CELL_WORDS], int parts, int part) {
+int trical_parts_revisited(const uint32_t cells[][TRICAL_CELL_WORDS], int parts, int part) {
     int own = 0, shared = 0;
-    for (int w = 0; w < CELL_WORDS; w++) {
+    for (int w = 0; w < TRICAL_CELL_WORDS; w++) {
         uint32_t others = 0;
         for (int q = 0; q < parts; q++)
             if (q != part) others |= cells[q][w];
@@ -137,8 +136,7 @@ static int revisited(const uint32_t cells[][CELL_WORDS], int parts, int part) {
     return own > 0 && (trical_real)shared >= (trical_real)TRICAL_CONSISTENCY_OVERLAP * (trical_real)own;
 }
 
-/* The median of n values (n <= TRICAL_CONSISTENCY_MAX_PARTS; x is reordered). */
-static trical_real median(trical_real *x, int n) {
+trical_real trical_median(trical_real *x, int n) {
     for (int i = 1; i < n; i++)
         for (int k = i; k > 0 && x[k - 1] > x[k]; k--) {
             const trical_real t = x[k];
@@ -209,7 +207,7 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
     trical_real (*x)[CONSISTENCY_M] = out->x, Q[TRICAL_CONSISTENCY_MAX_PARTS];
     trical_real noise[TRICAL_CONSISTENCY_MAX_PARTS]; /* each part's residual variance after its correction */
     size_t part_n[TRICAL_CONSISTENCY_MAX_PARTS];
-    uint32_t cells[TRICAL_CONSISTENCY_MAX_PARTS][CELL_WORDS]; /* the cells each part's directions hit */
+    uint32_t cells[TRICAL_CONSISTENCY_MAX_PARTS][TRICAL_CELL_WORDS]; /* the cells each part's directions hit */
     memset(cells, 0, sizeof cells);
     memcpy(x[0], x0, sizeof x0);
     {
@@ -267,7 +265,7 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
      * that is taken as 0 (a few dozen readings in random order would otherwise widen their errors
      * by chance). */
     for (int part = 0; part < parts; part++) lag[part] = sq[part] > 0 ? lag[part] / sq[part] : 0;
-    trical_real rho = median(lag, parts);
+    trical_real rho = trical_median(lag, parts);
     rho = rho > (trical_real)2.5 / TRICAL_SQRT((trical_real)count) ? rho : 0;
     rho = rho < (trical_real)TRICAL_CONSISTENCY_RHO_MAX ? rho : (trical_real)TRICAL_CONSISTENCY_RHO_MAX;
     r->uncertainty.autocorrelation = rho;
@@ -276,7 +274,7 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
 
     const trical_real inflation = (1 + rho) / (1 - rho);
     /* Residuals below sqrt(eps) are rounding (weights.c's floor): noise-free readings agree. */
-    trical_real sigma2 = median(noise, parts);
+    trical_real sigma2 = trical_median(noise, parts);
     sigma2 = sigma2 > TRICAL_EPS ? sigma2 : TRICAL_EPS;
     const trical_real critical = (m == CONSISTENCY_M ? chi2_6 : chi2_4)[parts - 1];
     trical_real worst = 0;
@@ -284,7 +282,7 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
     for (int part = 0; part < parts; part++) {
         const trical_real floor = sigma2 * inflation;
         if (!(Q[part] > critical * floor)) continue; /* within what noise gives */
-        if (!revisited(cells, parts, part)) continue; /* time and direction cannot be told apart */
+        if (!trical_parts_revisited(cells, parts, part)) continue; /* time and direction cannot be told apart */
         const trical_real excess = Q[part] - (trical_real)m * floor;
         const trical_real size = TRICAL_SQRT((excess > 0 ? excess : 0) / (trical_real)part_n[part]);
         if (size > worst) {

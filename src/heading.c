@@ -62,34 +62,6 @@
 #include <string.h>
 
 
-/* cos x for x in [0, pi / 2] without libm (DESIGN.md: no libm beyond sqrt): the Taylor series to
- * x^18, |error| < (pi / 2)^20 / 20! = 3e-15. */
-static trical_real cos_small(trical_real x) {
-    const trical_real x2 = x * x;
-    trical_real sum = 1, term = 1;
-    for (int k = 1; k <= 9; k++) {
-        term *= -x2 / (trical_real)((2 * k - 1) * (2 * k));
-        sum += term;
-    }
-    return sum;
-}
-
-/* A unit vector u1 perpendicular to the unit vector n, and u2 = n x u1. */
-static void plane_basis(const trical_real n[3], trical_real u1[3], trical_real u2[3]) {
-    int k = 0; /* the axis least along n */
-    for (int i = 1; i < 3; i++)
-        if (TRICAL_FABS(n[i]) < TRICAL_FABS(n[k])) k = i;
-    trical_real a[3] = {0, 0, 0};
-    a[k] = 1;
-    const trical_real d = n[k];
-    for (int i = 0; i < 3; i++) u1[i] = a[i] - d * n[i];
-    const trical_real inv = 1 / TRICAL_SQRT(u1[0] * u1[0] + u1[1] * u1[1] + u1[2] * u1[2]);
-    for (int i = 0; i < 3; i++) u1[i] *= inv;
-    u2[0] = n[1] * u1[2] - n[2] * u1[1];
-    u2[1] = n[2] * u1[0] - n[0] * u1[2];
-    u2[2] = n[0] * u1[1] - n[1] * u1[0];
-}
-
 trical_status trical_heading_measure(const trical_model_factor *f, trical_model model, const trical_estimate *e,
                                      trical_real calibration_variance, trical_real misfit_variance,
                                      trical_real dip_deg, trical_dip_source dip_source, trical_result_heading *h) {
@@ -110,7 +82,7 @@ trical_status trical_heading_measure(const trical_model_factor *f, trical_model 
         trical_coverage_center(cell, n);
         for (int i = 0; i < 3; i++) w[i] = n[i] + e->v[i];
         trical_mat3_vec(Hinv, w, z); /* the scaled reading that calibrates to n */
-        plane_basis(n, u1, u2);
+        trical_plane_basis(n, u1, u2);
         trical_real a = 0, b = 0, c = 0; /* C(n)'s block in the plane perpendicular to n, per s2 */
         for (int col = 0; col < f->m; col++) {
             trical_real err[3];
@@ -128,7 +100,7 @@ trical_status trical_heading_measure(const trical_model_factor *f, trical_model 
         worst = top > worst ? top : worst;
     }
     mean /= TRICAL_COVERAGE_CELLS;
-    const trical_real horizontal = cos_small(dip_deg / TRICAL_DEG_PER_RAD); /* H / F */
+    const trical_real horizontal = trical_cos_small(dip_deg / TRICAL_DEG_PER_RAD); /* H / F */
     const trical_real to_deg = TRICAL_DEG_PER_RAD / horizontal;
     h->calibration_deg = TRICAL_SQRT(calibration_variance * mean) * to_deg;
     h->misfit_deg = TRICAL_SQRT(misfit_variance) * to_deg;

@@ -98,6 +98,21 @@ void trical_coverage_measure_kept(const trical_problem *p, const trical_real M[3
 /* A part is judged where other parts visit at least this share of the cells it visits. */
 #define TRICAL_CONSISTENCY_OVERLAP 0.5
 
+/** The RMS of |M (y - b)| - 1 that the quantisation step alone gives (calibrate.c): a uniform error of a
+ *  step on each axis i (variance step_i^2 / 12; p->step, at most 2 % of the axis' range), mapped by column
+ *  i of M, and a third of it radial on average over the directions. */
+trical_real trical_quantization_rms(const trical_problem *p, const trical_real M[3][3]);
+
+/** Words of a bit set of the coverage cells. */
+#define TRICAL_CELL_WORDS ((TRICAL_COVERAGE_CELLS + 31) / 32)
+
+/** 1 when at least TRICAL_CONSISTENCY_OVERLAP of the cells part hits are hit by other parts too
+ *  (consistency.c): only then can a part's disagreement be told from a misfit by direction. */
+int trical_parts_revisited(const uint32_t cells[][TRICAL_CELL_WORDS], int parts, int part);
+
+/** The median of n values (n <= TRICAL_CONSISTENCY_MAX_PARTS; x is reordered). */
+trical_real trical_median(trical_real *x, int n);
+
 /** The corrections each part of the log wants (consistency.c): x_s = [gains, offset], m of them. */
 typedef struct {
     int parts;       /**< parts (1: the whole log, and no correction) */
@@ -166,7 +181,9 @@ void trical_verdict_add(trical_result *r, trical_reason reason, int refuses, tri
                         trical_real limit);
 
 /** Sets r->reasons, r->refusing and r->verdict from r's measurements and s's thresholds (verdict.c);
- *  (M, b) the calibration r's directions were measured with (the start's, for a collapsed fit). */
+ *  (M, b) the calibration r's directions were measured with (the start's, for a collapsed fit). The yaw
+ *  model (r->model, yaw.c) is judged by its headings (result.yaw) instead of the sphere's coverage and
+ *  flatness: p, which only those use, may then be NULL. */
 void trical_verdict_judge(const trical_settings *s, const trical_problem *p, const trical_real M[3][3],
                           const trical_real b[3], trical_result *r);
 

@@ -358,3 +358,31 @@ trical_real trical_atan2(trical_real y, trical_real x) {
     if (u > 0) return 2 * atan_unit(v / (r + u));
     return (v > 0 ? pi : -pi) - 2 * atan_unit(v / (r - u));
 }
+
+/* cos x for x in [0, pi / 2] without libm (DESIGN.md: no libm beyond sqrt): the Taylor series to
+ * x^18, |error| < (pi / 2)^20 / 20! = 3e-15. */
+trical_real trical_cos_small(trical_real x) {
+    const trical_real x2 = x * x;
+    trical_real sum = 1, term = 1;
+    for (int k = 1; k <= 9; k++) {
+        term *= -x2 / (trical_real)((2 * k - 1) * (2 * k));
+        sum += term;
+    }
+    return sum;
+}
+
+/* A unit vector u1 perpendicular to the unit vector n, and u2 = n x u1. */
+void trical_plane_basis(const trical_real n[3], trical_real u1[3], trical_real u2[3]) {
+    int k = 0; /* the axis least along n */
+    for (int i = 1; i < 3; i++)
+        if (TRICAL_FABS(n[i]) < TRICAL_FABS(n[k])) k = i;
+    trical_real a[3] = {0, 0, 0};
+    a[k] = 1;
+    const trical_real d = n[k];
+    for (int i = 0; i < 3; i++) u1[i] = a[i] - d * n[i];
+    const trical_real inv = 1 / TRICAL_SQRT(u1[0] * u1[0] + u1[1] * u1[1] + u1[2] * u1[2]);
+    for (int i = 0; i < 3; i++) u1[i] *= inv;
+    u2[0] = n[1] * u1[2] - n[2] * u1[1];
+    u2[1] = n[2] * u1[0] - n[0] * u1[2];
+    u2[2] = n[0] * u1[1] - n[1] * u1[0];
+}

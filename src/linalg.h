@@ -76,6 +76,12 @@ trical_status trical_cholesky_solve(trical_real *A, int m, const trical_real *b,
 /** atan2(y, x) in radians, in (-pi, pi], to rounding, from sqrt alone (no libm beyond it): 0 for (0, 0). */
 trical_real trical_atan2(trical_real y, trical_real x);
 
+/** cos x for x in [0, pi / 2] without libm (DESIGN.md: no libm beyond sqrt): |error| < 3e-15. */
+trical_real trical_cos_small(trical_real x);
+
+/** A unit vector u1 perpendicular to the unit vector n, and u2 = n x u1 (a right-handed u1, u2, n). */
+void trical_plane_basis(const trical_real n[3], trical_real u1[3], trical_real u2[3]);
+
 /** x^T A x of the packed symmetric m x m A. */
 trical_real trical_tri_quadratic(const trical_real *A, int m, const trical_real *x);
 

@@ -25,6 +25,7 @@
 #include <string.h>
 
 int trical_model_parameters(trical_model model) {
+    if (model == TRICAL_MODEL_YAW) return TRICAL_YAW_PARAMETERS; /* yaw.c, its own parameters */
     model = TRICAL_MODEL_HELD(model);
     return model == TRICAL_MODEL_DIAGONAL ? 6 : model == TRICAL_MODEL_OFFSET ? 4 : 9;
 }

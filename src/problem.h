@@ -77,7 +77,8 @@ static inline void trical_problem_scaled(const trical_problem *p, size_t k, tric
  * and "Small-bias starts": a raw ADC accelerometer's offset can be many times the field).
  * Fails with TRICAL_ERROR_NONFINITE_INPUT for a NaN or infinite reading, and with
  * TRICAL_ERROR_DEGENERATE_INPUT when the readings do not span three dimensions
- * (a plane, a line, one point).
+ * (a plane, a line, one point): lo, hi, step and raw_magnitude_rms are then set all the same (the
+ * yaw model, yaw.c, whose ring of readings is such a plane, uses them).
  */
 trical_status trical_problem_init(trical_problem *p, const trical_real *samples, size_t n);
 

@@ -219,9 +219,9 @@ static trical_real setting_value(const trical_settings *s, size_t i) {
     return (trical_real)(*(const int *)at);
 }
 
-/* The models this build holds: all, or (TRICAL_WITH_SMALL_MODELS 0) the full one and auto (= full). */
+/* The models this build holds: all, or (TRICAL_WITH_SMALL_MODELS 0) the full one, auto (= full) and yaw (its own). */
 static int model_held(trical_model model) {
-    return TRICAL_WITH_SMALL_MODELS || model == TRICAL_MODEL_FULL || model == TRICAL_MODEL_AUTO;
+    return TRICAL_WITH_SMALL_MODELS || model == TRICAL_MODEL_FULL || model == TRICAL_MODEL_AUTO || model == TRICAL_MODEL_YAW;
 }
 
 /* What memory safety needs of the settings (TRICAL_WITH_SETTINGS_CHECK 0): the enumerations that

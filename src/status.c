@@ -68,7 +68,7 @@ const char *trical_stop_reason_name(trical_stop_reason reason) {
     return "unknown";
 }
 
-static const char *const model_names[TRICAL_MODEL_COUNT] = {"full", "diagonal", "offset", "auto"};
+static const char *const model_names[TRICAL_MODEL_COUNT] = {"full", "diagonal", "offset", "auto", "yaw"};
 
 const char *trical_model_name(trical_model model) {
     if ((unsigned)model >= (unsigned)TRICAL_MODEL_COUNT) return NULL; /* one-byte enums too */
@@ -88,13 +88,14 @@ trical_status trical_model_from_name(const char *name, trical_model *model) {
 static const char *const reason_names[TRICAL_REASON_COUNT] = {
     "coverage", "planar", "undetermined", "worse_than_raw", "not_converged",
     "collapsed", "field_implausible", "outliers", "clipping", "motion", "inconsistent", "unchecked",
-    "heading", "field_mismatch"};
+    "heading", "field_mismatch", "yaw_only"};
 
 static const char *const cause_names[TRICAL_CAUSE_COUNT] = {
     "none", "spread", "gap_refuse", "gap", "ring", "shrank", "grew", "exact", "relative_se", "reading_se",
     "poses", "misfit", "few_readings", "worse_than_before", "residual_limit", "stopped", "field_low",
     "field_high", "kurtosis", "rejected", "pile", "inward", "motion", "parts",
-    "heading_calibration", "heading_misfit", "heading_unbounded", "field_strength", "dip"};
+    "heading_calibration", "heading_misfit", "heading_unbounded", "field_strength", "dip", "yaw_arc",
+    "yaw_tilt"};
 
 const char *trical_cause_name(trical_cause cause) {
     if ((unsigned)cause >= (unsigned)TRICAL_CAUSE_COUNT) return NULL;

@@ -77,13 +77,22 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
     trical_real offset2 = 0; /* |b| / field_magnitude, squared: of order one whatever the units */
     for (int i = 0; i < 3; i++) offset2 += (r->offset[i] / r->field_magnitude) * (r->offset[i] / r->field_magnitude);
     r->residuals.before_comparable = offset2 <= TRICAL_RAW_OFFSET_LIMIT * TRICAL_RAW_OFFSET_LIMIT;
-    if (r->coverage.direction_spread < s->judgment.min_spread)
+    const int yaw = r->model == TRICAL_MODEL_YAW;
+    if (yaw) {
+        /* The yaw model (yaw.c): judged by the headings its log turned through, not by the sphere's
+         * directions, which a yaw-only log leaves as a ring; what it leaves uncalibrated is said. */
+        if (r->yaw.arc_gap_deg > s->judgment.coverage_refuse_deg)
+            trical_verdict_add(r, TRICAL_REASON_COVERAGE, 1, TRICAL_CAUSE_YAW_ARC, r->yaw.arc_gap_deg, s->judgment.coverage_refuse_deg);
+        else if (r->yaw.arc_gap_deg > s->judgment.coverage_gap_deg)
+            trical_verdict_add(r, TRICAL_REASON_COVERAGE, 0, TRICAL_CAUSE_YAW_ARC, r->yaw.arc_gap_deg, s->judgment.coverage_gap_deg);
+        trical_verdict_add(r, TRICAL_REASON_YAW_ONLY, 0, TRICAL_CAUSE_YAW_TILT, r->yaw.tilt_deg, TRICAL_YAW_MAX_TILT_DEG);
+    } else if (r->coverage.direction_spread < s->judgment.min_spread)
         trical_verdict_add(r, TRICAL_REASON_COVERAGE, 1, TRICAL_CAUSE_SPREAD, r->coverage.direction_spread, s->judgment.min_spread);
     else if (r->coverage.gap_deg > s->judgment.coverage_refuse_deg)
         trical_verdict_add(r, TRICAL_REASON_COVERAGE, 1, TRICAL_CAUSE_GAP_REFUSE, r->coverage.gap_deg, s->judgment.coverage_refuse_deg);
     else if (r->coverage.gap_deg > s->judgment.coverage_gap_deg)
         trical_verdict_add(r, TRICAL_REASON_COVERAGE, 0, TRICAL_CAUSE_GAP, r->coverage.gap_deg, s->judgment.coverage_gap_deg);
-    if (r->coverage.planar_ratio < s->judgment.planar_ratio &&
+    if (!yaw && r->coverage.planar_ratio < s->judgment.planar_ratio &&
         trical_coverage_ring(p->samples, p->n, M, b, r->coverage.planar_normal) > TRICAL_RING_RATIO)
         trical_verdict_add(r, TRICAL_REASON_PLANAR, 1, TRICAL_CAUSE_RING, r->coverage.planar_ratio, s->judgment.planar_ratio);
     /* The degenerate minimum (NOTES.md): the residuals and standard errors of a collapsed fit describe
@@ -105,7 +114,7 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
      * parameter. */
     const int params = trical_model_parameters(r->model);
     const size_t n = r->uncertainty.unique_samples;
-    const int clustered = r->coverage.cells_hit < 2 * params;
+    const int clustered = !yaw && r->coverage.cells_hit < 2 * params; /* a yaw log's ring is no cluster of poses */
     const trical_real reading_limit = clustered ? s->judgment.max_reading_se : TRICAL_NOISE_ONLY_SE;
     if (n <= (size_t)params) {
         /* As many readings as parameters (six pose means for the diagonal model): the fit is exact,

@@ -38,7 +38,8 @@ typedef char trical_real_is_double[(sizeof(trical_real) == sizeof(double)) ? 1 :
     X(autocorrelation) X(consistency) X(consistency_part) X(consistency_parts) X(consistency_offset)            \
     X(consistency_gain) X(noise) X(motion_rms) X(quantization) X(clipping_bias) X(clipping_axis) X(status)      \
     X(heading_rms_deg) X(heading_worst_deg) X(heading_calibration_deg) X(heading_misfit_deg) X(heading_dip_deg)  \
-    X(heading_dip_source)                                                                                       \
+    X(heading_dip_source) X(yaw_dip_deg) X(yaw_tilt_deg) X(yaw_arc_gap_deg) X(yaw_up)                             \
+    X(yaw_tilt_rms_deg) X(yaw_vertical_calibrated)                                                              \
     X(settings) X(trace_length) X(trace_cost) X(trace_cost_other) X(count) X(seen) X(readings)
 
 enum {

@@ -90,6 +90,12 @@ static PyObject *result_to_dict(binding_state *st, const trical_result *r, trica
         PUT(d, heading_misfit_deg, PyFloat_FromDouble((double)r->heading.misfit_deg)) < 0 ||
         PUT(d, heading_dip_deg, PyFloat_FromDouble((double)r->heading.dip_deg)) < 0 ||
         PUT(d, heading_dip_source, PyLong_FromLong((long)r->heading.dip_source)) < 0 ||
+        PUT(d, yaw_dip_deg, PyFloat_FromDouble((double)r->yaw.dip_deg)) < 0 ||
+        PUT(d, yaw_tilt_deg, PyFloat_FromDouble((double)r->yaw.tilt_deg)) < 0 ||
+        PUT(d, yaw_tilt_rms_deg, PyFloat_FromDouble((double)r->yaw.tilt_rms_deg)) < 0 ||
+        PUT(d, yaw_vertical_calibrated, PyBool_FromLong(r->yaw.vertical_calibrated)) < 0 ||
+        PUT(d, yaw_arc_gap_deg, PyFloat_FromDouble((double)r->yaw.arc_gap_deg)) < 0 ||
+        PUT(d, yaw_up, binding_tuple_of_reals(r->yaw.up, 3)) < 0 ||
         PUT(d, status, PyLong_FromLong((long)status)) < 0 || PUT(d, settings, binding_settings_to_dict(st, s)) < 0)
         goto fail;
     size_t length = trace ? trace->length : 0;
@@ -134,14 +140,50 @@ static int progress_call(void *context, int iteration, int max_iterations) {
     return failed;
 }
 
+/* The (N, 3) doubles of obj (argument `name`) copied into memory of our own, aligned for doubles (with
+ * the GIL held: another thread that writes or resizes the caller's array while the C core runs, or a
+ * misaligned view, cannot reach the core); NULL with an exception set. */
+static trical_real *readings_argument(PyObject *obj, const char *name, size_t *n) {
+    Py_buffer view;
+    if (PyObject_GetBuffer(obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_TypeError,
+                     "%s must be a C-contiguous buffer of doubles of shape (N, 3) "
+                     "(for example numpy.ascontiguousarray(x, dtype=numpy.float64)), not %.100s",
+                     name, Py_TYPE(obj)->tp_name);
+        return NULL;
+    }
+    if (!binding_double_format(view.format) || view.itemsize != (Py_ssize_t)sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "%s must hold doubles (buffer format 'd'), got format '%s'", name,
+                     view.format ? view.format : "B");
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    if (view.ndim != 2 || view.shape[1] != 3) {
+        if (view.ndim == 2)
+            PyErr_Format(PyExc_ValueError, "%s must have shape (N, 3), got (%zd, %zd)", name, view.shape[0],
+                         view.shape[1]);
+        else
+            PyErr_Format(PyExc_ValueError, "%s must have shape (N, 3), got %d dimension(s)", name, view.ndim);
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    *n = (size_t)view.shape[0];
+    trical_real *copy = binding_readings_copy(&view);
+    PyBuffer_Release(&view);
+    return copy;
+}
+
 PyDoc_STRVAR(calibrate_doc,
-             "calibrate(samples, settings, trace_capacity=0, progress=None) -> dict\n"
+             "calibrate(samples, settings, trace_capacity=0, progress=None, up=None, dip_deg=0) -> dict\n"
              "\n"
              "Run trical_calibrate() on samples, a C-contiguous (N, 3) buffer of doubles\n"
              "(format 'd'), with settings a dict keyed by trical_settings field names\n"
              "(missing keys take trical_settings_default(sensor, method); sensor and method\n"
              "default to SENSOR_MAG and METHOD_GN). trace_capacity (>= 0) is the number of\n"
-             "per-iteration costs to record. progress (optional) is called as\n"
+             "per-iteration costs to record. With up (an (N, 3) buffer of doubles: each reading's\n"
+             "up direction), trical_calibrate_yaw() at the dip dip_deg (degrees, signed).\n"
+             "progress (optional) is called as\n"
              "progress(iteration, max_iterations) every few milliseconds of solving; what it\n"
              "raises (and KeyboardInterrupt on Ctrl-C) cancels the calibration and is raised.\n"
              "\n"
@@ -152,11 +194,12 @@ PyDoc_STRVAR(calibrate_doc,
              "status is not STATUS_OK; the partial result dict is its 'result' attribute.");
 
 static PyObject *py_calibrate(PyObject *self, PyObject *args, PyObject *kwargs) {
-    static char *keywords[] = {"samples", "settings", "trace_capacity", "progress", NULL};
-    PyObject *samples_obj, *settings_obj, *progress_obj = Py_None;
+    static char *keywords[] = {"samples", "settings", "trace_capacity", "progress", "up", "dip_deg", NULL};
+    PyObject *samples_obj, *settings_obj, *progress_obj = Py_None, *up_obj = Py_None;
     Py_ssize_t trace_capacity = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|nO:calibrate", keywords, &samples_obj, &settings_obj,
-                                     &trace_capacity, &progress_obj))
+    double dip_deg = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|nOOd:calibrate", keywords, &samples_obj, &settings_obj,
+                                     &trace_capacity, &progress_obj, &up_obj, &dip_deg))
         return NULL;
     if (progress_obj != Py_None && !PyCallable_Check(progress_obj)) {
         PyErr_Format(PyExc_TypeError, "progress must be callable or None, not %.100s", Py_TYPE(progress_obj)->tp_name);
@@ -173,43 +216,28 @@ static PyObject *py_calibrate(PyObject *self, PyObject *args, PyObject *kwargs) 
     trical_settings settings;
     if (binding_settings_from_dict(settings_obj, &settings) < 0) return NULL;
 
-    Py_buffer view;
-    if (PyObject_GetBuffer(samples_obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_TypeError,
-                     "samples must be a C-contiguous buffer of doubles of shape (N, 3) "
-                     "(for example numpy.ascontiguousarray(x, dtype=numpy.float64)), not %.100s",
-                     Py_TYPE(samples_obj)->tp_name);
-        return NULL;
-    }
-    if (!binding_double_format(view.format) || view.itemsize != (Py_ssize_t)sizeof(double)) {
-        PyErr_Format(PyExc_ValueError, "samples must hold doubles (buffer format 'd'), got format '%s'",
-                     view.format ? view.format : "B");
-        PyBuffer_Release(&view);
-        return NULL;
-    }
-    if (view.ndim != 2 || view.shape[1] != 3) {
-        if (view.ndim == 2)
-            PyErr_Format(PyExc_ValueError, "samples must have shape (N, 3), got (%zd, %zd)", view.shape[0],
-                         view.shape[1]);
-        else
-            PyErr_Format(PyExc_ValueError, "samples must have shape (N, 3), got %d dimension(s)", view.ndim);
-        PyBuffer_Release(&view);
-        return NULL;
-    }
-    const size_t n = (size_t)view.shape[0];
-    /* The readings are copied, with the GIL held, into memory of our own (aligned for doubles):
-     * another thread that writes or resizes the caller's array while the C core runs, or a
-     * misaligned view, cannot reach the core. */
-    trical_real *samples = binding_readings_copy(&view);
-    PyBuffer_Release(&view);
+    size_t n = 0, n_up = 0;
+    trical_real *samples = readings_argument(samples_obj, "samples", &n);
     if (!samples) return NULL;
+    trical_real *up = NULL;
+    if (up_obj != Py_None) {
+        if (!(up = readings_argument(up_obj, "up", &n_up))) {
+            PyMem_Free(samples);
+            return NULL;
+        }
+        if (n_up != n) {
+            PyMem_Free(samples);
+            PyMem_Free(up);
+            return PyErr_Format(PyExc_ValueError, "up must have as many rows as samples (%zu), got %zu", n, n_up);
+        }
+    }
 
     const size_t workspace_bytes = trical_workspace_size(n, settings.method);
     void *workspace = NULL;
     trical_real *cost = NULL, *cost_other = NULL;
     if (workspace_bytes == (size_t)-1) {
         PyMem_Free(samples);
+        PyMem_Free(up);
         PyErr_Format(PyExc_MemoryError, "%zu readings need a workspace larger than memory can address", n);
         return NULL;
     }
@@ -228,10 +256,15 @@ static PyObject *py_calibrate(PyObject *self, PyObject *args, PyObject *kwargs) 
     settings.progress = progress_call;
     settings.progress_context = &progress;
     progress.save = PyEval_SaveThread();
-    status = trical_calibrate(samples, n, &settings, workspace, workspace_bytes,
-                              trace_capacity > 0 ? &trace : NULL, &result);
+    if (up)
+        status = trical_calibrate_yaw(samples, up, n, (trical_real)dip_deg, &settings, workspace, workspace_bytes,
+                                      trace_capacity > 0 ? &trace : NULL, &result);
+    else
+        status = trical_calibrate(samples, n, &settings, workspace, workspace_bytes,
+                                  trace_capacity > 0 ? &trace : NULL, &result);
     PyEval_RestoreThread(progress.save);
     PyMem_Free(samples);
+    PyMem_Free(up);
     PyMem_Free(workspace);
     if (progress.failed) { /* KeyboardInterrupt, or what the progress callable raised */
         PyMem_Free(cost);
@@ -262,6 +295,7 @@ static PyObject *py_calibrate(PyObject *self, PyObject *args, PyObject *kwargs) 
 
 nomem:
     PyMem_Free(samples);
+    PyMem_Free(up);
     PyMem_Free(workspace);
     PyMem_Free(cost);
     PyMem_Free(cost_other);

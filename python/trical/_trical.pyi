@@ -43,6 +43,9 @@ METHOD_PAPER: int
 METHOD_QUARTIC: int
 MIN_SAMPLES: int
 MODEL_AUTO: int
+MODEL_YAW: int
+YAW_MAX_TILT_DEG: int
+YAW_MAX_DIP_DEG: int
 MODEL_COUNT: int
 MODEL_DIAGONAL: int
 MODEL_FULL: int
@@ -93,6 +96,8 @@ def calibrate(
     settings: Mapping[str, Union[int, float, bool]],
     trace_capacity: int = 0,
     progress: Optional[Callable[[int, int], object]] = None,
+    up: Optional[_Readings] = None,
+    dip_deg: float = 0.0,
 ) -> _Result: ...
 def default_settings(sensor: int, method: int, /) -> _Settings: ...
 def workspace_size(n: int, method: int, /) -> int: ...

@@ -256,6 +256,10 @@ def symmetric_matrix(cal: "Calibration", who: str) -> np.ndarray:
     """M, checked symmetric (ArduPilot's, PX4's and MotionCal's matrices are)."""
     m = np.asarray(cal.matrix, dtype=float)
     if not np.allclose(m, m.T, rtol=0, atol=1e-12 * np.abs(m).max()):
+        if cal.canonical == "yaw":
+            raise ExportError(f"{who} takes a symmetric matrix, and this yaw-model calibration's vertical row holds "
+                              "the tilt between the magnetometer and the accelerometer its log's tilts showed, which "
+                              f"{who} cannot take (set the compass orientation instead)")
         raise ExportError(f"{who} takes a symmetric matrix and this calibration's is {cal.canonical}: "
                           f"calibrate with --canonical symmetric")
     return 0.5 * (m + m.T)

@@ -207,6 +207,28 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, model: s
 # ------------------------------------------------------------------------ calibrate
 
 
+def _yaw_inputs(up: Any, dip_deg: Any, sensor: str, model: str, n: int) -> Optional[np.ndarray]:
+    """The up directions of the yaw model, checked with the dip; None where none are given."""
+    if up is None and dip_deg is None:
+        if model == "yaw":
+            raise ValueError("model 'yaw' needs up (the up direction at each reading) and dip_deg (the field's dip)")
+        return None
+    if up is None or dip_deg is None:
+        raise ValueError("up and dip_deg go together (the yaw model needs both)")
+    if sensor != "mag":
+        raise ValueError(f"up and dip_deg are for a magnetometer (the yaw model), not sensor={sensor!r}")
+    if isinstance(dip_deg, bool) or not isinstance(dip_deg, numbers.Real) or not abs(float(dip_deg)) <= _trical.YAW_MAX_DIP_DEG:
+        raise ValueError(f"dip_deg must be a number of degrees in [-{_trical.YAW_MAX_DIP_DEG}, {_trical.YAW_MAX_DIP_DEG}] "
+                         f"(beyond, the horizontal field is too weak for a heading), got {dip_deg!r}")
+    directions = as_readings(up, "up")
+    if directions.shape[0] != n:
+        raise ValueError(f"up must have one row per reading ({n}), got {directions.shape[0]}")
+    if not np.all(np.any(directions != 0, axis=1)):
+        row = int(np.flatnonzero(~np.any(directions != 0, axis=1))[0])
+        raise ValueError(f"up: row {row} is (0, 0, 0), which gives no direction")
+    return directions
+
+
 def calibrate(
     samples: Any,
     sensor: str = "mag",
@@ -221,6 +243,8 @@ def calibrate(
     force: bool = False,
     progress: Optional[Callable[[int, int], Any]] = None,
     input_columns: Optional[Mapping[str, Any]] = None,
+    up: Any = None,
+    dip_deg: Optional[float] = None,
     **settings: Any,
 ) -> "Calibration":
     """Calibrate a 3-axis accelerometer or magnetometer from raw readings.
@@ -251,7 +275,10 @@ def calibrate(
     model : one of :data:`MODELS`
         Which parameters are estimated: "full" (symmetric M and b), "diagonal" (a scale per
         axis and b), "offset" (one radius and b), or "auto" (default): the largest of these
-        that the data determine (six static poses get "diagonal").
+        that the data determine (six static poses get "diagonal"; with ``up`` and ``dip_deg``, "yaw"
+        for a log the sphere's models refuse that turned about the vertical only); "yaw" (needs
+        ``up`` and ``dip_deg``): the yaw model of a vehicle that cannot be tumbled (README, "Vehicles
+        that cannot be tumbled").
     units : one of :data:`UNITS`, optional
         The raw readings' unit: recorded as input_unit and used to check the fitted field
         magnitude (reason ``field_implausible``); with input_unit, the two must agree.
@@ -259,6 +286,14 @@ def calibrate(
         Which input columns the readings came from (:meth:`trical.columns.Columns.mapping`:
         ``{"columns": [{"axis": "x", "index": 4, "name": "x"}, ...], "chosen_by": ...}``),
         recorded in the result (``input_columns``), its JSON (key "input") and C header.
+    up : array-like, shape (N, 3), optional
+        A magnetometer: the up direction at each reading, in the magnetometer's axes, any unit (the
+        accelerometer read with it: at rest it reads +1 g up; or one row repeated, (0, 0, 1) for a
+        device level with +z up). With ``dip_deg``, it enables the yaw model.
+    dip_deg : float, optional
+        The field's dip (inclination) at the place, degrees, signed (positive: the field points down,
+        the northern hemisphere), at most 80 in size: the World Magnetic Model's
+        (:func:`trical.fieldmodel.local_field`), or measured. Also the heading estimate's dip.
     force : bool
         Return a calibration the data do not support (verdict "refused") instead of raising
         :class:`RefusedError`.
@@ -317,6 +352,9 @@ def calibrate(
     else:
         raise ValueError(f"trace must be True, False or a number of entries >= 0, got {trace!r}")
     data = as_readings(samples, "samples", check_finite=False)
+    up_data = _yaw_inputs(up, dip_deg, sensor, model, data.shape[0])
+    if up_data is not None:
+        settings.setdefault("heading_dip_deg", abs(float(dip_deg)))
 
     method_code = METHODS.index(method)
     c_settings: Dict[str, Any] = {
@@ -338,7 +376,10 @@ def calibrate(
                 max_iterations = 0  # the binding reports the type error below
             capacity = int(min(max(int(max_iterations), 0) + 1, _MAX_TRACE))
         start = time.perf_counter()
-        r = _trical.calibrate(data, c_settings, capacity, progress)
+        if up_data is None:
+            r = _trical.calibrate(data, c_settings, capacity, progress)
+        else:
+            r = _trical.calibrate(data, c_settings, capacity, progress, up_data, float(dip_deg))
         elapsed = time.perf_counter() - start
     except _trical.Error as e:
         if e.status == _trical.STATUS_ERROR_NONFINITE_INPUT:

@@ -105,6 +105,10 @@ def to_dict(cal: "Calibration") -> Dict[str, Any]:
         d["consistency"] = cons
     if cal.heading is not None:
         d["heading"] = {k: num(v) if isinstance(v, float) else v for k, v in cal.heading.items()}
+    if cal.yaw is not None:
+        d["yaw"] = {"dip_deg": num(cal.yaw["dip_deg"]), "tilt_deg": num(cal.yaw["tilt_deg"]),
+                    "tilt_rms_deg": num(cal.yaw["tilt_rms_deg"]), "vertical_calibrated": cal.yaw["vertical_calibrated"],
+                    "arc_gap_deg": num(cal.yaw["arc_gap_deg"]), "up": [num(x) for x in cal.yaw["up"]]}
     if cal.stop_reason is not None:
         d["stop_reason"] = cal.stop_reason
     solver: Dict[str, Any] = {}
@@ -237,6 +241,7 @@ def fields_from_dict(d: Any) -> Dict[str, Any]:
         "before_comparable": None if d.get("before_comparable") is None else _flag(d["before_comparable"], "before_comparable"),
         "consistency": _consistency(d.get("consistency"), samples),
         "heading": _heading(d.get("heading")),
+        "yaw": _yaw(d.get("yaw"), d.get("model", "full")),
         "input_columns": check_input_columns(d.get("input")),
     }
 
@@ -529,6 +534,25 @@ def _consistency(c: Any, samples: Optional[int]) -> Optional[Dict[str, Any]]:
             "disagreement": _number(c["disagreement"], "consistency.disagreement", minimum=0.0),
             "offset": tuple(_vector(c["offset"], "consistency.offset", null=True)),
             "gain": tuple(_vector(c["gain"], "consistency.gain", null=True))}
+
+
+_YAW_KEYS = ("dip_deg", "tilt_deg", "tilt_rms_deg", "vertical_calibrated", "arc_gap_deg", "up")
+
+
+def _yaw(y: Any, model: Any) -> Optional[Dict[str, Any]]:
+    """The yaw model's log (calibrate()'s yaw: dip_deg, tilt_deg, tilt_rms_deg, vertical_calibrated,
+    arc_gap_deg, up), checked: present exactly when the model is "yaw"."""
+    if y is None and model != "yaw":
+        return None
+    if not (isinstance(y, Mapping) and all(k in y for k in _YAW_KEYS)) or model != "yaw":
+        raise ValueError(f"parameters file: 'yaw' must be an object with {', '.join(_YAW_KEYS)} where the model is "
+                         "\"yaw\", and absent otherwise")
+    return {"dip_deg": _number(y["dip_deg"], "yaw.dip_deg", minimum=-90.0, maximum=90.0),
+            "tilt_deg": _number(y["tilt_deg"], "yaw.tilt_deg", minimum=0.0, maximum=180.0),
+            "tilt_rms_deg": _number(y["tilt_rms_deg"], "yaw.tilt_rms_deg", minimum=0.0, maximum=180.0),
+            "vertical_calibrated": _flag(y["vertical_calibrated"], "yaw.vertical_calibrated"),
+            "arc_gap_deg": _number(y["arc_gap_deg"], "yaw.arc_gap_deg", minimum=0.0, maximum=360.0),
+            "up": tuple(_vector(y["up"], "yaw.up"))}
 
 
 _HEADING_KEYS = ("rms_deg", "worst_deg", "calibration_deg", "misfit_deg", "dip_deg", "dip_source")

@@ -35,6 +35,11 @@ SENSORS: Tuple[str, ...] = ("accel", "mag")
 #: Canonical forms of the matrix (the data cannot see a rotation R M; DESIGN.md).
 CANONICAL_FORMS: Tuple[str, ...] = ("symmetric", "upper_triangular")
 
+#: The form of the yaw model's matrix (C: yaw.c, trical_yaw.h): symmetric but for the vertical axis' row,
+#: whose departure from symmetry (the tilt between the magnetometer's vertical and the accelerometer's up)
+#: a tilting log determines; symmetric where the log hardly tilts.
+YAW_CANONICAL = "yaw"
+
 #: The contract model names, in the C core's order (``trical_model_name``): which parameters are
 #: estimated; "auto" picks the largest that the data determine (DESIGN.md).
 MODELS: Tuple[str, ...] = tuple(_trical.model_name(i) for i in range(_trical.MODEL_COUNT))
@@ -200,7 +205,7 @@ def _input_columns(value: Any, name: str) -> Optional[Mapping[str, Any]]:
 _CHECKS: Dict[str, Callable[[Any, str], Any]] = {
     "sensor": _choice(SENSORS),
     "method": _name,
-    "canonical": _choice(CANONICAL_FORMS),
+    "canonical": _choice(CANONICAL_FORMS + (YAW_CANONICAL,)),
     "matrix": _array((3, 3)),
     "offset": _array((3,)),
     "field": lambda value, name: check_field(value),
@@ -219,7 +224,7 @@ _CHECKS: Dict[str, Callable[[Any, str], Any]] = {
     "cost_other_trace": _optional(_trace),
     "elapsed_s": _optional(_number),
     "trical_version": _text,
-    "model": _choice(MODELS[:-1]),
+    "model": _choice(tuple(m for m in MODELS if m != "auto")),
     "verdict": _optional(_choice(VERDICTS)),
     "reasons": _reasons,
     "field_magnitude": _optional(_number),
@@ -231,6 +236,7 @@ _CHECKS: Dict[str, Callable[[Any, str], Any]] = {
     "robust": _flag,
     "consistency": _optional(_mapping),
     "heading": _optional(_mapping),
+    "yaw": _optional(_mapping),
     "before_comparable": _optional(_flag),
     "robust_cut": _number,
     "rail_value": _optional(_rails),
@@ -286,6 +292,23 @@ def _heading(r: Mapping[str, Any]) -> Optional[Mapping[str, Any]]:
     })
 
 
+def _yaw(r: Mapping[str, Any]) -> Optional[Mapping[str, Any]]:
+    """The yaw model's log (C: yaw.c), or None for the other models: the dip it was fitted with (signed,
+    degrees), the largest and the RMS tilt of a reading's up from their mean (degrees), whether those tilts
+    calibrated the vertical axis' gain and coupling, the widest range of headings no reading has (degrees)
+    and the mean up direction (a unit vector in the magnetometer's axes)."""
+    if _trical.model_name(r["model"]) != "yaw":
+        return None
+    return types.MappingProxyType({
+        "dip_deg": float(r["yaw_dip_deg"]),
+        "tilt_deg": float(r["yaw_tilt_deg"]),
+        "tilt_rms_deg": float(r["yaw_tilt_rms_deg"]),
+        "vertical_calibrated": bool(r["yaw_vertical_calibrated"]),
+        "arc_gap_deg": float(r["yaw_arc_gap_deg"]),
+        "up": tuple(float(x) for x in r["yaw_up"]),
+    })
+
+
 def _missing_words(r: Mapping[str, Any]) -> Optional[str]:
     """The largest empty region in words, or None when every cell holds a reading."""
     if r["coverage_cells_hit"] >= _trical.COVERAGE_CELLS:
@@ -334,7 +357,7 @@ class Calibration:
     trical_version : str or None
         The trical that computed it.
     model : str
-        The model estimated ("full", "diagonal", "offset"; what "auto" chose).
+        The model estimated ("full", "diagonal", "offset", "yaw"; what "auto" chose).
     verdict : str
         "good", "usable" or "refused" (DESIGN.md, "Judging a calibration").
     reasons : tuple of Reason
@@ -360,6 +383,10 @@ class Calibration:
         A magnetometer's expected tilt-compensated heading error over attitudes (README, "Heading"):
         rms_deg, worst_deg, calibration_deg (the standard errors' share), misfit_deg (one reading's
         misfit), dip_deg and dip_source ("assumed": settings heading_dip_deg); None for an accelerometer.
+    yaw : mapping or None
+        The yaw model's log (README, "Vehicles that cannot be tumbled"): dip_deg (signed), tilt_deg,
+        tilt_rms_deg, vertical_calibrated, arc_gap_deg, up (the mean up direction); None for the other
+        models.
     input_columns : mapping or None
         The input columns that became x, y and z (``{"columns": [{"axis": "x", "index": 4,
         "name": "x"}, ...], "chosen_by": "names"}``; the parameters file's "input"), when known.
@@ -402,6 +429,7 @@ class Calibration:
     robust: bool = False
     consistency: Optional[Mapping[str, Any]] = None
     heading: Optional[Mapping[str, Any]] = None
+    yaw: Optional[Mapping[str, Any]] = None
     before_comparable: Optional[bool] = None
     robust_cut: float = 0.0
     rail_value: Optional[Tuple[float, ...]] = None
@@ -448,7 +476,7 @@ class Calibration:
         return cls._unchecked({
             "sensor": sensor,
             "method": _trical.method_name(r["method"]),
-            "canonical": canonical,
+            "canonical": YAW_CANONICAL if _trical.model_name(r["model"]) == "yaw" else canonical,
             "matrix": rows[:3],
             "offset": rows[3],
             "field": field,
@@ -485,6 +513,7 @@ class Calibration:
             "robust": bool(r["robust"]),
             "consistency": _consistency(r),
             "heading": _heading(r),
+            "yaw": _yaw(r),
             "before_comparable": bool(r["before_comparable"]),
             "robust_cut": float(r["robust_cut"]),
             "rail_value": tuple(float(x) for x in r["rail_value"]),

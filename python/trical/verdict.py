@@ -90,6 +90,20 @@ def _message(code: str, cause: str, value: float, limit: float, refuses: bool, r
     """The words for reason ``code``, which test ``cause`` fired by comparing ``value`` with ``limit``
     (the C core's record: trical_result.cause, cause_value, cause_limit)."""
     model = _trical.model_name(r["model"])
+    if code == "coverage" and cause == "yaw_arc":
+        beyond = "; beyond " + f"{limit:.0f} degrees is refused" if refuses else ""
+        return (f"the vehicle turned through only {360 - value:.0f} degrees of heading ({value:.0f} degrees of headings "
+                f"have no reading{beyond}): turn it through at least one whole circle (two, slowly, are better) and "
+                "record again")
+    if code == "yaw_only":
+        vertical = (f"the vertical axis' gain and its coupling into the horizontal axes from the log's tilts "
+                    f"({r['yaw_tilt_rms_deg']:.1f} degrees RMS)" if r["yaw_vertical_calibrated"] else
+                    f"the vertical axis' gain taken as the horizontal's and its coupling into the horizontal axes as "
+                    f"none (the log tilts {r['yaw_tilt_rms_deg']:.1f} degrees RMS, too little to show them)")
+        return (f"the yaw model: the horizontal soft and hard iron from turns about the vertical, the vertical offset "
+                f"from the field's dip of {r['yaw_dip_deg']:.0f} degrees, {vertical}: the calibration holds near the "
+                f"log's attitudes (tilted up to {value:.0f} degrees), not for the device tumbled; to calibrate it "
+                "fully, also tilt it (nose up and down, roll it on its side)")
     if code == "coverage":
         if cause in ("spread", "gap_refuse"):
             why = (f"their spread is {value:.2g}, below {limit:.2g}: 0 is one direction, 1 a balanced sphere"
@@ -130,6 +144,13 @@ def _message(code: str, cause: str, value: float, limit: float, refuses: bool, r
             return (f"{value:.0f} static poses for the {model} model's {limit:.0f} parameters: each pose fixes one "
                     f"constraint, so they cannot determine it whatever their noise; hold at least {limit:.0f} "
                     f"different poses (twice as many checks them){smaller}")
+        if model == "yaw" and cause in ("relative_se", "reading_se"):
+            what = (f"its largest standard error is {100 * value:.2g} % (above {100 * limit:.2g} %)" if cause == "relative_se"
+                    else f"its largest standard error is {value:.2g} per reading (above {limit:.2g})")
+            return (f"the readings do not determine the yaw model: {what}, and the fit leaves "
+                    f"{100 * r['magnitude_rms_after']:.2g} % of the field: record more turns, slowly, and check the "
+                    "up direction and the dip (an assumed level on a vehicle that tilts, or a dip that is not the "
+                    "place's, leaves more than the sensor's noise)")
         if cause == "relative_se" and not np.isfinite(value):
             return (f"the readings do not determine the {model} model (its normal equations are singular): record "
                     f"more orientations{smaller}")

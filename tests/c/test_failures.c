@@ -504,7 +504,7 @@ static void test_names(void) {
     TK_CHECK_STATUS(trical_method_from_name("paper", NULL), TRICAL_ERROR_NULL_ARGUMENT);
 
     /* Models: the contract names, a round trip, and the parser's refusals. */
-    static const char *const model_names[TRICAL_MODEL_COUNT] = {"full", "diagonal", "offset", "auto"};
+    static const char *const model_names[TRICAL_MODEL_COUNT] = {"full", "diagonal", "offset", "auto", "yaw"};
     for (int m = 0; m < TRICAL_MODEL_COUNT; m++) {
         const char *name = trical_model_name((trical_model)m);
         TK_CHECK(name != NULL && strcmp(name, model_names[m]) == 0);
@@ -525,13 +525,13 @@ static void test_names(void) {
     static const char *const reason_codes[TRICAL_REASON_COUNT] = {
         "coverage", "planar", "undetermined", "worse_than_raw", "not_converged",
         "collapsed", "field_implausible", "outliers", "clipping", "motion", "inconsistent", "unchecked",
-        "heading", "field_mismatch"};
+        "heading", "field_mismatch", "yaw_only"};
     const trical_reason reason_bits[TRICAL_REASON_COUNT] = {
         TRICAL_REASON_COVERAGE,      TRICAL_REASON_PLANAR,          TRICAL_REASON_UNDETERMINED,
         TRICAL_REASON_WORSE_THAN_RAW, TRICAL_REASON_NOT_CONVERGED,  TRICAL_REASON_COLLAPSED,
         TRICAL_REASON_FIELD_IMPLAUSIBLE, TRICAL_REASON_OUTLIERS,    TRICAL_REASON_CLIPPING,
         TRICAL_REASON_MOTION,        TRICAL_REASON_INCONSISTENT,    TRICAL_REASON_UNCHECKED,
-        TRICAL_REASON_HEADING,       TRICAL_REASON_FIELD_MISMATCH};
+        TRICAL_REASON_HEADING,       TRICAL_REASON_FIELD_MISMATCH,  TRICAL_REASON_YAW_ONLY};
     for (int i = 0; i < TRICAL_REASON_COUNT; i++) {
         TK_CHECK_INT(reason_bits[i], 1 << i);
         const char *code = trical_reason_name(reason_bits[i]);

@@ -148,7 +148,7 @@ def test_cli_align_usage(tmp_path):
 def test_the_pairing_keeps_the_lines_both_sensors_have(tmp_path, capsys):
     """A line one sensor's columns lack (the reader refuses a damaged number, so this is a reader's
     choice, not a file's) drops from both, with a warning; too few shared lines are exit 2."""
-    from trical.cli.align import paired
+    from trical.cli.common import paired
     from trical.cli.common import CLIError
     from trical.io import read_readings
 
@@ -158,12 +158,12 @@ def test_the_pairing_keeps_the_lines_both_sensors_have(tmp_path, capsys):
     mag = read_readings(str(tmp_path / "imu.csv"), None, sensor="mag")
     keep = np.ones(mag.data.shape[0], dtype=bool)
     keep[500] = False
-    a, m = paired(acc, mag.subset(keep))
+    a, m = paired(acc, mag.subset(keep), "align")
     assert a.data.shape[0] == m.data.shape[0] == log.mag.shape[0] - 1
     assert np.array_equal(a.line_numbers, m.line_numbers) and 501 + 1 not in a.line_numbers.tolist()
     assert "1 line holds one sensor's readings only" in capsys.readouterr().err
     with pytest.raises(CLIError, match="on only"):
-        paired(acc, mag.subset(np.arange(mag.data.shape[0]) < 100))
+        paired(acc, mag.subset(np.arange(mag.data.shape[0]) < 100), "align")
 
 
 def test_cli_align_messages_name_its_own_options(tmp_path):

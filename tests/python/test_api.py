@@ -45,7 +45,7 @@ def test_module_surface():
         "consistency_refuse", "clipping_bias", "heading_dip_deg", "max_heading_error_deg", "heading_dip_source",
         "field_expected", "field_tolerance", "dip_expected_deg", "dip_measured_deg", "dip_tolerance_deg",
     }
-    assert trical.MODELS == ("full", "diagonal", "offset", "auto") and trical.DEFAULT_MODEL == "auto"
+    assert trical.MODELS == ("full", "diagonal", "offset", "auto", "yaw") and trical.DEFAULT_MODEL == "auto"
     assert issubclass(trical.RefusedError, trical.CalibrationError)
 
 

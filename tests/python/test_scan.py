@@ -26,8 +26,21 @@ GOLDEN = Path(__file__).parent / "golden"
 ALPHABET = b"0123456789" * 3 + b"..++--eeEE" + b"axX_Zn" + b"  \t,;:=()[]" + b"\r\n\n\x00\xff\x0b#"
 
 
+#: The bundled example files when the outputs were recorded (the scanner that recorded them is gone, so a
+#: file bundled later has no recorded output: test_lines_scan_alone_as_in_the_text covers every file).
+RECORDED_EXAMPLES = (
+    "ckexplorer_acc/acc_log.csv",
+    "ckexplorer_accmag/acc_mag_log.csv",
+    "suarez_mpu6050_multipos/example_data_calibration.csv",
+    "suarez_mpu6050_multipos/reference_calibrated_accel_avg_data.csv",
+    "suarez_mpu6050_multipos/reference_static_intervals.csv",
+    "suarez_qmc5883l_mag/filtered_raw_data.csv",
+    "synthetic_imu/imu_log.csv",
+)
+
+
 def _examples():
-    return sorted((ROOT / "examples" / "data").rglob("*.csv"))
+    return [ROOT / "examples" / "data" / name for name in RECORDED_EXAMPLES]
 
 
 def groups():
@@ -79,7 +92,8 @@ def test_same_outputs_as_recorded(name, inputs):
 
 def test_lines_scan_alone_as_in_the_text():
     # a live reader scans line by line, a file reader the whole file: the same shapes and numbers
-    for data in [p.read_bytes() for p in _examples()] + [b"1,-2e5\n+X 3\n\n-.5x\r\n"]:
+    every = sorted((ROOT / "examples" / "data").rglob("*.csv"))
+    for data in [p.read_bytes() for p in every] + [b"1,-2e5\n+X 3\n\n-.5x\r\n"]:
         lines = data.splitlines(keepends=True)
         parts = [_trical.scan_text(line) for line in lines]
         assert _trical.scan_text(data) == (b"".join(p[0] for p in parts), b"".join(p[1] for p in parts))

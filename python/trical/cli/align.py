@@ -4,20 +4,18 @@ the rotation between their calibrated frames and the dip (trical.align), from th
 from __future__ import annotations
 
 import json
-from typing import Dict, Tuple, Union
+from typing import Dict, Union
 
 import click
-import numpy as np
 
 from .._trical import DIP_MEASURED
 from ..align import Alignment, align
 from ..errors import CalibrationError, InputError
 from ..export import joint_c_header
 from ..fieldmodel import heading_dip
-from ..io import Readings
 from ..persistence import FORMAT_VERSION
 from .common import (EXIT_CALIBRATION, EXIT_INPUT, CLIError, header_prefix, load_calibration, load_samples,
-                     local_output, located_field, one_line, run_calibration, warn_reasons)
+                     local_output, located_field, one_line, paired, run_calibration, warn_reasons)
 from .files import check_distinct, check_writable, to_stdout, write_all_atomic
 from .options import (CONTEXT, field_model_options, force_option, method_option, min_duration_option, rate_option,
                       window_option)
@@ -26,23 +24,6 @@ from .summary import format_summary
 
 #: the joint parameters file's "format" (its "version" is the calibration file's)
 JOINT_FORMAT = "trical-alignment"
-
-
-def paired(accel: Readings, mag: Readings) -> Tuple[Readings, Readings]:
-    """The two sensors' readings of the lines both have (a line damaged in one sensor's columns
-    drops from both, with a warning); exit 2 when fewer than half the lines are shared."""
-    if np.array_equal(accel.line_numbers, mag.line_numbers):
-        return accel, mag
-    shared, ia, im = np.intersect1d(accel.line_numbers, mag.line_numbers, assume_unique=True, return_indices=True)
-    most = max(accel.data.shape[0], mag.data.shape[0])
-    if 2 * shared.size < most:
-        raise CLIError(EXIT_INPUT, f"{accel.source}: the accelerometer's columns give {accel.data.shape[0]} readings, "
-                                   f"the magnetometer's {mag.data.shape[0]}, on only {shared.size} common lines: "
-                                   f"align needs both sensors on the same lines")
-    dropped = most - shared.size
-    click.echo(f"trical: warning: {accel.source}: {dropped} line{' holds' if dropped == 1 else 's hold'} one sensor's "
-               f"readings only (a field damaged in the other's columns): left out of both", err=True)
-    return accel.subset(ia), mag.subset(im)
 
 
 def alignment_lines(a: Alignment) -> str:
@@ -111,7 +92,7 @@ def align_command(input, accel_columns, mag_columns, accel_params, method, rate,
     local = located_field(location, date, local_field, "mag")
     scaled = local_output(local, local_field, 1.0, None)
     accel, mag = paired(load_samples(input, accel_columns, sensor="accel", rate=rate, option="--accel-columns"),
-                        load_samples(input, mag_columns, sensor="mag", rate=rate, option="--mag-columns"))
+                        load_samples(input, mag_columns, sensor="mag", rate=rate, option="--mag-columns"), "align")
     if set(accel.indices) & set(mag.indices):
         raise CLIError(EXIT_INPUT, f"{input}: the accelerometer's columns ({accel.describe_columns()}) and the "
                                    f"magnetometer's ({mag.describe_columns()}) share a column: choose each sensor's "

@@ -4,22 +4,28 @@ summary, write the parameters file and the C header."""
 from __future__ import annotations
 
 import dataclasses
-from typing import Dict, Optional, Tuple, Union
+from typing import Any, Dict, Optional, Tuple, Union
 
 import click
+import numpy as np
 
-from .. import flightlog
+from .. import _trical, flightlog
+from ..fieldmodel import LocalField
 from ..io import Readings
 from ..table import InputFileError
 from ..timebase import stated_rate
 from ..units import input_unit_of
 from .common import (EXIT_CALIBRATION, EXIT_INPUT, CLIError, c_header_text, check_units, header_prefix, load_samples,
-                     local_output, located_field, motion_window, one_line, run_calibration, warn_reasons)
+                     local_output, located_field, motion_window, one_line, paired, run_calibration, warn_reasons)
 from .files import check_distinct, check_writable, to_stdout, write_all_atomic
 from .options import (CONTEXT, calibration_options, columns_option, field_model_options, method_option,
                       min_duration_option, model_option, rate_option, robust_option, sensor_option, window_option)
 from .poses import still_readings
 from .summary import format_summary
+
+
+#: --level's choices: the device's axis that points up.
+LEVEL_AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
 @click.command(context_settings=CONTEXT)
@@ -49,17 +55,26 @@ from .summary import format_summary
 @rate_option
 @window_option
 @min_duration_option
-@click.option("--heading-dip", "heading_dip", type=click.FloatRange(0, 90, max_open=True), default=None, metavar="DEG",
+@click.option("--heading-dip", "heading_dip", type=click.FloatRange(-90, 90, min_open=True, max_open=True), default=None,
+              metavar="DEG",
               help="A magnetometer: the magnetic field's dip (inclination) where the device is used, in degrees, "
-                   "for the expected heading error (default 60, mid-latitudes; the summary says it is assumed). "
+                   "for the expected heading error (default 60, mid-latitudes; the summary says it is assumed) and "
+                   "the yaw model; negative in the southern hemisphere (the field points up). "
                    "Example: --heading-dip 64")
+@click.option("--up-columns", "up_columns", default=None, metavar="COLS",
+              help="A magnetometer on a vehicle that turns about its vertical only: the accelerometer's three "
+                   "columns in INPUT (by name or 0-based index), the up direction of each reading, for the yaw "
+                   "model (with --location or --heading-dip). Example: --up-columns ax,ay,az")
+@click.option("--level", type=click.Choice(LEVEL_AXES), default=None, metavar="AXIS",
+              help="The same for a device assumed level, without an accelerometer: its axis that points up "
+                   f"({', '.join(LEVEL_AXES)}; -z for a board whose z axis points down, as in NED). Example: --level +z")
 @field_model_options
 @click.option("--instance", type=click.IntRange(0, 9), default=None, metavar="K",
               help="A flight log (ArduPilot DataFlash .bin, PX4 ULog .ulg): which compass or accelerometer "
                    "instance to read, when it logs several. Example: --instance 1")
 def calibrate(input, sensor, method, model, columns, units, field, canonical, input_unit, output_unit,
               force, require, robust, output, header, prefix, static, rate, window, min_duration, heading_dip,
-              location, date, local_field, instance):
+              up_columns, level, location, date, local_field, instance):
     """Calibrate from the raw readings in INPUT, judge the result and print a summary.
 
     INPUT is a CSV or whitespace-separated text file ('-' reads standard input). Lines starting
@@ -83,6 +98,8 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
           --sensor accel --static --rate 100
       cat examples/data/suarez_qmc5883l_mag/filtered_raw_data.csv | trical calibrate - --sensor mag \\
           --columns 0,1,2 --header mag_cal.h
+      trical calibrate examples/data/synthetic_vehicle/yaw_turns.csv --sensor mag --columns mx,my,mz \\
+          --up-columns ax,ay,az --heading-dip 64
     """
     check_writable(output, "--output")
     if header == "-":
@@ -95,12 +112,29 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
     local = located_field(location, date, local_field, sensor)
     if local is not None and heading_dip is not None:
         raise click.UsageError("--heading-dip and --location both give the dip: give one")
+    yaw = yaw_inputs(model, sensor, up_columns, level, static, input, local, heading_dip)
+    up = None
     if flightlog.kind_of(input) is not None:
+        if up_columns is not None:
+            raise click.UsageError("--up-columns is for a text log (a flight log's accelerometer is not read with it)")
         samples, units = flight_log_samples(input, sensor, instance, columns, units, input_unit, rate)
     elif instance is not None:
         raise click.UsageError("--instance is for flight logs (ArduPilot DataFlash .bin, PX4 ULog .ulg)")
+    elif up_columns is not None:
+        up, samples = paired(load_samples(input, up_columns, sensor="accel", rate=rate, option="--up-columns"),
+                             load_samples(input, columns, sensor=sensor, rate=rate), "the yaw model")
+        if set(up.indices) & set(samples.indices):
+            raise CLIError(EXIT_INPUT, f"{input}: the accelerometer's columns ({up.describe_columns()}) and the "
+                                       f"magnetometer's ({samples.describe_columns()}) overlap: give each sensor's "
+                                       "with --up-columns and --columns")
     else:
         samples = load_samples(input, columns, sensor=sensor, rate=rate)
+    if level is not None:
+        axis = np.zeros(3)
+        axis["xyz".index(level[1])] = 1.0 if level[0] == "+" else -1.0
+        yaw["up"] = np.tile(axis, (samples.data.shape[0], 1))
+    elif up is not None:
+        yaw["up"] = up.data
     static_note = ""
     if static:
         samples, static_note = still_readings(samples, window, min_duration)
@@ -111,7 +145,7 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
                           **local_output(local, local_field, field, output_unit),
                           motion_window=0 if static else motion_window(samples, window),
                           **({} if robust is None else {"robust": robust}),
-                          **({} if heading_dip is None else {"heading_dip_deg": heading_dip}), **expected)
+                          **({} if heading_dip is None else {"heading_dip_deg": abs(heading_dip)}), **expected, **yaw)
     files: Dict[str, Union[str, bytes]] = {}
     if output is not None:
         files[output] = cal.to_json()  # '-': on stdout, the summary on stderr
@@ -134,6 +168,33 @@ def calibrate(input, sensor, method, model, columns, units, field, canonical, in
         raise CLIError(EXIT_CALIBRATION, "calibration refused (written anyway: --force): "
                        + "; ".join(x.message for x in cal.reasons if x.refuses))
 
+
+
+def yaw_inputs(model: str, sensor: str, up_columns: Optional[str], level: Optional[str], static: bool, input: str,
+               local: Optional[LocalField], heading_dip: Optional[float]) -> Dict[str, Any]:
+    """The yaw model's dip (calibrate()'s dip_deg: the field model's inclination, else --heading-dip) where
+    --up-columns or --level is given; usage errors for what does not go with it."""
+    if up_columns is None and level is None:
+        if model == "yaw":
+            raise click.UsageError("--model yaw needs each reading's up direction: --up-columns (the accelerometer's "
+                                   "columns) or --level AXIS (a device held level)")
+        return {}
+    if up_columns is not None and level is not None:
+        raise click.UsageError("--up-columns and --level both give the up direction: give one")
+    if sensor != "mag":
+        raise click.UsageError("--up-columns and --level are for a magnetometer (--sensor mag): the yaw model")
+    if static:
+        raise click.UsageError("--static is for still poses; the yaw model takes every reading of the turns")
+    if up_columns is not None and input == "-":
+        raise click.UsageError("--up-columns reads INPUT twice: give a file, not '-'")
+    dip = local.inclination_deg if local is not None else heading_dip
+    if dip is None:
+        raise click.UsageError("the yaw model needs the field's dip (inclination) where the vehicle is: --location "
+                               "LAT,LON (the World Magnetic Model's) or --heading-dip DEG")
+    if abs(dip) > _trical.YAW_MAX_DIP_DEG:
+        raise CLIError(EXIT_INPUT, f"the dip is {dip:.1f} degrees: beyond {_trical.YAW_MAX_DIP_DEG} the horizontal "
+                                   "field is too weak for a compass, and the yaw model does not calibrate one")
+    return {"dip_deg": float(dip)}
 
 
 def flight_log_samples(path: str, sensor: str, instance: Optional[int], columns: Optional[str],

@@ -9,9 +9,10 @@ import os
 import re
 import sys
 import time
-from typing import Any, Dict, Optional
+from typing import Any, Dict, Optional, Tuple
 
 import click
+import numpy as np
 
 from .. import _trical
 from ..calibration import calibrate
@@ -145,6 +146,24 @@ def load_calibration(path: str):
     except (OSError, ValueError) as exc:
         raise CLIError(EXIT_INPUT, f"{path}: not a trical calibration file ({one_line(exc)})") from None
 
+
+
+def paired(accel: Readings, mag: Readings, command: str) -> Tuple[Readings, Readings]:
+    """The two sensors' readings of the lines both have (a line damaged in one sensor's columns
+    drops from both, with a warning); exit 2 when fewer than half the lines are shared (``command``:
+    what needs them, for the message)."""
+    if np.array_equal(accel.line_numbers, mag.line_numbers):
+        return accel, mag
+    shared, ia, im = np.intersect1d(accel.line_numbers, mag.line_numbers, assume_unique=True, return_indices=True)
+    most = max(accel.data.shape[0], mag.data.shape[0])
+    if 2 * shared.size < most:
+        raise CLIError(EXIT_INPUT, f"{accel.source}: the accelerometer's columns give {accel.data.shape[0]} readings, "
+                                   f"the magnetometer's {mag.data.shape[0]}, on only {shared.size} common lines: "
+                                   f"{command} needs both sensors on the same lines")
+    dropped = most - shared.size
+    click.echo(f"trical: warning: {accel.source}: {dropped} line{' holds' if dropped == 1 else 's hold'} one sensor's "
+               f"readings only (a field damaged in the other's columns): left out of both", err=True)
+    return accel.subset(ia), mag.subset(im)
 
 
 def run_calibration(samples: Readings, sensor: str, method: Optional[str], *, force: bool = False,

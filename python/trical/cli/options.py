@@ -74,8 +74,10 @@ canonical_option = click.option(
 model_option = click.option(
     "--model", type=click.Choice(MODELS), default="auto", show_default=True,
     help="Which parameters to estimate: full (scale, cross-coupling and offset: 9), diagonal (a scale "
-         "per axis and the offset: 6), offset (one radius and the offset: 4), or auto: the largest "
-         "that the readings determine (six static poses get diagonal). Example: --model diagonal")
+         "per axis and the offset: 6), offset (one radius and the offset: 4), yaw (a vehicle turned about "
+         "its vertical only: needs --up-columns or --level, and the dip), or auto: the largest that the "
+         "readings determine (six static poses get diagonal; with the yaw model's inputs, yaw for a "
+         "yaw-only log). Example: --model diagonal")
 units_option = click.option(
     "--units", type=click.Choice(list(UNITS)), default=None,
     help="Unit of the raw readings: recorded in the JSON (as input_unit) and used to check that the "

@@ -10,7 +10,7 @@ import numpy as np
 from ..export import line_text
 from ..io import Readings
 from ..result import Calibration
-from ..verdict import heading_words
+from ..verdict import direction_words, heading_words
 
 SENSOR_NAMES = {"accel": "accelerometer", "mag": "magnetometer"}
 
@@ -93,7 +93,14 @@ def format_summary(cal: Calibration, samples: Optional[Readings] = None) -> str:
     lines.append(f"  verdict: {verdict}" + ("" if cal.reasons else " (no reason to doubt it)"))
     for x in cal.reasons:
         lines.append(f"    - {x.code}{' (refuses)' if x.refuses else ''}: {x.message}")
-    if cal.model != "full":
+    if cal.model == "yaw":
+        y = cal.yaw
+        vertical = ("the vertical axis' gain and coupling from its tilts" if y["vertical_calibrated"] else
+                    "the vertical axis' gain taken as the horizontal's (the log hardly tilts)")
+        lines.append(f"  model:  yaw: turns about the vertical (up: {direction_words(y['up'])}), tilted up to "
+                     f"{y['tilt_deg']:.1f} degrees ({y['tilt_rms_deg']:.1f} RMS), at a dip of {y['dip_deg']:.1f} "
+                     f"degrees; {vertical}; headings without a reading: {y['arc_gap_deg']:.0f} degrees")
+    elif cal.model != "full":
         why = {"diagonal": "a scale per axis and the offset, no cross-coupling (any the sensor has stays in "
                            "the output",
                "offset": "the offset and one radius (the sensor's scale and cross-coupling errors stay in "
@@ -118,15 +125,17 @@ def format_summary(cal: Calibration, samples: Optional[Readings] = None) -> str:
     if cal.field_magnitude is not None:
         lines.append(f"  fitted field magnitude: {cal.field_magnitude:.6g} {unit_in_many} "
                      f"(mean semi-axis of the fitted ellipsoid)")
-    if cal.coverage is not None:
+    if cal.coverage is not None and cal.model != "yaw":  # the yaw model's coverage is its headings (above)
         cov = cal.coverage
         missing = cov["missing"] or "every cell holds a reading"
         lines.append(f"  coverage: {100 * cov['fraction']:.0f} % of {cov['cells']} equal-area cells of the sphere; "
                      f"{missing}")
     lines += _fit_lines(cal)
     if cal.heading is not None:
-        lacks = ("" if cal.model == "full" else f"; not counting the errors the {cal.model} model lacks "
-                 "(above), which can be larger")
+        lacks = ("" if cal.model == "full" else
+                 f"; over the log's attitudes (every heading, tilts up to {cal.yaw['tilt_deg']:.0f} degrees)"
+                 if cal.model == "yaw" else f"; not counting the errors the {cal.model} model lacks (above), which "
+                 "can be larger")
         lines.append(f"  heading: {heading_words(cal.heading)}{lacks}")
 
     before = 100.0 * float(m.get("magnitude_rms_before", float("nan")))

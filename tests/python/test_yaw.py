@@ -1,0 +1,179 @@
+"""The yaw model (issue 23, item 4; C: src/yaw.c): a vehicle that turns about its vertical only,
+against a synthetic truth (bench/synthetic.py vehicle_log: a symmetric T, so that the truth is in the
+canonical form; numpy computes the true heading error independently of the core), with auto's choice,
+the refusals, the files and the command line.
+
+Evidence (the issue's done-when; bench/evidence_yaw.py prints the full table): over seeded logs, the
+tilt-compensated heading error of the yaw model's calibration at level (where the horizontal terms
+count) is within 1.5x of a full-sphere calibration of the same sensor with as many readings, and its
+heading estimate over the log's own tilts is within 1.5x of the truth there. Tolerances: 30 sets give
+the RMS over sets to about 15 % (one set's error is a draw of a chi distribution with a few degrees
+of freedom, and a few sets with poorly placed tilts dominate); 100 sets measured about 0.9-1.1x
+(level) and 0.8-1.0 (estimate), so 1.5x leaves that margin.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import trical
+from conftest import run_trical, synthetic  # noqa: F401  (synthetic: bench/ is on the path)
+import synthetic as bench_synthetic
+
+DIP = 64.0
+
+
+def vehicle(seed, tilt, n=400, dip=DIP, **kw):
+    rng = np.random.default_rng(seed)
+    sensor = bench_synthetic.symmetric_sensor(rng)
+    return rng, sensor, bench_synthetic.vehicle_log(rng, sensor, n, tilt, dip, **kw)
+
+
+def rms(x):
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+@pytest.mark.parametrize("tilt", [0.0, 10.0])
+def test_heading_error_against_a_full_sphere(tilt):
+    """At level (the horizontal terms: the issue's comparison) within 1.5x of a full sphere's; over the
+    log's own tilts, where the vertical coupling only the tilts show counts too, the heading estimate
+    within 1.5x of the true error (the user is told what to expect)."""
+    level_yaw, level_sphere, tilted_yaw, estimate = [], [], [], []
+    for seed in range(30):
+        rng, sensor, log = vehicle(4000 + seed, tilt)
+        cal = trical.calibrate(log.mag, sensor="mag", model="yaw", up=log.up, dip_deg=DIP)
+        sphere = trical.calibrate(bench_synthetic.readings(sensor, bench_synthetic.directions(rng, 400), 0.005, rng),
+                                  sensor="mag")
+        level = bench_synthetic.vehicle_attitudes(rng, 1000, 0.0, turns=3.0)
+        level_yaw.append(rms(bench_synthetic.heading_errors(cal.matrix, cal.offset, sensor, level, DIP)))
+        level_sphere.append(rms(bench_synthetic.heading_errors(sphere.matrix, sphere.offset, sensor, level, DIP)))
+        tilted = bench_synthetic.vehicle_attitudes(rng, 1000, tilt, turns=3.0)
+        tilted_yaw.append(rms(bench_synthetic.heading_errors(cal.matrix, cal.offset, sensor, tilted, DIP)))
+        estimate.append(cal.heading["calibration_deg"])
+    ratio = rms(level_yaw) / rms(level_sphere)
+    assert ratio <= 1.5, f"at level the yaw model's heading error is {ratio:.2f}x a full sphere's"
+    honesty = rms(estimate) / rms(tilted_yaw)
+    assert 1 / 1.5 <= honesty <= 1.5, f"heading estimate {honesty:.2f}x the true error"
+
+
+def test_standard_errors_are_honest():
+    """The offset's errors over their standard errors (z) across seeds: RMS near 1 (60 values: the RMS of
+    honest z errs by about 1 / sqrt(120) = 9 %; the widened variance makes it a little conservative)."""
+    z = []
+    for seed in range(20):
+        _, sensor, log = vehicle(5000 + seed, 8.0)
+        cal = trical.calibrate(log.mag, sensor="mag", model="yaw", up=log.up, dip_deg=DIP)
+        z.extend((cal.offset - sensor.h) / cal.uncertainty_offset)
+    assert 0.7 <= rms(z) <= 1.3, f"offset z RMS {rms(z):.2f}"
+
+
+def test_noise_free_recovers_the_truth():
+    _, sensor, log = vehicle(11, 8.0, sigma=0.0, sigma_up=0.0)
+    cal = trical.calibrate(log.mag, sensor="mag", model="yaw", up=log.up, dip_deg=DIP)
+    np.testing.assert_allclose(cal.matrix, np.linalg.inv(sensor.T), atol=1e-7)
+    np.testing.assert_allclose(cal.offset, sensor.h, atol=1e-7)
+    assert cal.canonical == "yaw"
+    assert cal.yaw["vertical_calibrated"]
+
+
+def test_auto_picks_yaw_for_a_yaw_only_log_and_the_sphere_otherwise():
+    rng, sensor, log = vehicle(12, 6.0)
+    cal = trical.calibrate(log.mag, sensor="mag", up=log.up, dip_deg=DIP)
+    assert cal.model == "yaw" and cal.verdict == "usable"
+    assert [r.code for r in cal.reasons] == ["yaw_only"]
+    assert "not for the device tumbled" in cal.reasons[0].message
+    # the same sensor tumbled, with its accelerometer's up everywhere: the sphere's models
+    y = bench_synthetic.readings(sensor, bench_synthetic.directions(rng, 400), 0.005, rng)
+    up = rng.normal(size=(400, 3))
+    assert trical.calibrate(y, sensor="mag", up=up, dip_deg=DIP).model == "full"
+    # without the yaw model's inputs a yaw-only log is refused as it was: planar
+    with pytest.raises(trical.RefusedError) as e:
+        trical.calibrate(log.mag[:, :], sensor="mag", model="full")
+    assert "planar" in [r.code for r in e.value.reasons]
+
+
+def test_refusals_name_the_cause():
+    _, _, half = vehicle(13, 5.0, turns=0.45)
+    with pytest.raises(trical.RefusedError) as e:
+        trical.calibrate(half.mag, sensor="mag", up=half.up, dip_deg=DIP)
+    refusing = [r for r in e.value.reasons if r.refuses]
+    assert [r.code for r in refusing] == ["coverage"] and "whole circle" in refusing[0].message
+    # a hard-iron step half way (a motor switched on): not one sensor state
+    _, _, log = vehicle(14, 6.0, n=600, turns=4.0)
+    mag = log.mag.copy()
+    mag[300:, 0] += 0.05
+    cal = trical.calibrate(mag, sensor="mag", model="yaw", up=log.up, dip_deg=DIP, force=True)
+    assert "inconsistent" in [r.code for r in cal.reasons]
+
+
+def test_bad_inputs():
+    _, _, log = vehicle(15, 5.0)
+    with pytest.raises(ValueError, match="needs up"):
+        trical.calibrate(log.mag, sensor="mag", model="yaw")
+    with pytest.raises(ValueError, match="go together"):
+        trical.calibrate(log.mag, sensor="mag", up=log.up)
+    with pytest.raises(ValueError, match="dip_deg"):
+        trical.calibrate(log.mag, sensor="mag", up=log.up, dip_deg=85)
+    with pytest.raises(ValueError, match="one row per reading"):
+        trical.calibrate(log.mag, sensor="mag", up=log.up[:-1], dip_deg=DIP)
+    with pytest.raises(ValueError, match="magnetometer"):
+        trical.calibrate(log.mag, sensor="accel", up=log.up, dip_deg=DIP)
+    up = log.up.copy()
+    up[7] = 0
+    with pytest.raises(ValueError, match="row 7"):
+        trical.calibrate(log.mag, sensor="mag", up=up, dip_deg=DIP)
+
+
+def test_parameters_file_round_trip(tmp_path):
+    _, _, log = vehicle(16, 6.0)
+    cal = trical.calibrate(log.mag, sensor="mag", up=log.up, dip_deg=DIP)
+    path = tmp_path / "yaw.json"
+    cal.save(path)
+    d = json.loads(path.read_text())
+    assert d["model"] == "yaw" and set(d["yaw"]) == {"dip_deg", "tilt_deg", "tilt_rms_deg", "vertical_calibrated",
+                                                    "arc_gap_deg", "up"}
+    back = trical.Calibration.load(path)
+    assert back.model == "yaw" and back.yaw["dip_deg"] == DIP
+    np.testing.assert_array_equal(back.matrix, cal.matrix)
+    d["model"] = "full"
+    path.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="'yaw'"):
+        trical.Calibration.load(path)
+
+
+def write_vehicle_csv(path, log, field=48.0, g=9.80665):
+    rows = np.column_stack([np.arange(len(log.mag)) * 0.02, g * log.up, field * log.mag])
+    np.savetxt(path, rows, delimiter=",", header="t,ax,ay,az,mx,my,mz", comments="", fmt="%.6g")
+
+
+def test_cli(tmp_path):
+    _, _, log = vehicle(17, 6.0, n=600)
+    csv = tmp_path / "turns.csv"
+    write_vehicle_csv(csv, log)
+    out = tmp_path / "p.json"
+    p = run_trical("calibrate", csv, "--sensor", "mag", "--columns", "mx,my,mz", "--up-columns", "ax,ay,az",
+                   "--heading-dip", "64", "--units", "uT", "-o", out)
+    assert p.returncode == 0, p.stderr
+    assert "model yaw" in p.stdout and "model:  yaw: turns about the vertical (up: +z)" in p.stdout
+    assert json.loads(out.read_text())["model"] == "yaw"
+    p = run_trical("calibrate", csv, "--sensor", "mag", "--columns", "mx,my,mz", "--model", "yaw")
+    assert p.returncode == 2 and "--up-columns" in p.stderr and "Traceback" not in p.stderr
+    p = run_trical("calibrate", csv, "--sensor", "mag", "--columns", "mx,my,mz", "--up-columns", "ax,ay,az")
+    assert p.returncode == 2 and "dip" in p.stderr
+    p = run_trical("calibrate", csv, "--sensor", "mag", "--columns", "mx,my,mz", "--up-columns", "ax,ay,mz",
+                   "--heading-dip", "64")
+    assert p.returncode == 2 and "overlap" in p.stderr
+    p = run_trical("calibrate", csv, "--sensor", "mag", "--columns", "mx,my,mz", "--level", "+z", "--up-columns",
+                   "ax,ay,az", "--heading-dip", "64")
+    assert p.returncode == 2 and "give one" in p.stderr
+    p = run_trical("calibrate", "-", "--sensor", "mag", "--columns", "mx,my,mz", "--up-columns", "ax,ay,az",
+                   "--heading-dip", "64", stdin=csv.read_text())
+    assert p.returncode == 2 and "'-'" in p.stderr
+    # a level device without an accelerometer, southern hemisphere
+    _, _, level = vehicle(18, 0.0, n=600, dip=-55.0)
+    write_vehicle_csv(csv, level)
+    p = run_trical("calibrate", csv, "--sensor", "mag", "--columns", "mx,my,mz", "--level", "+z", "--heading-dip",
+                   "-55")
+    assert p.returncode == 0, p.stderr
+    assert "taken as the horizontal's" in p.stdout
