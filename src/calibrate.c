@@ -84,6 +84,51 @@ static trical_real quantization_rms(const trical_problem *p, const trical_real M
     return TRICAL_SQRT(sum / 36);
 }
 
+/* Collapsed (verdict.c): r's calibrated directions describe the collapse, not the readings; the
+ * directions the initial estimate gives them (the start, which has no such minimum) say whether they
+ * cover the sphere, or lie in a plane. 1 when those are judged: the start's calibration in M, b. */
+static int start_directions(const trical_problem *p, const trical_settings *s, const trical_estimate *start,
+                            const trical_result *r, trical_real M[3][3], trical_real b[3]) {
+    return trical_collapsed(s, r) && trical_problem_unscale(p, start, TRICAL_CANONICAL_SYMMETRIC, M, b) == TRICAL_OK;
+}
+
+/* The coverage of the calibration r (from the coverage sums of its readings, or NULL: a pass of its
+ * own; the start's directions when collapsed) and its residuals' figures. Out of line: its figures
+ * are on the stack only while it runs. */
+static TRICAL_NOINLINE void judge_coverage(const trical_problem *p, const trical_settings *s,
+                                           const trical_estimate *start, const trical_coverage_sums *sums,
+                                           trical_real full_rms, trical_result *r) {
+    trical_coverage c;
+    if (sums)
+        trical_coverage_finish(sums, p->samples, p->n, NULL, &c);
+    else
+        trical_coverage_measure_kept(p, r->matrix, r->offset, &c); /* every reading when not robust */
+    r->residuals.misfit_ratio = full_rms > 0 ? c.residual_rms / full_rms : 1;
+    r->residuals.magnitude_rms_after = r->residuals.rms = c.residual_rms;
+    r->residuals.kurtosis = c.residual_kurtosis;
+    trical_real start_M[3][3], start_b[3];
+    if (start_directions(p, s, start, r, start_M, start_b)) trical_coverage_measure_kept(p, start_M, start_b, &c);
+    r->coverage.direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
+    r->coverage.cells_hit = c.cells_hit;
+    r->coverage.poses = c.poses;
+    r->coverage.fraction = (trical_real)c.cells_hit / TRICAL_COVERAGE_CELLS;
+    r->coverage.gap_deg = c.gap_deg;
+    memcpy(r->coverage.gap_direction, c.gap_direction, sizeof c.gap_direction);
+    r->coverage.planar_ratio = c.planar_ratio;
+    memcpy(r->coverage.planar_normal, c.planar_normal, sizeof c.planar_normal);
+}
+
+/* The verdict on r, with the calibrated directions judge_coverage() took (the start's when collapsed).
+ * Out of line, like judge_coverage(). */
+static TRICAL_NOINLINE void judge_verdict(const trical_problem *p, const trical_settings *s,
+                                          const trical_estimate *start, trical_result *r) {
+    trical_real start_M[3][3], start_b[3];
+    if (start_directions(p, s, start, r, start_M, start_b))
+        trical_verdict_judge(s, p, (const trical_real(*)[3])start_M, start_b, r);
+    else
+        trical_verdict_judge(s, p, r->matrix, r->offset, r);
+}
+
 /* One model's judgment: unscale to the canonical form, coverage, uncertainty, verdict.
  * full_rms: the full model's residual RMS when AUTO tried it first (0: none).
  * TRICAL_ERROR_REFUSED when a refusing reason applies. */
@@ -101,41 +146,28 @@ static TRICAL_NOINLINE trical_status judge_model(const trical_problem *p, const 
 
     trical_status st = trical_problem_unscale(p, e, s->canonical, r->matrix, r->offset);
     if (st != TRICAL_OK) return st;
-    trical_coverage c;
-    trical_coverage_measure_kept(p, r->matrix, r->offset, &c); /* every reading when not robust */
-    r->residuals.misfit_ratio = full_rms > 0 ? c.residual_rms / full_rms : 1;
-    r->residuals.magnitude_rms_after = r->residuals.rms = c.residual_rms;
-    r->residuals.kurtosis = c.residual_kurtosis;
-    /* Collapsed (verdict.c): its calibrated directions describe the collapse, not the readings; the
-     * directions the initial estimate gives them (the start, which has no such minimum) say whether
-     * they cover the sphere, or lie in a plane. */
-    trical_real start_M[3][3], start_b[3];
-    const trical_real(*dir_M)[3] = r->matrix;
-    const trical_real *dir_b = r->offset;
-    if (trical_collapsed(s, r) && trical_problem_unscale(p, start, TRICAL_CANONICAL_SYMMETRIC, start_M, start_b) == TRICAL_OK) {
-        trical_coverage_measure_kept(p, start_M, start_b, &c);
-        dir_M = (const trical_real(*)[3])start_M;
-        dir_b = start_b;
-    }
-    r->coverage.direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
-    r->coverage.cells_hit = c.cells_hit;
-    r->coverage.poses = c.poses;
-    r->coverage.fraction = (trical_real)c.cells_hit / TRICAL_COVERAGE_CELLS;
-    r->coverage.gap_deg = c.gap_deg;
-    memcpy(r->coverage.gap_direction, c.gap_direction, sizeof c.gap_direction);
-    r->coverage.planar_ratio = c.planar_ratio;
-    memcpy(r->coverage.planar_normal, c.planar_normal, sizeof c.planar_normal);
+    /* The coverage's sums made in the consistency test's pass, where its parts' directions are the
+     * calibration's: the symmetric form (M = H / s: H z - v = M (y - b)), every reading weighing 1,
+     * not collapsed (the start's directions are then judged). The same sums, bit for bit, as the
+     * coverage's own pass. */
+    const int upper = TRICAL_WITH_UPPER_TRIANGULAR && s->canonical == TRICAL_CANONICAL_UPPER_TRIANGULAR;
+    const int shared = !upper && !TRICAL_WEIGHTED(p) && !trical_collapsed(s, r);
+    trical_coverage_sums sums;
+    trical_coverage_begin(&sums, r->matrix, r->offset);
+    if (!shared) judge_coverage(p, s, start, NULL, full_rms, r);
+    trical_parts parts;
+    const int at_minimum = s->method == TRICAL_METHOD_GN && r->report.converged && !TRICAL_WEIGHTED(p);
+    /* also the autocorrelation and the readings that count */
+    const int summed = trical_consistency_measure(p, e, s, at_minimum, r, &parts, shared ? &sums : NULL);
+    if (shared) judge_coverage(p, s, start, summed ? &sums : NULL, full_rms, r);
 
     r->residuals.quantization = quantization_rms(p, r->matrix);
     r->clipping.clipped = TRICAL_WITH_CLIPPING ? trical_clipping_confirmed(p, r) : 0;
-    trical_parts parts;
-    const int at_minimum = s->method == TRICAL_METHOD_GN && r->report.converged && !TRICAL_WEIGHTED(p);
-    trical_consistency_measure(p, e, s, at_minimum, r, &parts); /* also the autocorrelation and the readings that count */
     if (!report->has_normal) report->normal_cost = trical_gn_normal(p, e, report->normal); /* not from gn */
     trical_uncertainty(p, e, s, report->normal, report->normal_cost, r); /* and relative_se, reading_se */
     if (TRICAL_WITH_CLIPPING) trical_clipping_inward(p, e, &parts, r);
     if (TRICAL_WITH_MOTION && s->sensor == TRICAL_SENSOR_ACCEL) trical_motion_measure(p, e, &parts, s->judgment.motion_window, r);
-    trical_verdict_judge(s, p, dir_M, dir_b, r);
+    judge_verdict(p, s, start, r);
     return r->verdict == TRICAL_VERDICT_REFUSED ? TRICAL_ERROR_REFUSED : TRICAL_OK;
 }
 

@@ -42,8 +42,10 @@
  *
  * Readings that repeat the reading before exactly (a logger faster than its sensor) count once, and
  * readings of zero robust weight (weights.c) not at all. Three passes over the readings: the count
- * and the log's sums, the parts' sums, the residuals after the parts' corrections. No memory per
- * reading; the parts' corrections (S x 6 reals) are on the stack.
+ * and the log's sums (none at gn's minimum), the parts' sums (which also makes the coverage's sums,
+ * coverage.c, when the caller asks: one pass and one cell lookup a reading for both), the residuals
+ * after the parts' corrections. No memory per reading; the parts' corrections (S x 6 reals) are the
+ * caller's (trical_parts).
  */
 #include "config.h"
 #include "linalg.h"
@@ -148,6 +150,22 @@ static trical_real median(trical_real *x, int n) {
     return n % 2 ? x[n / 2] : (x[n / 2 - 1] + x[n / 2]) / 2;
 }
 
+/* The worst part's own offset against the log's, in input units (u' = u - c moves b by s H^-1 c), and
+ * its gains 1 + d against the log's (d = x - x0). Out of line: its matrices are on the stack only
+ * while it runs. */
+static TRICAL_NOINLINE void part_change(const trical_problem *p, const trical_estimate *e,
+                                        const trical_real x[CONSISTENCY_M], const trical_real x0[CONSISTENCY_M], int m,
+                                        trical_result *r) {
+    trical_real d[CONSISTENCY_M];
+    for (int i = 0; i < m; i++) d[i] = x[i] - x0[i];
+    trical_real Hinv[3][3], c[3] = {d[m - 3], d[m - 2], d[m - 1]};
+    if (trical_mat3_inverse(e->H, Hinv) == TRICAL_OK) {
+        trical_mat3_vec(Hinv, c, r->consistency.offset);
+        for (int i = 0; i < 3; i++) r->consistency.offset[i] *= p->scale;
+    }
+    for (int i = 0; i < 3; i++) r->consistency.gain[i] = m == CONSISTENCY_M ? d[i] : d[0];
+}
+
 trical_real trical_parts_residual(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
                                   size_t k, trical_parts_cursor *at, trical_real *residual, trical_real direction[3]) {
     trical_real a[CONSISTENCY_M], res;
@@ -160,8 +178,8 @@ trical_real trical_parts_residual(const trical_problem *p, const trical_estimate
     return w;
 }
 
-void trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
-                                int at_minimum, trical_result *r, trical_parts *out) {
+int trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
+                               int at_minimum, trical_result *r, trical_parts *out, trical_coverage_sums *coverage) {
     const int m = TRICAL_MODEL_HELD(p->model) == TRICAL_MODEL_OFFSET ? 4 : CONSISTENCY_M;
     trical_real a[CONSISTENCY_M], res;
     out->parts = 1; /* until the parts' corrections are known: none */
@@ -197,18 +215,20 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
         if (count >= 3) correction(A, g, m, wsum, x0);
     }
     r->uncertainty.unique_samples = count;
-    if (count < 3) return;
     int parts = s->judgment.consistency_parts;
     const size_t per_part = (size_t)TRICAL_CONSISTENCY_PER_PART * (size_t)m;
     if ((size_t)parts > count / per_part) parts = (int)(count / per_part);
+    if (count < 3) return 0;
     const int checked = parts >= 2;
     if (!checked) parts = 1; /* the autocorrelation alone, about the log's own correction */
     for (int part = 0; part < parts; part++) out->end[part] = (size_t)(part + 1) * count / (size_t)parts;
+    if (!checked) coverage = NULL; /* no pass 2: the coverage's own pass costs less than this one */
 
-    /* Pass 2: each part's sums about x_0, and at its end its own correction x_s = x_0 + d_s. */
+    /* Pass 2: each part's sums about x_0, and at its end its own correction x_s = x_0 + d_s; with
+     * coverage, also every reading's direction and residual into the coverage sums (the same pass:
+     * each reading's cell found once, for the coverage and for its part). */
     trical_real (*x)[CONSISTENCY_M] = out->x, Q[TRICAL_CONSISTENCY_MAX_PARTS];
     trical_real noise[TRICAL_CONSISTENCY_MAX_PARTS]; /* each part's residual variance after its correction */
-    size_t part_n[TRICAL_CONSISTENCY_MAX_PARTS];
     uint32_t cells[TRICAL_CONSISTENCY_MAX_PARTS][CELL_WORDS]; /* the cells each part's directions hit */
     memset(cells, 0, sizeof cells);
     memcpy(x[0], x0, sizeof x0);
@@ -221,9 +241,10 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
         wsum = 0;
         for (size_t k = 0; k < p->n && checked; k++) {
             trical_real dir[3];
+            int cell = coverage ? trical_coverage_reading(coverage, p->samples + 3 * k) : -1;
             const trical_real w = consistency_reading(p, e, m, k, &res, a, dir);
             if (!(w > 0)) continue;
-            const int cell = trical_coverage_cell(dir);
+            if (cell < 0) cell = trical_coverage_cell(dir); /* no coverage sums (or, to rounding, no direction there) */
             cells[part][cell / 32] |= (uint32_t)1 << (cell % 32);
             for (int i = 0; i < m; i++) res += a[i] * x0[i]; /* after the log's own correction */
             ssr += w * res * res;
@@ -238,7 +259,6 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
                 Q[part] -= g[i] * d[i];
                 x[part][i] = x0[i] + d[i];
             }
-            part_n[part] = in_part;
             noise[part] = (ssr - Q[part] > 0 ? ssr - Q[part] : 0) /
                           (trical_real)(in_part > (size_t)m ? in_part - (size_t)m : 1);
             memset(A, 0, sizeof A);
@@ -271,7 +291,7 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
     rho = rho > (trical_real)2.5 / TRICAL_SQRT((trical_real)count) ? rho : 0;
     rho = rho < (trical_real)TRICAL_CONSISTENCY_RHO_MAX ? rho : (trical_real)TRICAL_CONSISTENCY_RHO_MAX;
     r->uncertainty.autocorrelation = rho;
-    if (!checked) return;
+    if (!checked) return 0;
     r->consistency.parts = parts;
 
     const trical_real inflation = (1 + rho) / (1 - rho);
@@ -286,23 +306,16 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
         if (!(Q[part] > critical * floor)) continue; /* within what noise gives */
         if (!revisited(cells, parts, part)) continue; /* time and direction cannot be told apart */
         const trical_real excess = Q[part] - (trical_real)m * floor;
-        const trical_real size = TRICAL_SQRT((excess > 0 ? excess : 0) / (trical_real)part_n[part]);
+        const size_t part_n = out->end[part] - (part > 0 ? out->end[part - 1] : 0); /* the part's readings */
+        const trical_real size = TRICAL_SQRT((excess > 0 ? excess : 0) / (trical_real)part_n);
         if (size > worst) {
             worst = size;
             worst_part = part;
         }
     }
-    if (worst_part < 0) return;
+    if (worst_part < 0) return coverage != NULL;
     r->consistency.misfit = worst;
     r->consistency.part = worst_part;
-    /* The part's own offset against the log's, in input units (u' = u - c moves b by s H^-1 c), and
-     * its gains 1 + d against the log's. */
-    trical_real d[CONSISTENCY_M];
-    for (int i = 0; i < m; i++) d[i] = x[worst_part][i] - x0[i];
-    trical_real Hinv[3][3], c[3] = {d[m - 3], d[m - 2], d[m - 1]};
-    if (trical_mat3_inverse(e->H, Hinv) == TRICAL_OK) {
-        trical_mat3_vec(Hinv, c, r->consistency.offset);
-        for (int i = 0; i < 3; i++) r->consistency.offset[i] *= p->scale;
-    }
-    for (int i = 0; i < 3; i++) r->consistency.gain[i] = m == CONSISTENCY_M ? d[i] : d[0];
+    part_change(p, e, x[worst_part], x0, m, r);
+    return coverage != NULL;
 }

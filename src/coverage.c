@@ -120,7 +120,7 @@ trical_real trical_acos_deg(trical_real x) {
 
 /* The calibrated direction of reading y: u = M (y - b) / |M (y - b)|; returns |M (y - b)|
  * (u untouched when it is 0). */
-static inline trical_real unit_direction(const trical_real M[3][3], const trical_real b[3], const trical_real *y,
+static trical_real unit_direction(const trical_real M[3][3], const trical_real b[3], const trical_real *y,
                                          trical_real u[3]) {
     const trical_real d[3] = {y[0] - b[0], y[1] - b[1], y[2] - b[2]};
     trical_real m[3];
@@ -133,7 +133,7 @@ static inline trical_real unit_direction(const trical_real M[3][3], const trical
 
 /* keep: NULL (every reading), or the problem whose readings of zero weight are left out (weights.c). */
 static inline int kept(const trical_problem *keep, size_t k) {
-    if (!keep) return 1;
+    if (!TRICAL_WITH_ROBUST || !keep) return 1; /* without robust estimation every weight is 1 */
     trical_real z[3];
     trical_problem_scaled(keep, k, z);
     return trical_weights_reading(keep, keep->samples + 3 * k, z) > 0;
@@ -145,8 +145,9 @@ static inline int kept(const trical_problem *keep, size_t k) {
 
 /* The static poses among the directions (leader clustering: a reading more than 5 degrees from
  * every pose so far starts one), counted when fewer than TRICAL_COVERAGE_POSES_MAX cells are
- * hit; else cells_hit, and a continuous log needs no second pass. */
-static int coverage_poses(const trical_real *samples, size_t n, const trical_real M[3][3], const trical_real b[3],
+ * hit; else cells_hit, and a continuous log needs no second pass. Out of line: its poses are on
+ * the stack only while it runs. */
+static TRICAL_NOINLINE int coverage_poses(const trical_real *samples, size_t n, const trical_real M[3][3], const trical_real b[3],
                           const trical_problem *keep, int cells_hit) {
     if (cells_hit >= TRICAL_COVERAGE_POSES_MAX) return cells_hit;
     trical_real pose[TRICAL_COVERAGE_POSES_MAX][3];
@@ -163,35 +164,43 @@ static int coverage_poses(const trical_real *samples, size_t n, const trical_rea
     return poses;
 }
 
-static void measure(const trical_real *samples, size_t n, const trical_real M[3][3], const trical_real b[3],
-                    const trical_problem *keep, trical_coverage *c) {
-    const size_t readings = n;
-    memset(c, 0, sizeof *c);
-    trical_real sum[3] = {0, 0, 0}, S[3][3] = {{0}}, r2 = 0, r4 = 0;
-    size_t used = 0;
-    for (size_t k = 0; k < n; k++) {
-        const trical_real *y = samples + 3 * k;
-        if (!kept(keep, k)) continue;
-        used++;
-        trical_real u[3];
-        const trical_real norm = unit_direction(M, b, y, u);
-        const trical_real r = norm - 1, rr = r * r;
-        r2 += rr;
-        r4 += rr * rr;
-        if (!(norm > 0)) continue;
-        const int cell = coverage_cell(u);
-        c->hit[cell / 32] |= (uint32_t)1 << (cell % 32);
+static void coverage_add(trical_coverage_sums *a, const trical_real u[3], trical_real r) {
+    const trical_real rr = r * r;
+    a->used++;
+    a->r2 += rr;
+    a->r4 += rr * rr;
+    if (!u) return;
+    const int cell = coverage_cell(u);
+    a->hit[cell / 32] |= (uint32_t)1 << (cell % 32);
+    a->cell = cell;
+    TRICAL_UNROLL
+    for (int i = 0, t = 0; i < 3; i++) {
+        a->sum[i] += u[i];
         TRICAL_UNROLL
-        for (int i = 0; i < 3; i++) {
-            sum[i] += u[i];
-            TRICAL_UNROLL
-            for (int j = i; j < 3; j++) S[i][j] += u[i] * u[j];
-        }
+        for (int j = i; j < 3; j++, t++) a->S[t] += u[i] * u[j];
     }
-    n = used > 0 ? used : 1;
+}
+
+/* Flatness: the scatter of the unit directions about their mean, C = S / n - mean mean^T (inv_n = 1 / n),
+ * its smallest over largest eigenvalue and the eigenvector of the smallest. Out of line: its matrices
+ * are off the stack while the poses are counted. */
+static TRICAL_NOINLINE void flatness(const trical_coverage_sums *a, trical_real inv_n, trical_coverage *c) {
+    trical_real mean[3] = {a->sum[0] * inv_n, a->sum[1] * inv_n, a->sum[2] * inv_n}, C[3][3], w[3], V[3][3];
+    for (int i = 0, t = 0; i < 3; i++)
+        for (int j = i; j < 3; j++, t++) C[i][j] = C[j][i] = a->S[t] * inv_n - mean[i] * mean[j];
+    trical_sym3_eigen(C, w, V);
+    c->planar_ratio = w[2] > 0 ? (w[0] > 0 ? w[0] / w[2] : 0) : 0;
+    for (int i = 0; i < 3; i++) c->planar_normal[i] = V[i][0];
+}
+
+void trical_coverage_finish(const trical_coverage_sums *a, const trical_real *samples, size_t readings,
+                            const trical_problem *keep, trical_coverage *c) {
+    memset(c, 0, sizeof *c);
+    memcpy(c->hit, a->hit, sizeof c->hit);
+    const size_t n = a->used > 0 ? a->used : 1;
     const trical_real inv_n = 1 / (trical_real)n;
-    c->residual_rms = TRICAL_SQRT(r2 * inv_n);
-    c->residual_kurtosis = r2 > 0 ? r4 * (trical_real)n / (r2 * r2) : 0;
+    c->residual_rms = TRICAL_SQRT(a->r2 * inv_n);
+    c->residual_kurtosis = a->r2 > 0 ? a->r4 * (trical_real)n / (a->r2 * a->r2) : 0;
     /* One-sidedness weighs places, not readings: the mean of the hit cells' centres (a log that
      * rests for most of its readings after turning through the sphere is not one-sided). */
     trical_real centres[3] = {0, 0, 0};
@@ -207,16 +216,32 @@ static void measure(const trical_real *samples, size_t n, const trical_real M[3]
                                                     centres[2] * centres[2]) / (trical_real)hit
                                   : 0;
 
-    /* Flatness: the scatter of the unit directions about their mean. */
-    trical_real mean[3] = {sum[0] * inv_n, sum[1] * inv_n, sum[2] * inv_n}, C[3][3], w[3], V[3][3];
-    for (int i = 0; i < 3; i++)
-        for (int j = i; j < 3; j++) C[i][j] = C[j][i] = S[i][j] * inv_n - mean[i] * mean[j];
-    trical_sym3_eigen(C, w, V);
-    c->planar_ratio = w[2] > 0 ? (w[0] > 0 ? w[0] / w[2] : 0) : 0;
-    for (int i = 0; i < 3; i++) c->planar_normal[i] = V[i][0];
-
+    flatness(a, inv_n, c);
     trical_coverage_gap(c->hit, &c->cells_hit, &c->gap_deg, c->gap_direction);
-    c->poses = coverage_poses(samples, readings, M, b, keep, c->cells_hit);
+    c->poses = coverage_poses(samples, readings, a->M, a->b, keep, c->cells_hit);
+}
+
+void trical_coverage_begin(trical_coverage_sums *a, const trical_real M[3][3], const trical_real b[3]) {
+    memset(a, 0, sizeof *a);
+    a->M = M;
+    a->b = b;
+}
+
+int trical_coverage_reading(trical_coverage_sums *a, const trical_real y[3]) {
+    trical_real u[3];
+    const trical_real norm = unit_direction(a->M, a->b, y, u);
+    coverage_add(a, norm > 0 ? u : NULL, norm - 1);
+    return norm > 0 ? a->cell : -1;
+}
+
+/* The pass: each reading's calibrated direction and residual |M (y - b)| - 1 into the sums. */
+static void measure(const trical_real *samples, size_t n, const trical_real M[3][3], const trical_real b[3],
+                    const trical_problem *keep, trical_coverage *c) {
+    trical_coverage_sums a;
+    trical_coverage_begin(&a, M, b);
+    for (size_t k = 0; k < n; k++)
+        if (kept(keep, k)) trical_coverage_reading(&a, samples + 3 * k);
+    trical_coverage_finish(&a, samples, n, keep, c);
 }
 
 void trical_coverage_measure(const trical_real *samples, size_t n, const trical_real M[3][3],

@@ -135,11 +135,11 @@ static trical_status ellipsoid_about(const trical_problem *p, trical_model model
     return TRICAL_OK;
 }
 
-trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, trical_estimate *e) {
-    const trical_status st = ellipsoid_about(p, model, e);
-    if (st != TRICAL_ERROR_NOT_ELLIPSOID) return st;
-    /* About the readings' mean: z_mean = z - d, d = (mean - centre) / s, so n = H z_mean - v_mean
-     * = H z - (v_mean + H d); robust weights' reference moves the same way. */
+/* The fit again about the readings' mean: z_mean = z - d, d = (mean - centre) / s, so n = H z_mean - v_mean
+ * = H z - (v_mean + H d); robust weights' reference moves the same way. Out of line: its copy of the
+ * problem is on the stack only when the first fit was no ellipsoid. */
+static TRICAL_NOINLINE trical_status ellipsoid_about_mean(const trical_problem *p, trical_model model,
+                                                          trical_estimate *e) {
     trical_problem about_mean = *p;
     trical_real d[3], Hd[3];
     for (int i = 0; i < 3; i++) {
@@ -157,6 +157,11 @@ trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, 
     if (w[0] * w[0] + w[1] * w[1] + w[2] * w[2] < 1) return TRICAL_ERROR_NOT_ELLIPSOID;
     for (int i = 0; i < 3; i++) e->v[i] += Hd[i];
     return TRICAL_OK;
+}
+
+trical_status trical_ellipsoid_fit(const trical_problem *p, trical_model model, trical_estimate *e) {
+    const trical_status st = ellipsoid_about(p, model, e);
+    return st == TRICAL_ERROR_NOT_ELLIPSOID ? ellipsoid_about_mean(p, model, e) : st;
 }
 
 static size_t ellipsoid_workspace(size_t n) {

@@ -39,6 +39,35 @@ void trical_coverage_center(int cell, trical_real c[3]);
 void trical_coverage_measure(const trical_real *samples, size_t n, const trical_real M[3][3],
                              const trical_real b[3], trical_coverage *c);
 
+/** The sums of the coverage pass over the readings calibrated as M (y - b) (trical_coverage_begin). */
+typedef struct {
+    const trical_real (*M)[3], *b; /**< the calibration (the caller's, while the sums are made) */
+    uint32_t hit[(TRICAL_COVERAGE_CELLS + 31) / 32]; /**< bit j: cell j holds a calibrated direction */
+    int cell;                     /**< the cell of the last direction added */
+    size_t used;                  /**< readings added */
+    trical_real sum[3], S[6];     /**< sum u, sum u u^T (upper triangle, row by row) of the unit directions */
+    trical_real r2, r4;           /**< sum r^2, sum r^4 of the residuals r = |M (y - b)| - 1 */
+} trical_coverage_sums;
+
+/** Empty coverage sums of the calibration M, b. */
+void trical_coverage_begin(trical_coverage_sums *a, const trical_real M[3][3], const trical_real b[3]);
+
+/**
+ * Raw reading y into the coverage sums: its unit calibrated direction u = M (y - b) / |M (y - b)| and its
+ * residual |M (y - b)| - 1. Returns u's cell (-1: M (y - b) = 0, no direction): the consistency test's
+ * parts share it.
+ */
+int trical_coverage_reading(trical_coverage_sums *a, const trical_real y[3]);
+
+/**
+ * What the coverage sums of the readings (samples, readings of them) give: cells, gap, flatness,
+ * residual moments, and the static poses (a pass of their own when fewer than
+ * TRICAL_COVERAGE_POSES_MAX cells are hit; keep: NULL, or the problem whose readings of zero weight
+ * are left out).
+ */
+void trical_coverage_finish(const trical_coverage_sums *a, const trical_real *samples, size_t readings,
+                            const trical_problem *keep, trical_coverage *c);
+
 /** The hit cells' count and the largest empty region (gap_deg 180 when no cell is hit). */
 void trical_coverage_gap(const uint32_t hit[], int *cells_hit, trical_real *gap_deg, trical_real gap_direction[3]);
 
@@ -118,10 +147,13 @@ typedef struct {
  * r->consistency, _part, _parts, _offset, _gain, r->autocorrelation and r->unique_samples, and
  * into parts the corrections each part wants (none when the log was not cut into parts).
  * at_minimum: e minimises sum (|H z - v| - 1)^2 over unweighted readings (gn converged), which
- * saves a pass.
+ * saves a pass. coverage (NULL: none; begun by the caller; for unweighted readings, and a calibration
+ * M, b of e's symmetric form, M = H / s, whose directions are e's): every reading added to the coverage
+ * sums in the parts' pass, each direction's cell found once for both; returns 1 when it did (a log cut
+ * into parts: their pass is then the coverage's), else 0.
  */
-void trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
-                                int at_minimum, trical_result *r, trical_parts *parts);
+int trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
+                               int at_minimum, trical_result *r, trical_parts *parts, trical_coverage_sums *coverage);
 
 /**
  * Reading k's residual |H z - v| - 1 after its part's own correction, and its calibrated direction

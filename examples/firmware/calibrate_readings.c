@@ -42,6 +42,21 @@ trical_status example_stream_calibrate(trical_sensor sensor, const float (*readi
 static trical_real buffer[3 * EXAMPLE_CAPACITY];
 static trical_real workspace[EXAMPLE_WORKSPACE_REALS];
 
+/* The batch calibration's settings: caller-owned memory like the readings' buffer and the result
+ * (memory_bytes counts them), static, and made in a frame of their own (trical_settings_default returns
+ * them by value), so that the stack budget.c measures holds only what trical_calibrate needs. */
+static __attribute__((noinline)) const trical_settings *batch_settings(trical_sensor sensor, trical_method method) {
+    static trical_settings settings;
+    settings = trical_settings_default(sensor, method);
+    /* Stop on the cost's relative decrease or a settled step only: the float default gradient
+     * tolerance (1e-5 sqrt(N), an absolute one) stops gn early on low-noise data. On the
+     * accelerometer's static means it stopped 1.4 standard errors short of the optimum, which
+     * run-qemu.sh's comparison with the host caught; with it off the two agree to 0.02 of a
+     * tenth of a standard error. */
+    settings.solver.gradient_tolerance = 0;
+    return &settings;
+}
+
 trical_status example_calibrate(trical_sensor sensor, const float (*readings)[3], size_t n, trical_result *result,
                                 size_t *memory_bytes) {
     const trical_method method = EXAMPLE_METHOD;
@@ -50,13 +65,7 @@ trical_status example_calibrate(trical_sensor sensor, const float (*readings)[3]
     if (n > EXAMPLE_CAPACITY || need > sizeof workspace) return TRICAL_ERROR_WORKSPACE_TOO_SMALL;
     for (size_t k = 0; k < n; k++) /* one reading at a time, as they arrive */
         for (size_t i = 0; i < 3; i++) buffer[3 * k + i] = (trical_real)readings[k][i];
-    trical_settings settings = trical_settings_default(sensor, method);
-    /* Stop on the cost's relative decrease or a settled step only: the float default gradient
-     * tolerance (1e-5 sqrt(N), an absolute one) stops gn early on low-noise data. On the
-     * accelerometer's static means it stopped 1.4 standard errors short of the optimum, which
-     * run-qemu.sh's comparison with the host caught; with it off the two agree to 0.02 of a
-     * tenth of a standard error. */
-    settings.solver.gradient_tolerance = 0;
-    *memory_bytes = 3 * n * sizeof(trical_real) + need + sizeof settings + sizeof *result;
-    return trical_calibrate(buffer, n, &settings, workspace, sizeof workspace, NULL, result);
+    const trical_settings *settings = batch_settings(sensor, method);
+    *memory_bytes = 3 * n * sizeof(trical_real) + need + sizeof *settings + sizeof *result;
+    return trical_calibrate(buffer, n, settings, workspace, sizeof workspace, NULL, result);
 }
