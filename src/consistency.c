@@ -115,26 +115,17 @@ static inline void accumulate(trical_real A[CONSISTENCY_TRI], trical_real g[CONS
     }
 }
 
-#define CELL_WORDS ((TRICAL_COVERAGE_CELLS + 31) / 32)
-
-static int bits(uint32_t x) {
-    int n = 0;
-    for (; x; x &= x - 1) n++;
-    return n;
-}
-
 /* 1 when at least TRICAL_CONSISTENCY_OVERLAP of the cells part's directions hit are hit by other
  * parts too: a part that alone visits its directions (one turn of a yaw-only log, each part an arc)
  * differs from the others by direction as much as by time, and a misfit that depends on the
- * direction (a smaller model's, a nonlinearity) would pass for a change of state. */
-static int revisited(const uint32_t cells[][CELL_WORDS], int parts, int part) {
+ * direction (a smaller model's, a nonlinearity) would pass for a change of state. visits[j]: bit q
+ * set when part q's directions hit cell j. */
+static int revisited(const uint8_t visits[TRICAL_COVERAGE_CELLS], int part) {
     int own = 0, shared = 0;
-    for (int w = 0; w < CELL_WORDS; w++) {
-        uint32_t others = 0;
-        for (int q = 0; q < parts; q++)
-            if (q != part) others |= cells[q][w];
-        own += bits(cells[part][w]);
-        shared += bits(cells[part][w] & others);
+    for (int j = 0; j < TRICAL_COVERAGE_CELLS; j++) {
+        if (!(visits[j] >> part & 1)) continue;
+        own++;
+        shared += visits[j] != (uint8_t)(1u << part);
     }
     return own > 0 && (trical_real)shared >= (trical_real)TRICAL_CONSISTENCY_OVERLAP * (trical_real)own;
 }
@@ -229,8 +220,8 @@ int trical_consistency_measure(const trical_problem *p, const trical_estimate *e
      * each reading's cell found once, for the coverage and for its part). */
     trical_real (*x)[CONSISTENCY_M] = out->x, Q[TRICAL_CONSISTENCY_MAX_PARTS];
     trical_real noise[TRICAL_CONSISTENCY_MAX_PARTS]; /* each part's residual variance after its correction */
-    uint32_t cells[TRICAL_CONSISTENCY_MAX_PARTS][CELL_WORDS]; /* the cells each part's directions hit */
-    memset(cells, 0, sizeof cells);
+    uint8_t visits[TRICAL_COVERAGE_CELLS]; /* bit q of cell j: part q's directions hit it (8 parts at most) */
+    memset(visits, 0, sizeof visits);
     memcpy(x[0], x0, sizeof x0);
     {
         size_t in_part = 0;
@@ -245,7 +236,7 @@ int trical_consistency_measure(const trical_problem *p, const trical_estimate *e
             const trical_real w = consistency_reading(p, e, m, k, &res, a, dir);
             if (!(w > 0)) continue;
             if (cell < 0) cell = trical_coverage_cell(dir); /* no coverage sums (or, to rounding, no direction there) */
-            cells[part][cell / 32] |= (uint32_t)1 << (cell % 32);
+            visits[cell] |= (uint8_t)(1u << part);
             for (int i = 0; i < m; i++) res += a[i] * x0[i]; /* after the log's own correction */
             ssr += w * res * res;
             accumulate(A, g, a, w, res, m);
@@ -269,24 +260,36 @@ int trical_consistency_measure(const trical_problem *p, const trical_estimate *e
         }
     }
     out->parts = parts;
+    /* The noise is the median part's (a part that holds a change of state, and so still misfits
+     * after its correction, would otherwise pass its misfit off as correlated noise and hide every
+     * disagreement). Residuals below sqrt(eps) are rounding (weights.c's floor): noise-free readings
+     * agree. */
+    trical_real sigma2 = checked ? median(noise, parts) : 0;
+    sigma2 = sigma2 > TRICAL_EPS ? sigma2 : TRICAL_EPS;
 
-    /* Pass 3: each part's lag-1 autocorrelation of the residuals after its own correction. */
-    trical_real lag[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, sq[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, prev = 0;
+    /* Pass 3: each part's lag-1 autocorrelation of the residuals after its own correction,
+     * lag_s = sum resid_k resid_(k-1) / sum resid_k^2 over the part's readings (the parts come in
+     * order: each part's sum of squares is finished where the next begins). */
+    trical_real *lag = noise, sq = 0, prev = 0; /* noise's storage: free once sigma2 is known */
+    memset(lag, 0, (size_t)parts * sizeof *lag);
     trical_parts_cursor at = {0, 0};
+    int sq_part = 0; /* the part whose readings sq sums */
     for (size_t k = 0; k < p->n; k++) {
         trical_real resid;
         const int part = at.part, first = at.counted == (part > 0 ? out->end[part - 1] : 0);
         if (!(trical_parts_residual(p, e, out, k, &at, &resid, NULL) > 0)) continue;
+        if (part != sq_part) {
+            lag[sq_part] = sq > 0 ? lag[sq_part] / sq : 0;
+            sq = 0;
+            sq_part = part;
+        }
         if (!first) lag[part] += resid * prev; /* pairs within a part */
-        sq[part] += resid * resid;
+        sq += resid * resid;
         prev = resid;
     }
-    /* The noise is the median part's (a part that holds a change of state, and so still misfits
-     * after its correction, would otherwise pass its misfit off as correlated noise and hide every
-     * disagreement). White noise gives rho about 0 +- 1 / sqrt(count): an estimate below 2.5 times
-     * that is taken as 0 (a few dozen readings in random order would otherwise widen their errors
-     * by chance). */
-    for (int part = 0; part < parts; part++) lag[part] = sq[part] > 0 ? lag[part] / sq[part] : 0;
+    lag[sq_part] = sq > 0 ? lag[sq_part] / sq : 0;
+    /* White noise gives rho about 0 +- 1 / sqrt(count): an estimate below 2.5 times that is taken as
+     * 0 (a few dozen readings in random order would otherwise widen their errors by chance). */
     trical_real rho = median(lag, parts);
     rho = rho > (trical_real)2.5 / TRICAL_SQRT((trical_real)count) ? rho : 0;
     rho = rho < (trical_real)TRICAL_CONSISTENCY_RHO_MAX ? rho : (trical_real)TRICAL_CONSISTENCY_RHO_MAX;
@@ -295,16 +298,13 @@ int trical_consistency_measure(const trical_problem *p, const trical_estimate *e
     r->consistency.parts = parts;
 
     const trical_real inflation = (1 + rho) / (1 - rho);
-    /* Residuals below sqrt(eps) are rounding (weights.c's floor): noise-free readings agree. */
-    trical_real sigma2 = median(noise, parts);
-    sigma2 = sigma2 > TRICAL_EPS ? sigma2 : TRICAL_EPS;
     const trical_real critical = (m == CONSISTENCY_M ? chi2_6 : chi2_4)[parts - 1];
     trical_real worst = 0;
     int worst_part = -1;
     for (int part = 0; part < parts; part++) {
         const trical_real floor = sigma2 * inflation;
         if (!(Q[part] > critical * floor)) continue; /* within what noise gives */
-        if (!revisited(cells, parts, part)) continue; /* time and direction cannot be told apart */
+        if (!revisited(visits, part)) continue; /* time and direction cannot be told apart */
         const trical_real excess = Q[part] - (trical_real)m * floor;
         const size_t part_n = out->end[part] - (part > 0 ? out->end[part - 1] : 0); /* the part's readings */
         const trical_real size = TRICAL_SQRT((excess > 0 ? excess : 0) / (trical_real)part_n);
