@@ -42,8 +42,10 @@
  *
  * Readings that repeat the reading before exactly (a logger faster than its sensor) count once, and
  * readings of zero robust weight (weights.c) not at all. Three passes over the readings: the count
- * and the log's sums, the parts' sums, the residuals after the parts' corrections. No memory per
- * reading; the parts' corrections (S x 6 reals) are on the stack.
+ * and the log's sums (none at gn's minimum), the parts' sums (which also makes the coverage's sums,
+ * coverage.c, when the caller asks: one pass and one cell lookup a reading for both), the residuals
+ * after the parts' corrections. No memory per reading; the parts' corrections (S x 6 reals) are the
+ * caller's (trical_parts).
  */
 #include "config.h"
 #include "linalg.h"
@@ -113,25 +115,17 @@ static inline void accumulate(trical_real A[CONSISTENCY_TRI], trical_real g[CONS
     }
 }
 
-
-static int bits(uint32_t x) {
-    int n = 0;
-    for (; x; x &= x - 1) n++;
-    return n;
-}
-
 /* 1 when at least TRICAL_CONSISTENCY_OVERLAP of the cells part's directions hit are hit by other
  * parts too: a part that alone visits its directions (one turn of a yaw-only log, each part an arc)
  * differs from the others by direction as much as by time, and a misfit that depends on the
- * direction (a smaller model's, a nonlinearity) would pass for a change of state. */
-int trical_parts_revisited(const uint32_t cells[][TRICAL_CELL_WORDS], int parts, int part) {
+ * direction (a smaller model's, a nonlinearity) would pass for a change of state. visits[j]: bit q
+ * set when part q's directions hit cell j. */
+int trical_parts_revisited(const uint8_t visits[TRICAL_COVERAGE_CELLS], int part) {
     int own = 0, shared = 0;
-    for (int w = 0; w < TRICAL_CELL_WORDS; w++) {
-        uint32_t others = 0;
-        for (int q = 0; q < parts; q++)
-            if (q != part) others |= cells[q][w];
-        own += bits(cells[part][w]);
-        shared += bits(cells[part][w] & others);
+    for (int j = 0; j < TRICAL_COVERAGE_CELLS; j++) {
+        if (!(visits[j] >> part & 1)) continue;
+        own++;
+        shared += visits[j] != (uint8_t)(1u << part);
     }
     return own > 0 && (trical_real)shared >= (trical_real)TRICAL_CONSISTENCY_OVERLAP * (trical_real)own;
 }
@@ -146,6 +140,22 @@ trical_real trical_median(trical_real *x, int n) {
     return n % 2 ? x[n / 2] : (x[n / 2 - 1] + x[n / 2]) / 2;
 }
 
+/* The worst part's own offset against the log's, in input units (u' = u - c moves b by s H^-1 c), and
+ * its gains 1 + d against the log's (d = x - x0). Out of line: its matrices are on the stack only
+ * while it runs. */
+static TRICAL_NOINLINE void part_change(const trical_problem *p, const trical_estimate *e,
+                                        const trical_real x[CONSISTENCY_M], const trical_real x0[CONSISTENCY_M], int m,
+                                        trical_result *r) {
+    trical_real d[CONSISTENCY_M];
+    for (int i = 0; i < m; i++) d[i] = x[i] - x0[i];
+    trical_real Hinv[3][3], c[3] = {d[m - 3], d[m - 2], d[m - 1]};
+    if (trical_mat3_inverse(e->H, Hinv) == TRICAL_OK) {
+        trical_mat3_vec(Hinv, c, r->consistency.offset);
+        for (int i = 0; i < 3; i++) r->consistency.offset[i] *= p->scale;
+    }
+    for (int i = 0; i < 3; i++) r->consistency.gain[i] = m == CONSISTENCY_M ? d[i] : d[0];
+}
+
 trical_real trical_parts_residual(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
                                   size_t k, trical_parts_cursor *at, trical_real *residual, trical_real direction[3]) {
     trical_real a[CONSISTENCY_M], res;
@@ -158,8 +168,8 @@ trical_real trical_parts_residual(const trical_problem *p, const trical_estimate
     return w;
 }
 
-void trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
-                                int at_minimum, trical_result *r, trical_parts *out) {
+int trical_consistency_measure(const trical_problem *p, const trical_estimate *e, const trical_settings *s,
+                               int at_minimum, trical_result *r, trical_parts *out, trical_coverage_sums *coverage) {
     const int m = TRICAL_MODEL_HELD(p->model) == TRICAL_MODEL_OFFSET ? 4 : CONSISTENCY_M;
     trical_real a[CONSISTENCY_M], res;
     out->parts = 1; /* until the parts' corrections are known: none */
@@ -195,20 +205,22 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
         if (count >= 3) correction(A, g, m, wsum, x0);
     }
     r->uncertainty.unique_samples = count;
-    if (count < 3) return;
     int parts = s->judgment.consistency_parts;
     const size_t per_part = (size_t)TRICAL_CONSISTENCY_PER_PART * (size_t)m;
     if ((size_t)parts > count / per_part) parts = (int)(count / per_part);
+    if (count < 3) return 0;
     const int checked = parts >= 2;
     if (!checked) parts = 1; /* the autocorrelation alone, about the log's own correction */
     for (int part = 0; part < parts; part++) out->end[part] = (size_t)(part + 1) * count / (size_t)parts;
+    if (!checked) coverage = NULL; /* no pass 2: the coverage's own pass costs less than this one */
 
-    /* Pass 2: each part's sums about x_0, and at its end its own correction x_s = x_0 + d_s. */
+    /* Pass 2: each part's sums about x_0, and at its end its own correction x_s = x_0 + d_s; with
+     * coverage, also every reading's direction and residual into the coverage sums (the same pass:
+     * each reading's cell found once, for the coverage and for its part). */
     trical_real (*x)[CONSISTENCY_M] = out->x, Q[TRICAL_CONSISTENCY_MAX_PARTS];
     trical_real noise[TRICAL_CONSISTENCY_MAX_PARTS]; /* each part's residual variance after its correction */
-    size_t part_n[TRICAL_CONSISTENCY_MAX_PARTS];
-    uint32_t cells[TRICAL_CONSISTENCY_MAX_PARTS][TRICAL_CELL_WORDS]; /* the cells each part's directions hit */
-    memset(cells, 0, sizeof cells);
+    uint8_t visits[TRICAL_COVERAGE_CELLS]; /* bit q of cell j: part q's directions hit it (8 parts at most) */
+    memset(visits, 0, sizeof visits);
     memcpy(x[0], x0, sizeof x0);
     {
         size_t in_part = 0;
@@ -219,10 +231,11 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
         wsum = 0;
         for (size_t k = 0; k < p->n && checked; k++) {
             trical_real dir[3];
+            int cell = coverage ? trical_coverage_reading(coverage, p->samples + 3 * k) : -1;
             const trical_real w = consistency_reading(p, e, m, k, &res, a, dir);
             if (!(w > 0)) continue;
-            const int cell = trical_coverage_cell(dir);
-            cells[part][cell / 32] |= (uint32_t)1 << (cell % 32);
+            if (cell < 0) cell = trical_coverage_cell(dir); /* no coverage sums (or, to rounding, no direction there) */
+            visits[cell] |= (uint8_t)(1u << part);
             for (int i = 0; i < m; i++) res += a[i] * x0[i]; /* after the log's own correction */
             ssr += w * res * res;
             accumulate(A, g, a, w, res, m);
@@ -236,7 +249,6 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
                 Q[part] -= g[i] * d[i];
                 x[part][i] = x0[i] + d[i];
             }
-            part_n[part] = in_part;
             noise[part] = (ssr - Q[part] > 0 ? ssr - Q[part] : 0) /
                           (trical_real)(in_part > (size_t)m ? in_part - (size_t)m : 1);
             memset(A, 0, sizeof A);
@@ -247,60 +259,62 @@ void trical_consistency_measure(const trical_problem *p, const trical_estimate *
         }
     }
     out->parts = parts;
+    /* The noise is the median part's (a part that holds a change of state, and so still misfits
+     * after its correction, would otherwise pass its misfit off as correlated noise and hide every
+     * disagreement). Residuals below sqrt(eps) are rounding (weights.c's floor): noise-free readings
+     * agree. */
+    trical_real sigma2 = checked ? trical_median(noise, parts) : 0;
+    sigma2 = sigma2 > TRICAL_EPS ? sigma2 : TRICAL_EPS;
 
-    /* Pass 3: each part's lag-1 autocorrelation of the residuals after its own correction. */
-    trical_real lag[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, sq[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, prev = 0;
+    /* Pass 3: each part's lag-1 autocorrelation of the residuals after its own correction,
+     * lag_s = sum resid_k resid_(k-1) / sum resid_k^2 over the part's readings (the parts come in
+     * order: each part's sum of squares is finished where the next begins). */
+    trical_real *lag = noise, sq = 0, prev = 0; /* noise's storage: free once sigma2 is known */
+    memset(lag, 0, (size_t)parts * sizeof *lag);
     trical_parts_cursor at = {0, 0};
+    int sq_part = 0; /* the part whose readings sq sums */
     for (size_t k = 0; k < p->n; k++) {
         trical_real resid;
         const int part = at.part, first = at.counted == (part > 0 ? out->end[part - 1] : 0);
         if (!(trical_parts_residual(p, e, out, k, &at, &resid, NULL) > 0)) continue;
+        if (part != sq_part) {
+            lag[sq_part] = sq > 0 ? lag[sq_part] / sq : 0;
+            sq = 0;
+            sq_part = part;
+        }
         if (!first) lag[part] += resid * prev; /* pairs within a part */
-        sq[part] += resid * resid;
+        sq += resid * resid;
         prev = resid;
     }
-    /* The noise is the median part's (a part that holds a change of state, and so still misfits
-     * after its correction, would otherwise pass its misfit off as correlated noise and hide every
-     * disagreement). White noise gives rho about 0 +- 1 / sqrt(count): an estimate below 2.5 times
-     * that is taken as 0 (a few dozen readings in random order would otherwise widen their errors
-     * by chance). */
-    for (int part = 0; part < parts; part++) lag[part] = sq[part] > 0 ? lag[part] / sq[part] : 0;
+    lag[sq_part] = sq > 0 ? lag[sq_part] / sq : 0;
+    /* White noise gives rho about 0 +- 1 / sqrt(count): an estimate below 2.5 times that is taken as
+     * 0 (a few dozen readings in random order would otherwise widen their errors by chance). */
     trical_real rho = trical_median(lag, parts);
     rho = rho > (trical_real)2.5 / TRICAL_SQRT((trical_real)count) ? rho : 0;
     rho = rho < (trical_real)TRICAL_CONSISTENCY_RHO_MAX ? rho : (trical_real)TRICAL_CONSISTENCY_RHO_MAX;
     r->uncertainty.autocorrelation = rho;
-    if (!checked) return;
+    if (!checked) return 0;
     r->consistency.parts = parts;
 
     const trical_real inflation = (1 + rho) / (1 - rho);
-    /* Residuals below sqrt(eps) are rounding (weights.c's floor): noise-free readings agree. */
-    trical_real sigma2 = trical_median(noise, parts);
-    sigma2 = sigma2 > TRICAL_EPS ? sigma2 : TRICAL_EPS;
     const trical_real critical = (m == CONSISTENCY_M ? chi2_6 : chi2_4)[parts - 1];
     trical_real worst = 0;
     int worst_part = -1;
     for (int part = 0; part < parts; part++) {
         const trical_real floor = sigma2 * inflation;
         if (!(Q[part] > critical * floor)) continue; /* within what noise gives */
-        if (!trical_parts_revisited(cells, parts, part)) continue; /* time and direction cannot be told apart */
+        if (!trical_parts_revisited(visits, part)) continue; /* time and direction cannot be told apart */
         const trical_real excess = Q[part] - (trical_real)m * floor;
-        const trical_real size = TRICAL_SQRT((excess > 0 ? excess : 0) / (trical_real)part_n[part]);
+        const size_t part_n = out->end[part] - (part > 0 ? out->end[part - 1] : 0); /* the part's readings */
+        const trical_real size = TRICAL_SQRT((excess > 0 ? excess : 0) / (trical_real)part_n);
         if (size > worst) {
             worst = size;
             worst_part = part;
         }
     }
-    if (worst_part < 0) return;
+    if (worst_part < 0) return coverage != NULL;
     r->consistency.misfit = worst;
     r->consistency.part = worst_part;
-    /* The part's own offset against the log's, in input units (u' = u - c moves b by s H^-1 c), and
-     * its gains 1 + d against the log's. */
-    trical_real d[CONSISTENCY_M];
-    for (int i = 0; i < m; i++) d[i] = x[worst_part][i] - x0[i];
-    trical_real Hinv[3][3], c[3] = {d[m - 3], d[m - 2], d[m - 1]};
-    if (trical_mat3_inverse(e->H, Hinv) == TRICAL_OK) {
-        trical_mat3_vec(Hinv, c, r->consistency.offset);
-        for (int i = 0; i < 3; i++) r->consistency.offset[i] *= p->scale;
-    }
-    for (int i = 0; i < 3; i++) r->consistency.gain[i] = m == CONSISTENCY_M ? d[i] : d[0];
+    part_change(p, e, x[worst_part], x0, m, r);
+    return coverage != NULL;
 }

@@ -397,7 +397,7 @@ typedef struct {
     size_t end[TRICAL_CONSISTENCY_MAX_PARTS]; /* readings that count before each part ends */
     size_t n[TRICAL_CONSISTENCY_MAX_PARTS];
     trical_real A[TRICAL_CONSISTENCY_MAX_PARTS][6], g[TRICAL_CONSISTENCY_MAX_PARTS][3], ssr[TRICAL_CONSISTENCY_MAX_PARTS];
-    uint32_t cells[TRICAL_CONSISTENCY_MAX_PARTS][TRICAL_CELL_WORDS]; /* the coverage cells each part's directions hit */
+    uint8_t visits[TRICAL_COVERAGE_CELLS]; /* bit q of cell j: part q's directions hit it */
 } yaw_parts;
 
 /* One pass at the solution: the headings' sectors (result.yaw.arc_gap_deg), the residuals' lag-1
@@ -434,7 +434,7 @@ static void yaw_measure(const yaw_problem *q, const trical_settings *s, const tr
         if (len > 0) {
             for (int i = 0; i < 3; i++) n_hat[i] /= len;
             const int cell = trical_coverage_cell(n_hat);
-            pt->cells[part][cell / 32] |= (uint32_t)1 << (cell % 32);
+            pt->visits[cell] |= (uint8_t)(1u << part);
         }
         for (int e = 0; e < 2; e++) {
             for (int i = 0, t = 0; i < 3; i++) {
@@ -477,7 +477,7 @@ static void yaw_consistency(const yaw_problem *q, const trical_real th[YAW_P], c
     for (int part = 0; part < pt->parts; part++) {
         const trical_real floor = sigma2 * inflation;
         if (!(Q[part] > chi2_3[pt->parts - 1] * floor)) continue;
-        if (!trical_parts_revisited(pt->cells, pt->parts, part)) continue;
+        if (!trical_parts_revisited(pt->visits, part)) continue;
         const trical_real excess = Q[part] - YAW_PARTS_M * floor;
         const trical_real size = TRICAL_SQRT((excess > 0 ? excess : 0) / (trical_real)pt->n[part]);
         if (size > worst) {
