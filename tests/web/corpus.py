@@ -1,0 +1,75 @@
+"""The corpus of the page's golden tests: the bundled recordings (examples/data) and the logs the
+Python tests write in the shapes real loggers write them (tests/python/logshapes.py), each with the
+sensor it is calibrated for, and what `trical calibrate FILE --sensor S --output P.json --header P.h`
+makes of it: its exit status, its standard output (the summary), its standard error's last line (the
+message of a file or calibration it refuses) and the files it writes. The page must give the same
+(tests/web/test_page.py)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+from typing import Dict, List, Tuple
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "python"))
+
+import logshapes  # noqa: E402
+
+DATA = ROOT / "examples" / "data"
+
+#: (path under examples/data, sensor)
+BUNDLED = [
+    ("suarez_qmc5883l_mag/filtered_raw_data.csv", "mag"),
+    ("ckexplorer_accmag/acc_mag_log.csv", "mag"),
+    ("ckexplorer_accmag/acc_mag_log.csv", "accel"),
+    ("ckexplorer_acc/acc_log.csv", "accel"),
+    ("synthetic_imu/imu_log.csv", "accel"),
+    ("synthetic_imu/imu_log.csv", "mag"),
+    ("suarez_mpu6050_multipos/example_data_calibration.csv", "accel"),
+    ("suarez_mpu6050_multipos/reference_calibrated_accel_avg_data.csv", "accel"),
+]
+
+
+def generated(folder: Path) -> List[Tuple[str, str]]:
+    """The logs of tests/python/logshapes.py the page reads (written into folder), with their sensor."""
+    f = str(folder)
+    out = [
+        (logshapes.serial_print(f), "mag"),
+        (logshapes.serial_print(f, gyro=True, name="serial_gyro.txt"), "accel"),
+        (logshapes.pose_statistics(f)[0], "accel"),
+        (logshapes.labelled_poses_whitespace(f)[0], "accel"),
+        (logshapes.phone_log(f), "mag"),
+        (logshapes.bursty_serial_log(f), "accel"),
+        (logshapes.microsecond_log(f), "accel"),
+        (logshapes.capture_log_with_binary(f), "mag"),
+        (logshapes.raw_counts_csv(f), "mag"),
+    ]
+    return [(p if isinstance(p, str) else p[0], s) for p, s in out]
+
+
+def corpus(folder: Path) -> List[Tuple[str, str]]:
+    """Every (path, sensor) of the corpus."""
+    folder.mkdir(parents=True, exist_ok=True)
+    return [(str(DATA / p), s) for p, s in BUNDLED] + generated(folder)
+
+
+def cli_outcome(path: str, sensor: str, out: Path) -> Dict[str, object]:
+    """What the CLI makes of one file: {"exit", "stdout", "message", "json", "header"}."""
+    out.mkdir(parents=True, exist_ok=True)
+    params, header = out / "params.json", out / "params.h"
+    for p in (params, header):
+        if p.exists():
+            p.unlink()
+    result = subprocess.run([sys.executable, "-m", "trical", "calibrate", path, "--sensor", sensor, "--output", str(params),
+                             "--header", str(header)], capture_output=True, text=True, cwd=str(out))
+    stdout = "\n".join(line for line in result.stdout.splitlines() if not line.startswith("  wrote "))
+    err = [line for line in result.stderr.splitlines() if line.strip()]
+    return {
+        "exit": result.returncode,
+        "stdout": stdout,
+        "message": err[-1] if err and result.returncode != 0 else "",
+        "json": params.read_text() if params.exists() else None,
+        "header": header.read_text() if header.exists() else None,
+    }
