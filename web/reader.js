@@ -342,7 +342,19 @@ export function readTable(core, label, bytes) {
   }
   const preamble = skippedOut.filter((k) => k < rowLines[0] + 1 && !pyStrip(lineText(k - 1)).startsWith("#"))
     .map((k) => [k, pyStrip(lineText(k - 1))]);
+  const rowValues = (text) => {
+    const v = new Array(ncols).fill(NaN);
+    const t = pyStrip(text);
+    if (layout === "columns") {
+      const fields = split(t, delimiter);
+      for (const j of numeric) if (j < fields.length && isNumber(fields[j])) v[j] = toNumber(fields[j]);
+    } else {
+      (t.match(NUMBER_RE) || []).forEach((f, col) => { if (col < numeric.length) v[numeric[col]] = toNumber(f); });
+    }
+    return v;
+  };
   return {
+    key, matchKeyOf: (lab, shape) => matchKey(lab, shape, layout), rowValues,
     source: label, names, values, rows: nrows, ncols, lineNumbers: rowLines.map((i) => i + 1), numeric, delimiter, layout,
     skipped: skippedOut, headerLine: headerIndex === null ? null : headerIndex + 1, garbled, labels,
     cut: cut.map((c) => c[0]), damaged: damagedRows, preamble, lineText: (k) => pyStrip(lineText(k - 1)),

@@ -136,9 +136,9 @@ export class Core {
     const [fraction, gapDeg, gx, gy, gz] = this._json(this.x.tw_stream_coverage());
     return { fraction, gapDeg, gapDirection: [gx, gy, gz] };
   }
-  streamCalibrate() { this.x.tw_stream_calibrate(0); return this._json(this.x.tw_out()); }
-  streamMark() { this.x.tw_stream_mark(); }
-  streamSettled(tolerance) { return this.x.tw_stream_settled(tolerance) === 1; }
+  // trical_stream_calibrate: [result (binding's keys), slot for streamSettled or -1].
+  streamCalibrate() { const slot = this.x.tw_stream_calibrate(); return [this._json(this.x.tw_out()), slot]; }
+  streamSettled(earlier, later, tolerance) { return this.x.tw_stream_settled(earlier, later, tolerance) === 1; }
 
   coverageCell(u) { return this.x.tw_coverage_cell(u[0], u[1], u[2]); }
   coverageCenter(cell) { return this._json(this.x.tw_coverage_center(cell)); }

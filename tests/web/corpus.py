@@ -15,7 +15,28 @@ from typing import Dict, List, Tuple
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests" / "python"))
 
-import logshapes  # noqa: E402
+
+def _logshapes():
+    """tests/python/logshapes.py, whose `from conftest import synthetic` is tests/python's conftest (not
+    this folder's, which pytest has imported as `conftest`)."""
+    import importlib.util
+
+    if "logshapes" in sys.modules:
+        return sys.modules["logshapes"]
+    mine = sys.modules.get("conftest")
+    spec = importlib.util.spec_from_file_location("_trical_python_conftest", ROOT / "tests" / "python" / "conftest.py")
+    theirs = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(theirs)
+    sys.modules["conftest"] = theirs
+    try:
+        import logshapes
+    finally:
+        if mine is not None:
+            sys.modules["conftest"] = mine
+    return logshapes
+
+
+logshapes = _logshapes()
 
 DATA = ROOT / "examples" / "data"
 
@@ -57,14 +78,23 @@ def corpus(folder: Path) -> List[Tuple[str, str]]:
 
 def cli_outcome(path: str, sensor: str, out: Path) -> Dict[str, object]:
     """What the CLI makes of one file: {"exit", "stdout", "message", "json", "header"}."""
+    return cli_outcome_with(path, sensor, out, [])
+
+
+def cli_outcome_with(path: str, sensor: str, out: Path, extra: List[str]) -> Dict[str, object]:
+    """cli_outcome with more options (``--columns 3,4,5``)."""
     out.mkdir(parents=True, exist_ok=True)
     params, header = out / "params.json", out / "params.h"
     for p in (params, header):
         if p.exists():
             p.unlink()
-    result = subprocess.run([sys.executable, "-m", "trical", "calibrate", path, "--sensor", sensor, "--output", str(params),
-                             "--header", str(header)], capture_output=True, text=True, cwd=str(out))
+    # run in the file's folder on its name: the summary's input line then names it as the page does
+    result = subprocess.run([sys.executable, "-m", "trical", "calibrate", Path(path).name, "--sensor", sensor,
+                             "--output", str(params.resolve()), "--header", str(header.resolve()), *extra],
+                            capture_output=True, text=True, cwd=str(Path(path).parent))
     stdout = "\n".join(line for line in result.stdout.splitlines() if not line.startswith("  wrote "))
+    if stdout.startswith("trical: error"):  # pragma: no cover
+        stdout = ""
     err = [line for line in result.stderr.splitlines() if line.strip()]
     return {
         "exit": result.returncode,

@@ -358,14 +358,18 @@ EXPORT(tw_calibrate) int tw_calibrate(const double *samples, size_t n) {
 
 static void *stream_memory;
 static trical_stream *stream;
-static trical_result earlier, later;
-static int have_earlier, have_later;
+
+/* The stream's calibrations the settle rule may compare (the page keeps which: python/trical/capture.py's
+ * history, ported to web/live.js), in slots reused in turn. */
+#define SLOTS 64
+static trical_result slots[SLOTS];
+static int next_slot;
 
 EXPORT(tw_stream_init) int tw_stream_init(size_t capacity) {
     free(stream_memory);
     size_t bytes = trical_stream_bytes(capacity);
     stream_memory = malloc(bytes);
-    have_earlier = have_later = 0;
+    next_slot = 0;
     if (!stream_memory) return -1;
     return (int)trical_stream_init(stream_memory, bytes, &stream);
 }
@@ -389,40 +393,27 @@ EXPORT(tw_stream_coverage) const char *tw_stream_coverage(void) {
     return out_buf;
 }
 
-/* trical_stream_calibrate() with the settings set; the result as JSON at tw_out(); the one before
- * is kept as the earlier calibration of the settle rule when keep is 1. */
-EXPORT(tw_stream_calibrate) int tw_stream_calibrate(int keep) {
+/* trical_stream_calibrate() with the settings set: the result as JSON at tw_out(); returns the slot
+ * it is kept in (for tw_stream_settled), or -1 when it failed (its status in the JSON). */
+EXPORT(tw_stream_calibrate) int tw_stream_calibrate(void) {
     size_t n = trical_stream_count(stream);
     size_t bytes = trical_workspace_size(n, settings.method);
     void *work = bytes && bytes != (size_t)-1 ? malloc(bytes) : NULL;
-    trical_result r;
-    memset(&r, 0, sizeof r);
-    trical_status st = trical_stream_calibrate(stream, &settings, work, work ? bytes : 0, &r);
+    trical_result *r = &slots[next_slot];
+    memset(r, 0, sizeof *r);
+    trical_status st = trical_stream_calibrate(stream, &settings, work, work ? bytes : 0, r);
     free(work);
-    if (keep && have_later) {
-        earlier = later;
-        have_earlier = 1;
-    }
-    if (st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) {
-        later = r;
-        have_later = 1;
-    }
-    put_result(&r, st, &settings);
-    return (int)st;
+    put_result(r, st, &settings);
+    if (st != TRICAL_OK && st != TRICAL_ERROR_REFUSED) return -1;
+    int slot = next_slot;
+    next_slot = (next_slot + 1) % SLOTS;
+    return slot;
 }
 
-/* Save the latest stream calibration as the earlier one of the settle rule. */
-EXPORT(tw_stream_mark) void tw_stream_mark(void) {
-    if (have_later) {
-        earlier = later;
-        have_earlier = 1;
-    }
-}
-
-/* trical_stream_settled(earlier, latest, settings, tolerance). */
-EXPORT(tw_stream_settled) int tw_stream_settled(double tolerance) {
-    if (!have_earlier || !have_later) return 0;
-    return trical_stream_settled(&earlier, &later, &settings, (trical_real)tolerance);
+/* trical_stream_settled(slot earlier, slot later, the settings set, tolerance). */
+EXPORT(tw_stream_settled) int tw_stream_settled(int earlier, int later, double tolerance) {
+    if (earlier < 0 || earlier >= SLOTS || later < 0 || later >= SLOTS) return 0;
+    return trical_stream_settled(&slots[earlier], &slots[later], &settings, (trical_real)tolerance);
 }
 
 /* ------------------------------------------------------------------ coverage cells (the view) */

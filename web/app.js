@@ -1,0 +1,280 @@
+// The page: a dropped (or chosen) log through the CLI's reader and calibration, its verdict, reasons,
+// numbers and summary shown, its files downloadable; a board on Web Serial through the live path.
+import { Core } from "./trical.js";
+import { readReadings, InputFileError } from "./reader.js";
+import { calibrateReadings, formatSummary, toJson, cHeader, CalibrationError } from "./result.js";
+import { fmt } from "./pyfmt.js";
+import { Capture, UPDATE_SECONDS } from "./live.js";
+import { SphereView } from "./view.js";
+
+const $ = (id) => document.getElementById(id);
+const page = { core: null, calibration: null, readings: null, timing: null, capture: null, files: {} };
+window.tricalPage = page;
+
+function status(text) { $("status").textContent = text; }
+
+function download(name, text, type = "text/plain") {
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(text instanceof Blob ? text : new Blob([text], { type }));
+  a.download = name;
+  document.body.appendChild(a);
+  a.click();
+  a.remove();
+}
+
+// ------------------------------------------------------------------------------------ a file
+
+// Read, calibrate and judge a file's bytes as `trical calibrate NAME --sensor S [--columns C]` does:
+// {summary, json, header, error, exit}; the calibration is shown.
+export function runBytes(name, bytes, sensor, columns) {
+  const core = page.core;
+  const out = { summary: "", json: null, header: null, error: "", exit: 0, question: null };
+  let readings;
+  try {
+    readings = readReadings(core, name, bytes, columns, sensor);
+  } catch (e) {
+    if (!(e instanceof InputFileError)) throw e;
+    out.error = e.message; out.exit = 2; out.question = e.options || null;
+    return out;
+  }
+  let cal;
+  try {
+    cal = calibrateReadings(core, readings, { sensor });
+  } catch (e) {
+    if (!(e instanceof CalibrationError)) throw e;
+    out.error = e.message; out.exit = e.exit;
+    if (e.calibration) { out.summary = formatSummary(e.calibration, readings); out.calibration = e.calibration; }
+    return out;
+  }
+  out.calibration = cal;
+  out.readings = readings;
+  out.summary = formatSummary(cal, readings);
+  out.json = toJson(cal);
+  try { out.header = cHeader(cal, `trical_${sensor}`); } catch (e) { out.headerError = e.message; }
+  out.warnings = readings.warnings;
+  return out;
+}
+page.runBytes = runBytes;
+
+const AXES = ["x", "y", "z"];
+
+function showCalibration(cal, summary, ms) {
+  $("result").hidden = false;
+  $("verdict").textContent = cal.verdict.toUpperCase();
+  $("verdict").className = "verdict-" + cal.verdict;
+  $("timing").textContent = ms == null ? "" : `(${cal.metrics.samples} readings, shown ${fmt(ms, ".3g")} ms after the drop)`;
+  const ul = $("reasons");
+  ul.textContent = "";
+  if (!cal.reasons.length) {
+    const li = document.createElement("li");
+    li.textContent = "no reason to doubt it";
+    ul.appendChild(li);
+  }
+  for (const x of cal.reasons) {
+    const li = document.createElement("li");
+    li.dataset.code = x.code;
+    li.innerHTML = "<code></code>: <span></span>";
+    li.firstChild.textContent = x.code + (x.refuses ? " (refuses)" : "");
+    li.lastChild.textContent = x.message;
+    ul.appendChild(li);
+  }
+  const unitIn = cal.input_unit, unitOut = cal.output_unit;
+  $("field-text").textContent = `field = ${fmt(cal.field, "g")} ${unitOut === "field" ? "(output in units of the field)" : unitOut}`;
+  const body = $("numbers-body");
+  body.textContent = "";
+  const row = (label, values, se, unit, cls) => {
+    const tr = document.createElement("tr");
+    tr.className = cls;
+    const th = document.createElement("th");
+    th.scope = "row";
+    th.textContent = label;
+    tr.appendChild(th);
+    values.forEach((v, j) => {
+      const td = document.createElement("td");
+      td.textContent = fmt(v, ".6g") + (se ? ` \u00b1 ${fmt(se[j], ".2g")}` : "");
+      td.dataset.value = String(v);
+      tr.appendChild(td);
+    });
+    const tu = document.createElement("td");
+    tu.textContent = unit;
+    tr.appendChild(tu);
+    body.appendChild(tr);
+  };
+  cal.matrix.forEach((r, i) => row(`M row ${AXES[i]}`, r, cal.uncertainty_matrix[i], `${unitOut} per ${unitIn === "input units" ? "input unit" : unitIn}`, "matrix"));
+  row("offset b", cal.offset, cal.uncertainty_offset, unitIn, "offset");
+  $("summary").textContent = summary;
+  $("prefix").placeholder = `trical_${cal.sensor}`;
+}
+
+async function handleFile(file, started) {
+  const sensor = $("sensor").value;
+  const columns = $("columns").value.trim() || null;
+  const bytes = new Uint8Array(await file.arrayBuffer());
+  page.lastFile = { name: file.name, bytes };
+  const out = runBytes(file.name, bytes, sensor, columns);
+  page.last = out;
+  $("question").hidden = true;
+  if (out.calibration) {
+    page.calibration = out.calibration;
+    // the time from the drop to the result on screen: after the browser has laid it out
+    showCalibration(out.calibration, out.summary, null);
+    await new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
+    page.timing = performance.now() - started;
+    $("timing").textContent = `(${out.calibration.metrics.samples} readings, shown ${fmt(page.timing, ".3g")} ms after the drop)`;
+  }
+  if (out.error) {
+    status(`trical: error: ${out.error}`);
+    if (out.question) askColumns(out);
+  } else {
+    status(`${file.name}: ${out.calibration.verdict}` + (out.warnings.length ? `; ${out.warnings.join("; ")}` : ""));
+  }
+  page.done = (page.done || 0) + 1;
+}
+
+function askColumns(out) {
+  $("question").hidden = false;
+  $("question-text").textContent = out.error;
+  const sel = $("question-choice");
+  sel.textContent = "";
+  for (const o of out.question) {
+    const opt = document.createElement("option");
+    opt.value = o.join(",");
+    opt.textContent = `columns ${o.join(", ")}`;
+    sel.appendChild(opt);
+  }
+  sel.focus();
+}
+
+// ------------------------------------------------------------------------------------ live
+
+async function connect() {
+  if (!navigator.serial) {
+    $("live-status").textContent = "This browser has no Web Serial (use Chromium, Chrome or Edge), or the page is not served from localhost or https.";
+    return;
+  }
+  let port;
+  try {
+    port = await navigator.serial.requestPort();
+  } catch (e) {
+    $("live-status").textContent = `no port chosen (${e.message})`;
+    return;
+  }
+  const baud = parseInt($("baud").value, 10);
+  await port.open({ baudRate: baud });
+  page.port = port;
+  const sensor = $("sensor").value;
+  const cap = new Capture(page.core, sensor, $("columns").value.trim() || null);
+  page.capture = cap;
+  $("connect").disabled = true; $("stop").disabled = false; $("raw-log").disabled = false;
+  $("live-status").textContent = `connected at ${baud} baud; reading...`;
+  const reader = port.readable.getReader();
+  page.reader = reader;
+  page.stopReason = null;
+  let next = 0;
+  try {
+    for (;;) {
+      const { value, done } = await reader.read();
+      if (done) { page.stopReason = page.stopReason || "the board closed the port"; break; }
+      if (value && value.length) {
+        try { cap.feed(value); } catch (e) {
+          page.stopReason = `trical: error: ${e.message}`;
+          break;
+        }
+      }
+      const now = performance.now();
+      if (now >= next) {
+        next = now + 1000 * UPDATE_SECONDS;
+        liveUpdate(cap);
+        if ($("until-good").checked && cap.settled()) {
+          page.stopReason = "stopped: the verdict is good and the calibration has settled (--until good)";
+          break;
+        }
+      }
+    }
+  } catch (e) {
+    page.stopReason = page.stopReason || `disconnected (${e.message})`;
+  }
+  try { reader.releaseLock(); } catch (e) { /* already released */ }
+  try { await port.close(); } catch (e) { /* closed */ }
+  liveUpdate(cap);
+  $("connect").disabled = false; $("stop").disabled = true;
+  $("live-status").textContent = `${page.stopReason}; ${cap.core.streamSeen()} readings`;
+  if (cap.calibration) {
+    page.calibration = cap.calibration;
+    showCalibration(cap.calibration, formatSummary(cap.calibration, null), null);
+  }
+}
+
+function liveUpdate(cap) {
+  const cal = cap.update();
+  const r = cap.reader;
+  const seen = page.core.streamSeen();
+  let words;
+  if (cal) {
+    page.view.set(cap.directions());
+    const cov = cal.coverage;
+    words = `coverage: ${fmt(100 * cov.fraction, ".0f")} % of ${cov.cells} equal-area cells; ${cov.missing ? cov.missing + ": " + turnWords(cal) : "every cell holds a reading"}`;
+    $("live-status").textContent = `${seen} readings (${r.lines} lines, ${r.skipped} not data, ${r.damaged} damaged); ` +
+      `verdict ${cal.verdict.toUpperCase()}${cal.reasons.length ? ": " + cal.reasons.map((x) => x.code).join(", ") : ""}; ` +
+      `field ${fmt(cal.field_magnitude, ".6g")} ${cal.input_unit}`;
+    showCalibration(cal, formatSummary(cal, null), null);
+  } else {
+    words = cap.problem || "waiting for readings";
+  }
+  $("coverage-words").textContent = words;
+}
+
+function turnWords(cal) {
+  const v = cal.coverage.gap_direction;
+  const order = [0, 1, 2].sort((a, b) => Math.abs(v[b]) - Math.abs(v[a]));
+  const axis = (v[order[0]] >= 0 ? "+" : "-") + AXES[order[0]];
+  return cal.sensor === "accel" ? `turn the ${axis} axis up` : `point the ${axis} axis along the field (north and down)`;
+}
+
+// ------------------------------------------------------------------------------------ start
+
+async function main() {
+  try {
+    page.core = await Core.load();
+  } catch (e) {
+    status(`trical.wasm did not load (${e.message}): build it with web/build.sh`);
+    return;
+  }
+  status("ready: drop a log, choose one, or connect a board");
+  page.view = new SphereView($("sphere"), page.core);
+  $("serial-support").textContent = navigator.serial ? "Web Serial is available." :
+    "This browser has no Web Serial: the live path needs Chromium, Chrome or Edge (files work everywhere).";
+  const drop = $("drop");
+  drop.addEventListener("dragover", (e) => { e.preventDefault(); drop.classList.add("over"); });
+  drop.addEventListener("dragleave", () => drop.classList.remove("over"));
+  drop.addEventListener("drop", (e) => {
+    const started = performance.now();
+    e.preventDefault();
+    drop.classList.remove("over");
+    const f = e.dataTransfer.files[0];
+    if (f) handleFile(f, started);
+  });
+  $("file").addEventListener("change", (e) => {
+    const f = e.target.files[0];
+    if (f) handleFile(f, performance.now());
+  });
+  $("question-use").addEventListener("click", () => {
+    $("columns").value = $("question-choice").value;
+    if (page.lastFile) handleFile(new File([page.lastFile.bytes], page.lastFile.name), performance.now());
+  });
+  $("save-json").addEventListener("click", () => page.calibration && download("params.json", toJson(page.calibration), "application/json"));
+  $("save-header").addEventListener("click", () => {
+    if (!page.calibration) return;
+    const prefix = $("prefix").value.trim() || `trical_${page.calibration.sensor}`;
+    try { download(`${prefix}.h`, cHeader(page.calibration, prefix), "text/x-c"); } catch (e) { status(`trical: error: --prefix: ${e.message}`); }
+  });
+  $("connect").addEventListener("click", connect);
+  $("stop").addEventListener("click", async () => {
+    page.stopReason = "stopped";
+    try { await page.reader.cancel(); } catch (e) { /* done */ }
+  });
+  $("raw-log").addEventListener("click", () => page.capture && download("trical-capture.log", page.capture.rawLog()));
+  page.ready = true;
+}
+
+main();
