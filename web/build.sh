@@ -22,7 +22,7 @@ out="$root/web/trical.wasm"
 # The core's own flags (CMakeLists.txt): no contraction into fused multiply-adds, and SIMD (so
 # TRICAL_LANES is 8, as on x86 and Arm: the sums in the native build's order), so that the numbers
 # are the native build's; every optional part built in, as in the Python package.
-"$cc" --target=wasm32-wasi -mexec-model=reactor --sysroot="$sysroot" -std=c99 -Oz -msimd128 \
+"$cc" --target=wasm32-wasi -mexec-model=reactor --sysroot="$sysroot" -std=c99 -Oz -msimd128 -DTRICAL_UNROLL= \
     -ffp-contract=off -fno-math-errno -fno-trapping-math -Wall -Wextra \
     -I"$root/include" -I"$root/src" \
     -Wl,--strip-all -Wl,--gc-sections -Wl,-z,stack-size=1048576 -Wl,--initial-memory=16777216 \

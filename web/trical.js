@@ -27,10 +27,14 @@ function wasiStubs(memoryRef) {
   };
 }
 
+// The glue writes each double as "x" and its 16 hex digits (exact; no printf in the module).
+const bits = new DataView(new ArrayBuffer(8));
 function revive(key, value) {
-  if (value === "nan") return NaN;
-  if (value === "inf") return Infinity;
-  if (value === "-inf") return -Infinity;
+  if (typeof value === "string" && value.length === 17 && value[0] === "x") {
+    bits.setUint32(0, parseInt(value.slice(1, 9), 16));
+    bits.setUint32(4, parseInt(value.slice(9), 16));
+    return bits.getFloat64(0);
+  }
   return value;
 }
 

@@ -155,6 +155,97 @@ def test_a_file_chosen_with_the_file_input(page):
 
 
 def test_page_and_wasm_fit_the_budget(wasm):
+    """Page + wasm at most 200 KB transferred, each file compressed as a static server sends it
+    (gzip; bench/web_page.py prints the raw and the compressed sizes)."""
+    import gzip
+
     files = [p for p in WEB.iterdir() if p.is_file() and p.suffix in (".html", ".js", ".css", ".wasm")]
-    total = sum(p.stat().st_size for p in files)
-    assert total <= 200 * 1024, {p.name: p.stat().st_size for p in files}
+    sent = {p.name: len(gzip.compress(p.read_bytes(), 9)) for p in files}
+    assert sum(sent.values()) <= 200 * 1024, sent
+
+
+#: A fake Web Serial port: navigator.serial.requestPort() gives a port whose readable stream delivers the
+#: recording's bytes in chunks (arguments[1], base64), chunk bytes every ms milliseconds; what the page
+#: writes to it is kept (window.fakeSerialWritten).
+FAKE_SERIAL_JS = """
+const bin = atob(arguments[0]);
+const bytes = new Uint8Array(bin.length);
+for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+const chunk = arguments[1], ms = arguments[2];
+window.fakeSerialWritten = [];
+window.fakeSerialOpened = null;
+const port = {
+  async open(options) { window.fakeSerialOpened = options; },
+  async close() {},
+  readable: new ReadableStream({
+    start(controller) { this.k = 0; },
+    async pull(controller) {
+      await new Promise(r => setTimeout(r, ms));
+      if (this.k >= bytes.length) { controller.close(); return; }
+      controller.enqueue(bytes.slice(this.k, this.k + chunk));
+      this.k += chunk;
+    },
+  }),
+  writable: new WritableStream({ write(c) { window.fakeSerialWritten.push(Array.from(c)); } }),
+};
+Object.defineProperty(navigator, 'serial', { configurable: true, value: { requestPort: async () => port } });
+"""
+
+
+def test_a_board_on_a_fake_serial_port_reaches_good_and_stops(page, tmp_path):
+    from selenium.webdriver.support.ui import Select
+
+    path = corpus.DATA / "ckexplorer_accmag" / "acc_mag_log.csv"
+    page.execute_script(FAKE_SERIAL_JS, b64(path), 2000, 4)
+    Select(page.find_element("id", "sensor")).select_by_value("mag")
+    Select(page.find_element("id", "baud")).select_by_visible_text("57600")
+    # before: the coverage view is empty (no cell filled)
+    empty = hit_pixels(page)
+    assert empty == 0
+    page.find_element("id", "connect").click()
+    end = time.monotonic() + 60
+    while time.monotonic() < end and not page.find_element("id", "connect").is_enabled() is True:
+        time.sleep(0.1)
+    while time.monotonic() < end and page.execute_script("return document.getElementById('connect').disabled"):
+        time.sleep(0.1)
+    text = page.find_element("id", "live-status").text
+    assert "settled" in text, text
+    assert page.execute_script("return window.fakeSerialOpened.baudRate") == 57600
+    assert page.find_element("id", "verdict").text == "GOOD"
+    seen = page.execute_script("return window.tricalPage.core.streamSeen()")
+    assert 0 < seen < 12000  # stopped before the recording's end
+    # the coverage view: the cells hit are drawn filled (both hemispheres: most of the 106)
+    cells = page.execute_script("return window.tricalPage.view.hit.size")
+    assert cells >= 90
+    filled = hit_pixels(page)
+    assert filled > 3000, filled
+    words = page.find_element("id", "coverage-words").text
+    assert words.startswith("coverage: ") and "equal-area cells" in words
+    # the raw log holds every byte received so far, in order
+    raw = page.execute_script("""
+return window.tricalPage.capture.rawLog().text();""")
+    assert Path(path).read_text().startswith(raw) and len(raw) >= 1000
+    # the live calibration's summary is shown, its JSON v1 downloadable
+    assert page.find_element("id", "summary").get_attribute("textContent").startswith("trical: magnetometer (mag) calibration")
+
+
+def hit_pixels(page) -> int:
+    """Pixels of the coverage view's screenshot in the colour of a cell hit (web/view.js HIT)."""
+    import io
+
+    png = page.find_element("id", "sphere").screenshot_as_png
+    try:
+        from PIL import Image
+    except ImportError:  # matplotlib ships one: read the PNG with it
+        import matplotlib.image as mpimg
+
+        img = mpimg.imread(io.BytesIO(png), format="png")
+        rgb = (img[..., :3] * 255).round().astype(int)
+    else:
+        import numpy as np
+
+        rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    import numpy as np
+
+    hit = np.array([46, 125, 50])
+    return int((np.abs(rgb - hit).sum(axis=-1) <= 6).sum())

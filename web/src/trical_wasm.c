@@ -7,7 +7,6 @@
  *        algorithm lives here: scanning, calibrating, judging, the stream and its settle rule are the
  *        core's.
  */
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -73,20 +72,32 @@ static void put_key(const char *key) {
     put("\":");
 }
 
+/* A double as a string of its 16 hex digits ("x400921fb54442d18"): exact, and no printf in the module
+ * (web/trical.js reads it back bit for bit). */
 static void put_real(double x) {
-    char b[40];
-    if (x != x || x - x != 0) {
-        put(x != x ? "\"nan\"" : x > 0 ? "\"inf\"" : "\"-inf\"");
-        return;
-    }
-    snprintf(b, sizeof b, "%.17g", x);
+    char b[20];
+    unsigned long long u;
+    memcpy(&u, &x, sizeof u);
+    b[0] = '"';
+    b[1] = 'x';
+    for (int i = 0; i < 16; i++) b[2 + i] = "0123456789abcdef"[(u >> (60 - 4 * i)) & 15];
+    b[18] = '"';
+    b[19] = 0;
     put(b);
 }
 
 static void put_int(long long x) {
-    char b[32];
-    snprintf(b, sizeof b, "%lld", x);
-    put(b);
+    char b[24];
+    int k = 23;
+    int neg = x < 0;
+    unsigned long long u = neg ? 0ull - (unsigned long long)x : (unsigned long long)x;
+    b[k] = 0;
+    do {
+        b[--k] = (char)('0' + u % 10);
+        u /= 10;
+    } while (u);
+    if (neg) b[--k] = '-';
+    put(b + k);
 }
 
 static void put_reals(const trical_real *v, int n) {
@@ -298,11 +309,11 @@ EXPORT(tw_names) const char *tw_names(void) {
     I("min_samples", TRICAL_MIN_SAMPLES);
     put_key("version");
     put("\"");
-    {
-        char b[32];
-        snprintf(b, sizeof b, "%d.%d.%d", TRICAL_VERSION_MAJOR, TRICAL_VERSION_MINOR, TRICAL_VERSION_PATCH);
-        put(b);
-    }
+    put_int(TRICAL_VERSION_MAJOR);
+    put(".");
+    put_int(TRICAL_VERSION_MINOR);
+    put(".");
+    put_int(TRICAL_VERSION_PATCH);
     put("\"}");
     return out_buf;
 }
