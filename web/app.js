@@ -233,6 +233,19 @@ function turnWords(cal) {
 
 // ------------------------------------------------------------------------------------ start
 
+// One small calibration while the page loads (a made-up magnetometer turned through every direction),
+// read and judged as a file is, shown nowhere: the browser then has the wasm's and the reader's hot code
+// compiled by its optimising tier when the user's file comes.
+function warmUp() {
+  let text = "mx,my,mz\n";
+  for (let k = 0; k < 3000; k++) {
+    const z = 1 - 2 * (k + 0.5) / 3000, r = Math.sqrt(1 - z * z), a = k * 2.399963;
+    text += `${(480 * r * Math.cos(a) + 30).toFixed(1)},${(450 * r * Math.sin(a) - 12).toFixed(1)},${(500 * z + 7).toFixed(1)}\n`;
+  }
+  const bytes = new TextEncoder().encode(text);
+  for (let i = 0; i < 3; i++) runBytes("warm-up.csv", bytes, "mag", null);
+}
+
 async function main() {
   try {
     page.core = await Core.load();
@@ -240,6 +253,7 @@ async function main() {
     status(`trical.wasm did not load (${e.message}): build it with web/build.sh`);
     return;
   }
+  warmUp();
   status("ready: drop a log, choose one, or connect a board");
   page.view = new SphereView($("sphere"), page.core);
   $("serial-support").textContent = navigator.serial ? "Web Serial is available." :
