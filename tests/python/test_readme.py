@@ -75,6 +75,7 @@ NOT_RUN = {
     "trical send mag.json --port /dev/ttyACM0": "needs a board; tests/python/test_send.py emulates one on a pty",
     "trical calibrate FLIGHT.bin": "needs a flight log; tests/python/test_flightlog.py writes small ones",
     "pip install .[test]": "the solver benchmark: about 21 minutes",
+    "bash web/build.sh": "builds trical.wasm and serves the page; tests/web/run.sh builds and tests it in Chromium",
 }
 
 
