@@ -6,6 +6,7 @@ import { calibrateReadings, formatSummary, toJson, cHeader, CalibrationError } f
 import { fmt } from "./pyfmt.js";
 import { Capture, UPDATE_SECONDS } from "./live.js";
 import { SphereView } from "./view.js";
+import { exportFile, packet } from "./autopilot.js";
 
 const $ = (id) => document.getElementById(id);
 const page = { core: null, calibration: null, readings: null, timing: null, capture: null, files: {} };
@@ -26,7 +27,7 @@ function download(name, text, type = "text/plain") {
 
 // Read, calibrate and judge a file's bytes as `trical calibrate NAME --sensor S [--columns C]` does:
 // {summary, json, header, error, exit}; the calibration is shown.
-export function runBytes(name, bytes, sensor, columns) {
+export function runBytes(name, bytes, sensor, columns, units) {
   const core = page.core;
   const out = { summary: "", json: null, header: null, error: "", exit: 0, question: null };
   let readings;
@@ -39,7 +40,7 @@ export function runBytes(name, bytes, sensor, columns) {
   }
   let cal;
   try {
-    cal = calibrateReadings(core, readings, { sensor });
+    cal = calibrateReadings(core, readings, { sensor, units: units || null });
   } catch (e) {
     if (!(e instanceof CalibrationError)) throw e;
     out.error = e.message; out.exit = e.exit;
@@ -55,6 +56,8 @@ export function runBytes(name, bytes, sensor, columns) {
   return out;
 }
 page.runBytes = runBytes;
+page.exportFile = exportFile;
+page.packet = packet;
 
 const AXES = ["x", "y", "z"];
 
@@ -111,7 +114,7 @@ async function handleFile(file, started) {
   const columns = $("columns").value.trim() || null;
   const bytes = new Uint8Array(await file.arrayBuffer());
   page.lastFile = { name: file.name, bytes };
-  const out = runBytes(file.name, bytes, sensor, columns);
+  const out = runBytes(file.name, bytes, sensor, columns, $("units").value || null);
   page.last = out;
   $("question").hidden = true;
   if (out.calibration) {
@@ -205,6 +208,39 @@ async function connect() {
   }
 }
 
+// "Send to the board": MotionCal's packet (trical send) written to a serial port, and the board's echo shown.
+async function sendToBoard() {
+  const out = $("send-status");
+  if (!page.calibration) return;
+  let bytes;
+  try { bytes = packet(page.calibration); } catch (e) { out.textContent = `trical: error: cannot send: ${e.message}`; return; }
+  page.lastPacket = bytes;
+  if (!navigator.serial) { out.textContent = "This browser has no Web Serial (use Chromium, Chrome or Edge)."; return; }
+  let port;
+  try { port = await navigator.serial.requestPort(); } catch (e) { out.textContent = `no port chosen (${e.message})`; return; }
+  await port.open({ baudRate: parseInt($("baud").value, 10) });
+  const writer = port.writable.getWriter();
+  await writer.write(bytes);
+  writer.releaseLock();
+  out.textContent = "sent the 68-byte packet; waiting for the board's Cal1:/Cal2: echo...";
+  const reader = port.readable.getReader();
+  let text = "";
+  const until = performance.now() + 3000;
+  try {
+    while (performance.now() < until && !(/Cal1:[^\n]*\n/.test(text) && /Cal2:[^\n]*\n/.test(text))) {
+      const r = await Promise.race([reader.read(), new Promise((res) => setTimeout(() => res({ timeout: true }), 250))]);
+      if (r.done) break;
+      if (r.value) text += new TextDecoder().decode(r.value);
+    }
+  } finally {
+    try { await reader.cancel(); } catch (e) { /* closed */ }
+    try { reader.releaseLock(); } catch (e) { /* released */ }
+    try { await port.close(); } catch (e) { /* closed */ }
+  }
+  const echo = text.split(/\r?\n/).filter((l) => /^(Cal1|Cal2):/.test(l));
+  out.textContent = echo.length ? `sent; the board answered: ${echo.slice(-2).join(" ")}` : "sent; no Cal1:/Cal2: echo from the board within 3 s";
+}
+
 function liveUpdate(cap) {
   const cal = cap.update();
   const r = cap.reader;
@@ -282,6 +318,16 @@ async function main() {
     const prefix = $("prefix").value.trim() || `trical_${page.calibration.sensor}`;
     try { download(`${prefix}.h`, cHeader(page.calibration, prefix), "text/x-c"); } catch (e) { status(`trical: error: --prefix: ${e.message}`); }
   });
+  $("save-autopilot").addEventListener("click", () => {
+    if (!page.calibration) return;
+    const format = $("autopilot").value;
+    try {
+      const [text] = exportFile(page.calibration, format, "params.json");
+      download({ ardupilot: "compass.parm", "ardupilot-qgc": "ardupilot.params", px4: "px4.txt", "px4-qgc": "px4.params" }[format]
+        .replace("compass", page.calibration.sensor === "mag" ? "compass" : "accel"), text);
+    } catch (e) { status(`trical: error: params.json: cannot export as ${format}: ${e.message}`); }
+  });
+  $("send").addEventListener("click", sendToBoard);
   $("connect").addEventListener("click", connect);
   $("stop").addEventListener("click", async () => {
     page.stopReason = "stopped";

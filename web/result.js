@@ -4,6 +4,7 @@
 // C header (export.py). Ports, pinned by tests/web against the CLI's own output files.
 import { fmt, repr, dumps, int, lineText } from "./pyfmt.js";
 import { reasonsOf, gapWords, headingWords, DIP_SOURCES } from "./verdict.js";
+import { UNITS, plausibleField } from "./autopilot.js";
 
 export const SENSOR_NAMES = { accel: "accelerometer", mag: "magnetometer" };
 const INITIAL_ESTIMATES = { 0: "identity", 1: "ellipsoid", 2: "sphere" };
@@ -60,8 +61,13 @@ export function calibrateReadings(core, readings, opts) {
     throw new CalibrationError(`${readings.table.source}: ${n} reading${n !== 1 ? "s" : ""}; at least ${core.names.min_samples} are needed ` +
       "(the offset model's parameters; the full model needs 9), ideally hundreds from many orientations", 2);
   }
+  const units = opts.units || null;
+  let range = [0, 0];
+  if (units !== null && units in UNITS) {
+    try { range = plausibleField(units, sensor); } catch (e) { throw new CalibrationError(e.message, 2); }
+  }
   core.settings(sensor, opts.method || null, {
-    canonical: 0, model: core.names.models.indexOf("auto"), field_min: 0, field_max: 0,
+    canonical: 0, model: core.names.models.indexOf("auto"), field_min: range[0], field_max: range[1],
     motion_window: motionWindow(readings.rate, n),
     ...(opts.settings || {}),
   });
@@ -76,7 +82,7 @@ export function calibrateReadings(core, readings, opts) {
     const [kind, msg] = statusMessage(core, r, n, readings.data);
     throw new CalibrationError(`calibration ${kind === "refused" ? "refused" : "failed"}: ${msg}${note}`, 3);
   }
-  const cal = fromCore(core, r, { sensor, field: 1.0, inputUnit: "input units", outputUnit: "field", inputColumns: readings.mapping, elapsed });
+  const cal = fromCore(core, r, { sensor, field: 1.0, inputUnit: units || "input units", outputUnit: "field", inputColumns: readings.mapping, elapsed });
   if (cal.verdict === "refused" && !opts.force) {
     const msg = "calibration refused: " + cal.reasons.filter((x) => x.refuses).map((x) => x.message).join("; ");
     throw new CalibrationError(`${msg}${note} (--force writes it anyway)`, 3, cal);

@@ -103,3 +103,48 @@ def cli_outcome_with(path: str, sensor: str, out: Path, extra: List[str]) -> Dic
         "json": params.read_text() if params.exists() else None,
         "header": header.read_text() if header.exists() else None,
     }
+
+
+#: (path under examples/data or a logshapes function's name, sensor, --units) of the export golden tests
+WITH_UNITS = [
+    ("ckexplorer_accmag/acc_mag_log.csv", "mag", "gauss"),
+    ("ckexplorer_acc/acc_log.csv", "accel", "g"),
+    ("suarez_qmc5883l_mag/filtered_raw_data.csv", "mag", "counts"),
+    ("synthetic_imu/imu_log.csv", "accel", "g"),
+    ("phone_log", "mag", "uT"),
+    ("labelled_poses_whitespace", "accel", "g"),
+]
+
+EXPORT_FORMATS = ["ardupilot", "ardupilot-qgc", "px4", "px4-qgc"]
+
+
+def with_units(folder: Path) -> List[Tuple[str, str, str]]:
+    out = []
+    for name, sensor, units in WITH_UNITS:
+        if "/" in name:
+            out.append((str(DATA / name), sensor, units))
+        else:
+            made = getattr(logshapes, name)(str(folder))
+            out.append((made if isinstance(made, str) else made[0], sensor, units))
+    return out
+
+
+def cli_exports(params: Path) -> Dict[str, Dict[str, object]]:
+    """`trical export params.json --format F` for every F (run in params' folder): {F: {"exit", "text",
+    "message"}}, and "packet": the bytes `trical send` writes (hex), or its error."""
+    out: Dict[str, Dict[str, object]] = {}
+    for f in EXPORT_FORMATS:
+        r = subprocess.run([sys.executable, "-m", "trical", "export", params.name, "--format", f], capture_output=True,
+                           text=True, cwd=str(params.parent))
+        err = [line for line in r.stderr.splitlines() if line.strip()]
+        out[f] = {"exit": r.returncode, "text": r.stdout if r.returncode == 0 else None,
+                  "message": err[-1] if err and r.returncode != 0 else ""}
+    from trical.autopilot import ExportError
+    from trical.result import Calibration
+    from trical.send import packet
+
+    try:
+        out["packet"] = {"hex": packet(Calibration.load(str(params))).data.hex()}
+    except ExportError as exc:
+        out["packet"] = {"error": str(exc)}
+    return out

@@ -249,3 +249,68 @@ def hit_pixels(page) -> int:
 
     hit = np.array([46, 125, 50])
     return int((np.abs(rgb - hit).sum(axis=-1) <= 6).sum())
+
+
+EXPORT_JS = FILE_JS + """
+const p = window.tricalPage;
+const out = p.runBytes(arguments[0], bytes, arguments[2], null, arguments[3]);
+const res = {json: out.json, error: out.error, exports: {}};
+if (out.calibration && !out.error) {
+  for (const f of arguments[4]) {
+    try { res.exports[f] = {text: p.exportFile(out.calibration, f, 'params.json')[0]}; }
+    catch (e) { res.exports[f] = {error: e.message}; }
+  }
+  try { res.packet = {hex: Array.from(p.packet(out.calibration), b => b.toString(16).padStart(2, '0')).join('')}; }
+  catch (e) { res.packet = {error: e.message}; }
+}
+return res;
+"""
+
+
+def test_autopilot_files_and_the_packet_are_the_clis(page, tmp_path):
+    """Golden: with --units, the page's JSON, the four autopilot files (`trical export --format F`) and
+    MotionCal's packet (`trical send`) against the CLI's, byte for byte, and the CLI's refusals."""
+    for i, (path, sensor, units) in enumerate(corpus.with_units(tmp_path)):
+        want = corpus.cli_outcome_with(path, sensor, tmp_path / f"u{i}", ["--units", units])
+        where = f"{Path(path).name} --sensor {sensor} --units {units}"
+        got = page.execute_script(EXPORT_JS, Path(path).name, b64(path), sensor, units, corpus.EXPORT_FORMATS)
+        assert got["json"] == want["json"], where
+        if want["exit"] != 0:
+            assert "trical: error: " + got["error"] == want["message"], where
+            continue
+        exports = corpus.cli_exports(tmp_path / f"u{i}" / "params.json")
+        for f in corpus.EXPORT_FORMATS:
+            w, g = exports[f], got["exports"][f]
+            if w["exit"] == 0:
+                assert g.get("text") == w["text"], (where, f, g.get("error"))
+            else:
+                assert f"trical: error: params.json: cannot export as {f}: " + g.get("error", "") == w["message"], (where, f)
+        if "hex" in exports["packet"]:
+            assert got["packet"] == exports["packet"], where
+        else:
+            assert got["packet"]["error"] == exports["packet"]["error"], where
+
+
+def test_send_to_board_writes_the_packet_of_trical_send(page, tmp_path):
+    from selenium.webdriver.support.ui import Select
+    import base64
+
+    path = corpus.logshapes.phone_log(str(tmp_path))
+    path = path if isinstance(path, str) else path[0]
+    want = corpus.cli_outcome_with(path, "mag", tmp_path / "s", ["--units", "uT"])
+    expected = corpus.cli_exports(tmp_path / "s" / "params.json")["packet"]["hex"]
+    echo = base64.b64encode(b"Cal1:0.000,0.000,0.000,0.000,0.000,0.000,1.000,2.000,3.000,48.000\r\n"
+                            b"Cal2:1.0000,0.0000,0.0000,0.0000,1.0000,0.0000,0.0000,0.0000,1.0000\r\n").decode()
+    Select(page.find_element("id", "sensor")).select_by_value("mag")
+    Select(page.find_element("id", "units")).select_by_value("uT")
+    drop(page, path)
+    wait_done(page, 1)
+    assert page.execute_script("return window.tricalPage.last.json") == want["json"]
+    page.execute_script(FAKE_SERIAL_JS, echo, 64, 5)
+    page.find_element("id", "send").click()
+    end = time.monotonic() + 20
+    while time.monotonic() < end and "answered" not in page.find_element("id", "send-status").text:
+        time.sleep(0.05)
+    written = page.execute_script("return window.fakeSerialWritten.flat().map(b => b.toString(16).padStart(2, '0')).join('')")
+    assert written == expected
+    assert "Cal1:" in page.find_element("id", "send-status").text
