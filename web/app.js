@@ -7,6 +7,7 @@ import { fmt } from "./pyfmt.js";
 import { Capture, UPDATE_SECONDS } from "./live.js";
 import { SphereView } from "./view.js";
 import { exportFile, packet } from "./autopilot.js";
+import { turn, directionWords } from "./verdict.js";
 
 const $ = (id) => document.getElementById(id);
 const page = { core: null, calibration: null, readings: null, timing: null, capture: null, files: {} };
@@ -166,7 +167,14 @@ async function connect() {
   await port.open({ baudRate: baud });
   page.port = port;
   const sensor = $("sensor").value;
-  const cap = new Capture(page.core, sensor, $("columns").value.trim() || null);
+  let cap;
+  try {
+    cap = new Capture(page.core, sensor, $("columns").value.trim() || null, $("units").value || null);
+  } catch (e) {
+    $("live-status").textContent = `trical: error: ${e.message}`;
+    try { await port.close(); } catch (e2) { /* closed */ }
+    return;
+  }
   page.capture = cap;
   $("connect").disabled = true; $("stop").disabled = false; $("raw-log").disabled = false;
   $("live-status").textContent = `connected at ${baud} baud; reading...`;
@@ -260,11 +268,9 @@ function liveUpdate(cap) {
   $("coverage-words").textContent = words;
 }
 
+// What to do about the largest empty region (the words of the reason coverage, verdict.js).
 function turnWords(cal) {
-  const v = cal.coverage.gap_direction;
-  const order = [0, 1, 2].sort((a, b) => Math.abs(v[b]) - Math.abs(v[a]));
-  const axis = (v[order[0]] >= 0 ? "+" : "-") + AXES[order[0]];
-  return cal.sensor === "accel" ? `turn the ${axis} axis up` : `point the ${axis} axis along the field (north and down)`;
+  return turn(cal.sensor, directionWords(cal.coverage.gap_direction));
 }
 
 // ------------------------------------------------------------------------------------ start

@@ -2,10 +2,7 @@
 // (ardupilot_export, px4_export: the default options, an unrotated mount, instance 0, no vehicle file, no
 // device id), paramfiles.py (the parm, qgc and shell layouts) and send.py (packet), pinned by tests/web
 // against `trical export --format F` and `trical send`'s packet.
-import { fmt } from "./pyfmt.js";
-import { headingWords } from "./verdict.js";
-import { lineText } from "./pyfmt.js";
-void headingWords;
+import { fmt, lineText } from "./pyfmt.js";
 
 export const STANDARD_GRAVITY = 9.80665;
 const UNIT_SCALE = {

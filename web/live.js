@@ -7,6 +7,7 @@
 // errors in every entry, with the sphere covered: trical_stream_settled in C).
 import { readTable, chooseColumns, InputFileError } from "./reader.js";
 import { fromCore } from "./result.js";
+import { UNITS, plausibleField } from "./autopilot.js";
 
 export const STREAM_CAPACITY = Math.floor((4096 - 512) / (3 * 4 + 3)); // python/trical/stream.py DEFAULT_CAPACITY
 export const SETTLE_SHARE = 0.75;
@@ -112,8 +113,10 @@ function concat(parts) {
 
 // One capture: the reader, the stream, the latest calibration, the history of the settle rule.
 export class Capture {
-  constructor(core, sensor, columns) {
+  constructor(core, sensor, columns, units) {
     this.core = core; this.sensor = sensor;
+    this.units = units || null;
+    this.range = this.units !== null && this.units in UNITS ? plausibleField(this.units, sensor) : [0, 0];
     this.reader = new LineReader(core, sensor, columns);
     core.streamInit(STREAM_CAPACITY);
     this.calibration = null; this.problem = null; this.history = []; this.addedSince = 0;
@@ -140,14 +143,15 @@ export class Capture {
       this.problem = `waiting for readings (${count} of 20)`;
       return this.calibration;
     }
-    this.core.settings(this.sensor, null, { canonical: 0, model: this.core.names.models.indexOf("auto"), field_min: 0, field_max: 0 });
+    this.core.settings(this.sensor, null, { canonical: 0, model: this.core.names.models.indexOf("auto"),
+      field_min: this.range[0], field_max: this.range[1] });
     const [r, slot] = this.core.streamCalibrate();
     if (slot < 0) {
       this.calibration = null;
       this.problem = `calibration failed: ${r.status_text}`;
       return null;
     }
-    this.calibration = fromCore(this.core, r, { sensor: this.sensor, field: 1.0, inputUnit: "input units", outputUnit: "field",
+    this.calibration = fromCore(this.core, r, { sensor: this.sensor, field: 1.0, inputUnit: this.units || "input units", outputUnit: "field",
       inputColumns: this.reader.mapping(), elapsed: null });
     this.calibration.slot = slot;
     this.problem = null;

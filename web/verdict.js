@@ -27,7 +27,7 @@ export function headingWords(h) {
   return `+-${fmt(h.rms_deg, ".2g")} degrees RMS, ${fmt(h.worst_deg, ".2g")} worst, ${dip}`;
 }
 
-function turn(sensor, direction) {
+export function turn(sensor, direction) {
   const what = !direction.startsWith("between") ? `its ${direction} axis` : `the direction ${direction}`;
   if (sensor === "accel") return `hold the device still with ${what} pointing up`;
   return `turn the device so that ${what} points along the magnetic field (north, and down in the northern hemisphere)`;

@@ -225,6 +225,16 @@ def test_a_board_on_a_fake_serial_port_reaches_good_and_stops(page, tmp_path):
     raw = page.execute_script("""
 return window.tricalPage.capture.rawLog().text();""")
     assert Path(path).read_text().startswith(raw) and len(raw) >= 1000
+    # the same C stream as Python's: the first `seen` readings into trical.StreamCalibrator give the
+    # live calibration's numbers to the last bit (the stream keeps what it keeps whatever the timing)
+    from trical.io import read_readings
+    from trical.stream import StreamCalibrator
+
+    stream = StreamCalibrator("mag")
+    stream.add(read_readings(str(path), sensor="mag").data[:seen])
+    cal = stream.calibrate(force=True)
+    live = page.execute_script("const c = window.tricalPage.capture.calibration; return [c.matrix, c.offset, c.verdict]")
+    assert live == [cal.matrix.tolist(), cal.offset.tolist(), cal.verdict]
     # the live calibration's summary is shown, its JSON v1 downloadable
     assert page.find_element("id", "summary").get_attribute("textContent").startswith("trical: magnetometer (mag) calibration")
 
