@@ -324,3 +324,16 @@ def test_send_to_board_writes_the_packet_of_trical_send(page, tmp_path):
     written = page.execute_script("return window.fakeSerialWritten.flat().map(b => b.toString(16).padStart(2, '0')).join('')")
     assert written == expected
     assert "Cal1:" in page.find_element("id", "send-status").text
+
+
+def test_the_page_works_offline_once_loaded(page):
+    """Once loaded, nothing more is fetched: a file dropped with the network off calibrates."""
+    page.set_network_conditions(offline=True, latency=0, download_throughput=0, upload_throughput=0)
+    try:
+        page.execute_script("window.fetchesAfterLoad = 0; const f = window.fetch; window.fetch = (...a) => { window.fetchesAfterLoad++; return f(...a); };")
+        drop(page, corpus.DATA / "ckexplorer_accmag" / "acc_mag_log.csv")
+        wait_done(page, 1)
+        assert page.find_element("id", "verdict").text in ("GOOD", "USABLE")
+        assert page.execute_script("return window.fetchesAfterLoad") == 0
+    finally:
+        page.set_network_conditions(offline=False, latency=0, download_throughput=-1, upload_throughput=-1)
