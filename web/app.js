@@ -6,7 +6,7 @@ import { calibrateReadings, formatSummary, toJson, cHeader, CalibrationError } f
 import { fmt } from "./pyfmt.js";
 import { Capture, UPDATE_SECONDS } from "./live.js";
 import { SphereView } from "./view.js";
-import { exportFile, packet } from "./autopilot.js";
+import { exportFile, packet, parseEcho, boardEcho, SAVE_FAILED } from "./autopilot.js";
 import { turn, directionWords } from "./verdict.js";
 
 const $ = (id) => document.getElementById(id);
@@ -216,37 +216,77 @@ async function connect() {
   }
 }
 
-// "Send to the board": MotionCal's packet (trical send) written to a serial port, and the board's echo shown.
+// "Send to the board": MotionCal's packet written as `trical send` writes it, again every 2 s until the
+// board's Cal1: and Cal2: lines after a packet agree with it to their printed precision (send.py exchange),
+// for at most 10 s.
 async function sendToBoard() {
   const out = $("send-status");
   if (!page.calibration) return;
-  let bytes;
-  try { bytes = packet(page.calibration); } catch (e) { out.textContent = `trical: error: cannot send: ${e.message}`; return; }
-  page.lastPacket = bytes;
+  let pkt;
+  try { pkt = packet(page.calibration); } catch (e) { out.textContent = `trical: error: cannot send: ${e.message}`; return; }
+  page.lastPacket = pkt;
   if (!navigator.serial) { out.textContent = "This browser has no Web Serial (use Chromium, Chrome or Edge)."; return; }
   let port;
   try { port = await navigator.serial.requestPort(); } catch (e) { out.textContent = `no port chosen (${e.message})`; return; }
   await port.open({ baudRate: parseInt($("baud").value, 10) });
   const writer = port.writable.getWriter();
-  await writer.write(bytes);
-  writer.releaseLock();
-  out.textContent = "sent the 68-byte packet; waiting for the board's Cal1:/Cal2: echo...";
   const reader = port.readable.getReader();
-  let text = "";
-  const until = performance.now() + 3000;
+  const start = performance.now();
+  let sends = 1, lastSend = start, pending = "", mismatch = null, echoes = 0;
+  const confirmed = {};
+  await writer.write(pkt);
+  out.textContent = "sent the 68-byte packet; waiting for the board's Cal1:/Cal2: echo...";
+  let result = null;
+  let read = null;
   try {
-    while (performance.now() < until && !(/Cal1:[^\n]*\n/.test(text) && /Cal2:[^\n]*\n/.test(text))) {
-      const r = await Promise.race([reader.read(), new Promise((res) => setTimeout(() => res({ timeout: true }), 250))]);
-      if (r.done) break;
-      if (r.value) text += new TextDecoder().decode(r.value);
+    while (result === null) {
+      const now = performance.now();
+      if (now - start > 10000) {
+        result = mismatch !== null
+          ? `trical: error: the board did not store what was sent: ${mismatch} (in ${echoes} echo lines over 10 s, ${sends} packet${sends !== 1 ? "s" : ""} sent)`
+          : `trical: error: no Cal1:/Cal2: answer within 10 s (${sends} packet${sends !== 1 ? "s" : ""} sent): is the board running ` +
+            "a MotionCal calibration sketch (Adafruit_Sensor_Calibration's or PJRC's), at this baud rate?";
+        break;
+      }
+      if (now - lastSend >= 2000 && Object.keys(confirmed).length < 2) {
+        await writer.write(pkt);
+        sends++; lastSend = now;
+        for (const k of Object.keys(confirmed)) delete confirmed[k];
+      }
+      read = read || reader.read();
+      const r = await Promise.race([read, new Promise((res) => setTimeout(() => res(null), 50))]);
+      if (r === null) continue;
+      read = null;
+      if (r.done) { result = "trical: error: the port closed before the board answered"; break; }
+      pending += new TextDecoder().decode(r.value);
+      const lines = pending.split(/\r\n|\r|\n/);
+      pending = lines.pop().slice(-4096);
+      for (const line of lines) {
+        if (SAVE_FAILED.test(line)) { result = `trical: error: the board could not save the calibration: '${line.trim().slice(0, 80)}'`; break; }
+        const echo = parseEcho(line);
+        if (echo === null) continue;
+        echoes++;
+        const why = boardEcho(pkt, ...echo);
+        if (why === null) {
+          confirmed[echo[0]] = line.trim();
+          if (confirmed.Cal1 && confirmed.Cal2) {
+            result = `stored: the board's echo agrees with what was sent (${sends} packet${sends !== 1 ? "s" : ""}, ` +
+              `${fmt((performance.now() - start) / 1000, ".2g")} s): ${confirmed.Cal1} ${confirmed.Cal2}`;
+            break;
+          }
+        } else {
+          mismatch = why;
+          delete confirmed[echo[0]];
+        }
+      }
     }
   } finally {
     try { await reader.cancel(); } catch (e) { /* closed */ }
     try { reader.releaseLock(); } catch (e) { /* released */ }
+    try { writer.releaseLock(); } catch (e) { /* released */ }
     try { await port.close(); } catch (e) { /* closed */ }
   }
-  const echo = text.split(/\r?\n/).filter((l) => /^(Cal1|Cal2):/.test(l));
-  out.textContent = echo.length ? `sent; the board answered: ${echo.slice(-2).join(" ")}` : "sent; no Cal1:/Cal2: echo from the board within 3 s";
+  out.textContent = result;
 }
 
 function liveUpdate(cap) {

@@ -297,3 +297,33 @@ export function packet(cal) {
   dv.setUint16(66, crc16(out.subarray(0, 66)), true);
   return out;
 }
+
+// ---------------------------------------------------------------- the board's echo (send.py exchange)
+
+const SOFTIRON_FROM_PACKET = [10, 13, 14, 13, 11, 15, 14, 15, 12];
+const NAMES1 = ["accel zero-g x", "accel zero-g y", "accel zero-g z", "gyro zero-rate x", "gyro zero-rate y",
+  "gyro zero-rate z", "hard iron x", "hard iron y", "hard iron z", "field"];
+const NAMES2 = [0, 1, 2].flatMap((i) => [0, 1, 2].map((j) => `soft iron [${i}][${j}]`));
+export const SAVE_FAILED = /couldn'?t save calibration/i;
+
+// [kind, values, tolerances] of a Cal1:/Cal2: line (send.parse_echo), or null.
+export function parseEcho(line) {
+  const m = /(Cal1|Cal2):(.*)/.exec(line);
+  if (!m) return null;
+  const fields = m[2].split(",").map((f) => f.trim());
+  if (fields.length !== (m[1] === "Cal1" ? 10 : 9)) return null;
+  if (!fields.every((f) => /^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$/.test(f))) return null;
+  const values = fields.map(Number);
+  const tol = fields.map((f, i) => 10 ** -(f.includes(".") ? f.split(".")[1].length : 0) + 1e-6 * Math.abs(values[i]));
+  return [m[1], values, tol];
+}
+
+// null when an echo agrees with the packet, else what differs (send.board_echo).
+export function boardEcho(pkt, kind, values, tol) {
+  const dv = new DataView(pkt.buffer, pkt.byteOffset);
+  const f = Array.from({ length: 16 }, (_, i) => dv.getFloat32(2 + 4 * i, true));
+  const expected = kind === "Cal1" ? f.slice(0, 10) : SOFTIRON_FROM_PACKET.map((i) => f[i]);
+  const k = values.findIndex((v, i) => Math.abs(v - expected[i]) > tol[i]);
+  if (k < 0) return null;
+  return `${kind} ${(kind === "Cal1" ? NAMES1 : NAMES2)[k]} is ${fmt(values[k], ".6g")}, sent ${fmt(expected[k], ".6g")}`;
+}

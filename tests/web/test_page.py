@@ -309,8 +309,13 @@ def test_send_to_board_writes_the_packet_of_trical_send(page, tmp_path):
     path = path if isinstance(path, str) else path[0]
     want = corpus.cli_outcome_with(path, "mag", tmp_path / "s", ["--units", "uT"])
     expected = corpus.cli_exports(tmp_path / "s" / "params.json")["packet"]["hex"]
-    echo = base64.b64encode(b"Cal1:0.000,0.000,0.000,0.000,0.000,0.000,1.000,2.000,3.000,48.000\r\n"
-                            b"Cal2:1.0000,0.0000,0.0000,0.0000,1.0000,0.0000,0.0000,0.0000,1.0000\r\n").decode()
+    # the board's echo as the sketches print it (Cal1: 3 decimals, Cal2: 4): what it stored
+    from trical.result import Calibration
+    from trical.send import packet
+
+    cal1, cal2 = packet(Calibration.load(str(tmp_path / "s" / "params.json"))).expected()
+    echo = base64.b64encode(("Booting\r\nCal1:" + ",".join(f"{v:.3f}" for v in cal1) + "\r\nCal2:"
+                             + ",".join(f"{v:.4f}" for v in cal2) + "\r\n").encode()).decode()
     Select(page.find_element("id", "sensor")).select_by_value("mag")
     Select(page.find_element("id", "units")).select_by_value("uT")
     drop(page, path)
@@ -319,11 +324,12 @@ def test_send_to_board_writes_the_packet_of_trical_send(page, tmp_path):
     page.execute_script(FAKE_SERIAL_JS, echo, 64, 5)
     page.find_element("id", "send").click()
     end = time.monotonic() + 20
-    while time.monotonic() < end and "answered" not in page.find_element("id", "send-status").text:
+    while time.monotonic() < end and "stored" not in page.find_element("id", "send-status").text:
         time.sleep(0.05)
     written = page.execute_script("return window.fakeSerialWritten.flat().map(b => b.toString(16).padStart(2, '0')).join('')")
     assert written == expected
-    assert "Cal1:" in page.find_element("id", "send-status").text
+    status = page.find_element("id", "send-status").text
+    assert status.startswith("stored: the board's echo agrees with what was sent (1 packet") and "Cal2:" in status
 
 
 def test_the_page_works_offline_once_loaded(page):
