@@ -368,7 +368,8 @@ async function main() {
     if (!page.calibration) return;
     const format = $("autopilot").value;
     try {
-      const [text] = exportFile(page.calibration, format, "params.json");
+      const [text, exp] = exportFile(page.calibration, format, "params.json");
+      status([...exp.notes.map((n) => `note: ${n}`), ...exp.warnings.map((w) => `warning: ${w}`)].join(" | ") || `exported as ${format}`);
       download({ ardupilot: "compass.parm", "ardupilot-qgc": "ardupilot.params", px4: "px4.txt", "px4-qgc": "px4.params" }[format]
         .replace("compass", page.calibration.sensor === "mag" ? "compass" : "accel"), text);
     } catch (e) { status(`trical: error: params.json: cannot export as ${format}: ${e.message}`); }

@@ -343,3 +343,31 @@ def test_the_page_works_offline_once_loaded(page):
         assert page.execute_script("return window.fetchesAfterLoad") == 0
     finally:
         page.set_network_conditions(offline=False, latency=0, download_throughput=-1, upload_throughput=-1)
+
+
+CAPTURE_DOWNLOADS_JS = """
+window.downloads = [];
+HTMLAnchorElement.prototype.click = function () {
+  const a = this;
+  window.downloads.push(fetch(a.href).then(r => r.text()).then(t => [a.download, t]));
+};
+"""
+
+
+def test_the_download_buttons_give_the_clis_files(page, tmp_path):
+    from selenium.webdriver.support.ui import Select
+
+    path = corpus.DATA / "ckexplorer_accmag" / "acc_mag_log.csv"
+    want = corpus.cli_outcome_with(str(path), "mag", tmp_path, ["--units", "gauss"])
+    exports = corpus.cli_exports(tmp_path / "params.json")
+    Select(page.find_element("id", "units")).select_by_value("gauss")
+    drop(page, path)
+    wait_done(page, 1)
+    page.execute_script(CAPTURE_DOWNLOADS_JS)
+    page.find_element("id", "save-json").click()
+    page.find_element("id", "save-header").click()
+    Select(page.find_element("id", "autopilot")).select_by_value("px4-qgc")
+    page.find_element("id", "save-autopilot").click()
+    files = dict(page.execute_async_script("Promise.all(window.downloads).then(arguments[arguments.length - 1])"))
+    assert files == {"params.json": want["json"], "trical_mag.h": want["header"], "px4.params": exports["px4-qgc"]["text"]}
+    assert page.find_element("id", "status").text.startswith("note: CAL_MAG0_ID is not written")
