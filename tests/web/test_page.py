@@ -225,6 +225,10 @@ def test_a_board_on_a_fake_serial_port_reaches_good_and_stops(page, tmp_path):
     raw = page.execute_script("""
 return window.tricalPage.capture.rawLog().text();""")
     assert Path(path).read_text().startswith(raw) and len(raw) >= 1000
+    page.execute_script(CAPTURE_DOWNLOADS_JS)
+    page.find_element("id", "raw-log").click()
+    files = dict(page.execute_async_script("Promise.all(window.downloads).then(arguments[arguments.length - 1])"))
+    assert files == {"trical-capture.log": raw}
     # the same C stream as Python's: the first `seen` readings into trical.StreamCalibrator give the
     # live calibration's numbers to the last bit (the stream keeps what it keeps whatever the timing)
     from trical.io import read_readings
