@@ -196,7 +196,7 @@ def test_a_board_on_a_fake_serial_port_reaches_good_and_stops(page, tmp_path):
     from selenium.webdriver.support.ui import Select
 
     path = corpus.DATA / "ckexplorer_accmag" / "acc_mag_log.csv"
-    page.execute_script(FAKE_SERIAL_JS, b64(path), 2000, 4)
+    page.execute_script(FAKE_SERIAL_JS, b64(path), 1000, 5)  # about 200 kB/s: a dozen updates before the end
     Select(page.find_element("id", "sensor")).select_by_value("mag")
     Select(page.find_element("id", "baud")).select_by_visible_text("57600")
     # before: the coverage view is empty (no cell filled)
