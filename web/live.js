@@ -5,7 +5,7 @@
 // `trical capture --until good` (python/trical/capture.py: the live calibration is good and the one made
 // when three quarters as many readings had been seen differs from it by at most two of its standard
 // errors in every entry, with the sphere covered: trical_stream_settled in C).
-import { readTable, chooseColumns, InputFileError } from "./reader.js";
+import { readTable, chooseColumns, InputFileError, MOTIONCAL_UNITS } from "./reader.js";
 import { fromCore } from "./result.js";
 import { UNITS, plausibleField } from "./autopilot.js";
 
@@ -151,7 +151,11 @@ export class Capture {
       this.problem = `calibration failed: ${r.status_text}`;
       return null;
     }
-    this.calibration = fromCore(this.core, r, { sensor: this.sensor, field: 1.0, inputUnit: this.units || "input units", outputUnit: "field",
+    // MotionCal's lines say their unit (Raw: 0.1 uT and 1/8192 g; Uni: uT and m/s^2): the input unit unless
+    // one was given (capture.py motioncal_unit)
+    const kind = this.reader.table && this.reader.table.motioncal;
+    const unit = this.units || (kind ? MOTIONCAL_UNITS[kind][this.sensor] : "input units");
+    this.calibration = fromCore(this.core, r, { sensor: this.sensor, field: 1.0, inputUnit: unit, outputUnit: "field",
       inputColumns: this.reader.mapping(), elapsed: null });
     this.calibration.slot = slot;
     this.problem = null;

@@ -68,13 +68,23 @@ function columnsLayout(key) {
       break;
     }
   }
-  if (key.includes("0,0")) return "comma";
+  if (key.includes("0,0")) { // a European spreadsheet (1,25;-3,5), which the page does not read
+    for (const d of [";", "\t", null]) {
+      if (d === null || key.includes(d)) {
+        const fields = (d === null ? key.split(/[ \t\n\r\x0b\x0c]+/).filter((f) => f !== "") : key.split(d)).map(bytesStrip);
+        while (fields.length > 1 && fields[fields.length - 1] === "") fields.pop();
+        return fields.every((f) => ["0", "a", "x", "", "0,0"].includes(f)) ? "comma" : null;
+      }
+    }
+  }
   const fields = key.split(/[ \t\n\r\x0b\x0c]+/).filter((f) => f !== "");
   if (fields.length && fields.every((f) => ["0", "a", "x"].includes(f))) return [null, fields, "."];
   return null;
 }
 
 const LABEL_RE = /^[ \t]*([A-Za-z][A-Za-z0-9_]*)[ \t]*:(?=[ \t]*[-+.0-9])/;
+export const MOTIONCAL_NAMES = ["ax", "ay", "az", "gx", "gy", "gz", "mx", "my", "mz"];
+export const MOTIONCAL_UNITS = { Raw: { mag: "0.1 uT", accel: "1/8192 g" }, Uni: { mag: "uT", accel: "m/s^2" } };
 
 // ------------------------------------------------------------------------------------- the table
 
@@ -131,6 +141,19 @@ export function readTable(core, label, bytes) {
         start = e + 1;
       });
       b = out.subarray(0, k);
+    }
+  }
+  // MotionCal's lines (Raw: and Uni:, the same readings in two units): one kind is read (Raw: when
+  // present), the other's lines made comments (table.py _Block), counted among the labels
+  const head = latin1(b.subarray(0, Math.min(b.length, 1 << 20)));
+  let motioncal = null, otherKind = 0;
+  if (head.includes("Raw:") || head.includes("Uni:") || latin1(b).match(/^[ \t]*(Raw|Uni):/m)) {
+    const all = latin1(b);
+    motioncal = /^[ \t]*Raw:/m.test(all) ? "Raw" : /^[ \t]*Uni:/m.test(all) ? "Uni" : null;
+    if (motioncal !== null) {
+      const other = new RegExp(`^(?=[ \\t]*${motioncal === "Raw" ? "Uni" : "Raw"}:)`, "gm");
+      const marked = all.replace(other, () => { otherKind++; return "#"; });
+      if (otherKind) b = Uint8Array.from(marked, (ch) => ch.charCodeAt(0));
     }
   }
   const text = core.scan(b); // {shapes: [string per line], numbers: Uint8Array}
@@ -210,12 +233,12 @@ export function readTable(core, label, bytes) {
   kinds.forEach((k, j) => { if (k === "0") numeric.push(j); });
   let ndata = 0;
   for (const [s, k] of counts) if (match.get(s)) ndata += k;
-  const otherKind = 0;
   let total = nlines - blank - otherKind;
   // the second pass: the rows
   let first = null, firstRow = null, header = null, headerText = "";
   const skipped = [];
   const labels = new Map();
+  if (otherKind) labels.set(motioncal === "Raw" ? "Uni" : "Raw", otherKind);
   const cut = [];
   let ncut = 0, after = null;
   const rowLines = [];    // line index of each row (data or damaged)
@@ -340,6 +363,7 @@ export function readTable(core, label, bytes) {
     throw new InputFileError(`${label}: mostly not sensor data: ${nrows} of ${total} lines are data rows like line ` +
       `${first + 1}; line ${bad} is not: ${pyRepr(q)}`);
   }
+  if (motioncal !== null && names === null && ncols === MOTIONCAL_NAMES.length) names = [...MOTIONCAL_NAMES];
   const preamble = skippedOut.filter((k) => k < rowLines[0] + 1 && !pyStrip(lineText(k - 1)).startsWith("#"))
     .map((k) => [k, pyStrip(lineText(k - 1))]);
   const rowValues = (text) => {
@@ -354,7 +378,7 @@ export function readTable(core, label, bytes) {
     return v;
   };
   return {
-    key, matchKeyOf: (lab, shape) => matchKey(lab, shape, layout), rowValues,
+    key, motioncal, matchKeyOf: (lab, shape) => matchKey(lab, shape, layout), rowValues,
     source: label, names, values, rows: nrows, ncols, lineNumbers: rowLines.map((i) => i + 1), numeric, delimiter, layout,
     skipped: skippedOut, headerLine: headerIndex === null ? null : headerIndex + 1, garbled, labels,
     cut: cut.map((c) => c[0]), damaged: damagedRows, preamble, lineText: (k) => pyStrip(lineText(k - 1)),

@@ -66,6 +66,8 @@ def generated(folder: Path) -> List[Tuple[str, str]]:
         (logshapes.microsecond_log(f), "accel"),
         (logshapes.capture_log_with_binary(f), "mag"),
         (logshapes.raw_counts_csv(f), "mag"),
+        (logshapes.motioncal_print(f), "mag"),
+        (logshapes.motioncal_print(f, name="motioncal_accel.txt"), "accel"),
     ]
     return [(p if isinstance(p, str) else p[0], s) for p, s in out]
 

@@ -375,3 +375,29 @@ def test_the_download_buttons_give_the_clis_files(page, tmp_path):
     files = dict(page.execute_async_script("Promise.all(window.downloads).then(arguments[arguments.length - 1])"))
     assert files == {"params.json": want["json"], "trical_mag.h": want["header"], "px4.params": exports["px4-qgc"]["text"]}
     assert page.find_element("id", "status").text.startswith("note: CAL_MAG0_ID is not written")
+
+
+def test_a_motioncal_sketch_on_the_serial_port(page, tmp_path):
+    """MotionCal's print (Raw: lines, Cal1:/Cal2: among them) read live: its nine columns named, the
+    magnetometer's taken, the Cal lines skipped, the unit Raw: says (0.1 uT) the input unit, as
+    trical capture does; the readings the same as Python's LineReader makes of the bytes."""
+    from selenium.webdriver.support.ui import Select
+
+    path = corpus.logshapes.motioncal_print(str(tmp_path))
+    path = path if isinstance(path, str) else path[0]
+    page.execute_script(FAKE_SERIAL_JS, b64(path), 700, 2)
+    page.find_element("id", "until-good").click()  # off: read to the end
+    Select(page.find_element("id", "sensor")).select_by_value("mag")
+    page.find_element("id", "connect").click()
+    end = time.monotonic() + 60
+    time.sleep(0.2)
+    while time.monotonic() < end and page.execute_script("return document.getElementById('connect').disabled"):
+        time.sleep(0.1)
+    r = page.execute_script("const c = window.tricalPage.capture; return [c.reader.readings, c.reader.skipped, "
+                            "c.calibration.input_unit, c.calibration.input_columns.columns.map(x => x.name)]")
+    from trical.live import LineReader
+
+    reader = LineReader(sensor="mag")
+    y = reader.feed_bytes(Path(path).read_bytes())
+    y2 = reader.finish()
+    assert r == [y.shape[0] + y2.shape[0], reader.skipped, "0.1 uT", ["mx", "my", "mz"]]
