@@ -156,6 +156,15 @@ export function readTable(core, label, bytes) {
       if (otherKind) b = Uint8Array.from(marked, (ch) => ch.charCodeAt(0));
     }
   }
+  // ROS echoes (key: value records between --- lines; records.py): not read here
+  {
+    const all = latin1(b.subarray(0, Math.min(b.length, 1 << 20)));
+    const seps = (all.match(/^---[ \t]*$/gm) || []).length;
+    if (seps >= 2 && (all.match(/^[ \t]*[A-Za-z_][\w.]*:[ \t]/gm) || []).length >= 2 * seps) {
+      throw new InputFileError(`${label}: a ROS echo (key: value records between --- lines): the page does not read these; ` +
+        "'trical calibrate' reads this file");
+    }
+  }
   const text = core.scan(b); // {shapes: [string per line], numbers: Uint8Array}
   const shapes = text.shapes;
   const nlines = shapes.length;

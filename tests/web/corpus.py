@@ -69,6 +69,13 @@ def generated(folder: Path) -> List[Tuple[str, str]]:
         (logshapes.motioncal_print(f), "mag"),
         (logshapes.motioncal_print(f, name="motioncal_accel.txt"), "accel"),
     ]
+    y = logshapes.mag_and_accel(500)[1]
+    for name, line in (("kv.txt", "Mx {:.0f} My {:.0f} Mz {:.0f}"), ("eq.txt", "mx={:.0f} my={:.0f} mz={:.0f}"),
+                       ("tuple.txt", "(({0:.0f}, {1:.0f}, {2:.0f}), ({0:.1f}, {1:.1f}, {2:.1f}))"),
+                       ("brackets.txt", "[{:.0f}, {:.0f}, {:.0f}]")):
+        path = folder / name
+        path.write_text("".join(line.format(*row) + "\n" for row in y))
+        out.append((str(path), "mag"))
     return [(p if isinstance(p, str) else p[0], s) for p, s in out]
 
 
