@@ -318,7 +318,6 @@ export function readTable(core, label, bytes) {
       blanked.set(nums.subarray(lo, lineEnds[i]), lo);
     }
     const flat = k0 ? core.parseNumbers(blanked, dataIdx.length * k0 + 1) : new Float64Array(0);
-    let r = 0;
     if (flat.length === dataIdx.length * k0) {
       let q = 0;
       rowLines.forEach((i, row) => {
@@ -336,7 +335,6 @@ export function readTable(core, label, bytes) {
         });
       });
     }
-    void r;
     rowLines.forEach((i, row) => {
       if (!damagedRows.has(i)) return;
       const fields = damagedRows.get(i);

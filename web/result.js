@@ -32,24 +32,53 @@ export class CalibrationError extends Error {
 
 const ROTATE = "rotate the sensor slowly through as many different directions as you can (ideally the whole sphere) and record again";
 
+// calibration.py _far_words: the reading farthest from the rest (the message of TRICAL_ERROR_FAR_READINGS).
+function farWords(data) {
+  const n = data.length / 3;
+  const med = (a) => { const s = Float64Array.from(a).sort(); return s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2; };
+  const center = [0, 1, 2].map((j) => med(Array.from({ length: n }, (_, k) => data[3 * k + j])));
+  let scale = 0;
+  for (let k = 0; k < n; k++) for (let j = 0; j < 3; j++) scale = Math.max(scale, Math.abs(data[3 * k + j] - center[j]));
+  scale = scale || 1.0;
+  const dist = Array.from({ length: n }, (_, k) => Math.hypot(...[0, 1, 2].map((j) => (data[3 * k + j] - center[j]) / scale)) * scale);
+  let k = 0;
+  dist.forEach((d, i) => { if (d > dist[k]) k = i; });
+  const typical = med(dist);
+  const ratio = typical > 0 ? `, ${fmt(dist[k] / typical, ".3g")} times the median reading's distance from the median` : "";
+  return `reading ${k + 1} of ${n} is (${[0, 1, 2].map((j) => fmt(data[3 * k + j], ".6g")).join(", ")})${ratio}`;
+}
+
+// calibration.py _error_for_status: [refused (an InputError) or failed, the message] of a C status.
 function statusMessage(core, r, n, data) {
-  const s = r.status_text;
-  const st = r.status;
-  // the codes of trical_status (trical_types.h), by their C strings
-  if (/too few/i.test(s)) {
-    return ["refused", `only ${n} reading(s) were given (exact repeats of the reading before count once); at least ${core.names.min_samples} ` +
-      `are needed (the smallest model's ${core.names.min_samples} parameters): record more readings while rotating the sensor through different directions`];
+  const S = core.names.status, st = r.status;
+  if (st === S.too_few_samples) {
+    const need = core.names.min_samples;
+    return ["refused", `only ${n} reading(s) were given (exact repeats of the reading before count once); at least ${need} ` +
+      `are needed (the smallest model's ${need} parameters): record more readings while rotating the sensor through different directions`];
   }
-  if (/degenerate|plane|line/i.test(s)) return ["refused", "the readings lie in a plane or on a line (a sphere fit is undetermined): " + ROTATE];
-  if (/ellipsoid/i.test(s)) {
+  if (st === S.nonfinite_input) return ["refused", "a reading is NaN or infinite: remove or repair such readings and try again"];
+  if (st === S.out_of_range) {
+    const e = core.names.range_exp, d = Math.trunc(e * 0.30103);
+    return ["refused", `the readings' largest value is beyond 2^${e} or below 2^-${e} units (about 1e${d} and 1e-${d}): their calibration ` +
+      "would not be representable; give the readings in other units (a unit mix-up, or a wrong column?)"];
+  }
+  if (st === S.far_readings) {
+    return ["refused", "a few readings lie so far from the rest (spikes, corrupted lines) that the others look flat and no " +
+      `sphere fits them: ${farWords(data)}; remove such readings (or repair the lines) and calibrate again`];
+  }
+  if (st === S.degenerate_input) return ["refused", "the readings lie in a plane or on a line (a sphere fit is undetermined): " + ROTATE];
+  if (st === S.not_ellipsoid) {
     return ["failed", "the algebraic fit of these readings is not an ellipsoid (too little orientation coverage, " +
       `or outliers): ${ROTATE}, or use method 'gn', which does not need the fit to be an ellipsoid`];
   }
-  if (/singular/i.test(s)) {
+  if (st === S.singular) {
     return ["failed", "a matrix became singular during the solve (the readings determine the calibration poorly): " + `${ROTATE}, or try another method`];
   }
-  void data;
-  return ["failed", `the C core says: ${s} (status ${st})`];
+  if (st === S.numerical) {
+    return ["failed", "the solver produced a non-finite value: check the readings for extreme values " +
+      "(a wrong column, a unit mix-up) or try another method"];
+  }
+  return ["failed", `internal error in the C core (${r.status_text}, status ${st}): please report this as a bug`];
 }
 
 // trical.calibrate as `trical calibrate FILE --sensor S` runs it: {cal} or a CalibrationError (exit 2 or 3,
@@ -77,8 +106,7 @@ export function calibrateReadings(core, readings, opts) {
   const t = readings.table;
   const note = ` (columns used: ${readings.columns.indices.map((j) => t.columnLabel(j)).join(", ")} of the numeric columns ` +
     `${t.numeric.map((j) => t.columnLabel(j)).join(", ")}; if these are not the sensor's x, y, z, choose them with --columns)`;
-  const refused = core.names.verdicts[r.verdict] === "refused";
-  if (r.status !== 0 && !refused) {
+  if (r.status !== core.names.status.ok && r.status !== core.names.status.refused) {
     const [kind, msg] = statusMessage(core, r, n, readings.data);
     throw new CalibrationError(`calibration ${kind === "refused" ? "refused" : "failed"}: ${msg}${note}`, 3);
   }

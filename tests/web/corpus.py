@@ -76,6 +76,18 @@ def generated(folder: Path) -> List[Tuple[str, str]]:
         path = folder / name
         path.write_text("".join(line.format(*row) + "\n" for row in y))
         out.append((str(path), "mag"))
+    # refusals: three readings; readings on a circle (turned about one axis only); one reading repeated
+    import math
+
+    (folder / "three.csv").write_text("mx,my,mz\n1,2,3\n4,5,6\n7,8,10\n")
+    (folder / "circle.csv").write_text("mx,my,mz\n" + "".join(
+        f"{30 + 40 * math.cos(0.05 * k):.3f},{-10 + 40 * math.sin(0.05 * k):.3f},{5 + 0.01 * (k % 3):.3f}\n" for k in range(400)))
+    (folder / "same.csv").write_text("mx,my,mz\n" + "1,2,3\n" * 50)
+    rows = [f"{40 * math.sin(0.1 * k) * math.cos(0.37 * k):.3f},{40 * math.sin(0.1 * k) * math.sin(0.37 * k):.3f},"
+            f"{40 * math.cos(0.1 * k):.3f}" for k in range(300)]
+    rows[100] = "3,4,2.5e9"
+    (folder / "spike.csv").write_text("mx,my,mz\n" + "\n".join(rows) + "\n")
+    out += [(str(folder / n), "mag") for n in ("three.csv", "circle.csv", "same.csv", "spike.csv")]
     return [(p if isinstance(p, str) else p[0], s) for p, s in out]
 
 

@@ -305,6 +305,24 @@ EXPORT(tw_names) const char *tw_names(void) {
         }
     }
     put("}");
+    put_key("status");
+    put("{");
+    {
+        static const struct { const char *name; int code; } codes[] = {
+            {"ok", TRICAL_OK}, {"invalid_settings", TRICAL_ERROR_INVALID_SETTINGS},
+            {"too_few_samples", TRICAL_ERROR_TOO_FEW_SAMPLES}, {"nonfinite_input", TRICAL_ERROR_NONFINITE_INPUT},
+            {"degenerate_input", TRICAL_ERROR_DEGENERATE_INPUT}, {"not_ellipsoid", TRICAL_ERROR_NOT_ELLIPSOID},
+            {"singular", TRICAL_ERROR_SINGULAR}, {"numerical", TRICAL_ERROR_NUMERICAL}, {"refused", TRICAL_ERROR_REFUSED},
+            {"out_of_range", TRICAL_ERROR_OUT_OF_RANGE}, {"far_readings", TRICAL_ERROR_FAR_READINGS}};
+        for (size_t i = 0; i < sizeof codes / sizeof codes[0]; i++) {
+            put(i ? ",\"" : "\"");
+            put(codes[i].name);
+            put("\":");
+            put_int(codes[i].code);
+        }
+    }
+    put("}");
+    I("range_exp", TRICAL_RANGE_EXP);
     I("coverage_cells", TRICAL_COVERAGE_CELLS);
     I("min_samples", TRICAL_MIN_SAMPLES);
     put_key("version");
