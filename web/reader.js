@@ -113,52 +113,51 @@ export function readTable(core, label, bytes) {
     out[b.length] = 10;
     b = out;
   }
-  // damaged lines (binary bytes, too long): skipped and counted
+  // damaged lines (binary bytes, too long): skipped and counted (one pass over the bytes)
   const garbled = new Map();
-  const ends = [];
-  for (let i = 0; i < b.length; i++) if (b[i] === 10) ends.push(i);
   {
-    let start = 0, nbin = 0, binBytes = 0;
-    const keep = [];
-    ends.forEach((e, li) => {
-      let bin = false;
-      for (let i = start; i < e; i++) if (BINARY[b[i]]) { bin = true; binBytes++; }
-      if (bin) { garbled.set(li + 1, "binary bytes"); nbin++; } else if (e - start > MAX_LINE_BYTES) garbled.set(li + 1, `longer than ${MAX_LINE_BYTES} bytes`);
-      else keep.push([start, e]);
-      start = e + 1;
-    });
-    if (nbin && (nbin * 4 >= ends.length || binBytes * 20 >= b.length)) {
+    let start = 0, nbin = 0, binBytes = 0, nlines = 0, bin = false;
+    for (let i = 0; i < b.length; i++) {
+      const c = b[i];
+      if (c === 10) {
+        nlines++;
+        if (bin) { garbled.set(nlines, "binary bytes"); nbin++; } else if (i - start > MAX_LINE_BYTES) garbled.set(nlines, `longer than ${MAX_LINE_BYTES} bytes`);
+        bin = false;
+        start = i + 1;
+      } else if (BINARY[c]) { bin = true; binBytes++; }
+    }
+    if (nbin && (nbin * 4 >= nlines || binBytes * 20 >= b.length)) {
       throw new InputFileError(`${label}: a binary file, not a text log (a flight log? 'trical calibrate' reads DataFlash .bin and ULog .ulg)`);
     }
     if (garbled.size) {
       // damaged lines become empty lines: the line numbers stay those of the file
       const out = new Uint8Array(b.length);
-      let k = 0;
+      let k = 0, line = 1;
       start = 0;
-      ends.forEach((e, li) => {
-        if (!garbled.has(li + 1)) { out.set(b.subarray(start, e), k); k += e - start; }
+      for (let i = 0; i < b.length; i++) {
+        if (b[i] !== 10) continue;
+        if (!garbled.has(line)) { out.set(b.subarray(start, i), k); k += i - start; }
         out[k++] = 10;
-        start = e + 1;
-      });
+        line++;
+        start = i + 1;
+      }
       b = out.subarray(0, k);
     }
   }
   // MotionCal's lines (Raw: and Uni:, the same readings in two units): one kind is read (Raw: when
   // present), the other's lines made comments (table.py _Block), counted among the labels
-  const head = latin1(b.subarray(0, Math.min(b.length, 1 << 20)));
+  let all = latin1(b);
   let motioncal = null, otherKind = 0;
-  if (head.includes("Raw:") || head.includes("Uni:") || latin1(b).match(/^[ \t]*(Raw|Uni):/m)) {
-    const all = latin1(b);
+  if (all.includes("Raw:") || all.includes("Uni:")) {
     motioncal = /^[ \t]*Raw:/m.test(all) ? "Raw" : /^[ \t]*Uni:/m.test(all) ? "Uni" : null;
     if (motioncal !== null) {
       const other = new RegExp(`^(?=[ \\t]*${motioncal === "Raw" ? "Uni" : "Raw"}:)`, "gm");
       const marked = all.replace(other, () => { otherKind++; return "#"; });
-      if (otherKind) b = Uint8Array.from(marked, (ch) => ch.charCodeAt(0));
+      if (otherKind) { all = marked; b = Uint8Array.from(marked, (ch) => ch.charCodeAt(0)); }
     }
   }
   // ROS echoes (key: value records between --- lines; records.py): not read here
-  {
-    const all = latin1(b.subarray(0, Math.min(b.length, 1 << 20)));
+  if (all.includes("---")) {
     const seps = (all.match(/^---[ \t]*$/gm) || []).length;
     if (seps >= 2 && (all.match(/^[ \t]*[A-Za-z_][\w.]*:[ \t]/gm) || []).length >= 2 * seps) {
       throw new InputFileError(`${label}: a ROS echo (key: value records between --- lines): the page does not read these; ` +
