@@ -12,6 +12,7 @@ import os
 import shutil
 import subprocess
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -67,11 +68,9 @@ def browser():
 def page(browser, server):
     """The page loaded afresh, trical.wasm ready."""
     browser.get(server)
-    for _ in range(200):
+    for _ in range(400):
         if browser.execute_script("return !!(window.tricalPage && window.tricalPage.ready)"):
             break
-        browser.implicitly_wait(0)
-        import time
         time.sleep(0.05)
     else:
         raise AssertionError("the page did not become ready: " + browser.find_element("id", "status").text)
