@@ -199,7 +199,7 @@ def test_a_board_on_a_fake_serial_port_reaches_good_and_stops(page, tmp_path):
     from selenium.webdriver.support.ui import Select
 
     path = corpus.DATA / "ckexplorer_accmag" / "acc_mag_log.csv"
-    page.execute_script(FAKE_SERIAL_JS, b64(path), 1000, 5)  # about 200 kB/s: a dozen updates before the end
+    page.execute_script(FAKE_SERIAL_JS, b64(path), 500, 5)  # about 100 kB/s: some 25 updates before the end
     Select(page.find_element("id", "sensor")).select_by_value("mag")
     Select(page.find_element("id", "baud")).select_by_visible_text("57600")
     # before: the coverage view is empty (no cell filled)
@@ -216,6 +216,7 @@ def test_a_board_on_a_fake_serial_port_reaches_good_and_stops(page, tmp_path):
     assert page.execute_script("return window.fakeSerialOpened.baudRate") == 57600
     assert page.find_element("id", "verdict").text == "GOOD"
     seen = page.execute_script("return window.tricalPage.core.streamSeen()")
+    print("live: settled after", seen, "readings")
     assert 0 < seen < 12000  # stopped before the recording's end
     # the coverage view: the cells hit are drawn filled (both hemispheres: most of the 106)
     cells = page.execute_script("return window.tricalPage.view.hit.size")
