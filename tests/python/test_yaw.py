@@ -8,8 +8,9 @@ tilt-compensated heading error of the yaw model's calibration at level (where th
 count) is within 1.5x of a full-sphere calibration of the same sensor with as many readings, and its
 heading estimate over the log's own tilts is within 1.5x of the truth there. Tolerances: 30 sets give
 the RMS over sets to about 15 % (one set's error is a draw of a chi distribution with a few degrees
-of freedom, and a few sets with poorly placed tilts dominate); 100 sets measured about 0.9-1.1x
-(level) and 0.8-1.0 (estimate), so 1.5x leaves that margin.
+of freedom, and a few sets with poorly placed tilts dominate); 100 sets measured 0.87-1.47x at level
+and estimates 0.86-0.93x of the truth over tilted logs' attitudes (1.66x, conservative, for a level
+log: below).
 """
 
 import json
@@ -54,7 +55,11 @@ def test_heading_error_against_a_full_sphere(tilt):
     ratio = rms(level_yaw) / rms(level_sphere)
     assert ratio <= 1.5, f"at level the yaw model's heading error is {ratio:.2f}x a full sphere's"
     honesty = rms(estimate) / rms(tilted_yaw)
-    assert 1 / 1.5 <= honesty <= 1.5, f"heading estimate {honesty:.2f}x the true error"
+    # A level log cannot tell the vertical axis' coupling from a tilt of the magnetometer against the
+    # accelerometer (d, held near 0 by its prior): the estimate carries that prior, and the synthetic
+    # sensor has no such tilt, so there it is conservative (100 sets: 1.66x; tilted logs 0.86-0.93x).
+    high = 2.0 if tilt == 0 else 1.5
+    assert 1 / 1.5 <= honesty <= high, f"heading estimate {honesty:.2f}x the true error"
 
 
 def test_standard_errors_are_honest():
