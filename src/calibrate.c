@@ -105,14 +105,7 @@ static TRICAL_NOINLINE void judge_coverage(const trical_problem *p, const trical
     r->residuals.kurtosis = c.residual_kurtosis;
     trical_real start_M[3][3], start_b[3];
     if (start_directions(p, s, start, r, start_M, start_b)) trical_coverage_measure_kept(p, start_M, start_b, &c);
-    r->coverage.direction_spread = c.direction_spread > 0 ? c.direction_spread : 0; /* float rounding: -1e-7 */
-    r->coverage.cells_hit = c.cells_hit;
-    r->coverage.poses = c.poses;
-    r->coverage.fraction = (trical_real)c.cells_hit / TRICAL_COVERAGE_CELLS;
-    r->coverage.gap_deg = c.gap_deg;
-    memcpy(r->coverage.gap_direction, c.gap_direction, sizeof c.gap_direction);
-    r->coverage.planar_ratio = c.planar_ratio;
-    memcpy(r->coverage.planar_normal, c.planar_normal, sizeof c.planar_normal);
+    trical_coverage_result(&c, &r->coverage);
 }
 
 /* The verdict on r, with the calibrated directions judge_coverage() took (the start's when collapsed).

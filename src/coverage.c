@@ -315,3 +315,14 @@ trical_real trical_coverage_ring(const trical_real *samples, size_t n, const tri
     }
     return 0;
 }
+
+void trical_coverage_result(const trical_coverage *c, trical_result_coverage *out) {
+    out->direction_spread = c->direction_spread > 0 ? c->direction_spread : 0; /* float rounding: -1e-7 */
+    out->cells_hit = c->cells_hit;
+    out->poses = c->poses;
+    out->fraction = (trical_real)c->cells_hit / TRICAL_COVERAGE_CELLS;
+    out->gap_deg = c->gap_deg;
+    memcpy(out->gap_direction, c->gap_direction, sizeof c->gap_direction);
+    out->planar_ratio = c->planar_ratio;
+    memcpy(out->planar_normal, c->planar_normal, sizeof c->planar_normal);
+}

@@ -29,6 +29,9 @@ typedef struct {
     trical_real residual_kurtosis; /**< mean r^4 / (mean r^2)^2 */
 } trical_coverage;
 
+/** The result's coverage (trical_result.coverage) of what trical_coverage_measure() found. */
+void trical_coverage_result(const trical_coverage *c, trical_result_coverage *out);
+
 /** The cell (0 .. TRICAL_COVERAGE_CELLS - 1) of the equal-area partition holding the unit vector u. */
 int trical_coverage_cell(const trical_real u[3]);
 

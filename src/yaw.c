@@ -30,7 +30,7 @@
  * What only tilts show, d and gamma (the vertical gain's departure from the horizontal block's), has the
  * prior N(0, sigma_j^2) (trical_yaw.h: TRICAL_YAW_PRIOR_TILT_RAD, _GAIN): pseudo-residuals
  * w theta_j / sigma_j, w the residuals' noise (a MAP estimate, scaled by the noise variance). Levenberg-Marquardt (Marquardt's scaling of the diagonal) on
- * sum r_v^2 + r_h^2 + the prior's: first with the three held at 0 (w stiff: the 8 parameters a level log
+ * sum r_v^2 + r_h^2 + the prior's: first with the three held at 0 (the 8 parameters a level log
  * determines), then, where the log tilts (result.yaw.tilt_rms_deg at least TRICAL_YAW_TILTED_DEG), all
  * 11, the prior's weight from the last fit's noise, YAW_PRIOR_ROUNDS times, kept where they lower the
  * residuals by more than chi^2_3 at 1 - 1e-3 times the noise (result.yaw.vertical_calibrated). In a level
@@ -66,7 +66,6 @@
 #define YAW_TRI (YAW_P * (YAW_P + 1) / 2)
 #define YAW_V 5        /* theta[5 .. 7]: v */
 #define YAW_PRIORED 8  /* theta[8 ..]: d1, d2, gamma, held near 0 by the prior */
-#define YAW_STIFF 1000 /* the first fit's prior weight: those three at 0 */
 #define YAW_PRIOR_ROUNDS 3 /* fits with the prior's weight from the last fit's noise */
 #define YAW_SECTORS 36 /* headings of 10 degrees: result.yaw.arc_gap_deg */
 #define YAW_PARTS_M 3  /* a part's own v: the consistency test's correction */
@@ -320,9 +319,10 @@ static void yaw_start(const yaw_problem *q, trical_real th[YAW_P]) {
     th[YAW_V + 2] = q->sin_dip; /* at the readings' mean, z = 0, m3 = -v3 = -sin(delta) */
 }
 
-/* Levenberg-Marquardt from theta; the normal equations at the solution into A (packed), its cost returned.
- * Adds to r's iterations; sets its stop reason and convergence. */
-static trical_real yaw_solve(const yaw_problem *q, const trical_settings *s, trical_real th[YAW_P],
+/* Levenberg-Marquardt on the first m parameters of theta (the others held where they are); the normal
+ * equations at the solution into A (packed, YAW_P), its cost returned. Adds to r's iterations; sets its
+ * stop reason and convergence. */
+static trical_real yaw_solve(const yaw_problem *q, const trical_settings *s, int m, trical_real th[YAW_P],
                              trical_real A[YAW_TRI], trical_result *r) {
     trical_real g[YAW_P];
     size_t count = 0;
@@ -338,16 +338,18 @@ static trical_real yaw_solve(const yaw_problem *q, const trical_settings *s, tri
             r->report.stop_reason = TRICAL_STOP_RELATIVE_DECREASE;
             break;
         }
-        trical_real D[YAW_TRI], step[YAW_P], trial[YAW_P];
-        memcpy(D, A, sizeof D);
-        for (int i = 0; i < YAW_P; i++) D[trical_tri(YAW_P, i, i)] *= 1 + lambda;
-        for (int i = 0; i < YAW_P; i++) step[i] = -g[i];
+        trical_real D[YAW_TRI], B[YAW_TRI], step[YAW_P] = {0}, trial[YAW_P];
+        for (int i = 0; i < m; i++)
+            for (int j = i; j < m; j++) B[trical_tri(m, i, j)] = A[trical_tri(YAW_P, i, j)];
+        memcpy(D, B, sizeof D);
+        for (int i = 0; i < m; i++) D[trical_tri(m, i, i)] *= 1 + lambda;
+        for (int i = 0; i < m; i++) step[i] = -g[i];
         trical_real Ft = (trical_real)INFINITY;
         int settled = 0;
-        if (trical_cholesky_solve(D, YAW_P, step, step) == TRICAL_OK) {
+        if (trical_cholesky_solve(D, m, step, step) == TRICAL_OK) {
             for (int i = 0; i < YAW_P; i++) trial[i] = th[i] + step[i];
             Ft = yaw_pass(q, trial, NULL, NULL, NULL);
-            settled = trical_tri_quadratic(A, YAW_P, step) <= tol2 * (F / dof);
+            settled = trical_tri_quadratic(B, m, step) <= tol2 * (F / dof);
         }
         it++;
         if (Ft < F) {
@@ -644,14 +646,7 @@ static void yaw_heading(const yaw_problem *q, const trical_real th[YAW_P], const
 static void sphere_measures(const trical_real *samples, size_t n, trical_result *r) {
     trical_coverage cov;
     trical_coverage_measure(samples, n, r->matrix, r->offset, &cov);
-    r->coverage.cells_hit = cov.cells_hit;
-    r->coverage.poses = cov.poses;
-    r->coverage.fraction = (trical_real)cov.cells_hit / TRICAL_COVERAGE_CELLS;
-    r->coverage.gap_deg = cov.gap_deg;
-    memcpy(r->coverage.gap_direction, cov.gap_direction, sizeof cov.gap_direction);
-    r->coverage.planar_ratio = cov.planar_ratio;
-    memcpy(r->coverage.planar_normal, cov.planar_normal, sizeof cov.planar_normal);
-    r->coverage.direction_spread = cov.direction_spread > 0 ? cov.direction_spread : 0;
+    trical_coverage_result(&cov, &r->coverage);
     r->residuals.magnitude_rms_after = r->residuals.rms = cov.residual_rms;
     r->residuals.kurtosis = cov.residual_kurtosis;
     r->residuals.misfit_ratio = 1;
@@ -686,14 +681,14 @@ static trical_status calibrate_yaw_model(const trical_real *samples, const trica
     r->report.scale = q.s;
     memcpy(r->report.center, q.c, sizeof q.c);
 
-    /* First the 8 parameters a level log determines (the prior stiff); then, where the log tilts, all 11,
+    /* First the 8 parameters a level log determines (the three others held at 0); then, where the log tilts, all 11,
      * kept where the data ask for them (below). */
     trical_real th[YAW_P], A[YAW_TRI];
     yaw_start(&q, th);
     q.sigma[0] = q.sigma[1] = (trical_real)TRICAL_YAW_PRIOR_TILT_RAD * q.cos_dip; /* M_L's scale is cos(delta) */
     q.sigma[2] = (trical_real)TRICAL_YAW_PRIOR_GAIN;
-    q.prior_w = YAW_STIFF;
-    trical_real F = yaw_solve(&q, s, th, A, r);
+    q.prior_w = 0; /* the held three are 0: their prior costs nothing */
+    trical_real F = yaw_solve(&q, s, YAW_PRIORED, th, A, r);
     size_t count = 0;
     yaw_pass(&q, th, NULL, NULL, &count);
     if (count <= YAW_P) return TRICAL_ERROR_TOO_FEW_SAMPLES;
@@ -708,7 +703,7 @@ static trical_status calibrate_yaw_model(const trical_real *samples, const trica
         memcpy(held_th, th, sizeof th);
         for (int round = 0; round < YAW_PRIOR_ROUNDS; round++) {
             q.prior_w = prior_noise(&q, th, F, count);
-            F = yaw_solve(&q, s, th, A, r);
+            F = yaw_solve(&q, s, YAW_P, th, A, r);
         }
         const trical_real free_F = F - prior_cost(&q, th), noise = free_F / (trical_real)(2 * count - YAW_P);
         r->yaw.vertical_calibrated = held_F - free_F > chi2_3[0] * noise;
@@ -718,7 +713,7 @@ static trical_status calibrate_yaw_model(const trical_real *samples, const trica
         }
     }
     /* The normal equations at the solution with the prior at the noise's weight: the standard errors of
-     * what the log does not show (held, or fitted loosely) are then the prior's, not the stiff fit's 0. */
+     * what the log does not show (held, or fitted loosely) are then the prior's, not the held fit's 0. */
     {
         trical_real g[YAW_P];
         q.prior_w = prior_noise(&q, th, F, count);
