@@ -160,6 +160,13 @@ def _error_for_status(status: int, c_message: str, n: int, method: str, model: s
             f"sphere fits them: {_far_words(data)}; remove such readings (or repair the lines) and calibrate again",
             status,
         )
+    if status == t.STATUS_ERROR_DEGENERATE_INPUT and model == "yaw":
+        return InputError(
+            "the yaw model needs a vehicle's log: its up directions (up=) do not share one up (a device turned "
+            "over: calibrate it without up and dip_deg, with the sphere's models), or its readings do not turn "
+            "about it (they keep one value)",
+            status,
+        )
     if status == t.STATUS_ERROR_DEGENERATE_INPUT:
         return InputError(
             "the readings lie in a plane or on a line (a sphere fit is undetermined): " + _ROTATE,

@@ -124,6 +124,9 @@ def test_bad_inputs():
         trical.calibrate(log.mag, sensor="mag", up=log.up[:-1], dip_deg=DIP)
     with pytest.raises(ValueError, match="magnetometer"):
         trical.calibrate(log.mag, sensor="accel", up=log.up, dip_deg=DIP)
+    with pytest.raises(trical.InputError, match="do not share one up"):
+        trical.calibrate(log.mag, sensor="mag", model="yaw", up=np.random.default_rng(1).normal(size=log.up.shape),
+                         dip_deg=DIP)
     up = log.up.copy()
     up[7] = 0
     with pytest.raises(ValueError, match="row 7"):
