@@ -774,6 +774,7 @@ trical_status trical_calibrate_yaw(const trical_real *samples, const trical_real
         return TRICAL_ERROR_INVALID_SETTINGS;
     if (s->model != TRICAL_MODEL_YAW && s->model != TRICAL_MODEL_AUTO)
         return trical_calibrate(samples, n, s, workspace, workspace_bytes, trace, result);
+    result->samples = n;
     st = n > YAW_P ? calibrate_yaw_model(samples, up, n, dip_deg, s, result) : TRICAL_ERROR_TOO_FEW_SAMPLES;
     /* AUTO: the yaw model for a yaw-only log (its up directions within TRICAL_YAW_MAX_TILT_DEG RMS of their
      * mean), trical_calibrate()'s models for any other. */

@@ -1,8 +1,9 @@
 /**
  * @file fuzz_calibrate.c
  * @brief libFuzzer harness over the C API: trical_calibrate() (every method, sensor, model,
- *        canonical form, robust mode), trical_apply(), the stream calibrator and the static-pose
- *        detector on arbitrary bytes, and the invariants each result must hold.
+ *        canonical form, robust mode), trical_apply(), the stream calibrator, the static-pose
+ *        detector and the yaw model (trical_calibrate_yaw, the readings one on as the up directions)
+ *        on arbitrary bytes, and the invariants each result must hold.
  *
  * Input layout: byte 0 method, 1 sensor, 2 model, 3 canonical, 4 lambda exponent (bits 0-2) and
  * robust mode (the rest, mod 3), then doubles (raw bits: NaN, Inf, denormals and 1e300 included)
@@ -21,6 +22,8 @@
  *  - the same bits on a rerun, with the workspace holding other bytes;
  *  - the stream: count = min(readings added, capacity), seen = readings added, its coverage in
  *    range, and its calibration the same invariants over its count;
+ *  - the yaw model: the same invariants and bits on a rerun; its verdict never good, yaw_only among its
+ *    reasons, its tilts and headings' gap in range;
  *  - the static detector: intervals in order, within the log, each at least min_samples long and
  *    whole blocks; finite means, non-negative spreads; as many as the report says; the same bits
  *    on a rerun.
@@ -145,6 +148,32 @@ static void fuzz_stream(const trical_real *y, size_t n, const trical_settings *s
     free(work);
 }
 
+/* The yaw model (trical_calibrate_yaw): readings y, the up directions the readings one on, a dip from the
+ * input (some beyond the range), the yaw model or auto; twice, the same bits; its own measures in range. */
+static void fuzz_yaw(const trical_real *y, const trical_real *up, size_t n, const trical_settings *base,
+                     uint8_t byte) {
+    trical_settings s = *base;
+    s.sensor = TRICAL_SENSOR_MAG;
+    s.model = byte & 1 ? TRICAL_MODEL_YAW : TRICAL_MODEL_AUTO;
+    const trical_real dip = (trical_real)((int)(byte >> 1) * 3 - 190) / 2; /* -95 .. 95.5 degrees */
+    const size_t bytes = trical_workspace_size(n, s.method);
+    void *work = bytes ? malloc(bytes) : NULL;
+    if (bytes && !work) return;
+    trical_result a, b;
+    part = "trical_calibrate_yaw";
+    const trical_status st = trical_calibrate_yaw(y, up, n, dip, &s, work, bytes, NULL, &a);
+    check_result(st, &a, y, n);
+    if ((st == TRICAL_OK || st == TRICAL_ERROR_REFUSED) && a.model == TRICAL_MODEL_YAW) {
+        REQUIRE(a.verdict != TRICAL_VERDICT_GOOD && (a.reasons & TRICAL_REASON_YAW_ONLY));
+        REQUIRE(a.yaw.tilt_deg >= 0 && a.yaw.tilt_deg <= 180 && a.yaw.tilt_rms_deg >= 0 && a.yaw.tilt_rms_deg <= 180);
+        REQUIRE(a.yaw.arc_gap_deg >= 0 && a.yaw.arc_gap_deg <= 360 && finite(a.yaw.up, 3));
+    }
+    if (work) memset(work, 0xA5, bytes);
+    REQUIRE(trical_calibrate_yaw(y, up, n, dip, &s, work, bytes, NULL, &b) == st);
+    REQUIRE(memcmp(&a, &b, sizeof a) == 0);
+    free(work);
+}
+
 static void fuzz_static(const trical_real *y, const trical_real *gyro, size_t n, size_t window) {
     trical_static_settings ss = trical_static_settings_default(window);
     trical_static_interval iv[FUZZ_INTERVALS], again[FUZZ_INTERVALS];
@@ -194,6 +223,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     const size_t window = 4 + data[4] % 16;
     fuzz_static(y, NULL, n, window);
     if (n > 1) fuzz_static(y, y + 3, n - 1, window);
+    if (n > 1) fuzz_yaw(y, y + 3, n - 1, &s, data[3]);
     free(y);
     return 0;
 }
