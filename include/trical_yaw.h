@@ -34,16 +34,17 @@ extern "C" {
  * horizontal ones (a13, a23), the tilt between the magnetometer's vertical and the up direction (d: a
  * misaligned accelerometer, a sensor mounted askew) and the vertical gain g; with the offset b,
  * TRICAL_YAW_PARAMETERS, by Levenberg-Marquardt on the two residuals of each reading. Turns about the
- * vertical show d and gamma only as far as the vehicle tilts: they have a prior (TRICAL_YAW_PRIOR_TILT_RAD, _GAIN), and
- * where the log's tilts do not show them (below TRICAL_YAW_TILTED_DEG RMS, or a fit that does not lower
- * the residuals significantly) they are held at 0 (the vertical gain then the horizontal block's mean,
- * result.yaw.vertical_calibrated 0). The calibration is for attitudes
- * near the log's (result.yaw.tilt_deg): reason yaw_only says so, and its verdict is usable at best.
+ * vertical show d and gamma only as far as the vehicle tilts: they have a prior
+ * (TRICAL_YAW_PRIOR_TILT_RAD, _GAIN), and where the log's tilts do not show them (below
+ * TRICAL_YAW_TILTED_DEG RMS, or a fit that does not lower the residuals significantly) they are held at
+ * 0 (the vertical gain then the horizontal block's mean, result.yaw.vertical_calibrated 0). The
+ * calibration is for attitudes near the log's (result.yaw.tilt_deg): reason yaw_only says so, and its
+ * verdict is usable at best.
  */
 
 /** A log whose up directions' RMS angle from their mean is at most this many degrees is a yaw-only log:
  *  AUTO fits the yaw model to it (beyond, trical_calibrate()'s models). A vehicle's roll and pitch of
- *  +-10 degrees give about 7; an accelerometer turned over the sphere about 90. */
+ *  +-10 degrees give about 10 (7 each); an accelerometer turned over the sphere about 90. */
 #define TRICAL_YAW_MAX_TILT_DEG 20
 
 /** The prior on what only tilts show, 0 with these standard deviations: the tilt between the
@@ -75,7 +76,8 @@ extern "C" {
  * trical_calibrate()'s (up and dip_deg unused). settings->sensor must be
  * TRICAL_SENSOR_MAG. The yaw model uses the settings' solver.max_iterations, relative_tolerance and
  * the judgment's thresholds (coverage_gap_deg and coverage_refuse_deg on result.yaw.arc_gap_deg);
- * its result.heading is over the log's attitudes (every heading, tilts up to result.yaw.tilt_deg).
+ * its result.heading is over the log's attitudes (every heading, at the log's RMS tilt; worst_deg also
+ * at its largest).
  *
  * @param samples  n magnetometer readings, row-major, input units
  * @param up       n up directions in the magnetometer's axes, row-major, any unit (only the
