@@ -58,8 +58,13 @@ function message(code, cause, value, limit, refuses, r, sensor, unit, names) {
   if (code === "planar") {
     const axis = directionWords(r.planar_normal).replace(/[+-]/g, "");
     const about = !axis.startsWith("between") ? `its ${axis} axis` : `an axis ${axis}`;
+    const vehicle = sensor === "mag"
+      ? "; a vehicle that cannot be tumbled calibrates with the yaw model: give each reading's up " +
+        "direction and the field's dip (--up-columns or --level, with --location or --heading-dip; up= " +
+        "and dip_deg= in Python)"
+      : "";
     return `the directions lie near one plane: the device was turned only about ${about}; ` +
-      "also tilt it (nose up and down, roll it on its side) and record again";
+      `also tilt it (nose up and down, roll it on its side) and record again${vehicle}`;
   }
   if (code === "unchecked") {
     return `${fmt(value, ".0f")} readings for the ${model} model's ${fmt(limit, ".0f")} parameters: the fit is exact, and nothing ` +

@@ -119,8 +119,11 @@ def _message(code: str, cause: str, value: float, limit: float, refuses: bool, r
     if code == "planar":
         axis = direction_words(r["planar_normal"]).replace("+", "").replace("-", "")
         about = f"its {axis} axis" if not axis.startswith("between") else f"an axis {axis}"
+        vehicle = ("; a vehicle that cannot be tumbled calibrates with the yaw model: give each reading's up "
+                   "direction and the field's dip (--up-columns or --level, with --location or --heading-dip; up= "
+                   "and dip_deg= in Python)" if sensor == "mag" else "")
         return (f"the directions lie near one plane: the device was turned only about {about}; "
-                "also tilt it (nose up and down, roll it on its side) and record again")
+                f"also tilt it (nose up and down, roll it on its side) and record again{vehicle}")
     if code == "unchecked":
         return (f"{value:.0f} readings for the {model} model's {limit:.0f} parameters: the fit is exact, and nothing "
                 "redundant checks it (its standard errors rest on no residual); record more readings or poses to "
