@@ -43,7 +43,8 @@
  *
  * Unscaled: M = Rl^T M_L Rl / s, b = Rl^T (c + s M_L^-1 v). Standard errors: Cov(theta) = s2 f (J^T J +
  * prior)^-1, s2 = (the residuals' sum of squares) / (2N - 8), f = (1 + rho) / (1 - rho) for their lag-1
- * autocorrelation rho in time order (as consistency.c widens the sphere's), mapped to M's and b's entries
+ * autocorrelation rho in time order (the median part's after its own correction, as consistency.c widens
+ * the sphere's), mapped to M's and b's entries
  * through their derivatives in theta (db = M_L^-1 (dv - dM_L beta)). relative_se, which the verdict's
  * `undetermined` compares, is of the 8 a level log determines with the three others held where they are.
  * The heading error (heading.c's equation (1)) at an attitude: the field n = Q f(psi) in the device's
@@ -402,12 +403,10 @@ typedef struct {
     uint8_t visits[TRICAL_COVERAGE_CELLS]; /* bit q of cell j: part q's directions hit it */
 } yaw_parts;
 
-/* One pass at the solution: the headings' sectors (result.yaw.arc_gap_deg), the residuals' lag-1
- * autocorrelation (result.uncertainty.autocorrelation; white noise's estimate, below 2.5 / sqrt(2N), 0)
- * and the parts' sums. */
+/* One pass at the solution: the headings' sectors (result.yaw.arc_gap_deg) and the parts' sums. */
 static void yaw_measure(const yaw_problem *q, const trical_settings *s, const trical_real th[YAW_P], size_t count,
                         yaw_parts *pt, trical_result *r) {
-    trical_real ML[3][3], dg[4], Rt[3][3], prev[2] = {0, 0}, lag = 0, sq = 0;
+    trical_real ML[3][3], dg[4], Rt[3][3];
     level_matrix(th, ML, dg);
     trical_mat3_transpose(q->Rl, Rt);
     memset(pt, 0, sizeof *pt);
@@ -423,10 +422,6 @@ static void yaw_measure(const yaw_problem *q, const trical_settings *s, const tr
         if (!level_reading(q, k, z, u)) continue;
         residuals(q, th, ML, dg, z, u, res, J, m);
         hit |= (uint64_t)1 << sector_of(m);
-        if (counted > 0) lag += res[0] * prev[0] + res[1] * prev[1];
-        sq += res[0] * res[0] + res[1] * res[1];
-        prev[0] = res[0];
-        prev[1] = res[1];
         counted++;
         if (!pt->parts) continue;
         while (counted > pt->end[part]) part++;
@@ -448,16 +443,49 @@ static void yaw_measure(const yaw_problem *q, const trical_settings *s, const tr
         pt->n[part]++;
     }
     r->yaw.arc_gap_deg = arc_gap(hit);
-    trical_real rho = sq > 0 ? lag / sq : 0;
+}
+
+/* The residuals' lag-1 autocorrelation after each part's own correction x (r' = r - J_v x, the step that
+ * lowers its residuals; a log not cut into parts: its own), the median part's, white noise's estimate (below
+ * 2.5 / sqrt(2N)) taken as 0, at most TRICAL_CONSISTENCY_RHO_MAX: as
+ * consistency.c measures it, so that a change of state between parts, which no correction of the whole
+ * log fits, is not taken for correlated noise (it would widen the standard errors until the log read as
+ * undetermined, and hide the disagreement the consistency test is for). */
+static trical_real parts_autocorrelation(const yaw_problem *q, const trical_real th[YAW_P], const yaw_parts *pt,
+                                         const trical_real x[][3], size_t count) {
+    trical_real ML[3][3], dg[4], lag[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, sq[TRICAL_CONSISTENCY_MAX_PARTS] = {0};
+    trical_real prev[2] = {0, 0};
+    const int parts = pt->parts ? pt->parts : 1; /* a log not cut into parts: one, without a correction */
+    const size_t *end = pt->parts ? pt->end : &count;
+    level_matrix(th, ML, dg);
+    size_t counted = 0;
+    int part = 0;
+    for (size_t k = 0; k < q->n; k++) {
+        trical_real z[3], u[3], res[2], J[2][YAW_P], m[3];
+        if (!level_reading(q, k, z, u)) continue;
+        residuals(q, th, ML, dg, z, u, res, J, m);
+        const int first = counted == (part > 0 ? end[part - 1] : 0);
+        counted++;
+        for (int e = 0; pt->parts && e < 2; e++)
+            for (int i = 0; i < 3; i++) res[e] -= J[e][YAW_V + i] * x[part][i];
+        if (!first) lag[part] += res[0] * prev[0] + res[1] * prev[1]; /* pairs within a part */
+        sq[part] += res[0] * res[0] + res[1] * res[1];
+        prev[0] = res[0];
+        prev[1] = res[1];
+        if (counted == end[part] && part + 1 < parts) part++;
+    }
+    for (int i = 0; i < parts; i++) lag[i] = sq[i] > 0 ? lag[i] / sq[i] : 0;
+    trical_real rho = trical_median(lag, parts);
     rho = rho > (trical_real)2.5 / TRICAL_SQRT((trical_real)(2 * count)) ? rho : 0;
-    r->uncertainty.autocorrelation = rho < (trical_real)TRICAL_CONSISTENCY_RHO_MAX ? rho : (trical_real)TRICAL_CONSISTENCY_RHO_MAX;
+    return rho < (trical_real)TRICAL_CONSISTENCY_RHO_MAX ? rho : (trical_real)TRICAL_CONSISTENCY_RHO_MAX;
 }
 
 /* The consistency test on the parts' sums (consistency.c's, with a v of its own per part): a part disagrees
  * where its own correction lowers its residuals by more than chi^2_3 at 1 - 1e-3 / S times the median part's
- * noise (widened for the autocorrelation), and other parts revisit its directions. */
-static void yaw_consistency(const yaw_problem *q, const trical_real th[YAW_P], const yaw_parts *pt, trical_result *r) {
-    if (!pt->parts) return;
+ * noise (widened for the autocorrelation, measured after the parts' corrections: it sets
+ * result.uncertainty.autocorrelation), and other parts revisit its directions. */
+static void yaw_consistency(const yaw_problem *q, const trical_real th[YAW_P], const yaw_parts *pt, size_t count,
+                            trical_result *r) {
     trical_real Q[TRICAL_CONSISTENCY_MAX_PARTS], noise[TRICAL_CONSISTENCY_MAX_PARTS], x[TRICAL_CONSISTENCY_MAX_PARTS][3];
     for (int part = 0; part < pt->parts; part++) {
         trical_real A[6];
@@ -470,8 +498,11 @@ static void yaw_consistency(const yaw_problem *q, const trical_real th[YAW_P], c
         const size_t dof = 2 * pt->n[part] > YAW_PARTS_M ? 2 * pt->n[part] - YAW_PARTS_M : 1;
         noise[part] = (pt->ssr[part] - Q[part] > 0 ? pt->ssr[part] - Q[part] : 0) / (trical_real)dof;
     }
+    const trical_real rho = parts_autocorrelation(q, th, pt, (const trical_real(*)[3])x, count);
+    r->uncertainty.autocorrelation = rho;
+    if (!pt->parts) return;
     r->consistency.parts = pt->parts;
-    const trical_real rho = r->uncertainty.autocorrelation, inflation = (1 + rho) / (1 - rho);
+    const trical_real inflation = (1 + rho) / (1 - rho);
     trical_real sigma2 = trical_median(noise, pt->parts);
     sigma2 = sigma2 > TRICAL_EPS ? sigma2 : TRICAL_EPS;
     trical_real worst = 0;
@@ -742,7 +773,7 @@ static trical_status calibrate_yaw_model(const trical_real *samples, const trica
 
     yaw_parts parts;
     yaw_measure(&q, s, th, count, &parts, r);
-    yaw_consistency(&q, th, &parts, r);
+    yaw_consistency(&q, th, &parts, count, r);
     r->uncertainty.unique_samples = count;
     const trical_real rho = r->uncertainty.autocorrelation, widen2 = (1 + rho) / (1 - rho);
     const trical_real s2 = (F - prior_cost(&q, th)) / (trical_real)(2 * count - YAW_PRIORED);

@@ -153,7 +153,8 @@ def _message(code: str, cause: str, value: float, limit: float, refuses: bool, r
             return (f"the readings do not determine the yaw model: {what}, and the fit leaves "
                     f"{100 * r['magnitude_rms_after']:.2g} % of the field: record more turns, slowly, and check the "
                     "up direction and the dip (an assumed level on a vehicle that tilts, or a dip that is not the "
-                    "place's, leaves more than the sensor's noise)")
+                    "place's, leaves more than the sensor's noise) and that the log is one sensor state (a current "
+                    "switched on, another board, iron moved near it)")
         if cause == "relative_se" and not np.isfinite(value):
             return (f"the readings do not determine the {model} model (its normal equations are singular): record "
                     f"more orientations{smaller}")
