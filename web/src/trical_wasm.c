@@ -252,41 +252,30 @@ EXPORT(tw_out_len) size_t tw_out_len(void) { return out_len; }
 
 /* ------------------------------------------------------------------ names and constants, as JSON */
 
+/* The stable names of codes 0 .. count - 1 (reason bits: bit i) as the JSON list under key. */
+static const char *method_at(int i) { return trical_method_name((trical_method)i); }
+static const char *model_at(int i) { return trical_model_name((trical_model)i); }
+static const char *reason_at(int i) { return trical_reason_name((trical_reason)(1u << i)); }
+static const char *verdict_at(int i) { return trical_verdict_name((trical_verdict)i); }
+
+static void put_names(const char *key, int count, const char *(*name)(int)) {
+    put_key(key);
+    put("[");
+    for (int i = 0; i < count; i++) {
+        put(i ? ",\"" : "\"");
+        put(name(i));
+        put("\"");
+    }
+    put("]");
+}
+
 EXPORT(tw_names) const char *tw_names(void) {
     out_len = 0;
     put("{");
-    put_key("methods");
-    put("[");
-    for (int i = 0; i < TRICAL_METHOD_COUNT; i++) {
-        put(i ? ",\"" : "\"");
-        put(trical_method_name((trical_method)i));
-        put("\"");
-    }
-    put("]");
-    put_key("models");
-    put("[");
-    for (int i = 0; i < TRICAL_MODEL_COUNT; i++) {
-        put(i ? ",\"" : "\"");
-        put(trical_model_name((trical_model)i));
-        put("\"");
-    }
-    put("]");
-    put_key("reasons");
-    put("[");
-    for (int i = 0; i < TRICAL_REASON_COUNT; i++) {
-        put(i ? ",\"" : "\"");
-        put(trical_reason_name((trical_reason)(1u << i)));
-        put("\"");
-    }
-    put("]");
-    put_key("verdicts");
-    put("[");
-    for (int i = 0; i < 3; i++) {
-        put(i ? ",\"" : "\"");
-        put(trical_verdict_name((trical_verdict)i));
-        put("\"");
-    }
-    put("]");
+    put_names("methods", TRICAL_METHOD_COUNT, method_at);
+    put_names("models", TRICAL_MODEL_COUNT, model_at);
+    put_names("reasons", TRICAL_REASON_COUNT, reason_at);
+    put_names("verdicts", 3, verdict_at);
     put_key("default_method");
     put("{\"accel\":");
     put_int(trical_default_method(TRICAL_SENSOR_ACCEL));
