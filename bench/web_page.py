@@ -1,5 +1,5 @@
-"""The browser page's budget (issue 24): the bytes of page + trical.wasm (raw, and gzip'd as a
-compressing static server sends them), and the time from dropping a log of 20 000 readings to its
+"""The browser page's budget (issue 24): the bytes of page + trical.wasm.gz (as python -m http.server
+sends them, and as a server that gzips would), and the time from dropping a log of 20 000 readings to its
 calibration on screen, in Debian's headless Chromium (the test browser). Prints; asserts nothing.
 
     python bench/web_page.py            (after web/build.sh; needs chromium, chromium-driver, selenium)
@@ -31,13 +31,16 @@ sys.path.insert(0, str(ROOT / "tests" / "web"))
 
 
 def sizes() -> None:
-    files = sorted(p for p in WEB.iterdir() if p.is_file() and p.suffix in (".html", ".js", ".css", ".wasm"))
+    """The bytes of each file the page loads, as Python's http.server sends them (uncompressed; the
+    wasm is gzip'd by web/build.sh), and as a server that gzips them would."""
+    files = sorted(p for p in WEB.iterdir() if p.is_file() and p.suffix in (".html", ".js", ".css", ".gz"))
     raw = sum(p.stat().st_size for p in files)
-    packed = sum(len(gzip.compress(p.read_bytes(), 9)) for p in files)
-    print("page + wasm:")
+    packed = sum(len(gzip.compress(p.read_bytes(), 9)) if p.suffix != ".gz" else p.stat().st_size for p in files)
+    print("page + wasm, as sent by python -m http.server / by a server that gzips:")
     for p in files:
-        print(f"  {p.name:12s} {p.stat().st_size:7d} B   gzip {len(gzip.compress(p.read_bytes(), 9)):6d} B")
-    print(f"  total        {raw:7d} B   gzip {packed:6d} B   (budget 204800 B transferred)")
+        gz = len(gzip.compress(p.read_bytes(), 9)) if p.suffix != ".gz" else p.stat().st_size
+        print(f"  {p.name:15s} {p.stat().st_size:7d} B   {gz:6d} B")
+    print(f"  total           {raw:7d} B   {packed:6d} B   (budget 204800 B transferred)")
 
 
 def log_of(n: int) -> bytes:
@@ -65,12 +68,17 @@ def main() -> None:
         options.add_argument(arg)
     driver = webdriver.Chrome(service=Service(shutil.which("chromedriver") or "/usr/bin/chromedriver"), options=options)
     data = base64.b64encode(log_of(20000)).decode("ascii")
-    drop_js = """
+    # the File is made first (its bytes decoded from base64, whose garbage is not the page's), then
+    # dropped a second later in a call of its own, as a person's drop comes after the page is there
+    file_js = """
 const bin = atob(arguments[0]);
 const bytes = new Uint8Array(bin.length);
 for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+window.benchFile = new File([bytes], 'mag20000.csv', {type: 'text/csv'});
+"""
+    drop_js = """
 const dt = new DataTransfer();
-dt.items.add(new File([bytes], 'mag20000.csv', {type: 'text/csv'}));
+dt.items.add(window.benchFile);
 document.getElementById('drop').dispatchEvent(new DragEvent('drop', {dataTransfer: dt, bubbles: true, cancelable: true}));
 """
     split_js = """
@@ -80,13 +88,26 @@ const out = p.runBytes('mag20000.csv', bytes, 'mag', null);
 return [performance.now() - t0, out.calibration.elapsed_s * 1000];
 """
     try:
+        driver.execute_cdp_cmd("Network.enable", {})
+        driver.execute_cdp_cmd("Network.setCacheDisabled", {"cacheDisabled": True})
+        driver.get(url)
+        while not driver.execute_script("return !!(window.tricalPage && window.tricalPage.ready)"):
+            time.sleep(0.02)
+        sent = driver.execute_script("return performance.getEntriesByType('navigation')"
+                                     ".concat(performance.getEntriesByType('resource'))"
+                                     ".map((e) => [e.name.split('/').pop() || 'index.html', e.transferSize])")
+        driver.execute_cdp_cmd("Network.setCacheDisabled", {"cacheDisabled": False})
+        print(f"  transferred, as the browser counts it (headers included, cache off): "
+              f"{sum(n for _, n in sent)} B in {len(sent)} responses")
         firsts, warm = [], []
         for _ in range(5):
             driver.get(url)
             while not driver.execute_script("return !!(window.tricalPage && window.tricalPage.ready)"):
                 time.sleep(0.02)
+            driver.execute_script(file_js, data)
+            time.sleep(1.0)
             for k in range(4):
-                driver.execute_script(drop_js, data)
+                driver.execute_script(drop_js)
                 while (driver.execute_script("return window.tricalPage.done || 0") or 0) < k + 1:
                     time.sleep(0.005)
                 ms = driver.execute_script("return window.tricalPage.timing")

@@ -320,8 +320,8 @@ function turnWords(cal) {
 // compiled by its optimising tier when the user's file comes.
 function warmUp() {
   let text = "mx,my,mz\n";
-  for (let k = 0; k < 3000; k++) {
-    const z = 1 - 2 * (k + 0.5) / 3000, r = Math.sqrt(1 - z * z), a = k * 2.399963;
+  for (let k = 0; k < 12000; k++) {
+    const z = 1 - 2 * (k + 0.5) / 12000, r = Math.sqrt(1 - z * z), a = k * 2.399963;
     text += `${(480 * r * Math.cos(a) + 30).toFixed(1)},${(450 * r * Math.sin(a) - 12).toFixed(1)},${(500 * z + 7).toFixed(1)}\n`;
   }
   const bytes = new TextEncoder().encode(text);

@@ -13,6 +13,12 @@ export class InputFileError extends Error {}
 const BINARY = new Uint8Array(256);
 for (const b of [...Array(9).keys(), ...Array.from({ length: 13 }, (_, k) => 14 + k), 28, 29, 30, 31, 0x7f, 0xfe, 0xff]) BINARY[b] = 1;
 const MAX_LINE_BYTES = 1 << 16;
+const BINARY_RE = new RegExp("[" + [...BINARY.keys()].filter((c) => BINARY[c]).map((c) => "\\x" + c.toString(16).padStart(2, "0")).join("") + "]");
+function longestLine(b) {
+  let longest = 0;
+  for (let s = 0, e = b.indexOf(10); e >= 0; s = e + 1, e = b.indexOf(10, s)) longest = Math.max(longest, e - s);
+  return longest;
+}
 
 const latin1 = (bytes) => {
   let s = "";
@@ -97,9 +103,7 @@ export function readTable(core, label, bytes) {
   }
   if (b[0] === 0xef && b[1] === 0xbb && b[2] === 0xbf) b = b.subarray(3);
   // CRLF and CR line ends as LF; a last line without LF gets one
-  let hasCR = false;
-  for (let i = 0; i < b.length; i++) if (b[i] === 13) { hasCR = true; break; }
-  if (hasCR) {
+  if (b.indexOf(13) >= 0) {
     const out = new Uint8Array(b.length);
     let k = 0;
     for (let i = 0; i < b.length; i++) {
@@ -115,7 +119,8 @@ export function readTable(core, label, bytes) {
   }
   // damaged lines (binary bytes, too long): skipped and counted (one pass over the bytes)
   const garbled = new Map();
-  {
+  let all = latin1(b);
+  if (BINARY_RE.test(all) || longestLine(b) > MAX_LINE_BYTES) {
     let start = 0, nbin = 0, binBytes = 0, nlines = 0, bin = false;
     for (let i = 0; i < b.length; i++) {
       const c = b[i];
@@ -142,11 +147,11 @@ export function readTable(core, label, bytes) {
         start = i + 1;
       }
       b = out.subarray(0, k);
+      all = latin1(b);
     }
   }
   // MotionCal's lines (Raw: and Uni:, the same readings in two units): one kind is read (Raw: when
   // present), the other's lines made comments (table.py _Block), counted among the labels
-  let all = latin1(b);
   let motioncal = null, otherKind = 0;
   if (all.includes("Raw:") || all.includes("Uni:")) {
     motioncal = /^[ \t]*Raw:/m.test(all) ? "Raw" : /^[ \t]*Uni:/m.test(all) ? "Uni" : null;
@@ -168,7 +173,7 @@ export function readTable(core, label, bytes) {
   const shapes = text.shapes;
   const nlines = shapes.length;
   const lineEnds = [];
-  for (let i = 0; i < b.length; i++) if (b[i] === 10) lineEnds.push(i);
+  for (let i = b.indexOf(10); i >= 0; i = b.indexOf(10, i + 1)) lineEnds.push(i);
   const lineBytes = (i) => b.subarray(i > 0 ? lineEnds[i - 1] + 1 : 0, lineEnds[i]);
   const lineText = (i) => decodeLine(lineBytes(i));
   // labelled prints
@@ -310,12 +315,11 @@ export function readTable(core, label, bytes) {
   const k0 = numeric.length;
   const dataIdx = rowLines.filter((i) => !damagedRows.has(i));
   {
-    const nums = text.numbers;
-    const blanked = new Uint8Array(nums.length).fill(32);
-    for (const i of dataIdx) {
-      const lo = i > 0 ? lineEnds[i - 1] + 1 : 0;
-      blanked.set(nums.subarray(lo, lineEnds[i]), lo);
-    }
+    // the numbers of the data rows alone: every other line blanked (most lines are data rows)
+    const blanked = text.numbers;
+    const isData = new Uint8Array(nlines);
+    for (const i of dataIdx) isData[i] = 1;
+    for (let i = 0; i < nlines; i++) if (!isData[i]) blanked.fill(32, i > 0 ? lineEnds[i - 1] + 1 : 0, lineEnds[i]);
     const flat = k0 ? core.parseNumbers(blanked, dataIdx.length * k0 + 1) : new Float64Array(0);
     if (flat.length === dataIdx.length * k0) {
       let q = 0;

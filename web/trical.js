@@ -1,4 +1,4 @@
-// trical.wasm (web/build.sh: the C core's sources and web/src/trical_wasm.c) loaded and wrapped: the line
+// trical.wasm (trical.wasm.gz, web/build.sh: the C core's sources and web/src/trical_wasm.c) loaded and wrapped: the line
 // scanner, strtod over its numbers, trical_calibrate with settings by name, the stream calibrator and
 // its settle rule, the coverage cells. A reactor module: no WASI calls are made but the few stubs below.
 
@@ -38,18 +38,27 @@ function revive(key, value) {
   return value;
 }
 
+// The module's bytes: web/build.sh gzips them (1f 8b), which a server that knows .gz as an encoding has
+// already undone; anything else is taken as it is and WebAssembly says whether it is a module.
+async function inflated(bytes) {
+  const head = new Uint8Array(ArrayBuffer.isView(bytes) ? bytes.buffer : bytes, bytes.byteOffset || 0, 2);
+  if (head[0] !== 0x1f || head[1] !== 0x8b) return bytes;
+  if (typeof DecompressionStream === "undefined") throw new Error("this browser has no DecompressionStream (gzip)");
+  const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
+  return new Response(stream).arrayBuffer();
+}
+
 export class Core {
   static async load(source) {
     const ref = {};
     const imports = { wasi_snapshot_preview1: new Proxy(wasiStubs(ref), { get: (o, k) => o[k] || (() => 52) }) };
-    let instance;
-    if (source instanceof ArrayBuffer || ArrayBuffer.isView(source)) {
-      instance = (await WebAssembly.instantiate(source, imports)).instance;
-    } else {
-      const url = source || new URL("./trical.wasm", import.meta.url);
-      const response = await fetch(url);
-      instance = (await WebAssembly.instantiate(await response.arrayBuffer(), imports)).instance;
+    let bytes = source;
+    if (!(source instanceof ArrayBuffer || ArrayBuffer.isView(source))) {
+      const response = await fetch(source || new URL("./trical.wasm.gz", import.meta.url));
+      if (!response.ok) throw new Error(`${response.url}: HTTP ${response.status}`);
+      bytes = await response.arrayBuffer();
     }
+    const instance = (await WebAssembly.instantiate(await inflated(bytes), imports)).instance;
     ref.memory = instance.exports.memory;
     if (instance.exports._initialize) instance.exports._initialize();
     return new Core(instance.exports);

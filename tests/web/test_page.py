@@ -157,13 +157,26 @@ def test_a_file_chosen_with_the_file_input(page):
     assert page.find_element("id", "verdict").text == "GOOD"
 
 
-def test_page_and_wasm_fit_the_budget(wasm):
-    """Page + wasm at most 200 KB transferred, each file compressed as a static server sends it
-    (gzip; bench/web_page.py prints the raw and the compressed sizes)."""
-    import gzip
-
-    files = [p for p in WEB.iterdir() if p.is_file() and p.suffix in (".html", ".js", ".css", ".wasm")]
-    sent = {p.name: len(gzip.compress(p.read_bytes(), 9)) for p in files}
+def test_page_and_wasm_fit_the_budget(browser, server):
+    """Page + wasm at most 200 KB transferred, as the browser counts it: the transferSize (bytes on the
+    wire, headers included) of the page and of every file it loads, from Python's http.server, which
+    compresses nothing, with the cache off (bench/web_page.py prints each file's)."""
+    browser.execute_cdp_cmd("Network.enable", {})
+    browser.execute_cdp_cmd("Network.setCacheDisabled", {"cacheDisabled": True})
+    try:
+        browser.get(server)
+        for _ in range(400):
+            if browser.execute_script("return !!(window.tricalPage && window.tricalPage.ready)"):
+                break
+            time.sleep(0.05)
+        sent = dict(browser.execute_script(
+            "return performance.getEntriesByType('navigation').concat(performance.getEntriesByType('resource'))"
+            ".map((e) => [e.name.split('/').pop() || 'index.html', e.transferSize])"))
+    finally:
+        browser.execute_cdp_cmd("Network.setCacheDisabled", {"cacheDisabled": False})
+    on_disk = {p.name for p in WEB.iterdir() if p.suffix in (".html", ".js", ".css", ".gz")}
+    assert set(sent) == on_disk, sent  # every file the page has is loaded, and nothing else
+    assert all(n > 0 for n in sent.values()), sent  # none from a cache
     assert sum(sent.values()) <= 200 * 1024, sent
 
 
