@@ -74,12 +74,12 @@ function columnsLayout(key) {
       break;
     }
   }
-  if (key.includes("0,0")) { // a European spreadsheet (1,25;-3,5), which the page does not read
+  if (key.includes("0,0")) { // a European spreadsheet: 1,25;-3,5
     for (const d of [";", "\t", null]) {
       if (d === null || key.includes(d)) {
         const fields = (d === null ? key.split(/[ \t\n\r\x0b\x0c]+/).filter((f) => f !== "") : key.split(d)).map(bytesStrip);
         while (fields.length > 1 && fields[fields.length - 1] === "") fields.pop();
-        return fields.every((f) => ["0", "a", "x", "", "0,0"].includes(f)) ? "comma" : null;
+        return fields.every((f) => ["0", "a", "x", "", "0,0"].includes(f)) ? [d, fields.map((f) => (f === "0,0" ? "0" : f)), ","] : null;
       }
     }
   }
@@ -94,13 +94,29 @@ export const MOTIONCAL_UNITS = { Raw: { mag: "0.1 uT", accel: "1/8192 g" }, Uni:
 
 // ------------------------------------------------------------------------------------- the table
 
+// UTF-16 text with its byte-order mark (PowerShell's >) as UTF-8; other bytes as they are: a serial log
+// that starts with 0xFF 0xFE noise stays bytes, its decoded text being not text (table.py _utf16).
+function utf16(bytes) {
+  const le = bytes[0] === 0xff && bytes[1] === 0xfe, be = bytes[0] === 0xfe && bytes[1] === 0xff;
+  if (!(le || be) || bytes.length % 2) return bytes;
+  let text;
+  try { text = new TextDecoder(le ? "utf-16le" : "utf-16be", { fatal: true }).decode(bytes); } catch (e) { return bytes; }
+  const head = Array.from(text.slice(0, 8192)).slice(0, 4096); // the first 4096 code points, as Python counts
+  if (head.filter((ch) => ch < "\x80").length < 0.9 * head.length) return bytes;
+  return new TextEncoder().encode(text);
+}
+
 // The table of a file's bytes (label names it in messages): {names, values (rows of ncols), lineNumbers,
 // numeric, delimiter, layout, skipped, header_line, garbled, labels, cut, preamble}.
 export function readTable(core, label, bytes) {
-  let b = bytes;
-  if (b[0] === 0xff && b[1] === 0xfe || b[0] === 0xfe && b[1] === 0xff) {
-    throw new InputFileError(`${label}: a UTF-16 file: the page reads UTF-8 and ASCII logs; 'trical calibrate' reads this one`);
-  }
+  const [b, garbled] = normalized(label, bytes);
+  return tableOf(core, label, b, garbled, ".");
+}
+
+// The bytes as the reader scans them (table.py _text): UTF-16 as UTF-8, no byte-order mark, LF line
+// ends, a final LF; damaged lines (binary bytes, too long) emptied and returned as {line: why}.
+function normalized(label, bytes) {
+  let b = utf16(bytes);
   if (b[0] === 0xef && b[1] === 0xbb && b[2] === 0xbf) b = b.subarray(3);
   // CRLF and CR line ends as LF; a last line without LF gets one
   if (b.indexOf(13) >= 0) {
@@ -119,8 +135,7 @@ export function readTable(core, label, bytes) {
   }
   // damaged lines (binary bytes, too long): skipped and counted (one pass over the bytes)
   const garbled = new Map();
-  let all = latin1(b);
-  if (BINARY_RE.test(all) || longestLine(b) > MAX_LINE_BYTES) {
+  if (BINARY_RE.test(latin1(b)) || longestLine(b) > MAX_LINE_BYTES) {
     let start = 0, nbin = 0, binBytes = 0, nlines = 0, bin = false;
     for (let i = 0; i < b.length; i++) {
       const c = b[i];
@@ -147,9 +162,14 @@ export function readTable(core, label, bytes) {
         start = i + 1;
       }
       b = out.subarray(0, k);
-      all = latin1(b);
     }
   }
+  return [b, garbled];
+}
+
+// The table of normalised bytes; decimal "," when their numbers were made C-locale numbers already.
+function tableOf(core, label, b, garbled, decimal) {
+  let all = latin1(b);
   // MotionCal's lines (Raw: and Uni:, the same readings in two units): one kind is read (Raw: when
   // present), the other's lines made comments (table.py _Block), counted among the labels
   let motioncal = null, otherKind = 0;
@@ -222,17 +242,14 @@ export function readTable(core, label, bytes) {
   if (best === null) throw new InputFileError(`${label}: no numeric data rows (only text lines)`);
   const [, , dataLabel, bestKey] = best;
   let layoutCols = columnsLayout(bestKey);
-  if (layoutCols === "comma") {
-    throw new InputFileError(`${label}: numbers with a decimal comma (1,25): the page reads a decimal point only; 'trical calibrate' reads this file`);
-  }
   const toks = bestKey.match(/[0ax]/g) || [];
   const half = Math.floor(toks.length / 2);
   const kv = toks.length % 2 === 0 && toks.every((t, i) => (i % 2 === 0 ? t === "a" : t === "0"));
   if (layoutCols !== null && layoutCols[0] === null && kv && half > 0) layoutCols = null;
-  let layout, delimiter, kinds;
+  let layout, delimiter, kinds, point = ".";
   if (layoutCols !== null) {
     layout = "columns";
-    [delimiter, kinds] = layoutCols;
+    [delimiter, kinds, point] = layoutCols;
   } else {
     delimiter = null;
     kinds = toks.filter((t) => t === "0");
@@ -241,6 +258,16 @@ export function readTable(core, label, bytes) {
   const key = matchKey(dataLabel, bestKey, layout);
   const match = new Map();
   for (const s of counts.keys()) match.set(s, matchKey(parts.get(s)[0], parts.get(s)[1], layout) === key);
+  if (point === "," && decimal === ".") {
+    // read again with the numbers in the C locale: the data rows, and every line of numbers only or
+    // with a decimal comma in it (damaged and cut rows), keep their line numbers
+    const convert = new Map();
+    for (const s of counts.keys()) {
+      const st = stripped.get(s);
+      convert.set(s, match.get(s) || (st !== "" && (st.includes("0,0") || !/[ax]/.test(st))));
+    }
+    return tableOf(core, label, decimalCommaText(label, b, keyed.map((s) => convert.get(s))), garbled, ",");
+  }
   const ncols = kinds.length;
   const numeric = [];
   kinds.forEach((k, j) => { if (k === "0") numeric.push(j); });
@@ -252,7 +279,7 @@ export function readTable(core, label, bytes) {
   const skipped = [];
   const labels = new Map();
   if (otherKind) labels.set(motioncal === "Raw" ? "Uni" : "Raw", otherKind);
-  const cut = [];
+  const cut = [], cutLines = [];
   let ncut = 0, after = null;
   const rowLines = [];    // line index of each row (data or damaged)
   const damagedRows = new Map(); // line index -> fields
@@ -291,6 +318,7 @@ export function readTable(core, label, bytes) {
         }
       } else if (st.includes("0") && !st.includes("a") && !st.includes("x") && first !== null && i > first) {
         ncut++;
+        if (cutLines.length < SAMPLE_ROWS) cutLines.push(i);
         if (cut.length <= Math.max(1, Math.floor(ndata / 100))) {
           cut.push([i + 1, `${fields.length} field${fields.length !== 1 ? "s" : ""} where the data rows have ${ncols} (is the line cut short or is it a second header?)`]);
         }
@@ -298,6 +326,7 @@ export function readTable(core, label, bytes) {
     } else if (!st.includes("a") && !st.includes("x") && st.includes("0") && first !== null && i > first && (st.split("0").length - 1) !== ncols) {
       const k = st.split("0").length - 1;
       ncut++;
+      if (cutLines.length < SAMPLE_ROWS) cutLines.push(i);
       if (cut.length <= Math.max(1, Math.floor(ndata / 100))) {
         cut.push([i + 1, `${k} number${k !== 1 ? "s" : ""} where the data rows have ${ncols} (is the line cut short?)`]);
       }
@@ -305,7 +334,9 @@ export function readTable(core, label, bytes) {
     headerAt(i);
     skip(i);
   }
+  const dataLines = () => rowLines.filter((i) => !damagedRows.has(i)).slice(0, SAMPLE_ROWS);
   if (ncut > Math.max(1, Math.floor(ndata / 100))) {
+    if (delimiter === "," || delimiter === null) thousandsSeparators(label, cutLines.concat(dataLines().slice(0, 100)).slice(0, SAMPLE_ROWS), lineText);
     const [line, what] = cut[0];
     throw new InputFileError(`${label}, line ${line}: ${what}; ${ncut} such lines`);
   }
@@ -354,6 +385,8 @@ export function readTable(core, label, bytes) {
       if (fields.length === ncols && !numeric.some((j) => isNumber(fields[j]))) {
         names = fields.map((f, j) => (f ? f : String(j)));
         headerIndex = header;
+      } else if (delimiter === "," && !fields.some(isNumber)) { // a header of fewer fields
+        thousandsSeparators(label, dataLines(), lineText);
       }
     }
   }
@@ -388,13 +421,69 @@ export function readTable(core, label, bytes) {
     return v;
   };
   return {
-    key, motioncal, matchKeyOf: (lab, shape) => matchKey(lab, shape, layout), rowValues,
+    key, motioncal, decimal, matchKeyOf: (lab, shape) => matchKey(lab, shape, layout), rowValues,
     source: label, names, values, rows: nrows, ncols, lineNumbers: rowLines.map((i) => i + 1), numeric, delimiter, layout,
     skipped: skippedOut, headerLine: headerIndex === null ? null : headerIndex + 1, garbled, labels,
     cut: cut.map((c) => c[0]), damaged: damagedRows, preamble, lineText: (k) => pyStrip(lineText(k - 1)),
     column: (j) => Float64Array.from({ length: nrows }, (_, r) => values[r * ncols + j]),
     columnLabel: (j) => (names !== null ? names[j] : String(j)),
   };
+}
+
+const SAMPLE_ROWS = 200; // data rows and rows cut short looked at for thousands separators (their first ones)
+const THOUSANDS_DOT = /^[-+]?\d{1,3}(?:\.\d{3})+(?:,\d+)?$/;
+const DOTTED = /[-+]?[\d.]*\.[\d.]*(?:,\d+)?/g;
+const THOUSANDS_COMMA = /(?<![\d.])[-+]?\d{1,3}(?:,\d{3})+\.\d+/;
+
+// Refuses, with that cause, numbers with thousands separators in a file whose fields ',' separates as
+// well (16,384.25,-1,022.75): the fields cannot be told apart. lines: the indices of the data rows and
+// rows cut short to look at (table.py _thousands_separators).
+function thousandsSeparators(label, lines, lineText) {
+  const hits = [];
+  for (const i of lines.slice(0, 200)) {
+    const m = THOUSANDS_COMMA.exec(lineText(i));
+    if (m) hits.push([i, m[0]]);
+  }
+  if (hits.length * 2 >= Math.min(lines.length, 200)) {
+    const [i, example] = hits[0];
+    throw new InputFileError(`${label}, line ${i + 1}: the numbers have thousands separators (${pyRepr(example)}) and ',' also ` +
+      "separates the fields, so the fields cannot be told apart: save the file without thousands separators");
+  }
+}
+
+// The bytes with the numbers of the lines convert says (a flag a line) in the C locale: ',' the decimal
+// point, '.' only between groups of thousands (removed); a '.' anywhere else in those lines is refused,
+// the numbers not being readable one way (table.py _decimal_comma_text).
+function decimalCommaText(label, b, convert) {
+  const out = new Uint8Array(b.length);
+  let k = 0;
+  for (let i = 0, start = 0; start < b.length; i++) {
+    const end = b.indexOf(10, start);
+    const line = b.subarray(start, end);
+    if (convert[i]) {
+      if (line.indexOf(46) >= 0) {
+        const us = THOUSANDS_COMMA.exec(decodeLine(line));
+        if (us) {
+          throw new InputFileError(`${label}, line ${i + 1}: the numbers have thousands separators (${pyRepr(us[0])}): ` +
+            "save the file without thousands separators");
+        }
+        for (const token of latin1(line).match(DOTTED) || []) {
+          if (!THOUSANDS_DOT.test(token)) {
+            throw new InputFileError(`${label}, line ${i + 1}: ${pyRepr(token)} has ` +
+              "a '.' in a file whose decimal point is ',' (1,25 for 1.25): a '.' can only separate groups of three digits " +
+              "(16.384,5); save the file with one decimal point");
+          }
+        }
+      }
+      for (const c of line) if (c !== 46) out[k++] = c === 44 ? 46 : c;
+    } else {
+      out.set(line, k);
+      k += line.length;
+    }
+    out[k++] = 10;
+    start = end + 1;
+  }
+  return out.subarray(0, k);
 }
 
 // Python's repr() of a str (the quotes it picks, its escapes of the usual characters).
@@ -806,6 +895,7 @@ export function readReadings(core, label, bytes, columns, sensor) {
   const warnings = notes.concat(timing ? timing.warnings || [] : []).map((w) => `${t.source}: ${w}`);
   const describeReading = () => {
     const parts = [`${t.rows} rows`];
+    if (t.decimal === ",") parts.push("decimal comma");
     const s = skippedSummary(t);
     if (s) parts.push(s);
     if (timing) parts.push("rate " + describeTiming(timing));

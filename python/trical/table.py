@@ -273,8 +273,8 @@ _TEXT_LINE = re.compile(rb"(?m)^ ?[^ \n#]")
 def _raw_pieces(label: str, fh: Any, regular: bool) -> Any:
     """The bytes of fh piece by piece, with the reader's guards as they arrive: a regular file's
     size; the first 64 KiB's binary bytes (a file's or a pipe's alike: the same bytes are judged
-    the same way however they come; the rest by the whole text's rule, _Normalized.check); more
-    than MAX_INPUT_BYTES."""
+    the same way however they come; the rest by the whole text's rule, _Normalized.check; UTF-16,
+    read whole, by its UTF-8's, _text); more than MAX_INPUT_BYTES."""
     if regular and os.fstat(fh.fileno()).st_size > MAX_INPUT_BYTES:
         raise _too_long(label)
     head = fh.read(65536)
@@ -283,7 +283,8 @@ def _raw_pieces(label: str, fh: Any, regular: bool) -> Any:
         if not more:
             break
         head += more
-    _binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+    if not head.startswith((b"\xff\xfe", b"\xfe\xff")):  # UTF-16 is judged as the text it decodes to (_text)
+        _binary_lines(label, np.frombuffer(head, dtype=np.uint8))
     total = len(head)
     if head:
         yield head

@@ -3,6 +3,7 @@ input issue): every failure found on public recordings, on a file of that shape 
 (tests/python/logshapes.py), through the command a user runs."""
 
 import json
+from pathlib import Path
 import subprocess
 import sys
 
@@ -239,6 +240,23 @@ def test_european_csv(tmp_path, thousands):
     np.testing.assert_array_equal(r.data, acc)
     res = run_trical("calibrate", path, "--sensor", "accel")
     assert res.returncode == 0 and "decimal comma" in res.stdout, res.stderr
+
+
+@pytest.mark.parametrize("encoding", ["utf-16", "utf-16-be"])
+def test_a_utf16_capture_reads_as_its_utf8(tmp_path, encoding):
+    """PowerShell's `>` writes UTF-16 with a byte-order mark; the first 64 KiB's binary guard refused
+    it as 'not a text file' (its ASCII's every other byte is 0) before the UTF-16 was decoded."""
+    path, acc = L.european_csv(tmp_path, n=3000)  # more than 64 KiB as UTF-16
+    text = Path(path).read_text()
+    wide = tmp_path / "wide.csv"
+    wide.write_bytes(("\ufeff" if encoding == "utf-16-be" else "").encode(encoding) + text.replace("\n", "\r\n").encode(encoding))
+    assert wide.read_bytes()[:2] in (b"\xff\xfe", b"\xfe\xff") and wide.stat().st_size > 65536
+    np.testing.assert_array_equal(trical.read_readings(str(wide), sensor="accel").data, acc)
+    res = run_trical("calibrate", wide, "--sensor", "accel")
+    assert res.returncode == 0 and "3000 rows; decimal comma" in res.stdout, res.stderr
+    # UTF-16 that is not text (noise after 0xFF 0xFE) is still binary
+    (tmp_path / "noise.bin").write_bytes(b"\xff\xfe" + np.random.default_rng(1).bytes(5000))
+    one_line_error(run_trical("calibrate", tmp_path / "noise.bin", "--sensor", "mag"), 2, "not a text file")
 
 
 def test_european_csv_with_a_dot_is_refused_with_the_cause(tmp_path):

@@ -69,6 +69,14 @@ def generated(folder: Path) -> List[Tuple[str, str]]:
         (logshapes.motioncal_print(f), "mag"),
         (logshapes.motioncal_print(f, name="motioncal_accel.txt"), "accel"),
     ]
+    # a European spreadsheet's CSV (decimal comma, with and without '.' between thousands), the same as
+    # UTF-16 with CRLF (PowerShell's >), and the two a reader must refuse with their cause
+    euro = logshapes.european_csv(f)[0]
+    out += [(euro, "accel"), (logshapes.european_csv(f, name="euro_thousands.csv", thousands=True)[0], "accel")]
+    (folder / "euro_utf16.csv").write_bytes(Path(euro).read_text().replace("\n", "\r\n").encode("utf-16"))
+    (folder / "euro_dot.csv").write_text("ax;ay;az\n" + "".join(f"{i},5;-2,25;9,75\n" for i in range(20)) + "1.5,25;2,5;3,5\n")
+    out += [(str(folder / "euro_utf16.csv"), "accel"), (str(folder / "euro_dot.csv"), "accel"),
+            (logshapes.us_thousands_csv(f), "accel")]
     y = logshapes.mag_and_accel(500)[1]
     for name, line in (("kv.txt", "Mx {:.0f} My {:.0f} Mz {:.0f}"), ("eq.txt", "mx={:.0f} my={:.0f} mz={:.0f}"),
                        ("tuple.txt", "(({0:.0f}, {1:.0f}, {2:.0f}), ({0:.1f}, {1:.1f}, {2:.1f}))"),

@@ -88,16 +88,14 @@ def test_the_page_reads_and_exports_every_corpus_file_as_the_cli(page, cli):
             assert "trical: error: " + got["error"] == want["message"], where
 
 
-def test_a_decimal_comma_file_and_ros_echoes_are_refused_naming_the_cli(page, tmp_path):
+def test_ros_echoes_are_refused_naming_the_cli(page, tmp_path):
     logshapes = corpus.logshapes
 
-    for made, sensor, words in ((logshapes.european_csv(str(tmp_path)), "mag", "decimal comma"),
-                                (logshapes.rostopic_echo_mag(str(tmp_path)), "mag", "a ROS echo"),
-                                (logshapes.ros2_echo_imu(str(tmp_path)), "accel", "a ROS echo")):
+    for made, sensor in ((logshapes.rostopic_echo_mag(str(tmp_path)), "mag"), (logshapes.ros2_echo_imu(str(tmp_path)), "accel")):
         path = made if isinstance(made, str) else made[0]
         got = run_in_page(page, path, sensor)
         assert got["exit"] == 2
-        assert words in got["error"] and "'trical calibrate' reads this file" in got["error"], got["error"]
+        assert "a ROS echo" in got["error"] and "'trical calibrate' reads this file" in got["error"], got["error"]
 
 
 def test_the_column_question_is_asked_and_answered(page, tmp_path):
