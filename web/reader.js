@@ -3,10 +3,10 @@
 // (python/trical/table.py: the data rows are the lines of the most common shape, the header, the
 // skipped lines; columns.py: the columns by name for the sensor, or by position, the question when
 // they are ambiguous; timebase.py: the rate from a time column or a preamble line). tests/web
-// compares this reader with the CLI's on a corpus of files (columns, rows, messages). What it does
-// not read (a decimal comma, ROS echoes, MotionCal's two kinds, UTF-16, flight logs) it says so,
-// naming the CLI.
+// compares this reader with the CLI's on a corpus of files (columns, rows, messages). Flight logs
+// (DataFlash .bin, ULog), which it does not read, it refuses naming the CLI.
 import { fmt } from "./pyfmt.js";
+import { recordsAsRows } from "./records.js";
 
 export class InputFileError extends Error {}
 
@@ -110,7 +110,11 @@ function utf16(bytes) {
 // numeric, delimiter, layout, skipped, header_line, garbled, labels, cut, preamble}.
 export function readTable(core, label, bytes) {
   const [b, garbled] = normalized(label, bytes);
-  return tableOf(core, label, b, garbled, ".");
+  const rows = recordsAsRows(latin1(b));
+  if (rows === null) return tableOf(core, label, b, garbled, ".");
+  const t = tableOf(core, label, Uint8Array.from(rows, (ch) => ch.charCodeAt(0)), garbled, ".");
+  t.records = "ROS echo";
+  return t;
 }
 
 // The bytes as the reader scans them (table.py _text): UTF-16 as UTF-8, no byte-order mark, LF line
@@ -179,14 +183,6 @@ function tableOf(core, label, b, garbled, decimal) {
       const other = new RegExp(`^(?=[ \\t]*${motioncal === "Raw" ? "Uni" : "Raw"}:)`, "gm");
       const marked = all.replace(other, () => { otherKind++; return "#"; });
       if (otherKind) { all = marked; b = Uint8Array.from(marked, (ch) => ch.charCodeAt(0)); }
-    }
-  }
-  // ROS echoes (key: value records between --- lines; records.py): not read here
-  if (all.includes("---")) {
-    const seps = (all.match(/^---[ \t]*$/gm) || []).length;
-    if (seps >= 2 && (all.match(/^[ \t]*[A-Za-z_][\w.]*:[ \t]/gm) || []).length >= 2 * seps) {
-      throw new InputFileError(`${label}: a ROS echo (key: value records between --- lines): the page does not read these; ` +
-        "'trical calibrate' reads this file");
     }
   }
   const text = core.scan(b); // {shapes: [string per line], numbers: Uint8Array}
@@ -421,7 +417,7 @@ function tableOf(core, label, b, garbled, decimal) {
     return v;
   };
   return {
-    key, motioncal, decimal, matchKeyOf: (lab, shape) => matchKey(lab, shape, layout), rowValues,
+    key, motioncal, decimal, records: null, matchKeyOf: (lab, shape) => matchKey(lab, shape, layout), rowValues,
     source: label, names, values, rows: nrows, ncols, lineNumbers: rowLines.map((i) => i + 1), numeric, delimiter, layout,
     skipped: skippedOut, headerLine: headerIndex === null ? null : headerIndex + 1, garbled, labels,
     cut: cut.map((c) => c[0]), damaged: damagedRows, preamble, lineText: (k) => pyStrip(lineText(k - 1)),
@@ -894,7 +890,7 @@ export function readReadings(core, label, bytes, columns, sensor) {
   if (timing === null) timing = preambleTiming(t);
   const warnings = notes.concat(timing ? timing.warnings || [] : []).map((w) => `${t.source}: ${w}`);
   const describeReading = () => {
-    const parts = [`${t.rows} rows`];
+    const parts = [`${t.rows} ${t.records ? `records (${t.records})` : "rows"}`];
     if (t.decimal === ",") parts.push("decimal comma");
     const s = skippedSummary(t);
     if (s) parts.push(s);

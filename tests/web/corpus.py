@@ -77,6 +77,9 @@ def generated(folder: Path) -> List[Tuple[str, str]]:
     (folder / "euro_dot.csv").write_text("ax;ay;az\n" + "".join(f"{i},5;-2,25;9,75\n" for i in range(20)) + "1.5,25;2,5;3,5\n")
     out += [(str(folder / "euro_utf16.csv"), "accel"), (str(folder / "euro_dot.csv"), "accel"),
             (logshapes.us_thousands_csv(f), "accel")]
+    # ROS echoes, ROS 1 and ROS 2, one row a record
+    out += [(logshapes.rostopic_echo_mag(f)[0], "mag"), (logshapes.rostopic_echo_mag(f, name="mag2.echo", ros2=True)[0], "mag"),
+            (logshapes.ros2_echo_imu(f)[0], "accel")]
     y = logshapes.mag_and_accel(500)[1]
     for name, line in (("kv.txt", "Mx {:.0f} My {:.0f} Mz {:.0f}"), ("eq.txt", "mx={:.0f} my={:.0f} mz={:.0f}"),
                        ("tuple.txt", "(({0:.0f}, {1:.0f}, {2:.0f}), ({0:.1f}, {1:.1f}, {2:.1f}))"),

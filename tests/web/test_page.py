@@ -88,16 +88,6 @@ def test_the_page_reads_and_exports_every_corpus_file_as_the_cli(page, cli):
             assert "trical: error: " + got["error"] == want["message"], where
 
 
-def test_ros_echoes_are_refused_naming_the_cli(page, tmp_path):
-    logshapes = corpus.logshapes
-
-    for made, sensor in ((logshapes.rostopic_echo_mag(str(tmp_path)), "mag"), (logshapes.ros2_echo_imu(str(tmp_path)), "accel")):
-        path = made if isinstance(made, str) else made[0]
-        got = run_in_page(page, path, sensor)
-        assert got["exit"] == 2
-        assert "a ROS echo" in got["error"] and "'trical calibrate' reads this file" in got["error"], got["error"]
-
-
 def test_the_column_question_is_asked_and_answered(page, tmp_path):
     logshapes = corpus.logshapes
 
@@ -416,3 +406,29 @@ def test_a_motioncal_sketch_on_the_serial_port(page, tmp_path):
     y = reader.feed_bytes(Path(path).read_bytes())
     y2 = reader.finish()
     assert r == [y.shape[0] + y2.shape[0], reader.skipped, "0.1 uT", ["mx", "my", "mz"]]
+
+
+def test_ros_echo_rows_are_python_records_as_rows(page):
+    """web/records.js against python/trical/records.py on echoes the corpus's do not hold: a record with
+    other fields, strings and lists left out, a ROS 2 stamp, nanoseconds that are not digits, a blank
+    record, a last record without its ---, numbers as Python's float() reads them, and texts that are
+    not echoes."""
+    from trical.records import records_as_rows
+
+    record = ("header:\n  stamp:\n    sec: 17\n    nanosec: 5000\n  frame_id: \"mag\"\nmagnetic_field:\n"
+              "  x: 1_000.5\n  y: -2e-05\n  z: .5\nmagnetic_field_covariance: [0.0, 0.0]\n")
+    texts = [
+        record + "---\n" + record + "---\n" + record,                    # the last without its ---
+        record + "---\n\n---\n" + record.replace("z: .5", "w: 3") + "---\n" + record + "---\n",
+        "a:\n  secs: 1\n  nsecs: x1\nv: inf\n---\na:\n  secs: 2\n  nsecs: 7\nv: nan\n---\n",
+        "x: 1\n- 2\n---\nx: 3\n---\n",
+        "x: 1\nplain text line\nmore text\n---\nx: 2\n---\n",          # not an echo: too little structure
+        "x: 1\n---\n",                                                  # one separator
+    ]
+    got = page.execute_async_script("""
+const done = arguments[arguments.length - 1];
+import('./records.js').then((m) => done(arguments[0].map((t) => m.recordsAsRows(t))));
+""", texts)
+    want = [None if r is None else r.decode("latin-1") for r in (records_as_rows(t.encode()) for t in texts)]
+    assert want[0] is not None and want[-1] is None and want[-2] is None  # the texts test what they say
+    assert got == want
