@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT / "tests" / "web"))
 def sizes() -> None:
     """The bytes of each file the page loads, as Python's http.server sends them (uncompressed; the
     wasm is gzip'd by web/build.sh), and as a server that gzips them would."""
-    files = sorted(p for p in WEB.iterdir() if p.is_file() and p.suffix in (".html", ".js", ".css", ".gz"))
+    files = sorted((WEB / "dist").iterdir())
     raw = sum(p.stat().st_size for p in files)
     packed = sum(len(gzip.compress(p.read_bytes(), 9)) if p.suffix != ".gz" else p.stat().st_size for p in files)
     print("page + wasm, as sent by python -m http.server / by a server that gzips:")
@@ -58,7 +58,7 @@ def main() -> None:
         def log_message(self, *args):
             pass
 
-    handler = functools.partial(Quiet, directory=str(WEB))
+    handler = functools.partial(Quiet, directory=str(WEB / "dist"))
     httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     threading.Thread(target=httpd.serve_forever, daemon=True).start()
     url = f"http://127.0.0.1:{httpd.server_address[1]}/"

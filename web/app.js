@@ -6,7 +6,7 @@ import { calibrateReadings, formatSummary, toJson, cHeader, CalibrationError } f
 import { fmt } from "./pyfmt.js";
 import { Capture, UPDATE_SECONDS } from "./live.js";
 import { SphereView } from "./view.js";
-import { exportFile, packet, parseEcho, boardEcho, SAVE_FAILED } from "./autopilot.js";
+import { exportFile, packet, parseEcho, boardEcho, SAVE_FAILED, ExportError, OptionError, StrictError } from "./autopilot.js";
 import { turn, directionWords } from "./verdict.js";
 
 const $ = (id) => document.getElementById(id);
@@ -26,9 +26,9 @@ function download(name, text, type = "text/plain") {
 
 // ------------------------------------------------------------------------------------ a file
 
-// Read, calibrate and judge a file's bytes as `trical calibrate NAME --sensor S [--columns C]` does:
-// {summary, json, header, error, exit}; the calibration is shown.
-export function runBytes(name, bytes, sensor, columns, units) {
+// Read, calibrate and judge a file's bytes as `trical calibrate NAME --sensor S [--columns C] [--units U]`
+// does, with the options of calibrateOptions(): {summary, json, header, error, exit}.
+export function runBytes(name, bytes, sensor, columns, units, options = {}) {
   const core = page.core;
   const out = { summary: "", json: null, header: null, error: "", exit: 0, question: null };
   let readings;
@@ -41,7 +41,7 @@ export function runBytes(name, bytes, sensor, columns, units) {
   }
   let cal;
   try {
-    cal = calibrateReadings(core, readings, { sensor, units: units || null });
+    cal = calibrateReadings(core, readings, { ...options, sensor, units: units || null });
   } catch (e) {
     if (!(e instanceof CalibrationError)) throw e;
     out.error = e.message; out.exit = e.exit;
@@ -54,6 +54,10 @@ export function runBytes(name, bytes, sensor, columns, units) {
   out.json = toJson(cal);
   try { out.header = cHeader(cal, `trical_${sensor}`); } catch (e) { out.headerError = e.message; }
   out.warnings = readings.warnings;
+  if (cal.verdict === "refused") { // --force: written, and still not a success
+    out.exit = 3;
+    out.error = "calibration refused (written anyway: --force): " + cal.reasons.filter((x) => x.refuses).map((x) => x.message).join("; ");
+  }
   return out;
 }
 page.runBytes = runBytes;
@@ -110,12 +114,33 @@ function showCalibration(cal, summary, ms) {
   $("prefix").placeholder = `trical_${cal.sensor}`;
 }
 
+// The calibration options as `trical calibrate`'s (--method, --model, --robust, --heading-dip,
+// --canonical, --force); a dip out of its range throws.
+function calibrateOptions() {
+  const dip = $("heading-dip").value.trim();
+  if (dip !== "" && !(Math.abs(Number(dip)) < 90)) throw new Error(`--heading-dip: ${dip} is not a dip in degrees between -90 and 90`);
+  return {
+    method: $("method").value || null, model: $("model").value, canonical: $("canonical").value, force: $("force").checked,
+    robust: $("robust").value === "" ? null : $("robust").value === "on", headingDip: dip === "" ? null : Number(dip),
+  };
+}
+
+// The export options as `trical export`'s (--orientation, --instance, --device-id, --system-id, --lossy,
+// --strict); empty fields are options not given.
+function exportOptions() {
+  const int = (id) => ($(id).value.trim() === "" ? null : Number($(id).value.trim()));
+  return { orientation: $("orientation").value.trim() || null, instance: int("instance"), deviceId: int("device-id"),
+    systemId: int("system-id"), lossy: $("lossy").checked, strict: $("strict").checked };
+}
+
 async function handleFile(file, started) {
   const sensor = $("sensor").value;
   const columns = $("columns").value.trim() || null;
   const bytes = new Uint8Array(await file.arrayBuffer());
   page.lastFile = { name: file.name, bytes };
-  const out = runBytes(file.name, bytes, sensor, columns, $("units").value || null);
+  let options;
+  try { options = calibrateOptions(); } catch (e) { status(`trical: error: ${e.message}`); page.done = (page.done || 0) + 1; return; }
+  const out = runBytes(file.name, bytes, sensor, columns, $("units").value || null, options);
   page.last = out;
   $("question").hidden = true;
   if (out.calibration) {
@@ -368,11 +393,16 @@ async function main() {
     if (!page.calibration) return;
     const format = $("autopilot").value;
     try {
-      const [text, exp] = exportFile(page.calibration, format, "params.json");
-      status([...exp.notes.map((n) => `note: ${n}`), ...exp.warnings.map((w) => `warning: ${w}`)].join(" | ") || `exported as ${format}`);
+      const [text, exp] = exportFile(page.calibration, format, "params.json", exportOptions());
+      status([...exp.notes.map((n) => `note: ${n}`), ...(exp.loss ? [exp.loss] : []).concat(exp.warnings).map((w) => `warning: ${w}`)]
+        .join(" | ") || `exported as ${format}`);
       download({ ardupilot: "compass.parm", "ardupilot-qgc": "ardupilot.params", px4: "px4.txt", "px4-qgc": "px4.params" }[format]
         .replace("compass", page.calibration.sensor === "mag" ? "compass" : "accel"), text);
-    } catch (e) { status(`trical: error: params.json: cannot export as ${format}: ${e.message}`); }
+    } catch (e) {
+      if (!(e instanceof ExportError)) throw e;
+      const where = e instanceof OptionError ? "" : e instanceof StrictError ? "params.json: " : `params.json: cannot export as ${format}: `;
+      status(`trical: error: ${where}${e.message}`);
+    }
   });
   $("send").addEventListener("click", sendToBoard);
   $("connect").addEventListener("click", connect);

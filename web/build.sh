@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
-# Builds web/trical.wasm.gz from the C core's sources (src/*.c, the same files every other build
-# compiles) and the page's glue (web/src/trical_wasm.c, entry points only) with Debian's clang for
-# WebAssembly: clang-14 (or clang), lld-14 (wasm-ld), wasi-libc and libclang-rt-14-dev-wasm32; no
-# emscripten. The module is sent gzip'd whatever the server (python -m http.server compresses nothing)
-# and the page inflates it (DecompressionStream, web/trical.js): 48 KB on the wire instead of 116 KB.
+# Builds the page to serve, web/dist/: trical.wasm.gz from the C core's sources (src/*.c, the same
+# files every other build compiles) and the page's glue (web/src/trical_wasm.c, entry points only) with
+# Debian's clang for WebAssembly: clang-14 (or clang), lld-14 (wasm-ld), wasi-libc and
+# libclang-rt-14-dev-wasm32, no emscripten; and the page's files, its JS modules without their comments
+# and blanks (rjsmin: pip install rjsmin; nothing renamed, the same statements).
 #
-#   bash web/build.sh        prints the sizes of trical.wasm and trical.wasm.gz
+# What a server sends is sent small whatever the server (python -m http.server compresses nothing): the
+# module gzip'd, which the page inflates (DecompressionStream, web/trical.js), 48 KB instead of 116 KB;
+# the modules a quarter smaller.
+#
+#   bash web/build.sh        prints the sizes; python3 -m http.server -d web/dist serves the page
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cc=${TRICAL_WASM_CC:-}
@@ -20,8 +24,10 @@ if [ ! -f "$sysroot/lib/wasm32-wasi/libc.a" ]; then
     echo "web/build.sh: wasi-libc not found under $sysroot (apt-get install lld-14 wasi-libc libclang-rt-14-dev-wasm32)" >&2
     exit 1
 fi
-out="$root/web/trical.wasm.gz"
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+python3 -c "import rjsmin" 2>/dev/null || { echo "web/build.sh: rjsmin not found (pip install rjsmin)" >&2; exit 1; }
+dist="$root/web/dist"
+work=$(mktemp -d); trap 'rm -rf "$work" "$dist.tmp"' EXIT
+out="$work/trical.wasm.gz"
 # The core's own flags (CMakeLists.txt): no contraction into fused multiply-adds, and SIMD (so
 # TRICAL_LANES is 8, as on x86 and Arm: the sums in the native build's order), so that the numbers
 # are the native build's; every optional part built in, as in the Python package.
@@ -44,7 +50,23 @@ strip=--strip-all; command -v wasm-opt >/dev/null 2>&1 && strip=--strip-debug
 "$cc" "${flags[@]}" -mexec-model=reactor -Wl,$strip -Wl,--gc-sections -Wl,-z,stack-size=1048576 \
     -Wl,--initial-memory=16777216 -o "$work/trical.wasm" "$work"/*.o
 wasm="$work/trical.wasm"
-gzip -9nc "$wasm" > "$out.tmp"   # -n: no name or time in the header, the same bytes every build
-mv "$out.tmp" "$out"
-rm -f "$root/web/trical.wasm"    # an earlier build's, which the page no longer loads
-echo "web/build.sh: $(wc -c < "$wasm") bytes trical.wasm, $(wc -c < "$out") bytes web/trical.wasm.gz"
+gzip -9nc "$wasm" > "$out"   # -n: no name or time in the header, the same bytes every build
+rm -rf "$dist.tmp"
+mkdir "$dist.tmp"
+cp "$out" "$root/web/index.html" "$root/web/style.css" "$dist.tmp/"
+python3 - "$root/web" "$dist.tmp" <<'PY'
+import pathlib, re, sys, rjsmin
+src, dst = map(pathlib.Path, sys.argv[1:])
+for js in sorted(src.glob("*.js")):
+    text = js.read_text(encoding="utf-8")
+    # rjsmin takes a template literal inside another's ${} for the end of the outer one and squeezes
+    # the blanks after it: the sources write no such nesting (concatenate instead)
+    for number, line in enumerate(text.splitlines(), 1):
+        if re.search(r"\$\{[^}]*`", line):
+            sys.exit(f"web/build.sh: {js.name}, line {number}: a template literal inside another's ${{}}, which rjsmin breaks")
+    (dst / js.name).write_text(rjsmin.jsmin(text), encoding="utf-8")
+PY
+rm -rf "$dist"
+mv "$dist.tmp" "$dist"
+rm -f "$root/web/trical.wasm" "$root/web/trical.wasm.gz"   # an earlier build's, beside the sources
+echo "web/build.sh: trical.wasm $(wc -c < "$wasm") bytes, gzip'd $(wc -c < "$out"); web/dist: $(cat "$dist"/* | wc -c) bytes"

@@ -646,7 +646,7 @@ function magnitudes(t, indices) {
   if (!ms.length) return "no finite rows";
   const mean = ms.reduce((a, c) => a + c, 0) / ms.length;
   const sd = Math.sqrt(ms.reduce((a, c) => a + (c - mean) ** 2, 0) / ms.length);
-  return `mean |reading| ${fmt(mean, ".4g")}${mean > 0 ? `, spread ${fmt(100 * sd / mean, ".2g")} %` : ""}`;
+  return `mean |reading| ${fmt(mean, ".4g")}` + (mean > 0 ? `, spread ${fmt(100 * sd / mean, ".2g")} %` : "");
 }
 
 function question(t, sensor, options, why) {
@@ -890,7 +890,7 @@ export function readReadings(core, label, bytes, columns, sensor) {
   if (timing === null) timing = preambleTiming(t);
   const warnings = notes.concat(timing ? timing.warnings || [] : []).map((w) => `${t.source}: ${w}`);
   const describeReading = () => {
-    const parts = [`${t.rows} ${t.records ? `records (${t.records})` : "rows"}`];
+    const parts = [`${t.rows} ` + (t.records ? `records (${t.records})` : "rows")];
     if (t.decimal === ",") parts.push("decimal comma");
     const s = skippedSummary(t);
     if (s) parts.push(s);

@@ -7,6 +7,7 @@ import { reasonsOf, gapWords, headingWords, DIP_SOURCES } from "./verdict.js";
 import { UNITS, plausibleField } from "./autopilot.js";
 
 export const SENSOR_NAMES = { accel: "accelerometer", mag: "magnetometer" };
+const CANONICAL = ["symmetric", "upper_triangular"];
 const INITIAL_ESTIMATES = { 0: "identity", 1: "ellipsoid", 2: "sphere" };
 const METRIC_KEYS = ["samples", "magnitude_rms_before", "magnitude_rms_after", "condition_number", "singular_ratio",
   "growth_ratio", "direction_spread", "residual_kurtosis", "relative_se", "reading_se", "misfit_ratio", "planar_ratio",
@@ -96,8 +97,10 @@ export function calibrateReadings(core, readings, opts) {
     try { range = plausibleField(units, sensor); } catch (e) { throw new CalibrationError(e.message, 2); }
   }
   core.settings(sensor, opts.method || null, {
-    canonical: 0, model: core.names.models.indexOf("auto"), field_min: range[0], field_max: range[1],
-    motion_window: motionWindow(readings.rate, n),
+    canonical: CANONICAL.indexOf(opts.canonical || "symmetric"), model: core.names.models.indexOf(opts.model || "auto"),
+    field_min: range[0], field_max: range[1], motion_window: motionWindow(readings.rate, n),
+    ...(opts.robust == null ? {} : { robust: opts.robust ? 1 : 0 }),
+    ...(opts.headingDip == null ? {} : { heading_dip_deg: Math.abs(opts.headingDip) }),
     ...(opts.settings || {}),
   });
   const start = performance.now();
@@ -106,6 +109,12 @@ export function calibrateReadings(core, readings, opts) {
   const t = readings.table;
   const note = ` (columns used: ${readings.columns.indices.map((j) => t.columnLabel(j)).join(", ")} of the numeric columns ` +
     `${t.numeric.map((j) => t.columnLabel(j)).join(", ")}; if these are not the sensor's x, y, z, choose them with --columns)`;
+  const method = opts.method || core.names.methods[core.names.default_method[sensor]];
+  if (r.status === core.names.status.invalid_settings && opts.robust === true && !core.names.robust_methods.includes(method)) {
+    // a combination of options, not a value out of range: the caller's usage (exit 2)
+    throw new CalibrationError(`robust estimation is not available for method '${method}': use method ` +
+      core.names.robust_methods.map((m) => `'${m}'`).join(", ") + " with robust", 2);
+  }
   if (r.status !== core.names.status.ok && r.status !== core.names.status.refused) {
     const [kind, msg] = statusMessage(core, r, n, readings.data);
     throw new CalibrationError(`calibration ${kind === "refused" ? "refused" : "failed"}: ${msg}${note}`, 3);
@@ -143,7 +152,7 @@ export function fromCore(core, r, o) {
   const heading = source === "none" ? null : { rms_deg: r.heading_rms_deg, worst_deg: r.heading_worst_deg,
     calibration_deg: r.heading_calibration_deg, misfit_deg: r.heading_misfit_deg, dip_deg: r.heading_dip_deg, dip_source: source };
   return {
-    sensor: o.sensor, method: names.methods[r.method], canonical: ["symmetric", "upper_triangular"][r.canonical] || "symmetric",
+    sensor: o.sensor, method: names.methods[r.method], canonical: CANONICAL[r.canonical] || "symmetric",
     matrix: r.matrix, offset: r.offset, field: o.field, input_unit: o.inputUnit, output_unit: o.outputUnit,
     converged: !!r.converged, iterations: r.iterations, stop_reason: r.stop_reason_name, final_cost: r.final_cost,
     initial_estimate: INITIAL_ESTIMATES[r.initial_estimate] || "unknown", metrics, scale: r.scale, center: r.center,

@@ -83,7 +83,8 @@ from .units import implausible_field
 if TYPE_CHECKING:  # pragma: no cover
     from .result import Calibration
 
-__all__ = ["ExportError", "InputUnitError", "OrientationError", "RangeError", "Export", "Param", "STANDARD_GRAVITY",
+__all__ = ["ExportError", "InputUnitError", "InstanceError", "DeviceIdError", "OrientationError", "RangeError",
+           "Export", "Param", "STANDARD_GRAVITY",
            "UNIT_SCALE", "ROTATIONS", "MAV_PARAM_TYPE", "rotation", "ardupilot_export", "px4_export",
            "ARDUPILOT_OFFSETS_MAX", "ARDUPILOT_FIELD_RANGE", "PX4_THRESHOLDS"]
 
@@ -136,7 +137,21 @@ class ExportError(ValueError):
 
 class InputUnitError(ExportError):
     """The input_unit given is not one the format knows, or contradicts the calibration's (the
-    caller's usage: the CLI exits 2)."""
+    caller's usage: the CLI exits 2, naming ``option``)."""
+
+    option = "--input-unit"
+
+
+class InstanceError(InputUnitError):
+    """An instance the autopilot has no parameters for (usage: exit 2)."""
+
+    option = "--instance"
+
+
+class DeviceIdError(InputUnitError):
+    """A device id that is not a 32-bit number (usage: exit 2)."""
+
+    option = "--device-id"
 
 
 class RangeError(ExportError):
@@ -147,6 +162,8 @@ class RangeError(ExportError):
 class OrientationError(InputUnitError):
     """An orientation that is not one of ArduPilot's, or that contradicts the parameter file or
     the calibration's readings (usage: exit 2)."""
+
+    option = "--orientation"
 
 
 @dataclass(frozen=True)
@@ -365,7 +382,7 @@ def ardupilot_export(cal: "Calibration", input_unit: Optional[str] = None,
     if instance is None:  # the log's compass, else the first
         instance = int(log["instance"]) if log is not None and log.get("autopilot") == "ardupilot" else 0  # type: ignore[arg-type]
     if not 0 <= instance <= 2:
-        raise InputUnitError(f"ArduPilot has compasses and accelerometers 0-2 (--instance), not {instance}")
+        raise InstanceError(f"ArduPilot has compasses and accelerometers 0-2, not {instance}")
     names = _ardupilot_names(cal.sensor, instance)
     notes: List[str] = []
     warnings: List[str] = []
@@ -420,7 +437,7 @@ def _device_id(value: object) -> int:
     """A PX4 device id as the INT32 parameter holds it (ids above 2^31 are stored negative)."""
     n = int(value)  # type: ignore[arg-type]
     if not -2 ** 31 <= n < 2 ** 32:
-        raise InputUnitError(f"a device id is a 32-bit number, not {n}")
+        raise DeviceIdError(f"a device id is a 32-bit number, not {n}")
     return n - 2 ** 32 if n >= 2 ** 31 else n
 
 
@@ -448,7 +465,7 @@ def px4_export(cal: "Calibration", input_unit: Optional[str] = None, instance: O
         slot = log.get("calibration_slot") if log is not None and log.get("autopilot") == "px4" else None
         instance = 0 if slot is None else int(slot)  # type: ignore[arg-type]
     if not 0 <= instance <= 3:
-        raise InputUnitError(f"PX4 has calibration slots 0-3 (CAL_MAG0..3, --instance), not {instance}")
+        raise InstanceError(f"PX4 has calibration slots 0-3 (CAL_MAG0..3), not {instance}")
     kind = "MAG" if cal.sensor == "mag" else "ACC"
     p = f"CAL_{kind}{instance}_"
     notes: List[str] = []

@@ -441,3 +441,8 @@ def test_cli_export_options(tmp_path):
     r = trical_cli("export", str(tmp_path / "big.json"), "--format", "px4-qgc", "--device-id", "396825",
                    "--system-id", "2")
     assert r.returncode == 0 and "2\t1\tCAL_MAG0_ID\t396825\t6" in r.stdout
+    # a value out of the autopilot's range names its own option (both were said to be --input-unit's)
+    for fmt, bad, said in (("ardupilot", ["--instance", "3"], "--instance: ArduPilot has compasses and accelerometers 0-2"),
+                           ("px4", ["--device-id", str(2 ** 32)], "--device-id: a device id is a 32-bit number")):
+        r = trical_cli("export", str(tmp_path / "big.json"), "--format", fmt, *bad)
+        assert r.returncode == 2 and r.stderr.strip() == f"trical: error: {said}, not {bad[1]}", r.stderr

@@ -1,7 +1,7 @@
-"""The browser tests' fixtures: web/trical.wasm built (web/build.sh), the page served by Python's
+"""The browser tests' fixtures: the page built (web/build.sh: web/dist), served by Python's
 http.server on a free port, and Debian's headless Chromium driven by chromium-driver through selenium
 (no driver download: the paths are given). Skipped, saying why, where clang's wasm32 target,
-Chromium or selenium is missing (.ci/run installs them)."""
+Chromium, selenium or rjsmin is missing (.ci/run installs them)."""
 
 from __future__ import annotations
 
@@ -27,8 +27,8 @@ CHROMEDRIVER = os.environ.get("TRICAL_CHROMEDRIVER", shutil.which("chromedriver"
 def wasm() -> Path:
     result = subprocess.run(["bash", str(WEB / "build.sh")], capture_output=True, text=True)
     if result.returncode != 0:
-        pytest.skip(f"web/build.sh failed (clang-14, lld-14, wasi-libc, libclang-rt-14-dev-wasm32?): {result.stderr.strip()[-300:]}")
-    return WEB / "trical.wasm"
+        pytest.skip(f"web/build.sh failed (clang-14, lld-14, wasi-libc, libclang-rt-14-dev-wasm32, rjsmin?): {result.stderr.strip()[-300:]}")
+    return WEB / "dist"
 
 
 class _Quiet(http.server.SimpleHTTPRequestHandler):
@@ -38,7 +38,7 @@ class _Quiet(http.server.SimpleHTTPRequestHandler):
 
 @pytest.fixture(scope="session")
 def server(wasm):
-    handler = functools.partial(_Quiet, directory=str(WEB))
+    handler = functools.partial(_Quiet, directory=str(WEB / "dist"))
     httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     thread = threading.Thread(target=httpd.serve_forever, daemon=True)
     thread.start()

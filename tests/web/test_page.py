@@ -5,6 +5,8 @@ whole corpus (tests/web/corpus.py); the column question; keyboard use and labels
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -162,7 +164,7 @@ def test_page_and_wasm_fit_the_budget(browser, server):
             ".map((e) => [e.name.split('/').pop() || 'index.html', e.transferSize])"))
     finally:
         browser.execute_cdp_cmd("Network.setCacheDisabled", {"cacheDisabled": False})
-    on_disk = {p.name for p in WEB.iterdir() if p.suffix in (".html", ".js", ".css", ".gz")}
+    on_disk = {p.name for p in (WEB / "dist").iterdir()}
     assert set(sent) == on_disk, sent  # every file the page has is loaded, and nothing else
     assert all(n > 0 for n in sent.values()), sent  # none from a cache
     assert sum(sent.values()) <= 200 * 1024, sent
@@ -432,3 +434,142 @@ import('./records.js').then((m) => done(arguments[0].map((t) => m.recordsAsRows(
     want = [None if r is None else r.decode("latin-1") for r in (records_as_rows(t.encode()) for t in texts)]
     assert want[0] is not None and want[-1] is None and want[-2] is None  # the texts test what they say
     assert got == want
+
+
+OPTIONS_JS = FILE_JS + """
+const p = window.tricalPage;
+const out = p.runBytes(arguments[0], bytes, arguments[2], null, null, arguments[3]);
+return {summary: out.summary, json: out.json, header: out.header, error: out.error, exit: out.exit};
+"""
+
+
+def test_calibration_options_are_the_clis(page, tmp_path):
+    """Golden: `trical calibrate` with --method, --model, --robust/--no-robust, --heading-dip, --canonical
+    and --force against the page with the same options: the exit status, the summary, the files byte for
+    byte and the message of a refusal (a solver that cannot be robust; a refused verdict kept with --force)."""
+    import math
+    import random
+
+    rng = random.Random(1)
+    cap = tmp_path / "cap20.csv"  # directions within 20 degrees of +z: the verdict refuses
+    cap.write_text("mx,my,mz\n" + "".join(
+        f"{30 + 40 * math.sin(t) * math.cos(f):.3f},{-10 + 40 * math.sin(t) * math.sin(f):.3f},{5 + 40 * math.cos(t):.3f}\n"
+        for t, f in ((math.radians(20) * math.sqrt(rng.random()), 6.283 * rng.random()) for _ in range(400))))
+    mag, acc = str(corpus.DATA / "suarez_qmc5883l_mag/filtered_raw_data.csv"), str(corpus.DATA / "ckexplorer_acc/acc_log.csv")
+    both = str(corpus.DATA / "ckexplorer_accmag/acc_mag_log.csv")
+    cases = [
+        (mag, "mag", {"method": "gn", "model": "diagonal", "robust": False, "headingDip": -45},
+         ["--method", "gn", "--model", "diagonal", "--no-robust", "--heading-dip", "-45"]),
+        (acc, "accel", {"method": "ml", "model": "offset", "canonical": "upper_triangular"},
+         ["--method", "ml", "--model", "offset", "--canonical", "upper_triangular"]),
+        (both, "mag", {"canonical": "upper_triangular", "robust": True, "headingDip": 30},
+         ["--canonical", "upper_triangular", "--robust", "--heading-dip", "30"]),
+        (acc, "accel", {"method": "ellipsoid", "model": "full"}, ["--method", "ellipsoid", "--model", "full"]),
+        (acc, "accel", {"method": "paper", "robust": True}, ["--method", "paper", "--robust"]),
+        (str(cap), "mag", {"force": True}, ["--force"]),
+        (str(cap), "mag", {}, []),
+    ]
+    wants = []
+    for i, (path, sensor, options, flags) in enumerate(cases):
+        want = corpus.cli_outcome_with(path, sensor, tmp_path / f"o{i}", flags)
+        wants.append(want)
+        got = page.execute_script(OPTIONS_JS, Path(path).name, b64(path), sensor, options)
+        where = f"{Path(path).name} --sensor {sensor} {' '.join(flags)}"
+        assert got["exit"] == want["exit"], (where, got["error"], want["message"])
+        assert got["summary"] == want["stdout"], where
+        assert got["json"] == want["json"], where
+        assert got["header"] == want["header"], where
+        if want["exit"] != 0:
+            assert "trical: error: " + got["error"] == want["message"], where
+    # the cases are what they say: an option combination refused as usage, a refused verdict written with
+    # --force (exit 3) and not without it
+    assert wants[4]["exit"] == 2 and "robust estimation is not available" in wants[4]["message"]
+    assert wants[5]["exit"] == 3 and json.loads(wants[5]["json"])["verdict"] == "refused"
+    assert wants[6]["exit"] == 3 and wants[6]["json"] is None
+
+
+def test_export_options_are_the_clis(page, tmp_path):
+    """Golden: `trical export --format F` with --orientation (exact and inexact rotations, by number and
+    by name), --instance, --device-id (one above 2^31, stored negative), --system-id, --lossy and
+    --strict against the page's export with the same options, byte for byte, and the messages of the
+    options refused."""
+    mag = corpus.DATA / "ckexplorer_accmag/acc_mag_log.csv"
+    acc = corpus.DATA / "ckexplorer_acc/acc_log.csv"
+    cases = {
+        (mag, "mag", "gauss"): [
+            ("ardupilot", {"orientation": "ROLL_180"}, ["--orientation", "ROLL_180"]),
+            ("ardupilot-qgc", {"orientation": "17", "instance": 1, "systemId": 3}, ["--orientation", "17", "--instance", "1", "--system-id", "3"]),
+            ("ardupilot", {"orientation": "Roll90Pitch68Yaw293", "instance": 2}, ["--orientation", "Roll90Pitch68Yaw293", "--instance", "2"]),
+            ("ardupilot", {"orientation": "YAW_45", "strict": True}, ["--orientation", "YAW_45", "--strict"]),
+            ("px4-qgc", {"deviceId": 396825, "instance": 2, "systemId": 2}, ["--device-id", "396825", "--instance", "2", "--system-id", "2"]),
+            ("px4", {"deviceId": 3000000000}, ["--device-id", "3000000000"]),
+            ("px4", {"strict": True}, ["--strict"]),
+            ("ardupilot", {"orientation": "SIDEWAYS"}, ["--orientation", "SIDEWAYS"]),
+            ("ardupilot", {"orientation": "CUSTOM_1"}, ["--orientation", "CUSTOM_1"]),
+            ("ardupilot", {"instance": 3}, ["--instance", "3"]),
+            ("px4", {"deviceId": 2 ** 32}, ["--device-id", str(2 ** 32)]),
+        ],
+        (acc, "accel", "g"): [
+            ("px4", {"lossy": True, "instance": 1}, ["--lossy", "--instance", "1"]),
+            ("ardupilot-qgc", {"lossy": True, "orientation": "YAW_90"}, ["--lossy", "--orientation", "YAW_90"]),
+            ("ardupilot", {}, []),
+        ],
+    }
+    js = FILE_JS + """
+const p = window.tricalPage;
+const out = p.runBytes(arguments[0], bytes, arguments[2], null, arguments[3]);
+return arguments[4].map(([f, o]) => { try { return {text: p.exportFile(out.calibration, f, 'params.json', o)[0]}; }
+                                      catch (e) { return {error: e.message}; } });
+"""
+    for k, ((path, sensor, units), runs) in enumerate(cases.items()):
+        want = corpus.cli_outcome_with(str(path), sensor, tmp_path / f"e{k}", ["--units", units])
+        assert want["exit"] == 0, want["message"]
+        got = page.execute_script(js, path.name, b64(path), sensor, units, [[f, o] for f, o, _ in runs])
+        for (f, _, flags), g in zip(runs, got):
+            r = subprocess.run([sys.executable, "-m", "trical", "export", "params.json", "--format", f, *flags],
+                               capture_output=True, text=True, cwd=str(tmp_path / f"e{k}"))
+            where = f"{path.name} --format {f} {' '.join(flags)}"
+            if r.returncode == 0:
+                assert g.get("text") == r.stdout, (where, g.get("error"))
+            else:
+                said = r.stderr.strip().splitlines()[-1]
+                assert "error" in g and said.endswith(g["error"]), (where, said, g)
+
+
+def test_the_option_controls_reach_the_calibration_and_the_export(page, tmp_path):
+    """The options set with the page's own controls (the details opened by keyboard-reachable clicks)
+    give the CLI's files: `trical calibrate --method gn --model diagonal --no-robust --heading-dip -45`,
+    then `trical export --format ardupilot-qgc --orientation ROLL_180 --instance 1 --system-id 4`."""
+    from selenium.webdriver.support.ui import Select
+
+    path = corpus.DATA / "ckexplorer_accmag" / "acc_mag_log.csv"
+    flags = ["--units", "gauss", "--method", "gn", "--model", "diagonal", "--no-robust", "--heading-dip", "-45"]
+    want = corpus.cli_outcome_with(str(path), "mag", tmp_path, flags)
+    r = subprocess.run([sys.executable, "-m", "trical", "export", "params.json", "--format", "ardupilot-qgc", "--orientation",
+                        "ROLL_180", "--instance", "1", "--system-id", "4"], capture_output=True, text=True, cwd=str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    Select(page.find_element("id", "units")).select_by_value("gauss")
+    page.find_element("css selector", "#options summary").click()
+    Select(page.find_element("id", "method")).select_by_value("gn")
+    Select(page.find_element("id", "model")).select_by_value("diagonal")
+    Select(page.find_element("id", "robust")).select_by_value("off")
+    page.find_element("id", "heading-dip").send_keys("-45")
+    drop(page, path)
+    wait_done(page, 1)
+    assert page.execute_script("return window.tricalPage.last.json") == want["json"]
+    page.find_element("css selector", "#export-options summary").click()
+    page.find_element("id", "orientation").send_keys("ROLL_180")
+    page.find_element("id", "instance").send_keys("1")
+    page.find_element("id", "system-id").send_keys("4")
+    page.execute_script(CAPTURE_DOWNLOADS_JS)
+    Select(page.find_element("id", "autopilot")).select_by_value("ardupilot-qgc")
+    page.find_element("id", "save-autopilot").click()
+    files = dict(page.execute_async_script("Promise.all(window.downloads).then(arguments[arguments.length - 1])"))
+    assert files == {"ardupilot.params": r.stdout}
+    # an option the export refuses: the CLI's message, nothing downloaded
+    page.find_element("id", "orientation").clear()
+    page.find_element("id", "orientation").send_keys("SIDEWAYS")
+    page.find_element("id", "save-autopilot").click()
+    assert page.find_element("id", "status").text == ("trical: error: --orientation: orientation 'SIDEWAYS' is not one of "
+                                                      "ArduPilot's rotations (0-43 or a name such as NONE, YAW_90, ROLL_180, "
+                                                      "PITCH_270, ROLL_90_YAW_90: libraries/AP_Math/rotations.h)")

@@ -276,6 +276,15 @@ EXPORT(tw_names) const char *tw_names(void) {
     put_names("models", TRICAL_MODEL_COUNT, model_at);
     put_names("reasons", TRICAL_REASON_COUNT, reason_at);
     put_names("verdicts", 3, verdict_at);
+    put_key("robust_methods"); /* the methods robust estimation works with (trical_method_robust) */
+    put("[");
+    for (int i = 0, k = 0; i < TRICAL_METHOD_COUNT; i++) {
+        if (!trical_method_robust((trical_method)i)) continue;
+        put(k++ ? ",\"" : "\"");
+        put(method_at(i));
+        put("\"");
+    }
+    put("]");
     put_key("default_method");
     put("{\"accel\":");
     put_int(trical_default_method(TRICAL_SENSOR_ACCEL));

@@ -109,8 +109,7 @@ def export(params, fmt, output, input_unit, orientation, vehicle_file, device_id
                                                orientation=orientation, instance=instance, device_id=device_id,
                                                vehicle=vehicle, system_id=system_id)
         except autopilot.InputUnitError as exc:
-            option = "--orientation" if isinstance(exc, autopilot.OrientationError) else "--input-unit"
-            raise CLIError(EXIT_INPUT, f"{option}: {one_line(exc)}") from None
+            raise CLIError(EXIT_INPUT, f"{exc.option}: {one_line(exc)}") from None
         except autopilot.RangeError as exc:
             raise CLIError(EXIT_INPUT, f"{params}: cannot export as {fmt}: {one_line(exc)}") from None
         except autopilot.ExportError as exc:
