@@ -153,14 +153,17 @@ async function handleFile(file, started) {
   }
   if (out.error) {
     status(`trical: error: ${out.error}`);
-    if (out.question) askColumns(out);
+    if (out.question) askColumns(out, "file");
   } else {
     status(`${file.name}: ${out.calibration.verdict}` + (out.warnings.length ? `; ${out.warnings.join("; ")}` : ""));
   }
   page.done = (page.done || 0) + 1;
 }
 
-function askColumns(out) {
+// The CLI's question of ambiguous columns, with its choices; for: "file" (the answer calibrates the file
+// again) or "live" (the answer is the columns of the next connection).
+function askColumns(out, asker) {
+  page.questionFor = asker;
   $("question").hidden = false;
   $("question-text").textContent = out.error;
   const sel = $("question-choice");
@@ -214,6 +217,7 @@ async function connect() {
       if (value && value.length) {
         try { cap.feed(value); } catch (e) {
           page.stopReason = `trical: error: ${e.message}`;
+          if (e.options) askColumns({ error: e.message, question: e.options }, "live"); // then connect again
           break;
         }
       }
@@ -381,7 +385,11 @@ async function main() {
   });
   $("question-use").addEventListener("click", () => {
     $("columns").value = $("question-choice").value;
-    if (page.lastFile) handleFile(new File([page.lastFile.bytes], page.lastFile.name), performance.now());
+    if (page.questionFor === "live") {
+      $("question").hidden = true;
+      $("live-status").textContent = `columns ${$("columns").value} (--columns): connect the board again`;
+      $("connect").focus();
+    } else if (page.lastFile) handleFile(new File([page.lastFile.bytes], page.lastFile.name), performance.now());
   });
   $("save-json").addEventListener("click", () => page.calibration && download("params.json", toJson(page.calibration), "application/json"));
   $("save-header").addEventListener("click", () => {

@@ -573,3 +573,35 @@ def test_the_option_controls_reach_the_calibration_and_the_export(page, tmp_path
     assert page.find_element("id", "status").text == ("trical: error: --orientation: orientation 'SIDEWAYS' is not one of "
                                                       "ArduPilot's rotations (0-43 or a name such as NONE, YAW_90, ROLL_180, "
                                                       "PITCH_270, ROLL_90_YAW_90: libraries/AP_Math/rotations.h)")
+
+
+def test_live_columns_in_question_are_asked_and_used_on_the_next_connection(page, tmp_path):
+    """A board printing six numbers a line without names (two sensors' triples): the live path asks the
+    CLI's question instead of guessing, and the answer is the columns of the next connection."""
+    from selenium.webdriver.support.ui import Select
+
+    path = corpus.logshapes.serial_print(str(tmp_path))
+    want = corpus.cli_outcome(path, "mag", tmp_path / "q")
+    assert want["exit"] == 2 and "which are the magnetometer's x, y, z?" in want["message"]
+    Select(page.find_element("id", "sensor")).select_by_value("mag")
+    page.find_element("id", "until-good").click()  # read to the end
+    for connection in range(2):
+        page.execute_script(FAKE_SERIAL_JS, b64(path), 2000, 5)
+        page.find_element("id", "connect").click()
+        end = time.monotonic() + 60
+        time.sleep(0.2)
+        while time.monotonic() < end and page.execute_script("return document.getElementById('connect').disabled"):
+            time.sleep(0.1)
+        if connection == 0:
+            assert not page.execute_script("return document.getElementById('question').hidden")
+            question = page.find_element("id", "question-text").text
+            # the CLI's question of the file, on the lines read so far (their statistics, not the whole file's)
+            assert question.startswith("<serial>: 6 numeric columns and no header row names them: which are the "
+                                       "magnetometer's x, y, z? 0, 1, 2 (mean |reading| ") and question.endswith("--columns 3,4,5")
+            assert page.switch_to.active_element == page.find_element("id", "question-choice")
+            page.find_element("id", "question-choice").send_keys("columns 3, 4, 5")
+            page.find_element("id", "question-use").click()
+            assert page.find_element("id", "live-status").text == "columns 3,4,5 (--columns): connect the board again"
+            assert page.switch_to.active_element == page.find_element("id", "connect")
+    assert page.execute_script("return window.tricalPage.capture.reader.chosen.indices") == [3, 4, 5]
+    assert page.execute_script("return window.tricalPage.core.streamSeen()") > 100
