@@ -38,6 +38,8 @@
  * Readings that repeat the reading before exactly count once (a logger faster than its sensor
  * would otherwise make a pile of any value).
  */
+#include <string.h>
+
 #include "config.h"
 #include "linalg.h"
 #include "problem.h"
@@ -152,34 +154,30 @@ size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r
 #define TRICAL_CLIP_CAP_MIN 20
 #define TRICAL_CLIP_Z ((trical_real)4)
 
-void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
-                            trical_result *r) {
-    trical_real sum[6] = {0}, sq[6] = {0}, all_sum = 0, all_sq = 0;
-    size_t count[6] = {0}, all = 0;
-    trical_parts_cursor at = {0, 0};
-    for (size_t k = 0; k < p->n; k++) {
-        trical_real res, u[3];
-        if (!(trical_parts_residual(p, e, parts, k, &at, &res, u) > 0)) continue;
-        all_sum += res;
-        all_sq += res * res;
-        all++;
-        for (int i = 0; i < 3; i++) {
-            const int side = 2 * i + (u[i] < 0); /* +x 0, -x 1, ... */
-            if (!(TRICAL_FABS(u[i]) > TRICAL_CLIP_CAP_COS)) continue;
-            sum[side] += res;
-            sq[side] += res * res;
-            count[side]++;
-        }
-    }
+/* The inward bias: the largest of the six sides' (+x 0, -x 1, ...: the readings near each, against all the
+ * others) beyond TRICAL_CLIP_Z standard errors, into r->clipping.bias and .axis; sums of the residuals and
+ * of their squares, per side and over all readings. */
+typedef struct {
+    trical_real sum[6], sq[6], all_sum, all_sq;
+    size_t count[6], all;
+} inward_sums;
+
+static void inward_add(inward_sums *w, int side, trical_real res) {
+    w->sum[side] += res;
+    w->sq[side] += res * res;
+    w->count[side]++;
+}
+
+static void inward_bias(const inward_sums *w, trical_result *r) {
     r->clipping.bias = 0;
     r->clipping.axis = 0;
     for (int side = 0; side < 6; side++) {
-        const size_t rest = all - count[side];
-        if (count[side] < TRICAL_CLIP_CAP_MIN || rest < TRICAL_CLIP_CAP_MIN) continue;
-        const trical_real n = (trical_real)count[side], nr = (trical_real)rest;
-        const trical_real mean = sum[side] / n, mean_rest = (all_sum - sum[side]) / nr;
-        const trical_real var = (sq[side] - sum[side] * mean) / (n - 1);
-        const trical_real var_rest = ((all_sq - sq[side]) - (all_sum - sum[side]) * mean_rest) / (nr - 1);
+        const size_t rest = w->all - w->count[side];
+        if (w->count[side] < TRICAL_CLIP_CAP_MIN || rest < TRICAL_CLIP_CAP_MIN) continue;
+        const trical_real n = (trical_real)w->count[side], nr = (trical_real)rest;
+        const trical_real mean = w->sum[side] / n, mean_rest = (w->all_sum - w->sum[side]) / nr;
+        const trical_real var = (w->sq[side] - w->sum[side] * mean) / (n - 1);
+        const trical_real var_rest = ((w->all_sq - w->sq[side]) - (w->all_sum - w->sum[side]) * mean_rest) / (nr - 1);
         const trical_real floor = TRICAL_EPS; /* residuals below sqrt(eps) are rounding */
         const trical_real se = TRICAL_SQRT((var > floor ? var : floor) / n + (var_rest > floor ? var_rest : floor) / nr);
         const trical_real bias = mean_rest - mean;
@@ -187,5 +185,143 @@ void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, c
             r->clipping.bias = bias;
             r->clipping.axis = side;
         }
+    }
+}
+
+void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, const trical_parts *parts,
+                            trical_result *r) {
+    inward_sums w = {{0}, {0}, 0, 0, {0}, 0};
+    trical_parts_cursor at = {0, 0};
+    for (size_t k = 0; k < p->n; k++) {
+        trical_real res, u[3];
+        if (!(trical_parts_residual(p, e, parts, k, &at, &res, u) > 0)) continue;
+        w.all_sum += res;
+        w.all_sq += res * res;
+        w.all++;
+        for (int i = 0; i < 3; i++)
+            if (TRICAL_FABS(u[i]) > TRICAL_CLIP_CAP_COS) inward_add(&w, 2 * i + (u[i] < 0), res);
+    }
+    inward_bias(&w, r);
+}
+
+/* A yaw log's pile beyond the noise-free readings by more than this many standard deviations (and a step)
+ * is a marker: each axis' readings of a level vehicle gather about one value (the vertical axis' all the
+ * time), whose noise reaches past the noise-free readings by a few standard deviations (a sphere's pole
+ * holds few readings). */
+#define TRICAL_CLIP_YAW_BEYOND TRICAL_CLIP_Z
+/* An axis whose reading's largest change lies at least this much across the mean up direction: its
+ * extremes are headings, the inward test's sides (a vertical axis' are tilts). */
+#define TRICAL_CLIP_YAW_ACROSS ((trical_real)0.25)
+/* Readings on a side, and off it, for a part's inward bias to count. */
+#define TRICAL_CLIP_YAW_PART 5
+
+void trical_clipping_yaw(trical_problem *p, const trical_real *up, const trical_real u0[3], trical_real sin_dip,
+                         trical_real cos_dip, const trical_yaw_parts *parts, trical_result *r) {
+    r->clipping.bias = 0;
+    r->clipping.axis = 0;
+    r->clipping.clipped = trical_clipping_rails(p, p->rail);
+    for (int i = 0; i < 3; i++) {
+        r->clipping.rail_value[i][0] = p->rail[i][0] ? p->lo[i] : (trical_real)INFINITY;
+        r->clipping.rail_value[i][1] = p->rail[i][1] ? p->hi[i] : (trical_real)INFINITY;
+    }
+    /* M^-1 = scale (scale M)^-1 (as trical_clipping_confirmed, with the yaw model's scale: a ring of readings
+     * leaves p's unset): row i maps a field direction to axis i's reading. */
+    const trical_real scale = r->report.scale;
+    trical_real M[3][3], C[3][3], Minv[3][3];
+    memcpy(M, r->matrix, sizeof M);
+    for (int i = 0; i < 9; i++) C[i / 3][i % 3] = M[i / 3][i % 3] * scale;
+    if (trical_mat3_inverse(C, Minv) != TRICAL_OK) return;
+    for (int i = 0; i < 9; i++) Minv[i / 3][i % 3] *= scale;
+    /* The sides: row i of M^-1 across u0, where an axis' reading is largest (its opposite: smallest). */
+    trical_real g[3][3];
+    int across[3];
+    for (int i = 0; i < 3; i++) {
+        const trical_real along = trical_vec3_dot(Minv[i], u0), whole = trical_vec3_norm(Minv[i]);
+        for (int j = 0; j < 3; j++) g[i][j] = Minv[i][j] - along * u0[j];
+        const trical_real h = trical_vec3_norm(g[i]);
+        across[i] = h > TRICAL_CLIP_YAW_ACROSS * whole;
+        for (int j = 0; j < 3 && across[i]; j++) g[i][j] /= h;
+    }
+    trical_real reach_lo[3] = {INFINITY, INFINITY, INFINITY}, reach_hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    inward_sums w = {{0}, {0}, 0, 0, {0}, 0};
+    trical_real own_sum[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, side_sum[TRICAL_CONSISTENCY_MAX_PARTS][6] = {{0}};
+    size_t own_all[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, side_count[TRICAL_CONSISTENCY_MAX_PARTS][6] = {{0}};
+    size_t counted = 0;
+    int part = 0;
+    for (size_t k = 0; k < p->n; k++) {
+        if (trical_problem_repeat(p, k)) continue;
+        counted++;
+        while (part + 1 < parts->parts && counted > parts->end[part]) part++;
+        const trical_real *y = p->samples + 3 * k, *a = up + 3 * k, *own = parts->parts ? parts->shift[part] : NULL;
+        const trical_real d[3] = {y[0] - r->offset[0], y[1] - r->offset[1], y[2] - r->offset[2]};
+        trical_real m[3], u[3], h[3], h0[3], e[3], d_own[3];
+        trical_mat3_vec(M, d, m);
+        for (int j = 0; j < 3; j++) d_own[j] = own ? d[j] - own[j] : d[j];
+        trical_mat3_vec(M, d_own, e); /* after the part's own offset: the inward test's */
+        const trical_real un = trical_vec3_norm(a), mn = trical_vec3_norm(m);
+        if (!(un > 0) || !(mn > 0)) continue;
+        for (int j = 0; j < 3; j++) u[j] = a[j] / un;
+        /* The noise-free reading: the field direction put on the model (vertical part -sin dip along the
+         * reading's up, horizontal part cos dip long), mapped back. */
+        const trical_real mv = trical_vec3_dot(m, u), m0 = trical_vec3_dot(m, u0);
+        for (int j = 0; j < 3; j++) {
+            h[j] = m[j] - mv * u[j];
+            h0[j] = m[j] - m0 * u0[j];
+        }
+        const trical_real hn = trical_vec3_norm(h), h0n = trical_vec3_norm(h0);
+        if (!(hn > 0) || !(h0n > 0)) continue;
+        trical_real ideal[3];
+        for (int j = 0; j < 3; j++) ideal[j] = -sin_dip * u[j] + cos_dip * h[j] / hn;
+        for (int i = 0; i < 3; i++) {
+            const trical_real x = r->offset[i] + trical_vec3_dot(Minv[i], ideal);
+            reach_lo[i] = x < reach_lo[i] ? x : reach_lo[i];
+            reach_hi[i] = x > reach_hi[i] ? x : reach_hi[i];
+        }
+        /* |M (y - b)| - 1 with the part's own b, by the heading's side: over the log and in the part */
+        const trical_real res = trical_vec3_norm(e) - 1;
+        w.all_sum += res;
+        w.all_sq += res * res;
+        w.all++;
+        own_sum[part] += res;
+        own_all[part]++;
+        for (int i = 0; i < 3; i++) {
+            if (!across[i]) continue;
+            const trical_real c = trical_vec3_dot(h0, g[i]) / h0n;
+            if (!(TRICAL_FABS(c) > TRICAL_CLIP_CAP_COS)) continue;
+            const int side = 2 * i + (c < 0);
+            inward_add(&w, side, res);
+            side_sum[part][side] += res;
+            side_count[part][side]++;
+        }
+    }
+    int on[3][2];
+    for (int i = 0; i < 3; i++) {
+        /* The step as measured, not capped at 2 % of the range (step()): a yaw log's vertical axis spans a few
+         * steps of a coarse sensor, whose piles the cap would take for a fine sensor's rails. */
+        const trical_real sigma = r->residuals.rms * trical_vec3_norm(Minv[i]), q = p->step[i];
+        const int fine = q < TRICAL_CLIP_COARSE * sigma; /* a pile is a rail or a marker */
+        /* > 0: the noise-free readings reach beyond the pile (a rail cut them off); < 0: it lies beyond them */
+        const trical_real inside[2] = {p->lo[i] - reach_lo[i], reach_hi[i] - p->hi[i]};
+        for (int s = 0; s < 2; s++)
+            on[i][s] = p->rail[i][s] > 0 &&
+                       (fine || inside[s] > sigma + q || -inside[s] > TRICAL_CLIP_YAW_BEYOND * sigma + q);
+    }
+    r->clipping.clipped = readings_at(p, p->rail, on);
+    inward_bias(&w, r);
+    /* A rail is the same in every part that turns through its heading; a change of the sensor's state (a
+     * step, a disturbance) biases the part it falls in, whose own offset cannot follow it within the part:
+     * the bias is the median of the parts' that hold TRICAL_CLIP_YAW_PART readings on the side, where
+     * three do. */
+    const int side = r->clipping.axis;
+    trical_real each[TRICAL_CONSISTENCY_MAX_PARTS];
+    int held = 0;
+    for (int k = 0; k < parts->parts && r->clipping.bias > 0; k++) {
+        const size_t n_side = side_count[k][side], n_rest = own_all[k] - n_side;
+        if (n_side < TRICAL_CLIP_YAW_PART || n_rest < TRICAL_CLIP_YAW_PART) continue;
+        each[held++] = (own_sum[k] - side_sum[k][side]) / (trical_real)n_rest - side_sum[k][side] / (trical_real)n_side;
+    }
+    if (held >= 3) {
+        const trical_real median = trical_median(each, held);
+        r->clipping.bias = median < r->clipping.bias ? (median > 0 ? median : 0) : r->clipping.bias;
     }
 }

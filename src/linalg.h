@@ -27,6 +27,11 @@ static inline void trical_mat3_vec_inline(const trical_real a[3][3], const trica
     out[1] = t1;
     out[2] = t2;
 }
+/** a . b, and |a|. */
+static inline trical_real trical_vec3_dot(const trical_real a[3], const trical_real b[3]) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+static inline trical_real trical_vec3_norm(const trical_real a[3]) { return TRICAL_SQRT(trical_vec3_dot(a, a)); }
 void trical_mat3_transpose(const trical_real a[3][3], trical_real out[3][3]);
 trical_real trical_mat3_det(const trical_real a[3][3]);
 /** Inverse; returns TRICAL_ERROR_SINGULAR when |det| is negligible against the entries. */

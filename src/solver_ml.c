@@ -131,10 +131,6 @@ static void ml_matrix(const trical_real q[ML_P], trical_real T[3][3]) {
     T[1][2] = T[2][1] = q[5];
 }
 
-static trical_real dot3(const trical_real a[3], const trical_real b[3]) {
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
 /* The tangent basis at the unit vector n: e1 from the axis of smallest |n_i|
  * (lowest index on ties) made orthogonal to n, e2 = n x e1. |e_i - n_i n|^2 =
  * 1 - n_i^2 >= 2/3, so it never degenerates. */
@@ -147,7 +143,7 @@ static inline void ml_tangent(const trical_real n[3], trical_real e1[3], trical_
     t[0] += (trical_real)(m == 0);
     t[1] += (trical_real)(m == 1);
     t[2] += (trical_real)(m == 2);
-    const trical_real inv = 1 / TRICAL_SQRT(dot3(t, t));
+    const trical_real inv = 1 / TRICAL_SQRT(trical_vec3_dot(t, t));
     e1[0] = t[0] * inv;
     e1[1] = t[1] * inv;
     e1[2] = t[2] * inv;
@@ -157,7 +153,7 @@ static inline void ml_tangent(const trical_real n[3], trical_real e1[3], trical_
 }
 
 static void ml_normalize(trical_real x[3]) {
-    trical_real len = TRICAL_SQRT(dot3(x, x));
+    trical_real len = TRICAL_SQRT(trical_vec3_dot(x, x));
     if (len > 0) {
         trical_real inv = 1 / len;
         x[0] *= inv;
@@ -237,7 +233,7 @@ typedef struct {
 
 /* x / |x|, or 0 for x = 0 (the unused lanes of a block), branch-free. */
 static inline void ml_unit(trical_real x[3]) {
-    const trical_real len = TRICAL_SQRT(dot3(x, x));
+    const trical_real len = TRICAL_SQRT(trical_vec3_dot(x, x));
     const trical_real inv = len > 0 ? 1 / len : 0;
     x[0] *= inv;
     x[1] *= inv;
@@ -250,7 +246,7 @@ static inline void ml_unit(trical_real x[3]) {
  * that follows removes): out = |m|^2 n + M (|m|^2 x - (m . x) m), not unit. */
 static inline void ml_direction_step(const trical_real M[3][3], const trical_real n[3], const trical_real m[3],
                                      const trical_real x[3], trical_real out[3]) {
-    const trical_real mm = dot3(m, m), mx = dot3(m, x);
+    const trical_real mm = trical_vec3_dot(m, m), mx = trical_vec3_dot(m, x);
     trical_real w[3], t[3];
     for (int i = 0; i < 3; i++) w[i] = mm * x[i] - mx * m[i];
     trical_mat3_vec(M, w, t);
@@ -310,7 +306,7 @@ TRICAL_PASS_BODY trical_real ml_pass_body(const trical_problem *p, const ml_poin
             /* n / |n| and u = Tt^-1 n / |Tt^-1 n| (the normal at the trial point), with one
              * division for both. */
             trical_mat3_vec(pt->Tti, n, u);
-            const trical_real a = TRICAL_SQRT(dot3(n, n)), b = TRICAL_SQRT(dot3(u, u));
+            const trical_real a = TRICAL_SQRT(trical_vec3_dot(n, n)), b = TRICAL_SQRT(trical_vec3_dot(u, u));
             const trical_real ab = a * b, inv = ab > 0 ? 1 / ab : 0;
             const trical_real inv_a = inv * b, inv_b = inv * a * valid[l];
             for (int i = 0; i < 3; i++) {
@@ -325,7 +321,7 @@ TRICAL_PASS_BODY trical_real ml_pass_body(const trical_problem *p, const ml_poin
             c[6] = u[0];
             c[7] = u[1];
             c[8] = u[2];
-            const trical_real ue = dot3(u, e), e2 = dot3(e, e);
+            const trical_real ue = trical_vec3_dot(u, e), e2 = trical_vec3_dot(e, e);
             cost[l] += e2;
             if (mode == ML_COST) continue;
             dec[l] += e2 - ue * ue;

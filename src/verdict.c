@@ -159,9 +159,15 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
         trical_verdict_add(r, TRICAL_REASON_OUTLIERS, 0, TRICAL_CAUSE_KURTOSIS, r->residuals.kurtosis, s->judgment.outlier_kurtosis);
     else if (r->robust.rejected > 0)
         trical_verdict_add(r, TRICAL_REASON_OUTLIERS, 0, TRICAL_CAUSE_REJECTED, (trical_real)r->robust.rejected, 0);
+    /* A yaw log whose parts disagree beyond the refusal's limit (below) is not one sensor state: it fits no
+     * one circle, and its residuals are biased by heading on every side, as a rail biases one. The inward
+     * bias is then no rail's evidence (without this, hard-iron steps read as rails 9 times in 20 beside
+     * `inconsistent`); a rail itself makes the parts disagree less (bench/evidence_yaw_trust.py: with the
+     * flag's limit instead, 14 analog rails in 50 were named inconsistent alone). */
+    const int changed = yaw && r->consistency.misfit > s->judgment.consistency_refuse;
     if (r->clipping.clipped > 0)
         trical_verdict_add(r, TRICAL_REASON_CLIPPING, 0, TRICAL_CAUSE_PILE, (trical_real)r->clipping.clipped, 0);
-    else if (r->clipping.bias > s->judgment.clipping_bias)
+    else if (r->clipping.bias > s->judgment.clipping_bias && !changed)
         trical_verdict_add(r, TRICAL_REASON_CLIPPING, 0, TRICAL_CAUSE_INWARD, r->clipping.bias, s->judgment.clipping_bias);
     /* An accelerometer that moved reads differently at one direction from one moment to the next, and
      * so from one part of the log to another: motion is then the cause, and inconsistent is not said.

@@ -40,6 +40,13 @@ def outcome(fn):
             dict(t.garbled), dict(t.labels), t.records, t.text_columns)
 
 
+def _head_guard(label, head):
+    """The first 64 KiB's binary guard; UTF-16 (a byte-order mark) is judged by the text it decodes to
+    (table_from_bytes does), which the guard on its bytes refused as binary before."""
+    if not head.startswith((b"\xff\xfe", b"\xfe\xff")):
+        tb._binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+
+
 def _read_stream(fh, label):
     """Everything fh holds, read piece by piece: its first 64 KiB checked for binary data as a
     file's are (before, every piece was, so that the same bytes read differently through a pipe)
@@ -50,7 +57,7 @@ def _read_stream(fh, label):
         if not more:
             break
         head += more
-    tb._binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+    _head_guard(label, head)
     pieces = [head]
     total = len(head)
     while True:
@@ -91,7 +98,7 @@ def _read_bytes(source):
                     if info.st_size > tb.MAX_INPUT_BYTES:
                         raise tb._too_long(label)
                     head = fh.read(65536)  # binary is refused before the rest is read
-                    tb._binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+                    _head_guard(label, head)
                     data = head + fh.read()  # sized from fstat (read(n) would allocate n bytes)
                     if len(data) > tb.MAX_INPUT_BYTES:  # grew while read
                         raise tb._too_long(label)

@@ -112,6 +112,42 @@ def test_refusals_name_the_cause():
     assert "inconsistent" in [r.code for r in cal.reasons]
 
 
+def railed(log, sensor, rng, pile, at=0.6, counts=None):
+    """log's magnetometer with raw x stopped at `at` of its swing from the middle: an ADC's rail (a pile of
+    readings exactly at it) or an analog stage's (the ADC's noise after it); counts: quantised to 1 /
+    counts of the field."""
+    exact = bench_synthetic.readings(sensor, bench_synthetic.field_in_board(log.attitudes, DIP) @ log.mounting, 0.0, rng)
+    e = log.mag - exact
+    limit = (exact[:, 0].min() + exact[:, 0].max()) / 2 + at * (exact[:, 0].max() - exact[:, 0].min()) / 2
+    mag = log.mag.copy()
+    mag[:, 0] = np.minimum(exact[:, 0] + e[:, 0], limit) if pile else np.minimum(exact[:, 0], limit) + e[:, 0]
+    return mag if counts is None else np.round(mag * counts) / counts
+
+
+def test_rails_are_named():
+    """The clipping tests on a yaw log (clipping.c trical_clipping_yaw): a rail that cuts raw x at 60 % of
+    its swing, with a pile (an ADC, fine or coarse) and without (an analog stage), is named `clipping`,
+    its cause in its message; the same logs unclipped, and coarse ones, are not. Evidence (bench/
+    evidence_yaw_trust.py, 50 sets a family, rails at 50-90 % of the swing): piles 50 of 50, fine and
+    coarse; analog rails 44 of 50 (the others only graze the readings); no clean set of 200 flagged. At 60 %
+    every set here is expected to be named; one miss in ten is allowed the analog rail."""
+    analog = 0
+    for seed in range(10):
+        rng, sensor, log = vehicle(500 + seed, 4.0, n=600, turns=4.0)
+        for pile, counts in ((True, None), (True, 80), (False, None)):
+            cal = trical.calibrate(railed(log, sensor, rng, pile, counts=counts), sensor="mag", model="yaw", up=log.up,
+                                   dip_deg=DIP, force=True)
+            said = [r.message for r in cal.reasons if r.code == "clipping"]
+            if pile:
+                assert said and "sit at an axis' extreme value" in said[0], (seed, counts, cal.reasons)
+            else:
+                analog += bool(said) and "stop short" in said[0]
+        for mag in (log.mag, np.round(log.mag * 80) / 80):
+            cal = trical.calibrate(mag, sensor="mag", model="yaw", up=log.up, dip_deg=DIP, force=True)
+            assert "clipping" not in [r.code for r in cal.reasons], seed
+    assert analog >= 9
+
+
 def test_bad_inputs():
     _, _, log = vehicle(15, 5.0)
     with pytest.raises(ValueError, match="needs up"):
