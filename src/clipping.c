@@ -212,11 +212,9 @@ void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, c
 /* An axis whose reading's largest change lies at least this much across the mean up direction: its
  * extremes are headings, the inward test's sides (a vertical axis' are tilts). */
 #define TRICAL_CLIP_YAW_ACROSS ((trical_real)0.25)
-/* Readings on a side, and off it, for a part's inward bias to count. */
-#define TRICAL_CLIP_YAW_PART 5
 
 void trical_clipping_yaw(trical_problem *p, const trical_real *up, const trical_real u0[3], trical_real sin_dip,
-                         trical_real cos_dip, const trical_yaw_parts *parts, trical_result *r) {
+                         trical_real cos_dip, trical_result *r) {
     r->clipping.bias = 0;
     r->clipping.axis = 0;
     r->clipping.clipped = trical_clipping_rails(p, p->rail);
@@ -244,20 +242,12 @@ void trical_clipping_yaw(trical_problem *p, const trical_real *up, const trical_
     }
     trical_real reach_lo[3] = {INFINITY, INFINITY, INFINITY}, reach_hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     inward_sums w = {{0}, {0}, 0, 0, {0}, 0};
-    trical_real own_sum[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, side_sum[TRICAL_CONSISTENCY_MAX_PARTS][6] = {{0}};
-    size_t own_all[TRICAL_CONSISTENCY_MAX_PARTS] = {0}, side_count[TRICAL_CONSISTENCY_MAX_PARTS][6] = {{0}};
-    size_t counted = 0;
-    int part = 0;
     for (size_t k = 0; k < p->n; k++) {
         if (trical_problem_repeat(p, k)) continue;
-        counted++;
-        while (part + 1 < parts->parts && counted > parts->end[part]) part++;
-        const trical_real *y = p->samples + 3 * k, *a = up + 3 * k, *own = parts->parts ? parts->shift[part] : NULL;
+        const trical_real *y = p->samples + 3 * k, *a = up + 3 * k;
         const trical_real d[3] = {y[0] - r->offset[0], y[1] - r->offset[1], y[2] - r->offset[2]};
-        trical_real m[3], u[3], h[3], h0[3], e[3], d_own[3];
+        trical_real m[3], u[3], h[3], h0[3];
         trical_mat3_vec(M, d, m);
-        for (int j = 0; j < 3; j++) d_own[j] = own ? d[j] - own[j] : d[j];
-        trical_mat3_vec(M, d_own, e); /* after the part's own offset: the inward test's */
         const trical_real un = trical_vec3_norm(a), mn = trical_vec3_norm(m);
         if (!(un > 0) || !(mn > 0)) continue;
         for (int j = 0; j < 3; j++) u[j] = a[j] / un;
@@ -277,21 +267,15 @@ void trical_clipping_yaw(trical_problem *p, const trical_real *up, const trical_
             reach_lo[i] = x < reach_lo[i] ? x : reach_lo[i];
             reach_hi[i] = x > reach_hi[i] ? x : reach_hi[i];
         }
-        /* |M (y - b)| - 1 with the part's own b, by the heading's side: over the log and in the part */
-        const trical_real res = trical_vec3_norm(e) - 1;
+        /* |M (y - b)| - 1, by the heading's side */
+        const trical_real res = mn - 1;
         w.all_sum += res;
         w.all_sq += res * res;
         w.all++;
-        own_sum[part] += res;
-        own_all[part]++;
         for (int i = 0; i < 3; i++) {
             if (!across[i]) continue;
             const trical_real c = trical_vec3_dot(h0, g[i]) / h0n;
-            if (!(TRICAL_FABS(c) > TRICAL_CLIP_CAP_COS)) continue;
-            const int side = 2 * i + (c < 0);
-            inward_add(&w, side, res);
-            side_sum[part][side] += res;
-            side_count[part][side]++;
+            if (TRICAL_FABS(c) > TRICAL_CLIP_CAP_COS) inward_add(&w, 2 * i + (c < 0), res);
         }
     }
     int on[3][2];
@@ -308,20 +292,4 @@ void trical_clipping_yaw(trical_problem *p, const trical_real *up, const trical_
     }
     r->clipping.clipped = readings_at(p, p->rail, on);
     inward_bias(&w, r);
-    /* A rail is the same in every part that turns through its heading; a change of the sensor's state (a
-     * step, a disturbance) biases the part it falls in, whose own offset cannot follow it within the part:
-     * the bias is the median of the parts' that hold TRICAL_CLIP_YAW_PART readings on the side, where
-     * three do. */
-    const int side = r->clipping.axis;
-    trical_real each[TRICAL_CONSISTENCY_MAX_PARTS];
-    int held = 0;
-    for (int k = 0; k < parts->parts && r->clipping.bias > 0; k++) {
-        const size_t n_side = side_count[k][side], n_rest = own_all[k] - n_side;
-        if (n_side < TRICAL_CLIP_YAW_PART || n_rest < TRICAL_CLIP_YAW_PART) continue;
-        each[held++] = (own_sum[k] - side_sum[k][side]) / (trical_real)n_rest - side_sum[k][side] / (trical_real)n_side;
-    }
-    if (held >= 3) {
-        const trical_real median = trical_median(each, held);
-        r->clipping.bias = median < r->clipping.bias ? (median > 0 ? median : 0) : r->clipping.bias;
-    }
 }

@@ -204,16 +204,10 @@ void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, c
  * signed as the yaw model's: the calibrated field's part along up is -sin_dip): the piles of p's rails
  * (set here) that the noise-free readings reach beyond (a rail) or that lie well beyond them (a marker),
  * into r->clipping.clipped and .rail_value; the inward bias of the readings whose heading points where an
- * axis' reading is largest or smallest (their residuals after each part's own offset, parts: yaw.c's
- * consistency test), into .bias and .axis.
+ * axis' reading is largest or smallest, into .bias and .axis.
  */
-typedef struct {
-    int parts;                      /**< 0: the log is not cut into parts */
-    const size_t *end;              /**< readings that count (exact repeats once) before each part ends */
-    const trical_real (*shift)[3];  /**< each part's own offset against the log's, input units */
-} trical_yaw_parts;
 void trical_clipping_yaw(trical_problem *p, const trical_real *up, const trical_real u0[3], trical_real sin_dip,
-                         trical_real cos_dip, const trical_yaw_parts *parts, trical_result *r);
+                         trical_real cos_dip, trical_result *r);
 
 /** The collapse test (the degenerate minimum), two-sided: 1 when the smallest singular value of H
  *  shrank below collapse_ratio times its value at the start (singular_ratio), or the largest grew

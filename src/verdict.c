@@ -159,11 +159,13 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
         trical_verdict_add(r, TRICAL_REASON_OUTLIERS, 0, TRICAL_CAUSE_KURTOSIS, r->residuals.kurtosis, s->judgment.outlier_kurtosis);
     else if (r->robust.rejected > 0)
         trical_verdict_add(r, TRICAL_REASON_OUTLIERS, 0, TRICAL_CAUSE_REJECTED, (trical_real)r->robust.rejected, 0);
-    /* A yaw log whose parts disagree beyond the refusal's limit (below) is not one sensor state: it fits no
-     * one circle, and its residuals are biased by heading on every side, as a rail biases one. The inward
-     * bias is then no rail's evidence (without this, hard-iron steps read as rails 9 times in 20 beside
-     * `inconsistent`); a rail itself makes the parts disagree less (bench/evidence_yaw_trust.py: with the
-     * flag's limit instead, 14 analog rails in 50 were named inconsistent alone). */
+    /* A yaw log whose parts disagree beyond the refusal's limit (below) is not one sensor state, and a
+     * disturbance over a few readings (a passing car, a current for a while) lowers the residuals at the
+     * headings it happened at, as a rail lowers them at its axis': the inward bias is then no rail's
+     * evidence. bench/evidence_yaw_trust.py, 50 sets: disturbances read as rails beside `inconsistent` 13
+     * times without this, 8 with; a rail itself makes the parts disagree less (with the flag's limit
+     * instead, 13 analog rails more were named `inconsistent` alone). A step or a drift, whose biases the
+     * whole log's fit spreads over every heading, is not read as a rail either way. */
     const int changed = yaw && r->consistency.misfit > s->judgment.consistency_refuse;
     if (r->clipping.clipped > 0)
         trical_verdict_add(r, TRICAL_REASON_CLIPPING, 0, TRICAL_CAUSE_PILE, (trical_real)r->clipping.clipped, 0);

@@ -485,7 +485,7 @@ static trical_real parts_autocorrelation(const yaw_problem *q, const trical_real
  * noise (widened for the autocorrelation, measured after the parts' corrections: it sets
  * result.uncertainty.autocorrelation), and other parts revisit its directions. */
 static void yaw_consistency(const yaw_problem *q, const trical_real th[YAW_P], const yaw_parts *pt, size_t count,
-                            trical_real shift[TRICAL_CONSISTENCY_MAX_PARTS][3], trical_result *r) {
+                            trical_result *r) {
     trical_real Q[TRICAL_CONSISTENCY_MAX_PARTS], noise[TRICAL_CONSISTENCY_MAX_PARTS], x[TRICAL_CONSISTENCY_MAX_PARTS][3];
     for (int part = 0; part < pt->parts; part++) {
         trical_real A[6];
@@ -501,15 +501,6 @@ static void yaw_consistency(const yaw_problem *q, const trical_real th[YAW_P], c
     const trical_real rho = parts_autocorrelation(q, th, pt, (const trical_real(*)[3])x, count);
     r->uncertainty.autocorrelation = rho;
     if (!pt->parts) return;
-    /* Each part's own offset against the log's: v moves by -x (the step that lowers its residuals), b by
-     * -s Rl^T M_L^-1 x (input units). */
-    trical_real ML[3][3], dg[4], MLinv[3][3];
-    if (!level_matrix(th, ML, dg) || trical_mat3_inverse(ML, MLinv) != TRICAL_OK) return;
-    for (int part = 0; part < pt->parts; part++) {
-        trical_real db[3];
-        trical_mat3_vec(MLinv, x[part], db);
-        for (int i = 0; i < 3; i++) shift[part][i] = -q->s * (q->Rl[0][i] * db[0] + q->Rl[1][i] * db[1] + q->Rl[2][i] * db[2]);
-    }
     r->consistency.parts = pt->parts;
     const trical_real inflation = (1 + rho) / (1 - rho);
     trical_real sigma2 = trical_median(noise, pt->parts);
@@ -530,7 +521,13 @@ static void yaw_consistency(const yaw_problem *q, const trical_real th[YAW_P], c
     if (worst_part < 0) return;
     r->consistency.misfit = worst;
     r->consistency.part = worst_part;
-    memcpy(r->consistency.offset, shift[worst_part], sizeof r->consistency.offset);
+    /* Its own offset against the log's: v moves by -x (the step that lowers its residuals), b by
+     * -s Rl^T M_L^-1 x (input units). */
+    trical_real ML[3][3], dg[4], MLinv[3][3], db[3];
+    if (!level_matrix(th, ML, dg) || trical_mat3_inverse(ML, MLinv) != TRICAL_OK) return;
+    trical_mat3_vec(MLinv, x[worst_part], db);
+    for (int i = 0; i < 3; i++)
+        r->consistency.offset[i] = -q->s * (q->Rl[0][i] * db[0] + q->Rl[1][i] * db[1] + q->Rl[2][i] * db[2]);
 }
 
 /* The derivatives of M (input units) and b (input units) in theta: dM[j] = Rl^T dM_L Rl / s, column k of
@@ -774,14 +771,11 @@ static trical_status calibrate_yaw_model(const trical_real *samples, const trica
     sphere_measures(samples, n, r);
     r->residuals.quantization = trical_quantization_rms(&p, r->matrix);
 
+    if (TRICAL_WITH_CLIPPING) trical_clipping_yaw(&p, up, r->yaw.up, q.sin_dip, q.cos_dip, r);
+
     yaw_parts parts;
-    trical_real shift[TRICAL_CONSISTENCY_MAX_PARTS][3] = {{0}};
     yaw_measure(&q, s, th, count, &parts, r);
-    yaw_consistency(&q, th, &parts, count, shift, r);
-    if (TRICAL_WITH_CLIPPING) {
-        const trical_yaw_parts own = {parts.parts, parts.end, (const trical_real(*)[3])shift};
-        trical_clipping_yaw(&p, up, r->yaw.up, q.sin_dip, q.cos_dip, &own, r);
-    }
+    yaw_consistency(&q, th, &parts, count, r);
     r->uncertainty.unique_samples = count;
     const trical_real rho = r->uncertainty.autocorrelation, widen2 = (1 + rho) / (1 - rho);
     const trical_real s2 = (F - prior_cost(&q, th)) / (trical_real)(2 * count - YAW_PRIORED);

@@ -129,7 +129,7 @@ def test_rails_are_named():
     its swing, with a pile (an ADC, fine or coarse) and without (an analog stage), is named `clipping`,
     its cause in its message; the same logs unclipped, and coarse ones, are not. Evidence (bench/
     evidence_yaw_trust.py, 50 sets a family, rails at 50-90 % of the swing): piles 50 of 50, fine and
-    coarse; analog rails 44 of 50 (the others only graze the readings); no clean set of 200 flagged. At 60 %
+    coarse; analog rails 46 of 50 (the others only graze the readings); no clean set of 200 flagged. At 60 %
     every set here is expected to be named; one miss in ten is allowed the analog rail."""
     analog = 0
     for seed in range(10):
