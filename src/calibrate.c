@@ -275,10 +275,7 @@ trical_status trical_calibrate(const trical_real *samples, size_t n, const trica
     memcpy(result->report.center, p.center, sizeof p.center);
     /* The piles robust weights exclude; judged after the fit. */
     result->clipping.clipped = TRICAL_WITH_CLIPPING ? trical_clipping_rails(&p, p.rail) : 0;
-    for (int i = 0; i < 3; i++) {
-        result->clipping.rail_value[i][0] = p.rail[i][0] ? p.lo[i] : (trical_real)INFINITY;
-        result->clipping.rail_value[i][1] = p.rail[i][1] ? p.hi[i] : (trical_real)INFINITY;
-    }
+    trical_clipping_rail_values(&p, result);
     /* The models tried, in order: models_tried[s->model], up to TRICAL_MODEL_AUTO. AUTO: the largest
      * model the data determine, full -> diagonal -> offset; the next is tried when a model is
      * undetermined, planar or collapsed, or its solver failed. A smaller model asked for: the full

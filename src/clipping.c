@@ -37,6 +37,9 @@
  *
  * Readings that repeat the reading before exactly count once (a logger faster than its sensor
  * would otherwise make a pile of any value).
+ *
+ * A yaw log (yaw.c) gets both tests in its own geometry (trical_clipping_yaw): its "ellipsoid" is what
+ * the calibration makes of each reading's field put on the model, and its sides are headings.
  */
 #include <string.h>
 
@@ -125,18 +128,22 @@ size_t trical_clipping_rails(const trical_problem *p, size_t rail[3][2]) {
  * extent) cost more rails at N = 50 than the chance piles it kept out. */
 #define TRICAL_CLIP_COARSE ((trical_real)0.25)
 
-size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r) {
-    /* M^-1 = scale (scale M)^-1: scale M has entries near 1, whatever the input units (M's own
-     * determinant underflows for readings of 1e110 units). */
-    trical_real C[3][3], Cinv[3][3];
+/* (scale M)^-1, of which M^-1 = scale (scale M)^-1: scale M has entries near 1, whatever the input units
+ * (M's own determinant underflows for readings of 1e110 units). */
+static trical_status scaled_inverse(const trical_real M[3][3], trical_real scale, trical_real Cinv[3][3]) {
+    trical_real C[3][3];
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) C[i][j] = r->matrix[i][j] * p->scale;
-    if (trical_mat3_inverse(C, Cinv) != TRICAL_OK) return 0;
+        for (int j = 0; j < 3; j++) C[i][j] = M[i][j] * scale;
+    return trical_mat3_inverse(C, Cinv);
+}
+
+size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r) {
+    trical_real Cinv[3][3];
+    if (scaled_inverse(r->matrix, p->scale, Cinv) != TRICAL_OK) return 0;
     int on[3][2];
     for (int i = 0; i < 3; i++) {
         /* The ellipsoid |M (y - b)| = 1 spans b_i -+ |row i of M^-1| along axis i. */
-        const trical_real extent =
-            p->scale * TRICAL_SQRT(Cinv[i][0] * Cinv[i][0] + Cinv[i][1] * Cinv[i][1] + Cinv[i][2] * Cinv[i][2]);
+        const trical_real extent = p->scale * trical_vec3_norm(Cinv[i]);
         const trical_real sigma = r->residuals.rms * extent, q = step(p, i);
         const trical_real margin = sigma + q;
         const trical_real lo_inside = p->lo[i] - (r->offset[i] - extent); /* < 0: beyond the ellipsoid */
@@ -217,18 +224,15 @@ void trical_clipping_yaw(trical_problem *p, const trical_real *up, const trical_
                          trical_real cos_dip, trical_result *r) {
     r->clipping.bias = 0;
     r->clipping.axis = 0;
-    r->clipping.clipped = trical_clipping_rails(p, p->rail);
-    for (int i = 0; i < 3; i++) {
-        r->clipping.rail_value[i][0] = p->rail[i][0] ? p->lo[i] : (trical_real)INFINITY;
-        r->clipping.rail_value[i][1] = p->rail[i][1] ? p->hi[i] : (trical_real)INFINITY;
-    }
-    /* M^-1 = scale (scale M)^-1 (as trical_clipping_confirmed, with the yaw model's scale: a ring of readings
-     * leaves p's unset): row i maps a field direction to axis i's reading. */
+    r->clipping.clipped = 0;
+    trical_clipping_rails(p, p->rail);
+    trical_clipping_rail_values(p, r);
+    /* M^-1, with the yaw model's scale (a ring of readings leaves p's unset): row i maps a field direction
+     * to axis i's reading. */
     const trical_real scale = r->report.scale;
-    trical_real M[3][3], C[3][3], Minv[3][3];
+    trical_real M[3][3], Minv[3][3];
     memcpy(M, r->matrix, sizeof M);
-    for (int i = 0; i < 9; i++) C[i / 3][i % 3] = M[i / 3][i % 3] * scale;
-    if (trical_mat3_inverse(C, Minv) != TRICAL_OK) return;
+    if (scaled_inverse(M, scale, Minv) != TRICAL_OK) return;
     for (int i = 0; i < 9; i++) Minv[i / 3][i % 3] *= scale;
     /* The sides: row i of M^-1 across u0, where an axis' reading is largest (its opposite: smallest). */
     trical_real g[3][3];

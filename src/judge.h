@@ -115,6 +115,13 @@ trical_status trical_heading_measure(const trical_model_factor *f, trical_model 
  * such a pile, else 0.
  */
 size_t trical_clipping_rails(const trical_problem *p, size_t rail[3][2]);
+/** result.clipping.rail_value of p->rail: each pile's value, INFINITY where there is none (weights.c). */
+static inline void trical_clipping_rail_values(const trical_problem *p, trical_result *r) {
+    for (int i = 0; i < 3; i++) {
+        r->clipping.rail_value[i][0] = p->rail[i][0] ? p->lo[i] : (trical_real)INFINITY;
+        r->clipping.rail_value[i][1] = p->rail[i][1] ? p->hi[i] : (trical_real)INFINITY;
+    }
+}
 /** Of p->rail's readings, those at a rail the calibration r (matrix, offset, residual_rms) reaches beyond. */
 size_t trical_clipping_confirmed(const trical_problem *p, const trical_result *r);
 
@@ -199,7 +206,8 @@ void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, c
                             trical_result *r);
 
 /**
- * Both clipping tests on a yaw log (clipping.c), calibrated in r (matrix, offset, residual_rms; yaw.c),
+ * Both clipping tests on a yaw log (clipping.c), calibrated in r (matrix, offset, residual_rms, and
+ * report.scale: a ring of readings leaves p's unset; yaw.c),
  * the readings' up directions up (n x 3) about their mean u0 (unit), the field at dip (sin_dip, cos_dip
  * signed as the yaw model's: the calibrated field's part along up is -sin_dip): the piles of p's rails
  * (set here) that the noise-free readings reach beyond (a rail) or that lie well beyond them (a marker),

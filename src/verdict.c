@@ -165,7 +165,8 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
      * evidence. bench/evidence_yaw_trust.py, 50 sets: disturbances read as rails beside `inconsistent` 13
      * times without this, 8 with; a rail itself makes the parts disagree less (with the flag's limit
      * instead, 13 analog rails more were named `inconsistent` alone). A step or a drift, whose biases the
-     * whole log's fit spreads over every heading, is not read as a rail either way. */
+     * whole log's fit spreads over every heading, is not read as a rail either way. Said or not (a log
+     * refused as undetermined leaves `inconsistent` unsaid), the parts' disagreement decides. */
     const int changed = yaw && r->consistency.misfit > s->judgment.consistency_refuse;
     if (r->clipping.clipped > 0)
         trical_verdict_add(r, TRICAL_REASON_CLIPPING, 0, TRICAL_CAUSE_PILE, (trical_real)r->clipping.clipped, 0);

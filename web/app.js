@@ -118,7 +118,9 @@ function showCalibration(cal, summary, ms) {
 // --canonical, --force); a dip out of its range throws.
 function calibrateOptions() {
   const dip = $("heading-dip").value.trim();
-  if (dip !== "" && !(Math.abs(Number(dip)) < 90)) throw new Error(`--heading-dip: ${dip} is not a dip in degrees between -90 and 90`);
+  if ($("heading-dip").validity.badInput || (dip !== "" && !(Math.abs(Number(dip)) < 90))) {
+    throw new Error(`--heading-dip: ${dip || "it"} is not a dip in degrees between -90 and 90`);
+  }
   return {
     method: $("method").value || null, model: $("model").value, canonical: $("canonical").value, force: $("force").checked,
     robust: $("robust").value === "" ? null : $("robust").value === "on", headingDip: dip === "" ? null : Number(dip),
@@ -128,9 +130,17 @@ function calibrateOptions() {
 // The export options as `trical export`'s (--orientation, --instance, --device-id, --system-id, --lossy,
 // --strict); empty fields are options not given.
 function exportOptions() {
-  const int = (id) => ($(id).value.trim() === "" ? null : Number($(id).value.trim()));
-  return { orientation: $("orientation").value.trim() || null, instance: int("instance"), deviceId: int("device-id"),
-    systemId: int("system-id"), lossy: $("lossy").checked, strict: $("strict").checked };
+  const int = (id, option) => {
+    const el = $(id), text = el.value.trim();
+    if (el.validity.badInput || (text !== "" && !Number.isInteger(Number(text)))) {
+      const what = el.validity.badInput ? "it" : `'${text}'`;
+      throw new OptionError(null, `Invalid value for '${option}': ${what} is not a valid integer.`);
+    }
+    return text === "" ? null : Number(text);
+  };
+  return { orientation: $("orientation").value.trim() || null, instance: int("instance", "--instance"),
+    deviceId: int("device-id", "--device-id"), systemId: int("system-id", "--system-id"), lossy: $("lossy").checked,
+    strict: $("strict").checked };
 }
 
 async function handleFile(file, started) {
@@ -144,7 +154,8 @@ async function handleFile(file, started) {
   page.last = out;
   $("question").hidden = true;
   if (out.calibration) {
-    page.calibration = out.calibration;
+    // a refused calibration is shown (the CLI prints its summary) and goes out only with --force
+    page.calibration = out.calibration.verdict === "refused" && !options.force ? null : out.calibration;
     // the time from the drop to the result on screen: after the browser has laid it out
     showCalibration(out.calibration, out.summary, null);
     await new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
@@ -248,9 +259,19 @@ async function connect() {
 // "Send to the board": MotionCal's packet written as `trical send` writes it, again every 2 s until the
 // board's Cal1: and Cal2: lines after a packet agree with it to their printed precision (send.py exchange),
 // for at most 10 s.
+// The calibration the result buttons take, or null with the status saying why there is none.
+function exportable() {
+  if (!page.calibration) {
+    status(page.last && page.last.calibration
+      ? "trical: error: the calibration's verdict is refused: the readings do not support it; --force (Calibration options) keeps it"
+      : "no calibration yet: drop a log or connect a board");
+  }
+  return page.calibration;
+}
+
 async function sendToBoard() {
   const out = $("send-status");
-  if (!page.calibration) return;
+  if (!exportable()) return;
   let pkt;
   try { pkt = packet(page.calibration); } catch (e) { out.textContent = `trical: error: cannot send: ${e.message}`; return; }
   page.lastPacket = pkt;
@@ -391,14 +412,14 @@ async function main() {
       $("connect").focus();
     } else if (page.lastFile) handleFile(new File([page.lastFile.bytes], page.lastFile.name), performance.now());
   });
-  $("save-json").addEventListener("click", () => page.calibration && download("params.json", toJson(page.calibration), "application/json"));
+  $("save-json").addEventListener("click", () => exportable() && download("params.json", toJson(page.calibration), "application/json"));
   $("save-header").addEventListener("click", () => {
-    if (!page.calibration) return;
+    if (!exportable()) return;
     const prefix = $("prefix").value.trim() || `trical_${page.calibration.sensor}`;
     try { download(`${prefix}.h`, cHeader(page.calibration, prefix), "text/x-c"); } catch (e) { status(`trical: error: --prefix: ${e.message}`); }
   });
   $("save-autopilot").addEventListener("click", () => {
-    if (!page.calibration) return;
+    if (!exportable()) return;
     const format = $("autopilot").value;
     try {
       const [text, exp] = exportFile(page.calibration, format, "params.json", exportOptions());

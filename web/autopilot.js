@@ -3,7 +3,7 @@
 // --params, the vehicle's parameter file, nor --input-unit), paramfiles.py (the parm, qgc and shell
 // layouts, --system-id) and send.py (packet), pinned by tests/web against `trical export --format F` and
 // `trical send`'s packet.
-import { fmt, lineText } from "./pyfmt.js";
+import { fmt, lineText, pyRepr } from "./pyfmt.js";
 
 export const STANDARD_GRAVITY = 9.80665;
 const UNIT_SCALE = {
@@ -69,14 +69,12 @@ export function rotation(spec) {
       "COMPASS_CUS_ROLL/PIT/YAW or AHRS_CUSTOM_*) is not supported: give one of the named rotations (trical export --help lists them)");
   }
   if (number === null || !(number < ROTATIONS.length)) {
-    throw new OptionError("--orientation", `orientation ${pyStr(text)} is not one of ArduPilot's rotations (0-43 or a name such as ` +
+    throw new OptionError("--orientation", `orientation ${pyRepr(text)} is not one of ArduPilot's rotations (0-43 or a name such as ` +
       "NONE, YAW_90, ROLL_180, PITCH_270, ROLL_90_YAW_90: libraries/AP_Math/rotations.h)");
   }
   return [number, ROTATIONS[number], rotationMatrix(number)];
 }
 
-// Python's repr() of a str without quotes or backslashes in it
-const pyStr = (s) => (s.includes("'") ? `"${s}"` : `'${s}'`);
 
 function implausibleField(value, unit, sensor) {
   if (value == null || !(unit in UNITS)) return null;
@@ -184,7 +182,7 @@ function ardupilotNames(sensor, instance) {
 // ArduPilot's parameters; opts: {orientation (number or name), instance (0-2), lossy}.
 export function ardupilotExport(cal, opts = {}) {
   const instance = opts.instance == null ? 0 : opts.instance;
-  if (!(instance >= 0 && instance <= 2)) throw new OptionError("--instance", `ArduPilot has compasses and accelerometers 0-2, not ${instance}`);
+  if (!(Number.isInteger(instance) && instance >= 0 && instance <= 2)) throw new OptionError("--instance", `ArduPilot has compasses and accelerometers 0-2, not ${instance}`);
   const names = ardupilotNames(cal.sensor, instance);
   const k = instance === 0 ? "" : String(instance + 1);
   const notes = [], warnings = [];
@@ -272,7 +270,7 @@ function deviceId(n) {
 // PX4's parameters; opts: {instance (0-3), deviceId, lossy}.
 export function px4Export(cal, opts = {}) {
   const instance = opts.instance == null ? 0 : opts.instance;
-  if (!(instance >= 0 && instance <= 3)) throw new OptionError("--instance", `PX4 has calibration slots 0-3 (CAL_MAG0..3), not ${instance}`);
+  if (!(Number.isInteger(instance) && instance >= 0 && instance <= 3)) throw new OptionError("--instance", `PX4 has calibration slots 0-3 (CAL_MAG0..3), not ${instance}`);
   const kind = cal.sensor === "mag" ? "MAG" : "ACC";
   const p = `CAL_${kind}${instance}_`;
   const notes = [], warnings = [];

@@ -37,17 +37,21 @@ flags=(--target=wasm32-wasi --sysroot="$sysroot" -std=c99 -msimd128 -DTRICAL_UNR
 # readings of the bundled magnetometer log (median of 21): this mix 18.5 ms and 48.2 KB gzip'd; all
 # -Os 28.1 ms, 46.2 KB; all -O2 14.8 ms, 56.2 KB (-Oz: 42 ms, 42.7 KB).
 fast=" solver_ml static coverage "
+jobs=()
 for c in "$root"/src/*.c "$root/web/src/trical_wasm.c"; do
     name=$(basename "$c" .c)
     level=-Os; [[ "$fast" == *" $name "* ]] && level=-O2
     "$cc" "${flags[@]}" "$level" -c "$c" -o "$work/$name.o" &
+    jobs+=("$!:$c")
 done
-wait
-for o in "$work"/*.o; do [ -s "$o" ] || { echo "web/build.sh: compiling failed" >&2; exit 1; }; done
-# --strip-all drops the function names too, but also the target_features section (SIMD), which
-# binaryen's wasm-opt needs where clang finds one and runs it after linking: --strip-debug then.
-strip=--strip-all; command -v wasm-opt >/dev/null 2>&1 && strip=--strip-debug
-"$cc" "${flags[@]}" -mexec-model=reactor -Wl,$strip -Wl,--gc-sections -Wl,-z,stack-size=1048576 \
+failed=0
+for job in "${jobs[@]}"; do
+    wait "${job%%:*}" || { echo "web/build.sh: compiling ${job#*:} failed" >&2; failed=1; }
+done
+[ "$failed" = 0 ] || exit 1
+# No -O at the link: clang then runs no wasm-opt (binaryen's, where installed), and the module is the
+# same bytes on every machine with this clang and wasi-libc.
+"$cc" "${flags[@]}" -mexec-model=reactor -Wl,--strip-all -Wl,--gc-sections -Wl,-z,stack-size=1048576 \
     -Wl,--initial-memory=16777216 -o "$work/trical.wasm" "$work"/*.o
 wasm="$work/trical.wasm"
 gzip -9nc "$wasm" > "$out"   # -n: no name or time in the header, the same bytes every build

@@ -5,7 +5,7 @@
 // `trical capture --until good` (python/trical/capture.py: the live calibration is good and the one made
 // when three quarters as many readings had been seen differs from it by at most two of its standard
 // errors in every entry, with the sphere covered: trical_stream_settled in C).
-import { readTable, chooseColumns, InputFileError, MOTIONCAL_UNITS } from "./reader.js";
+import { readTable, chooseColumns, decimalPoint, InputFileError, MOTIONCAL_UNITS } from "./reader.js";
 import { fromCore } from "./result.js";
 import { UNITS, plausibleField } from "./autopilot.js";
 
@@ -61,6 +61,10 @@ export class LineReader {
     let table, chosen;
     try {
       table = readTable(this.core, this.label, text);
+      if (table.records !== null) {
+        throw new InputFileError(`${this.label}: ROS echo records are read from a file: save the echo ` +
+          "(rostopic echo TOPIC > FILE) and run 'trical calibrate FILE'");
+      }
       chosen = chooseColumns(table, this.columns, this.sensor);
     } catch (e) {
       if (e.options || this.numericLines >= this.learnLimit) throw e;
@@ -84,6 +88,12 @@ export class LineReader {
     for (const b of bytes) text += String.fromCharCode(b);
     if (!text.trim()) return;
     for (const b of bytes) if (b < 9 || (b > 13 && b < 27) || (b > 27 && b < 32) || b === 0x7f || b >= 0xfe) { this.damaged++; return; }
+    if (t.decimal === ",") { // in the C locale, as the table's rows were: a '.' not between thousands is damage
+      const c = decimalPoint(text);
+      if (c === null) { this.damaged++; return; }
+      text = c;
+      bytes = Uint8Array.from(text, (ch) => ch.charCodeAt(0));
+    }
     const scanned = this.core.scan(concat([bytes, new Uint8Array([10])]));
     const shape = scanned.shapes[0] || "";
     const m = LABEL_RE.exec(text);

@@ -5,7 +5,7 @@
 // they are ambiguous; timebase.py: the rate from a time column or a preamble line). tests/web
 // compares this reader with the CLI's on a corpus of files (columns, rows, messages). Flight logs
 // (DataFlash .bin, ULog), which it does not read, it refuses naming the CLI.
-import { fmt } from "./pyfmt.js";
+import { fmt, pyRepr } from "./pyfmt.js";
 import { recordsAsRows } from "./records.js";
 
 export class InputFileError extends Error {}
@@ -431,6 +431,13 @@ const THOUSANDS_DOT = /^[-+]?\d{1,3}(?:\.\d{3})+(?:,\d+)?$/;
 const DOTTED = /[-+]?[\d.]*\.[\d.]*(?:,\d+)?/g;
 const THOUSANDS_COMMA = /(?<![\d.])[-+]?\d{1,3}(?:,\d{3})+\.\d+/;
 
+// A live line of a decimal-comma table in the C locale, as Table.row_values reads it (16.384,5 -> 16384.5),
+// or null when a '.' in it is not between groups of three digits (a damaged line).
+export function decimalPoint(text) {
+  if (!(text.match(DOTTED) || []).every((token) => THOUSANDS_DOT.test(token))) return null;
+  return text.replaceAll(".", "").replaceAll(",", ".");
+}
+
 // Refuses, with that cause, numbers with thousands separators in a file whose fields ',' separates as
 // well (16,384.25,-1,022.75): the fields cannot be told apart. lines: the indices of the data rows and
 // rows cut short to look at (table.py _thousands_separators).
@@ -480,22 +487,6 @@ function decimalCommaText(label, b, convert) {
     start = end + 1;
   }
   return out.subarray(0, k);
-}
-
-// Python's repr() of a str (the quotes it picks, its escapes of the usual characters).
-function pyRepr(s) {
-  const q = s.includes("'") && !s.includes('"') ? '"' : "'";
-  let out = q;
-  for (const ch of s) {
-    const c = ch.codePointAt(0);
-    if (ch === q || ch === "\\") out += "\\" + ch;
-    else if (ch === "\n") out += "\\n";
-    else if (ch === "\r") out += "\\r";
-    else if (ch === "\t") out += "\\t";
-    else if (c < 0x20 || c === 0x7f) out += "\\x" + c.toString(16).padStart(2, "0");
-    else out += ch;
-  }
-  return out + q;
 }
 
 export function skippedSummary(t) {

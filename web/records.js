@@ -11,8 +11,8 @@ const KEYED = /^ *[A-Za-z_][A-Za-z0-9_]*:(?:[ \t].*)?$/gm;
 const ITEM = /^ *- /gm;
 const BLANK = /^[ \t]*$/gm;
 const LINE = /^( *)([A-Za-z_][A-Za-z0-9_]*):[ \t]*(.*?)[ \t]*$/s;
-// what Python's float() reads (blanks around, '_' between digits, nan and inf)
-const FLOAT = /^\s*[-+]?(?:(?:\d(?:_?\d)*(?:\.(?:\d(?:_?\d)*)?)?|\.\d(?:_?\d)*)(?:[eE][-+]?\d(?:_?\d)*)?|nan|inf|infinity)\s*$/i;
+// what Python's float() reads of bytes (ASCII blanks around, '_' between digits, nan and inf)
+const FLOAT = /^[ \t\n\r\x0b\x0c]*[-+]?(?:(?:\d(?:_?\d)*(?:\.(?:\d(?:_?\d)*)?)?|\.\d(?:_?\d)*)(?:[eE][-+]?\d(?:_?\d)*)?|nan|inf|infinity)[ \t\n\r\x0b\x0c]*$/i;
 // (seconds, nanoseconds) leaf names of a stamp: ROS 1's time, ROS 2's builtin_interfaces/Time
 const STAMPS = [["secs", "nsecs"], ["sec", "nanosec"]];
 

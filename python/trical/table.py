@@ -273,8 +273,8 @@ _TEXT_LINE = re.compile(rb"(?m)^ ?[^ \n#]")
 def _raw_pieces(label: str, fh: Any, regular: bool) -> Any:
     """The bytes of fh piece by piece, with the reader's guards as they arrive: a regular file's
     size; the first 64 KiB's binary bytes (a file's or a pipe's alike: the same bytes are judged
-    the same way however they come; the rest by the whole text's rule, _Normalized.check; UTF-16,
-    read whole, by its UTF-8's, _text); more than MAX_INPUT_BYTES."""
+    the same way however they come; the rest by the whole text's rule, _Normalized.check; UTF-16
+    by the UTF-8 they decode to); more than MAX_INPUT_BYTES."""
     if regular and os.fstat(fh.fileno()).st_size > MAX_INPUT_BYTES:
         raise _too_long(label)
     head = fh.read(65536)
@@ -283,8 +283,7 @@ def _raw_pieces(label: str, fh: Any, regular: bool) -> Any:
         if not more:
             break
         head += more
-    if not head.startswith((b"\xff\xfe", b"\xfe\xff")):  # UTF-16 is judged as the text it decodes to (_text)
-        _binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+    _binary_lines(label, np.frombuffer(_utf16_head(head), dtype=np.uint8))
     total = len(head)
     if head:
         yield head
@@ -591,6 +590,18 @@ def _utf16(data: bytes) -> bytes:
     if sum(ch < "\x80" for ch in text[:4096]) < 0.9 * min(len(text), 4096):
         return data
     return text.encode("utf-8")
+
+
+def _utf16_head(head: bytes) -> bytes:
+    """The first bytes of a text as the binary guard judges them: UTF-16's as the UTF-8 they decode to
+    (:func:`_utf16`; a character the 64 KiB cut in two left out), other data as it is."""
+    if not head.startswith((b"\xff\xfe", b"\xfe\xff")):
+        return head
+    cut = len(head) & ~1
+    if cut >= 2:
+        unit = head[cut - 2] | head[cut - 1] << 8 if head.startswith(b"\xff\xfe") else head[cut - 2] << 8 | head[cut - 1]
+        cut -= 2 if 0xD800 <= unit < 0xDC00 else 0  # the first half of a surrogate pair
+    return _utf16(head[:cut])
 
 
 def _text(label: str, data: bytes) -> Tuple[bytes, Dict[int, str]]:

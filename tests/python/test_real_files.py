@@ -254,7 +254,12 @@ def test_a_utf16_capture_reads_as_its_utf8(tmp_path, encoding):
     np.testing.assert_array_equal(trical.read_readings(str(wide), sensor="accel").data, acc)
     res = run_trical("calibrate", wide, "--sensor", "accel")
     assert res.returncode == 0 and "3000 rows; decimal comma" in res.stdout, res.stderr
-    # UTF-16 that is not text (noise after 0xFF 0xFE) is still binary
+    # a character of two UTF-16 units cut in two by the first 64 KiB the binary guard judges
+    cut = tmp_path / "cut.csv"
+    cut.write_bytes("\ufeff#{}\U0001F600\n{}".format("x" * 32765, text).encode("utf-16-le"))
+    assert cut.read_bytes()[65534:65538].decode("utf-16-le") == "\U0001F600"
+    np.testing.assert_array_equal(trical.read_readings(str(cut), sensor="accel").data, acc)
+    # UTF-16 that is not text (noise after 0xFF 0xFE) is still binary, refused from its first 64 KiB
     (tmp_path / "noise.bin").write_bytes(b"\xff\xfe" + np.random.default_rng(1).bytes(5000))
     one_line_error(run_trical("calibrate", tmp_path / "noise.bin", "--sensor", "mag"), 2, "not a text file")
 

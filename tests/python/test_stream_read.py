@@ -42,9 +42,8 @@ def outcome(fn):
 
 def _head_guard(label, head):
     """The first 64 KiB's binary guard; UTF-16 (a byte-order mark) is judged by the text it decodes to
-    (table_from_bytes does), which the guard on its bytes refused as binary before."""
-    if not head.startswith((b"\xff\xfe", b"\xfe\xff")):
-        tb._binary_lines(label, np.frombuffer(head, dtype=np.uint8))
+    (tb._utf16_head), which the guard on its bytes refused as binary before."""
+    tb._binary_lines(label, np.frombuffer(tb._utf16_head(head), dtype=np.uint8))
 
 
 def _read_stream(fh, label):

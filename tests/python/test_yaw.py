@@ -145,6 +145,11 @@ def test_rails_are_named():
         for mag in (log.mag, np.round(log.mag * 80) / 80):
             cal = trical.calibrate(mag, sensor="mag", model="yaw", up=log.up, dip_deg=DIP, force=True)
             assert "clipping" not in [r.code for r in cal.reasons], seed
+        # an overflow marker among a coarse sensor's readings: a value half a field beyond them, no rail
+        marked = np.round(log.mag * 80) / 80
+        marked[100::100, 0] = marked[:, 0].max() + 0.5
+        cal = trical.calibrate(marked, sensor="mag", model="yaw", up=log.up, dip_deg=DIP, force=True)
+        assert "clipping" in [r.code for r in cal.reasons], seed
     assert analog >= 9
 
 

@@ -25,6 +25,8 @@ CHROMEDRIVER = os.environ.get("TRICAL_CHROMEDRIVER", shutil.which("chromedriver"
 
 @pytest.fixture(scope="session")
 def wasm() -> Path:
+    if os.environ.get("TRICAL_WEB_BUILT") and (WEB / "dist" / "trical.wasm.gz").exists():
+        return WEB / "dist"  # tests/web/run.sh has just built it
     result = subprocess.run(["bash", str(WEB / "build.sh")], capture_output=True, text=True)
     if result.returncode != 0:
         pytest.skip(f"web/build.sh failed (clang-14, lld-14, wasi-libc, libclang-rt-14-dev-wasm32, rjsmin?): {result.stderr.strip()[-300:]}")

@@ -9,5 +9,5 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 python3 -c "import selenium" 2>/dev/null || python3 -m pip install --quiet "selenium>=4.10"
 python3 -c "import rjsmin" 2>/dev/null || python3 -m pip install --quiet "rjsmin>=1.2,<2"
-bash "$root/web/build.sh"
-cd "$root" && python3 -m pytest -q tests/web "$@"
+bash "$root/web/build.sh"   # a failed build fails here (under plain pytest the fixture skips, saying why)
+cd "$root" && TRICAL_WEB_BUILT=1 python3 -m pytest -q tests/web "$@"

@@ -410,6 +410,33 @@ def test_a_motioncal_sketch_on_the_serial_port(page, tmp_path):
     assert r == [y.shape[0] + y2.shape[0], reader.skipped, "0.1 uT", ["mx", "my", "mz"]]
 
 
+def test_a_decimal_comma_board_and_a_ros_echo_on_the_serial_port(page, tmp_path):
+    """Live, what the file reader reads is read the same way: a decimal-comma CSV (with '.' between
+    thousands) gives the readings Python's LineReader makes of the bytes, and a ROS echo is refused as
+    trical capture refuses it (a file's format: save it and calibrate the file)."""
+    from selenium.webdriver.support.ui import Select
+    from trical.live import LineReader
+
+    euro = corpus.logshapes.european_csv(str(tmp_path), thousands=True)[0]
+    echo = corpus.logshapes.rostopic_echo_mag(str(tmp_path))[0]
+    page.find_element("id", "until-good").click()  # off: read to the end
+    for path, sensor in ((euro, "accel"), (echo, "mag")):
+        page.execute_script(FAKE_SERIAL_JS, b64(path), 700, 2)
+        Select(page.find_element("id", "sensor")).select_by_value(sensor)
+        page.find_element("id", "connect").click()
+        end = time.monotonic() + 60
+        time.sleep(0.2)
+        while time.monotonic() < end and page.execute_script("return document.getElementById('connect').disabled"):
+            time.sleep(0.1)
+        status = page.find_element("id", "live-status").text
+        if path == euro:
+            reader = LineReader(sensor="accel")
+            want = reader.feed_bytes(Path(path).read_bytes()).shape[0] + reader.finish().shape[0]
+            assert want == 500 and page.execute_script("return window.tricalPage.capture.reader.readings") == want, status
+        else:
+            assert "ROS echo records are read from a file" in status, status
+
+
 def test_ros_echo_rows_are_python_records_as_rows(page):
     """web/records.js against python/trical/records.py on echoes the corpus's do not hold: a record with
     other fields, strings and lists left out, a ROS 2 stamp, nanoseconds that are not digits, a blank
@@ -426,13 +453,14 @@ def test_ros_echo_rows_are_python_records_as_rows(page):
         "x: 1\n- 2\n---\nx: 3\n---\n",
         "x: 1\nplain text line\nmore text\n---\nx: 2\n---\n",          # not an echo: too little structure
         "x: 1\n---\n",                                                  # one separator
+        "x: 1.5\xa0\n---\nx: 2.5\n---\n",                            # a no-break space: not float()'s blank
     ]
     got = page.execute_async_script("""
 const done = arguments[arguments.length - 1];
 import('./records.js').then((m) => done(arguments[0].map((t) => m.recordsAsRows(t))));
 """, texts)
-    want = [None if r is None else r.decode("latin-1") for r in (records_as_rows(t.encode()) for t in texts)]
-    assert want[0] is not None and want[-1] is None and want[-2] is None  # the texts test what they say
+    want = [None if r is None else r.decode("latin-1") for r in (records_as_rows(t.encode("latin-1")) for t in texts)]
+    assert want[0] is not None and want[-2] is None and want[-3] is None  # the texts test what they say
     assert got == want
 
 

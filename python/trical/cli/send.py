@@ -24,7 +24,7 @@ def send_calibration(cal: Calibration, port: str, baud: int, *, accel: Optional[
     try:
         pkt = send_mod.packet(cal, accel, input_unit=input_unit, lossy=lossy)
     except autopilot.InputUnitError as exc:
-        raise CLIError(EXIT_INPUT, f"--input-unit: {one_line(exc)}") from None
+        raise CLIError(EXIT_INPUT, f"{exc.option}: {one_line(exc)}") from None
     except autopilot.ExportError as exc:
         raise CLIError(EXIT_CALIBRATION, f"{what}: cannot send: {one_line(exc)}") from None
     try:
