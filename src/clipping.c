@@ -169,6 +169,12 @@ typedef struct {
     size_t count[6], all;
 } inward_sums;
 
+static void inward_reading(inward_sums *w, trical_real res) {
+    w->all_sum += res;
+    w->all_sq += res * res;
+    w->all++;
+}
+
 static void inward_add(inward_sums *w, int side, trical_real res) {
     w->sum[side] += res;
     w->sq[side] += res * res;
@@ -202,9 +208,7 @@ void trical_clipping_inward(const trical_problem *p, const trical_estimate *e, c
     for (size_t k = 0; k < p->n; k++) {
         trical_real res, u[3];
         if (!(trical_parts_residual(p, e, parts, k, &at, &res, u) > 0)) continue;
-        w.all_sum += res;
-        w.all_sq += res * res;
-        w.all++;
+        inward_reading(&w, res);
         for (int i = 0; i < 3; i++)
             if (TRICAL_FABS(u[i]) > TRICAL_CLIP_CAP_COS) inward_add(&w, 2 * i + (u[i] < 0), res);
     }
@@ -273,9 +277,7 @@ void trical_clipping_yaw(trical_problem *p, const trical_real *up, const trical_
         }
         /* |M (y - b)| - 1, by the heading's side */
         const trical_real res = mn - 1;
-        w.all_sum += res;
-        w.all_sq += res * res;
-        w.all++;
+        inward_reading(&w, res);
         for (int i = 0; i < 3; i++) {
             if (!across[i]) continue;
             const trical_real c = trical_vec3_dot(h0, g[i]) / h0n;
