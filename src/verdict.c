@@ -176,7 +176,12 @@ void trical_verdict_judge(const trical_settings *s, const trical_problem *p, con
      * so from one part of the log to another: motion is then the cause, and inconsistent is not said.
      * Nor where the readings do not determine the calibration (refused for coverage, planar or
      * undetermined): its parts then differ by the freedom the readings leave it. */
-    const unsigned undetermined = TRICAL_REASON_COVERAGE | TRICAL_REASON_PLANAR | TRICAL_REASON_UNDETERMINED;
+    unsigned undetermined = TRICAL_REASON_COVERAGE | TRICAL_REASON_PLANAR | TRICAL_REASON_UNDETERMINED;
+    /* The yaw model's standard errors are widened by its residual misfit, which two sensor states in one
+     * log inflate until it reads as undetermined: where its parts disagree beyond the refusal's limit over
+     * a whole turn (coverage not refusing), that is said too (bench/evidence_yaw_trust.py: 12 of 50 steps
+     * and 12 of 50 two-state logs were refused as undetermined alone). */
+    if (changed) undetermined &= ~(unsigned)TRICAL_REASON_UNDETERMINED;
     if (r->motion.ratio > s->judgment.motion_threshold && r->motion.rms > s->judgment.motion_min)
         trical_verdict_add(r, TRICAL_REASON_MOTION, 0, TRICAL_CAUSE_MOTION, r->motion.ratio, s->judgment.motion_threshold);
     else if (r->consistency.misfit > s->judgment.consistency_flag && !(r->refusing & undetermined)) {

@@ -112,6 +112,27 @@ def test_refusals_name_the_cause():
     assert "inconsistent" in [r.code for r in cal.reasons]
 
 
+def test_two_sensor_states_are_named_inconsistent():
+    """Two recordings in one file (the second half another state: offsets 10 % of the field and gains
+    10 % apart): the yaw model's standard errors, widened by the misfit, can read as undetermined, and
+    the refusal then names inconsistent too (bench/evidence_yaw_trust.py: 49 of 50 two-state logs and
+    50 of 50 hard-iron steps carry it; before, 12 of each were refused as undetermined alone)."""
+    named = undetermined = 0
+    for seed in range(12):
+        rng, sensor, log = vehicle(700 + seed, 4.0, n=600, turns=4.0)
+        other_T = sensor.T @ np.diag(rng.uniform(0.9, 1.1, 3))
+        other_h = sensor.h + 0.1 * rng.standard_normal(3) * np.linalg.norm(sensor.T, 2)
+        field = (log.mag - sensor.h) @ np.linalg.inv(sensor.T).T
+        mag = log.mag.copy()
+        mag[300:] = field[300:] @ other_T.T + other_h
+        cal = trical.calibrate(mag, sensor="mag", model="yaw", up=log.up, dip_deg=DIP, force=True)
+        codes = [r.code for r in cal.reasons]
+        named += "inconsistent" in codes
+        undetermined += "undetermined" in codes
+    assert named >= 11, named
+    assert undetermined >= 1  # the case the rule is for occurs among these
+
+
 def railed(log, sensor, rng, pile, at=0.6, counts=None):
     """log's magnetometer with raw x stopped at `at` of its swing from the middle: an ADC's rail (a pile of
     readings exactly at it) or an analog stage's (the ADC's noise after it); counts: quantised to 1 /
