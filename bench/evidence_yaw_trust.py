@@ -137,7 +137,7 @@ def main() -> int:
     ap.add_argument("--family", default="", help="only the families whose name contains this text")
     args = ap.parse_args()
     print(f"trical {trical.__version__}; {args.seeds} seeds a family\n")
-    print("| family | kind | good/usable/refused | silent (corrupt, no warning but yaw_only) | refusals' first reason | "
+    print("| family | kind | good/usable/refused | silent (corrupt, no warning but yaw_only) | refusals' reasons | "
           "reasons (sets) |")
     print("|---|---|---|---|---|---|")
     for name, corrupt, make in FAMILIES:

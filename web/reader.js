@@ -109,16 +109,17 @@ function utf16(bytes) {
 // The table of a file's bytes (label names it in messages): {names, values (rows of ncols), lineNumbers,
 // numeric, delimiter, layout, skipped, header_line, garbled, labels, cut, preamble}.
 export function readTable(core, label, bytes) {
-  const [b, garbled] = normalized(label, bytes);
-  const rows = recordsAsRows(latin1(b));
-  if (rows === null) return tableOf(core, label, b, garbled, ".");
+  const [b, garbled, text] = normalized(label, bytes);
+  const rows = recordsAsRows(text);
+  if (rows === null) return tableOf(core, label, b, garbled, ".", text);
   const t = tableOf(core, label, Uint8Array.from(rows, (ch) => ch.charCodeAt(0)), garbled, ".");
   t.records = "ROS echo";
   return t;
 }
 
 // The bytes as the reader scans them (table.py _text): UTF-16 as UTF-8, no byte-order mark, LF line
-// ends, a final LF; damaged lines (binary bytes, too long) emptied and returned as {line: why}.
+// ends, a final LF; damaged lines (binary bytes, too long) emptied and returned as {line: why}; and the
+// bytes as Latin-1 text: [bytes, garbled, text].
 function normalized(label, bytes) {
   let b = utf16(bytes);
   if (b[0] === 0xef && b[1] === 0xbb && b[2] === 0xbf) b = b.subarray(3);
@@ -139,7 +140,8 @@ function normalized(label, bytes) {
   }
   // damaged lines (binary bytes, too long): skipped and counted (one pass over the bytes)
   const garbled = new Map();
-  if (BINARY_RE.test(latin1(b)) || longestLine(b) > MAX_LINE_BYTES) {
+  let text = latin1(b);
+  if (BINARY_RE.test(text) || longestLine(b) > MAX_LINE_BYTES) {
     let start = 0, nbin = 0, binBytes = 0, nlines = 0, bin = false;
     for (let i = 0; i < b.length; i++) {
       const c = b[i];
@@ -166,14 +168,16 @@ function normalized(label, bytes) {
         start = i + 1;
       }
       b = out.subarray(0, k);
+      text = latin1(b);
     }
   }
-  return [b, garbled];
+  return [b, garbled, text];
 }
 
-// The table of normalised bytes; decimal "," when their numbers were made C-locale numbers already.
-function tableOf(core, label, b, garbled, decimal) {
-  let all = latin1(b);
+// The table of normalised bytes (latin: them as Latin-1, when the caller has it); decimal "," when their numbers
+// were made C-locale numbers already.
+function tableOf(core, label, b, garbled, decimal, latin = latin1(b)) {
+  let all = latin;
   // MotionCal's lines (Raw: and Uni:, the same readings in two units): one kind is read (Raw: when
   // present), the other's lines made comments (table.py _Block), counted among the labels
   let motioncal = null, otherKind = 0;
